@@ -1,0 +1,46 @@
+cmake_minimum_required(VERSION 3.18)
+project(umbra VERSION 0.1.0 DESCRIPTION "Ray-tracing propagation workbench" LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# CTest must come before CGAL: CGAL's config turns BUILD_TESTING off otherwise.
+include(CTest)
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake" /usr/share/cmake/geographiclib)
+
+find_package(Threads REQUIRED)
+find_package(GDAL REQUIRED)                 # CMake's module: target GDAL::GDAL
+find_package(GeographicLib REQUIRED)        # Debian ships only the Find module: make a target
+if(NOT TARGET umbra_ext::GeographicLib)
+  add_library(umbra_ext::GeographicLib INTERFACE IMPORTED)
+  set_target_properties(umbra_ext::GeographicLib PROPERTIES
+    INTERFACE_INCLUDE_DIRECTORIES "${GeographicLib_INCLUDE_DIRS}"
+    INTERFACE_LINK_LIBRARIES "${GeographicLib_LIBRARIES}")
+endif()
+find_package(CGAL REQUIRED)
+find_package(embree 3 REQUIRED)
+find_package(TBB REQUIRED)
+find_package(TinyGLTF REQUIRED)
+find_package(tomlplusplus 3 REQUIRED)
+find_package(CLI11 2 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+
+# Shared compiler settings as INTERFACE targets (as pbrt-v4 does).
+add_library(umbra_warnings INTERFACE)
+add_library(umbra::warnings ALIAS umbra_warnings)
+target_compile_options(umbra_warnings INTERFACE -Wall -Wextra -Wpedantic -Wno-unused-parameter)
+
+add_subdirectory(geo)
+add_subdirectory(modeling)
+add_subdirectory(raytrace)
+add_subdirectory(scenarios)
+add_subdirectory(tools)
+if(BUILD_TESTING)
+  find_package(Catch2 2 REQUIRED)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,9 @@
+add_library(umbra_geo
+  src/error.cpp
+  src/raster.cpp
+  src/footprints.cpp
+  src/frames.cpp
+)
+add_library(umbra::geo ALIAS umbra_geo)
+target_include_directories(umbra_geo PUBLIC include PRIVATE src)
+target_link_libraries(umbra_geo PRIVATE GDAL::GDAL umbra_ext::GeographicLib umbra::warnings)

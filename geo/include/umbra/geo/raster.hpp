@@ -1,0 +1,69 @@
+// Elevation grids and the GIS readers that fill them (GDAL behind the interface).
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "umbra/geo/vec.hpp"
+
+namespace umbra::geo {
+
+/// A north-up elevation grid. Values are at grid *nodes*; GDAL's pixel-is-area convention puts node (col,row) at the
+/// centre of pixel (col,row):  x = origin_x + (col + 0.5)·cell_dx,  y = origin_y − (row + 0.5)·cell_dy.
+/// Row 0 is the northernmost row. Heights in metres; `valid` is 0 where the source had NoData (or NaN).
+struct ElevationGrid {
+    int cols = 0, rows = 0;
+    double origin_x = 0, origin_y = 0;  ///< top-left corner of the top-left pixel, CRS units (metres)
+    double cell_dx = 1, cell_dy = 1;    ///< pixel size, both > 0, CRS units (metres)
+    std::vector<double> height_m;       ///< rows·cols values, row-major from the north
+    std::vector<std::uint8_t> valid;    ///< rows·cols flags
+    std::string crs_wkt;                ///< empty for a grid without CRS (local metres)
+    std::string source;                 ///< file it came from (for messages)
+
+    std::size_t index(int col, int row) const { return std::size_t(row) * std::size_t(cols) + std::size_t(col); }
+    double node_x(int col) const { return origin_x + (col + 0.5) * cell_dx; }
+    double node_y(int row) const { return origin_y - (row + 0.5) * cell_dy; }
+    bool is_valid(int col, int row) const { return valid[index(col, row)] != 0; }
+    std::size_t void_count() const;
+};
+
+/// Reads a single-band elevation raster (GeoTIFF, ESRI ASCII, anything GDAL opens).
+/// Throws InputError naming the file when it cannot be opened, has no band, a non-north-up geotransform, or no valid
+/// node at all. NoData and NaN values become invalid nodes.
+ElevationGrid read_elevation_grid(const std::string& path);
+
+/// A polygon ring as read: vertices without the closing repetition.
+using Ring = std::vector<Vec2>;
+
+/// One building footprint as read from a vector file, already in the target CRS.
+struct Footprint {
+    std::string id;              ///< feature id as the file gives it (an id attribute if configured, else the FID)
+    std::vector<Ring> rings;     ///< rings[0] = outer shell, then holes; orientation as in the file
+    double height_m = 0;         ///< extrusion height above ground, metres (> 0)
+    std::string height_source;   ///< "attribute:height", "levels x 3.0 m", "default", …
+    std::string problem;         ///< non-empty when the feature is unusable: why (the building is then reported)
+};
+
+struct FootprintReadOptions {
+    std::string height_attribute = "height";          ///< numeric attribute with the height in metres
+    std::string levels_attribute = "building:levels"; ///< numeric attribute with the floor count
+    double storey_height_m = 3.0;                     ///< metres per level
+    double default_height_m = 10.0;                   ///< used when no attribute gives a height
+    std::string id_attribute;                         ///< empty: use the OGR FID
+    std::string target_crs_wkt;                       ///< reproject to this CRS; empty: keep the file's coordinates
+};
+
+/// Reads polygon footprints (Shapefile, GeoJSON, any OGR vector source; every layer).
+/// Throws InputError for a file that cannot be opened, a file without CRS when a target CRS is set (and vice versa),
+/// or a CRS transform that fails. Per-feature problems (unclosed ring, too few vertices, non-polygon geometry,
+/// negative height) do not throw: the footprint is returned with `problem` set, so the caller reports and skips it.
+std::vector<Footprint> read_footprints(const std::string& path, const FootprintReadOptions& options);
+
+/// Human-readable name of a CRS given as WKT ("OSGB36 / British National Grid", "EPSG:27700"); "" for none.
+std::string crs_name(const std::string& wkt);
+
+/// Meridian convergence at (x,y) of a projected CRS: the angle, in degrees, from grid north to true north measured
+/// clockwise, i.e. azimuth_grid = azimuth_true − convergence. 0 for a grid without CRS.
+double grid_convergence_deg(const std::string& crs_wkt, double x, double y);
+
+}  // namespace umbra::geo

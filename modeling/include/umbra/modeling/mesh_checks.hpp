@@ -1,0 +1,34 @@
+// Invariants of a scene mesh, computed (never assumed) and reported.
+#pragma once
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "umbra/modeling/mesh.hpp"
+
+namespace umbra::modeling {
+
+struct MeshReport {
+    std::size_t vertices = 0, triangles = 0, edges = 0;
+    std::size_t boundary_edges = 0;          ///< edges with one triangle
+    std::size_t boundary_loops = 0;          ///< closed chains of boundary edges
+    std::size_t non_manifold_edges = 0;      ///< edges with more than two triangles
+    std::size_t inconsistent_edges = 0;      ///< interior edges whose two triangles traverse it the same way
+    std::size_t non_manifold_vertices = 0;   ///< vertices whose triangle fan is not one disk or half-disk
+    std::size_t t_junctions = 0;             ///< vertices lying strictly inside another edge
+    std::size_t degenerate_triangles = 0;    ///< zero area or repeated vertex
+    std::size_t unreferenced_vertices = 0;
+    long euler_characteristic = 0;           ///< V − E + F
+    double min_angle_deg = 0;
+    bool ok() const {
+        return non_manifold_edges == 0 && inconsistent_edges == 0 && non_manifold_vertices == 0 && t_junctions == 0 &&
+               degenerate_triangles == 0;
+    }
+    std::vector<std::string> problems;       ///< the first few offending edges/vertices, with coordinates
+};
+
+/// Computes the report. `t_junction_tolerance_m`: a vertex closer than this to the interior of an edge it is not an
+/// end of counts as a T-junction.
+MeshReport check_mesh(const TriangleMesh& mesh, double t_junction_tolerance_m = 1e-6);
+
+}  // namespace umbra::modeling

@@ -1,0 +1,32 @@
+// Terrain faceting from an elevation grid (thesis Algorithm 5).
+#pragma once
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "umbra/geo/raster.hpp"
+#include "umbra/modeling/mesh.hpp"
+
+namespace umbra::modeling {
+
+/// The faceted terrain and what is needed to find the triangle under a point.
+struct TerrainMesh {
+    TriangleMesh mesh;                           ///< all triangles have kind terrain, building −1
+    std::vector<std::int64_t> node_vertex;       ///< grid node index → vertex index, −1 for void nodes
+    std::size_t cells = 0;                       ///< 2×2 blocks examined: (cols−1)·(rows−1)
+    std::size_t full_cells = 0;                  ///< blocks with 4 valid nodes (2 triangles)
+    std::size_t partial_cells = 0;               ///< blocks with exactly 3 valid nodes (1 triangle)
+    std::size_t void_nodes = 0;                  ///< grid nodes without a value
+};
+
+/// Thesis Algorithm 5: every 2×2 block of grid nodes yields triangles from the nodes that have a value — two
+/// triangles when all four are valid (split along the NW–SE diagonal), one when exactly three are, none otherwise —
+/// so NoData nodes become voids whose rims are inner borders. Vertices are node positions minus `origin`
+/// (z is the height, not shifted). Throws InputError when the grid yields no triangle.
+TerrainMesh facet_grid(const geo::ElevationGrid& grid, const Vec3& origin);
+
+/// Height of the faceted terrain surface at local (x, y) — the same piecewise-linear surface as facet_grid —
+/// or nullopt over a void or outside the grid.
+std::optional<double> terrain_height_at(const geo::ElevationGrid& grid, const Vec3& origin, double x, double y);
+
+}  // namespace umbra::modeling

@@ -1,0 +1,8 @@
+add_library(umbra_raytrace
+  src/materials.cpp
+  src/scene.cpp
+  src/tracer.cpp
+)
+add_library(umbra::raytrace ALIAS umbra_raytrace)
+target_include_directories(umbra_raytrace PUBLIC include PRIVATE src)
+target_link_libraries(umbra_raytrace PUBLIC umbra::modeling PRIVATE embree TBB::tbb umbra::warnings)

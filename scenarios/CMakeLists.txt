@@ -1,0 +1,10 @@
+add_library(umbra_scenarios
+  src/scenario.cpp
+  src/outputs.cpp
+  src/png.cpp
+  src/run.cpp
+)
+add_library(umbra::scenarios ALIAS umbra_scenarios)
+target_include_directories(umbra_scenarios PUBLIC include PRIVATE src)
+target_link_libraries(umbra_scenarios PUBLIC umbra::raytrace
+  PRIVATE tomlplusplus::tomlplusplus GDAL::GDAL TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json umbra::warnings)

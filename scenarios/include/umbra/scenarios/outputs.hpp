@@ -1,0 +1,38 @@
+// Writers for the study's outputs. Every file is written atomically: to "NAME.tmp-XXXX" beside it, then renamed.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "umbra/modeling/mesh.hpp"
+
+namespace umbra::scenarios {
+
+/// A north-up raster of receiver results. Cell (col,row) is centred at
+/// x = origin_x + (col + 0.5)·spacing, y = origin_y − (row + 0.5)·spacing (scene CRS).
+struct CoverageGrid {
+    int cols = 0, rows = 0;
+    double origin_x = 0, origin_y = 0, spacing_m = 1;
+    std::vector<float> path_gain_db;   ///< NaN where there is no receiver
+    std::vector<float> los;            ///< 1 / 0, NaN where no receiver
+    std::vector<float> n_paths;        ///< NaN where no receiver
+    std::vector<float> power_dbm;      ///< NaN where no receiver
+};
+
+/// Writes `path` and `contents` atomically (temp file + rename). Throws InputError naming the path on failure.
+void write_file_atomically(const std::string& path, const std::string& contents);
+
+/// coverage.tif: Float32 GeoTIFF, bands 1 path_gain_db, 2 los, 3 n_paths, 4 power_dbm (each with a band
+/// description), NoData = −9999 where no receiver, the scene CRS and the grid's georeferencing.
+void write_coverage_geotiff(const std::string& path, const CoverageGrid& grid, const std::string& crs_wkt);
+
+/// coverage.png: path gain mapped through a perceptual colour map (viridis), NoData transparent/grey, a colour bar
+/// labelled in dB and a title line. `min_db == max_db` picks the 2nd–98th percentile range.
+void write_coverage_png(const std::string& path, const CoverageGrid& grid, const std::string& title,
+                        double min_db, double max_db);
+
+/// scene.glb: binary glTF 2.0, one mesh, one primitive per surface kind with a coloured material, positions in the
+/// local frame as float (glTF's y-up convention: glTF (x, y, z) = local (x, z, −y)).
+void write_scene_glb(const std::string& path, const modeling::TriangleMesh& mesh);
+
+}  // namespace umbra::scenarios

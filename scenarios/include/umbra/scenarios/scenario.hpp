@@ -1,0 +1,100 @@
+// A propagation study as written in a scenario file (TOML), parsed once into typed structs.
+// Every key is documented in scenarios/README.md (meaning, unit, default, range); a test checks both agree.
+#pragma once
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "umbra/geo/vec.hpp"
+
+namespace umbra::scenarios {
+
+struct TerrainConfig {
+    std::string dem_path;                 ///< [terrain] dem — resolved against the scenario file's folder
+};
+
+struct BuildingsConfig {
+    std::string footprints_path;          ///< [buildings] footprints — empty: no buildings
+    std::string id_attribute;             ///< [buildings] id_attribute — empty: OGR FID
+    std::string height_attribute = "height";
+    std::string levels_attribute = "building:levels";
+    double storey_height_m = 3.0;         ///< (0, 20]
+    double default_height_m = 10.0;       ///< (0, 1000]
+    double min_wall_height_m = 2.0;       ///< [0.1, 100]
+    bool fail_on_bad_building = false;    ///< on_bad_building = "skip" | "fail"
+};
+
+struct MaterialsConfig {
+    std::string terrain = "medium_dry_ground";
+    std::string walls = "concrete";
+    std::string roofs = "concrete";
+};
+
+struct SourceConfig {
+    enum class Kind { satellite, transmitter } kind = Kind::satellite;
+    // satellite (plane wave)
+    double azimuth_deg = 0;               ///< [0, 360), clockwise from true north
+    double elevation_deg = 45;            ///< (0, 90]
+    double range_m = 20'200'000;          ///< (0, 1e9]
+    // transmitter (point source)
+    Vec2 position;                        ///< scene CRS x, y
+    double height_above_ground_m = 10;    ///< [0, 10000]
+    // both
+    double frequency_hz = 1575.42e6;      ///< [1e6, 1e12]
+    double eirp_dbm = 0;                  ///< [-100, 120]
+    std::string polarization = "vertical";  ///< "vertical" | "horizontal"
+};
+
+struct ReceiverPoint {
+    std::string name;
+    Vec2 position;                        ///< scene CRS
+    double height_m = 1.5;                ///< above the local ground
+};
+
+struct ReceiversConfig {
+    bool grid = true;                     ///< [receivers] grid
+    double grid_spacing_m = 2.0;          ///< (0, 10000]
+    double height_m = 1.5;                ///< above ground (or above roofs), [0, 10000]
+    bool above_roofs = false;             ///< receivers over buildings sit height_m above the roof
+    std::optional<std::array<double, 4>> extent;  ///< [xmin, ymin, xmax, ymax] scene CRS; default: the DEM extent
+    std::vector<ReceiverPoint> points;    ///< [[receivers.point]] name, x, y, height_m
+};
+
+struct TraceConfig {
+    bool reflections = true;
+    double max_reflection_distance_m = 500;  ///< (0, 1e6]
+    int threads = 0;                          ///< [0, 1024], 0 = all
+};
+
+struct OutputConfig {
+    double png_min_db = -200, png_max_db = -120;  ///< colour scale of coverage.png (path gain, dB); auto when equal
+    bool png_auto_range = true;
+};
+
+struct Scenario {
+    std::string path;                     ///< the file it came from
+    int version = 1;
+    std::string name;
+    std::string description;
+    TerrainConfig terrain;
+    BuildingsConfig buildings;
+    MaterialsConfig materials;
+    SourceConfig source;
+    ReceiversConfig receivers;
+    TraceConfig trace;
+    OutputConfig output;
+};
+
+/// Parses and validates a scenario file. Throws InputError "FILE:LINE:COL: message" for syntax errors, unknown keys
+/// (with the nearest known key suggested), wrong types and out-of-range values; relative paths are resolved against
+/// the file's folder and must exist.
+Scenario parse_scenario(const std::string& path);
+
+/// Same, from text (for tests); `path` is used in messages and to resolve relative paths.
+Scenario parse_scenario_text(const std::string& text, const std::string& path);
+
+/// Every key the parser accepts, dotted ("source.azimuth_deg", "receivers.point.name"), sorted.
+std::vector<std::string> known_keys();
+
+}  // namespace umbra::scenarios

@@ -1,0 +1,40 @@
+include(Catch)
+
+# Data locations are passed in, never found relative to the working directory.
+set(UMBRA_TEST_DEFINITIONS
+  UMBRA_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  UMBRA_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/scenarios"
+  UMBRA_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data"
+  UMBRA_BINARY_DIR="${PROJECT_BINARY_DIR}"
+  UMBRA_TOOL_PATH="$<TARGET_FILE:umbra>"
+)
+
+function(umbra_test_binary name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} Catch2::Catch2WithMain umbra::warnings)
+  target_compile_definitions(${name} PRIVATE ${UMBRA_TEST_DEFINITIONS})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  catch_discover_tests(${name} PROPERTIES TIMEOUT 600)
+endfunction()
+
+umbra_test_binary(test_geo SOURCES
+  geo/test_raster.cpp
+  LIBS umbra::geo)
+umbra_test_binary(test_modeling SOURCES
+  modeling/test_terrain.cpp
+  modeling/test_buildings.cpp
+  modeling/test_mesh_checks.cpp
+  LIBS umbra::modeling)
+umbra_test_binary(test_raytrace SOURCES
+  raytrace/test_materials.cpp
+  raytrace/test_tracer.cpp
+  LIBS umbra::raytrace)
+umbra_test_binary(test_scenarios SOURCES
+  scenarios/test_scenario.cpp
+  scenarios/test_outputs.cpp
+  LIBS umbra::scenarios)
+umbra_test_binary(test_tools SOURCES
+  tools/test_cli.cpp
+  LIBS umbra::scenarios)
+add_dependencies(test_tools umbra)
