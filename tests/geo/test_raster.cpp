@@ -1,1 +1,138 @@
-// placeholder: being written
+// geo: GDAL readers and frames, against files whose content is documented (SOURCE.txt) and hand-made inputs.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <string>
+
+#include "umbra/geo/error.hpp"
+#include "umbra/geo/frames.hpp"
+#include "umbra/geo/raster.hpp"
+
+using namespace umbra;
+using Catch::Matchers::Contains;
+
+namespace {
+std::string write_temp(const std::string& name, const std::string& text) {
+    const std::string path = std::string(UMBRA_BINARY_DIR) + "/" + name;
+    std::ofstream(path) << text;
+    return path;
+}
+}  // namespace
+
+TEST_CASE("volcano ESRI ASCII grid is read with its documented size and range", "[geo][raster]") {
+    const auto grid = geo::read_elevation_grid(std::string(UMBRA_TEST_DATA_DIR) + "/volcano/volcano.asc");
+    CHECK(grid.cols == 87);
+    CHECK(grid.rows == 61);
+    CHECK(grid.cell_dx == 10.0);
+    CHECK(grid.cell_dy == 10.0);
+    CHECK(grid.void_count() == 0);
+    double lo = 1e9, hi = -1e9;
+    for (double h : grid.height_m) lo = std::min(lo, h), hi = std::max(hi, h);
+    CHECK(lo == 94.0);  // SOURCE.txt: integer heights 94..195 m
+    CHECK(hi == 195.0);
+    CHECK(grid.crs_wkt.empty());
+}
+
+TEST_CASE("Taunton DTM is read with its CRS and georeferencing", "[geo][raster]") {
+    const auto grid = geo::read_elevation_grid(std::string(UMBRA_SCENARIOS_DIR) + "/taunton/data/dtm.tif");
+    CHECK(grid.cols == 900);
+    CHECK(grid.rows == 900);
+    // The file's geotransform is not exactly round (gdalinfo: origin 321000, 130799.99967).
+    CHECK(grid.origin_x == Approx(321000.0).margin(1e-3));
+    CHECK(grid.origin_y == Approx(130800.0).margin(1e-3));
+    CHECK(grid.cell_dx == Approx(2.0).epsilon(1e-6));
+    CHECK_THAT(geo::crs_name(grid.crs_wkt), Contains("British National Grid"));
+    // First node is the centre of the top-left pixel.
+    CHECK(grid.node_x(0) == Approx(grid.origin_x + 0.5 * grid.cell_dx));
+    CHECK(grid.node_y(0) == Approx(grid.origin_y - 0.5 * grid.cell_dy));
+}
+
+TEST_CASE("NoData and NaN nodes become voids", "[geo][raster]") {
+    const auto path = write_temp("umbra_test_voids.asc",
+                                 "ncols 3\nnrows 3\nxllcorner 0\nyllcorner 0\ncellsize 1\nNODATA_value -9999\n"
+                                 "1 2 3\n4 -9999 6\n7 8 9\n");
+    const auto grid = geo::read_elevation_grid(path);
+    CHECK(grid.void_count() == 1);
+    CHECK_FALSE(grid.is_valid(1, 1));
+    CHECK(grid.height_m[grid.index(2, 2)] == 9.0);
+}
+
+TEST_CASE("bad rasters give errors naming the file", "[geo][raster][errors]") {
+    CHECK_THROWS_WITH(geo::read_elevation_grid("/nonexistent/dem.tif"), Contains("/nonexistent/dem.tif"));
+    const auto all_void = write_temp("umbra_test_allvoid.asc",
+                                     "ncols 2\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 1\nNODATA_value -9999\n"
+                                     "-9999 -9999\n-9999 -9999\n");
+    CHECK_THROWS_WITH(geo::read_elevation_grid(all_void), Contains("every node is NoData"));
+}
+
+TEST_CASE("footprints: heights from attributes, levels, default; problems reported per feature", "[geo][footprints]") {
+    const auto path = write_temp("umbra_test_fp.geojson", R"({"type":"FeatureCollection",
+"crs":{"type":"name","properties":{"name":"urn:ogc:def:crs:EPSG::27700"}},"features":[
+{"type":"Feature","properties":{"name":"a","height":12.5},"geometry":{"type":"Polygon","coordinates":[[[0,0],[10,0],[10,10],[0,10],[0,0]]]}},
+{"type":"Feature","properties":{"name":"b","building:levels":4},"geometry":{"type":"Polygon","coordinates":[[[20,0],[30,0],[30,10],[20,0]]]}},
+{"type":"Feature","properties":{"name":"c"},"geometry":{"type":"Polygon","coordinates":[[[40,0],[50,0],[50,10],[40,10],[40,0]],[[42,2],[44,2],[44,4],[42,2]]]}},
+{"type":"Feature","properties":{"name":"d","height":-3},"geometry":{"type":"Polygon","coordinates":[[[60,0],[70,0],[70,10],[60,0]]]}},
+{"type":"Feature","properties":{"name":"e"},"geometry":{"type":"Polygon","coordinates":[[[80,0],[90,0],[90,10],[80,10]]]}},
+{"type":"Feature","properties":{"name":"f"},"geometry":{"type":"LineString","coordinates":[[0,0],[1,1]]}}
+]})");
+    const auto grid = geo::read_elevation_grid(std::string(UMBRA_SCENARIOS_DIR) + "/taunton/data/dtm.tif");
+    geo::FootprintReadOptions options;
+    options.target_crs_wkt = grid.crs_wkt;
+    options.id_attribute = "name";
+    options.default_height_m = 7;
+    const auto fps = geo::read_footprints(path, options);
+    REQUIRE(fps.size() == 6);
+    CHECK(fps[0].height_m == 12.5);
+    CHECK(fps[0].rings[0].size() == 4);  // closing vertex dropped
+    CHECK(fps[1].height_m == 12.0);      // 4 levels × 3 m
+    CHECK(fps[2].height_m == 7.0);
+    CHECK(fps[2].height_source == "default");
+    CHECK(fps[2].rings.size() == 2);
+    CHECK_THAT(fps[3].problem, Contains("height > 0"));
+    CHECK(fps[4].problem.empty() == false);  // unclosed ring, or rejected by GDAL's reader
+    CHECK_THAT(fps[5].problem, Contains("polygon is expected"));
+}
+
+TEST_CASE("footprints without CRS against a DEM with one is an error", "[geo][footprints][errors]") {
+    const auto grid = geo::read_elevation_grid(std::string(UMBRA_SCENARIOS_DIR) + "/taunton/data/dtm.tif");
+    const auto path = write_temp("umbra_test_nocrs.csv", "WKT,id\n\"POLYGON((0 0,1 0,1 1,0 0))\",1\n");
+    geo::FootprintReadOptions options;
+    options.target_crs_wkt = grid.crs_wkt;
+    CHECK_THROWS_WITH(geo::read_footprints(path, options), Contains("has no CRS"));
+}
+
+TEST_CASE("Taunton footprints: 401 polygons, no height attribute", "[geo][footprints]") {
+    const auto grid = geo::read_elevation_grid(std::string(UMBRA_SCENARIOS_DIR) + "/taunton/data/dtm.tif");
+    geo::FootprintReadOptions options;
+    options.target_crs_wkt = grid.crs_wkt;
+    const auto fps = geo::read_footprints(std::string(UMBRA_SCENARIOS_DIR) + "/taunton/data/buildings.shp", options);
+    CHECK(fps.size() == 401);
+    std::size_t vertices = 0;
+    for (const auto& fp : fps) {
+        CHECK(fp.problem.empty());
+        CHECK(fp.height_source == "default");
+        for (const auto& r : fp.rings) vertices += r.size() + 1;
+    }
+    CHECK(vertices == 2876);  // SOURCE.txt: 2876 vertices (closing vertices included)
+}
+
+TEST_CASE("frames: ECEF/ENU round trip and convergence of the British National Grid", "[geo][frames]") {
+    const geo::GeodeticPoint origin{51.063, -3.116, 50.0};
+    const geo::EnuFrame frame(origin);
+    const Vec3 p{123.0, -456.0, 78.0};
+    const Vec3 back = frame.enu_from_ecef(frame.ecef_from_enu(p));
+    CHECK(std::abs(back.x - p.x) < 1e-6);
+    CHECK(std::abs(back.y - p.y) < 1e-6);
+    CHECK(std::abs(back.z - p.z) < 1e-6);
+    const Vec3 up = geo::enu_direction_from_az_el(0, 90);
+    CHECK(std::abs(up.z - 1.0) < 1e-12);
+    const Vec3 east = geo::enu_direction_from_az_el(90, 0);
+    CHECK(std::abs(east.x - 1.0) < 1e-12);
+    // Transverse Mercator convergence γ ≈ Δλ·sin φ (first order): central meridian −2°, site −3.116°, 51.063° N:
+    // γ ≈ −1.116°·sin(51.063°) = −0.868°. Grid north lies west of true north here, so true azimuth of grid north < 0.
+    const auto grid = geo::read_elevation_grid(std::string(UMBRA_SCENARIOS_DIR) + "/taunton/data/dtm.tif");
+    const double gamma = geo::grid_convergence_deg(grid.crs_wkt, 321900, 129900);
+    CHECK(std::abs(gamma - (-0.868)) < 0.02);
+}
