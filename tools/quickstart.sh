@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# umbra quick start. Two commands, both idempotent and fast when nothing changed:
+#   bash tools/quickstart.sh demo   # install what is missing, build (Release), run the default Taunton study
+#   bash tools/quickstart.sh test   # install what is missing, build (Release), run the whole test suite (ctest)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+# Debian 12 packages only; nothing is downloaded at build time.
+packages=(build-essential cmake ccache pkg-config libembree-dev libcgal-dev libgeographiclib-dev libtinygltf-dev
+          catch2 libgdal-dev gdal-bin libtbb-dev libtomlplusplus-dev libcli11-dev nlohmann-json3-dev)
+
+install_missing() {
+  local missing=()
+  for p in "${packages[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  if ((${#missing[@]})); then
+    echo "[quickstart] installing: ${missing[*]}" >&2
+    local sudo=""
+    [ "$(id -u)" -eq 0 ] || sudo="sudo"
+    $sudo apt-get update -q
+    DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q --no-install-recommends "${missing[@]}"
+  fi
+}
+
+build() {
+  local launcher=()
+  command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+  # CGAL-heavy translation units need ~2.5 GB each: two jobs at most.
+  local jobs=$(( $(nproc) < 2 ? $(nproc) : 2 ))
+  cmake -S . -B build -DCMAKE_BUILD_TYPE=Release "${launcher[@]}" >/dev/null
+  cmake --build build -j"$jobs"
+}
+
+case "${1:-}" in
+  demo)
+    install_missing
+    build
+    ./build/tools/umbra run scenarios/taunton/taunton.toml --out out/taunton
+    echo "[quickstart] outputs are in $(pwd)/out/taunton"
+    ;;
+  test)
+    install_missing
+    build
+    ctest --test-dir build --output-on-failure -j2
+    ;;
+  *)
+    echo "usage: bash tools/quickstart.sh demo|test" >&2
+    exit 64
+    ;;
+esac
