@@ -3,10 +3,11 @@ add_library(umbra_modeling
   src/terrain.cpp
   src/buildings.cpp
   src/mesh_checks.cpp
-  src/cdt.cpp            # the only CGAL translation unit of the module (see src/internal/cdt.hpp)
+  src/cdt.cpp            # CGAL: constrained Delaunay triangulation (see src/internal/cdt.hpp)
+  src/polygon_union.cpp  # CGAL: Boolean union of touching footprints (the expensive TU to compile)
 )
 add_library(umbra::modeling ALIAS umbra_modeling)
 target_include_directories(umbra_modeling PUBLIC include PRIVATE src)
 target_link_libraries(umbra_modeling PUBLIC umbra::geo PRIVATE umbra::warnings)
-# CGAL only where it is used, so -frounding-math and its compile cost stay in one file.
+# CGAL only where it is used (cdt.cpp, polygon_union.cpp); no public header includes it.
 target_link_libraries(umbra_modeling PRIVATE CGAL::CGAL)

@@ -1,1 +1,774 @@
-// placeholder: being written
+// Buildings as protrusions of the terrain shell (the ∪* join of the thesis, flat roofs):
+//   1. validate footprints (local coordinates, rings cleaned and oriented),
+//   2. group touching/overlapping footprints and unite each group,
+//   3. nudge vertices off the grid's lines so no footprint vertex lies on a mesh edge,
+//   4. locate the outline on the terrain and compute every footprint-edge × mesh-edge crossing once per mesh edge,
+//   5. re-triangulate the cut terrain triangles (CDT), drop what lies under a building,
+//   6. walls from the ground vertices along each ring to the roof, roof by CDT,
+//   7. compact the vertex list.
+#include "umbra/modeling/buildings.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <numeric>
+#include <sstream>
+#include <unordered_map>
+
+#include "internal/cdt.hpp"
+#include "umbra/geo/error.hpp"
+
+namespace umbra::modeling {
+namespace {
+
+using Ring = std::vector<Vec2>;
+using Rings = std::vector<Ring>;
+
+Vec2 operator-(Vec2 a, Vec2 b) { return {a.x - b.x, a.y - b.y}; }
+Vec2 operator+(Vec2 a, Vec2 b) { return {a.x + b.x, a.y + b.y}; }
+Vec2 operator*(Vec2 a, double s) { return {a.x * s, a.y * s}; }
+double dot2(Vec2 a, Vec2 b) { return a.x * b.x + a.y * b.y; }
+double len2d(Vec2 a) { return std::sqrt(dot2(a, a)); }
+// > 0 when c is left of a→b.
+double orient(Vec2 a, Vec2 b, Vec2 c) { return (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x); }
+
+double signed_area(const Ring& r) {
+    double a = 0;
+    for (std::size_t i = 0, n = r.size(); i < n; ++i) a += r[i].x * r[(i + 1) % n].y - r[(i + 1) % n].x * r[i].y;
+    return 0.5 * a;
+}
+
+bool point_in_ring(Vec2 p, const Ring& r) {
+    bool inside = false;
+    for (std::size_t i = 0, j = r.size() - 1; i < r.size(); j = i++) {
+        if ((r[i].y > p.y) != (r[j].y > p.y)) {
+            const double x = r[j].x + (p.y - r[j].y) * (r[i].x - r[j].x) / (r[i].y - r[j].y);
+            if (p.x < x) inside = !inside;
+        }
+    }
+    return inside;
+}
+
+bool point_in_polygon(Vec2 p, const Rings& rings) {
+    if (!point_in_ring(p, rings[0])) return false;
+    for (std::size_t h = 1; h < rings.size(); ++h)
+        if (point_in_ring(p, rings[h])) return false;
+    return true;
+}
+
+double point_segment_distance(Vec2 p, Vec2 a, Vec2 b) {
+    const Vec2 d = b - a;
+    const double l2 = dot2(d, d);
+    double t = l2 > 0 ? dot2(p - a, d) / l2 : 0;
+    t = std::clamp(t, 0.0, 1.0);
+    return len2d(p - (a + d * t));
+}
+
+// Closed segments a-b and c-d share a point.
+bool segments_touch(Vec2 a, Vec2 b, Vec2 c, Vec2 d) {
+    const double o1 = orient(a, b, c), o2 = orient(a, b, d), o3 = orient(c, d, a), o4 = orient(c, d, b);
+    if (((o1 > 0 && o2 < 0) || (o1 < 0 && o2 > 0)) && ((o3 > 0 && o4 < 0) || (o3 < 0 && o4 > 0))) return true;
+    auto on = [](Vec2 p, Vec2 q, Vec2 r, double o) {  // r on segment p-q given orient(p,q,r) = o
+        return o == 0 && std::min(p.x, q.x) <= r.x && r.x <= std::max(p.x, q.x) && std::min(p.y, q.y) <= r.y &&
+               r.y <= std::max(p.y, q.y);
+    };
+    return on(a, b, c, o1) || on(a, b, d, o2) || on(c, d, a, o3) || on(c, d, b, o4);
+}
+
+double segment_distance(Vec2 a, Vec2 b, Vec2 c, Vec2 d) {
+    if (segments_touch(a, b, c, d)) return 0;
+    return std::min({point_segment_distance(a, c, d), point_segment_distance(b, c, d), point_segment_distance(c, a, b),
+                     point_segment_distance(d, a, b)});
+}
+
+// Formatting of scene-CRS coordinates in messages.
+struct Where {
+    Vec3 origin;
+    std::string operator()(Vec2 p) const {
+        std::ostringstream os;
+        os << std::fixed << std::setprecision(2) << "(" << p.x + origin.x << ", " << p.y + origin.y << ")";
+        return os.str();
+    }
+};
+
+std::string ring_name(std::size_t k) { return k == 0 ? "outer ring" : "hole " + std::to_string(k); }
+
+// Ring self-intersection (closed segments; adjacent segments may only share their common vertex). Returns the index
+// of an offending segment or -1.
+long self_intersection(const Ring& r) {
+    const std::size_t n = r.size();
+    for (std::size_t i = 0; i < n; ++i) {
+        const Vec2 a = r[i], b = r[(i + 1) % n];
+        for (std::size_t j = i + 1; j < n; ++j) {
+            const Vec2 c = r[j], d = r[(j + 1) % n];
+            const bool next = j == i + 1, prev = (j + 1) % n == i;
+            if (next || prev) {
+                // Adjacent: fold-back (collinear, opposite directions) is a self-overlap.
+                const Vec2 u = next ? a - b : b - a, v = next ? d - c : c - d;
+                if (orient({0, 0}, u, v) == 0 && dot2(u, v) > 0) return long(i);
+                continue;
+            }
+            if (segments_touch(a, b, c, d)) return long(i);
+        }
+    }
+    return -1;
+}
+
+// Cleans one ring: local coordinates, no closing repetition, no consecutive duplicates.
+Ring clean_ring(const geo::Ring& in, const Vec3& origin) {
+    Ring r;
+    r.reserve(in.size());
+    for (const auto& p : in) {
+        const Vec2 q{p.x - origin.x, p.y - origin.y};
+        if (!r.empty() && len2d(q - r.back()) < 1e-6) continue;
+        r.push_back(q);
+    }
+    while (r.size() > 1 && len2d(r.back() - r.front()) < 1e-6) r.pop_back();
+    return r;
+}
+
+// Validates and orients rings (outer CCW, holes CW). Returns "" or the reason (without the id prefix).
+std::string validate_rings(Rings& rings, const Where& where) {
+    if (rings.empty()) return "no rings";
+    for (std::size_t k = 0; k < rings.size(); ++k) {
+        Ring& r = rings[k];
+        if (r.size() < 3) {
+            std::ostringstream os;
+            os << ring_name(k) << " has fewer than 3 distinct vertices (" << r.size() << ")";
+            if (!r.empty()) os << " at " << where(r[0]);
+            return os.str();
+        }
+        // All vertices on one line: zero area (checked first: such a ring also folds back on itself).
+        std::size_t far = 1;
+        for (std::size_t i = 1; i < r.size(); ++i)
+            if (len2d(r[i] - r[0]) > len2d(r[far] - r[0])) far = i;
+        double off_line = 0;
+        for (const auto& p : r) off_line = std::max(off_line, std::abs(orient(r[0], r[far], p)) / len2d(r[far] - r[0]));
+        if (off_line < 1e-6) return ring_name(k) + " has zero area near " + where(r[0]);
+        const long s = self_intersection(r);
+        if (s >= 0) return "self-intersecting " + ring_name(k) + " near " + where(r[std::size_t(s)]);
+        if (std::abs(signed_area(r)) < 1e-6) return ring_name(k) + " has zero area near " + where(r[0]);
+        const bool ccw = signed_area(r) > 0;
+        if ((k == 0) != ccw) std::reverse(r.begin(), r.end());
+    }
+    const Ring& outer = rings[0];
+    for (std::size_t h = 1; h < rings.size(); ++h) {
+        const Ring& hole = rings[h];
+        bool crosses = false;
+        for (std::size_t i = 0; i < hole.size() && !crosses; ++i)
+            for (std::size_t j = 0; j < outer.size() && !crosses; ++j)
+                crosses = segments_touch(hole[i], hole[(i + 1) % hole.size()], outer[j], outer[(j + 1) % outer.size()]);
+        if (crosses || !point_in_ring(hole[0], outer)) return ring_name(h) + " outside its shell near " + where(hole[0]);
+        for (std::size_t g = 1; g < h; ++g) {
+            const Ring& other = rings[g];
+            bool touch = point_in_ring(hole[0], other) || point_in_ring(other[0], hole);
+            for (std::size_t i = 0; i < hole.size() && !touch; ++i)
+                for (std::size_t j = 0; j < other.size() && !touch; ++j)
+                    touch = segments_touch(hole[i], hole[(i + 1) % hole.size()], other[j],
+                                           other[(j + 1) % other.size()]);
+            if (touch) return ring_name(h) + " overlaps " + ring_name(g) + " near " + where(hole[0]);
+        }
+    }
+    return "";
+}
+
+struct Candidate {
+    std::string id;
+    Rings rings;
+    double height_m = 0;
+    double area = 0;
+    Vec2 lo, hi;  // bounding box
+};
+
+void compute_box(Candidate& c) {
+    c.lo = {1e300, 1e300};
+    c.hi = {-1e300, -1e300};
+    for (const auto& p : c.rings[0]) {
+        c.lo = {std::min(c.lo.x, p.x), std::min(c.lo.y, p.y)};
+        c.hi = {std::max(c.hi.x, p.x), std::max(c.hi.y, p.y)};
+    }
+    c.area = 0;
+    for (const auto& r : c.rings) c.area += signed_area(r);  // holes are CW: they subtract
+}
+
+bool candidates_touch(const Candidate& a, const Candidate& b, double tol) {
+    if (a.lo.x > b.hi.x + tol || b.lo.x > a.hi.x + tol || a.lo.y > b.hi.y + tol || b.lo.y > a.hi.y + tol) return false;
+    for (const auto& ra : a.rings)
+        for (std::size_t i = 0; i < ra.size(); ++i)
+            for (const auto& rb : b.rings)
+                for (std::size_t j = 0; j < rb.size(); ++j)
+                    if (segment_distance(ra[i], ra[(i + 1) % ra.size()], rb[j], rb[(j + 1) % rb.size()]) <= tol)
+                        return true;
+    return point_in_polygon(a.rings[0][0], b.rings) || point_in_polygon(b.rings[0][0], a.rings);
+}
+
+struct UnionFind {
+    std::vector<std::size_t> p;
+    explicit UnionFind(std::size_t n) : p(n) { std::iota(p.begin(), p.end(), std::size_t(0)); }
+    std::size_t find(std::size_t x) {
+        while (p[x] != x) x = p[x] = p[p[x]];
+        return x;
+    }
+    void unite(std::size_t a, std::size_t b) {
+        a = find(a), b = find(b);
+        if (a != b) p[std::max(a, b)] = std::min(a, b);
+    }
+};
+
+// The grid as seen from local coordinates: node (c, r) at (x0 + c·dx, y0 − r·dy).
+struct GridFrame {
+    double x0, y0, dx, dy;
+    int cols, rows;
+    double u(double x) const { return (x - x0) / dx; }
+    double w(double y) const { return (y0 - y) / dy; }
+    Vec2 node(int c, int r) const { return {x0 + c * dx, y0 - r * dy}; }
+};
+
+// Distance (metres) from p to the nearest grid line, cell diagonal (both directions: partial blocks use the other
+// one) or node.
+double line_clearance(const GridFrame& g, Vec2 p) {
+    const double u = g.u(p.x), w = g.w(p.y);
+    const double du = std::abs(u - std::round(u)) * g.dx, dw = std::abs(w - std::round(w)) * g.dy;
+    const double diag_scale = 1.0 / std::sqrt(1.0 / (g.dx * g.dx) + 1.0 / (g.dy * g.dy));
+    const double d1 = std::abs((u - w) - std::round(u - w)) * diag_scale;
+    const double d2 = std::abs((u + w) - std::round(u + w)) * diag_scale;
+    return std::min({du, dw, d1, d2});
+}
+
+// Moves vertices off grid lines, and edges off grid nodes. Returns the number of vertex moves, or -1 when it could
+// not find a clear position.
+long nudge_rings(Rings& rings, const GridFrame& g, double tol, double step) {
+    long moved = 0;
+    auto clear_vertex = [&](Vec2& p) -> bool {
+        if (line_clearance(g, p) > tol) return true;
+        for (int k = 0; k < 24; ++k) {
+            const double angle = 0.5 + 2.39996323 * k, radius = step * (1.0 + 0.25 * (k / 6));
+            const Vec2 q{p.x + radius * std::cos(angle), p.y + radius * std::sin(angle)};
+            if (line_clearance(g, q) > 1.5 * tol) {
+                p = q;
+                ++moved;
+                return true;
+            }
+        }
+        return false;
+    };
+    for (int pass = 0; pass < 8; ++pass) {
+        bool changed = false;
+        for (auto& r : rings)
+            for (auto& p : r) {
+                const Vec2 before = p;
+                if (!clear_vertex(p)) return -1;
+                changed = changed || before.x != p.x || before.y != p.y;
+            }
+        // Edges passing (nearly) through a node: shift both ends sideways, away from the node.
+        for (auto& r : rings) {
+            for (std::size_t i = 0; i < r.size(); ++i) {
+                Vec2& a = r[i];
+                Vec2& b = r[(i + 1) % r.size()];
+                const int c0 = int(std::floor(std::min(g.u(a.x), g.u(b.x)))) - 1;
+                const int c1 = int(std::ceil(std::max(g.u(a.x), g.u(b.x)))) + 1;
+                const int r0 = int(std::floor(std::min(g.w(a.y), g.w(b.y)))) - 1;
+                const int r1 = int(std::ceil(std::max(g.w(a.y), g.w(b.y)))) + 1;
+                for (int rr = std::max(r0, 0); rr <= std::min(r1, g.rows - 1); ++rr)
+                    for (int cc = std::max(c0, 0); cc <= std::min(c1, g.cols - 1); ++cc) {
+                        const Vec2 n = g.node(cc, rr);
+                        if (point_segment_distance(n, a, b) > tol) continue;
+                        const Vec2 d = b - a;
+                        Vec2 perp{-d.y / len2d(d), d.x / len2d(d)};
+                        if (orient(a, b, n) > 0) perp = perp * -1.0;  // node on the left: move right
+                        a = a + perp * step;
+                        b = b + perp * step;
+                        moved += 2;
+                        changed = true;
+                    }
+            }
+        }
+        if (!changed) return moved;
+    }
+    return -1;
+}
+
+// Terrain point location through the block structure of facet_grid.
+struct Locator {
+    const TerrainMesh& terrain;
+    GridFrame g;
+    bool inside_triangle(std::size_t t, Vec2 p) const {
+        const auto& tri = terrain.mesh.triangles[t];
+        const auto& V = terrain.mesh.vertices;
+        const Vec2 a{V[tri[0]].x, V[tri[0]].y}, b{V[tri[1]].x, V[tri[1]].y}, c{V[tri[2]].x, V[tri[2]].y};
+        return orient(a, b, p) >= 0 && orient(b, c, p) >= 0 && orient(c, a, p) >= 0;
+    }
+    bool in_extent(Vec2 p) const {
+        const double u = g.u(p.x), w = g.w(p.y);
+        return u >= 0 && w >= 0 && u <= g.cols - 1 && w <= g.rows - 1;
+    }
+    // Triangle index containing p, or −1.
+    std::int64_t locate(Vec2 p) const {
+        const int c0 = int(std::floor(g.u(p.x))), r0 = int(std::floor(g.w(p.y)));
+        static const int order[9][2] = {{0, 0}, {-1, 0}, {1, 0}, {0, -1}, {0, 1}, {-1, -1}, {1, -1}, {-1, 1}, {1, 1}};
+        for (const auto& d : order) {
+            const int c = c0 + d[0], r = r0 + d[1];
+            if (c < 0 || r < 0 || c >= g.cols - 1 || r >= g.rows - 1) continue;
+            const std::size_t cell = std::size_t(r) * std::size_t(g.cols - 1) + std::size_t(c);
+            for (int k = 0; k < 2; ++k) {
+                const std::int64_t t = terrain.cell_triangles[2 * cell + k];
+                if (t >= 0 && inside_triangle(std::size_t(t), p)) return t;
+            }
+        }
+        return -1;
+    }
+    double height_in(std::size_t t, Vec2 p) const {
+        const auto& tri = terrain.mesh.triangles[t];
+        const auto& V = terrain.mesh.vertices;
+        const Vec2 a{V[tri[0]].x, V[tri[0]].y}, b{V[tri[1]].x, V[tri[1]].y}, c{V[tri[2]].x, V[tri[2]].y};
+        const double det = orient(a, b, c);
+        const double l1 = orient(c, a, p) / det, l2 = orient(a, b, p) / det, l0 = 1 - l1 - l2;
+        return l0 * V[tri[0]].z + l1 * V[tri[1]].z + l2 * V[tri[2]].z;
+    }
+};
+
+std::uint64_t edge_key(std::uint32_t a, std::uint32_t b) {
+    return (std::uint64_t(std::min(a, b)) << 32) | std::max(a, b);
+}
+
+// One footprint-edge × mesh-edge crossing.
+struct Crossing {
+    std::uint64_t edge;
+    double t;  // along the mesh edge, from its lower to its higher vertex index
+    double s;  // along the footprint edge
+    Vec3 p;
+};
+
+// Everything the commit step needs for one building, computed without touching the shared mesh.
+struct Placement {
+    std::vector<std::vector<std::int64_t>> vertex_triangle;           // per ring, per vertex: containing triangle
+    std::vector<std::vector<std::vector<Crossing>>> crossings;        // per ring, per edge: sorted by s
+    std::vector<std::vector<std::vector<std::int64_t>>> piece_tri;    // per ring, per edge: triangle of each piece
+};
+
+// Locates a building's outline on the terrain. Returns "" or the reason.
+std::string place(const Rings& rings, const Locator& loc, const Where& where, Placement& out) {
+    const auto& V = loc.terrain.mesh.vertices;
+    const auto& T = loc.terrain.mesh.triangles;
+    const GridFrame& g = loc.g;
+    out = Placement{};
+    std::vector<std::uint64_t> edges;
+    for (std::size_t k = 0; k < rings.size(); ++k) {
+        const Ring& r = rings[k];
+        out.vertex_triangle.emplace_back(r.size(), -1);
+        out.crossings.emplace_back(r.size());
+        out.piece_tri.emplace_back(r.size());
+        for (std::size_t i = 0; i < r.size(); ++i) {
+            const std::int64_t t = loc.locate(r[i]);
+            if (t < 0)
+                return loc.in_extent(r[i]) ? "outline crosses a terrain void at " + where(r[i])
+                                           : "outline is outside the terrain at " + where(r[i]);
+            out.vertex_triangle[k][i] = t;
+        }
+        for (std::size_t i = 0; i < r.size(); ++i) {
+            const Vec2 p = r[i], q = r[(i + 1) % r.size()];
+            // Candidate mesh edges: those of the blocks under the segment's bounding box.
+            const int c0 = std::max(0, int(std::floor(std::min(g.u(p.x), g.u(q.x)))));
+            const int c1 = std::min(g.cols - 2, int(std::floor(std::max(g.u(p.x), g.u(q.x)))));
+            const int r0 = std::max(0, int(std::floor(std::min(g.w(p.y), g.w(q.y)))));
+            const int r1 = std::min(g.rows - 2, int(std::floor(std::max(g.w(p.y), g.w(q.y)))));
+            edges.clear();
+            for (int rr = r0; rr <= r1; ++rr)
+                for (int cc = c0; cc <= c1; ++cc) {
+                    const std::size_t cell = std::size_t(rr) * std::size_t(g.cols - 1) + std::size_t(cc);
+                    for (int m = 0; m < 2; ++m) {
+                        const std::int64_t t = loc.terrain.cell_triangles[2 * cell + m];
+                        if (t < 0) continue;
+                        const auto& tri = T[std::size_t(t)];
+                        for (int e = 0; e < 3; ++e) edges.push_back(edge_key(tri[e], tri[(e + 1) % 3]));
+                    }
+                }
+            std::sort(edges.begin(), edges.end());
+            edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+            auto& cross = out.crossings[k][i];
+            for (const std::uint64_t key : edges) {
+                const std::uint32_t ia = std::uint32_t(key >> 32), ib = std::uint32_t(key & 0xffffffffu);
+                const Vec2 a{V[ia].x, V[ia].y}, b{V[ib].x, V[ib].y};
+                const double o1 = orient(a, b, p), o2 = orient(a, b, q);
+                const double o3 = orient(p, q, a), o4 = orient(p, q, b);
+                if (!((o1 > 0 && o2 < 0) || (o1 < 0 && o2 > 0))) continue;
+                if (!((o3 > 0 && o4 < 0) || (o3 < 0 && o4 > 0))) {
+                    if (o3 == 0 || o4 == 0) return "outline passes through a terrain node near " + where(p);
+                    continue;
+                }
+                Crossing c;
+                c.edge = key;
+                c.t = o3 / (o3 - o4);
+                c.s = o1 / (o1 - o2);
+                c.p = V[ia] + (V[ib] - V[ia]) * c.t;  // on the mesh edge: the terrain's own surface
+                cross.push_back(c);
+            }
+            std::sort(cross.begin(), cross.end(), [](const Crossing& x, const Crossing& y) { return x.s < y.s; });
+            // The pieces between consecutive crossings each lie inside one terrain triangle.
+            auto& pieces = out.piece_tri[k][i];
+            for (std::size_t j = 0; j <= cross.size(); ++j) {
+                const Vec2 from = j == 0 ? p : Vec2{cross[j - 1].p.x, cross[j - 1].p.y};
+                const Vec2 to = j == cross.size() ? q : Vec2{cross[j].p.x, cross[j].p.y};
+                const Vec2 mid = (from + to) * 0.5;
+                const std::int64_t t = loc.locate(mid);
+                if (t < 0)
+                    return loc.in_extent(mid) ? "outline crosses a terrain void at " + where(mid)
+                                              : "outline is outside the terrain at " + where(mid);
+                pieces.push_back(t);
+            }
+        }
+    }
+    return "";
+}
+
+struct CutTriangle {
+    std::vector<std::array<std::uint32_t, 2>> segments;  // footprint pieces inside it (global vertex ids)
+    std::vector<std::uint32_t> points;                   // footprint vertices inside it
+    std::vector<std::int32_t> buildings;                 // candidates whose outline passes through it
+};
+
+std::string join_ids(const std::vector<std::string>& ids) {
+    std::string s;
+    for (const auto& id : ids) s += (s.empty() ? "" : "+") + id;
+    return s;
+}
+
+}  // namespace
+
+JoinResult join_buildings(const TerrainMesh& terrain, const geo::ElevationGrid& grid,
+                          const std::vector<geo::Footprint>& footprints, const JoinOptions& options,
+                          bool fail_on_bad_building) {
+    UMBRA_CHECK(terrain.cell_triangles.size() == 2 * std::size_t(grid.cols - 1) * std::size_t(grid.rows - 1),
+                "terrain was not faceted from this grid");
+    JoinResult result;
+    const Vec3 origin = terrain.mesh.origin;
+    const Where where{origin};
+    auto reject = [&](const std::string& id, const std::string& reason, bool is_input_error) {
+        const std::string text = "building " + id + ": " + reason;
+        if (fail_on_bad_building && is_input_error) throw InputError(grid.source.empty() ? "buildings" : grid.source, text);
+        result.rejected.push_back(RejectedBuilding{id, text});
+    };
+
+    // 1. Validation.
+    std::vector<Candidate> cands;
+    for (const auto& f : footprints) {
+        if (!f.problem.empty()) {
+            reject(f.id, f.problem, true);
+            continue;
+        }
+        Candidate c;
+        c.id = f.id;
+        c.height_m = f.height_m;
+        for (const auto& r : f.rings) c.rings.push_back(clean_ring(r, origin));
+        if (!(f.height_m > 0) || !std::isfinite(f.height_m)) {
+            std::ostringstream os;
+            os << "height " << f.height_m << " m is not > 0";
+            reject(f.id, os.str(), true);
+            continue;
+        }
+        const std::string why = validate_rings(c.rings, where);
+        if (!why.empty()) {
+            reject(f.id, why, true);
+            continue;
+        }
+        compute_box(c);
+        cands.push_back(std::move(c));
+    }
+
+    // 2. Groups of touching/overlapping footprints (sweep over x-sorted boxes), united where CGAL gives one polygon.
+    std::vector<Candidate> blocks;
+    {
+        const double tol = options.touch_tolerance_m;
+        UnionFind uf(cands.size());
+        std::vector<std::size_t> order(cands.size());
+        std::iota(order.begin(), order.end(), std::size_t(0));
+        std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return cands[a].lo.x < cands[b].lo.x; });
+        for (std::size_t i = 0; i < order.size(); ++i)
+            for (std::size_t j = i + 1; j < order.size() && cands[order[j]].lo.x <= cands[order[i]].hi.x + tol; ++j)
+                if (candidates_touch(cands[order[i]], cands[order[j]], tol)) uf.unite(order[i], order[j]);
+        std::vector<std::vector<std::size_t>> groups(cands.size());
+        for (std::size_t i = 0; i < cands.size(); ++i) groups[uf.find(i)].push_back(i);
+        for (auto& group : groups) {
+            if (group.empty()) continue;
+            if (group.size() == 1) {
+                blocks.push_back(std::move(cands[group[0]]));
+                continue;
+            }
+            std::vector<internal::PolygonRings> polys;
+            std::vector<std::string> ids;
+            double height = 0;
+            for (const std::size_t i : group) {
+                polys.push_back(cands[i].rings);
+                ids.push_back(cands[i].id);
+                height = std::max(height, cands[i].height_m);
+            }
+            std::vector<internal::PolygonRings> united;
+            std::string error;
+            bool ok = internal::polygon_union(polys, united, error) && united.size() == 1;
+            Candidate merged;
+            if (ok) {
+                merged.id = join_ids(ids);
+                merged.height_m = height;
+                for (auto& ring : united[0]) {
+                    Ring cleaned;
+                    for (const auto& p : ring)
+                        if (cleaned.empty() || len2d(p - cleaned.back()) >= 1e-6) cleaned.push_back(p);
+                    while (cleaned.size() > 1 && len2d(cleaned.back() - cleaned.front()) < 1e-6) cleaned.pop_back();
+                    merged.rings.push_back(std::move(cleaned));
+                }
+                // Slivers between footprints that almost touch show up as tiny holes: fill them.
+                merged.rings.erase(std::remove_if(merged.rings.begin() + 1, merged.rings.end(),
+                                                  [](const Ring& r) { return std::abs(signed_area(r)) < 0.05; }),
+                                   merged.rings.end());
+                ok = validate_rings(merged.rings, where).empty();
+            }
+            if (ok) {
+                compute_box(merged);
+                blocks.push_back(std::move(merged));
+                ++result.merged_groups;
+                continue;
+            }
+            // Fallback: keep the largest footprint of the group.
+            std::size_t largest = group[0];
+            for (const std::size_t i : group)
+                if (cands[i].area > cands[largest].area) largest = i;
+            for (const std::size_t i : group)
+                if (i != largest)
+                    reject(cands[i].id,
+                           "overlaps/touches building " + cands[largest].id + " near " + where(cands[i].rings[0][0]),
+                           false);
+            blocks.push_back(std::move(cands[largest]));
+        }
+    }
+
+    // 3. Degeneracies: no footprint vertex on a mesh edge, no footprint edge through a mesh node.
+    GridFrame g{grid.node_x(0) - origin.x, grid.node_y(0) - origin.y, grid.cell_dx, grid.cell_dy, grid.cols, grid.rows};
+    const Locator loc{terrain, g};
+    std::vector<Candidate> placed_cands;
+    std::vector<Placement> placements;
+    for (auto& b : blocks) {
+        const Rings before = b.rings;
+        const long moved = nudge_rings(b.rings, g, options.degeneracy_tolerance_m, options.nudge_step_m);
+        if (moved < 0 || !validate_rings(b.rings, where).empty()) {
+            reject(b.id, "cannot be moved off the terrain grid's lines near " + where(before[0][0]), true);
+            continue;
+        }
+        // 4. Location on the terrain and the edge crossings.
+        Placement pl;
+        const std::string why = place(b.rings, loc, where, pl);
+        if (!why.empty()) {
+            reject(b.id, why, true);
+            continue;
+        }
+        result.nudged_vertices += std::size_t(moved);
+        placed_cands.push_back(std::move(b));
+        placements.push_back(std::move(pl));
+    }
+
+    // 5. Commit: new ground vertices, one per footprint vertex and one per crossing (owned by its mesh edge).
+    std::vector<Vec3> vertices = terrain.mesh.vertices;
+    std::unordered_map<std::uint64_t, std::vector<std::pair<double, std::uint32_t>>> edge_splits;
+    std::unordered_map<std::uint32_t, CutTriangle> cut;
+    std::vector<std::vector<std::vector<std::uint32_t>>> ground(placed_cands.size());  // per building, per ring
+    for (std::size_t bi = 0; bi < placed_cands.size(); ++bi) {
+        const Candidate& b = placed_cands[bi];
+        const Placement& pl = placements[bi];
+        for (std::size_t k = 0; k < b.rings.size(); ++k) {
+            const Ring& r = b.rings[k];
+            std::vector<std::uint32_t> corner(r.size());
+            for (std::size_t i = 0; i < r.size(); ++i) {
+                const std::size_t t = std::size_t(pl.vertex_triangle[k][i]);
+                corner[i] = std::uint32_t(vertices.size());
+                vertices.push_back(Vec3{r[i].x, r[i].y, loc.height_in(t, r[i])});
+                auto& ct = cut[std::uint32_t(t)];
+                ct.points.push_back(corner[i]);
+            }
+            std::vector<std::uint32_t> seq;
+            for (std::size_t i = 0; i < r.size(); ++i) {
+                std::uint32_t prev = corner[i];
+                seq.push_back(prev);
+                const auto& cross = pl.crossings[k][i];
+                for (std::size_t j = 0; j <= cross.size(); ++j) {
+                    std::uint32_t next;
+                    if (j < cross.size()) {
+                        next = std::uint32_t(vertices.size());
+                        vertices.push_back(cross[j].p);
+                        edge_splits[cross[j].edge].emplace_back(cross[j].t, next);
+                        seq.push_back(next);
+                    } else {
+                        next = corner[(i + 1) % r.size()];
+                    }
+                    auto& ct = cut[std::uint32_t(pl.piece_tri[k][i][j])];
+                    ct.segments.push_back({prev, next});
+                    if (ct.buildings.empty() || ct.buildings.back() != std::int32_t(bi))
+                        ct.buildings.push_back(std::int32_t(bi));
+                    prev = next;
+                }
+            }
+            ground[bi].push_back(std::move(seq));
+        }
+    }
+    for (auto& kv : edge_splits) std::sort(kv.second.begin(), kv.second.end());
+    result.cut_triangles = cut.size();
+
+    TriangleMesh& mesh = result.mesh;
+    mesh.origin = origin;
+    auto add_tri = [&](std::uint32_t a, std::uint32_t b, std::uint32_t c, SurfaceKind kind, std::int32_t owner) {
+        mesh.triangles.push_back({a, b, c});
+        mesh.kind.push_back(kind);
+        mesh.building.push_back(owner);
+    };
+
+    // 6a. Uncut terrain triangles: kept unless under a building.
+    std::vector<std::uint8_t> removed(terrain.mesh.triangles.size(), 0);
+    for (const auto& kv : cut) removed[kv.first] = 1;
+    for (const auto& b : placed_cands) {
+        const int c0 = std::max(0, int(std::floor(g.u(b.lo.x)))), c1 = std::min(g.cols - 2, int(std::floor(g.u(b.hi.x))));
+        const int r0 = std::max(0, int(std::floor(g.w(b.hi.y)))), r1 = std::min(g.rows - 2, int(std::floor(g.w(b.lo.y))));
+        for (int rr = r0; rr <= r1; ++rr)
+            for (int cc = c0; cc <= c1; ++cc) {
+                const std::size_t cell = std::size_t(rr) * std::size_t(g.cols - 1) + std::size_t(cc);
+                for (int m = 0; m < 2; ++m) {
+                    const std::int64_t t = terrain.cell_triangles[2 * cell + m];
+                    if (t < 0 || removed[std::size_t(t)]) continue;
+                    const auto& tri = terrain.mesh.triangles[std::size_t(t)];
+                    const Vec3 c3 = (vertices[tri[0]] + vertices[tri[1]] + vertices[tri[2]]) / 3.0;
+                    if (point_in_polygon({c3.x, c3.y}, b.rings)) {
+                        removed[std::size_t(t)] = 1;
+                        ++result.removed_terrain_triangles;
+                    }
+                }
+            }
+    }
+    mesh.triangles.reserve(terrain.mesh.triangles.size() + 8 * cut.size());
+    for (std::size_t t = 0; t < terrain.mesh.triangles.size(); ++t)
+        if (!removed[t]) add_tri(terrain.mesh.triangles[t][0], terrain.mesh.triangles[t][1], terrain.mesh.triangles[t][2],
+                                 SurfaceKind::terrain, -1);
+
+    // 6b. Cut terrain triangles: CDT of the boundary (with the split vertices of its edges) and the footprint pieces.
+    {
+        std::vector<std::uint32_t> ids;
+        std::vector<Vec2> pts;
+        std::vector<std::array<std::uint32_t, 2>> cons;
+        std::unordered_map<std::uint32_t, std::uint32_t> local;
+        // Deterministic order (the map's iteration order is not).
+        std::vector<std::uint32_t> cut_ids;
+        cut_ids.reserve(cut.size());
+        for (const auto& kv : cut) cut_ids.push_back(kv.first);
+        std::sort(cut_ids.begin(), cut_ids.end());
+        for (const std::uint32_t t : cut_ids) {
+            const CutTriangle& ct = cut[t];
+            ids.clear(), pts.clear(), cons.clear(), local.clear();
+            auto local_of = [&](std::uint32_t v) {
+                auto it = local.find(v);
+                if (it != local.end()) return it->second;
+                const std::uint32_t i = std::uint32_t(ids.size());
+                local.emplace(v, i);
+                ids.push_back(v);
+                pts.push_back(Vec2{vertices[v].x, vertices[v].y});
+                return i;
+            };
+            const auto& tri = terrain.mesh.triangles[t];
+            std::vector<std::uint32_t> boundary;
+            for (int e = 0; e < 3; ++e) {
+                const std::uint32_t a = tri[e], b = tri[(e + 1) % 3];
+                boundary.push_back(a);
+                auto it = edge_splits.find(edge_key(a, b));
+                if (it == edge_splits.end()) continue;
+                if (a < b) for (const auto& s : it->second) boundary.push_back(s.second);
+                else for (auto s = it->second.rbegin(); s != it->second.rend(); ++s) boundary.push_back(s->second);
+            }
+            for (std::size_t i = 0; i < boundary.size(); ++i)
+                cons.push_back({local_of(boundary[i]), local_of(boundary[(i + 1) % boundary.size()])});
+            for (const std::uint32_t p : ct.points) local_of(p);
+            for (const auto& s : ct.segments) cons.push_back({local_of(s[0]), local_of(s[1])});
+            const internal::CdtResult cdt = internal::constrained_delaunay(pts, cons);
+            if (cdt.added_vertices || cdt.merged_points) {
+                std::ostringstream os;
+                os << "terrain triangle " << t << " near " << where(pts[0]) << ": CGAL added " << cdt.added_vertices
+                   << " and merged " << cdt.merged_points << " vertices (buildings";
+                for (const auto bi : ct.buildings) os << " " << placed_cands[std::size_t(bi)].id;
+                os << ")";
+                result.diagnostics.push_back(os.str());
+            }
+            for (const auto& s : cdt.triangles) {
+                if (s.nesting < 1) continue;  // outside the triangle's own boundary
+                const Vec2 c{(pts[s.v[0]].x + pts[s.v[1]].x + pts[s.v[2]].x) / 3.0,
+                             (pts[s.v[0]].y + pts[s.v[1]].y + pts[s.v[2]].y) / 3.0};
+                bool under = false;
+                for (const auto bi : ct.buildings) under = under || point_in_polygon(c, placed_cands[std::size_t(bi)].rings);
+                if (!under) add_tri(ids[s.v[0]], ids[s.v[1]], ids[s.v[2]], SurfaceKind::terrain, -1);
+            }
+        }
+    }
+
+    // 6c. Walls and roofs.
+    for (std::size_t bi = 0; bi < placed_cands.size(); ++bi) {
+        const Candidate& b = placed_cands[bi];
+        const auto& rings = ground[bi];
+        double sum = 0, zmax = -1e300, zmin = 1e300;
+        for (const auto v : rings[0]) sum += vertices[v].z;
+        for (const auto& r : rings)
+            for (const auto v : r) zmax = std::max(zmax, vertices[v].z), zmin = std::min(zmin, vertices[v].z);
+        const double mean = sum / double(rings[0].size());
+        PlacedBuilding pb;
+        pb.id = b.id;
+        pb.rings = b.rings;
+        pb.base_z = zmin;
+        pb.height_m = b.height_m;
+        pb.roof_z = std::max(mean + b.height_m, zmax + options.min_wall_height_m);
+        const std::int32_t owner = std::int32_t(result.buildings.size());
+
+        std::vector<Vec2> pts;
+        std::vector<std::array<std::uint32_t, 2>> cons;
+        std::vector<std::uint32_t> roof_ids;
+        std::size_t n_total = 0;
+        for (const auto& r : rings) {
+            const std::uint32_t first_local = std::uint32_t(pts.size());
+            std::vector<std::uint32_t> roof(r.size());
+            for (std::size_t i = 0; i < r.size(); ++i) {
+                roof[i] = std::uint32_t(vertices.size());
+                vertices.push_back(Vec3{vertices[r[i]].x, vertices[r[i]].y, pb.roof_z});
+                roof_ids.push_back(roof[i]);
+                pts.push_back(Vec2{vertices[r[i]].x, vertices[r[i]].y});
+                cons.push_back({first_local + std::uint32_t(i), first_local + std::uint32_t((i + 1) % r.size())});
+            }
+            // Outer ring CCW, holes CW: (g_i, g_i+1, r_i+1) faces away from the building's solid.
+            for (std::size_t i = 0; i < r.size(); ++i) {
+                const std::size_t j = (i + 1) % r.size();
+                add_tri(r[i], r[j], roof[j], SurfaceKind::wall, owner);
+                add_tri(r[i], roof[j], roof[i], SurfaceKind::wall, owner);
+            }
+            n_total += r.size();
+        }
+        const internal::CdtResult cdt = internal::constrained_delaunay(pts, cons);
+        std::size_t roof_tris = 0;
+        for (const auto& s : cdt.triangles) {
+            if (s.nesting % 2 != 1) continue;  // odd nesting: inside the outer ring, outside every courtyard
+            add_tri(roof_ids[s.v[0]], roof_ids[s.v[1]], roof_ids[s.v[2]], SurfaceKind::roof, owner);
+            ++roof_tris;
+        }
+        const std::size_t expected = n_total + 2 * (rings.size() - 1) - 2;
+        if (cdt.added_vertices || cdt.merged_points || roof_tris != expected) {
+            std::ostringstream os;
+            os << "building " << b.id << ": roof has " << roof_tris << " triangles (expected " << expected
+               << "), CGAL added " << cdt.added_vertices << " and merged " << cdt.merged_points << " vertices";
+            result.diagnostics.push_back(os.str());
+        }
+        result.buildings.push_back(std::move(pb));
+    }
+
+    // 7. Compact: terrain vertices under buildings are no longer referenced.
+    std::vector<std::int64_t> remap(vertices.size(), -1);
+    for (auto& tri : mesh.triangles)
+        for (auto& v : tri) {
+            if (remap[v] < 0) {
+                remap[v] = std::int64_t(mesh.vertices.size());
+                mesh.vertices.push_back(vertices[v]);
+            }
+            v = std::uint32_t(remap[v]);
+        }
+    return result;
+}
+
+}  // namespace umbra::modeling

@@ -1,1 +1,235 @@
-// placeholder: being written
+// Buildings joined to the terrain: extrusion with courtyards, touching footprints, degeneracies, bad footprints, and
+// the real Taunton scene.
+#include <catch2/catch.hpp>
+
+#include <chrono>
+#include <fstream>
+#include <random>
+#include <set>
+
+#include "modeling/fixtures.hpp"
+#include "umbra/geo/error.hpp"
+#include "umbra/modeling/buildings.hpp"
+#include "umbra/modeling/mesh_checks.hpp"
+#include "umbra/modeling/terrain.hpp"
+
+using namespace umbra;
+using namespace umbra::modeling;
+using test::footprint;
+using test::rect;
+
+namespace {
+
+struct Scene {
+    geo::ElevationGrid grid;
+    Vec3 origin;
+    TerrainMesh terrain;
+};
+
+// 21×21 nodes, 1 m cells: local x in [0, 20], y in [-20, 0].
+Scene make_scene(const std::function<double(double, double)>& f, std::vector<std::pair<int, int>> voids = {}) {
+    Scene s;
+    s.grid = test::make_grid(21, 21, 1.0, 1.0, f, voids);
+    s.origin = test::origin_of(s.grid);
+    s.terrain = facet_grid(s.grid, s.origin);
+    return s;
+}
+
+// A 9.4 m × 9.4 m block with a 3.5 m × 3.5 m courtyard, deliberately off the grid lines.
+std::vector<std::vector<Vec2>> courtyard_block() {
+    return {rect(5.3, -14.6, 14.7, -5.2), rect(8.1, -11.7, 11.6, -8.2, false)};
+}
+
+void check_scene(const JoinResult& j, const Scene& s, std::size_t loops) {
+    const MeshReport r = check_mesh(j.mesh);
+    INFO((r.problems.empty() ? std::string() : r.problems.front()));
+    CHECK(r.ok());
+    CHECK(r.t_junctions == 0);
+    CHECK(r.boundary_loops == loops);
+    CHECK(r.unreferenced_vertices == 0);
+    CHECK(j.diagnostics.empty());
+    REQUIRE(j.mesh.kind.size() == j.mesh.triangle_count());
+    REQUIRE(j.mesh.building.size() == j.mesh.triangle_count());
+    // No terrain under a building.
+    for (std::size_t t = 0; t < j.mesh.triangle_count(); ++t) {
+        if (j.mesh.kind[t] != SurfaceKind::terrain) continue;
+        for (const auto& b : j.buildings) CHECK_FALSE(test::in_polygon(test::centroid_xy(j.mesh, t), b.rings));
+    }
+}
+
+std::size_t roof_vertex_count(const JoinResult& j, std::int32_t b) {
+    std::set<std::uint32_t> v;
+    for (std::size_t t = 0; t < j.mesh.triangle_count(); ++t)
+        if (j.mesh.kind[t] == SurfaceKind::roof && j.mesh.building[t] == b)
+            for (auto i : j.mesh.triangles[t]) v.insert(i);
+    return v.size();
+}
+
+std::size_t count_kind(const JoinResult& j, SurfaceKind k) {
+    std::size_t n = 0;
+    for (auto x : j.mesh.kind) n += x == k;
+    return n;
+}
+
+}  // namespace
+
+TEST_CASE("courtyard block on flat ground", "[modeling][buildings]") {
+    const Scene s = make_scene([](double, double) { return 50.0; });
+    const auto fp = footprint("7", courtyard_block(), 10.0, s.origin);
+    const JoinResult j = join_buildings(s.terrain, s.grid, {fp}, JoinOptions{}, true);
+    REQUIRE(j.buildings.size() == 1);
+    CHECK(j.rejected.empty());
+    check_scene(j, s, 1);  // only the terrain's outer border is open
+    CHECK(check_mesh(j.mesh).boundary_edges == 80);  // the 4 × 20 border edges, untouched
+    const auto& b = j.buildings[0];
+    CHECK(b.roof_z == Approx(60.0));
+    CHECK(b.base_z == Approx(50.0));
+    // Roof: a CDT of its ring vertices without added points has n + 2h - 2 triangles.
+    CHECK(count_kind(j, SurfaceKind::roof) == roof_vertex_count(j, 0) + 2 * 1 - 2);
+    // Areas: the terrain loses exactly the footprint; walls are perimeter × 10 m.
+    const double fp_area = 9.4 * 9.4 - 3.5 * 3.5, perimeter = 4 * 9.4 + 4 * 3.5;
+    CHECK(test::kind_area(j.mesh, SurfaceKind::terrain, true) == Approx(400.0 - fp_area).epsilon(1e-9));
+    CHECK(test::kind_area(j.mesh, SurfaceKind::roof, true) == Approx(fp_area).epsilon(1e-9));
+    CHECK(test::kind_area(j.mesh, SurfaceKind::wall, false) == Approx(perimeter * 10.0).epsilon(1e-9));
+    // Walls face outwards: away from the block's centre on the outer ring, into the courtyard on the hole.
+    for (std::size_t t = 0; t < j.mesh.triangle_count(); ++t) {
+        if (j.mesh.kind[t] == SurfaceKind::roof) CHECK(j.mesh.normal(t).z == Approx(1.0));
+        if (j.mesh.kind[t] != SurfaceKind::wall) continue;
+        const Vec2 c = test::centroid_xy(j.mesh, t);
+        const Vec3 n = j.mesh.normal(t);
+        const Vec2 from_centre{c.x - 10.0, c.y + 9.9};
+        const bool outer = std::abs(from_centre.x) > 3 || std::abs(from_centre.y) > 3;
+        const double d = n.x * from_centre.x + n.y * from_centre.y;
+        CHECK((outer ? d > 0 : d < 0));
+        CHECK(std::abs(n.z) < 1e-12);
+    }
+}
+
+TEST_CASE("courtyard block on sloped ground keeps the exact terrain surface", "[modeling][buildings]") {
+    auto plane = [](double x, double y) { return 5.0 + 0.3 * x + 0.1 * y; };
+    const Scene s = make_scene(plane);
+    const auto rings = courtyard_block();
+    const JoinResult j = join_buildings(s.terrain, s.grid, {footprint("sloped", rings, 8.0, s.origin)}, JoinOptions{}, true);
+    REQUIRE(j.buildings.size() == 1);
+    check_scene(j, s, 1);
+    const auto& b = j.buildings[0];
+    double zmax = -1e9, sum = 0;
+    for (const auto& p : rings[0]) zmax = std::max(zmax, plane(p.x, p.y));
+    for (const auto& v : j.mesh.vertices)
+        if (v.z < b.roof_z - 1e-9) CHECK(v.z == Approx(plane(v.x, v.y)).margin(1e-9));  // every ground vertex on the plane
+    CHECK(b.roof_z >= zmax + JoinOptions{}.min_wall_height_m - 1e-9);
+    CHECK(count_kind(j, SurfaceKind::roof) == roof_vertex_count(j, 0));
+    const double fp_area = 9.4 * 9.4 - 3.5 * 3.5;
+    CHECK(test::kind_area(j.mesh, SurfaceKind::terrain, true) == Approx(400.0 - fp_area).epsilon(1e-9));
+    // On a plane the walls are exact trapezoids: length × (roof − mean of the two ground heights).
+    double wall = 0;
+    for (const auto& r : rings)
+        for (std::size_t i = 0; i < r.size(); ++i) {
+            const Vec2 p = r[i], q = r[(i + 1) % r.size()];
+            wall += std::hypot(q.x - p.x, q.y - p.y) * (b.roof_z - 0.5 * (plane(p.x, p.y) + plane(q.x, q.y)));
+        }
+    CHECK(test::kind_area(j.mesh, SurfaceKind::wall, false) == Approx(wall).epsilon(1e-9));
+    (void)sum;
+}
+
+TEST_CASE("touching and overlapping footprints are united", "[modeling][buildings]") {
+    const Scene s = make_scene([](double x, double y) { return 20 + 0.2 * x; });
+    // A terrace of three houses sharing walls, plus one pair that overlaps.
+    const std::vector<geo::Footprint> fps{
+        footprint("a", {rect(2.3, -6.7, 5.2, -2.6)}, 6.0, s.origin),
+        footprint("b", {rect(5.2, -6.7, 8.45, -2.6)}, 9.0, s.origin),
+        footprint("c", {rect(8.45, -6.1, 11.3, -3.05)}, 7.0, s.origin),
+        footprint("d", {rect(3.3, -16.7, 9.6, -11.4)}, 6.0, s.origin),
+        footprint("e", {rect(8.1, -14.2, 15.6, -9.3)}, 6.0, s.origin),
+        footprint("f", {rect(14.2, -3.3, 17.6, -1.2)}, 5.0, s.origin),
+    };
+    const JoinResult j = join_buildings(s.terrain, s.grid, fps, JoinOptions{}, false);
+    CHECK(j.rejected.empty());
+    CHECK(j.merged_groups == 2);
+    REQUIRE(j.buildings.size() == 3);
+    std::set<std::string> ids;
+    for (const auto& b : j.buildings) ids.insert(b.id);
+    CHECK(ids == std::set<std::string>{"a+b+c", "d+e", "f"});
+    for (const auto& b : j.buildings)
+        if (b.id == "a+b+c") CHECK(b.height_m == 9.0);
+    check_scene(j, s, 1);
+}
+
+TEST_CASE("vertices on grid lines and nodes are nudged; random footprints on rough terrain", "[modeling][buildings]") {
+    std::mt19937 rng(42);
+    std::uniform_real_distribution<double> h(0, 3);
+    const Scene s = make_scene([&](double, double) { return h(rng); }, {{18, 3}});
+    std::vector<geo::Footprint> fps;
+    // Exactly on nodes, grid lines and diagonals.
+    fps.push_back(footprint("on-nodes", {rect(2, -6, 5, -3)}, 6.0, s.origin));
+    fps.push_back(footprint("on-lines", {{{7, -2.5}, {11, -2.5}, {11, -5.5}, {9.5, -7.5}, {7, -5}}}, 6.0, s.origin));
+    fps.push_back(footprint("diagonal", {{{13.0, -9.0}, {16.0, -12.0}, {13.0, -12.0}}}, 4.0, s.origin));
+    // Random convex-ish polygons (rotated rectangles and pentagons) in the lower half.
+    std::uniform_real_distribution<double> cx(3, 17), cy(-18, -13), ang(0, 6.283), rad(0.6, 1.6);
+    for (int i = 0; i < 6; ++i) {
+        const double x = 3 + i * 2.6, y = cy(rng), a0 = ang(rng), r = rad(rng);
+        std::vector<Vec2> ring;
+        const int n = 4 + i % 3;
+        for (int k = 0; k < n; ++k) ring.push_back({x + r * std::cos(a0 + 6.283185 * k / n), y + r * std::sin(a0 + 6.283185 * k / n)});
+        fps.push_back(footprint("r" + std::to_string(i), {ring}, 5.0, s.origin));
+    }
+    const JoinResult j = join_buildings(s.terrain, s.grid, fps, JoinOptions{}, false);
+    for (const auto& r : j.rejected) WARN(r.reason);
+    CHECK(j.nudged_vertices > 0);
+    CHECK(j.buildings.size() + j.rejected.size() + j.merged_groups * 1 >= 9 - 0);
+    check_scene(j, s, 2);  // outer border + the void at (18, 3)
+    // The ground vertices are on the faceted surface.
+    for (const auto& v : j.mesh.vertices) {
+        bool is_roof = false;
+        for (const auto& b : j.buildings) is_roof = is_roof || std::abs(v.z - b.roof_z) < 1e-12;
+        if (is_roof) continue;
+        const auto z = terrain_height_at(s.grid, s.origin, v.x, v.y);
+        REQUIRE(z.has_value());
+        CHECK(v.z == Approx(*z).margin(1e-9));
+    }
+}
+
+TEST_CASE("bad footprints are rejected with their id, or throw", "[modeling][buildings]") {
+    const Scene s = make_scene([](double, double) { return 10.0; }, {{15, 15}});
+    std::vector<geo::Footprint> bad{
+        footprint("bowtie", {{{2.2, -2.3}, {4.7, -4.6}, {4.7, -2.3}, {2.2, -4.6}}}, 5, s.origin),
+        footprint("hole-out", {rect(6.2, -4.3, 9.7, -2.4), rect(6.5, -8.5, 7.5, -7.5, false)}, 5, s.origin),
+        footprint("two-points", {{{2.2, -8.3}, {4.7, -8.6}}}, 5, s.origin),
+        footprint("flat", {{{2.2, -10.3}, {3.2, -10.3}, {4.2, -10.3}}}, 5, s.origin),
+        footprint("outside", {rect(18.5, -4.3, 21.7, -2.4)}, 5, s.origin),
+        footprint("void", {rect(14.3, -15.6, 15.8, -14.2)}, 5, s.origin),
+        footprint("spike", {{{10.2, -10.3}, {12.2, -10.3}, {12.2, -12.3}, {12.2, -10.3}, {10.2, -12.3}}}, 5, s.origin),
+    };
+    bad.push_back(footprint("unclosed", {rect(2.2, -14.3, 3.7, -12.4)}, 5, s.origin));
+    bad.back().problem = "ring is not closed";
+    const JoinResult j = join_buildings(s.terrain, s.grid, bad, JoinOptions{}, false);
+    CHECK(j.buildings.empty());
+    REQUIRE(j.rejected.size() == bad.size());
+    auto reason_of = [&](const std::string& id) {
+        for (const auto& r : j.rejected)
+            if (r.id == id) return r.reason;
+        return std::string("<not rejected>");
+    };
+    using Catch::Matchers::Contains;
+    CHECK_THAT(reason_of("bowtie"), Contains("building bowtie") && Contains("self-intersecting") && Contains("("));
+    CHECK_THAT(reason_of("hole-out"), Contains("hole-out") && Contains("outside its shell"));
+    CHECK_THAT(reason_of("two-points"), Contains("two-points") && Contains("fewer than 3"));
+    CHECK_THAT(reason_of("flat"), Contains("flat") && Contains("zero area"));
+    CHECK_THAT(reason_of("outside"), Contains("outside") && Contains("outside the terrain"));
+    CHECK_THAT(reason_of("void"), Contains("building void") && Contains("crosses a terrain void"));
+    CHECK_THAT(reason_of("spike"), Contains("spike") && Contains("self-intersecting"));
+    CHECK_THAT(reason_of("unclosed"), Contains("unclosed") && Contains("ring is not closed"));
+    // The terrain is left as it was.
+    CHECK(j.mesh.triangle_count() == s.terrain.mesh.triangle_count());
+    CHECK(check_mesh(j.mesh).ok());
+    // Fail mode: the first bad footprint throws, naming it.
+    for (const auto& f : bad) {
+        INFO(f.id);
+        try {
+            join_buildings(s.terrain, s.grid, {f}, JoinOptions{}, true);
+            FAIL("no exception");
+        } catch (const InputError& e) {
+            CHECK_THAT(std::string(e.what()), Contains("building " + f.id));
+        }
+    }
+}

@@ -1,1 +1,152 @@
-// placeholder: being written
+// Terrain faceting (thesis Algorithm 5) and the piecewise-linear height query.
+#include <catch2/catch.hpp>
+
+#include <random>
+
+#include "modeling/fixtures.hpp"
+#include "umbra/geo/error.hpp"
+#include "umbra/modeling/mesh_checks.hpp"
+#include "umbra/modeling/terrain.hpp"
+
+using namespace umbra;
+using namespace umbra::modeling;
+using umbra::test::make_grid;
+using umbra::test::origin_of;
+
+namespace {
+double ramp(double x, double y) { return 10 + 0.5 * x - 0.25 * y; }
+}  // namespace
+
+TEST_CASE("5x5 grid with one interior void node: hand-counted facets", "[modeling][terrain]") {
+    // Node (2,2) is a corner of 4 blocks: each keeps 3 nodes -> 1 triangle; the other 12 blocks give 2 each.
+    const auto grid = make_grid(5, 5, 1.0, 1.0, ramp, {{2, 2}});
+    const TerrainMesh t = facet_grid(grid, origin_of(grid));
+    CHECK(t.cells == 16);
+    CHECK(t.full_cells == 12);
+    CHECK(t.partial_cells == 4);
+    CHECK(t.void_nodes == 1);
+    CHECK(t.mesh.triangle_count() == 28);
+    CHECK(t.mesh.vertices.size() == 24);
+    CHECK(t.node_vertex[grid.index(2, 2)] == -1);
+    const MeshReport r = check_mesh(t.mesh);
+    CHECK(r.ok());
+    CHECK(r.boundary_loops == 2);        // outer border + void rim
+    CHECK(r.boundary_edges == 16 + 4);   // 16 border edges, 4 rim diagonals
+    CHECK(r.euler_characteristic == 0);  // a disk with one hole
+    CHECK(r.unreferenced_vertices == 0);
+    for (std::size_t i = 0; i < t.mesh.triangle_count(); ++i) {
+        CHECK(t.mesh.normal(i).z > 0);  // CCW seen from above
+        CHECK(t.mesh.kind[i] == SurfaceKind::terrain);
+        CHECK(t.mesh.building[i] == -1);
+    }
+    // No spike, no zero: every vertex keeps the height of its node.
+    for (const auto& v : t.mesh.vertices) CHECK(v.z == Approx(ramp(v.x, v.y)).margin(1e-12));
+    // Over the void (inside the rim diamond) there is no surface; on the rim there is.
+    CHECK_FALSE(terrain_height_at(grid, origin_of(grid), 2.0, -2.0).has_value());
+    CHECK(*terrain_height_at(grid, origin_of(grid), 1.5, -1.5) == Approx(ramp(1.5, -1.5)));
+}
+
+TEST_CASE("4x4 grid with one interior void node: the rim pinches the border", "[modeling][terrain]") {
+    // Node (1,1) is next to the border: its rim diamond touches the outer border at nodes (0,1) and (1,0), where the
+    // triangles of Algorithm 5 meet in a single vertex. check_mesh must say so (non-manifold vertices, one boundary
+    // component) rather than report two clean loops.
+    const auto grid = make_grid(4, 4, 1.0, 1.0, ramp, {{1, 1}});
+    const TerrainMesh t = facet_grid(grid, origin_of(grid));
+    CHECK(t.full_cells == 5);
+    CHECK(t.partial_cells == 4);
+    CHECK(t.mesh.triangle_count() == 14);
+    CHECK(t.mesh.vertices.size() == 15);
+    const MeshReport r = check_mesh(t.mesh);
+    CHECK(r.boundary_edges == 12 + 4);
+    CHECK(r.euler_characteristic == 0);  // 15 - 29 + 14
+    CHECK(r.non_manifold_vertices == 2);
+    CHECK(r.boundary_loops == 1);
+    CHECK(r.non_manifold_edges == 0);
+    CHECK(r.inconsistent_edges == 0);
+}
+
+TEST_CASE("void at a grid corner clips the border", "[modeling][terrain]") {
+    const auto grid = make_grid(3, 3, 1.0, 1.0, ramp, {{0, 0}});
+    const TerrainMesh t = facet_grid(grid, origin_of(grid));
+    CHECK(t.mesh.triangle_count() == 7);
+    CHECK(t.mesh.vertices.size() == 8);
+    const MeshReport r = check_mesh(t.mesh);
+    CHECK(r.ok());
+    CHECK(r.boundary_loops == 1);
+    CHECK(r.euler_characteristic == 1);
+    // Inside the clipped corner there is no surface.
+    CHECK_FALSE(terrain_height_at(grid, origin_of(grid), 0.2, -0.2).has_value());
+    CHECK(terrain_height_at(grid, origin_of(grid), 0.8, -0.8).has_value());
+}
+
+TEST_CASE("a void node isolated by other voids leaves no unreferenced vertex", "[modeling][terrain]") {
+    // Column 1 entirely void: blocks on either side have only 2 valid nodes each -> no triangles there.
+    const auto grid = make_grid(4, 3, 1.0, 1.0, ramp, {{1, 0}, {1, 1}, {1, 2}});
+    const TerrainMesh t = facet_grid(grid, origin_of(grid));
+    CHECK(t.mesh.triangle_count() == 4);  // only the blocks between columns 2 and 3
+    CHECK(t.mesh.vertices.size() == 6);
+    CHECK(t.node_vertex[grid.index(0, 0)] == -1);
+    CHECK(check_mesh(t.mesh).unreferenced_vertices == 0);
+}
+
+TEST_CASE("non-square cells: heights by hand", "[modeling][terrain]") {
+    // Block (0,0): NW=10, SW=13, SE=16, NE=12; dx = 2, dy = 3. Local node (c, r) at (2c, -3r).
+    auto grid = make_grid(3, 2, 2.0, 3.0, [](double, double) { return 0.0; });
+    grid.height_m[grid.index(0, 0)] = 10;
+    grid.height_m[grid.index(0, 1)] = 13;
+    grid.height_m[grid.index(1, 1)] = 16;
+    grid.height_m[grid.index(1, 0)] = 12;
+    const Vec3 o = origin_of(grid);
+    const TerrainMesh t = facet_grid(grid, o);
+    CHECK(t.mesh.triangle_count() == 4);
+    CHECK(test::kind_area(t.mesh, SurfaceKind::terrain, true) == Approx(2 * 2.0 * 3.0));
+    // NE side of the NW-SE diagonal: (u, w) = (0.5, 1/3) -> 0.5*NW + 1/3*SE + 1/6*NE.
+    CHECK(*terrain_height_at(grid, o, 1.0, -1.0) == Approx(0.5 * 10 + 16.0 / 3 + 12.0 / 6));
+    // SW side: (u, w) = (0.25, 0.75) -> 0.25*NW + 0.5*SW + 0.25*SE = 13.
+    CHECK(*terrain_height_at(grid, o, 0.5, -2.25) == Approx(13.0));
+    CHECK(*terrain_height_at(grid, o, 2.0, 0.0) == Approx(12.0));  // a node
+    CHECK(*terrain_height_at(grid, o, 1.0, -1.5) == Approx(13.0));  // on the diagonal: (NW+SE)/2
+    CHECK_FALSE(terrain_height_at(grid, o, -0.01, -1.0).has_value());
+    CHECK_FALSE(terrain_height_at(grid, o, 1.0, 0.01).has_value());
+    CHECK_FALSE(terrain_height_at(grid, o, 4.01, -1.0).has_value());
+}
+
+TEST_CASE("terrain_height_at is the faceted surface (random points, voids)", "[modeling][terrain]") {
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> h(0, 30);
+    auto grid = make_grid(12, 9, 1.5, 2.5, [&](double, double) { return h(rng); }, {{3, 3}, {4, 3}, {8, 6}, {0, 8}});
+    const Vec3 o = origin_of(grid);
+    const TerrainMesh t = facet_grid(grid, o);
+    const MeshReport r = check_mesh(t.mesh);
+    CHECK(r.ok());
+    CHECK(r.boundary_loops == 3);  // outer border (clipped at a corner) + two interior voids
+    std::uniform_real_distribution<double> ux(-0.5, 11 * 1.5 + 0.5), uy(-8 * 2.5 - 0.5, 0.5);
+    int hits = 0;
+    for (int i = 0; i < 3000; ++i) {
+        const double x = ux(rng), y = uy(rng);
+        // Brute force over the mesh triangles.
+        std::optional<double> expected;
+        for (std::size_t k = 0; k < t.mesh.triangle_count() && !expected; ++k) {
+            const auto& tri = t.mesh.triangles[k];
+            const Vec3 a = t.mesh.vertices[tri[0]], b = t.mesh.vertices[tri[1]], c = t.mesh.vertices[tri[2]];
+            const double det = (b.x - a.x) * (c.y - a.y) - (c.x - a.x) * (b.y - a.y);
+            const double l1 = ((x - a.x) * (c.y - a.y) - (c.x - a.x) * (y - a.y)) / det;
+            const double l2 = ((b.x - a.x) * (y - a.y) - (x - a.x) * (b.y - a.y)) / det;
+            if (l1 >= 0 && l2 >= 0 && l1 + l2 <= 1) expected = a.z + l1 * (b.z - a.z) + l2 * (c.z - a.z);
+        }
+        const auto got = terrain_height_at(grid, o, x, y);
+        REQUIRE(got.has_value() == expected.has_value());
+        if (got) {
+            ++hits;
+            CHECK(*got == Approx(*expected).margin(1e-9));
+        }
+    }
+    CHECK(hits > 2000);
+}
+
+TEST_CASE("a grid without any facet is an input error", "[modeling][terrain]") {
+    auto grid = make_grid(3, 3, 1.0, 1.0, ramp, {{1, 1}, {0, 0}, {2, 0}, {0, 2}, {2, 2}});  // 2 valid per block
+    CHECK_THROWS_AS(facet_grid(grid, origin_of(grid)), InputError);
+    auto tiny = make_grid(1, 5, 1.0, 1.0, ramp);
+    CHECK_THROWS_AS(facet_grid(tiny, origin_of(tiny)), InputError);
+}

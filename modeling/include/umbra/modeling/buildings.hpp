@@ -27,6 +27,14 @@ struct JoinOptions {
     /// Roof height = reference ground height along the outline (its mean) + building height, but never less than
     /// `min_wall_height_m` above the highest ground point of the outline (walls must not invert on steep ground).
     double min_wall_height_m = 2.0;
+    /// Footprints closer than this to each other (metres) form one group: touching or overlapping (terraced houses).
+    /// A group is united into one block (CGAL Boolean union, height = the group's maximum); when the union is not one
+    /// valid polygon, the largest footprint is kept and the others are rejected ("overlaps/touches building X").
+    double touch_tolerance_m = 0.02;
+    /// A footprint vertex closer than this to a grid line, cell diagonal or node, or a footprint edge closer than this
+    /// to a grid node, is moved by `nudge_step_m` (counted in JoinResult::nudged_vertices).
+    double degeneracy_tolerance_m = 1e-3;
+    double nudge_step_m = 4e-3;
 };
 
 struct JoinResult {
@@ -35,6 +43,11 @@ struct JoinResult {
     std::vector<RejectedBuilding> rejected;
     std::size_t merged_groups = 0;              ///< groups of touching/overlapping footprints united into one block
     std::size_t nudged_vertices = 0;            ///< footprint vertices moved ≤ 1 cm off grid lines (degeneracy)
+    std::size_t cut_triangles = 0;              ///< terrain triangles re-triangulated along footprint edges
+    std::size_t removed_terrain_triangles = 0;  ///< terrain triangles entirely under a building
+    /// Internal anomalies (CGAL added a vertex, a roof with an unexpected triangle count): never expected; each
+    /// entry names the building. A non-empty list means check_mesh is likely to fail too.
+    std::vector<std::string> diagnostics;
 };
 
 /// Joins building footprints (scene CRS) to the faceted terrain (the ∪* operation of the thesis, flat roofs):
@@ -42,6 +55,8 @@ struct JoinResult {
 /// terrain's own vertices along the outline to the roof, and the roof (with courtyards) is triangulated (CGAL CDT).
 /// Footprints with `problem` set, invalid rings, or outlines leaving the valid terrain are rejected with a reason;
 /// when `fail_on_bad_building` is true the first such footprint throws InputError instead.
+/// Preconditions: `terrain` = facet_grid(grid, terrain.mesh.origin); footprints in the grid's CRS.
+/// Every rejection reason starts with "building ID: " and gives a scene-CRS coordinate where one applies.
 JoinResult join_buildings(const TerrainMesh& terrain, const geo::ElevationGrid& grid,
                           const std::vector<geo::Footprint>& footprints, const JoinOptions& options,
                           bool fail_on_bad_building);

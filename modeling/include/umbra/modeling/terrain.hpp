@@ -17,12 +17,16 @@ struct TerrainMesh {
     std::size_t full_cells = 0;                  ///< blocks with 4 valid nodes (2 triangles)
     std::size_t partial_cells = 0;               ///< blocks with exactly 3 valid nodes (1 triangle)
     std::size_t void_nodes = 0;                  ///< grid nodes without a value
+    /// Two slots per 2×2 block (block index = row·(cols−1) + col): the triangle indexes it produced, −1 for none.
+    /// Full blocks: [0] = (NW, SW, SE), [1] = (NW, SE, NE). Used for point location by join_buildings.
+    std::vector<std::int64_t> cell_triangles;
 };
 
 /// Thesis Algorithm 5: every 2×2 block of grid nodes yields triangles from the nodes that have a value — two
 /// triangles when all four are valid (split along the NW–SE diagonal), one when exactly three are, none otherwise —
 /// so NoData nodes become voids whose rims are inner borders. Vertices are node positions minus `origin`
-/// (z is the height, not shifted). Throws InputError when the grid yields no triangle.
+/// (z is the height, not shifted); only nodes used by a triangle get a vertex. Triangles are CCW seen from above.
+/// Throws InputError when the grid is malformed (sizes, cell size ≤ 0) or yields no triangle.
 TerrainMesh facet_grid(const geo::ElevationGrid& grid, const Vec3& origin);
 
 /// Height of the faceted terrain surface at local (x, y) — the same piecewise-linear surface as facet_grid —

@@ -1,0 +1,98 @@
+// Small in-memory grids and footprints for the modeling tests.
+#pragma once
+#include <cmath>
+#include <functional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "umbra/geo/raster.hpp"
+#include "umbra/modeling/mesh.hpp"
+
+namespace umbra::test {
+
+/// A cols×rows grid whose node (c, r) lies at local (x0 + c·dx, y0 − r·dy) once `origin_of(grid)` is subtracted;
+/// heights from f(local x, local y).
+inline geo::ElevationGrid make_grid(int cols, int rows, double dx, double dy,
+                                    const std::function<double(double, double)>& f,
+                                    const std::vector<std::pair<int, int>>& voids = {}) {
+    geo::ElevationGrid g;
+    g.cols = cols, g.rows = rows, g.cell_dx = dx, g.cell_dy = dy;
+    g.origin_x = 320000.0, g.origin_y = 130000.0;
+    g.height_m.resize(std::size_t(cols) * rows);
+    g.valid.assign(std::size_t(cols) * rows, 1);
+    for (int r = 0; r < rows; ++r)
+        for (int c = 0; c < cols; ++c) g.height_m[g.index(c, r)] = f(c * dx, -(r * dy));
+    for (const auto& v : voids) g.valid[g.index(v.first, v.second)] = 0;
+    g.source = "test grid";
+    return g;
+}
+
+/// The scene origin that puts node (0, 0) at local (0, 0): the grid's local y then runs 0, −dy, −2dy, …
+inline Vec3 origin_of(const geo::ElevationGrid& g) { return Vec3{g.node_x(0), g.node_y(0), 0}; }
+
+/// A footprint given in local coordinates (converted to scene CRS with `origin`).
+inline geo::Footprint footprint(const std::string& id, const std::vector<std::vector<Vec2>>& local_rings,
+                                double height_m, const Vec3& origin) {
+    geo::Footprint f;
+    f.id = id;
+    f.height_m = height_m;
+    for (const auto& r : local_rings) {
+        geo::Ring ring;
+        for (const auto& p : r) ring.push_back(Vec2{p.x + origin.x, p.y + origin.y});
+        f.rings.push_back(ring);
+    }
+    return f;
+}
+
+inline std::vector<Vec2> rect(double x0, double y0, double x1, double y1, bool ccw = true) {
+    std::vector<Vec2> r{{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
+    if (!ccw) r = {{x0, y0}, {x0, y1}, {x1, y1}, {x1, y0}};
+    return r;
+}
+
+inline double ring_area(const std::vector<Vec2>& r) {
+    double a = 0;
+    for (std::size_t i = 0; i < r.size(); ++i) a += r[i].x * r[(i + 1) % r.size()].y - r[(i + 1) % r.size()].x * r[i].y;
+    return 0.5 * a;
+}
+
+inline bool in_ring(Vec2 p, const std::vector<Vec2>& r) {
+    bool inside = false;
+    for (std::size_t i = 0, j = r.size() - 1; i < r.size(); j = i++)
+        if ((r[i].y > p.y) != (r[j].y > p.y) &&
+            p.x < r[j].x + (p.y - r[j].y) * (r[i].x - r[j].x) / (r[i].y - r[j].y))
+            inside = !inside;
+    return inside;
+}
+
+inline bool in_polygon(Vec2 p, const std::vector<std::vector<Vec2>>& rings) {
+    if (!in_ring(p, rings[0])) return false;
+    for (std::size_t h = 1; h < rings.size(); ++h)
+        if (in_ring(p, rings[h])) return false;
+    return true;
+}
+
+/// Area of the triangles of one kind, projected on the xy plane when `projected`.
+inline double kind_area(const modeling::TriangleMesh& m, modeling::SurfaceKind kind, bool projected) {
+    double a = 0;
+    for (std::size_t t = 0; t < m.triangles.size(); ++t) {
+        if (m.kind[t] != kind) continue;
+        if (!projected) {
+            a += m.area(t);
+            continue;
+        }
+        const auto& tri = m.triangles[t];
+        const Vec3 e1 = m.vertices[tri[1]] - m.vertices[tri[0]], e2 = m.vertices[tri[2]] - m.vertices[tri[0]];
+        a += 0.5 * (e1.x * e2.y - e1.y * e2.x);
+    }
+    return a;
+}
+
+inline Vec2 centroid_xy(const modeling::TriangleMesh& m, std::size_t t) {
+    const auto& tri = m.triangles[t];
+    return Vec2{(m.vertices[tri[0]].x + m.vertices[tri[1]].x + m.vertices[tri[2]].x) / 3.0,
+                (m.vertices[tri[0]].y + m.vertices[tri[1]].y + m.vertices[tri[2]].y) / 3.0};
+}
+
+}  // namespace umbra::test
