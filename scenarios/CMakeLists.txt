@@ -2,6 +2,7 @@ add_library(umbra_scenarios
   src/scenario.cpp
   src/outputs.cpp
   src/png.cpp
+  src/internal/font.cpp
   src/run.cpp
 )
 add_library(umbra::scenarios ALIAS umbra_scenarios)

@@ -1,1 +1,302 @@
-// placeholder: being written
+// coverage.png: a picture for people — the path-gain map in viridis, a labelled colour bar, a title and a scale bar,
+// drawn into an RGB canvas with umbra's own bitmap font and encoded with GDAL's PNG driver (no extra dependency).
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include <cpl_string.h>
+#include <gdal_priv.h>
+
+#include "internal/files.hpp"
+#include "internal/font.hpp"
+#include "internal/gdal_util.hpp"
+#include "umbra/geo/error.hpp"
+#include "umbra/scenarios/outputs.hpp"
+
+namespace umbra::scenarios {
+namespace {
+
+using Rgb = std::array<std::uint8_t, 3>;
+
+constexpr Rgb kWhite{255, 255, 255}, kInk{30, 30, 30}, kFrame{90, 90, 90}, kNoDataGrey{190, 190, 190},
+    kNote{80, 80, 80};
+constexpr int kTextScale = 2;                       // 5×7 glyphs drawn at 10×14 px
+constexpr int kLineHeight = (internal::kGlyphHeight + 2) * kTextScale;
+constexpr int kMapLongSide = 800;                   // target size of the map's longer side, px
+
+// ---- canvas and text ----------------------------------------------------------------------------------------------
+
+struct Canvas {
+    int width, height;
+    std::vector<std::uint8_t> rgb;
+    Canvas(int w, int h) : width(w), height(h), rgb(static_cast<std::size_t>(w) * h * 3, 255) {}
+    void set(int x, int y, const Rgb& c) {
+        if (x < 0 || y < 0 || x >= width || y >= height) return;
+        std::uint8_t* p = &rgb[(static_cast<std::size_t>(y) * width + x) * 3];
+        p[0] = c[0], p[1] = c[1], p[2] = c[2];
+    }
+    void fill(int x0, int y0, int w, int h, const Rgb& c) {
+        for (int y = y0; y < y0 + h; ++y)
+            for (int x = x0; x < x0 + w; ++x) set(x, y, c);
+    }
+    void frame(int x0, int y0, int w, int h, const Rgb& c) {  // 1-px outline just outside the box
+        fill(x0 - 1, y0 - 1, w + 2, 1, c);
+        fill(x0 - 1, y0 + h, w + 2, 1, c);
+        fill(x0 - 1, y0, 1, h, c);
+        fill(x0 + w, y0, 1, h, c);
+    }
+};
+
+int text_width(const std::string& text, int scale = kTextScale) {
+    int w = 0;
+    for (char32_t cp : internal::decode_utf8(text)) w += (internal::glyph_for(cp).width + 1) * scale;
+    return w > 0 ? w - scale : 0;
+}
+
+/// Draws `text` with its top-left corner at (x, y); returns the width drawn.
+int draw_text(Canvas& c, int x, int y, const std::string& text, const Rgb& colour, int scale = kTextScale) {
+    const int x0 = x;
+    for (char32_t cp : internal::decode_utf8(text)) {
+        const internal::Glyph& g = internal::glyph_for(cp);
+        for (int r = 0; r < internal::kGlyphHeight; ++r)
+            for (int col = 0; col < g.width; ++col)
+                if (g.rows[r][col] == '#') c.fill(x + col * scale, y + r * scale, scale, scale, colour);
+        x += (g.width + 1) * scale;
+    }
+    return x - x0;
+}
+
+/// Splits `text` into lines no wider than `max_width` px, at spaces where possible.
+std::vector<std::string> wrap(const std::string& text, int max_width) {
+    std::vector<std::string> lines;
+    std::string line, word;
+    auto flush_word = [&] {
+        if (word.empty()) return;
+        const std::string candidate = line.empty() ? word : line + " " + word;
+        if (text_width(candidate) <= max_width || line.empty()) line = candidate;
+        else lines.push_back(line), line = word;
+        word.clear();
+    };
+    for (char ch : text) {
+        if (ch == ' ') flush_word();
+        else word += ch;
+    }
+    flush_word();
+    if (!line.empty()) lines.push_back(line);
+    return lines;
+}
+
+// ---- colour -------------------------------------------------------------------------------------------------------
+
+/// Matplotlib's viridis sampled at 0, 0.1, …, 1 (van der Walt & Smith, 2015), interpolated linearly.
+Rgb viridis(double t) {
+    static const Rgb stops[11] = {{68, 1, 84},    {72, 36, 117},  {65, 68, 135},  {53, 95, 141},
+                                  {42, 120, 142}, {33, 145, 140}, {34, 168, 132}, {68, 191, 112},
+                                  {122, 209, 81}, {189, 223, 38}, {253, 231, 37}};
+    t = std::clamp(t, 0.0, 1.0) * 10.0;
+    const int i = std::min(9, static_cast<int>(t));
+    const double f = t - i;
+    Rgb c;
+    for (int k = 0; k < 3; ++k) c[k] = static_cast<std::uint8_t>(std::lround(stops[i][k] + f * (stops[i + 1][k] - stops[i][k])));
+    return c;
+}
+
+/// 2nd–98th percentile of the finite values; a 2 dB window when they are all equal, a fixed default when none.
+std::pair<double, double> auto_range(const std::vector<float>& values) {
+    std::vector<float> v;
+    for (float x : values)
+        if (std::isfinite(x)) v.push_back(x);
+    if (v.empty()) return {-200, -120};
+    std::sort(v.begin(), v.end());
+    const auto at = [&](double q) { return static_cast<double>(v[static_cast<std::size_t>(std::floor(q * (v.size() - 1)))]); };
+    double lo = at(0.02), hi = at(0.98);
+    if (!(hi - lo > 1e-6)) lo -= 1, hi += 1;
+    return {lo, hi};
+}
+
+/// A 1-2-5 step giving about `target` ticks over `span`.
+double nice_step(double span, int target) {
+    const double raw = span / target;
+    const double mag = std::pow(10.0, std::floor(std::log10(raw)));
+    const double n = raw / mag;
+    return (n < 1.5 ? 1 : n < 3 ? 2 : n < 7 ? 5 : 10) * mag;
+}
+
+std::string format_tick(double v, double step) {
+    const int decimals = step >= 1 ? 0 : static_cast<int>(std::ceil(-std::log10(step) - 1e-9));
+    if (std::fabs(v) < step * 1e-6) v = 0;  // no "-0"
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+    return buf;
+}
+
+std::string format_distance(double m) {
+    char buf[32];
+    if (m >= 1000) std::snprintf(buf, sizeof buf, "%g km", m / 1000);
+    else std::snprintf(buf, sizeof buf, "%g m", m);
+    return buf;
+}
+
+// ---- the map ------------------------------------------------------------------------------------------------------
+
+/// The map resampled to about kMapLongSide px: integer upscaling (crisp cells) or block averaging (downscaling).
+struct MapImage {
+    int width, height;
+    double metres_per_px;
+    std::vector<float> db;  ///< NaN = no receiver
+};
+
+MapImage resample(const CoverageGrid& g) {
+    const int long_side = std::max(g.cols, g.rows);
+    MapImage m{};
+    if (long_side <= kMapLongSide) {
+        const int k = std::max(1, kMapLongSide / long_side);
+        m.width = g.cols * k, m.height = g.rows * k;
+        m.metres_per_px = g.spacing_m / k;
+        m.db.resize(static_cast<std::size_t>(m.width) * m.height);
+        for (int y = 0; y < m.height; ++y)
+            for (int x = 0; x < m.width; ++x)
+                m.db[static_cast<std::size_t>(y) * m.width + x] =
+                    g.path_gain_db[static_cast<std::size_t>(y / k) * g.cols + x / k];
+    } else {
+        const int k = (long_side + kMapLongSide - 1) / kMapLongSide;
+        m.width = (g.cols + k - 1) / k, m.height = (g.rows + k - 1) / k;
+        m.metres_per_px = g.spacing_m * k;
+        m.db.assign(static_cast<std::size_t>(m.width) * m.height, NAN);
+        for (int y = 0; y < m.height; ++y)
+            for (int x = 0; x < m.width; ++x) {
+                double sum = 0;
+                int n = 0;
+                for (int r = y * k; r < std::min(g.rows, (y + 1) * k); ++r)
+                    for (int c = x * k; c < std::min(g.cols, (x + 1) * k); ++c) {
+                        const float v = g.path_gain_db[static_cast<std::size_t>(r) * g.cols + c];
+                        if (std::isfinite(v)) sum += v, ++n;
+                    }
+                if (n) m.db[static_cast<std::size_t>(y) * m.width + x] = static_cast<float>(sum / n);
+            }
+    }
+    return m;
+}
+
+// ---- encoding -----------------------------------------------------------------------------------------------------
+
+void encode_png(const std::string& path, const Canvas& canvas) {
+    internal::ensure_gdal_registered();
+    internal::GdalErrorScope errors;
+    GDALDriver* mem = GetGDALDriverManager()->GetDriverByName("MEM");
+    GDALDriver* png = GetGDALDriverManager()->GetDriverByName("PNG");
+    if (!mem || !png) throw InputError(path, "GDAL has no MEM or PNG driver");
+    GDALDataset* ds = mem->Create("", canvas.width, canvas.height, 3, GDT_Byte, nullptr);
+    if (!ds) throw InputError(path, "cannot create the in-memory image: " + errors.last_message());
+    int bands[3] = {1, 2, 3};
+    const CPLErr io = ds->RasterIO(GF_Write, 0, 0, canvas.width, canvas.height,
+                                   const_cast<std::uint8_t*>(canvas.rgb.data()), canvas.width, canvas.height,
+                                   GDT_Byte, 3, bands, 3, static_cast<GSpacing>(canvas.width) * 3, 1, nullptr);
+    const GDALColorInterp interp[3] = {GCI_RedBand, GCI_GreenBand, GCI_BlueBand};
+    for (int b = 0; b < 3; ++b) ds->GetRasterBand(b + 1)->SetColorInterpretation(interp[b]);
+    if (io != CE_None) {
+        GDALClose(ds);
+        throw InputError(path, "cannot fill the in-memory image: " + errors.last_message());
+    }
+
+    const std::string temp = internal::make_temp_beside(path);
+    internal::TempGuard guard(temp);
+    char** options = CSLSetNameValue(nullptr, "ZLEVEL", "6");
+    GDALDataset* out = png->CreateCopy(temp.c_str(), ds, FALSE, options, nullptr, nullptr);
+    CSLDestroy(options);
+    GDALClose(ds);
+    if (!out) throw InputError(path, "cannot encode the PNG: " + errors.last_message());
+    GDALClose(out);
+    if (errors.failed()) throw InputError(path, "cannot encode the PNG: " + errors.last_message());
+    internal::commit_temp(temp, path);
+    guard.release();
+    std::remove((temp + ".aux.xml").c_str());
+}
+
+}  // namespace
+
+void write_coverage_png(const std::string& path, const CoverageGrid& grid, const std::string& title, double min_db,
+                        double max_db) {
+    const std::size_t n = static_cast<std::size_t>(std::max(grid.cols, 0)) * static_cast<std::size_t>(std::max(grid.rows, 0));
+    UMBRA_CHECK(grid.cols > 0 && grid.rows > 0 && grid.path_gain_db.size() == n,
+                "coverage grid must be non-empty with cols*rows path gains");
+    if (!(std::isfinite(min_db) && std::isfinite(max_db)) || min_db > max_db)
+        throw InputError(path, "colour range [" + format_tick(min_db, 0.01) + ", " + format_tick(max_db, 0.01) +
+                                   "] dB is not an interval min <= max");
+    if (min_db == max_db) std::tie(min_db, max_db) = auto_range(grid.path_gain_db);
+
+    const MapImage map = resample(grid);
+
+    // Layout, in px: title lines, then [map | colour bar + tick labels], then a scale bar and a note.
+    constexpr int margin = 16, bar_gap = 20, bar_w = 22, tick_len = 5, label_gap = 4, min_bar_h = 220;
+    const double step = nice_step(max_db - min_db, 6);
+    std::vector<double> ticks;
+    for (double v = std::ceil(min_db / step - 1e-9) * step; v <= max_db + step * 1e-9; v += step) ticks.push_back(v);
+    int label_w = text_width("dB");
+    for (double v : ticks) label_w = std::max(label_w, text_width(format_tick(v, step)));
+    const int right_w = bar_gap + bar_w + tick_len + label_gap + label_w;
+    const int content_w = std::max(map.width + right_w, 560);
+    const std::vector<std::string> title_lines = wrap(title.empty() ? "path gain" : title, content_w);
+    const int title_h = static_cast<int>(title_lines.size()) * kLineHeight;
+    const int map_x = margin, map_y = margin + title_h + kLineHeight;  // one free line for the bar's unit
+    const int bar_h = std::max(map.height, min_bar_h);
+    const int body_h = std::max(map.height, bar_h);
+    const int footer_y = map_y + body_h + 12;
+    const int width = margin * 2 + content_w;
+    const int height = footer_y + 2 * kLineHeight + margin;
+    Canvas canvas(width, height);
+
+    // Title.
+    for (std::size_t i = 0; i < title_lines.size(); ++i)
+        draw_text(canvas, margin, margin + static_cast<int>(i) * kLineHeight, title_lines[i], kInk);
+
+    // Map, north up.
+    for (int y = 0; y < map.height; ++y)
+        for (int x = 0; x < map.width; ++x) {
+            const float v = map.db[static_cast<std::size_t>(y) * map.width + x];
+            canvas.set(map_x + x, map_y + y, std::isfinite(v) ? viridis((v - min_db) / (max_db - min_db)) : kNoDataGrey);
+        }
+    canvas.frame(map_x, map_y, map.width, map.height, kFrame);
+
+    // Colour bar: top = max_db. Values beyond the range are drawn in the end colours.
+    const int bar_x = map_x + map.width + bar_gap, bar_y = map_y;
+    for (int y = 0; y < bar_h; ++y)
+        canvas.fill(bar_x, bar_y + y, bar_w, 1, viridis(1.0 - static_cast<double>(y) / (bar_h - 1)));
+    canvas.frame(bar_x, bar_y, bar_w, bar_h, kFrame);
+    const int glyph_h = internal::kCapHeight * kTextScale;  // centre labels on the digits, not the descenders
+    draw_text(canvas, bar_x, bar_y - kLineHeight + 2, "dB", kInk);
+    for (double v : ticks) {
+        const int y = bar_y + static_cast<int>(std::lround((max_db - v) / (max_db - min_db) * (bar_h - 1)));
+        canvas.fill(bar_x + bar_w, y, tick_len, 1, kInk);
+        const int ty = std::clamp(y - glyph_h / 2, bar_y - glyph_h / 2, bar_y + bar_h - glyph_h / 2);
+        draw_text(canvas, bar_x + bar_w + tick_len + label_gap, ty, format_tick(v, step), kInk);
+    }
+
+    // Scale bar: a round distance of about a quarter of the map width.
+    const double target_m = map.width * map.metres_per_px / 4;
+    const double bar_m = nice_step(target_m, 1);
+    const int bar_px = std::max(1, static_cast<int>(std::lround(bar_m / map.metres_per_px)));
+    const int sy = footer_y + glyph_h / 2;
+    canvas.fill(map_x, sy, bar_px, 3, kInk);
+    canvas.fill(map_x, sy - 5, 2, 13, kInk);
+    canvas.fill(map_x + bar_px - 2, sy - 5, 2, 13, kInk);
+    draw_text(canvas, map_x + bar_px + 10, footer_y, format_distance(bar_m), kInk);
+
+    // Note: grid size and the NoData swatch.
+    char note[160];
+    std::snprintf(note, sizeof note, "%g m cells, %d × %d", grid.spacing_m, grid.cols, grid.rows);
+    const int ny = footer_y + kLineHeight;
+    int x = map_x + draw_text(canvas, map_x, ny, note, kNote) + 16;
+    canvas.fill(x, ny, glyph_h, glyph_h, kNoDataGrey);
+    canvas.frame(x, ny, glyph_h, glyph_h, kFrame);
+    draw_text(canvas, x + glyph_h + 6, ny, "no receiver", kNote);
+
+    encode_png(path, canvas);
+}
+
+}  // namespace umbra::scenarios

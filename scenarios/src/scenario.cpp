@@ -1,1 +1,529 @@
-// placeholder: being written
+// Scenario files: TOML → Scenario, parsed once. Every key the parser accepts is listed in kKeys (the single source of
+// truth for unknown-key checks and known_keys()) and documented in scenarios/README.md; a test keeps the two equal.
+#include "umbra/scenarios/scenario.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <toml++/toml.h>
+
+#include "umbra/geo/error.hpp"
+
+namespace umbra::scenarios {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Every accepted key, dotted. Array-of-table members are written "receivers.point.name".
+const char* const kKeys[] = {
+    "version", "name", "description",
+    "terrain.dem",
+    "buildings.footprints", "buildings.id_attribute", "buildings.height_attribute", "buildings.levels_attribute",
+    "buildings.storey_height_m", "buildings.default_height_m", "buildings.min_wall_height_m",
+    "buildings.on_bad_building",
+    "materials.terrain", "materials.walls", "materials.roofs",
+    "source.kind", "source.azimuth_deg", "source.elevation_deg", "source.range_m", "source.position",
+    "source.height_above_ground_m", "source.frequency_hz", "source.eirp_dbm", "source.polarization",
+    "receivers.grid", "receivers.grid_spacing_m", "receivers.height_m", "receivers.above_roofs", "receivers.extent",
+    "receivers.point.name", "receivers.point.x", "receivers.point.y", "receivers.point.height_m",
+    "trace.reflections", "trace.max_reflection_distance_m", "trace.threads",
+    "output.png_range_db",
+};
+
+constexpr int kVersion = 1;
+
+// ---- small text helpers -------------------------------------------------------------------------------------------
+
+/// Optimal-string-alignment distance (Levenshtein plus adjacent transpositions), case-insensitive:
+/// "recievers" is one edit from "receivers".
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+    auto lower = [](char c) { return static_cast<char>(std::tolower(static_cast<unsigned char>(c))); };
+    const std::size_t n = a.size(), m = b.size();
+    std::vector<std::vector<std::size_t>> d(n + 1, std::vector<std::size_t>(m + 1));
+    for (std::size_t i = 0; i <= n; ++i) d[i][0] = i;
+    for (std::size_t j = 0; j <= m; ++j) d[0][j] = j;
+    for (std::size_t i = 1; i <= n; ++i) {
+        for (std::size_t j = 1; j <= m; ++j) {
+            const std::size_t cost = lower(a[i - 1]) == lower(b[j - 1]) ? 0 : 1;
+            d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + cost});
+            if (i > 1 && j > 1 && lower(a[i - 1]) == lower(b[j - 2]) && lower(a[i - 2]) == lower(b[j - 1]))
+                d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+        }
+    }
+    return d[n][m];
+}
+
+/// Shortest decimal text that reads back as `v` ("0.1", "-3", "1575420000").
+std::string format_number(double v) {
+    if (std::isnan(v)) return "nan";
+    if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+    char buf[64];
+    if (v == std::floor(v) && std::fabs(v) < 1e15) {  // integral: no exponent ("10000", not "1e+04")
+        std::snprintf(buf, sizeof buf, "%.0f", v);
+        return buf;
+    }
+    for (int precision = 1; precision <= 17; ++precision) {
+        std::snprintf(buf, sizeof buf, "%.*g", precision, v);
+        if (std::strtod(buf, nullptr) == v) break;
+    }
+    return buf;
+}
+
+std::string quote(const std::string& s) { return "\"" + s + "\""; }
+
+const char* type_name(const toml::node& n) {
+    switch (n.type()) {
+        case toml::node_type::table: return "a table";
+        case toml::node_type::array: return "an array";
+        case toml::node_type::string: return "a string";
+        case toml::node_type::integer: return "an integer";
+        case toml::node_type::floating_point: return "a float";
+        case toml::node_type::boolean: return "a boolean";
+        case toml::node_type::date: return "a date";
+        case toml::node_type::time: return "a time";
+        case toml::node_type::date_time: return "a date-time";
+        default: return "nothing";
+    }
+}
+
+/// A value as the user wrote it, for messages.
+std::string format_value(const toml::node& n) {
+    if (auto v = n.as_integer()) return std::to_string(v->get());
+    if (auto v = n.as_floating_point()) return format_number(v->get());
+    if (auto v = n.as_string()) return quote(v->get());
+    if (auto v = n.as_boolean()) return v->get() ? "true" : "false";
+    if (auto a = n.as_array()) {
+        std::string s = "[";
+        for (std::size_t i = 0; i < a->size(); ++i) s += (i ? ", " : "") + format_value(*a->get(i));
+        return s + "]";
+    }
+    if (n.is_table()) return "{…}";
+    std::ostringstream os;
+    n.visit([&](auto&& v) {
+        if constexpr (toml::is_date<decltype(v)> || toml::is_time<decltype(v)> || toml::is_date_time<decltype(v)>)
+            os << v;
+    });
+    return os.str();
+}
+
+/// A numeric interval with open or closed ends, printed as "[0, 360)".
+struct Range {
+    double lo, hi;
+    bool lo_open = false, hi_open = false;
+    bool contains(double v) const {
+        if (std::isnan(v)) return false;
+        return (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
+    }
+    std::string str() const {
+        return std::string(lo_open ? "(" : "[") + format_number(lo) + ", " + format_number(hi) + (hi_open ? ")" : "]");
+    }
+};
+Range closed(double lo, double hi) { return {lo, hi, false, false}; }
+Range open_closed(double lo, double hi) { return {lo, hi, true, false}; }
+Range closed_open(double lo, double hi) { return {lo, hi, false, true}; }
+
+// ---- the reader ---------------------------------------------------------------------------------------------------
+
+/// Names the file in every message and records where each key was read.
+struct Context {
+    std::string file;    ///< as given, for messages
+    fs::path folder;     ///< for relative paths
+    Scenario* out;
+
+    std::string where(const toml::source_region& r) const {
+        if (r.begin.line == 0) return file;
+        return file + ":" + std::to_string(r.begin.line) + ":" + std::to_string(r.begin.column);
+    }
+    [[noreturn]] void fail(const toml::source_region& r, const std::string& message) const {
+        throw InputError(where(r), message);
+    }
+};
+
+/// The keys of kKeys one level below `schema_prefix` ("" for the top level, "receivers.point." for a point).
+std::vector<std::string> keys_below(const std::string& schema_prefix) {
+    std::vector<std::string> keys;
+    for (const char* k : kKeys) {
+        const std::string key = k;
+        if (key.compare(0, schema_prefix.size(), schema_prefix) != 0) continue;
+        std::string rest = key.substr(schema_prefix.size());
+        rest = rest.substr(0, rest.find('.'));
+        if (std::find(keys.begin(), keys.end(), rest) == keys.end()) keys.push_back(rest);
+    }
+    return keys;
+}
+
+/// One TOML table with its allowed keys. Unknown keys are rejected on construction, so nothing is silently ignored.
+class TableReader {
+public:
+    /// `schema_prefix` selects the allowed keys ("source."); `shown_prefix` is how keys are named in messages
+    /// ("receivers.point[2].").
+    TableReader(const Context& ctx, const toml::table& table, std::string schema_prefix, std::string shown_prefix)
+        : m_ctx(ctx), m_table(table), m_schema(std::move(schema_prefix)), m_shown(std::move(shown_prefix)),
+          m_allowed(keys_below(m_schema)) {
+        for (auto&& [key, node] : m_table) {
+            const std::string k(key.str());
+            if (std::find(m_allowed.begin(), m_allowed.end(), k) == m_allowed.end()) unknown_key(key);
+        }
+    }
+
+    const toml::table& table() const { return m_table; }
+    const Context& ctx() const { return m_ctx; }
+    std::string dotted(const std::string& key) const { return m_shown + key; }
+
+    /// The node of `key`, or null when absent; records its location.
+    const toml::node* get(const std::string& key) const {
+        UMBRA_CHECK(std::find(m_allowed.begin(), m_allowed.end(), key) != m_allowed.end(),
+                    "key '" + m_schema + key + "' is read but missing from kKeys");
+        const toml::node* n = m_table.get(key);
+        if (n) m_ctx.out->key_locations[dotted(key)] = m_ctx.where(key_region(key));
+        return n;
+    }
+    bool has(const std::string& key) const { return m_table.get(key) != nullptr; }
+
+    /// Where `key` was written (its key token), or where its value is when the key token has no position.
+    toml::source_region key_region(const std::string& key) const {
+        auto it = m_table.find(key);
+        if (it == m_table.end()) return m_table.source();
+        if (it->first.source().begin.line != 0) return it->first.source();
+        return it->second.source();
+    }
+
+    [[noreturn]] void wrong_type(const std::string& key, const toml::node& n, const std::string& expected) const {
+        m_ctx.fail(key_region(key), dotted(key) + " = " + format_value(n) + " has the wrong type: expected " +
+                                        expected + ", got " + type_name(n));
+    }
+    [[noreturn]] void out_of_range(const std::string& key, const std::string& value, const Range& r) const {
+        m_ctx.fail(key_region(key), dotted(key) + " = " + value + " is not in " + r.str());
+    }
+    [[noreturn]] void missing(const std::string& key, const std::string& why) const {
+        m_ctx.fail(m_table.source(), "missing required key '" + dotted(key) + "' (" + why + ")");
+    }
+
+    std::optional<double> number(const std::string& key, const Range& r) const {
+        const toml::node* n = get(key);
+        if (!n) return std::nullopt;
+        double v;
+        if (auto i = n->as_integer()) v = static_cast<double>(i->get());
+        else if (auto f = n->as_floating_point()) v = f->get();
+        else wrong_type(key, *n, "a number");
+        if (!r.contains(v)) out_of_range(key, format_value(*n), r);
+        return v;
+    }
+    void number(const std::string& key, const Range& r, double& target) const {
+        if (auto v = number(key, r)) target = *v;
+    }
+    void integer(const std::string& key, std::int64_t lo, std::int64_t hi, int& target) const {
+        const toml::node* n = get(key);
+        if (!n) return;
+        auto i = n->as_integer();
+        if (!i) wrong_type(key, *n, "an integer");
+        if (i->get() < lo || i->get() > hi)
+            out_of_range(key, format_value(*n), closed(static_cast<double>(lo), static_cast<double>(hi)));
+        target = static_cast<int>(i->get());
+    }
+    void boolean(const std::string& key, bool& target) const {
+        const toml::node* n = get(key);
+        if (!n) return;
+        auto b = n->as_boolean();
+        if (!b) wrong_type(key, *n, "a boolean (true or false)");
+        target = b->get();
+    }
+    std::optional<std::string> string(const std::string& key) const {
+        const toml::node* n = get(key);
+        if (!n) return std::nullopt;
+        auto s = n->as_string();
+        if (!s) wrong_type(key, *n, "a string");
+        return s->get();
+    }
+    void string(const std::string& key, std::string& target) const {
+        if (auto s = string(key)) target = *s;
+    }
+    /// A string that must be one of `options`.
+    std::optional<std::string> choice(const std::string& key, const std::vector<std::string>& options) const {
+        auto s = string(key);
+        if (!s) return s;
+        if (std::find(options.begin(), options.end(), *s) != options.end()) return s;
+        std::string list, nearest;
+        std::size_t best = std::string::npos;
+        for (const auto& o : options) {
+            list += (list.empty() ? "" : ", ") + quote(o);
+            const std::size_t d = edit_distance(*s, o);
+            if (d < best) best = d, nearest = o;
+        }
+        std::string msg = dotted(key) + " = " + quote(*s) + " is not one of " + list;
+        if (best <= std::max<std::size_t>(2, s->size() / 3)) msg += " — did you mean " + quote(nearest) + "?";
+        m_ctx.fail(key_region(key), msg);
+    }
+    /// An array of exactly `count` numbers, each in `r`.
+    std::optional<std::vector<double>> numbers(const std::string& key, std::size_t count, const Range& r,
+                                               const char* shape) const {
+        const toml::node* n = get(key);
+        if (!n) return std::nullopt;
+        auto a = n->as_array();
+        if (!a || a->size() != count) wrong_type(key, *n, shape);
+        std::vector<double> v;
+        for (std::size_t i = 0; i < count; ++i) {
+            const toml::node& e = *a->get(i);
+            if (auto x = e.as_integer()) v.push_back(static_cast<double>(x->get()));
+            else if (auto f = e.as_floating_point()) v.push_back(f->get());
+            else wrong_type(key, *n, shape);
+            if (!r.contains(v.back()))
+                m_ctx.fail(e.source().begin.line ? e.source() : key_region(key),
+                           dotted(key) + "[" + std::to_string(i) + "] = " + format_value(e) + " is not in " + r.str());
+        }
+        return v;
+    }
+    /// A file path, resolved against the scenario's folder; the file must exist.
+    std::optional<std::string> existing_path(const std::string& key) const {
+        auto s = string(key);
+        if (!s) return s;
+        if (s->empty()) m_ctx.fail(key_region(key), dotted(key) + " = \"\" is empty: give a file path");
+        fs::path p(*s);
+        if (p.is_relative()) p = m_ctx.folder / p;
+        p = p.lexically_normal();
+        std::error_code ec;
+        if (!fs::is_regular_file(p, ec))
+            m_ctx.fail(key_region(key), dotted(key) + " = " + quote(*s) + ": file not found: " + p.string());
+        return p.string();
+    }
+    /// A sub-table (absent → an empty table, so defaults apply).
+    const toml::table& subtable(const std::string& key) const {
+        static const toml::table empty;
+        const toml::node* n = get(key);
+        if (!n) return empty;
+        if (!n->is_table()) wrong_type(key, *n, "a table ([" + dotted(key) + "])");
+        return *n->as_table();
+    }
+
+private:
+    /// "unknown key 'recievers' — did you mean 'receivers'?" The nearest key at this level; else a key with a
+    /// similar name elsewhere in the schema (a key put in the wrong table); else the list of keys allowed here.
+    [[noreturn]] void unknown_key(const toml::key& key) const {
+        const std::string k(key.str());
+        const std::size_t threshold = std::max<std::size_t>(2, k.size() / 3);
+        std::string nearest;
+        std::size_t best = std::string::npos;
+        for (const auto& a : m_allowed) {
+            const std::size_t d = edit_distance(k, a);
+            if (d < best) best = d, nearest = m_shown + a;
+        }
+        if (best > threshold) {
+            best = std::string::npos;
+            for (const char* full : kKeys) {
+                const std::string f = full;
+                const std::string leaf = f.substr(f.rfind('.') == std::string::npos ? 0 : f.rfind('.') + 1);
+                const std::size_t d = edit_distance(k, leaf);
+                if (d < best) best = d, nearest = f;
+            }
+        }
+        std::string msg = "unknown key '" + m_shown + k + "'";
+        if (best <= threshold) {
+            msg += " — did you mean '" + nearest + "'?";
+        } else {
+            std::string list;
+            for (const auto& a : m_allowed) list += (list.empty() ? "" : ", ") + a;
+            msg += " (known keys " + (m_shown.empty() ? std::string("at the top level") : "in [" +
+                   m_shown.substr(0, m_shown.size() - 1) + "]") + ": " + list + ")";
+        }
+        const toml::source_region& r = key.source().begin.line ? key.source() : m_table.source();
+        m_ctx.fail(r, msg);
+    }
+
+    const Context& m_ctx;
+    const toml::table& m_table;
+    std::string m_schema, m_shown;
+    std::vector<std::string> m_allowed;
+};
+
+// ---- sections -----------------------------------------------------------------------------------------------------
+
+void read_terrain(const TableReader& t, TerrainConfig& c) {
+    auto dem = t.existing_path("dem");
+    if (!dem) t.missing("dem", "the terrain model, a GDAL raster in the scene CRS");
+    c.dem_path = *dem;
+}
+
+void read_buildings(const TableReader& t, BuildingsConfig& c) {
+    if (auto p = t.existing_path("footprints")) c.footprints_path = *p;
+    t.string("id_attribute", c.id_attribute);
+    t.string("height_attribute", c.height_attribute);
+    t.string("levels_attribute", c.levels_attribute);
+    t.number("storey_height_m", open_closed(0, 20), c.storey_height_m);
+    t.number("default_height_m", open_closed(0, 1000), c.default_height_m);
+    t.number("min_wall_height_m", closed(0.1, 100), c.min_wall_height_m);
+    if (auto s = t.choice("on_bad_building", {"skip", "fail"})) c.fail_on_bad_building = *s == "fail";
+}
+
+void read_materials(const TableReader& t, MaterialsConfig& c) {
+    for (auto* entry : {&c.terrain, &c.walls, &c.roofs}) {
+        const char* key = entry == &c.terrain ? "terrain" : entry == &c.walls ? "walls" : "roofs";
+        if (auto s = t.string(key)) {
+            if (s->empty()) t.ctx().fail(t.key_region(key), t.dotted(key) + " = \"\" is empty: give a material name");
+            *entry = *s;
+        }
+    }
+}
+
+void read_source(const TableReader& t, SourceConfig& c) {
+    if (auto k = t.choice("kind", {"satellite", "transmitter"}))
+        c.kind = *k == "satellite" ? SourceConfig::Kind::satellite : SourceConfig::Kind::transmitter;
+    const bool satellite = c.kind == SourceConfig::Kind::satellite;
+    // A key that the chosen kind does not use would be ignored silently: reject it instead.
+    const std::vector<std::string> only_satellite = {"azimuth_deg", "elevation_deg", "range_m"};
+    const std::vector<std::string> only_transmitter = {"position", "height_above_ground_m"};
+    for (const auto& k : satellite ? only_transmitter : only_satellite) {
+        if (t.has(k))
+            t.ctx().fail(t.key_region(k), t.dotted(k) + " applies only to source.kind = " +
+                                              quote(satellite ? "transmitter" : "satellite") +
+                                              " (this source is a " + (satellite ? "satellite" : "transmitter") + ")");
+    }
+    if (satellite) {
+        t.number("azimuth_deg", closed_open(0, 360), c.azimuth_deg);
+        t.number("elevation_deg", open_closed(0, 90), c.elevation_deg);
+        t.number("range_m", open_closed(0, 1e9), c.range_m);
+    } else {
+        auto p = t.numbers("position", 2, closed(-1e8, 1e8), "an array of 2 numbers [x, y]");
+        if (!p) t.missing("position", "source.kind = \"transmitter\" needs position = [x, y] in the scene CRS");
+        c.position = {(*p)[0], (*p)[1]};
+        t.number("height_above_ground_m", closed(0, 10000), c.height_above_ground_m);
+    }
+    t.number("frequency_hz", closed(1e6, 1e12), c.frequency_hz);
+    t.number("eirp_dbm", closed(-100, 120), c.eirp_dbm);
+    if (auto p = t.choice("polarization", {"vertical", "horizontal"})) c.polarization = *p;
+}
+
+void read_receivers(const TableReader& t, ReceiversConfig& c) {
+    t.boolean("grid", c.grid);
+    t.number("grid_spacing_m", open_closed(0, 10000), c.grid_spacing_m);
+    t.number("height_m", closed(0, 10000), c.height_m);
+    t.boolean("above_roofs", c.above_roofs);
+    if (auto e = t.numbers("extent", 4, closed(-1e8, 1e8), "an array of 4 numbers [xmin, ymin, xmax, ymax]")) {
+        const auto& v = *e;
+        if (!(v[0] < v[2]) || !(v[1] < v[3]))
+            t.ctx().fail(t.key_region("extent"), t.dotted("extent") + " = " + format_value(*t.table().get("extent")) +
+                                                     " is not [xmin, ymin, xmax, ymax] with xmin < xmax and ymin < ymax");
+        c.extent = std::array<double, 4>{v[0], v[1], v[2], v[3]};
+    }
+    if (const toml::node* n = t.get("point")) {
+        const toml::array* a = n->as_array();
+        if (!a || !a->is_array_of_tables())
+            t.wrong_type("point", *n, "an array of tables ([[receivers.point]] sections)");
+        std::set<std::string> names;
+        for (std::size_t i = 0; i < a->size(); ++i) {
+            const toml::table& pt = *a->get(i)->as_table();
+            const std::string shown = "receivers.point[" + std::to_string(i) + "].";
+            TableReader r(t.ctx(), pt, "receivers.point.", shown);
+            ReceiverPoint p;
+            p.name = "point " + std::to_string(i + 1);
+            r.string("name", p.name);
+            if (p.name.empty()) t.ctx().fail(r.key_region("name"), shown + "name = \"\" is empty");
+            if (!names.insert(p.name).second)
+                t.ctx().fail(r.key_region("name"), shown + "name = " + quote(p.name) + " is used by an earlier point");
+            auto x = r.number("x", closed(-1e8, 1e8));
+            auto y = r.number("y", closed(-1e8, 1e8));
+            if (!x) r.missing("x", "the point's easting in the scene CRS");
+            if (!y) r.missing("y", "the point's northing in the scene CRS");
+            p.position = {*x, *y};
+            p.height_m = c.height_m;
+            r.number("height_m", closed(0, 10000), p.height_m);
+            c.points.push_back(p);
+        }
+    }
+    if (!c.grid && c.points.empty())
+        t.ctx().fail(t.key_region("grid"), "receivers.grid = false and no [[receivers.point]]: there are no receivers");
+}
+
+void read_trace(const TableReader& t, TraceConfig& c) {
+    t.boolean("reflections", c.reflections);
+    t.number("max_reflection_distance_m", open_closed(0, 1e6), c.max_reflection_distance_m);
+    t.integer("threads", 0, 1024, c.threads);
+}
+
+void read_output(const TableReader& t, OutputConfig& c) {
+    if (auto r = t.numbers("png_range_db", 2, closed(-500, 200), "an array of 2 numbers [min_db, max_db]")) {
+        if (!((*r)[0] < (*r)[1]))
+            t.ctx().fail(t.key_region("png_range_db"),
+                         "output.png_range_db = " + format_value(*t.table().get("png_range_db")) +
+                             " is not [min_db, max_db] with min_db < max_db");
+        c.png_min_db = (*r)[0];
+        c.png_max_db = (*r)[1];
+        c.png_auto_range = false;
+    }
+}
+
+Scenario read_document(const toml::table& doc, const std::string& path) {
+    Scenario s;
+    s.path = path;
+    Context ctx{path, fs::path(path).parent_path(), &s};
+    if (ctx.folder.empty()) ctx.folder = ".";
+    TableReader top(ctx, doc, "", "");
+
+    // The version comes first: a file for another version may legitimately have other keys.
+    const toml::node* v = top.get("version");
+    if (!v) ctx.fail(toml::source_region{{1, 1}, {1, 1}, {}},
+                     "missing required key 'version' (the scenario format version; write version = " +
+                         std::to_string(kVersion) + ")");
+    if (!v->is_integer()) top.wrong_type("version", *v, "an integer");
+    if (v->as_integer()->get() != kVersion)
+        ctx.fail(top.key_region("version"), "version = " + format_value(*v) + " is not supported: this umbra reads version " +
+                                                std::to_string(kVersion));
+    s.version = kVersion;
+    s.name = fs::path(path).stem().string();
+    top.string("name", s.name);
+    top.string("description", s.description);
+
+    auto section = [&](const char* key) {
+        return TableReader(ctx, top.subtable(key), std::string(key) + ".", std::string(key) + ".");
+    };
+    if (!top.has("terrain")) ctx.fail(toml::source_region{{1, 1}, {1, 1}, {}},
+                                      "missing required section [terrain] (with dem = \"FILE\")");
+    read_terrain(section("terrain"), s.terrain);
+    read_buildings(section("buildings"), s.buildings);
+    read_materials(section("materials"), s.materials);
+    read_source(section("source"), s.source);
+    read_receivers(section("receivers"), s.receivers);
+    read_trace(section("trace"), s.trace);
+    read_output(section("output"), s.output);
+    return s;
+}
+
+}  // namespace
+
+std::string Scenario::location_of(const std::string& dotted_key) const {
+    auto it = key_locations.find(dotted_key);
+    return it == key_locations.end() ? path : it->second;
+}
+
+Scenario parse_scenario_text(const std::string& text, const std::string& path) {
+    toml::table doc;
+    try {
+        doc = toml::parse(text, path);
+    } catch (const toml::parse_error& e) {
+        const auto& b = e.source().begin;
+        throw InputError(path + ":" + std::to_string(b.line) + ":" + std::to_string(b.column),
+                         "TOML syntax error: " + std::string(e.description()));
+    }
+    return read_document(doc, path);
+}
+
+Scenario parse_scenario(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw InputError(path, "cannot open the scenario file");
+    std::ostringstream text;
+    text << in.rdbuf();
+    if (in.bad()) throw InputError(path, "cannot read the scenario file");
+    return parse_scenario_text(text.str(), path);
+}
+
+std::vector<std::string> known_keys() {
+    std::vector<std::string> keys(std::begin(kKeys), std::end(kKeys));
+    std::sort(keys.begin(), keys.end());
+    return keys;
+}
+
+}  // namespace umbra::scenarios

@@ -1,1 +1,277 @@
-// placeholder: being written
+// Scenario parser: a full file round-trips into the struct; each kind of bad input gives its message with file:line:col;
+// scenarios/README.md documents exactly the keys the parser knows.
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <fstream>
+#include <functional>
+#include <regex>
+#include <set>
+#include <sstream>
+#include <string>
+
+#include "umbra/geo/error.hpp"
+#include "umbra/scenarios/scenario.hpp"
+
+using namespace umbra::scenarios;
+
+namespace {
+
+const std::string kDir = std::string(UMBRA_TEST_DATA_DIR) + "/scenarios";
+const std::string kBroken = kDir + "/broken";
+
+/// The InputError's what() of `f`, or "" when it does not throw one.
+std::string error_of(const std::function<void()>& f) {
+    try {
+        f();
+    } catch (const umbra::InputError& e) {
+        return e.what();
+    }
+    return "";
+}
+
+std::string broken(const std::string& name) {
+    const std::string path = kBroken + "/" + name;
+    return error_of([&] { parse_scenario(path); });
+}
+
+/// A scenario in memory whose relative paths resolve in tests/data/scenarios.
+const std::string kInline = kDir + "/inline.toml";
+const std::string kHead = "version = 1\n[terrain]\ndem = \"data/dem.asc\"\n";  // 3 lines
+
+std::string inline_error(const std::string& body) {
+    return error_of([&] { parse_scenario_text(kHead + body, kInline); });
+}
+
+}  // namespace
+
+TEST_CASE("a scenario with every key round-trips into the struct", "[scenarios][parser]") {
+    const Scenario s = parse_scenario(kDir + "/full.toml");
+    CHECK(s.version == 1);
+    CHECK(s.name == "Full");
+    CHECK(s.description == "every key set");
+    CHECK(s.terrain.dem_path == kDir + "/data/dem.asc");
+    CHECK(s.buildings.footprints_path == kDir + "/data/buildings.geojson");
+    CHECK(s.buildings.id_attribute == "id");
+    CHECK(s.buildings.height_attribute == "h");
+    CHECK(s.buildings.levels_attribute == "levels");
+    CHECK(s.buildings.storey_height_m == 2.5);
+    CHECK(s.buildings.default_height_m == 12);
+    CHECK(s.buildings.min_wall_height_m == 1.0);
+    CHECK(s.buildings.fail_on_bad_building);
+    CHECK(s.materials.terrain == "very_dry_ground");
+    CHECK(s.materials.walls == "brick");
+    CHECK(s.materials.roofs == "metal");
+    CHECK(s.source.kind == SourceConfig::Kind::satellite);
+    CHECK(s.source.azimuth_deg == 135);
+    CHECK(s.source.elevation_deg == 35.5);
+    CHECK(s.source.range_m == 2.5e7);
+    CHECK(s.source.frequency_hz == 1227.6e6);
+    CHECK(s.source.eirp_dbm == 10);
+    CHECK(s.source.polarization == "horizontal");
+    CHECK(s.receivers.grid);
+    CHECK(s.receivers.grid_spacing_m == 5);
+    CHECK(s.receivers.height_m == 2);
+    CHECK(s.receivers.above_roofs);
+    REQUIRE(s.receivers.extent);
+    CHECK(*s.receivers.extent == std::array<double, 4>{1000, 2000, 1040, 2030});
+    REQUIRE(s.receivers.points.size() == 2);
+    CHECK(s.receivers.points[0].name == "A");
+    CHECK(s.receivers.points[0].position.x == 1005);
+    CHECK(s.receivers.points[0].position.y == 2005);
+    CHECK(s.receivers.points[0].height_m == 3);
+    CHECK(s.receivers.points[1].name == "B");
+    CHECK(s.receivers.points[1].position.x == 1030.5);
+    CHECK(s.receivers.points[1].height_m == 2);  // defaults to receivers.height_m
+    CHECK_FALSE(s.trace.reflections);
+    CHECK(s.trace.max_reflection_distance_m == 250);
+    CHECK(s.trace.threads == 2);
+    CHECK_FALSE(s.output.png_auto_range);
+    CHECK(s.output.png_min_db == -180);
+    CHECK(s.output.png_max_db == -110);
+    // Locations are kept for later stages' messages.
+    CHECK(s.location_of("source.azimuth_deg") == kDir + "/full.toml:26:1");
+    CHECK(s.location_of("receivers.point[1].x") == kDir + "/full.toml:48:1");
+    CHECK(s.location_of("trace.not_written") == kDir + "/full.toml");
+}
+
+TEST_CASE("defaults apply where keys are absent", "[scenarios][parser]") {
+    const Scenario s = parse_scenario_text(kHead, kInline);
+    const Scenario d;  // the header's defaults
+    CHECK(s.name == "inline");  // the file stem
+    CHECK(s.buildings.footprints_path.empty());
+    CHECK(s.source.kind == SourceConfig::Kind::satellite);
+    CHECK(s.source.elevation_deg == d.source.elevation_deg);
+    CHECK(s.source.frequency_hz == 1575.42e6);
+    CHECK(s.receivers.grid_spacing_m == d.receivers.grid_spacing_m);
+    CHECK_FALSE(s.receivers.extent);
+    CHECK(s.output.png_auto_range);
+    CHECK(s.trace.threads == 0);
+}
+
+TEST_CASE("a transmitter source reads position and height", "[scenarios][parser]") {
+    const Scenario s = parse_scenario(kDir + "/transmitter.toml");
+    CHECK(s.source.kind == SourceConfig::Kind::transmitter);
+    CHECK(s.source.position.x == 1020);
+    CHECK(s.source.position.y == 2020);
+    CHECK(s.source.height_above_ground_m == 25);
+    CHECK(s.source.eirp_dbm == 30);
+}
+
+TEST_CASE("syntax errors keep toml++'s line and column", "[scenarios][parser][errors]") {
+    const std::string e = broken("syntax_error.toml");
+    INFO(e);
+    CHECK(e.rfind(kBroken + "/syntax_error.toml:8:", 0) == 0);
+    CHECK(e.find("TOML syntax error") != std::string::npos);
+}
+
+TEST_CASE("unknown keys name the line and suggest the nearest known key", "[scenarios][parser][errors]") {
+    CHECK(broken("unknown_key.toml") ==
+          kBroken + "/unknown_key.toml:9:2: unknown key 'recievers' — did you mean 'receivers'?");
+    CHECK(broken("unknown_nested_key.toml") ==
+          kBroken + "/unknown_nested_key.toml:7:3: unknown key 'source.azimut_deg' — did you mean 'source.azimuth_deg'?");
+    // A key in the wrong table is pointed to where it belongs.
+    CHECK(inline_error("[source]\ngrid_spacing_m = 2\n") ==
+          kInline + ":5:1: unknown key 'source.grid_spacing_m' — did you mean 'receivers.grid_spacing_m'?");
+    // Nothing similar: the allowed keys are listed.
+    const std::string e = inline_error("[trace]\nzzzzzzzzzzzz = 1\n");
+    INFO(e);
+    CHECK(e.rfind(kInline + ":5:1: unknown key 'trace.zzzzzzzzzzzz' (known keys in [trace]: ", 0) == 0);
+    CHECK(e.find("max_reflection_distance_m") != std::string::npos);
+    // Inside [[receivers.point]] tables.
+    CHECK(inline_error("[[receivers.point]]\nx = 1\ny = 2\nhieght_m = 3\n") ==
+          kInline + ":7:1: unknown key 'receivers.point[0].hieght_m' — did you mean 'receivers.point[0].height_m'?");
+}
+
+TEST_CASE("wrong types name the key, the value and the expected type", "[scenarios][parser][errors]") {
+    CHECK(broken("wrong_type.toml") == kBroken + "/wrong_type.toml:7:1: source.elevation_deg = \"high\" has the "
+                                                 "wrong type: expected a number, got a string");
+    CHECK(inline_error("[trace]\nthreads = 2.5\n") ==
+          kInline + ":5:1: trace.threads = 2.5 has the wrong type: expected an integer, got a float");
+    CHECK(inline_error("[trace]\nreflections = 1\n") ==
+          kInline + ":5:1: trace.reflections = 1 has the wrong type: expected a boolean (true or false), got an integer");
+    CHECK(inline_error("[receivers]\nextent = [1, 2, 3]\n") ==
+          kInline + ":5:1: receivers.extent = [1, 2, 3] has the wrong type: expected an array of 4 numbers "
+                    "[xmin, ymin, xmax, ymax], got an array");
+    CHECK(error_of([] { parse_scenario_text("version = 1\nsource = 3\n" + kHead.substr(12), kInline); }) ==
+          kInline + ":2:1: source = 3 has the wrong type: expected a table ([source]), got an integer");
+    CHECK(inline_error("[receivers.point]\nx = 1\ny = 2\n").find("receivers.point = {…} has the wrong type: expected "
+                                                                 "an array of tables") != std::string::npos);
+}
+
+TEST_CASE("out-of-range values name the key, the value and the range", "[scenarios][parser][errors]") {
+    CHECK(broken("out_of_range.toml") == kBroken + "/out_of_range.toml:8:1: receivers.height_m = -3 is not in [0, 10000]");
+    CHECK(inline_error("[source]\nazimuth_deg = 360\n") == kInline + ":5:1: source.azimuth_deg = 360 is not in [0, 360)");
+    CHECK(inline_error("[source]\nelevation_deg = 0\n") == kInline + ":5:1: source.elevation_deg = 0 is not in (0, 90]");
+    CHECK(inline_error("[source]\nelevation_deg = nan\n") == kInline + ":5:1: source.elevation_deg = nan is not in (0, 90]");
+    CHECK(inline_error("[trace]\nthreads = 5000\n") == kInline + ":5:1: trace.threads = 5000 is not in [0, 1024]");
+    CHECK(inline_error("[receivers]\nextent = [10, 0, 5, 10]\n") ==
+          kInline + ":5:1: receivers.extent = [10, 0, 5, 10] is not [xmin, ymin, xmax, ymax] with xmin < xmax and "
+                    "ymin < ymax");
+    CHECK(inline_error("[output]\npng_range_db = [-100, -150]\n") ==
+          kInline + ":5:1: output.png_range_db = [-100, -150] is not [min_db, max_db] with min_db < max_db");
+    // A top-level key written below a table header belongs to that table: the message says where it should go.
+    CHECK(inline_error("version = 2\n") == kInline + ":4:1: unknown key 'terrain.version' — did you mean 'version'?");
+    CHECK(error_of([] { parse_scenario_text("version = 2\n[terrain]\ndem = \"data/dem.asc\"\n", kInline); }) ==
+          kInline + ":1:1: version = 2 is not supported: this umbra reads version 1");
+}
+
+TEST_CASE("a missing version is an error", "[scenarios][parser][errors]") {
+    CHECK(broken("missing_version.toml") ==
+          kBroken + "/missing_version.toml:1:1: missing required key 'version' (the scenario format version; write "
+                    "version = 1)");
+}
+
+TEST_CASE("a missing file names the key and the resolved path", "[scenarios][parser][errors]") {
+    CHECK(broken("missing_file.toml") == kBroken + "/missing_file.toml:4:1: terrain.dem = \"../data/no_such_dem.tif\": "
+                                                   "file not found: " + kDir + "/data/no_such_dem.tif");
+    CHECK(inline_error("[buildings]\nfootprints = \"nope.geojson\"\n") ==
+          kInline + ":5:1: buildings.footprints = \"nope.geojson\": file not found: " + kDir + "/nope.geojson");
+    const std::string e = error_of([] { parse_scenario(kBroken + "/does_not_exist.toml"); });
+    CHECK(e == kBroken + "/does_not_exist.toml: cannot open the scenario file");
+}
+
+TEST_CASE("bad enum values list the choices and suggest the nearest", "[scenarios][parser][errors]") {
+    CHECK(broken("bad_enum.toml") == kBroken + "/bad_enum.toml:7:1: source.kind = \"satelite\" is not one of "
+                                               "\"satellite\", \"transmitter\" — did you mean \"satellite\"?");
+    CHECK(inline_error("[buildings]\non_bad_building = \"ignore\"\n") ==
+          kInline + ":5:1: buildings.on_bad_building = \"ignore\" is not one of \"skip\", \"fail\"");
+    CHECK(inline_error("[source]\npolarization = \"vertcal\"\n") ==
+          kInline + ":5:1: source.polarization = \"vertcal\" is not one of \"vertical\", \"horizontal\" — did you mean "
+                    "\"vertical\"?");
+}
+
+TEST_CASE("source keys must fit the source kind", "[scenarios][parser][errors]") {
+    CHECK(inline_error("[source]\nkind = \"transmitter\"\n") ==
+          kInline + ":4:1: missing required key 'source.position' (source.kind = \"transmitter\" needs position = "
+                    "[x, y] in the scene CRS)");
+    CHECK(inline_error("[source]\nkind = \"transmitter\"\nposition = [1, 2]\nelevation_deg = 30\n") ==
+          kInline + ":7:1: source.elevation_deg applies only to source.kind = \"satellite\" (this source is a "
+                    "transmitter)");
+    CHECK(inline_error("[source]\nposition = [1, 2]\n") ==
+          kInline + ":5:1: source.position applies only to source.kind = \"transmitter\" (this source is a satellite)");
+}
+
+TEST_CASE("receiver points need coordinates and unique names", "[scenarios][parser][errors]") {
+    CHECK(inline_error("[[receivers.point]]\nname = \"A\"\nx = 1\n") ==
+          kInline + ":4:1: missing required key 'receivers.point[0].y' (the point's northing in the scene CRS)");
+    CHECK(inline_error("[[receivers.point]]\nname = \"A\"\nx = 1\ny = 1\n[[receivers.point]]\nname = \"A\"\nx = 2\ny = 2\n") ==
+          kInline + ":9:1: receivers.point[1].name = \"A\" is used by an earlier point");
+    CHECK(inline_error("[receivers]\ngrid = false\n") ==
+          kInline + ":5:1: receivers.grid = false and no [[receivers.point]]: there are no receivers");
+}
+
+TEST_CASE("a scenario without [terrain] is an error", "[scenarios][parser][errors]") {
+    CHECK(error_of([] { parse_scenario_text("version = 1\n", kInline); }) ==
+          kInline + ":1:1: missing required section [terrain] (with dem = \"FILE\")");
+}
+
+TEST_CASE("known_keys is sorted and dotted", "[scenarios][parser]") {
+    const auto keys = known_keys();
+    CHECK(std::is_sorted(keys.begin(), keys.end()));
+    CHECK(std::adjacent_find(keys.begin(), keys.end()) == keys.end());
+    CHECK(std::count(keys.begin(), keys.end(), "receivers.point.name") == 1);
+    CHECK(std::count(keys.begin(), keys.end(), "version") == 1);
+}
+
+TEST_CASE("scenarios/README.md documents exactly the known keys", "[scenarios][parser][docs]") {
+    std::ifstream in(std::string(UMBRA_SCENARIOS_DIR) + "/README.md");
+    REQUIRE(in);
+    // Key rows of the reference tables start with "| `dotted.key` |".
+    const std::regex row(R"(^\|\s*`([a-z_][a-z0-9_.]*)`\s*\|)");
+    std::set<std::string> documented;
+    std::string line;
+    while (std::getline(in, line)) {
+        std::smatch m;
+        if (std::regex_search(line, m, row)) {
+            INFO(line);
+            CHECK(documented.insert(m[1]).second);  // each key documented once
+        }
+    }
+    const auto keys = known_keys();
+    const std::set<std::string> known(keys.begin(), keys.end());
+    std::vector<std::string> undocumented, unknown;
+    std::set_difference(known.begin(), known.end(), documented.begin(), documented.end(), std::back_inserter(undocumented));
+    std::set_difference(documented.begin(), documented.end(), known.begin(), known.end(), std::back_inserter(unknown));
+    INFO("keys the parser knows but README.md does not document: " << Catch::Detail::stringify(undocumented));
+    INFO("keys README.md documents but the parser does not know: " << Catch::Detail::stringify(unknown));
+    CHECK(undocumented.empty());
+    CHECK(unknown.empty());
+}
+
+TEST_CASE("the README's example scenario parses", "[scenarios][parser][docs]") {
+    std::ifstream in(std::string(UMBRA_SCENARIOS_DIR) + "/README.md");
+    REQUIRE(in);
+    std::string line, example;
+    bool inside = false, found = false;
+    while (std::getline(in, line)) {
+        if (!found && line == "```toml") { inside = true; continue; }
+        if (inside && line == "```") { inside = false; found = true; continue; }
+        if (inside) example += line + "\n";
+    }
+    REQUIRE(found);
+    // Its paths point at the Taunton data in scenarios/taunton/.
+    const Scenario s = parse_scenario_text(example, std::string(UMBRA_SCENARIOS_DIR) + "/taunton/example.toml");
+    CHECK(s.version == 1);
+    CHECK_FALSE(s.terrain.dem_path.empty());
+}

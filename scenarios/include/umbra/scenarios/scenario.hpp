@@ -2,6 +2,7 @@
 // Every key is documented in scenarios/README.md (meaning, unit, default, range); a test checks both agree.
 #pragma once
 #include <array>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -84,6 +85,12 @@ struct Scenario {
     ReceiversConfig receivers;
     TraceConfig trace;
     OutputConfig output;
+
+    /// "FILE:LINE:COL" of every key that was read, by dotted name ("source.azimuth_deg", "receivers.point[1].x"),
+    /// so that later stages can point at the line that set a value (e.g. an unknown material name).
+    std::map<std::string, std::string> key_locations;
+    /// The location of `dotted_key`; the file name alone when the key was not written (a default).
+    std::string location_of(const std::string& dotted_key) const;
 };
 
 /// Parses and validates a scenario file. Throws InputError "FILE:LINE:COL: message" for syntax errors, unknown keys
