@@ -177,7 +177,8 @@ struct Candidate {
     Rings rings;
     double height_m = 0;
     double area = 0;
-    Vec2 lo, hi;  // bounding box
+    Vec2 lo, hi;              // bounding box
+    std::size_t members = 1;  // footprints united into it
 };
 
 void compute_box(Candidate& c) {
@@ -200,6 +201,137 @@ bool candidates_touch(const Candidate& a, const Candidate& b, double tol) {
                     if (segment_distance(ra[i], ra[(i + 1) % ra.size()], rb[j], rb[(j + 1) % rb.size()]) <= tol)
                         return true;
     return point_in_polygon(a.rings[0][0], b.rings) || point_in_polygon(b.rings[0][0], a.rings);
+}
+
+std::string join_ids(const std::vector<std::string>& ids) {
+    std::string s;
+    for (const auto& id : ids) s += (s.empty() ? "" : "+") + id;
+    return s;
+}
+
+// A point strictly inside a footprint: 5 cm to the material side of an edge midpoint.
+Vec2 interior_probe(const Candidate& c) {
+    const Ring& r = c.rings[0];
+    for (std::size_t i = 0; i < r.size(); ++i) {
+        const Vec2 a = r[i], b = r[(i + 1) % r.size()], d = b - a;
+        const double l = len2d(d);
+        if (l < 0.2) continue;
+        const Vec2 probe = (a + b) * 0.5 + Vec2{-d.y / l, d.x / l} * 0.05;  // left of a CCW ring: inside
+        if (point_in_polygon(probe, c.rings)) return probe;
+    }
+    return r[0];
+}
+
+// Splits a ring that touches itself (a vertex visited twice, as CGAL writes a union whose parts meet in one point)
+// into simple loops; the repeated points are collected in `pinches`.
+std::vector<Ring> split_at_repeats(const Ring& ring, std::vector<Vec2>& pinches) {
+    std::vector<Ring> loops;
+    Ring stack;
+    for (const auto& p : ring) {
+        auto it = std::find_if(stack.begin(), stack.end(), [&](Vec2 q) { return len2d(q - p) < 1e-7; });
+        if (it == stack.end()) {
+            stack.push_back(p);
+            continue;
+        }
+        loops.emplace_back(it, stack.end());
+        stack.erase(it + 1, stack.end());
+        pinches.push_back(p);
+    }
+    loops.push_back(stack);
+    return loops;
+}
+
+// Unites a group of touching/overlapping footprints (CGAL, exact), then makes the result usable for meshing: rings
+// touching themselves in a point are split there and the touching corners pulled 2 cm apart (each into its own
+// material), tiny sliver holes between almost-touching footprints are filled. Each resulting polygon becomes a block
+// named after the footprints inside it ("a+b+c"), height = their maximum. False (with `error`) when the result is not
+// a set of valid, separated polygons.
+bool unite_group(const std::vector<Candidate>& cands, const std::vector<std::size_t>& group, const Where& where,
+                 std::vector<Candidate>& parts, std::string& error) {
+    std::vector<internal::PolygonRings> polys;
+    for (const std::size_t i : group) polys.push_back(cands[i].rings);
+    std::vector<internal::PolygonRings> united;
+    if (!internal::polygon_union(polys, united, error)) {
+        error = "CGAL union failed: " + error;
+        return false;
+    }
+    constexpr double pull_m = 0.02, sliver_m2 = 0.05;
+    std::vector<Ring> outers, holes;
+    for (const auto& pwh : united) {
+        for (const auto& ring : pwh) {
+            Ring cleaned;
+            for (const auto& p : ring)
+                if (cleaned.empty() || len2d(p - cleaned.back()) >= 1e-6) cleaned.push_back(p);
+            while (cleaned.size() > 1 && len2d(cleaned.back() - cleaned.front()) < 1e-6) cleaned.pop_back();
+            std::vector<Vec2> pinches;
+            std::vector<Ring> loops = split_at_repeats(cleaned, pinches);
+            for (auto& loop : loops) {
+                if (loop.size() < 3) continue;
+                const Ring orig = loop;
+                for (std::size_t i = 0; i < loop.size(); ++i) {
+                    bool pinch = false;
+                    for (const auto& q : pinches) pinch = pinch || len2d(orig[i] - q) < 1e-7;
+                    if (!pinch) continue;
+                    const Vec2 a = orig[(i + orig.size() - 1) % orig.size()], v = orig[i], b = orig[(i + 1) % orig.size()];
+                    const Vec2 d1 = (v - a) * (1.0 / len2d(v - a)), d2 = (b - v) * (1.0 / len2d(b - v));
+                    Vec2 bis = Vec2{-d1.y, d1.x} + Vec2{-d2.y, d2.x};  // left of the traversal: the material side
+                    if (len2d(bis) < 1e-9) bis = Vec2{-d1.y, d1.x};
+                    loop[i] = v + bis * (pull_m / len2d(bis));
+                }
+                const double area = signed_area(loop);
+                if (area > 0) outers.push_back(std::move(loop));
+                else if (-area >= sliver_m2) holes.push_back(std::move(loop));
+            }
+        }
+    }
+    std::vector<Candidate> out(outers.size());
+    for (std::size_t k = 0; k < outers.size(); ++k) out[k].rings.push_back(outers[k]);
+    for (auto& h : holes) {
+        std::size_t best = out.size();
+        for (std::size_t k = 0; k < out.size(); ++k)
+            if (point_in_ring(h[0], out[k].rings[0]) &&
+                (best == out.size() || signed_area(out[k].rings[0]) < signed_area(out[best].rings[0])))
+                best = k;
+        if (best == out.size()) {
+            error = "a hole of the union lies in no outer ring near " + where(h[0]);
+            return false;
+        }
+        out[best].rings.push_back(std::move(h));
+    }
+    std::vector<std::vector<std::string>> member_ids(out.size());
+    std::vector<double> heights(out.size(), 0.0);
+    for (const std::size_t i : group) {
+        const Vec2 probe = interior_probe(cands[i]);
+        for (std::size_t k = 0; k < out.size(); ++k)
+            if (point_in_polygon(probe, out[k].rings)) {
+                member_ids[k].push_back(cands[i].id);
+                heights[k] = std::max(heights[k], cands[i].height_m);
+                break;
+            }
+    }
+    for (std::size_t k = 0; k < out.size(); ++k) {
+        if (member_ids[k].empty()) {
+            error = "a part of the union contains no footprint near " + where(out[k].rings[0][0]);
+            return false;
+        }
+        out[k].id = join_ids(member_ids[k]);
+        out[k].members = member_ids[k].size();
+        out[k].height_m = heights[k];
+        const std::string why = validate_rings(out[k].rings, where);
+        if (!why.empty()) {
+            error = "their union is not a valid polygon: " + why;
+            return false;
+        }
+        compute_box(out[k]);
+    }
+    for (std::size_t a = 0; a < out.size(); ++a)
+        for (std::size_t b = a + 1; b < out.size(); ++b)
+            if (candidates_touch(out[a], out[b], 0.01)) {
+                error = "parts of their union are closer than 1 cm near " + where(out[b].rings[0][0]);
+                return false;
+            }
+    parts = std::move(out);
+    return true;
 }
 
 struct UnionFind {
@@ -427,12 +559,6 @@ struct CutTriangle {
     std::vector<std::int32_t> buildings;                 // candidates whose outline passes through it
 };
 
-std::string join_ids(const std::vector<std::string>& ids) {
-    std::string s;
-    for (const auto& id : ids) s += (s.empty() ? "" : "+") + id;
-    return s;
-}
-
 }  // namespace
 
 JoinResult join_buildings(const TerrainMesh& terrain, const geo::ElevationGrid& grid,
@@ -494,38 +620,13 @@ JoinResult join_buildings(const TerrainMesh& terrain, const geo::ElevationGrid& 
                 blocks.push_back(std::move(cands[group[0]]));
                 continue;
             }
-            std::vector<internal::PolygonRings> polys;
-            std::vector<std::string> ids;
-            double height = 0;
-            for (const std::size_t i : group) {
-                polys.push_back(cands[i].rings);
-                ids.push_back(cands[i].id);
-                height = std::max(height, cands[i].height_m);
-            }
-            std::vector<internal::PolygonRings> united;
             std::string error;
-            bool ok = internal::polygon_union(polys, united, error) && united.size() == 1;
-            Candidate merged;
-            if (ok) {
-                merged.id = join_ids(ids);
-                merged.height_m = height;
-                for (auto& ring : united[0]) {
-                    Ring cleaned;
-                    for (const auto& p : ring)
-                        if (cleaned.empty() || len2d(p - cleaned.back()) >= 1e-6) cleaned.push_back(p);
-                    while (cleaned.size() > 1 && len2d(cleaned.back() - cleaned.front()) < 1e-6) cleaned.pop_back();
-                    merged.rings.push_back(std::move(cleaned));
+            std::vector<Candidate> parts;
+            if (unite_group(cands, group, where, parts, error)) {
+                for (auto& part : parts) {
+                    if (part.members > 1) ++result.merged_groups;
+                    blocks.push_back(std::move(part));
                 }
-                // Slivers between footprints that almost touch show up as tiny holes: fill them.
-                merged.rings.erase(std::remove_if(merged.rings.begin() + 1, merged.rings.end(),
-                                                  [](const Ring& r) { return std::abs(signed_area(r)) < 0.05; }),
-                                   merged.rings.end());
-                ok = validate_rings(merged.rings, where).empty();
-            }
-            if (ok) {
-                compute_box(merged);
-                blocks.push_back(std::move(merged));
-                ++result.merged_groups;
                 continue;
             }
             // Fallback: keep the largest footprint of the group.
@@ -535,7 +636,8 @@ JoinResult join_buildings(const TerrainMesh& terrain, const geo::ElevationGrid& 
             for (const std::size_t i : group)
                 if (i != largest)
                     reject(cands[i].id,
-                           "overlaps/touches building " + cands[largest].id + " near " + where(cands[i].rings[0][0]),
+                           "overlaps/touches building " + cands[largest].id + " near " + where(cands[i].rings[0][0]) +
+                               " (" + error + ")",
                            false);
             blocks.push_back(std::move(cands[largest]));
         }

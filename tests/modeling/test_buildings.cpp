@@ -233,3 +233,51 @@ TEST_CASE("bad footprints are rejected with their id, or throw", "[modeling][bui
         }
     }
 }
+
+TEST_CASE("Taunton: 401 real footprints joined to the 2 m DTM", "[modeling][buildings][taunton]") {
+    const std::string dir = std::string(UMBRA_SCENARIOS_DIR) + "/taunton/data/";
+    const geo::ElevationGrid grid = geo::read_elevation_grid(dir + "dtm.tif");
+    REQUIRE(grid.cols == 900);
+    REQUIRE(grid.rows == 900);
+    geo::FootprintReadOptions fo;
+    fo.default_height_m = 8.0;
+    fo.target_crs_wkt = grid.crs_wkt;
+    const std::vector<geo::Footprint> fps = geo::read_footprints(dir + "buildings.shp", fo);
+    REQUIRE(fps.size() == 401);
+    const Vec3 origin{grid.origin_x + 0.5 * grid.cols * grid.cell_dx, grid.origin_y - 0.5 * grid.rows * grid.cell_dy, 0};
+    const TerrainMesh terrain = facet_grid(grid, origin);
+    CHECK(terrain.mesh.triangle_count() == 2u * 899u * 899u);
+
+    const auto t0 = std::chrono::steady_clock::now();
+    const JoinResult j = join_buildings(terrain, grid, fps, JoinOptions{}, false);
+    const auto t1 = std::chrono::steady_clock::now();
+    const MeshReport r = check_mesh(j.mesh);
+    const auto t2 = std::chrono::steady_clock::now();
+    const double join_s = std::chrono::duration<double>(t1 - t0).count();
+    const double check_s = std::chrono::duration<double>(t2 - t1).count();
+
+    std::size_t merged_footprints = 0, outside = 0, overlap = 0;
+    for (const auto& b : j.buildings) merged_footprints += std::size_t(std::count(b.id.begin(), b.id.end(), '+')) + (b.id.find('+') != std::string::npos);
+    for (const auto& x : j.rejected) {
+        outside += x.reason.find("outside the terrain") != std::string::npos;
+        overlap += x.reason.find("overlaps/touches") != std::string::npos;
+    }
+    WARN("Taunton join: " << j.mesh.triangle_count() << " triangles, " << j.mesh.vertices.size() << " vertices; "
+         << j.buildings.size() << " buildings (" << j.merged_groups << " merged blocks of " << merged_footprints
+         << " footprints), " << j.rejected.size() << " rejected (" << outside << " outside the terrain, " << overlap
+         << " overlapping), " << j.nudged_vertices << " nudged vertices, " << j.cut_triangles << " cut triangles; join "
+         << join_s << " s, check " << check_s << " s; min angle " << r.min_angle_deg << " deg, Euler "
+         << r.euler_characteristic);
+    for (const auto& x : j.rejected) WARN(x.reason);
+    for (const auto& d : j.diagnostics) WARN(d);
+    for (const auto& p : r.problems) WARN(p);
+    CHECK(j.diagnostics.empty());
+    CHECK(r.ok());
+    CHECK(r.t_junctions == 0);
+    CHECK(r.boundary_loops == 1);
+    CHECK(r.unreferenced_vertices == 0);
+    CHECK(r.euler_characteristic == 1);  // one disk: buildings are protrusions, not handles
+    // The large majority of the 401 footprints is in the scene (alone or inside a merged block).
+    CHECK(j.buildings.size() - j.merged_groups + merged_footprints + 0 >= 350);
+    CHECK(join_s < 20.0);  // a few seconds in Release
+}
