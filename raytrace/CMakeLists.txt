@@ -1,6 +1,7 @@
 add_library(umbra_raytrace
   src/materials.cpp
-  src/scene.cpp
+  src/scene.cpp          # the only Embree translation unit
+  src/steep_index.cpp    # candidate search for wall reflections
   src/tracer.cpp
 )
 add_library(umbra::raytrace ALIAS umbra_raytrace)

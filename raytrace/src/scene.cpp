@@ -1,1 +1,237 @@
-// placeholder: being written
+// The only Embree translation unit: RAII device and scene, error callback → exceptions, ray queries.
+#include "umbra/raytrace/scene.hpp"
+
+#include <embree3/rtcore.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "umbra/geo/error.hpp"
+
+namespace umbra::raytrace {
+namespace {
+
+// Embree reports errors through one device callback (STYLE.md §7). Throwing across Embree's C API is not safe,
+// so the callback records the message and `check` turns it into an exception after each setup call.
+thread_local std::string t_embree_error;
+
+void embree_error_callback(void* /*user*/, RTCError code, const char* message) {
+    t_embree_error = "Embree error " + std::to_string(static_cast<int>(code)) + ": " + (message ? message : "");
+}
+
+void check(const char* what) {
+    if (!t_embree_error.empty()) {
+        std::string msg = std::string(what) + ": " + t_embree_error;
+        t_embree_error.clear();
+        throw InternalError(msg);
+    }
+}
+
+float to_float_t(double t) {
+    if (t >= static_cast<double>(std::numeric_limits<float>::max())) return std::numeric_limits<float>::infinity();
+    return static_cast<float>(t);
+}
+
+}  // namespace
+
+struct RayScene::Impl {
+    RTCDevice device = nullptr;
+    RTCScene scene = nullptr;
+    ~Impl() {
+        if (scene) rtcReleaseScene(scene);
+        if (device) rtcReleaseDevice(device);
+    }
+};
+
+RayScene::RayScene(const modeling::TriangleMesh& mesh, std::vector<Material> materials,
+                   std::vector<std::uint16_t> material_of_triangle)
+    : m_impl(std::make_unique<Impl>()), m_mesh(mesh), m_materials(std::move(materials)),
+      m_material_of_triangle(std::move(material_of_triangle)) {
+    if (m_material_of_triangle.size() != mesh.triangles.size())
+        throw InputError("RayScene", "material_of_triangle has " + std::to_string(m_material_of_triangle.size()) +
+                                         " entries for " + std::to_string(mesh.triangles.size()) + " triangles");
+    for (std::size_t t = 0; t < m_material_of_triangle.size(); ++t)
+        if (m_material_of_triangle[t] >= m_materials.size())
+            throw InputError("RayScene", "triangle " + std::to_string(t) + " has material index " +
+                                             std::to_string(m_material_of_triangle[t]) + ", not in [0, " +
+                                             std::to_string(m_materials.size()) + ")");
+    for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
+        for (std::uint32_t v : mesh.triangles[t])
+            if (v >= mesh.vertices.size())
+                throw InputError("RayScene", "triangle " + std::to_string(t) + " refers to vertex " +
+                                                 std::to_string(v) + ", not in [0, " +
+                                                 std::to_string(mesh.vertices.size()) + ")");
+
+    m_impl->device = rtcNewDevice(nullptr);
+    if (!m_impl->device)
+        throw InternalError("Embree: rtcNewDevice failed (error " +
+                            std::to_string(static_cast<int>(rtcGetDeviceError(nullptr))) + ")");
+    rtcSetDeviceErrorFunction(m_impl->device, embree_error_callback, nullptr);
+
+    m_impl->scene = rtcNewScene(m_impl->device);
+    check("rtcNewScene");
+    // Robust mode: watertight traversal, so rays do not leak through shared edges of the terrain (false LOS).
+    rtcSetSceneFlags(m_impl->scene, RTC_SCENE_FLAG_ROBUST);
+    rtcSetSceneBuildQuality(m_impl->scene, RTC_BUILD_QUALITY_MEDIUM);
+
+    if (!mesh.triangles.empty()) {
+        RTCGeometry geom = rtcNewGeometry(m_impl->device, RTC_GEOMETRY_TYPE_TRIANGLE);
+        check("rtcNewGeometry");
+        auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                              3 * sizeof(float), mesh.vertices.size()));
+        auto* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                                   3 * sizeof(unsigned), mesh.triangles.size()));
+        check("rtcSetNewGeometryBuffer");
+        if (!v || !idx) {
+            rtcReleaseGeometry(geom);
+            throw InternalError("Embree: geometry buffer allocation failed");
+        }
+        for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
+            v[3 * i + 0] = static_cast<float>(mesh.vertices[i].x);
+            v[3 * i + 1] = static_cast<float>(mesh.vertices[i].y);
+            v[3 * i + 2] = static_cast<float>(mesh.vertices[i].z);
+        }
+        for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
+            for (int k = 0; k < 3; ++k) idx[3 * t + k] = mesh.triangles[t][k];
+        rtcCommitGeometry(geom);
+        rtcAttachGeometry(m_impl->scene, geom);
+        rtcReleaseGeometry(geom);
+        check("rtcCommitGeometry");
+    }
+    rtcCommitScene(m_impl->scene);
+    check("rtcCommitScene");
+}
+
+RayScene::~RayScene() = default;
+
+Vec3 RayScene::triangle_normal(std::uint32_t t) const {
+    const auto& tri = m_mesh.triangles[t];
+    const Vec3& a = m_mesh.vertices[tri[0]];
+    const Vec3 n = cross(m_mesh.vertices[tri[1]] - a, m_mesh.vertices[tri[2]] - a);
+    const double len = norm(n);
+    return len > 0 ? n / len : Vec3{0, 0, 0};
+}
+
+Hit RayScene::intersect(const Vec3& origin, const Vec3& direction, double t_min, double t_max) const {
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    RTCRayHit rh;
+    rh.ray.org_x = static_cast<float>(origin.x);
+    rh.ray.org_y = static_cast<float>(origin.y);
+    rh.ray.org_z = static_cast<float>(origin.z);
+    rh.ray.dir_x = static_cast<float>(direction.x);
+    rh.ray.dir_y = static_cast<float>(direction.y);
+    rh.ray.dir_z = static_cast<float>(direction.z);
+    rh.ray.tnear = static_cast<float>(std::max(0.0, t_min));
+    rh.ray.tfar = to_float_t(t_max);
+    rh.ray.time = 0;
+    rh.ray.mask = 0xFFFFFFFFu;
+    rh.ray.id = 0;
+    rh.ray.flags = 0;
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(m_impl->scene, &context, &rh);
+    Hit h;
+    if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) {
+        h.hit = true;
+        h.distance = rh.ray.tfar;
+        h.triangle = rh.hit.primID;
+    }
+    return h;
+}
+
+bool RayScene::occluded(const Vec3& origin, const Vec3& direction, double t_min, double t_max) const {
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    RTCRay ray;
+    ray.org_x = static_cast<float>(origin.x);
+    ray.org_y = static_cast<float>(origin.y);
+    ray.org_z = static_cast<float>(origin.z);
+    ray.dir_x = static_cast<float>(direction.x);
+    ray.dir_y = static_cast<float>(direction.y);
+    ray.dir_z = static_cast<float>(direction.z);
+    ray.tnear = static_cast<float>(std::max(0.0, t_min));
+    ray.tfar = to_float_t(t_max);
+    ray.time = 0;
+    ray.mask = 0xFFFFFFFFu;
+    ray.id = 0;
+    ray.flags = 0;
+    rtcOccluded1(m_impl->scene, &context, &ray);
+    return ray.tfar == -std::numeric_limits<float>::infinity();
+}
+
+void RayScene::occluded16(const Vec3* origins, const Vec3* directions, const double* t_max, int count,
+                          bool* blocked) const {
+    UMBRA_CHECK(count >= 0 && count <= 16, "occluded16: count = " + std::to_string(count));
+    alignas(64) int valid[16];
+    alignas(64) RTCRay16 ray;
+    for (int i = 0; i < 16; ++i) {
+        const bool on = i < count;
+        valid[i] = on ? -1 : 0;
+        const Vec3 o = on ? origins[i] : Vec3{0, 0, 0};
+        const Vec3 d = on ? directions[i] : Vec3{0, 0, 1};
+        ray.org_x[i] = static_cast<float>(o.x);
+        ray.org_y[i] = static_cast<float>(o.y);
+        ray.org_z[i] = static_cast<float>(o.z);
+        ray.dir_x[i] = static_cast<float>(d.x);
+        ray.dir_y[i] = static_cast<float>(d.y);
+        ray.dir_z[i] = static_cast<float>(d.z);
+        ray.tnear[i] = 0.0f;
+        ray.tfar[i] = on ? to_float_t(t_max[i]) : 0.0f;
+        ray.time[i] = 0;
+        ray.mask[i] = 0xFFFFFFFFu;
+        ray.id[i] = static_cast<unsigned>(i);
+        ray.flags[i] = 0;
+    }
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    rtcOccluded16(valid, m_impl->scene, &context, &ray);
+    for (int i = 0; i < count; ++i) blocked[i] = ray.tfar[i] == -std::numeric_limits<float>::infinity();
+}
+
+void RayScene::intersect16(const Vec3* origins, const Vec3* directions, const double* t_min, const double* t_max,
+                           int count, Hit* hits) const {
+    UMBRA_CHECK(count >= 0 && count <= 16, "intersect16: count = " + std::to_string(count));
+    alignas(64) int valid[16];
+    alignas(64) RTCRayHit16 rh;
+    for (int i = 0; i < 16; ++i) {
+        const bool on = i < count;
+        valid[i] = on ? -1 : 0;
+        const Vec3 o = on ? origins[i] : Vec3{0, 0, 0};
+        const Vec3 d = on ? directions[i] : Vec3{0, 0, 1};
+        rh.ray.org_x[i] = static_cast<float>(o.x);
+        rh.ray.org_y[i] = static_cast<float>(o.y);
+        rh.ray.org_z[i] = static_cast<float>(o.z);
+        rh.ray.dir_x[i] = static_cast<float>(d.x);
+        rh.ray.dir_y[i] = static_cast<float>(d.y);
+        rh.ray.dir_z[i] = static_cast<float>(d.z);
+        rh.ray.tnear[i] = on ? static_cast<float>(std::max(0.0, t_min[i])) : 0.0f;
+        rh.ray.tfar[i] = on ? to_float_t(t_max[i]) : 0.0f;
+        rh.ray.time[i] = 0;
+        rh.ray.mask[i] = 0xFFFFFFFFu;
+        rh.ray.id[i] = static_cast<unsigned>(i);
+        rh.ray.flags[i] = 0;
+        rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+        rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
+    }
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    rtcIntersect16(valid, m_impl->scene, &context, &rh);
+    for (int i = 0; i < count; ++i) {
+        hits[i] = Hit{};
+        if (rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID) {
+            hits[i].hit = true;
+            hits[i].distance = rh.ray.tfar[i];
+            hits[i].triangle = rh.hit.primID[i];
+        }
+    }
+}
+
+double surface_offset_m(const Vec3& p) {
+    const double m = std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)});
+    return 1e-3 * std::max(1.0, m / 1000.0);
+}
+
+}  // namespace umbra::raytrace

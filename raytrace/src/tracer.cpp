@@ -1,1 +1,403 @@
-// placeholder: being written
+// Tracing: line of sight and first-order specular reflections (image method), polarimetric Fresnel field,
+// coherent sum per receiver. Stages per block of 16 receivers: packet rays (LOS, first reflection guess) →
+// exact specular points (double) → ray checks of both legs → field (Fresnel, polarization) → sum.
+#include "umbra/raytrace/tracer.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <thread>
+
+#include "internal/steep_index.hpp"
+#include "umbra/geo/error.hpp"
+
+namespace umbra::raytrace {
+namespace {
+
+constexpr double kSpeedOfLight = 299792458.0;
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kSteepNormalZ = 0.5;        // |n_z| below this: a "wall" (steep), else terrain/roof (gentle)
+constexpr int kMaxSpecularIterations = 4;    // rays cast by the gentle-surface fixed-point search
+constexpr int kBlock = 16;                   // receivers per block = Embree packet width
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+using Complex = std::complex<double>;
+
+/// A complex field 3-vector.
+struct Field {
+    Complex x, y, z;
+};
+Field scaled(const Vec3& v, Complex s) { return {s * v.x, s * v.y, s * v.z}; }
+Field operator+(const Field& a, const Field& b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+Complex dot(const Field& a, const Vec3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+
+struct Triangle {
+    Vec3 a, b, c, n;
+};
+
+Triangle triangle_of(const RayScene& scene, std::uint32_t t) {
+    const auto& m = scene.mesh();
+    const auto& tri = m.triangles[t];
+    return {m.vertices[tri[0]], m.vertices[tri[1]], m.vertices[tri[2]], scene.triangle_normal(t)};
+}
+
+/// Is p (on the triangle's plane) inside the triangle, barycentric coordinates ≥ −tol? Edges are inclusive;
+/// duplicates on shared edges are removed afterwards.
+bool inside(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& p, double tol) {
+    const Vec3 N = cross(b - a, c - a);
+    const double nn = dot(N, N);
+    if (nn == 0) return false;
+    const double l0 = dot(cross(c - b, p - b), N) / nn;
+    const double l1 = dot(cross(a - c, p - c), N) / nn;
+    const double l2 = dot(cross(b - a, p - a), N) / nn;
+    return l0 >= -tol && l1 >= -tol && l2 >= -tol;
+}
+
+double horizontal_distance(const Vec3& a, const Vec3& b) { return std::hypot(a.x - b.x, a.y - b.y); }
+
+struct Setup {
+    const RayScene& scene;
+    Source source;
+    TraceOptions options;
+    bool plane = true;
+    Vec3 u;              // plane wave: unit direction to the source
+    Vec3 k_i;            // plane wave: propagation direction (−u)
+    double lambda = 0, k = 0;
+    const internal::SteepIndex* steep = nullptr;
+};
+
+Vec3 polarization_of(const Setup& s, const Vec3& k) {
+    return s.source.polarization == Source::Polarization::vertical ? vertical_polarization(k)
+                                                                   : horizontal_polarization(k);
+}
+
+/// Field factor of one specular reflection, received co-polarized: p_rx(k_out) · E_r with
+/// E_r = Γ_TE (p_tx·e_s) e_s + Γ_TM (p_tx·e_p,i) e_p,r (P.2040-3 §2.2, reference vectors as in materials.hpp).
+Complex reflection_factor(const Setup& s, const Vec3& k_in, const Vec3& k_out, const Vec3& n,
+                          const FresnelCoefficients& g) {
+    Vec3 e_s = cross(k_in, n);
+    const double len = norm(e_s);
+    if (len < 1e-12) {
+        // Normal incidence: any e_s ⟂ n gives the same physical reflection (Γ_TM = −Γ_TE there).
+        e_s = normalized(cross(n, std::abs(n.x) < 0.9 ? Vec3{1, 0, 0} : Vec3{0, 1, 0}));
+    } else {
+        e_s = e_s / len;
+    }
+    const Vec3 e_pi = cross(e_s, k_in);
+    const Vec3 e_pr = cross(e_s, k_out);
+    const Vec3 p_tx = polarization_of(s, k_in);
+    const Field e_r = scaled(e_s, g.te * dot(p_tx, e_s)) + scaled(e_pr, g.tm * dot(p_tx, e_pi));
+    return dot(e_r, polarization_of(s, k_out));
+}
+
+/// Amplitude of a path of (plane wave: relative) length L: spreading λ/(4π·D) and phase e^{−jk(L − L_ref)}.
+Complex path_amplitude(const Setup& s, double length_m) {
+    const double spread = s.plane ? s.source.range_m : length_m;
+    const double ref = s.plane ? s.source.range_m : 0.0;
+    return std::polar(s.lambda / (4 * kPi * spread), -s.k * (length_m - ref));
+}
+
+double direct_length(const Setup& s, const Vec3& rx) {
+    return s.plane ? s.source.range_m - dot(s.u, rx) : norm(rx - s.source.position);
+}
+
+/// Is the leg from a reflection point (offset off the surface along n) to the source free?
+bool source_leg_free(const Setup& s, const Vec3& spec, const Vec3& n) {
+    const Vec3 origin = spec + n * surface_offset_m(spec);
+    if (s.plane) return !s.scene.occluded(origin, s.u, 0.0, kInf);
+    const Vec3 d = s.source.position - origin;
+    const double len = norm(d);
+    const double stop = len - surface_offset_m(s.source.position);
+    if (stop <= 0) return true;
+    return !s.scene.occluded(origin, d / len, 0.0, stop);
+}
+
+/// A reflection path off triangle t at `spec` (both legs already checked).
+Path make_reflection(const Setup& s, const Vec3& rx, const Vec3& spec, std::uint32_t t, const Vec3& n) {
+    const Vec3 k_in = s.plane ? s.k_i : normalized(spec - s.source.position);
+    const Vec3 to_rx = rx - spec;
+    const double leg2 = norm(to_rx);
+    const Vec3 k_out = to_rx / leg2;
+    const double cos_i = -dot(k_in, n);
+    const FresnelCoefficients g = reflection_coefficients(s.scene.material_of(t), s.source.frequency_hz, cos_i);
+    Path p;
+    p.type = PathType::reflection;
+    p.interaction = spec;
+    p.triangle = t;
+    p.length_m = (s.plane ? s.source.range_m - dot(s.u, spec) : norm(spec - s.source.position)) + leg2;
+    p.excess_delay_s = (p.length_m - direct_length(s, rx)) / kSpeedOfLight;
+    p.amplitude = path_amplitude(s, p.length_m) * reflection_factor(s, k_in, k_out, n, g);
+    return p;
+}
+
+/// Specular point on the plane of triangle T for the receiver; false when the plane does not face both ends.
+bool specular_on_plane(const Setup& s, const Triangle& T, const Vec3& rx, Vec3& spec, Vec3& dir) {
+    const double h_rx = dot(T.n, rx - T.a);
+    if (h_rx <= 0) return false;
+    if (s.plane) {
+        if (dot(T.n, s.u) <= 1e-9) return false;
+        const Vec3 k_r = s.k_i - 2.0 * dot(s.k_i, T.n) * T.n;
+        const double t = h_rx / dot(T.n, k_r);   // back-trace from the receiver along −k_r to the plane
+        spec = rx - t * k_r;
+        dir = -k_r;
+    } else {
+        const double h_src = dot(T.n, s.source.position - T.a);
+        if (h_src <= 0) return false;
+        const Vec3 image = s.source.position - 2.0 * h_src * T.n;
+        const double f = h_src / (h_src + h_rx);  // image → receiver segment crosses the plane here
+        spec = image + f * (rx - image);
+        dir = normalized(spec - rx);
+    }
+    return true;
+}
+
+/// Gentle surfaces (terrain, roofs): fixed-point search from the receiver. `first` is the hit of the first guess
+/// ray (plane wave: the mirror direction for flat ground, `first_dir`; point source: straight down).
+void gentle_reflection(const Setup& s, const Vec3& rx, const Hit& first, const Vec3* first_dir, ReceiverResult& out) {
+    Hit h = first;
+    Vec3 cast_dir = first_dir ? *first_dir : Vec3{0, 0, -1};
+    bool cast_is_specular_guess = first_dir != nullptr;
+    const double eps = surface_offset_m(rx);
+    for (int cast = 1;; ++cast) {
+        if (!h.hit) return;
+        const Triangle T = triangle_of(s.scene, h.triangle);
+        if (std::abs(T.n.z) < kSteepNormalZ) return;    // a wall is in the way (handled by the steep search)
+        Vec3 spec, dir;
+        if (!specular_on_plane(s, T, rx, spec, dir)) return;
+        if (horizontal_distance(spec, rx) > s.options.max_reflection_distance_m) return;
+        const double leg = norm(spec - rx);
+        // Converged: the ray just cast along `cast_dir` hit T first, and T's plane puts the specular point on
+        // that same ray (within 1e-7 rad).
+        if (cast_is_specular_guess && norm(dir - cast_dir) < 1e-7) {
+            if (!inside(T.a, T.b, T.c, spec, 1e-6)) return;
+            if (std::abs(h.distance - leg) > 1e-3 * leg + 10 * eps) return;
+            if (!source_leg_free(s, spec, T.n)) return;
+            out.paths.push_back(make_reflection(s, rx, spec, h.triangle, T.n));
+            return;
+        }
+        if (cast >= kMaxSpecularIterations) return;
+        h = s.scene.intersect(rx, dir, eps, kInf);
+        cast_dir = dir;
+        cast_is_specular_guess = true;
+    }
+}
+
+struct WallCandidate {
+    std::uint32_t ordinal;
+    Vec3 spec;
+};
+
+/// Steep surfaces (walls): exact specular points of the indexed candidates, de-duplicated on shared edges,
+/// then both legs checked.
+void wall_reflections(const Setup& s, const Vec3& rx, std::vector<WallCandidate>& scratch, ReceiverResult& out) {
+    const std::uint32_t* end = nullptr;
+    const std::uint32_t* it = s.steep->begin(rx, end);
+    if (!it) return;
+    const auto& tris = s.steep->triangles();
+    scratch.clear();
+    for (; it != end; ++it) {
+        const internal::SteepTriangle& w = tris[*it];
+        const double h_rx = dot(w.n, rx - w.a);
+        if (h_rx <= 0) continue;
+        Vec3 spec;
+        if (s.plane) {
+            spec = rx - (h_rx / dot(w.n, w.k_r)) * w.k_r;
+        } else {
+            const double h_src = dot(w.n, s.source.position - w.a);
+            spec = w.k_r + (h_src / (h_src + h_rx)) * (rx - w.k_r);
+        }
+        if (horizontal_distance(spec, rx) > s.options.max_reflection_distance_m) continue;
+        if (!inside(w.a, w.b, w.c, spec, 1e-9)) continue;
+        scratch.push_back({*it, spec});
+    }
+    // Shared edges: the same specular point found in two coplanar triangles counts once (lowest ordinal kept;
+    // candidates are in ordinal order).
+    for (std::size_t i = 0; i < scratch.size(); ++i) {
+        bool duplicate = false;
+        for (std::size_t j = 0; j < i && !duplicate; ++j)
+            duplicate = norm(scratch[i].spec - scratch[j].spec) < 1e-6 * (1.0 + norm(scratch[i].spec - rx)) &&
+                        dot(tris[scratch[i].ordinal].n, tris[scratch[j].ordinal].n) > 1 - 1e-9;
+        if (duplicate) continue;
+        const internal::SteepTriangle& w = tris[scratch[i].ordinal];
+        const Vec3 spec = scratch[i].spec;
+        const Vec3 d = spec - rx;
+        const double leg = norm(d);
+        const double eps = surface_offset_m(spec);
+        if (leg <= eps) continue;
+        // Receiver leg: the first hit towards the specular point must be the wall itself (or nothing before it).
+        const Hit h = s.scene.intersect(rx, d / leg, surface_offset_m(rx), leg + 10 * eps);
+        if (h.hit && h.triangle != w.triangle && h.distance < leg - 10 * eps) {
+            const Vec3 hn = s.scene.triangle_normal(h.triangle);
+            const Triangle T = triangle_of(s.scene, h.triangle);
+            const bool coplanar = dot(hn, w.n) > 1 - 1e-9 && std::abs(dot(w.n, T.a - w.a)) < 10 * eps;
+            if (!coplanar) continue;
+        }
+        if (!source_leg_free(s, spec, w.n)) continue;
+        out.paths.push_back(make_reflection(s, rx, spec, w.triangle, w.n));
+    }
+}
+
+void finish(const Setup& s, ReceiverResult& r) {
+    Complex sum = 0;
+    for (const Path& p : r.paths) sum += p.amplitude;
+    const double g = std::norm(sum);
+    r.path_gain_db = g > 0 ? std::max(-300.0, 10 * std::log10(g)) : -300.0;
+    r.power_dbm = r.path_gain_db > -300.0 ? s.source.eirp_dbm + r.path_gain_db : -300.0;
+}
+
+/// One block of up to 16 consecutive receivers (fixed partition: results do not depend on the thread count).
+void trace_block(const Setup& s, const std::vector<Vec3>& receivers, std::size_t first, int count,
+                 std::vector<ReceiverResult>& results, std::vector<WallCandidate>& scratch) {
+    Vec3 org[kBlock], dir[kBlock];
+    double t_min[kBlock] = {}, t_max[kBlock] = {}, los_len[kBlock] = {};
+    bool blocked[kBlock];
+    // Stage 1: line of sight, one packet.
+    for (int i = 0; i < count; ++i) {
+        const Vec3& rx = receivers[first + i];
+        const double eps = surface_offset_m(rx);
+        if (s.plane) {
+            dir[i] = s.u;
+            los_len[i] = kInf;
+            t_max[i] = kInf;
+        } else {
+            const Vec3 d = s.source.position - rx;
+            los_len[i] = norm(d);
+            dir[i] = los_len[i] > 0 ? d / los_len[i] : Vec3{0, 0, 1};
+            t_max[i] = std::max(0.0, los_len[i] - eps - surface_offset_m(s.source.position));
+        }
+        org[i] = rx + dir[i] * eps;
+    }
+    s.scene.occluded16(org, dir, t_max, count, blocked);
+    for (int i = 0; i < count; ++i) {
+        ReceiverResult& r = results[first + i];
+        const Vec3& rx = receivers[first + i];
+        r.los = !blocked[i];
+        if (r.los && (s.plane || los_len[i] > 0)) {
+            Path p;
+            p.type = PathType::los;
+            p.length_m = direct_length(s, rx);
+            p.amplitude = path_amplitude(s, p.length_m);   // p_rx(k)·p_tx(k) = 1: same ray, same kind
+            r.paths.push_back(p);
+        }
+    }
+    if (!s.options.reflections) {
+        for (int i = 0; i < count; ++i) finish(s, results[first + i]);
+        return;
+    }
+    // Stage 2: first guess of the gentle-surface reflection, one packet (plane wave: mirror direction of flat
+    // ground, parallel rays; point source: straight down to find the surface under the receiver).
+    const Vec3 guess = s.plane ? Vec3{s.u.x, s.u.y, -s.u.z} : Vec3{0, 0, -1};
+    Hit hits[kBlock];
+    for (int i = 0; i < count; ++i) {
+        org[i] = receivers[first + i];
+        dir[i] = guess;
+        t_min[i] = surface_offset_m(org[i]);
+        t_max[i] = kInf;
+    }
+    s.scene.intersect16(org, dir, t_min, t_max, count, hits);
+    // Stage 3: per receiver, exact specular points and leg checks.
+    for (int i = 0; i < count; ++i) {
+        const Vec3& rx = receivers[first + i];
+        ReceiverResult& r = results[first + i];
+        gentle_reflection(s, rx, hits[i], s.plane ? &guess : nullptr, r);
+        if (s.steep) wall_reflections(s, rx, scratch, r);
+        finish(s, r);
+    }
+}
+
+void validate(const RayScene& scene, const Source& source, const TraceOptions& options) {
+    if (!(source.frequency_hz > 0) || !std::isfinite(source.frequency_hz))
+        throw InputError("source", "frequency_hz = " + std::to_string(source.frequency_hz) + " is not > 0");
+    if (source.kind == Source::Kind::plane_wave) {
+        const double n = norm(source.direction_to_source);
+        if (!(n > 0) || !std::isfinite(n))
+            throw InputError("source", "direction_to_source has length " + std::to_string(n) + "; must be > 0");
+        if (!(source.range_m > 0))
+            throw InputError("source", "range_m = " + std::to_string(source.range_m) + " is not > 0");
+    } else if (!std::isfinite(source.position.x) || !std::isfinite(source.position.y) ||
+               !std::isfinite(source.position.z)) {
+        throw InputError("source", "position is not finite");
+    }
+    if (!(options.max_reflection_distance_m >= 0))
+        throw InputError("trace options", "max_reflection_distance_m = " +
+                                              std::to_string(options.max_reflection_distance_m) + " is not >= 0");
+    // Every material used by the mesh must be defined at the frequency (P.2040-3 Table 3 ranges).
+    std::vector<char> used(scene.materials().size(), 0);
+    for (std::uint32_t t = 0; t < scene.mesh().triangles.size(); ++t) used[scene.material_index_of(t)] = 1;
+    for (std::size_t m = 0; m < used.size(); ++m)
+        if (used[m]) scene.materials()[m].check_frequency(source.frequency_hz);
+}
+
+}  // namespace
+
+Vec3 horizontal_polarization(const Vec3& k) {
+    const Vec3 h = cross(Vec3{0, 0, 1}, k);
+    const double len = norm(h);
+    return len > 1e-12 ? h / len : Vec3{0, 1, 0};
+}
+
+Vec3 vertical_polarization(const Vec3& k) { return cross(k, horizontal_polarization(k)); }
+
+double free_space_path_gain_db(double distance_m, double frequency_hz) {
+    const double lambda = kSpeedOfLight / frequency_hz;
+    return 20.0 * std::log10(lambda / (4.0 * kPi * distance_m));
+}
+
+std::vector<ReceiverResult> trace(const RayScene& scene, const Source& source, const std::vector<Vec3>& receivers,
+                                  const TraceOptions& options,
+                                  const std::function<void(std::size_t, std::size_t)>& progress) {
+    validate(scene, source, options);
+    Setup s{scene, source, options, true, Vec3{}, Vec3{}, 0.0, 0.0, nullptr};
+    s.plane = source.kind == Source::Kind::plane_wave;
+    if (s.plane) {
+        s.u = normalized(source.direction_to_source);
+        s.k_i = -s.u;
+    }
+    s.lambda = kSpeedOfLight / source.frequency_hz;
+    s.k = 2 * kPi / s.lambda;
+
+    std::vector<ReceiverResult> results(receivers.size());
+    const std::size_t total = receivers.size();
+    const std::size_t blocks = (total + kBlock - 1) / kBlock;
+    const int threads = options.threads > 0 ? options.threads : tbb::task_arena::automatic;
+    tbb::task_arena arena(threads);
+    const std::thread::id caller = std::this_thread::get_id();
+    std::atomic<std::size_t> done{0};
+    auto last_report = std::chrono::steady_clock::now();
+
+    arena.execute([&] {
+        std::unique_ptr<internal::SteepIndex> steep;
+        if (options.reflections)
+            steep = std::make_unique<internal::SteepIndex>(scene, source, receivers,
+                                                           options.max_reflection_distance_m, kSteepNormalZ);
+        s.steep = steep.get();
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks, 8),
+                          [&](const tbb::blocked_range<std::size_t>& range) {
+            std::vector<WallCandidate> scratch;
+            for (std::size_t b = range.begin(); b != range.end(); ++b) {
+                const std::size_t first = b * kBlock;
+                const int count = static_cast<int>(std::min<std::size_t>(kBlock, total - first));
+                trace_block(s, receivers, first, count, results, scratch);
+                done.fetch_add(static_cast<std::size_t>(count), std::memory_order_relaxed);
+            }
+            if (progress && std::this_thread::get_id() == caller) {
+                const auto now = std::chrono::steady_clock::now();
+                if (now - last_report > std::chrono::milliseconds(200)) {
+                    last_report = now;
+                    progress(done.load(std::memory_order_relaxed), total);
+                }
+            }
+        });
+    });
+    if (progress) progress(total, total);
+    return results;
+}
+
+}  // namespace umbra::raytrace

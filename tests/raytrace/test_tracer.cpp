@@ -1,1 +1,365 @@
-// placeholder: being written
+// Tracer: LOS, exact first-order reflections vs the image method and two-ray closed forms, polarization,
+// determinism. Every reference value is computed here, independently of the tracer.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <complex>
+#include <vector>
+
+#include "umbra/geo/error.hpp"
+#include "umbra/modeling/mesh.hpp"
+#include "umbra/raytrace/materials.hpp"
+#include "umbra/raytrace/scene.hpp"
+#include "umbra/raytrace/tracer.hpp"
+
+using namespace umbra;
+using namespace umbra::raytrace;
+using modeling::SurfaceKind;
+using modeling::TriangleMesh;
+using Complex = std::complex<double>;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kC = 299792458.0;
+constexpr double kF = 1.57542e9;  // GPS L1
+
+struct MeshBuilder {
+    TriangleMesh mesh;
+    std::vector<std::uint16_t> material;
+    /// Quad a-b-c-d, counter-clockwise seen from outside (the side the normal points to).
+    void quad(Vec3 a, Vec3 b, Vec3 c, Vec3 d, SurfaceKind kind, std::uint16_t mat) {
+        const auto base = static_cast<std::uint32_t>(mesh.vertices.size());
+        for (const Vec3& v : {a, b, c, d}) mesh.vertices.push_back(v);
+        mesh.triangles.push_back({base, base + 1, base + 2});
+        mesh.triangles.push_back({base, base + 2, base + 3});
+        for (int i = 0; i < 2; ++i) {
+            mesh.kind.push_back(kind);
+            mesh.building.push_back(kind == SurfaceKind::terrain ? -1 : 0);
+            material.push_back(mat);
+        }
+    }
+    /// Flat ground z = z0 over [-L, L]², normal +z.
+    void ground(double L, double z0 = 0) {
+        quad({-L, -L, z0}, {L, -L, z0}, {L, L, z0}, {-L, L, z0}, SurfaceKind::terrain, 0);
+    }
+    /// Wall in the plane x = x0, y in [y0, y1], z in [z0, z1], facing +x.
+    void wall_facing_plus_x(double x0, double y0, double y1, double z0, double z1) {
+        quad({x0, y0, z0}, {x0, y1, z0}, {x0, y1, z1}, {x0, y0, z1}, SurfaceKind::wall, 1);
+    }
+    /// Closed box (4 walls + roof), outward normals.
+    void box(double x0, double y0, double x1, double y1, double h) {
+        quad({x0, y0, 0}, {x1, y0, 0}, {x1, y0, h}, {x0, y0, h}, SurfaceKind::wall, 1);  // −y face
+        quad({x1, y0, 0}, {x1, y1, 0}, {x1, y1, h}, {x1, y0, h}, SurfaceKind::wall, 1);  // +x face
+        quad({x1, y1, 0}, {x0, y1, 0}, {x0, y1, h}, {x1, y1, h}, SurfaceKind::wall, 1);  // +y face
+        quad({x0, y1, 0}, {x0, y0, 0}, {x0, y0, h}, {x0, y1, h}, SurfaceKind::wall, 1);  // −x face
+        quad({x0, y0, h}, {x1, y0, h}, {x1, y1, h}, {x0, y1, h}, SurfaceKind::roof, 1);  // roof
+    }
+};
+
+RayScene make_scene(const MeshBuilder& b, const char* ground = "medium_dry_ground", const char* walls = "concrete") {
+    return RayScene(b.mesh, {material_by_name(ground), material_by_name(walls)}, b.material);
+}
+
+Source plane_wave(double az_deg, double el_deg, Source::Polarization pol = Source::Polarization::vertical) {
+    Source s;
+    s.kind = Source::Kind::plane_wave;
+    const double az = az_deg * kPi / 180, el = el_deg * kPi / 180;
+    s.direction_to_source = {std::cos(el) * std::sin(az), std::cos(el) * std::cos(az), std::sin(el)};
+    s.range_m = 20'200'000.0;
+    s.frequency_hz = kF;
+    s.polarization = pol;
+    return s;
+}
+
+Source point_source(Vec3 p, Source::Polarization pol = Source::Polarization::vertical) {
+    Source s;
+    s.kind = Source::Kind::point;
+    s.position = p;
+    s.frequency_hz = kF;
+    s.polarization = pol;
+    return s;
+}
+
+/// Reference Fresnel coefficients, written out here from ITU-R P.2040-3 eqs. 31a/31b (θ from the normal).
+Complex ref_gamma_te(Complex eta, double cos_t) {
+    const Complex r = std::sqrt(eta - (1 - cos_t * cos_t));
+    return (cos_t - r) / (cos_t + r);
+}
+Complex ref_gamma_tm(Complex eta, double cos_t) {
+    const Complex r = std::sqrt(eta - (1 - cos_t * cos_t));
+    return (eta * cos_t - r) / (eta * cos_t + r);
+}
+/// Hand-computed P.2040-3 eq. 9b value η = εr' − j·17.98σ/f for medium dry ground and concrete at 1.57542 GHz.
+const Complex kEtaGround{14.33347930097723, -0.8379487069108071};
+const Complex kEtaConcrete{5.24, -0.7523825890220421};
+
+double lambda() { return kC / kF; }
+double k0() { return 2 * kPi / lambda(); }
+
+const Path* find_path(const ReceiverResult& r, PathType type, std::uint32_t tri_min = 0, std::uint32_t tri_max = ~0u) {
+    for (const Path& p : r.paths)
+        if (p.type == type && (type == PathType::los || (p.triangle >= tri_min && p.triangle <= tri_max))) return &p;
+    return nullptr;
+}
+
+}  // namespace
+
+TEST_CASE("free-space path gain is Friis", "[raytrace][tracer]") {
+    // λ = 0.190294 m at 1.57542 GHz; d = 1000 m: 20·log10(λ/(4π·1000)).
+    CHECK(free_space_path_gain_db(1000, kF) == Approx(20 * std::log10(0.19029367279836487 / (4 * kPi * 1000))));
+    CHECK(free_space_path_gain_db(1000, kF) == Approx(-96.3949).margin(1e-3));
+}
+
+TEST_CASE("LOS behind, beside and above a wall: plane wave", "[raytrace][tracer][los]") {
+    MeshBuilder b;
+    b.wall_facing_plus_x(0, -10, 10, 0, 10);
+    const RayScene scene = make_scene(b);
+    // Satellite towards +x at 30° elevation: a ray from (−5, y, z) reaches x = 0 at height z + 5·tan 30° = z + 2.887.
+    const Source src = plane_wave(90, 30);
+    const std::vector<Vec3> rx = {{-5, 0, 1.5}, {-5, 20, 1.5}, {-5, 0, 12}, {-5, 0, 7.0}, {-5, 0, 7.2}, {5, 0, 1.5}};
+    TraceOptions opt;
+    opt.reflections = false;
+    const auto r = trace(scene, src, rx, opt);
+    CHECK_FALSE(r[0].los);  // 1.5 + 2.887 = 4.4 < 10
+    CHECK(r[1].los);        // beside the wall
+    CHECK(r[2].los);        // above it
+    CHECK_FALSE(r[3].los);  // 9.887 < 10
+    CHECK(r[4].los);        // 10.087 > 10
+    CHECK(r[5].los);        // in front
+    // A lone LOS path of a plane wave gives exactly −FSPL(range).
+    CHECK(r[1].path_gain_db == Approx(free_space_path_gain_db(src.range_m, kF)).margin(1e-9));
+    CHECK(r[1].power_dbm == Approx(src.eirp_dbm + r[1].path_gain_db));
+    CHECK(r[0].paths.empty());
+    CHECK(r[0].path_gain_db == -300);
+}
+
+TEST_CASE("LOS behind, beside and above a wall: point source", "[raytrace][tracer][los]") {
+    MeshBuilder b;
+    b.wall_facing_plus_x(0, -10, 10, 0, 10);
+    const RayScene scene = make_scene(b);
+    Source src = point_source({20, 0, 5});
+    src.eirp_dbm = 30;
+    // Segments from (−10, y, z) cross x = 0 a third of the way to the source: height (2z + 5)/3, at 2y/3.
+    const std::vector<Vec3> rx = {{-10, 0, 5}, {-10, 20, 5}, {-10, 0, 25}, {-10, 0, 12}, {-10, 0, 13}};
+    TraceOptions opt;
+    opt.reflections = false;
+    const auto r = trace(scene, src, rx, opt);
+    CHECK_FALSE(r[0].los);
+    CHECK(r[1].los);        // crosses at y = 13.3
+    CHECK(r[2].los);        // crosses at z = 18.3
+    CHECK_FALSE(r[3].los);  // 9.67 < 10
+    CHECK(r[4].los);        // 10.33 > 10
+    const double d = std::sqrt(30.0 * 30 + 20 * 20);
+    CHECK(r[1].path_gain_db == Approx(free_space_path_gain_db(d, kF)).margin(1e-9));
+    CHECK(r[1].power_dbm == Approx(30 + free_space_path_gain_db(d, kF)).margin(1e-9));
+    REQUIRE(r[1].paths.size() == 1);
+    CHECK(r[1].paths[0].length_m == Approx(d));
+}
+
+TEST_CASE("point source and one wall: image method by hand", "[raytrace][tracer][reflection]") {
+    MeshBuilder b;
+    b.wall_facing_plus_x(0, -50, 50, 0, 20);
+    const RayScene scene = make_scene(b);
+    // Source (10, 0, 5), receiver (20, 8, 5): image (−10, 0, 5); the segment image→rx crosses x = 0 at 1/3:
+    // specular point (0, 8/3, 5), unfolded length L = |rx − image| = √964. The plane of incidence is horizontal,
+    // so a vertical antenna is TE (E ⟂ plane of incidence), a horizontal one TM.
+    const Vec3 s{10, 0, 5}, rx{20, 8, 5};
+    const double L = std::sqrt(964.0);
+    const double d = std::sqrt(164.0);
+    const double cos_i = 10.0 / std::sqrt(100.0 + 64.0 / 9.0);
+    for (auto pol : {Source::Polarization::vertical, Source::Polarization::horizontal}) {
+        const auto r = trace(scene, point_source(s, pol), {rx}, TraceOptions{});
+        REQUIRE(r[0].los);
+        REQUIRE(r[0].paths.size() == 2);
+        const Path* refl = find_path(r[0], PathType::reflection);
+        REQUIRE(refl != nullptr);
+        CHECK(refl->interaction.x == Approx(0).margin(1e-9));
+        CHECK(refl->interaction.y == Approx(8.0 / 3.0).epsilon(1e-12));
+        CHECK(refl->interaction.z == Approx(5.0).epsilon(1e-12));
+        CHECK(refl->length_m == Approx(L).epsilon(1e-12));
+        CHECK(refl->excess_delay_s == Approx((L - d) / kC).epsilon(1e-9));
+        const Complex gamma = pol == Source::Polarization::vertical ? ref_gamma_te(kEtaConcrete, cos_i)
+                                                                    : ref_gamma_tm(kEtaConcrete, cos_i);
+        const Complex expected = gamma * lambda() / (4 * kPi * L) * std::exp(Complex(0, -k0() * L));
+        CHECK(refl->amplitude.real() == Approx(expected.real()).epsilon(1e-9));
+        CHECK(refl->amplitude.imag() == Approx(expected.imag()).epsilon(1e-9));
+        const Complex los = lambda() / (4 * kPi * d) * std::exp(Complex(0, -k0() * d));
+        CHECK(r[0].path_gain_db == Approx(10 * std::log10(std::norm(los + expected))).epsilon(1e-9));
+    }
+    // Behind the wall: no reflection (the wall reflects on its front side only), no LOS.
+    const auto behind = trace(scene, point_source(s), {{-20, 8, 5}}, TraceOptions{});
+    CHECK(behind[0].paths.empty());
+    // A specular point on the quad's diagonal (shared edge) is counted once: source (10,0,10), rx (20,0,10) →
+    // specular point (0, 0, 10), which lies on the edge (0,−50,0)–(0,50,20).
+    const auto edge = trace(scene, point_source({10, 0, 10}), {{20, 0, 10}}, TraceOptions{});
+    int reflections = 0;
+    for (const Path& p : edge[0].paths) reflections += p.type == PathType::reflection;
+    CHECK(reflections == 1);
+    // Beyond the maximum reflection distance the wall is not considered (horizontal distance rx→spec ≈ 20.2 m).
+    TraceOptions near;
+    near.max_reflection_distance_m = 15;
+    const auto far = trace(scene, point_source(s), {rx}, near);
+    CHECK(far[0].paths.size() == 1);
+}
+
+TEST_CASE("plane wave over flat ground: two-ray closed form, TM for vertical, TE for horizontal",
+          "[raytrace][tracer][reflection][polarization]") {
+    MeshBuilder b;
+    b.ground(2000);
+    const RayScene scene = make_scene(b);
+    const double el = 30 * kPi / 180, h = 1.5;
+    const Vec3 rx{3, -7, h};
+    // Two-ray model (e.g. Rappaport eq. 4.50 with the P.2040-3 eq. 31 coefficients): the reflected ray travels
+    // 2h·sin(el) farther; |E| = |1 + Γ(θ)·e^{−j·2k·h·sin el}|·λ/(4πR), θ = 90° − el from the normal.
+    const Complex g_tm = ref_gamma_tm(kEtaGround, std::sin(el));
+    const Complex g_te = ref_gamma_te(kEtaGround, std::sin(el));
+    const Complex phase = std::exp(Complex(0, -2 * k0() * h * std::sin(el)));
+    const double R = 20'200'000.0;
+    const double tm_db = 20 * std::log10(std::abs(1.0 + g_tm * phase) * lambda() / (4 * kPi * R));
+    const double te_db = 20 * std::log10(std::abs(1.0 + g_te * phase) * lambda() / (4 * kPi * R));
+    REQUIRE(std::abs(tm_db - te_db) > 1.0);  // the test can tell them apart
+
+    const Source v = plane_wave(40, 30, Source::Polarization::vertical);
+    const Source hz = plane_wave(40, 30, Source::Polarization::horizontal);
+    const auto rv = trace(scene, v, {rx}, TraceOptions{});
+    const auto rh = trace(scene, hz, {rx}, TraceOptions{});
+    REQUIRE(rv[0].paths.size() == 2);
+    REQUIRE(rh[0].paths.size() == 2);
+    CHECK(rv[0].path_gain_db == Approx(tm_db).margin(1e-6));
+    CHECK(rh[0].path_gain_db == Approx(te_db).margin(1e-6));
+
+    // Specular point: back along (u_x, u_y, −u_z) from the receiver, h / sin(el) = 3 m.
+    const Vec3 u = v.direction_to_source;
+    const Path* refl = find_path(rv[0], PathType::reflection);
+    REQUIRE(refl != nullptr);
+    CHECK(refl->interaction.x == Approx(rx.x + 3 * u.x).epsilon(1e-9));
+    CHECK(refl->interaction.y == Approx(rx.y + 3 * u.y).epsilon(1e-9));
+    CHECK(refl->interaction.z == Approx(0).margin(1e-9));
+    CHECK(refl->excess_delay_s == Approx(2 * h * std::sin(el) / kC).epsilon(1e-6));
+    const Complex expected = g_tm * lambda() / (4 * kPi * R) * phase *
+                             std::exp(Complex(0, k0() * dot(u, rx)));  // phase referenced to the origin
+    CHECK(refl->amplitude.real() == Approx(expected.real()).epsilon(1e-6));
+    CHECK(refl->amplitude.imag() == Approx(expected.imag()).epsilon(1e-6));
+}
+
+TEST_CASE("plane wave over tilted ground: the fixed-point search finds the exact specular point",
+          "[raytrace][tracer][reflection]") {
+    // A plane tilted 10° about the x axis: z = y·tan 10°, normal (0, −sin 10°, cos 10°).
+    MeshBuilder b;
+    const double t = std::tan(10 * kPi / 180), L = 500;
+    b.quad({-L, -L, -L * t}, {L, -L, -L * t}, {L, L, L * t}, {-L, L, L * t}, SurfaceKind::terrain, 0);
+    const RayScene scene = make_scene(b);
+    for (double az : {200.0, 180.0}) {
+        const Source src = plane_wave(az, 35);
+        const Vec3 rx{4, 6, 6 * t + 2.0};
+        const auto r = trace(scene, src, {rx}, TraceOptions{});
+        const Path* refl = find_path(r[0], PathType::reflection);
+        REQUIRE(refl != nullptr);
+        const double s10 = std::sin(10 * kPi / 180), c10 = std::cos(10 * kPi / 180);
+        const Vec3 n{0, -s10, c10};
+        const Vec3 ki = -1.0 * src.direction_to_source;
+        const Vec3 kr = ki - 2 * dot(ki, n) * n;
+        const double dist = dot(n, rx) / dot(n, kr);  // the plane passes through the origin
+        const Vec3 spec = rx - dist * kr;
+        CHECK(refl->interaction.x == Approx(spec.x).margin(1e-9));
+        CHECK(refl->interaction.y == Approx(spec.y).epsilon(1e-9));
+        CHECK(refl->interaction.z == Approx(spec.z).epsilon(1e-9));
+        if (az == 180.0) {
+            // Source due south: the plane of incidence (y-z) contains z, so "vertical" is exactly TM.
+            const Complex g = ref_gamma_tm(kEtaGround, -dot(ki, n));
+            const double L = src.range_m - dot(src.direction_to_source, spec) + norm(rx - spec);
+            const Complex expected =
+                g * lambda() / (4 * kPi * src.range_m) * std::exp(Complex(0, -k0() * (L - src.range_m)));
+            CHECK(refl->amplitude.real() == Approx(expected.real()).epsilon(1e-6));
+            CHECK(refl->amplitude.imag() == Approx(expected.imag()).epsilon(1e-6));
+        }
+    }
+}
+
+TEST_CASE("plane wave: ground and wall reflections, blocked legs", "[raytrace][tracer][reflection]") {
+    MeshBuilder b;
+    b.ground(1000);
+    b.wall_facing_plus_x(0, -40, 40, 0, 20);
+    const RayScene scene = make_scene(b);
+    const Source src = plane_wave(70, 30);  // from east-north-east, in front of the wall
+    const Vec3 u = src.direction_to_source;
+    const Vec3 rx{10, 0, 1.5};
+    const auto r = trace(scene, src, {rx}, TraceOptions{});
+    REQUIRE(r[0].los);
+    CHECK(r[0].paths.size() == 3);
+    const Path* wall = find_path(r[0], PathType::reflection, 2, 3);
+    REQUIRE(wall != nullptr);
+    // Back along −k_r = (−u_x, u_y, u_z) from the receiver to x = 0.
+    const double t = 10 / u.x;
+    const Vec3 spec{0, rx.y + t * u.y, rx.z + t * u.z};
+    CHECK(wall->interaction.x == Approx(0).margin(1e-9));
+    CHECK(wall->interaction.y == Approx(spec.y).epsilon(1e-9));
+    CHECK(wall->interaction.z == Approx(spec.z).epsilon(1e-9));
+    CHECK(wall->length_m == Approx(src.range_m - dot(u, spec) + norm(rx - spec)).epsilon(1e-12));
+    CHECK(std::abs(wall->amplitude) <= lambda() / (4 * kPi * src.range_m));
+    const Path* ground = find_path(r[0], PathType::reflection, 0, 1);
+    REQUIRE(ground != nullptr);
+    CHECK(ground->interaction.z == Approx(0).margin(1e-9));
+
+    // A receiver higher than any ray reflected by the wall top reaching it: no wall path
+    // (specular height would be 30 + t·u_z > 20).
+    const auto high = trace(scene, src, {{10, 0, 30}}, TraceOptions{});
+    CHECK(find_path(high[0], PathType::reflection, 2, 3) == nullptr);
+
+    // A box between the wall and the receiver blocks the receiver leg of the wall reflection.
+    MeshBuilder b2 = b;
+    b2.box(3, 1, 5, 4, 10);
+    const RayScene scene2 = make_scene(b2);
+    const auto blocked = trace(scene2, src, {rx}, TraceOptions{});
+    CHECK(find_path(blocked[0], PathType::reflection, 2, 3) == nullptr);
+    CHECK(find_path(blocked[0], PathType::los) != nullptr);
+}
+
+TEST_CASE("bad input is reported", "[raytrace][tracer]") {
+    MeshBuilder b;
+    b.ground(100);
+    const RayScene scene = make_scene(b);
+    Source s = plane_wave(0, 45);
+    s.frequency_hz = 20e9;  // medium_dry_ground is defined for 1–10 GHz
+    CHECK_THROWS_AS(trace(scene, s, {{0, 0, 1}}, TraceOptions{}), InputError);
+    s.frequency_hz = kF;
+    s.direction_to_source = {0, 0, 0};
+    CHECK_THROWS_AS(trace(scene, s, {{0, 0, 1}}, TraceOptions{}), InputError);
+    CHECK_THROWS_AS(RayScene(b.mesh, {material_by_name("concrete")}, std::vector<std::uint16_t>{0}), InputError);
+}
+
+TEST_CASE("results do not depend on the thread count", "[raytrace][tracer][determinism]") {
+    MeshBuilder b;
+    b.ground(400);
+    for (int i = 0; i < 6; ++i)
+        for (int j = 0; j < 6; ++j) b.box(-150 + 50 * i, -150 + 50 * j, -130 + 50 * i, -125 + 50 * j, 6 + 3 * ((i + j) % 4));
+    const RayScene scene = make_scene(b);
+    std::vector<Vec3> rx;
+    for (int i = 0; i < 60; ++i)
+        for (int j = 0; j < 60; ++j) rx.push_back({-170 + 5.7 * i, -170 + 5.7 * j, 1.5});
+    for (const Source& src : {plane_wave(130, 25), point_source({5, 7, 30})}) {
+        TraceOptions one, two;
+        one.threads = 1;
+        two.threads = 2;
+        std::size_t calls = 0;
+        const auto a = trace(scene, src, rx, one, [&](std::size_t, std::size_t) { ++calls; });
+        const auto c = trace(scene, src, rx, two);
+        CHECK(calls >= 1);
+        REQUIRE(a.size() == c.size());
+        std::size_t walls = 0, mismatches = 0;
+        for (std::size_t i = 0; i < a.size(); ++i) {
+            if (a[i].los != c[i].los || a[i].paths.size() != c[i].paths.size() ||
+                a[i].path_gain_db != c[i].path_gain_db) {
+                ++mismatches;
+                continue;
+            }
+            for (std::size_t k = 0; k < a[i].paths.size(); ++k) {
+                if (a[i].paths[k].amplitude != c[i].paths[k].amplitude) ++mismatches;
+                walls += a[i].paths[k].type == PathType::reflection && a[i].paths[k].triangle >= 2;
+            }
+        }
+        CHECK(mismatches == 0);
+        CHECK(walls > 0);  // the scene exercises the wall search
+    }
+}

@@ -7,29 +7,50 @@
 namespace umbra::raytrace {
 
 /// A material of ITU-R P.2040-3 Table 3: εr' = a·f^b, σ = c·f^d (f in GHz, σ in S/m), valid in [f_min, f_max] GHz.
-/// A perfect conductor is a material with `perfect_conductor` set.
+/// A perfect conductor is a material with `perfect_conductor` set (valid at every frequency).
+/// Names follow the Recommendation in snake_case. Glass and ceiling board have a second frequency range in Table 3
+/// (220–450 GHz); those are the separate materials "glass_thz" and "ceiling_board_thz".
 struct Material {
     std::string name;     ///< as in the Recommendation, snake_case: "concrete", "medium_dry_ground", …
     double a = 1, b = 0, c = 0, d = 0;
     double f_min_ghz = 0, f_max_ghz = 0;
     bool perfect_conductor = false;
 
-    /// Complex relative permittivity η = εr' − j·σ/(ε0·ω)  (P.2040-3 eq. 9b, with 17.98·σ/f for f in GHz).
-    /// Throws InputError naming the material, the frequency and the valid range when f is outside it.
+    /// Complex relative permittivity η = εr' − j·σ/(ε0·ω)  (P.2040-3 eq. 9b, with 17.98·σ/f for f in GHz;
+    /// time dependence e^{+jωt}). Throws InputError naming the material, the frequency and the valid range when f
+    /// is outside it. For a perfect conductor it returns 1 − j·∞ (use `reflection_coefficients`).
     std::complex<double> relative_permittivity(double frequency_hz) const;
+    /// εr' = a·f_GHz^b and σ = c·f_GHz^d [S/m] (P.2040-3 eqs. 28, 29); same range check as above.
+    double real_permittivity(double frequency_hz) const;
+    double conductivity_s_per_m(double frequency_hz) const;
+    /// Throws the InputError described above when `frequency_hz` is outside [f_min, f_max].
+    void check_frequency(double frequency_hz) const;
 };
 
 /// Looks a material up by name; throws InputError listing the known names when there is none.
 const Material& material_by_name(const std::string& name);
-/// All known material names, in table order.
+/// All known material names, in table order ("perfect_electric_conductor" last).
 std::vector<std::string> material_names();
 
 /// Fresnel reflection coefficients of a smooth half-space (P.2040-3 eqs. 31a/31b), for the field components
-/// perpendicular (TE, "s") and parallel (TM, "p") to the plane of incidence.
+/// perpendicular (TE, "s") and parallel (TM, "p") to the plane of incidence:
+///   Γ_TE = (cosθ − √(η − sin²θ)) / (cosθ + √(η − sin²θ))          (31a)
+///   Γ_TM = (η·cosθ − √(η − sin²θ)) / (η·cosθ + √(η − sin²θ))      (31b)
+/// Sign convention (that of eq. 31b): with k_i, k_r the incident and reflected unit propagation vectors and n the
+/// surface normal on the incident side, the TE reference vector is e_s = k_i × n / |k_i × n| for both waves and the
+/// TM reference vectors are e_p = e_s × k (e_p,i = e_s × k_i, e_p,r = e_s × k_r). Then
+///   E_r = Γ_TE (E_i·e_s) e_s + Γ_TM (E_i·e_p,i) e_p,r.
+/// Consequences: at normal incidence Γ_TE = (1 − √η)/(1 + √η) and Γ_TM = −Γ_TE (both describe the same physical
+/// reflection, the TM reference vector flips); at grazing incidence both → −1; a perfect conductor gives
+/// Γ_TE = −1, Γ_TM = +1 (the limit η → ∞). √ is the principal root (Re ≥ 0).
 struct FresnelCoefficients {
     std::complex<double> te, tm;
 };
-/// `cos_incidence`: cosine of the angle between the incoming ray and the surface normal, in [0, 1].
+/// `cos_incidence`: cosine of the angle between the incoming ray and the surface normal, in [0, 1]
+/// (clamped). For η = 1 (vacuum) both coefficients are 0.
 FresnelCoefficients fresnel_reflection(std::complex<double> relative_permittivity, double cos_incidence);
+/// Same for a material at a frequency, handling the perfect conductor (Γ_TE = −1, Γ_TM = +1).
+/// Throws the InputError of `Material::relative_permittivity` outside the material's range.
+FresnelCoefficients reflection_coefficients(const Material& material, double frequency_hz, double cos_incidence);
 
 }  // namespace umbra::raytrace

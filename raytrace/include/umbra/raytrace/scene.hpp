@@ -17,9 +17,12 @@ struct Hit {
 };
 
 /// Owns an Embree device and scene built from a TriangleMesh. Queries are thread-safe.
+/// Embree sees float copies of the local-frame vertices (keep the mesh near the local origin, STYLE.md §4) and a
+/// robust (watertight) build. The mesh is referenced, not copied: it must outlive the RayScene.
 class RayScene {
 public:
-    /// `material_of_triangle[t]` indexes `materials`. Throws InternalError when Embree fails.
+    /// `material_of_triangle[t]` indexes `materials`. Throws InputError when the sizes or indices disagree,
+    /// InternalError when Embree fails (the device error callback's message is included).
     RayScene(const modeling::TriangleMesh& mesh, std::vector<Material> materials,
              std::vector<std::uint16_t> material_of_triangle);
     ~RayScene();
@@ -30,12 +33,19 @@ public:
     Hit intersect(const Vec3& origin, const Vec3& direction, double t_min, double t_max) const;
     /// True when something blocks origin + t·direction for t in (t_min, t_max).
     bool occluded(const Vec3& origin, const Vec3& direction, double t_min, double t_max) const;
-    /// Occlusion of up to 16 rays at once (Embree packets); `blocked[i]` is set for each valid ray.
+    /// Occlusion of up to 16 rays at once (Embree packets, rtcOccluded16), t in (0, t_max[i]); `blocked[i]` is set
+    /// for each i < count. Start origins off surfaces (see `surface_offset_m`).
     void occluded16(const Vec3* origins, const Vec3* directions, const double* t_max, int count, bool* blocked) const;
+    /// First hits of up to 16 rays at once (rtcIntersect16), t in (t_min[i], t_max[i]); `hits[i]` for i < count.
+    void intersect16(const Vec3* origins, const Vec3* directions, const double* t_min, const double* t_max, int count,
+                     Hit* hits) const;
 
     const modeling::TriangleMesh& mesh() const { return m_mesh; }
     const Material& material_of(std::uint32_t triangle) const { return m_materials[m_material_of_triangle[triangle]]; }
+    std::uint16_t material_index_of(std::uint32_t triangle) const { return m_material_of_triangle[triangle]; }
     const std::vector<Material>& materials() const { return m_materials; }
+    /// Unit normal of triangle t (right-hand rule, double precision, computed from the mesh); (0,0,0) if degenerate.
+    Vec3 triangle_normal(std::uint32_t t) const;
 
 private:
     struct Impl;
@@ -44,5 +54,9 @@ private:
     std::vector<Material> m_materials;
     std::vector<std::uint16_t> m_material_of_triangle;
 };
+
+/// Distance [m] by which rays start off (or stop short of) a surface at `p` to avoid self-intersection:
+/// 1 mm, scaled with the coordinate magnitude beyond 1 km (float spacing grows with it).
+double surface_offset_m(const Vec3& p);
 
 }  // namespace umbra::raytrace
