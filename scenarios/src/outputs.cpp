@@ -144,6 +144,8 @@ void write_coverage_geotiff(const std::string& path, const CoverageGrid& grid, c
     options = CSLSetNameValue(options, "COMPRESS", "LZW");
     options = CSLSetNameValue(options, "PREDICTOR", "3");  // floating-point predictor: LZW then compresses floats well
     options = CSLSetNameValue(options, "BIGTIFF", "IF_SAFER");
+    options = CSLSetNameValue(options, "INTERLEAVE", "BAND");  // written and usually read one band at a time
+    if (grid.cols >= 512 && grid.rows >= 512) options = CSLSetNameValue(options, "TILED", "YES");
     GDALDataset* ds = driver->Create(temp.c_str(), grid.cols, grid.rows, 4, GDT_Float32, options);
     CSLDestroy(options);
     if (!ds) throw InputError(path, "cannot create the GeoTIFF: " + errors.last_message());

@@ -144,7 +144,8 @@ std::string format_distance(double m) {
 
 // ---- the map ------------------------------------------------------------------------------------------------------
 
-/// The map resampled to about kMapLongSide px: integer upscaling (crisp cells) or block averaging (downscaling).
+/// The map resampled to about kMapLongSide px by an integer factor: pixel replication when enlarging (crisp cells),
+/// the mean of the finite cells of each block when reducing.
 struct MapImage {
     int width, height;
     double metres_per_px;
@@ -154,8 +155,13 @@ struct MapImage {
 MapImage resample(const CoverageGrid& g) {
     const int long_side = std::max(g.cols, g.rows);
     MapImage m{};
+    // The integer factor whose result is nearest to kMapLongSide on a log scale (900 cells stay 900 px, not 450).
+    const auto nearest_factor = [](double ratio) {
+        const int lo = std::max(1, static_cast<int>(std::floor(ratio)));
+        return std::fabs(std::log(ratio / lo)) <= std::fabs(std::log((lo + 1) / ratio)) ? lo : lo + 1;
+    };
     if (long_side <= kMapLongSide) {
-        const int k = std::max(1, kMapLongSide / long_side);
+        const int k = nearest_factor(static_cast<double>(kMapLongSide) / long_side);
         m.width = g.cols * k, m.height = g.rows * k;
         m.metres_per_px = g.spacing_m / k;
         m.db.resize(static_cast<std::size_t>(m.width) * m.height);
@@ -164,7 +170,7 @@ MapImage resample(const CoverageGrid& g) {
                 m.db[static_cast<std::size_t>(y) * m.width + x] =
                     g.path_gain_db[static_cast<std::size_t>(y / k) * g.cols + x / k];
     } else {
-        const int k = (long_side + kMapLongSide - 1) / kMapLongSide;
+        const int k = nearest_factor(static_cast<double>(long_side) / kMapLongSide);
         m.width = (g.cols + k - 1) / k, m.height = (g.rows + k - 1) / k;
         m.metres_per_px = g.spacing_m * k;
         m.db.assign(static_cast<std::size_t>(m.width) * m.height, NAN);
@@ -243,7 +249,7 @@ void write_coverage_png(const std::string& path, const CoverageGrid& grid, const
     const int content_w = std::max(map.width + right_w, 560);
     const std::vector<std::string> title_lines = wrap(title.empty() ? "path gain" : title, content_w);
     const int title_h = static_cast<int>(title_lines.size()) * kLineHeight;
-    const int map_x = margin, map_y = margin + title_h + kLineHeight;  // one free line for the bar's unit
+    const int map_x = margin, map_y = margin + title_h + kLineHeight + 8;  // a line for the bar's unit, clear of the ticks
     const int bar_h = std::max(map.height, min_bar_h);
     const int body_h = std::max(map.height, bar_h);
     const int footer_y = map_y + body_h + 12;
@@ -269,7 +275,7 @@ void write_coverage_png(const std::string& path, const CoverageGrid& grid, const
         canvas.fill(bar_x, bar_y + y, bar_w, 1, viridis(1.0 - static_cast<double>(y) / (bar_h - 1)));
     canvas.frame(bar_x, bar_y, bar_w, bar_h, kFrame);
     const int glyph_h = internal::kCapHeight * kTextScale;  // centre labels on the digits, not the descenders
-    draw_text(canvas, bar_x, bar_y - kLineHeight + 2, "dB", kInk);
+    draw_text(canvas, bar_x, bar_y - kLineHeight - 4, "dB", kInk);
     for (double v : ticks) {
         const int y = bar_y + static_cast<int>(std::lround((max_db - v) / (max_db - min_db) * (bar_h - 1)));
         canvas.fill(bar_x + bar_w, y, tick_len, 1, kInk);

@@ -13,6 +13,7 @@
 #include <toml++/toml.h>
 
 #include "umbra/geo/error.hpp"
+#include "umbra/raytrace/materials.hpp"
 
 namespace umbra::scenarios {
 namespace {
@@ -359,12 +360,17 @@ void read_buildings(const TableReader& t, BuildingsConfig& c) {
     if (auto s = t.choice("on_bad_building", {"skip", "fail"})) c.fail_on_bad_building = *s == "fail";
 }
 
-void read_materials(const TableReader& t, MaterialsConfig& c) {
-    for (auto* entry : {&c.terrain, &c.walls, &c.roofs}) {
-        const char* key = entry == &c.terrain ? "terrain" : entry == &c.walls ? "walls" : "roofs";
-        if (auto s = t.string(key)) {
-            if (s->empty()) t.ctx().fail(t.key_region(key), t.dotted(key) + " = \"\" is empty: give a material name");
-            *entry = *s;
+/// Material names must be in the P.2040-3 catalogue and valid at the source frequency (read [source] first).
+void read_materials(const TableReader& t, MaterialsConfig& c, double frequency_hz) {
+    const std::vector<std::string> names = raytrace::material_names();
+    const std::pair<const char*, std::string*> entries[] = {{"terrain", &c.terrain}, {"walls", &c.walls}, {"roofs", &c.roofs}};
+    for (const auto& [key, value] : entries) {
+        if (auto s = t.choice(key, names)) *value = *s;
+        try {
+            raytrace::material_by_name(*value).check_frequency(frequency_hz);
+        } catch (const InputError& e) {
+            t.ctx().fail(t.has(key) ? t.key_region(key) : t.table().source(),
+                         t.dotted(key) + " = " + quote(*value) + ": " + e.message());
         }
     }
 }
@@ -484,8 +490,8 @@ Scenario read_document(const toml::table& doc, const std::string& path) {
                                       "missing required section [terrain] (with dem = \"FILE\")");
     read_terrain(section("terrain"), s.terrain);
     read_buildings(section("buildings"), s.buildings);
-    read_materials(section("materials"), s.materials);
     read_source(section("source"), s.source);
+    read_materials(section("materials"), s.materials, s.source.frequency_hz);
     read_receivers(section("receivers"), s.receivers);
     read_trace(section("trace"), s.trace);
     read_output(section("output"), s.output);

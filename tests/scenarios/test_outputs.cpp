@@ -207,7 +207,7 @@ TEST_CASE("coverage.png is an RGB picture with the map scaled to about 800 px", 
     CHECK(ds->GetRasterYSize() > 400);
     CHECK(ds->GetRasterYSize() < 600);
     // The NoData hole is grey (R = G = B), the map elsewhere is coloured.
-    const int map_x = 16, map_y = 16 + 22 + 22;  // margin, one title line, the colour bar's unit line
+    const int map_x = 16, map_y = 16 + 22 + 22 + 8;  // margin, one title line, the colour bar's unit line
     auto pixel = [&](int x, int y) {
         std::array<unsigned char, 3> p{};
         for (int b = 0; b < 3; ++b)
@@ -244,6 +244,29 @@ TEST_CASE("coverage.png scales large grids down and small grids up", "[scenarios
         GDALClose(ds);
     }
     CHECK(listing(dir).size() == 2);
+}
+
+TEST_CASE("coverage.png of a 900 × 900 grid keeps one pixel per cell", "[scenarios][outputs][png]") {
+    GdalInit init;
+    const fs::path dir = scratch("png_900");
+    CoverageGrid g;
+    g.cols = g.rows = 900, g.spacing_m = 2, g.origin_x = 321000, g.origin_y = 130800;
+    for (int r = 0; r < g.rows; ++r)
+        for (int c = 0; c < g.cols; ++c) {
+            const bool building = (c / 60) % 3 == 1 && (r / 45) % 4 == 2;
+            const double v = -135 - 20 * std::exp(-((c - 300.0) * (c - 300.0) + (r - 500.0) * (r - 500.0)) / 2e4) +
+                             4 * std::sin(c / 25.0) * std::cos(r / 31.0) - 0.02 * r;
+            g.path_gain_db.push_back(building ? NAN : static_cast<float>(v));
+        }
+    g.los = g.n_paths = g.power_dbm = g.path_gain_db;
+    const std::string path = (dir / "coverage.png").string();
+    write_coverage_png(path, g, "Taunton — path gain, GPS L1 1575.42 MHz, sat az 135° el 35° (synthetic values)", 0, 0);
+    GDALDataset* ds = static_cast<GDALDataset*>(GDALOpen(path.c_str(), GA_ReadOnly));
+    REQUIRE(ds);
+    CHECK(ds->GetRasterXSize() > 900);
+    CHECK(ds->GetRasterXSize() < 1100);
+    CHECK(ds->GetRasterYSize() > 900);
+    GDALClose(ds);
 }
 
 TEST_CASE("scene.glb loads back with one primitive per surface kind", "[scenarios][outputs][glb]") {

@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <regex>
@@ -201,6 +202,22 @@ TEST_CASE("bad enum values list the choices and suggest the nearest", "[scenario
                     "\"vertical\"?");
 }
 
+TEST_CASE("materials must be P.2040-3 materials valid at the source frequency", "[scenarios][parser][errors]") {
+    const std::string e = inline_error("[materials]\nwalls = \"bricks\"\n");
+    INFO(e);
+    CHECK(e.rfind(kInline + ":5:1: materials.walls = \"bricks\" is not one of \"vacuum\", \"concrete\", \"brick\"", 0) == 0);
+    CHECK(e.find("— did you mean \"brick\"?") != std::string::npos);
+    // Brick is valid in [1, 40] GHz (P.2040-3 Table 3).
+    const std::string f = inline_error("[source]\nfrequency_hz = 50e9\n[materials]\nterrain = \"metal\"\n"
+                                       "walls = \"brick\"\nroofs = \"metal\"\n");
+    INFO(f);
+    CHECK(f.rfind(kInline + ":8:1: materials.walls = \"brick\": frequency 50 GHz is outside the valid range [1, 40] GHz", 0) == 0);
+    // A default material that does not cover the frequency is reported too (the grounds are valid in [1, 10] GHz).
+    const std::string g = inline_error("[source]\nfrequency_hz = 20e9\n");
+    INFO(g);
+    CHECK(g.rfind(kInline + ": materials.terrain = \"medium_dry_ground\": frequency 20 GHz is outside", 0) == 0);
+}
+
 TEST_CASE("source keys must fit the source kind", "[scenarios][parser][errors]") {
     CHECK(inline_error("[source]\nkind = \"transmitter\"\n") ==
           kInline + ":4:1: missing required key 'source.position' (source.kind = \"transmitter\" needs position = "
@@ -274,4 +291,16 @@ TEST_CASE("the README's example scenario parses", "[scenarios][parser][docs]") {
     const Scenario s = parse_scenario_text(example, std::string(UMBRA_SCENARIOS_DIR) + "/taunton/example.toml");
     CHECK(s.version == 1);
     CHECK_FALSE(s.terrain.dem_path.empty());
+}
+
+TEST_CASE("every scenario shipped under scenarios/ parses", "[scenarios][parser][docs]") {
+    namespace fs = std::filesystem;
+    int n = 0;
+    for (const auto& e : fs::recursive_directory_iterator(UMBRA_SCENARIOS_DIR)) {
+        if (e.path().extension() != ".toml") continue;
+        INFO(e.path().string());
+        CHECK_NOTHROW(parse_scenario(e.path().string()));
+        ++n;
+    }
+    CHECK(n >= 1);
 }

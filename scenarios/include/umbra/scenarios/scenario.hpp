@@ -12,7 +12,7 @@
 namespace umbra::scenarios {
 
 struct TerrainConfig {
-    std::string dem_path;                 ///< [terrain] dem — resolved against the scenario file's folder
+    std::string dem_path;                 ///< [terrain] dem (required) — resolved against the scenario file's folder
 };
 
 struct BuildingsConfig {
@@ -26,6 +26,7 @@ struct BuildingsConfig {
     bool fail_on_bad_building = false;    ///< on_bad_building = "skip" | "fail"
 };
 
+/// ITU-R P.2040-3 names (raytrace::material_names()); the parser checks each covers source.frequency_hz.
 struct MaterialsConfig {
     std::string terrain = "medium_dry_ground";
     std::string walls = "concrete";
@@ -39,7 +40,7 @@ struct SourceConfig {
     double elevation_deg = 45;            ///< (0, 90]
     double range_m = 20'200'000;          ///< (0, 1e9]
     // transmitter (point source)
-    Vec2 position;                        ///< scene CRS x, y
+    Vec2 position;                        ///< position = [x, y], scene CRS, each in [-1e8, 1e8]; required
     double height_above_ground_m = 10;    ///< [0, 10000]
     // both
     double frequency_hz = 1575.42e6;      ///< [1e6, 1e12]
@@ -48,9 +49,9 @@ struct SourceConfig {
 };
 
 struct ReceiverPoint {
-    std::string name;
-    Vec2 position;                        ///< scene CRS
-    double height_m = 1.5;                ///< above the local ground
+    std::string name;                     ///< unique; default "point N" (N from 1)
+    Vec2 position;                        ///< x, y (required), scene CRS, each in [-1e8, 1e8]
+    double height_m = 1.5;                ///< above the local ground, [0, 10000]; default receivers.height_m
 };
 
 struct ReceiversConfig {
@@ -69,8 +70,9 @@ struct TraceConfig {
 };
 
 struct OutputConfig {
-    double png_min_db = -200, png_max_db = -120;  ///< colour scale of coverage.png (path gain, dB); auto when equal
-    bool png_auto_range = true;
+    /// [output] png_range_db = [min, max]: colour scale of coverage.png (path gain, dB), each in [-500, 200], min < max.
+    double png_min_db = -200, png_max_db = -120;
+    bool png_auto_range = true;           ///< png_range_db absent: the 2nd–98th percentile of the map
 };
 
 struct Scenario {
