@@ -266,7 +266,7 @@ void write_scene_glb(const std::string& path, const modeling::TriangleMesh& mesh
                     const Vec3& p = mesh.vertices[v];
                     // glTF is y-up: (x, y, z)_gltf = (x, z, −y)_local, a rotation, so winding is kept.
                     positions.insert(positions.end(),
-                                     {static_cast<float>(p.x), static_cast<float>(p.z), static_cast<float>(-p.y)});
+                                     {static_cast<float>(p.x), static_cast<float>(p.z), 0.0f - static_cast<float>(p.y)});
                     normal_sum.push_back({});
                 }
                 indices.push_back(remap[v]);
@@ -296,7 +296,7 @@ void write_scene_glb(const std::string& path, const modeling::TriangleMesh& mesh
                 const double len = norm(s);
                 const Vec3 n = len > 0 ? s / len : Vec3(0, 0, 1);
                 normals.insert(normals.end(),
-                               {static_cast<float>(n.x), static_cast<float>(n.z), static_cast<float>(-n.y)});
+                               {static_cast<float>(n.x), static_cast<float>(n.z), 0.0f - static_cast<float>(n.y)});
             }
             const int nview = add_view(model, normals.data(), normals.size() * sizeof(float), TINYGLTF_TARGET_ARRAY_BUFFER);
             prim.attributes["NORMAL"] = add_accessor(model, nview, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, count);

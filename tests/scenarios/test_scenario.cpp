@@ -144,6 +144,20 @@ TEST_CASE("unknown keys name the line and suggest the nearest known key", "[scen
           kInline + ":7:1: unknown key 'receivers.point[0].hieght_m' — did you mean 'receivers.point[0].height_m'?");
 }
 
+TEST_CASE("inline tables are read like sections", "[scenarios][parser]") {
+    const Scenario s = parse_scenario_text(
+        "version = 1\nterrain = { dem = \"data/dem.asc\" }\nsource = { azimuth_deg = 90, elevation_deg = 10 }\n"
+        "receivers = { point = [{ name = \"P\", x = 1, y = 2 }] }\n", kInline);
+    CHECK(s.source.azimuth_deg == 90);
+    CHECK(s.source.elevation_deg == 10);
+    REQUIRE(s.receivers.points.size() == 1);
+    CHECK(s.receivers.points[0].name == "P");
+    CHECK(error_of([] { parse_scenario_text("version = 1\nterrain = { dem = \"data/dem.asc\", dme = 1 }\n", kInline); }) ==
+          kInline + ":2:35: unknown key 'terrain.dme' — did you mean 'terrain.dem'?");
+    CHECK(inline_error("[[receivers.points]]\nx = 1\n") ==
+          kInline + ":4:13: unknown key 'receivers.points' — did you mean 'receivers.point'?");
+}
+
 TEST_CASE("wrong types name the key, the value and the expected type", "[scenarios][parser][errors]") {
     CHECK(broken("wrong_type.toml") == kBroken + "/wrong_type.toml:7:1: source.elevation_deg = \"high\" has the "
                                                  "wrong type: expected a number, got a string");
