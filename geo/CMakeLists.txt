@@ -3,6 +3,10 @@ add_library(umbra_geo
   src/raster.cpp
   src/footprints.cpp
   src/frames.cpp
+  src/time.cpp
+  src/tle.cpp
+  src/sgp4.cpp
+  src/rinex.cpp
 )
 add_library(umbra::geo ALIAS umbra_geo)
 target_include_directories(umbra_geo PUBLIC include PRIVATE src)

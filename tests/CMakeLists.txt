@@ -20,6 +20,9 @@ endfunction()
 
 umbra_test_binary(test_geo SOURCES
   geo/test_raster.cpp
+  geo/test_time.cpp
+  geo/test_sgp4.cpp
+  geo/test_rinex.cpp
   LIBS umbra::geo)
 umbra_test_binary(test_modeling SOURCES
   modeling/test_terrain.cpp
