@@ -19,6 +19,27 @@ struct CellInfo {
     bool has_rx = false;
 };
 
+/// Convex hull (Andrew's monotone chain), counter-clockwise.
+std::vector<Vec2> convex_hull(std::vector<Vec2> p) {
+    std::sort(p.begin(), p.end(), [](const Vec2& a, const Vec2& b) { return a.x < b.x || (a.x == b.x && a.y < b.y); });
+    if (p.size() < 3) return p;
+    auto turn = [](const Vec2& o, const Vec2& a, const Vec2& b) {
+        return (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
+    };
+    std::vector<Vec2> h(2 * p.size());
+    std::size_t k = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        while (k >= 2 && turn(h[k - 2], h[k - 1], p[i]) <= 0) --k;
+        h[k++] = p[i];
+    }
+    for (std::size_t i = p.size() - 1, t = k + 1; i-- > 0;) {
+        while (k >= t && turn(h[k - 2], h[k - 1], p[i]) <= 0) --k;
+        h[k++] = p[i];
+    }
+    h.resize(k - 1);
+    return h;
+}
+
 }  // namespace
 
 std::int64_t SteepIndex::cell_of(double x, double y) const {
@@ -184,18 +205,75 @@ SteepIndex::SteepIndex(const RayScene& scene, const Source& source, const std::v
                     }
                     return inside ? 0.0 : best;
                 };
-                visit_bbox(bx0 - D - cs, by0 - D - cs, bx1 + D + cs, by1 + D + cs, [&](std::int64_t c, int ix, int iy) {
-                    if (!cells[c].has_rx) return;
-                    const double cx = m_x0 + (ix + 0.5) * cs, cy = m_y0 + (iy + 0.5) * cs;
-                    if (dist_to_tri_h(cx, cy) > D + half_diag) return;
-                    if (cone) {
-                        const double rx = cx - I.x, ry = cy - I.y;
-                        if (e_lo.x * ry - e_lo.y * rx < -half_diag) return;   // beyond the low-angle edge
-                        if (rx * e_hi.y - ry * e_hi.x < -half_diag) return;   // beyond the high-angle edge
-                        if (rx * e_mid.x + ry * e_mid.y < -half_diag) return; // behind the image
+                // Convex superset of the beam: the hull of the triangle and a polygon circumscribing the arc of
+                // radius max|q − I| + D over the cone's angles (or the square around the triangle ± D).
+                std::vector<Vec2> pts;
+                if (cone) {
+                    double r_max = 0;
+                    for (const Vec3& p : P) r_max = std::max(r_max, std::hypot(p.x - I.x, p.y - I.y));
+                    r_max += D + cs;
+                    const double span = a_hi - a_lo;
+                    const int segs = static_cast<int>(std::ceil(span / (10.0 * M_PI / 180.0))) + 1;
+                    const double delta = span / segs;
+                    const double radius = r_max / std::cos(0.5 * delta);
+                    for (int k = 0; k <= segs; ++k) {
+                        const double a = mid + a_lo + k * delta;
+                        pts.push_back({I.x + radius * std::cos(a), I.y + radius * std::sin(a)});
                     }
-                    marked.push_back(c);
-                });
+                    for (const Vec3& p : P) pts.push_back({p.x, p.y});
+                } else {
+                    pts = {{bx0 - D - cs, by0 - D - cs}, {bx1 + D + cs, by0 - D - cs},
+                           {bx1 + D + cs, by1 + D + cs}, {bx0 - D - cs, by1 + D + cs}};
+                }
+                const std::vector<Vec2> hull = convex_hull(pts);
+                double hy0 = 1e300, hy1 = -1e300;
+                for (const Vec2& q : hull) { hy0 = std::min(hy0, q.y); hy1 = std::max(hy1, q.y); }
+                hy0 = std::max(hy0, by0 - D - cs);
+                hy1 = std::min(hy1, by1 + D + cs);
+                const int iy0 = std::max(0, static_cast<int>(std::floor((hy0 - m_y0) / cs)));
+                const int iy1 = std::min(m_ny - 1, static_cast<int>(std::floor((hy1 - m_y0) / cs)));
+                for (int iy = iy0; iy <= iy1; ++iy) {
+                    // x-range of the hull over this row's y-band (convex: clip each edge to the band).
+                    const double ya = m_y0 + iy * cs, yb = ya + cs;
+                    double xa = 1e300, xb = -1e300;
+                    for (std::size_t e = 0; e < hull.size(); ++e) {
+                        const Vec2 p = hull[e], q = hull[(e + 1) % hull.size()];
+                        double t0 = 0, t1 = 1;
+                        const double dy = q.y - p.y;
+                        if (std::abs(dy) < 1e-15) {
+                            if (p.y < ya || p.y > yb) continue;
+                        } else {
+                            double ta = (ya - p.y) / dy, tb = (yb - p.y) / dy;
+                            if (ta > tb) std::swap(ta, tb);
+                            t0 = std::max(t0, ta);
+                            t1 = std::min(t1, tb);
+                            if (t0 > t1) continue;
+                        }
+                        for (double tt : {t0, t1}) {
+                            const double x = p.x + tt * (q.x - p.x);
+                            xa = std::min(xa, x);
+                            xb = std::max(xb, x);
+                        }
+                    }
+                    if (xa > xb) continue;
+                    xa = std::max(xa - cs, bx0 - D - cs);
+                    xb = std::min(xb + cs, bx1 + D + cs);
+                    const int ix0 = std::max(0, static_cast<int>(std::floor((xa - m_x0) / cs)));
+                    const int ix1 = std::min(m_nx - 1, static_cast<int>(std::floor((xb - m_x0) / cs)));
+                    for (int ix = ix0; ix <= ix1; ++ix) {
+                        const std::int64_t c = static_cast<std::int64_t>(iy) * m_nx + ix;
+                        if (!cells[c].has_rx) continue;
+                        const double cx = m_x0 + (ix + 0.5) * cs, cy = m_y0 + (iy + 0.5) * cs;
+                        if (dist_to_tri_h(cx, cy) > D + half_diag) continue;
+                        if (cone) {
+                            const double rx = cx - I.x, ry = cy - I.y;
+                            if (e_lo.x * ry - e_lo.y * rx < -half_diag) continue;   // beyond the low-angle edge
+                            if (rx * e_hi.y - ry * e_hi.x < -half_diag) continue;   // beyond the high-angle edge
+                            if (rx * e_mid.x + ry * e_mid.y < -half_diag) continue; // behind the image
+                        }
+                        marked.push_back(c);
+                    }
+                }
             }
             std::sort(marked.begin(), marked.end());
             marked.erase(std::unique(marked.begin(), marked.end()), marked.end());

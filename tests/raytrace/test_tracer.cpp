@@ -2,6 +2,7 @@
 // determinism. Every reference value is computed here, independently of the tracer.
 #include <catch2/catch.hpp>
 
+#include <chrono>
 #include <cmath>
 #include <complex>
 #include <vector>
@@ -362,4 +363,83 @@ TEST_CASE("results do not depend on the thread count", "[raytrace][tracer][deter
         CHECK(mismatches == 0);
         CHECK(walls > 0);  // the scene exercises the wall search
     }
+}
+
+// Hidden (run on demand: `test_raytrace [.benchmark]`): a Taunton-sized synthetic study, ~2M triangles
+// (900×900-node terrain + ~42k box buildings) and 810k receivers, to time the tracer. Not a correctness test.
+TEST_CASE("benchmark: 900x900 terrain with buildings, 810k receivers", "[.benchmark][raytrace]") {
+    const int N = 900;
+    const double step = 5.0, x0 = -0.5 * step * (N - 1);
+    auto terrain_z = [](double x, double y) {
+        return 20 * std::sin(x / 300) * std::cos(y / 400) + 3 * std::sin(x / 70 + y / 90);
+    };
+    MeshBuilder b;
+    TriangleMesh& m = b.mesh;
+    for (int j = 0; j < N; ++j)
+        for (int i = 0; i < N; ++i) {
+            const double x = x0 + i * step, y = x0 + j * step;
+            m.vertices.push_back({x, y, terrain_z(x, y)});
+        }
+    for (int j = 0; j + 1 < N; ++j)
+        for (int i = 0; i + 1 < N; ++i) {
+            const std::uint32_t a = j * N + i, bb = a + 1, c = a + N + 1, d = a + N;
+            m.triangles.push_back({a, bb, c});
+            m.triangles.push_back({a, c, d});
+            for (int k = 0; k < 2; ++k) {
+                m.kind.push_back(SurfaceKind::terrain);
+                m.building.push_back(-1);
+                b.material.push_back(0);
+            }
+        }
+    int boxes = 0;
+    for (double by = x0 + 20; by < -x0 - 30; by += 22)
+        for (double bx = x0 + 20; bx < -x0 - 30; bx += 22) {
+            const double w = 10 + 5 * std::abs(std::sin(bx * 0.37 + by * 0.11));
+            const double h = 6 + 14 * std::abs(std::sin(bx * 0.13 - by * 0.29));
+            double zmin = 1e9;
+            for (double px : {bx, bx + w})
+                for (double py : {by, by + w}) zmin = std::min(zmin, terrain_z(px, py));
+            const double z0 = zmin - 1.0, z1 = zmin + h;
+            const Vec3 p00{bx, by, z0}, p10{bx + w, by, z0}, p11{bx + w, by + w, z0}, p01{bx, by + w, z0};
+            const Vec3 q00{bx, by, z1}, q10{bx + w, by, z1}, q11{bx + w, by + w, z1}, q01{bx, by + w, z1};
+            b.quad(p00, p10, q10, q00, SurfaceKind::wall, 1);
+            b.quad(p10, p11, q11, q10, SurfaceKind::wall, 1);
+            b.quad(p11, p01, q01, q11, SurfaceKind::wall, 1);
+            b.quad(p01, p00, q00, q01, SurfaceKind::wall, 1);
+            b.quad(q00, q10, q11, q01, SurfaceKind::roof, 1);
+            ++boxes;
+        }
+    std::vector<Vec3> rx;
+    for (int j = 0; j < N; ++j)
+        for (int i = 0; i < N; ++i) {
+            const double x = x0 + (i + 0.5) * step * (N - 1) / N, y = x0 + (j + 0.5) * step * (N - 1) / N;
+            rx.push_back({x, y, terrain_z(x, y) + 1.5});
+        }
+    using Clock = std::chrono::steady_clock;
+    const auto t0 = Clock::now();
+    const RayScene scene = make_scene(b);
+    const auto t1 = Clock::now();
+    WARN("triangles " << m.triangles.size() << ", boxes " << boxes << ", receivers " << rx.size()
+                      << ", scene build " << std::chrono::duration<double>(t1 - t0).count() << " s");
+    for (double el : {60.0, 30.0, 15.0}) {
+        TraceOptions opt;
+        const auto t2 = Clock::now();
+        const auto r = trace(scene, plane_wave(135, el), rx, opt);
+        const auto t3 = Clock::now();
+        std::size_t los = 0, ground = 0, walls = 0;
+        for (const auto& res : r) {
+            los += res.los;
+            for (const Path& p : res.paths)
+                if (p.type == PathType::reflection) (m.kind[p.triangle] == SurfaceKind::wall ? walls : ground)++;
+        }
+        WARN("el " << el << ": trace " << std::chrono::duration<double>(t3 - t2).count() << " s; LOS " << los
+                   << ", gentle reflections " << ground << ", wall reflections " << walls);
+    }
+    const auto t4 = Clock::now();
+    const auto r = trace(scene, point_source({3, 4, 60}), rx, TraceOptions{});
+    std::size_t walls = 0;
+    for (const auto& res : r)
+        for (const Path& p : res.paths) walls += p.type == PathType::reflection && m.kind[p.triangle] == SurfaceKind::wall;
+    WARN("point source 60 m up: trace " << std::chrono::duration<double>(Clock::now() - t4).count()
+                                        << " s; wall reflections " << walls);
 }
