@@ -256,15 +256,30 @@ bool unite_group(const std::vector<Candidate>& cands, const std::vector<std::siz
         return false;
     }
     constexpr double pull_m = 0.02, sliver_m2 = 0.05;
-    std::vector<Ring> outers, holes;
-    for (const auto& pwh : united) {
+    // Pinch points: visited twice by one ring, or shared by two rings (a hole touching its shell in a vertex).
+    std::vector<Ring> rings_in;
+    std::vector<Vec2> pinches;
+    for (const auto& pwh : united)
         for (const auto& ring : pwh) {
             Ring cleaned;
             for (const auto& p : ring)
                 if (cleaned.empty() || len2d(p - cleaned.back()) >= 1e-6) cleaned.push_back(p);
             while (cleaned.size() > 1 && len2d(cleaned.back() - cleaned.front()) < 1e-6) cleaned.pop_back();
-            std::vector<Vec2> pinches;
-            std::vector<Ring> loops = split_at_repeats(cleaned, pinches);
+            rings_in.push_back(std::move(cleaned));
+        }
+    {
+        std::vector<std::pair<double, double>> all;
+        for (const auto& r : rings_in)
+            for (const auto& p : r) all.emplace_back(p.x, p.y);
+        std::sort(all.begin(), all.end());
+        for (std::size_t i = 1; i < all.size(); ++i)
+            if (all[i] == all[i - 1] && (i < 2 || all[i - 1] != all[i - 2])) pinches.push_back({all[i].first, all[i].second});
+    }
+    std::vector<Ring> outers, holes;
+    {
+        for (const auto& cleaned : rings_in) {
+            std::vector<Vec2> repeats;
+            std::vector<Ring> loops = split_at_repeats(cleaned, repeats);
             for (auto& loop : loops) {
                 if (loop.size() < 3) continue;
                 const Ring orig = loop;
@@ -367,57 +382,74 @@ double line_clearance(const GridFrame& g, Vec2 p) {
     return std::min({du, dw, d1, d2});
 }
 
-// Moves vertices off grid lines, and edges off grid nodes. Returns the number of vertex moves, or -1 when it could
-// not find a clear position.
+// Distance (metres) from segment a-b to the nearest grid node.
+double node_clearance(const GridFrame& g, Vec2 a, Vec2 b) {
+    const int c0 = std::max(0, int(std::floor(std::min(g.u(a.x), g.u(b.x)))) - 1);
+    const int c1 = std::min(g.cols - 1, int(std::ceil(std::max(g.u(a.x), g.u(b.x)))) + 1);
+    const int r0 = std::max(0, int(std::floor(std::min(g.w(a.y), g.w(b.y)))) - 1);
+    const int r1 = std::min(g.rows - 1, int(std::ceil(std::max(g.w(a.y), g.w(b.y)))) + 1);
+    double best = 1e300;
+    for (int rr = r0; rr <= r1; ++rr)
+        for (int cc = c0; cc <= c1; ++cc) best = std::min(best, point_segment_distance(g.node(cc, rr), a, b));
+    return best;
+}
+
+// Moves vertices so that no vertex lies within `tol` of a grid line, cell diagonal or node and no edge passes within
+// `tol` of a node. A vertex that fails (itself or through one of its two edges) is moved to the first clear position
+// on a spiral of radius ≥ `step`; the test of a vertex covers both its edges, so a pass without a move ends it.
+// Returns the number of vertex moves, or −1 when no clear position was found.
 long nudge_rings(Rings& rings, const GridFrame& g, double tol, double step) {
     long moved = 0;
-    auto clear_vertex = [&](Vec2& p) -> bool {
-        if (line_clearance(g, p) > tol) return true;
-        for (int k = 0; k < 24; ++k) {
-            const double angle = 0.5 + 2.39996323 * k, radius = step * (1.0 + 0.25 * (k / 6));
-            const Vec2 q{p.x + radius * std::cos(angle), p.y + radius * std::sin(angle)};
-            if (line_clearance(g, q) > 1.5 * tol) {
-                p = q;
-                ++moved;
-                return true;
+    // Moving vertex i of ring k to q must not make its two edges touch any other edge of the footprint.
+    auto keeps_simple = [&](std::size_t k, std::size_t i, Vec2 q) {
+        const std::size_t n = rings[k].size();
+        const Vec2 prev = rings[k][(i + n - 1) % n], next = rings[k][(i + 1) % n];
+        for (std::size_t m = 0; m < rings.size(); ++m) {
+            const Ring& o = rings[m];
+            for (std::size_t j = 0; j < o.size(); ++j) {
+                const std::size_t j2 = (j + 1) % o.size();
+                if (m == k && (j == i || j2 == i)) continue;  // the moved edges themselves
+                const Vec2 c = o[j], d = o[j2];
+                const bool prev_adjacent = m == k && (j2 == (i + n - 1) % n);  // edge ending at prev
+                const bool next_adjacent = m == k && (j == (i + 1) % n);       // edge starting at next
+                if (!prev_adjacent && segments_touch(prev, q, c, d)) return false;
+                if (!next_adjacent && segments_touch(q, next, c, d)) return false;
             }
         }
-        return false;
+        return true;
     };
-    for (int pass = 0; pass < 8; ++pass) {
-        bool changed = false;
-        for (auto& r : rings)
-            for (auto& p : r) {
-                const Vec2 before = p;
-                if (!clear_vertex(p)) return -1;
-                changed = changed || before.x != p.x || before.y != p.y;
-            }
-        // Edges passing (nearly) through a node: shift both ends sideways, away from the node.
-        for (auto& r : rings) {
-            for (std::size_t i = 0; i < r.size(); ++i) {
-                Vec2& a = r[i];
-                Vec2& b = r[(i + 1) % r.size()];
-                const int c0 = int(std::floor(std::min(g.u(a.x), g.u(b.x)))) - 1;
-                const int c1 = int(std::ceil(std::max(g.u(a.x), g.u(b.x)))) + 1;
-                const int r0 = int(std::floor(std::min(g.w(a.y), g.w(b.y)))) - 1;
-                const int r1 = int(std::ceil(std::max(g.w(a.y), g.w(b.y)))) + 1;
-                for (int rr = std::max(r0, 0); rr <= std::min(r1, g.rows - 1); ++rr)
-                    for (int cc = std::max(c0, 0); cc <= std::min(c1, g.cols - 1); ++cc) {
-                        const Vec2 n = g.node(cc, rr);
-                        if (point_segment_distance(n, a, b) > tol) continue;
-                        const Vec2 d = b - a;
-                        Vec2 perp{-d.y / len2d(d), d.x / len2d(d)};
-                        if (orient(a, b, n) > 0) perp = perp * -1.0;  // node on the left: move right
-                        a = a + perp * step;
-                        b = b + perp * step;
-                        moved += 2;
-                        changed = true;
+    for (std::size_t ring_index = 0; ring_index < rings.size(); ++ring_index) {
+        Ring& r = rings[ring_index];
+        const std::size_t n = r.size();
+        // Pass 0 clears the vertices alone (then no vertex is near a node); later passes the vertices with their edges.
+        int pass = 0;
+        auto ok = [&](std::size_t i, Vec2 q, double t) {
+            return line_clearance(g, q) > t && (pass == 0 || (node_clearance(g, r[(i + n - 1) % n], q) > t &&
+                                                              node_clearance(g, q, r[(i + 1) % n]) > t));
+        };
+        for (pass = 0; pass < 6; ++pass) {
+            bool changed = false;
+            for (std::size_t i = 0; i < n; ++i) {
+                if (ok(i, r[i], tol)) continue;
+                bool found = false;
+                for (int k = 0; k < 48 && !found; ++k) {
+                    const double angle = 0.5 + 2.39996323 * k, radius = step * (1.0 + 0.25 * (k / 8));
+                    const Vec2 q{r[i].x + radius * std::cos(angle), r[i].y + radius * std::sin(angle)};
+                    if (ok(i, q, 1.5 * tol) && keeps_simple(ring_index, i, q)) {
+                        r[i] = q;
+                        found = true;
                     }
+                }
+                // Not found: an edge may pass a node near its other end; the neighbour is tried on the next pass.
+                if (!found && pass == 0) return -1;
+                moved += found ? 1 : 0;
+                changed = true;
             }
+            if (!changed && pass > 0) break;
         }
-        if (!changed) return moved;
+        if (pass == 6) return -1;
     }
-    return -1;
+    return moved;
 }
 
 // Terrain point location through the block structure of facet_grid.
@@ -651,8 +683,12 @@ JoinResult join_buildings(const TerrainMesh& terrain, const geo::ElevationGrid& 
     for (auto& b : blocks) {
         const Rings before = b.rings;
         const long moved = nudge_rings(b.rings, g, options.degeneracy_tolerance_m, options.nudge_step_m);
-        if (moved < 0 || !validate_rings(b.rings, where).empty()) {
-            reject(b.id, "cannot be moved off the terrain grid's lines near " + where(before[0][0]), true);
+        const std::string invalid = moved < 0 ? std::string() : validate_rings(b.rings, where);
+        if (moved < 0 || !invalid.empty()) {
+            reject(b.id,
+                   "cannot be moved off the terrain grid's lines near " + where(before[0][0]) +
+                       (moved < 0 ? std::string(" (no clear position found)") : " (the moved outline is invalid: " + invalid + ")"),
+                   true);
             continue;
         }
         // 4. Location on the terrain and the edge crossings.

@@ -155,6 +155,46 @@ TEST_CASE("touching and overlapping footprints are united", "[modeling][building
     check_scene(j, s, 1);
 }
 
+TEST_CASE("footprints meeting in one corner stay two buildings, pulled apart", "[modeling][buildings]") {
+    const Scene s = make_scene([](double x, double y) { return 3 + 0.1 * x - 0.05 * y; });
+    const std::vector<geo::Footprint> fps{
+        footprint("p", {rect(2.3, -8.7, 6.4, -4.6)}, 6.0, s.origin),
+        footprint("q", {rect(6.4, -4.6, 10.2, -1.3)}, 7.0, s.origin),  // touches p only at (6.4, -4.6)
+    };
+    const JoinResult j = join_buildings(s.terrain, s.grid, fps, JoinOptions{}, false);
+    CHECK(j.rejected.empty());
+    CHECK(j.merged_groups == 0);
+    REQUIRE(j.buildings.size() == 2);
+    check_scene(j, s, 1);
+    CHECK(check_mesh(j.mesh).non_manifold_vertices == 0);
+}
+
+TEST_CASE("four houses around a yard unite into one block with a courtyard", "[modeling][buildings]") {
+    const Scene s = make_scene([](double, double) { return 12.0; });
+    const std::vector<geo::Footprint> fps{
+        footprint("n", {rect(4.3, -7.4, 15.6, -4.2)}, 6.0, s.origin),
+        footprint("s", {rect(4.3, -15.7, 15.6, -12.6)}, 6.0, s.origin),
+        footprint("w", {rect(4.3, -12.6, 7.1, -7.4)}, 6.0, s.origin),
+        footprint("e", {rect(12.2, -13.1, 15.6, -6.9)}, 8.0, s.origin),  // overlaps n and s
+    };
+    const JoinResult j = join_buildings(s.terrain, s.grid, fps, JoinOptions{}, true);
+    CHECK(j.rejected.empty());
+    CHECK(j.merged_groups == 1);
+    REQUIRE(j.buildings.size() == 1);
+    const auto& b = j.buildings[0];
+    CHECK(b.id == "n+s+w+e");
+    CHECK(b.height_m == 8.0);
+    REQUIRE(b.rings.size() == 2);  // the yard is a courtyard
+    CHECK(count_kind(j, SurfaceKind::roof) == roof_vertex_count(j, 0) + 2 * 1 - 2);
+    check_scene(j, s, 1);
+    const double block = 11.3 * 11.5, yard = (12.2 - 7.1) * (12.6 - 7.4);
+    // Exact against the placed (possibly nudged: (4.3, -15.7) lies on a cell diagonal) outline, close to the nominal.
+    const double placed = test::ring_area(b.rings[0]) + test::ring_area(b.rings[1]);
+    CHECK(j.nudged_vertices >= 1);
+    CHECK(test::kind_area(j.mesh, SurfaceKind::terrain, true) == Approx(400.0 - placed).epsilon(1e-9));
+    CHECK(placed == Approx(block - yard).margin(0.02));
+}
+
 TEST_CASE("vertices on grid lines and nodes are nudged; random footprints on rough terrain", "[modeling][buildings]") {
     std::mt19937 rng(42);
     std::uniform_real_distribution<double> h(0, 3);
