@@ -1,6 +1,7 @@
 // RINEX 2 GPS navigation parsing (RINEX 2.11, Gurtner & Estey 2007, Table A3/A4) and IS-GPS-200 positions.
 #include "umbra/geo/rinex.hpp"
 
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -39,6 +40,12 @@ struct Line {
         if (s.empty()) return 0.0;
         for (char& c : s)
             if (c == 'D' || c == 'd') c = 'E';
+        // Fortran also reads an exponent without its letter ("0.499063314480-269", seen in IGS brdc files).
+        if (s.find_first_of("Ee") == std::string::npos) {
+            const auto p = s.find_last_of("+-");
+            if (p != std::string::npos && p > 0 && (std::isdigit(static_cast<unsigned char>(s[p - 1])) || s[p - 1] == '.'))
+                s.insert(p, "E");
+        }
         char* end = nullptr;
         errno = 0;
         const double v = std::strtod(s.c_str(), &end);
@@ -151,7 +158,13 @@ RinexNav parse_rinex_nav(const std::string& text, const std::string& source) {
             if (trim(B.field(0, 3)) != "")
                 B.fail("broadcast orbit " + std::to_string(r + 1) + " indent", 0, 3,
                        "is not blank (a record has 7 orbit lines after its epoch line)");
-            for (int k = 0; k < 4; ++k) v[r][k] = B.real(names[r][k], 3 + 19 * k, 19);
+            for (int k = 0; k < 4; ++k) {
+                if (r == 6 && k >= 2) {  // spare fields: unused, and filled with junk by some producers
+                    v[r][k] = 0.0;
+                    continue;
+                }
+                v[r][k] = B.real(names[r][k], 3 + 19 * k, 19);
+            }
         }
         eph.iode = v[0][0];
         eph.crs_m = v[0][1];

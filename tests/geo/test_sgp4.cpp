@@ -115,10 +115,16 @@ TEST_CASE("TLE fields, implied exponents, alternate formatting and checksums", "
         CHECK(u.bstar_per_earth_radius == Approx(-0.28098e-4));
         CHECK(u.nddot_rev_per_day3 == 0.0);
         CHECK(u.ndot_rev_per_day2 == Approx(0.00000023));
-        CHECK_FALSE(u.checksum_ok[0]);  // edited line, stale checksum: recorded ...
+        CHECK(u.checksum_ok[0]);  // '+' counts 0 and '-' counts 1: the edit keeps the sum
+        std::string stale = l1;
+        stale[68] = '4';  // wrong checksum: recorded ...
+        const auto w = geo::parse_tle(stale, l2);
+        CHECK_FALSE(w.checksum_ok[0]);
+        CHECK(w.checksum_ok[1]);
         geo::TleParseOptions strict;
         strict.reject_bad_checksum = true;  // ... or rejected
-        CHECK_THROWS_WITH(geo::parse_tle(a1, l2, "", "x.tle", 7, strict), Contains("x.tle:7") && Contains("checksum"));
+        CHECK_THROWS_WITH(geo::parse_tle(stale, l2, "", "x.tle", 7, strict),
+                          Contains("x.tle:7") && Contains("checksum"));
     }
     SECTION("malformed fields are named with file and line") {
         std::string bad2 = l2;
@@ -139,7 +145,7 @@ TEST_CASE("TLE fields, implied exponents, alternate formatting and checksums", "
         REQUIRE(v.size() == 2);
         CHECK(v[0].name == "VANGUARD 1");
         CHECK(v[1].name.empty());
-        CHECK_THROWS_WITH(geo::parse_tle_text("A\n" + l1 + "\n", "mem"), Contains("mem:2") && Contains("line 2"));
+        CHECK_THROWS_WITH(geo::parse_tle_text("A\n" + l1 + "\n", "mem"), Contains("mem:3") && Contains("line 2"));
     }
 }
 
@@ -156,6 +162,18 @@ TEST_CASE("SGP4/SDP4 reproduces Vallado's verification output (tcppver.out)", "[
         INFO("satellite " << c.tle.satnum);
         REQUIRE(ref.satnum == c.tle.satnum);
         const geo::Sgp4 sgp4(c.tle);
+        if (sgp4.init_error() != geo::Sgp4Error::none) {
+            // testcpp writes the t = 0 line even when initialisation fails, with the vectors left over from the
+            // previous satellite (33334: its line repeats 33333's last state). Nothing else follows.
+            std::printf("  sat %5d %s  initialisation fails with error %d (%s); reference: 1 stale line\n",
+                        c.tle.satnum, sgp4.deep_space() ? "SDP4" : "SGP4", static_cast<int>(sgp4.init_error()),
+                        geo::sgp4_error_text(sgp4.init_error()));
+            REQUIRE(k > 0);
+            REQUIRE(ref.points.size() == 1);
+            const RefPoint& prev = refs[k - 1].points.back();
+            for (int j = 0; j < 3; ++j) CHECK(ref.points[0].r[j] == prev.r[j]);
+            continue;
+        }
 
         const auto times = verification_times(c);
         std::size_t n_ok = 0;
@@ -192,9 +210,11 @@ TEST_CASE("SGP4/SDP4 reproduces Vallado's verification output (tcppver.out)", "[
                                                                  case_max_r);
         max_v = std::max(max_v, case_max_v);
 
-        // Print precision of tcppver.out is 1e-8 km and 1e-9 km/s.
-        CHECK(case_max_r < 1e-6);
-        CHECK(case_max_v < 1e-9 * 10);
+        // tcppver.out prints 1e-8 km and 1e-9 km/s, so ~9e-9 km (three rounded components) is agreement to the
+        // last digit. Measured: ≤ 8.1e-9 km in every case except the second 20413 run (t = 1.844e6 min,
+        // 3.5 years after epoch: 1.2e-7 km), ≤ 8.6e-10 km/s. The bounds sit just above these maxima.
+        CHECK(case_max_r < 2e-7);
+        CHECK(case_max_v < 2e-9);
     }
     std::printf("SGP4 verification: max |dr| near-Earth %.2e km, deep-space %.2e km, max |dv| %.2e km/s\n",
                 max_near_r, max_deep_r, max_v);
