@@ -106,7 +106,10 @@ Rgb viridis(double t) {
     return c;
 }
 
-/// 2nd–98th percentile of the finite values; a 2 dB window when they are all equal, a fixed default when none.
+constexpr double kMinAutoSpanDb = 20;  // an automatic colour scale spans at least this much
+
+/// 2nd–98th percentile of the finite values, widened downwards to kMinAutoSpanDb (a map that is almost all line of
+/// sight would otherwise get a 3 dB scale and every shadow would look alike); [-200, -120] when there are none.
 std::pair<double, double> auto_range(const std::vector<float>& values) {
     std::vector<float> v;
     for (float x : values)
@@ -115,7 +118,7 @@ std::pair<double, double> auto_range(const std::vector<float>& values) {
     std::sort(v.begin(), v.end());
     const auto at = [&](double q) { return static_cast<double>(v[static_cast<std::size_t>(std::floor(q * (v.size() - 1)))]); };
     double lo = at(0.02), hi = at(0.98);
-    if (!(hi - lo > 1e-6)) lo -= 1, hi += 1;
+    lo = std::min(lo, hi - kMinAutoSpanDb);
     return {lo, hi};
 }
 
@@ -250,8 +253,11 @@ void write_coverage_png(const std::string& path, const CoverageGrid& grid, const
     const std::vector<std::string> title_lines = wrap(title.empty() ? "path gain" : title, content_w);
     const int title_h = static_cast<int>(title_lines.size()) * kLineHeight;
     const int map_x = margin, map_y = margin + title_h + kLineHeight + 8;  // a line for the bar's unit, clear of the ticks
-    const int bar_h = std::max(map.height, min_bar_h);
-    const int body_h = std::max(map.height, bar_h);
+    // The bar leaves room at both ends for the triangles that mark values beyond its range (as matplotlib's
+    // "extend"), so that a clipped shadow is not mistaken for the bottom of the scale.
+    constexpr int tri_h = 14, tri_gap = 3;
+    const int bar_h = std::max(map.height - 2 * (tri_h + tri_gap), min_bar_h);
+    const int body_h = std::max(map.height, bar_h + 2 * (tri_h + tri_gap));
     const int footer_y = map_y + body_h + 12;
     const int width = margin * 2 + content_w;
     const int height = footer_y + 2 * kLineHeight + margin;
@@ -269,13 +275,27 @@ void write_coverage_png(const std::string& path, const CoverageGrid& grid, const
         }
     canvas.frame(map_x, map_y, map.width, map.height, kFrame);
 
-    // Colour bar: top = max_db. Values beyond the range are drawn in the end colours.
-    const int bar_x = map_x + map.width + bar_gap, bar_y = map_y;
+    // Colour bar: top = max_db. Values beyond the range are drawn in the end colours, and a triangle at that end of
+    // the bar says that there are such values.
+    const int bar_x = map_x + map.width + bar_gap, bar_y = map_y + tri_h + tri_gap;
     for (int y = 0; y < bar_h; ++y)
         canvas.fill(bar_x, bar_y + y, bar_w, 1, viridis(1.0 - static_cast<double>(y) / (bar_h - 1)));
     canvas.frame(bar_x, bar_y, bar_w, bar_h, kFrame);
+    bool below = false, above = false;
+    for (float v : grid.path_gain_db) below |= v < min_db, above |= v > max_db;
+    const auto triangle = [&](int base_y, int dir, const Rgb& colour) {  // dir −1: apex up, +1: apex down
+        for (int i = 0; i < tri_h; ++i) {
+            const int half = static_cast<int>(std::lround((bar_w / 2.0) * (tri_h - i) / tri_h));
+            const int y = base_y + dir * i, x0 = bar_x + bar_w / 2 - half, w = 2 * half;
+            canvas.fill(x0, y, w, 1, colour);
+            canvas.set(x0 - 1, y, kFrame), canvas.set(x0 + w, y, kFrame);
+        }
+        canvas.fill(bar_x + bar_w / 2 - 1, base_y + dir * tri_h, 2, 1, kFrame);
+    };
+    if (above) triangle(bar_y - tri_gap, -1, viridis(1));
+    if (below) triangle(bar_y + bar_h + tri_gap - 1, +1, viridis(0));
     const int glyph_h = internal::kCapHeight * kTextScale;  // centre labels on the digits, not the descenders
-    draw_text(canvas, bar_x, bar_y - kLineHeight - 4, "dB", kInk);
+    draw_text(canvas, bar_x, map_y - kLineHeight - 4, "dB", kInk);
     for (double v : ticks) {
         const int y = bar_y + static_cast<int>(std::lround((max_db - v) / (max_db - min_db) * (bar_h - 1)));
         canvas.fill(bar_x + bar_w, y, tick_len, 1, kInk);

@@ -113,6 +113,11 @@ TEST_CASE("write_file_atomically names the path when the folder is missing", "[s
         CHECK(std::string(e.what()).find("cannot create a temporary file") != std::string::npos);
     }
     CHECK(listing(dir).empty());
+    // The rename fails when the target is a folder: the temporary file is removed again.
+    fs::create_directory(dir / "taken");
+    CHECK_THROWS_WITH(write_file_atomically((dir / "taken").string(), "x"),
+                      Catch::Contains("cannot rename the temporary file onto it"));
+    CHECK(listing(dir) == std::vector<std::string>{"taken"});
 }
 
 TEST_CASE("coverage.tif reads back with size, georeferencing, bands, NoData and CRS", "[scenarios][outputs][geotiff]") {

@@ -26,8 +26,10 @@ void write_file_atomically(const std::string& path, const std::string& contents)
 /// description), NoData = −9999 where no receiver, the scene CRS and the grid's georeferencing.
 void write_coverage_geotiff(const std::string& path, const CoverageGrid& grid, const std::string& crs_wkt);
 
-/// coverage.png: path gain mapped through a perceptual colour map (viridis), NoData transparent/grey, a colour bar
-/// labelled in dB and a title line. `min_db == max_db` picks the 2nd–98th percentile range.
+/// coverage.png: path gain mapped through a perceptual colour map (viridis), NoData grey, a colour bar labelled in dB
+/// (with a triangle at an end when values lie beyond it), a title line (UTF-8; ASCII plus ° — – − × · µ are drawn)
+/// and a scale bar. The map is scaled by an integer factor to about 800 px on its longer side.
+/// `min_db == max_db` picks the 2nd–98th percentile range, widened downwards to at least 20 dB.
 void write_coverage_png(const std::string& path, const CoverageGrid& grid, const std::string& title,
                         double min_db, double max_db);
 
