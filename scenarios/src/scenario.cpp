@@ -288,7 +288,7 @@ public:
         if (p.is_relative()) p = m_ctx.folder / p;
         p = p.lexically_normal();
         std::error_code ec;
-        if (!fs::is_regular_file(p, ec))
+        if (!fs::exists(p, ec))  // a folder is fine too: some GDAL/OGR datasets are folders
             m_ctx.fail(key_region(key), dotted(key) + " = " + quote(*s) + ": file not found: " + p.string());
         return p.string();
     }
