@@ -722,7 +722,18 @@ void initialise(Record& r) {
     r.con41 = -con42 - cosio2 - cosio2;
     const double posq = po * po;
     const double rp = ao * (1.0 - r.ecco);
-    r.gsto = gmst_rad(epoch + 2433281.5);
+    if (r.mode == Sgp4OpsMode::afspc) {
+        // AFSPC compatibility: the original sidereal time from days since 1970 (Spacetrack Report #3).
+        const double ts70 = epoch - 7305.0;
+        const double ds70 = std::floor(ts70 + 1.0e-8);
+        const double tfrac = ts70 - ds70;
+        const double c1 = 1.72027916940703639e-2, thgr70 = 1.7321343856509374, fk5r = 5.07551419432269442e-15;
+        const double c1p2p = c1 + k_two_pi;
+        r.gsto = std::fmod(thgr70 + c1 * ds70 + c1p2p * tfrac + ts70 * ts70 * fk5r, k_two_pi);
+        if (r.gsto < 0.0) r.gsto += k_two_pi;
+    } else {
+        r.gsto = gmst_rad(epoch + 2433281.5);  // IAU-82 (Vallado's gstime)
+    }
 
     const double ss = 78.0 / g.radiusearthkm + 1.0;
     const double qzms2ttemp = (120.0 - 78.0) / g.radiusearthkm;

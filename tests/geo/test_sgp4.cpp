@@ -220,6 +220,32 @@ TEST_CASE("SGP4/SDP4 reproduces Vallado's verification output (tcppver.out)", "[
                 max_near_r, max_deep_r, max_v);
 }
 
+TEST_CASE("AFSPC operation mode stays close to the improved mode", "[geo][sgp4]") {
+    // The modes differ only in the epoch sidereal time (deep-space resonance phase) and a node wrap, so
+    // positions differ little; this guards the switch itself.
+    double max_dr = 0;
+    int max_sat = 0;
+    for (const auto& c : read_verification_cases()) {
+        const geo::Sgp4 i_mode(c.tle, geo::GravityModel::wgs72, geo::Sgp4OpsMode::improved);
+        const geo::Sgp4 a_mode(c.tle, geo::GravityModel::wgs72, geo::Sgp4OpsMode::afspc);
+        if (i_mode.init_error() != geo::Sgp4Error::none) continue;
+        for (double t : verification_times(c)) {
+            const auto a = a_mode.propagate_minutes(t), b = i_mode.propagate_minutes(t);
+            if (a.error != geo::Sgp4Error::none || b.error != geo::Sgp4Error::none) break;
+            if (norm(a.position_km - b.position_km) > max_dr) {
+                max_dr = norm(a.position_km - b.position_km);
+                max_sat = c.tle.satnum;
+            }
+        }
+    }
+    std::printf("AFSPC vs improved mode on the verification set: max |dr| = %.3e km (satellite %d)\n", max_dr,
+                max_sat);
+    CHECK(max_dr > 0.0);
+    // Measured 0.96 km, for 23599 (7° inclination, Lyddane branch): the AFSPC node wrap shifts the mean
+    // longitude by 2π·cos(i) — the behaviour that mode exists to reproduce.
+    CHECK(max_dr < 1.5);
+}
+
 TEST_CASE("TEME to Earth-fixed rotation and look angles", "[geo][sgp4][look]") {
     // A rotation by GMST about z: at gmst = 90° the TEME x axis becomes −y.
     Vec3 r, v;

@@ -71,7 +71,9 @@ const char* sgp4_error_text(Sgp4Error e);
 
 /// Earth constants. `wgs72` is the one the verification set and the catalogue use.
 enum class GravityModel { wgs72_old, wgs72, wgs84 };
-/// 'a' (AFSPC compatibility: node angles wrapped to [0, 2π) in the Lyddane branch) or 'i' (improved).
+/// Vallado's operation modes: 'a' (AFSPC compatibility: sidereal time at epoch from the 1970-based formula of
+/// Spacetrack Report #3, node wrapped to [0, 2π) in the Lyddane branch) or 'i' (improved: IAU-82 GMST). The
+/// verification output tcppver.out is reproduced in `improved` mode.
 enum class Sgp4OpsMode { afspc, improved };
 
 /// A state in TEME (true equator, mean equinox of date), as SGP4 produces it.
