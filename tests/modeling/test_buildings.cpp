@@ -321,3 +321,62 @@ TEST_CASE("Taunton: 401 real footprints joined to the 2 m DTM", "[modeling][buil
     CHECK(j.buildings.size() - j.merged_groups + merged_footprints + 0 >= 350);
     CHECK(join_s < 20.0);  // a few seconds in Release
 }
+
+TEST_CASE("a void enclosed by a footprint disappears under the building", "[modeling][buildings]") {
+    const Scene s = make_scene([](double x, double) { return 4 + 0.1 * x; }, {{10, 10}});
+    REQUIRE(check_mesh(s.terrain.mesh).boundary_loops == 2);
+    const JoinResult j =
+        join_buildings(s.terrain, s.grid, {footprint("over-void", {rect(7.6, -12.7, 12.3, -7.4)}, 6.0, s.origin)},
+                       JoinOptions{}, true);
+    REQUIRE(j.buildings.size() == 1);
+    check_scene(j, s, 1);  // the void's rim was under the building
+}
+
+TEST_CASE("random footprints on random grids never break the mesh", "[modeling][buildings][fuzz]") {
+    // Random star polygons (some with a square courtyard, a third of the vertices snapped onto grid lines), random
+    // cell sizes, voids: whatever is accepted must give a valid scene; whatever is not must be rejected with a reason.
+    std::size_t accepted = 0, rejected = 0;
+    for (int seed = 0; seed < 150; ++seed) {
+        INFO("seed " << seed);
+        std::mt19937 rng(seed);
+        std::uniform_real_distribution<double> h(0, 5), U(0, 1);
+        const double dx = 0.5 + 2 * U(rng), dy = 0.5 + 2 * U(rng);
+        std::vector<std::pair<int, int>> voids;
+        for (int k = 0; k < 5; ++k) voids.push_back({int(U(rng) * 40), int(U(rng) * 40)});
+        const auto grid = test::make_grid(40, 40, dx, dy, [&](double, double) { return h(rng); }, voids);
+        const Vec3 o = test::origin_of(grid);
+        const TerrainMesh terrain = facet_grid(grid, o);
+        const MeshReport before = check_mesh(terrain.mesh);
+        std::vector<geo::Footprint> fps;
+        for (int i = 0; i < 30; ++i) {
+            const double cx = U(rng) * 39 * dx, cy = -U(rng) * 39 * dy, a0 = U(rng) * 6.28, r = 0.3 + 3 * U(rng);
+            const int m = 3 + int(U(rng) * 8);
+            std::vector<Vec2> ring;
+            for (int k = 0; k < m; ++k) {
+                const double rr = r * (0.5 + 0.5 * U(rng));
+                double x = cx + rr * std::cos(a0 + 6.283185 * k / m), y = cy + rr * std::sin(a0 + 6.283185 * k / m);
+                if (U(rng) < 0.3) x = std::round(x / dx) * dx;
+                if (U(rng) < 0.3) y = std::round(y / dy) * dy;
+                ring.push_back({x, y});
+            }
+            std::vector<std::vector<Vec2>> rings{ring};
+            if (U(rng) < 0.2) rings.push_back(rect(cx - 0.2 * r, cy - 0.2 * r, cx + 0.2 * r, cy + 0.2 * r, false));
+            fps.push_back(footprint(std::to_string(i), rings, 3 + 10 * U(rng), o));
+        }
+        const JoinResult j = join_buildings(terrain, grid, fps, JoinOptions{}, false);
+        const MeshReport r = check_mesh(j.mesh);
+        CHECK(j.diagnostics.empty());
+        CHECK(r.non_manifold_edges == 0);
+        CHECK(r.inconsistent_edges == 0);
+        CHECK(r.t_junctions == 0);
+        CHECK(r.degenerate_triangles == 0);
+        CHECK(r.unreferenced_vertices == 0);
+        // Algorithm 5 itself may pinch at voids; the join must not add such vertices.
+        CHECK(r.non_manifold_vertices <= before.non_manifold_vertices);
+        for (const auto& x : j.rejected) CHECK(x.reason.rfind("building " + x.id + ": ", 0) == 0);
+        accepted += j.buildings.size();
+        rejected += j.rejected.size();
+    }
+    WARN("fuzz: " << accepted << " blocks placed, " << rejected << " footprints rejected");
+    CHECK(accepted > 1500);
+}
