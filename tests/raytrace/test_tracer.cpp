@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <complex>
+#include <thread>
 #include <vector>
 
 #include "umbra/geo/error.hpp"
@@ -315,6 +316,48 @@ TEST_CASE("plane wave: ground and wall reflections, blocked legs", "[raytrace][t
     const auto blocked = trace(scene2, src, {rx}, TraceOptions{});
     CHECK(find_path(blocked[0], PathType::reflection, 2, 3) == nullptr);
     CHECK(find_path(blocked[0], PathType::los) != nullptr);
+}
+
+TEST_CASE("plane wave: an obstacle on the source leg removes the ground reflection", "[raytrace][tracer][reflection]") {
+    // Satellite due east at 30°; receiver (0, 0, 1.5); ground specular point (1.5/tan 30°, 0, 0) = (2.598, 0, 0).
+    // A 3 m wall at x = 6: the LOS ray passes it at z = 1.5 + 6·tan 30° = 4.96 (free), the source leg from the
+    // specular point at z = (6 − 2.598)·tan 30° = 1.96 (blocked).
+    MeshBuilder b;
+    b.ground(500);
+    const Source src = plane_wave(90, 30);
+    const Vec3 rx{0, 0, 1.5};
+    {
+        const RayScene scene = make_scene(b);
+        const auto r = trace(scene, src, {rx}, TraceOptions{});
+        CHECK(r[0].paths.size() == 2);
+    }
+    b.wall_facing_plus_x(6, -20, 20, 0, 3);
+    const RayScene scene = make_scene(b);
+    const auto r = trace(scene, src, {rx}, TraceOptions{});
+    CHECK(r[0].los);
+    CHECK(find_path(r[0], PathType::reflection, 0, 1) == nullptr);
+    CHECK(r[0].path_gain_db == Approx(free_space_path_gain_db(src.range_m, kF)).margin(1e-9));
+}
+
+TEST_CASE("progress is reported from the calling thread", "[raytrace][tracer]") {
+    MeshBuilder b;
+    b.ground(500);
+    const RayScene scene = make_scene(b);
+    std::vector<Vec3> rx(20000, Vec3{1, 2, 1.5});
+    const auto caller = std::this_thread::get_id();
+    bool same_thread = true;
+    std::size_t last_done = 0, last_total = 0;
+    TraceOptions opt;
+    opt.threads = 2;
+    trace(scene, plane_wave(10, 40), rx, opt, [&](std::size_t done, std::size_t total) {
+        same_thread = same_thread && std::this_thread::get_id() == caller;
+        CHECK(done >= last_done);
+        last_done = done;
+        last_total = total;
+    });
+    CHECK(same_thread);
+    CHECK(last_done == rx.size());
+    CHECK(last_total == rx.size());
 }
 
 TEST_CASE("bad input is reported", "[raytrace][tracer]") {
