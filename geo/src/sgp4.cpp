@@ -855,6 +855,10 @@ Sgp4::Sgp4(const Tle& tle, GravityModel gravity, Sgp4OpsMode mode) : m_rec(std::
     double jd_whole = 0.0, jd_fraction = 0.0;
     tle.epoch.julian_date_split(jd_whole, jd_fraction);
     r.epoch_days1950 = (jd_whole + jd_fraction) - 2433281.5;
+    if (!(r.no_kozai > 0.0)) {  // nothing to initialise (the formulas would divide by zero)
+        r.init_error = Sgp4Error::mean_motion;
+        return;
+    }
     initialise(r);
 }
 
@@ -866,6 +870,11 @@ Sgp4& Sgp4::operator=(const Sgp4& o) {
 }
 
 TemeState Sgp4::propagate_minutes(double minutes_since_epoch) const {
+    if (!(m_rec->no_kozai > 0.0)) {
+        TemeState s;
+        s.error = Sgp4Error::mean_motion;
+        return s;
+    }
     return propagate_record(*m_rec, minutes_since_epoch);
 }
 

@@ -220,6 +220,15 @@ TEST_CASE("SGP4/SDP4 reproduces Vallado's verification output (tcppver.out)", "[
                 max_near_r, max_deep_r, max_v);
 }
 
+TEST_CASE("Unusable element sets report an error code instead of failing", "[geo][sgp4]") {
+    const std::string l1 = "1 00005U 58002B   00179.78495062  .00000023  00000-0  28098-4 0  4753";
+    const std::string l2 = "2 00005  34.2682 348.7242 1859667 331.7664  19.3264  0.00000000413667";
+    const geo::Sgp4 s(geo::parse_tle(l1, l2));
+    CHECK(s.init_error() == geo::Sgp4Error::mean_motion);
+    CHECK(s.propagate_minutes(10.0).error == geo::Sgp4Error::mean_motion);
+    CHECK(std::string(geo::sgp4_error_text(geo::Sgp4Error::decayed)).find("decayed") != std::string::npos);
+}
+
 TEST_CASE("AFSPC operation mode stays close to the improved mode", "[geo][sgp4]") {
     // The modes differ only in the epoch sidereal time (deep-space resonance phase) and a node wrap, so
     // positions differ little; this guards the switch itself.
