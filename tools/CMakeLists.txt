@@ -1,2 +1,6 @@
-add_executable(umbra umbra.cpp)
+# One .cpp per command; umbra.cpp only dispatches and reports errors.
+add_executable(umbra
+  umbra.cpp
+  cmd_run.cpp
+)
 target_link_libraries(umbra PRIVATE umbra::scenarios CLI11::CLI11 umbra::warnings)

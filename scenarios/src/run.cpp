@@ -274,10 +274,10 @@ void fill_coverage(ReceiverSet& rs, const std::vector<raytrace::ReceiverResult>&
 std::string png_title(const Scenario& sc) {
     std::ostringstream os;
     os.precision(6);
-    os << (sc.name.empty() ? std::string("umbra") : sc.name) << " - path gain [dB], " << sc.source.frequency_hz / 1e6
+    os << (sc.name.empty() ? std::string("umbra") : sc.name) << " — path gain [dB], " << sc.source.frequency_hz / 1e6
        << " MHz, ";
     if (sc.source.kind == SourceConfig::Kind::satellite)
-        os << "satellite az " << sc.source.azimuth_deg << " deg el " << sc.source.elevation_deg << " deg";
+        os << "satellite az " << sc.source.azimuth_deg << "° el " << sc.source.elevation_deg << "°";
     else
         os << "transmitter at (" << sc.source.position.x << ", " << sc.source.position.y << ") +"
            << sc.source.height_above_ground_m << " m";

@@ -1,0 +1,44 @@
+// umbra run SCENARIO.toml [--out DIR] [--quiet] — the propagation study.
+#include <filesystem>
+#include <iostream>
+#include <memory>
+
+#include "commands.hpp"
+#include "umbra/scenarios/run.hpp"
+#include "umbra/scenarios/scenario.hpp"
+
+namespace umbra::tools {
+namespace {
+
+struct RunArgs {
+    std::string scenario_path, out_dir;
+    bool quiet = false;
+};
+
+int run_command(const RunArgs& args) {
+    const auto scenario = scenarios::parse_scenario(args.scenario_path);
+    std::string out_dir = args.out_dir;
+    if (out_dir.empty()) out_dir = (std::filesystem::path("umbra-out") / scenario.name).string();
+    scenarios::RunOptions options;
+    options.out_dir = out_dir;
+    options.quiet = args.quiet;
+    const auto result = scenarios::run_study(scenario, options);
+    std::cout << "receivers: " << result.receivers << ", line of sight: " << result.los_fraction * 100.0 << " %\n";
+    std::cout << "scene mesh checks: " << (result.mesh_ok ? "passed" : "FAILED (see summary.json)") << "\n";
+    std::cout << "outputs in " << std::filesystem::absolute(out_dir).lexically_normal().string() << ":\n";
+    for (const auto& p : result.outputs) std::cout << "  " << p << "\n";
+    return result.mesh_ok ? 0 : 3;
+}
+
+}  // namespace
+
+void register_run(CLI::App& app, Action& action) {
+    auto args = std::make_shared<RunArgs>();
+    CLI::App* cmd = app.add_subcommand("run", "run a propagation study: scenario -> scene -> rays -> coverage outputs");
+    cmd->add_option("scenario", args->scenario_path, "scenario file (TOML); keys: scenarios/README.md")->required();
+    cmd->add_option("--out", args->out_dir, "output folder (default: umbra-out/<scenario name>)");
+    cmd->add_flag("--quiet,-q", args->quiet, "no progress on stderr");
+    cmd->callback([args, &action] { action = [args] { return run_command(*args); }; });
+}
+
+}  // namespace umbra::tools

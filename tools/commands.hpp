@@ -1,0 +1,13 @@
+// One .cpp per umbra command. Each registers its subcommand and, when parsed, sets `action` to its body.
+#pragma once
+#include <CLI/CLI.hpp>
+
+#include <functional>
+
+namespace umbra::tools {
+
+using Action = std::function<int()>;
+
+void register_run(CLI::App& app, Action& action);
+
+}  // namespace umbra::tools
