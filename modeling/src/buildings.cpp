@@ -598,6 +598,15 @@ JoinResult join_buildings(const TerrainMesh& terrain, const geo::ElevationGrid& 
                           bool fail_on_bad_building) {
     UMBRA_CHECK(terrain.cell_triangles.size() == 2 * std::size_t(grid.cols - 1) * std::size_t(grid.rows - 1),
                 "terrain was not faceted from this grid");
+    if (!(options.degeneracy_tolerance_m > 0) || !(options.nudge_step_m >= 2 * options.degeneracy_tolerance_m) ||
+        !(options.touch_tolerance_m > 2 * options.nudge_step_m) || !(options.min_wall_height_m > 0)) {
+        std::ostringstream os;
+        os << "join options: need degeneracy_tolerance_m > 0 (" << options.degeneracy_tolerance_m
+           << "), nudge_step_m >= 2 x degeneracy_tolerance_m (" << options.nudge_step_m
+           << "), touch_tolerance_m > 2 x nudge_step_m (" << options.touch_tolerance_m << ") and min_wall_height_m > 0 ("
+           << options.min_wall_height_m << ")";
+        throw InputError("JoinOptions", os.str());
+    }
     JoinResult result;
     const Vec3 origin = terrain.mesh.origin;
     const Where where{origin};
@@ -678,8 +687,8 @@ JoinResult join_buildings(const TerrainMesh& terrain, const geo::ElevationGrid& 
     // 3. Degeneracies: no footprint vertex on a mesh edge, no footprint edge through a mesh node.
     GridFrame g{grid.node_x(0) - origin.x, grid.node_y(0) - origin.y, grid.cell_dx, grid.cell_dy, grid.cols, grid.rows};
     const Locator loc{terrain, g};
-    std::vector<Candidate> placed_cands;
-    std::vector<Placement> placements;
+    std::vector<Candidate> nudged;
+    std::vector<long> moves;
     for (auto& b : blocks) {
         const Rings before = b.rings;
         const long moved = nudge_rings(b.rings, g, options.degeneracy_tolerance_m, options.nudge_step_m);
@@ -691,6 +700,35 @@ JoinResult join_buildings(const TerrainMesh& terrain, const geo::ElevationGrid& 
                    true);
             continue;
         }
+        compute_box(b);
+        nudged.push_back(std::move(b));
+        moves.push_back(moved);
+    }
+    // Blocks are ≥ touch_tolerance apart before nudging; one that touches another afterwards (a nudge larger than the
+    // gap) would cut the terrain twice along the same line: keep the larger one.
+    std::vector<std::uint8_t> clash(nudged.size(), 0);
+    {
+        std::vector<std::size_t> order(nudged.size());
+        std::iota(order.begin(), order.end(), std::size_t(0));
+        std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return nudged[a].lo.x < nudged[b].lo.x; });
+        const double gap = 0.5 * options.degeneracy_tolerance_m;
+        for (std::size_t i = 0; i < order.size(); ++i)
+            for (std::size_t k = i + 1; k < order.size() && nudged[order[k]].lo.x <= nudged[order[i]].hi.x + gap; ++k) {
+                const std::size_t a = order[i], b = order[k];
+                if (clash[a] || clash[b] || !candidates_touch(nudged[a], nudged[b], gap)) continue;
+                const std::size_t loser = nudged[a].area < nudged[b].area ? a : b, winner = loser == a ? b : a;
+                clash[loser] = 1;
+                reject(nudged[loser].id,
+                       "touches building " + nudged[winner].id + " after both were moved off the grid's lines near " +
+                           where(nudged[loser].rings[0][0]),
+                       false);
+            }
+    }
+    std::vector<Candidate> placed_cands;
+    std::vector<Placement> placements;
+    for (std::size_t i = 0; i < nudged.size(); ++i) {
+        if (clash[i]) continue;
+        Candidate& b = nudged[i];
         // 4. Location on the terrain and the edge crossings.
         Placement pl;
         const std::string why = place(b.rings, loc, where, pl);
@@ -698,7 +736,7 @@ JoinResult join_buildings(const TerrainMesh& terrain, const geo::ElevationGrid& 
             reject(b.id, why, true);
             continue;
         }
-        result.nudged_vertices += std::size_t(moved);
+        result.nudged_vertices += std::size_t(moves[i]);
         placed_cands.push_back(std::move(b));
         placements.push_back(std::move(pl));
     }
