@@ -360,6 +360,73 @@ TEST_CASE("progress is reported from the calling thread", "[raytrace][tracer]") 
     CHECK(last_total == rx.size());
 }
 
+TEST_CASE("wall reflections agree with a brute-force search over all walls", "[raytrace][tracer][reflection]") {
+    // The tracer's wall index only prunes: every wall reflection found by trying every wall triangle (image method,
+    // both legs checked with plain rays) must be found, and nothing else.
+    MeshBuilder b;
+    b.ground(400);
+    for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j) b.box(-80 + 45 * i, -80 + 45 * j, -62 + 45 * i, -66 + 45 * j, 5 + 4 * ((i + 2 * j) % 3));
+    const RayScene scene = make_scene(b);
+    std::vector<Vec3> rx;
+    for (int i = 0; i < 45; ++i)
+        for (int j = 0; j < 45; ++j) rx.push_back({-95 + 4.3 * i, -95 + 4.3 * j, 1.5 + (i % 3)});
+    TraceOptions opt;
+    opt.max_reflection_distance_m = 120;
+    for (const Source& src : {plane_wave(200, 20), point_source({12, -7, 25})}) {
+        const bool plane = src.kind == Source::Kind::plane_wave;
+        const auto r = trace(scene, src, rx, opt);
+        std::size_t total = 0, mismatches = 0;
+        for (std::size_t i = 0; i < rx.size(); ++i) {
+            std::vector<Vec3> found;
+            for (std::uint32_t t = 0; t < b.mesh.triangles.size(); ++t) {
+                if (b.mesh.kind[t] != SurfaceKind::wall) continue;
+                const auto& tri = b.mesh.triangles[t];
+                const Vec3 A = b.mesh.vertices[tri[0]], B = b.mesh.vertices[tri[1]], C = b.mesh.vertices[tri[2]];
+                const Vec3 n = normalized(cross(B - A, C - A));
+                const double h_rx = dot(n, rx[i] - A);
+                if (h_rx <= 0) continue;
+                Vec3 spec;
+                if (plane) {
+                    const Vec3 u = src.direction_to_source;
+                    if (dot(n, u) <= 0) continue;
+                    const Vec3 kr = -1.0 * u + 2 * dot(u, n) * n;
+                    spec = rx[i] - (h_rx / dot(n, kr)) * kr;
+                } else {
+                    const double h_s = dot(n, src.position - A);
+                    if (h_s <= 0) continue;
+                    const Vec3 image = src.position - 2 * h_s * n;
+                    spec = image + (h_s / (h_s + h_rx)) * (rx[i] - image);
+                }
+                if (std::hypot(spec.x - rx[i].x, spec.y - rx[i].y) > opt.max_reflection_distance_m) continue;
+                const Vec3 N = cross(B - A, C - A);
+                const double nn = dot(N, N);
+                if (dot(cross(C - B, spec - B), N) / nn < 0 || dot(cross(A - C, spec - C), N) / nn < 0 ||
+                    dot(cross(B - A, spec - A), N) / nn < 0)
+                    continue;
+                bool dup = false;
+                for (const Vec3& f : found) dup = dup || norm(f - spec) < 1e-6;
+                if (dup) continue;
+                const Vec3 off = spec + 0.01 * n;
+                const Vec3 to_rx = rx[i] - off;
+                if (scene.occluded(off, normalized(to_rx), 0, norm(to_rx) - 0.01)) continue;
+                const Vec3 to_src = plane ? src.direction_to_source : normalized(src.position - off);
+                const double len = plane ? 1e9 : norm(src.position - off) - 0.01;
+                if (scene.occluded(off, to_src, 0, len)) continue;
+                found.push_back(spec);
+            }
+            std::size_t traced = 0;
+            for (const Path& p : r[i].paths) traced += p.type == PathType::reflection && b.mesh.kind[p.triangle] == SurfaceKind::wall;
+            total += found.size();
+            mismatches += traced != found.size();
+        }
+        INFO((plane ? "plane wave" : "point source") << ": " << total << " wall reflections, " << mismatches
+                                                     << " receivers differ");
+        CHECK(total > 100);
+        CHECK(mismatches <= rx.size() / 500);  // leg checks at grazing angles may differ by an offset
+    }
+}
+
 TEST_CASE("bad input is reported", "[raytrace][tracer]") {
     MeshBuilder b;
     b.ground(100);
