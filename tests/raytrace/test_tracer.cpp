@@ -245,6 +245,34 @@ TEST_CASE("plane wave over flat ground: two-ray closed form, TM for vertical, TE
     CHECK(refl->amplitude.imag() == Approx(expected.imag()).epsilon(1e-6));
 }
 
+TEST_CASE("point source over flat ground: image method, TM for vertical, TE for horizontal",
+          "[raytrace][tracer][reflection][polarization]") {
+    MeshBuilder b;
+    b.ground(1000);
+    const RayScene scene = make_scene(b);
+    // Source (0, 0, 30), receiver (100, 0, 2): image (0, 0, −30); the image→rx segment crosses z = 0 at 30/32:
+    // specular point (93.75, 0, 0); L = √(100² + 32²), cos θ_i = 32/L; direct d = √(100² + 28²).
+    const Vec3 s{0, 0, 30}, rx{100, 0, 2};
+    const double L = std::sqrt(100.0 * 100 + 32 * 32), d = std::sqrt(100.0 * 100 + 28 * 28);
+    for (auto pol : {Source::Polarization::vertical, Source::Polarization::horizontal}) {
+        const auto r = trace(scene, point_source(s, pol), {rx}, TraceOptions{});
+        REQUIRE(r[0].paths.size() == 2);
+        const Path* refl = find_path(r[0], PathType::reflection);
+        REQUIRE(refl != nullptr);
+        CHECK(refl->interaction.x == Approx(93.75).epsilon(1e-12));
+        CHECK(refl->interaction.y == Approx(0).margin(1e-9));
+        CHECK(refl->interaction.z == Approx(0).margin(1e-9));
+        CHECK(refl->length_m == Approx(L).epsilon(1e-12));
+        const Complex g = pol == Source::Polarization::vertical ? ref_gamma_tm(kEtaGround, 32 / L)
+                                                                : ref_gamma_te(kEtaGround, 32 / L);
+        const Complex expected = g * lambda() / (4 * kPi * L) * std::exp(Complex(0, -k0() * L));
+        CHECK(refl->amplitude.real() == Approx(expected.real()).epsilon(1e-9));
+        CHECK(refl->amplitude.imag() == Approx(expected.imag()).epsilon(1e-9));
+        const Complex los = lambda() / (4 * kPi * d) * std::exp(Complex(0, -k0() * d));
+        CHECK(r[0].path_gain_db == Approx(10 * std::log10(std::norm(los + expected))).epsilon(1e-9));
+    }
+}
+
 TEST_CASE("plane wave over tilted ground: the fixed-point search finds the exact specular point",
           "[raytrace][tracer][reflection]") {
     // A plane tilted 10° about the x axis: z = y·tan 10°, normal (0, −sin 10°, cos 10°).

@@ -27,6 +27,10 @@
 // - Surfaces: triangles with |n_z| ≥ 0.5 ("gentle": terrain, roofs) are found by a fixed-point search from the
 //   receiver (at most one such reflection per receiver); steeper ones ("walls") through a 2-D index, each exact by
 //   the image method. Reflection happens only on a triangle's front (outward, CCW) side.
+//   Exactness on a faceted mesh: a receiver behind a convex fold between two facets has no specular point on either
+//   (no gentle reflection: visible as thin stripes on LiDAR terrain, ~10 % of receivers on Taunton's 2 m DTM at
+//   35° elevation); in front of a concave fold it has two, of which the search keeps the one it converges to.
+//   Coplanar neighbours sharing an edge count once. Only first-order paths (no wall-then-ground double bounce).
 #pragma once
 #include <complex>
 #include <cstdint>
