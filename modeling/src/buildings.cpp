@@ -247,9 +247,39 @@ std::vector<Ring> split_at_repeats(const Ring& ring, std::vector<Vec2>& pinches)
 // named after the footprints inside it ("a+b+c"), height = their maximum. False (with `error`) when the result is not
 // a set of valid, separated polygons.
 bool unite_group(const std::vector<Candidate>& cands, const std::vector<std::size_t>& group, const Where& where,
-                 std::vector<Candidate>& parts, std::string& error) {
+                 double touch_tol, std::vector<Candidate>& parts, std::string& error) {
     std::vector<internal::PolygonRings> polys;
     for (const std::size_t i : group) polys.push_back(cands[i].rings);
+    // Footprints that almost touch (digitised a few mm apart): a vertex within the tolerance of another footprint's
+    // edge is moved 1 mm past that edge, so that the exact union joins them instead of leaving a hairline gap.
+    for (std::size_t a = 0; a < polys.size(); ++a) {
+        internal::PolygonRings moved = polys[a];
+        bool any = false;
+        for (auto& ring : moved)
+            for (auto& v : ring) {
+                double best = touch_tol;
+                Vec2 target = v;
+                for (std::size_t b = 0; b < polys.size(); ++b) {
+                    if (b == a || point_in_polygon(v, polys[b])) continue;
+                    for (const auto& o : polys[b])
+                        for (std::size_t j = 0; j < o.size(); ++j) {
+                            const Vec2 c = o[j], d = o[(j + 1) % o.size()], e = d - c;
+                            const double t = std::clamp(dot2(v - c, e) / dot2(e, e), 0.0, 1.0);
+                            const Vec2 foot = c + e * t;
+                            const double dist = len2d(foot - v);
+                            if (dist > 0 && dist < best) {
+                                best = dist;
+                                target = foot + (foot - v) * (1e-3 / dist);
+                            }
+                        }
+                }
+                if (best < touch_tol) {
+                    v = target;
+                    any = true;
+                }
+            }
+        if (any && validate_rings(moved, where).empty()) polys[a] = std::move(moved);
+    }
     std::vector<internal::PolygonRings> united;
     if (!internal::polygon_union(polys, united, error)) {
         error = "CGAL union failed: " + error;
@@ -663,7 +693,7 @@ JoinResult join_buildings(const TerrainMesh& terrain, const geo::ElevationGrid& 
             }
             std::string error;
             std::vector<Candidate> parts;
-            if (unite_group(cands, group, where, parts, error)) {
+            if (unite_group(cands, group, where, options.touch_tolerance_m, parts, error)) {
                 for (auto& part : parts) {
                     if (part.members > 1) ++result.merged_groups;
                     blocks.push_back(std::move(part));

@@ -169,6 +169,22 @@ TEST_CASE("footprints meeting in one corner stay two buildings, pulled apart", "
     CHECK(check_mesh(j.mesh).non_manifold_vertices == 0);
 }
 
+TEST_CASE("footprints digitised a few millimetres apart are joined", "[modeling][buildings]") {
+    const Scene s = make_scene([](double x, double y) { return 3 + 0.05 * x * y; });
+    const std::vector<geo::Footprint> fps{
+        footprint("g1", {rect(2.3, -8.7, 6.4, -4.6)}, 6.0, s.origin),
+        footprint("g2", {rect(6.405, -8.3, 10.2, -4.1)}, 7.0, s.origin),   // 5 mm gap
+        footprint("g3", {rect(2.3, -12.7, 6.4, -8.712)}, 5.0, s.origin),  // 12 mm gap
+    };
+    const JoinResult j = join_buildings(s.terrain, s.grid, fps, JoinOptions{}, false);
+    CHECK(j.rejected.empty());
+    CHECK(j.merged_groups == 1);
+    REQUIRE(j.buildings.size() == 1);
+    CHECK(j.buildings[0].id == "g1+g2+g3");
+    CHECK(j.buildings[0].rings.size() == 1);  // no hairline courtyard
+    check_scene(j, s, 1);
+}
+
 TEST_CASE("four houses around a yard unite into one block with a courtyard", "[modeling][buildings]") {
     const Scene s = make_scene([](double, double) { return 12.0; });
     const std::vector<geo::Footprint> fps{
