@@ -150,3 +150,21 @@ TEST_CASE("a grid without any facet is an input error", "[modeling][terrain]") {
     auto tiny = make_grid(1, 5, 1.0, 1.0, ramp);
     CHECK_THROWS_AS(facet_grid(tiny, origin_of(tiny)), InputError);
 }
+
+TEST_CASE("Luxembourg DEM: Algorithm 5 along a ragged NoData border", "[modeling][terrain][luxembourg]") {
+    const geo::ElevationGrid grid =
+        geo::read_elevation_grid(std::string(UMBRA_TEST_DATA_DIR) + "/modeling/lux_elev_utm32.tif");
+    const Vec3 origin{grid.origin_x + 0.5 * grid.cols * grid.cell_dx, grid.origin_y - 0.5 * grid.rows * grid.cell_dy, 0};
+    const TerrainMesh t = facet_grid(grid, origin);
+    CHECK(t.void_nodes > 0.3 * grid.cols * grid.rows);  // the valid area is an irregular polygon
+    CHECK(t.partial_cells > 100);                          // the border is cut diagonally, not in steps only
+    CHECK(t.mesh.triangle_count() == 2 * t.full_cells + t.partial_cells);
+    const MeshReport r = check_mesh(t.mesh);
+    CHECK(r.ok());
+    CHECK(r.boundary_loops == 1);
+    CHECK(r.euler_characteristic == 1);
+    for (const auto& v : t.mesh.vertices) {
+        CHECK(v.z > 100);  // no NoData value (-32768) or zero leaked into a vertex
+        CHECK(v.z < 600);
+    }
+}
