@@ -28,11 +28,16 @@ struct JoinOptions {
     /// `min_wall_height_m` above the highest ground point of the outline (walls must not invert on steep ground).
     double min_wall_height_m = 2.0;
     /// Footprints closer than this to each other (metres) form one group: touching or overlapping (terraced houses).
-    /// A group is united into one block (CGAL Boolean union, height = the group's maximum); when the union is not one
-    /// valid polygon, the largest footprint is kept and the others are rejected ("overlaps/touches building X").
+    /// A vertex within this distance of a neighbour's edge is first moved 1 mm past it (hairline gaps close), then the
+    /// group is united (CGAL Boolean union on the exact kernel) into blocks named "a+b+c", height = their maximum.
+    /// Parts of the union that meet in a single point are pulled 2 cm apart there and stay separate blocks. When the
+    /// union cannot be made valid, the largest footprint is kept and the others are rejected
+    /// ("overlaps/touches building X (why)"); such rejections never throw.
     double touch_tolerance_m = 0.02;
     /// A footprint vertex closer than this to a grid line, cell diagonal or node, or a footprint edge closer than this
-    /// to a grid node, is moved by `nudge_step_m` (counted in JoinResult::nudged_vertices).
+    /// to a grid node, is moved by `nudge_step_m`..2.25·`nudge_step_m` (counted in JoinResult::nudged_vertices), so
+    /// that no footprint vertex lies on a mesh edge and no footprint edge passes through a mesh vertex.
+    /// Requires nudge_step_m ≥ 2·degeneracy_tolerance_m and touch_tolerance_m > 2·nudge_step_m (else InputError).
     double degeneracy_tolerance_m = 1e-3;
     double nudge_step_m = 4e-3;
 };
@@ -42,7 +47,7 @@ struct JoinResult {
     std::vector<PlacedBuilding> buildings;      ///< mesh.building indexes this
     std::vector<RejectedBuilding> rejected;
     std::size_t merged_groups = 0;              ///< groups of touching/overlapping footprints united into one block
-    std::size_t nudged_vertices = 0;            ///< footprint vertices moved ≤ 1 cm off grid lines (degeneracy)
+    std::size_t nudged_vertices = 0;            ///< footprint vertex moves (4–9 mm each) off grid lines and nodes
     std::size_t cut_triangles = 0;              ///< terrain triangles re-triangulated along footprint edges
     std::size_t removed_terrain_triangles = 0;  ///< terrain triangles entirely under a building
     /// Internal anomalies (CGAL added a vertex, a roof with an unexpected triangle count): never expected; each

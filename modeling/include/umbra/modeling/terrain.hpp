@@ -27,6 +27,8 @@ struct TerrainMesh {
 /// so NoData nodes become voids whose rims are inner borders. Vertices are node positions minus `origin`
 /// (z is the height, not shifted); only nodes used by a triangle get a vertex. Triangles are CCW seen from above.
 /// Throws InputError when the grid is malformed (sizes, cell size ≤ 0) or yields no triangle.
+/// Note: a void whose rim reaches the border, or two voids touching diagonally, meet the rest of the surface in a single
+/// vertex (a non-manifold vertex in check_mesh); that is Algorithm 5's surface, not repaired here.
 TerrainMesh facet_grid(const geo::ElevationGrid& grid, const Vec3& origin);
 
 /// Height of the faceted terrain surface at local (x, y) — the same piecewise-linear surface as facet_grid —
