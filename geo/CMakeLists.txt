@@ -7,6 +7,7 @@ add_library(umbra_geo
   src/tle.cpp
   src/sgp4.cpp
   src/rinex.cpp
+  src/sp3.cpp
 )
 add_library(umbra::geo ALIAS umbra_geo)
 target_include_directories(umbra_geo PUBLIC include PRIVATE src)
