@@ -11,3 +11,11 @@ target_include_directories(umbra_modeling PUBLIC include PRIVATE src)
 target_link_libraries(umbra_modeling PUBLIC umbra::geo PRIVATE umbra::warnings)
 # CGAL only where it is used (cdt.cpp, polygon_union.cpp); no public header includes it.
 target_link_libraries(umbra_modeling PRIVATE CGAL::CGAL)
+# Slice-contour reconstruction (issue 5): CGAL only in src/slices/delaunay.cpp.
+target_sources(umbra_modeling PRIVATE
+  src/slices/model.cpp
+  src/slices/reconstruct.cpp
+  src/slices/delaunay.cpp  # CGAL: 3-D Delaunay tetrahedra, self-intersection check
+  src/contour_terrain.cpp
+)
+target_link_libraries(umbra_modeling PRIVATE nlohmann_json::nlohmann_json)

@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <iomanip>
 #include <numeric>
 #include <sstream>
@@ -621,32 +622,11 @@ struct CutTriangle {
     std::vector<std::int32_t> buildings;                 // candidates whose outline passes through it
 };
 
-}  // namespace
+using Reject = std::function<void(const std::string& id, const std::string& reason, bool is_input_error)>;
 
-JoinResult join_buildings(const TerrainMesh& terrain, const geo::ElevationGrid& grid,
-                          const std::vector<geo::Footprint>& footprints, const JoinOptions& options,
-                          bool fail_on_bad_building) {
-    UMBRA_CHECK(terrain.cell_triangles.size() == 2 * std::size_t(grid.cols - 1) * std::size_t(grid.rows - 1),
-                "terrain was not faceted from this grid");
-    if (!(options.degeneracy_tolerance_m > 0) || !(options.nudge_step_m >= 2 * options.degeneracy_tolerance_m) ||
-        !(options.touch_tolerance_m > 2 * options.nudge_step_m) || !(options.min_wall_height_m > 0)) {
-        std::ostringstream os;
-        os << "join options: need degeneracy_tolerance_m > 0 (" << options.degeneracy_tolerance_m
-           << "), nudge_step_m >= 2 x degeneracy_tolerance_m (" << options.nudge_step_m
-           << "), touch_tolerance_m > 2 x nudge_step_m (" << options.touch_tolerance_m << ") and min_wall_height_m > 0 ("
-           << options.min_wall_height_m << ")";
-        throw InputError("JoinOptions", os.str());
-    }
-    JoinResult result;
-    const Vec3 origin = terrain.mesh.origin;
-    const Where where{origin};
-    auto reject = [&](const std::string& id, const std::string& reason, bool is_input_error) {
-        const std::string text = "building " + id + ": " + reason;
-        if (fail_on_bad_building && is_input_error) throw InputError(grid.source.empty() ? "buildings" : grid.source, text);
-        result.rejected.push_back(RejectedBuilding{id, text});
-    };
-
-    // 1. Validation.
+// Step 1: footprints in local coordinates, cleaned, validated and oriented.
+std::vector<Candidate> validate_footprints(const std::vector<geo::Footprint>& footprints, const Vec3& origin,
+                                           const Where& where, const Reject& reject) {
     std::vector<Candidate> cands;
     for (const auto& f : footprints) {
         if (!f.problem.empty()) {
@@ -671,52 +651,58 @@ JoinResult join_buildings(const TerrainMesh& terrain, const geo::ElevationGrid& 
         compute_box(c);
         cands.push_back(std::move(c));
     }
+    return cands;
+}
 
-    // 2. Groups of touching/overlapping footprints (sweep over x-sorted boxes), united where CGAL gives one polygon.
+// Step 2: groups of touching/overlapping footprints (sweep over x-sorted boxes), each united into blocks.
+std::vector<Candidate> unite_touching(std::vector<Candidate>& cands, const JoinOptions& options, const Where& where,
+                                      const Reject& reject, std::size_t& merged_groups) {
     std::vector<Candidate> blocks;
-    {
-        const double tol = options.touch_tolerance_m;
-        UnionFind uf(cands.size());
-        std::vector<std::size_t> order(cands.size());
-        std::iota(order.begin(), order.end(), std::size_t(0));
-        std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return cands[a].lo.x < cands[b].lo.x; });
-        for (std::size_t i = 0; i < order.size(); ++i)
-            for (std::size_t j = i + 1; j < order.size() && cands[order[j]].lo.x <= cands[order[i]].hi.x + tol; ++j)
-                if (candidates_touch(cands[order[i]], cands[order[j]], tol)) uf.unite(order[i], order[j]);
-        std::vector<std::vector<std::size_t>> groups(cands.size());
-        for (std::size_t i = 0; i < cands.size(); ++i) groups[uf.find(i)].push_back(i);
-        for (auto& group : groups) {
-            if (group.empty()) continue;
-            if (group.size() == 1) {
-                blocks.push_back(std::move(cands[group[0]]));
-                continue;
-            }
-            std::string error;
-            std::vector<Candidate> parts;
-            if (unite_group(cands, group, where, options.touch_tolerance_m, parts, error)) {
-                for (auto& part : parts) {
-                    if (part.members > 1) ++result.merged_groups;
-                    blocks.push_back(std::move(part));
-                }
-                continue;
-            }
-            // Fallback: keep the largest footprint of the group.
-            std::size_t largest = group[0];
-            for (const std::size_t i : group)
-                if (cands[i].area > cands[largest].area) largest = i;
-            for (const std::size_t i : group)
-                if (i != largest)
-                    reject(cands[i].id,
-                           "overlaps/touches building " + cands[largest].id + " near " + where(cands[i].rings[0][0]) +
-                               " (" + error + ")",
-                           false);
-            blocks.push_back(std::move(cands[largest]));
+    const double tol = options.touch_tolerance_m;
+    UnionFind uf(cands.size());
+    std::vector<std::size_t> order(cands.size());
+    std::iota(order.begin(), order.end(), std::size_t(0));
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return cands[a].lo.x < cands[b].lo.x; });
+    for (std::size_t i = 0; i < order.size(); ++i)
+        for (std::size_t j = i + 1; j < order.size() && cands[order[j]].lo.x <= cands[order[i]].hi.x + tol; ++j)
+            if (candidates_touch(cands[order[i]], cands[order[j]], tol)) uf.unite(order[i], order[j]);
+    std::vector<std::vector<std::size_t>> groups(cands.size());
+    for (std::size_t i = 0; i < cands.size(); ++i) groups[uf.find(i)].push_back(i);
+    for (auto& group : groups) {
+        if (group.empty()) continue;
+        if (group.size() == 1) {
+            blocks.push_back(std::move(cands[group[0]]));
+            continue;
         }
+        std::string error;
+        std::vector<Candidate> parts;
+        if (unite_group(cands, group, where, tol, parts, error)) {
+            for (auto& part : parts) {
+                if (part.members > 1) ++merged_groups;
+                blocks.push_back(std::move(part));
+            }
+            continue;
+        }
+        // Fallback: keep the largest footprint of the group.
+        std::size_t largest = group[0];
+        for (const std::size_t i : group)
+            if (cands[i].area > cands[largest].area) largest = i;
+        for (const std::size_t i : group)
+            if (i != largest)
+                reject(cands[i].id,
+                       "overlaps/touches building " + cands[largest].id + " near " + where(cands[i].rings[0][0]) + " (" +
+                           error + ")",
+                       false);
+        blocks.push_back(std::move(cands[largest]));
     }
+    return blocks;
+}
 
-    // 3. Degeneracies: no footprint vertex on a mesh edge, no footprint edge through a mesh node.
-    GridFrame g{grid.node_x(0) - origin.x, grid.node_y(0) - origin.y, grid.cell_dx, grid.cell_dy, grid.cols, grid.rows};
-    const Locator loc{terrain, g};
+// Steps 3 and 4: vertices moved off the grid's lines, blocks that then touch dropped, outlines located on the terrain.
+void nudge_and_place(std::vector<Candidate>& blocks, const Locator& loc, const JoinOptions& options,
+                     const Where& where, const Reject& reject, std::size_t& nudged_vertices,
+                     std::vector<Candidate>& placed, std::vector<Placement>& placements) {
+    const GridFrame& g = loc.g;
     std::vector<Candidate> nudged;
     std::vector<long> moves;
     for (auto& b : blocks) {
@@ -754,8 +740,6 @@ JoinResult join_buildings(const TerrainMesh& terrain, const geo::ElevationGrid& 
                        false);
             }
     }
-    std::vector<Candidate> placed_cands;
-    std::vector<Placement> placements;
     for (std::size_t i = 0; i < nudged.size(); ++i) {
         if (clash[i]) continue;
         Candidate& b = nudged[i];
@@ -766,19 +750,33 @@ JoinResult join_buildings(const TerrainMesh& terrain, const geo::ElevationGrid& 
             reject(b.id, why, true);
             continue;
         }
-        result.nudged_vertices += std::size_t(moves[i]);
-        placed_cands.push_back(std::move(b));
+        nudged_vertices += std::size_t(moves[i]);
+        placed.push_back(std::move(b));
         placements.push_back(std::move(pl));
     }
+}
 
-    // 5. Commit: new ground vertices, one per footprint vertex and one per crossing (owned by its mesh edge).
-    std::vector<Vec3> vertices = terrain.mesh.vertices;
-    std::unordered_map<std::uint64_t, std::vector<std::pair<double, std::uint32_t>>> edge_splits;
+// Steps 5–7: the scene under construction — one vertex list shared by terrain, walls and roofs, the crossings owned
+// by their mesh edge, the terrain triangles cut by outlines, and the output triangles.
+struct SceneBuilder {
+    const TerrainMesh& terrain;
+    const Locator& loc;
+    const Where& where;
+    JoinResult& result;
+    std::vector<Vec3> vertices;
+    std::unordered_map<std::uint64_t, std::vector<std::pair<double, std::uint32_t>>> edge_splits;  // sorted by t
     std::unordered_map<std::uint32_t, CutTriangle> cut;
-    std::vector<std::vector<std::vector<std::uint32_t>>> ground(placed_cands.size());  // per building, per ring
-    for (std::size_t bi = 0; bi < placed_cands.size(); ++bi) {
-        const Candidate& b = placed_cands[bi];
-        const Placement& pl = placements[bi];
+
+    void add_tri(std::uint32_t a, std::uint32_t b, std::uint32_t c, SurfaceKind kind, std::int32_t owner) {
+        result.mesh.triangles.push_back({a, b, c});
+        result.mesh.kind.push_back(kind);
+        result.mesh.building.push_back(owner);
+    }
+
+    // Step 5: ground vertices of building `bi`, one per footprint vertex and one per crossing; returns the ordered
+    // ground vertices of each ring.
+    std::vector<std::vector<std::uint32_t>> commit_ground(std::int32_t bi, const Candidate& b, const Placement& pl) {
+        std::vector<std::vector<std::uint32_t>> ground;
         for (std::size_t k = 0; k < b.rings.size(); ++k) {
             const Ring& r = b.rings[k];
             std::vector<std::uint32_t> corner(r.size());
@@ -806,53 +804,47 @@ JoinResult join_buildings(const TerrainMesh& terrain, const geo::ElevationGrid& 
                     }
                     auto& ct = cut[std::uint32_t(pl.piece_tri[k][i][j])];
                     ct.segments.push_back({prev, next});
-                    if (ct.buildings.empty() || ct.buildings.back() != std::int32_t(bi))
-                        ct.buildings.push_back(std::int32_t(bi));
+                    if (ct.buildings.empty() || ct.buildings.back() != bi)
+                        ct.buildings.push_back(bi);
                     prev = next;
                 }
             }
-            ground[bi].push_back(std::move(seq));
+            ground.push_back(std::move(seq));
         }
+        return ground;
     }
-    for (auto& kv : edge_splits) std::sort(kv.second.begin(), kv.second.end());
-    result.cut_triangles = cut.size();
 
-    TriangleMesh& mesh = result.mesh;
-    mesh.origin = origin;
-    auto add_tri = [&](std::uint32_t a, std::uint32_t b, std::uint32_t c, SurfaceKind kind, std::int32_t owner) {
-        mesh.triangles.push_back({a, b, c});
-        mesh.kind.push_back(kind);
-        mesh.building.push_back(owner);
-    };
-
-    // 6a. Uncut terrain triangles: kept unless under a building.
-    std::vector<std::uint8_t> removed(terrain.mesh.triangles.size(), 0);
-    for (const auto& kv : cut) removed[kv.first] = 1;
-    for (const auto& b : placed_cands) {
-        const int c0 = std::max(0, int(std::floor(g.u(b.lo.x)))), c1 = std::min(g.cols - 2, int(std::floor(g.u(b.hi.x))));
-        const int r0 = std::max(0, int(std::floor(g.w(b.hi.y)))), r1 = std::min(g.rows - 2, int(std::floor(g.w(b.lo.y))));
-        for (int rr = r0; rr <= r1; ++rr)
-            for (int cc = c0; cc <= c1; ++cc) {
-                const std::size_t cell = std::size_t(rr) * std::size_t(g.cols - 1) + std::size_t(cc);
-                for (int m = 0; m < 2; ++m) {
-                    const std::int64_t t = terrain.cell_triangles[2 * cell + m];
-                    if (t < 0 || removed[std::size_t(t)]) continue;
-                    const auto& tri = terrain.mesh.triangles[std::size_t(t)];
-                    const Vec3 c3 = (vertices[tri[0]] + vertices[tri[1]] + vertices[tri[2]]) / 3.0;
-                    if (point_in_polygon({c3.x, c3.y}, b.rings)) {
-                        removed[std::size_t(t)] = 1;
-                        ++result.removed_terrain_triangles;
+    // Step 6a: uncut terrain triangles, kept unless under a building.
+    void keep_uncut_terrain(const std::vector<Candidate>& placed) {
+        const GridFrame& g = loc.g;
+        std::vector<std::uint8_t> removed(terrain.mesh.triangles.size(), 0);
+        for (const auto& kv : cut) removed[kv.first] = 1;
+        for (const auto& b : placed) {
+            const int c0 = std::max(0, int(std::floor(g.u(b.lo.x)))), c1 = std::min(g.cols - 2, int(std::floor(g.u(b.hi.x))));
+            const int r0 = std::max(0, int(std::floor(g.w(b.hi.y)))), r1 = std::min(g.rows - 2, int(std::floor(g.w(b.lo.y))));
+            for (int rr = r0; rr <= r1; ++rr)
+                for (int cc = c0; cc <= c1; ++cc) {
+                    const std::size_t cell = std::size_t(rr) * std::size_t(g.cols - 1) + std::size_t(cc);
+                    for (int m = 0; m < 2; ++m) {
+                        const std::int64_t t = terrain.cell_triangles[2 * cell + m];
+                        if (t < 0 || removed[std::size_t(t)]) continue;
+                        const auto& tri = terrain.mesh.triangles[std::size_t(t)];
+                        const Vec3 c3 = (vertices[tri[0]] + vertices[tri[1]] + vertices[tri[2]]) / 3.0;
+                        if (point_in_polygon({c3.x, c3.y}, b.rings)) {
+                            removed[std::size_t(t)] = 1;
+                            ++result.removed_terrain_triangles;
+                        }
                     }
                 }
-            }
+        }
+        for (std::size_t t = 0; t < terrain.mesh.triangles.size(); ++t)
+            if (!removed[t]) add_tri(terrain.mesh.triangles[t][0], terrain.mesh.triangles[t][1], terrain.mesh.triangles[t][2],
+                                     SurfaceKind::terrain, -1);
     }
-    mesh.triangles.reserve(terrain.mesh.triangles.size() + 8 * cut.size());
-    for (std::size_t t = 0; t < terrain.mesh.triangles.size(); ++t)
-        if (!removed[t]) add_tri(terrain.mesh.triangles[t][0], terrain.mesh.triangles[t][1], terrain.mesh.triangles[t][2],
-                                 SurfaceKind::terrain, -1);
 
-    // 6b. Cut terrain triangles: CDT of the boundary (with the split vertices of its edges) and the footprint pieces.
-    {
+    // Step 6b: cut terrain triangles, re-triangulated (CDT of the boundary with the split vertices of its edges and the
+    // footprint pieces inside); sub-triangles under a building dropped.
+    void retriangulate_cut(const std::vector<Candidate>& placed) {
         std::vector<std::uint32_t> ids;
         std::vector<Vec2> pts;
         std::vector<std::array<std::uint32_t, 2>> cons;
@@ -893,7 +885,7 @@ JoinResult join_buildings(const TerrainMesh& terrain, const geo::ElevationGrid& 
                 std::ostringstream os;
                 os << "terrain triangle " << t << " near " << where(pts[0]) << ": CGAL added " << cdt.added_vertices
                    << " and merged " << cdt.merged_points << " vertices (buildings";
-                for (const auto bi : ct.buildings) os << " " << placed_cands[std::size_t(bi)].id;
+                for (const auto bi : ct.buildings) os << " " << placed[std::size_t(bi)].id;
                 os << ")";
                 result.diagnostics.push_back(os.str());
             }
@@ -902,16 +894,15 @@ JoinResult join_buildings(const TerrainMesh& terrain, const geo::ElevationGrid& 
                 const Vec2 c{(pts[s.v[0]].x + pts[s.v[1]].x + pts[s.v[2]].x) / 3.0,
                              (pts[s.v[0]].y + pts[s.v[1]].y + pts[s.v[2]].y) / 3.0};
                 bool under = false;
-                for (const auto bi : ct.buildings) under = under || point_in_polygon(c, placed_cands[std::size_t(bi)].rings);
+                for (const auto bi : ct.buildings) under = under || point_in_polygon(c, placed[std::size_t(bi)].rings);
                 if (!under) add_tri(ids[s.v[0]], ids[s.v[1]], ids[s.v[2]], SurfaceKind::terrain, -1);
             }
         }
     }
 
-    // 6c. Walls and roofs.
-    for (std::size_t bi = 0; bi < placed_cands.size(); ++bi) {
-        const Candidate& b = placed_cands[bi];
-        const auto& rings = ground[bi];
+    // Step 6c: walls from the ground vertices of each ring to the roof, and the roof (CDT with courtyards).
+    void add_walls_and_roof(const Candidate& b, const std::vector<std::vector<std::uint32_t>>& rings,
+                            const JoinOptions& options) {
         double sum = 0, zmax = -1e300, zmin = 1e300;
         for (const auto v : rings[0]) sum += vertices[v].z;
         for (const auto& r : rings)
@@ -964,16 +955,66 @@ JoinResult join_buildings(const TerrainMesh& terrain, const geo::ElevationGrid& 
         result.buildings.push_back(std::move(pb));
     }
 
-    // 7. Compact: terrain vertices under buildings are no longer referenced.
-    std::vector<std::int64_t> remap(vertices.size(), -1);
-    for (auto& tri : mesh.triangles)
-        for (auto& v : tri) {
-            if (remap[v] < 0) {
-                remap[v] = std::int64_t(mesh.vertices.size());
-                mesh.vertices.push_back(vertices[v]);
+    // Step 7: compact (terrain vertices under buildings are no longer referenced).
+    void compact() {
+        auto& mesh = result.mesh;
+        std::vector<std::int64_t> remap(vertices.size(), -1);
+        for (auto& tri : mesh.triangles)
+            for (auto& v : tri) {
+                if (remap[v] < 0) {
+                    remap[v] = std::int64_t(mesh.vertices.size());
+                    mesh.vertices.push_back(vertices[v]);
+                }
+                v = std::uint32_t(remap[v]);
             }
-            v = std::uint32_t(remap[v]);
-        }
+    }
+};
+
+}  // namespace
+
+JoinResult join_buildings(const TerrainMesh& terrain, const geo::ElevationGrid& grid,
+                          const std::vector<geo::Footprint>& footprints, const JoinOptions& options,
+                          bool fail_on_bad_building) {
+    UMBRA_CHECK(terrain.cell_triangles.size() == 2 * std::size_t(grid.cols - 1) * std::size_t(grid.rows - 1),
+                "terrain was not faceted from this grid");
+    if (!(options.degeneracy_tolerance_m > 0) || !(options.nudge_step_m >= 2 * options.degeneracy_tolerance_m) ||
+        !(options.touch_tolerance_m > 2 * options.nudge_step_m) || !(options.min_wall_height_m > 0)) {
+        std::ostringstream os;
+        os << "join options: need degeneracy_tolerance_m > 0 (" << options.degeneracy_tolerance_m
+           << "), nudge_step_m >= 2 x degeneracy_tolerance_m (" << options.nudge_step_m
+           << "), touch_tolerance_m > 2 x nudge_step_m (" << options.touch_tolerance_m << ") and min_wall_height_m > 0 ("
+           << options.min_wall_height_m << ")";
+        throw InputError("JoinOptions", os.str());
+    }
+    JoinResult result;
+    const Vec3 origin = terrain.mesh.origin;
+    const Where where{origin};
+    auto reject = [&](const std::string& id, const std::string& reason, bool is_input_error) {
+        const std::string text = "building " + id + ": " + reason;
+        if (fail_on_bad_building && is_input_error) throw InputError(grid.source.empty() ? "buildings" : grid.source, text);
+        result.rejected.push_back(RejectedBuilding{id, text});
+    };
+
+    std::vector<Candidate> cands = validate_footprints(footprints, origin, where, reject);
+    std::vector<Candidate> blocks = unite_touching(cands, options, where, reject, result.merged_groups);
+    const GridFrame g{grid.node_x(0) - origin.x, grid.node_y(0) - origin.y, grid.cell_dx, grid.cell_dy, grid.cols, grid.rows};
+    const Locator loc{terrain, g};
+    std::vector<Candidate> placed;
+    std::vector<Placement> placements;
+    nudge_and_place(blocks, loc, options, where, reject, result.nudged_vertices, placed, placements);
+
+    result.mesh.origin = origin;
+    SceneBuilder scene{terrain, loc, where, result, terrain.mesh.vertices, {}, {}};
+    std::vector<std::vector<std::vector<std::uint32_t>>> ground;
+    for (std::size_t bi = 0; bi < placed.size(); ++bi)
+        ground.push_back(scene.commit_ground(std::int32_t(bi), placed[bi], placements[bi]));
+    for (auto& kv : scene.edge_splits) std::sort(kv.second.begin(), kv.second.end());
+    result.cut_triangles = scene.cut.size();
+    result.mesh.triangles.reserve(terrain.mesh.triangles.size() + 8 * scene.cut.size());
+    scene.keep_uncut_terrain(placed);
+    scene.retriangulate_cut(placed);
+    for (std::size_t bi = 0; bi < placed.size(); ++bi) scene.add_walls_and_roof(placed[bi], ground[bi], options);
+    scene.compact();
     return result;
 }
 
