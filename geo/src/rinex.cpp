@@ -64,7 +64,7 @@ struct Line {
 
 }  // namespace
 
-RinexNav parse_rinex_nav(const std::string& text, const std::string& source) {
+RinexNav parse_rinex_nav(const std::string& text, const std::string& source, const RinexParseOptions& options) {
     std::vector<std::string> lines;
     {
         std::istringstream in(text);
@@ -115,8 +115,7 @@ RinexNav parse_rinex_nav(const std::string& text, const std::string& source) {
     if (!end_of_header) throw InputError(source, "no \"END OF HEADER\" line");
 
     // Records: epoch line (PRN, date, clock) and seven "broadcast orbit" lines of 4 D19.12 fields at column 4.
-    for (; i < lines.size(); ++i) {
-        if (trim(lines[i]).empty()) continue;
+    auto parse_record = [&](std::size_t i) {
         if (i + 7 >= lines.size())
             throw InputError(where(i), "truncated ephemeris record: " + std::to_string(lines.size() - i) +
                                            " lines where 8 are needed");
@@ -199,18 +198,33 @@ RinexNav parse_rinex_nav(const std::string& text, const std::string& source) {
             O2.fail("sqrt(A)", 60, 19, "is not in (4000, 6000) sqrt(m)");
         const Line O3{lines[i + 3], where(i + 3)};
         if (!(eph.toe_sow >= 0.0 && eph.toe_sow < 604800.0)) O3.fail("Toe", 3, 19, "is not in [0, 604800) s");
-        nav.ephemerides.push_back(eph);
-        i += 7;
+        return eph;
+    };
+    for (; i < lines.size(); ++i) {
+        if (trim(lines[i]).empty()) continue;
+        if (!options.skip_bad_records) {
+            nav.ephemerides.push_back(parse_record(i));
+            i += 7;
+            continue;
+        }
+        try {
+            nav.ephemerides.push_back(parse_record(i));
+            i += 7;
+        } catch (const InputError& e) {
+            nav.skipped_records.push_back(e.what());
+            // Resume at the next epoch line: orbit lines start with 3 blanks, epoch lines with the PRN.
+            while (i + 1 < lines.size() && (trim(lines[i + 1]).empty() || trim(lines[i + 1].substr(0, 3)).empty())) ++i;
+        }
     }
     return nav;
 }
 
-RinexNav read_rinex_nav(const std::string& path) {
+RinexNav read_rinex_nav(const std::string& path, const RinexParseOptions& options) {
     std::ifstream in(path, std::ios::binary);
     if (!in) throw InputError(path, "cannot open RINEX navigation file");
     std::ostringstream ss;
     ss << in.rdbuf();
-    return parse_rinex_nav(ss.str(), path);
+    return parse_rinex_nav(ss.str(), path, options);
 }
 
 namespace {

@@ -37,12 +37,21 @@ struct RinexNavHeader {
 struct RinexNav {
     RinexNavHeader header;
     std::vector<GpsEphemeris> ephemerides;  ///< in file order
+    /// With RinexParseOptions::skip_bad_records: one "source:line: message" per record that was skipped.
+    std::vector<std::string> skipped_records;
+};
+
+struct RinexParseOptions {
+    /// A malformed or truncated ephemeris record throws by default; with this set it is skipped, its error is kept
+    /// in RinexNav::skipped_records, and parsing resumes at the next epoch line (a line whose columns 1-3 are not
+    /// blank). Header errors always throw.
+    bool skip_bad_records = false;
 };
 
 /// Parses a RINEX 2.10/2.11 GPS navigation text ('D' or 'E' exponents, blank trailing fields as 0). Throws
 /// InputError "source:line: ..." naming the field for malformed input, and for other versions/file types.
-RinexNav parse_rinex_nav(const std::string& text, const std::string& source);
-RinexNav read_rinex_nav(const std::string& path);
+RinexNav parse_rinex_nav(const std::string& text, const std::string& source, const RinexParseOptions& options = {});
+RinexNav read_rinex_nav(const std::string& path, const RinexParseOptions& options = {});
 
 /// The record of `prn` whose toe is nearest to `t` within ±`max_age_s` (default 2 h, the nominal 4 h fit
 /// interval); unhealthy records are skipped unless `allow_unhealthy`. Returns nullptr when none qualifies.

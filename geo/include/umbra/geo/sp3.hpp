@@ -44,9 +44,10 @@ Sp3 read_sp3(const std::string& path);
 std::string format_sp3(const Sp3& sp3);
 
 /// Position [m] of satellite `sat` (index into Sp3::satellites) at `t`, by Lagrange interpolation over `points`
-/// consecutive valid epochs ([2, 20], default 10: 9th order, the usual choice for 15-min IGS orbits — ~1 mm for
-/// GPS; a few cm within half a window of the file's ends, where the window cannot be centred), centred on `t` where the data allow. Returns nullopt when `t` lies outside the tabulated span or when
-/// no run of `points` consecutive valid epochs that brackets `t` exists (a gap in the data).
+/// consecutive valid epochs ([2, 20], default 10: 9th order, the usual choice for 15-min IGS orbits), centred on
+/// `t` where the data allow. Accuracy on 15-min GPS data: ~1 mm; a few cm within half a window of the file's
+/// ends, where the window cannot be centred (tests/geo/test_sp3.cpp). Returns nullopt when `t` lies outside the
+/// tabulated span or when no run of `points` consecutive valid epochs brackets `t` (a gap in the data).
 std::optional<Vec3> sp3_position(const Sp3& sp3, std::size_t sat, const UtcTime& t, int points = 10);
 /// Same with the time as continuous GPS seconds.
 std::optional<Vec3> sp3_position_gps(const Sp3& sp3, std::size_t sat, double gps_s, int points = 10);

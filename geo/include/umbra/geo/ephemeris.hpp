@@ -1,0 +1,80 @@
+// One interface over the satellite sources (TLE + SGP4, RINEX 2 broadcast navigation, SP3 precise orbits): names,
+// GNSS system and PRN, and the Earth-fixed position at a UTC instant; selection by system, id or name.
+#pragma once
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "umbra/geo/time.hpp"
+#include "umbra/geo/vec.hpp"
+
+namespace umbra::geo {
+
+/// A satellite as a source names it.
+struct SatelliteInfo {
+    std::string name;   ///< as the file gives it: a TLE title line (trimmed), "G05" for RINEX 2 GPS and SP3
+    char system = '?';  ///< 'G' GPS, 'R' GLONASS, 'E' Galileo, 'C' BeiDou, 'J' QZSS, 'I' NavIC, 'S' SBAS, '?' unknown
+    int prn = 0;        ///< PRN / slot within the system; 0 when unknown
+    /// "G05" when system and PRN are known, else the name.
+    std::string id() const;
+};
+
+/// Satellite positions from one source. Positions are Earth-fixed (WGS84/ITRF; TLEs: the pseudo-Earth-fixed frame of
+/// ecef_from_teme), metres. Implementations are immutable after construction and thread-safe.
+class Ephemeris {
+public:
+    virtual ~Ephemeris() = default;
+    /// "TLE (SGP4)", "RINEX navigation", "SP3"
+    virtual std::string kind() const = 0;
+    const std::string& source() const { return m_source; }
+    /// The usable satellites, in file order (satellites skipped at load time are in `problems`).
+    const std::vector<SatelliteInfo>& satellites() const { return m_satellites; }
+    std::size_t size() const { return m_satellites.size(); }
+    std::vector<std::string> names() const;
+    /// Satellites or records skipped while loading, each "file:line: reason" (a bad record, a failed SGP4
+    /// initialisation, a satellite unhealthy in every record).
+    const std::vector<std::string>& problems() const { return m_problems; }
+
+    /// Position of satellite `index` at `t`; nullopt when the source has none there (outside the span of an SP3
+    /// file, no healthy broadcast record within ±2 h, an SGP4 error), with the reason in `*why` when given.
+    virtual std::optional<Vec3> position_ecef(std::size_t index, const UtcTime& t, std::string* why = nullptr) const = 0;
+
+protected:
+    std::string m_source;
+    std::vector<SatelliteInfo> m_satellites;
+    std::vector<std::string> m_problems;
+};
+
+/// Loads a TLE file (two- and three-line sets). A set that does not parse (field widths, characters, checksum) or
+/// whose SGP4 initialisation fails is skipped and reported in problems(); throws InputError when the file cannot
+/// be read or holds no usable set. System and PRN are taken from names like "G05", "GPS BIIF-1 (PRN 25)",
+/// "NAVSTAR …", "GSAT0201 (GALILEO 5)", "BEIDOU …", "COSMOS … (GLONASS)", "QZS-1".
+std::unique_ptr<Ephemeris> load_tle(const std::string& path);
+/// Loads a RINEX 2 GPS navigation file. Records that do not parse are skipped and reported; a PRN whose every record
+/// is unhealthy is left out (reported) unless `allow_unhealthy`. Positions use the healthy record with the nearest
+/// toe within ±2 h. Throws InputError for a bad header, an unsupported version, or no usable record.
+std::unique_ptr<Ephemeris> load_rinex_nav(const std::string& path, bool allow_unhealthy = false);
+/// Loads an SP3-c/d file; positions by `lagrange_points`-point interpolation ([2, 20]). Satellites without any
+/// position are reported and left out. Throws InputError for format errors (sp3.hpp).
+std::unique_ptr<Ephemeris> load_sp3(const std::string& path, int lagrange_points = 10);
+
+/// Same from text already in memory; `source` names it in messages.
+std::unique_ptr<Ephemeris> tle_ephemeris_from_text(const std::string& text, const std::string& source);
+std::unique_ptr<Ephemeris> rinex_ephemeris_from_text(const std::string& text, const std::string& source,
+                                                     bool allow_unhealthy = false);
+std::unique_ptr<Ephemeris> sp3_ephemeris_from_text(const std::string& text, const std::string& source,
+                                                   int lagrange_points = 10);
+
+/// System letter for "GPS", "GLONASS", "Galileo", "BeiDou", "QZSS", "NavIC"/"IRNSS", "SBAS" (any case) or a single
+/// letter G/R/E/C/J/I/S; '\0' when the text is none of these.
+char system_from_text(const std::string& text);
+/// "GPS", "GLONASS", … for a system letter; "unknown" for '?'.
+const char* system_name(char system);
+
+/// Indices of the satellites matching any selector (in source order, each once). A selector is, case-insensitive:
+/// a system ("GPS", "G", "Galileo", …), an id ("G05", also "G5"), or a name as the file gives it. Empty selectors:
+/// every satellite. Throws InputError when a selector matches nothing (naming it and listing some known names).
+std::vector<std::size_t> select_satellites(const Ephemeris& eph, const std::vector<std::string>& selectors);
+
+}  // namespace umbra::geo

@@ -1,0 +1,355 @@
+// Satellite sources behind one interface: TLE sets (SGP4), RINEX 2 GPS navigation (IS-GPS-200), SP3 (Lagrange).
+#include "umbra/geo/ephemeris.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "umbra/geo/error.hpp"
+#include "umbra/geo/rinex.hpp"
+#include "umbra/geo/sgp4.hpp"
+#include "umbra/geo/sp3.hpp"
+
+namespace umbra::geo {
+
+namespace {
+
+std::string trim(const std::string& s) {
+    const auto b = s.find_first_not_of(" \t\r\n");
+    if (b == std::string::npos) return "";
+    const auto e = s.find_last_not_of(" \t\r\n");
+    return s.substr(b, e - b + 1);
+}
+
+std::string upper(std::string s) {
+    for (char& c : s) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+    return s;
+}
+
+std::string read_text(const std::string& path, const char* what) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw InputError(path, std::string("cannot open ") + what);
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+}
+
+std::string sat_id(char system, int prn) {
+    char buf[16];
+    std::snprintf(buf, sizeof buf, "%c%02d", system, prn);
+    return buf;
+}
+
+/// "G05" / "R12" / "C59" at the start of `s` (followed by the end or a blank): the RINEX 3 / RTKLIB convention.
+bool leading_id(const std::string& s, char& system, int& prn) {
+    if (s.size() < 3 || std::string("GRECJIS").find(s[0]) == std::string::npos) return false;
+    std::size_t i = 1;
+    while (i < s.size() && std::isdigit(static_cast<unsigned char>(s[i]))) ++i;
+    if (i < 2 || i > 4 || (i < s.size() && s[i] != ' ')) return false;
+    system = s[0];
+    prn = std::stoi(s.substr(1, i - 1));
+    return true;
+}
+
+/// System and PRN from a TLE title line, where the naming conventions allow it.
+SatelliteInfo info_from_tle_name(const std::string& name) {
+    SatelliteInfo info;
+    info.name = name;
+    const std::string u = upper(name);
+    if (leading_id(u, info.system, info.prn)) return info;
+    // SBAS in RTKLIB's lists: the PRN (120–158) as the first token ("127 GSAT 8").
+    if (u.size() >= 4 && std::isdigit(static_cast<unsigned char>(u[0])) && u[3] == ' ') {
+        const int p = std::atoi(u.substr(0, 3).c_str());
+        if (p >= 120 && p <= 158) {
+            info.system = 'S';
+            info.prn = p;
+            return info;
+        }
+    }
+    auto has = [&](const char* w) { return u.find(w) != std::string::npos; };
+    if (has("GPS") || has("NAVSTAR")) {
+        info.system = 'G';
+        const auto p = u.find("(PRN ");  // CelesTrak: "GPS BIIF-1  (PRN 25)"
+        if (p != std::string::npos) info.prn = std::atoi(u.c_str() + p + 5);
+    } else if (has("GLONASS")) {
+        info.system = 'R';
+    } else if (has("GALILEO") || has("GSAT0")) {
+        info.system = 'E';
+    } else if (has("BEIDOU")) {
+        info.system = 'C';
+    } else if (has("QZS")) {
+        info.system = 'J';
+    } else if (has("IRNSS")) {
+        info.system = 'I';
+    }
+    return info;
+}
+
+// ---- TLE ----------------------------------------------------------------------------------------------------------
+
+class TleEphemeris final : public Ephemeris {
+public:
+    TleEphemeris(const std::string& text, const std::string& source) {
+        m_source = source;
+        // Group the text into sets as parse_tle_text does, but parse each set on its own so that one bad set is
+        // skipped and reported instead of stopping the whole file.
+        std::vector<std::string> lines;
+        {
+            std::istringstream in(text);
+            std::string l;
+            while (std::getline(in, l)) {
+                while (!l.empty() && (l.back() == '\r' || l.back() == '\n')) l.pop_back();
+                lines.push_back(l);
+            }
+        }
+        auto is_element = [](const std::string& l, char n) { return l.size() >= 2 && l[0] == n && l[1] == ' '; };
+        auto where = [&](std::size_t i) { return source + ":" + std::to_string(i + 1); };
+        TleParseOptions strict;
+        strict.reject_bad_checksum = true;
+        std::string name;
+        bool have_name = false;
+        std::size_t name_line = 0;
+        for (std::size_t i = 0; i < lines.size(); ++i) {
+            const std::string& l = lines[i];
+            if (trim(l).empty() || l[0] == '#') continue;
+            if (is_element(l, '1')) {
+                const std::string shown = have_name ? trim(name) : "";
+                const std::string label = shown.empty() ? "" : " (" + shown + ")";
+                if (i + 1 >= lines.size() || !is_element(lines[i + 1], '2')) {
+                    m_problems.push_back(where(i) + ": element line 1 without line 2" + label + ": set skipped");
+                    have_name = false;
+                    continue;
+                }
+                try {
+                    const Tle tle = parse_tle(l, lines[i + 1], shown, source, static_cast<int>(i + 1), strict);
+                    Sgp4 prop(tle);
+                    if (prop.init_error() != Sgp4Error::none) {
+                        m_problems.push_back(where(i) + ": SGP4 initialisation failed" + label + ": " +
+                                             sgp4_error_text(prop.init_error()) + ": set skipped");
+                    } else {
+                        SatelliteInfo info = info_from_tle_name(shown.empty() ? std::to_string(tle.satnum) : shown);
+                        m_satellites.push_back(info);
+                        m_props.push_back(std::move(prop));
+                    }
+                } catch (const InputError& e) {
+                    m_problems.push_back(std::string(e.what()) + label + ": set skipped");
+                }
+                have_name = false;
+                ++i;
+                continue;
+            }
+            if (is_element(l, '2')) {
+                m_problems.push_back(where(i) + ": element line 2 without a preceding line 1: skipped");
+                have_name = false;
+                continue;
+            }
+            if (have_name)
+                m_problems.push_back(where(name_line) + ": title line \"" + trim(name) + "\" without element lines");
+            name = l;
+            name_line = i;
+            have_name = true;
+        }
+        if (have_name)
+            m_problems.push_back(where(name_line) + ": title line \"" + trim(name) + "\" without element lines");
+        if (m_satellites.empty()) {
+            std::string first = m_problems.empty() ? "" : " (first problem: " + m_problems.front() + ")";
+            throw InputError(source, "no usable two-line element set" + first);
+        }
+    }
+    std::string kind() const override { return "TLE (SGP4)"; }
+    std::optional<Vec3> position_ecef(std::size_t index, const UtcTime& t, std::string* why) const override {
+        UMBRA_CHECK(index < m_props.size(), "satellite index out of range");
+        const EcefState st = m_props[index].propagate_ecef(t);
+        if (st.error != Sgp4Error::none) {
+            if (why) *why = std::string("SGP4: ") + sgp4_error_text(st.error);
+            return std::nullopt;
+        }
+        return st.position_m;
+    }
+
+private:
+    std::vector<Sgp4> m_props;
+};
+
+// ---- RINEX navigation ---------------------------------------------------------------------------------------------
+
+class RinexEphemeris final : public Ephemeris {
+public:
+    RinexEphemeris(const std::string& text, const std::string& source, bool allow_unhealthy)
+        : m_allow_unhealthy(allow_unhealthy) {
+        m_source = source;
+        RinexParseOptions options;
+        options.skip_bad_records = true;
+        m_nav = parse_rinex_nav(text, source, options);
+        for (const auto& s : m_nav.skipped_records) m_problems.push_back(s + ": record skipped");
+        std::map<int, std::pair<int, int>> records;  // prn → (healthy, unhealthy)
+        std::map<int, int> health;
+        for (const auto& e : m_nav.ephemerides) {
+            auto& r = records[e.prn];
+            (e.sv_health == 0 ? r.first : r.second) += 1;
+            if (e.sv_health != 0) health[e.prn] = e.sv_health;
+        }
+        for (const auto& [prn, r] : records) {
+            if (r.first == 0 && !allow_unhealthy) {
+                m_problems.push_back(source + ": G" + (prn < 10 ? "0" : "") + std::to_string(prn) +
+                                     ": unhealthy (SV health " + std::to_string(health[prn]) + ") in all " +
+                                     std::to_string(r.second) + " records: satellite skipped");
+                continue;
+            }
+            SatelliteInfo info;
+            info.system = 'G';
+            info.prn = prn;
+            info.name = sat_id('G', prn);
+            m_satellites.push_back(info);
+        }
+        if (m_satellites.empty()) throw InputError(source, "no usable (healthy) broadcast ephemeris record");
+    }
+    std::string kind() const override { return "RINEX navigation"; }
+    std::optional<Vec3> position_ecef(std::size_t index, const UtcTime& t, std::string* why) const override {
+        UMBRA_CHECK(index < m_satellites.size(), "satellite index out of range");
+        const GpsTime g = gps_from_utc(t);
+        const GpsEphemeris* e = select_ephemeris(m_nav, m_satellites[index].prn, g, 7200.0, m_allow_unhealthy);
+        if (!e) {
+            if (why) *why = std::string("no ") + (m_allow_unhealthy ? "" : "healthy ") + "broadcast record within ±2 h";
+            return std::nullopt;
+        }
+        return gps_satellite_ecef(*e, g);
+    }
+
+private:
+    RinexNav m_nav;
+    bool m_allow_unhealthy;
+};
+
+// ---- SP3 ----------------------------------------------------------------------------------------------------------
+
+class Sp3Ephemeris final : public Ephemeris {
+public:
+    Sp3Ephemeris(const std::string& text, const std::string& source, int points) : m_points(points) {
+        if (points < 2 || points > 20)
+            throw InputError(source, "Lagrange interpolation points = " + std::to_string(points) + " is not in [2, 20]");
+        m_source = source;
+        m_sp3 = parse_sp3(text, source);
+        for (std::size_t s = 0; s < m_sp3.satellites.size(); ++s) {
+            const auto& v = m_sp3.valid[s];
+            if (std::count(v.begin(), v.end(), 1) < points) {
+                m_problems.push_back(source + ": " + m_sp3.satellites[s] + ": fewer than " + std::to_string(points) +
+                                     " valid positions: satellite skipped");
+                continue;
+            }
+            SatelliteInfo info;
+            info.name = m_sp3.satellites[s];
+            char system = 0;
+            int prn = 0;
+            if (leading_id(info.name, system, prn)) info.system = system, info.prn = prn;
+            m_satellites.push_back(info);
+            m_index.push_back(s);
+        }
+        if (m_satellites.empty()) throw InputError(source, "no satellite with enough positions to interpolate");
+    }
+    std::string kind() const override { return "SP3"; }
+    std::optional<Vec3> position_ecef(std::size_t index, const UtcTime& t, std::string* why) const override {
+        UMBRA_CHECK(index < m_index.size(), "satellite index out of range");
+        auto p = sp3_position(m_sp3, m_index[index], t, m_points);
+        if (!p && why) *why = "outside the SP3 span or in a gap of its data";
+        return p;
+    }
+
+private:
+    Sp3 m_sp3;
+    int m_points;
+    std::vector<std::size_t> m_index;
+};
+
+}  // namespace
+
+std::string SatelliteInfo::id() const { return system != '?' && prn > 0 ? sat_id(system, prn) : name; }
+
+std::vector<std::string> Ephemeris::names() const {
+    std::vector<std::string> out;
+    for (const auto& s : m_satellites) out.push_back(s.name);
+    return out;
+}
+
+std::unique_ptr<Ephemeris> tle_ephemeris_from_text(const std::string& text, const std::string& source) {
+    return std::make_unique<TleEphemeris>(text, source);
+}
+std::unique_ptr<Ephemeris> rinex_ephemeris_from_text(const std::string& text, const std::string& source,
+                                                     bool allow_unhealthy) {
+    return std::make_unique<RinexEphemeris>(text, source, allow_unhealthy);
+}
+std::unique_ptr<Ephemeris> sp3_ephemeris_from_text(const std::string& text, const std::string& source,
+                                                   int lagrange_points) {
+    return std::make_unique<Sp3Ephemeris>(text, source, lagrange_points);
+}
+std::unique_ptr<Ephemeris> load_tle(const std::string& path) {
+    return tle_ephemeris_from_text(read_text(path, "TLE file"), path);
+}
+std::unique_ptr<Ephemeris> load_rinex_nav(const std::string& path, bool allow_unhealthy) {
+    return rinex_ephemeris_from_text(read_text(path, "RINEX navigation file"), path, allow_unhealthy);
+}
+std::unique_ptr<Ephemeris> load_sp3(const std::string& path, int lagrange_points) {
+    return sp3_ephemeris_from_text(read_text(path, "SP3 orbit file"), path, lagrange_points);
+}
+
+char system_from_text(const std::string& text) {
+    const std::string u = upper(trim(text));
+    static const std::pair<const char*, char> names[] = {
+        {"GPS", 'G'},  {"NAVSTAR", 'G'}, {"GLONASS", 'R'}, {"GALILEO", 'E'}, {"BEIDOU", 'C'}, {"BDS", 'C'},
+        {"COMPASS", 'C'}, {"QZSS", 'J'}, {"NAVIC", 'I'},   {"IRNSS", 'I'},   {"SBAS", 'S'},
+    };
+    for (const auto& [n, c] : names)
+        if (u == n) return c;
+    if (u.size() == 1 && std::string("GRECJIS").find(u[0]) != std::string::npos) return u[0];
+    return '\0';
+}
+
+const char* system_name(char system) {
+    switch (system) {
+        case 'G': return "GPS";
+        case 'R': return "GLONASS";
+        case 'E': return "Galileo";
+        case 'C': return "BeiDou";
+        case 'J': return "QZSS";
+        case 'I': return "NavIC";
+        case 'S': return "SBAS";
+        default: return "unknown";
+    }
+}
+
+std::vector<std::size_t> select_satellites(const Ephemeris& eph, const std::vector<std::string>& selectors) {
+    const auto& sats = eph.satellites();
+    std::vector<char> chosen(sats.size(), 0);
+    if (selectors.empty()) std::fill(chosen.begin(), chosen.end(), 1);
+    for (const auto& sel : selectors) {
+        const std::string u = upper(trim(sel));
+        const char system = system_from_text(u);
+        char id_system = 0;
+        int id_prn = 0;
+        const bool is_id = leading_id(u, id_system, id_prn) && u.find(' ') == std::string::npos;
+        bool any = false;
+        for (std::size_t i = 0; i < sats.size(); ++i) {
+            const bool match = (system && sats[i].system == system) ||
+                               (is_id && sats[i].system == id_system && sats[i].prn == id_prn) ||
+                               upper(trim(sats[i].name)) == u;
+            if (match) chosen[i] = 1, any = true;
+        }
+        if (!any) {
+            std::string list;
+            for (std::size_t i = 0; i < sats.size() && i < 12; ++i) list += (i ? ", " : "") + sats[i].name;
+            if (sats.size() > 12) list += ", … (" + std::to_string(sats.size()) + " in all)";
+            throw InputError(eph.source(), "satellite selector \"" + sel +
+                                               "\" matches no satellite (a system such as GPS or G, an id such as "
+                                               "G05, or a name: " + list + ")");
+        }
+    }
+    std::vector<std::size_t> out;
+    for (std::size_t i = 0; i < sats.size(); ++i)
+        if (chosen[i]) out.push_back(i);
+    return out;
+}
+
+}  // namespace umbra::geo
