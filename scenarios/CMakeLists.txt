@@ -3,6 +3,7 @@ add_library(umbra_scenarios
   src/outputs.cpp
   src/png.cpp
   src/internal/font.cpp
+  src/scene_build.cpp
   src/run.cpp
 )
 add_library(umbra::scenarios ALIAS umbra_scenarios)

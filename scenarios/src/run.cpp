@@ -22,6 +22,7 @@
 #include "umbra/raytrace/scene.hpp"
 #include "umbra/raytrace/tracer.hpp"
 #include "umbra/scenarios/outputs.hpp"
+#include "umbra/scenarios/scene_build.hpp"
 
 namespace umbra::scenarios {
 namespace {
@@ -73,122 +74,6 @@ private:
     std::string m_label;
     int m_last = -1;
 };
-
-/// Receivers in the local frame, and where each grid receiver goes in the coverage raster.
-struct ReceiverSet {
-    std::vector<Vec3> positions;       ///< local frame
-    std::vector<std::string> names;    ///< "" for grid receivers
-    std::vector<std::int64_t> cell;    ///< coverage cell index, −1 for named points
-    CoverageGrid coverage;             ///< filled after tracing
-    std::size_t grid_cells = 0, grid_receivers = 0, in_buildings = 0, over_voids = 0;
-};
-
-bool point_in_ring(const std::vector<Vec2>& ring, double x, double y) {
-    bool inside = false;
-    for (std::size_t i = 0, j = ring.size() - 1; i < ring.size(); j = i++) {
-        const Vec2 &a = ring[i], &b = ring[j];
-        if ((a.y > y) != (b.y > y) && x < (b.x - a.x) * (y - a.y) / (b.y - a.y) + a.x) inside = !inside;
-    }
-    return inside;
-}
-
-bool point_in_building(const modeling::PlacedBuilding& b, double x, double y) {
-    if (b.rings.empty() || !point_in_ring(b.rings[0], x, y)) return false;
-    for (std::size_t h = 1; h < b.rings.size(); ++h)
-        if (point_in_ring(b.rings[h], x, y)) return false;
-    return true;
-}
-
-/// For every coverage cell, the building whose footprint contains its centre (−1: none). Buildings are rasterized
-/// over their bounding boxes, so the cost is the buildings' area, not cells × buildings.
-std::vector<std::int32_t> building_mask(const CoverageGrid& g, const Vec3& origin,
-                                        const std::vector<modeling::PlacedBuilding>& buildings) {
-    std::vector<std::int32_t> mask(std::size_t(g.cols) * std::size_t(g.rows), -1);
-    for (std::size_t bi = 0; bi < buildings.size(); ++bi) {
-        const auto& b = buildings[bi];
-        if (b.rings.empty()) continue;
-        double xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
-        for (const auto& p : b.rings[0]) {
-            xmin = std::min(xmin, p.x), xmax = std::max(xmax, p.x);
-            ymin = std::min(ymin, p.y), ymax = std::max(ymax, p.y);
-        }
-        // Local → scene CRS → cell range.
-        const int c0 = std::max(0, int(std::floor((xmin + origin.x - g.origin_x) / g.spacing_m)));
-        const int c1 = std::min(g.cols - 1, int(std::floor((xmax + origin.x - g.origin_x) / g.spacing_m)));
-        const int r0 = std::max(0, int(std::floor((g.origin_y - (ymax + origin.y)) / g.spacing_m)));
-        const int r1 = std::min(g.rows - 1, int(std::floor((g.origin_y - (ymin + origin.y)) / g.spacing_m)));
-        for (int r = r0; r <= r1; ++r)
-            for (int c = c0; c <= c1; ++c) {
-                const double x = g.origin_x + (c + 0.5) * g.spacing_m - origin.x;
-                const double y = g.origin_y - (r + 0.5) * g.spacing_m - origin.y;
-                if (point_in_building(b, x, y)) mask[std::size_t(r) * std::size_t(g.cols) + std::size_t(c)] = int(bi);
-            }
-    }
-    return mask;
-}
-
-ReceiverSet place_receivers(const Scenario& sc, const geo::ElevationGrid& grid, const Vec3& origin,
-                            const std::vector<modeling::PlacedBuilding>& buildings) {
-    ReceiverSet rs;
-    const auto& rc = sc.receivers;
-    auto height_at = [&](double x_local, double y_local, std::int32_t building) -> std::optional<double> {
-        if (building >= 0) {
-            if (!rc.above_roofs) return std::nullopt;
-            return buildings[std::size_t(building)].roof_z + rc.height_m;
-        }
-        auto ground = modeling::terrain_height_at(grid, origin, x_local, y_local);
-        if (!ground) return std::nullopt;
-        return *ground + rc.height_m;
-    };
-    if (rc.grid) {
-        std::array<double, 4> extent{grid.origin_x, grid.origin_y - grid.rows * grid.cell_dy,
-                                     grid.origin_x + grid.cols * grid.cell_dx, grid.origin_y};
-        if (rc.extent) extent = *rc.extent;
-        CoverageGrid& g = rs.coverage;
-        g.spacing_m = rc.grid_spacing_m;
-        g.origin_x = extent[0];
-        g.origin_y = extent[3];
-        g.cols = std::max(1, int(std::floor((extent[2] - extent[0]) / g.spacing_m + 1e-9)));
-        g.rows = std::max(1, int(std::floor((extent[3] - extent[1]) / g.spacing_m + 1e-9)));
-        rs.grid_cells = std::size_t(g.cols) * std::size_t(g.rows);
-        const auto mask = building_mask(g, origin, buildings);
-        for (int r = 0; r < g.rows; ++r)
-            for (int c = 0; c < g.cols; ++c) {
-                const std::size_t cell = std::size_t(r) * std::size_t(g.cols) + std::size_t(c);
-                const double x = g.origin_x + (c + 0.5) * g.spacing_m - origin.x;
-                const double y = g.origin_y - (r + 0.5) * g.spacing_m - origin.y;
-                const auto z = height_at(x, y, mask[cell]);
-                if (!z) {
-                    (mask[cell] >= 0 ? rs.in_buildings : rs.over_voids) += 1;
-                    continue;
-                }
-                rs.positions.push_back({x, y, *z});
-                rs.names.emplace_back();
-                rs.cell.push_back(std::int64_t(cell));
-            }
-        rs.grid_receivers = rs.positions.size();
-    }
-    for (const auto& p : rc.points) {
-        const double x = p.position.x - origin.x, y = p.position.y - origin.y;
-        std::int32_t building = -1;
-        for (std::size_t bi = 0; bi < buildings.size() && building < 0; ++bi)
-            if (point_in_building(buildings[bi], x, y)) building = std::int32_t(bi);
-        auto ground = building >= 0 ? std::optional<double>(buildings[std::size_t(building)].roof_z)
-                                    : modeling::terrain_height_at(grid, origin, x, y);
-        if (!ground) {
-            std::ostringstream os;
-            os.precision(10);
-            os << "receivers.point '" << p.name << "' at (" << p.position.x << ", " << p.position.y
-               << ") is outside the terrain or over a void";
-            throw InputError(sc.path, os.str());
-        }
-        rs.positions.push_back({x, y, *ground + p.height_m});
-        rs.names.push_back(p.name);
-        rs.cell.push_back(-1);
-    }
-    if (rs.positions.empty()) throw InputError(sc.path, "no receiver is placed: the grid is empty and no point is given");
-    return rs;
-}
 
 raytrace::Source make_source(const Scenario& sc, const geo::ElevationGrid& grid, const Vec3& origin,
                              double convergence_deg) {
@@ -293,66 +178,21 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
     fs::create_directories(options.out_dir, ec);
     if (ec) throw InputError(options.out_dir, "cannot create the output folder: " + ec.message());
 
-    // Materials first: a frequency outside a material's range stops the run before any work.
-    const raytrace::Material& terrain_material = raytrace::material_by_name(sc.materials.terrain);
-    const raytrace::Material& wall_material = raytrace::material_by_name(sc.materials.walls);
-    const raytrace::Material& roof_material = raytrace::material_by_name(sc.materials.roofs);
-    for (const auto* m : {&terrain_material, &wall_material, &roof_material}) m->relative_permittivity(sc.source.frequency_hz);
-
-    stages.begin("reading terrain " + sc.terrain.dem_path);
-    const geo::ElevationGrid grid = geo::read_elevation_grid(sc.terrain.dem_path);
-    stages.end();
-
-    std::vector<geo::Footprint> footprints;
-    if (!sc.buildings.footprints_path.empty()) {
-        stages.begin("reading footprints " + sc.buildings.footprints_path);
-        geo::FootprintReadOptions fo;
-        fo.height_attribute = sc.buildings.height_attribute;
-        fo.levels_attribute = sc.buildings.levels_attribute;
-        fo.storey_height_m = sc.buildings.storey_height_m;
-        fo.default_height_m = sc.buildings.default_height_m;
-        fo.id_attribute = sc.buildings.id_attribute;
-        fo.target_crs_wkt = grid.crs_wkt;
-        footprints = geo::read_footprints(sc.buildings.footprints_path, fo);
-        stages.end();
-    }
-
-    // The local frame: the grid's centre, rounded to whole metres, so Embree's floats stay within ~1 km of 0.
-    const double cx = grid.origin_x + 0.5 * grid.cols * grid.cell_dx;
-    const double cy = grid.origin_y - 0.5 * grid.rows * grid.cell_dy;
-    const Vec3 origin{std::round(cx), std::round(cy), 0.0};
-    const double convergence_deg = geo::grid_convergence_deg(grid.crs_wkt, origin.x, origin.y);
-
-    stages.begin("faceting terrain (thesis Algorithm 5)");
-    const modeling::TerrainMesh terrain = modeling::facet_grid(grid, origin);
-    stages.end();
-
-    stages.begin("joining buildings to the terrain");
-    modeling::JoinOptions jo;
-    jo.min_wall_height_m = sc.buildings.min_wall_height_m;
-    modeling::JoinResult joined =
-        modeling::join_buildings(terrain, grid, footprints, jo, sc.buildings.fail_on_bad_building);
-    stages.end();
-    if (!stages.quiet() && !joined.rejected.empty())
-        std::cerr << "[umbra] " << joined.rejected.size() << " building(s) rejected (see summary.json), first: "
-                  << joined.rejected.front().id << ": " << joined.rejected.front().reason << std::endl;
-
-    stages.begin("checking the scene mesh");
-    const modeling::MeshReport report = modeling::check_mesh(joined.mesh);
-    stages.end();
-    if (!stages.quiet())
-        std::cerr << "[umbra] mesh: " << report.triangles << " triangles, " << report.boundary_loops
-                  << " boundary loop(s), " << report.non_manifold_edges << " non-manifold edges, "
-                  << report.t_junctions << " T-junctions, " << report.inconsistent_edges
-                  << " inconsistently oriented edges -> " << (report.ok() ? "OK" : "NOT OK") << std::endl;
-
-    stages.begin("building the ray scene (Embree)");
-    std::vector<std::uint16_t> material_of_triangle(joined.mesh.triangle_count());
-    for (std::size_t t = 0; t < material_of_triangle.size(); ++t)
-        material_of_triangle[t] = std::uint16_t(joined.mesh.kind[t]);  // 0 terrain, 1 wall, 2 roof
-    const raytrace::RayScene scene(joined.mesh, {terrain_material, wall_material, roof_material},
-                                   std::move(material_of_triangle));
-    stages.end();
+    StageHooks hooks;
+    hooks.begin = [&stages](const std::string& name) { stages.begin(name); };
+    hooks.end = [&stages] { stages.end(); };
+    hooks.note = [&stages](const std::string& text) {
+        if (!stages.quiet()) std::cerr << "[umbra] " << text << std::endl;
+    };
+    const std::unique_ptr<BuiltScene> built = build_scene(sc, hooks);
+    const geo::ElevationGrid& grid = built->grid;
+    const std::vector<geo::Footprint>& footprints = built->footprints;
+    const Vec3 origin = built->origin;
+    const double convergence_deg = built->convergence_deg;
+    const modeling::TerrainMesh& terrain = built->terrain;
+    const modeling::JoinResult& joined = built->joined;
+    const modeling::MeshReport& report = built->report;
+    const raytrace::RayScene& scene = *built->ray_scene;
 
     stages.begin("placing receivers");
     ReceiverSet receivers = place_receivers(sc, grid, origin, joined.buildings);

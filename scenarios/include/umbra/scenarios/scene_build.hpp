@@ -1,0 +1,75 @@
+// The scene half of the study pipeline, shared by `umbra run`, `umbra sky --scene` and GNSS study runs:
+// read inputs → facet terrain → join buildings → certify mesh → build the ray scene; and the receivers on it.
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "umbra/geo/frames.hpp"
+#include "umbra/geo/raster.hpp"
+#include "umbra/modeling/buildings.hpp"
+#include "umbra/modeling/mesh_checks.hpp"
+#include "umbra/modeling/terrain.hpp"
+#include "umbra/raytrace/scene.hpp"
+#include "umbra/scenarios/outputs.hpp"
+#include "umbra/scenarios/scenario.hpp"
+
+namespace umbra::scenarios {
+
+/// Progress of the stages: `begin(name)` and `end()` around each stage, `note(text)` for a remark between stages
+/// (rejected buildings, the mesh check summary). Any may be empty.
+struct StageHooks {
+    std::function<void(const std::string&)> begin;
+    std::function<void()> end;
+    std::function<void(const std::string&)> note;
+};
+
+/// Everything the scenario's scene is made of. Not movable: `ray_scene` references `joined.mesh`.
+struct BuiltScene {
+    geo::ElevationGrid grid;
+    std::vector<geo::Footprint> footprints;   ///< as read (problems included)
+    Vec3 origin;                              ///< local frame origin in the scene CRS: the grid centre, whole metres
+    double convergence_deg = 0;               ///< meridian convergence at the origin (azimuth_grid = true − this)
+    modeling::TerrainMesh terrain;
+    modeling::JoinResult joined;
+    modeling::MeshReport report;
+    std::unique_ptr<raytrace::RayScene> ray_scene;  ///< materials: 0 terrain, 1 walls, 2 roofs
+
+    BuiltScene() = default;
+    BuiltScene(const BuiltScene&) = delete;
+    BuiltScene& operator=(const BuiltScene&) = delete;
+};
+
+/// Builds the scene of a scenario. Checks the materials at the source frequency first; throws InputError for bad
+/// input (files, a bad building in "fail" mode).
+std::unique_ptr<BuiltScene> build_scene(const Scenario& scenario, const StageHooks& hooks = {});
+
+/// Receivers in the local frame, and where each grid receiver goes in the coverage raster.
+struct ReceiverSet {
+    std::vector<Vec3> positions;       ///< local frame
+    std::vector<std::string> names;    ///< "" for grid receivers
+    std::vector<std::int64_t> cell;    ///< coverage cell index, −1 for named points
+    CoverageGrid coverage;             ///< geometry set here; values filled after tracing
+    std::size_t grid_cells = 0, grid_receivers = 0, in_buildings = 0, over_voids = 0;
+};
+
+/// Places the scenario's receivers (grid and named points, see scenarios/README.md [receivers]) on the scene.
+/// Throws InputError for a named point outside the terrain and when no receiver is placed.
+ReceiverSet place_receivers(const Scenario& scenario, const geo::ElevationGrid& grid, const Vec3& origin,
+                            const std::vector<modeling::PlacedBuilding>& buildings);
+
+/// True when local (x, y) lies inside the building's outer ring and outside its holes.
+bool point_in_building(const modeling::PlacedBuilding& building, double x, double y);
+
+/// Height of the surface a receiver stands on at local (x, y): the roof inside a building, else the terrain;
+/// nullopt outside the terrain or over a void.
+std::optional<double> surface_height_at(const BuiltScene& scene, double x, double y);
+
+/// A WGS84 point in the scene CRS (x, y; PROJ through OGR). Throws InputError when the grid has no CRS or the
+/// transformation fails.
+Vec2 scene_xy_from_geodetic(const BuiltScene& scene, const geo::GeodeticPoint& p);
+
+}  // namespace umbra::scenarios
