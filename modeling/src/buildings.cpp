@@ -287,47 +287,109 @@ bool unite_group(const std::vector<Candidate>& cands, const std::vector<std::siz
         return false;
     }
     constexpr double pull_m = 0.02, sliver_m2 = 0.05;
-    // Pinch points: visited twice by one ring, or shared by two rings (a hole touching its shell in a vertex).
-    std::vector<Ring> rings_in;
-    std::vector<Vec2> pinches;
-    for (const auto& pwh : united)
-        for (const auto& ring : pwh) {
-            Ring cleaned;
-            for (const auto& p : ring)
-                if (cleaned.empty() || len2d(p - cleaned.back()) >= 1e-6) cleaned.push_back(p);
-            while (cleaned.size() > 1 && len2d(cleaned.back() - cleaned.front()) < 1e-6) cleaned.pop_back();
-            rings_in.push_back(std::move(cleaned));
+    auto clean = [](const Ring& ring) {
+        Ring cleaned;
+        for (const auto& p : ring)
+            if (cleaned.empty() || len2d(p - cleaned.back()) >= 1e-6) cleaned.push_back(p);
+        while (cleaned.size() > 1 && len2d(cleaned.back() - cleaned.front()) < 1e-6) cleaned.pop_back();
+        return cleaned;
+    };
+    auto same = [](Vec2 a, Vec2 b) { return len2d(a - b) < 1e-7; };
+    // Material = inside an odd number of the union's rings (as CGAL gave them).
+    std::vector<Ring> union_rings;
+    // Rings to resolve: a hole that touches its shell in a vertex is spliced into it, so that every pinch of a shell
+    // is a vertex its ring visits twice.
+    std::vector<Ring> work;
+    for (const auto& pwh : united) {
+        std::vector<Ring> rings;
+        for (const auto& ring : pwh) rings.push_back(clean(ring));
+        union_rings.insert(union_rings.end(), rings.begin(), rings.end());
+        Ring outer = rings[0];
+        for (std::size_t h = 1; h < rings.size(); ++h) {
+            bool spliced = false;
+            for (std::size_t a = 0; a < outer.size() && !spliced; ++a)
+                for (std::size_t b = 0; b < rings[h].size() && !spliced; ++b)
+                    if (same(outer[a], rings[h][b])) {
+                        Ring merged(outer.begin(), outer.begin() + std::ptrdiff_t(a) + 1);
+                        for (std::size_t k = 1; k <= rings[h].size(); ++k)
+                            merged.push_back(rings[h][(b + k) % rings[h].size()]);
+                        merged.insert(merged.end(), outer.begin() + std::ptrdiff_t(a) + 1, outer.end());
+                        outer = std::move(merged);
+                        spliced = true;
+                    }
+            if (!spliced) work.push_back(rings[h]);
         }
+        work.push_back(std::move(outer));
+    }
+    auto in_material = [&](Vec2 p) {
+        bool inside = false;
+        for (const auto& r : union_rings) inside = inside != point_in_ring(p, r);
+        return inside;
+    };
+    // Material side (left of the traversal) of the corner a → v → b.
+    auto pulled = [&](Vec2 a, Vec2 v, Vec2 b) {
+        const Vec2 d1 = (v - a) * (1.0 / len2d(v - a)), d2 = (b - v) * (1.0 / len2d(b - v));
+        Vec2 bis = Vec2{-d1.y, d1.x} + Vec2{-d2.y, d2.x};
+        if (len2d(bis) < 1e-9) bis = Vec2{-d1.y, d1.x};
+        return v + bis * (pull_m / len2d(bis));
+    };
+    // Pinches where each visit's own corner points into material (a courtyard closing in one point): move each visit
+    // 2 cm into its corner; the ring stays one ring (the yard opens through a 3 cm slit). Where a visit's corner spans
+    // the outside too (two blocks meeting in a corner) the ring is split into loops below instead.
+    for (auto& r : work) {
+        const Ring orig = r;
+        const std::size_t n = orig.size();
+        for (std::size_t i = 0; i < n; ++i) {
+            std::vector<std::size_t> visits;
+            for (std::size_t k = 0; k < n; ++k)
+                if (same(orig[k], orig[i])) visits.push_back(k);
+            if (visits.size() < 2 || visits[0] != i) continue;
+            std::vector<Vec2> moved;
+            bool all_inside = true;
+            for (const std::size_t k : visits) {
+                moved.push_back(pulled(orig[(k + n - 1) % n], orig[k], orig[(k + 1) % n]));
+                all_inside = all_inside && in_material(moved.back());
+            }
+            if (!all_inside) continue;
+            Ring trial = r;
+            for (std::size_t m = 0; m < visits.size(); ++m) trial[visits[m]] = moved[m];
+            // The moved corners' edges must not touch any other edge (else: split mode).
+            bool simple = true;
+            for (const std::size_t k : visits)
+                for (const std::size_t e : {(k + n - 1) % n, k}) {  // edges e → e+1 adjacent to visit k
+                    for (std::size_t f = 0; f < n && simple; ++f) {
+                        if (f == e || (f + 1) % n == e || (e + 1) % n == f) continue;
+                        simple = !segments_touch(trial[e], trial[(e + 1) % n], trial[f], trial[(f + 1) % n]);
+                    }
+                }
+            if (simple) r = std::move(trial);
+        }
+    }
+    // Remaining pinches: visited twice by one ring, or shared by two rings.
+    std::vector<Vec2> pinches;
     {
         std::vector<std::pair<double, double>> all;
-        for (const auto& r : rings_in)
+        for (const auto& r : work)
             for (const auto& p : r) all.emplace_back(p.x, p.y);
         std::sort(all.begin(), all.end());
         for (std::size_t i = 1; i < all.size(); ++i)
             if (all[i] == all[i - 1] && (i < 2 || all[i - 1] != all[i - 2])) pinches.push_back({all[i].first, all[i].second});
     }
     std::vector<Ring> outers, holes;
-    {
-        for (const auto& cleaned : rings_in) {
-            std::vector<Vec2> repeats;
-            std::vector<Ring> loops = split_at_repeats(cleaned, repeats);
-            for (auto& loop : loops) {
-                if (loop.size() < 3) continue;
-                const Ring orig = loop;
-                for (std::size_t i = 0; i < loop.size(); ++i) {
-                    bool pinch = false;
-                    for (const auto& q : pinches) pinch = pinch || len2d(orig[i] - q) < 1e-7;
-                    if (!pinch) continue;
-                    const Vec2 a = orig[(i + orig.size() - 1) % orig.size()], v = orig[i], b = orig[(i + 1) % orig.size()];
-                    const Vec2 d1 = (v - a) * (1.0 / len2d(v - a)), d2 = (b - v) * (1.0 / len2d(b - v));
-                    Vec2 bis = Vec2{-d1.y, d1.x} + Vec2{-d2.y, d2.x};  // left of the traversal: the material side
-                    if (len2d(bis) < 1e-9) bis = Vec2{-d1.y, d1.x};
-                    loop[i] = v + bis * (pull_m / len2d(bis));
-                }
-                const double area = signed_area(loop);
-                if (area > 0) outers.push_back(std::move(loop));
-                else if (-area >= sliver_m2) holes.push_back(std::move(loop));
+    for (const auto& ring : work) {
+        std::vector<Vec2> repeats;
+        std::vector<Ring> loops = split_at_repeats(ring, repeats);
+        for (auto& loop : loops) {
+            if (loop.size() < 3) continue;
+            const Ring orig = loop;
+            for (std::size_t i = 0; i < loop.size(); ++i) {
+                bool pinch = false;
+                for (const auto& q : pinches) pinch = pinch || same(orig[i], q);
+                if (pinch) loop[i] = pulled(orig[(i + orig.size() - 1) % orig.size()], orig[i], orig[(i + 1) % orig.size()]);
             }
+            const double area = signed_area(loop);
+            if (area > 0) outers.push_back(std::move(loop));
+            else if (-area >= sliver_m2) holes.push_back(std::move(loop));
         }
     }
     std::vector<Candidate> out(outers.size());

@@ -169,6 +169,28 @@ TEST_CASE("footprints meeting in one corner stay two buildings, pulled apart", "
     CHECK(check_mesh(j.mesh).non_manifold_vertices == 0);
 }
 
+TEST_CASE("two L-shaped houses enclosing a yard that closes in one corner point", "[modeling][buildings]") {
+    // A (north and west wings) and B (south and east wings) share the edge y = -7.4 for x in [12.2, 15.6] and meet in
+    // the single point (7.1, -12.6), where the yard touches the outside: the union's hole is pinched there (split
+    // into loops and pulled by their own corners, the yard would cross the shell).
+    const Scene s = make_scene([](double x, double y) { return 30 - 0.2 * x + 0.1 * y; });
+    const std::vector<geo::Footprint> fps{
+        footprint("A", {{{4.3, -12.6}, {7.1, -12.6}, {7.1, -7.4}, {15.6, -7.4}, {15.6, -4.2}, {4.3, -4.2}}}, 6.0, s.origin),
+        footprint("B", {{{7.1, -15.7}, {15.6, -15.7}, {15.6, -7.4}, {12.2, -7.4}, {12.2, -12.6}, {7.1, -12.6}}}, 9.0,
+                  s.origin),
+    };
+    const JoinResult j = join_buildings(s.terrain, s.grid, fps, JoinOptions{}, false);
+    for (const auto& x : j.rejected) WARN(x.reason);
+    CHECK(j.rejected.empty());
+    CHECK(j.merged_groups == 1);
+    REQUIRE(j.buildings.size() == 1);
+    CHECK(j.buildings[0].id == "A+B");
+    // The pinch is opened into a ~3 cm slit (each visit moved 2 cm into its own corner): the yard becomes a notch.
+    CHECK(j.buildings[0].rings.size() == 1);
+    check_scene(j, s, 1);
+    CHECK(check_mesh(j.mesh).non_manifold_vertices == 0);
+}
+
 TEST_CASE("footprints digitised a few millimetres apart are joined", "[modeling][buildings]") {
     const Scene s = make_scene([](double x, double y) { return 3 + 0.05 * x * y; });
     const std::vector<geo::Footprint> fps{

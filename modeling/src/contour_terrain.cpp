@@ -1,0 +1,1 @@
+// Terrain from iso-altitude contours (see slices_terrain.hpp).

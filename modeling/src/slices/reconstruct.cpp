@@ -1,0 +1,612 @@
+// Tiling between slices and shell joining (thesis §3.2.3-3.2.4, Algorithm 3): Boissonnat-Geiger Delaunay tiling per
+// mapping group, caps at mid-height for contours that end, one closed oriented B-rep.
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <unordered_map>
+#include <unordered_set>
+
+#include "internal/cdt.hpp"
+#include "slices/internal.hpp"
+#include "umbra/geo/error.hpp"
+
+namespace umbra::modeling {
+using namespace slices_internal;
+
+namespace {
+
+std::uint64_t edge_key(std::uint32_t a, std::uint32_t b) {
+    return (static_cast<std::uint64_t>(std::min(a, b)) << 32) | std::max(a, b);
+}
+
+/// A slice after conforming: every contour edge is a Gabriel edge of the slice's points (its diametral circle holds
+/// no other point), so it is an edge of every Delaunay triangulation of any subset of those points containing it.
+struct SliceData {
+    double z = 0;
+    std::vector<std::vector<Vec2>> pts;        ///< refined contours (same orientation as the input)
+    std::vector<std::vector<std::uint32_t>> ids;  ///< global vertex ids
+};
+
+/// Splits encroached contour edges at their midpoints until none is left (rounds over all edges; a grid of points).
+std::size_t conform_slice(std::vector<std::vector<Vec2>>& contours, double min_length) {
+    std::size_t added = 0;
+    for (int round = 0; round < 64; ++round) {
+        // Point grid.
+        double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+        std::size_t n = 0, elen_n = 0;
+        double elen = 0;
+        for (const auto& c : contours) {
+            n += c.size();
+            for (std::size_t i = 0; i < c.size(); ++i) {
+                x0 = std::min(x0, c[i].x); y0 = std::min(y0, c[i].y);
+                x1 = std::max(x1, c[i].x); y1 = std::max(y1, c[i].y);
+                elen += std::hypot(c[(i + 1) % c.size()].x - c[i].x, c[(i + 1) % c.size()].y - c[i].y);
+                ++elen_n;
+            }
+        }
+        const double cell = std::max({elen / std::max<std::size_t>(1, elen_n), (x1 - x0) / 4096, (y1 - y0) / 4096,
+                                      1e-300});
+        const long nx = static_cast<long>((x1 - x0) / cell) + 1, ny = static_cast<long>((y1 - y0) / cell) + 1;
+        std::unordered_map<long long, std::vector<Vec2>> grid;
+        grid.reserve(n);
+        auto cx = [&](double x) { return std::clamp(static_cast<long>((x - x0) / cell), 0L, nx - 1); };
+        auto cy = [&](double y) { return std::clamp(static_cast<long>((y - y0) / cell), 0L, ny - 1); };
+        for (const auto& c : contours)
+            for (const auto& p : c) grid[static_cast<long long>(cy(p.y)) * nx + cx(p.x)].push_back(p);
+        bool changed = false;
+        for (auto& c : contours) {
+            std::vector<Vec2> out;
+            out.reserve(c.size());
+            for (std::size_t i = 0; i < c.size(); ++i) {
+                const Vec2 a = c[i], b = c[(i + 1) % c.size()];
+                out.push_back(a);
+                const Vec2 m{(a.x + b.x) / 2, (a.y + b.y) / 2};
+                const double r = 0.5 * std::hypot(b.x - a.x, b.y - a.y);
+                if (2 * r < min_length) continue;
+                const double r2 = r * r * (1 + 1e-9);
+                bool encroached = false;
+                for (long gy = cy(m.y - r); gy <= cy(m.y + r) && !encroached; ++gy)
+                    for (long gx = cx(m.x - r); gx <= cx(m.x + r) && !encroached; ++gx) {
+                        const auto it = grid.find(static_cast<long long>(gy) * nx + gx);
+                        if (it == grid.end()) continue;
+                        for (const auto& p : it->second) {
+                            if ((p.x == a.x && p.y == a.y) || (p.x == b.x && p.y == b.y)) continue;
+                            const double d2 = (p.x - m.x) * (p.x - m.x) + (p.y - m.y) * (p.y - m.y);
+                            if (d2 <= r2) { encroached = true; break; }
+                        }
+                    }
+                if (encroached) {
+                    out.push_back(m);
+                    ++added;
+                    changed = true;
+                }
+            }
+            c = std::move(out);
+        }
+        if (!changed) break;
+    }
+    return added;
+}
+
+/// One side of a mapping group: faces (region-left rings) and the contours they use.
+struct Side {
+    std::vector<int> contours;
+    std::vector<Rings> faces;  ///< inside = inside (even-odd) any face
+    bool inside(const Vec2& p) const {
+        for (const auto& f : faces)
+            if (inside_rings(f, p)) return true;
+        return false;
+    }
+};
+
+struct Builder {
+    std::vector<Vec3> vertices;
+    std::vector<std::array<std::uint32_t, 3>> triangles;
+    std::size_t repaired = 0, degenerate_cells = 0, caps_up = 0, caps_down = 0;
+    std::vector<std::string> warnings;
+};
+
+/// Boissonnat-Geiger tiling of one group between slices L (below) and U (above). `void_group`: the group tiles
+/// holes, so the kept tetrahedra are void and the faces turn to point into them.
+void tile_group(const SliceData& L, const Side& lower, const SliceData& U, const Side& upper, bool void_group,
+                Builder& out) {
+    std::vector<std::uint32_t> gid;
+    std::vector<Vec3> pts;
+    std::unordered_set<std::uint64_t> contour_edges;
+    std::size_t nl = 0;
+    for (int pass = 0; pass < 2; ++pass) {
+        const SliceData& s = pass == 0 ? L : U;
+        for (int c : (pass == 0 ? lower : upper).contours) {
+            const auto& ids = s.ids[c];
+            for (std::size_t i = 0; i < ids.size(); ++i) {
+                gid.push_back(ids[i]);
+                pts.push_back({s.pts[c][i].x, s.pts[c][i].y, s.z});
+                contour_edges.insert(edge_key(ids[i], ids[(i + 1) % ids.size()]));
+            }
+        }
+        if (pass == 0) nl = pts.size();
+    }
+    // Work in a frame centred on the group so that the Delaunay predicates see small numbers.
+    Vec3 c0{0, 0, 0};
+    for (const auto& p : pts) c0 += p;
+    c0 = c0 / static_cast<double>(pts.size());
+    std::vector<Vec3> local(pts.size());
+    for (std::size_t i = 0; i < pts.size(); ++i) local[i] = pts[i] - c0;
+    const auto tets = delaunay_tetrahedra(local);
+    auto is_low = [&](std::uint32_t v) { return v < nl; };
+    auto xy = [&](std::uint32_t v) { return Vec2{pts[v].x, pts[v].y}; };
+    auto edge_ok = [&](std::uint32_t a, std::uint32_t b, const Side& side) {
+        if (contour_edges.count(edge_key(gid[a], gid[b]))) return true;
+        return side.inside({(pts[a].x + pts[b].x) / 2, (pts[a].y + pts[b].y) / 2});
+    };
+    // Classification (BG): a tetrahedron with a face in a slice is kept when that face lies inside the slice's region;
+    // one joining an edge of each slice is kept when neither edge runs outside its region.
+    const std::size_t T = tets.size();
+    std::vector<char> keep(T, 0), removable(T, 0);
+    for (std::size_t t = 0; t < T; ++t) {
+        std::array<std::uint32_t, 4> lo{}, up{};
+        int a = 0, b = 0;
+        for (auto v : tets[t]) (is_low(v) ? lo[a++] : up[b++]) = v;
+        if (a == 3) {
+            const Vec2 p = xy(lo[0]), q = xy(lo[1]), r = xy(lo[2]);
+            keep[t] = lower.inside({(p.x + q.x + r.x) / 3, (p.y + q.y + r.y) / 3});
+        } else if (b == 3) {
+            const Vec2 p = xy(up[0]), q = xy(up[1]), r = xy(up[2]);
+            keep[t] = upper.inside({(p.x + q.x + r.x) / 3, (p.y + q.y + r.y) / 3});
+        } else if (a == 2) {
+            keep[t] = edge_ok(lo[0], lo[1], lower) && edge_ok(up[0], up[1], upper);
+            removable[t] = 1;
+        } else {
+            ++out.degenerate_cells;
+        }
+    }
+    // Vertex -> tetrahedra, for stars of edges.
+    std::vector<std::vector<std::uint32_t>> vt(pts.size());
+    for (std::size_t t = 0; t < T; ++t)
+        for (auto v : tets[t]) vt[v].push_back(static_cast<std::uint32_t>(t));
+    struct Face {
+        std::array<std::uint32_t, 3> v;
+        std::uint32_t tet, opposite;
+    };
+    auto boundary_faces = [&]() {
+        std::vector<std::pair<std::uint64_t, Face>> faces;
+        faces.reserve(4 * T);
+        for (std::size_t t = 0; t < T; ++t) {
+            if (!keep[t] && !removable[t]) {
+                // still needed: a removed face-tet's neighbour sees it as absent, nothing to record
+            }
+            for (int k = 0; k < 4; ++k) {
+                std::array<std::uint32_t, 3> f{tets[t][(k + 1) % 4], tets[t][(k + 2) % 4], tets[t][(k + 3) % 4]};
+                std::array<std::uint32_t, 3> s = f;
+                std::sort(s.begin(), s.end());
+                const std::uint64_t key = (static_cast<std::uint64_t>(s[0]) << 42) |
+                                          (static_cast<std::uint64_t>(s[1]) << 21) | s[2];
+                faces.push_back({key, Face{f, static_cast<std::uint32_t>(t), tets[t][k]}});
+            }
+        }
+        std::sort(faces.begin(), faces.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+        std::vector<Face> lateral;
+        for (std::size_t i = 0; i < faces.size();) {
+            std::size_t j = i + 1;
+            while (j < faces.size() && faces[j].first == faces[i].first) ++j;
+            int kept = 0;
+            const Face* f = nullptr;
+            for (std::size_t k = i; k < j; ++k)
+                if (keep[faces[k].second.tet]) { ++kept; f = &faces[k].second; }
+            if (kept == 1) {
+                const auto& v = f->v;
+                const bool all_low = is_low(v[0]) && is_low(v[1]) && is_low(v[2]);
+                const bool all_up = !is_low(v[0]) && !is_low(v[1]) && !is_low(v[2]);
+                if (!all_low && !all_up) lateral.push_back(*f);
+            }
+            i = j;
+        }
+        return lateral;
+    };
+    // Manifold repair ("non-solid connections"): around every edge the kept tetrahedra must form one run (two for an
+    // inside diagonal of a slice, whose both end tetrahedra are kept); extra runs of removable tetrahedra go.
+    std::vector<Face> lateral;
+    for (int iter = 0; iter < 50; ++iter) {
+        lateral = boundary_faces();
+        std::unordered_map<std::uint64_t, int> count;
+        for (const auto& f : lateral)
+            for (int k = 0; k < 3; ++k) ++count[edge_key(f.v[k], f.v[(k + 1) % 3])];
+        std::size_t removed = 0;
+        for (const auto& [key, n] : count) {
+            const std::uint32_t a = static_cast<std::uint32_t>(key >> 32), b = static_cast<std::uint32_t>(key);
+            const bool on_contour = contour_edges.count(edge_key(gid[a], gid[b])) > 0;
+            if (n <= 2 && !(on_contour && n != 1)) continue;
+            // Star of ab: tets containing both, linked through their other two vertices.
+            std::vector<std::uint32_t> star;
+            for (auto t : vt[a]) {
+                const auto& q = tets[t];
+                if (std::find(q.begin(), q.end(), b) != q.end()) star.push_back(t);
+            }
+            std::unordered_map<std::uint32_t, std::vector<std::pair<std::uint32_t, std::uint32_t>>> link;
+            for (auto t : star) {
+                std::uint32_t o[2];
+                int m = 0;
+                for (auto v : tets[t])
+                    if (v != a && v != b) o[m++] = v;
+                link[o[0]].push_back({t, o[1]});
+                link[o[1]].push_back({t, o[0]});
+            }
+            // Start at an end of the path (a link vertex with one tet); prefer the in-plane inside end.
+            std::uint32_t start = UINT32_MAX;
+            const bool in_plane = is_low(a) == is_low(b);
+            for (const auto& [v, l] : link) {
+                if (l.size() != 1) continue;
+                if (start == UINT32_MAX) start = v;
+                if (in_plane && is_low(v) == is_low(a) && keep[l[0].first]) start = v;
+            }
+            const bool cyclic = start == UINT32_MAX;
+            if (cyclic) start = link.begin()->first;
+            std::vector<std::uint32_t> order;
+            std::unordered_set<std::uint32_t> seen;
+            std::uint32_t v = start;
+            while (true) {
+                std::uint32_t nt = UINT32_MAX, nv = 0;
+                for (const auto& [t, w] : link[v])
+                    if (!seen.count(t)) { nt = t; nv = w; break; }
+                if (nt == UINT32_MAX) break;
+                seen.insert(nt);
+                order.push_back(nt);
+                v = nv;
+            }
+            // Runs of kept tets.
+            std::vector<std::pair<std::size_t, std::size_t>> runs;
+            for (std::size_t i = 0; i < order.size();) {
+                if (!keep[order[i]]) { ++i; continue; }
+                std::size_t j = i;
+                while (j < order.size() && keep[order[j]]) ++j;
+                runs.push_back({i, j});
+                i = j;
+            }
+            if (cyclic && runs.size() > 1 && runs.front().first == 0 && runs.back().second == order.size()) {
+                runs.front().first = runs.back().first;  // wrap: merge (indices handled below by membership)
+                runs.pop_back();
+            }
+            std::vector<char> keep_run(runs.size(), 0);
+            if (in_plane && !cyclic) {
+                keep_run[0] = runs.empty() ? 0 : (runs[0].first == 0);
+                if (!on_contour && !runs.empty() && runs.back().second == order.size()) keep_run.back() = 1;
+                if (std::none_of(keep_run.begin(), keep_run.end(), [](char c) { return c; }) && !runs.empty())
+                    keep_run[0] = 1;
+            } else {
+                // Keep the run holding an unremovable tet, else the longest.
+                std::size_t best = 0, best_len = 0;
+                for (std::size_t r = 0; r < runs.size(); ++r) {
+                    std::size_t len = 0;
+                    bool fixed = false;
+                    for (std::size_t i = 0; i < order.size(); ++i) {
+                        const bool inr = runs[r].first <= runs[r].second
+                                             ? (i >= runs[r].first && i < runs[r].second)
+                                             : (i >= runs[r].first || i < runs[r].second);
+                        if (!inr) continue;
+                        ++len;
+                        fixed = fixed || !removable[order[i]];
+                    }
+                    if (fixed) len += order.size() + 1;
+                    if (len > best_len) { best_len = len; best = r; }
+                }
+                if (!runs.empty()) keep_run[best] = 1;
+            }
+            for (std::size_t r = 0; r < runs.size(); ++r) {
+                if (keep_run[r]) continue;
+                for (std::size_t i = 0; i < order.size(); ++i) {
+                    const bool inr = runs[r].first <= runs[r].second ? (i >= runs[r].first && i < runs[r].second)
+                                                                     : (i >= runs[r].first || i < runs[r].second);
+                    if (inr && removable[order[i]] && keep[order[i]]) {
+                        keep[order[i]] = 0;
+                        ++removed;
+                    }
+                }
+            }
+        }
+        out.repaired += removed;
+        if (removed == 0) break;
+    }
+    // Emit, oriented away from the kept (solid) tetrahedron, or towards it for a void group.
+    for (const auto& f : lateral) {
+        auto v = f.v;
+        const Vec3 n = cross(local[v[1]] - local[v[0]], local[v[2]] - local[v[0]]);
+        const bool away = dot(n, local[f.opposite] - local[v[0]]) < 0;
+        if (away == void_group) std::swap(v[1], v[2]);
+        out.triangles.push_back({gid[v[0]], gid[v[1]], gid[v[2]]});
+    }
+}
+
+/// A cap over a face of slice s (region-left rings with their global ids), bulging by `height` in direction `dir`
+/// (+1 up, −1 down) with an elliptic profile of the distance to the boundary; flat when height is 0.
+void cap_face(const std::vector<std::vector<Vec2>>& rings, const std::vector<std::vector<std::uint32_t>>& ids,
+              double z, int dir, double height, bool solid, Builder& out) {
+    std::vector<Vec2> p2;
+    std::vector<std::uint32_t> gids;
+    std::vector<std::array<std::uint32_t, 2>> cons;
+    std::unordered_set<std::uint64_t> boundary;
+    for (std::size_t r = 0; r < rings.size(); ++r) {
+        const std::uint32_t base = static_cast<std::uint32_t>(p2.size());
+        const std::uint32_t n = static_cast<std::uint32_t>(rings[r].size());
+        for (std::uint32_t i = 0; i < n; ++i) {
+            p2.push_back(rings[r][i]);
+            gids.push_back(ids[r][i]);
+            cons.push_back({base + i, base + (i + 1) % n});
+            boundary.insert(edge_key(ids[r][i], ids[r][(i + 1) % n]));
+        }
+    }
+    const auto cdt = internal::constrained_delaunay(p2, cons);
+    if (cdt.added_vertices || cdt.merged_points)
+        out.warnings.push_back("cap at z = " + std::to_string(z) + ": the constrained triangulation merged or added " +
+                               std::to_string(cdt.added_vertices + cdt.merged_points) + " vertices");
+    const bool flip = solid != (dir > 0);
+    auto emit = [&](std::uint32_t a, std::uint32_t b, std::uint32_t c) {
+        if (flip) out.triangles.push_back({a, c, b});
+        else out.triangles.push_back({a, b, c});
+    };
+    if (dir > 0) ++out.caps_up;
+    else ++out.caps_down;
+    if (height <= 0) {
+        for (const auto& t : cdt.triangles)
+            if (t.nesting % 2 == 1) emit(gids[t.v[0]], gids[t.v[1]], gids[t.v[2]]);
+        return;
+    }
+    // Dome: a vertex at each triangle's centroid and at each interior edge's midpoint.
+    struct NewVertex {
+        Vec2 p;
+        std::uint32_t id;
+    };
+    std::vector<NewVertex> added;
+    std::unordered_map<std::uint64_t, std::uint32_t> mid;
+    auto new_vertex = [&](const Vec2& p) {
+        const std::uint32_t id = static_cast<std::uint32_t>(out.vertices.size());
+        out.vertices.push_back({p.x, p.y, z});
+        added.push_back({p, id});
+        return id;
+    };
+    std::vector<std::array<std::uint32_t, 3>> tris;
+    for (const auto& t : cdt.triangles) {
+        if (t.nesting % 2 != 1) continue;
+        const Vec2 a = p2[t.v[0]], b = p2[t.v[1]], c = p2[t.v[2]];
+        const std::uint32_t g = new_vertex({(a.x + b.x + c.x) / 3, (a.y + b.y + c.y) / 3});
+        for (int k = 0; k < 3; ++k) {
+            const std::uint32_t u = t.v[k], v = t.v[(k + 1) % 3];
+            const std::uint64_t key = edge_key(gids[u], gids[v]);
+            if (boundary.count(key)) {
+                tris.push_back({gids[u], gids[v], g});
+                continue;
+            }
+            auto it = mid.find(key);
+            if (it == mid.end())
+                it = mid.emplace(key, new_vertex({(p2[u].x + p2[v].x) / 2, (p2[u].y + p2[v].y) / 2})).first;
+            tris.push_back({gids[u], it->second, g});
+            tris.push_back({it->second, gids[v], g});
+        }
+    }
+    // Heights from the distance to the boundary.
+    std::vector<double> d(added.size(), 1e300);
+    double dmax = 0;
+    for (std::size_t i = 0; i < added.size(); ++i) {
+        for (const auto& r : rings)
+            for (std::size_t k = 0; k < r.size(); ++k)
+                d[i] = std::min(d[i], segment_distance(added[i].p, r[k], r[(k + 1) % r.size()]));
+        dmax = std::max(dmax, d[i]);
+    }
+    for (std::size_t i = 0; i < added.size(); ++i) {
+        const double s = dmax > 0 ? 1 - d[i] / dmax : 1;
+        out.vertices[added[i].id].z = z + dir * height * std::sqrt(std::max(0.0, 1 - s * s));
+    }
+    for (const auto& t : tris) emit(t[0], t[1], t[2]);
+}
+
+struct UnionFind {
+    std::vector<std::uint32_t> p;
+    explicit UnionFind(std::size_t n) : p(n) { std::iota(p.begin(), p.end(), 0u); }
+    std::uint32_t find(std::uint32_t x) {
+        while (p[x] != x) x = p[x] = p[p[x]];
+        return x;
+    }
+    void unite(std::uint32_t a, std::uint32_t b) { p[find(a)] = find(b); }
+};
+
+}  // namespace
+
+Reconstruction reconstruct_surface(ContourStack& stack, const ReconstructOptions& options) {
+    const std::string loc = stack.source + ": stack '" + stack.name + "'";
+    if (stack.slices.empty()) throw InputError(loc, "no slices; expected at least 1");
+    if (!(options.threshold >= 0 && options.threshold <= 0.5))
+        throw InputError(loc, "threshold = " + std::to_string(options.threshold) + " is not in [0, 0.5]");
+    for (std::size_t i = 1; i < stack.slices.size(); ++i)
+        if (!(stack.slices[i].z > stack.slices[i - 1].z))
+            throw InputError(loc, "slice " + std::to_string(i) + " z = " + std::to_string(stack.slices[i].z) +
+                                      " is not above the previous slice z = " +
+                                      std::to_string(stack.slices[i - 1].z) + "; expected increasing z");
+    Reconstruction result;
+    auto& rep = result.report;
+    const std::size_t S = stack.slices.size();
+    rep.slices = S;
+    std::vector<SliceForest> forests(S);
+    for (std::size_t i = 0; i < S; ++i) {
+        forests[i] = orient_and_nest(stack.slices[i], loc);
+        rep.contours += stack.slices[i].contours.size();
+        for (const auto& c : stack.slices[i].contours) rep.contour_vertices += c.points.size();
+    }
+    // Conform and number the vertices.
+    Builder b;
+    std::vector<SliceData> data(S);
+    for (std::size_t i = 0; i < S; ++i) {
+        auto& d = data[i];
+        d.z = stack.slices[i].z;
+        for (const auto& c : stack.slices[i].contours) d.pts.push_back(c.points);
+        double diag = 0;
+        for (const auto& c : d.pts)
+            for (const auto& p : c) diag = std::max({diag, std::abs(p.x), std::abs(p.y)});
+        rep.added_vertices += conform_slice(d.pts, 1e-7 * std::max(diag, 1.0));
+        for (const auto& c : d.pts) {
+            std::vector<std::uint32_t> ids;
+            for (const auto& p : c) {
+                ids.push_back(static_cast<std::uint32_t>(b.vertices.size()));
+                b.vertices.push_back({p.x, p.y, d.z});
+            }
+            d.ids.push_back(std::move(ids));
+        }
+    }
+    auto face_of = [&](std::size_t s, int outer, const std::vector<int>& inner, bool void_face) {
+        Rings r{data[s].pts[outer]};
+        for (int h : inner) r.push_back(data[s].pts[h]);
+        if (void_face)
+            for (auto& ring : r) std::reverse(ring.begin(), ring.end());
+        return r;
+    };
+    // A side of a solids group: each solid with the group's holes whose parent it is; of a holes group: each hole.
+    auto make_side = [&](std::size_t s, const std::vector<int>& members, bool holes_group) {
+        Side side;
+        side.contours = members;
+        const auto& f = forests[s];
+        for (int c : members) {
+            if (holes_group) {
+                side.faces.push_back(face_of(s, c, {}, true));
+            } else if (f.nodes[c].solid) {
+                std::vector<int> inner;
+                for (int h : members)
+                    if (f.nodes[h].parent == c) inner.push_back(h);
+                side.faces.push_back(face_of(s, c, inner, false));
+            }
+        }
+        return side;
+    };
+    auto cap_side = [&](std::size_t s, const std::vector<int>& members, bool holes, int dir, double height) {
+        const auto& f = forests[s];
+        for (int c : members) {
+            if (holes) {
+                cap_face({face_of(s, c, {}, true)[0]}, {data[s].ids[c]}, data[s].z, dir, height, false, b);
+                continue;
+            }
+            if (!f.nodes[c].solid) continue;
+            std::vector<std::vector<Vec2>> rings{data[s].pts[c]};
+            std::vector<std::vector<std::uint32_t>> ids{data[s].ids[c]};
+            for (int h : members)
+                if (f.nodes[h].parent == c) {
+                    rings.push_back(data[s].pts[h]);
+                    ids.push_back(data[s].ids[h]);
+                }
+            cap_face(rings, ids, data[s].z, dir, height, true, b);
+        }
+    };
+    for (const char* k : {"solids", "holes", "solid_cap", "hole_cap"}) rep.groups[k] = 0;
+    for (std::size_t i = 0; i + 1 < S; ++i) {
+        const double h = data[i + 1].z - data[i].z;
+        if (!options.mapping_groups) {
+            // Naive baseline: one BG tiling of the whole slices (even-odd regions).
+            Side lo, up;
+            for (std::size_t c = 0; c < data[i].pts.size(); ++c) lo.contours.push_back(static_cast<int>(c));
+            for (std::size_t c = 0; c < data[i + 1].pts.size(); ++c) up.contours.push_back(static_cast<int>(c));
+            lo.faces.push_back(Rings(data[i].pts.begin(), data[i].pts.end()));
+            up.faces.push_back(Rings(data[i + 1].pts.begin(), data[i + 1].pts.end()));
+            tile_group(data[i], lo, data[i + 1], up, false, b);
+            ++rep.groups["solids"];
+            continue;
+        }
+        const auto m = map_slices(stack.slices[i], forests[i], stack.slices[i + 1], forests[i + 1], options.threshold);
+        rep.one_handles += m.one_handles;
+        rep.discarded_hole_groups += m.discarded_hole_groups;
+        for (const auto& g : m.groups) {
+            ++rep.groups[to_string(g.kind)];
+            switch (g.kind) {
+                case GroupKind::solids:
+                case GroupKind::holes: {
+                    const bool holes = g.kind == GroupKind::holes;
+                    tile_group(data[i], make_side(i, g.lower, holes), data[i + 1], make_side(i + 1, g.upper, holes),
+                               holes, b);
+                    break;
+                }
+                case GroupKind::solid_cap:
+                case GroupKind::hole_cap: {
+                    const bool holes = g.kind == GroupKind::hole_cap;
+                    if (!g.lower.empty()) cap_side(i, g.lower, holes, +1, 0.5 * h);
+                    if (!g.upper.empty()) cap_side(i + 1, g.upper, holes, -1, 0.5 * h);
+                    break;
+                }
+            }
+        }
+    }
+    // Ends of the stack.
+    if (options.end_caps != EndCaps::open) {
+        const double h0 = S > 1 ? data[1].z - data[0].z : 0, h1 = S > 1 ? data[S - 1].z - data[S - 2].z : 0;
+        const bool dome = options.end_caps == EndCaps::dome;
+        if (S == 1 && !dome) throw InputError(loc, "one slice with flat end caps gives a surface of no volume");
+        double single = 0;
+        if (S == 1) {
+            double area = 0;
+            for (const auto& c : stack.slices[0].contours) area += signed_area(c.points);
+            single = 0.25 * std::sqrt(std::abs(area));
+        }
+        std::vector<int> all0(data[0].pts.size()), all1(data[S - 1].pts.size());
+        std::iota(all0.begin(), all0.end(), 0);
+        std::iota(all1.begin(), all1.end(), 0);
+        cap_side(0, all0, false, -1, dome ? (S > 1 ? 0.5 * h0 : single) : 0.0);
+        cap_side(S - 1, all1, false, +1, dome ? (S > 1 ? 0.5 * h1 : single) : 0.0);
+    }
+    rep.zero_handles = b.caps_down;
+    rep.two_handles = b.caps_up;
+    rep.repaired_tetrahedra = b.repaired;
+    rep.warnings = b.warnings;
+    if (b.degenerate_cells)
+        rep.warnings.push_back(std::to_string(b.degenerate_cells) + " Delaunay cells with all vertices in one slice");
+
+    // Algorithm 3: the shells share the slice vertices, so joining is concatenation; then certify.
+    auto& mesh = result.mesh;
+    mesh.vertices = std::move(b.vertices);
+    mesh.triangles = std::move(b.triangles);
+    mesh.kind.assign(mesh.triangles.size(), SurfaceKind::wall);
+    mesh.building.assign(mesh.triangles.size(), -1);
+    rep.vertices = mesh.vertices.size();
+    rep.triangles = mesh.triangles.size();
+    rep.mesh = check_mesh(mesh);
+    rep.closed = rep.mesh.boundary_edges == 0;
+    rep.manifold = rep.mesh.non_manifold_edges == 0 && rep.mesh.non_manifold_vertices == 0;
+    rep.oriented = rep.mesh.inconsistent_edges == 0;
+    // Components, Euler characteristic and genus.
+    UnionFind uf(mesh.vertices.size());
+    for (const auto& t : mesh.triangles) {
+        uf.unite(t[0], t[1]);
+        uf.unite(t[1], t[2]);
+    }
+    std::unordered_map<std::uint32_t, std::size_t> comp;
+    std::vector<std::unordered_set<std::uint64_t>> edges;
+    std::vector<std::unordered_set<std::uint32_t>> verts;
+    for (const auto& t : mesh.triangles) {
+        const auto r = uf.find(t[0]);
+        auto it = comp.find(r);
+        if (it == comp.end()) {
+            it = comp.emplace(r, rep.components.size()).first;
+            rep.components.emplace_back();
+            edges.emplace_back();
+            verts.emplace_back();
+        }
+        auto& c = rep.components[it->second];
+        ++c.triangles;
+        for (int k = 0; k < 3; ++k) {
+            verts[it->second].insert(t[k]);
+            edges[it->second].insert(edge_key(t[k], t[(k + 1) % 3]));
+        }
+    }
+    for (std::size_t k = 0; k < rep.components.size(); ++k) {
+        auto& c = rep.components[k];
+        c.vertices = verts[k].size();
+        c.euler_characteristic =
+            static_cast<long>(c.vertices) - static_cast<long>(edges[k].size()) + static_cast<long>(c.triangles);
+        c.closed = 2 * edges[k].size() == 3 * c.triangles && rep.closed;
+        c.genus = c.closed ? (2 - c.euler_characteristic) / 2 : -1;
+    }
+    if (options.check_self_intersection && rep.manifold && rep.oriented) {
+        std::vector<std::array<std::size_t, 2>> pairs;
+        const int si = mesh_self_intersects(mesh, pairs);
+        rep.self_intersection_checked = si >= 0;
+        rep.self_intersection_free = si == 0;
+        for (const auto& p : pairs)
+            rep.warnings.push_back("triangles " + std::to_string(p[0]) + " and " + std::to_string(p[1]) + " intersect");
+    }
+    return result;
+}
+
+}  // namespace umbra::modeling
