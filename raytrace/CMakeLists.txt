@@ -3,6 +3,9 @@ add_library(umbra_raytrace
   src/scene.cpp          # the only Embree translation unit
   src/steep_index.cpp    # candidate search for wall reflections
   src/tracer.cpp
+  src/edges.cpp          # wedges and planar faces
+  src/multipath.cpp      # multi-bounce chains, UTD diffraction paths
+  src/utd.cpp            # Kouyoumjian-Pathak / Luebbers coefficients
 )
 add_library(umbra::raytrace ALIAS umbra_raytrace)
 target_include_directories(umbra_raytrace PUBLIC include PRIVATE src)

@@ -15,28 +15,25 @@
 #include <string>
 #include <thread>
 
+#include "internal/context.hpp"
 #include "internal/steep_index.hpp"
 #include "umbra/geo/error.hpp"
 
 namespace umbra::raytrace {
 namespace {
 
-constexpr double kSpeedOfLight = 299792458.0;
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kSteepNormalZ = 0.5;        // |n_z| below this: a "wall" (steep), else terrain/roof (gentle)
 constexpr int kMaxSpecularIterations = 4;    // rays cast by the gentle-surface fixed-point search
 constexpr int kBlock = 16;                   // receivers per block = Embree packet width
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-using Complex = std::complex<double>;
-
-/// A complex field 3-vector.
-struct Field {
-    Complex x, y, z;
-};
-Field scaled(const Vec3& v, Complex s) { return {s * v.x, s * v.y, s * v.z}; }
-Field operator+(const Field& a, const Field& b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
-Complex dot(const Field& a, const Vec3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+using internal::Complex;
+using internal::Context;
+using internal::Field;
+using internal::field_of;
+using internal::kPi;
+using internal::kSpeedOfLight;
+using Setup = internal::Context;
 
 struct Triangle {
     Vec3 a, b, c, n;
@@ -62,52 +59,6 @@ bool inside(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& p, double t
 
 double horizontal_distance(const Vec3& a, const Vec3& b) { return std::hypot(a.x - b.x, a.y - b.y); }
 
-struct Setup {
-    const RayScene& scene;
-    Source source;
-    TraceOptions options;
-    bool plane = true;
-    Vec3 u;              // plane wave: unit direction to the source
-    Vec3 k_i;            // plane wave: propagation direction (−u)
-    double lambda = 0, k = 0;
-    const internal::SteepIndex* steep = nullptr;
-};
-
-Vec3 polarization_of(const Setup& s, const Vec3& k) {
-    return s.source.polarization == Source::Polarization::vertical ? vertical_polarization(k)
-                                                                   : horizontal_polarization(k);
-}
-
-/// Field factor of one specular reflection, received co-polarized: p_rx(k_out) · E_r with
-/// E_r = Γ_TE (p_tx·e_s) e_s + Γ_TM (p_tx·e_p,i) e_p,r (P.2040-3 §2.2, reference vectors as in materials.hpp).
-Complex reflection_factor(const Setup& s, const Vec3& k_in, const Vec3& k_out, const Vec3& n,
-                          const FresnelCoefficients& g) {
-    Vec3 e_s = cross(k_in, n);
-    const double len = norm(e_s);
-    if (len < 1e-12) {
-        // Normal incidence: any e_s ⟂ n gives the same physical reflection (Γ_TM = −Γ_TE there).
-        e_s = normalized(cross(n, std::abs(n.x) < 0.9 ? Vec3{1, 0, 0} : Vec3{0, 1, 0}));
-    } else {
-        e_s = e_s / len;
-    }
-    const Vec3 e_pi = cross(e_s, k_in);
-    const Vec3 e_pr = cross(e_s, k_out);
-    const Vec3 p_tx = polarization_of(s, k_in);
-    const Field e_r = scaled(e_s, g.te * dot(p_tx, e_s)) + scaled(e_pr, g.tm * dot(p_tx, e_pi));
-    return dot(e_r, polarization_of(s, k_out));
-}
-
-/// Amplitude of a path of (plane wave: relative) length L: spreading λ/(4π·D) and phase e^{−jk(L − L_ref)}.
-Complex path_amplitude(const Setup& s, double length_m) {
-    const double spread = s.plane ? s.source.range_m : length_m;
-    const double ref = s.plane ? s.source.range_m : 0.0;
-    return std::polar(s.lambda / (4 * kPi * spread), -s.k * (length_m - ref));
-}
-
-double direct_length(const Setup& s, const Vec3& rx) {
-    return s.plane ? s.source.range_m - dot(s.u, rx) : norm(rx - s.source.position);
-}
-
 /// Is the leg from a reflection point (offset off the surface along n) to the source free?
 bool source_leg_free(const Setup& s, const Vec3& spec, const Vec3& n) {
     const Vec3 origin = spec + n * surface_offset_m(spec);
@@ -131,9 +82,12 @@ Path make_reflection(const Setup& s, const Vec3& rx, const Vec3& spec, std::uint
     p.type = PathType::reflection;
     p.interaction = spec;
     p.triangle = t;
+    p.interactions.push_back({Interaction::Kind::reflection, spec, t, 0, s.scene.material_index_of(t)});
     p.length_m = (s.plane ? s.source.range_m - dot(s.u, spec) : norm(spec - s.source.position)) + leg2;
-    p.excess_delay_s = (p.length_m - direct_length(s, rx)) / kSpeedOfLight;
-    p.amplitude = path_amplitude(s, p.length_m) * reflection_factor(s, k_in, k_out, n, g);
+    p.excess_delay_s = (p.length_m - internal::direct_length(s, rx)) / kSpeedOfLight;
+    p.departure = k_in;
+    const Field e = internal::reflect_field(field_of(polarization_vector(s.tx_pol, k_in)), k_in, k_out, n, g);
+    internal::finish_path_field(s, e * internal::path_amplitude(s, p.length_m), k_out, p);
     return p;
 }
 
@@ -244,12 +198,32 @@ void wall_reflections(const Setup& s, const Vec3& rx, std::vector<WallCandidate>
     }
 }
 
+double to_db(double g) { return g > 0 ? std::max(-300.0, 10 * std::log10(g)) : -300.0; }
+
 void finish(const Setup& s, ReceiverResult& r) {
-    Complex sum = 0;
-    for (const Path& p : r.paths) sum += p.amplitude;
-    const double g = std::norm(sum);
-    r.path_gain_db = g > 0 ? std::max(-300.0, 10 * std::log10(g)) : -300.0;
+    Complex sum = 0, sum_x = 0;
+    double p_total = 0, m1 = 0, m2 = 0, best = -1;
+    for (std::size_t i = 0; i < r.paths.size(); ++i) {
+        const Path& p = r.paths[i];
+        sum += p.amplitude;
+        sum_x += p.amplitude_cross;
+        const double w = std::norm(p.amplitude) + std::norm(p.amplitude_cross);
+        const double tau = p.length_m / kSpeedOfLight;
+        p_total += w;
+        m1 += w * tau;
+        m2 += w * tau * tau;
+        if (w > best) best = w, r.strongest_path = int(i);
+    }
+    r.path_gain_db = to_db(std::norm(sum));
+    r.cross_path_gain_db = to_db(std::norm(sum_x));
     r.power_dbm = r.path_gain_db > -300.0 ? s.source.eirp_dbm + r.path_gain_db : -300.0;
+    if (p_total > 0) {
+        // Delays relative to the first path keep the moments well conditioned (plane-wave lengths are ~2e7 m).
+        const double t0 = r.paths.front().length_m / kSpeedOfLight;
+        const double mean = m1 / p_total - t0;
+        const double var = m2 / p_total - 2 * t0 * (m1 / p_total) + t0 * t0 - mean * mean;
+        r.rms_delay_spread_s = std::sqrt(std::max(0.0, var));
+    }
 }
 
 /// One block of up to 16 consecutive receivers (fixed partition: results do not depend on the thread count).
@@ -282,13 +256,18 @@ void trace_block(const Setup& s, const std::vector<Vec3>& receivers, std::size_t
         if (r.los && (s.plane || los_len[i] > 0)) {
             Path p;
             p.type = PathType::los;
-            p.length_m = direct_length(s, rx);
-            p.amplitude = path_amplitude(s, p.length_m);   // p_rx(k)·p_tx(k) = 1: same ray, same kind
+            p.length_m = internal::direct_length(s, rx);
+            p.departure = p.arrival = s.plane ? s.k_i : -dir[i];
+            const Field e = field_of(polarization_vector(s.tx_pol, p.arrival));
+            internal::finish_path_field(s, e * internal::path_amplitude(s, p.length_m), p.arrival, p);
             r.paths.push_back(p);
         }
     }
     if (!s.options.reflections) {
-        for (int i = 0; i < count; ++i) finish(s, results[first + i]);
+        for (int i = 0; i < count; ++i) {
+            if (s.options.diffraction) internal::diffraction_paths(s, receivers[first + i], results[first + i]);
+            finish(s, results[first + i]);
+        }
         return;
     }
     // Stage 2: first guess of the gentle-surface reflection, one packet (plane wave: mirror direction of flat
@@ -308,6 +287,8 @@ void trace_block(const Setup& s, const std::vector<Vec3>& receivers, std::size_t
         ReceiverResult& r = results[first + i];
         gentle_reflection(s, rx, hits[i], s.plane ? &guess : nullptr, r);
         if (s.steep) wall_reflections(s, rx, scratch, r);
+        if (s.options.max_reflection_order >= 2) internal::higher_order_reflections(s, rx, r);
+        if (s.options.diffraction) internal::diffraction_paths(s, rx, r);
         finish(s, r);
     }
 }
@@ -325,6 +306,14 @@ void validate(const RayScene& scene, const Source& source, const TraceOptions& o
                !std::isfinite(source.position.z)) {
         throw InputError("source", "position is not finite");
     }
+    if (!(options.max_reflection_order >= 1 && options.max_reflection_order <= 6))
+        throw InputError("trace options", "max_reflection_order = " + std::to_string(options.max_reflection_order) +
+                                              " is not in [1, 6]");
+    if (!(options.edge_min_turn_deg > 0 && options.edge_min_turn_deg <= 180))
+        throw InputError("trace options", "edge_min_turn_deg = " + std::to_string(options.edge_min_turn_deg) +
+                                              " is not in (0, 180]");
+    if (!(options.sbr_spacing_m > 0))
+        throw InputError("trace options", "sbr_spacing_m = " + std::to_string(options.sbr_spacing_m) + " is not > 0");
     if (!(options.max_reflection_distance_m >= 0))
         throw InputError("trace options", "max_reflection_distance_m = " +
                                               std::to_string(options.max_reflection_distance_m) + " is not >= 0");
@@ -345,6 +334,75 @@ Vec3 horizontal_polarization(const Vec3& k) {
 
 Vec3 vertical_polarization(const Vec3& k) { return cross(k, horizontal_polarization(k)); }
 
+namespace {
+/// Jones vector (a_h, a_v) of a polarization in the ray's (h, v) basis (tracer.hpp).
+std::pair<Complex, Complex> jones(Source::Polarization p) {
+    const double r = std::sqrt(0.5);
+    switch (p) {
+        case Source::Polarization::vertical: return {0.0, 1.0};
+        case Source::Polarization::horizontal: return {1.0, 0.0};
+        case Source::Polarization::slant: return {r, r};
+        case Source::Polarization::rhcp: return {r, Complex(0, -r)};
+        case Source::Polarization::lhcp: return {r, Complex(0, r)};
+    }
+    return {0.0, 1.0};
+}
+std::array<Complex, 3> combine(std::pair<Complex, Complex> j, const Vec3& k) {
+    const Vec3 h = horizontal_polarization(k), v = vertical_polarization(k);
+    return {j.first * h.x + j.second * v.x, j.first * h.y + j.second * v.y, j.first * h.z + j.second * v.z};
+}
+}  // namespace
+
+std::array<Complex, 3> polarization_vector(Source::Polarization p, const Vec3& k) { return combine(jones(p), k); }
+
+std::array<Complex, 3> orthogonal_polarization_vector(Source::Polarization p, const Vec3& k) {
+    const auto j = jones(p);
+    // (a_h, a_v) ⟂ (−conj(a_v), conj(a_h)) under the Hermitian product; v ↔ h, +45° ↔ −45°, RHCP ↔ LHCP.
+    return combine({-std::conj(j.second), std::conj(j.first)}, k);
+}
+
+std::string path_type_name(const Path& path) {
+    if (path.interactions.empty()) return "LOS";
+    std::string s;
+    for (const Interaction& i : path.interactions) s += i.kind == Interaction::Kind::reflection ? 'R' : 'D';
+    return s;
+}
+
+namespace internal {
+
+Complex path_amplitude(const Context& c, double length_m) {
+    const double spread = c.plane ? c.source.range_m : length_m;
+    const double ref = c.plane ? c.source.range_m : 0.0;
+    return std::polar(c.lambda / (4 * kPi * spread), -c.k * (length_m - ref));
+}
+
+double direct_length(const Context& c, const Vec3& rx) {
+    return c.plane ? c.source.range_m - dot(c.u, rx) : norm(rx - c.source.position);
+}
+
+void finish_path_field(const Context& c, const Field& e, const Vec3& k_arrival, Path& p) {
+    p.arrival = k_arrival;
+    p.field = {e.x, e.y, e.z};
+    p.amplitude = received(polarization_vector(c.rx_pol, k_arrival), e);
+    p.amplitude_cross = received(orthogonal_polarization_vector(c.rx_pol, k_arrival), e);
+}
+
+Field reflect_field(const Field& e, const Vec3& k_in, const Vec3& k_out, const Vec3& n, const FresnelCoefficients& g) {
+    Vec3 e_s = cross(k_in, n);
+    const double len = norm(e_s);
+    if (len < 1e-12) {
+        // Normal incidence: any e_s ⟂ n gives the same physical reflection (Γ_TM = −Γ_TE there).
+        e_s = normalized(cross(n, std::abs(n.x) < 0.9 ? Vec3{1, 0, 0} : Vec3{0, 1, 0}));
+    } else {
+        e_s = e_s / len;
+    }
+    const Vec3 e_pi = cross(e_s, k_in);
+    const Vec3 e_pr = cross(e_s, k_out);
+    return scaled(e_s, g.te * dot(e, e_s)) + scaled(e_pr, g.tm * dot(e, e_pi));
+}
+
+}  // namespace internal
+
 double free_space_path_gain_db(double distance_m, double frequency_hz) {
     const double lambda = kSpeedOfLight / frequency_hz;
     return 20.0 * std::log10(lambda / (4.0 * kPi * distance_m));
@@ -354,7 +412,11 @@ std::vector<ReceiverResult> trace(const RayScene& scene, const Source& source, c
                                   const TraceOptions& options,
                                   const std::function<void(std::size_t, std::size_t)>& progress) {
     validate(scene, source, options);
-    Setup s{scene, source, options, true, Vec3{}, Vec3{}, 0.0, 0.0, nullptr};
+    Context s(scene);
+    s.source = source;
+    s.options = options;
+    s.tx_pol = source.polarization;
+    s.rx_pol = source.receiver_polarization.value_or(source.polarization);
     s.plane = source.kind == Source::Kind::plane_wave;
     if (s.plane) {
         s.u = normalized(source.direction_to_source);
@@ -378,6 +440,7 @@ std::vector<ReceiverResult> trace(const RayScene& scene, const Source& source, c
             steep = std::make_unique<internal::SteepIndex>(scene, source, receivers,
                                                            options.max_reflection_distance_m, kSteepNormalZ);
         s.steep = steep.get();
+        if (options.max_reflection_order >= 2 || options.diffraction) internal::build_multipath(s, receivers);
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks, 8),
                           [&](const tbb::blocked_range<std::size_t>& range) {
             std::vector<WallCandidate> scratch;

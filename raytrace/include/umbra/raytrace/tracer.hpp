@@ -30,11 +30,34 @@
 //   Exactness on a faceted mesh: a receiver behind a convex fold between two facets has no specular point on either
 //   (no gentle reflection: visible as thin stripes on LiDAR terrain, ~10 % of receivers on Taunton's 2 m DTM at
 //   35° elevation); in front of a concave fold it has two, of which the search keeps the one it converges to.
-//   Coplanar neighbours sharing an edge count once. Only first-order paths (no wall-then-ground double bounce).
+//   Coplanar neighbours sharing an edge count once.
+// - Higher orders (TraceOptions::max_reflection_order ≥ 2) and diffraction: see "Multipath" below.
+//
+// Multipath (max_reflection_order ≥ 2, diffraction)
+// - Faces: coplanar triangles sharing edges are merged into planar faces. Multi-bounce chains use only faces of at
+//   least `min_face_area_m2` (terrain facets of a DEM take part in first-order reflection only).
+// - Candidate chains (sequences of faces): every chain up to the order in small scenes (≤ kExhaustiveFaces eligible
+//   faces); otherwise discovered by shooting rays from the source (spacing `sbr_spacing_m`) and recording the face
+//   sequences they follow, each registered in the 2-D cells its rays cross. Every candidate is then made exact by
+//   the image method (double) and validated: each point inside its face, on the front side, each leg unoccluded.
+// - Diffraction: wedges from the mesh (two faces meeting at an exterior angle nπ with n − 1 ≥ edge_min_turn_deg/180;
+//   a triangle and its reversed twin are a zero-thickness screen, n = 2). UTD coefficient of Kouyoumjian & Pathak
+//   (1974) with the transition function, Luebbers' (1984) reflection factors for lossy faces (see utd.hpp); the
+//   diffraction point satisfies the Keller cone in closed form (double); spreading √(s'/(s(s+s'))) (point source)
+//   or 1/√s (plane wave). Edge-fixed dyadic: E_d = −D_s (E·β̂₀') β̂₀ − D_h (E·φ̂') φ̂, with φ̂' = −ê×ŝ'/|ê×ŝ'|,
+//   β̂₀' = ŝ'×φ̂', φ̂ = ê×ŝ/|ê×ŝ|, β̂₀ = ŝ×φ̂ (K-P 1974 eq. 19). R-D and D-R use the image of the source / receiver
+//   in each eligible face (small scenes only).
+// - Polarization: Jones vectors in the (h, v) basis of each ray ((h, v, k) is right-handed): vertical (0, 1),
+//   horizontal (1, 0), slant (1, 1)/√2, RHCP (1, −j)/√2, LHCP (1, +j)/√2 (IEEE, e^{+jωt}). The receiving antenna
+//   is described by the wave it is matched to, along the arriving ray: co = p_rx*·E, cross = p_⊥*·E with p_⊥ the
+//   orthogonal polarization (v↔h, slant ±45°, RHCP↔LHCP); |co|² + |cross|² = |E|².
 #pragma once
 #include <complex>
 #include <cstdint>
+#include <array>
 #include <functional>
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "umbra/geo/vec.hpp"
@@ -52,28 +75,52 @@ struct Source {
     Vec3 position;
     double frequency_hz = 1575.42e6;
     double eirp_dbm = 0;
-    /// Transmit polarization, linear, w.r.t. each departing ray: "vertical" v(k) or "horizontal" h(k) (see the
-    /// conventions above). The receiving antenna is of the same kind. Default: vertical.
-    enum class Polarization { vertical, horizontal } polarization = Polarization::vertical;
+    /// Transmit polarization w.r.t. each departing ray (Jones vectors above): vertical v(k), horizontal h(k),
+    /// slant (+45°), RHCP, LHCP. Default: vertical.
+    enum class Polarization { vertical, horizontal, slant, rhcp, lhcp } polarization = Polarization::vertical;
+    /// Receiving antenna's polarization (the wave it is matched to); empty: the same as the transmitter's.
+    std::optional<Polarization> receiver_polarization;
 };
 
-enum class PathType : std::uint8_t { los = 0, reflection = 1 };
+/// `los`: direct; `reflection`: one or more specular reflections only; `diffraction`: at least one edge.
+enum class PathType : std::uint8_t { los = 0, reflection = 1, diffraction = 2 };
+
+/// One interaction of a path, in order from the source.
+struct Interaction {
+    enum class Kind : std::uint8_t { reflection, diffraction } kind = Kind::reflection;
+    Vec3 point;                        ///< local frame [m]
+    std::uint32_t triangle = 0;        ///< reflection: the triangle holding the point; diffraction: face-0 triangle
+    std::uint32_t edge = 0;            ///< diffraction: index into extract_edges(mesh) (unused for reflections)
+    std::uint16_t material = 0;        ///< index into RayScene::materials() (diffraction: face 0's)
+};
 
 struct Path {
     PathType type = PathType::los;
-    Vec3 interaction;                  ///< reflection point (unused for LOS)
-    std::uint32_t triangle = 0;        ///< reflecting triangle
+    Vec3 interaction;                  ///< first interaction point (unused for LOS)
+    std::uint32_t triangle = 0;        ///< first interaction's triangle
     double length_m = 0;               ///< total length from source to receiver (for a plane wave: relative, see below)
     double excess_delay_s = 0;         ///< relative to the direct (LOS geometry) path
-    std::complex<double> amplitude;    ///< complex field relative to the free-space field of the source at 1 m ·λ/4π
+    std::complex<double> amplitude;    ///< co-polar complex amplitude (λ/4π·spreading·interactions·phase)
+    std::complex<double> amplitude_cross;   ///< cross-polar amplitude (orthogonal receiving polarization)
+    std::array<std::complex<double>, 3> field{};  ///< the complex field vector at the receiver (x, y, z)
+    std::vector<Interaction> interactions;  ///< empty for LOS
+    Vec3 departure;                    ///< unit propagation direction leaving the source (plane wave: −u)
+    Vec3 arrival;                      ///< unit propagation direction arriving at the receiver
 };
+
+/// "LOS", "R", "RR", "D", "RD", "DR", … (one letter per interaction).
+std::string path_type_name(const Path& path);
 
 /// Per receiver.
 struct ReceiverResult {
     bool los = false;
-    std::vector<Path> paths;           ///< LOS first, then the gentle-surface reflection, then walls by triangle
-    double path_gain_db = -300;        ///< 10·log10(|Σ amplitudes|²) with isotropic antennas; −300 when no path
+    std::vector<Path> paths;           ///< LOS first, then the gentle-surface reflection, then walls by triangle,
+                                       ///< then higher orders by chain, then diffraction by edge
+    double path_gain_db = -300;        ///< 10·log10(|Σ co-polar amplitudes|²); −300 when no path
     double power_dbm = -300;           ///< eirp + path gain
+    double cross_path_gain_db = -300;  ///< 10·log10(|Σ cross-polar amplitudes|²)
+    double rms_delay_spread_s = 0;     ///< power-weighted (co + cross, per path) RMS spread of the path delays
+    int strongest_path = -1;           ///< index into paths of the largest |co|² + |cross|²; −1 when none
 };
 
 struct TraceOptions {
@@ -81,6 +128,20 @@ struct TraceOptions {
     /// Reflection candidates farther than this from the receiver (horizontal distance) are not considered.
     double max_reflection_distance_m = 500;
     int threads = 0;                   ///< 0: all hardware threads
+    /// Highest number of specular reflections per path, [1, 6]. 1: the first-order search above only.
+    int max_reflection_order = 1;
+    /// First-order UTD edge diffraction (and R-D, D-R when `diffraction_with_reflection`).
+    bool diffraction = false;
+    bool diffraction_with_reflection = true;
+    /// Edges farther than this from the receiver (3-D distance to the segment) are not considered [m].
+    double max_diffraction_distance_m = 200;
+    /// Wedges whose exterior angle exceeds 180° by less than this are flat, not edges [deg], (0, 180].
+    double edge_min_turn_deg = 20;
+    /// Faces smaller than this take no part in multi-bounce or R-D / D-R paths [m²].
+    double min_face_area_m2 = 10;
+    /// Ray spacing of the candidate-chain search in large scenes [m] (plane wave: across the beam; point source:
+    /// at 100 m from the source).
+    double sbr_spacing_m = 1.0;
 };
 
 /// Traces every receiver (local frame). Deterministic whatever the thread count.
@@ -93,6 +154,11 @@ std::vector<ReceiverResult> trace(const RayScene& scene, const Source& source, c
 
 /// Free-space path gain 20·log10(λ / (4π d)) in dB (Friis, isotropic antennas).
 double free_space_path_gain_db(double distance_m, double frequency_hz);
+
+/// Complex unit polarization vector of a ray with unit propagation direction k (Jones vectors above), and its
+/// orthogonal partner (the cross-polar reference).
+std::array<std::complex<double>, 3> polarization_vector(Source::Polarization p, const Vec3& k);
+std::array<std::complex<double>, 3> orthogonal_polarization_vector(Source::Polarization p, const Vec3& k);
 
 /// Polarization unit vectors of a ray with unit propagation direction k (see the conventions above).
 Vec3 horizontal_polarization(const Vec3& k);

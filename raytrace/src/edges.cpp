@@ -1,0 +1,141 @@
+// Wedge extraction and planar-face grouping on the scene mesh.
+#include "umbra/raytrace/edges.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numeric>
+#include <utility>
+
+namespace umbra::raytrace {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+Vec3 tri_normal(const modeling::TriangleMesh& m, std::uint32_t t) {
+    const auto& tr = m.triangles[t];
+    const Vec3 n = cross(m.vertices[tr[1]] - m.vertices[tr[0]], m.vertices[tr[2]] - m.vertices[tr[0]]);
+    const double l = norm(n);
+    return l > 0 ? n / l : Vec3{0, 0, 0};
+}
+
+std::uint32_t third_vertex(const std::array<std::uint32_t, 3>& t, std::uint32_t a, std::uint32_t b) {
+    for (std::uint32_t v : t)
+        if (v != a && v != b) return v;
+    return t[0];
+}
+
+/// Undirected edge → triangles using it.
+std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<std::uint32_t>> edge_map(
+    const modeling::TriangleMesh& m) {
+    std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<std::uint32_t>> edges;
+    for (std::uint32_t t = 0; t < m.triangles.size(); ++t)
+        for (int k = 0; k < 3; ++k) {
+            std::uint32_t a = m.triangles[t][k], b = m.triangles[t][(k + 1) % 3];
+            if (a > b) std::swap(a, b);
+            edges[{a, b}].push_back(t);
+        }
+    return edges;
+}
+
+}  // namespace
+
+double edge_angle(const Edge& edge, const Vec3& p) {
+    const Vec3 d = p - edge.a;
+    double phi = std::atan2(dot(d, edge.n0), dot(d, edge.f0));
+    if (phi < 0) phi += 2 * kPi;
+    return phi;
+}
+
+std::vector<Edge> extract_edges(const modeling::TriangleMesh& m, double min_turn_deg) {
+    std::vector<Edge> out;
+    const double min_turn = min_turn_deg * kPi / 180;
+    for (const auto& [key, tris] : edge_map(m)) {
+        if (tris.size() != 2) continue;
+        const Vec3 A = m.vertices[key.first], B = m.vertices[key.second];
+        const double len = norm(B - A);
+        if (len <= 0) continue;
+        const Vec3 e_ab = (B - A) / len;
+        auto in_face = [&](std::uint32_t t) {
+            const Vec3 c = m.vertices[third_vertex(m.triangles[t], key.first, key.second)] - A;
+            const Vec3 p = c - dot(c, e_ab) * e_ab;
+            const double l = norm(p);
+            return l > 0 ? p / l : Vec3{0, 0, 0};
+        };
+        Edge E;
+        E.tri0 = tris[0];
+        E.trin = tris[1];
+        E.f0 = in_face(tris[0]);
+        E.n0 = tri_normal(m, tris[0]);
+        E.nn = tri_normal(m, tris[1]);
+        const Vec3 f1 = in_face(tris[1]);
+        if (dot(E.f0, E.f0) == 0 || dot(f1, f1) == 0 || dot(E.n0, E.n0) == 0) continue;
+        // Edge direction such that φ turns from face 0 (x̂ = f0) towards its outward normal (ŷ = n0).
+        E.e = cross(E.f0, E.n0);
+        if (dot(E.e, e_ab) > 0) { E.a = A; E.b = B; } else { E.a = B; E.b = A; }
+        E.e = normalized(E.b - E.a);
+        E.length = len;
+        double psi = std::atan2(dot(f1, E.n0), dot(f1, E.f0));
+        if (psi <= 1e-9) psi += 2 * kPi;   // f1 = f0: a screen (triangle and its reversed twin), ψ = 2π
+        // Face n must face the exterior: its outward normal points back towards φ < nπ.
+        const Vec3 rot = std::cos(psi - kPi / 2) * E.f0 + std::sin(psi - kPi / 2) * E.n0;  // direction φ = ψ − 90°
+        if (dot(rot, E.nn) < 0.5) continue;   // inconsistent orientation: not a wedge the UTD can treat
+        if (psi < kPi + min_turn) continue;  // flat or concave
+        E.n = psi / kPi;
+        out.push_back(E);
+    }
+    return out;
+}
+
+PlanarFaces planar_faces(const modeling::TriangleMesh& m) {
+    const std::size_t T = m.triangles.size();
+    std::vector<std::uint32_t> parent(T);
+    std::iota(parent.begin(), parent.end(), 0u);
+    auto find = [&](std::uint32_t x) {
+        while (parent[x] != x) x = parent[x] = parent[parent[x]];
+        return x;
+    };
+    std::vector<Vec3> normals(T);
+    for (std::uint32_t t = 0; t < T; ++t) normals[t] = tri_normal(m, t);
+    for (const auto& [key, tris] : edge_map(m))
+        for (std::size_t i = 0; i < tris.size(); ++i)
+            for (std::size_t j = i + 1; j < tris.size(); ++j) {
+                const std::uint32_t a = tris[i], b = tris[j];
+                if (dot(normals[a], normals[b]) < 1 - 1e-12) continue;
+                const Vec3 c = m.vertices[third_vertex(m.triangles[b], key.first, key.second)];
+                if (std::abs(dot(normals[a], c - m.vertices[key.first])) > 1e-6) continue;
+                const std::uint32_t ra = find(a), rb = find(b);
+                if (ra != rb) parent[std::max(ra, rb)] = std::min(ra, rb);
+            }
+    PlanarFaces pf;
+    pf.face_of_triangle.assign(T, 0);
+    std::vector<std::int64_t> face_of_root(T, -1);
+    for (std::uint32_t t = 0; t < T; ++t) {
+        if (dot(normals[t], normals[t]) == 0) {
+            pf.face_of_triangle[t] = ~0u;
+            continue;
+        }
+        const std::uint32_t r = find(t);
+        if (face_of_root[r] < 0) {
+            face_of_root[r] = std::int64_t(pf.faces.size());
+            PlanarFace f;
+            f.n = normals[r];
+            f.d = dot(f.n, m.vertices[m.triangles[r][0]]);
+            f.lo = {1e300, 1e300, 1e300};
+            f.hi = {-1e300, -1e300, -1e300};
+            pf.faces.push_back(f);
+        }
+        PlanarFace& f = pf.faces[std::size_t(face_of_root[r])];
+        f.triangles.push_back(t);
+        f.area += m.area(t);
+        for (std::uint32_t v : m.triangles[t]) {
+            const Vec3& p = m.vertices[v];
+            f.lo = {std::min(f.lo.x, p.x), std::min(f.lo.y, p.y), std::min(f.lo.z, p.z)};
+            f.hi = {std::max(f.hi.x, p.x), std::max(f.hi.y, p.y), std::max(f.hi.z, p.z)};
+        }
+        pf.face_of_triangle[t] = std::uint32_t(face_of_root[r]);
+    }
+    return pf;
+}
+
+}  // namespace umbra::raytrace

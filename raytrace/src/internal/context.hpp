@@ -1,0 +1,77 @@
+// What every tracing stage shares: the scene, the source, derived constants, complex field vectors, and the
+// multipath structures (faces, edges, candidate indices). Private to umbra_raytrace.
+#pragma once
+#include <array>
+#include <complex>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "internal/steep_index.hpp"
+#include "umbra/raytrace/edges.hpp"
+#include "umbra/raytrace/scene.hpp"
+#include "umbra/raytrace/tracer.hpp"
+
+namespace umbra::raytrace::internal {
+
+using Complex = std::complex<double>;
+constexpr double kSpeedOfLight = 299792458.0;
+constexpr double kPi = 3.14159265358979323846;
+
+/// A complex field 3-vector.
+struct Field {
+    Complex x, y, z;
+};
+inline Field scaled(const Vec3& v, Complex s) { return {s * v.x, s * v.y, s * v.z}; }
+inline Field operator+(const Field& a, const Field& b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+inline Field operator*(const Field& a, Complex s) { return {a.x * s, a.y * s, a.z * s}; }
+inline Complex dot(const Field& a, const Vec3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+using CVec = std::array<Complex, 3>;
+inline Field field_of(const CVec& v) { return {v[0], v[1], v[2]}; }
+/// conj(p)·E: the voltage of an antenna matched to p.
+inline Complex received(const CVec& p, const Field& e) {
+    return std::conj(p[0]) * e.x + std::conj(p[1]) * e.y + std::conj(p[2]) * e.z;
+}
+
+struct ChainIndex;   // multipath.cpp
+struct EdgeIndex;
+
+struct Context {
+    const RayScene& scene;
+    Source source;
+    TraceOptions options;
+    bool plane = true;
+    Vec3 u;              // plane wave: unit direction to the source
+    Vec3 k_i;            // plane wave: propagation direction (−u)
+    double lambda = 0, k = 0;
+    Source::Polarization tx_pol = Source::Polarization::vertical, rx_pol = Source::Polarization::vertical;
+    const SteepIndex* steep = nullptr;   // first-order walls
+
+    // Multipath (built when max_reflection_order ≥ 2 or diffraction).
+    PlanarFaces faces;
+    std::vector<std::uint32_t> eligible;      // faces taking part in multi-bounce / R-D / D-R
+    std::vector<Edge> edges;
+    std::vector<std::vector<std::uint32_t>> chains;   // candidate face sequences (order ≥ 2)
+    bool exhaustive = true;                   // small scene: every chain / edge for every receiver
+    std::shared_ptr<ChainIndex> chain_index;
+    std::shared_ptr<EdgeIndex> edge_index;
+
+    explicit Context(const RayScene& s) : scene(s) {}
+};
+
+/// Field vector E (already carrying spreading and phase) arriving along k: fills a path's co/cross amplitudes.
+void finish_path_field(const Context& c, const Field& e, const Vec3& k_arrival, Path& p);
+/// Amplitude λ/(4π·D)·e^{−jk(L − L_ref)} of a path of (plane wave: relative) length L.
+Complex path_amplitude(const Context& c, double length_m);
+double direct_length(const Context& c, const Vec3& rx);
+/// E_r = Γ_TE (E·e_s) e_s + Γ_TM (E·e_p,i) e_p,r (P.2040-3 §2.2, reference vectors as in materials.hpp).
+Field reflect_field(const Field& e, const Vec3& k_in, const Vec3& k_out, const Vec3& n, const FresnelCoefficients& g);
+
+/// Builds faces, edges, candidate chains and indices (in the current TBB arena).
+void build_multipath(Context& c, const std::vector<Vec3>& receivers);
+/// Adds the reflection paths of order 2..max_reflection_order for receiver rx.
+void higher_order_reflections(const Context& c, const Vec3& rx, ReceiverResult& out);
+/// Adds D, R-D and D-R paths for receiver rx.
+void diffraction_paths(const Context& c, const Vec3& rx, ReceiverResult& out);
+
+}  // namespace umbra::raytrace::internal

@@ -1,0 +1,566 @@
+// Multipath beyond first order: multi-bounce specular chains (image method) and UTD edge diffraction (D, R-D, D-R).
+// Stages (STYLE.md §9): candidate search (every chain / edge in small scenes; rays shot from the source and a 2-D
+// cell index in large ones) → exact geometry in double (images, Keller points) → validation (inside faces, legs
+// unoccluded) → field (Fresnel, UTD, polarization).
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <unordered_set>
+
+#include "internal/context.hpp"
+#include "umbra/raytrace/utd.hpp"
+
+namespace umbra::raytrace::internal {
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr std::size_t kExhaustiveFaces = 64;    // eligible faces up to which every chain is tried
+constexpr std::size_t kExhaustiveEdges = 512;   // edges up to which every edge is tried for every receiver
+
+/// Is p (on the triangle's plane) inside triangle abc, barycentric coordinates ≥ −tol?
+bool inside_triangle(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& p, double tol) {
+    const Vec3 N = cross(b - a, c - a);
+    const double nn = dot(N, N);
+    if (nn == 0) return false;
+    const double l0 = dot(cross(c - b, p - b), N) / nn;
+    const double l1 = dot(cross(a - c, p - c), N) / nn;
+    const double l2 = dot(cross(b - a, p - a), N) / nn;
+    return l0 >= -tol && l1 >= -tol && l2 >= -tol;
+}
+
+/// The triangle of face f holding p, or −1.
+std::int64_t triangle_of_point(const Context& c, std::uint32_t f, const Vec3& p) {
+    const PlanarFace& F = c.faces.faces[f];
+    const double m = 1e-6;
+    if (p.x < F.lo.x - m || p.y < F.lo.y - m || p.z < F.lo.z - m || p.x > F.hi.x + m || p.y > F.hi.y + m ||
+        p.z > F.hi.z + m)
+        return -1;
+    const auto& mesh = c.scene.mesh();
+    for (std::uint32_t t : F.triangles) {
+        const auto& tr = mesh.triangles[t];
+        if (inside_triangle(mesh.vertices[tr[0]], mesh.vertices[tr[1]], mesh.vertices[tr[2]], p, 1e-9)) return t;
+    }
+    return -1;
+}
+
+double plane_height(const PlanarFace& f, const Vec3& p) { return dot(f.n, p) - f.d; }
+Vec3 mirror_point(const PlanarFace& f, const Vec3& p) { return p - 2.0 * plane_height(f, p) * f.n; }
+Vec3 mirror_dir(const Vec3& n, const Vec3& k) { return k - 2.0 * dot(k, n) * n; }
+
+/// Is the segment a → b free? Both ends are offset by the surface tolerance.
+bool segment_free(const Context& c, const Vec3& a, const Vec3& b) {
+    const Vec3 d = b - a;
+    const double len = norm(d);
+    const double ea = surface_offset_m(a), eb = surface_offset_m(b);
+    if (len <= ea + eb) return true;
+    return !c.scene.occluded(a, d / len, ea, len - eb);
+}
+
+/// Is the leg from p towards the source free (plane wave: along u)?
+bool source_leg_free(const Context& c, const Vec3& p) {
+    if (c.plane) return !c.scene.occluded(p, c.u, surface_offset_m(p), kInf);
+    return segment_free(c, p, c.source.position);
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Candidate index: a 2-D grid over the receivers, cell → candidate ids (chains or edges).
+
+struct CellGrid {
+    double x0 = 0, y0 = 0, cell = 8;
+    int nx = 0, ny = 0;
+    std::vector<std::uint64_t> offsets;
+    std::vector<std::uint32_t> ids;
+    std::int64_t cell_of(double x, double y) const {
+        const long ix = long(std::floor((x - x0) / cell)), iy = long(std::floor((y - y0) / cell));
+        if (ix < 0 || iy < 0 || ix >= nx || iy >= ny) return -1;
+        return std::int64_t(iy) * nx + ix;
+    }
+    void setup(const std::vector<Vec3>& receivers) {
+        double xa = receivers[0].x, xb = xa, ya = receivers[0].y, yb = ya;
+        for (const Vec3& r : receivers) xa = std::min(xa, r.x), xb = std::max(xb, r.x), ya = std::min(ya, r.y), yb = std::max(yb, r.y);
+        cell = std::max(8.0, std::max(xb - xa, yb - ya) / 2048.0);
+        x0 = xa - 0.5 * cell;
+        y0 = ya - 0.5 * cell;
+        nx = int((xb - x0) / cell) + 1;
+        ny = int((yb - y0) / cell) + 1;
+    }
+    /// entries: (cell << 32 | id), sorted and unique.
+    void fill(std::vector<std::uint64_t>& entries) {
+        tbb::parallel_sort(entries.begin(), entries.end());
+        entries.erase(std::unique(entries.begin(), entries.end()), entries.end());
+        offsets.assign(std::size_t(nx) * std::size_t(ny) + 1, 0);
+        ids.resize(entries.size());
+        for (std::size_t k = 0; k < entries.size(); ++k) {
+            ids[k] = std::uint32_t(entries[k] & 0xFFFFFFFFu);
+            ++offsets[(entries[k] >> 32) + 1];
+        }
+        for (std::size_t i = 1; i < offsets.size(); ++i) offsets[i] += offsets[i - 1];
+    }
+    std::pair<const std::uint32_t*, const std::uint32_t*> at(const Vec3& p) const {
+        const std::int64_t c = cell_of(p.x, p.y);
+        if (c < 0 || offsets.empty()) return {nullptr, nullptr};
+        return {ids.data() + offsets[std::size_t(c)], ids.data() + offsets[std::size_t(c) + 1]};
+    }
+};
+
+}  // namespace
+
+struct ChainIndex : CellGrid {};
+struct EdgeIndex : CellGrid {};
+
+namespace {
+
+// ---------------------------------------------------------------------------------------------------------------
+// Candidate chains in large scenes: rays from the source, bounced specularly on eligible faces; each face sequence
+// of length ≥ 2 is registered in the cells its rays cross after the last bounce (one cell of margin).
+
+void discover_chains(Context& c, const std::vector<Vec3>& receivers) {
+    const auto& mesh = c.scene.mesh();
+    const int order = c.options.max_reflection_order;
+    std::vector<char> is_eligible(c.faces.faces.size(), 0);
+    for (std::uint32_t f : c.eligible) is_eligible[f] = 1;
+    // Scene bounds.
+    Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+    for (const Vec3& v : mesh.vertices)
+        lo = {std::min(lo.x, v.x), std::min(lo.y, v.y), std::min(lo.z, v.z)},
+        hi = {std::max(hi.x, v.x), std::max(hi.y, v.y), std::max(hi.z, v.z)};
+    const Vec3 centre = 0.5 * (lo + hi);
+    const double radius = 0.5 * norm(hi - lo) + 1.0;
+    const double spacing = c.options.sbr_spacing_m;
+    // Launch set.
+    std::vector<std::pair<Vec3, Vec3>> launches;   // origin, direction
+    if (c.plane) {
+        const Vec3 a = normalized(cross(c.u, std::abs(c.u.z) < 0.9 ? Vec3{0, 0, 1} : Vec3{1, 0, 0}));
+        const Vec3 b = cross(c.u, a);
+        const int m = int(std::ceil(radius / spacing));
+        launches.reserve(std::size_t(2 * m + 1) * std::size_t(2 * m + 1));
+        for (int j = -m; j <= m; ++j)
+            for (int i = -m; i <= m; ++i)
+                launches.push_back({centre + (i * spacing) * a + (j * spacing) * b + (radius + 10.0) * c.u, c.k_i});
+    } else {
+        const double r_ref = 100.0;
+        const std::size_t n = std::size_t(std::min(4e6, 4 * kPi * (r_ref / spacing) * (r_ref / spacing)));
+        launches.reserve(n);
+        const double golden = kPi * (3.0 - std::sqrt(5.0));
+        for (std::size_t i = 0; i < n; ++i) {
+            const double z = 1 - 2 * (double(i) + 0.5) / double(n), r = std::sqrt(std::max(0.0, 1 - z * z));
+            launches.push_back({c.source.position, {r * std::cos(golden * double(i)), r * std::sin(golden * double(i)), z}});
+        }
+    }
+    // Trace.
+    struct Local {
+        std::map<std::vector<std::uint32_t>, std::uint32_t> chain_ids;
+        std::vector<std::vector<std::uint32_t>> chains;
+        std::unordered_set<std::uint64_t> entries;   // (cell << 32 | local chain id)
+    };
+    auto index = std::make_shared<ChainIndex>();
+    index->setup(receivers);
+    const CellGrid& grid = *index;
+    tbb::enumerable_thread_specific<Local> locals;
+    const double D = c.options.max_reflection_distance_m;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, launches.size(), 4096), [&](const tbb::blocked_range<std::size_t>& r) {
+        Local& L = locals.local();
+        std::vector<std::uint32_t> chain;
+        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+            Vec3 o = launches[i].first, d = launches[i].second;
+            chain.clear();
+            for (int bounce = 0; bounce <= order; ++bounce) {
+                const Hit h = c.scene.intersect(o, d, bounce == 0 ? 0.0 : surface_offset_m(o), kInf);
+                const double t_end = h.hit ? h.distance : D;
+                if (chain.size() >= 2) {
+                    auto [it, fresh] = L.chain_ids.emplace(chain, std::uint32_t(L.chains.size()));
+                    if (fresh) L.chains.push_back(chain);
+                    const std::uint32_t id = it->second;
+                    const double len = std::min(t_end, D);
+                    const double step = 0.5 * grid.cell;
+                    for (double t = 0; t <= len + step; t += step) {
+                        const Vec3 p = o + std::min(t, len) * d;
+                        for (int dy = -1; dy <= 1; ++dy)
+                            for (int dx = -1; dx <= 1; ++dx) {
+                                const std::int64_t cell = grid.cell_of(p.x + dx * grid.cell, p.y + dy * grid.cell);
+                                if (cell >= 0) L.entries.insert((std::uint64_t(cell) << 32) | id);
+                            }
+                    }
+                }
+                if (!h.hit || bounce == order) break;
+                const std::uint32_t f = c.faces.face_of_triangle[h.triangle];
+                if (f == ~0u || !is_eligible[f]) break;
+                const Vec3 n = c.faces.faces[f].n;
+                if (dot(d, n) >= 0) break;   // back side
+                if (!chain.empty() && chain.back() == f) break;
+                chain.push_back(f);
+                o = o + h.distance * d;
+                d = mirror_dir(n, d);
+            }
+        }
+    });
+    // Merge deterministically: chains sorted lexicographically.
+    std::map<std::vector<std::uint32_t>, std::uint32_t> all;
+    for (const Local& L : locals)
+        for (const auto& ch : L.chains) all.emplace(ch, 0);
+    std::uint32_t next = 0;
+    for (auto& [ch, id] : all) id = next++, c.chains.push_back(ch);
+    std::vector<std::uint64_t> entries;
+    for (const Local& L : locals) {
+        std::vector<std::uint32_t> remap(L.chains.size());
+        for (std::size_t k = 0; k < L.chains.size(); ++k) remap[k] = all.at(L.chains[k]);
+        for (std::uint64_t e : L.entries) entries.push_back((e & ~0xFFFFFFFFull) | remap[e & 0xFFFFFFFFu]);
+    }
+    index->fill(entries);
+    c.chain_index = index;
+}
+
+void index_edges(Context& c, const std::vector<Vec3>& receivers) {
+    auto index = std::make_shared<EdgeIndex>();
+    index->setup(receivers);
+    const double D = c.options.max_diffraction_distance_m;
+    const double cs = index->cell, half_diag = 0.7072 * cs;
+    tbb::enumerable_thread_specific<std::vector<std::uint64_t>> locals;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, c.edges.size(), 64), [&](const tbb::blocked_range<std::size_t>& r) {
+        auto& out = locals.local();
+        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+            const Edge& e = c.edges[i];
+            const double xa = std::min(e.a.x, e.b.x) - D - cs, xb = std::max(e.a.x, e.b.x) + D + cs;
+            const double ya = std::min(e.a.y, e.b.y) - D - cs, yb = std::max(e.a.y, e.b.y) + D + cs;
+            const int ix0 = std::max(0, int(std::floor((xa - index->x0) / cs)));
+            const int ix1 = std::min(index->nx - 1, int(std::floor((xb - index->x0) / cs)));
+            const int iy0 = std::max(0, int(std::floor((ya - index->y0) / cs)));
+            const int iy1 = std::min(index->ny - 1, int(std::floor((yb - index->y0) / cs)));
+            const double ex = e.b.x - e.a.x, ey = e.b.y - e.a.y, l2 = ex * ex + ey * ey;
+            for (int iy = iy0; iy <= iy1; ++iy)
+                for (int ix = ix0; ix <= ix1; ++ix) {
+                    const double x = index->x0 + (ix + 0.5) * cs, y = index->y0 + (iy + 0.5) * cs;
+                    double t = l2 > 0 ? ((x - e.a.x) * ex + (y - e.a.y) * ey) / l2 : 0;
+                    t = std::clamp(t, 0.0, 1.0);
+                    if (std::hypot(x - e.a.x - t * ex, y - e.a.y - t * ey) > D + half_diag) continue;
+                    out.push_back((std::uint64_t(std::int64_t(iy) * index->nx + ix) << 32) | std::uint64_t(i));
+                }
+        }
+    });
+    std::vector<std::uint64_t> entries;
+    for (const auto& v : locals) entries.insert(entries.end(), v.begin(), v.end());
+    index->fill(entries);
+    c.edge_index = index;
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Exact chains by the image method.
+
+/// Points P_1..P_N of the specular path through faces f_1..f_N to rx, and the triangles holding them; false when
+/// the chain has no valid geometry (an image on a face's back side, a point outside its face).
+bool chain_geometry(const Context& c, const std::uint32_t* f, int N, const Vec3& rx, Vec3* P, std::uint32_t* tri,
+                    Vec3* kdir) {
+    const auto& F = c.faces.faces;
+    if (c.plane) {
+        // Propagation directions k_0 = k_i, k_j = mirror of k_{j−1} in face j; back-traced from the receiver.
+        kdir[0] = c.k_i;
+        for (int j = 0; j < N; ++j) {
+            if (dot(kdir[j], F[f[j]].n) >= -1e-12) return false;   // must arrive on the front side
+            kdir[j + 1] = mirror_dir(F[f[j]].n, kdir[j]);
+        }
+        Vec3 target = rx;
+        for (int j = N - 1; j >= 0; --j) {
+            const double h = plane_height(F[f[j]], target);
+            if (h <= 0) return false;
+            const double t = h / dot(F[f[j]].n, kdir[j + 1]);
+            if (!(t > 0)) return false;
+            P[j] = target - t * kdir[j + 1];
+            const std::int64_t tr = triangle_of_point(c, f[j], P[j]);
+            if (tr < 0) return false;
+            tri[j] = std::uint32_t(tr);
+            target = P[j];
+        }
+        return true;
+    }
+    // Point source: images I_j of the source in faces f_1..f_j, each the previous one's mirror.
+    Vec3 I[8];
+    Vec3 img = c.source.position;
+    for (int j = 0; j < N; ++j) {
+        if (plane_height(F[f[j]], img) <= 0) return false;
+        img = mirror_point(F[f[j]], img);
+        I[j] = img;
+    }
+    Vec3 target = rx;
+    for (int j = N - 1; j >= 0; --j) {
+        const double ht = plane_height(F[f[j]], target), hi = plane_height(F[f[j]], I[j]);
+        if (ht <= 0 || hi >= 0) return false;
+        P[j] = I[j] + (ht == hi ? 0.0 : (-hi / (ht - hi))) * (target - I[j]);
+        const std::int64_t tr = triangle_of_point(c, f[j], P[j]);
+        if (tr < 0) return false;
+        tri[j] = std::uint32_t(tr);
+        target = P[j];
+    }
+    Vec3 prev = c.source.position;
+    for (int j = 0; j <= N; ++j) {
+        const Vec3 next = j < N ? P[j] : rx;
+        kdir[j] = normalized(next - prev);
+        prev = next;
+    }
+    return true;
+}
+
+/// Validates and adds the path of chain f_1..f_N.
+void try_chain(const Context& c, const std::uint32_t* f, int N, const Vec3& rx, ReceiverResult& out) {
+    Vec3 P[8], kdir[8];
+    std::uint32_t tri[8];
+    if (!chain_geometry(c, f, N, rx, P, tri, kdir)) return;
+    const auto& F = c.faces.faces;
+    // Reflection distance limit (horizontal, from the receiver to each point), as for first order.
+    for (int j = 0; j < N; ++j)
+        if (std::hypot(P[j].x - rx.x, P[j].y - rx.y) > c.options.max_reflection_distance_m) return;
+    // Legs: source → P_1 → … → P_N → rx.
+    if (!segment_free(c, P[N - 1], rx)) return;
+    for (int j = 0; j + 1 < N; ++j)
+        if (!segment_free(c, P[j], P[j + 1])) return;
+    if (!source_leg_free(c, P[0])) return;
+    // Field.
+    Field e = field_of(polarization_vector(c.tx_pol, kdir[0]));
+    Path p;
+    p.type = PathType::reflection;
+    double len = c.plane ? c.source.range_m - dot(c.u, P[0]) : norm(P[0] - c.source.position);
+    for (int j = 0; j < N; ++j) {
+        const Vec3 n = F[f[j]].n;
+        const double cos_i = -dot(kdir[j], n);
+        const FresnelCoefficients g = reflection_coefficients(c.scene.material_of(tri[j]), c.source.frequency_hz, cos_i);
+        e = reflect_field(e, kdir[j], kdir[j + 1], n, g);
+        len += norm((j + 1 < N ? P[j + 1] : rx) - P[j]);
+        p.interactions.push_back({Interaction::Kind::reflection, P[j], tri[j], 0, c.scene.material_index_of(tri[j])});
+    }
+    p.interaction = P[0];
+    p.triangle = tri[0];
+    p.length_m = len;
+    p.excess_delay_s = (len - direct_length(c, rx)) / kSpeedOfLight;
+    p.departure = kdir[0];
+    finish_path_field(c, e * path_amplitude(c, len), kdir[N], p);
+    out.paths.push_back(std::move(p));
+}
+
+void enumerate_chains(const Context& c, const Vec3& rx, std::uint32_t* f, int depth, ReceiverResult& out) {
+    const int order = c.options.max_reflection_order;
+    if (depth >= 2) try_chain(c, f, depth, rx, out);
+    if (depth == order) return;
+    for (std::uint32_t g : c.eligible) {
+        if (depth > 0 && f[depth - 1] == g) continue;
+        f[depth] = g;
+        enumerate_chains(c, rx, f, depth + 1, out);
+    }
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Diffraction.
+
+/// Where the wave comes from, as seen by the edge: a (virtual) point source or a plane wave direction.
+struct Incoming {
+    bool plane;
+    Vec3 point;    // point source or image
+    Vec3 k;        // plane wave propagation direction
+};
+
+/// Exterior bisector of the edge (unit), to start rays off the edge.
+Vec3 bisector(const Edge& e) {
+    const double a = 0.5 * e.n * kPi;
+    return std::cos(a) * e.f0 + std::sin(a) * e.n0;
+}
+
+/// Keller diffraction point on the edge for `in` → edge → target, in closed form (double). False when it falls
+/// outside the segment [0, length) or the cone is degenerate.
+bool keller_point(const Edge& e, const Incoming& in, const Vec3& target, Vec3& Q) {
+    const Vec3 dt = target - e.a;
+    const double st = dot(dt, e.e), rt = norm(dt - st * e.e);
+    double s;
+    if (in.plane) {
+        const double cb = dot(in.k, e.e), sb = std::sqrt(std::max(0.0, 1 - cb * cb));
+        if (sb < 1e-9) return false;
+        s = st - rt * cb / sb;   // unit(target − Q)·ê = k·ê (Keller cone)
+    } else {
+        const Vec3 ds = in.point - e.a;
+        const double ss = dot(ds, e.e), rs = norm(ds - ss * e.e);
+        if (rs + rt < 1e-12) return false;
+        s = ss + (st - ss) * rs / (rs + rt);   // equal angles: the unfolded path is straight
+    }
+    if (!(s >= 0 && s < e.length)) return false;
+    Q = e.a + s * e.e;
+    return true;
+}
+
+/// Diffracted field at distance s_out along ŝ from Q, for incident field `ei` at Q along ŝ' (UTD, Luebbers).
+/// `s_in`: distance of the (virtual) source (∞ for a plane wave).
+Field diffract(const Context& c, const Edge& e, const Field& ei, const Vec3& s_in_dir, const Vec3& s_out_dir,
+               double s_in, double s_out, double phi_p, double phi) {
+    const double cb = std::clamp(dot(s_in_dir, e.e), -1.0, 1.0);
+    const double beta0 = std::acos(cb), sb = std::sin(beta0);
+    const double L = std::isinf(s_in) ? s_out * sb * sb : s_out * s_in * sb * sb / (s_out + s_in);
+    WedgeFaces wf;
+    const double c0 = std::abs(std::sin(phi_p)) * sb, cn = std::abs(std::sin(e.n * kPi - phi)) * sb;
+    const FresnelCoefficients g0 = reflection_coefficients(c.scene.material_of(e.tri0), c.source.frequency_hz, c0);
+    const FresnelCoefficients gn = reflection_coefficients(c.scene.material_of(e.trin), c.source.frequency_hz, cn);
+    wf.r0_soft = g0.te, wf.r0_hard = g0.tm, wf.rn_soft = gn.te, wf.rn_hard = gn.tm;
+    const UtdCoefficients D = utd_wedge(e.n, c.k, L, phi, phi_p, beta0, wf);
+    // Edge-fixed unit vectors (K-P 1974).
+    const Vec3 ph_i = -normalized(cross(e.e, s_in_dir)), be_i = cross(s_in_dir, ph_i);
+    const Vec3 ph_d = normalized(cross(e.e, s_out_dir)), be_d = cross(s_out_dir, ph_d);
+    const double A = std::isinf(s_in) ? 1.0 / std::sqrt(s_out) : std::sqrt(s_in / (s_out * (s_out + s_in)));
+    const Complex spread = A * std::polar(1.0, -c.k * s_out);
+    return (scaled(be_d, -D.soft * dot(ei, be_i)) + scaled(ph_d, -D.hard * dot(ei, ph_i))) * spread;
+}
+
+/// One diffraction path: optional reflection on face `fr` before (`before`) or after the edge.
+void try_diffraction(const Context& c, std::uint32_t ei, const Vec3& rx, std::int64_t fr, bool before,
+                     ReceiverResult& out) {
+    const Edge& e = c.edges[ei];
+    const auto& F = c.faces.faces;
+    Incoming in{c.plane, c.source.position, c.k_i};
+    Vec3 target = rx;
+    if (fr >= 0) {
+        const PlanarFace& face = F[std::size_t(fr)];
+        if (before) {
+            if (c.plane) {
+                if (dot(c.k_i, face.n) >= 0) return;
+                in.k = mirror_dir(face.n, c.k_i);
+            } else {
+                if (plane_height(face, c.source.position) <= 0) return;
+                in.point = mirror_point(face, c.source.position);
+            }
+        } else {
+            if (plane_height(face, rx) <= 0) return;
+            target = mirror_point(face, rx);
+        }
+    }
+    Vec3 Q;
+    if (!keller_point(e, in, target, Q)) return;
+    if (norm(Q - rx) > c.options.max_diffraction_distance_m) return;
+    // Angles in the wedge's exterior.
+    const Vec3 s_in_dir = in.plane ? in.k : normalized(Q - in.point);
+    const double phi_p = edge_angle(e, Q - s_in_dir);
+    const double phi = edge_angle(e, target);
+    const double nmax = e.n * kPi;
+    if (!(phi_p > 1e-9 && phi_p < nmax - 1e-9) || !(phi >= 0 && phi <= nmax)) return;
+    const Vec3 s_out_dir = normalized(target - Q);
+    // Reflection point, if any, and validation of the legs.
+    const Vec3 Qo = Q + 1e-3 * bisector(e);
+    Vec3 P;
+    std::uint32_t ptri = 0;
+    if (fr >= 0) {
+        const PlanarFace& face = F[std::size_t(fr)];
+        if (before) {
+            // P on the face between the (real) source and Q: where the image → Q line crosses the plane.
+            if (c.plane) {
+                const double h = plane_height(face, Q);
+                if (h <= 0) return;
+                const double t = h / dot(face.n, in.k);
+                if (!(t > 0)) return;
+                P = Q - t * in.k;
+            } else {
+                const double hq = plane_height(face, Q), hi = plane_height(face, in.point);
+                if (hq <= 0 || hi >= 0) return;
+                P = in.point + (-hi / (hq - hi)) * (Q - in.point);
+            }
+        } else {
+            const double hq = plane_height(face, Q), ht = plane_height(face, target);
+            if (hq <= 0 || ht >= 0) return;
+            P = Q + (hq / (hq - ht)) * (target - Q);
+        }
+        const std::int64_t t = triangle_of_point(c, std::uint32_t(fr), P);
+        if (t < 0) return;
+        ptri = std::uint32_t(t);
+        if (before) {
+            if (!source_leg_free(c, P) || !segment_free(c, P, Qo)) return;
+            if (!segment_free(c, Qo, rx)) return;
+        } else {
+            if (!source_leg_free(c, Qo) || !segment_free(c, Qo, P) || !segment_free(c, P, rx)) return;
+        }
+    } else {
+        if (!source_leg_free(c, Qo) || !segment_free(c, Qo, rx)) return;
+    }
+    // Field: incident at Q (with the reflection first for R-D), diffracted, then the reflection for D-R.
+    Path p;
+    p.type = PathType::diffraction;
+    const Vec3 k0 = c.plane ? c.k_i : normalized((fr >= 0 && before ? P : Q) - c.source.position);
+    Field e_q = field_of(polarization_vector(c.tx_pol, k0));
+    double s_in;   // unfolded distance source → Q (∞ for a plane wave)
+    double len_q;  // path length up to Q (plane wave: relative)
+    const std::uint16_t mat_e = c.scene.material_index_of(e.tri0);
+    if (fr >= 0 && before) {
+        const Vec3 n = F[std::size_t(fr)].n;
+        const FresnelCoefficients g = reflection_coefficients(c.scene.material_of(ptri), c.source.frequency_hz, -dot(k0, n));
+        e_q = reflect_field(e_q, k0, s_in_dir, n, g);
+        len_q = (c.plane ? c.source.range_m - dot(c.u, P) : norm(P - c.source.position)) + norm(Q - P);
+        p.interactions.push_back({Interaction::Kind::reflection, P, ptri, 0, c.scene.material_index_of(ptri)});
+    } else {
+        len_q = c.plane ? c.source.range_m - dot(c.u, Q) : norm(Q - c.source.position);
+    }
+    s_in = c.plane ? kInf : len_q;
+    e_q = e_q * path_amplitude(c, len_q);
+    p.interactions.push_back({Interaction::Kind::diffraction, Q, e.tri0, ei, mat_e});
+    const double s_out = norm(target - Q);
+    Field e_rx = diffract(c, e, e_q, s_in_dir, s_out_dir, s_in, s_out, phi_p, phi);
+    Vec3 k_arr = s_out_dir;
+    if (fr >= 0 && !before) {
+        const Vec3 n = F[std::size_t(fr)].n;
+        k_arr = normalized(rx - P);
+        const FresnelCoefficients g =
+            reflection_coefficients(c.scene.material_of(ptri), c.source.frequency_hz, -dot(s_out_dir, n));
+        e_rx = reflect_field(e_rx, s_out_dir, k_arr, n, g);
+        p.interactions.push_back({Interaction::Kind::reflection, P, ptri, 0, c.scene.material_index_of(ptri)});
+    }
+    p.interaction = p.interactions.front().point;
+    p.triangle = p.interactions.front().triangle;
+    p.length_m = len_q + s_out;
+    p.excess_delay_s = (p.length_m - direct_length(c, rx)) / kSpeedOfLight;
+    p.departure = k0;
+    finish_path_field(c, e_rx, k_arr, p);
+    out.paths.push_back(std::move(p));
+}
+
+}  // namespace
+
+void build_multipath(Context& c, const std::vector<Vec3>& receivers) {
+    c.faces = planar_faces(c.scene.mesh());
+    for (std::uint32_t f = 0; f < c.faces.faces.size(); ++f)
+        if (c.faces.faces[f].area >= c.options.min_face_area_m2) c.eligible.push_back(f);
+    if (c.options.diffraction) c.edges = extract_edges(c.scene.mesh(), c.options.edge_min_turn_deg);
+    c.exhaustive = c.eligible.size() <= kExhaustiveFaces;
+    if (receivers.empty()) return;
+    if (c.options.max_reflection_order >= 2 && c.options.reflections && !c.exhaustive) discover_chains(c, receivers);
+    if (c.options.diffraction && c.edges.size() > kExhaustiveEdges) index_edges(c, receivers);
+}
+
+void higher_order_reflections(const Context& c, const Vec3& rx, ReceiverResult& out) {
+    if (c.exhaustive) {
+        std::uint32_t f[8];
+        enumerate_chains(c, rx, f, 0, out);
+        return;
+    }
+    if (!c.chain_index) return;
+    const auto [b, e] = c.chain_index->at(rx);
+    for (const std::uint32_t* it = b; it != e; ++it) {
+        const auto& ch = c.chains[*it];
+        try_chain(c, ch.data(), int(ch.size()), rx, out);
+    }
+}
+
+void diffraction_paths(const Context& c, const Vec3& rx, ReceiverResult& out) {
+    auto one_edge = [&](std::uint32_t ei) {
+        try_diffraction(c, ei, rx, -1, false, out);
+        if (c.options.diffraction_with_reflection && c.options.reflections && c.exhaustive)
+            for (std::uint32_t f : c.eligible) {
+                try_diffraction(c, ei, rx, f, true, out);
+                try_diffraction(c, ei, rx, f, false, out);
+            }
+    };
+    if (!c.edge_index) {
+        for (std::uint32_t ei = 0; ei < c.edges.size(); ++ei) one_edge(ei);
+        return;
+    }
+    const auto [b, e] = c.edge_index->at(rx);
+    for (const std::uint32_t* it = b; it != e; ++it) one_edge(*it);
+}
+
+}  // namespace umbra::raytrace::internal
