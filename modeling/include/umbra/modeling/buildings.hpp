@@ -30,7 +30,8 @@ struct JoinOptions {
     /// Footprints closer than this to each other (metres) form one group: touching or overlapping (terraced houses).
     /// A vertex within this distance of a neighbour's edge is first moved 1 mm past it (hairline gaps close), then the
     /// group is united (CGAL Boolean union on the exact kernel) into blocks named "a+b+c", height = their maximum.
-    /// Parts of the union that meet in a single point are pulled 2 cm apart there and stay separate blocks. When the
+    /// Parts of the union that meet in a single point are pulled 2 cm apart there and stay separate blocks; a courtyard
+    /// that closes in a single point opens there into a ~3 cm slit. When the
     /// union cannot be made valid, the largest footprint is kept and the others are rejected
     /// ("overlaps/touches building X (why)"); such rejections never throw.
     double touch_tolerance_m = 0.02;
