@@ -30,10 +30,12 @@ umbra_test_binary(test_modeling SOURCES
   modeling/test_terrain.cpp
   modeling/test_buildings.cpp
   modeling/test_mesh_checks.cpp
+  modeling/test_slices.cpp
   LIBS umbra::modeling)
 umbra_test_binary(test_raytrace SOURCES
   raytrace/test_materials.cpp
   raytrace/test_tracer.cpp
+  raytrace/test_propagation.cpp
   LIBS umbra::raytrace)
 umbra_test_binary(test_scenarios SOURCES
   scenarios/test_scenario.cpp
@@ -41,5 +43,6 @@ umbra_test_binary(test_scenarios SOURCES
   LIBS umbra::scenarios)
 umbra_test_binary(test_tools SOURCES
   tools/test_cli.cpp
+  tools/test_sky.cpp
   LIBS umbra::scenarios)
 add_dependencies(test_tools umbra)

@@ -22,7 +22,8 @@ bool inside_rings(const Rings& rings, const Vec2& p);
 double segment_distance(const Vec2& p, const Vec2& a, const Vec2& b);
 
 /// Finite cells of the 3-D Delaunay triangulation of `points` (CGAL, exact predicates, symbolic perturbation for
-/// cospherical points), as index quadruples.
+/// cospherical points), as index quadruples, each positively oriented (the fourth point on the positive side of the
+/// plane of the first three taken counter-clockwise).
 std::vector<std::array<std::uint32_t, 4>> delaunay_tetrahedra(const std::vector<Vec3>& points);
 
 /// Self-intersection test (CGAL Polygon_mesh_processing, exact predicates): 0 none, 1 some (`pairs` receives up to

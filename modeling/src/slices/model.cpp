@@ -501,8 +501,6 @@ SliceForest orient_and_nest(Slice& slice, const std::string& location) {
         edges += rings[i].size();
         area[i] = signed_area(rings[i]);
         boxes[i] = box_of(rings[i]);
-        if (!(std::abs(area[i]) > 1e-12 * boxes[i].diag() * boxes[i].diag()))
-            throw InputError(loc, where_c(i) + " has zero area; expected a simple closed polygon");
     }
     // Crossings: every pair of edges that share a grid cell, except consecutive edges of one contour.
     SegmentGrid grid(rings, edges);
@@ -540,6 +538,9 @@ SliceForest orient_and_nest(Slice& slice, const std::string& location) {
             }
         }
     }
+    for (std::size_t i = 0; i < k; ++i)
+        if (!(std::abs(area[i]) > 1e-12 * boxes[i].diag() * boxes[i].diag()))
+            throw InputError(loc, where_c(i) + " has zero area; expected a simple closed polygon");
     // Inclusion: the parent is the smallest contour containing one of the vertices (no crossings, so any vertex).
     SliceForest forest;
     forest.nodes.resize(k);

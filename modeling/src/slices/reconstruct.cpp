@@ -1,6 +1,7 @@
 // Tiling between slices and shell joining (thesis §3.2.3-3.2.4, Algorithm 3): Boissonnat-Geiger Delaunay tiling per
 // mapping group, caps at mid-height for contours that end, one closed oriented B-rep.
 #include <algorithm>
+#include <functional>
 #include <cmath>
 #include <numeric>
 #include <unordered_map>
@@ -88,6 +89,29 @@ std::size_t conform_slice(std::vector<std::vector<Vec2>>& contours, double min_l
     return added;
 }
 
+/// Drops vertices lying exactly on the segment of their neighbours (dense polylines sampled along straight lines):
+/// they would give zero-area triangles and T-junctions. The region is unchanged.
+std::vector<Vec2> drop_collinear(const std::vector<Vec2>& in) {
+    std::vector<Vec2> out = in;
+    for (bool changed = true; changed && out.size() > 3;) {
+        changed = false;
+        std::vector<Vec2> next;
+        const std::size_t n = out.size();
+        for (std::size_t i = 0; i < n; ++i) {
+            const Vec2 &a = out[(i + n - 1) % n], &p = out[i], &b = out[(i + 1) % n];
+            const double l2 = (b.x - a.x) * (b.x - a.x) + (b.y - a.y) * (b.y - a.y);
+            const bool between = (p.x - a.x) * (b.x - p.x) + (p.y - a.y) * (b.y - p.y) > 0;
+            if (between && std::abs(cross2(a, p, b)) <= 1e-12 * l2 && n - (i - next.size()) > 3 && !changed) {
+                changed = true;  // one at a time keeps the neighbour test exact
+                continue;
+            }
+            next.push_back(p);
+        }
+        out = std::move(next);
+    }
+    return out;
+}
+
 /// One side of a mapping group: faces (region-left rings) and the contours they use.
 struct Side {
     std::vector<int> contours;
@@ -166,7 +190,8 @@ void tile_group(const SliceData& L, const Side& lower, const SliceData& U, const
         for (auto v : tets[t]) vt[v].push_back(static_cast<std::uint32_t>(t));
     struct Face {
         std::array<std::uint32_t, 3> v;
-        std::uint32_t tet, opposite;
+        std::uint32_t tet;
+        bool outward;  ///< v is ordered with the normal pointing out of the tetrahedron
     };
     auto boundary_faces = [&]() {
         std::vector<std::pair<std::uint64_t, Face>> faces;
@@ -181,7 +206,9 @@ void tile_group(const SliceData& L, const Side& lower, const SliceData& U, const
                 std::sort(s.begin(), s.end());
                 const std::uint64_t key = (static_cast<std::uint64_t>(s[0]) << 42) |
                                           (static_cast<std::uint64_t>(s[1]) << 21) | s[2];
-                faces.push_back({key, Face{f, static_cast<std::uint32_t>(t), tets[t][k]}});
+                // CGAL cells are positively oriented: the face opposite vertex k, taken (k+1, k+2, k+3), points
+                // outwards for even k and inwards for odd k. Exact, unlike a floating-point test on slivers.
+                faces.push_back({key, Face{f, static_cast<std::uint32_t>(t), k % 2 == 0}});
             }
         }
         std::sort(faces.begin(), faces.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
@@ -205,8 +232,69 @@ void tile_group(const SliceData& L, const Side& lower, const SliceData& U, const
     };
     // Manifold repair ("non-solid connections"): around every edge the kept tetrahedra must form one run (two for an
     // inside diagonal of a slice, whose both end tetrahedra are kept); extra runs of removable tetrahedra go.
+    // Pinched vertices: the kept tetrahedra around a vertex must be face-connected through faces at that vertex;
+    // removable tetrahedra of the other components go.
+    auto repair_vertices = [&](const std::vector<Face>& lat) {
+        std::unordered_map<std::uint32_t, std::vector<std::uint32_t>> faces_at;
+        for (std::uint32_t i = 0; i < lat.size(); ++i)
+            for (auto v : lat[i].v) faces_at[v].push_back(i);
+        std::size_t removed = 0;
+        for (const auto& [v, fs] : faces_at) {
+            // Fan components of the lateral faces at v (linked through edges at v).
+            std::unordered_map<std::uint32_t, std::vector<std::uint32_t>> by_edge;
+            for (auto i : fs)
+                for (auto w : lat[i].v)
+                    if (w != v) by_edge[w].push_back(i);
+            std::unordered_map<std::uint32_t, std::uint32_t> comp;
+            for (auto i : fs) comp[i] = i;
+            std::function<std::uint32_t(std::uint32_t)> find = [&](std::uint32_t x) {
+                return comp[x] == x ? x : comp[x] = find(comp[x]);
+            };
+            for (const auto& [w, l] : by_edge)
+                for (std::size_t k = 1; k < l.size(); ++k) comp[find(l[k])] = find(l[0]);
+            std::unordered_set<std::uint32_t> roots;
+            for (auto i : fs) roots.insert(find(i));
+            if (roots.size() <= 1) continue;
+            // Components of kept tetrahedra around v.
+            std::vector<std::uint32_t> star;
+            for (auto t : vt[v])
+                if (keep[t]) star.push_back(t);
+            std::vector<std::uint32_t> tc(star.size());
+            std::iota(tc.begin(), tc.end(), 0u);
+            std::function<std::uint32_t(std::uint32_t)> tfind = [&](std::uint32_t x) {
+                return tc[x] == x ? x : tc[x] = tfind(tc[x]);
+            };
+            for (std::size_t x = 0; x < star.size(); ++x)
+                for (std::size_t y = x + 1; y < star.size(); ++y) {
+                    int common = 0;
+                    for (auto p : tets[star[x]])
+                        for (auto q : tets[star[y]]) common += p == q;
+                    if (common == 3) tc[tfind(static_cast<std::uint32_t>(x))] = tfind(static_cast<std::uint32_t>(y));
+                }
+            std::unordered_map<std::uint32_t, std::pair<std::size_t, bool>> size_fixed;
+            for (std::size_t x = 0; x < star.size(); ++x) {
+                auto& sf = size_fixed[tfind(static_cast<std::uint32_t>(x))];
+                ++sf.first;
+                sf.second = sf.second || !removable[star[x]];
+            }
+            if (size_fixed.size() <= 1) continue;
+            std::uint32_t best = 0;
+            std::size_t best_score = 0;
+            for (const auto& [r, sf] : size_fixed) {
+                const std::size_t score = sf.first + (sf.second ? star.size() + 1 : 0);
+                if (score > best_score) { best_score = score; best = r; }
+            }
+            for (std::size_t x = 0; x < star.size(); ++x)
+                if (tfind(static_cast<std::uint32_t>(x)) != best && removable[star[x]] && keep[star[x]]) {
+                    keep[star[x]] = 0;
+                    ++removed;
+                }
+            if (removed) break;  // faces changed: recompute before the next vertex
+        }
+        return removed;
+    };
     std::vector<Face> lateral;
-    for (int iter = 0; iter < 50; ++iter) {
+    for (int iter = 0; iter < 200; ++iter) {
         lateral = boundary_faces();
         std::unordered_map<std::uint64_t, int> count;
         for (const auto& f : lateral)
@@ -303,15 +391,14 @@ void tile_group(const SliceData& L, const Side& lower, const SliceData& U, const
                 }
             }
         }
+        if (removed == 0) removed = repair_vertices(lateral);
         out.repaired += removed;
         if (removed == 0) break;
     }
     // Emit, oriented away from the kept (solid) tetrahedron, or towards it for a void group.
     for (const auto& f : lateral) {
         auto v = f.v;
-        const Vec3 n = cross(local[v[1]] - local[v[0]], local[v[2]] - local[v[0]]);
-        const bool away = dot(n, local[f.opposite] - local[v[0]]) < 0;
-        if (away == void_group) std::swap(v[1], v[2]);
+        if (f.outward == void_group) std::swap(v[1], v[2]);
         out.triangles.push_back({gid[v[0]], gid[v[1]], gid[v[2]]});
     }
 }
@@ -436,7 +523,7 @@ Reconstruction reconstruct_surface(ContourStack& stack, const ReconstructOptions
     for (std::size_t i = 0; i < S; ++i) {
         auto& d = data[i];
         d.z = stack.slices[i].z;
-        for (const auto& c : stack.slices[i].contours) d.pts.push_back(c.points);
+        for (const auto& c : stack.slices[i].contours) d.pts.push_back(drop_collinear(c.points));
         double diag = 0;
         for (const auto& c : d.pts)
             for (const auto& p : c) diag = std::max({diag, std::abs(p.x), std::abs(p.y)});
@@ -478,7 +565,7 @@ Reconstruction reconstruct_surface(ContourStack& stack, const ReconstructOptions
         const auto& f = forests[s];
         for (int c : members) {
             if (holes) {
-                cap_face({face_of(s, c, {}, true)[0]}, {data[s].ids[c]}, data[s].z, dir, height, false, b);
+                cap_face({data[s].pts[c]}, {data[s].ids[c]}, data[s].z, dir, height, false, b);
                 continue;
             }
             if (!f.nodes[c].solid) continue;
