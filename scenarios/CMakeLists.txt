@@ -4,6 +4,8 @@ add_library(umbra_scenarios
   src/png.cpp
   src/internal/font.cpp
   src/scene_build.cpp
+  src/gnss_plots.cpp
+  src/study.cpp
   src/run.cpp
 )
 add_library(umbra::scenarios ALIAS umbra_scenarios)

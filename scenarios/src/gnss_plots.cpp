@@ -1,0 +1,366 @@
+// GNSS pictures (sky plot, layer maps, time series) drawn into an RGB canvas with umbra's bitmap font and encoded
+// with GDAL's PNG driver, as coverage.png is (png.cpp).
+#include "umbra/scenarios/gnss_plots.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include <cpl_string.h>
+#include <gdal_priv.h>
+
+#include "internal/files.hpp"
+#include "internal/font.hpp"
+#include "internal/gdal_util.hpp"
+#include "umbra/geo/error.hpp"
+
+namespace umbra::scenarios {
+namespace {
+
+using Rgb = std::array<std::uint8_t, 3>;
+constexpr Rgb kInk{30, 30, 30}, kGrid{200, 200, 200}, kMaskGrey{150, 150, 150}, kNoData{190, 190, 190},
+    kLos{0, 150, 60}, kNlos{215, 40, 40}, kUnknown{40, 90, 200}, kSky{245, 248, 255};
+constexpr int kScale = 2;
+constexpr int kLine = (internal::kGlyphHeight + 2) * kScale;
+constexpr double kPi = 3.14159265358979323846;
+
+struct Canvas {
+    int width, height;
+    std::vector<std::uint8_t> rgb;
+    Canvas(int w, int h) : width(w), height(h), rgb(std::size_t(w) * std::size_t(h) * 3, 255) {}
+    void set(int x, int y, const Rgb& c) {
+        if (x < 0 || y < 0 || x >= width || y >= height) return;
+        std::uint8_t* p = &rgb[(std::size_t(y) * std::size_t(width) + std::size_t(x)) * 3];
+        p[0] = c[0], p[1] = c[1], p[2] = c[2];
+    }
+    void fill(int x0, int y0, int w, int h, const Rgb& c) {
+        for (int y = y0; y < y0 + h; ++y)
+            for (int x = x0; x < x0 + w; ++x) set(x, y, c);
+    }
+    void disc(double cx, double cy, double r, const Rgb& c) {
+        for (int y = int(std::floor(cy - r)); y <= int(std::ceil(cy + r)); ++y)
+            for (int x = int(std::floor(cx - r)); x <= int(std::ceil(cx + r)); ++x)
+                if ((x - cx) * (x - cx) + (y - cy) * (y - cy) <= r * r) set(x, y, c);
+    }
+    void line(double x0, double y0, double x1, double y1, const Rgb& c, double width = 1.0) {
+        const double len = std::hypot(x1 - x0, y1 - y0);
+        const int steps = std::max(1, int(std::ceil(len * 2)));
+        for (int i = 0; i <= steps; ++i) {
+            const double t = double(i) / steps;
+            const double x = x0 + t * (x1 - x0), y = y0 + t * (y1 - y0);
+            if (width <= 1.0) set(int(std::lround(x)), int(std::lround(y)), c);
+            else disc(x, y, width / 2, c);
+        }
+    }
+    void circle(double cx, double cy, double r, const Rgb& c) {
+        const int steps = std::max(16, int(r * 8));
+        for (int i = 0; i < steps; ++i) {
+            const double a = 2 * kPi * i / steps;
+            set(int(std::lround(cx + r * std::cos(a))), int(std::lround(cy + r * std::sin(a))), c);
+        }
+    }
+};
+
+int text_width(const std::string& text, int scale = kScale) {
+    int w = 0;
+    for (char32_t cp : internal::decode_utf8(text)) w += (internal::glyph_for(cp).width + 1) * scale;
+    return w > 0 ? w - scale : 0;
+}
+
+int draw_text(Canvas& c, int x, int y, const std::string& text, const Rgb& colour, int scale = kScale) {
+    const int x0 = x;
+    for (char32_t cp : internal::decode_utf8(text)) {
+        const internal::Glyph& g = internal::glyph_for(cp);
+        for (int r = 0; r < internal::kGlyphHeight; ++r)
+            for (int col = 0; col < g.width; ++col)
+                if (g.rows[r][col] == '#') c.fill(x + col * scale, y + r * scale, scale, scale, colour);
+        x += (g.width + 1) * scale;
+    }
+    return x - x0;
+}
+
+void draw_centred(Canvas& c, int cx, int y, const std::string& text, const Rgb& colour, int scale = kScale) {
+    draw_text(c, cx - text_width(text, scale) / 2, y, text, colour, scale);
+}
+
+/// Title lines no wider than the canvas (split at spaces).
+int draw_title(Canvas& c, const std::string& title, int y) {
+    std::string line, word;
+    std::vector<std::string> lines;
+    auto flush = [&] {
+        if (word.empty()) return;
+        const std::string cand = line.empty() ? word : line + " " + word;
+        if (text_width(cand) <= c.width - 20 || line.empty()) line = cand;
+        else lines.push_back(line), line = word;
+        word.clear();
+    };
+    for (char ch : title) {
+        if (ch == ' ') flush();
+        else word += ch;
+    }
+    flush();
+    if (!line.empty()) lines.push_back(line);
+    for (const auto& l : lines) {
+        draw_centred(c, c.width / 2, y, l, kInk);
+        y += kLine;
+    }
+    return y;
+}
+
+Rgb viridis(double t) {
+    static const Rgb stops[11] = {{68, 1, 84},    {72, 36, 117},  {65, 68, 135},  {53, 95, 141},
+                                  {42, 120, 142}, {33, 145, 140}, {34, 168, 132}, {68, 191, 112},
+                                  {122, 209, 81}, {189, 223, 38}, {253, 231, 37}};
+    t = std::clamp(t, 0.0, 1.0) * 10.0;
+    const int i = std::min(9, int(t));
+    const double f = t - i;
+    Rgb c;
+    for (int k = 0; k < 3; ++k) c[std::size_t(k)] = std::uint8_t(std::lround(stops[i][k] + f * (stops[i + 1][k] - stops[i][k])));
+    return c;
+}
+
+/// Distinct colours for series (Tableau 10).
+Rgb series_colour(std::size_t i) {
+    static const Rgb p[10] = {{31, 119, 180}, {255, 127, 14}, {44, 160, 44},  {214, 39, 40},  {148, 103, 189},
+                              {140, 86, 75},  {227, 119, 194}, {127, 127, 127}, {188, 189, 34}, {23, 190, 207}};
+    return p[i % 10];
+}
+
+double nice_step(double span, int target) {
+    const double raw = span / std::max(1, target);
+    const double mag = std::pow(10.0, std::floor(std::log10(raw)));
+    for (double m : {1.0, 2.0, 5.0, 10.0})
+        if (raw <= m * mag) return m * mag;
+    return 10 * mag;
+}
+
+std::string tick(double v, double step) {
+    char buf[32];
+    const int decimals = step >= 1 ? 0 : int(std::ceil(-std::log10(step) - 1e-9));
+    std::snprintf(buf, sizeof buf, "%.*f", decimals, std::fabs(v) < step * 1e-6 ? 0.0 : v);
+    return buf;
+}
+
+void encode_png(const std::string& path, const Canvas& canvas) {
+    internal::ensure_gdal_registered();
+    internal::GdalErrorScope errors;
+    GDALDriver* mem = GetGDALDriverManager()->GetDriverByName("MEM");
+    GDALDriver* png = GetGDALDriverManager()->GetDriverByName("PNG");
+    if (!mem || !png) throw InputError(path, "GDAL has no MEM or PNG driver");
+    GDALDataset* ds = mem->Create("", canvas.width, canvas.height, 3, GDT_Byte, nullptr);
+    if (!ds) throw InputError(path, "cannot create the in-memory image: " + errors.last_message());
+    int bands[3] = {1, 2, 3};
+    const CPLErr io = ds->RasterIO(GF_Write, 0, 0, canvas.width, canvas.height,
+                                   const_cast<std::uint8_t*>(canvas.rgb.data()), canvas.width, canvas.height,
+                                   GDT_Byte, 3, bands, 3, GSpacing(canvas.width) * 3, 1, nullptr);
+    if (io != CE_None) {
+        GDALClose(ds);
+        throw InputError(path, "cannot fill the in-memory image: " + errors.last_message());
+    }
+    const std::string temp = internal::make_temp_beside(path);
+    internal::TempGuard guard(temp);
+    char** options = CSLSetNameValue(nullptr, "ZLEVEL", "6");
+    GDALDataset* out = png->CreateCopy(temp.c_str(), ds, FALSE, options, nullptr, nullptr);
+    CSLDestroy(options);
+    GDALClose(ds);
+    if (!out) throw InputError(path, "cannot encode the PNG: " + errors.last_message());
+    GDALClose(out);
+    if (errors.failed()) throw InputError(path, "cannot encode the PNG: " + errors.last_message());
+    internal::commit_temp(temp, path);
+    guard.release();
+    std::remove((temp + ".aux.xml").c_str());
+}
+
+}  // namespace
+
+void write_sky_plot_png(const std::string& path, const std::string& title, const SkyMask* mask,
+                        const std::vector<SkyTrack>& tracks) {
+    Canvas probe(820, 200);
+    const int title_h = draw_title(probe, title, 10);
+    Canvas c(820, title_h + 24 + 2 * 346 + 60);
+    int y = draw_title(c, title, 10) + 24;
+    const double radius = 340, cx = c.width / 2.0, cy = y + radius + 6;
+    auto to_xy = [&](double az_deg, double el_deg, double& x, double& yy) {
+        const double r = radius * (90.0 - el_deg) / 90.0, a = az_deg * kPi / 180.0;
+        x = cx + r * std::sin(a);
+        yy = cy - r * std::cos(a);
+    };
+    // Sky disc, then the mask: each blocked cell filled as a polar sector.
+    for (int py = int(cy - radius); py <= int(cy + radius); ++py)
+        for (int px = int(cx - radius); px <= int(cx + radius); ++px) {
+            const double dx = px - cx, dy = cy - py, r = std::hypot(dx, dy);
+            if (r > radius) continue;
+            Rgb colour = kSky;
+            if (mask && mask->az_cells > 0) {
+                const double el = 90.0 - 90.0 * r / radius;
+                double az = std::atan2(dx, dy) * 180.0 / kPi;
+                if (az < 0) az += 360.0;
+                const int ai = std::min(mask->az_cells - 1, int(az / 360.0 * mask->az_cells));
+                const int ei = std::min(mask->el_cells - 1, int(el / 90.0 * mask->el_cells));
+                if (mask->blocked[std::size_t(ei) * std::size_t(mask->az_cells) + std::size_t(ai)]) colour = kMaskGrey;
+            }
+            c.set(px, py, colour);
+        }
+    for (double el : {0.0, 30.0, 60.0}) {
+        c.circle(cx, cy, radius * (90.0 - el) / 90.0, el == 0.0 ? kInk : kGrid);
+        if (el > 0) draw_text(c, int(cx + 4), int(cy - radius * (90.0 - el) / 90.0 + 2), tick(el, 1) + "°", kInk, 1);
+    }
+    for (int az = 0; az < 360; az += 30) {
+        double x, yy;
+        to_xy(az, 0, x, yy);
+        c.line(cx, cy, x, yy, kGrid);
+    }
+    const char* cardinal[4] = {"N", "E", "S", "W"};
+    for (int k = 0; k < 4; ++k) {
+        double x, yy;
+        to_xy(90.0 * k, -6.0, x, yy);
+        draw_centred(c, int(x), int(yy) - kLine / 2 + 2, cardinal[k], kInk);
+    }
+    // Tracks: dots, the label at the highest point.
+    for (const auto& t : tracks) {
+        const SkyTrack::Point* top = nullptr;
+        for (const auto& p : t.points) {
+            if (p.el_deg < 0) continue;
+            double x, yy;
+            to_xy(p.az_deg, p.el_deg, x, yy);
+            c.disc(x, yy, 3.0, p.state == 1 ? kLos : p.state == 2 ? kNlos : kUnknown);
+            if (!top || p.el_deg > top->el_deg) top = &p;
+        }
+        if (top) {
+            double x, yy;
+            to_xy(top->az_deg, top->el_deg, x, yy);
+            draw_text(c, int(x) + 5, int(yy) - 5, t.label, kInk, 1);
+        }
+    }
+    // Legend.
+    const int ly = int(cy + radius + 22);
+    int lx = 20;
+    auto legend = [&](const Rgb& colour, const std::string& text, bool square) {
+        if (square) c.fill(lx, ly + 2, 14, 14, colour);
+        else c.disc(lx + 7, ly + 9, 5, colour);
+        lx += 20 + draw_text(c, lx + 20, ly + 2, text, kInk) + 20;
+    };
+    bool any_state[3] = {false, false, false};
+    for (const auto& t : tracks)
+        for (const auto& p : t.points) any_state[std::clamp(p.state, 0, 2)] = true;
+    if (any_state[1]) legend(kLos, "LOS", false);
+    if (any_state[2]) legend(kNlos, "NLOS", false);
+    if (any_state[0]) legend(kUnknown, "satellite", false);
+    if (mask) legend(kMaskGrey, "blocked by the scene", true);
+    encode_png(path, c);
+}
+
+void write_map_png(const std::string& path, const MapLayer& layer, const std::string& title, const std::string& unit,
+                   double min, double max, bool reverse) {
+    if (!(min < max)) {
+        char buf[128];
+        std::snprintf(buf, sizeof buf, "map range [%g, %g] is not an interval min < max", min, max);
+        throw InputError(path, buf);
+    }
+    UMBRA_CHECK(layer.values.size() == std::size_t(layer.cols) * std::size_t(layer.rows), "layer size mismatch");
+    const int factor = std::max(1, 760 / std::max(layer.cols, layer.rows));
+    const int map_w = layer.cols * factor, map_h = layer.rows * factor;
+    Canvas c(std::max(map_w + 180, 500), 0);
+    const int title_h = [&] {
+        Canvas probe(c.width, 200);
+        return draw_title(probe, title, 10);
+    }();
+    c = Canvas(c.width, title_h + map_h + 70);
+    int y0 = draw_title(c, title, 10) + 10;
+    const int x0 = 20;
+    for (int r = 0; r < layer.rows; ++r)
+        for (int col = 0; col < layer.cols; ++col) {
+            const float v = layer.values[std::size_t(r) * std::size_t(layer.cols) + std::size_t(col)];
+            Rgb colour = kNoData;
+            if (!std::isnan(v)) {
+                double t = (v - min) / (max - min);
+                colour = viridis(reverse ? 1.0 - t : t);
+            }
+            c.fill(x0 + col * factor, y0 + r * factor, factor, factor, colour);
+        }
+    // Colour bar with ticks in `unit`.
+    const int bx = x0 + map_w + 20, bw = 22, bh = std::min(map_h, 400);
+    for (int i = 0; i < bh; ++i) {
+        const double t = 1.0 - double(i) / (bh - 1);
+        c.fill(bx, y0 + i, bw, 1, viridis(reverse ? 1.0 - t : t));
+    }
+    const double step = nice_step(max - min, 5);
+    for (double v = std::ceil(min / step) * step; v <= max + step * 1e-9; v += step) {
+        const int ty = y0 + int(std::lround((1.0 - (v - min) / (max - min)) * (bh - 1)));
+        c.fill(bx + bw, ty, 5, 1, kInk);
+        draw_text(c, bx + bw + 8, ty - 7, tick(v, step), kInk);
+    }
+    draw_text(c, bx, y0 + bh + 8, unit, kInk);
+    // Scale bar: a round length near a quarter of the map width.
+    const double width_m = layer.cols * layer.spacing_m;
+    const double len_m = nice_step(width_m / 4, 1);
+    const int len_px = int(std::lround(len_m / layer.spacing_m * factor));
+    const int sy = y0 + map_h + 20;
+    c.fill(x0, sy, len_px, 4, kInk);
+    char buf[64];
+    std::snprintf(buf, sizeof buf, len_m >= 1000 ? "%.0f km" : "%.0f m", len_m >= 1000 ? len_m / 1000 : len_m);
+    draw_text(c, x0 + len_px + 10, sy - 5, buf, kInk);
+    encode_png(path, c);
+}
+
+void write_time_series_png(const std::string& path, const std::string& title, const std::string& x_label,
+                           const std::vector<double>& x, const std::vector<SeriesPanel>& panels) {
+    const int width = 1000, panel_h = 260, left = 80, right = 170;
+    Canvas probe(width, 200);
+    const int title_h = draw_title(probe, title, 10);
+    Canvas c(width, title_h + int(panels.size()) * (panel_h + 40) + 50);
+    int y = draw_title(c, title, 10) + 10;
+    double xmin = x.empty() ? 0 : x.front(), xmax = x.empty() ? 1 : x.back();
+    if (!(xmax > xmin)) xmax = xmin + 1;
+    const int pw = width - left - right;
+    for (const auto& panel : panels) {
+        double ymin = std::numeric_limits<double>::infinity(), ymax = -ymin;
+        for (const auto& s : panel.series)
+            for (double v : s.y)
+                if (std::isfinite(v)) ymin = std::min(ymin, v), ymax = std::max(ymax, v);
+        if (!std::isfinite(ymin)) ymin = 0, ymax = 1;
+        if (ymin > 0 && ymin < 0.5 * ymax) ymin = 0;
+        if (!(ymax > ymin)) ymax = ymin + 1;
+        const double ystep = nice_step(ymax - ymin, 5);
+        ymin = std::floor(ymin / ystep) * ystep;
+        ymax = std::ceil(ymax / ystep) * ystep;
+        auto px = [&](double v) { return left + (v - xmin) / (xmax - xmin) * pw; };
+        auto py = [&](double v) { return y + panel_h - (v - ymin) / (ymax - ymin) * panel_h; };
+        for (double v = ymin; v <= ymax + ystep * 1e-9; v += ystep) {
+            c.line(left, py(v), left + pw, py(v), kGrid);
+            const std::string t = tick(v, ystep);
+            draw_text(c, left - 8 - text_width(t), int(py(v)) - 7, t, kInk);
+        }
+        const double xstep = nice_step(xmax - xmin, 8);
+        for (double v = std::ceil(xmin / xstep) * xstep; v <= xmax + xstep * 1e-9; v += xstep) {
+            c.line(px(v), y, px(v), y + panel_h, kGrid);
+            draw_centred(c, int(px(v)), y + panel_h + 6, tick(v, xstep), kInk);
+        }
+        c.line(left, y, left, y + panel_h, kInk);
+        c.line(left, y + panel_h, left + pw, y + panel_h, kInk);
+        draw_text(c, left + 6, y + 4, panel.y_label, kInk);
+        for (std::size_t si = 0; si < panel.series.size(); ++si) {
+            const auto& s = panel.series[si];
+            const Rgb colour = series_colour(si);
+            for (std::size_t i = 0; i < s.y.size() && i < x.size(); ++i) {
+                if (!std::isfinite(s.y[i])) continue;
+                if (panel.dots) c.disc(px(x[i]), py(s.y[i]), 2.0, colour);
+                else if (i > 0 && std::isfinite(s.y[i - 1]))
+                    c.line(px(x[i - 1]), py(s.y[i - 1]), px(x[i]), py(s.y[i]), colour, 2.0);
+                else c.disc(px(x[i]), py(s.y[i]), 1.5, colour);
+            }
+            if (panel.series.size() <= 8) {
+                const int ly = y + int(si) * kLine;
+                c.fill(left + pw + 12, ly + 6, 14, 6, colour);
+                draw_text(c, left + pw + 32, ly, s.name, kInk);
+            }
+        }
+        y += panel_h + 40;
+    }
+    draw_centred(c, left + pw / 2, y - 10, x_label, kInk);
+    encode_png(path, c);
+}
+
+}  // namespace umbra::scenarios

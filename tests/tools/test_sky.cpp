@@ -1,0 +1,283 @@
+// umbra sky end to end on the gnss-2012 data: every row checked against an independent computation (own WGS84 →
+// ECEF → ENU formulas and the orbit code called directly), the three sources agree, the scene adds a los column,
+// bad input gives "error: …" and a non-zero status.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "umbra/geo/rinex.hpp"
+#include "umbra/geo/sgp4.hpp"
+#include "umbra/geo/sp3.hpp"
+#include "umbra/geo/time.hpp"
+
+namespace fs = std::filesystem;
+using Catch::Matchers::Contains;
+using namespace umbra;
+
+namespace {
+
+const std::string k_gnss = std::string(UMBRA_TEST_DATA_DIR) + "/gnss-2012";
+
+struct Run {
+    int status = -1;
+    std::string out, err;
+};
+
+std::string slurp(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+}
+
+Run sky(const std::string& args, const std::string& tag) {
+    const fs::path dir = fs::path(UMBRA_BINARY_DIR) / "sky-test" / tag;
+    fs::create_directories(dir);
+    const std::string cmd = std::string(UMBRA_TOOL_PATH) + " sky " + args + " >" + (dir / "stdout").string() + " 2>" +
+                            (dir / "stderr").string();
+    Run r;
+    const int raw = std::system(cmd.c_str());
+    r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+    r.out = slurp(dir / "stdout");
+    r.err = slurp(dir / "stderr");
+    return r;
+}
+
+struct Row {
+    std::string time, sat;
+    double az, el, range;
+    int los = -1;
+};
+
+std::vector<Row> parse_csv(const std::string& text, std::string& header) {
+    std::istringstream in(text);
+    std::getline(in, header);
+    std::vector<Row> rows;
+    std::string line;
+    while (std::getline(in, line)) {
+        std::vector<std::string> f;
+        std::stringstream ss(line);
+        std::string item;
+        while (std::getline(ss, item, ',')) f.push_back(item);
+        REQUIRE(f.size() >= 5);
+        Row r{f[0], f[1], std::stod(f[2]), std::stod(f[3]), std::stod(f[4])};
+        if (f.size() == 6) r.los = std::stoi(f[5]);
+        rows.push_back(r);
+    }
+    return rows;
+}
+
+/// Independent look angles: WGS84 geodetic → ECEF (closed form), ENU rotation, atan2.
+void expected_look(double lat_deg, double lon_deg, double h, const Vec3& sat, double& az, double& el, double& range) {
+    const double a = 6378137.0, f = 1.0 / 298.257223563, e2 = f * (2 - f);
+    const double phi = lat_deg * M_PI / 180, lam = lon_deg * M_PI / 180;
+    const double n = a / std::sqrt(1 - e2 * std::sin(phi) * std::sin(phi));
+    const Vec3 site{(n + h) * std::cos(phi) * std::cos(lam), (n + h) * std::cos(phi) * std::sin(lam),
+                    (n * (1 - e2) + h) * std::sin(phi)};
+    const Vec3 d = sat - site;
+    const double east = -std::sin(lam) * d.x + std::cos(lam) * d.y;
+    const double north = -std::sin(phi) * std::cos(lam) * d.x - std::sin(phi) * std::sin(lam) * d.y + std::cos(phi) * d.z;
+    const double up = std::cos(phi) * std::cos(lam) * d.x + std::cos(phi) * std::sin(lam) * d.y + std::sin(phi) * d.z;
+    range = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
+    el = std::atan2(up, std::hypot(east, north)) * 180 / M_PI;
+    az = std::atan2(east, north) * 180 / M_PI;
+    if (az < 0) az += 360;
+}
+
+double az_diff(double a, double b) {
+    double d = std::fabs(a - b);
+    return std::min(d, 360 - d);
+}
+
+}  // namespace
+
+TEST_CASE("umbra sky --rinex: every row against the broadcast orbit and independent look angles", "[tools][sky]") {
+    const Run r = sky("--rinex " + k_gnss + "/brdc3050.12n --site 51.0,-3.1,50 --start 2012-10-31T00:00:00Z "
+                      "--end 2012-10-31T23:00:00Z --step 3600",
+                      "rinex");
+    INFO(r.err);
+    REQUIRE(r.status == 0);
+    std::string header;
+    const auto rows = parse_csv(r.out, header);
+    CHECK(header == "time_utc,sat,az_deg,el_deg,range_m");
+    CHECK(rows.size() == 24 * 30);  // 30 healthy satellites (G24, G27 unhealthy: reported) × 24 epochs
+    CHECK_THAT(r.err, Contains("G24") && Contains("unhealthy"));
+    const auto nav = geo::read_rinex_nav(k_gnss + "/brdc3050.12n");
+    double worst_angle = 0, worst_range = 0;
+    for (const auto& row : rows) {
+        const geo::GpsTime g = geo::gps_from_utc(geo::parse_iso8601(row.time));
+        const int prn = std::stoi(row.sat.substr(1));
+        const auto* e = geo::select_ephemeris(nav, prn, g);
+        REQUIRE(e);
+        double az, el, range;
+        expected_look(51.0, -3.1, 50, geo::gps_satellite_ecef(*e, g), az, el, range);
+        worst_angle = std::max({worst_angle, az_diff(az, row.az), std::fabs(el - row.el)});
+        worst_range = std::max(worst_range, std::fabs(range - row.range));
+        CHECK(row.range > 19.0e6);
+        CHECK(row.range < 27.1e6 + 6.4e6);  // at most apogee + Earth radius (below the horizon)
+    }
+    CHECK(worst_angle < 1e-4);   // 4 decimals in the CSV
+    CHECK(worst_range < 2e-3);   // mm in the CSV
+    CHECK(rows.front().time == "2012-10-31T00:00:00Z");
+    CHECK(rows.back().time == "2012-10-31T23:00:00Z");
+}
+
+TEST_CASE("umbra sky --tle and --sp3 agree with SGP4 and with the broadcast orbit", "[tools][sky]") {
+    SECTION("TLE, two satellites by name, in file order") {
+        const Run r = sky("--tle " + k_gnss + "/TLE_GNSS_20121101.txt --sat G01 --sat G05 --site 51.0,-3.1,50 "
+                          "--start 2012-11-01T00:00:00Z --end 2012-11-01T06:00:00Z --step 1800",
+                          "tle");
+        INFO(r.err);
+        REQUIRE(r.status == 0);
+        std::string header;
+        const auto rows = parse_csv(r.out, header);
+        REQUIRE(rows.size() == 13 * 2);
+        const auto tles = geo::read_tle_file(k_gnss + "/TLE_GNSS_20121101.txt");
+        std::map<std::string, geo::Sgp4> props;
+        for (const auto& t : tles) props.emplace(t.name, geo::Sgp4(t));
+        for (const auto& row : rows) {
+            const auto st = props.at(row.sat).propagate_ecef(geo::parse_iso8601(row.time));
+            double az, el, range;
+            expected_look(51.0, -3.1, 50, st.position_m, az, el, range);
+            CHECK(az_diff(az, row.az) < 1e-4);
+            CHECK(std::fabs(el - row.el) < 1e-4);
+            CHECK(std::fabs(range - row.range) < 2e-3);
+        }
+        CHECK(rows[0].sat == "G05");  // G05 comes before G01 in the file
+        CHECK(rows[1].sat == "G01");
+    }
+    SECTION("SP3 derived from the broadcast noon records matches --rinex around noon") {
+        // Write an SP3-c file from the noon records at 15-min steps (see tests/geo/test_sp3.cpp).
+        const auto nav = geo::read_rinex_nav(k_gnss + "/brdc3050.12n");
+        geo::Sp3 sp3;
+        sp3.interval_s = 900;
+        const double day0 = 1712 * 604800.0 + 259200.0;
+        for (int e = 0; e < 97; ++e) sp3.epoch_gps_s.push_back(day0 + 900.0 * e);
+        for (int prn : {5, 7, 8}) {
+            const auto* rec = geo::select_ephemeris(nav, prn, geo::GpsTime{1712, 259200.0 + 43200.0});
+            REQUIRE(rec);
+            sp3.satellites.push_back(prn < 10 ? "G0" + std::to_string(prn) : "G" + std::to_string(prn));
+            std::vector<Vec3> pos;
+            for (double s : sp3.epoch_gps_s)
+                pos.push_back(geo::gps_satellite_ecef(*rec, geo::GpsTime{1712, s - 1712 * 604800.0}));
+            sp3.position_m.push_back(pos);
+            sp3.valid.emplace_back(pos.size(), 1);
+        }
+        const fs::path file = fs::path(UMBRA_BINARY_DIR) / "sky-test" / "derived.sp3";
+        fs::create_directories(file.parent_path());
+        std::ofstream(file) << geo::format_sp3(sp3);
+        const std::string window = " --site 51.0,-3.1,50 --start 2012-10-31T11:40:00Z --end 2012-10-31T12:20:00Z "
+                                   "--step 600";
+        const Run s = sky("--sp3 " + file.string() + window, "sp3");
+        const Run b = sky("--rinex " + k_gnss + "/brdc3050.12n --sat G05 G07 G08" + window, "sp3-rinex");
+        INFO(s.err << b.err);
+        REQUIRE(s.status == 0);
+        REQUIRE(b.status == 0);
+        std::string h1, h2;
+        const auto rs = parse_csv(s.out, h1), rb = parse_csv(b.out, h2);
+        REQUIRE(rs.size() == 15);
+        REQUIRE(rb.size() == rs.size());
+        for (std::size_t i = 0; i < rs.size(); ++i) {
+            CHECK(rs[i].sat == rb[i].sat);
+            CHECK(rs[i].time == rb[i].time);
+            CHECK(az_diff(rs[i].az, rb[i].az) < 2e-4);
+            CHECK(std::fabs(rs[i].el - rb[i].el) < 2e-4);
+            CHECK(std::fabs(rs[i].range - rb[i].range) < 0.02);  // interpolation: mm; other uploads near 12:00: cm
+        }
+        const Run out_of_span = sky("--sp3 " + file.string() +
+                                        " --site 51.0,-3.1,50 --start 2012-11-02T00:00:00Z --end 2012-11-02T01:00:00Z "
+                                        "--step 600",
+                                    "sp3-out");
+        CHECK(out_of_span.status == 0);
+        CHECK_THAT(out_of_span.err, Contains("no position") && Contains("outside the SP3 span"));
+        CHECK(out_of_span.out == "time_utc,sat,az_deg,el_deg,range_m\n");
+    }
+}
+
+TEST_CASE("umbra sky --scene adds line of sight from the point; --plot writes the sky plot", "[tools][sky][scene]") {
+    const std::string scene = std::string(UMBRA_TEST_DATA_DIR) + "/taunton_small/small.toml";
+    const fs::path png = fs::path(UMBRA_BINARY_DIR) / "sky-test" / "sky.png";
+    fs::remove(png);
+    const std::string window = " --start 2012-10-31T00:00:00Z --end 2012-10-31T23:55:00Z --step 300 --min-el 0";
+    const Run r = sky("--rinex " + k_gnss + "/brdc3050.12n --scene " + scene + " --point 321960,129820 --plot " +
+                          png.string() + window,
+                      "scene");
+    INFO(r.err);
+    REQUIRE(r.status == 0);
+    CHECK(fs::exists(png));
+    CHECK(fs::file_size(png) > 10000);
+    std::string header;
+    const auto rows = parse_csv(r.out, header);
+    CHECK(header == "time_utc,sat,az_deg,el_deg,range_m,los");
+    int los = 0, high = 0, high_los = 0;
+    for (const auto& row : rows) {
+        REQUIRE((row.los == 0 || row.los == 1));
+        CHECK(row.el >= 0);
+        los += row.los;
+        if (row.el > 45) ++high, high_los += row.los;
+    }
+    // An open street among 8 m buildings: high satellites are all seen, low ones are sometimes blocked.
+    CHECK(high > 100);
+    CHECK(high_los == high);
+    CHECK(los < int(rows.size()));
+    CHECK(los > int(rows.size()) * 8 / 10);
+
+    SECTION("--site gives the same point as --point when it projects there") {
+        // 321960, 129820 (EPSG:27700) is 51.062386°N, 3.115018°W; with --agl the same height above the ground.
+        const Run s = sky("--rinex " + k_gnss + "/brdc3050.12n --scene " + scene +
+                              " --site 51.0623863,-3.1150183,70 --agl 1.5 --quiet" + window,
+                          "scene-site");
+        INFO(s.err);
+        REQUIRE(s.status == 0);
+        std::string h;
+        const auto rs = parse_csv(s.out, h);
+        REQUIRE(rs.size() == rows.size());
+        int same = 0;
+        for (std::size_t i = 0; i < rs.size(); ++i) same += rs[i].los == rows[i].los;
+        CHECK(same >= int(rows.size()) * 99 / 100);  // ~10 cm apart (rounded lat/lon): grazing rays may differ
+    }
+    SECTION("a site outside the scene is an error") {
+        const Run s = sky("--rinex " + k_gnss + "/brdc3050.12n --scene " + scene + " --site 51.5,-0.1,50" + window,
+                          "scene-outside");
+        CHECK(s.status == 2);
+        CHECK_THAT(s.err, Contains("error:") && Contains("outside the scene"));
+    }
+}
+
+TEST_CASE("umbra sky bad input: error: and a non-zero status", "[tools][sky][errors]") {
+    const std::string base = " --site 51.0,-3.1,50 --start 2012-10-31T00:00:00Z --end 2012-10-31T01:00:00Z --step 600";
+    const std::string rinex = "--rinex " + k_gnss + "/brdc3050.12n";
+    struct Case {
+        std::string args, expect;
+        int status;
+    };
+    const Case cases[] = {
+        {rinex + " --sat G99" + base, "matches no satellite", 2},
+        {rinex + " --site 51.0,-3.1 --start 2012-10-31T00:00:00Z --end 2012-10-31T01:00:00Z --step 600",
+         "expected 3", 2},
+        {rinex + " --site 51.0,-3.1,50 --start 2012-10-31T02:00:00Z --end 2012-10-31T01:00:00Z --step 600",
+         "before --start", 2},
+        {rinex + " --site 51.0,-3.1,50 --start 2012-10-31T25:00:00Z --end 2012-10-31T26:00:00Z --step 600", "hour", 2},
+        {rinex + " --site 51.0,-3.1,50 --start 2012-10-31T00:00:00Z --end 2012-10-31T01:00:00Z --step 0", "not > 0", 2},
+        {rinex + " --point 1,2" + base.substr(base.find(" --start")), "needs --scene", 2},
+        {"--rinex " + k_gnss + "/missing.12n" + base, "cannot open", 2},
+        {"--sp3 " + k_gnss + "/brdc3050.12n" + base, "not an SP3 header", 2},
+        {"--tle " + k_gnss + "/prn_name.txt" + base, "no usable two-line element set", 2},
+        {base, "--tle", 106},
+    };
+    int i = 0;
+    for (const auto& c : cases) {
+        const Run r = sky(c.args, "bad" + std::to_string(i++));
+        INFO(c.args << "\n" << r.err);
+        CHECK(r.status == c.status);
+        CHECK_THAT(r.err, Contains(c.expect));
+        if (c.status == 2) CHECK_THAT(r.err, Contains("error:"));
+    }
+}
