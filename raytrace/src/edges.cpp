@@ -5,6 +5,7 @@
 #include <cmath>
 #include <map>
 #include <numeric>
+#include <tuple>
 #include <utility>
 
 namespace umbra::raytrace {
@@ -19,19 +20,28 @@ Vec3 tri_normal(const modeling::TriangleMesh& m, std::uint32_t t) {
     return l > 0 ? n / l : Vec3{0, 0, 0};
 }
 
-std::uint32_t third_vertex(const std::array<std::uint32_t, 3>& t, std::uint32_t a, std::uint32_t b) {
+bool same(const Vec3& a, const Vec3& b) { return a.x == b.x && a.y == b.y && a.z == b.z; }
+
+/// The vertex of triangle t that is at neither end of edge (a, b) (compared by position).
+std::uint32_t third_vertex(const modeling::TriangleMesh& m, const std::array<std::uint32_t, 3>& t, std::uint32_t a,
+                           std::uint32_t b) {
     for (std::uint32_t v : t)
-        if (v != a && v != b) return v;
+        if (!same(m.vertices[v], m.vertices[a]) && !same(m.vertices[v], m.vertices[b])) return v;
     return t[0];
 }
 
-/// Undirected edge → triangles using it.
+/// Undirected edge → triangles using it. Vertices at the same position count as one (meshes built quad by quad
+/// repeat them); the key uses the lowest vertex index at each position.
 std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<std::uint32_t>> edge_map(
     const modeling::TriangleMesh& m) {
+    std::map<std::tuple<double, double, double>, std::uint32_t> first;
+    std::vector<std::uint32_t> weld(m.vertices.size());
+    for (std::uint32_t v = 0; v < m.vertices.size(); ++v)
+        weld[v] = first.emplace(std::make_tuple(m.vertices[v].x, m.vertices[v].y, m.vertices[v].z), v).first->second;
     std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<std::uint32_t>> edges;
     for (std::uint32_t t = 0; t < m.triangles.size(); ++t)
         for (int k = 0; k < 3; ++k) {
-            std::uint32_t a = m.triangles[t][k], b = m.triangles[t][(k + 1) % 3];
+            std::uint32_t a = weld[m.triangles[t][k]], b = weld[m.triangles[t][(k + 1) % 3]];
             if (a > b) std::swap(a, b);
             edges[{a, b}].push_back(t);
         }
@@ -57,7 +67,7 @@ std::vector<Edge> extract_edges(const modeling::TriangleMesh& m, double min_turn
         if (len <= 0) continue;
         const Vec3 e_ab = (B - A) / len;
         auto in_face = [&](std::uint32_t t) {
-            const Vec3 c = m.vertices[third_vertex(m.triangles[t], key.first, key.second)] - A;
+            const Vec3 c = m.vertices[third_vertex(m, m.triangles[t], key.first, key.second)] - A;
             const Vec3 p = c - dot(c, e_ab) * e_ab;
             const double l = norm(p);
             return l > 0 ? p / l : Vec3{0, 0, 0};
@@ -102,7 +112,7 @@ PlanarFaces planar_faces(const modeling::TriangleMesh& m) {
             for (std::size_t j = i + 1; j < tris.size(); ++j) {
                 const std::uint32_t a = tris[i], b = tris[j];
                 if (dot(normals[a], normals[b]) < 1 - 1e-12) continue;
-                const Vec3 c = m.vertices[third_vertex(m.triangles[b], key.first, key.second)];
+                const Vec3 c = m.vertices[third_vertex(m, m.triangles[b], key.first, key.second)];
                 if (std::abs(dot(normals[a], c - m.vertices[key.first])) > 1e-6) continue;
                 const std::uint32_t ra = find(a), rb = find(b);
                 if (ra != rb) parent[std::max(ra, rb)] = std::min(ra, rb);

@@ -411,6 +411,28 @@ Field diffract(const Context& c, const Edge& e, const Field& ei, const Vec3& s_i
     return (scaled(be_d, -D.soft * dot(ei, be_i)) + scaled(ph_d, -D.hard * dot(ei, ph_i))) * spread;
 }
 
+/// Exactly on a shadow or reflection boundary (within 1e-9 rad) the UTD coefficient jumps by the GO field, and
+/// whether the GO path was kept there (a grazing LOS ray, a specular point on the face's border) is decided by the
+/// other stages. Moves φ by 1e-7 rad to the side that matches what they decided, so that GO + D stays continuous.
+double settle_boundaries(const Context& c, const Edge& e, double phi, double phi_p, const ReceiverResult& out) {
+    const double tol = 1e-9, nudge = 1e-7;
+    bool los = false, refl0 = false, refln = false;
+    const std::uint32_t f0 = c.faces.face_of_triangle[e.tri0], fn = c.faces.face_of_triangle[e.trin];
+    for (const Path& p : out.paths) {
+        if (p.type == PathType::los) los = true;
+        if (p.type == PathType::reflection && p.interactions.size() == 1) {
+            const std::uint32_t f = c.faces.face_of_triangle[p.interactions[0].triangle];
+            refl0 |= f == f0;
+            refln |= f == fn;
+        }
+    }
+    if (std::abs(phi - phi_p - kPi) < tol && !los) return phi + nudge;              // ISB, φ − φ' = π
+    if (std::abs(phi_p - phi - kPi) < tol && !los) return phi - nudge;              // ISB, φ' − φ = π
+    if (std::abs(phi + phi_p - kPi) < tol && !refl0) return phi + nudge;            // RSB of face 0
+    if (std::abs(phi + phi_p - (2 * e.n - 1) * kPi) < tol && !refln) return phi - nudge;  // RSB of face n
+    return phi;
+}
+
 /// One diffraction path: optional reflection on face `fr` before (`before`) or after the edge.
 void try_diffraction(const Context& c, std::uint32_t ei, const Vec3& rx, std::int64_t fr, bool before,
                      ReceiverResult& out) {
@@ -439,9 +461,10 @@ void try_diffraction(const Context& c, std::uint32_t ei, const Vec3& rx, std::in
     // Angles in the wedge's exterior.
     const Vec3 s_in_dir = in.plane ? in.k : normalized(Q - in.point);
     const double phi_p = edge_angle(e, Q - s_in_dir);
-    const double phi = edge_angle(e, target);
+    double phi = edge_angle(e, target);
     const double nmax = e.n * kPi;
     if (!(phi_p > 1e-9 && phi_p < nmax - 1e-9) || !(phi >= 0 && phi <= nmax)) return;
+    if (fr < 0) phi = settle_boundaries(c, e, phi, phi_p, out);
     const Vec3 s_out_dir = normalized(target - Q);
     // Reflection point, if any, and validation of the legs.
     const Vec3 Qo = Q + 1e-3 * bisector(e);

@@ -51,13 +51,14 @@ Complex fresnel_complement(double x) {
 }
 
 /// cot((π ± β)/2n)·F(kL·a^±(β)), with the boundary limit n·[√(2πkL)·sgn ε − 2kLε·e^{jπ/4}]·e^{jπ/4}
-/// (K-P 1974 eq. 27) when ε, the distance to the boundary, is tiny.
+/// (K-P 1974 eq. 27) when ε, the distance to the boundary, is tiny (taken on the lit side, ε → 0⁺).
 Complex cot_f(double n, double kL, double beta, int sign) {
     // N^± nearest integer to (β ± π)/(2πn); ε = π ± β − 2πnN^± (sign +), π − β + 2πnN^− (sign −).
     const double N = std::round((beta + sign * kPi) / (2 * kPi * n));
     const double eps = sign > 0 ? kPi + beta - 2 * kPi * n * N : kPi - beta + 2 * kPi * n * N;
     if (std::abs(eps) < 1e-10) {
-        const double sg = eps >= 0 ? 1.0 : -1.0;
+        // ε > 0 is the lit side of every boundary (GO present); the tracer settles which side applies.
+        const double sg = 1.0;
         const Complex e = std::polar(1.0, kPi / 4);
         return n * (std::sqrt(2 * kPi * kL) * sg - 2 * kL * eps * e) * e;
     }

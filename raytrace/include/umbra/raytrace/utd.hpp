@@ -27,7 +27,7 @@ struct WedgeFaces {
 /// with a^±(β) = 2cos²((2nπN^± − β)/2), N^± the integers nearest (β ± π)/(2πn). For a perfect conductor R = ∓1
 /// gives K-P's soft/hard coefficients. `n`: exterior angle / π, (1, 2]; `k` wavenumber [rad/m]; `L` distance
 /// parameter [m] (> 0); φ, φ' ∈ [0, nπ] from face 0 [rad]; β₀ ∈ (0, π) the angle between the edge and the ray.
-/// At a shadow or reflection boundary the limit of cot·F is used (K-P eq. 27), so D stays finite.
+/// At a shadow or reflection boundary (within 1e-10 rad) the lit-side limit of cot·F is used (K-P eq. 27).
 UtdCoefficients utd_wedge(double n, double k, double L, double phi, double phi_p, double beta0,
                           const WedgeFaces& faces = {});
 
