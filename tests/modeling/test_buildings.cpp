@@ -3,7 +3,7 @@
 #include <catch2/catch.hpp>
 
 #include <chrono>
-#include <fstream>
+#include <algorithm>
 #include <random>
 #include <set>
 
@@ -113,7 +113,7 @@ TEST_CASE("courtyard block on sloped ground keeps the exact terrain surface", "[
     REQUIRE(j.buildings.size() == 1);
     check_scene(j, s, 1);
     const auto& b = j.buildings[0];
-    double zmax = -1e9, sum = 0;
+    double zmax = -1e9;
     for (const auto& p : rings[0]) zmax = std::max(zmax, plane(p.x, p.y));
     for (const auto& v : j.mesh.vertices)
         if (v.z < b.roof_z - 1e-9) CHECK(v.z == Approx(plane(v.x, v.y)).margin(1e-9));  // every ground vertex on the plane
@@ -129,7 +129,6 @@ TEST_CASE("courtyard block on sloped ground keeps the exact terrain surface", "[
             wall += std::hypot(q.x - p.x, q.y - p.y) * (b.roof_z - 0.5 * (plane(p.x, p.y) + plane(q.x, q.y)));
         }
     CHECK(test::kind_area(j.mesh, SurfaceKind::wall, false) == Approx(wall).epsilon(1e-9));
-    (void)sum;
 }
 
 TEST_CASE("touching and overlapping footprints are united", "[modeling][buildings]") {
@@ -243,7 +242,7 @@ TEST_CASE("vertices on grid lines and nodes are nudged; random footprints on rou
     fps.push_back(footprint("on-lines", {{{7, -2.5}, {11, -2.5}, {11, -5.5}, {9.5, -7.5}, {7, -5}}}, 6.0, s.origin));
     fps.push_back(footprint("diagonal", {{{13.0, -9.0}, {16.0, -12.0}, {13.0, -12.0}}}, 4.0, s.origin));
     // Random convex-ish polygons (rotated rectangles and pentagons) in the lower half.
-    std::uniform_real_distribution<double> cx(3, 17), cy(-18, -13), ang(0, 6.283), rad(0.6, 1.6);
+    std::uniform_real_distribution<double> cy(-18, -13), ang(0, 6.283), rad(0.6, 1.6);
     for (int i = 0; i < 6; ++i) {
         const double x = 3 + i * 2.6, y = cy(rng), a0 = ang(rng), r = rad(rng);
         std::vector<Vec2> ring;
@@ -254,7 +253,10 @@ TEST_CASE("vertices on grid lines and nodes are nudged; random footprints on rou
     const JoinResult j = join_buildings(s.terrain, s.grid, fps, JoinOptions{}, false);
     for (const auto& r : j.rejected) WARN(r.reason);
     CHECK(j.nudged_vertices > 0);
-    CHECK(j.buildings.size() + j.rejected.size() + j.merged_groups * 1 >= 9 - 0);
+    std::size_t accounted = j.rejected.size();  // every footprint is placed (alone or in a block) or rejected
+    for (const auto& b : j.buildings) accounted += 1 + std::size_t(std::count(b.id.begin(), b.id.end(), '+'));
+    CHECK(accounted == fps.size());
+    CHECK(j.rejected.empty());
     check_scene(j, s, 2);  // outer border + the void at (18, 3)
     // The ground vertices are on the faceted surface.
     for (const auto& v : j.mesh.vertices) {
