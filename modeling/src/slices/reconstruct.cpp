@@ -89,19 +89,26 @@ std::size_t conform_slice(std::vector<std::vector<Vec2>>& contours, double min_l
     return added;
 }
 
-/// Drops vertices lying exactly on the segment of their neighbours (dense polylines sampled along straight lines):
-/// they would give zero-area triangles and T-junctions. The region is unchanged.
+/// Drops degenerate vertices (on the chord of their neighbours within 1e-7 of the coordinate scale, near-duplicates,
+/// tips of zero-width spikes): dense polylines traced along straight lines would give zero-area triangles and
+/// T-junctions. The region changes by at most tol times the perimeter.
 std::vector<Vec2> drop_collinear(const std::vector<Vec2>& in) {
     std::vector<Vec2> out = in;
+    double scale = 1;
+    for (const auto& p : in) scale = std::max({scale, std::abs(p.x), std::abs(p.y)});
+    const double tol = 1e-7 * scale;
     for (bool changed = true; changed && out.size() > 3;) {
         changed = false;
         std::vector<Vec2> next;
         const std::size_t n = out.size();
         for (std::size_t i = 0; i < n; ++i) {
             const Vec2 &a = out[(i + n - 1) % n], &p = out[i], &b = out[(i + 1) % n];
-            const double l2 = (b.x - a.x) * (b.x - a.x) + (b.y - a.y) * (b.y - a.y);
-            const bool between = (p.x - a.x) * (b.x - p.x) + (p.y - a.y) * (b.y - p.y) > 0;
-            if (between && std::abs(cross2(a, p, b)) <= 1e-12 * l2 && n - (i - next.size()) > 3 && !changed) {
+            // Degenerate corner: (a, p, b) has a height under tol over its longest side — p on the chord ab,
+            // a near-duplicate, or the tip of a zero-width spike (a contour that runs out and back).
+            const double lmax = std::max({std::hypot(b.x - a.x, b.y - a.y), std::hypot(p.x - a.x, p.y - a.y),
+                                          std::hypot(b.x - p.x, b.y - p.y)});
+            const double height = lmax > 0 ? std::abs(cross2(a, p, b)) / lmax : 0;
+            if (height <= tol && !changed) {
                 changed = true;  // one at a time keeps the neighbour test exact
                 continue;
             }
@@ -126,7 +133,7 @@ struct Side {
 struct Builder {
     std::vector<Vec3> vertices;
     std::vector<std::array<std::uint32_t, 3>> triangles;
-    std::size_t repaired = 0, degenerate_cells = 0, caps_up = 0, caps_down = 0;
+    std::size_t repaired = 0, degenerate_cells = 0, caps_up = 0, caps_down = 0, split_vertices = 0;
     std::vector<std::string> warnings;
 };
 
@@ -395,11 +402,54 @@ void tile_group(const SliceData& L, const Side& lower, const SliceData& U, const
         out.repaired += removed;
         if (removed == 0) break;
     }
+    // Pinches left (two cones of kept tetrahedra touching at one slice vertex, both anchored on slice triangles):
+    // the fans at the vertex that hold none of its contour edges get their own copy of it, moved 1% of the slab
+    // into the slab, so that the surface is a 2-manifold and stays free of self-contact.
+    std::vector<std::uint32_t> local_gid(lateral.size() * 3);
+    for (std::size_t i = 0; i < lateral.size(); ++i)
+        for (int k = 0; k < 3; ++k) local_gid[3 * i + k] = gid[lateral[i].v[k]];
+    {
+        std::unordered_map<std::uint32_t, std::vector<std::uint32_t>> faces_at;
+        for (std::uint32_t i = 0; i < lateral.size(); ++i)
+            for (auto v : lateral[i].v) faces_at[v].push_back(i);
+        const double dz = pts.back().z - pts.front().z;
+        for (const auto& [v, fs] : faces_at) {
+            std::unordered_map<std::uint32_t, std::uint32_t> comp;
+            for (auto i : fs) comp[i] = i;
+            std::function<std::uint32_t(std::uint32_t)> find = [&](std::uint32_t x) {
+                return comp[x] == x ? x : comp[x] = find(comp[x]);
+            };
+            std::unordered_map<std::uint32_t, std::vector<std::uint32_t>> by_edge;
+            for (auto i : fs)
+                for (auto w : lateral[i].v)
+                    if (w != v) by_edge[w].push_back(i);
+            for (const auto& [w, l] : by_edge)
+                for (std::size_t k = 1; k < l.size(); ++k) comp[find(l[k])] = find(l[0]);
+            std::unordered_map<std::uint32_t, bool> has_contour;
+            for (const auto& [w, l] : by_edge) {
+                const bool ce = contour_edges.count(edge_key(gid[v], gid[w])) > 0;
+                for (auto i : l) has_contour[find(i)] = has_contour[find(i)] || ce;
+            }
+            if (has_contour.size() <= 1) continue;
+            for (const auto& [root, ce] : has_contour) {
+                if (ce) continue;
+                const std::uint32_t copy = static_cast<std::uint32_t>(out.vertices.size());
+                Vec3 p = pts[v];
+                p.z += is_low(v) ? 0.01 * dz : -0.01 * dz;
+                out.vertices.push_back(p);
+                ++out.split_vertices;
+                for (auto i : fs)
+                    if (find(i) == root)
+                        for (int k = 0; k < 3; ++k)
+                            if (lateral[i].v[k] == v) local_gid[3 * i + k] = copy;
+            }
+        }
+    }
     // Emit, oriented away from the kept (solid) tetrahedron, or towards it for a void group.
-    for (const auto& f : lateral) {
-        auto v = f.v;
-        if (f.outward == void_group) std::swap(v[1], v[2]);
-        out.triangles.push_back({gid[v[0]], gid[v[1]], gid[v[2]]});
+    for (std::size_t i = 0; i < lateral.size(); ++i) {
+        std::array<std::uint32_t, 3> t{local_gid[3 * i], local_gid[3 * i + 1], local_gid[3 * i + 2]};
+        if (lateral[i].outward == void_group) std::swap(t[1], t[2]);
+        out.triangles.push_back(t);
     }
 }
 
@@ -636,6 +686,7 @@ Reconstruction reconstruct_surface(ContourStack& stack, const ReconstructOptions
     rep.zero_handles = b.caps_down;
     rep.two_handles = b.caps_up;
     rep.repaired_tetrahedra = b.repaired;
+    rep.split_vertices = b.split_vertices;
     rep.warnings = b.warnings;
     if (b.degenerate_cells)
         rep.warnings.push_back(std::to_string(b.degenerate_cells) + " Delaunay cells with all vertices in one slice");
