@@ -2,6 +2,7 @@
 add_executable(umbra
   umbra.cpp
   cmd_run.cpp
+  cmd_reconstruct.cpp
   cmd_sky.cpp
 )
 target_link_libraries(umbra PRIVATE umbra::scenarios CLI11::CLI11 umbra::warnings)

@@ -10,6 +10,7 @@ int main(int argc, char** argv) {
     app.require_subcommand(1);
     umbra::tools::Action action;
     umbra::tools::register_run(app, action);
+    umbra::tools::register_reconstruct(app, action);
     umbra::tools::register_sky(app, action);
     try {
         app.parse(argc, argv);

@@ -1,0 +1,142 @@
+// umbra reconstruct CONTOURS --out MESH [--report JSON] — closed surfaces from planar slice contours (issue 5).
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "commands.hpp"
+#include "umbra/geo/error.hpp"
+#include "umbra/modeling/slices.hpp"
+#include "umbra/scenarios/outputs.hpp"
+
+namespace umbra::tools {
+namespace {
+
+struct ReconstructArgs {
+    std::string contours, out, report, ends = "dome", stack;
+    double threshold = 0.1;
+    bool naive = false, quiet = false;
+};
+
+std::string quoted(const std::string& s) {
+    std::string o = "\"";
+    for (char c : s) {
+        if (c == '"' || c == '\\') o += '\\';
+        if (static_cast<unsigned char>(c) < 0x20) {
+            char buf[8];
+            std::snprintf(buf, sizeof buf, "\\u%04x", c);
+            o += buf;
+            continue;
+        }
+        o += c;
+    }
+    return o + "\"";
+}
+
+std::string report_json(const std::string& name, const modeling::ReconstructReport& r) {
+    std::ostringstream j;
+    auto b = [](bool v) { return v ? "true" : "false"; };
+    j << "    {\"name\": " << quoted(name) << ", \"slices\": " << r.slices << ", \"contours\": " << r.contours
+      << ", \"contour_vertices\": " << r.contour_vertices << ", \"added_vertices\": " << r.added_vertices
+      << ",\n     \"mapping_groups\": {";
+    bool first = true;
+    for (const auto& [k, v] : r.groups) {
+        j << (first ? "" : ", ") << quoted(k) << ": " << v;
+        first = false;
+    }
+    j << "},\n     \"handles\": {\"0\": " << r.zero_handles << ", \"1\": " << r.one_handles << ", \"2\": "
+      << r.two_handles << "}, \"discarded_hole_groups\": " << r.discarded_hole_groups
+      << ", \"repaired_tetrahedra\": " << r.repaired_tetrahedra << ", \"split_vertices\": " << r.split_vertices
+      << ",\n     \"vertices\": " << r.vertices << ", \"triangles\": " << r.triangles
+      << ",\n     \"checks\": {\"closed\": " << b(r.closed) << ", \"manifold\": " << b(r.manifold)
+      << ", \"oriented\": " << b(r.oriented) << ", \"self_intersection_free\": "
+      << (r.self_intersection_checked ? b(r.self_intersection_free) : "null")
+      << ", \"boundary_edges\": " << r.mesh.boundary_edges << ", \"non_manifold_edges\": "
+      << r.mesh.non_manifold_edges << ", \"non_manifold_vertices\": " << r.mesh.non_manifold_vertices
+      << ", \"t_junctions\": " << r.mesh.t_junctions << ", \"euler_characteristic\": " << r.mesh.euler_characteristic
+      << "},\n     \"components\": [";
+    for (std::size_t i = 0; i < r.components.size(); ++i) {
+        const auto& c = r.components[i];
+        j << (i ? ", " : "") << "{\"triangles\": " << c.triangles << ", \"euler_characteristic\": "
+          << c.euler_characteristic << ", \"genus\": " << c.genus << ", \"closed\": " << b(c.closed) << "}";
+    }
+    j << "],\n     \"warnings\": [";
+    for (std::size_t i = 0; i < r.warnings.size(); ++i) j << (i ? ", " : "") << quoted(r.warnings[i]);
+    j << "]}";
+    return j.str();
+}
+
+int reconstruct_command(const ReconstructArgs& a) {
+    modeling::ReconstructOptions o;
+    o.threshold = a.threshold;
+    o.mapping_groups = !a.naive;
+    if (a.ends == "dome") o.end_caps = modeling::EndCaps::dome;
+    else if (a.ends == "flat") o.end_caps = modeling::EndCaps::flat;
+    else if (a.ends == "open") o.end_caps = modeling::EndCaps::open;
+    else throw InputError("--ends", "'" + a.ends + "' is not one of dome, flat, open");
+    const std::string ext = std::filesystem::path(a.out).extension().string();
+    if (ext != ".ply" && ext != ".obj" && ext != ".glb")
+        throw InputError("--out", "'" + a.out + "': expected a .ply, .obj or .glb file name");
+    auto stacks = modeling::read_contour_stacks(a.contours);
+    modeling::TriangleMesh all;
+    std::vector<std::string> reports;
+    bool ok = true;
+    bool found = a.stack.empty();
+    for (std::size_t s = 0; s < stacks.size(); ++s) {
+        auto& st = stacks[s];
+        if (!a.stack.empty() && st.name != a.stack) continue;
+        found = true;
+        auto r = modeling::reconstruct_surface(st, o);
+        const auto base = static_cast<std::uint32_t>(all.vertices.size());
+        all.vertices.insert(all.vertices.end(), r.mesh.vertices.begin(), r.mesh.vertices.end());
+        for (auto t : r.mesh.triangles) all.triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
+        all.kind.insert(all.kind.end(), r.mesh.triangles.size(), modeling::SurfaceKind::wall);
+        all.building.insert(all.building.end(), r.mesh.triangles.size(), static_cast<std::int32_t>(s));
+        const auto& rep = r.report;
+        ok = ok && rep.closed && rep.manifold && rep.oriented;
+        if (!a.quiet) {
+            long genus = 0;
+            for (const auto& c : rep.components) genus += c.genus;
+            std::cout << st.name << ": " << rep.slices << " slices, " << rep.contours << " contours, "
+                      << rep.triangles << " triangles, " << rep.components.size() << " component(s), genus " << genus
+                      << "; closed " << rep.closed << ", manifold " << rep.manifold << ", oriented " << rep.oriented
+                      << "\n";
+        }
+        reports.push_back(report_json(st.name, rep));
+    }
+    if (!found) throw InputError(a.contours, "no stack named '" + a.stack + "'");
+    if (ext == ".glb") scenarios::write_scene_glb(a.out, all);
+    else modeling::write_mesh_file(a.out, all);
+    if (!a.report.empty()) {
+        std::ostringstream j;
+        j << "{\n  \"input\": " << quoted(a.contours) << ",\n  \"mesh\": " << quoted(a.out)
+          << ",\n  \"threshold\": " << a.threshold << ",\n  \"ends\": " << quoted(a.ends)
+          << ",\n  \"mapping_groups\": " << (a.naive ? "false" : "true") << ",\n  \"stacks\": [\n";
+        for (std::size_t i = 0; i < reports.size(); ++i) j << reports[i] << (i + 1 < reports.size() ? ",\n" : "\n");
+        j << "  ]\n}\n";
+        scenarios::write_file_atomically(a.report, j.str());
+    }
+    if (!a.quiet) std::cout << "mesh: " << a.out << (a.report.empty() ? "" : ", report: " + a.report) << "\n";
+    return ok ? 0 : 3;
+}
+
+}  // namespace
+
+void register_reconstruct(CLI::App& app, Action& action) {
+    auto args = std::make_shared<ReconstructArgs>();
+    CLI::App* cmd = app.add_subcommand(
+        "reconstruct", "closed surface from planar slice contours (umbra text/JSON, DICOM RT-structure dumps)");
+    cmd->add_option("contours", args->contours, "contour file (format: modeling/include/umbra/modeling/slices.hpp)")
+        ->required();
+    cmd->add_option("--out", args->out, "mesh file: .ply, .obj or .glb")->required();
+    cmd->add_option("--report", args->report, "JSON report: groups, handles, checks, genus per component");
+    cmd->add_option("--threshold", args->threshold, "hole mapping tolerance of Algorithm 2, in [0, 0.5] (0.1)");
+    cmd->add_option("--ends", args->ends, "first/last slice: dome (default), flat or open");
+    cmd->add_option("--stack", args->stack, "only the stack (ROI) of this name");
+    cmd->add_flag("--naive", args->naive, "baseline: tile whole slices without mapping groups");
+    cmd->add_flag("--quiet,-q", args->quiet, "no summary on stdout");
+    cmd->callback([args, &action] { action = [args] { return reconstruct_command(*args); }; });
+}
+
+}  // namespace umbra::tools
