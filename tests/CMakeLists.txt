@@ -31,6 +31,7 @@ umbra_test_binary(test_modeling SOURCES
   modeling/test_buildings.cpp
   modeling/test_mesh_checks.cpp
   modeling/test_slices.cpp
+  modeling/test_slices_terrain.cpp
   LIBS umbra::modeling)
 umbra_test_binary(test_raytrace SOURCES
   raytrace/test_materials.cpp
@@ -40,6 +41,7 @@ umbra_test_binary(test_raytrace SOURCES
 umbra_test_binary(test_scenarios SOURCES
   scenarios/test_scenario.cpp
   scenarios/test_outputs.cpp
+  scenarios/test_study.cpp
   LIBS umbra::scenarios)
 umbra_test_binary(test_tools SOURCES
   tools/test_cli.cpp

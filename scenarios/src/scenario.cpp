@@ -30,10 +30,14 @@ const char* const kKeys[] = {
     "materials.terrain", "materials.walls", "materials.roofs",
     "source.kind", "source.azimuth_deg", "source.elevation_deg", "source.range_m", "source.position",
     "source.height_above_ground_m", "source.frequency_hz", "source.eirp_dbm", "source.polarization",
+    "constellation.ephemeris", "constellation.format", "constellation.satellites", "constellation.start",
+    "constellation.end", "constellation.step_s", "constellation.elevation_mask_deg",
     "receivers.grid", "receivers.grid_spacing_m", "receivers.height_m", "receivers.above_roofs", "receivers.extent",
     "receivers.point.name", "receivers.point.x", "receivers.point.y", "receivers.point.height_m",
     "trace.reflections", "trace.max_reflection_distance_m", "trace.threads",
     "output.png_range_db",
+    "gnss.min_los_satellites", "gnss.chip_rate_hz", "gnss.correlator_spacing_chips", "gnss.noise_figure_db",
+    "gnss.antenna_noise_temperature_k", "gnss.antenna_gain_dbi", "gnss.series_receivers",
 };
 
 constexpr int kVersion = 1;
@@ -375,9 +379,43 @@ void read_materials(const TableReader& t, MaterialsConfig& c, double frequency_h
     }
 }
 
-void read_source(const TableReader& t, SourceConfig& c) {
+/// An ISO 8601 UTC instant written as a string ("2012-10-31T00:00:00Z") or a TOML offset date-time.
+std::optional<geo::UtcTime> instant(const TableReader& t, const std::string& key) {
+    const toml::node* n = t.get(key);
+    if (!n) return std::nullopt;
+    std::string text;
+    if (auto s = n->as_string()) text = s->get();
+    else if (n->is_date_time()) text = format_value(*n);
+    else t.wrong_type(key, *n, "an ISO 8601 UTC time such as \"2012-10-31T00:00:00Z\"");
+    try {
+        return geo::parse_iso8601(text);
+    } catch (const InputError& e) {
+        t.ctx().fail(t.key_region(key), t.dotted(key) + " = " + quote(text) + ": " + e.message());
+    }
+}
+
+/// A list of strings.
+std::optional<std::vector<std::string>> strings(const TableReader& t, const std::string& key) {
+    const toml::node* n = t.get(key);
+    if (!n) return std::nullopt;
+    auto a = n->as_array();
+    if (!a) t.wrong_type(key, *n, "an array of strings");
+    std::vector<std::string> out;
+    for (std::size_t i = 0; i < a->size(); ++i) {
+        auto s = a->get(i)->as_string();
+        if (!s) t.wrong_type(key, *n, "an array of strings");
+        if (s->get().empty()) t.ctx().fail(t.key_region(key), t.dotted(key) + "[" + std::to_string(i) + "] is empty");
+        out.push_back(s->get());
+    }
+    return out;
+}
+
+void read_source(const TableReader& t, SourceConfig& c, bool constellation) {
     if (auto k = t.choice("kind", {"satellite", "transmitter"}))
         c.kind = *k == "satellite" ? SourceConfig::Kind::satellite : SourceConfig::Kind::transmitter;
+    if (constellation && c.kind == SourceConfig::Kind::transmitter)
+        t.ctx().fail(t.key_region("kind"), "source.kind = \"transmitter\" cannot be used with [constellation] "
+                                           "(the constellation's satellites are the sources)");
     const bool satellite = c.kind == SourceConfig::Kind::satellite;
     // A key that the chosen kind does not use would be ignored silently: reject it instead.
     const std::vector<std::string> only_satellite = {"azimuth_deg", "elevation_deg", "range_m"};
@@ -388,11 +426,18 @@ void read_source(const TableReader& t, SourceConfig& c) {
                                               quote(satellite ? "transmitter" : "satellite") +
                                               " (this source is a " + (satellite ? "satellite" : "transmitter") + ")");
     }
-    if (satellite) {
+    if (constellation) {
+        for (const auto& k : only_satellite)
+            if (t.has(k))
+                t.ctx().fail(t.key_region(k), t.dotted(k) + " does not apply with [constellation]: the satellites' "
+                                                            "directions and ranges come from the ephemeris");
+        c.kind = SourceConfig::Kind::constellation;
+    }
+    if (c.kind == SourceConfig::Kind::satellite) {
         t.number("azimuth_deg", closed_open(0, 360), c.azimuth_deg);
         t.number("elevation_deg", open_closed(0, 90), c.elevation_deg);
         t.number("range_m", open_closed(0, 1e9), c.range_m);
-    } else {
+    } else if (c.kind == SourceConfig::Kind::transmitter) {
         auto p = t.numbers("position", 2, closed(-1e8, 1e8), "an array of 2 numbers [x, y]");
         if (!p) t.missing("position", "source.kind = \"transmitter\" needs position = [x, y] in the scene CRS");
         c.position = {(*p)[0], (*p)[1]};
@@ -400,7 +445,44 @@ void read_source(const TableReader& t, SourceConfig& c) {
     }
     t.number("frequency_hz", closed(1e6, 1e12), c.frequency_hz);
     t.number("eirp_dbm", closed(-100, 120), c.eirp_dbm);
+    c.eirp_given = t.has("eirp_dbm");
     if (auto p = t.choice("polarization", {"vertical", "horizontal"})) c.polarization = *p;
+}
+
+void read_constellation(const TableReader& t, SourceConfig& c) {
+    auto e = t.existing_path("ephemeris");
+    if (!e) t.missing("ephemeris", "a TLE, RINEX navigation or SP3 file");
+    c.ephemeris_path = *e;
+    if (auto f = t.choice("format", {"auto", "tle", "rinex", "sp3"})) c.ephemeris_format = *f;
+    if (auto s = strings(t, "satellites")) c.satellites = *s;
+    auto start = instant(t, "start");
+    auto end = instant(t, "end");
+    if (!start) t.missing("start", "the first epoch, ISO 8601 UTC");
+    if (!end) t.missing("end", "the last epoch, ISO 8601 UTC");
+    if (!(*start < *end))
+        t.ctx().fail(t.key_region("end"), "constellation.end = " + quote(geo::format_iso8601(*end)) +
+                                              " is not after constellation.start = " +
+                                              quote(geo::format_iso8601(*start)));
+    c.start = *start;
+    c.end = *end;
+    t.number("step_s", closed(1, 86400), c.step_s);
+    if (c.end.seconds_since(c.start) / c.step_s > 1e6)
+        t.ctx().fail(t.key_region("step_s"), "constellation.step_s = " + format_number(c.step_s) +
+                                                 " gives more than 1e6 epochs over the window");
+    t.number("elevation_mask_deg", closed_open(0, 90), c.elevation_mask_deg);
+}
+
+void read_gnss(const TableReader& t, GnssConfig& c) {
+    t.integer("min_los_satellites", 1, 32, c.min_los_satellites);
+    t.number("chip_rate_hz", closed(1e3, 1e9), c.chip_rate_hz);
+    t.number("correlator_spacing_chips", Range{0, 2, true, true}, c.correlator_spacing_chips);
+    t.number("noise_figure_db", closed(0, 30), c.noise_figure_db);
+    t.number("antenna_noise_temperature_k", closed(0, 10000), c.antenna_noise_temperature_k);
+    t.number("antenna_gain_dbi", closed(-50, 50), c.antenna_gain_dbi);
+    if (auto s = strings(t, "series_receivers")) {
+        c.series_receivers = *s;
+        c.series_given = true;
+    }
 }
 
 void read_receivers(const TableReader& t, ReceiversConfig& c) {
@@ -490,11 +572,23 @@ Scenario read_document(const toml::table& doc, const std::string& path) {
                                       "missing required section [terrain] (with dem = \"FILE\")");
     read_terrain(section("terrain"), s.terrain);
     read_buildings(section("buildings"), s.buildings);
-    read_source(section("source"), s.source);
+    const bool constellation = top.has("constellation");
+    read_source(section("source"), s.source, constellation);
+    if (constellation) read_constellation(section("constellation"), s.source);
     read_materials(section("materials"), s.materials, s.source.frequency_hz);
     read_receivers(section("receivers"), s.receivers);
     read_trace(section("trace"), s.trace);
     read_output(section("output"), s.output);
+    if (top.has("gnss") && !constellation)
+        ctx.fail(top.key_region("gnss"), "[gnss] applies only to a study with [constellation]");
+    read_gnss(section("gnss"), s.gnss);
+    for (const auto& name : s.gnss.series_receivers) {
+        const bool known = std::any_of(s.receivers.points.begin(), s.receivers.points.end(),
+                                       [&](const ReceiverPoint& p) { return p.name == name; });
+        if (!known)
+            ctx.fail(section("gnss").key_region("series_receivers"), "gnss.series_receivers names \"" + name +
+                                                "\", which is not a [[receivers.point]] name");
+    }
     return s;
 }
 

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -12,7 +13,9 @@
 #include <limits>
 #include <map>
 #include <sstream>
+#include <thread>
 
+#include <cpl_string.h>
 #include <gdal_priv.h>
 #include <nlohmann/json.hpp>
 #include <ogr_spatialref.h>
@@ -158,7 +161,7 @@ double code_multipath_error_m(const std::vector<CodePath>& paths, double chip_ra
         return std::norm(e) - std::norm(l);
     };
     // Walk from the strongest path towards the zero crossing, then bisect.
-    const double h = std::min(spacing_chips / 8.0, 0.05);
+    const double h = std::min(spacing_chips / 8.0, 0.1);
     double a = tau[strongest];
     double da = discriminator(a);
     if (da == 0.0) return a / chip_rate_hz * k_c_m_s;
@@ -175,7 +178,7 @@ double code_multipath_error_m(const std::vector<CodePath>& paths, double chip_ra
     }
     if ((db > 0) == (da > 0) && db != 0.0) return std::numeric_limits<double>::quiet_NaN();  // no lock point
     double lo = std::min(a, b), hi = std::max(a, b);
-    for (int it = 0; it < 60 && hi - lo > 1e-12; ++it) {
+    for (int it = 0; it < 60 && hi - lo > 1e-7; ++it) {  // 1e-7 chip: 0.03 mm at 1.023 Mchip/s
         const double mid = 0.5 * (lo + hi);
         if (discriminator(mid) > 0) hi = mid;
         else lo = mid;
@@ -217,6 +220,681 @@ std::unique_ptr<geo::Ephemeris> load_ephemeris(const std::string& path, const st
     if (f == "rinex") return geo::load_rinex_nav(path);
     if (f == "tle") return geo::load_tle(path);
     throw InputError(path, "ephemeris format \"" + format + "\" is not one of auto, tle, rinex, sp3");
+}
+
+// ---- the study ----------------------------------------------------------------------------------------------------
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using nlohmann::json;
+
+/// Stage timings (as run.cpp's) and progress lines on stderr.
+class StudyStages {
+public:
+    explicit StudyStages(bool quiet) : m_quiet(quiet) {}
+    void begin(const std::string& name) {
+        m_name = name;
+        m_start = Clock::now();
+        if (!m_quiet) std::cerr << "[umbra] " << name << " ..." << std::endl;
+    }
+    void end() {
+        const double s = std::chrono::duration<double>(Clock::now() - m_start).count();
+        m_timings[m_name] = std::round(s * 1000.0) / 1000.0;
+        if (!m_quiet) std::cerr << "[umbra] " << m_name << " done in " << s << " s" << std::endl;
+    }
+    void note(const std::string& text) const {
+        if (!m_quiet) std::cerr << "[umbra] " << text << std::endl;
+    }
+    const json& timings() const { return m_timings; }
+    bool quiet() const { return m_quiet; }
+
+private:
+    bool m_quiet;
+    std::string m_name;
+    Clock::time_point m_start;
+    json m_timings = json::object();
+};
+
+/// |error| histogram for percentiles without keeping every value: bin 0 = [0, 1 cm), then 63 log-spaced bins up to
+/// 1 km (×1.2 each, ~20 % resolution; the percentile is interpolated geometrically inside its bin), the last bin
+/// also holds anything larger.
+constexpr int kBins = 64;
+constexpr double kBinLo = 0.01, kBinHi = 1000.0;
+inline int bin_of(double v) {
+    if (v < kBinLo) return 0;
+    const int b = 1 + int(std::floor(std::log(v / kBinLo) / std::log(kBinHi / kBinLo) * (kBins - 1)));
+    return std::clamp(b, 1, kBins - 1);
+}
+inline double bin_edge(int b) {  // lower edge of bin b ≥ 1
+    return kBinLo * std::pow(kBinHi / kBinLo, double(b - 1) / (kBins - 1));
+}
+double percentile(const std::uint32_t* h, double q) {
+    std::uint64_t total = 0;
+    for (int b = 0; b < kBins; ++b) total += h[b];
+    if (total == 0) return std::numeric_limits<double>::quiet_NaN();
+    const double target = q * double(total);
+    double below = 0;
+    for (int b = 0; b < kBins; ++b) {
+        if (below + h[b] >= target && h[b] > 0) {
+            const double f = (target - below) / h[b];
+            if (b == 0) return f * kBinLo;
+            const double lo = bin_edge(b), hi = bin_edge(b + 1);
+            return lo * std::pow(hi / lo, f);
+        }
+        below += h[b];
+    }
+    return bin_edge(kBins);
+}
+
+/// DOP from an accumulated normal matrix (upper triangle of GᵀG, 10 values, order 00 01 02 03 11 12 13 22 23 33).
+Dop dop_from_normal(const double* n) {
+    std::vector<Vec3> none;
+    Dop out = dop_from_directions(none);  // NaNs
+    double a[4][8] = {};
+    const int idx[4][4] = {{0, 1, 2, 3}, {1, 4, 5, 6}, {2, 5, 7, 8}, {3, 6, 8, 9}};
+    for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j) a[i][j] = n[idx[i][j]];
+    if (a[3][3] < 4) return out;  // fewer than 4 satellites
+    double scale = 0;
+    for (int i = 0; i < 4; ++i) scale = std::max(scale, a[i][i]);
+    for (int i = 0; i < 4; ++i) a[i][4 + i] = 1.0;
+    for (int c = 0; c < 4; ++c) {
+        int p = c;
+        for (int r = c + 1; r < 4; ++r)
+            if (std::fabs(a[r][c]) > std::fabs(a[p][c])) p = r;
+        if (std::fabs(a[p][c]) < 1e-12 * scale) return out;
+        if (p != c)
+            for (int k = 0; k < 8; ++k) std::swap(a[p][k], a[c][k]);
+        const double inv = 1.0 / a[c][c];
+        for (int k = 0; k < 8; ++k) a[c][k] *= inv;
+        for (int r = 0; r < 4; ++r) {
+            if (r == c) continue;
+            const double f = a[r][c];
+            for (int k = 0; k < 8; ++k) a[r][k] -= f * a[c][k];
+        }
+    }
+    const double q11 = a[0][4], q22 = a[1][5], q33 = a[2][6], q44 = a[3][7];
+    if (!(q11 > 0 && q22 > 0 && q33 > 0 && q44 > 0)) return out;
+    out.valid = true;
+    out.gdop = std::sqrt(q11 + q22 + q33 + q44);
+    out.pdop = std::sqrt(q11 + q22 + q33);
+    out.hdop = std::sqrt(q11 + q22);
+    out.vdop = std::sqrt(q33);
+    out.tdop = std::sqrt(q44);
+    return out;
+}
+
+/// Runs f(begin, end) over [0, n) on `threads` threads (0: hardware concurrency).
+template <class F>
+void parallel_chunks(std::size_t n, int threads, F f) {
+    unsigned t = threads > 0 ? unsigned(threads) : std::max(1u, std::thread::hardware_concurrency());
+    t = unsigned(std::min<std::size_t>(t, std::max<std::size_t>(1, n / 256)));
+    if (t <= 1) {
+        f(std::size_t(0), n);
+        return;
+    }
+    std::vector<std::thread> pool;
+    const std::size_t chunk = (n + t - 1) / t;
+    for (unsigned k = 0; k < t; ++k) {
+        const std::size_t b = k * chunk, e = std::min(n, b + chunk);
+        if (b < e) pool.emplace_back([=, &f] { f(b, e); });
+    }
+    for (auto& th : pool) th.join();
+}
+
+/// A satellite above the mask at one epoch.
+struct Visible {
+    std::size_t sat;       ///< index into the ephemeris
+    double az_deg, el_deg, range_m;
+    Vec3 direction;        ///< local frame, towards the satellite
+    double eirp_dbw;
+};
+
+/// One (epoch, satellite) outcome at a series receiver.
+struct SeriesRow {
+    std::size_t epoch, sat;
+    double az_deg, el_deg, range_m;
+    int state;             ///< 1 LOS, 2 NLOS-only, 0 blocked
+    std::size_t n_paths;
+    double path_gain_db, cn0_dbhz, multipath_m, nlos_excess_m;
+};
+
+std::string safe_name(const std::string& s) {
+    std::string out;
+    for (char c : s) out += (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_') ? c : '_';
+    return out.empty() ? "point" : out;
+}
+
+std::string fmt(double v, int decimals) {
+    if (!std::isfinite(v)) return "";
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+    return buf;
+}
+
+/// Multi-band Float32 GeoTIFF (NoData −9999), written beside and renamed.
+void write_layers_geotiff(const std::string& path, const std::vector<std::pair<std::string, const MapLayer*>>& bands,
+                          const std::string& crs_wkt) {
+    UMBRA_CHECK(!bands.empty(), "no band to write");
+    const MapLayer& g = *bands.front().second;
+    internal::ensure_gdal_registered();
+    internal::GdalErrorScope errors;
+    GDALDriver* drv = GetGDALDriverManager()->GetDriverByName("GTiff");
+    if (!drv) throw InputError(path, "GDAL has no GTiff driver");
+    const std::string temp = internal::make_temp_beside(path);
+    internal::TempGuard guard(temp);
+    char** opts = CSLSetNameValue(nullptr, "COMPRESS", "LZW");
+    GDALDataset* ds = drv->Create(temp.c_str(), g.cols, g.rows, int(bands.size()), GDT_Float32, opts);
+    CSLDestroy(opts);
+    if (!ds) throw InputError(path, "cannot create the GeoTIFF: " + errors.last_message());
+    double gt[6] = {g.origin_x, g.spacing_m, 0, g.origin_y, 0, -g.spacing_m};
+    ds->SetGeoTransform(gt);
+    if (!crs_wkt.empty()) ds->SetProjection(crs_wkt.c_str());
+    bool ok = true;
+    for (std::size_t b = 0; b < bands.size(); ++b) {
+        std::vector<float> v = bands[b].second->values;
+        for (float& x : v)
+            if (std::isnan(x)) x = -9999.0f;
+        GDALRasterBand* band = ds->GetRasterBand(int(b) + 1);
+        band->SetNoDataValue(-9999.0);
+        band->SetDescription(bands[b].first.c_str());
+        ok = ok && band->RasterIO(GF_Write, 0, 0, g.cols, g.rows, v.data(), g.cols, g.rows, GDT_Float32, 0, 0,
+                                  nullptr) == CE_None;
+    }
+    GDALClose(ds);
+    if (!ok || errors.failed()) throw InputError(path, "cannot write the GeoTIFF: " + errors.last_message());
+    internal::commit_temp(temp, path);
+    guard.release();
+}
+
+/// The 2nd–98th percentile range of the finite values (for map colour scales).
+std::pair<double, double> robust_range(const std::vector<float>& v, double floor_lo, double min_span) {
+    std::vector<float> f;
+    for (float x : v)
+        if (std::isfinite(x)) f.push_back(x);
+    if (f.empty()) return {floor_lo, floor_lo + min_span};
+    std::sort(f.begin(), f.end());
+    double lo = f[std::size_t(0.02 * double(f.size() - 1))], hi = f[std::size_t(0.98 * double(f.size() - 1))];
+    lo = std::max(lo, floor_lo);
+    if (hi - lo < min_span) hi = lo + min_span;
+    return {lo, hi};
+}
+
+}  // namespace
+
+RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
+    UMBRA_CHECK(sc.source.kind == SourceConfig::Kind::constellation, "run_gnss_study needs a [constellation]");
+    namespace fs = std::filesystem;
+    const auto t_start = Clock::now();
+    StudyStages stages(options.quiet);
+    std::error_code ec;
+    fs::create_directories(options.out_dir, ec);
+    if (ec) throw InputError(options.out_dir, "cannot create the output folder: " + ec.message());
+    const fs::path out(options.out_dir);
+    const auto& src = sc.source;
+    const auto& gc = sc.gnss;
+
+    // 1. Satellites.
+    stages.begin("reading the ephemeris " + src.ephemeris_path);
+    const std::unique_ptr<geo::Ephemeris> eph = load_ephemeris(src.ephemeris_path, src.ephemeris_format);
+    std::vector<std::size_t> chosen;
+    try {
+        chosen = geo::select_satellites(*eph, src.satellites);
+    } catch (const InputError& e) {
+        throw InputError(sc.location_of("constellation.satellites"), e.message());
+    }
+    stages.end();
+    std::vector<std::string> problems = eph->problems();
+    for (const auto& p : problems) stages.note("skipped: " + p);
+
+    // 2. Scene (once) and receivers.
+    StageHooks hooks;
+    hooks.begin = [&stages](const std::string& name) { stages.begin(name); };
+    hooks.end = [&stages] { stages.end(); };
+    hooks.note = [&stages](const std::string& text) { stages.note(text); };
+    const std::unique_ptr<BuiltScene> built = build_scene(sc, hooks);
+    const BuiltScene& scene = *built;
+    stages.begin("placing receivers");
+    ReceiverSet rs = place_receivers(sc, scene.grid, scene.origin, scene.joined.buildings);
+    stages.end();
+    const std::size_t n_rx = rs.positions.size();
+
+    // Series receivers: the named points chosen by gnss.series_receivers (default: all of them).
+    std::vector<std::size_t> series_rx;
+    for (std::size_t i = 0; i < n_rx; ++i) {
+        if (rs.names[i].empty()) continue;
+        if (!gc.series_given ||
+            std::find(gc.series_receivers.begin(), gc.series_receivers.end(), rs.names[i]) != gc.series_receivers.end())
+            series_rx.push_back(i);
+    }
+
+    // 3. Epochs and the satellites above the mask, seen from the scene's origin.
+    stages.begin("satellite positions");
+    const double origin_ground = modeling::terrain_height_at(scene.grid, scene.origin, 0, 0).value_or(0.0);
+    if (scene.grid.crs_wkt.empty()) throw InputError(sc.terrain.dem_path, "the terrain has no CRS: satellites cannot be placed");
+    const geo::GeodeticPoint origin_geo =
+        geo::geodetic_from_crs(scene.grid.crs_wkt, scene.origin.x, scene.origin.y, origin_ground);
+    const geo::EnuFrame frame(origin_geo);
+    std::vector<geo::UtcTime> epochs;
+    const double span = src.end.seconds_since(src.start);
+    for (long k = 0; double(k) * src.step_s <= span + 1e-6; ++k) epochs.push_back(src.start.plus_seconds(double(k) * src.step_s));
+    std::vector<std::vector<Visible>> visible(epochs.size());
+    std::map<std::size_t, std::pair<int, std::string>> no_position;  // sat → (epochs, first reason)
+    std::size_t visible_total = 0;
+    for (std::size_t e = 0; e < epochs.size(); ++e) {
+        for (std::size_t s : chosen) {
+            std::string why;
+            const auto p = eph->position_ecef(s, epochs[e], &why);
+            if (!p) {
+                auto& np = no_position[s];
+                if (np.first++ == 0) np.second = geo::format_iso8601(epochs[e]) + ": " + why;
+                continue;
+            }
+            const geo::LookAngles la = geo::look_angles(frame, *p);
+            if (la.el_deg < src.elevation_mask_deg) continue;
+            const char system = eph->satellites()[s].system;
+            visible[e].push_back({s, la.az_deg, la.el_deg, la.range_m, scene_direction(scene, la.az_deg, la.el_deg),
+                                  src.eirp_given ? src.eirp_dbm - 30.0 : nominal_eirp_dbw(system)});
+            ++visible_total;
+        }
+    }
+    for (const auto& [s, np] : no_position) {
+        problems.push_back(eph->satellites()[s].name + ": no position at " + std::to_string(np.first) + " of " +
+                           std::to_string(epochs.size()) + " epochs (first " + np.second + ")");
+        stages.note("warning: " + problems.back());
+    }
+    stages.end();
+    if (visible_total == 0) {
+        std::ostringstream os;
+        os << "no satellite is above the elevation mask (" << src.elevation_mask_deg << "°) at any of the "
+           << epochs.size() << " epochs from " << geo::format_iso8601(src.start) << " to "
+           << geo::format_iso8601(src.end) << " (" << chosen.size() << " satellite(s) selected from "
+           << src.ephemeris_path << ")";
+        throw InputError(sc.location_of("constellation.start"), os.str());
+    }
+
+    // 4. Trace every (epoch, satellite) direction once over all receivers; aggregate per receiver.
+    const double n0_dbw_hz = noise_density_dbw_hz(gc.antenna_noise_temperature_k, gc.noise_figure_db);
+    raytrace::TraceOptions to;
+    to.reflections = sc.trace.reflections;
+    to.max_reflection_distance_m = sc.trace.max_reflection_distance_m;
+    to.threads = sc.trace.threads;
+    raytrace::Source source;
+    source.kind = raytrace::Source::Kind::plane_wave;
+    source.frequency_hz = src.frequency_hz;
+    // GNSS signals are right-hand circular: without source.polarization in the file, RHCP in and out.
+    const bool pol_written = sc.key_locations.count("source.polarization") > 0;
+    source.polarization = !pol_written ? raytrace::Source::Polarization::rhcp
+                          : src.polarization == "horizontal" ? raytrace::Source::Polarization::horizontal
+                                                             : raytrace::Source::Polarization::vertical;
+
+    std::vector<std::uint32_t> avail(n_rx, 0), los_sum(n_rx, 0), nlos_sum(n_rx, 0), blocked_sum(n_rx, 0);
+    std::vector<std::uint32_t> pdop_n(n_rx, 0), cn0_n(n_rx, 0);
+    std::vector<double> pdop_sum(n_rx, 0.0), cn0_sum(n_rx, 0.0);
+    std::vector<std::uint32_t> hist(n_rx * kBins, 0);
+    std::vector<double> normal(n_rx * 10, 0.0);
+    std::vector<std::uint16_t> epoch_los(n_rx, 0), epoch_nlos(n_rx, 0), epoch_blocked(n_rx, 0);
+    std::map<std::size_t, std::vector<SeriesRow>> series;  // receiver → rows
+    struct EpochRow {
+        std::size_t epoch;
+        int los, nlos, blocked;
+        Dop dop;
+    };
+    std::map<std::size_t, std::vector<EpochRow>> epoch_rows;
+    std::uint64_t evaluations = 0, los_evaluations = 0, traces = 0;
+    double trace_s = 0, aggregate_s = 0;
+
+    stages.begin("tracing " + std::to_string(visible_total) + " satellite-epochs over " + std::to_string(n_rx) +
+                 " receivers");
+    for (std::size_t e = 0; e < epochs.size(); ++e) {
+        std::fill(normal.begin(), normal.end(), 0.0);
+        std::fill(epoch_los.begin(), epoch_los.end(), 0);
+        std::fill(epoch_nlos.begin(), epoch_nlos.end(), 0);
+        std::fill(epoch_blocked.begin(), epoch_blocked.end(), 0);
+        // Distinct directions only: two entries with the same direction (a satellite listed twice) share a trace.
+        std::map<std::pair<double, double>, std::shared_ptr<const std::vector<raytrace::ReceiverResult>>> traced;
+        for (const Visible& v : visible[e]) {
+            source.direction_to_source = v.direction;
+            source.range_m = v.range_m;
+            source.eirp_dbm = v.eirp_dbw + 30.0;
+            auto& slot = traced[{v.az_deg, v.el_deg}];
+            const auto t0 = Clock::now();
+            if (!slot) {
+                slot = std::make_shared<const std::vector<raytrace::ReceiverResult>>(
+                    raytrace::trace(*scene.ray_scene, source, rs.positions, to));
+                ++traces;
+            }
+            const auto t1 = Clock::now();
+            const std::vector<raytrace::ReceiverResult>& res = *slot;
+            const Vec3 u = v.direction;
+            const double g[4] = {-u.x, -u.y, -u.z, 1.0};
+            double gg[10];
+            for (int i = 0, k = 0; i < 4; ++i)
+                for (int j = i; j < 4; ++j) gg[k++] = g[i] * g[j];
+            parallel_chunks(n_rx, sc.trace.threads, [&](std::size_t b, std::size_t end) {
+                std::vector<CodePath> cp;
+                for (std::size_t i = b; i < end; ++i) {
+                    const raytrace::ReceiverResult& r = res[i];
+                    if (r.los) {
+                        ++epoch_los[i];
+                        double* n = &normal[i * 10];
+                        for (int k = 0; k < 10; ++k) n[k] += gg[k];
+                    } else if (!r.paths.empty()) {
+                        ++epoch_nlos[i];
+                    } else {
+                        ++epoch_blocked[i];
+                        continue;
+                    }
+                    const double cn0 = v.eirp_dbw + r.path_gain_db + gc.antenna_gain_dbi - n0_dbw_hz;
+                    cn0_sum[i] += cn0;
+                    ++cn0_n[i];
+                    double mp = 0;
+                    if (r.paths.size() > 1 || !r.los) {
+                        cp.clear();
+                        for (const auto& p : r.paths) cp.push_back({p.excess_delay_s, p.amplitude});
+                        mp = code_multipath_error_m(cp, gc.chip_rate_hz, gc.correlator_spacing_chips);
+                    }
+                    if (std::isfinite(mp)) ++hist[i * kBins + std::size_t(bin_of(std::fabs(mp)))];
+                }
+            });
+            evaluations += n_rx;
+            for (std::size_t i = 0; i < n_rx; ++i) los_evaluations += res[i].los;
+            for (std::size_t i : series_rx) {
+                const auto& r = res[i];
+                SeriesRow row{e, v.sat, v.az_deg, v.el_deg, v.range_m, r.los ? 1 : (r.paths.empty() ? 0 : 2), r.paths.size(),
+                              r.paths.empty() ? std::numeric_limits<double>::quiet_NaN() : r.path_gain_db,
+                              std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN(),
+                              std::numeric_limits<double>::quiet_NaN()};
+                if (!r.paths.empty()) {
+                    row.cn0_dbhz = v.eirp_dbw + r.path_gain_db + gc.antenna_gain_dbi - n0_dbw_hz;
+                    std::vector<CodePath> cp;
+                    double strongest = -1;
+                    for (const auto& p : r.paths) {
+                        cp.push_back({p.excess_delay_s, p.amplitude});
+                        if (p.type != raytrace::PathType::los && std::abs(p.amplitude) > strongest) {
+                            strongest = std::abs(p.amplitude);
+                            row.nlos_excess_m = p.excess_delay_s * k_c_m_s;
+                        }
+                    }
+                    row.multipath_m = code_multipath_error_m(cp, gc.chip_rate_hz, gc.correlator_spacing_chips);
+                }
+                series[i].push_back(row);
+            }
+            trace_s += std::chrono::duration<double>(t1 - t0).count();
+            aggregate_s += std::chrono::duration<double>(Clock::now() - t1).count();
+        }
+        // The epoch's DOP and availability per receiver.
+        const auto t2 = Clock::now();
+        parallel_chunks(n_rx, sc.trace.threads, [&](std::size_t b, std::size_t end) {
+            for (std::size_t i = b; i < end; ++i) {
+                los_sum[i] += epoch_los[i];
+                nlos_sum[i] += epoch_nlos[i];
+                blocked_sum[i] += epoch_blocked[i];
+                if (epoch_los[i] >= gc.min_los_satellites) ++avail[i];
+                if (epoch_los[i] >= 4) {
+                    const Dop d = dop_from_normal(&normal[i * 10]);
+                    if (d.valid) pdop_sum[i] += d.pdop, ++pdop_n[i];
+                }
+            }
+        });
+        for (std::size_t i : series_rx)
+            epoch_rows[i].push_back({e, epoch_los[i], epoch_nlos[i], epoch_blocked[i],
+                                     epoch_los[i] >= 4 ? dop_from_normal(&normal[i * 10]) : Dop{}});
+        aggregate_s += std::chrono::duration<double>(Clock::now() - t2).count();
+        if (!options.quiet) {
+            std::cerr << "\r[umbra] epoch " << e + 1 << "/" << epochs.size() << (e + 1 == epochs.size() ? "\n" : "")
+                      << std::flush;
+        }
+    }
+    stages.end();
+
+    // 5. Maps.
+    stages.begin("writing outputs");
+    RunResult rr;
+    auto record = [&rr](const fs::path& p) { rr.outputs.push_back(p.string()); };
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    const std::size_t n_epochs = epochs.size();
+    std::vector<double> rx_avail(n_rx), rx_los(n_rx), rx_nlos(n_rx), rx_blocked(n_rx), rx_pdop(n_rx), rx_p95(n_rx),
+        rx_cn0(n_rx);
+    for (std::size_t i = 0; i < n_rx; ++i) {
+        rx_avail[i] = 100.0 * avail[i] / double(n_epochs);
+        rx_los[i] = los_sum[i] / double(n_epochs);
+        rx_nlos[i] = nlos_sum[i] / double(n_epochs);
+        rx_blocked[i] = blocked_sum[i] / double(n_epochs);
+        rx_pdop[i] = pdop_n[i] ? pdop_sum[i] / pdop_n[i] : nan;
+        rx_p95[i] = percentile(&hist[i * kBins], 0.95);
+        rx_cn0[i] = cn0_n[i] ? cn0_sum[i] / cn0_n[i] : nan;
+    }
+    if (rs.grid_receivers > 0) {
+        const CoverageGrid& cg = rs.coverage;
+        auto layer = [&](const std::vector<double>& v) {
+            MapLayer m;
+            m.cols = cg.cols;
+            m.rows = cg.rows;
+            m.origin_x = cg.origin_x;
+            m.origin_y = cg.origin_y;
+            m.spacing_m = cg.spacing_m;
+            m.values.assign(std::size_t(cg.cols) * std::size_t(cg.rows), std::numeric_limits<float>::quiet_NaN());
+            for (std::size_t i = 0; i < n_rx; ++i)
+                if (rs.cell[i] >= 0) m.values[std::size_t(rs.cell[i])] = float(v[i]);
+            return m;
+        };
+        const MapLayer l_avail = layer(rx_avail), l_los = layer(rx_los), l_nlos = layer(rx_nlos),
+                       l_blocked = layer(rx_blocked), l_pdop = layer(rx_pdop), l_p95 = layer(rx_p95),
+                       l_cn0 = layer(rx_cn0);
+        write_layers_geotiff((out / "gnss.tif").string(),
+                             {{"availability_pct", &l_avail}, {"mean_los", &l_los}, {"mean_nlos_only", &l_nlos},
+                              {"mean_blocked", &l_blocked}, {"mean_pdop", &l_pdop}, {"p95_multipath_m", &l_p95},
+                              {"mean_cn0_dbhz", &l_cn0}},
+                             scene.grid.crs_wkt);
+        record(out / "gnss.tif");
+        const std::string name = sc.name.empty() ? std::string("umbra") : sc.name;
+        const std::string window = geo::format_iso8601(src.start) + " to " + geo::format_iso8601(src.end);
+        char what[128];
+        std::snprintf(what, sizeof what, "%zu satellites, mask %g°", chosen.size(), src.elevation_mask_deg);
+        write_map_png((out / "availability.png").string(), l_avail,
+                      name + " — availability (≥ " + std::to_string(gc.min_los_satellites) + " LOS satellites), " +
+                          window + ", " + what,
+                      "%", 0, 100);
+        record(out / "availability.png");
+        double max_los = 1;
+        for (double v : rx_los) max_los = std::max(max_los, v);
+        write_map_png((out / "mean_los.png").string(), l_los, name + " — mean number of LOS satellites, " + window,
+                      "satellites", 0, std::ceil(max_los));
+        record(out / "mean_los.png");
+        const auto pr = robust_range(l_pdop.values, 1.0, 1.0);
+        write_map_png((out / "mean_pdop.png").string(), l_pdop,
+                      name + " — mean PDOP over epochs with ≥ 4 LOS satellites (grey: never), " + window, "PDOP",
+                      pr.first, pr.second, true);
+        record(out / "mean_pdop.png");
+        const auto mr = robust_range(l_p95.values, 0.0, 1.0);
+        char mp_title[256];
+        std::snprintf(mp_title, sizeof mp_title,
+                      " — 95th percentile |code multipath error|, chip rate %.4g MHz, E-L spacing %g chip, ",
+                      gc.chip_rate_hz / 1e6, gc.correlator_spacing_chips);
+        write_map_png((out / "multipath_p95.png").string(), l_p95, name + mp_title + window, "m", 0.0, mr.second);
+        record(out / "multipath_p95.png");
+    }
+
+    // Receivers table (every receiver, aggregates).
+    {
+        std::string csv = "rx,name,x,y,z,availability_pct,mean_los,mean_nlos_only,mean_blocked,mean_pdop,"
+                          "p95_multipath_m,mean_cn0_dbhz\n";
+        for (std::size_t i = 0; i < n_rx; ++i) {
+            const Vec3& p = rs.positions[i];
+            csv += std::to_string(i) + "," + rs.names[i] + "," + fmt(p.x + scene.origin.x, 3) + "," +
+                   fmt(p.y + scene.origin.y, 3) + "," + fmt(p.z + scene.origin.z, 3) + "," + fmt(rx_avail[i], 2) + "," +
+                   fmt(rx_los[i], 3) + "," + fmt(rx_nlos[i], 3) + "," + fmt(rx_blocked[i], 3) + "," +
+                   fmt(rx_pdop[i], 3) + "," + fmt(rx_p95[i], 3) + "," + fmt(rx_cn0[i], 2) + "\n";
+        }
+        write_file_atomically((out / "gnss_receivers.csv").string(), csv);
+        record(out / "gnss_receivers.csv");
+    }
+
+    // Time series of the series receivers: CSV, plots, sky plots.
+    const bool whole_seconds = std::fmod(src.step_s, 1.0) == 0.0;
+    if (!series_rx.empty()) {
+        std::string sat_csv = "time_utc,receiver,sat,az_deg,el_deg,range_m,state,n_paths,path_gain_db,cn0_dbhz,"
+                              "multipath_error_m,strongest_nlos_excess_delay_m\n";
+        std::string ep_csv = "time_utc,receiver,n_los,n_nlos_only,n_blocked,available,gdop,pdop,hdop,vdop\n";
+        static const char* state_name[3] = {"blocked", "LOS", "NLOS"};
+        std::vector<double> hours(n_epochs);
+        for (std::size_t e = 0; e < n_epochs; ++e) hours[e] = epochs[e].seconds_since(src.start) / 3600.0;
+        for (std::size_t i : series_rx) {
+            for (const auto& r : series[i])
+                sat_csv += geo::format_iso8601(epochs[r.epoch], whole_seconds ? 0 : 3) + "," + rs.names[i] + "," +
+                           eph->satellites()[r.sat].name + "," + fmt(r.az_deg, 4) + "," + fmt(r.el_deg, 4) + "," +
+                           fmt(r.range_m, 3) + "," + state_name[r.state] + "," + std::to_string(r.n_paths) + "," + fmt(r.path_gain_db, 3) + "," +
+                           fmt(r.cn0_dbhz, 2) + "," + fmt(r.multipath_m, 3) + "," + fmt(r.nlos_excess_m, 3) + "\n";
+            SeriesPanel counts{"satellites", {{"LOS", {}}, {"NLOS only", {}}, {"blocked", {}}}, false};
+            SeriesPanel dop{"PDOP", {{"PDOP", {}}, {"HDOP", {}}, {"VDOP", {}}}, false};
+            for (const auto& r : epoch_rows[i]) {
+                ep_csv += geo::format_iso8601(epochs[r.epoch], whole_seconds ? 0 : 3) + "," + rs.names[i] + "," +
+                          std::to_string(r.los) + "," + std::to_string(r.nlos) + "," + std::to_string(r.blocked) + "," +
+                          (r.los >= gc.min_los_satellites ? "1" : "0") + "," + fmt(r.dop.gdop, 3) + "," +
+                          fmt(r.dop.pdop, 3) + "," + fmt(r.dop.hdop, 3) + "," + fmt(r.dop.vdop, 3) + "\n";
+                counts.series[0].y.push_back(r.los);
+                counts.series[1].y.push_back(r.nlos);
+                counts.series[2].y.push_back(r.blocked);
+                dop.series[0].y.push_back(r.dop.pdop);
+                dop.series[1].y.push_back(r.dop.hdop);
+                dop.series[2].y.push_back(r.dop.vdop);
+            }
+            // Per satellite: multipath error and C/N0 over time (dots).
+            std::map<std::size_t, std::size_t> sat_series;
+            SeriesPanel mp{"code multipath error [m]", {}, true}, cn0{"C/N0 [dB-Hz]", {}, true};
+            for (const auto& r : series[i]) {
+                auto it = sat_series.find(r.sat);
+                if (it == sat_series.end()) {
+                    it = sat_series.emplace(r.sat, mp.series.size()).first;
+                    mp.series.push_back({eph->satellites()[r.sat].id(), std::vector<double>(n_epochs, nan)});
+                    cn0.series.push_back({eph->satellites()[r.sat].id(), std::vector<double>(n_epochs, nan)});
+                }
+                mp.series[it->second].y[r.epoch] = r.multipath_m;
+                cn0.series[it->second].y[r.epoch] = r.cn0_dbhz;
+            }
+            const std::string base = safe_name(rs.names[i]);
+            write_time_series_png((out / ("series_" + base + ".png")).string(),
+                                  (sc.name.empty() ? std::string("umbra") : sc.name) + " — receiver '" + rs.names[i] +
+                                      "': satellites above " + fmt(src.elevation_mask_deg, 0) + "°, DOP, multipath, C/N0",
+                                  "hours since " + geo::format_iso8601(src.start), hours, {counts, dop, mp, cn0});
+            record(out / ("series_" + base + ".png"));
+            // Sky plot with the obstruction mask from this receiver.
+            std::map<std::size_t, SkyTrack> tracks;
+            for (const auto& r : series[i]) {
+                SkyTrack& t = tracks[r.sat];
+                t.label = eph->satellites()[r.sat].id();
+                t.points.push_back({r.az_deg, r.el_deg, r.state == 1 ? 1 : 2});
+            }
+            std::vector<SkyTrack> list;
+            for (auto& [s, t] : tracks) list.push_back(std::move(t));
+            const SkyMask mask = sky_mask(scene, rs.positions[i]);
+            write_sky_plot_png((out / ("sky_" + base + ".png")).string(),
+                               "Sky from '" + rs.names[i] + "', " + geo::format_iso8601(src.start) + " to " +
+                                   geo::format_iso8601(src.end) + " — grey: blocked by the scene",
+                               &mask, list);
+            record(out / ("sky_" + base + ".png"));
+        }
+        write_file_atomically((out / "series_satellites.csv").string(), sat_csv);
+        record(out / "series_satellites.csv");
+        write_file_atomically((out / "series_epochs.csv").string(), ep_csv);
+        record(out / "series_epochs.csv");
+    }
+    stages.end();
+
+    // 6. Summary.
+    rr.receivers = n_rx;
+    rr.los_fraction = evaluations ? double(los_evaluations) / double(evaluations) : 0.0;
+    rr.mesh_ok = scene.report.ok();
+    auto mean_of = [&](const std::vector<double>& v) {
+        double s = 0;
+        std::size_t n = 0;
+        for (double x : v)
+            if (std::isfinite(x)) s += x, ++n;
+        return n ? s / double(n) : nan;
+    };
+    json sats = json::array();
+    for (std::size_t s : chosen) {
+        const auto& info = eph->satellites()[s];
+        sats.push_back({{"name", info.name}, {"id", info.id()}, {"system", geo::system_name(info.system)},
+                        {"eirp_dbw", src.eirp_given ? src.eirp_dbm - 30.0 : nominal_eirp_dbw(info.system)}});
+    }
+    json frame_json = {{"crs", geo::crs_name(scene.grid.crs_wkt)},
+                       {"origin_crs", {scene.origin.x, scene.origin.y, scene.origin.z}},
+                       {"origin_wgs84", {{"lat_deg", origin_geo.lat_deg}, {"lon_deg", origin_geo.lon_deg},
+                                         {"height_m", origin_geo.height_m}}},
+                       {"heights", "scene heights used as ellipsoidal heights (no geoid model configured)"},
+                       {"axes", "x = grid east, y = grid north, z = height (m); local = scene CRS - origin_crs"},
+                       {"meridian_convergence_deg", scene.convergence_deg}};
+    const double total_s = std::chrono::duration<double>(Clock::now() - t_start).count();
+    json timings = stages.timings();
+    timings["trace_s"] = std::round(trace_s * 1000) / 1000;
+    timings["aggregate_s"] = std::round(aggregate_s * 1000) / 1000;
+    timings["total_s"] = std::round(total_s * 1000) / 1000;
+    json summary = {
+        {"umbra_version", "0.1.0"},
+        {"study", "gnss constellation"},
+        {"scenario", {{"path", sc.path}, {"name", sc.name}, {"description", sc.description}}},
+        {"inputs",
+         {{"dem", sc.terrain.dem_path}, {"footprints", sc.buildings.footprints_path}, {"ephemeris", src.ephemeris_path},
+          {"ephemeris_kind", eph->kind()}}},
+        {"frame", frame_json},
+        {"scene",
+         {{"triangles", scene.joined.mesh.triangle_count()},
+          {"buildings_used", scene.joined.buildings.size()},
+          {"buildings_rejected", scene.joined.rejected.size()},
+          {"mesh_ok", scene.report.ok()}}},
+        {"constellation",
+         {{"satellites", sats},
+          {"skipped_and_problems", problems},
+          {"start_utc", geo::format_iso8601(src.start)},
+          {"end_utc", geo::format_iso8601(src.end)},
+          {"step_s", src.step_s},
+          {"epochs", n_epochs},
+          {"elevation_mask_deg", src.elevation_mask_deg},
+          {"satellite_epochs_above_mask", visible_total},
+          {"mean_satellites_above_mask", double(visible_total) / double(n_epochs)},
+          {"frequency_hz", src.frequency_hz},
+          {"polarization", pol_written ? src.polarization : std::string("rhcp")}}},
+        {"receiver_model",
+         {{"min_los_satellites", gc.min_los_satellites},
+          {"chip_rate_hz", gc.chip_rate_hz},
+          {"correlator_spacing_chips", gc.correlator_spacing_chips},
+          {"dll", "non-coherent early-minus-late power, ideal triangular correlation (infinite bandwidth)"},
+          {"noise_figure_db", gc.noise_figure_db},
+          {"antenna_noise_temperature_k", gc.antenna_noise_temperature_k},
+          {"antenna_gain_dbi", gc.antenna_gain_dbi},
+          {"noise_density_dbw_hz", n0_dbw_hz}}},
+        {"trace", {{"reflections", sc.trace.reflections}, {"max_reflection_distance_m", sc.trace.max_reflection_distance_m}}},
+        {"receivers",
+         {{"count", n_rx},
+          {"grid_receivers", rs.grid_receivers},
+          {"points", sc.receivers.points.size()},
+          {"series_receivers", series_rx.size()},
+          {"spacing_m", sc.receivers.grid_spacing_m},
+          {"height_m", sc.receivers.height_m}}},
+        {"results",
+         {{"mean_availability_pct", mean_of(rx_avail)},
+          {"mean_los", mean_of(rx_los)},
+          {"mean_nlos_only", mean_of(rx_nlos)},
+          {"mean_blocked", mean_of(rx_blocked)},
+          {"mean_pdop", mean_of(rx_pdop)},
+          {"mean_p95_multipath_m", mean_of(rx_p95)},
+          {"mean_cn0_dbhz", mean_of(rx_cn0)},
+          {"los_fraction", rr.los_fraction}}},
+        {"performance",
+         {{"satellite_epoch_receiver_evaluations", evaluations},
+          {"traces", traces},
+          {"evaluations_per_s", total_s > 0 ? double(evaluations) / total_s : 0.0},
+          {"evaluations_per_trace_s", trace_s > 0 ? double(evaluations) / trace_s : 0.0}}},
+        {"timings_s", timings},
+    };
+    const fs::path summary_path = out / "summary.json";
+    rr.outputs.push_back(summary_path.string());
+    summary["outputs"] = rr.outputs;
+    write_file_atomically(summary_path.string(), summary.dump(2) + "\n");
+    return rr;
 }
 
 }  // namespace umbra::scenarios

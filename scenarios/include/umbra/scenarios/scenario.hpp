@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "umbra/geo/time.hpp"
 #include "umbra/geo/vec.hpp"
 
 namespace umbra::scenarios {
@@ -34,7 +35,9 @@ struct MaterialsConfig {
 };
 
 struct SourceConfig {
-    enum class Kind { satellite, transmitter } kind = Kind::satellite;
+    /// constellation: set when the file has a [constellation] section (real satellites from an ephemeris file over
+    /// a time window, a GNSS study, study.hpp); source.kind is then "satellite" (the default) in the file.
+    enum class Kind { satellite, transmitter, constellation } kind = Kind::satellite;
     // satellite (plane wave)
     double azimuth_deg = 0;               ///< [0, 360), clockwise from true north
     double elevation_deg = 45;            ///< (0, 90]
@@ -45,7 +48,27 @@ struct SourceConfig {
     // both
     double frequency_hz = 1575.42e6;      ///< [1e6, 1e12]
     double eirp_dbm = 0;                  ///< [-100, 120]
+    bool eirp_given = false;              ///< eirp_dbm was written (a constellation then uses it for every satellite)
     std::string polarization = "vertical";  ///< "vertical" | "horizontal"
+    // [constellation]
+    std::string ephemeris_path;           ///< constellation.ephemeris: TLE, RINEX 2 navigation or SP3 file (required)
+    std::string ephemeris_format = "auto";  ///< constellation.format: "auto" | "tle" | "rinex" | "sp3"
+    std::vector<std::string> satellites;  ///< selectors (system, id or name, geo::select_satellites); empty: all
+    geo::UtcTime start, end;              ///< time window, UTC, start < end (required)
+    double step_s = 300;                  ///< [1, 86400]
+    double elevation_mask_deg = 10;       ///< [0, 90)
+};
+
+/// [gnss]: receiver-side settings of a constellation study (only with [constellation]).
+struct GnssConfig {
+    int min_los_satellites = 4;           ///< [1, 32]: an epoch is "available" with at least this many LOS satellites
+    double chip_rate_hz = 1.023e6;        ///< [1e3, 1e9]: code chip rate (GPS C/A 1.023 MHz)
+    double correlator_spacing_chips = 1;  ///< (0, 2): early–late spacing of the code tracking loop
+    double noise_figure_db = 2;           ///< [0, 30]
+    double antenna_noise_temperature_k = 130;  ///< [0, 10000]
+    double antenna_gain_dbi = 0;          ///< [-50, 50]: receiving antenna gain, every direction
+    std::vector<std::string> series_receivers;  ///< names of [[receivers.point]] with time series; default: all points
+    bool series_given = false;
 };
 
 struct ReceiverPoint {
@@ -87,6 +110,7 @@ struct Scenario {
     ReceiversConfig receivers;
     TraceConfig trace;
     OutputConfig output;
+    GnssConfig gnss;
 
     /// "FILE:LINE:COL" of every key that was read, by dotted name ("source.azimuth_deg", "receivers.point[1].x"),
     /// so that later stages can point at the line that set a value (e.g. an unknown material name).

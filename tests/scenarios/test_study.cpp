@@ -1,0 +1,342 @@
+// GNSS studies: receiver models against closed forms (DOP of a hand-computed geometry, the two-path code multipath
+// error envelope, thermal noise), the scenario keys, and a 24 h GPS study on the small Taunton scene whose outputs are
+// checked against an independent recomputation from its own time series.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#if __has_include(<gdal_priv.h>)
+#include <gdal_priv.h>
+#else
+#include <gdal/gdal_priv.h>
+#endif
+
+#include "umbra/geo/error.hpp"
+#include "umbra/raytrace/tracer.hpp"
+#include "umbra/scenarios/run.hpp"
+#include "umbra/scenarios/scenario.hpp"
+#include "umbra/scenarios/study.hpp"
+
+namespace fs = std::filesystem;
+using namespace umbra;
+using namespace umbra::scenarios;
+using Catch::Matchers::Contains;
+
+namespace {
+
+constexpr double k_c = 299792458.0;
+
+std::string error_of(const std::function<void()>& f) {
+    try {
+        f();
+    } catch (const InputError& e) {
+        return e.what();
+    }
+    return "";
+}
+
+std::string slurp(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+}
+
+const std::string k_small = std::string(UMBRA_TEST_DATA_DIR) + "/taunton_small";
+const std::string k_gnss = std::string(UMBRA_TEST_DATA_DIR) + "/gnss-2012";
+
+/// A constellation scenario on the small Taunton scene; `extra` is appended (more sections or keys).
+std::string scenario_text(const std::string& constellation, const std::string& extra = "",
+                          const std::string& trace = "reflections = true") {
+    return "version = 1\nname = \"gnss_small\"\n"
+           "[terrain]\ndem = \"" + k_small + "/dtm.tif\"\n"
+           "[buildings]\nfootprints = \"" + k_small + "/buildings.geojson\"\nid_attribute = \"ogc_fid\"\n"
+           "default_height_m = 8.0\n"
+           "[constellation]\n" + constellation + "\n"
+           "[receivers]\ngrid_spacing_m = 8.0\nheight_m = 1.5\n"
+           "[[receivers.point]]\nname = \"street\"\nx = 321960.0\ny = 129820.0\n"
+           "[trace]\n" + trace + "\n" + extra;
+}
+
+std::vector<std::vector<std::string>> read_csv(const fs::path& p, std::vector<std::string>& header) {
+    std::istringstream in(slurp(p));
+    std::string line;
+    auto split = [](const std::string& l) {
+        std::vector<std::string> f;
+        std::string item;
+        std::stringstream ss(l);
+        while (std::getline(ss, item, ',')) f.push_back(item);
+        if (!l.empty() && l.back() == ',') f.emplace_back();
+        return f;
+    };
+    std::getline(in, line);
+    header = split(line);
+    std::vector<std::vector<std::string>> rows;
+    while (std::getline(in, line)) rows.push_back(split(line));
+    return rows;
+}
+
+/// The closed-form code multipath error envelope of a coherent early–late DLL with an ideal triangular correlation,
+/// two paths (relative amplitude a, delay delta chips, in phase: sign +1, out of phase: −1), spacing d chips (d ≤ 1):
+/// e.g. Braasch (1996), "Multipath effects", in GPS: Theory and Applications vol. I, ch. 14; derived region by region
+/// from R(x) = 1 − |x|.
+double envelope_chips(double a, double delta, double d, int sign) {
+    const double s = sign * a;
+    if (delta <= (1 + s) * d / 2) return s * delta / (1 + s);
+    if (delta <= 1 - d / 2 + s * d / 2) return s * d / 2;
+    if (delta <= 1 + d / 2) return s * (1 + d / 2 - delta) / (2 - s);
+    return 0.0;
+}
+
+}  // namespace
+
+TEST_CASE("DOP of a hand-computed geometry", "[scenarios][gnss][dop]") {
+    // One satellite at the zenith and three on the horizon 120° apart. GᵀG = [[1.5,0,0,0],[0,1.5,0,0],[0,0,1,−1],
+    // [0,0,−1,4]]: Q11 = Q22 = 2/3, the (z, clock) block inverts to [[4/3, 1/3], [1/3, 1/3]]. So HDOP = √(4/3),
+    // VDOP = √(4/3), PDOP = √(8/3), TDOP = √(1/3), GDOP = √3.
+    const std::vector<Vec3> dirs = {{0, 0, 1},
+                                    {0, 1, 0},
+                                    {std::sin(2 * M_PI / 3), std::cos(2 * M_PI / 3), 0},
+                                    {std::sin(4 * M_PI / 3), std::cos(4 * M_PI / 3), 0}};
+    const Dop d = dop_from_directions(dirs);
+    REQUIRE(d.valid);
+    CHECK(d.hdop == Approx(std::sqrt(4.0 / 3.0)).epsilon(1e-12));
+    CHECK(d.vdop == Approx(std::sqrt(4.0 / 3.0)).epsilon(1e-12));
+    CHECK(d.pdop == Approx(std::sqrt(8.0 / 3.0)).epsilon(1e-12));
+    CHECK(d.tdop == Approx(std::sqrt(1.0 / 3.0)).epsilon(1e-12));
+    CHECK(d.gdop == Approx(std::sqrt(3.0)).epsilon(1e-12));
+    // A rotation about the vertical changes nothing (grid vs true north).
+    std::vector<Vec3> turned;
+    for (const Vec3& e : dirs) turned.push_back({e.x * std::cos(0.3) - e.y * std::sin(0.3), e.x * std::sin(0.3) + e.y * std::cos(0.3), e.z});
+    CHECK(dop_from_directions(turned).pdop == Approx(d.pdop).epsilon(1e-12));
+    // Fewer than four, or all on one cone around the zenith plus nothing else: no DOP.
+    CHECK_FALSE(dop_from_directions({dirs[0], dirs[1], dirs[2]}).valid);
+    std::vector<Vec3> cone;
+    for (int k = 0; k < 6; ++k) cone.push_back({0.6 * std::sin(k), 0.6 * std::cos(k), 0.8});
+    CHECK_FALSE(dop_from_directions(cone).valid);
+    CHECK(std::isnan(dop_from_directions({}).pdop));
+}
+
+TEST_CASE("Code multipath error against the two-path error envelope", "[scenarios][gnss][multipath]") {
+    const double chip_rate = 1.023e6, chip_m = k_c / chip_rate;
+    double worst = 0;
+    for (double d : {1.0, 0.5, 0.1}) {
+        for (double a : {0.1, 0.5, 0.9}) {
+            for (int sign : {+1, -1}) {
+                for (double delta = 0.0; delta <= 1.8; delta += 0.0137) {
+                    const std::vector<CodePath> paths = {{0.0, {1.0, 0.0}},
+                                                         {delta / chip_rate, std::polar(a, sign > 0 ? 0.0 : M_PI)}};
+                    const double got = code_multipath_error_m(paths, chip_rate, d);
+                    const double want = envelope_chips(a, delta, d, sign) * chip_m;
+                    INFO("d " << d << " a " << a << " sign " << sign << " delta " << delta);
+                    REQUIRE(std::isfinite(got));
+                    CHECK(std::fabs(got - want) < 1e-3);
+                    worst = std::max(worst, std::fabs(got - want));
+                }
+            }
+        }
+    }
+    std::printf("multipath vs closed-form envelope: max difference %.2e m\n", worst);
+    // Known landmarks: standard correlator (d = 1), a = 0.5 in phase: the peak a·d/2 = 0.25 chip ≈ 73.3 m at
+    // δ = (1 + a)·d/2 = 0.75 chip; narrow correlator (d = 0.1): the plateau 0.025 chip ≈ 7.3 m.
+    CHECK(code_multipath_error_m({{0, 1.0}, {0.75 / chip_rate, 0.5}}, chip_rate, 1.0) == Approx(0.25 * chip_m).margin(1e-4));
+    CHECK(code_multipath_error_m({{0, 1.0}, {0.6 / chip_rate, 0.5}}, chip_rate, 1.0) == Approx(0.2 * chip_m).margin(1e-4));
+    CHECK(code_multipath_error_m({{0, 1.0}, {0.3 / chip_rate, 0.5}}, chip_rate, 0.1) == Approx(0.025 * chip_m).margin(1e-4));
+    SECTION("single paths, symmetry, no path") {
+        CHECK(code_multipath_error_m({{0, {0.3, 0.4}}}, chip_rate, 1.0) == 0.0);
+        CHECK(code_multipath_error_m({{1e-7, 0.2}}, chip_rate, 1.0) == Approx(1e-7 * k_c));  // NLOS: its delay
+        for (double phase : {0.4, 1.3, 2.2}) {  // a phase and its opposite give the same error
+            const double p = code_multipath_error_m({{0, 1.0}, {0.2 / chip_rate, std::polar(0.5, phase)}}, chip_rate, 1.0);
+            const double m = code_multipath_error_m({{0, 1.0}, {0.2 / chip_rate, std::polar(0.5, -phase)}}, chip_rate, 1.0);
+            CHECK(p == Approx(m).margin(1e-6));
+            // and lies within the envelope
+            CHECK(p <= envelope_chips(0.5, 0.2, 1.0, +1) * chip_m + 1e-6);
+            CHECK(p >= envelope_chips(0.5, 0.2, 1.0, -1) * chip_m - 1e-6);
+        }
+        CHECK(std::isnan(code_multipath_error_m({}, chip_rate, 1.0)));
+    }
+}
+
+TEST_CASE("Thermal noise density and nominal EIRP", "[scenarios][gnss][cn0]") {
+    // k·290 K = 4.00388e-21 W/Hz → −203.975 dBW/Hz; 130 K + NF 2 dB (169.6 K) → T_sys 299.6 K → −203.834 dBW/Hz.
+    CHECK(noise_density_dbw_hz(290, 0) == Approx(-203.9756).margin(1e-3));
+    CHECK(noise_density_dbw_hz(130, 2) == Approx(-203.8343).margin(1e-3));
+    // GPS L1 C/A: 26.8 dBW EIRP at 20,200 km (zenith) through free space → −155.7 dBW → 48.1 dB-Hz.
+    const double p = nominal_eirp_dbw('G') + raytrace::free_space_path_gain_db(20'200e3, 1575.42e6);
+    CHECK(p == Approx(-155.70).margin(0.01));
+    CHECK(p - noise_density_dbw_hz(130, 2) == Approx(48.13).margin(0.01));
+    CHECK(nominal_eirp_dbw('E') > nominal_eirp_dbw('R'));
+}
+
+TEST_CASE("Scenario keys of a constellation study", "[scenarios][gnss][parser]") {
+    const std::string path = (fs::path(UMBRA_BINARY_DIR) / "inline.toml").string();
+    const std::string window = "ephemeris = \"" + k_gnss + "/brdc3050.12n\"\nstart = \"2012-10-31T00:00:00Z\"\n"
+                               "end = 2012-10-31T06:00:00Z\nstep_s = 600\nsatellites = [\"G05\", \"G07\"]";
+    const Scenario s = parse_scenario_text(scenario_text(window, "[gnss]\ncorrelator_spacing_chips = 0.1\n"), path);
+    CHECK(s.source.kind == SourceConfig::Kind::constellation);
+    CHECK(s.source.step_s == 600);
+    CHECK(s.source.elevation_mask_deg == 10);
+    CHECK(geo::format_iso8601(s.source.end) == "2012-10-31T06:00:00Z");  // a TOML date-time works too
+    CHECK(s.source.satellites == std::vector<std::string>{"G05", "G07"});
+    CHECK(s.gnss.correlator_spacing_chips == 0.1);
+    CHECK(s.gnss.min_los_satellites == 4);
+    CHECK_FALSE(s.source.eirp_given);
+
+    auto err = [&](const std::string& c, const std::string& extra = "") {
+        return error_of([&] { parse_scenario_text(scenario_text(c, extra), path); });
+    };
+    CHECK_THAT(err(window + "\nstep = 60"), Contains("unknown key 'constellation.step'") && Contains("step_s"));
+    CHECK_THAT(err("ephemeris = \"" + k_gnss + "/brdc3050.12n\"\nstart = \"2012-10-31T06:00:00Z\"\n"
+                   "end = \"2012-10-31T00:00:00Z\""),
+               Contains("constellation.end") && Contains("is not after"));
+    CHECK_THAT(err("ephemeris = \"" + k_gnss + "/brdc3050.12n\"\nstart = \"2012-10-31T25:00:00Z\"\nend = \"x\""),
+               Contains("constellation.start") && Contains("hour"));
+    CHECK_THAT(err("start = \"2012-10-31T00:00:00Z\"\nend = \"2012-10-31T01:00:00Z\""),
+               Contains("missing required key 'constellation.ephemeris'"));
+    CHECK_THAT(err(window + "\nelevation_mask_deg = 90"), Contains("constellation.elevation_mask_deg = 90 is not in [0, 90)"));
+    CHECK_THAT(err(window, "[gnss]\ncorrelator_spacing_chips = 2\n"),
+               Contains("gnss.correlator_spacing_chips = 2 is not in (0, 2)"));
+    CHECK_THAT(err(window, "[gnss]\nseries_receivers = [\"nowhere\"]\n"), Contains("\"nowhere\"") && Contains("not a [[receivers.point]]"));
+    CHECK_THAT(err(window, "[source]\nazimuth_deg = 10\n"), Contains("source.azimuth_deg does not apply with [constellation]"));
+    // [gnss] without [constellation]
+    const std::string plain = "version = 1\n[terrain]\ndem = \"" + k_small + "/dtm.tif\"\n[gnss]\nnoise_figure_db = 3\n";
+    CHECK_THAT(error_of([&] { parse_scenario_text(plain, path); }), Contains("[gnss] applies only to a study with [constellation]"));
+}
+
+TEST_CASE("A 24 h GPS study on the small Taunton scene", "[scenarios][gnss][study]") {
+    const fs::path dir = fs::path(UMBRA_BINARY_DIR) / "test_study" / "gps24";
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    const std::string path = (dir / "gnss.toml").string();
+    std::ofstream(path) << scenario_text("ephemeris = \"" + k_gnss + "/brdc3050.12n\"\nstart = \"2012-10-31T00:00:00Z\"\n"
+                                         "end = \"2012-10-31T23:50:00Z\"\nstep_s = 600\nelevation_mask_deg = 5",
+                                         "", "reflections = true");
+    const Scenario sc = parse_scenario(path);
+    RunOptions options;
+    options.out_dir = (dir / "out").string();
+    options.quiet = true;
+    const RunResult rr = run_study(sc, options);  // run_study hands a constellation to run_gnss_study
+    const fs::path out = options.out_dir;
+    for (const char* f : {"gnss.tif", "availability.png", "mean_los.png", "mean_pdop.png", "multipath_p95.png",
+                          "gnss_receivers.csv", "series_satellites.csv", "series_epochs.csv", "series_street.png",
+                          "sky_street.png", "summary.json"})
+        CHECK(fs::exists(out / f));
+    CHECK(rr.mesh_ok);
+    CHECK(rr.los_fraction > 0.8);
+
+    const auto summary = nlohmann::json::parse(slurp(out / "summary.json"));
+    CHECK(summary["constellation"]["epochs"] == 144);
+    CHECK(summary["constellation"]["satellites"].size() == 30);
+    CHECK(summary["constellation"]["skipped_and_problems"].size() == 2);  // G24, G27 unhealthy
+    CHECK(summary["frame"].contains("origin_wgs84"));
+    CHECK(summary["performance"]["satellite_epoch_receiver_evaluations"].get<double>() ==
+          summary["constellation"]["satellite_epochs_above_mask"].get<double>() * summary["receivers"]["count"].get<double>());
+
+    // The per-epoch counts and DOP of 'street' recomputed from its per-satellite rows.
+    std::vector<std::string> hs, he;
+    const auto sats = read_csv(out / "series_satellites.csv", hs);
+    const auto eps = read_csv(out / "series_epochs.csv", he);
+    REQUIRE(hs[3] == "az_deg");
+    REQUIRE(hs[6] == "state");
+    REQUIRE(eps.size() == 144);
+    std::map<std::string, std::vector<Vec3>> los_dirs;
+    std::map<std::string, int> n_los, n_nlos, n_blocked;
+    const double n0 = noise_density_dbw_hz(130, 2);
+    for (const auto& r : sats) {
+        const double az = std::stod(r[3]) * M_PI / 180, el = std::stod(r[4]) * M_PI / 180;
+        CHECK(std::stod(r[4]) >= 5.0);
+        if (r[6] == "LOS") {
+            los_dirs[r[0]].push_back({std::cos(el) * std::sin(az), std::cos(el) * std::cos(az), std::sin(el)});
+            ++n_los[r[0]];
+            if (r[7] == "1") {  // a lone LOS path: C/N0 = EIRP + free-space gain at the range − N0
+                const double want = 26.8 + raytrace::free_space_path_gain_db(std::stod(r[5]), 1575.42e6) - n0;
+                CHECK(std::stod(r[9]) == Approx(want).margin(0.011));
+                CHECK(std::stod(r[10]) == 0.0);  // no multipath
+            }
+        } else if (r[6] == "NLOS") {
+            ++n_nlos[r[0]];
+            CHECK(std::stod(r[10]) > 0);  // NLOS only: the reflection's delay biases the range long
+        } else {
+            ++n_blocked[r[0]];
+        }
+    }
+    int available = 0;
+    for (const auto& e : eps) {
+        INFO(e[0]);
+        CHECK(std::stoi(e[2]) == n_los[e[0]]);
+        CHECK(std::stoi(e[3]) == n_nlos[e[0]]);
+        CHECK(std::stoi(e[4]) == n_blocked[e[0]]);
+        CHECK(e[5] == (n_los[e[0]] >= 4 ? "1" : "0"));
+        available += e[5] == "1";
+        const Dop d = dop_from_directions(los_dirs[e[0]]);
+        if (d.valid) CHECK(std::stod(e[7]) == Approx(d.pdop).margin(2e-3));  // true vs grid azimuth: same DOP
+        else CHECK(e[7].empty());
+    }
+    // The aggregates of 'street' in gnss_receivers.csv match its epochs.
+    std::vector<std::string> hr;
+    const auto rx = read_csv(out / "gnss_receivers.csv", hr);
+    const auto street = std::find_if(rx.begin(), rx.end(), [](const auto& r) { return r[1] == "street"; });
+    REQUIRE(street != rx.end());
+    CHECK(std::stod((*street)[5]) == Approx(100.0 * available / 144).margin(0.01));
+    int los_total = 0;
+    for (const auto& [t, n] : n_los) los_total += n;
+    CHECK(std::stod((*street)[6]) == Approx(los_total / 144.0).margin(1e-3));
+
+    // gnss.tif: 7 named bands over the receiver grid.
+    GDALAllRegister();
+    GDALDataset* ds = static_cast<GDALDataset*>(GDALOpen((out / "gnss.tif").string().c_str(), GA_ReadOnly));
+    REQUIRE(ds);
+    CHECK(ds->GetRasterCount() == 7);
+    CHECK(std::string(ds->GetRasterBand(1)->GetDescription()) == "availability_pct");
+    CHECK(std::string(ds->GetRasterBand(6)->GetDescription()) == "p95_multipath_m");
+    CHECK(ds->GetRasterXSize() == 25);  // 200 m at 8 m
+    GDALClose(ds);
+}
+
+TEST_CASE("Study bad input: no satellite above the mask, bad TLE sets, unknown selector", "[scenarios][gnss][errors]") {
+    const fs::path dir = fs::path(UMBRA_BINARY_DIR) / "test_study" / "bad";
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    RunOptions options;
+    options.out_dir = (dir / "out").string();
+    options.quiet = true;
+    const std::string path = (dir / "s.toml").string();
+    SECTION("a window with no satellite above the mask") {
+        std::ofstream(path) << scenario_text("ephemeris = \"" + k_gnss + "/brdc3050.12n\"\nstart = \"2012-10-31T00:00:00Z\"\n"
+                                             "end = \"2012-10-31T00:10:00Z\"\nstep_s = 600\nelevation_mask_deg = 89.9");
+        const std::string e = error_of([&] { run_study(parse_scenario(path), options); });
+        CHECK_THAT(e, Contains("no satellite is above the elevation mask (89.9°)") && Contains("2 epochs"));
+    }
+    SECTION("a selector that matches nothing names the key") {
+        std::ofstream(path) << scenario_text("ephemeris = \"" + k_gnss + "/brdc3050.12n\"\nstart = \"2012-10-31T00:00:00Z\"\n"
+                                             "end = \"2012-10-31T00:10:00Z\"\nsatellites = [\"E11\"]");
+        const std::string e = error_of([&] { run_study(parse_scenario(path), options); });
+        CHECK_THAT(e, Contains("s.toml:") && Contains("\"E11\" matches no satellite"));
+    }
+    SECTION("a TLE file with one bad set: skipped, reported, the study goes on") {
+        std::string tle = slurp(k_gnss + "/TLE_GNSS_20121101.txt");
+        const auto p = tle.find("2 22014  56.2365");  // G26's line 2
+        REQUIRE(p != std::string::npos);
+        tle.replace(p + 9, 7, "56.23X5");
+        const std::string tle_path = (dir / "bad.tle").string();
+        std::ofstream(tle_path) << tle;
+        std::ofstream(path) << scenario_text("ephemeris = \"" + tle_path + "\"\nstart = \"2012-11-01T00:00:00Z\"\n"
+                                             "end = \"2012-11-01T01:00:00Z\"\nstep_s = 1800\nsatellites = [\"GPS\"]",
+                                             "", "reflections = false");
+        run_study(parse_scenario(path), options);
+        const auto summary = nlohmann::json::parse(slurp(fs::path(options.out_dir) / "summary.json"));
+        CHECK(summary["constellation"]["satellites"].size() == 31);
+        REQUIRE(summary["constellation"]["skipped_and_problems"].size() == 1);
+        CHECK_THAT(summary["constellation"]["skipped_and_problems"][0].get<std::string>(),
+                   Contains("bad.tle:") && Contains("G26") && Contains("skipped"));
+        CHECK(summary["inputs"]["ephemeris_kind"] == "TLE (SGP4)");
+    }
+}
