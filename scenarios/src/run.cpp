@@ -23,6 +23,7 @@
 #include "umbra/raytrace/tracer.hpp"
 #include "umbra/scenarios/outputs.hpp"
 #include "umbra/scenarios/scene_build.hpp"
+#include "umbra/scenarios/study.hpp"
 
 namespace umbra::scenarios {
 namespace {
@@ -172,6 +173,7 @@ std::string png_title(const Scenario& sc) {
 }  // namespace
 
 RunResult run_study(const Scenario& sc, const RunOptions& options) {
+    if (sc.source.kind == SourceConfig::Kind::constellation) return run_gnss_study(sc, options);  // study.hpp
     Stages stages(options.quiet);
     namespace fs = std::filesystem;
     std::error_code ec;
