@@ -2,8 +2,10 @@
 #include "umbra/geo/raster.hpp"
 
 #include <gdal_priv.h>
+#include <gdal_utils.h>
 #include <ogr_spatialref.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <sstream>
@@ -19,6 +21,50 @@ std::size_t ElevationGrid::void_count() const {
     return n;
 }
 
+namespace {
+
+// UTM zone of a WGS84 longitude/latitude: EPSG 326zz north, 327zz south (Norway/Svalbard exceptions ignored: any
+// zone is a valid conformal frame, the standard one just keeps the scale error below 0.04 %).
+int utm_epsg(double lon_deg, double lat_deg) {
+    int zone = int(std::floor((lon_deg + 180.0) / 6.0)) + 1;
+    zone = std::max(1, std::min(60, zone));
+    return (lat_deg >= 0 ? 32600 : 32700) + zone;
+}
+
+// A geographic (lat/lon) raster warped to the UTM zone of its centre (bilinear, NoData kept as NoData, cell size
+// chosen by GDAL to keep about the source resolution). Returns the in-memory dataset; `note` says what was done.
+std::unique_ptr<GDALDataset> warp_to_utm(GDALDataset& src, const std::string& path, std::string& note) {
+    double gt[6];
+    src.GetGeoTransform(gt);
+    const double cx = gt[0] + 0.5 * src.GetRasterXSize() * gt[1] + 0.5 * src.GetRasterYSize() * gt[2];
+    const double cy = gt[3] + 0.5 * src.GetRasterXSize() * gt[4] + 0.5 * src.GetRasterYSize() * gt[5];
+    // Centre in lon/lat whatever the geographic CRS's axis order.
+    OGRSpatialReference srs(*src.GetSpatialRef()), wgs84;
+    srs.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+    wgs84.SetWellKnownGeogCS("WGS84");
+    wgs84.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
+    double lon = cx, lat = cy;
+    std::unique_ptr<OGRCoordinateTransformation> ct(OGRCreateCoordinateTransformation(&srs, &wgs84));
+    if (ct) ct->Transform(1, &lon, &lat);
+    if (!(lon >= -180 && lon <= 360 && lat >= -90 && lat <= 90))
+        throw InputError(path, "geographic raster centre is not a valid longitude/latitude");
+    if (lon > 180) lon -= 360;
+    const std::string epsg = "EPSG:" + std::to_string(utm_epsg(lon, lat));
+    const char* argv[] = {"-t_srs", epsg.c_str(), "-r", "bilinear", "-dstnodata", "-3.4028234663852886e+38",
+                          "-of", "MEM", nullptr};
+    GDALWarpAppOptions* opts = GDALWarpAppOptionsNew(const_cast<char**>(argv), nullptr);
+    GDALDatasetH in = GDALDataset::ToHandle(&src);
+    int usage_error = 0;
+    GDALDatasetH out = GDALWarp("", nullptr, 1, &in, opts, &usage_error);
+    GDALWarpAppOptionsFree(opts);
+    if (!out) throw InputError(path, "cannot reproject the geographic raster to " + epsg + " (" + internal::last_gdal_error() + ")");
+    note = std::string("reprojected from '") + (srs.GetName() ? srs.GetName() : "?") + "' to " + epsg +
+           " (UTM zone of the centre, bilinear)";
+    return std::unique_ptr<GDALDataset>(GDALDataset::FromHandle(out));
+}
+
+}  // namespace
+
 ElevationGrid read_elevation_grid(const std::string& path) {
     internal::ensure_gdal_registered();
     std::unique_ptr<GDALDataset> ds(GDALDataset::Open(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));
@@ -26,6 +72,8 @@ ElevationGrid read_elevation_grid(const std::string& path) {
     if (ds->GetRasterCount() < 1) throw InputError(path, "raster has no band");
     ElevationGrid grid;
     grid.source = path;
+    if (const OGRSpatialReference* srs = ds->GetSpatialRef())
+        if (srs->IsGeographic()) ds = warp_to_utm(*ds, path, grid.reprojection);
     grid.cols = ds->GetRasterXSize();
     grid.rows = ds->GetRasterYSize();
     if (grid.cols < 2 || grid.rows < 2) {
@@ -52,8 +100,7 @@ ElevationGrid read_elevation_grid(const std::string& path) {
     if (const OGRSpatialReference* srs = ds->GetSpatialRef()) {
         if (srs->IsGeographic()) {
             throw InputError(path, std::string("CRS '") + srs->GetName() +
-                                       "' is geographic (degrees); a projected, metric CRS is needed "
-                                       "(reproject it first, e.g. gdalwarp -t_srs EPSG:326xx)");
+                                       "' is still geographic after reprojection to UTM");
         }
         char* wkt = nullptr;
         const char* options[] = {"FORMAT=WKT2_2018", nullptr};

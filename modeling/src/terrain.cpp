@@ -1,7 +1,9 @@
 // Thesis Algorithm 5: faceting an elevation grid into a piecewise-linear terrain surface.
 #include "umbra/modeling/terrain.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <numeric>
 #include <sstream>
 
 #include "umbra/geo/error.hpp"
@@ -33,6 +35,67 @@ struct Block {
     int col[4], row[4];
 };
 Block block_corners(int c, int r) { return Block{{c, c, c + 1, c + 1}, {r, r + 1, r + 1, r}}; }
+
+// Repairs the pinch vertices of Algorithm 5 (a void rim touching the border, two voids touching diagonally): the
+// corners of each vertex are grouped into fans (joined across edges shared by two triangles); every fan after the
+// first gets its own copy of the vertex, so the surface is a 2-manifold with boundary (the two rims then meet in two
+// coincident vertices, which no edge joins). Returns the number of vertices added.
+std::size_t split_pinch_vertices(TriangleMesh& mesh) {
+    const std::size_t nt = mesh.triangles.size();
+    std::vector<std::uint32_t> parent(3 * nt);
+    std::iota(parent.begin(), parent.end(), 0u);
+    auto find = [&](std::uint32_t x) {
+        while (parent[x] != x) x = parent[x] = parent[parent[x]];
+        return x;
+    };
+    auto unite = [&](std::uint32_t a, std::uint32_t b) {
+        a = find(a), b = find(b);
+        if (a != b) parent[std::max(a, b)] = std::min(a, b);
+    };
+    struct He {
+        std::uint64_t key;
+        std::uint32_t corner;
+        bool operator<(const He& o) const { return key < o.key || (key == o.key && corner < o.corner); }
+    };
+    std::vector<He> he;
+    he.reserve(3 * nt);
+    for (std::size_t t = 0; t < nt; ++t)
+        for (int k = 0; k < 3; ++k) {
+            const std::uint32_t a = mesh.triangles[t][k], b = mesh.triangles[t][(k + 1) % 3];
+            he.push_back({(std::uint64_t(std::min(a, b)) << 32) | std::max(a, b), std::uint32_t(3 * t + k)});
+        }
+    std::sort(he.begin(), he.end());
+    auto corner_of = [&](std::uint32_t t, std::uint32_t v) {
+        const auto& tri = mesh.triangles[t];
+        return 3 * t + (tri[0] == v ? 0u : (tri[1] == v ? 1u : 2u));
+    };
+    for (std::size_t i = 0; i + 1 < he.size(); ++i) {
+        if (he[i].key != he[i + 1].key) continue;
+        const std::uint32_t lo = std::uint32_t(he[i].key >> 32), hi = std::uint32_t(he[i].key);
+        const std::uint32_t t1 = he[i].corner / 3, t2 = he[i + 1].corner / 3;
+        unite(corner_of(t1, lo), corner_of(t2, lo));
+        unite(corner_of(t1, hi), corner_of(t2, hi));
+    }
+    std::vector<std::uint32_t> first_root(mesh.vertices.size(), ~0u);
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> extra;  // (root, new vertex), few
+    std::size_t added = 0;
+    for (std::size_t t = 0; t < nt; ++t)
+        for (int k = 0; k < 3; ++k) {
+            std::uint32_t& v = mesh.triangles[t][k];
+            const std::uint32_t root = find(std::uint32_t(3 * t + k));
+            if (first_root[v] == ~0u) first_root[v] = root;
+            if (first_root[v] == root) continue;
+            auto it = std::find_if(extra.begin(), extra.end(), [&](const auto& e) { return e.first == root; });
+            if (it == extra.end()) {
+                extra.emplace_back(root, std::uint32_t(mesh.vertices.size()));
+                mesh.vertices.push_back(mesh.vertices[v]);
+                ++added;
+                it = extra.end() - 1;
+            }
+            v = it->second;
+        }
+    return added;
+}
 
 }  // namespace
 
@@ -95,6 +158,7 @@ TerrainMesh facet_grid(const geo::ElevationGrid& grid, const Vec3& origin) {
            << " NoData nodes yields no terrain triangle (no 2x2 block has 3 valid nodes)";
         throw InputError(grid.source.empty() ? std::string("elevation grid") : grid.source, os.str());
     }
+    out.pinch_vertices = split_pinch_vertices(out.mesh);
     out.mesh.kind.assign(out.mesh.triangles.size(), SurfaceKind::terrain);
     out.mesh.building.assign(out.mesh.triangles.size(), -1);
     return out;
@@ -150,6 +214,71 @@ std::optional<double> terrain_height_at(const geo::ElevationGrid& grid, const Ve
         }
     }
     return std::nullopt;
+}
+
+}  // namespace umbra::modeling
+
+namespace umbra::modeling {
+
+geo::ElevationGrid mosaic_grids(const std::vector<geo::ElevationGrid>& tiles) {
+    if (tiles.empty()) throw InputError("mosaic", "no tile to merge");
+    const geo::ElevationGrid& t0 = tiles[0];
+    auto name = [](const geo::ElevationGrid& g, std::size_t i) {
+        return g.source.empty() ? "tile " + std::to_string(i) : g.source;
+    };
+    // Node lattice: x = origin_x + (col + 0.5)·dx; every tile must sit on tile 0's lattice.
+    double x0 = 1e300, y1 = -1e300, x1 = -1e300, y0 = 1e300;
+    for (std::size_t i = 0; i < tiles.size(); ++i) {
+        const auto& g = tiles[i];
+        check_grid(g);
+        std::ostringstream os;
+        os.precision(12);
+        if (std::abs(g.cell_dx - t0.cell_dx) > 1e-9 * t0.cell_dx || std::abs(g.cell_dy - t0.cell_dy) > 1e-9 * t0.cell_dy) {
+            os << "cell size " << g.cell_dx << " x " << g.cell_dy << " differs from " << name(t0, 0) << " ("
+               << t0.cell_dx << " x " << t0.cell_dy << ")";
+            throw InputError(name(g, i), os.str());
+        }
+        if (g.crs_wkt != t0.crs_wkt) throw InputError(name(g, i), "CRS differs from " + name(t0, 0) + "'s");
+        const double fc = (g.origin_x - t0.origin_x) / t0.cell_dx, fr = (t0.origin_y - g.origin_y) / t0.cell_dy;
+        if (std::abs(fc - std::round(fc)) > 1e-6 || std::abs(fr - std::round(fr)) > 1e-6) {
+            os << "origin (" << g.origin_x << ", " << g.origin_y << ") is offset by a fraction of a cell from "
+               << name(t0, 0) << "'s lattice (" << fc << ", " << fr << " cells); resample it first";
+            throw InputError(name(g, i), os.str());
+        }
+        x0 = std::min(x0, g.origin_x), y1 = std::max(y1, g.origin_y);
+        x1 = std::max(x1, g.origin_x + g.cols * g.cell_dx), y0 = std::min(y0, g.origin_y - g.rows * g.cell_dy);
+    }
+    geo::ElevationGrid m;
+    m.cell_dx = t0.cell_dx, m.cell_dy = t0.cell_dy, m.crs_wkt = t0.crs_wkt;
+    m.origin_x = x0, m.origin_y = y1;
+    m.cols = int(std::lround((x1 - x0) / m.cell_dx)), m.rows = int(std::lround((y1 - y0) / m.cell_dy));
+    m.source = "mosaic of " + std::to_string(tiles.size()) + " tiles";
+    m.height_m.assign(std::size_t(m.cols) * std::size_t(m.rows), 0.0);
+    m.valid.assign(m.height_m.size(), 0);
+    std::vector<std::int32_t> from(m.height_m.size(), -1);
+    for (std::size_t i = 0; i < tiles.size(); ++i) {
+        const auto& g = tiles[i];
+        const int dc = int(std::lround((g.origin_x - x0) / m.cell_dx)), dr = int(std::lround((y1 - g.origin_y) / m.cell_dy));
+        for (int r = 0; r < g.rows; ++r)
+            for (int c = 0; c < g.cols; ++c) {
+                if (!g.is_valid(c, r)) continue;
+                const std::size_t k = m.index(c + dc, r + dr);
+                const double h = g.height_m[g.index(c, r)];
+                if (m.valid[k]) {
+                    if (std::abs(m.height_m[k] - h) > 1e-6) {
+                        std::ostringstream os;
+                        os.precision(10);
+                        os << "node (" << m.node_x(c + dc) << ", " << m.node_y(r + dr) << ") on the seam with "
+                           << name(tiles[std::size_t(from[k])], std::size_t(from[k])) << " has height " << h
+                           << " m there " << m.height_m[k] << " m";
+                        throw InputError(name(g, i), os.str());
+                    }
+                    continue;
+                }
+                m.valid[k] = 1, m.height_m[k] = h, from[k] = std::int32_t(i);
+            }
+    }
+    return m;
 }
 
 }  // namespace umbra::modeling

@@ -46,23 +46,90 @@ TEST_CASE("5x5 grid with one interior void node: hand-counted facets", "[modelin
     CHECK(*terrain_height_at(grid, origin_of(grid), 1.5, -1.5) == Approx(ramp(1.5, -1.5)));
 }
 
-TEST_CASE("4x4 grid with one interior void node: the rim pinches the border", "[modeling][terrain]") {
+TEST_CASE("4x4 grid with one interior void node: the rim pinches the border, repaired", "[modeling][terrain]") {
     // Node (1,1) is next to the border: its rim diamond touches the outer border at nodes (0,1) and (1,0), where the
-    // triangles of Algorithm 5 meet in a single vertex. check_mesh must say so (non-manifold vertices, one boundary
-    // component) rather than report two clean loops.
+    // triangles of Algorithm 5 meet in a single vertex. facet_grid duplicates each such vertex per fan: the corner
+    // triangle at (0,0) becomes its own component, and check_mesh sees two clean loops, no non-manifold vertex.
     const auto grid = make_grid(4, 4, 1.0, 1.0, ramp, {{1, 1}});
     const TerrainMesh t = facet_grid(grid, origin_of(grid));
     CHECK(t.full_cells == 5);
     CHECK(t.partial_cells == 4);
     CHECK(t.mesh.triangle_count() == 14);
-    CHECK(t.mesh.vertices.size() == 15);
+    CHECK(t.pinch_vertices == 2);
+    CHECK(t.mesh.vertices.size() == 15 + 2);
     const MeshReport r = check_mesh(t.mesh);
     CHECK(r.boundary_edges == 12 + 4);
-    CHECK(r.euler_characteristic == 0);  // 15 - 29 + 14
-    CHECK(r.non_manifold_vertices == 2);
-    CHECK(r.boundary_loops == 1);
-    CHECK(r.non_manifold_edges == 0);
-    CHECK(r.inconsistent_edges == 0);
+    CHECK(r.euler_characteristic == 2);  // two disks: the corner triangle and the rest
+    CHECK(r.non_manifold_vertices == 0);
+    CHECK(r.boundary_loops == 2);
+    CHECK(r.ok());
+}
+
+TEST_CASE("two voids touching diagonally: the shared corner is split per fan", "[modeling][terrain]") {
+    // The rim diamonds of voids (2,2) and (4,2) touch at node (3,2), those of (2,2) and (2,4) at node (2,3): there
+    // the triangles above and below the node meet only in the vertex.
+    const auto grid = make_grid(7, 7, 1.0, 1.0, ramp, {{2, 2}, {4, 2}, {2, 4}});
+    const TerrainMesh t = facet_grid(grid, origin_of(grid));
+    const MeshReport r = check_mesh(t.mesh);
+    CHECK(t.pinch_vertices == 2);
+    CHECK(r.non_manifold_vertices == 0);
+    CHECK(r.ok());
+    // Split at the touching points, the three rims become one hole boundary that runs around all three voids.
+    CHECK(r.boundary_loops == 2);
+    CHECK(r.euler_characteristic == 0);
+}
+
+TEST_CASE("mosaic of tiles sharing a column and abutting: no crack, no duplicated vertex", "[modeling][terrain]") {
+    const auto whole = make_grid(9, 7, 2.0, 3.0, ramp, {{4, 3}});
+    auto tile = [&](int c0, int c1, int r0, int r1) {  // node ranges inclusive
+        geo::ElevationGrid g;
+        g.cols = c1 - c0 + 1, g.rows = r1 - r0 + 1, g.cell_dx = whole.cell_dx, g.cell_dy = whole.cell_dy;
+        g.origin_x = whole.origin_x + c0 * whole.cell_dx, g.origin_y = whole.origin_y - r0 * whole.cell_dy;
+        for (int r = r0; r <= r1; ++r)
+            for (int c = c0; c <= c1; ++c) {
+                g.height_m.push_back(whole.height_m[whole.index(c, r)]);
+                g.valid.push_back(whole.valid[whole.index(c, r)]);
+            }
+        g.source = "tile " + std::to_string(c0) + "," + std::to_string(r0);
+        return g;
+    };
+    // West and east tiles share column 4; the south tile abuts row 3 (starts at row 4).
+    const auto m = mosaic_grids({tile(0, 4, 0, 3), tile(4, 8, 0, 3), tile(0, 8, 4, 6)});
+    REQUIRE(m.cols == 9);
+    REQUIRE(m.rows == 7);
+    CHECK(m.origin_x == whole.origin_x);
+    CHECK(m.valid == whole.valid);
+    for (std::size_t i = 0; i < m.valid.size(); ++i)
+        if (m.valid[i]) CHECK(m.height_m[i] == whole.height_m[i]);
+    const TerrainMesh a = facet_grid(m, origin_of(m)), b = facet_grid(whole, origin_of(whole));
+    CHECK(a.mesh.triangle_count() == b.mesh.triangle_count());
+    CHECK(a.mesh.vertices.size() == b.mesh.vertices.size());
+    const MeshReport r = check_mesh(a.mesh);
+    CHECK(r.ok());
+    CHECK(r.boundary_loops == 2);  // outer border + the void: no seam
+    auto shifted = tile(4, 8, 0, 3);
+    shifted.origin_x += 0.5;
+    CHECK_THROWS_WITH(mosaic_grids({tile(0, 4, 0, 3), shifted}), Catch::Contains("fraction of a cell"));
+    auto wrong = tile(4, 8, 0, 3);
+    wrong.height_m[0] += 1;
+    CHECK_THROWS_WITH(mosaic_grids({tile(0, 4, 0, 3), wrong}), Catch::Contains("on the seam"));
+}
+
+TEST_CASE("geographic DEM (Luxembourg, WGS84) is reprojected to UTM 32N", "[modeling][terrain][luxembourg]") {
+    const geo::ElevationGrid grid = geo::read_elevation_grid(std::string(UMBRA_SHARED_DATA_DIR) + "/luxembourg/elev.tif");
+    CHECK_THAT(grid.reprojection, Catch::Contains("EPSG:32632"));
+    CHECK(geo::crs_name(grid.crs_wkt).find("UTM zone 32N") != std::string::npos);
+    CHECK(grid.cell_dx > 500);  // 30 arc-seconds: ~610 m east-west, ~930 m north-south
+    CHECK(grid.cell_dx < 1000);
+    const Vec3 origin{grid.origin_x + 0.5 * grid.cols * grid.cell_dx, grid.origin_y - 0.5 * grid.rows * grid.cell_dy, 0};
+    const TerrainMesh t = facet_grid(grid, origin);
+    const MeshReport r = check_mesh(t.mesh);
+    CHECK(r.ok());
+    CHECK(r.non_manifold_vertices == 0);
+    for (const auto& v : t.mesh.vertices) {
+        CHECK(v.z > 100);
+        CHECK(v.z < 600);
+    }
 }
 
 TEST_CASE("void at a grid corner clips the border", "[modeling][terrain]") {

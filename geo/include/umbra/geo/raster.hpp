@@ -19,6 +19,7 @@ struct ElevationGrid {
     std::vector<std::uint8_t> valid;    ///< rows·cols flags
     std::string crs_wkt;                ///< empty for a grid without CRS (local metres)
     std::string source;                 ///< file it came from (for messages)
+    std::string reprojection;           ///< "" or what the reader did ("reprojected from 'WGS 84' to EPSG:32632 …")
 
     std::size_t index(int col, int row) const { return std::size_t(row) * std::size_t(cols) + std::size_t(col); }
     double node_x(int col) const { return origin_x + (col + 0.5) * cell_dx; }
@@ -28,6 +29,8 @@ struct ElevationGrid {
 };
 
 /// Reads a single-band elevation raster (GeoTIFF, ESRI ASCII, anything GDAL opens).
+/// A geographic (lat/lon) raster is warped in memory to the UTM zone of its centre (bilinear; NoData stays NoData;
+/// `reprojection` says so), so cells are metres, possibly non-square.
 /// Throws InputError naming the file when it cannot be opened, has no band, a non-north-up geotransform, or no valid
 /// node at all. NoData and NaN values become invalid nodes.
 ElevationGrid read_elevation_grid(const std::string& path);

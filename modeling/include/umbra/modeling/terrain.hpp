@@ -17,6 +17,7 @@ struct TerrainMesh {
     std::size_t full_cells = 0;                  ///< blocks with 4 valid nodes (2 triangles)
     std::size_t partial_cells = 0;               ///< blocks with exactly 3 valid nodes (1 triangle)
     std::size_t void_nodes = 0;                  ///< grid nodes without a value
+    std::size_t pinch_vertices = 0;              ///< vertex copies added to repair pinches (see facet_grid)
     /// Two slots per 2×2 block (block index = row·(cols−1) + col): the triangle indexes it produced, −1 for none.
     /// Full blocks: [0] = (NW, SW, SE), [1] = (NW, SE, NE). Used for point location by join_buildings.
     std::vector<std::int64_t> cell_triangles;
@@ -27,9 +28,18 @@ struct TerrainMesh {
 /// so NoData nodes become voids whose rims are inner borders. Vertices are node positions minus `origin`
 /// (z is the height, not shifted); only nodes used by a triangle get a vertex. Triangles are CCW seen from above.
 /// Throws InputError when the grid is malformed (sizes, cell size ≤ 0) or yields no triangle.
-/// Note: a void whose rim reaches the border, or two voids touching diagonally, meet the rest of the surface in a single
-/// vertex (a non-manifold vertex in check_mesh); that is Algorithm 5's surface, not repaired here.
+/// A void whose rim reaches the border, or two voids touching diagonally, make Algorithm 5's surface meet itself in a
+/// single vertex; that vertex is duplicated per triangle fan (`pinch_vertices` copies, appended after the node
+/// vertices), so the result is a 2-manifold with boundary. Non-square cells (cell_dx ≠ cell_dy), ragged valid areas and
+/// single-node holes need nothing special. Tiles of a mosaic: see mosaic_grids.
 TerrainMesh facet_grid(const geo::ElevationGrid& grid, const Vec3& origin);
+
+/// Merges north-up tiles of one CRS and cell size whose node lattices line up (tiles may share a row or column of
+/// nodes, or abut) into one grid covering their bounding box: nodes no tile covers are NoData; a node given by several
+/// tiles takes the first valid value (shared seams agree to 1e-6 m, else InputError names the two tiles). Faceting the
+/// mosaic gives one surface: no crack and no duplicated vertex along a seam.
+/// Throws InputError for an empty list, different cell sizes or CRS, or lattices offset by a fraction of a cell.
+geo::ElevationGrid mosaic_grids(const std::vector<geo::ElevationGrid>& tiles);
 
 /// Height of the faceted terrain surface at local (x, y) — the same piecewise-linear surface as facet_grid —
 /// or nullopt over a void or outside the grid.
