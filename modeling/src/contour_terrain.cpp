@@ -1,1 +1,498 @@
-// Terrain from iso-altitude contours (see slices_terrain.hpp).
+// Terrain from iso-altitude contours (see slices_terrain.hpp): automated contour closing (thesis Algorithm 4), the
+// slice reconstruction between levels, scoring against a grid, and the plain CDT TIN baseline.
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "internal/cdt.hpp"
+#include "slices/internal.hpp"
+#include "umbra/geo/error.hpp"
+#include "umbra/modeling/slices_terrain.hpp"
+
+namespace umbra::modeling {
+using namespace slices_internal;
+
+std::vector<IsoLine> read_iso_lines(const std::string& path, const std::string& elevation_field) {
+    std::ifstream in(path);
+    if (!in) throw InputError(path, "cannot open the contour-line file");
+    nlohmann::json j;
+    try {
+        in >> j;
+    } catch (const nlohmann::json::exception& e) {
+        throw InputError(path, std::string("invalid GeoJSON: ") + e.what());
+    }
+    if (!j.contains("features") || !j["features"].is_array())
+        throw InputError(path, "no 'features' array; expected a GeoJSON FeatureCollection");
+    std::vector<IsoLine> lines;
+    std::size_t k = 0;
+    for (const auto& f : j["features"]) {
+        const std::string where = path + ": feature " + std::to_string(k++);
+        const auto& props = f.value("properties", nlohmann::json::object());
+        if (!props.contains(elevation_field) || !props[elevation_field].is_number())
+            throw InputError(where, "property '" + elevation_field + "' = " +
+                                        (props.contains(elevation_field) ? props[elevation_field].dump() : "missing") +
+                                        "; expected a number (metres)");
+        const double z = props[elevation_field].get<double>();
+        const auto& g = f.at("geometry");
+        const std::string type = g.value("type", "");
+        std::vector<nlohmann::json> parts;
+        if (type == "LineString") parts.push_back(g.at("coordinates"));
+        else if (type == "MultiLineString")
+            for (const auto& p : g.at("coordinates")) parts.push_back(p);
+        else throw InputError(where, "geometry type '" + type + "'; expected LineString or MultiLineString");
+        for (const auto& coords : parts) {
+            IsoLine l;
+            l.elevation_m = z;
+            l.id = props.contains("ID") ? props["ID"].dump() : std::to_string(k - 1);
+            for (const auto& c : coords) {
+                if (!c.is_array() || c.size() < 2 || !c[0].is_number() || !c[1].is_number())
+                    throw InputError(where, "coordinate " + c.dump() + "; expected [x, y]");
+                const Vec2 p{c[0].get<double>(), c[1].get<double>()};
+                if (l.points.empty() || l.points.back().x != p.x || l.points.back().y != p.y) l.points.push_back(p);
+            }
+            if (l.points.size() >= 3 && l.points.front().x == l.points.back().x &&
+                l.points.front().y == l.points.back().y) {
+                l.points.pop_back();
+                l.closed = true;
+            }
+            if (l.points.size() == 1) l.closed = true;  // a ring shrunk to a point: a spot height (kept, noted)
+            if (l.points.empty()) throw InputError(where, "a line without coordinates");
+            lines.push_back(std::move(l));
+        }
+    }
+    return lines;
+}
+
+namespace {
+
+struct Border {
+    MapRect r;
+    double W, H;
+    explicit Border(const MapRect& rect) : r(rect), W(rect.x1 - rect.x0), H(rect.y1 - rect.y0) {}
+    double perimeter() const { return 2 * (W + H); }
+    double distance(const Vec2& p) const {
+        return std::min({std::abs(p.x - r.x0), std::abs(p.x - r.x1), std::abs(p.y - r.y0), std::abs(p.y - r.y1)});
+    }
+    /// Counter-clockwise perimeter coordinate of a point on the border.
+    double s(const Vec2& p) const {
+        const double d[4] = {std::abs(p.y - r.y0), std::abs(p.x - r.x1), std::abs(p.y - r.y1), std::abs(p.x - r.x0)};
+        const int side = static_cast<int>(std::min_element(d, d + 4) - d);
+        switch (side) {
+            case 0: return std::clamp(p.x - r.x0, 0.0, W);
+            case 1: return W + std::clamp(p.y - r.y0, 0.0, H);
+            case 2: return W + H + std::clamp(r.x1 - p.x, 0.0, W);
+            default: return std::fmod(2 * W + H + std::clamp(r.y1 - p.y, 0.0, H), perimeter());
+        }
+    }
+    Vec2 corner(int k) const {
+        switch (k % 4) {
+            case 0: return {r.x0, r.y0};
+            case 1: return {r.x1, r.y0};
+            case 2: return {r.x1, r.y1};
+            default: return {r.x0, r.y1};
+        }
+    }
+    double corner_s(int k) const {
+        const double c[4] = {0, W, W + H, 2 * W + H};
+        return c[k % 4];
+    }
+    /// Corners strictly inside the CCW arc from s0 to s1.
+    std::vector<Vec2> corners_between(double s0, double s1) const {
+        std::vector<Vec2> out;
+        const double P = perimeter();
+        double len = s1 - s0;
+        if (len <= 0) len += P;
+        for (int k = 0; k < 8; ++k) {
+            double d = corner_s(k) - s0;
+            while (d <= 0) d += P;
+            if (d < len && (out.empty() || k < 4 || d > 0)) {
+                // collect in order of d
+            }
+        }
+        std::vector<std::pair<double, Vec2>> cs;
+        for (int k = 0; k < 4; ++k) {
+            double d = corner_s(k) - s0;
+            while (d <= 1e-12) d += P;
+            if (d < len - 1e-12) cs.push_back({d, corner(k)});
+        }
+        std::sort(cs.begin(), cs.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+        for (const auto& c : cs) out.push_back(c.second);
+        return out;
+    }
+};
+
+}  // namespace
+
+namespace {
+
+/// Joins open lines of one level that share an end (tracers split lines at tile or segment boundaries); a line whose
+/// ends meet becomes a ring.
+std::vector<IsoLine> join_lines(std::vector<IsoLine> in, double tol, std::size_t& joined) {
+    auto same = [&](const Vec2& a, const Vec2& b) { return std::hypot(a.x - b.x, a.y - b.y) <= tol; };
+    for (bool changed = true; changed;) {
+        changed = false;
+        for (std::size_t i = 0; i < in.size() && !changed; ++i) {
+            if (in[i].closed) continue;
+            for (std::size_t j = 0; j < in.size() && !changed; ++j) {
+                if (i == j || in[j].closed || in[j].elevation_m != in[i].elevation_m) continue;
+                auto& a = in[i].points;
+                auto b = in[j].points;
+                if (same(a.back(), b.back())) std::reverse(b.begin(), b.end());
+                else if (same(a.front(), b.front())) std::reverse(a.begin(), a.end());
+                else if (same(a.front(), b.back())) { std::reverse(a.begin(), a.end()); std::reverse(b.begin(), b.end()); }
+                if (!same(a.back(), b.front())) continue;
+                a.insert(a.end(), b.begin() + 1, b.end());
+                // The shared end often comes with a shared last segment (both lines run to the border along the
+                // same grid edge): the join is then a zero-width spike, removed.
+                for (bool spike = true; spike;) {
+                    spike = false;
+                    for (std::size_t k = 1; k + 1 < a.size(); ++k)
+                        if (same(a[k - 1], a[k + 1]) || same(a[k - 1], a[k])) {
+                            a.erase(a.begin() + static_cast<long>(k), a.begin() + static_cast<long>(k + (same(a[k - 1], a[k]) ? 1 : 2)));
+                            spike = true;
+                            break;
+                        }
+                }
+                in[i].id += "+" + in[j].id;
+                in.erase(in.begin() + static_cast<long>(j));
+                ++joined;
+                changed = true;
+            }
+        }
+        for (auto& l : in)
+            if (!l.closed && l.points.size() >= 4 && same(l.points.front(), l.points.back())) {
+                l.points.pop_back();
+                l.closed = true;
+            }
+    }
+    return in;
+}
+
+}  // namespace
+
+ContourTerrain terrain_from_contours(const std::vector<IsoLine>& input, const ContourTerrainOptions& options) {
+    if (input.empty()) throw InputError("contours", "no iso-line");
+    std::size_t joined = 0;
+    std::vector<IsoLine> lines = join_lines(input, std::max(options.border_tolerance_m, 1e-9), joined);
+    MapRect rect = options.rect;
+    if (!(rect.x1 > rect.x0 && rect.y1 > rect.y0)) {
+        rect = {1e300, 1e300, -1e300, -1e300};
+        for (const auto& l : lines)
+            for (const auto& p : l.points) {
+                rect.x0 = std::min(rect.x0, p.x); rect.y0 = std::min(rect.y0, p.y);
+                rect.x1 = std::max(rect.x1, p.x); rect.y1 = std::max(rect.y1, p.y);
+            }
+    }
+    const Border border(rect);
+    const double tol = std::max(options.border_tolerance_m, 1e-9 * (border.W + border.H));
+    std::map<double, std::vector<std::size_t>> levels;
+    for (std::size_t i = 0; i < lines.size(); ++i) {
+        const auto& l = lines[i];
+        if (!l.closed)
+            for (const Vec2& e : {l.points.front(), l.points.back()})
+                if (border.distance(e) > tol)
+                    throw InputError("line " + l.id,
+                                     "open line at " + std::to_string(l.elevation_m) + " m ends at (" +
+                                         std::to_string(e.x) + ", " + std::to_string(e.y) +
+                                         "), off the map rectangle; expected ends on the rectangle or a closed ring");
+        levels[l.elevation_m].push_back(i);
+    }
+    if (levels.size() < 2) throw InputError("contours", "fewer than 2 levels");
+    // Lines of one level that end at the same border point (a tracer splits a line where it touches the map edge):
+    // each end moves 1e-6 of the perimeter along the border towards its own line, so that the closed regions stay
+    // simple polygons (the pinch becomes a tiny gap or a tiny border piece).
+    std::size_t nudged = 0;
+    for (const auto& [h, ids] : levels) {
+        std::vector<std::pair<std::size_t, bool>> ends;
+        for (auto i : ids)
+            if (!lines[i].closed && lines[i].points.size() >= 2) {
+                ends.push_back({i, true});
+                ends.push_back({i, false});
+            }
+        auto endpoint = [&](const std::pair<std::size_t, bool>& e) -> Vec2& {
+            return e.second ? lines[e.first].points.front() : lines[e.first].points.back();
+        };
+        // The first vertex of the line, from that end, off the end's normal line: the side the line leaves to.
+        auto neighbour = [&](const std::pair<std::size_t, bool>& e, const double* t) {
+            const auto& p = lines[e.first].points;
+            const Vec2 q = e.second ? p.front() : p.back();
+            for (std::size_t k = 1; k < p.size(); ++k) {
+                const Vec2 n = e.second ? p[k] : p[p.size() - 1 - k];
+                if (std::abs((n.x - q.x) * t[0] + (n.y - q.y) * t[1]) > tol) return n;
+            }
+            return q;
+        };
+        for (std::size_t a = 0; a < ends.size(); ++a)
+            for (std::size_t b = a + 1; b < ends.size(); ++b) {
+                Vec2& pa = endpoint(ends[a]);
+                Vec2& pb = endpoint(ends[b]);
+                if (std::hypot(pa.x - pb.x, pa.y - pb.y) > tol) continue;
+                const double eps = 1e-6 * border.perimeter();
+                for (auto e : {ends[a], ends[b]}) {
+                    Vec2& q = endpoint(e);
+                    const double sq = border.s(q);
+                    const double t[4][2] = {{1, 0}, {0, 1}, {-1, 0}, {0, -1}};
+                    const int side = sq < border.W ? 0 : sq < border.W + border.H ? 1 : sq < 2 * border.W + border.H ? 2 : 3;
+                    const Vec2 n = neighbour(e, t[side]);
+                    const double dir = (n.x - q.x) * t[side][0] + (n.y - q.y) * t[side][1] > 0 ? 1 : -1;
+                    q.x += dir * eps * t[side][0];
+                    q.y += dir * eps * t[side][1];
+                }
+                ++nudged;
+            }
+    }
+    double interval = 1e300;
+    for (auto it = std::next(levels.begin()); it != levels.end(); ++it)
+        interval = std::min(interval, it->first - std::prev(it)->first);
+
+    ContourTerrain out;
+    if (joined) out.closing_notes.push_back(std::to_string(joined) + " line(s) joined to a neighbour at a shared end");
+    if (nudged)
+        out.closing_notes.push_back(std::to_string(nudged) + " pair(s) of line ends on one border point moved apart");
+    out.stack.name = "terrain";
+    out.stack.source = "contours";
+    // Evidence points: interior vertices of every line, with their level.
+    std::vector<std::pair<Vec2, double>> evidence;
+    for (const auto& l : lines)
+        for (std::size_t k = 0; k < l.points.size() && l.points.size() > 1; ++k)
+            if (border.distance(l.points[k]) > 10 * tol) evidence.push_back({l.points[k], l.elevation_m});
+    // Closed rings: summit unless the smallest enclosing ring of another level is higher.
+    auto ring_is_depression = [&](const IsoLine& ring) {
+        double best_area = 1e300, best_level = 0;
+        bool found = false;
+        for (const auto& o : lines) {
+            if (!o.closed || o.points.size() < 3 || o.elevation_m == ring.elevation_m) continue;
+            if (!inside_ring(o.points, ring.points[0])) continue;
+            const double a = std::abs(signed_area(o.points));
+            if (a < best_area) { best_area = a; best_level = o.elevation_m; found = true; }
+        }
+        return found && best_level > ring.elevation_m;
+    };
+
+    Slice base{levels.begin()->first - interval, {}};
+    base.contours.push_back({{{rect.x0, rect.y0}, {rect.x1, rect.y0}, {rect.x1, rect.y1}, {rect.x0, rect.y1}}, "map"});
+    out.stack.slices.push_back(base);
+    for (const auto& [h, ids] : levels) {
+        struct End {
+            double s;
+            std::size_t line;
+            bool start;
+        };
+        std::vector<End> ends;
+        Rings closed_rings;
+        std::vector<std::string> closed_ids;
+        std::size_t depressions = 0;
+        for (auto i : ids) {
+            const auto& l = lines[i];
+            if (l.closed && l.points.size() < 3) {
+                out.closing_notes.push_back("line " + l.id + " at " + std::to_string(h) +
+                                            " m is a point (a spot height): not used");
+                continue;
+            }
+            if (l.closed) {
+                closed_rings.push_back(l.points);
+                closed_ids.push_back(l.id);
+                depressions += ring_is_depression(l);
+                continue;
+            }
+            ends.push_back({border.s(l.points.front()), i, true});
+            ends.push_back({border.s(l.points.back()), i, false});
+        }
+        std::sort(ends.begin(), ends.end(), [](const End& a, const End& b) { return a.s < b.s; });
+        const std::size_t n = ends.size();
+        auto chains = [&](int parity) {
+            Rings rings;
+            std::vector<char> used(n, 0);
+            for (std::size_t k0 = 0; k0 < n; ++k0) {
+                if (static_cast<int>(k0 % 2) != parity || used[k0]) continue;
+                std::vector<Vec2> ring;
+                std::size_t k = k0;
+                for (std::size_t guard = 0; guard <= n && !used[k]; ++guard) {
+                    used[k] = 1;
+                    const std::size_t k1 = (k + 1) % n;
+                    for (const auto& c : border.corners_between(ends[k].s, ends[k1].s)) ring.push_back(c);
+                    // Follow the line from end k1 to its other end.
+                    const auto& l = lines[ends[k1].line];
+                    if (ends[k1].start) ring.insert(ring.end(), l.points.begin(), l.points.end());
+                    else ring.insert(ring.end(), l.points.rbegin(), l.points.rend());
+                    std::size_t other = 0;
+                    for (std::size_t m = 0; m < n; ++m)
+                        if (ends[m].line == ends[k1].line && m != k1) other = m;
+                    k = other;
+                }
+                if (ring.size() >= 3) rings.push_back(std::move(ring));
+            }
+            return rings;
+        };
+        Slice slice{h, {}};
+        std::string note = "level " + std::to_string(h) + " m: " + std::to_string(n / 2) + " open line(s), " +
+                           std::to_string(closed_rings.size()) + " ring(s) (" + std::to_string(depressions) +
+                           " depression(s))";
+        Rings chosen;
+        if (n > 0) {
+            Rings cand[2] = {chains(0), chains(1)};
+            long score[2] = {0, 0};
+            double area[2] = {0, 0};
+            for (int p = 0; p < 2; ++p) {
+                Rings all = cand[p];
+                all.insert(all.end(), closed_rings.begin(), closed_rings.end());
+                for (const auto& r : cand[p]) area[p] += std::abs(signed_area(r));
+                for (const auto& [q, level] : evidence) {
+                    if (level == h) continue;
+                    const bool in = inside_rings(all, q);
+                    score[p] += (level > h) == in ? 1 : -1;
+                }
+            }
+            int pick = score[1] > score[0] ? 1 : 0;
+            if (score[0] == score[1]) {
+                pick = area[1] < area[0] ? 1 : 0;
+                ++out.ambiguous_levels;
+                note += "; AMBIGUOUS (equal evidence " + std::to_string(score[0]) + "): took the smaller region";
+            } else {
+                note += "; closed on the side with evidence " + std::to_string(std::max(score[0], score[1])) +
+                        " vs " + std::to_string(std::min(score[0], score[1]));
+            }
+            chosen = cand[pick];
+        }
+        std::size_t c = 0;
+        for (auto& r : chosen) slice.contours.push_back({std::move(r), "h" + std::to_string(h) + "_chain" + std::to_string(c++)});
+        for (std::size_t k = 0; k < closed_rings.size(); ++k)
+            slice.contours.push_back({closed_rings[k], "h" + std::to_string(h) + "_ring" + closed_ids[k]});
+        out.closing_notes.push_back(note);
+        if (!slice.contours.empty()) out.stack.slices.push_back(std::move(slice));
+    }
+    ContourStack stack = out.stack;
+    auto rec = reconstruct_surface(stack, {});
+    out.report = rec.report;
+    out.stack = stack;
+    // The terrain: drop the base cap and the walls on the rectangle.
+    auto on_side = [&](const Vec3& a, const Vec3& b, const Vec3& c) {
+        auto same = [&](double u, double v, double w, double s) {
+            return std::abs(u - s) <= tol && std::abs(v - s) <= tol && std::abs(w - s) <= tol;
+        };
+        return same(a.x, b.x, c.x, rect.x0) || same(a.x, b.x, c.x, rect.x1) || same(a.y, b.y, c.y, rect.y0) ||
+               same(a.y, b.y, c.y, rect.y1);
+    };
+    const double zbase = base.z + 1e-9 * interval;
+    auto& m = out.surface;
+    m.vertices = rec.mesh.vertices;
+    for (const auto& t : rec.mesh.triangles) {
+        const Vec3 &a = m.vertices[t[0]], &b = m.vertices[t[1]], &c = m.vertices[t[2]];
+        if (a.z <= zbase && b.z <= zbase && c.z <= zbase) continue;
+        if (on_side(a, b, c)) continue;
+        m.triangles.push_back(t);
+    }
+    m.kind.assign(m.triangles.size(), SurfaceKind::terrain);
+    m.building.assign(m.triangles.size(), -1);
+    return out;
+}
+
+HeightScore score_against_grid(const TriangleMesh& s, const geo::ElevationGrid& g) {
+    // Buckets over the triangles' footprints.
+    double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+    for (const auto& v : s.vertices) {
+        x0 = std::min(x0, v.x); y0 = std::min(y0, v.y);
+        x1 = std::max(x1, v.x); y1 = std::max(y1, v.y);
+    }
+    const int nb = 128;
+    const double bx = (x1 - x0) / nb + 1e-12, by = (y1 - y0) / nb + 1e-12;
+    std::vector<std::vector<std::uint32_t>> buckets(nb * nb);
+    auto cl = [&](double v) { return std::clamp(static_cast<int>(v), 0, nb - 1); };
+    for (std::uint32_t t = 0; t < s.triangles.size(); ++t) {
+        const auto& tri = s.triangles[t];
+        double tx0 = 1e300, ty0 = 1e300, tx1 = -1e300, ty1 = -1e300;
+        for (auto v : tri) {
+            tx0 = std::min(tx0, s.vertices[v].x); ty0 = std::min(ty0, s.vertices[v].y);
+            tx1 = std::max(tx1, s.vertices[v].x); ty1 = std::max(ty1, s.vertices[v].y);
+        }
+        for (int j = cl((ty0 - y0) / by); j <= cl((ty1 - y0) / by); ++j)
+            for (int i = cl((tx0 - x0) / bx); i <= cl((tx1 - x0) / bx); ++i) buckets[j * nb + i].push_back(t);
+    }
+    HeightScore sc;
+    sc.error_m.assign(static_cast<std::size_t>(g.rows) * g.cols, std::nan(""));
+    double sum2 = 0, sum = 0;
+    for (int r = 0; r < g.rows; ++r)
+        for (int c = 0; c < g.cols; ++c) {
+            if (!g.is_valid(c, r)) continue;
+            const Vec2 p{g.node_x(c), g.node_y(r)};
+            bool hit = false;
+            double z = -1e300;
+            if (p.x >= x0 && p.x <= x1 && p.y >= y0 && p.y <= y1)
+                for (auto t : buckets[cl((p.y - y0) / by) * nb + cl((p.x - x0) / bx)]) {
+                    const Vec3 &a = s.vertices[s.triangles[t][0]], &b = s.vertices[s.triangles[t][1]],
+                               &d = s.vertices[s.triangles[t][2]];
+                    const double det = (b.x - a.x) * (d.y - a.y) - (b.y - a.y) * (d.x - a.x);
+                    if (std::abs(det) < 1e-12) continue;
+                    const double u = ((p.x - a.x) * (d.y - a.y) - (p.y - a.y) * (d.x - a.x)) / det;
+                    const double v = ((b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x)) / det;
+                    if (u < -1e-9 || v < -1e-9 || u + v > 1 + 1e-9) continue;
+                    z = std::max(z, a.z + u * (b.z - a.z) + v * (d.z - a.z));
+                    hit = true;
+                }
+            if (!hit) {
+                ++sc.missed;
+                continue;
+            }
+            const double e = z - g.height_m[g.index(c, r)];
+            sc.error_m[g.index(c, r)] = e;
+            ++sc.nodes;
+            sum += e;
+            sum2 += e * e;
+            sc.max_m = std::max(sc.max_m, std::abs(e));
+        }
+    if (sc.nodes) {
+        sc.rms_m = std::sqrt(sum2 / sc.nodes);
+        sc.mean_m = sum / sc.nodes;
+    }
+    return sc;
+}
+
+HeightScore common_nodes(const HeightScore& a, const HeightScore& b) {
+    HeightScore o;
+    double sum = 0, sum2 = 0;
+    for (std::size_t i = 0; i < a.error_m.size() && i < b.error_m.size(); ++i) {
+        if (std::isnan(a.error_m[i]) || std::isnan(b.error_m[i])) {
+            ++o.missed;
+            continue;
+        }
+        const double e = a.error_m[i];
+        ++o.nodes;
+        sum += e;
+        sum2 += e * e;
+        o.max_m = std::max(o.max_m, std::abs(e));
+    }
+    if (o.nodes) {
+        o.rms_m = std::sqrt(sum2 / o.nodes);
+        o.mean_m = sum / o.nodes;
+    }
+    return o;
+}
+
+TriangleMesh contour_tin(const std::vector<IsoLine>& lines) {
+    std::vector<Vec2> pts;
+    std::vector<double> z;
+    std::vector<std::array<std::uint32_t, 2>> cons;
+    for (const auto& l : lines) {
+        const auto base = static_cast<std::uint32_t>(pts.size());
+        const auto n = static_cast<std::uint32_t>(l.points.size());
+        for (const auto& p : l.points) {
+            pts.push_back(p);
+            z.push_back(l.elevation_m);
+        }
+        for (std::uint32_t k = 0; k + 1 < n; ++k) cons.push_back({base + k, base + k + 1});
+        if (l.closed) cons.push_back({base + n - 1, base});
+    }
+    const auto cdt = internal::constrained_delaunay(pts, cons);
+    TriangleMesh m;
+    for (std::size_t i = 0; i < pts.size(); ++i) m.vertices.push_back({pts[i].x, pts[i].y, z[i]});
+    for (const auto& t : cdt.triangles) m.triangles.push_back(t.v);
+    m.kind.assign(m.triangles.size(), SurfaceKind::terrain);
+    m.building.assign(m.triangles.size(), -1);
+    return m;
+}
+
+}  // namespace umbra::modeling

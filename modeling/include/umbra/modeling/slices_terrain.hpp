@@ -1,0 +1,67 @@
+// Terrain from iso-altitude contours (thesis §4.2.2.1, without the human operator): contour closing along the map
+// rectangle (Algorithm 4, automated), the slice reconstruction between levels, and scoring against a grid.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "umbra/geo/raster.hpp"
+#include "umbra/modeling/mesh.hpp"
+#include "umbra/modeling/slices.hpp"
+
+namespace umbra::modeling {
+
+/// One iso-line: an open polyline ending on the map rectangle, or a closed ring (no closing repetition); a ring
+/// traced around a single node comes as one point (closed, a spot height, not used for the surface).
+struct IsoLine {
+    std::vector<Vec2> points;
+    double elevation_m = 0;
+    bool closed = false;
+    std::string id;
+};
+
+/// Reads LineString / MultiLineString features of a GeoJSON file with a numeric property `elevation_field`.
+/// Throws InputError naming the file and the feature for a missing/non-numeric elevation or a bad geometry.
+std::vector<IsoLine> read_iso_lines(const std::string& path, const std::string& elevation_field = "elev");
+
+struct MapRect {
+    double x0 = 0, y0 = 0, x1 = 0, y1 = 0;  ///< metres; x0 < x1, y0 < y1
+};
+
+struct ContourTerrainOptions {
+    MapRect rect;                  ///< the map rectangle; all zero: the bounding box of the lines
+    double border_tolerance_m = 1e-6;  ///< an end closer than this to the rectangle lies on it
+};
+
+struct ContourTerrain {
+    TriangleMesh surface;          ///< the terrain surface (walls on the rectangle and the base removed), z up
+    ContourStack stack;            ///< the closed regions "above h" per level, plus a base slice
+    ReconstructReport report;      ///< of the slice reconstruction
+    std::vector<std::string> closing_notes;  ///< per level: the side chosen and the evidence; ambiguous cases
+    std::size_t ambiguous_levels = 0;
+};
+
+/// Closes the open lines of every level along the rectangle so that the enclosed region is the area above that
+/// level. Rule (documented, no operator): the border between consecutive line ends alternates above/below; the
+/// parity is the one under which more vertices of higher levels fall inside and of lower levels outside; a tie
+/// picks the smaller region and is reported. A closed ring is a summit unless the nearest enclosing ring of
+/// another level is higher (a depression). Then the stack is reconstructed (mid-height caps for summits and
+/// depressions). Throws InputError for a line end off the rectangle or fewer than 2 levels.
+ContourTerrain terrain_from_contours(const std::vector<IsoLine>& lines, const ContourTerrainOptions& options = {});
+
+struct HeightScore {
+    std::size_t nodes = 0, missed = 0;  ///< grid nodes scored / outside the surface
+    double rms_m = 0, max_m = 0, mean_m = 0;
+    std::vector<double> error_m;        ///< per grid node (row-major), surface − grid; NaN where not scored
+};
+
+/// RMS and max of `a.error_m` over the nodes where both `a` and `b` have a value (compares methods fairly).
+HeightScore common_nodes(const HeightScore& a, const HeightScore& b);
+
+/// Vertical error of a terrain mesh (top-most surface over each node) against the valid nodes of `grid`, whose node
+/// coordinates are taken as they are (no origin shift).
+HeightScore score_against_grid(const TriangleMesh& surface, const geo::ElevationGrid& grid);
+
+/// The usual GIS baseline: a constrained Delaunay TIN of the contour vertices (z = level), contour edges forced.
+TriangleMesh contour_tin(const std::vector<IsoLine>& lines);
+
+}  // namespace umbra::modeling
