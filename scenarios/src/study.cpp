@@ -31,6 +31,25 @@ namespace umbra::scenarios {
 namespace {
 constexpr double k_c_m_s = 299792458.0;
 constexpr double k_boltzmann = 1.380649e-23;
+
+/// Runs f(begin, end) over [0, n) on `threads` threads (0: hardware concurrency).
+template <class F>
+void parallel_chunks(std::size_t n, int threads, F f) {
+    unsigned t = threads > 0 ? unsigned(threads) : std::max(1u, std::thread::hardware_concurrency());
+    t = unsigned(std::min<std::size_t>(t, std::max<std::size_t>(1, n / 64)));
+    if (t <= 1) {
+        f(std::size_t(0), n);
+        return;
+    }
+    std::vector<std::thread> pool;
+    const std::size_t chunk = (n + t - 1) / t;
+    for (unsigned k = 0; k < t; ++k) {
+        const std::size_t b = k * chunk, e = std::min(n, b + chunk);
+        if (b < e) pool.emplace_back([=, &f] { f(b, e); });
+    }
+    for (auto& th : pool) th.join();
+}
+
 }  // namespace
 
 // ---- geometry in the scene ----------------------------------------------------------------------------------------
@@ -41,6 +60,29 @@ Vec3 scene_direction(const BuiltScene& scene, double az_deg, double el_deg) {
 
 bool line_of_sight(const BuiltScene& scene, const Vec3& point_local, const Vec3& direction) {
     return !scene.ray_scene->occluded(point_local, direction, raytrace::surface_offset_m(point_local), 1e6);
+}
+
+void los_sweep(const BuiltScene& scene, const std::vector<Vec3>& receivers, const Vec3& direction,
+               std::vector<std::uint8_t>& los, int threads) {
+    los.assign(receivers.size(), 0);
+    const std::size_t blocks = (receivers.size() + 15) / 16;
+    parallel_chunks(blocks, threads, [&](std::size_t b0, std::size_t b1) {
+        Vec3 org[16], dir[16];
+        double t_max[16];
+        bool blocked[16];
+        for (std::size_t b = b0; b < b1; ++b) {
+            const std::size_t first = b * 16;
+            const int count = int(std::min<std::size_t>(16, receivers.size() - first));
+            for (int k = 0; k < count; ++k) {
+                const Vec3& rx = receivers[first + std::size_t(k)];
+                dir[k] = direction;
+                t_max[k] = std::numeric_limits<double>::infinity();
+                org[k] = rx + direction * raytrace::surface_offset_m(rx);
+            }
+            scene.ray_scene->occluded16(org, dir, t_max, count, blocked);
+            for (int k = 0; k < count; ++k) los[first + std::size_t(k)] = blocked[k] ? 0 : 1;
+        }
+    });
 }
 
 SkyMask sky_mask(const BuiltScene& scene, const Vec3& point_local, int az_cells, int el_cells) {
@@ -325,24 +367,6 @@ Dop dop_from_normal(const double* n) {
     return out;
 }
 
-/// Runs f(begin, end) over [0, n) on `threads` threads (0: hardware concurrency).
-template <class F>
-void parallel_chunks(std::size_t n, int threads, F f) {
-    unsigned t = threads > 0 ? unsigned(threads) : std::max(1u, std::thread::hardware_concurrency());
-    t = unsigned(std::min<std::size_t>(t, std::max<std::size_t>(1, n / 256)));
-    if (t <= 1) {
-        f(std::size_t(0), n);
-        return;
-    }
-    std::vector<std::thread> pool;
-    const std::size_t chunk = (n + t - 1) / t;
-    for (unsigned k = 0; k < t; ++k) {
-        const std::size_t b = k * chunk, e = std::min(n, b + chunk);
-        if (b < e) pool.emplace_back([=, &f] { f(b, e); });
-    }
-    for (auto& th : pool) th.join();
-}
-
 /// A satellite above the mask at one epoch.
 struct Visible {
     std::size_t sat;       ///< index into the ephemeris
@@ -516,6 +540,7 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
 
     // 4. Trace every (epoch, satellite) direction once over all receivers; aggregate per receiver.
     const double n0_dbw_hz = noise_density_dbw_hz(gc.antenna_noise_temperature_k, gc.noise_figure_db);
+    const bool los_only = !sc.trace.reflections;
     raytrace::TraceOptions to;
     to.reflections = sc.trace.reflections;
     to.max_reflection_distance_m = sc.trace.max_reflection_distance_m;
@@ -554,54 +579,99 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
         std::fill(epoch_blocked.begin(), epoch_blocked.end(), 0);
         // Distinct directions only: two entries with the same direction (a satellite listed twice) share a trace.
         std::map<std::pair<double, double>, std::shared_ptr<const std::vector<raytrace::ReceiverResult>>> traced;
+        std::map<std::pair<double, double>, std::shared_ptr<const std::vector<std::uint8_t>>> swept;
         for (const Visible& v : visible[e]) {
             source.direction_to_source = v.direction;
             source.range_m = v.range_m;
             source.eirp_dbm = v.eirp_dbw + 30.0;
-            auto& slot = traced[{v.az_deg, v.el_deg}];
-            const auto t0 = Clock::now();
-            if (!slot) {
-                slot = std::make_shared<const std::vector<raytrace::ReceiverResult>>(
-                    raytrace::trace(*scene.ray_scene, source, rs.positions, to));
-                ++traces;
-            }
-            const auto t1 = Clock::now();
-            const std::vector<raytrace::ReceiverResult>& res = *slot;
             const Vec3 u = v.direction;
             const double g[4] = {-u.x, -u.y, -u.z, 1.0};
             double gg[10];
             for (int i = 0, k = 0; i < 4; ++i)
                 for (int j = i; j < 4; ++j) gg[k++] = g[i] * g[j];
-            parallel_chunks(n_rx, sc.trace.threads, [&](std::size_t b, std::size_t end) {
-                std::vector<CodePath> cp;
-                for (std::size_t i = b; i < end; ++i) {
-                    const raytrace::ReceiverResult& r = res[i];
-                    if (r.los) {
+            const auto t0 = Clock::now();
+            auto t1 = t0;
+            if (!los_only) {
+                auto& slot = traced[{v.az_deg, v.el_deg}];
+                if (!slot) {
+                    slot = std::make_shared<const std::vector<raytrace::ReceiverResult>>(
+                        raytrace::trace(*scene.ray_scene, source, rs.positions, to));
+                    ++traces;
+                }
+                t1 = Clock::now();
+                const std::vector<raytrace::ReceiverResult>& res = *slot;
+                parallel_chunks(n_rx, sc.trace.threads, [&](std::size_t b, std::size_t end) {
+                    std::vector<CodePath> cp;
+                    for (std::size_t i = b; i < end; ++i) {
+                        const raytrace::ReceiverResult& r = res[i];
+                        if (r.los) {
+                            ++epoch_los[i];
+                            double* n = &normal[i * 10];
+                            for (int k = 0; k < 10; ++k) n[k] += gg[k];
+                        } else if (!r.paths.empty()) {
+                            ++epoch_nlos[i];
+                        } else {
+                            ++epoch_blocked[i];
+                            continue;
+                        }
+                        const double cn0 = v.eirp_dbw + r.path_gain_db + gc.antenna_gain_dbi - n0_dbw_hz;
+                        cn0_sum[i] += cn0;
+                        ++cn0_n[i];
+                        double mp = 0;
+                        if (r.paths.size() > 1 || !r.los) {
+                            cp.clear();
+                            for (const auto& p : r.paths) cp.push_back({p.excess_delay_s, p.amplitude});
+                            mp = code_multipath_error_m(cp, gc.chip_rate_hz, gc.correlator_spacing_chips);
+                        }
+                        if (std::isfinite(mp)) ++hist[i * kBins + std::size_t(bin_of(std::fabs(mp)))];
+                    }
+                });
+                for (std::size_t i = 0; i < n_rx; ++i) los_evaluations += res[i].los;
+            } else {
+                // Line of sight only: the tracer's first stage without its per-receiver path records. A LOS
+                // satellite arrives with the free-space gain at its range, co-polarized, and no multipath.
+                auto& slot = swept[{v.az_deg, v.el_deg}];
+                if (!slot) {
+                    auto flags = std::make_shared<std::vector<std::uint8_t>>();
+                    los_sweep(scene, rs.positions, v.direction, *flags, sc.trace.threads);
+                    slot = flags;
+                    ++traces;
+                }
+                t1 = Clock::now();
+                const std::vector<std::uint8_t>& los = *slot;
+                const double cn0 = v.eirp_dbw + raytrace::free_space_path_gain_db(v.range_m, src.frequency_hz) +
+                                   gc.antenna_gain_dbi - n0_dbw_hz;
+                parallel_chunks(n_rx, sc.trace.threads, [&](std::size_t b, std::size_t end) {
+                    for (std::size_t i = b; i < end; ++i) {
+                        if (!los[i]) {
+                            ++epoch_blocked[i];
+                            continue;
+                        }
                         ++epoch_los[i];
                         double* n = &normal[i * 10];
                         for (int k = 0; k < 10; ++k) n[k] += gg[k];
-                    } else if (!r.paths.empty()) {
-                        ++epoch_nlos[i];
-                    } else {
-                        ++epoch_blocked[i];
-                        continue;
+                        cn0_sum[i] += cn0;
+                        ++cn0_n[i];
+                        ++hist[i * kBins];
                     }
-                    const double cn0 = v.eirp_dbw + r.path_gain_db + gc.antenna_gain_dbi - n0_dbw_hz;
-                    cn0_sum[i] += cn0;
-                    ++cn0_n[i];
-                    double mp = 0;
-                    if (r.paths.size() > 1 || !r.los) {
-                        cp.clear();
-                        for (const auto& p : r.paths) cp.push_back({p.excess_delay_s, p.amplitude});
-                        mp = code_multipath_error_m(cp, gc.chip_rate_hz, gc.correlator_spacing_chips);
-                    }
-                    if (std::isfinite(mp)) ++hist[i * kBins + std::size_t(bin_of(std::fabs(mp)))];
-                }
-            });
+                });
+                for (std::size_t i = 0; i < n_rx; ++i) los_evaluations += los[i];
+            }
             evaluations += n_rx;
-            for (std::size_t i = 0; i < n_rx; ++i) los_evaluations += res[i].los;
-            for (std::size_t i : series_rx) {
-                const auto& r = res[i];
+            // Series receivers: their full path records (cheap: a few receivers).
+            std::vector<raytrace::ReceiverResult> series_res;
+            if (!series_rx.empty()) {
+                if (!los_only) {
+                    for (std::size_t i : series_rx) series_res.push_back((*traced[{v.az_deg, v.el_deg}])[i]);
+                } else {
+                    std::vector<Vec3> pos;
+                    for (std::size_t i : series_rx) pos.push_back(rs.positions[i]);
+                    series_res = raytrace::trace(*scene.ray_scene, source, pos, to);
+                }
+            }
+            for (std::size_t k = 0; k < series_rx.size(); ++k) {
+                const std::size_t i = series_rx[k];
+                const auto& r = series_res[k];
                 SeriesRow row{e, v.sat, v.az_deg, v.el_deg, v.range_m, r.los ? 1 : (r.paths.empty() ? 0 : 2), r.paths.size(),
                               r.paths.empty() ? std::numeric_limits<double>::quiet_NaN() : r.path_gain_db,
                               std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN(),

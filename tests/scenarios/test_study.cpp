@@ -340,3 +340,61 @@ TEST_CASE("Study bad input: no satellite above the mask, bad TLE sets, unknown s
         CHECK(summary["inputs"]["ephemeris_kind"] == "TLE (SGP4)");
     }
 }
+
+TEST_CASE("los_sweep casts exactly the tracer's line-of-sight rays", "[scenarios][gnss][los]") {
+    const std::string path = (fs::path(UMBRA_BINARY_DIR) / "inline.toml").string();
+    const Scenario sc = parse_scenario_text(
+        scenario_text("ephemeris = \"" + k_gnss + "/brdc3050.12n\"\nstart = \"2012-10-31T00:00:00Z\"\n"
+                      "end = \"2012-10-31T01:00:00Z\""),
+        path);
+    const auto scene = build_scene(sc);
+    const ReceiverSet rs = place_receivers(sc, scene->grid, scene->origin, scene->joined.buildings);
+    raytrace::TraceOptions to;
+    to.reflections = false;
+    std::size_t compared = 0, blocked = 0;
+    for (double el = 3; el < 90; el += 11) {
+        for (double az = 0; az < 360; az += 37) {
+            raytrace::Source src;
+            src.direction_to_source = scene_direction(*scene, az, el);
+            const auto res = raytrace::trace(*scene->ray_scene, src, rs.positions, to);
+            std::vector<std::uint8_t> los;
+            los_sweep(*scene, rs.positions, src.direction_to_source, los, 2);
+            REQUIRE(los.size() == res.size());
+            for (std::size_t i = 0; i < los.size(); ++i) {
+                CHECK(bool(los[i]) == res[i].los);
+                blocked += !los[i];
+            }
+            compared += los.size();
+        }
+    }
+    CHECK(compared > 40000);
+    CHECK(blocked > 1000);  // low elevations are often blocked: the comparison is not trivial
+}
+
+TEST_CASE("A line-of-sight-only study agrees with its series receiver", "[scenarios][gnss][study]") {
+    const fs::path dir = fs::path(UMBRA_BINARY_DIR) / "test_study" / "los";
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    const std::string path = (dir / "gnss.toml").string();
+    std::ofstream(path) << scenario_text("ephemeris = \"" + k_gnss + "/brdc3050.12n\"\nstart = \"2012-10-31T06:00:00Z\"\n"
+                                         "end = \"2012-10-31T12:00:00Z\"\nstep_s = 900",
+                                         "", "reflections = false");
+    RunOptions options;
+    options.out_dir = (dir / "out").string();
+    options.quiet = true;
+    run_study(parse_scenario(path), options);
+    std::vector<std::string> hs, hr;
+    const auto sats = read_csv(fs::path(options.out_dir) / "series_satellites.csv", hs);
+    const auto rx = read_csv(fs::path(options.out_dir) / "gnss_receivers.csv", hr);
+    int los = 0;
+    double cn0_sum = 0;
+    for (const auto& r : sats) {
+        CHECK((r[6] == "LOS" || r[6] == "blocked"));  // no reflections: nothing is NLOS-only
+        if (r[6] == "LOS") ++los, cn0_sum += std::stod(r[9]);
+    }
+    const auto street = std::find_if(rx.begin(), rx.end(), [](const auto& r) { return r[1] == "street"; });
+    REQUIRE(street != rx.end());
+    CHECK(std::stod((*street)[6]) == Approx(los / 25.0).margin(1e-3));               // 25 epochs
+    CHECK(std::stod((*street)[11]) == Approx(cn0_sum / los).margin(0.01));           // same C/N0 both ways
+    CHECK(std::stod((*street)[10]) < 0.01);                                           // no multipath
+}

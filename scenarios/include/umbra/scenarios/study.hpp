@@ -2,6 +2,7 @@
 // receiver-side models (DOP, C/N0, code multipath error), and the constellation study run (scenario [constellation]).
 #pragma once
 #include <complex>
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -22,6 +23,13 @@ Vec3 scene_direction(const BuiltScene& scene, double az_deg, double el_deg);
 
 /// True when nothing in the scene blocks the ray from `point_local` along `direction` (unit, local frame).
 bool line_of_sight(const BuiltScene& scene, const Vec3& point_local, const Vec3& direction);
+
+/// Line of sight from every receiver along one plane-wave direction (unit, local frame), cast exactly as the
+/// tracer's first stage casts it (16-ray packets of consecutive receivers, origin moved off the surface by
+/// raytrace::surface_offset_m, no far limit), so `los[i]` equals raytrace::trace(...)[i].los. `threads` as
+/// trace.threads (0: all cores).
+void los_sweep(const BuiltScene& scene, const std::vector<Vec3>& receivers, const Vec3& direction,
+               std::vector<std::uint8_t>& los, int threads = 0);
 
 /// The obstruction mask seen from `point_local`: one ray per cell centre of an az × el grid (true azimuth).
 SkyMask sky_mask(const BuiltScene& scene, const Vec3& point_local, int az_cells = 360, int el_cells = 90);
