@@ -19,3 +19,9 @@ target_sources(umbra_modeling PRIVATE
   src/contour_terrain.cpp
 )
 target_link_libraries(umbra_modeling PRIVATE nlohmann_json::nlohmann_json)
+# Scene decimation, evaluation, certificate and exports (issue 3); CGAL only in src/greedy_tin.cpp (Delaunay baseline).
+target_sources(umbra_modeling PRIVATE
+  src/decimate.cpp
+  src/greedy_tin.cpp
+)
+target_sources(umbra_modeling PRIVATE src/primitives.cpp)   # canonical-scene primitives (physics)

@@ -30,6 +30,7 @@ umbra_test_binary(test_modeling SOURCES
   modeling/test_terrain.cpp
   modeling/test_buildings.cpp
   modeling/test_mesh_checks.cpp
+  modeling/test_decimate.cpp
   modeling/test_slices.cpp
   modeling/test_slices_terrain.cpp
   LIBS umbra::modeling)

@@ -1,0 +1,53 @@
+// Decimation of a scene mesh by merging near-coplanar faces (thesis Algorithms 6–8, mergeFaces).
+#pragma once
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "umbra/geo/raster.hpp"
+#include "umbra/modeling/mesh.hpp"
+
+namespace umbra::modeling {
+
+struct DecimateOptions {
+    /// Thesis mergeGrade in [0, 1]: a face joins a cluster when the angle between its normal and the cluster's best
+    /// plane is at most merge_grade × 45° (0: only faces with the same normal merge).
+    double merge_grade = 1.0;
+    /// Bound on the vertical distance, at every grid node, between the decimated terrain and the source DEM, metres
+    /// (> 0). Faces join a cluster only while all its vertices stay within 3/4 of the bound (1/2 without a DEM: then
+    /// the bound holds by construction) of the cluster's plane (vertical distance for terrain, orthogonal for walls
+    /// and roofs); with a DEM the result is measured at every node, and a cluster out of bound is redone without
+    /// boundary simplification, then kept as its source triangles, until every node is within the bound.
+    double max_vertical_error_m = 0.5;
+};
+
+struct DecimateResult {
+    TriangleMesh mesh;                       ///< same origin, kinds and owners; vertices are a subset of the input's
+    std::size_t triangles_before = 0;
+    std::size_t polygons = 0;                ///< clusters (one polygon with holes each)
+    std::size_t contours = 0;                ///< polygon rings: outer CCW about the outward normal, holes CW
+    std::size_t triangles_after = 0;
+    std::size_t kept_polygons = 0;           ///< clusters left as their source triangles (pinched or folding polygon)
+    std::size_t raw_boundary_polygons = 0;   ///< clusters whose boundaries were not simplified (crossing or error)
+    std::size_t passes = 0;                  ///< re-triangulation passes until every polygon was valid and in bound
+    double max_vertical_error_m = 0;         ///< measured at the grid nodes (when a DEM was given), metres
+    std::size_t nodes_checked = 0;
+};
+
+/// Decimates `mesh` (thesis Algorithm 6: region growing with a least-squares/PCA best plane per cluster; Algorithm 7:
+/// one polygon per cluster, rings from the cluster's boundary edges; Algorithm 8: each polygon re-triangulated by a
+/// CGAL constrained Delaunay triangulation of its ring vertices, no Steiner point). Clusters never mix surface kinds or
+/// buildings. The boundary between two clusters is one chain of vertices simplified once (Douglas–Peucker, tolerance
+/// max_vertical_error_m / 2) and used by both, so the result stays watertight without T-junctions.
+/// `dem`: the grid the terrain was faceted from (nullptr: the bound is not measured, only built in); nodes are
+/// checked where the input mesh has terrain over them (not under buildings).
+/// Throws InputError for merge_grade outside [0, 1] or max_vertical_error_m ≤ 0.
+DecimateResult decimate(const TriangleMesh& mesh, const DecimateOptions& options, const geo::ElevationGrid* dem = nullptr);
+
+/// Greedy-insertion TIN of a grid (Garland & Heckbert 1995, "Fast polygonal approximation of terrains and height
+/// fields"): starting from the grid's corners, the node with the largest vertical error is inserted into a Delaunay
+/// triangulation until every valid node is within `max_vertical_error_m`. Needs a grid without NoData (InputError
+/// otherwise). Returns the triangles (local frame, as facet_grid with the same origin). A baseline for benchmarks.
+TriangleMesh greedy_insertion_tin(const geo::ElevationGrid& grid, const Vec3& origin, double max_vertical_error_m);
+
+}  // namespace umbra::modeling

@@ -1,0 +1,642 @@
+// Decimation by merging near-coplanar faces (thesis Algorithms 6–8):
+//   1. adjacency (twin half-edges),
+//   2. clusters by region growing against a least-squares (terrain: z = ax + by + c) or PCA (walls, roofs) plane,
+//   3. chains: the boundary between two clusters (or a cluster and the border) as vertex paths between corners,
+//      each simplified once (Douglas–Peucker) so both sides use the same vertices,
+//   4. one polygon per cluster (rings from its boundary half-edges), re-triangulated by CDT; a polygon that CGAL
+//      cannot triangulate as given (crossing simplified chains, pinches, folds) is redone with raw chains, then kept,
+//   5. the vertical error measured at every DEM node; clusters out of bound are redone with raw chains.
+#include "umbra/modeling/decimate.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <sstream>
+#include <unordered_map>
+
+#include "internal/cdt.hpp"
+#include "internal/locate.hpp"
+#include "umbra/geo/error.hpp"
+
+namespace umbra::modeling {
+namespace {
+
+constexpr std::uint32_t none = ~0u;
+
+// 3×3 symmetric eigen-decomposition (cyclic Jacobi); returns the eigenvector of the smallest eigenvalue.
+Vec3 smallest_eigenvector(double a[3][3]) {
+    double v[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+    for (int sweep = 0; sweep < 50; ++sweep) {
+        const double off = a[0][1] * a[0][1] + a[0][2] * a[0][2] + a[1][2] * a[1][2];
+        if (off < 1e-30) break;
+        for (int p = 0; p < 2; ++p)
+            for (int q = p + 1; q < 3; ++q) {
+                if (std::abs(a[p][q]) < 1e-300) continue;
+                const double theta = (a[q][q] - a[p][p]) / (2 * a[p][q]);
+                const double t = (theta >= 0 ? 1 : -1) / (std::abs(theta) + std::sqrt(theta * theta + 1));
+                const double c = 1 / std::sqrt(t * t + 1), s = t * c;
+                for (int k = 0; k < 3; ++k) {
+                    const double akp = a[k][p], akq = a[k][q];
+                    a[k][p] = c * akp - s * akq, a[k][q] = s * akp + c * akq;
+                }
+                for (int k = 0; k < 3; ++k) {
+                    const double apk = a[p][k], aqk = a[q][k];
+                    a[p][k] = c * apk - s * aqk, a[q][k] = s * apk + c * aqk;
+                }
+                for (int k = 0; k < 3; ++k) {
+                    const double vkp = v[k][p], vkq = v[k][q];
+                    v[k][p] = c * vkp - s * vkq, v[k][q] = s * vkp + c * vkq;
+                }
+            }
+    }
+    int m = 0;
+    for (int k = 1; k < 3; ++k)
+        if (a[k][k] < a[m][m]) m = k;
+    return Vec3{v[0][m], v[1][m], v[2][m]};
+}
+
+// A cluster's plane. Terrain: z = ref.z + a·(x − ref.x) + b·(y − ref.y) + c (vertical least squares: the error that
+// the bound is about). Walls and roofs: n·(p − ref) = d (PCA: orthogonal least squares).
+struct Plane {
+    bool vertical = true;
+    Vec3 ref;
+    double a = 0, b = 0, c = 0;
+    Vec3 n{0, 0, 1};
+    double d = 0;
+    double distance(const Vec3& p) const {
+        const Vec3 q = p - ref;
+        return vertical ? std::abs(q.z - (a * q.x + b * q.y + c)) : std::abs(dot(n, q) - d);
+    }
+    Vec3 normal() const {
+        if (!vertical) return n;
+        const Vec3 m{-a, -b, 1};
+        return m / norm(m);
+    }
+};
+
+struct Sums {
+    double n = 0, x = 0, y = 0, z = 0, xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0;
+    void add(const Vec3& p) {
+        n += 1, x += p.x, y += p.y, z += p.z;
+        xx += p.x * p.x, xy += p.x * p.y, xz += p.x * p.z, yy += p.y * p.y, yz += p.y * p.z, zz += p.z * p.z;
+    }
+};
+
+bool fit(const Sums& s, Plane& p, const Vec3& mean_normal) {
+    if (p.vertical) {
+        // Normal equations [xx xy x; xy yy y; x y n] (a b c) = (xz yz z), by Cramer's rule.
+        const double m[3][3] = {{s.xx, s.xy, s.x}, {s.xy, s.yy, s.y}, {s.x, s.y, s.n}};
+        const double r[3] = {s.xz, s.yz, s.z};
+        auto det3 = [](const double q[3][3]) {
+            return q[0][0] * (q[1][1] * q[2][2] - q[1][2] * q[2][1]) - q[0][1] * (q[1][0] * q[2][2] - q[1][2] * q[2][0]) +
+                   q[0][2] * (q[1][0] * q[2][1] - q[1][1] * q[2][0]);
+        };
+        const double det = det3(m);
+        const double scale = std::max({std::abs(s.xx * s.yy * s.n), 1e-300});
+        if (!(std::abs(det) > 1e-12 * scale)) return false;
+        double sol[3];
+        for (int k = 0; k < 3; ++k) {
+            double q[3][3];
+            for (int i = 0; i < 3; ++i)
+                for (int j = 0; j < 3; ++j) q[i][j] = j == k ? r[i] : m[i][j];
+            sol[k] = det3(q) / det;
+        }
+        p.a = sol[0], p.b = sol[1], p.c = sol[2];
+        return std::isfinite(p.a) && std::isfinite(p.b) && std::isfinite(p.c);
+    }
+    const double mx = s.x / s.n, my = s.y / s.n, mz = s.z / s.n;
+    double cov[3][3] = {{s.xx / s.n - mx * mx, s.xy / s.n - mx * my, s.xz / s.n - mx * mz},
+                        {0, s.yy / s.n - my * my, s.yz / s.n - my * mz},
+                        {0, 0, s.zz / s.n - mz * mz}};
+    cov[1][0] = cov[0][1], cov[2][0] = cov[0][2], cov[2][1] = cov[1][2];
+    Vec3 n = smallest_eigenvector(cov);
+    const double len = norm(n);
+    if (!(len > 0.5)) return false;
+    n = n / len;
+    if (dot(n, mean_normal) < 0) n = n * -1.0;
+    p.n = n;
+    p.d = n.x * mx + n.y * my + n.z * mz;
+    return true;
+}
+
+struct Cluster {
+    SurfaceKind kind;
+    std::int32_t building;
+    Plane plane;
+    std::vector<std::uint32_t> faces;
+    std::vector<std::uint32_t> chains;
+    bool kept = false, raw = false, dirty = true;
+    std::vector<std::array<std::uint32_t, 3>> out;  // re-triangulation (when not kept)
+    std::size_t rings = 0;
+};
+
+struct Chain {
+    std::vector<std::uint32_t> verts;
+    bool closed = false;
+    std::uint32_t c1 = none, c2 = none;  // clusters on either side (c2 = none: the mesh border)
+    bool raw = false;
+};
+
+double point_segment_distance3(const Vec3& p, const Vec3& a, const Vec3& b) {
+    const Vec3 d = b - a;
+    const double l2 = dot(d, d);
+    const double t = l2 > 0 ? std::clamp(dot(p - a, d) / l2, 0.0, 1.0) : 0.0;
+    return norm(p - (a + d * t));
+}
+
+// Douglas–Peucker on verts[i0..i1] (inclusive); marks kept interior vertices.
+void douglas_peucker(const std::vector<Vec3>& V, const std::vector<std::uint32_t>& verts, std::size_t i0,
+                     std::size_t i1, double tol, std::vector<std::uint8_t>& keep) {
+    std::vector<std::pair<std::size_t, std::size_t>> stack{{i0, i1}};
+    while (!stack.empty()) {
+        const auto [a, b] = stack.back();
+        stack.pop_back();
+        if (b <= a + 1) continue;
+        double worst = -1;
+        std::size_t at = a;
+        for (std::size_t k = a + 1; k < b; ++k) {
+            const double dist = point_segment_distance3(V[verts[k]], V[verts[a]], V[verts[b]]);
+            if (dist > worst) worst = dist, at = k;
+        }
+        if (worst > tol) {
+            keep[at] = 1;
+            stack.push_back({a, at});
+            stack.push_back({at, b});
+        }
+    }
+}
+
+class Decimator {
+public:
+    Decimator(const TriangleMesh& mesh, const DecimateOptions& o) : M(mesh), opt(o) {}
+
+    DecimateResult run(const geo::ElevationGrid* dem) {
+        DecimateResult res;
+        res.triangles_before = M.triangles.size();
+        m_has_dem = dem != nullptr;
+        build_twins();
+        grow_clusters();
+        build_chains();
+        std::vector<Node> nodes;
+        if (dem) nodes = dem_nodes(*dem);
+        simplify_chains();
+        for (int pass = 0;; ++pass) {
+            res.passes = std::size_t(pass) + 1;
+            triangulate_dirty();
+            if (nodes.empty()) break;
+            assemble(res);
+            const bool last = pass >= 40;
+            if (!check_nodes(nodes, res, last) || last) break;
+        }
+        assemble(res);
+        res.polygons = clusters.size();
+        for (const auto& c : clusters) {
+            res.contours += c.rings;
+            res.kept_polygons += c.kept ? 1 : 0;
+            res.raw_boundary_polygons += (c.raw && !c.kept) ? 1 : 0;
+        }
+        res.triangles_after = res.mesh.triangles.size();
+        return res;
+    }
+
+private:
+    const TriangleMesh& M;
+    DecimateOptions opt;
+    std::vector<std::uint32_t> twin;     // per half-edge 3t+k: twin half-edge or none
+    std::vector<std::uint32_t> cluster;  // per triangle
+    std::vector<Cluster> clusters;
+    std::vector<Chain> chains;
+    std::vector<std::uint8_t> corner, kept;
+    std::vector<std::uint32_t> out_cluster;  // per output triangle (assemble)
+
+    // Vertices of a cluster stay this close to its plane. With 3/4 of the bound, a re-triangulated polygon may depart
+    // from a node by up to 1.5 times the bound: such clusters are found by measuring and escalated (raw rings, then
+    // kept), so the bound holds where a DEM is given; without a DEM half the bound is used (guaranteed by
+    // construction: boundary and nodes within b/2 of one plane are within b of each other).
+    double plane_tolerance() const { return (m_has_dem ? 0.75 : 0.5) * opt.max_vertical_error_m; }
+    bool m_has_dem = false;
+
+    std::uint32_t vert(std::uint32_t he) const { return M.triangles[he / 3][he % 3]; }
+    std::uint32_t vert_next(std::uint32_t he) const { return M.triangles[he / 3][(he % 3 + 1) % 3]; }
+
+    void build_twins() {
+        const std::size_t nt = M.triangles.size();
+        struct He {
+            std::uint64_t key;
+            std::uint32_t he;
+            bool operator<(const He& o) const { return key < o.key || (key == o.key && he < o.he); }
+        };
+        std::vector<He> hs;
+        hs.reserve(3 * nt);
+        for (std::size_t t = 0; t < nt; ++t)
+            for (std::uint32_t k = 0; k < 3; ++k) {
+                const std::uint32_t a = M.triangles[t][k], b = M.triangles[t][(k + 1) % 3];
+                hs.push_back({(std::uint64_t(std::min(a, b)) << 32) | std::max(a, b), std::uint32_t(3 * t + k)});
+            }
+        std::sort(hs.begin(), hs.end());
+        twin.assign(3 * nt, none);
+        corner.assign(M.vertices.size(), 0);
+        for (std::size_t i = 0; i < hs.size();) {
+            std::size_t j = i;
+            while (j < hs.size() && hs[j].key == hs[i].key) ++j;
+            if (j - i == 2 && vert(hs[i].he) != vert(hs[i + 1].he)) {
+                twin[hs[i].he] = hs[i + 1].he;
+                twin[hs[i + 1].he] = hs[i].he;
+            } else if (j - i != 1) {
+                // Non-manifold or inconsistently oriented edge: its ends are corners (never simplified away).
+                corner[std::uint32_t(hs[i].key >> 32)] = corner[std::uint32_t(hs[i].key)] = 1;
+            }
+            i = j;
+        }
+    }
+
+    // Thesis Algorithm 6: breadth-first region growing from each unassigned face, the plane refitted each time the
+    // cluster doubles (and the refit kept only if every cluster vertex is still within tolerance).
+    void grow_clusters() {
+        const std::size_t nt = M.triangles.size();
+        cluster.assign(nt, none);
+        const double tol = plane_tolerance();
+        const double cos_max = std::cos(std::max(1e-4, opt.merge_grade * 45.0) * M_PI / 180.0);
+        std::vector<std::uint32_t> queue;
+        for (std::uint32_t seed = 0; seed < nt; ++seed) {
+            if (cluster[seed] != none) continue;
+            const std::uint32_t id = std::uint32_t(clusters.size());
+            clusters.push_back(Cluster{M.kind[seed], M.building[seed], {}, {}, {}, false, false, true, {}, 0});
+            Cluster& C = clusters.back();
+            cluster[seed] = id;
+            C.faces.push_back(seed);
+            const Vec3 n0 = M.normal(seed);
+            if (!(norm(n0) > 0.5)) {  // degenerate face: a cluster of its own, kept as is
+                C.kept = true;
+                continue;
+            }
+            const auto& st = M.triangles[seed];
+            Plane& P = C.plane;
+            P.ref = M.vertices[st[0]];
+            P.vertical = M.kind[seed] == SurfaceKind::terrain && n0.z > 1e-3;
+            if (P.vertical) P.a = -n0.x / n0.z, P.b = -n0.y / n0.z, P.c = 0;
+            else P.n = n0, P.d = 0;
+            Sums sums;
+            Vec3 normal_sum = n0 * M.area(seed);
+            for (auto v : st) sums.add(M.vertices[v] - P.ref);
+            bool refit = true;
+            std::size_t next_refit = 4;
+            Vec3 pn = P.normal();
+            queue.assign(1, seed);
+            for (std::size_t qi = 0; qi < queue.size(); ++qi) {
+                const std::uint32_t f = queue[qi];
+                for (std::uint32_t k = 0; k < 3; ++k) {
+                    const std::uint32_t h = twin[3 * f + k];
+                    if (h == none) continue;
+                    const std::uint32_t g = h / 3;
+                    if (cluster[g] != none || M.kind[g] != C.kind || M.building[g] != C.building) continue;
+                    const Vec3 ng = M.normal(g);
+                    if (dot(ng, pn) < cos_max) continue;
+                    const auto& gt = M.triangles[g];
+                    if (P.distance(M.vertices[gt[0]]) > tol || P.distance(M.vertices[gt[1]]) > tol ||
+                        P.distance(M.vertices[gt[2]]) > tol)
+                        continue;
+                    cluster[g] = id;
+                    C.faces.push_back(g);
+                    queue.push_back(g);
+                    for (auto v : gt) sums.add(M.vertices[v] - P.ref);
+                    normal_sum = normal_sum + ng * M.area(g);
+                    if (refit && C.faces.size() >= next_refit) {
+                        next_refit *= 2;
+                        Plane Q = P;
+                        bool ok = fit(sums, Q, normal_sum);
+                        for (std::size_t i = 0; ok && i < C.faces.size(); ++i)
+                            for (auto v : M.triangles[C.faces[i]]) ok = ok && Q.distance(M.vertices[v]) <= tol;
+                        if (ok) P = Q, pn = P.normal();
+                        else refit = false;
+                    }
+                }
+            }
+        }
+    }
+
+    // Chains: the boundary edges between clusters (and along the border), split at corner vertices (boundary degree
+    // ≠ 2, or where the pair of clusters changes).
+    void build_chains() {
+        const std::size_t nv = M.vertices.size();
+        struct Edge {
+            std::uint32_t a, b, c1, c2;
+        };
+        std::vector<Edge> edges;
+        for (std::uint32_t he = 0; he < twin.size(); ++he) {
+            const std::uint32_t t = he / 3, o = twin[he];
+            if (o != none && cluster[o / 3] == cluster[t]) continue;
+            if (o != none && o < he) continue;  // each shared edge once
+            const std::uint32_t c1 = cluster[t], c2 = o == none ? none : cluster[o / 3];
+            edges.push_back({vert(he), vert_next(he), std::min(c1, c2), std::max(c1, c2)});
+        }
+        std::vector<std::uint32_t> start(nv + 1, 0);
+        for (const auto& e : edges) ++start[e.a + 1], ++start[e.b + 1];
+        for (std::size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
+        std::vector<std::uint32_t> inc(start.back()), fill(start.begin(), start.end() - 1);
+        for (std::uint32_t i = 0; i < edges.size(); ++i) inc[fill[edges[i].a]++] = i, inc[fill[edges[i].b]++] = i;
+        for (std::size_t v = 0; v < nv; ++v) {
+            const std::uint32_t deg = start[v + 1] - start[v];
+            if (deg == 0) continue;
+            if (deg != 2) corner[v] = 1;
+            else {
+                const Edge &e = edges[inc[start[v]]], &f = edges[inc[start[v] + 1]];
+                if (e.c1 != f.c1 || e.c2 != f.c2) corner[v] = 1;
+            }
+        }
+        std::vector<std::uint8_t> used(edges.size(), 0);
+        auto walk = [&](std::uint32_t v, std::uint32_t e, bool closed) {
+            Chain ch;
+            ch.c1 = edges[e].c1, ch.c2 = edges[e].c2, ch.closed = closed;
+            ch.verts.push_back(v);
+            std::uint32_t cur = v;
+            while (true) {
+                used[e] = 1;
+                const std::uint32_t w = edges[e].a == cur ? edges[e].b : edges[e].a;
+                if (closed && w == v) break;
+                ch.verts.push_back(w);
+                if (corner[w]) break;
+                const std::uint32_t e0 = inc[start[w]], e1 = inc[start[w] + 1];
+                e = e0 == e ? e1 : e0;
+                cur = w;
+                if (used[e]) break;
+            }
+            const std::uint32_t id = std::uint32_t(chains.size());
+            clusters[ch.c1].chains.push_back(id);
+            if (ch.c2 != none) clusters[ch.c2].chains.push_back(id);
+            chains.push_back(std::move(ch));
+        };
+        for (std::uint32_t v = 0; v < nv; ++v)
+            if (corner[v])
+                for (std::uint32_t k = start[v]; k < start[v + 1]; ++k)
+                    if (!used[inc[k]]) walk(v, inc[k], false);
+        for (std::uint32_t i = 0; i < edges.size(); ++i)
+            if (!used[i]) walk(edges[i].a, i, true);
+    }
+
+    void simplify_chains() {
+        kept.assign(M.vertices.size(), 0);
+        for (std::size_t v = 0; v < kept.size(); ++v) kept[v] = corner[v];
+        const double tol = plane_tolerance();
+        std::vector<std::uint8_t> keep;
+        for (auto& ch : chains) {
+            const std::size_t n = ch.verts.size();
+            keep.assign(n, ch.raw ? 1 : 0);
+            if (!ch.raw) {
+                if (!ch.closed) {
+                    keep[0] = keep[n - 1] = 1;
+                    douglas_peucker(M.vertices, ch.verts, 0, n - 1, tol, keep);
+                } else {
+                    std::size_t far = 0;
+                    double best = -1;
+                    for (std::size_t k = 1; k < n; ++k) {
+                        const double d = norm(M.vertices[ch.verts[k]] - M.vertices[ch.verts[0]]);
+                        if (d > best) best = d, far = k;
+                    }
+                    std::vector<std::uint32_t> loop = ch.verts;
+                    loop.push_back(ch.verts[0]);
+                    keep.push_back(0);
+                    keep[0] = keep[far] = 1;
+                    douglas_peucker(M.vertices, loop, 0, far, tol, keep);
+                    douglas_peucker(M.vertices, loop, far, n, tol, keep);
+                    keep.pop_back();
+                    if (std::count(keep.begin(), keep.end(), 1) < 3) std::fill(keep.begin(), keep.end(), 1);
+                }
+            }
+            for (std::size_t k = 0; k < n; ++k)
+                if (keep[k]) kept[ch.verts[k]] = 1;
+        }
+    }
+
+    void make_raw(std::uint32_t c) {
+        Cluster& C = clusters[c];
+        C.raw = true;
+        C.dirty = true;
+        for (auto id : C.chains) {
+            Chain& ch = chains[id];
+            if (ch.raw) continue;
+            ch.raw = true;
+            for (auto v : ch.verts) kept[v] = 1;
+            clusters[ch.c1].dirty = true;
+            if (ch.c2 != none) clusters[ch.c2].dirty = true;
+        }
+    }
+
+    // Thesis Algorithms 7–8 for one cluster: rings from the boundary half-edges (region on their left), reduced to the
+    // kept vertices, projected on the cluster's plane and triangulated (CDT, no Steiner point). False when the polygon
+    // is pinched, folded or its simplified rings cross.
+    bool triangulate(Cluster& C, std::uint32_t id) {
+        C.out.clear();
+        C.rings = 0;
+        // Boundary half-edges of the cluster; the one after h is found by turning around h's end vertex inside the
+        // cluster, so a polygon that touches itself in a vertex (a pinch) still gives simple rings.
+        auto is_boundary = [&](std::uint32_t he) {
+            const std::uint32_t o = twin[he];
+            return o == none || cluster[o / 3] != id;
+        };
+        auto next_of = [](std::uint32_t he) { return 3 * (he / 3) + (he % 3 + 1) % 3; };
+        std::vector<std::uint32_t> boundary;
+        for (auto f : C.faces)
+            for (std::uint32_t k = 0; k < 3; ++k)
+                if (is_boundary(3 * f + k)) boundary.push_back(3 * f + k);
+        std::sort(boundary.begin(), boundary.end());
+        std::vector<std::uint8_t> done(boundary.size(), 0);
+        auto index_of = [&](std::uint32_t he) {
+            return std::size_t(std::lower_bound(boundary.begin(), boundary.end(), he) - boundary.begin());
+        };
+        std::vector<std::vector<std::uint32_t>> rings;
+        for (std::size_t i = 0; i < boundary.size(); ++i) {
+            if (done[i]) continue;
+            std::vector<std::uint32_t> ring;
+            std::uint32_t he = boundary[i];
+            for (std::size_t guard = 0; guard <= boundary.size(); ++guard) {
+                const std::size_t k = index_of(he);
+                if (k >= boundary.size() || boundary[k] != he) return false;
+                if (done[k]) break;
+                done[k] = 1;
+                if (kept[vert(he)]) ring.push_back(vert(he));
+                std::uint32_t h = next_of(he);
+                for (int turn = 0; !is_boundary(h); ++turn) {
+                    if (turn > 1000) return false;
+                    h = next_of(twin[h]);
+                }
+                he = h;
+            }
+            if (he != boundary[i]) return false;
+            if (ring.size() < 3) return false;
+            rings.push_back(std::move(ring));
+        }
+        C.rings = rings.size();
+        // Projection: xy for terrain and roofs (heights are what matters there), the best plane for walls, with
+        // u × v = outward normal so that rings keep their orientation.
+        const Vec3 n = C.plane.normal();
+        const bool xy = C.kind != SurfaceKind::wall && n.z > 0.2;
+        Vec3 u{1, 0, 0}, w{0, 1, 0};
+        if (!xy) {
+            const Vec3 axis = std::abs(n.z) < 0.9 ? Vec3{0, 0, 1} : Vec3{1, 0, 0};
+            u = cross(n, axis);
+            u = u / norm(u);
+            u = u * -1.0;
+            w = cross(n, u);
+        }
+        const Vec3 up = xy ? Vec3{0, 0, 1} : n;
+        std::vector<Vec2> pts;
+        std::vector<std::uint32_t> ids;
+        std::vector<std::array<std::uint32_t, 2>> cons;
+        double ring_area = 0;
+        for (const auto& r : rings) {
+            const std::uint32_t first = std::uint32_t(pts.size());
+            double area = 0;
+            for (std::size_t i = 0; i < r.size(); ++i) {
+                const Vec3 p = M.vertices[r[i]];
+                pts.push_back(Vec2{dot(p, u), dot(p, w)});
+                ids.push_back(r[i]);
+                cons.push_back({first + std::uint32_t(i), first + std::uint32_t((i + 1) % r.size())});
+            }
+            for (std::size_t i = 0; i < r.size(); ++i) {
+                const Vec2 a = pts[first + i], b = pts[first + (i + 1) % r.size()];
+                area += a.x * b.y - b.x * a.y;
+            }
+            ring_area += 0.5 * area;
+        }
+        if (!(ring_area > 0)) return false;
+        const internal::CdtResult cdt = internal::constrained_delaunay(pts, cons);
+        if (cdt.added_vertices) return false;
+        double tri_area = 0;
+        for (const auto& t : cdt.triangles) {
+            if (t.nesting % 2 != 1) continue;
+            const std::array<std::uint32_t, 3> tri{ids[t.v[0]], ids[t.v[1]], ids[t.v[2]]};
+            const Vec3 a = M.vertices[tri[0]], b = M.vertices[tri[1]], c = M.vertices[tri[2]];
+            const Vec3 nn = cross(b - a, c - a);
+            if (!(dot(nn, up) > 1e-12 * dot(nn, nn))) return false;  // folded over the projection
+            const Vec2 &p0 = pts[t.v[0]], &p1 = pts[t.v[1]], &p2 = pts[t.v[2]];
+            tri_area += 0.5 * ((p1.x - p0.x) * (p2.y - p0.y) - (p2.x - p0.x) * (p1.y - p0.y));
+            C.out.push_back(tri);
+        }
+        // The triangles must tile the polygon: same area (rings crossing or nested wrongly fail this), and without a
+        // pinch exactly n + 2h − 2 of them.
+        if (std::abs(tri_area - ring_area) > 1e-9 * ring_area + 1e-12) return false;
+        return cdt.merged_points || C.out.size() == pts.size() + 2 * (rings.size() - 1) - 2;
+    }
+
+    void triangulate_dirty() {
+        for (int round = 0; round < 64; ++round) {
+            bool any = false;
+            for (std::uint32_t id = 0; id < clusters.size(); ++id) {
+                Cluster& C = clusters[id];
+                if (!C.dirty) continue;
+                C.dirty = false;
+                any = true;
+                if (C.kept) continue;
+                if (C.faces.size() == 1 && C.chains.empty()) {
+                    C.kept = true;
+                    continue;
+                }
+                if (triangulate(C, id)) continue;
+                if (!C.raw) {
+                    make_raw(id);
+                } else {
+                    C.kept = true;
+                }
+            }
+            if (!any) return;
+        }
+    }
+
+    struct Node {
+        double x, y, h;
+        std::uint32_t source_cluster;
+    };
+
+    std::vector<Node> dem_nodes(const geo::ElevationGrid& g) const {
+        std::vector<Node> nodes;
+        internal::TerrainLocator loc(M);
+        for (int r = 0; r < g.rows; ++r)
+            for (int c = 0; c < g.cols; ++c) {
+                if (!g.is_valid(c, r)) continue;
+                const double x = g.node_x(c) - M.origin.x, y = g.node_y(r) - M.origin.y;
+                std::uint32_t t;
+                double z;
+                if (!loc.locate(x, y, t, z)) continue;  // under a building or in a void
+                nodes.push_back({x, y, g.height_m[g.index(c, r)], cluster[t]});
+            }
+        return nodes;
+    }
+
+    // A cluster out of bound: first its rings are taken unsimplified (its region is then exactly the cluster's), then
+    // its source triangles are kept (exact).
+    void escalate(std::uint32_t id) {
+        Cluster& C = clusters[id];
+        if (!C.raw) make_raw(id);
+        else if (!C.kept) C.kept = true, C.dirty = true;
+    }
+
+    // Returns true when some node was out of bound (and its clusters were made raw).
+    bool check_nodes(const std::vector<Node>& nodes, DecimateResult& res, bool final_pass) {
+        internal::TerrainLocator loc(res.mesh);
+        const double bound = opt.max_vertical_error_m * (1 + 1e-9) + 1e-9;
+        bool violated = false;
+        res.max_vertical_error_m = 0;
+        res.nodes_checked = nodes.size();
+        for (const auto& nd : nodes) {
+            std::uint32_t t;
+            double z;
+            const bool found = loc.locate(nd.x, nd.y, t, z);
+            const double err = found ? std::abs(z - nd.h) : 1e300;
+            res.max_vertical_error_m = std::max(res.max_vertical_error_m, err);
+            if (err <= bound) continue;
+            violated = true;
+            if (final_pass) continue;
+            escalate(nd.source_cluster);
+            if (found) escalate(out_cluster[t]);
+        }
+        return violated;
+    }
+
+    void assemble(DecimateResult& res) {
+        TriangleMesh& out = res.mesh;
+        out = TriangleMesh{};
+        out.origin = M.origin;
+        out_cluster.clear();
+        std::vector<std::uint32_t> remap(M.vertices.size(), none);
+        auto add = [&](const std::array<std::uint32_t, 3>& tri, const Cluster& C, std::uint32_t id) {
+            std::array<std::uint32_t, 3> t{};
+            for (int k = 0; k < 3; ++k) {
+                if (remap[tri[k]] == none) {
+                    remap[tri[k]] = std::uint32_t(out.vertices.size());
+                    out.vertices.push_back(M.vertices[tri[k]]);
+                }
+                t[k] = remap[tri[k]];
+            }
+            out.triangles.push_back(t);
+            out.kind.push_back(C.kind);
+            out.building.push_back(C.building);
+            out_cluster.push_back(id);
+        };
+        for (std::uint32_t id = 0; id < clusters.size(); ++id) {
+            const Cluster& C = clusters[id];
+            if (C.kept) {
+                for (auto f : C.faces) add(M.triangles[f], C, id);
+            } else {
+                for (const auto& t : C.out) add(t, C, id);
+            }
+        }
+    }
+};
+
+}  // namespace
+
+DecimateResult decimate(const TriangleMesh& mesh, const DecimateOptions& options, const geo::ElevationGrid* dem) {
+    if (!(options.merge_grade >= 0 && options.merge_grade <= 1) || !(options.max_vertical_error_m > 0)) {
+        std::ostringstream os;
+        os << "decimation: merge_grade = " << options.merge_grade << " must be in [0, 1] and max_vertical_error_m = "
+           << options.max_vertical_error_m << " must be > 0";
+        throw InputError("DecimateOptions", os.str());
+    }
+    UMBRA_CHECK(mesh.kind.size() == mesh.triangles.size() && mesh.building.size() == mesh.triangles.size(),
+                "mesh needs a kind and an owner per triangle");
+    Decimator d(mesh, options);
+    return d.run(dem);
+}
+
+}  // namespace umbra::modeling
