@@ -329,44 +329,6 @@ double percentile(const std::uint32_t* h, double q) {
     return bin_edge(kBins);
 }
 
-/// DOP from an accumulated normal matrix (upper triangle of GᵀG, 10 values, order 00 01 02 03 11 12 13 22 23 33).
-Dop dop_from_normal(const double* n) {
-    std::vector<Vec3> none;
-    Dop out = dop_from_directions(none);  // NaNs
-    double a[4][8] = {};
-    const int idx[4][4] = {{0, 1, 2, 3}, {1, 4, 5, 6}, {2, 5, 7, 8}, {3, 6, 8, 9}};
-    for (int i = 0; i < 4; ++i)
-        for (int j = 0; j < 4; ++j) a[i][j] = n[idx[i][j]];
-    if (a[3][3] < 4) return out;  // fewer than 4 satellites
-    double scale = 0;
-    for (int i = 0; i < 4; ++i) scale = std::max(scale, a[i][i]);
-    for (int i = 0; i < 4; ++i) a[i][4 + i] = 1.0;
-    for (int c = 0; c < 4; ++c) {
-        int p = c;
-        for (int r = c + 1; r < 4; ++r)
-            if (std::fabs(a[r][c]) > std::fabs(a[p][c])) p = r;
-        if (std::fabs(a[p][c]) < 1e-12 * scale) return out;
-        if (p != c)
-            for (int k = 0; k < 8; ++k) std::swap(a[p][k], a[c][k]);
-        const double inv = 1.0 / a[c][c];
-        for (int k = 0; k < 8; ++k) a[c][k] *= inv;
-        for (int r = 0; r < 4; ++r) {
-            if (r == c) continue;
-            const double f = a[r][c];
-            for (int k = 0; k < 8; ++k) a[r][k] -= f * a[c][k];
-        }
-    }
-    const double q11 = a[0][4], q22 = a[1][5], q33 = a[2][6], q44 = a[3][7];
-    if (!(q11 > 0 && q22 > 0 && q33 > 0 && q44 > 0)) return out;
-    out.valid = true;
-    out.gdop = std::sqrt(q11 + q22 + q33 + q44);
-    out.pdop = std::sqrt(q11 + q22 + q33);
-    out.hdop = std::sqrt(q11 + q22);
-    out.vdop = std::sqrt(q33);
-    out.tdop = std::sqrt(q44);
-    return out;
-}
-
 /// A satellite above the mask at one epoch.
 struct Visible {
     std::size_t sat;       ///< index into the ephemeris
@@ -558,7 +520,10 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
     std::vector<std::uint32_t> pdop_n(n_rx, 0), cn0_n(n_rx, 0);
     std::vector<double> pdop_sum(n_rx, 0.0), cn0_sum(n_rx, 0.0);
     std::vector<std::uint32_t> hist(n_rx * kBins, 0);
-    std::vector<double> normal(n_rx * 10, 0.0);
+    // Per receiver and epoch: which of the epoch's satellites are in LOS (bit k = visible[e][k]); DOP and LOS C/N0
+    // sums are computed once per distinct set (most receivers of an open area share the full set).
+    std::vector<std::uint64_t> los_bits;
+    std::size_t words = 1;
     std::vector<std::uint16_t> epoch_los(n_rx, 0), epoch_nlos(n_rx, 0), epoch_blocked(n_rx, 0);
     std::map<std::size_t, std::vector<SeriesRow>> series;  // receiver → rows
     struct EpochRow {
@@ -573,22 +538,21 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
     stages.begin("tracing " + std::to_string(visible_total) + " satellite-epochs over " + std::to_string(n_rx) +
                  " receivers");
     for (std::size_t e = 0; e < epochs.size(); ++e) {
-        std::fill(normal.begin(), normal.end(), 0.0);
+        words = std::max<std::size_t>(1, (visible[e].size() + 63) / 64);
+        los_bits.assign(n_rx * words, 0);
         std::fill(epoch_los.begin(), epoch_los.end(), 0);
         std::fill(epoch_nlos.begin(), epoch_nlos.end(), 0);
         std::fill(epoch_blocked.begin(), epoch_blocked.end(), 0);
         // Distinct directions only: two entries with the same direction (a satellite listed twice) share a trace.
         std::map<std::pair<double, double>, std::shared_ptr<const std::vector<raytrace::ReceiverResult>>> traced;
         std::map<std::pair<double, double>, std::shared_ptr<const std::vector<std::uint8_t>>> swept;
-        for (const Visible& v : visible[e]) {
+        for (std::size_t vk = 0; vk < visible[e].size(); ++vk) {
+            const Visible& v = visible[e][vk];
+            const std::size_t word = vk / 64;
+            const std::uint64_t bit = std::uint64_t(1) << (vk % 64);
             source.direction_to_source = v.direction;
             source.range_m = v.range_m;
             source.eirp_dbm = v.eirp_dbw + 30.0;
-            const Vec3 u = v.direction;
-            const double g[4] = {-u.x, -u.y, -u.z, 1.0};
-            double gg[10];
-            for (int i = 0, k = 0; i < 4; ++i)
-                for (int j = i; j < 4; ++j) gg[k++] = g[i] * g[j];
             const auto t0 = Clock::now();
             auto t1 = t0;
             if (!los_only) {
@@ -606,8 +570,7 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
                         const raytrace::ReceiverResult& r = res[i];
                         if (r.los) {
                             ++epoch_los[i];
-                            double* n = &normal[i * 10];
-                            for (int k = 0; k < 10; ++k) n[k] += gg[k];
+                            los_bits[i * words + word] |= bit;
                         } else if (!r.paths.empty()) {
                             ++epoch_nlos[i];
                         } else {
@@ -626,7 +589,6 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
                         if (std::isfinite(mp)) ++hist[i * kBins + std::size_t(bin_of(std::fabs(mp)))];
                     }
                 });
-                for (std::size_t i = 0; i < n_rx; ++i) los_evaluations += res[i].los;
             } else {
                 // Line of sight only: the tracer's first stage without its per-receiver path records. A LOS
                 // satellite arrives with the free-space gain at its range, co-polarized, and no multipath.
@@ -639,23 +601,14 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
                 }
                 t1 = Clock::now();
                 const std::vector<std::uint8_t>& los = *slot;
-                const double cn0 = v.eirp_dbw + raytrace::free_space_path_gain_db(v.range_m, src.frequency_hz) +
-                                   gc.antenna_gain_dbi - n0_dbw_hz;
-                parallel_chunks(n_rx, sc.trace.threads, [&](std::size_t b, std::size_t end) {
-                    for (std::size_t i = b; i < end; ++i) {
-                        if (!los[i]) {
-                            ++epoch_blocked[i];
-                            continue;
-                        }
+                for (std::size_t i = 0; i < n_rx; ++i) {
+                    if (los[i]) {
                         ++epoch_los[i];
-                        double* n = &normal[i * 10];
-                        for (int k = 0; k < 10; ++k) n[k] += gg[k];
-                        cn0_sum[i] += cn0;
-                        ++cn0_n[i];
-                        ++hist[i * kBins];
+                        los_bits[i * words + word] |= bit;
+                    } else {
+                        ++epoch_blocked[i];
                     }
-                });
-                for (std::size_t i = 0; i < n_rx; ++i) los_evaluations += los[i];
+                }
             }
             evaluations += n_rx;
             // Series receivers: their full path records (cheap: a few receivers).
@@ -694,23 +647,52 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
             trace_s += std::chrono::duration<double>(t1 - t0).count();
             aggregate_s += std::chrono::duration<double>(Clock::now() - t1).count();
         }
-        // The epoch's DOP and availability per receiver.
+        // The epoch's DOP and availability per receiver, once per distinct LOS set.
         const auto t2 = Clock::now();
+        const std::vector<Visible>& vis = visible[e];
+        std::vector<double> los_cn0(vis.size());  // line-of-sight-only runs: free-space C/N0 per satellite
+        for (std::size_t k = 0; k < vis.size(); ++k)
+            los_cn0[k] = vis[k].eirp_dbw + raytrace::free_space_path_gain_db(vis[k].range_m, src.frequency_hz) +
+                         gc.antenna_gain_dbi - n0_dbw_hz;
+        struct SetFigures {
+            Dop dop;
+            double cn0_sum = 0;
+        };
+        auto figures_of = [&](const std::uint64_t* bits) {
+            SetFigures f;
+            std::vector<Vec3> dirs;
+            for (std::size_t k = 0; k < vis.size(); ++k)
+                if (bits[k / 64] >> (k % 64) & 1u) dirs.push_back(vis[k].direction), f.cn0_sum += los_cn0[k];
+            f.dop = dop_from_directions(dirs);
+            return f;
+        };
+        std::uint64_t epoch_los_total = 0;
+        for (std::size_t i = 0; i < n_rx; ++i) epoch_los_total += epoch_los[i];
+        los_evaluations += epoch_los_total;
         parallel_chunks(n_rx, sc.trace.threads, [&](std::size_t b, std::size_t end) {
+            std::map<std::vector<std::uint64_t>, SetFigures> cache;
+            std::vector<std::uint64_t> key(words);
             for (std::size_t i = b; i < end; ++i) {
                 los_sum[i] += epoch_los[i];
                 nlos_sum[i] += epoch_nlos[i];
                 blocked_sum[i] += epoch_blocked[i];
                 if (epoch_los[i] >= gc.min_los_satellites) ++avail[i];
-                if (epoch_los[i] >= 4) {
-                    const Dop d = dop_from_normal(&normal[i * 10]);
-                    if (d.valid) pdop_sum[i] += d.pdop, ++pdop_n[i];
+                if (epoch_los[i] == 0) continue;
+                std::copy(&los_bits[i * words], &los_bits[i * words] + words, key.begin());
+                auto it = cache.find(key);
+                if (it == cache.end()) it = cache.emplace(key, figures_of(&los_bits[i * words])).first;
+                const SetFigures& f = it->second;
+                if (f.dop.valid) pdop_sum[i] += f.dop.pdop, ++pdop_n[i];
+                if (los_only) {  // every LOS satellite: free-space C/N0, zero multipath
+                    cn0_sum[i] += f.cn0_sum;
+                    cn0_n[i] += epoch_los[i];
+                    hist[i * kBins] += epoch_los[i];
                 }
             }
         });
         for (std::size_t i : series_rx)
             epoch_rows[i].push_back({e, epoch_los[i], epoch_nlos[i], epoch_blocked[i],
-                                     epoch_los[i] >= 4 ? dop_from_normal(&normal[i * 10]) : Dop{}});
+                                     figures_of(&los_bits[i * words]).dop});
         aggregate_s += std::chrono::duration<double>(Clock::now() - t2).count();
         if (!options.quiet) {
             std::cerr << "\r[umbra] epoch " << e + 1 << "/" << epochs.size() << (e + 1 == epochs.size() ? "\n" : "")
