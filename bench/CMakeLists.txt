@@ -1,0 +1,29 @@
+# Benchmarks, built with everything else so that CI keeps them compiling; run by hand (figures are printed):
+#   build/bench/umbra_bench_gnss            GNSS study, quick: Taunton, 20 m receivers, 2 h of GPS at 5 min
+#   build/bench/umbra_bench_gnss --full     the issue-6 benchmark: 5 m receivers, 24 h at 5 min
+#   build/bench/bench_trace [--quick]       the tracer on the Taunton scene (raytrace)
+# CTest runs the GNSS benchmark at its smoke size only (label "bench", seconds) to keep the program working.
+add_executable(umbra_bench_gnss gnss_study.cpp)
+target_link_libraries(umbra_bench_gnss PRIVATE umbra::scenarios nlohmann_json::nlohmann_json umbra::warnings)
+target_compile_definitions(umbra_bench_gnss PRIVATE
+  UMBRA_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/scenarios"
+  UMBRA_GNSS_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data/gnss-2012")
+if(BUILD_TESTING)
+  add_test(NAME bench_gnss_smoke COMMAND umbra_bench_gnss --smoke --out ${CMAKE_CURRENT_BINARY_DIR}/smoke)
+  set_tests_properties(bench_gnss_smoke PROPERTIES LABELS bench TIMEOUT 600)
+endif()
+
+# The tracer benchmark (bench/trace.cpp, raytrace's), when present.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/trace.cpp)
+  add_executable(bench_trace trace.cpp)
+  target_link_libraries(bench_trace PRIVATE umbra::scenarios embree TBB::tbb umbra::warnings)
+  target_compile_definitions(bench_trace PRIVATE
+    UMBRA_TAUNTON_SCENARIO="${PROJECT_SOURCE_DIR}/scenarios/taunton/taunton.toml")
+endif()
+
+# Slice-contour reconstruction (issue 5): prostate stack, synthetic 200 x 50 contours, volcano vs TIN.
+add_executable(umbra_bench_slices slices.cpp)
+target_link_libraries(umbra_bench_slices PRIVATE umbra::modeling umbra::warnings)
+target_compile_definitions(umbra_bench_slices PRIVATE
+  UMBRA_SLICES_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data/slices"
+  UMBRA_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")

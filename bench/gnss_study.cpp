@@ -1,0 +1,222 @@
+// GNSS study benchmark (issue 6): the Taunton scene, the GPS constellation of tests/data/gnss-2012 (brdc3050.12n),
+// receivers on a grid, a time window at 5-minute steps. Prints run times (medians over repeats), satellite-epoch-
+// receiver evaluations per second, peak memory, and ratios against a baseline measured in the same run: one
+// raytrace::trace call over the same receivers from one direction (the unit of work the study repeats).
+//
+//   umbra_bench_gnss [--smoke | --full] [--repeats N] [--refl-repeats N] [--no-reflections] [--out DIR]
+//     default  20 m receivers, 2 h     (about a minute on 2 cores)
+//     --full   5 m receivers, 24 h     (the issue's benchmark: LOS-only target < 60 s, reflections < 10 min)
+//     --smoke  40 m receivers, 30 min  (CTest)
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "umbra/geo/error.hpp"
+#include "umbra/raytrace/tracer.hpp"
+#include "umbra/scenarios/scenario.hpp"
+#include "umbra/scenarios/scene_build.hpp"
+#include "umbra/scenarios/study.hpp"
+
+namespace fs = std::filesystem;
+using namespace umbra;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+struct Size {
+    const char* name;
+    double spacing_m, hours;
+};
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    const std::size_t n = v.size();
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+double peak_rss_mib() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return double(u.ru_maxrss) / 1024.0;  // Linux: KiB
+}
+
+std::string scenario_text(const Size& size, bool reflections, double hours) {
+    const std::string data = std::string(UMBRA_SCENARIOS_DIR) + "/taunton/data";
+    const int minutes = int(hours * 60.0 + 0.5) - 5;  // end is included: hours·12 epochs
+    char end[64];
+    std::snprintf(end, sizeof end, "2012-10-31T%02d:%02d:00Z", minutes / 60, minutes % 60);
+    std::ostringstream s;
+    s << "version = 1\nname = \"taunton_gnss_bench\"\n"
+      << "[terrain]\ndem = \"" << data << "/dtm.tif\"\n"
+      << "[buildings]\nfootprints = \"" << data << "/buildings.shp\"\nid_attribute = \"ogc_fid\"\n"
+      << "default_height_m = 8.0\n"
+      << "[materials]\nterrain = \"medium_dry_ground\"\nwalls = \"brick\"\nroofs = \"concrete\"\n"
+      << "[constellation]\nephemeris = \"" << UMBRA_GNSS_DATA_DIR << "/brdc3050.12n\"\n"
+      << "start = \"2012-10-31T00:00:00Z\"\nend = \"" << (hours >= 24 ? "2012-10-31T23:55:00Z" : end) << "\"\n"
+      << "step_s = 300\nelevation_mask_deg = 5\n"
+      << "[receivers]\ngrid_spacing_m = " << size.spacing_m << "\nheight_m = 1.5\n"
+      << "[trace]\nreflections = " << (reflections ? "true" : "false") << "\n";
+    return s.str();
+}
+
+scenarios::Scenario write_and_parse(const fs::path& dir, const std::string& name, const std::string& text) {
+    fs::create_directories(dir);
+    const fs::path p = dir / name;
+    std::ofstream(p) << text;
+    return scenarios::parse_scenario(p.string());
+}
+
+struct StudyFigures {
+    double median_s = 0, evaluations = 0, traces = 0, trace_s = 0, aggregate_s = 0, build_s = 0, availability = 0,
+           rss_mib = 0;
+    int repeats = 0;
+};
+
+StudyFigures run_study(const scenarios::Scenario& sc, const fs::path& out, int repeats) {
+    StudyFigures f;
+    std::vector<double> times;
+    for (int r = 0; r < repeats; ++r) {
+        scenarios::RunOptions o;
+        o.out_dir = out.string();
+        o.quiet = true;
+        const auto t0 = Clock::now();
+        scenarios::run_gnss_study(sc, o);
+        times.push_back(seconds_since(t0));
+    }
+    std::ifstream in(out / "summary.json");
+    const auto s = nlohmann::json::parse(in);
+    f.median_s = median(times);
+    f.repeats = repeats;
+    f.evaluations = s["performance"]["satellite_epoch_receiver_evaluations"].get<double>();
+    f.traces = s["performance"]["traces"].get<double>();
+    f.trace_s = s["timings_s"]["trace_s"].get<double>();
+    f.aggregate_s = s["timings_s"]["aggregate_s"].get<double>();
+    for (const auto& [k, v] : s["timings_s"].items())
+        if (k.rfind("reading", 0) == 0 || k.rfind("faceting", 0) == 0 || k.rfind("joining", 0) == 0 ||
+            k.rfind("checking", 0) == 0 || k.rfind("building", 0) == 0)
+            f.build_s += v.get<double>();
+    f.availability = s["results"]["mean_availability_pct"].get<double>();
+    f.rss_mib = peak_rss_mib();
+    return f;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    Size size{"quick", 20.0, 2.0};
+    int repeats = 3, refl_repeats = -1;
+    bool reflections = true;
+    fs::path out = fs::temp_directory_path() / "umbra_bench_gnss";
+    for (int i = 1; i < argc; ++i) {
+        const std::string a = argv[i];
+        auto next = [&]() -> std::string {
+            if (i + 1 >= argc) {
+                std::cerr << "error: " << a << " needs a value\n";
+                std::exit(64);
+            }
+            return argv[++i];
+        };
+        if (a == "--full") size = {"full", 5.0, 24.0};
+        else if (a == "--smoke") size = {"smoke", 40.0, 0.5}, repeats = 1;
+        else if (a == "--repeats") repeats = std::max(1, std::atoi(next().c_str()));
+        else if (a == "--refl-repeats") refl_repeats = std::max(1, std::atoi(next().c_str()));
+        else if (a == "--no-reflections") reflections = false;
+        else if (a == "--out") out = next();
+        else {
+            std::cerr << "usage: umbra_bench_gnss [--smoke | --full] [--repeats N] [--refl-repeats N] "
+                         "[--no-reflections] [--out DIR]\n";
+            return 64;
+        }
+    }
+    if (refl_repeats < 0) refl_repeats = size.hours >= 24 ? 1 : repeats;
+    try {
+        const auto t_all = Clock::now();
+        const scenarios::Scenario los = write_and_parse(out, "los.toml", scenario_text(size, false, size.hours));
+        const scenarios::Scenario half = write_and_parse(out, "half.toml", scenario_text(size, false, size.hours / 2));
+        const scenarios::Scenario refl = write_and_parse(out, "refl.toml", scenario_text(size, true, size.hours));
+
+        // Baseline: one trace over the same receivers (LOS only, and with reflections), median over repeats.
+        const auto t_build = Clock::now();
+        const auto scene = scenarios::build_scene(los);
+        const double build_s = seconds_since(t_build);
+        const auto rs = scenarios::place_receivers(los, scene->grid, scene->origin, scene->joined.buildings);
+        const std::size_t n_rx = rs.positions.size();
+        raytrace::Source src;
+        src.direction_to_source = scenarios::scene_direction(*scene, 135.0, 35.0);
+        src.range_m = 21.0e6;
+        src.polarization = raytrace::Source::Polarization::rhcp;
+        auto baseline = [&](bool with_reflections, int n) {
+            raytrace::TraceOptions to;
+            to.reflections = with_reflections;
+            std::vector<double> t;
+            for (int r = 0; r < n; ++r) {
+                const auto t0 = Clock::now();
+                const auto res = raytrace::trace(*scene->ray_scene, src, rs.positions, to);
+                t.push_back(seconds_since(t0));
+                if (res.size() != n_rx) std::abort();
+            }
+            return median(t);
+        };
+        const int base_repeats = std::max(3, repeats);
+        const double base_los_s = baseline(false, base_repeats);
+        const double base_refl_s = reflections ? baseline(true, base_repeats) : 0.0;
+
+        std::printf("umbra GNSS study benchmark (%s): Taunton %d x %d DEM, %zu triangles, GPS brdc3050.12n\n",
+                    size.name, scene->grid.cols, scene->grid.rows, scene->joined.mesh.triangle_count());
+        std::printf("  receivers every %.0f m: %zu; window %.1f h at 300 s; scene build %.2f s\n", size.spacing_m, n_rx,
+                    size.hours, build_s);
+        std::printf("  baseline (one trace of all receivers, median of %d): LOS %.4f s = %.3g rx/s", base_repeats,
+                    base_los_s, n_rx / base_los_s);
+        if (reflections) std::printf("; with reflections %.4f s = %.3g rx/s", base_refl_s, n_rx / base_refl_s);
+        std::printf("\n");
+
+        auto report = [&](const char* label, const StudyFigures& f, double base_s) {
+            const double rate = f.evaluations / f.median_s;
+            const double per_trace = f.trace_s / f.traces;  // the study's tracing time per direction
+            std::printf("  %-24s %9.2f s (median of %d)  %11.0f evaluations  %.3g eval/s  traces %5.0f  "
+                        "trace time per direction vs baseline %.2fx  peak RSS %.0f MiB  (build %.1f s, trace %.1f s, "
+                        "aggregate %.1f s; availability %.1f %%)\n",
+                        label, f.median_s, f.repeats, f.evaluations, rate, f.traces, per_trace / base_s, f.rss_mib,
+                        f.build_s, f.trace_s, f.aggregate_s, f.availability);
+        };
+        const StudyFigures f_half = run_study(half, out / "half", repeats);
+        report("LOS only, half window", f_half, base_los_s);
+        const StudyFigures f_los = run_study(los, out / "los", repeats);
+        report("LOS only", f_los, base_los_s);
+        // Linearity: sweep time (tracing + aggregation, without the fixed scene build and output writing) per
+        // evaluation at the full vs the half window.
+        const double lin = ((f_los.trace_s + f_los.aggregate_s) / f_los.evaluations) /
+                           ((f_half.trace_s + f_half.aggregate_s) / f_half.evaluations);
+        std::printf("  linearity: time per evaluation, full / half window = %.3f (1 = linear in epochs x satellites "
+                    "x receivers)\n",
+                    lin);
+        if (size.hours >= 24)
+            std::printf("  target LOS-only availability map < 60 s: %s (%.1f s)\n", f_los.median_s < 60 ? "met" : "NOT met",
+                        f_los.median_s);
+        if (reflections) {
+            const StudyFigures f_refl = run_study(refl, out / "refl", refl_repeats);
+            report("first-order reflections", f_refl, base_refl_s);
+            std::printf("  reflections / LOS-only run time: %.2fx\n", f_refl.median_s / f_los.median_s);
+            if (size.hours >= 24)
+                std::printf("  target with first-order reflections < 600 s: %s (%.1f s)\n",
+                            f_refl.median_s < 600 ? "met" : "NOT met", f_refl.median_s);
+        }
+        std::printf("  total benchmark time %.1f s; outputs in %s\n", seconds_since(t_all), out.string().c_str());
+    } catch (const std::exception& e) {
+        std::cerr << "error: " << e.what() << "\n";
+        return 2;
+    }
+    return 0;
+}
