@@ -409,9 +409,9 @@ TEST_CASE("prostate RT structure set: prostate, prostate (MRI), urethra reconstr
     }
 }
 
-// Known limitation (hidden until fixed): the rectum's z = -35 contour (3329 points, a long straight closing edge split
-// into many collinear conforming points) between two 16-point contours leaves 1 non-manifold edge and a few pinches
-// per adjacent slab. Run with `test_modeling "[rectum]"`.
+// Known limitation (hidden until fixed): the rectum's z = -35 contour (3329 points, runs of nearly collinear points
+// given to 4 decimals) between two 16-point contours: the surface is manifold and oriented, but the pinch copies in
+// the two adjacent slabs leave 6 boundary edges and 2 T-junctions. Run with `test_modeling "[rectum]"`.
 TEST_CASE("prostate RT structure set: the rectum reconstructs to a closed manifold", "[.][modeling][slices][rectum]") {
     auto stacks = read_contour_stacks(kData + "prostate_rtstruct_contours.txt");
     for (auto& st : stacks)

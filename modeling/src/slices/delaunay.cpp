@@ -34,6 +34,10 @@ std::vector<std::array<std::uint32_t, 4>> delaunay_tetrahedra(const std::vector<
     return cells;
 }
 
+int orientation_2d(const Vec2& a, const Vec2& b, const Vec2& c) {
+    return static_cast<int>(CGAL::orientation(K::Point_2(a.x, a.y), K::Point_2(b.x, b.y), K::Point_2(c.x, c.y)));
+}
+
 int mesh_self_intersects(const TriangleMesh& mesh, std::vector<std::array<std::size_t, 2>>& pairs) {
     using SM = CGAL::Surface_mesh<K::Point_3>;
     SM sm;

@@ -31,6 +31,10 @@ struct SliceData {
 /// Splits encroached contour edges at their midpoints until none is left (rounds over all edges; a grid of points).
 std::size_t conform_slice(std::vector<std::vector<Vec2>>& contours, double min_length) {
     std::size_t added = 0;
+    // Input vertices: edges at them are split on concentric shells (distances 2^k from the vertex, Ruppert 1995),
+    // so that the splits on two edges meeting at a sharp corner do not encroach on each other without end.
+    std::vector<std::vector<char>> original;
+    for (const auto& c : contours) original.emplace_back(c.size(), 1);
     for (int round = 0; round < 64; ++round) {
         // Point grid.
         double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
@@ -55,12 +59,17 @@ std::size_t conform_slice(std::vector<std::vector<Vec2>>& contours, double min_l
         for (const auto& c : contours)
             for (const auto& p : c) grid[static_cast<long long>(cy(p.y)) * nx + cx(p.x)].push_back(p);
         bool changed = false;
-        for (auto& c : contours) {
+        for (std::size_t ci = 0; ci < contours.size(); ++ci) {
+            auto& c = contours[ci];
+            auto& orig = original[ci];
             std::vector<Vec2> out;
+            std::vector<char> out_orig;
             out.reserve(c.size());
             for (std::size_t i = 0; i < c.size(); ++i) {
                 const Vec2 a = c[i], b = c[(i + 1) % c.size()];
+                const bool oa = orig[i], ob = orig[(i + 1) % c.size()];
                 out.push_back(a);
+                out_orig.push_back(oa);
                 const Vec2 m{(a.x + b.x) / 2, (a.y + b.y) / 2};
                 const double r = 0.5 * std::hypot(b.x - a.x, b.y - a.y);
                 if (2 * r < min_length) continue;
@@ -77,12 +86,22 @@ std::size_t conform_slice(std::vector<std::vector<Vec2>>& contours, double min_l
                         }
                     }
                 if (encroached) {
-                    out.push_back(m);
+                    const double len = 2 * r;
+                    Vec2 split = m;
+                    if (oa != ob) {
+                        const double shell = std::exp2(std::round(std::log2(0.5 * len)));
+                        const double t = std::clamp(shell / len, 0.25, 0.75);
+                        split = oa ? Vec2{a.x + t * (b.x - a.x), a.y + t * (b.y - a.y)}
+                                   : Vec2{b.x + t * (a.x - b.x), b.y + t * (a.y - b.y)};
+                    }
+                    out.push_back(split);
+                    out_orig.push_back(0);
                     ++added;
                     changed = true;
                 }
             }
             c = std::move(out);
+            orig = std::move(out_orig);
         }
         if (!changed) break;
     }
@@ -133,7 +152,7 @@ struct Side {
 struct Builder {
     std::vector<Vec3> vertices;
     std::vector<std::array<std::uint32_t, 3>> triangles;
-    std::size_t repaired = 0, degenerate_cells = 0, caps_up = 0, caps_down = 0, split_vertices = 0;
+    std::size_t repaired = 0, degenerate_cells = 0, caps_up = 0, caps_down = 0, split_vertices = 0, filled = 0;
     std::vector<std::string> warnings;
 };
 
@@ -166,8 +185,53 @@ void tile_group(const SliceData& L, const Side& lower, const SliceData& U, const
     const auto tets = delaunay_tetrahedra(local);
     auto is_low = [&](std::uint32_t v) { return v < nl; };
     auto xy = [&](std::uint32_t v) { return Vec2{pts[v].x, pts[v].y}; };
+    // Slice triangles are classified exactly where they rest on a contour edge (the third vertex on the region's
+    // side of it, by the exact orientation predicate): split points are rounded off their segment, so slivers
+    // along a contour are common and a centroid test would be a coin toss. Other triangles: centroid test.
+    // Chords take the class of the slice triangles beside them.
+    std::unordered_set<std::uint64_t> directed;  // region-left contour edges, (u << 32) | v on local indices
+    {
+        std::uint32_t base = 0;
+        for (int pass = 0; pass < 2; ++pass) {
+            const SliceData& sd = pass == 0 ? L : U;
+            for (int c : (pass == 0 ? lower : upper).contours) {
+                const auto n = static_cast<std::uint32_t>(sd.ids[c].size());
+                // Stored orientation is region-left for the solids of a solids group; a void group reverses it.
+                for (std::uint32_t i = 0; i < n; ++i) {
+                    std::uint32_t u = base + i, v = base + (i + 1) % n;
+                    if (void_group) std::swap(u, v);
+                    directed.insert((static_cast<std::uint64_t>(u) << 32) | v);
+                }
+                base += n;
+            }
+        }
+    }
+    std::unordered_map<std::uint64_t, char> chord_inside;
+    auto tri_inside = [&](std::uint32_t a, std::uint32_t b, std::uint32_t c, const Side& side) {
+        const std::uint32_t v[3] = {a, b, c};
+        int verdict = -1;
+        for (int k = 0; k < 3 && verdict < 0; ++k) {
+            const std::uint32_t x = v[k], y = v[(k + 1) % 3], z = v[(k + 2) % 3];
+            if (directed.count((static_cast<std::uint64_t>(x) << 32) | y))
+                verdict = orientation_2d(xy(x), xy(y), xy(z)) > 0;
+            else if (directed.count((static_cast<std::uint64_t>(y) << 32) | x))
+                verdict = orientation_2d(xy(y), xy(x), xy(z)) > 0;
+        }
+        if (verdict < 0) {
+            const Vec2 p = xy(a), q = xy(b), r = xy(c);
+            verdict = side.inside({(p.x + q.x + r.x) / 3, (p.y + q.y + r.y) / 3});
+        }
+        for (int k = 0; k < 3; ++k) {
+            const auto key = edge_key(gid[v[k]], gid[v[(k + 1) % 3]]);
+            if (!contour_edges.count(key)) chord_inside[key] = static_cast<char>(verdict);
+        }
+        return verdict == 1;
+    };
     auto edge_ok = [&](std::uint32_t a, std::uint32_t b, const Side& side) {
-        if (contour_edges.count(edge_key(gid[a], gid[b]))) return true;
+        const auto key = edge_key(gid[a], gid[b]);
+        if (contour_edges.count(key)) return true;
+        const auto it = chord_inside.find(key);
+        if (it != chord_inside.end()) return it->second == 1;
         return side.inside({(pts[a].x + pts[b].x) / 2, (pts[a].y + pts[b].y) / 2});
     };
     // Classification (BG): a tetrahedron with a face in a slice is kept when that face lies inside the slice's region;
@@ -178,12 +242,15 @@ void tile_group(const SliceData& L, const Side& lower, const SliceData& U, const
         std::array<std::uint32_t, 4> lo{}, up{};
         int a = 0, b = 0;
         for (auto v : tets[t]) (is_low(v) ? lo[a++] : up[b++]) = v;
-        if (a == 3) {
-            const Vec2 p = xy(lo[0]), q = xy(lo[1]), r = xy(lo[2]);
-            keep[t] = lower.inside({(p.x + q.x + r.x) / 3, (p.y + q.y + r.y) / 3});
-        } else if (b == 3) {
-            const Vec2 p = xy(up[0]), q = xy(up[1]), r = xy(up[2]);
-            keep[t] = upper.inside({(p.x + q.x + r.x) / 3, (p.y + q.y + r.y) / 3});
+        if (a == 3) keep[t] = tri_inside(lo[0], lo[1], lo[2], lower);
+        else if (b == 3) keep[t] = tri_inside(up[0], up[1], up[2], upper);
+    }
+    for (std::size_t t = 0; t < T; ++t) {
+        std::array<std::uint32_t, 4> lo{}, up{};
+        int a = 0, b = 0;
+        for (auto v : tets[t]) (is_low(v) ? lo[a++] : up[b++]) = v;
+        if (a == 3 || b == 3) {
+            continue;
         } else if (a == 2) {
             keep[t] = edge_ok(lo[0], lo[1], lower) && edge_ok(up[0], up[1], upper);
             removable[t] = 1;
@@ -368,6 +435,44 @@ void tile_group(const SliceData& L, const Side& lower, const SliceData& U, const
                 if (std::none_of(keep_run.begin(), keep_run.end(), [](char c) { return c; }) && !runs.empty())
                     keep_run[0] = 1;
             } else {
+                // Two runs anchored on slice triangles (a solid wedge of each slice meeting along this edge): fill
+                // the smaller gap of removable tetrahedra between them instead, so that the wedges join.
+                std::size_t fixed_runs = 0;
+                for (std::size_t r = 0; r < runs.size(); ++r) {
+                    bool fixed = false;
+                    for (std::size_t i = 0; i < order.size(); ++i) {
+                        const bool inr = runs[r].first <= runs[r].second
+                                             ? (i >= runs[r].first && i < runs[r].second)
+                                             : (i >= runs[r].first || i < runs[r].second);
+                        fixed = fixed || (inr && !removable[order[i]]);
+                    }
+                    fixed_runs += fixed;
+                }
+                if (fixed_runs >= 2) {
+                    const std::size_t m = order.size();
+                    std::size_t best_start = 0, best_size = SIZE_MAX;
+                    for (std::size_t i = 0; i < m; ++i) {
+                        // a gap starts after a kept tet
+                        const std::size_t prev = (i + m - 1) % m;
+                        if (keep[order[i]] || !(keep[order[prev]] && (cyclic || i > 0))) continue;
+                        std::size_t j = i, size = 0;
+                        bool fillable = true;
+                        while (!keep[order[j]]) {
+                            fillable = fillable && removable[order[j]];
+                            ++size;
+                            j = (j + 1) % m;
+                            if (!cyclic && j == 0) { fillable = false; break; }
+                            if (size > m) { fillable = false; break; }
+                        }
+                        if (fillable && size < best_size) { best_size = size; best_start = i; }
+                    }
+                    if (best_size != SIZE_MAX) {
+                        for (std::size_t k = 0, i = best_start; k < best_size; ++k, i = (i + 1) % m) keep[order[i]] = 1;
+                        removed += best_size;
+                        out.filled += best_size;
+                        continue;
+                    }
+                }
                 // Keep the run holding an unremovable tet, else the longest.
                 std::size_t best = 0, best_len = 0;
                 for (std::size_t r = 0; r < runs.size(); ++r) {
@@ -401,6 +506,22 @@ void tile_group(const SliceData& L, const Side& lower, const SliceData& U, const
         if (removed == 0) removed = repair_vertices(lateral);
         out.repaired += removed;
         if (removed == 0) break;
+    }
+    {
+        // Diagnostics: contour edges must carry exactly one lateral face.
+        std::unordered_map<std::uint64_t, int> cnt;
+        for (const auto& f : lateral)
+            for (int k = 0; k < 3; ++k) ++cnt[edge_key(gid[f.v[k]], gid[f.v[(k + 1) % 3]])];
+        std::size_t missing = 0, extra = 0;
+        for (auto e : contour_edges) {
+            const int c = cnt.count(e) ? cnt[e] : 0;
+            missing += c == 0;
+            extra += c > 1;
+        }
+        if (missing || extra)
+            out.warnings.push_back("slab z = " + std::to_string(L.z) + " .. " + std::to_string(U.z) + ": " +
+                                   std::to_string(missing) + " contour edge(s) without and " + std::to_string(extra) +
+                                   " with several lateral faces");
     }
     // Pinches left (two cones of kept tetrahedra touching at one slice vertex, both anchored on slice triangles):
     // the fans at the vertex that hold none of its contour edges get their own copy of it, moved 1% of the slab
@@ -687,6 +808,7 @@ Reconstruction reconstruct_surface(ContourStack& stack, const ReconstructOptions
     rep.two_handles = b.caps_up;
     rep.repaired_tetrahedra = b.repaired;
     rep.split_vertices = b.split_vertices;
+    rep.filled_tetrahedra = b.filled;
     rep.warnings = b.warnings;
     if (b.degenerate_cells)
         rep.warnings.push_back(std::to_string(b.degenerate_cells) + " Delaunay cells with all vertices in one slice");

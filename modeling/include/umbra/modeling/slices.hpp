@@ -139,6 +139,7 @@ struct ReconstructReport {
     std::size_t zero_handles = 0, one_handles = 0, two_handles = 0;
     std::size_t discarded_hole_groups = 0;
     std::size_t repaired_tetrahedra = 0;         ///< tetrahedra removed to keep the tiling manifold
+    std::size_t filled_tetrahedra = 0;           ///< removable tetrahedra put back to join two wedges at an edge
     std::size_t split_vertices = 0;              ///< pinch vertices given a copy moved 1% of a slab into it
     std::size_t triangles = 0, vertices = 0;
     MeshReport mesh;
