@@ -445,6 +445,35 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
     ReceiverSet rs = place_receivers(sc, scene.grid, scene.origin, scene.joined.buildings);
     stages.end();
     const std::size_t n_rx = rs.positions.size();
+    // Line-of-sight sweeps cast their 16-ray packets over receivers in Morton (Z-curve) order of their cells: a
+    // packet of parallel rays from a compact 4 × 4 patch stays coherent in Embree's BVH (a row of 16 is 16 cells long).
+    std::vector<std::size_t> sweep_order(n_rx);
+    std::vector<Vec3> sweep_positions(n_rx);
+    {
+        auto spread = [](std::uint32_t v) {
+            std::uint64_t x = v;
+            x = (x | (x << 16)) & 0x0000FFFF0000FFFFull;
+            x = (x | (x << 8)) & 0x00FF00FF00FF00FFull;
+            x = (x | (x << 4)) & 0x0F0F0F0F0F0F0F0Full;
+            x = (x | (x << 2)) & 0x3333333333333333ull;
+            x = (x | (x << 1)) & 0x5555555555555555ull;
+            return x;
+        };
+        const double cell = sc.receivers.grid_spacing_m;
+        double xmin = 1e300, ymin = 1e300;
+        for (const Vec3& p : rs.positions) xmin = std::min(xmin, p.x), ymin = std::min(ymin, p.y);
+        std::vector<std::pair<std::uint64_t, std::size_t>> keys(n_rx);
+        for (std::size_t i = 0; i < n_rx; ++i) {
+            const auto cx = std::uint32_t(std::max(0.0, (rs.positions[i].x - xmin) / cell));
+            const auto cy = std::uint32_t(std::max(0.0, (rs.positions[i].y - ymin) / cell));
+            keys[i] = {spread(cx) | (spread(cy) << 1), i};
+        }
+        std::sort(keys.begin(), keys.end());
+        for (std::size_t k = 0; k < n_rx; ++k) {
+            sweep_order[k] = keys[k].second;
+            sweep_positions[k] = rs.positions[keys[k].second];
+        }
+    }
 
     // Series receivers: the named points chosen by gnss.series_receivers (default: all of them).
     std::vector<std::size_t> series_rx;
@@ -594,8 +623,10 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
                 // satellite arrives with the free-space gain at its range, co-polarized, and no multipath.
                 auto& slot = swept[{v.az_deg, v.el_deg}];
                 if (!slot) {
-                    auto flags = std::make_shared<std::vector<std::uint8_t>>();
-                    los_sweep(scene, rs.positions, v.direction, *flags, sc.trace.threads);
+                    std::vector<std::uint8_t> sorted;
+                    los_sweep(scene, sweep_positions, v.direction, sorted, sc.trace.threads);
+                    auto flags = std::make_shared<std::vector<std::uint8_t>>(n_rx);
+                    for (std::size_t k = 0; k < n_rx; ++k) (*flags)[sweep_order[k]] = sorted[k];
                     slot = flags;
                     ++traces;
                 }
