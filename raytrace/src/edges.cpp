@@ -30,22 +30,47 @@ std::uint32_t third_vertex(const modeling::TriangleMesh& m, const std::array<std
     return t[0];
 }
 
-/// Undirected edge → triangles using it. Vertices at the same position count as one (meshes built quad by quad
-/// repeat them); the key uses the lowest vertex index at each position.
-std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<std::uint32_t>> edge_map(
-    const modeling::TriangleMesh& m) {
-    std::map<std::tuple<double, double, double>, std::uint32_t> first;
-    std::vector<std::uint32_t> weld(m.vertices.size());
-    for (std::uint32_t v = 0; v < m.vertices.size(); ++v)
-        weld[v] = first.emplace(std::make_tuple(m.vertices[v].x, m.vertices[v].y, m.vertices[v].z), v).first->second;
-    std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<std::uint32_t>> edges;
+/// Undirected edges and the triangles using each. Vertices at the same position count as one (meshes built quad
+/// by quad repeat them); an edge is keyed by the lowest vertex index at each of its positions.
+struct EdgeList {
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> keys;   // (a, b), a < b, sorted
+    std::vector<std::uint32_t> offsets, tris;                     // CSR: triangles of keys[i]
+};
+
+EdgeList edge_list(const modeling::TriangleMesh& m) {
+    const std::size_t V = m.vertices.size();
+    std::vector<std::uint32_t> order(V);
+    std::iota(order.begin(), order.end(), 0u);
+    auto less = [&](std::uint32_t a, std::uint32_t b) {
+        const Vec3 &p = m.vertices[a], &q = m.vertices[b];
+        if (p.x != q.x) return p.x < q.x;
+        if (p.y != q.y) return p.y < q.y;
+        if (p.z != q.z) return p.z < q.z;
+        return a < b;
+    };
+    std::sort(order.begin(), order.end(), less);
+    std::vector<std::uint32_t> weld(V);
+    for (std::size_t i = 0; i < V; ++i)
+        weld[order[i]] = i > 0 && same(m.vertices[order[i]], m.vertices[order[i - 1]]) ? weld[order[i - 1]] : order[i];
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> e;
+    e.reserve(3 * m.triangles.size());
     for (std::uint32_t t = 0; t < m.triangles.size(); ++t)
         for (int k = 0; k < 3; ++k) {
             std::uint32_t a = weld[m.triangles[t][k]], b = weld[m.triangles[t][(k + 1) % 3]];
             if (a > b) std::swap(a, b);
-            edges[{a, b}].push_back(t);
+            if (a != b) e.push_back({(std::uint64_t(a) << 32) | b, t});
         }
-    return edges;
+    std::sort(e.begin(), e.end());
+    EdgeList out;
+    for (std::size_t i = 0; i < e.size(); ++i) {
+        if (i == 0 || e[i].first != e[i - 1].first) {
+            out.keys.push_back({std::uint32_t(e[i].first >> 32), std::uint32_t(e[i].first & 0xFFFFFFFFu)});
+            out.offsets.push_back(std::uint32_t(out.tris.size()));
+        }
+        out.tris.push_back(e[i].second);
+    }
+    out.offsets.push_back(std::uint32_t(out.tris.size()));
+    return out;
 }
 
 }  // namespace
@@ -60,7 +85,10 @@ double edge_angle(const Edge& edge, const Vec3& p) {
 std::vector<Edge> extract_edges(const modeling::TriangleMesh& m, double min_turn_deg) {
     std::vector<Edge> out;
     const double min_turn = min_turn_deg * kPi / 180;
-    for (const auto& [key, tris] : edge_map(m)) {
+    const EdgeList el = edge_list(m);
+    for (std::size_t ei = 0; ei < el.keys.size(); ++ei) {
+        const auto& key = el.keys[ei];
+        const std::vector<std::uint32_t> tris(el.tris.begin() + el.offsets[ei], el.tris.begin() + el.offsets[ei + 1]);
         if (tris.size() != 2) continue;
         const Vec3 A = m.vertices[key.first], B = m.vertices[key.second];
         const double len = norm(B - A);
@@ -107,7 +135,10 @@ PlanarFaces planar_faces(const modeling::TriangleMesh& m) {
     };
     std::vector<Vec3> normals(T);
     for (std::uint32_t t = 0; t < T; ++t) normals[t] = tri_normal(m, t);
-    for (const auto& [key, tris] : edge_map(m))
+    const EdgeList el = edge_list(m);
+    for (std::size_t ei = 0; ei < el.keys.size(); ++ei) {
+        const auto& key = el.keys[ei];
+        const std::vector<std::uint32_t> tris(el.tris.begin() + el.offsets[ei], el.tris.begin() + el.offsets[ei + 1]);
         for (std::size_t i = 0; i < tris.size(); ++i)
             for (std::size_t j = i + 1; j < tris.size(); ++j) {
                 const std::uint32_t a = tris[i], b = tris[j];
@@ -117,6 +148,7 @@ PlanarFaces planar_faces(const modeling::TriangleMesh& m) {
                 const std::uint32_t ra = find(a), rb = find(b);
                 if (ra != rb) parent[std::max(ra, rb)] = std::min(ra, rb);
             }
+    }
     PlanarFaces pf;
     pf.face_of_triangle.assign(T, 0);
     std::vector<std::int64_t> face_of_root(T, -1);

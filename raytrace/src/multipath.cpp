@@ -8,6 +8,9 @@
 #include <tbb/parallel_sort.h>
 
 #include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -35,6 +38,76 @@ bool inside_triangle(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& p,
     return l0 >= -tol && l1 >= -tol && l2 >= -tol;
 }
 
+/// Projection of a point onto the face's dominant plane (the two axes other than the normal's largest).
+struct FaceAxes {
+    int u = 0, v = 1;
+};
+FaceAxes axes_of(const Vec3& n) {
+    const double ax = std::abs(n.x), ay = std::abs(n.y), az = std::abs(n.z);
+    if (az >= ax && az >= ay) return {0, 1};
+    if (ay >= ax) return {0, 2};
+    return {1, 2};
+}
+double coord(const Vec3& p, int i) { return i == 0 ? p.x : i == 1 ? p.y : p.z; }
+
+}  // namespace
+
+/// Per eligible face with many triangles, a uniform 2-D grid (in the face's dominant plane) of triangle lists.
+struct FaceGrids {
+    struct Grid {
+        FaceAxes axes;
+        double u0 = 0, v0 = 0, cu = 1, cv = 1;
+        int nu = 0, nv = 0;
+        std::vector<std::uint32_t> offsets, ids;
+    };
+    std::vector<std::int32_t> grid_of_face;   // −1: scan the face's triangles
+    std::vector<Grid> grids;
+};
+
+namespace {
+
+constexpr std::size_t kFaceGridMin = 12;   // faces with more triangles get a grid
+
+void build_face_grids(Context& c) {
+    auto g = std::make_shared<FaceGrids>();
+    g->grid_of_face.assign(c.faces.faces.size(), -1);
+    const auto& mesh = c.scene.mesh();
+    for (std::uint32_t f : c.eligible) {
+        const PlanarFace& F = c.faces.faces[f];
+        if (F.triangles.size() < kFaceGridMin) continue;
+        FaceGrids::Grid G;
+        G.axes = axes_of(F.n);
+        const double ulo = coord(F.lo, G.axes.u), uhi = coord(F.hi, G.axes.u);
+        const double vlo = coord(F.lo, G.axes.v), vhi = coord(F.hi, G.axes.v);
+        const int side = std::max(1, int(std::sqrt(double(F.triangles.size()))));
+        G.nu = G.nv = side;
+        G.u0 = ulo, G.v0 = vlo;
+        G.cu = std::max(1e-9, (uhi - ulo) / side);
+        G.cv = std::max(1e-9, (vhi - vlo) / side);
+        std::vector<std::vector<std::uint32_t>> cells(std::size_t(side) * std::size_t(side));
+        for (std::uint32_t t : F.triangles) {
+            double a0 = 1e300, a1 = -1e300, b0 = 1e300, b1 = -1e300;
+            for (std::uint32_t vi : mesh.triangles[t]) {
+                const Vec3& p = mesh.vertices[vi];
+                a0 = std::min(a0, coord(p, G.axes.u)), a1 = std::max(a1, coord(p, G.axes.u));
+                b0 = std::min(b0, coord(p, G.axes.v)), b1 = std::max(b1, coord(p, G.axes.v));
+            }
+            const int i0 = std::clamp(int(std::floor((a0 - G.u0) / G.cu - 1e-6)), 0, side - 1);
+            const int i1 = std::clamp(int(std::floor((a1 - G.u0) / G.cu + 1e-6)), 0, side - 1);
+            const int j0 = std::clamp(int(std::floor((b0 - G.v0) / G.cv - 1e-6)), 0, side - 1);
+            const int j1 = std::clamp(int(std::floor((b1 - G.v0) / G.cv + 1e-6)), 0, side - 1);
+            for (int j = j0; j <= j1; ++j)
+                for (int i = i0; i <= i1; ++i) cells[std::size_t(j) * std::size_t(side) + std::size_t(i)].push_back(t);
+        }
+        G.offsets.assign(cells.size() + 1, 0);
+        for (std::size_t k = 0; k < cells.size(); ++k) G.offsets[k + 1] = G.offsets[k] + std::uint32_t(cells[k].size());
+        for (const auto& cl : cells) G.ids.insert(G.ids.end(), cl.begin(), cl.end());
+        g->grid_of_face[f] = std::int32_t(g->grids.size());
+        g->grids.push_back(std::move(G));
+    }
+    c.face_grids = g;
+}
+
 /// The triangle of face f holding p, or −1.
 std::int64_t triangle_of_point(const Context& c, std::uint32_t f, const Vec3& p) {
     const PlanarFace& F = c.faces.faces[f];
@@ -43,10 +116,22 @@ std::int64_t triangle_of_point(const Context& c, std::uint32_t f, const Vec3& p)
         p.z > F.hi.z + m)
         return -1;
     const auto& mesh = c.scene.mesh();
-    for (std::uint32_t t : F.triangles) {
+    auto test = [&](std::uint32_t t) {
         const auto& tr = mesh.triangles[t];
-        if (inside_triangle(mesh.vertices[tr[0]], mesh.vertices[tr[1]], mesh.vertices[tr[2]], p, 1e-9)) return t;
+        return inside_triangle(mesh.vertices[tr[0]], mesh.vertices[tr[1]], mesh.vertices[tr[2]], p, 1e-9);
+    };
+    const std::int32_t gi = c.face_grids ? c.face_grids->grid_of_face[f] : -1;
+    if (gi >= 0) {
+        const FaceGrids::Grid& G = c.face_grids->grids[std::size_t(gi)];
+        const int i = std::clamp(int(std::floor((coord(p, G.axes.u) - G.u0) / G.cu)), 0, G.nu - 1);
+        const int j = std::clamp(int(std::floor((coord(p, G.axes.v) - G.v0) / G.cv)), 0, G.nv - 1);
+        const std::size_t cell = std::size_t(j) * std::size_t(G.nu) + std::size_t(i);
+        for (std::uint32_t k = G.offsets[cell]; k < G.offsets[cell + 1]; ++k)
+            if (test(G.ids[k])) return G.ids[k];
+        return -1;
     }
+    for (std::uint32_t t : F.triangles)
+        if (test(t)) return t;
     return -1;
 }
 
@@ -168,6 +253,7 @@ void discover_chains(Context& c, const std::vector<Vec3>& receivers) {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, launches.size(), 4096), [&](const tbb::blocked_range<std::size_t>& r) {
         Local& L = locals.local();
         std::vector<std::uint32_t> chain;
+        std::vector<std::int64_t> cells;
         for (std::size_t i = r.begin(); i != r.end(); ++i) {
             Vec3 o = launches[i].first, d = launches[i].second;
             chain.clear();
@@ -178,16 +264,21 @@ void discover_chains(Context& c, const std::vector<Vec3>& receivers) {
                     auto [it, fresh] = L.chain_ids.emplace(chain, std::uint32_t(L.chains.size()));
                     if (fresh) L.chains.push_back(chain);
                     const std::uint32_t id = it->second;
+                    // Cells within one ray spacing (plus a metre) of the ray: neighbouring rays of the same
+                    // chain cover the rest of its beam.
                     const double len = std::min(t_end, D);
-                    const double step = 0.5 * grid.cell;
+                    const double step = 0.5 * grid.cell, r = spacing + 1.0;
+                    cells.clear();
                     for (double t = 0; t <= len + step; t += step) {
                         const Vec3 p = o + std::min(t, len) * d;
-                        for (int dy = -1; dy <= 1; ++dy)
-                            for (int dx = -1; dx <= 1; ++dx) {
-                                const std::int64_t cell = grid.cell_of(p.x + dx * grid.cell, p.y + dy * grid.cell);
-                                if (cell >= 0) L.entries.insert((std::uint64_t(cell) << 32) | id);
-                            }
+                        for (int corner = 0; corner < 4; ++corner) {
+                            const std::int64_t cell = grid.cell_of(p.x + (corner & 1 ? r : -r), p.y + (corner & 2 ? r : -r));
+                            if (cell >= 0 && (cells.empty() || cells.back() != cell)) cells.push_back(cell);
+                        }
                     }
+                    std::sort(cells.begin(), cells.end());
+                    cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
+                    for (std::int64_t cell : cells) L.entries.insert((std::uint64_t(cell) << 32) | id);
                 }
                 if (!h.hit || bounce == order) break;
                 const std::uint32_t f = c.faces.face_of_triangle[h.triangle];
@@ -545,14 +636,40 @@ void try_diffraction(const Context& c, std::uint32_t ei, const Vec3& rx, std::in
 }  // namespace
 
 void build_multipath(Context& c, const std::vector<Vec3>& receivers) {
-    c.faces = planar_faces(c.scene.mesh());
+    const bool stats = std::getenv("UMBRA_TRACE_STATS") != nullptr;
+    const auto t0 = std::chrono::steady_clock::now();
+    auto lap = [&](const char* what, std::size_t n) {
+        if (stats)
+            std::fprintf(stderr, "[trace] %s: %zu (%.2f s)\n", what, n,
+                         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    };
+    const auto& mesh = c.scene.mesh();
+    c.faces = planar_faces(mesh);
     for (std::uint32_t f = 0; f < c.faces.faces.size(); ++f)
         if (c.faces.faces[f].area >= c.options.min_face_area_m2) c.eligible.push_back(f);
-    if (c.options.diffraction) c.edges = extract_edges(c.scene.mesh(), c.options.edge_min_turn_deg);
+    build_face_grids(c);
+    lap("planar faces", c.faces.faces.size());
+    lap("eligible faces", c.eligible.size());
+    if (c.options.diffraction) {
+        c.edges = extract_edges(mesh, c.options.edge_min_turn_deg);
+        if (!c.options.terrain_edges && mesh.kind.size() == mesh.triangles.size())
+            c.edges.erase(std::remove_if(c.edges.begin(), c.edges.end(), [&](const Edge& e) {
+                              return mesh.kind[e.tri0] == modeling::SurfaceKind::terrain &&
+                                     mesh.kind[e.trin] == modeling::SurfaceKind::terrain;
+                          }), c.edges.end());
+        lap("edges", c.edges.size());
+    }
     c.exhaustive = c.eligible.size() <= kExhaustiveFaces;
     if (receivers.empty()) return;
-    if (c.options.max_reflection_order >= 2 && c.options.reflections && !c.exhaustive) discover_chains(c, receivers);
-    if (c.options.diffraction && c.edges.size() > kExhaustiveEdges) index_edges(c, receivers);
+    if (c.options.max_reflection_order >= 2 && c.options.reflections && !c.exhaustive) {
+        discover_chains(c, receivers);
+        lap("candidate chains", c.chains.size());
+        lap("chain index entries", c.chain_index->ids.size());
+    }
+    if (c.options.diffraction && c.edges.size() > kExhaustiveEdges) {
+        index_edges(c, receivers);
+        lap("edge index entries", c.edge_index->ids.size());
+    }
 }
 
 void higher_order_reflections(const Context& c, const Vec3& rx, ReceiverResult& out) {

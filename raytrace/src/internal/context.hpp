@@ -35,6 +35,7 @@ inline Complex received(const CVec& p, const Field& e) {
 
 struct ChainIndex;   // multipath.cpp
 struct EdgeIndex;
+struct FaceGrids;
 
 struct Context {
     const RayScene& scene;
@@ -55,6 +56,7 @@ struct Context {
     bool exhaustive = true;                   // small scene: every chain / edge for every receiver
     std::shared_ptr<ChainIndex> chain_index;
     std::shared_ptr<EdgeIndex> edge_index;
+    std::shared_ptr<FaceGrids> face_grids;
 
     explicit Context(const RayScene& s) : scene(s) {}
 };

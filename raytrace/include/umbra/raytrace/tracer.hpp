@@ -134,9 +134,11 @@ struct TraceOptions {
     bool diffraction = false;
     bool diffraction_with_reflection = true;
     /// Edges farther than this from the receiver (3-D distance to the segment) are not considered [m].
-    double max_diffraction_distance_m = 200;
+    double max_diffraction_distance_m = 100;
     /// Wedges whose exterior angle exceeds 180° by less than this are flat, not edges [deg], (0, 180].
     double edge_min_turn_deg = 20;
+    /// Diffraction also at edges between two terrain triangles (DEM ridges); off: building and object edges only.
+    bool terrain_edges = false;
     /// Faces smaller than this take no part in multi-bounce or R-D / D-R paths [m²].
     double min_face_area_m2 = 10;
     /// Ray spacing of the candidate-chain search in large scenes [m] (plane wave: across the beam; point source:

@@ -1,0 +1,241 @@
+// Tracer benchmark on the Taunton scene (one command: build/bench/bench_trace [SCENARIO.toml] [--quick]):
+//  1. LOS-only coverage vs raw Embree rtcOccluded16 of the same rays (same scene flags, same packets), ratio;
+//  2. full coverage (LOS + reflections up to order 2 + first-order diffraction): receivers/s, paths/s;
+//  3. growth with reflection order and receiver count;
+//  4. threads 1 → 2 efficiency, and determinism across thread counts.
+// Medians over repeats; every figure printed.
+#include <embree3/rtcore.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <functional>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "umbra/geo/frames.hpp"
+#include "umbra/raytrace/tracer.hpp"
+#include "umbra/scenarios/scenario.hpp"
+#include "umbra/scenarios/scene_build.hpp"
+
+using namespace umbra;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+double seconds(const std::function<void()>& f) {
+    const auto t0 = Clock::now();
+    f();
+    return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+/// The baseline: the same mesh in a bare Embree scene (robust, medium quality, as RayScene), the same rays in the
+/// same 16-wide packets, in the same TBB arena.
+struct RawEmbree {
+    RTCDevice device;
+    RTCScene scene;
+    explicit RawEmbree(const modeling::TriangleMesh& mesh) {
+        device = rtcNewDevice(nullptr);
+        scene = rtcNewScene(device);
+        rtcSetSceneFlags(scene, RTC_SCENE_FLAG_ROBUST);
+        rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_MEDIUM);
+        RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+        auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                              3 * sizeof(float), mesh.vertices.size()));
+        auto* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                                   3 * sizeof(unsigned), mesh.triangles.size()));
+        for (std::size_t i = 0; i < mesh.vertices.size(); ++i)
+            v[3 * i] = float(mesh.vertices[i].x), v[3 * i + 1] = float(mesh.vertices[i].y), v[3 * i + 2] = float(mesh.vertices[i].z);
+        for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
+            for (int k = 0; k < 3; ++k) idx[3 * t + k] = mesh.triangles[t][k];
+        rtcCommitGeometry(g);
+        rtcAttachGeometry(scene, g);
+        rtcReleaseGeometry(g);
+        rtcCommitScene(scene);
+    }
+    ~RawEmbree() {
+        rtcReleaseScene(scene);
+        rtcReleaseDevice(device);
+    }
+    /// LOS of every receiver towards direction u; returns the number of free rays.
+    std::size_t los(const std::vector<Vec3>& rx, const Vec3& u, int threads) const {
+        const std::size_t blocks = (rx.size() + 15) / 16;
+        std::vector<unsigned char> free(rx.size());
+        tbb::task_arena arena(threads);
+        arena.execute([&] {
+            tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks, 8), [&](const tbb::blocked_range<std::size_t>& r) {
+                for (std::size_t b = r.begin(); b != r.end(); ++b) {
+                    alignas(64) int valid[16];
+                    alignas(64) RTCRay16 ray;
+                    const std::size_t first = b * 16;
+                    const int count = int(std::min<std::size_t>(16, rx.size() - first));
+                    for (int i = 0; i < 16; ++i) {
+                        const bool on = i < count;
+                        valid[i] = on ? -1 : 0;
+                        const Vec3 p = on ? rx[first + i] : Vec3{0, 0, 0};
+                        const double eps = raytrace::surface_offset_m(p);
+                        ray.org_x[i] = float(p.x + u.x * eps), ray.org_y[i] = float(p.y + u.y * eps), ray.org_z[i] = float(p.z + u.z * eps);
+                        ray.dir_x[i] = float(u.x), ray.dir_y[i] = float(u.y), ray.dir_z[i] = float(u.z);
+                        ray.tnear[i] = 0, ray.tfar[i] = on ? std::numeric_limits<float>::infinity() : 0.0f;
+                        ray.time[i] = 0, ray.mask[i] = 0xFFFFFFFFu, ray.id[i] = unsigned(i), ray.flags[i] = 0;
+                    }
+                    RTCIntersectContext ctx;
+                    rtcInitIntersectContext(&ctx);
+                    rtcOccluded16(valid, scene, &ctx, &ray);
+                    for (int i = 0; i < count; ++i) free[first + i] = ray.tfar[i] != -std::numeric_limits<float>::infinity();
+                }
+            });
+        });
+        std::size_t n = 0;
+        for (unsigned char f : free) n += f;
+        return n;
+    }
+};
+
+std::size_t count_paths(const std::vector<raytrace::ReceiverResult>& r) {
+    std::size_t n = 0;
+    for (const auto& x : r) n += x.paths.size();
+    return n;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    std::string path = UMBRA_TAUNTON_SCENARIO;
+    bool quick = false;
+    long profile = 0;   // --profile N: only the full trace of the first N receivers (for perf)
+    for (int i = 1; i < argc; ++i) {
+        if (std::strcmp(argv[i], "--quick") == 0) quick = true;
+        else if (std::strcmp(argv[i], "--profile") == 0 && i + 1 < argc) profile = std::atol(argv[++i]);
+        else path = argv[i];
+    }
+    const int reps = quick ? 1 : 5;
+    std::setvbuf(stdout, nullptr, _IONBF, 0);
+    const scenarios::Scenario sc = scenarios::parse_scenario(path);
+    std::printf("umbra tracer benchmark: %s (%d hardware threads)\n", path.c_str(),
+                int(tbb::this_task_arena::max_concurrency()));
+    double t_build = 0;
+    std::unique_ptr<scenarios::BuiltScene> scene;
+    t_build = seconds([&] { scene = scenarios::build_scene(sc); });
+    const scenarios::ReceiverSet rs = scenarios::place_receivers(sc, scene->grid, scene->origin, scene->joined.buildings);
+    std::vector<Vec3> rx_all = rs.positions;
+    if (profile > 0 && std::size_t(profile) < rx_all.size()) {
+        // A compact block of receivers (rows from the middle of the grid).
+        const std::size_t start = rx_all.size() / 2;
+        rx_all = std::vector<Vec3>(rx_all.begin() + std::ptrdiff_t(start), rx_all.begin() + std::ptrdiff_t(start + std::size_t(profile)));
+    }
+    const auto& rx = rx_all;
+    raytrace::Source src;
+    src.kind = raytrace::Source::Kind::plane_wave;
+    src.direction_to_source = geo::enu_direction_from_az_el(sc.source.azimuth_deg - scene->convergence_deg, sc.source.elevation_deg);
+    src.range_m = sc.source.range_m;
+    src.frequency_hz = sc.source.frequency_hz;
+    std::printf("scene: %zu triangles, %zu receivers at %.1f m spacing (scene build %.2f s)\n",
+                scene->joined.mesh.triangle_count(), rx.size(), sc.receivers.grid_spacing_m, t_build);
+
+    if (profile > 0) {
+        raytrace::TraceOptions o;
+        o.max_reflection_order = 2;
+        o.diffraction = true;
+        o.threads = 2;
+        std::vector<raytrace::ReceiverResult> r;
+        const double t = seconds([&] { r = raytrace::trace(*scene->ray_scene, src, rx, o); });
+        std::printf("profile: %zu receivers, %.2f s, %zu paths\n", rx.size(), t, count_paths(r));
+        return 0;
+    }
+    // 1. LOS only vs raw Embree.
+    raytrace::TraceOptions los_opt;
+    los_opt.reflections = false;
+    los_opt.threads = 2;
+    std::vector<double> t_umbra, t_raw;
+    std::size_t los_umbra = 0, los_raw = 0;
+    const RawEmbree raw(scene->joined.mesh);
+    for (int r = 0; r < std::max(reps, 3); ++r) {
+        t_raw.push_back(seconds([&] { los_raw = raw.los(rx, normalized(src.direction_to_source), 2); }));
+        t_umbra.push_back(seconds([&] {
+            const auto res = raytrace::trace(*scene->ray_scene, src, rx, los_opt);
+            los_umbra = 0;
+            for (const auto& x : res) los_umbra += x.los;
+        }));
+    }
+    const double tu = median(t_umbra), tr = median(t_raw);
+    std::printf("\n[1] LOS-only coverage, 2 threads, median of %zu\n", t_umbra.size());
+    std::printf("    raw Embree rtcOccluded16: %.3f s (%.1f Mrays/s), LOS %zu\n", tr, rx.size() / tr / 1e6, los_raw);
+    std::printf("    umbra trace (LOS only):   %.3f s (%.1f Mrays/s), LOS %zu\n", tu, rx.size() / tu / 1e6, los_umbra);
+    std::printf("    ratio umbra / raw = %.3f (target <= 1.25)%s\n", tu / tr, los_umbra == los_raw ? "" : "  [LOS counts differ]");
+
+    // 2. Full coverage.
+    raytrace::TraceOptions full;
+    full.max_reflection_order = 2;
+    full.diffraction = true;
+    full.threads = 2;
+    std::vector<double> t_full;
+    std::vector<raytrace::ReceiverResult> res2;
+    for (int r = 0; r < (quick ? 1 : 3); ++r)
+        t_full.push_back(seconds([&] { res2 = raytrace::trace(*scene->ray_scene, src, rx, full); }));
+    const double tf = median(t_full);
+    const std::size_t np = count_paths(res2);
+    std::size_t by_kind[8] = {};
+    for (const auto& x : res2)
+        for (const auto& p : x.paths) {
+            const std::string t = raytrace::path_type_name(p);
+            by_kind[t == "LOS" ? 0 : t == "R" ? 1 : t == "RR" ? 2 : t == "D" ? 3 : t == "RD" ? 4 : t == "DR" ? 5 : 6]++;
+        }
+    std::printf("\n[2] full coverage (LOS + R up to order 2 + D1), 2 threads, median of %zu: %.2f s (target < 60 s)\n",
+                t_full.size(), tf);
+    std::printf("    %.0f receivers/s, %.0f paths/s, %zu paths (LOS %zu, R %zu, RR %zu, D %zu, RD %zu, DR %zu)\n",
+                rx.size() / tf, np / tf, np, by_kind[0], by_kind[1], by_kind[2], by_kind[3], by_kind[4], by_kind[5]);
+
+    // 3. Growth with order and receiver count.
+    std::printf("\n[3] growth (2 threads, one run each)\n");
+    for (int order = 1; order <= (quick ? 2 : 3); ++order) {
+        raytrace::TraceOptions o = full;
+        o.diffraction = false;
+        o.max_reflection_order = order;
+        std::vector<raytrace::ReceiverResult> r;
+        const double t = seconds([&] { r = raytrace::trace(*scene->ray_scene, src, rx, o); });
+        std::printf("    reflections up to order %d (no diffraction): %.2f s, %zu paths\n", order, t, count_paths(r));
+    }
+    {
+        raytrace::TraceOptions o = full;
+        o.max_reflection_order = 1;
+        std::vector<raytrace::ReceiverResult> r;
+        const double t = seconds([&] { r = raytrace::trace(*scene->ray_scene, src, rx, o); });
+        std::printf("    order 1 + diffraction: %.2f s, %zu paths\n", t, count_paths(r));
+    }
+    for (double frac : {0.25, 0.5, 1.0}) {
+        const std::vector<Vec3> sub(rx.begin(), rx.begin() + std::ptrdiff_t(frac * double(rx.size())));
+        const double t = seconds([&] { (void)raytrace::trace(*scene->ray_scene, src, sub, full); });
+        std::printf("    full, %zu receivers: %.2f s (%.2f us/receiver)\n", sub.size(), t, 1e6 * t / double(sub.size()));
+    }
+
+    // 4. Threads 1 → 2 and determinism.
+    raytrace::TraceOptions one = full;
+    one.threads = 1;
+    std::vector<raytrace::ReceiverResult> res1;
+    const double t1 = seconds([&] { res1 = raytrace::trace(*scene->ray_scene, src, rx, one); });
+    std::printf("\n[4] threads: 1 thread %.2f s, 2 threads %.2f s: speed-up %.2f, efficiency %.0f %%\n", t1, tf, t1 / tf,
+                100 * t1 / (2 * tf));
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < rx.size(); ++i) {
+        bool same = res1[i].paths.size() == res2[i].paths.size() && res1[i].path_gain_db == res2[i].path_gain_db &&
+                    res1[i].cross_path_gain_db == res2[i].cross_path_gain_db;
+        for (std::size_t k = 0; same && k < res1[i].paths.size(); ++k)
+            same = res1[i].paths[k].amplitude == res2[i].paths[k].amplitude;
+        differ += !same;
+    }
+    std::printf("    determinism: %zu of %zu receivers differ between 1 and 2 threads (bitwise)\n", differ, rx.size());
+    return differ == 0 ? 0 : 1;
+}
