@@ -3,10 +3,7 @@
 // receiver evaluations per second, peak memory, and ratios against a baseline measured in the same run: one
 // raytrace::trace call over the same receivers from one direction (the unit of work the study repeats).
 //
-//   umbra_bench_gnss [--smoke | --full] [--repeats N] [--refl-repeats N] [--refl-hours H] [--no-reflections]
-//                    [--out DIR]
-//     --refl-hours H: the run with reflections covers only the first H hours (its figures are then also
-//                     extrapolated to the whole window, from its time per evaluation: the sweep is linear)
+//   umbra_bench_gnss [--smoke | --full] [--repeats N] [--refl-repeats N] [--no-reflections] [--out DIR]
 //     default  20 m receivers, 2 h     (about a minute on 2 cores)
 //     --full   5 m receivers, 24 h     (the benchmark: LOS-only target < 60 s, reflections < 10 min)
 //     --smoke  40 m receivers, 30 min  (CTest)
@@ -120,7 +117,6 @@ StudyFigures run_study(const scenarios::Scenario& sc, const fs::path& out, int r
 int main(int argc, char** argv) {
     Size size{"quick", 20.0, 2.0};
     int repeats = 3, refl_repeats = -1;
-    double refl_hours = -1;
     bool reflections = true;
     fs::path out = fs::temp_directory_path() / "umbra_bench_gnss";
     for (int i = 1; i < argc; ++i) {
@@ -137,21 +133,19 @@ int main(int argc, char** argv) {
         else if (a == "--repeats") repeats = std::max(1, std::atoi(next().c_str()));
         else if (a == "--refl-repeats") refl_repeats = std::max(1, std::atoi(next().c_str()));
         else if (a == "--no-reflections") reflections = false;
-        else if (a == "--refl-hours") refl_hours = std::atof(next().c_str());
         else if (a == "--out") out = next();
         else {
             std::cerr << "usage: umbra_bench_gnss [--smoke | --full] [--repeats N] [--refl-repeats N] "
-                         "[--refl-hours H] [--no-reflections] [--out DIR]\n";
+                         "[--no-reflections] [--out DIR]\n";
             return 64;
         }
     }
     if (refl_repeats < 0) refl_repeats = size.hours >= 24 ? 1 : repeats;
-    if (!(refl_hours > 0) || refl_hours > size.hours) refl_hours = size.hours;
     try {
         const auto t_all = Clock::now();
         const scenarios::Scenario los = write_and_parse(out, "los.toml", scenario_text(size, false, size.hours));
         const scenarios::Scenario half = write_and_parse(out, "half.toml", scenario_text(size, false, size.hours / 2));
-        const scenarios::Scenario refl = write_and_parse(out, "refl.toml", scenario_text(size, true, refl_hours));
+        const scenarios::Scenario refl = write_and_parse(out, "refl.toml", scenario_text(size, true, size.hours));
 
         // Baseline: one trace over the same receivers (LOS only, and with reflections), median over repeats.
         const auto t_build = Clock::now();
@@ -213,21 +207,11 @@ int main(int argc, char** argv) {
                         f_los.median_s);
         if (reflections) {
             const StudyFigures f_refl = run_study(refl, out / "refl", refl_repeats);
-            char label[64];
-            std::snprintf(label, sizeof label, "reflections, %.1f h", refl_hours);
-            report(label, f_refl, base_refl_s);
-            double refl_s = f_refl.median_s;
-            if (refl_hours < size.hours) {
-                // Fixed costs (scene, outputs) once, the sweep per evaluation times the whole window's evaluations.
-                const double fixed = f_refl.median_s - f_refl.trace_s - f_refl.aggregate_s;
-                refl_s = fixed + (f_refl.trace_s + f_refl.aggregate_s) / f_refl.evaluations * f_los.evaluations;
-                std::printf("  reflections extrapolated to %.1f h (%.0f evaluations): %.1f s = %.3g eval/s\n",
-                            size.hours, f_los.evaluations, refl_s, f_los.evaluations / refl_s);
-            }
-            std::printf("  reflections / LOS-only run time: %.2fx\n", refl_s / f_los.median_s);
+            report("first-order reflections", f_refl, base_refl_s);
+            std::printf("  reflections / LOS-only run time: %.2fx\n", f_refl.median_s / f_los.median_s);
             if (size.hours >= 24)
-                std::printf("  target with first-order reflections < 600 s: %s (%.1f s%s)\n", refl_s < 600 ? "met" : "NOT met",
-                            refl_s, refl_hours < size.hours ? ", extrapolated" : "");
+                std::printf("  target with first-order reflections < 600 s: %s (%.1f s)\n",
+                            f_refl.median_s < 600 ? "met" : "NOT met", f_refl.median_s);
         }
         std::printf("  total benchmark time %.1f s; outputs in %s\n", seconds_since(t_all), out.string().c_str());
     } catch (const std::exception& e) {
