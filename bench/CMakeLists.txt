@@ -26,4 +26,4 @@ add_executable(umbra_bench_slices slices.cpp)
 target_link_libraries(umbra_bench_slices PRIVATE umbra::modeling umbra::warnings)
 target_compile_definitions(umbra_bench_slices PRIVATE
   UMBRA_SLICES_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data/slices"
-  UMBRA_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
+  UMBRA_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data/shared")
