@@ -3,7 +3,10 @@
 // receiver evaluations per second, peak memory, and ratios against a baseline measured in the same run: one
 // raytrace::trace call over the same receivers from one direction (the unit of work the study repeats).
 //
-//   umbra_bench_gnss [--smoke | --full] [--repeats N] [--refl-repeats N] [--no-reflections] [--out DIR]
+//   umbra_bench_gnss [--smoke | --full] [--repeats N] [--refl-repeats N] [--refl-hours H] [--no-reflections]
+//                    [--out DIR]
+//     --refl-hours H: the run with reflections covers only the first H hours (its figures are then also
+//                     extrapolated to the whole window, from its time per evaluation: the sweep is linear)
 //     default  20 m receivers, 2 h     (about a minute on 2 cores)
 //     --full   5 m receivers, 24 h     (the benchmark: LOS-only target < 60 s, reflections < 10 min)
 //     --smoke  40 m receivers, 30 min  (CTest)
@@ -19,6 +22,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "umbra/geo/error.hpp"
@@ -44,6 +48,12 @@ double median(std::vector<double> v) {
     std::sort(v.begin(), v.end());
     const std::size_t n = v.size();
     return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+double cpu_seconds() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 
 double peak_rss_mib() {
@@ -80,13 +90,15 @@ scenarios::Scenario write_and_parse(const fs::path& dir, const std::string& name
 
 struct StudyFigures {
     double median_s = 0, evaluations = 0, traces = 0, trace_s = 0, aggregate_s = 0, build_s = 0, availability = 0,
-           rss_mib = 0;
+           rss_mib = 0, cpu_per_wall = 0;
     int repeats = 0;
 };
 
 StudyFigures run_study(const scenarios::Scenario& sc, const fs::path& out, int repeats) {
     StudyFigures f;
     std::vector<double> times;
+    const double cpu0 = cpu_seconds();
+    const auto wall0 = Clock::now();
     for (int r = 0; r < repeats; ++r) {
         scenarios::RunOptions o;
         o.out_dir = out.string();
@@ -98,6 +110,7 @@ StudyFigures run_study(const scenarios::Scenario& sc, const fs::path& out, int r
     std::ifstream in(out / "summary.json");
     const auto s = nlohmann::json::parse(in);
     f.median_s = median(times);
+    f.cpu_per_wall = (cpu_seconds() - cpu0) / seconds_since(wall0);
     f.repeats = repeats;
     f.evaluations = s["performance"]["satellite_epoch_receiver_evaluations"].get<double>();
     f.traces = s["performance"]["traces"].get<double>();
@@ -117,6 +130,7 @@ StudyFigures run_study(const scenarios::Scenario& sc, const fs::path& out, int r
 int main(int argc, char** argv) {
     Size size{"quick", 20.0, 2.0};
     int repeats = 3, refl_repeats = -1;
+    double refl_hours = -1;
     bool reflections = true;
     fs::path out = fs::temp_directory_path() / "umbra_bench_gnss";
     for (int i = 1; i < argc; ++i) {
@@ -133,19 +147,21 @@ int main(int argc, char** argv) {
         else if (a == "--repeats") repeats = std::max(1, std::atoi(next().c_str()));
         else if (a == "--refl-repeats") refl_repeats = std::max(1, std::atoi(next().c_str()));
         else if (a == "--no-reflections") reflections = false;
+        else if (a == "--refl-hours") refl_hours = std::atof(next().c_str());
         else if (a == "--out") out = next();
         else {
             std::cerr << "usage: umbra_bench_gnss [--smoke | --full] [--repeats N] [--refl-repeats N] "
-                         "[--no-reflections] [--out DIR]\n";
+                         "[--refl-hours H] [--no-reflections] [--out DIR]\n";
             return 64;
         }
     }
     if (refl_repeats < 0) refl_repeats = size.hours >= 24 ? 1 : repeats;
+    if (!(refl_hours > 0) || refl_hours > size.hours) refl_hours = size.hours;
     try {
         const auto t_all = Clock::now();
         const scenarios::Scenario los = write_and_parse(out, "los.toml", scenario_text(size, false, size.hours));
         const scenarios::Scenario half = write_and_parse(out, "half.toml", scenario_text(size, false, size.hours / 2));
-        const scenarios::Scenario refl = write_and_parse(out, "refl.toml", scenario_text(size, true, size.hours));
+        const scenarios::Scenario refl = write_and_parse(out, "refl.toml", scenario_text(size, true, refl_hours));
 
         // Baseline: one trace over the same receivers (LOS only, and with reflections), median over repeats.
         const auto t_build = Clock::now();
@@ -187,9 +203,9 @@ int main(int argc, char** argv) {
             const double per_trace = f.trace_s / f.traces;  // the study's tracing time per direction
             std::printf("  %-24s %9.2f s (median of %d)  %11.0f evaluations  %.3g eval/s  traces %5.0f  "
                         "trace time per direction vs baseline %.2fx  peak RSS %.0f MiB  (build %.1f s, trace %.1f s, "
-                        "aggregate %.1f s; availability %.1f %%)\n",
+                        "aggregate %.1f s; availability %.1f %%; CPU/wall %.2f)\n",
                         label, f.median_s, f.repeats, f.evaluations, rate, f.traces, per_trace / base_s, f.rss_mib,
-                        f.build_s, f.trace_s, f.aggregate_s, f.availability);
+                        f.build_s, f.trace_s, f.aggregate_s, f.availability, f.cpu_per_wall);
         };
         const StudyFigures f_half = run_study(half, out / "half", repeats);
         report("LOS only, half window", f_half, base_los_s);
@@ -207,13 +223,25 @@ int main(int argc, char** argv) {
                         f_los.median_s);
         if (reflections) {
             const StudyFigures f_refl = run_study(refl, out / "refl", refl_repeats);
-            report("first-order reflections", f_refl, base_refl_s);
-            std::printf("  reflections / LOS-only run time: %.2fx\n", f_refl.median_s / f_los.median_s);
+            char label[64];
+            std::snprintf(label, sizeof label, "reflections, %.1f h", refl_hours);
+            report(label, f_refl, base_refl_s);
+            double refl_s = f_refl.median_s;
+            if (refl_hours < size.hours) {
+                // Fixed costs (scene, outputs) once, the sweep per evaluation times the whole window's evaluations.
+                const double fixed = f_refl.median_s - f_refl.trace_s - f_refl.aggregate_s;
+                refl_s = fixed + (f_refl.trace_s + f_refl.aggregate_s) / f_refl.evaluations * f_los.evaluations;
+                std::printf("  reflections extrapolated to %.1f h (%.0f evaluations): %.1f s = %.3g eval/s\n",
+                            size.hours, f_los.evaluations, refl_s, f_los.evaluations / refl_s);
+            }
+            std::printf("  reflections / LOS-only run time: %.2fx\n", refl_s / f_los.median_s);
             if (size.hours >= 24)
-                std::printf("  target with first-order reflections < 600 s: %s (%.1f s)\n",
-                            f_refl.median_s < 600 ? "met" : "NOT met", f_refl.median_s);
+                std::printf("  target with first-order reflections < 600 s: %s (%.1f s%s)\n", refl_s < 600 ? "met" : "NOT met",
+                            refl_s, refl_hours < size.hours ? ", extrapolated" : "");
         }
-        std::printf("  total benchmark time %.1f s; outputs in %s\n", seconds_since(t_all), out.string().c_str());
+        std::printf("  total benchmark time %.1f s; %u hardware threads (CPU/wall above: the cores this process got, "
+                    "lower when the machine is shared); outputs in %s\n",
+                    seconds_since(t_all), std::thread::hardware_concurrency(), out.string().c_str());
     } catch (const std::exception& e) {
         std::cerr << "error: " << e.what() << "\n";
         return 2;
