@@ -16,6 +16,7 @@ namespace {
 struct ReconstructArgs {
     std::string contours, out, report, ends = "dome", stack;
     double threshold = 0.1;
+    double simplify = modeling::ReconstructOptions{}.simplify_fraction;
     bool naive = false, quiet = false;
 };
 
@@ -39,6 +40,8 @@ std::string report_json(const std::string& name, const modeling::ReconstructRepo
     auto b = [](bool v) { return v ? "true" : "false"; };
     j << "    {\"name\": " << quoted(name) << ", \"slices\": " << r.slices << ", \"contours\": " << r.contours
       << ", \"contour_vertices\": " << r.contour_vertices << ", \"added_vertices\": " << r.added_vertices
+      << ", \"simplified_vertices\": " << r.simplified_vertices << ", \"simplify_tolerance\": "
+      << r.simplify_tolerance_max
       << ",\n     \"mapping_groups\": {";
     bool first = true;
     for (const auto& [k, v] : r.groups) {
@@ -70,6 +73,7 @@ std::string report_json(const std::string& name, const modeling::ReconstructRepo
 int reconstruct_command(const ReconstructArgs& a) {
     modeling::ReconstructOptions o;
     o.threshold = a.threshold;
+    o.simplify_fraction = a.simplify;
     o.mapping_groups = !a.naive;
     if (a.ends == "dome") o.end_caps = modeling::EndCaps::dome;
     else if (a.ends == "flat") o.end_caps = modeling::EndCaps::flat;
@@ -111,7 +115,8 @@ int reconstruct_command(const ReconstructArgs& a) {
     if (!a.report.empty()) {
         std::ostringstream j;
         j << "{\n  \"input\": " << quoted(a.contours) << ",\n  \"mesh\": " << quoted(a.out)
-          << ",\n  \"threshold\": " << a.threshold << ",\n  \"ends\": " << quoted(a.ends)
+          << ",\n  \"threshold\": " << a.threshold << ",\n  \"simplify\": " << a.simplify
+          << ",\n  \"ends\": " << quoted(a.ends)
           << ",\n  \"mapping_groups\": " << (a.naive ? "false" : "true") << ",\n  \"stacks\": [\n";
         for (std::size_t i = 0; i < reports.size(); ++i) j << reports[i] << (i + 1 < reports.size() ? ",\n" : "\n");
         j << "  ]\n}\n";
@@ -132,6 +137,8 @@ void register_reconstruct(CLI::App& app, Action& action) {
     cmd->add_option("--out", args->out, "mesh file: .ply, .obj or .glb")->required();
     cmd->add_option("--report", args->report, "JSON report: groups, handles, checks, genus per component");
     cmd->add_option("--threshold", args->threshold, "hole mapping tolerance of Algorithm 2, in [0, 0.5] (0.1)");
+    cmd->add_option("--simplify", args->simplify,
+                    "Douglas-Peucker tolerance as a fraction of the slice spacing, in [0, 0.1]; 0: off (0.002)");
     cmd->add_option("--ends", args->ends, "first/last slice: dome (default), flat or open");
     cmd->add_option("--stack", args->stack, "only the stack (ROI) of this name");
     cmd->add_flag("--naive", args->naive, "baseline: tile whole slices without mapping groups");

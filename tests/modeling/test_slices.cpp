@@ -409,11 +409,51 @@ TEST_CASE("prostate RT structure set: prostate, prostate (MRI), urethra reconstr
     }
 }
 
-// Known limitation (hidden until fixed): the rectum's z = -35 contour (3329 points, runs of nearly collinear points
-// given to 4 decimals) between two 16-point contours: the surface is manifold and oriented, but the pinch copies in
-// the two adjacent slabs leave 6 boundary edges and 2 T-junctions. Run with `test_modeling "[rectum]"`.
-TEST_CASE("prostate RT structure set: the rectum reconstructs to a closed manifold", "[.][modeling][slices][rectum]") {
+// The rectum's z = -35 contour: 3329 vertices 0.02 mm apart (runs of nearly collinear points given to 4 decimals)
+// tracing a 14-corner polygon, between two 16-vertex contours 5 mm away. Without the Douglas-Peucker step the
+// tiling left 6 boundary edges, 2 T-junctions and 2 detached pieces from pinch copies.
+TEST_CASE("prostate RT structure set: the rectum reconstructs to a closed manifold",
+          "[modeling][slices][real][rectum]") {
     auto stacks = read_contour_stacks(kData + "prostate_rtstruct_contours.txt");
-    for (auto& st : stacks)
-        if (st.name == "Rectum") reconstruct_checked(st);
+    bool seen = false;
+    for (auto& st : stacks) {
+        if (st.name != "Rectum") continue;
+        seen = true;
+        auto c = reconstruct_checked(st);
+        const auto& r = c.r.report;
+        WARN("Rectum: " << r.contour_vertices << " contour vertices, " << r.simplified_vertices
+                        << " dropped by simplification at " << r.simplify_tolerance_max << " mm, " << r.triangles
+                        << " triangles, components " << r.components.size() << ", self-intersection-free "
+                        << r.self_intersection_free << ", re-slicing " << 100 * max_reslice_error(c.r, st, 5.0)
+                        << " %");
+        CHECK(r.simplified_vertices > 3000);
+        CHECK(r.simplify_tolerance_max == Approx(0.01));
+        CHECK(r.components.size() == 1);
+        CHECK(genera(r) == std::vector<long>{0});
+        CHECK(r.self_intersection_checked);
+        CHECK(r.self_intersection_free);
+        CHECK(max_reslice_error(c.r, st, 5.0) < 0.01);  // against the unsimplified input contours
+    }
+    CHECK(seen);
+}
+
+TEST_CASE("Douglas-Peucker ring simplification", "[modeling][slices][simplify]") {
+    // A square sampled densely along its sides with sub-tolerance jitter: back to its 4 corners.
+    std::vector<Vec2> ring;
+    const Vec2 corners[4] = {{0, 0}, {10, 0}, {10, 10}, {0, 10}};
+    for (int k = 0; k < 4; ++k)
+        for (int i = 0; i < 100; ++i) {
+            const double t = i / 100.0, j = (i % 2 ? 1e-4 : -1e-4) * (i > 0);
+            const Vec2 a = corners[k], b = corners[(k + 1) % 4];
+            ring.push_back({a.x + t * (b.x - a.x) + j * (b.y - a.y) / 10,
+                            a.y + t * (b.y - a.y) - j * (b.x - a.x) / 10});
+        }
+    const auto s = simplify_ring(ring, 1e-3);
+    CHECK(s.size() == 4);
+    CHECK(std::abs(signed_area(s) - 100) < 1e-9);
+    CHECK(simplify_ring(ring, 0).size() == ring.size());
+    // A circle whose sagitta exceeds the tolerance keeps every vertex.
+    std::vector<Vec2> circle;
+    for (int k = 0; k < 48; ++k) circle.push_back({std::cos(2 * M_PI * k / 48), std::sin(2 * M_PI * k / 48)});
+    CHECK(simplify_ring(circle, 1e-3).size() == 48);
 }

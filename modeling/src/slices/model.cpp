@@ -61,6 +61,55 @@ double segment_distance(const Vec2& p, const Vec2& a, const Vec2& b) {
 
 }  // namespace slices_internal
 
+std::vector<Vec2> simplify_ring(const std::vector<Vec2>& ring, double tolerance) {
+    const std::size_t n = ring.size();
+    if (n <= 3 || !(tolerance > 0)) return ring;
+    // Anchors: the vertex of least x and the vertex farthest from it (both on the convex hull, so kept by any
+    // simplification); Douglas-Peucker (1973) on the two chains between them, with an explicit stack.
+    std::size_t a = 0;
+    for (std::size_t i = 1; i < n; ++i)
+        if (ring[i].x < ring[a].x || (ring[i].x == ring[a].x && ring[i].y < ring[a].y)) a = i;
+    std::size_t b = a;
+    double far = -1;
+    for (std::size_t i = 0; i < n; ++i) {
+        const double d = std::hypot(ring[i].x - ring[a].x, ring[i].y - ring[a].y);
+        if (d > far) { far = d; b = i; }
+    }
+    std::vector<char> keep(n, 0);
+    keep[a] = keep[b] = 1;
+    std::vector<std::pair<std::size_t, std::size_t>> todo{{a, b}, {b, a}};  // chains i -> j, indices mod n
+    while (!todo.empty()) {
+        const auto [i, j] = todo.back();
+        todo.pop_back();
+        double worst = -1;
+        std::size_t at = i;
+        for (std::size_t k = (i + 1) % n; k != j; k = (k + 1) % n) {
+            const double d = segment_distance(ring[k], ring[i], ring[j]);
+            if (d > worst) { worst = d; at = k; }
+        }
+        if (worst > tolerance) {
+            keep[at] = 1;
+            todo.push_back({i, at});
+            todo.push_back({at, j});
+        }
+    }
+    // The anchors themselves go when the chord between their kept neighbours covers them and everything between.
+    for (const std::size_t v : {a, b}) {
+        std::size_t p = (v + n - 1) % n, q = (v + 1) % n;
+        while (!keep[p]) p = (p + n - 1) % n;
+        while (!keep[q]) q = (q + 1) % n;
+        if (p == q || p == v) continue;
+        bool covered = true;
+        for (std::size_t k = (p + 1) % n; k != q && covered; k = (k + 1) % n)
+            covered = segment_distance(ring[k], ring[p], ring[q]) <= tolerance;
+        if (covered) keep[v] = 0;
+    }
+    std::vector<Vec2> out;
+    for (std::size_t i = 0; i < n; ++i)
+        if (keep[i]) out.push_back(ring[i]);
+    return out.size() >= 3 ? out : ring;
+}
+
 // =============================================================================================================
 // Readers
 

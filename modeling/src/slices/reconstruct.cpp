@@ -682,12 +682,45 @@ Reconstruction reconstruct_surface(ContourStack& stack, const ReconstructOptions
     auto& rep = result.report;
     const std::size_t S = stack.slices.size();
     rep.slices = S;
+    if (!(options.simplify_fraction >= 0 && options.simplify_fraction <= 0.1))
+        throw InputError(loc, "simplify_fraction = " + std::to_string(options.simplify_fraction) +
+                                  " is not in [0, 0.1]");
     std::vector<SliceForest> forests(S);
     for (std::size_t i = 0; i < S; ++i) {
-        forests[i] = orient_and_nest(stack.slices[i], loc);
+        // Simplification at a fraction of the nearer neighbouring slice (see ReconstructOptions::simplify_fraction);
+        // kept only when the simplified slice is still valid (no crossings), else the input contours are used.
+        auto& slice = stack.slices[i];
+        double spacing = 1e300;
+        if (i > 0) spacing = std::min(spacing, slice.z - stack.slices[i - 1].z);
+        if (i + 1 < S) spacing = std::min(spacing, stack.slices[i + 1].z - slice.z);
+        const double tol = S > 1 ? options.simplify_fraction * spacing : 0.0;
+        bool simplified = false;
+        if (tol > 0) {
+            Slice s2 = slice;
+            std::size_t dropped = 0;
+            for (auto& c : s2.contours) {
+                const std::size_t before = c.points.size();
+                c.points = simplify_ring(c.points, tol);
+                dropped += before - c.points.size();
+            }
+            if (dropped) {
+                try {
+                    forests[i] = orient_and_nest(s2, loc);
+                    slice = std::move(s2);
+                    simplified = true;
+                    rep.simplified_vertices += dropped;
+                    rep.simplify_tolerance_max = std::max(rep.simplify_tolerance_max, tol);
+                } catch (const InputError&) {
+                    rep.warnings.push_back("slice z = " + std::to_string(slice.z) +
+                                           ": simplified contours would cross; the input contours are used");
+                }
+            }
+        }
+        if (!simplified) forests[i] = orient_and_nest(slice, loc);
         rep.contours += stack.slices[i].contours.size();
         for (const auto& c : stack.slices[i].contours) rep.contour_vertices += c.points.size();
     }
+    rep.contour_vertices += rep.simplified_vertices;  // counted as input
     // Conform and number the vertices.
     Builder b;
     std::vector<SliceData> data(S);
@@ -809,7 +842,7 @@ Reconstruction reconstruct_surface(ContourStack& stack, const ReconstructOptions
     rep.repaired_tetrahedra = b.repaired;
     rep.split_vertices = b.split_vertices;
     rep.filled_tetrahedra = b.filled;
-    rep.warnings = b.warnings;
+    rep.warnings.insert(rep.warnings.end(), b.warnings.begin(), b.warnings.end());
     if (b.degenerate_cells)
         rep.warnings.push_back(std::to_string(b.degenerate_cells) + " Delaunay cells with all vertices in one slice");
 

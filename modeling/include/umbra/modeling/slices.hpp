@@ -123,6 +123,12 @@ struct ReconstructOptions {
     EndCaps end_caps = EndCaps::dome;
     bool mapping_groups = true;     ///< false: the naive baseline, one BG tiling of whole slices per slab
     bool check_self_intersection = true;
+    /// Dense contours are simplified first (Douglas-Peucker, simplify_ring) at this fraction of the smaller slice
+    /// spacing next to the slice; 0 turns it off. A segmentation traced at sub-pixel steps (the prostate stack's
+    /// rectum: 3329 vertices on a 14-corner polygon, 0.02 mm apart, between 16-vertex slices 5 mm away) otherwise
+    /// gives a tiling of needles; 0.002 × 5 mm = 0.01 mm is far below any in-plane resolution. A slice whose
+    /// simplified contours would cross keeps its input contours (reported).
+    double simplify_fraction = 0.002;
 };
 
 struct ComponentReport {
@@ -135,6 +141,8 @@ struct ComponentReport {
 struct ReconstructReport {
     std::size_t slices = 0, contours = 0, contour_vertices = 0;
     std::size_t added_vertices = 0;              ///< midpoints inserted so that contour edges are Delaunay edges
+    std::size_t simplified_vertices = 0;         ///< input vertices dropped by the simplification
+    double simplify_tolerance_max = 0;           ///< the largest simplification tolerance used (units of the input)
     std::map<std::string, std::size_t> groups;   ///< by GroupKind name
     std::size_t zero_handles = 0, one_handles = 0, two_handles = 0;
     std::size_t discarded_hole_groups = 0;
@@ -165,6 +173,10 @@ Reconstruction reconstruct_surface(ContourStack& stack, const ReconstructOptions
 using Rings = std::vector<std::vector<Vec2>>;
 
 double signed_area(const std::vector<Vec2>& ring);
+/// Douglas-Peucker simplification of a closed ring: every dropped vertex lies within `tolerance` of the chord that
+/// replaces it; returns the ring unchanged for tolerance <= 0 or when fewer than 3 vertices would remain. The result
+/// may self-intersect where the ring passes closer than `tolerance` to itself (callers check).
+std::vector<Vec2> simplify_ring(const std::vector<Vec2>& ring, double tolerance);
 /// Area of A ∩ B for two regions (boundaries split at crossings, Green's theorem on the pieces inside the other).
 double region_intersection_area(const Rings& a, const Rings& b);
 double region_area(const Rings& a);
