@@ -541,9 +541,14 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
     source.frequency_hz = src.frequency_hz;
     // GNSS signals are right-hand circular: without source.polarization in the file, RHCP in and out.
     const bool pol_written = sc.key_locations.count("source.polarization") > 0;
-    source.polarization = !pol_written ? raytrace::Source::Polarization::rhcp
-                          : src.polarization == "horizontal" ? raytrace::Source::Polarization::horizontal
-                                                             : raytrace::Source::Polarization::vertical;
+    using Pol = raytrace::Source::Polarization;
+    const std::map<std::string, Pol> polarizations = {{"vertical", Pol::vertical}, {"horizontal", Pol::horizontal},
+                                                      {"slant", Pol::slant},       {"rhcp", Pol::rhcp},
+                                                      {"lhcp", Pol::lhcp}};
+    if (pol_written && !polarizations.count(src.polarization))
+        throw InputError(sc.location_of("source.polarization"),
+                         "source.polarization = \"" + src.polarization + "\" is not a polarization the tracer knows");
+    source.polarization = pol_written ? polarizations.at(src.polarization) : Pol::rhcp;
 
     std::vector<std::uint32_t> avail(n_rx, 0), los_sum(n_rx, 0), nlos_sum(n_rx, 0), blocked_sum(n_rx, 0);
     std::vector<std::uint32_t> pdop_n(n_rx, 0), cn0_n(n_rx, 0);

@@ -201,7 +201,7 @@ TEST_CASE("umbra sky --tle and --sp3 agree with SGP4 and with the broadcast orbi
     }
 }
 
-TEST_CASE("umbra sky --scene adds line of sight from the point; --plot writes the sky plot", "[tools][sky][scene]") {
+TEST_CASE("umbra sky --scene adds line of sight from the point and --plot writes the sky plot", "[tools][sky][scene]") {
     const std::string scene = std::string(UMBRA_TEST_DATA_DIR) + "/taunton_small/small.toml";
     const fs::path png = fs::path(UMBRA_BINARY_DIR) / "sky-test" / "sky.png";
     fs::remove(png);
