@@ -4,6 +4,7 @@ add_library(umbra_scenarios
   src/png.cpp
   src/internal/font.cpp
   src/scene_build.cpp
+  src/objects.cpp        # canonical scenes: flat / no terrain, [[objects]]
   src/gnss_plots.cpp
   src/study.cpp
   src/run.cpp

@@ -38,7 +38,8 @@ umbra_test_binary(test_raytrace SOURCES
   raytrace/test_materials.cpp
   raytrace/test_tracer.cpp
   raytrace/test_propagation.cpp
-  LIBS umbra::raytrace)
+  raytrace/test_canonical.cpp
+  LIBS umbra::raytrace umbra::scenarios)
 umbra_test_binary(test_scenarios SOURCES
   scenarios/test_scenario.cpp
   scenarios/test_outputs.cpp

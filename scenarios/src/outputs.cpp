@@ -146,7 +146,8 @@ void write_coverage_geotiff(const std::string& path, const CoverageGrid& grid, c
     options = CSLSetNameValue(options, "BIGTIFF", "IF_SAFER");
     options = CSLSetNameValue(options, "INTERLEAVE", "BAND");  // written and usually read one band at a time
     if (grid.cols >= 512 && grid.rows >= 512) options = CSLSetNameValue(options, "TILED", "YES");
-    GDALDataset* ds = driver->Create(temp.c_str(), grid.cols, grid.rows, 4, GDT_Float32, options);
+    const int band_count = 4 + int(grid.extra.size());
+    GDALDataset* ds = driver->Create(temp.c_str(), grid.cols, grid.rows, band_count, GDT_Float32, options);
     CSLDestroy(options);
     if (!ds) throw InputError(path, "cannot create the GeoTIFF: " + errors.last_message());
 
@@ -161,13 +162,14 @@ void write_coverage_geotiff(const std::string& path, const CoverageGrid& grid, c
         const char* description;
         const char* unit;
     };
-    const BandSpec bands[4] = {{&grid.path_gain_db, "path_gain_db", "dB"},
-                               {&grid.los, "los", ""},
-                               {&grid.n_paths, "n_paths", ""},
-                               {&grid.power_dbm, "power_dbm", "dBm"}};
+    std::vector<BandSpec> bands = {{&grid.path_gain_db, "path_gain_db", "dB"},
+                                   {&grid.los, "los", ""},
+                                   {&grid.n_paths, "n_paths", ""},
+                                   {&grid.power_dbm, "power_dbm", "dBm"}};
+    for (const auto& b : grid.extra) bands.push_back({&b.values, b.name.c_str(), b.unit.c_str()});
     std::vector<float> buffer;
     bool ok = true;
-    for (int b = 0; b < 4 && ok; ++b) {
+    for (int b = 0; b < band_count && ok; ++b) {
         GDALRasterBand* band = ds->GetRasterBand(b + 1);
         band->SetDescription(bands[b].description);
         if (*bands[b].unit) band->SetUnitType(bands[b].unit);

@@ -22,6 +22,9 @@
 #include "umbra/raytrace/scene.hpp"
 #include "umbra/raytrace/tracer.hpp"
 #include "umbra/scenarios/outputs.hpp"
+#include "umbra/scenarios/gnss_plots.hpp"
+#include "internal/objects.hpp"
+#include <complex>
 #include "umbra/scenarios/scene_build.hpp"
 #include "umbra/scenarios/study.hpp"
 
@@ -82,8 +85,8 @@ raytrace::Source make_source(const Scenario& sc, const geo::ElevationGrid& grid,
     raytrace::Source src;
     src.frequency_hz = s.frequency_hz;
     src.eirp_dbm = s.eirp_dbm;
-    src.polarization = s.polarization == "horizontal" ? raytrace::Source::Polarization::horizontal
-                                                      : raytrace::Source::Polarization::vertical;
+    src.polarization = internal::polarization_from_name(s.polarization);
+    if (!s.receiver_polarization.empty()) src.receiver_polarization = internal::polarization_from_name(s.receiver_polarization);
     if (s.kind == SourceConfig::Kind::satellite) {
         src.kind = raytrace::Source::Kind::plane_wave;
         // The scene frame is the grid's (x = grid east, y = grid north): rotate the true azimuth by the meridian
@@ -123,18 +126,106 @@ json mesh_report_json(const modeling::MeshReport& r) {
                 {"problems", r.problems}};
 }
 
+/// Free-space path gain [dB] at the receiver's distance from the source (plane wave: the range), matched antennas.
+double free_space_db(const raytrace::Source& src, const Vec3& rx) {
+    const double d = src.kind == raytrace::Source::Kind::plane_wave ? src.range_m : norm(rx - src.position);
+    return d > 0 ? raytrace::free_space_path_gain_db(d, src.frequency_hz) : 0.0;
+}
+
+/// Power sums of a receiver's paths by mechanism: coherent co / cross sums of the reflection-only and of the
+/// diffraction paths, in dB (−300 when none).
+struct MechanismPower {
+    double refl_co = -300, refl_cross = -300, diff_co = -300, diff_cross = -300;
+};
+MechanismPower mechanism_power(const raytrace::ReceiverResult& r) {
+    std::complex<double> rc = 0, rx = 0, dc = 0, dx = 0;
+    for (const auto& p : r.paths) {
+        if (p.type == raytrace::PathType::reflection) rc += p.amplitude, rx += p.amplitude_cross;
+        if (p.type == raytrace::PathType::diffraction) dc += p.amplitude, dx += p.amplitude_cross;
+    }
+    auto db = [](std::complex<double> v) { return std::norm(v) > 0 ? std::max(-300.0, 10 * std::log10(std::norm(v))) : -300.0; };
+    return {db(rc), db(rx), db(dc), db(dx)};
+}
+
 std::string format_receivers_csv(const ReceiverSet& rs, const std::vector<raytrace::ReceiverResult>& results,
-                                 const Vec3& origin) {
-    std::string out = "rx,name,x,y,z,los,n_paths,path_gain_db,power_dbm\n";
-    out.reserve(rs.positions.size() * 72);
-    char line[256];
+                                 const Vec3& origin, const raytrace::Source& src) {
+    std::string out = "rx,name,x,y,z,los,n_paths,path_gain_db,power_dbm,rel_free_space_db,co_power_dbm,"
+                      "cross_power_dbm,cross_path_gain_db,rms_delay_spread_ns,strongest_path\n";
+    out.reserve(rs.positions.size() * 120);
+    char line[512];
     for (std::size_t i = 0; i < rs.positions.size(); ++i) {
         const Vec3& p = rs.positions[i];
         const auto& r = results[i];
-        const int n = std::snprintf(line, sizeof line, "%zu,%s,%.3f,%.3f,%.3f,%d,%zu,%.3f,%.3f\n", i,
+        const double rel = r.path_gain_db > -300 ? r.path_gain_db - free_space_db(src, p) : -300.0;
+        const double cross_dbm = r.cross_path_gain_db > -300 ? src.eirp_dbm + r.cross_path_gain_db : -300.0;
+        const std::string strongest = r.strongest_path >= 0 ? raytrace::path_type_name(r.paths[std::size_t(r.strongest_path)]) : "";
+        const int n = std::snprintf(line, sizeof line, "%zu,%s,%.3f,%.3f,%.3f,%d,%zu,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%s\n", i,
                                     rs.names[i].c_str(), p.x + origin.x, p.y + origin.y, p.z + origin.z, r.los ? 1 : 0,
-                                    r.paths.size(), r.path_gain_db, r.power_dbm);
+                                    r.paths.size(), r.path_gain_db, r.power_dbm, rel, r.power_dbm, cross_dbm,
+                                    r.cross_path_gain_db, r.rms_delay_spread_s * 1e9, strongest.c_str());
         out.append(line, std::size_t(n));
+    }
+    return out;
+}
+
+/// paths.csv: one row per path; joins receivers.csv by `rx`. Points "x y z|x y z" in the scene CRS.
+std::string format_paths_csv(const std::vector<raytrace::ReceiverResult>& results, const Vec3& origin,
+                             const raytrace::RayScene& scene) {
+    std::string out = "rx,path,type,length_m,delay_ns,excess_delay_ns,co_re,co_im,cross_re,cross_im,co_db,cross_db,"
+                      "aod_az_deg,aod_el_deg,aoa_az_deg,aoa_el_deg,points,triangles,materials\n";
+    char line[512];
+    auto az_el = [](const Vec3& k, double& az, double& el) {
+        // Direction the ray travels, as an azimuth (clockwise from grid north) and elevation.
+        az = std::atan2(k.x, k.y) * 180 / 3.14159265358979323846;
+        if (az < 0) az += 360;
+        el = std::asin(std::clamp(k.z, -1.0, 1.0)) * 180 / 3.14159265358979323846;
+    };
+    for (std::size_t i = 0; i < results.size(); ++i)
+        for (std::size_t k = 0; k < results[i].paths.size(); ++k) {
+            const auto& p = results[i].paths[k];
+            double a1, e1, a2, e2;
+            az_el(p.departure, a1, e1);
+            // Angle of arrival: where the wave comes from (opposite to its propagation).
+            az_el(-p.arrival, a2, e2);
+            std::string pts, tris, mats;
+            for (const auto& it : p.interactions) {
+                char b[128];
+                std::snprintf(b, sizeof b, "%s%.3f %.3f %.3f", pts.empty() ? "" : "|", it.point.x + origin.x,
+                              it.point.y + origin.y, it.point.z + origin.z);
+                pts += b;
+                tris += (tris.empty() ? "" : "|") + std::to_string(it.triangle);
+                mats += (mats.empty() ? "" : "|") + scene.materials()[it.material].name;
+            }
+            const double co = std::norm(p.amplitude), cr = std::norm(p.amplitude_cross);
+            const int n = std::snprintf(line, sizeof line, "%zu,%zu,%s,%.4f,%.4f,%.4f,%.6e,%.6e,%.6e,%.6e,%.3f,%.3f,%.2f,%.2f,%.2f,%.2f,",
+                                        i, k, raytrace::path_type_name(p).c_str(), p.length_m, p.length_m / 299792458.0 * 1e9,
+                                        p.excess_delay_s * 1e9, p.amplitude.real(), p.amplitude.imag(),
+                                        p.amplitude_cross.real(), p.amplitude_cross.imag(),
+                                        co > 0 ? 10 * std::log10(co) : -300.0, cr > 0 ? 10 * std::log10(cr) : -300.0, a1, e1, a2, e2);
+            out.append(line, std::size_t(n));
+            out += pts + "," + tris + "," + mats + "\n";
+        }
+    return out;
+}
+
+/// cir.csv: the channel impulse response (one tap per path, by delay) of the chosen receivers.
+std::string format_cir_csv(const ReceiverSet& rs, const std::vector<raytrace::ReceiverResult>& results,
+                           const std::vector<std::size_t>& which) {
+    std::string out = "rx,name,tap,delay_ns,excess_delay_ns,co_re,co_im,cross_re,cross_im,power_db,type\n";
+    char line[384];
+    for (std::size_t i : which) {
+        std::vector<std::size_t> order(results[i].paths.size());
+        for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+        std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return results[i].paths[a].length_m < results[i].paths[b].length_m; });
+        for (std::size_t t = 0; t < order.size(); ++t) {
+            const auto& p = results[i].paths[order[t]];
+            const double w = std::norm(p.amplitude) + std::norm(p.amplitude_cross);
+            const int n = std::snprintf(line, sizeof line, "%zu,%s,%zu,%.4f,%.4f,%.6e,%.6e,%.6e,%.6e,%.3f,%s\n", i, rs.names[i].c_str(), t,
+                                        p.length_m / 299792458.0 * 1e9, p.excess_delay_s * 1e9, p.amplitude.real(),
+                                        p.amplitude.imag(), p.amplitude_cross.real(), p.amplitude_cross.imag(),
+                                        w > 0 ? 10 * std::log10(w) : -300.0, raytrace::path_type_name(p).c_str());
+            out.append(line, std::size_t(n));
+        }
     }
     return out;
 }
@@ -154,6 +245,37 @@ void fill_coverage(ReceiverSet& rs, const std::vector<raytrace::ReceiverResult>&
         g.los[c] = results[i].los ? 1.0f : 0.0f;
         g.n_paths[c] = float(results[i].paths.size());
         g.power_dbm[c] = float(results[i].power_dbm);
+    }
+}
+
+/// Coverage bands 5… (scenarios/README.md and the main README's outputs table).
+void add_multipath_bands(ReceiverSet& rs, const std::vector<raytrace::ReceiverResult>& results, const raytrace::Source& src) {
+    CoverageGrid& g = rs.coverage;
+    const std::size_t n = std::size_t(g.cols) * std::size_t(g.rows);
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    const char* names[9][2] = {{"cross_path_gain_db", "dB"}, {"rel_free_space_db", "dB"}, {"rms_delay_spread_ns", "ns"},
+                               {"strongest_path_type", ""}, {"reflection_co_db", "dB"}, {"reflection_cross_db", "dB"},
+                               {"diffraction_co_db", "dB"}, {"diffraction_cross_db", "dB"}, {"n_diffracted", ""}};
+    const std::size_t first = g.extra.size();
+    for (const auto& nm : names) g.extra.push_back({nm[0], nm[1], std::vector<float>(n, nan)});
+    auto type_code = [](const raytrace::Path& p) {
+        // 0 LOS, 1 R, 2 RR, 3 three or more reflections, 4 D, 5 R-D, 6 D-R, 7 other.
+        const std::string t = raytrace::path_type_name(p);
+        return t == "LOS" ? 0 : t == "R" ? 1 : t == "RR" ? 2 : t.find('D') == std::string::npos ? 3 : t == "D" ? 4 : t == "RD" ? 5 : t == "DR" ? 6 : 7;
+    };
+    for (std::size_t i = 0; i < rs.positions.size(); ++i) {
+        if (rs.cell[i] < 0) continue;
+        const auto c = std::size_t(rs.cell[i]);
+        const auto& r = results[i];
+        const MechanismPower m = mechanism_power(r);
+        std::size_t nd = 0;
+        for (const auto& p : r.paths) nd += p.type == raytrace::PathType::diffraction;
+        const float v[9] = {float(r.cross_path_gain_db),
+                            float(r.path_gain_db > -300 ? r.path_gain_db - free_space_db(src, rs.positions[i]) : -300.0),
+                            float(r.rms_delay_spread_s * 1e9),
+                            r.strongest_path >= 0 ? float(type_code(r.paths[std::size_t(r.strongest_path)])) : nan,
+                            float(m.refl_co), float(m.refl_cross), float(m.diff_co), float(m.diff_cross), float(nd)};
+        for (int b = 0; b < 9; ++b) g.extra[first + std::size_t(b)].values[c] = v[b];
     }
 }
 
@@ -206,6 +328,11 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
     to.reflections = sc.trace.reflections;
     to.max_reflection_distance_m = sc.trace.max_reflection_distance_m;
     to.threads = sc.trace.threads;
+    to.max_reflection_order = sc.trace.max_reflection_order;
+    to.diffraction = sc.trace.diffraction;
+    to.max_diffraction_distance_m = sc.trace.max_diffraction_distance_m;
+    to.edge_min_turn_deg = sc.trace.edge_min_turn_deg;
+    to.min_face_area_m2 = sc.trace.min_face_area_m2;
     ProgressBar bar(options.quiet, "tracing");
     const auto results = raytrace::trace(scene, source, receivers.positions, to,
                                          [&bar](std::size_t done, std::size_t total) { bar(done, total); });
@@ -213,6 +340,7 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
 
     stages.begin("writing outputs");
     fill_coverage(receivers, results);
+    add_multipath_bands(receivers, results, source);
     const fs::path out(options.out_dir);
     RunResult rr;
     auto record = [&rr](const fs::path& p) { rr.outputs.push_back(p.string()); };
@@ -224,8 +352,43 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
                            auto_range ? 0.0 : sc.output.png_min_db, auto_range ? 0.0 : sc.output.png_max_db);
         record(out / "coverage.png");
     }
-    write_file_atomically((out / "receivers.csv").string(), format_receivers_csv(receivers, results, origin));
+    write_file_atomically((out / "receivers.csv").string(), format_receivers_csv(receivers, results, origin, source));
     record(out / "receivers.csv");
+    if (sc.output.paths.value_or(results.size() <= 10000)) {
+        write_file_atomically((out / "paths.csv").string(), format_paths_csv(results, origin, scene));
+        record(out / "paths.csv");
+    }
+    if (sc.output.cir) {
+        std::vector<std::size_t> which;
+        for (std::size_t i = 0; i < receivers.names.size(); ++i)
+            if (!receivers.names[i].empty()) which.push_back(i);
+        if (which.empty() && results.size() <= 10000)
+            for (std::size_t i = 0; i < results.size(); ++i) which.push_back(i);
+        write_file_atomically((out / "cir.csv").string(), format_cir_csv(receivers, results, which));
+        record(out / "cir.csv");
+        if (!which.empty()) {
+            // Power-delay profile of the first chosen receiver: one dot per path, co + cross power.
+            const auto& r = results[which.front()];
+            std::vector<double> x, y;
+            for (const auto& p : r.paths) {
+                const double w = std::norm(p.amplitude) + std::norm(p.amplitude_cross);
+                x.push_back(p.excess_delay_s * 1e9);
+                y.push_back(w > 0 ? 10 * std::log10(w) : std::numeric_limits<double>::quiet_NaN());
+            }
+            std::vector<std::size_t> order(x.size());
+            for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+            std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return x[a] < x[b]; });
+            std::vector<double> xs, ys;
+            for (std::size_t k : order) xs.push_back(x[k]), ys.push_back(y[k]);
+            SeriesPanel panel;
+            panel.y_label = "path power [dB]";
+            panel.series.push_back({"paths", ys});
+            panel.dots = true;
+            const std::string name = receivers.names[which.front()].empty() ? "rx " + std::to_string(which.front()) : receivers.names[which.front()];
+            write_time_series_png((out / "pdp.png").string(), "power-delay profile, " + name, "excess delay [ns]", xs, {panel});
+            record(out / "pdp.png");
+        }
+    }
     write_scene_glb((out / "scene.glb").string(), joined.mesh);
     record(out / "scene.glb");
     stages.end();

@@ -23,19 +23,24 @@ namespace fs = std::filesystem;
 // Every accepted key, dotted. Array-of-table members are written "receivers.point.name".
 const char* const kKeys[] = {
     "version", "name", "description",
-    "terrain.dem",
+    "terrain.dem", "terrain.kind", "terrain.extent", "terrain.height_m",
+    "objects.kind", "objects.material", "objects.min", "objects.max", "objects.corners", "objects.position",
+    "objects.z_range", "objects.faces_deg", "objects.length_m",
     "buildings.footprints", "buildings.id_attribute", "buildings.height_attribute", "buildings.levels_attribute",
     "buildings.storey_height_m", "buildings.default_height_m", "buildings.min_wall_height_m",
     "buildings.on_bad_building",
     "materials.terrain", "materials.walls", "materials.roofs",
     "source.kind", "source.azimuth_deg", "source.elevation_deg", "source.range_m", "source.position",
     "source.height_above_ground_m", "source.frequency_hz", "source.eirp_dbm", "source.polarization",
+    "source.receiver_polarization",
     "constellation.ephemeris", "constellation.format", "constellation.satellites", "constellation.start",
     "constellation.end", "constellation.step_s", "constellation.elevation_mask_deg",
     "receivers.grid", "receivers.grid_spacing_m", "receivers.height_m", "receivers.above_roofs", "receivers.extent",
     "receivers.point.name", "receivers.point.x", "receivers.point.y", "receivers.point.height_m",
     "trace.reflections", "trace.max_reflection_distance_m", "trace.threads",
-    "output.png_range_db",
+    "trace.max_reflection_order", "trace.diffraction", "trace.max_diffraction_distance_m", "trace.edge_min_turn_deg",
+    "trace.min_face_area_m2",
+    "output.png_range_db", "output.paths", "output.cir",
     "gnss.min_los_satellites", "gnss.chip_rate_hz", "gnss.correlator_spacing_chips", "gnss.noise_figure_db",
     "gnss.antenna_noise_temperature_k", "gnss.antenna_gain_dbi", "gnss.series_receivers",
 };
@@ -348,9 +353,96 @@ private:
 // ---- sections -----------------------------------------------------------------------------------------------------
 
 void read_terrain(const TableReader& t, TerrainConfig& c) {
+    if (auto k = t.choice("kind", {"dem", "flat", "none"}))
+        c.kind = *k == "dem" ? TerrainConfig::Kind::dem : *k == "flat" ? TerrainConfig::Kind::flat : TerrainConfig::Kind::none;
+    if (c.kind != TerrainConfig::Kind::dem) {
+        // A scene without a DEM: local metres, no CRS (canonical scenes).
+        if (t.has("dem")) t.ctx().fail(t.key_region("dem"), "terrain.dem applies only to terrain.kind = \"dem\"");
+        auto e = t.numbers("extent", 4, closed(-1e7, 1e7), "an array of 4 numbers [xmin, ymin, xmax, ymax]");
+        if (!e && c.kind == TerrainConfig::Kind::flat)
+            t.missing("extent", "terrain.kind = \"flat\" needs extent = [xmin, ymin, xmax, ymax]");
+        if (e) {
+            if (!((*e)[0] < (*e)[2]) || !((*e)[1] < (*e)[3]))
+                t.ctx().fail(t.key_region("extent"), "terrain.extent is not [xmin, ymin, xmax, ymax] with xmin < xmax and ymin < ymax");
+            c.extent = {(*e)[0], (*e)[1], (*e)[2], (*e)[3]};
+        }
+        t.number("height_m", closed(-1e4, 1e4), c.height_m);
+        return;
+    }
+    for (const char* k : {"extent", "height_m"})
+        if (t.has(k)) t.ctx().fail(t.key_region(k), t.dotted(k) + " applies only to terrain.kind = \"flat\" or \"none\"");
     auto dem = t.existing_path("dem");
     if (!dem) t.missing("dem", "the terrain model, a GDAL raster in the scene CRS");
     c.dem_path = *dem;
+}
+
+/// [[objects]]: explicit boxes, walls, screens and wedges (canonical scenes).
+void read_objects(const TableReader& top, Scenario& s) {
+    const toml::node* n = top.get("objects");
+    if (!n) return;
+    const toml::array* a = n->as_array();
+    if (!a || !a->is_array_of_tables()) top.wrong_type("objects", *n, "an array of tables ([[objects]] sections)");
+    const std::vector<std::string> names = raytrace::material_names();
+    for (std::size_t i = 0; i < a->size(); ++i) {
+        const std::string shown = "objects[" + std::to_string(i) + "].";
+        TableReader r(top.ctx(), *a->get(i)->as_table(), "objects.", shown);
+        ObjectConfig o;
+        auto k = r.choice("kind", {"box", "wall", "screen", "wedge"});
+        if (!k) r.missing("kind", "\"box\", \"wall\", \"screen\" or \"wedge\"");
+        o.kind = *k == "box" ? ObjectConfig::Kind::box : *k == "wall" ? ObjectConfig::Kind::wall
+                 : *k == "screen" ? ObjectConfig::Kind::screen : ObjectConfig::Kind::wedge;
+        o.material = s.materials.walls;
+        if (auto m = r.choice("material", names)) o.material = *m;
+        try {
+            raytrace::material_by_name(o.material).check_frequency(s.source.frequency_hz);
+        } catch (const InputError& e) {
+            top.ctx().fail(r.has("material") ? r.key_region("material") : r.table().source(), shown + "material = " + quote(o.material) + ": " + e.message());
+        }
+        const std::vector<std::string> uses = o.kind == ObjectConfig::Kind::box ? std::vector<std::string>{"min", "max"}
+            : o.kind == ObjectConfig::Kind::wedge ? std::vector<std::string>{"position", "z_range", "faces_deg", "length_m"}
+            : std::vector<std::string>{"corners"};
+        for (const char* key : {"min", "max", "corners", "position", "z_range", "faces_deg", "length_m"})
+            if (r.has(key) && std::find(uses.begin(), uses.end(), key) == uses.end())
+                top.ctx().fail(r.key_region(key), shown + key + " does not apply to kind = " + quote(*k));
+        auto point3 = [&](const char* key) {
+            auto v = r.numbers(key, 3, closed(-1e7, 1e7), "an array of 3 numbers [x, y, z]");
+            if (!v) r.missing(key, "[x, y, z] in metres (scene coordinates)");
+            return std::array<double, 3>{(*v)[0], (*v)[1], (*v)[2]};
+        };
+        if (o.kind == ObjectConfig::Kind::box) {
+            o.min = point3("min");
+            o.max = point3("max");
+            if (!(o.min[0] < o.max[0] && o.min[1] < o.max[1] && o.min[2] < o.max[2]))
+                top.ctx().fail(r.key_region("max"), shown + "max must exceed min on every axis");
+        } else if (o.kind == ObjectConfig::Kind::wedge) {
+            auto p = r.numbers("position", 2, closed(-1e7, 1e7), "an array of 2 numbers [x, y]");
+            if (!p) r.missing("position", "[x, y] of the vertical edge");
+            o.position = {(*p)[0], (*p)[1]};
+            if (auto z = r.numbers("z_range", 2, closed(-1e5, 1e5), "an array of 2 numbers [z0, z1]")) o.z_range = {(*z)[0], (*z)[1]};
+            if (auto f = r.numbers("faces_deg", 2, closed(-360, 720), "an array of 2 numbers [az0, az1]")) o.faces_deg = {(*f)[0], (*f)[1]};
+            r.number("length_m", open_closed(0, 1e6), o.length_m);
+            if (!(o.z_range[0] < o.z_range[1])) top.ctx().fail(r.key_region("z_range"), shown + "z_range must be [z0, z1] with z0 < z1");
+            const double span = std::fmod(o.faces_deg[1] - o.faces_deg[0] + 720.0, 360.0);
+            if (!(span > 0 && span < 180))
+                top.ctx().fail(r.key_region("faces_deg"), shown + "faces_deg: the solid between the faces (counter-clockwise) spans " +
+                                                              format_number(span) + "°, not in (0, 180)");
+        } else {
+            const toml::node* cn = r.get("corners");
+            if (!cn) r.missing("corners", "four [x, y, z] corners of a planar quad");
+            const toml::array* ca = cn->as_array();
+            if (!ca || ca->size() != 4) r.wrong_type("corners", *cn, "an array of 4 arrays [x, y, z]");
+            for (std::size_t q = 0; q < 4; ++q) {
+                const toml::array* p = ca->get(q)->as_array();
+                if (!p || p->size() != 3) r.wrong_type("corners", *cn, "an array of 4 arrays [x, y, z]");
+                for (std::size_t j = 0; j < 3; ++j) {
+                    auto v = p->get(j)->value<double>();
+                    if (!v) r.wrong_type("corners", *cn, "an array of 4 arrays of numbers [x, y, z]");
+                    o.corners[q][j] = *v;
+                }
+            }
+        }
+        s.objects.push_back(o);
+    }
 }
 
 void read_buildings(const TableReader& t, BuildingsConfig& c) {
@@ -446,7 +538,11 @@ void read_source(const TableReader& t, SourceConfig& c, bool constellation) {
     t.number("frequency_hz", closed(1e6, 1e12), c.frequency_hz);
     t.number("eirp_dbm", closed(-100, 120), c.eirp_dbm);
     c.eirp_given = t.has("eirp_dbm");
-    if (auto p = t.choice("polarization", {"vertical", "horizontal"})) c.polarization = *p;
+    const std::vector<std::string> pols = {"vertical", "horizontal", "slant", "rhcp", "lhcp"};
+    // GNSS signals are right-hand circular: a satellite without a written polarization transmits RHCP.
+    if (c.kind != SourceConfig::Kind::transmitter && !t.has("polarization")) c.polarization = "rhcp";
+    if (auto p = t.choice("polarization", pols)) c.polarization = *p;
+    if (auto p = t.choice("receiver_polarization", pols)) c.receiver_polarization = *p;
 }
 
 void read_constellation(const TableReader& t, SourceConfig& c) {
@@ -530,9 +626,17 @@ void read_trace(const TableReader& t, TraceConfig& c) {
     t.boolean("reflections", c.reflections);
     t.number("max_reflection_distance_m", open_closed(0, 1e6), c.max_reflection_distance_m);
     t.integer("threads", 0, 1024, c.threads);
+    t.integer("max_reflection_order", 1, 6, c.max_reflection_order);
+    t.boolean("diffraction", c.diffraction);
+    t.number("max_diffraction_distance_m", open_closed(0, 1e5), c.max_diffraction_distance_m);
+    t.number("edge_min_turn_deg", open_closed(0, 180), c.edge_min_turn_deg);
+    t.number("min_face_area_m2", closed(0, 1e9), c.min_face_area_m2);
 }
 
 void read_output(const TableReader& t, OutputConfig& c) {
+    bool paths = false;
+    if (t.has("paths")) t.boolean("paths", paths), c.paths = paths;
+    t.boolean("cir", c.cir);
     if (auto r = t.numbers("png_range_db", 2, closed(-500, 200), "an array of 2 numbers [min_db, max_db]")) {
         if (!((*r)[0] < (*r)[1]))
             t.ctx().fail(t.key_region("png_range_db"),
@@ -578,6 +682,7 @@ Scenario read_document(const toml::table& doc, const std::string& path) {
     read_materials(section("materials"), s.materials, s.source.frequency_hz);
     read_receivers(section("receivers"), s.receivers);
     read_trace(section("trace"), s.trace);
+    read_objects(top, s);
     read_output(section("output"), s.output);
     if (top.has("gnss") && !constellation)
         ctx.fail(top.key_region("gnss"), "[gnss] applies only to a study with [constellation]");

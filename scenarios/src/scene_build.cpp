@@ -9,6 +9,7 @@
 #include <ogr_spatialref.h>
 
 #include "internal/gdal_util.hpp"
+#include "internal/objects.hpp"
 #include "umbra/geo/error.hpp"
 #include "umbra/raytrace/materials.hpp"
 
@@ -146,8 +147,9 @@ std::unique_ptr<BuiltScene> build_scene(const Scenario& sc, const StageHooks& ho
 
     auto out = std::make_unique<BuiltScene>();
     BuiltScene& s = *out;
-    begin("reading terrain " + sc.terrain.dem_path);
-    s.grid = geo::read_elevation_grid(sc.terrain.dem_path);
+    begin("reading terrain " + (sc.terrain.kind == TerrainConfig::Kind::dem ? sc.terrain.dem_path : std::string("(synthetic)")));
+    s.grid = sc.terrain.kind == TerrainConfig::Kind::dem ? geo::read_elevation_grid(sc.terrain.dem_path)
+                                                         : internal::synthetic_terrain_grid(sc);   // flat / none
     end();
     const geo::ElevationGrid& grid = s.grid;
 
@@ -199,9 +201,10 @@ std::unique_ptr<BuiltScene> build_scene(const Scenario& sc, const StageHooks& ho
     std::vector<std::uint16_t> material_of_triangle(s.joined.mesh.triangle_count());
     for (std::size_t t = 0; t < material_of_triangle.size(); ++t)
         material_of_triangle[t] = std::uint16_t(s.joined.mesh.kind[t]);  // 0 terrain, 1 wall, 2 roof
-    s.ray_scene = std::make_unique<raytrace::RayScene>(
-        s.joined.mesh, std::vector<raytrace::Material>{terrain_material, wall_material, roof_material},
-        std::move(material_of_triangle));
+    std::vector<raytrace::Material> materials{terrain_material, wall_material, roof_material};
+    // [[objects]] (and no ground for terrain.kind = "none"), after the checks: they are not joined to the terrain.
+    internal::add_scenario_objects(sc, s.origin, s.joined.mesh, materials, material_of_triangle);
+    s.ray_scene = std::make_unique<raytrace::RayScene>(s.joined.mesh, std::move(materials), std::move(material_of_triangle));
     end();
     return out;
 }

@@ -17,12 +17,18 @@ struct CoverageGrid {
     std::vector<float> los;            ///< 1 / 0, NaN where no receiver
     std::vector<float> n_paths;        ///< NaN where no receiver
     std::vector<float> power_dbm;      ///< NaN where no receiver
+    /// Further bands (5, 6, …) in order, each cols·rows values, NaN where no receiver.
+    struct Band {
+        std::string name, unit;
+        std::vector<float> values;
+    };
+    std::vector<Band> extra;
 };
 
 /// Writes `path` and `contents` atomically (temp file + rename). Throws InputError naming the path on failure.
 void write_file_atomically(const std::string& path, const std::string& contents);
 
-/// coverage.tif: Float32 GeoTIFF, bands 1 path_gain_db, 2 los, 3 n_paths, 4 power_dbm (each with a band
+/// coverage.tif: Float32 GeoTIFF, bands 1 path_gain_db, 2 los, 3 n_paths, 4 power_dbm, then `extra` (each with a band
 /// description), NoData = −9999 where no receiver, the scene CRS and the grid's georeferencing.
 void write_coverage_geotiff(const std::string& path, const CoverageGrid& grid, const std::string& crs_wkt);
 

@@ -14,6 +14,23 @@ namespace umbra::scenarios {
 
 struct TerrainConfig {
     std::string dem_path;                 ///< [terrain] dem (required) — resolved against the scenario file's folder
+    /// [terrain] kind: "dem" (the file above), "flat" (a plane at height_m over extent, no CRS: local metres) or
+    /// "none" (no ground: canonical scenes of objects only; heights are above z = 0).
+    enum class Kind { dem, flat, none } kind = Kind::dem;
+    std::array<double, 4> extent{-1000, -1000, 1000, 1000};  ///< [xmin, ymin, xmax, ymax], flat / none
+    double height_m = 0;                  ///< flat: the ground's height, [-1e4, 1e4]
+};
+
+/// [[objects]]: an explicit solid or surface (canonical scenes). Coordinates in the scene CRS (metres).
+struct ObjectConfig {
+    enum class Kind { box, wall, screen, wedge } kind = Kind::box;
+    std::string material = "concrete";    ///< a P.2040-3 name valid at the frequency
+    std::array<double, 3> min{}, max{};   ///< box: opposite corners
+    std::array<std::array<double, 3>, 4> corners{};   ///< wall (one-sided, facing the CCW side) / screen (two-sided)
+    std::array<double, 2> position{};     ///< wedge: the vertical edge at (x, y)
+    std::array<double, 2> z_range{0, 10}; ///< wedge: the edge's z extent
+    std::array<double, 2> faces_deg{0, 90};  ///< wedge: azimuths of its two faces, CCW from +x (solid between)
+    double length_m = 100;                ///< wedge: length of the faces
 };
 
 struct BuildingsConfig {
@@ -49,7 +66,8 @@ struct SourceConfig {
     double frequency_hz = 1575.42e6;      ///< [1e6, 1e12]
     double eirp_dbm = 0;                  ///< [-100, 120]
     bool eirp_given = false;              ///< eirp_dbm was written (a constellation then uses it for every satellite)
-    std::string polarization = "vertical";  ///< "vertical" | "horizontal"
+    std::string polarization = "vertical";  ///< "vertical" | "horizontal" | "slant" | "rhcp" | "lhcp"; satellites: "rhcp"
+    std::string receiver_polarization;      ///< same choices; "" = as the source
     // [constellation]
     std::string ephemeris_path;           ///< constellation.ephemeris: TLE, RINEX 2 navigation or SP3 file (required)
     std::string ephemeris_format = "auto";  ///< constellation.format: "auto" | "tle" | "rinex" | "sp3"
@@ -90,12 +108,19 @@ struct TraceConfig {
     bool reflections = true;
     double max_reflection_distance_m = 500;  ///< (0, 1e6]
     int threads = 0;                          ///< [0, 1024], 0 = all
+    int max_reflection_order = 1;             ///< [1, 6]
+    bool diffraction = false;                 ///< first-order UTD (D, R-D, D-R)
+    double max_diffraction_distance_m = 100;  ///< (0, 1e5]
+    double edge_min_turn_deg = 20;            ///< (0, 180]
+    double min_face_area_m2 = 10;             ///< [0, 1e9]
 };
 
 struct OutputConfig {
     /// [output] png_range_db = [min, max]: colour scale of coverage.png (path gain, dB), each in [-500, 200], min < max.
     double png_min_db = -200, png_max_db = -120;
     bool png_auto_range = true;           ///< png_range_db absent: the 2nd–98th percentile of the map
+    std::optional<bool> paths;            ///< [output] paths: write paths.csv; default: when ≤ 10 000 receivers
+    bool cir = false;                     ///< [output] cir: cir.csv (taps per receiver) and pdp.png
 };
 
 struct Scenario {
@@ -109,6 +134,7 @@ struct Scenario {
     SourceConfig source;
     ReceiversConfig receivers;
     TraceConfig trace;
+    std::vector<ObjectConfig> objects;    ///< [[objects]]
     OutputConfig output;
     GnssConfig gnss;
 
