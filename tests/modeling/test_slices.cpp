@@ -405,6 +405,7 @@ TEST_CASE("prostate RT structure set: prostate, prostate (MRI), urethra reconstr
         CHECK(r.components.size() == 1);
         CHECK(genera(r) == std::vector<long>{0});
         CHECK(r.self_intersection_checked);
+        CHECK(r.self_intersection_free);  // the prostate's -15..-10 slab: a pinch copy moved into its own cone
         CHECK(max_reslice_error(c.r, st, 5.0) < 0.01);
     }
 }

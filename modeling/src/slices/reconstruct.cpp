@@ -524,8 +524,10 @@ void tile_group(const SliceData& L, const Side& lower, const SliceData& U, const
                                    " with several lateral faces");
     }
     // Pinches left (two cones of kept tetrahedra touching at one slice vertex, both anchored on slice triangles):
-    // the fans at the vertex that hold none of its contour edges get their own copy of it, moved 1% of the slab
-    // into the slab, so that the surface is a 2-manifold and stays free of self-contact.
+    // the fans at the vertex that hold none of its contour edges get their own copy of it, moved into the cone the
+    // fan closes around the vertex (along the mean of the unit vectors to the fan's other vertices, 1% of the
+    // shortest fan edge), so that the surface is a 2-manifold and stays free of self-contact. (A vertical move
+    // is not enough: the other sheet through the vertex can lean over the cone, and the copy would cross it.)
     std::vector<std::uint32_t> local_gid(lateral.size() * 3);
     for (std::size_t i = 0; i < lateral.size(); ++i)
         for (int k = 0; k < 3; ++k) local_gid[3 * i + k] = gid[lateral[i].v[k]];
@@ -555,8 +557,20 @@ void tile_group(const SliceData& L, const Side& lower, const SliceData& U, const
             for (const auto& [root, ce] : has_contour) {
                 if (ce) continue;
                 const std::uint32_t copy = static_cast<std::uint32_t>(out.vertices.size());
+                Vec3 dir{0, 0, 0};
+                double shortest = dz;
+                for (const auto& [w, l] : by_edge) {
+                    if (find(l[0]) != root) continue;
+                    const Vec3 e = pts[w] - pts[v];
+                    const double len = norm(e);
+                    if (len <= 0) continue;
+                    dir += e / len;
+                    shortest = std::min(shortest, len);
+                }
+                const double dlen = norm(dir);
                 Vec3 p = pts[v];
-                p.z += is_low(v) ? 0.01 * dz : -0.01 * dz;
+                if (dlen > 1e-9) p += dir * (0.01 * shortest / dlen);
+                else p.z += is_low(v) ? 0.01 * dz : -0.01 * dz;
                 out.vertices.push_back(p);
                 ++out.split_vertices;
                 for (auto i : fs)
