@@ -23,5 +23,7 @@ target_link_libraries(umbra_modeling PRIVATE nlohmann_json::nlohmann_json)
 target_sources(umbra_modeling PRIVATE
   src/decimate.cpp
   src/greedy_tin.cpp
+  src/certificate.cpp
+  src/scene_export.cpp
 )
 target_sources(umbra_modeling PRIVATE src/primitives.cpp)   # canonical-scene primitives (physics)

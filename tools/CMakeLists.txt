@@ -4,5 +4,6 @@ add_executable(umbra
   cmd_run.cpp
   cmd_reconstruct.cpp
   cmd_sky.cpp
+  cmd_scene.cpp
 )
 target_link_libraries(umbra PRIVATE umbra::scenarios CLI11::CLI11 umbra::warnings)

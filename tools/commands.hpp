@@ -11,5 +11,6 @@ using Action = std::function<int()>;
 void register_run(CLI::App& app, Action& action);
 void register_reconstruct(CLI::App& app, Action& action);
 void register_sky(CLI::App& app, Action& action);
+void register_scene(CLI::App& app, Action& action);
 
 }  // namespace umbra::tools

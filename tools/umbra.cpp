@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
     umbra::tools::register_run(app, action);
     umbra::tools::register_reconstruct(app, action);
     umbra::tools::register_sky(app, action);
+    umbra::tools::register_scene(app, action);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {

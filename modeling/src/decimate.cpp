@@ -176,6 +176,7 @@ public:
         m_has_dem = dem != nullptr;
         build_twins();
         grow_clusters();
+        absorb_fragments();
         build_chains();
         std::vector<Node> nodes;
         if (dem) nodes = dem_nodes(*dem);
@@ -183,10 +184,20 @@ public:
         for (int pass = 0;; ++pass) {
             res.passes = std::size_t(pass) + 1;
             triangulate_dirty();
-            if (nodes.empty()) break;
             assemble(res);
             const bool last = pass >= 40;
-            if (!check_nodes(nodes, res, last) || last) break;
+            bool again = check_nodes(nodes, res, last);
+            if (!again) {
+                // Chains simplified independently may cut through a neighbouring polygon: crossing triangles are
+                // escalated like clusters out of bound (raw rings, then kept; the source mesh has no crossing).
+                for (const auto& pr : internal::crossing_triangle_pairs(res.mesh)) {
+                    if (last) break;
+                    escalate(out_cluster[pr.first]);
+                    escalate(out_cluster[pr.second]);
+                    again = true;
+                }
+            }
+            if (!again || last) break;
         }
         assemble(res);
         res.polygons = clusters.size();
@@ -313,6 +324,55 @@ private:
                 }
             }
         }
+    }
+
+    // Region growing leaves fragments of one to a few faces between large clusters. A fragment face whose vertices
+    // are all within tolerance of an adjacent large cluster's plane moves into it (the plane is not refitted, so the
+    // cluster's invariant holds); emptied clusters are dropped and the ids compacted.
+    void absorb_fragments() {
+        const double tol = plane_tolerance();
+        constexpr std::size_t small = 4;
+        for (int round = 0; round < 3; ++round) {
+            bool moved = false;
+            for (std::uint32_t id = 0; id < clusters.size(); ++id) {
+                Cluster& C = clusters[id];
+                if (C.faces.size() >= small || C.kept) continue;
+                for (std::size_t i = 0; i < C.faces.size();) {
+                    const std::uint32_t f = C.faces[i];
+                    std::uint32_t target = none;
+                    for (std::uint32_t k = 0; k < 3 && target == none; ++k) {
+                        const std::uint32_t h = twin[3 * f + k];
+                        if (h == none) continue;
+                        const std::uint32_t c = cluster[h / 3];
+                        const Cluster& D = clusters[c];
+                        if (c == id || D.faces.size() < small || D.kept || D.kind != C.kind || D.building != C.building)
+                            continue;
+                        bool ok = dot(M.normal(f), D.plane.normal()) > 0;
+                        for (auto v : M.triangles[f]) ok = ok && D.plane.distance(M.vertices[v]) <= tol;
+                        if (ok) target = c;
+                    }
+                    if (target == none) {
+                        ++i;
+                        continue;
+                    }
+                    clusters[target].faces.push_back(f);
+                    cluster[f] = target;
+                    C.faces[i] = C.faces.back();
+                    C.faces.pop_back();
+                    moved = true;
+                }
+            }
+            if (!moved) break;
+        }
+        std::vector<std::uint32_t> remap(clusters.size(), none);
+        std::vector<Cluster> kept_clusters;
+        for (std::uint32_t id = 0; id < clusters.size(); ++id) {
+            if (clusters[id].faces.empty()) continue;
+            remap[id] = std::uint32_t(kept_clusters.size());
+            kept_clusters.push_back(std::move(clusters[id]));
+        }
+        clusters = std::move(kept_clusters);
+        for (auto& c : cluster) c = remap[c];
     }
 
     // Chains: the boundary edges between clusters (and along the border), split at corner vertices (boundary degree
@@ -573,6 +633,7 @@ private:
 
     // Returns true when some node was out of bound (and its clusters were made raw).
     bool check_nodes(const std::vector<Node>& nodes, DecimateResult& res, bool final_pass) {
+        if (nodes.empty()) return false;
         internal::TerrainLocator loc(res.mesh);
         const double bound = opt.max_vertical_error_m * (1 + 1e-9) + 1e-9;
         bool violated = false;

@@ -479,6 +479,17 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
         {"timings_s", stages.timings()},
         {"outputs", rr.outputs},
     };
+    // The scene certificate (issue 3): invariants, crossings, errors vs the DEM (and vs the undecimated scene).
+    summary["certificate"] = json::parse(built->certificate.to_json());
+    if (const auto& d = built->decimation)
+        summary["scene"]["decimation"] = {{"merge_grade", sc.scene.merge_grade},
+                                          {"max_vertical_error_m", sc.scene.max_vertical_error_m},
+                                          {"triangles_before", d->triangles_before},
+                                          {"polygons", d->polygons},
+                                          {"contours", d->contours},
+                                          {"triangles_after", d->triangles_after},
+                                          {"kept_polygons", d->kept_polygons},
+                                          {"measured_max_vertical_error_m", d->max_vertical_error_m}};
     const fs::path summary_path = out / "summary.json";
     rr.outputs.push_back(summary_path.string());
     summary["outputs"] = rr.outputs;

@@ -41,6 +41,7 @@ const char* const kKeys[] = {
     "trace.max_reflection_order", "trace.diffraction", "trace.max_diffraction_distance_m", "trace.edge_min_turn_deg",
     "trace.min_face_area_m2",
     "output.png_range_db", "output.paths", "output.cir",
+    "scene.decimate", "scene.merge_grade", "scene.max_vertical_error_m",
     "gnss.min_los_satellites", "gnss.chip_rate_hz", "gnss.correlator_spacing_chips", "gnss.noise_figure_db",
     "gnss.antenna_noise_temperature_k", "gnss.antenna_gain_dbi", "gnss.series_receivers",
 };
@@ -456,6 +457,12 @@ void read_buildings(const TableReader& t, BuildingsConfig& c) {
     if (auto s = t.choice("on_bad_building", {"skip", "fail"})) c.fail_on_bad_building = *s == "fail";
 }
 
+void read_scene(const TableReader& t, SceneConfig& c) {
+    t.boolean("decimate", c.decimate);
+    t.number("merge_grade", closed(0, 1), c.merge_grade);
+    t.number("max_vertical_error_m", open_closed(0, 100), c.max_vertical_error_m);
+}
+
 /// Material names must be in the P.2040-3 catalogue and valid at the source frequency (read [source] first).
 void read_materials(const TableReader& t, MaterialsConfig& c, double frequency_hz) {
     const std::vector<std::string> names = raytrace::material_names();
@@ -676,6 +683,7 @@ Scenario read_document(const toml::table& doc, const std::string& path) {
                                       "missing required section [terrain] (with dem = \"FILE\")");
     read_terrain(section("terrain"), s.terrain);
     read_buildings(section("buildings"), s.buildings);
+    read_scene(section("scene"), s.scene);
     const bool constellation = top.has("constellation");
     read_source(section("source"), s.source, constellation);
     if (constellation) read_constellation(section("constellation"), s.source);

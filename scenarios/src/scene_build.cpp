@@ -185,8 +185,26 @@ std::unique_ptr<BuiltScene> build_scene(const Scenario& sc, const StageHooks& ho
         note(std::to_string(s.joined.rejected.size()) + " building(s) rejected (see summary.json), first: " +
              s.joined.rejected.front().id + ": " + s.joined.rejected.front().reason);
 
-    begin("checking the scene mesh");
-    s.report = modeling::check_mesh(s.joined.mesh);
+    if (sc.scene.decimate) {
+        begin("decimating the scene (thesis Algorithms 6-8)");
+        modeling::DecimateOptions dopt;
+        dopt.merge_grade = sc.scene.merge_grade;
+        dopt.max_vertical_error_m = sc.scene.max_vertical_error_m;
+        modeling::DecimateResult d = modeling::decimate(s.joined.mesh, dopt, &grid);
+        s.undecimated = std::move(s.joined.mesh);
+        s.joined.mesh = std::move(d.mesh);
+        d.mesh = modeling::TriangleMesh{};
+        s.decimation = std::move(d);
+        end();
+        note("decimation: " + std::to_string(s.decimation->triangles_before) + " -> " +
+             std::to_string(s.decimation->polygons) + " polygons / " + std::to_string(s.decimation->contours) +
+             " contours -> " + std::to_string(s.decimation->triangles_after) + " triangles");
+    }
+
+    begin("certifying the scene mesh");
+    s.certificate = modeling::certify_scene(s.joined.mesh, s.joined.buildings, &grid,
+                                            s.decimation ? &s.undecimated : nullptr, 2.0);
+    s.report = s.certificate.mesh;
     end();
     {
         const auto& report = s.report;

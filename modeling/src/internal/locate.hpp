@@ -4,12 +4,16 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "umbra/geo/raster.hpp"
 #include "umbra/modeling/mesh.hpp"
 
 namespace umbra::modeling::internal {
+
+/// Pairs of triangles (indexes) that cross, as count_self_intersections counts them (certificate.cpp).
+std::vector<std::pair<std::uint32_t, std::uint32_t>> crossing_triangle_pairs(const TriangleMesh& mesh);
 
 class TerrainLocator {
 public:

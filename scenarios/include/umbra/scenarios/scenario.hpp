@@ -115,6 +115,13 @@ struct TraceConfig {
     double min_face_area_m2 = 10;             ///< [0, 1e9]
 };
 
+/// [scene]: decimation of the joined scene (modeling::decimate, thesis Algorithms 6–8).
+struct SceneConfig {
+    bool decimate = false;                ///< decimate = true | false
+    double merge_grade = 1.0;             ///< [0, 1]
+    double max_vertical_error_m = 0.5;    ///< (0, 100]
+};
+
 struct OutputConfig {
     /// [output] png_range_db = [min, max]: colour scale of coverage.png (path gain, dB), each in [-500, 200], min < max.
     double png_min_db = -200, png_max_db = -120;
@@ -137,6 +144,7 @@ struct Scenario {
     std::vector<ObjectConfig> objects;    ///< [[objects]]
     OutputConfig output;
     GnssConfig gnss;
+    SceneConfig scene;
 
     /// "FILE:LINE:COL" of every key that was read, by dotted name ("source.azimuth_deg", "receivers.point[1].x"),
     /// so that later stages can point at the line that set a value (e.g. an unknown material name).

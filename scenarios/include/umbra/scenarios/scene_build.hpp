@@ -11,6 +11,8 @@
 #include "umbra/geo/frames.hpp"
 #include "umbra/geo/raster.hpp"
 #include "umbra/modeling/buildings.hpp"
+#include "umbra/modeling/certificate.hpp"
+#include "umbra/modeling/decimate.hpp"
 #include "umbra/modeling/mesh_checks.hpp"
 #include "umbra/modeling/terrain.hpp"
 #include "umbra/raytrace/scene.hpp"
@@ -35,7 +37,11 @@ struct BuiltScene {
     double convergence_deg = 0;               ///< meridian convergence at the origin (azimuth_grid = true − this)
     modeling::TerrainMesh terrain;
     modeling::JoinResult joined;
-    modeling::MeshReport report;
+    modeling::MeshReport report;                ///< of the final mesh (decimated when [scene] decimate)
+    /// [scene] decimate: the statistics, and the joined mesh before decimation (joined.mesh is then the decimated one).
+    std::optional<modeling::DecimateResult> decimation;
+    modeling::TriangleMesh undecimated;
+    modeling::SceneCertificate certificate;     ///< of joined.mesh vs the DEM (and vs `undecimated` when decimated)
     std::unique_ptr<raytrace::RayScene> ray_scene;  ///< materials: 0 terrain, 1 walls, 2 roofs
 
     BuiltScene() = default;

@@ -1,0 +1,70 @@
+// The scene certificate (issue 3 §4–5): invariants, self-intersections, and the distance between the scene and its
+// source data, computed from the triangles (never assumed) and written into summary.json.
+#pragma once
+#include <cstddef>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "umbra/geo/raster.hpp"
+#include "umbra/modeling/buildings.hpp"
+#include "umbra/modeling/mesh_checks.hpp"
+
+namespace umbra::modeling {
+
+/// Vertical distance between a scene's terrain and the DEM, at the DEM nodes.
+struct VerticalErrorStats {
+    std::size_t nodes = 0;      ///< nodes checked (valid, with terrain over them in the reference scene)
+    std::size_t uncovered = 0;  ///< of those, nodes with no terrain over them in the scene (a hole: never expected)
+    double max_m = 0, rms_m = 0, mean_m = 0;
+};
+
+/// Errors at every valid DEM node that `reference` (the undecimated scene: nullptr = `scene` itself) has terrain
+/// over (nodes under buildings and in voids are skipped). Piecewise-linear surface height vs node height.
+VerticalErrorStats vertical_error_at_nodes(const TriangleMesh& scene, const geo::ElevationGrid& dem,
+                                           const TriangleMesh* reference = nullptr);
+
+/// Hausdorff distance between two surfaces, metres, estimated on samples: every vertex, edge midpoint and a
+/// barycentric lattice of spacing ≤ `spacing_m` on each triangle, each at its exact distance to the other surface
+/// (nearest triangle by a uniform grid search). A lower bound of the true distance, off by at most about
+/// spacing_m × the surfaces' slope difference.
+struct HausdorffStats {
+    double a_to_b_m = 0, b_to_a_m = 0;  ///< one-sided: max over samples of a of the distance to b, and back
+    double symmetric_m = 0;             ///< max of the two
+    double a_to_b_rms_m = 0, b_to_a_rms_m = 0;
+    std::size_t samples_a = 0, samples_b = 0;
+};
+HausdorffStats hausdorff_distance(const TriangleMesh& a, const TriangleMesh& b, double spacing_m = 1.0);
+
+/// Pairs of triangles that cross (an edge of one passes strictly through the interior of the other, more than 1e-9 m
+/// from its plane and edges). Triangles sharing an edge are not tested (a fold shows in check_mesh as orientation);
+/// coplanar overlaps are not detected. Spatial hash of triangle boxes: O(n) for a scene of even triangle sizes.
+/// `examples`: the first few crossings, with coordinates.
+std::size_t count_self_intersections(const TriangleMesh& mesh, std::vector<std::string>* examples = nullptr);
+
+struct SceneCertificate {
+    MeshReport mesh;                      ///< check_mesh: boundary loops, non-manifold, T-junctions, Euler, min angle
+    bool bounded = false;                 ///< every vertex finite, at least one triangle
+    bool closed = false;                  ///< no boundary edge (a terrain scene has its border: false is expected)
+    std::size_t self_intersections = 0;
+    double sliver_angle_deg = 1.0;        ///< triangles with a smaller angle count as slivers (reported, not fatal)
+    std::size_t sliver_triangles = 0;
+    std::size_t faces_under_buildings = 0;  ///< terrain triangles whose centroid is inside a footprint (must be 0)
+    std::optional<VerticalErrorStats> vertical;  ///< vs the DEM (when given)
+    std::optional<HausdorffStats> hausdorff;     ///< scene (a) vs source surface (b) (when given)
+    std::vector<std::string> problems;
+    /// Manifold, consistently oriented, no T-junction, no degenerate triangle, no crossing, nothing under a building,
+    /// no terrain hole over a DEM node, and (when `max_vertical_error_m` > 0) vertical error within it.
+    bool ok(double max_vertical_error_m = 0) const;
+    /// A JSON object (keys as the fields, snake_case), indented by `indent` spaces after each newline.
+    std::string to_json(int indent = 2) const;
+};
+
+/// Certifies a scene. `dem`: the grid the terrain came from (vertical errors); `source`: the undecimated scene
+/// (Algorithm 5 faceting through the DEM nodes + footprints extruded to their roofs: the source data as a surface)
+/// for the Hausdorff distance and the set of nodes checked; nullptr skips them.
+SceneCertificate certify_scene(const TriangleMesh& scene, const std::vector<PlacedBuilding>& buildings,
+                               const geo::ElevationGrid* dem = nullptr, const TriangleMesh* source = nullptr,
+                               double hausdorff_spacing_m = 1.0);
+
+}  // namespace umbra::modeling

@@ -1,0 +1,166 @@
+// Scene exporters (see scene_export.hpp). Plain streams; each file written to NAME.tmp then renamed.
+#include "umbra/modeling/scene_export.hpp"
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+#include <vector>
+
+#include "umbra/geo/error.hpp"
+
+namespace umbra::modeling {
+namespace {
+
+void write_atomically(const std::string& path, const std::string& data) {
+    const std::string tmp = path + ".tmp";
+    {
+        std::ofstream f(tmp, std::ios::binary);
+        if (!f) throw InputError(path, "cannot open for writing");
+        f.write(data.data(), std::streamsize(data.size()));
+        if (!f) throw InputError(path, "write failed");
+    }
+    std::error_code ec;
+    std::filesystem::rename(tmp, path, ec);
+    if (ec) throw InputError(path, "cannot rename " + tmp + " (" + ec.message() + ")");
+}
+
+template <class T>
+void put(std::string& s, T v) {
+    char b[sizeof(T)];
+    std::memcpy(b, &v, sizeof(T));
+    s.append(b, sizeof(T));
+}
+
+std::string json_string(const std::string& in) {
+    std::string s = "\"";
+    for (char c : in) {
+        if (c == '"' || c == '\\') s += '\\', s += c;
+        else if (c == '\n') s += "\\n";
+        else if (static_cast<unsigned char>(c) < 0x20) s += ' ';
+        else s += c;
+    }
+    return s + "\"";
+}
+
+const double kind_rgb[3][3] = {{0.55, 0.45, 0.30}, {0.70, 0.35, 0.25}, {0.50, 0.50, 0.55}};
+
+}  // namespace
+
+void write_scene_ply(const std::string& path, const TriangleMesh& mesh) {
+    std::ostringstream h;
+    h << "ply\nformat binary_little_endian 1.0\ncomment umbra scene, local frame: x east, y north, z up [m]\n"
+      << "comment origin (scene CRS) " << std::setprecision(15) << mesh.origin.x << " " << mesh.origin.y << " "
+      << mesh.origin.z << "\ncomment material 0 terrain, 1 wall, 2 roof\n"
+      << "element vertex " << mesh.vertices.size() << "\nproperty double x\nproperty double y\nproperty double z\n"
+      << "element face " << mesh.triangles.size() << "\nproperty list uchar int vertex_indices\n"
+      << "property uchar material\nproperty int building\nend_header\n";
+    std::string s = h.str();
+    s.reserve(s.size() + mesh.vertices.size() * 24 + mesh.triangles.size() * 18);
+    for (const auto& v : mesh.vertices) put(s, v.x), put(s, v.y), put(s, v.z);
+    for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+        put(s, std::uint8_t(3));
+        for (auto v : mesh.triangles[t]) put(s, std::int32_t(v));
+        put(s, std::uint8_t(mesh.kind[t]));
+        put(s, std::int32_t(mesh.building[t]));
+    }
+    write_atomically(path, s);
+}
+
+void write_scene_obj(const std::string& path, const TriangleMesh& mesh, const SceneMaterials& materials) {
+    namespace fs = std::filesystem;
+    const fs::path p(path);
+    const std::string mtl_name = p.stem().string() + ".mtl";
+    std::ostringstream mtl;
+    for (int k = 0; k < 3; ++k)
+        mtl << "newmtl " << materials.by_kind[std::size_t(k)] << "\nKd " << kind_rgb[k][0] << " " << kind_rgb[k][1]
+            << " " << kind_rgb[k][2] << "\n\n";
+    write_atomically((p.parent_path() / mtl_name).string(), mtl.str());
+    std::ostringstream o;
+    o << "# umbra scene: local frame x east, y north, z up [m], origin (scene CRS) " << std::setprecision(15)
+      << mesh.origin.x << " " << mesh.origin.y << " " << mesh.origin.z << "\nmtllib " << mtl_name << "\n";
+    o << std::setprecision(10);
+    for (const auto& v : mesh.vertices) o << "v " << v.x << " " << v.y << " " << v.z << "\n";
+    for (int k = 0; k < 3; ++k) {
+        bool any = false;
+        for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+            if (int(mesh.kind[t]) != k) continue;
+            if (!any) o << "g " << to_string(SurfaceKind(k)) << "\nusemtl " << materials.by_kind[std::size_t(k)] << "\n";
+            any = true;
+            const auto& tri = mesh.triangles[t];
+            o << "f " << tri[0] + 1 << " " << tri[1] + 1 << " " << tri[2] + 1 << "\n";
+        }
+    }
+    write_atomically(path, o.str());
+}
+
+int write_mitsuba_scene(const std::string& dir, const TriangleMesh& mesh, const SceneMaterials& materials) {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    fs::create_directories(fs::path(dir) / "meshes", ec);
+    if (ec) throw InputError(dir, "cannot create the meshes folder (" + ec.message() + ")");
+    // Kinds sharing a material go into one PLY.
+    std::vector<std::string> names;
+    for (const auto& n : materials.by_kind)
+        if (std::find(names.begin(), names.end(), n) == names.end()) names.push_back(n);
+    std::ostringstream xml;
+    xml << "<?xml version=\"1.0\" encoding=\"utf-8\"?>\n"
+        << "<!-- umbra scene for Mitsuba 3 / Sionna RT. Local frame: x east, y north, z up, metres, origin and CRS in\n"
+        << "     frame.json. Materials are Sionna RT ITU radio materials (ITU-R P.2040). -->\n"
+        << "<scene version=\"2.1.0\">\n";
+    for (const auto& n : names)
+        xml << "  <bsdf type=\"itu-radio-material\" id=\"mat-itu_" << n << "\">\n    <string name=\"type\" value=\"" << n
+            << "\"/>\n    <float name=\"thickness\" value=\"0.1\"/>\n  </bsdf>\n";
+    int files = 0;
+    for (const auto& n : names) {
+        std::vector<std::int64_t> remap(mesh.vertices.size(), -1);
+        std::vector<Vec3> verts;
+        std::vector<std::array<std::int32_t, 3>> tris;
+        for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+            if (materials.by_kind[std::size_t(mesh.kind[t])] != n) continue;
+            std::array<std::int32_t, 3> f{};
+            for (int k = 0; k < 3; ++k) {
+                auto& r = remap[mesh.triangles[t][std::size_t(k)]];
+                if (r < 0) r = std::int64_t(verts.size()), verts.push_back(mesh.vertices[mesh.triangles[t][std::size_t(k)]]);
+                f[std::size_t(k)] = std::int32_t(r);
+            }
+            tris.push_back(f);
+        }
+        if (tris.empty()) continue;
+        std::ostringstream h;
+        h << "ply\nformat binary_little_endian 1.0\nelement vertex " << verts.size()
+          << "\nproperty float x\nproperty float y\nproperty float z\nelement face " << tris.size()
+          << "\nproperty list uchar int vertex_indices\nend_header\n";
+        std::string s = h.str();
+        for (const auto& v : verts) put(s, float(v.x)), put(s, float(v.y)), put(s, float(v.z));
+        for (const auto& f : tris) {
+            put(s, std::uint8_t(3));
+            for (auto v : f) put(s, v);
+        }
+        write_atomically((fs::path(dir) / "meshes" / (n + ".ply")).string(), s);
+        ++files;
+        xml << "  <shape type=\"ply\" id=\"mesh-" << n << "\">\n    <string name=\"filename\" value=\"meshes/" << n
+            << ".ply\"/>\n    <boolean name=\"face_normals\" value=\"true\"/>\n    <ref id=\"mat-itu_" << n
+            << "\" name=\"bsdf\"/>\n  </shape>\n";
+    }
+    xml << "</scene>\n";
+    write_atomically((fs::path(dir) / "scene.xml").string(), xml.str());
+    return files;
+}
+
+void write_scene_frame(const std::string& path, const Vec3& origin, const std::string& crs_name,
+                       const std::string& crs_wkt, double convergence_deg) {
+    std::ostringstream j;
+    j << std::setprecision(15) << "{\n  \"frame\": \"local\",\n  \"axes\": \"x = grid east, y = grid north, z = up\",\n"
+      << "  \"units\": \"m\",\n  \"origin_in_crs\": [" << origin.x << ", " << origin.y << ", " << origin.z << "],\n"
+      << "  \"crs_to_local\": \"local = crs - origin_in_crs (a translation; heights unchanged)\",\n"
+      << "  \"crs_name\": " << json_string(crs_name) << ",\n  \"crs_wkt\": " << json_string(crs_wkt) << ",\n"
+      << "  \"meridian_convergence_deg\": " << convergence_deg
+      << ",\n  \"convergence_note\": \"azimuth_grid = azimuth_true - meridian_convergence_deg\"\n}\n";
+    write_atomically(path, j.str());
+}
+
+}  // namespace umbra::modeling
