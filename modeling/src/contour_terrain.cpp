@@ -250,6 +250,7 @@ ContourTerrain terrain_from_contours(const std::vector<IsoLine>& input, const Co
         interval = std::min(interval, it->first - std::prev(it)->first);
 
     ContourTerrain out;
+    out.rect = rect;
     if (joined) out.closing_notes.push_back(std::to_string(joined) + " line(s) joined to a neighbour at a shared end");
     if (nudged)
         out.closing_notes.push_back(std::to_string(nudged) + " pair(s) of line ends on one border point moved apart");
@@ -493,6 +494,48 @@ TriangleMesh contour_tin(const std::vector<IsoLine>& lines) {
     m.kind.assign(m.triangles.size(), SurfaceKind::terrain);
     m.building.assign(m.triangles.size(), -1);
     return m;
+}
+
+}  // namespace umbra::modeling
+
+namespace umbra::modeling {
+
+std::vector<IsoLine> iso_lines_from(const geo::ContourLines& lines) {
+    std::vector<IsoLine> out;
+    out.reserve(lines.lines.size());
+    for (const auto& l : lines.lines) out.push_back({l.points, l.elevation_m, l.closed, l.id});
+    return out;
+}
+
+geo::ElevationGrid grid_from_surface(const TriangleMesh& surface, const MapRect& rect, double cell_m) {
+    if (!(cell_m > 0) || !(rect.x1 > rect.x0 && rect.y1 > rect.y0))
+        throw InputError("grid_from_surface", "cell_m = " + std::to_string(cell_m) +
+                                                  " and the map rectangle must be > 0 and non-empty");
+    geo::ElevationGrid g;
+    // Cells tile the rectangle exactly: the spacing is rounded to a whole number of cells per side.
+    g.cols = std::max(1, static_cast<int>(std::lround((rect.x1 - rect.x0) / cell_m)));
+    g.rows = std::max(1, static_cast<int>(std::lround((rect.y1 - rect.y0) / cell_m)));
+    if (static_cast<double>(g.cols) * g.rows > 1e8)
+        throw InputError("grid_from_surface", "cell_m = " + std::to_string(cell_m) + " gives " +
+                                                  std::to_string(g.cols) + " x " + std::to_string(g.rows) +
+                                                  " nodes; expected at most 1e8");
+    g.cell_dx = (rect.x1 - rect.x0) / g.cols;
+    g.cell_dy = (rect.y1 - rect.y0) / g.rows;
+    g.origin_x = rect.x0;
+    g.origin_y = rect.y1;
+    g.height_m.assign(static_cast<std::size_t>(g.cols) * g.rows, 0.0);
+    g.valid.assign(g.height_m.size(), 1);
+    // Sample the top-most surface at the nodes: its error against a zero grid is its height.
+    const HeightScore s = score_against_grid(surface, g);
+    for (std::size_t i = 0; i < g.height_m.size(); ++i) {
+        if (std::isnan(s.error_m[i])) {
+            g.valid[i] = 0;
+            g.height_m[i] = std::nan("");
+        } else {
+            g.height_m[i] = s.error_m[i];
+        }
+    }
+    return g;
 }
 
 }  // namespace umbra::modeling

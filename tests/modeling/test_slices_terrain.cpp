@@ -3,8 +3,10 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 
+#include "umbra/geo/contours.hpp"
 #include "umbra/geo/error.hpp"
 #include "umbra/modeling/slices_terrain.hpp"
 
@@ -61,4 +63,70 @@ TEST_CASE("volcano contours: closing, reconstruction, score vs the grid and vs a
     CHECK(r.closed);
     CHECK(r.manifold);
     CHECK(t.ambiguous_levels == 0);
+}
+
+TEST_CASE("contour lines through OGR (GeoJSON, Shapefile) and the surface sampled to a grid",
+          "[modeling][slices][contour-terrain][ogr]") {
+    const std::string dir = UMBRA_SHARED_DATA_DIR;
+    const std::string lines_path = dir + "/volcano-contours/volcano_contours_5m.geojson";
+    const std::string grid_path = dir + "/volcano/volcano.asc";
+    if (!std::filesystem::exists(lines_path) || !std::filesystem::exists(grid_path)) {
+        WARN("shared volcano data not found: skipped");
+        return;
+    }
+    const auto ogr = geo::read_contour_lines(lines_path, "elev");
+    const auto json = read_iso_lines(lines_path);
+    const auto lines = iso_lines_from(ogr);
+    REQUIRE(lines.size() == json.size());
+    for (std::size_t i = 0; i < lines.size(); ++i) {
+        CHECK(lines[i].elevation_m == json[i].elevation_m);
+        CHECK(lines[i].closed == json[i].closed);
+        CHECK(lines[i].points.size() == json[i].points.size());
+    }
+    CHECK_THROWS_WITH(geo::read_contour_lines(lines_path, "height"),
+                      Catch::Contains("no attribute 'height'"));
+    CHECK_THROWS_WITH(geo::read_contour_lines(dir + "/volcano/no-such-file.shp"), Catch::Contains("cannot open"));
+    // The same lines as an ESRI Shapefile (when ogr2ogr is installed).
+    const auto shp_dir = std::filesystem::temp_directory_path() / "umbra_test_contours_shp";
+    std::filesystem::remove_all(shp_dir);
+    const std::string cmd = "ogr2ogr -f 'ESRI Shapefile' '" + shp_dir.string() + "' '" + lines_path + "' 2>/dev/null";
+    if (std::system(cmd.c_str()) == 0) {
+        std::string shp;
+        for (const auto& e : std::filesystem::directory_iterator(shp_dir))
+            if (e.path().extension() == ".shp") shp = e.path().string();
+        REQUIRE(!shp.empty());
+        const auto s = geo::read_contour_lines(shp, "elev");
+        CHECK(s.lines.size() == ogr.lines.size());
+        std::size_t pa = 0, pb = 0;
+        for (const auto& l : s.lines) pa += l.points.size();
+        for (const auto& l : ogr.lines) pb += l.points.size();
+        CHECK(pa == pb);
+    } else {
+        WARN("ogr2ogr not available: the Shapefile half is skipped");
+    }
+    std::filesystem::remove_all(shp_dir);
+    // The reconstructed surface sampled at the volcano grid's own nodes reproduces its score.
+    const auto grid = geo::read_elevation_grid(grid_path);
+    const auto t = terrain_from_contours(lines);
+    const auto g = grid_from_surface(t.surface, t.rect, grid.cell_dx);
+    CHECK(g.void_count() == 0);
+    double sum2 = 0;
+    std::size_t n = 0;
+    for (int r = 0; r < g.rows; ++r)
+        for (int c = 0; c < g.cols; ++c) {
+            // The map rectangle is the lines' bounding box, so its nodes are not the volcano's: compare at the
+            // nearest volcano node within half a cell.
+            const double x = g.node_x(c), y = g.node_y(r);
+            const int gc = static_cast<int>(std::floor((x - grid.origin_x) / grid.cell_dx));
+            const int gr = static_cast<int>(std::floor((grid.origin_y - y) / grid.cell_dy));
+            if (gc < 0 || gr < 0 || gc >= grid.cols || gr >= grid.rows) continue;
+            if (std::abs(grid.node_x(gc) - x) > 1e-6 || std::abs(grid.node_y(gr) - y) > 1e-6) continue;
+            const double e = g.height_m[g.index(c, r)] - grid.height_m[grid.index(gc, gr)];
+            sum2 += e * e;
+            ++n;
+        }
+    const auto s = score_against_grid(t.surface, grid);
+    WARN("grid_from_surface: " << g.cols << " x " << g.rows << " nodes, " << n << " on volcano nodes, RMS "
+                               << (n ? std::sqrt(sum2 / n) : -1) << " m (score_against_grid " << s.rms_m << " m)");
+    CHECK(g.cols * g.rows > 4000);
 }

@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "umbra/geo/contours.hpp"
 #include "umbra/geo/raster.hpp"
 #include "umbra/modeling/mesh.hpp"
 #include "umbra/modeling/slices.hpp"
@@ -34,6 +35,7 @@ struct ContourTerrainOptions {
 
 struct ContourTerrain {
     TriangleMesh surface;          ///< the terrain surface (walls on the rectangle and the base removed), z up
+    MapRect rect;                  ///< the map rectangle used
     ContourStack stack;            ///< the closed regions "above h" per level, plus a base slice
     ReconstructReport report;      ///< of the slice reconstruction
     std::vector<std::string> closing_notes;  ///< per level: the side chosen and the evidence; ambiguous cases
@@ -60,6 +62,14 @@ HeightScore common_nodes(const HeightScore& a, const HeightScore& b);
 /// Vertical error of a terrain mesh (top-most surface over each node) against the valid nodes of `grid`, whose node
 /// coordinates are taken as they are (no origin shift).
 HeightScore score_against_grid(const TriangleMesh& surface, const geo::ElevationGrid& grid);
+
+/// Contour lines read through OGR (geo::read_contour_lines: GeoJSON, Shapefile, ...) as iso-lines.
+std::vector<IsoLine> iso_lines_from(const geo::ContourLines& lines);
+
+/// Samples the top-most surface at the nodes (cell centres) of a grid over `rect` with spacing `cell_m` (rounded
+/// so that whole cells tile the rectangle); nodes the surface does not cover are invalid. No CRS is set.
+/// Throws InputError for cell_m <= 0, an empty rectangle or more than 1e8 nodes.
+geo::ElevationGrid grid_from_surface(const TriangleMesh& surface, const MapRect& rect, double cell_m);
 
 /// The usual GIS baseline: a constrained Delaunay TIN of the contour vertices (z = level), contour edges forced.
 TriangleMesh contour_tin(const std::vector<IsoLine>& lines);
