@@ -13,6 +13,7 @@
 
 #include "umbra/geo/error.hpp"
 #include "umbra/scenarios/scenario.hpp"
+#include "umbra/scenarios/scene_build.hpp"
 
 using namespace umbra::scenarios;
 
@@ -212,7 +213,7 @@ TEST_CASE("bad enum values list the choices and suggest the nearest", "[scenario
     CHECK(inline_error("[buildings]\non_bad_building = \"ignore\"\n") ==
           kInline + ":5:1: buildings.on_bad_building = \"ignore\" is not one of \"skip\", \"fail\"");
     CHECK(inline_error("[source]\npolarization = \"vertcal\"\n") ==
-          kInline + ":5:1: source.polarization = \"vertcal\" is not one of \"vertical\", \"horizontal\" — did you mean "
+          kInline + ":5:1: source.polarization = \"vertcal\" is not one of \"vertical\", \"horizontal\", \"slant\", \"rhcp\", \"lhcp\" — did you mean "
                     "\"vertical\"?");
 }
 
@@ -317,4 +318,36 @@ TEST_CASE("every scenario shipped under scenarios/ parses", "[scenarios][parser]
         ++n;
     }
     CHECK(n >= 1);
+}
+
+TEST_CASE("terrain.contours: iso-lines instead of a DEM", "[scenarios][parser][contours]") {
+    const std::string lines = std::string(UMBRA_SHARED_DATA_DIR) + "/volcano-contours/volcano_contours_5m.geojson";
+    if (!std::filesystem::exists(lines)) {
+        WARN("shared volcano contours not found: skipped");
+        return;
+    }
+    const std::string head = "version = 1\n[terrain]\ncontours = \"" + lines + "\"\n";  // 3 lines
+    const Scenario s = parse_scenario_text(head + "cell_m = 10\n", kInline);
+    CHECK(s.terrain.kind == TerrainConfig::Kind::contours);
+    CHECK(s.terrain.contours_path == lines);
+    CHECK(s.terrain.elevation_attribute == "elev");
+    CHECK(s.terrain.cell_m == 10);
+    CHECK(error_of([&] { parse_scenario_text(head + "dem = \"data/dem.asc\"\n", kInline); }) ==
+          kInline + ":4:1: terrain.dem does not apply to terrain.contours");
+    CHECK(error_of([&] { parse_scenario_text(head + "kind = \"flat\"\n", kInline); }) ==
+          kInline + ":3:1: terrain.contours applies only to terrain.kind = \"contours\"");
+    CHECK(inline_error("cell_m = 5\n") == kInline + ":4:1: terrain.cell_m applies only to terrain.contours");
+    CHECK(error_of([&] { parse_scenario_text(head + "cell_m = 0\n", kInline); }) ==
+          kInline + ":4:1: terrain.cell_m = 0 is not in [0.1, 1000]");
+    // The scene: the reconstructed surface sampled at 10 m, the volcano grid's own spacing and extent.
+    std::vector<std::string> notes;
+    StageHooks hooks;
+    hooks.note = [&](const std::string& n) { notes.push_back(n); };
+    const auto scene = build_scene(s, hooks);
+    CHECK(scene->grid.cols == 87);
+    CHECK(scene->grid.rows == 61);
+    CHECK(scene->grid.void_count() == 0);
+    CHECK(scene->report.ok());
+    REQUIRE(!notes.empty());
+    CHECK(notes.front().rfind("contour terrain: 39 lines, 21 levels", 0) == 0);
 }
