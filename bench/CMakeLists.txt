@@ -27,3 +27,9 @@ target_link_libraries(umbra_bench_slices PRIVATE umbra::modeling umbra::warnings
 target_compile_definitions(umbra_bench_slices PRIVATE
   UMBRA_SLICES_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data/slices"
   UMBRA_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data/shared")
+
+# Scene build / decimation / certificate (issue 3): Taunton, synthetic cities, greedy TIN baseline.
+#   build/bench/umbra_bench_scene [--quick | --full]
+add_executable(umbra_bench_scene scene.cpp)
+target_link_libraries(umbra_bench_scene PRIVATE umbra::modeling umbra::warnings)
+target_compile_definitions(umbra_bench_scene PRIVATE UMBRA_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/scenarios")

@@ -1,0 +1,231 @@
+// Scene benchmark (issue 3): Taunton and synthetic cities built, decimated and certified; time per stage (median of
+// repeats), peak memory per case (each case runs in a child process), triangle counts, n log n ratios; decimation
+// at max_vertical_error_m = 0.5 against the raw joined mesh and against a greedy-insertion TIN, in the same run.
+//   build/bench/umbra_bench_scene            Taunton (3 repeats) + cities of 1k and 10k buildings
+//   build/bench/umbra_bench_scene --full     + the 100k-building city
+//   build/bench/umbra_bench_scene --quick    Taunton once, 1k city
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <functional>
+#include <map>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "umbra/geo/raster.hpp"
+#include "umbra/modeling/buildings.hpp"
+#include "umbra/modeling/certificate.hpp"
+#include "umbra/modeling/decimate.hpp"
+#include "umbra/modeling/mesh_checks.hpp"
+#include "umbra/modeling/terrain.hpp"
+
+using namespace umbra;
+using namespace umbra::modeling;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.empty() ? 0 : (v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]));
+}
+
+struct Case {
+    std::string name;
+    geo::ElevationGrid grid;
+    std::vector<geo::Footprint> footprints;
+};
+
+Case taunton() {
+    const std::string dir = std::string(UMBRA_SCENARIOS_DIR) + "/taunton/data/";
+    Case c;
+    c.name = "taunton";
+    c.grid = geo::read_elevation_grid(dir + "dtm.tif");
+    geo::FootprintReadOptions fo;
+    fo.default_height_m = 8.0;
+    fo.target_crs_wkt = c.grid.crs_wkt;
+    c.footprints = geo::read_footprints(dir + "buildings.shp", fo);
+    return c;
+}
+
+// A synthetic city: 2000 x 2000 nodes at 2 m (4 km square), rolling hills with 5 cm noise, `n` rotated rectangular
+// buildings on a jittered lattice (one in five with a terraced neighbour sharing a wall, different height).
+Case synthetic_city(int n) {
+    Case c;
+    c.name = "city_" + std::to_string(n / 1000) + "k";
+    geo::ElevationGrid& g = c.grid;
+    g.cols = g.rows = 2000;
+    g.cell_dx = g.cell_dy = 2.0;
+    g.origin_x = 500000, g.origin_y = 5000000;
+    g.height_m.resize(std::size_t(g.cols) * g.rows);
+    g.valid.assign(g.height_m.size(), 1);
+    std::mt19937 rng(42);
+    std::normal_distribution<double> noise(0, 0.05);
+    for (int r = 0; r < g.rows; ++r)
+        for (int q = 0; q < g.cols; ++q)
+            g.height_m[g.index(q, r)] =
+                50 + 12 * std::sin(q * 0.004) * std::cos(r * 0.003) + 4 * std::sin(q * 0.02 + r * 0.013) + noise(rng);
+    g.source = c.name;
+    const double extent = g.cols * g.cell_dx - 40;
+    const int per_side = int(std::ceil(std::sqrt(double(n))));
+    const double pitch = extent / per_side;
+    std::uniform_real_distribution<double> u(0, 1);
+    int made = 0;
+    for (int i = 0; i < per_side && made < n; ++i)
+        for (int j = 0; j < per_side && made < n; ++j) {
+            const double cx = g.origin_x + 20 + (i + 0.5) * pitch, cy = g.origin_y - 20 - (j + 0.5) * pitch;
+            const double w = pitch * (0.25 + 0.15 * u(rng)), h = pitch * (0.2 + 0.15 * u(rng));
+            const double a = u(rng) * M_PI, ca = std::cos(a), sa = std::sin(a);
+            auto corner = [&](double x, double y) { return Vec2{cx + ca * x - sa * y, cy + sa * x + ca * y}; };
+            const bool terrace = (made % 5 == 0) && made + 1 < n;
+            geo::Footprint f;
+            f.id = std::to_string(made);
+            f.height_m = 6 + 20 * u(rng);
+            f.rings = {{corner(-w, -h), corner(0, -h), corner(0, h), corner(-w, h)}};
+            if (!terrace) f.rings = {{corner(-w, -h), corner(w, -h), corner(w, h), corner(-w, h)}};
+            c.footprints.push_back(f);
+            ++made;
+            if (terrace) {
+                geo::Footprint t;
+                t.id = std::to_string(made);
+                t.height_m = 6 + 20 * u(rng);
+                t.rings = {{corner(0, -h), corner(w, -h), corner(w, h), corner(0, h)}};
+                c.footprints.push_back(t);
+                ++made;
+            }
+        }
+    return c;
+}
+
+struct Row {
+    std::map<std::string, std::vector<double>> t;  // stage → seconds per repeat
+    std::size_t terrain_tris = 0, joined_tris = 0, decimated_tris = 0, polygons = 0, contours = 0, tin_tris = 0,
+                bare_decimated_tris = 0, buildings = 0, rejected = 0;
+    double dec_err = 0, tin_err = 0, bare_err = 0;
+    SceneCertificate raw, dec;
+};
+
+void run_case(const Case& c, int repeats, bool with_tin, bool hausdorff) {
+    Row row;
+    const Vec3 origin{std::round(c.grid.origin_x + 0.5 * c.grid.cols * c.grid.cell_dx),
+                      std::round(c.grid.origin_y - 0.5 * c.grid.rows * c.grid.cell_dy), 0};
+    DecimateOptions dopt;
+    dopt.max_vertical_error_m = 0.5;
+    dopt.merge_grade = 1.0;
+    for (int rep = 0; rep < repeats; ++rep) {
+        auto t0 = Clock::now();
+        const TerrainMesh terrain = facet_grid(c.grid, origin);
+        row.t["facet"].push_back(since(t0));
+        t0 = Clock::now();
+        const JoinResult j = join_buildings(terrain, c.grid, c.footprints, JoinOptions{}, false);
+        row.t["join"].push_back(since(t0));
+        t0 = Clock::now();
+        const MeshReport rep_raw = check_mesh(j.mesh);
+        row.t["check_mesh"].push_back(since(t0));
+        t0 = Clock::now();
+        const DecimateResult d = decimate(j.mesh, dopt, &c.grid);
+        row.t["decimate"].push_back(since(t0));
+        t0 = Clock::now();
+        const SceneCertificate cert = certify_scene(d.mesh, j.buildings, &c.grid, hausdorff ? &j.mesh : nullptr, 2.0);
+        row.t["certify_decimated"].push_back(since(t0));
+        if (rep == 0) {
+            t0 = Clock::now();
+            row.raw = certify_scene(j.mesh, j.buildings, &c.grid, nullptr);
+            row.t["certify_raw"].push_back(since(t0));
+            row.dec = cert;
+            row.terrain_tris = terrain.mesh.triangle_count(), row.joined_tris = j.mesh.triangle_count();
+            row.decimated_tris = d.triangles_after, row.polygons = d.polygons, row.contours = d.contours;
+            row.dec_err = d.max_vertical_error_m, row.buildings = j.buildings.size(), row.rejected = j.rejected.size();
+            (void)rep_raw;
+            if (with_tin) {
+                // Same error, same run: the bare terrain decimated vs a greedy-insertion TIN of the grid.
+                t0 = Clock::now();
+                const DecimateResult bare = decimate(terrain.mesh, dopt, &c.grid);
+                row.t["decimate_bare_terrain"].push_back(since(t0));
+                row.bare_decimated_tris = bare.triangles_after, row.bare_err = bare.max_vertical_error_m;
+                t0 = Clock::now();
+                const TriangleMesh tin = greedy_insertion_tin(c.grid, origin, 0.5);
+                row.t["greedy_tin"].push_back(since(t0));
+                row.tin_tris = tin.triangle_count();
+                row.tin_err = vertical_error_at_nodes(tin, c.grid).max_m;
+            }
+        }
+    }
+    double build = median(row.t["facet"]) + median(row.t["join"]);
+    std::printf("\n== %s: grid %dx%d, %zu footprints -> %zu buildings (%zu rejected), %d repeat(s), medians\n",
+                c.name.c_str(), c.grid.cols, c.grid.rows, c.footprints.size(), row.buildings, row.rejected, repeats);
+    for (const auto& [k, v] : row.t) std::printf("  %-24s %8.3f s\n", k.c_str(), median(v));
+    std::printf("  build (facet + join)     %8.3f s; build + decimate + certify(decimated) %8.3f s\n", build,
+                build + median(row.t["decimate"]) + median(row.t["certify_decimated"]));
+    std::printf("  triangles: terrain %zu, joined %zu, decimated %zu (%zu polygons / %zu contours), ratio %.2fx; "
+                "measured max vertical error %.3f m\n",
+                row.terrain_tris, row.joined_tris, row.decimated_tris, row.polygons, row.contours,
+                double(row.joined_tris) / double(std::max<std::size_t>(1, row.decimated_tris)), row.dec_err);
+    if (with_tin)
+        std::printf("  bare terrain at 0.5 m: decimation %zu triangles (max err %.3f m) vs greedy-insertion TIN %zu "
+                    "triangles (max err %.3f m)\n",
+                    row.bare_decimated_tris, row.bare_err, row.tin_tris, row.tin_err);
+    for (const auto* cert : {&row.raw, &row.dec}) {
+        std::printf("  certificate %-9s ok=%d loops=%zu nonmanifold_e=%zu nonmanifold_v=%zu tjunctions=%zu "
+                    "inconsistent=%zu degenerate=%zu self_x=%zu under_bldg=%zu euler=%ld min_angle=%.4f deg slivers<1deg=%zu",
+                    cert == &row.raw ? "raw" : "decimated", int(cert->ok()), cert->mesh.boundary_loops,
+                    cert->mesh.non_manifold_edges, cert->mesh.non_manifold_vertices, cert->mesh.t_junctions,
+                    cert->mesh.inconsistent_edges, cert->mesh.degenerate_triangles, cert->self_intersections,
+                    cert->faces_under_buildings, cert->mesh.euler_characteristic, cert->mesh.min_angle_deg,
+                    cert->sliver_triangles);
+        if (cert->vertical)
+            std::printf(" vert_max=%.3f vert_rms=%.3f m", cert->vertical->max_m, cert->vertical->rms_m);
+        if (cert->hausdorff)
+            std::printf(" hausdorff scene->src=%.3f src->scene=%.3f sym=%.3f m", cert->hausdorff->a_to_b_m,
+                        cert->hausdorff->b_to_a_m, cert->hausdorff->symmetric_m);
+        std::printf("\n");
+    }
+    std::printf("RESULT %s buildings=%zu joined=%zu build_s=%.4f decimate_s=%.4f certify_s=%.4f\n", c.name.c_str(),
+                c.footprints.size(), row.joined_tris, build, median(row.t["decimate"]),
+                median(row.t["certify_decimated"]));
+    std::fflush(stdout);
+}
+
+// Each case in a child process: its peak RSS is its own.
+void in_child(const std::function<void()>& body, const std::string& name) {
+    std::fflush(stdout);
+    const pid_t pid = fork();
+    if (pid == 0) {
+        body();
+        std::fflush(stdout);
+        _exit(0);
+    }
+    int status = 0;
+    rusage ru{};
+    wait4(pid, &status, 0, &ru);
+    std::printf("  peak memory %s: %.0f MiB (exit %d)\n", name.c_str(), ru.ru_maxrss / 1024.0, WEXITSTATUS(status));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    bool full = false, quick = false;
+    for (int i = 1; i < argc; ++i) {
+        full = full || std::strcmp(argv[i], "--full") == 0;
+        quick = quick || std::strcmp(argv[i], "--quick") == 0;
+    }
+    std::printf("umbra scene benchmark (issue 3): decimation at max_vertical_error_m = 0.5, merge_grade = 1\n");
+    in_child([&] { run_case(taunton(), quick ? 1 : 3, true, true); }, "taunton");
+    std::vector<int> sizes{1000};
+    if (!quick) sizes.push_back(10000);
+    if (full) sizes.push_back(100000);
+    for (int n : sizes) in_child([&] { run_case(synthetic_city(n), 1, false, false); }, "city " + std::to_string(n));
+    std::printf("\nn log n check: the RESULT lines give build/decimate/certify seconds per size; ratio of times between "
+                "sizes vs (n2 log n2)/(n1 log n1) with n = joined triangles.\n");
+    return 0;
+}
