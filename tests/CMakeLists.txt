@@ -32,6 +32,7 @@ umbra_test_binary(test_modeling SOURCES
   modeling/test_mesh_checks.cpp
   modeling/test_decimate.cpp
   modeling/test_certificate.cpp
+  modeling/test_broken.cpp
   modeling/test_slices.cpp
   modeling/test_slices_terrain.cpp
   LIBS umbra::modeling)

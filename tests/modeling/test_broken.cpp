@@ -1,0 +1,102 @@
+// Named broken inputs (tests/data/broken/, see README.txt there): each gives a clear message naming the building or
+// the file, a repaired or skipped building reported by id, never a crash and never a silent hole in the scene.
+#include <catch2/catch.hpp>
+
+#include "umbra/geo/error.hpp"
+#include "umbra/geo/raster.hpp"
+#include "umbra/modeling/buildings.hpp"
+#include "umbra/modeling/certificate.hpp"
+#include "umbra/modeling/terrain.hpp"
+
+using namespace umbra;
+using namespace umbra::modeling;
+
+namespace {
+
+const std::string dir = std::string(UMBRA_TEST_DATA_DIR) + "/broken/";
+
+struct Outcome {
+    JoinResult joined;
+    std::vector<geo::Footprint> read;
+    SceneCertificate cert;
+    std::string reason_of(const std::string& id) const {
+        for (const auto& r : joined.rejected)
+            if (r.id == id) return r.reason;
+        return "";
+    }
+    bool placed(const std::string& id) const {
+        for (const auto& b : joined.buildings)
+            if (b.id == id) return true;
+        return false;
+    }
+};
+
+Outcome run(const std::string& footprints) {
+    const geo::ElevationGrid grid = geo::read_elevation_grid(dir + "dem_ok.asc");
+    Outcome o;
+    geo::FootprintReadOptions fo;
+    fo.id_attribute = "id";
+    fo.target_crs_wkt = grid.crs_wkt;
+    o.read = geo::read_footprints(dir + footprints, fo);
+    const Vec3 origin{grid.origin_x + 40, grid.origin_y - 40, 0};
+    const TerrainMesh t = facet_grid(grid, origin);
+    o.joined = join_buildings(t, grid, o.read, JoinOptions{}, false);
+    o.cert = certify_scene(o.joined.mesh, o.joined.buildings, &grid, &o.joined.mesh);
+    // Whatever was wrong, the scene that comes out is certified and the good building is in it.
+    CHECK(o.cert.ok());
+    CHECK(o.cert.mesh.boundary_loops == 1);
+    CHECK(o.placed("ok"));
+    return o;
+}
+
+}  // namespace
+
+TEST_CASE("broken footprints are skipped or repaired and reported by id", "[modeling][broken]") {
+    SECTION("bowtie.geojson: self-intersecting outer ring") {
+        CHECK_THAT(run("bowtie.geojson").reason_of("bowtie"), Catch::StartsWith("building bowtie: self-intersecting outer ring near ("));
+    }
+    SECTION("unclosed_ring.geojson: skipped (GDAL's reader or ours reports the open ring)") {
+        const Outcome o = run("unclosed_ring.geojson");
+        CHECK_FALSE(o.placed("unclosed"));
+        CHECK_THAT(o.reason_of("unclosed"), Catch::StartsWith("building unclosed: "));
+    }
+    SECTION("duplicate_vertices.geojson: the repeated vertex is dropped, the building kept") {
+        const Outcome o = run("duplicate_vertices.geojson");
+        CHECK(o.placed("dup"));
+        CHECK(o.joined.rejected.empty());
+    }
+    SECTION("zero_area.geojson") {
+        CHECK_THAT(run("zero_area.geojson").reason_of("flat"), Catch::StartsWith("building flat: outer ring has zero area near ("));
+    }
+    SECTION("hole_outside_shell.geojson") {
+        CHECK_THAT(run("hole_outside_shell.geojson").reason_of("hole"), Catch::StartsWith("building hole: hole 1 outside its shell near ("));
+    }
+    SECTION("overlapping.geojson: united into one block a+b at the taller height") {
+        const Outcome o = run("overlapping.geojson");
+        CHECK(o.placed("a+b"));
+        CHECK(o.joined.merged_groups == 1);
+    }
+    SECTION("negative_height.geojson") {
+        CHECK_THAT(run("negative_height.geojson").reason_of("neg"),
+                   Catch::Contains("attribute 'height' = -5 m; a height > 0 is expected"));
+    }
+    SECTION("mixed_crs.geojson: a feature in degrees in a British National Grid file lands outside the terrain") {
+        CHECK_THAT(run("mixed_crs.geojson").reason_of("lonlat"), Catch::Contains("outside the terrain"));
+    }
+}
+
+TEST_CASE("broken rasters and files give clear input errors", "[modeling][broken]") {
+    CHECK_THROWS_WITH(geo::read_elevation_grid(dir + "dem_all_nodata.asc"),
+                      Catch::Contains("every node is NoData; the grid has no terrain"));
+    // NaN nodes are voids: Algorithm 5 leaves a hole there, reported as a border loop per void (never a spike).
+    const geo::ElevationGrid nan = geo::read_elevation_grid(dir + "dem_nan.asc");
+    CHECK(nan.void_count() == 3);
+    const TerrainMesh t = facet_grid(nan, Vec3{nan.origin_x, nan.origin_y, 0});
+    const SceneCertificate c = certify_scene(t.mesh, {}, &nan);
+    CHECK(c.ok());
+    CHECK(c.mesh.boundary_loops == 4);
+    for (const auto& v : t.mesh.vertices) CHECK(std::isfinite(v.z));
+    geo::FootprintReadOptions fo;
+    fo.target_crs_wkt = geo::read_elevation_grid(dir + "dem_ok.asc").crs_wkt;
+    CHECK_THROWS_WITH(geo::read_footprints(dir + "no_prj.shp", fo), Catch::Contains("has no CRS (missing .prj?)"));
+}
