@@ -24,6 +24,7 @@ namespace fs = std::filesystem;
 const char* const kKeys[] = {
     "version", "name", "description",
     "terrain.dem", "terrain.kind", "terrain.extent", "terrain.height_m",
+    "terrain.contours", "terrain.elevation_attribute", "terrain.cell_m",
     "objects.kind", "objects.material", "objects.min", "objects.max", "objects.corners", "objects.position",
     "objects.z_range", "objects.faces_deg", "objects.length_m",
     "buildings.footprints", "buildings.id_attribute", "buildings.height_attribute", "buildings.levels_attribute",
@@ -354,8 +355,28 @@ private:
 // ---- sections -----------------------------------------------------------------------------------------------------
 
 void read_terrain(const TableReader& t, TerrainConfig& c) {
-    if (auto k = t.choice("kind", {"dem", "flat", "none"}))
-        c.kind = *k == "dem" ? TerrainConfig::Kind::dem : *k == "flat" ? TerrainConfig::Kind::flat : TerrainConfig::Kind::none;
+    if (t.has("contours")) c.kind = TerrainConfig::Kind::contours;
+    if (auto k = t.choice("kind", {"dem", "flat", "none", "contours"})) {
+        const auto kind = *k == "dem" ? TerrainConfig::Kind::dem : *k == "flat" ? TerrainConfig::Kind::flat
+                        : *k == "none" ? TerrainConfig::Kind::none : TerrainConfig::Kind::contours;
+        if (t.has("contours") && kind != TerrainConfig::Kind::contours)
+            t.ctx().fail(t.key_region("contours"), "terrain.contours applies only to terrain.kind = \"contours\"");
+        c.kind = kind;
+    }
+    if (c.kind != TerrainConfig::Kind::contours)
+        for (const char* k : {"elevation_attribute", "cell_m"})
+            if (t.has(k)) t.ctx().fail(t.key_region(k), t.dotted(k) + " applies only to terrain.contours");
+    if (c.kind == TerrainConfig::Kind::contours) {
+        // Iso-altitude lines: the slice reconstruction (modeling/slices_terrain.hpp), sampled to a grid.
+        for (const char* k : {"dem", "extent", "height_m"})
+            if (t.has(k)) t.ctx().fail(t.key_region(k), t.dotted(k) + " does not apply to terrain.contours");
+        auto p = t.existing_path("contours");
+        if (!p) t.missing("contours", "the iso-altitude lines, an OGR vector file (GeoJSON, Shapefile ...)");
+        c.contours_path = *p;
+        t.string("elevation_attribute", c.elevation_attribute);
+        t.number("cell_m", closed(0.1, 1000), c.cell_m);
+        return;
+    }
     if (c.kind != TerrainConfig::Kind::dem) {
         // A scene without a DEM: local metres, no CRS (canonical scenes).
         if (t.has("dem")) t.ctx().fail(t.key_region("dem"), "terrain.dem applies only to terrain.kind = \"dem\"");

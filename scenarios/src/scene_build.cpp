@@ -10,7 +10,9 @@
 
 #include "internal/gdal_util.hpp"
 #include "internal/objects.hpp"
+#include "umbra/geo/contours.hpp"
 #include "umbra/geo/error.hpp"
+#include "umbra/modeling/slices_terrain.hpp"
 #include "umbra/raytrace/materials.hpp"
 
 namespace umbra::scenarios {
@@ -23,6 +25,23 @@ bool point_in_ring(const std::vector<Vec2>& ring, double x, double y) {
         if ((a.y > y) != (b.y > y) && x < (b.x - a.x) * (y - a.y) / (b.y - a.y) + a.x) inside = !inside;
     }
     return inside;
+}
+
+/// terrain.contours: iso-lines through OGR → slice reconstruction (thesis §4.2.2.1) → the surface sampled at
+/// terrain.cell_m, in the lines' CRS. The rest of the pipeline sees an ordinary grid.
+geo::ElevationGrid contour_terrain_grid(const Scenario& sc, const std::function<void(const std::string&)>& note) {
+    const auto lines = geo::read_contour_lines(sc.terrain.contours_path, sc.terrain.elevation_attribute);
+    const auto t = modeling::terrain_from_contours(modeling::iso_lines_from(lines));
+    geo::ElevationGrid g = modeling::grid_from_surface(t.surface, t.rect, sc.terrain.cell_m);
+    g.crs_wkt = lines.crs_wkt;
+    g.source = sc.terrain.contours_path;
+    std::ostringstream os;
+    os << "contour terrain: " << lines.lines.size() << " lines, " << t.report.slices << " levels, "
+       << t.surface.triangles.size() << " triangles (closed " << t.report.closed << ", manifold "
+       << t.report.manifold << ", " << t.ambiguous_levels << " ambiguous closing(s)), sampled to " << g.cols << " x "
+       << g.rows << " nodes at " << g.cell_dx << " m";
+    note(os.str());
+    return g;
 }
 
 }  // namespace
@@ -147,9 +166,12 @@ std::unique_ptr<BuiltScene> build_scene(const Scenario& sc, const StageHooks& ho
 
     auto out = std::make_unique<BuiltScene>();
     BuiltScene& s = *out;
-    begin("reading terrain " + (sc.terrain.kind == TerrainConfig::Kind::dem ? sc.terrain.dem_path : std::string("(synthetic)")));
+    const bool contours = sc.terrain.kind == TerrainConfig::Kind::contours;
+    begin("reading terrain " + (sc.terrain.kind == TerrainConfig::Kind::dem ? sc.terrain.dem_path
+                                : contours ? sc.terrain.contours_path + " (contours)" : std::string("(synthetic)")));
     s.grid = sc.terrain.kind == TerrainConfig::Kind::dem ? geo::read_elevation_grid(sc.terrain.dem_path)
-                                                         : internal::synthetic_terrain_grid(sc);   // flat / none
+             : contours ? contour_terrain_grid(sc, note)
+                        : internal::synthetic_terrain_grid(sc);   // flat / none
     end();
     const geo::ElevationGrid& grid = s.grid;
 

@@ -14,9 +14,13 @@ namespace umbra::scenarios {
 
 struct TerrainConfig {
     std::string dem_path;                 ///< [terrain] dem (required) — resolved against the scenario file's folder
-    /// [terrain] kind: "dem" (the file above), "flat" (a plane at height_m over extent, no CRS: local metres) or
-    /// "none" (no ground: canonical scenes of objects only; heights are above z = 0).
-    enum class Kind { dem, flat, none } kind = Kind::dem;
+    /// [terrain] kind: "dem" (the file above), "flat" (a plane at height_m over extent, no CRS: local metres),
+    /// "none" (no ground: canonical scenes of objects only; heights are above z = 0) or "contours" (iso-altitude
+    /// lines, reconstructed by the slice method and sampled to a grid; implied by terrain.contours).
+    enum class Kind { dem, flat, none, contours } kind = Kind::dem;
+    std::string contours_path;            ///< [terrain] contours — an OGR vector of iso-lines (GeoJSON, Shapefile)
+    std::string elevation_attribute = "elev";  ///< [terrain] elevation_attribute — the lines' elevation field
+    double cell_m = 5;                    ///< [terrain] cell_m — grid spacing the contour surface is sampled at
     std::array<double, 4> extent{-1000, -1000, 1000, 1000};  ///< [xmin, ymin, xmax, ymax], flat / none
     double height_m = 0;                  ///< flat: the ground's height, [-1e4, 1e4]
 };
