@@ -420,3 +420,32 @@ TEST_CASE("random footprints on random grids never break the mesh", "[modeling][
     WARN("fuzz: " << accepted << " blocks placed, " << rejected << " footprints rejected");
     CHECK(accepted > 1500);
 }
+
+TEST_CASE("OSM samples: buildings from OSM XML (GDAL's OSM driver) on a flat UTM terrain pass the certificate",
+          "[modeling][buildings][osm]") {
+    struct Sample {
+        const char *dem, *vrt;
+        std::size_t footprints;
+    };
+    for (const Sample& s : {Sample{"flat_utm32n.asc", "planet.vrt", 32}, Sample{"flat_utm10n.asc", "oakland.vrt", 23}}) {
+        const std::string dir = std::string(UMBRA_TEST_DATA_DIR) + "/modeling/osm/";
+        const geo::ElevationGrid grid = geo::read_elevation_grid(dir + s.dem);
+        geo::FootprintReadOptions fo;
+        fo.id_attribute = "id";
+        fo.target_crs_wkt = grid.crs_wkt;  // WGS84 -> UTM
+        const auto fps = geo::read_footprints(dir + s.vrt, fo);
+        CHECK(fps.size() == s.footprints);
+        std::size_t with_height = 0;
+        for (const auto& f : fps) with_height += f.height_source != "default";
+        CHECK(with_height > 0);  // building:levels x 3 m (+ roof:height) or height tags
+        const Vec3 origin{std::round(grid.origin_x + 0.5 * grid.cols * grid.cell_dx),
+                          std::round(grid.origin_y - 0.5 * grid.rows * grid.cell_dy), 0};
+        const TerrainMesh t = facet_grid(grid, origin);
+        const JoinResult j = join_buildings(t, grid, fps, JoinOptions{}, false);
+        CHECK(j.buildings.size() + j.rejected.size() + j.merged_groups >= fps.size() / 2);
+        CHECK(j.buildings.size() >= fps.size() / 2);
+        const MeshReport r = check_mesh(j.mesh);
+        CHECK(r.ok());
+        CHECK(r.boundary_loops == 1);
+    }
+}
