@@ -50,5 +50,6 @@ umbra_test_binary(test_scenarios SOURCES
 umbra_test_binary(test_tools SOURCES
   tools/test_cli.cpp
   tools/test_sky.cpp
+  tools/test_reconstruct.cpp
   LIBS umbra::scenarios)
 add_dependencies(test_tools umbra)
