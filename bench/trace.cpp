@@ -158,11 +158,12 @@ int main(int argc, char** argv) {
     // 1. LOS only vs raw Embree.
     raytrace::TraceOptions los_opt;
     los_opt.reflections = false;
+    los_opt.keep_paths = false;   // coverage only: what a LOS coverage map needs
     los_opt.threads = 2;
     std::vector<double> t_umbra, t_raw;
     std::size_t los_umbra = 0, los_raw = 0;
     const RawEmbree raw(scene->joined.mesh);
-    for (int r = 0; r < std::max(reps, 3); ++r) {
+    for (int r = 0; r < std::max(reps + 2, 3); ++r) {
         t_raw.push_back(seconds([&] { los_raw = raw.los(rx, normalized(src.direction_to_source), 2); }));
         t_umbra.push_back(seconds([&] {
             const auto res = raytrace::trace(*scene->ray_scene, src, rx, los_opt);

@@ -214,6 +214,7 @@ void finish(const Setup& s, ReceiverResult& r) {
         m2 += w * tau * tau;
         if (w > best) best = w, r.strongest_path = int(i);
     }
+    r.n_paths = r.paths.size();
     r.path_gain_db = to_db(std::norm(sum));
     r.cross_path_gain_db = to_db(std::norm(sum_x));
     r.power_dbm = r.path_gain_db > -300.0 ? s.source.eirp_dbm + r.path_gain_db : -300.0;
@@ -223,6 +224,10 @@ void finish(const Setup& s, ReceiverResult& r) {
         const double mean = m1 / p_total - t0;
         const double var = m2 / p_total - 2 * t0 * (m1 / p_total) + t0 * t0 - mean * mean;
         r.rms_delay_spread_s = std::sqrt(std::max(0.0, var));
+    }
+    if (!s.options.keep_paths) {
+        r.strongest_path = -1;
+        std::vector<Path>().swap(r.paths);
     }
 }
 
@@ -249,6 +254,21 @@ void trace_block(const Setup& s, const std::vector<Vec3>& receivers, std::size_t
         org[i] = rx + dir[i] * eps;
     }
     s.scene.occluded16(org, dir, t_max, count, blocked);
+    if (!s.options.keep_paths && !s.options.reflections && !s.options.diffraction) {
+        // Coverage only, LOS only: the gain is Friis times the (ray-independent) polarization match; no path lists.
+        for (int i = 0; i < count; ++i) {
+            ReceiverResult& r = results[first + i];
+            r.los = !blocked[i];
+            if (!r.los || !(s.plane || los_len[i] > 0)) continue;
+            const double spread = s.plane ? s.source.range_m : los_len[i];
+            const double fs = 20 * std::log10(s.lambda / (4 * kPi * spread));
+            r.n_paths = 1;
+            r.path_gain_db = std::max(-300.0, fs + s.los_co_db);
+            r.cross_path_gain_db = std::max(-300.0, fs + s.los_cross_db);
+            r.power_dbm = r.path_gain_db > -300.0 ? s.source.eirp_dbm + r.path_gain_db : -300.0;
+        }
+        return;
+    }
     for (int i = 0; i < count; ++i) {
         ReceiverResult& r = results[first + i];
         const Vec3& rx = receivers[first + i];
@@ -423,6 +443,12 @@ std::vector<ReceiverResult> trace(const RayScene& scene, const Source& source, c
         s.k_i = -s.u;
     }
     s.lambda = kSpeedOfLight / source.frequency_hz;
+    {
+        const Vec3 k{1, 0, 0};   // any ray: both Jones vectors live in the same (h, v) basis
+        const Field e = field_of(polarization_vector(s.tx_pol, k));
+        s.los_co_db = to_db(std::norm(internal::received(polarization_vector(s.rx_pol, k), e)));
+        s.los_cross_db = to_db(std::norm(internal::received(orthogonal_polarization_vector(s.rx_pol, k), e)));
+    }
     s.k = 2 * kPi / s.lambda;
 
     std::vector<ReceiverResult> results(receivers.size());

@@ -456,3 +456,32 @@ TEST_CASE("reciprocity: swapping transmitter and receiver keeps the path gain", 
                     ab[0].paths.size(), ab[0].path_gain_db, ba[0].path_gain_db);
     }
 }
+
+TEST_CASE("coverage-only mode (keep_paths = false) gives the same gains", "[raytrace][coverage]") {
+    Mesh m;
+    m.quad({-300, -300, 0}, {300, -300, 0}, {300, 300, 0}, {-300, 300, 0}, 0, SurfaceKind::terrain);
+    m.box({-20, 10, 0}, {20, 30, 15}, 1);
+    const RayScene scene(m.mesh, {material_by_name("medium_dry_ground"), material_by_name("concrete")}, m.material);
+    std::vector<Vec3> rx;
+    for (int i = 0; i < 40; ++i) rx.push_back({-100.0 + 5 * i, 40.0 - 2 * i, 1.5});
+    for (bool plane : {true, false}) {
+        Source src = point_source({0, -50, 10}, 2.4e9, Source::Polarization::rhcp);
+        if (plane) src.kind = Source::Kind::plane_wave, src.direction_to_source = normalized(Vec3{0.2, 0.5, 0.6});
+        src.receiver_polarization = Source::Polarization::slant;
+        for (bool refl : {false, true}) {
+            TraceOptions a;
+            a.reflections = refl;
+            a.diffraction = refl;
+            TraceOptions b = a;
+            b.keep_paths = false;
+            const auto ra = trace(scene, src, rx, a), rb = trace(scene, src, rx, b);
+            for (std::size_t i = 0; i < rx.size(); ++i) {
+                CHECK(rb[i].paths.empty());
+                CHECK(ra[i].n_paths == rb[i].n_paths);
+                CHECK(ra[i].los == rb[i].los);
+                CHECK(ra[i].path_gain_db == Approx(rb[i].path_gain_db).margin(1e-9));
+                CHECK(ra[i].cross_path_gain_db == Approx(rb[i].cross_path_gain_db).margin(1e-9));
+            }
+        }
+    }
+}

@@ -121,6 +121,8 @@ struct ReceiverResult {
     double cross_path_gain_db = -300;  ///< 10·log10(|Σ cross-polar amplitudes|²)
     double rms_delay_spread_s = 0;     ///< power-weighted (co + cross, per path) RMS spread of the path delays
     int strongest_path = -1;           ///< index into paths of the largest |co|² + |cross|²; −1 when none
+                                       ///< (or when the paths are not kept)
+    std::size_t n_paths = 0;           ///< number of paths (also when they are not kept)
 };
 
 struct TraceOptions {
@@ -144,6 +146,9 @@ struct TraceOptions {
     /// Ray spacing of the candidate-chain search in large scenes [m] (plane wave: across the beam; point source:
     /// at 100 m from the source).
     double sbr_spacing_m = 1.0;
+    /// Keep every receiver's path list (off: coverage only — gains, delay spread, n_paths; LOS-only coverage then
+    /// skips building paths at all).
+    bool keep_paths = true;
 };
 
 /// Traces every receiver (local frame). Deterministic whatever the thread count.
