@@ -64,7 +64,8 @@ int scene_command(const SceneArgs& a) {
     j << "{\n  \"scenario\": \"" << sc.path << "\",\n  \"crs\": \"" << crs << "\",\n  \"origin_crs\": [" << built->origin.x
       << ", " << built->origin.y << ", " << built->origin.z << "],\n  \"buildings\": {\"read\": " << built->footprints.size()
       << ", \"used\": " << built->joined.buildings.size() << ", \"merged_groups\": " << built->joined.merged_groups
-      << ", \"rejected\": " << built->joined.rejected.size() << "},\n";
+      << ", \"rejected\": " << built->joined.rejected.size() << ", \"clipped\": " << built->joined.clipped.size()
+      << "},\n";
     if (const auto& d = built->decimation)
         j << "  \"decimation\": {\"merge_grade\": " << sc.scene.merge_grade << ", \"max_vertical_error_m\": "
           << sc.scene.max_vertical_error_m << ", \"triangles_before\": " << d->triangles_before

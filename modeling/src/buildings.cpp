@@ -716,6 +716,86 @@ std::vector<Candidate> validate_footprints(const std::vector<geo::Footprint>& fo
     return cands;
 }
 
+// Step 1b: footprints that leave the grid's node rectangle are clipped to it, inset by 0.3 cell so that the cut edge
+// runs inside the border cells (not along the border's mesh edges); Sutherland–Hodgman per ring (the window is
+// convex). Holes not wholly inside the window are dropped (their courtyard would open onto the cut). A clipped
+// outline that is no longer a valid polygon (a concave footprint leaving and re-entering across the window) or is
+// empty is rejected; each clip is reported in `clipped`.
+void clip_to_terrain(std::vector<Candidate>& cands, Vec2 lo, Vec2 hi, const Where& where, const Reject& reject,
+                     std::vector<std::string>& clipped) {
+    auto inside_box = [&](Vec2 p) { return p.x >= lo.x && p.x <= hi.x && p.y >= lo.y && p.y <= hi.y; };
+    auto clip = [&](const Ring& in) {
+        Ring out = in;
+        for (int side = 0; side < 4 && !out.empty(); ++side) {
+            auto keep = [&](Vec2 p) {
+                switch (side) {
+                    case 0: return p.x >= lo.x;
+                    case 1: return p.x <= hi.x;
+                    case 2: return p.y >= lo.y;
+                    default: return p.y <= hi.y;
+                }
+            };
+            auto cut = [&](Vec2 a, Vec2 b) {
+                const double t = side == 0 ? (lo.x - a.x) / (b.x - a.x)
+                               : side == 1 ? (hi.x - a.x) / (b.x - a.x)
+                               : side == 2 ? (lo.y - a.y) / (b.y - a.y)
+                                           : (hi.y - a.y) / (b.y - a.y);
+                return a + (b - a) * t;
+            };
+            Ring next;
+            for (std::size_t i = 0; i < out.size(); ++i) {
+                const Vec2 a = out[i], b = out[(i + 1) % out.size()];
+                const bool ka = keep(a), kb = keep(b);
+                if (ka) next.push_back(a);
+                if (ka != kb) next.push_back(cut(a, b));
+            }
+            out = std::move(next);
+        }
+        Ring cleaned;
+        for (const auto& p : out)
+            if (cleaned.empty() || len2d(p - cleaned.back()) >= 1e-6) cleaned.push_back(p);
+        while (cleaned.size() > 1 && len2d(cleaned.back() - cleaned.front()) < 1e-6) cleaned.pop_back();
+        return cleaned;
+    };
+    std::vector<Candidate> kept;
+    for (auto& c : cands) {
+        bool all_in = true;
+        for (const auto& p : c.rings[0]) all_in = all_in && inside_box(p);
+        if (all_in) {
+            kept.push_back(std::move(c));
+            continue;
+        }
+        const double before = c.area;
+        Rings rings{clip(c.rings[0])};
+        std::size_t dropped = 0;
+        for (std::size_t h = 1; h < c.rings.size(); ++h) {
+            bool in = true;
+            for (const auto& p : c.rings[h]) in = in && inside_box(p);
+            if (in) rings.push_back(c.rings[h]);
+            else ++dropped;
+        }
+        if (rings[0].size() < 3 || std::abs(signed_area(rings[0])) < 1e-3) {
+            reject(c.id, "outline is outside the terrain at " + where(c.rings[0][0]), true);
+            continue;
+        }
+        const std::string why = validate_rings(rings, where);
+        if (!why.empty()) {
+            reject(c.id, "clipped to the terrain border, the outline is not a valid polygon: " + why, true);
+            continue;
+        }
+        c.rings = std::move(rings);
+        compute_box(c);
+        std::ostringstream os;
+        os << std::fixed << std::setprecision(1) << "building " << c.id << ": clipped to the terrain border near "
+           << where(c.rings[0][0]) << " (" << before << " -> " << c.area << " m2";
+        if (dropped) os << ", " << dropped << " courtyard(s) crossing the border dropped";
+        os << ")";
+        clipped.push_back(os.str());
+        kept.push_back(std::move(c));
+    }
+    cands = std::move(kept);
+}
+
 // Step 2: groups of touching/overlapping footprints (sweep over x-sorted boxes), each united into blocks.
 std::vector<Candidate> unite_touching(std::vector<Candidate>& cands, const JoinOptions& options, const Where& where,
                                       const Reject& reject, std::size_t& merged_groups) {
@@ -1058,6 +1138,12 @@ JoinResult join_buildings(const TerrainMesh& terrain, const geo::ElevationGrid& 
     };
 
     std::vector<Candidate> cands = validate_footprints(footprints, origin, where, reject);
+    if (options.clip_to_terrain) {
+        const double mx = 0.3 * grid.cell_dx, my = 0.3 * grid.cell_dy;
+        clip_to_terrain(cands, Vec2{grid.node_x(0) - origin.x + mx, grid.node_y(grid.rows - 1) - origin.y + my},
+                        Vec2{grid.node_x(grid.cols - 1) - origin.x - mx, grid.node_y(0) - origin.y - my}, where, reject,
+                        result.clipped);
+    }
     std::vector<Candidate> blocks = unite_touching(cands, options, where, reject, result.merged_groups);
     const GridFrame g{grid.node_x(0) - origin.x, grid.node_y(0) - origin.y, grid.cell_dx, grid.cell_dy, grid.cols, grid.rows};
     const Locator loc{terrain, g};

@@ -282,7 +282,9 @@ TEST_CASE("bad footprints are rejected with their id, or throw", "[modeling][bui
     };
     bad.push_back(footprint("unclosed", {rect(2.2, -14.3, 3.7, -12.4)}, 5, s.origin));
     bad.back().problem = "ring is not closed";
-    const JoinResult j = join_buildings(s.terrain, s.grid, bad, JoinOptions{}, false);
+    JoinOptions no_clip;  // "outside" crosses the border: rejected only without clipping
+    no_clip.clip_to_terrain = false;
+    const JoinResult j = join_buildings(s.terrain, s.grid, bad, no_clip, false);
     CHECK(j.buildings.empty());
     REQUIRE(j.rejected.size() == bad.size());
     auto reason_of = [&](const std::string& id) {
@@ -306,12 +308,29 @@ TEST_CASE("bad footprints are rejected with their id, or throw", "[modeling][bui
     for (const auto& f : bad) {
         INFO(f.id);
         try {
-            join_buildings(s.terrain, s.grid, {f}, JoinOptions{}, true);
+            join_buildings(s.terrain, s.grid, {f}, no_clip, true);
             FAIL("no exception");
         } catch (const InputError& e) {
             CHECK_THAT(std::string(e.what()), Contains("building " + f.id));
         }
     }
+}
+
+TEST_CASE("a footprint crossing the terrain border is clipped 0.3 cell inside it", "[modeling][buildings]") {
+    const Scene s = make_scene([](double x, double y) { return 10.0 + 0.3 * x - 0.2 * y; }, {});
+    const auto f = footprint("edge", {rect(16.3, -6.4, 23.7, -2.3), rect(17.2, -5.1, 17.9, -3.6, false)}, 6, s.origin);
+    const JoinResult j = join_buildings(s.terrain, s.grid, {f}, JoinOptions{}, true);
+    REQUIRE(j.buildings.size() == 1);
+    REQUIRE(j.clipped.size() == 1);
+    CHECK_THAT(j.clipped[0], Catch::Contains("building edge: clipped to the terrain border"));
+    double xmax = -1e300;
+    for (const auto& p : j.buildings[0].rings[0]) xmax = std::max(xmax, p.x);
+    CHECK(xmax == Approx(19.7));  // the node rectangle ends at x = 20 (21 nodes of 1 m), clipped 0.3 m inside
+    CHECK(j.buildings[0].rings.size() == 2);  // the courtyard inside the window is kept
+    const MeshReport r = check_mesh(j.mesh);
+    CHECK(r.ok());
+    CHECK(r.boundary_loops == 1);
+    CHECK(r.euler_characteristic == 1);
 }
 
 TEST_CASE("Taunton: 401 real footprints joined to the 2 m DTM", "[modeling][buildings][taunton]") {

@@ -40,6 +40,10 @@ struct JoinOptions {
     /// that no footprint vertex lies on a mesh edge and no footprint edge passes through a mesh vertex.
     /// Requires nudge_step_m ≥ 2·degeneracy_tolerance_m and touch_tolerance_m > 2·nudge_step_m (else InputError).
     double degeneracy_tolerance_m = 1e-3;
+    /// Footprints leaving the grid's node rectangle are clipped to it, 0.3 cell inside the border (walls then stand
+    /// on the cut); false: such footprints are rejected ("outline is outside the terrain"). Footprints crossing a
+    /// NoData void inside the grid are always rejected.
+    bool clip_to_terrain = true;
     double nudge_step_m = 4e-3;
 };
 
@@ -47,6 +51,7 @@ struct JoinResult {
     TriangleMesh mesh;                          ///< terrain with buildings as protrusions
     std::vector<PlacedBuilding> buildings;      ///< mesh.building indexes this
     std::vector<RejectedBuilding> rejected;
+    std::vector<std::string> clipped;           ///< "building ID: clipped to the terrain border near (x, y) (a -> b m2)"
     std::size_t merged_groups = 0;              ///< groups of touching/overlapping footprints united into one block
     std::size_t nudged_vertices = 0;            ///< footprint vertex moves (4–9 mm each) off grid lines and nodes
     std::size_t cut_triangles = 0;              ///< terrain triangles re-triangulated along footprint edges
