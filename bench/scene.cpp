@@ -4,6 +4,7 @@
 //   build/bench/umbra_bench_scene            Taunton (3 repeats) + cities of 1k and 10k buildings
 //   build/bench/umbra_bench_scene --full     + the 100k-building city
 //   build/bench/umbra_bench_scene --quick    Taunton once, 1k city
+//   build/bench/umbra_bench_scene --city N   one synthetic city of N buildings
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -12,6 +13,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <functional>
 #include <map>
@@ -215,9 +217,15 @@ void in_child(const std::function<void()>& body, const std::string& name) {
 
 int main(int argc, char** argv) {
     bool full = false, quick = false;
+    int only_city = 0;
     for (int i = 1; i < argc; ++i) {
         full = full || std::strcmp(argv[i], "--full") == 0;
         quick = quick || std::strcmp(argv[i], "--quick") == 0;
+        if (std::strcmp(argv[i], "--city") == 0 && i + 1 < argc) only_city = std::atoi(argv[++i]);
+    }
+    if (only_city > 0) {  // one synthetic city only: --city 100000
+        in_child([&] { run_case(synthetic_city(only_city), 1, false, false); }, "city " + std::to_string(only_city));
+        return 0;
     }
     std::printf("umbra scene benchmark (issue 3): decimation at max_vertical_error_m = 0.5, merge_grade = 1\n");
     in_child([&] { run_case(taunton(), quick ? 1 : 3, true, true); }, "taunton");
