@@ -118,7 +118,7 @@ StudyFigures run_study(const scenarios::Scenario& sc, const fs::path& out, int r
     f.aggregate_s = s["timings_s"]["aggregate_s"].get<double>();
     for (const auto& [k, v] : s["timings_s"].items())
         if (k.rfind("reading", 0) == 0 || k.rfind("faceting", 0) == 0 || k.rfind("joining", 0) == 0 ||
-            k.rfind("checking", 0) == 0 || k.rfind("building", 0) == 0)
+            k.rfind("checking", 0) == 0 || k.rfind("certifying", 0) == 0 || k.rfind("building", 0) == 0)
             f.build_s += v.get<double>();
     f.availability = s["results"]["mean_availability_pct"].get<double>();
     f.rss_mib = peak_rss_mib();

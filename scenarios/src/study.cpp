@@ -298,18 +298,19 @@ private:
     json m_timings = json::object();
 };
 
-/// |error| histogram for percentiles without keeping every value: bin 0 = [0, 1 cm), then 63 log-spaced bins up to
-/// 1 km (×1.2 each, ~20 % resolution; the percentile is interpolated geometrically inside its bin), the last bin
-/// also holds anything larger.
+/// |error| histogram for percentiles without keeping every value: bin 0 = exactly zero (a lone LOS path: below
+/// 1 µm), bin 1 = (0, 1 cm), then 62 log-spaced bins up to 1 km (×1.2 each, ~20 % resolution; the percentile is
+/// interpolated geometrically inside its bin); the last bin also holds anything larger.
 constexpr int kBins = 64;
 constexpr double kBinLo = 0.01, kBinHi = 1000.0;
 inline int bin_of(double v) {
-    if (v < kBinLo) return 0;
-    const int b = 1 + int(std::floor(std::log(v / kBinLo) / std::log(kBinHi / kBinLo) * (kBins - 1)));
-    return std::clamp(b, 1, kBins - 1);
+    if (v < 1e-6) return 0;
+    if (v < kBinLo) return 1;
+    const int b = 2 + int(std::floor(std::log(v / kBinLo) / std::log(kBinHi / kBinLo) * (kBins - 2)));
+    return std::clamp(b, 2, kBins - 1);
 }
-inline double bin_edge(int b) {  // lower edge of bin b ≥ 1
-    return kBinLo * std::pow(kBinHi / kBinLo, double(b - 1) / (kBins - 1));
+inline double bin_edge(int b) {  // lower edge of bin b ≥ 2
+    return kBinLo * std::pow(kBinHi / kBinLo, double(b - 2) / (kBins - 2));
 }
 double percentile(const std::uint32_t* h, double q) {
     std::uint64_t total = 0;
@@ -320,7 +321,8 @@ double percentile(const std::uint32_t* h, double q) {
     for (int b = 0; b < kBins; ++b) {
         if (below + h[b] >= target && h[b] > 0) {
             const double f = (target - below) / h[b];
-            if (b == 0) return f * kBinLo;
+            if (b == 0) return 0.0;
+            if (b == 1) return f * kBinLo;
             const double lo = bin_edge(b), hi = bin_edge(b + 1);
             return lo * std::pow(hi / lo, f);
         }
