@@ -41,6 +41,24 @@ TEST_CASE("volcano contours: closing, reconstruction, score vs the grid and vs a
     const auto sc = common_nodes(s, st), tc = common_nodes(st, s);
     WARN("common " << sc.nodes << " nodes: slices RMS " << sc.rms_m << " m, max " << sc.max_m << " m; TIN RMS "
                    << tc.rms_m << " m, max " << tc.max_m << " m");
+    // Where the TIN wins: the grid holds whole metres, so a quarter of its nodes lie exactly on a 5 m level, many
+    // on shelves (the east flank's 150 m shelf, x 575-655, y 185-265) that a flat TIN triangle fits exactly
+    // while the slice surface rises towards the next level's line (up to +3.6 m). Off those nodes the two agree.
+    {
+        double on2[2] = {0, 0}, tin2[2] = {0, 0};
+        std::size_t n[2] = {0, 0};
+        for (std::size_t i = 0; i < s.error_m.size(); ++i) {
+            if (std::isnan(s.error_m[i]) || std::isnan(st.error_m[i])) continue;
+            const int k = std::fmod(grid.height_m[i], 5.0) == 0 ? 1 : 0;
+            on2[k] += s.error_m[i] * s.error_m[i];
+            tin2[k] += st.error_m[i] * st.error_m[i];
+            ++n[k];
+        }
+        WARN("nodes off a level (" << n[0] << "): slices RMS " << std::sqrt(on2[0] / n[0]) << " m, TIN "
+                                   << std::sqrt(tin2[0] / n[0]) << " m; on a level (" << n[1] << "): slices "
+                                   << std::sqrt(on2[1] / n[1]) << " m, TIN " << std::sqrt(tin2[1] / n[1]) << " m");
+        CHECK(std::sqrt(on2[0] / n[0]) < 1.02 * std::sqrt(tin2[0] / n[0]));  // measured 0.781 vs 0.774
+    }
     // Terraces: the share of the map covered by flat triangles (all three vertices on one level).
     auto flat_share = [](const TriangleMesh& m) {
         double flat = 0, all = 0;
@@ -58,7 +76,7 @@ TEST_CASE("volcano contours: closing, reconstruction, score vs the grid and vs a
     CHECK(s.missed == 0);            // the slice surface covers the whole map rectangle
     CHECK(st.missed > 0);            // the TIN only its convex hull
     CHECK(s.rms_m < 1.0);            // 5 m contour interval
-    CHECK(sc.rms_m < 1.2 * tc.rms_m);  // measured 0.84 vs 0.75 m: NOT better than the TIN yet (see the report)
+    CHECK(sc.rms_m < 1.2 * tc.rms_m);  // measured 0.842 vs 0.751 m: NOT better than the TIN (shelves, above)
     CHECK(flat_slices < 0.5 * flat_tin);
     CHECK(r.closed);
     CHECK(r.manifold);
