@@ -17,7 +17,7 @@ namespace {
 
 struct SceneArgs {
     std::string scenario, out;
-    bool decimate = false, no_decimate = false, quiet = false;
+    bool decimate = false, no_decimate = false, quiet = false, clip = false;
     double merge_grade = -1, max_vertical_error_m = -1;
 };
 
@@ -26,6 +26,7 @@ int scene_command(const SceneArgs& a) {
     scenarios::Scenario sc = scenarios::parse_scenario(a.scenario);
     if (a.decimate) sc.scene.decimate = true;
     if (a.no_decimate) sc.scene.decimate = false;
+    if (a.clip) sc.buildings.clip_at_border = true;
     if (a.merge_grade >= 0) sc.scene.merge_grade = a.merge_grade;
     if (a.max_vertical_error_m >= 0) sc.scene.max_vertical_error_m = a.max_vertical_error_m;
     std::error_code ec;
@@ -98,6 +99,7 @@ void register_scene(CLI::App& app, Action& action) {
     cmd->add_option("--merge-grade", args->merge_grade, "[scene] merge_grade, in [0, 1]")->check(CLI::Range(0.0, 1.0));
     cmd->add_option("--max-vertical-error", args->max_vertical_error_m, "[scene] max_vertical_error_m, metres")
         ->check(CLI::PositiveNumber);
+    cmd->add_flag("--clip", args->clip, "clip footprints crossing the DEM border (overrides buildings.on_border)");
     cmd->add_flag("--quiet,-q", args->quiet, "no progress on stdout");
     cmd->callback([args, &action] { action = [args] { return scene_command(*args); }; });
 }

@@ -29,7 +29,7 @@ const char* const kKeys[] = {
     "objects.z_range", "objects.faces_deg", "objects.length_m",
     "buildings.footprints", "buildings.id_attribute", "buildings.height_attribute", "buildings.levels_attribute",
     "buildings.storey_height_m", "buildings.default_height_m", "buildings.min_wall_height_m",
-    "buildings.on_bad_building",
+    "buildings.on_bad_building", "buildings.on_border",
     "materials.terrain", "materials.walls", "materials.roofs",
     "source.kind", "source.azimuth_deg", "source.elevation_deg", "source.range_m", "source.position",
     "source.height_above_ground_m", "source.frequency_hz", "source.eirp_dbm", "source.polarization",
@@ -476,6 +476,7 @@ void read_buildings(const TableReader& t, BuildingsConfig& c) {
     t.number("default_height_m", open_closed(0, 1000), c.default_height_m);
     t.number("min_wall_height_m", closed(0.1, 100), c.min_wall_height_m);
     if (auto s = t.choice("on_bad_building", {"skip", "fail"})) c.fail_on_bad_building = *s == "fail";
+    if (auto s = t.choice("on_border", {"reject", "clip"})) c.clip_at_border = *s == "clip";
 }
 
 void read_scene(const TableReader& t, SceneConfig& c) {

@@ -201,6 +201,7 @@ std::unique_ptr<BuiltScene> build_scene(const Scenario& sc, const StageHooks& ho
     begin("joining buildings to the terrain");
     modeling::JoinOptions jo;
     jo.min_wall_height_m = sc.buildings.min_wall_height_m;
+    jo.clip_to_terrain = sc.buildings.clip_at_border;
     s.joined = modeling::join_buildings(s.terrain, grid, s.footprints, jo, sc.buildings.fail_on_bad_building);
     end();
     if (!s.joined.rejected.empty())

@@ -46,6 +46,7 @@ struct BuildingsConfig {
     double default_height_m = 10.0;       ///< (0, 1000]
     double min_wall_height_m = 2.0;       ///< [0.1, 100]
     bool fail_on_bad_building = false;    ///< on_bad_building = "skip" | "fail"
+    bool clip_at_border = false;          ///< on_border = "reject" | "clip"
 };
 
 /// ITU-R P.2040-3 names (raytrace::material_names()); the parser checks each covers source.frequency_hz.
