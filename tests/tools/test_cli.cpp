@@ -92,7 +92,8 @@ TEST_CASE("umbra run on a small Taunton scenario writes the five outputs", "[too
     std::ifstream csv(out / "receivers.csv");
     std::string header, line, last;
     std::getline(csv, header);
-    CHECK(header == "rx,name,x,y,z,los,n_paths,path_gain_db,power_dbm");
+    // The foundation columns come first, in this order; later columns are documented in README.md.
+    CHECK(header.rfind("rx,name,x,y,z,los,n_paths,path_gain_db,power_dbm", 0) == 0);
     std::size_t rows = 0;
     while (std::getline(csv, line)) ++rows, last = line;
     CHECK(rows == summary["receivers"]["count"].get<std::size_t>());
