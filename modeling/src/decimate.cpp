@@ -16,6 +16,7 @@
 
 #include "internal/cdt.hpp"
 #include "internal/locate.hpp"
+#include "umbra/modeling/mesh_checks.hpp"
 #include "umbra/geo/error.hpp"
 
 namespace umbra::modeling {
@@ -197,6 +198,7 @@ public:
                     again = true;
                 }
             }
+            if (!again && !last) again = check_topology(res);
             if (!again || last) break;
         }
         assemble(res);
@@ -621,6 +623,38 @@ private:
                 nodes.push_back({x, y, g.height_m[g.index(c, r)], cluster[t]});
             }
         return nodes;
+    }
+
+    // Final checks on the assembled mesh (independently simplified chains can still pass through another polygon's
+    // vertex, or pull terrain over a footprint): T-junctions (check_mesh) and terrain triangles whose centroid lies
+    // under a roof. The clusters involved are escalated; true when any was.
+    bool check_topology(DecimateResult& res) {
+        bool any = false;
+        const MeshReport rep = check_mesh(res.mesh);
+        if (!rep.t_junction_list.empty()) {
+            std::vector<std::uint8_t> flagged(res.mesh.vertices.size(), 0);
+            for (const auto& tj : rep.t_junction_list) flagged[tj[0]] = flagged[tj[1]] = flagged[tj[2]] = 1;
+            for (std::size_t t = 0; t < res.mesh.triangles.size(); ++t)
+                for (auto v : res.mesh.triangles[t])
+                    if (flagged[v]) {
+                        escalate(out_cluster[t]);
+                        any = true;
+                        break;
+                    }
+        }
+        internal::TerrainLocator roofs(res.mesh, SurfaceKind::roof);
+        for (std::size_t t = 0; t < res.mesh.triangles.size(); ++t) {
+            if (res.mesh.kind[t] != SurfaceKind::terrain) continue;
+            const auto& tri = res.mesh.triangles[t];
+            const Vec3 c = (res.mesh.vertices[tri[0]] + res.mesh.vertices[tri[1]] + res.mesh.vertices[tri[2]]) / 3.0;
+            std::uint32_t rt;
+            double z;
+            if (roofs.locate(c.x, c.y, rt, z)) {
+                escalate(out_cluster[t]);
+                any = true;
+            }
+        }
+        return any;
     }
 
     // A cluster out of bound: first its rings are taken unsimplified (its region is then exactly the cluster's), then

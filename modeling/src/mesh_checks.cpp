@@ -267,6 +267,7 @@ MeshReport check_mesh(const TriangleMesh& mesh, double t_junction_tolerance_m) {
                             const Vec3 off = ap - d * s;
                             if (dot(off, off) < tol * tol) {
                                 ++r.t_junctions;
+                                if (r.t_junction_list.size() < 100000) r.t_junction_list.push_back({v, e[0], e[1]});
                                 note(r, "T-junction: vertex " + at(V[v]) + " lies on edge " + at(A) + " - " + at(B));
                             }
                         }

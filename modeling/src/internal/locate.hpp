@@ -17,11 +17,11 @@ std::vector<std::pair<std::uint32_t, std::uint32_t>> crossing_triangle_pairs(con
 
 class TerrainLocator {
 public:
-    explicit TerrainLocator(const TriangleMesh& mesh) : m_mesh(mesh) {
+    explicit TerrainLocator(const TriangleMesh& mesh, SurfaceKind of = SurfaceKind::terrain) : m_mesh(mesh) {
         double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300, total = 0;
         std::size_t n = 0;
         for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
-            if (mesh.kind[t] != SurfaceKind::terrain) continue;
+            if (mesh.kind[t] != of) continue;
             for (auto v : mesh.triangles[t]) {
                 x0 = std::min(x0, mesh.vertices[v].x), x1 = std::max(x1, mesh.vertices[v].x);
                 y0 = std::min(y0, mesh.vertices[v].y), y1 = std::max(y1, mesh.vertices[v].y);
@@ -48,12 +48,12 @@ public:
                 for (int i = i0; i <= i1; ++i) f(std::size_t(j) * m_nx + i);
         };
         for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
-            if (mesh.kind[t] == SurfaceKind::terrain) each_cell(t, [&](std::size_t c) { ++count[c + 1]; });
+            if (mesh.kind[t] == of) each_cell(t, [&](std::size_t c) { ++count[c + 1]; });
         for (std::size_t c = 1; c < count.size(); ++c) count[c] += count[c - 1];
         m_start = count;
         m_items.resize(count.back());
         for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
-            if (mesh.kind[t] == SurfaceKind::terrain)
+            if (mesh.kind[t] == of)
                 each_cell(t, [&](std::size_t c) { m_items[count[c]++] = std::uint32_t(t); });
     }
 

@@ -1,6 +1,8 @@
 // Invariants of a scene mesh, computed (never assumed) and reported.
 #pragma once
+#include <array>
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -26,6 +28,8 @@ struct MeshReport {
                degenerate_triangles == 0;
     }
     std::vector<std::string> problems;       ///< the first few offending edges/vertices, with coordinates
+    /// The T-junctions found (up to 100000): vertex, and the edge (its two vertices) it lies on.
+    std::vector<std::array<std::uint32_t, 3>> t_junction_list;
 };
 
 /// Computes the report in O(n log n) (sorted half-edges, union-find fans, spatial hash for T-junctions; ~1 s for 2M
