@@ -64,6 +64,9 @@ RayScene::RayScene(const modeling::TriangleMesh& mesh, std::vector<Material> mat
                                                  std::to_string(v) + ", not in [0, " +
                                                  std::to_string(mesh.vertices.size()) + ")");
 
+    m_used.assign(m_materials.size(), false);
+    for (std::uint16_t m : m_material_of_triangle) m_used[m] = true;
+
     m_impl->device = rtcNewDevice(nullptr);
     if (!m_impl->device)
         throw InternalError("Embree: rtcNewDevice failed (error " +

@@ -237,6 +237,16 @@ void trace_block(const Setup& s, const std::vector<Vec3>& receivers, std::size_t
     Vec3 org[kBlock], dir[kBlock];
     double t_min[kBlock] = {}, t_max[kBlock] = {}, los_len[kBlock] = {};
     bool blocked[kBlock];
+    for (int i = 0; i < count; ++i) {
+        // Reused storage: start from a fresh result, keeping the path list's capacity.
+        ReceiverResult& r = results[first + i];
+        r.paths.clear();
+        r.los = false;
+        r.path_gain_db = r.power_dbm = r.cross_path_gain_db = -300;
+        r.rms_delay_spread_s = 0;
+        r.strongest_path = -1;
+        r.n_paths = 0;
+    }
     // Stage 1: line of sight, one packet.
     for (int i = 0; i < count; ++i) {
         const Vec3& rx = receivers[first + i];
@@ -260,8 +270,7 @@ void trace_block(const Setup& s, const std::vector<Vec3>& receivers, std::size_t
             ReceiverResult& r = results[first + i];
             r.los = !blocked[i];
             if (!r.los || !(s.plane || los_len[i] > 0)) continue;
-            const double spread = s.plane ? s.source.range_m : los_len[i];
-            const double fs = 20 * std::log10(s.lambda / (4 * kPi * spread));
+            const double fs = s.plane ? s.los_plane_fs_db : 20 * std::log10(s.lambda / (4 * kPi * los_len[i]));
             r.n_paths = 1;
             r.path_gain_db = std::max(-300.0, fs + s.los_co_db);
             r.cross_path_gain_db = std::max(-300.0, fs + s.los_cross_db);
@@ -338,8 +347,7 @@ void validate(const RayScene& scene, const Source& source, const TraceOptions& o
         throw InputError("trace options", "max_reflection_distance_m = " +
                                               std::to_string(options.max_reflection_distance_m) + " is not >= 0");
     // Every material used by the mesh must be defined at the frequency (P.2040-3 Table 3 ranges).
-    std::vector<char> used(scene.materials().size(), 0);
-    for (std::uint32_t t = 0; t < scene.mesh().triangles.size(); ++t) used[scene.material_index_of(t)] = 1;
+    const std::vector<bool>& used = scene.used_materials();
     for (std::size_t m = 0; m < used.size(); ++m)
         if (used[m]) scene.materials()[m].check_frequency(source.frequency_hz);
 }
@@ -431,6 +439,14 @@ double free_space_path_gain_db(double distance_m, double frequency_hz) {
 std::vector<ReceiverResult> trace(const RayScene& scene, const Source& source, const std::vector<Vec3>& receivers,
                                   const TraceOptions& options,
                                   const std::function<void(std::size_t, std::size_t)>& progress) {
+    std::vector<ReceiverResult> results;
+    trace(scene, source, receivers, options, results, progress);
+    return results;
+}
+
+void trace(const RayScene& scene, const Source& source, const std::vector<Vec3>& receivers,
+           const TraceOptions& options, std::vector<ReceiverResult>& results,
+           const std::function<void(std::size_t, std::size_t)>& progress) {
     validate(scene, source, options);
     Context s(scene);
     s.source = source;
@@ -448,10 +464,11 @@ std::vector<ReceiverResult> trace(const RayScene& scene, const Source& source, c
         const Field e = field_of(polarization_vector(s.tx_pol, k));
         s.los_co_db = to_db(std::norm(internal::received(polarization_vector(s.rx_pol, k), e)));
         s.los_cross_db = to_db(std::norm(internal::received(orthogonal_polarization_vector(s.rx_pol, k), e)));
+        s.los_plane_fs_db = 20 * std::log10(s.lambda / (4 * kPi * source.range_m));
     }
     s.k = 2 * kPi / s.lambda;
 
-    std::vector<ReceiverResult> results(receivers.size());
+    results.resize(receivers.size());
     const std::size_t total = receivers.size();
     const std::size_t blocks = (total + kBlock - 1) / kBlock;
     const int threads = options.threads > 0 ? options.threads : tbb::task_arena::automatic;
@@ -486,7 +503,6 @@ std::vector<ReceiverResult> trace(const RayScene& scene, const Source& source, c
         });
     });
     if (progress) progress(total, total);
-    return results;
 }
 
 }  // namespace umbra::raytrace

@@ -47,7 +47,7 @@ struct Context {
     double lambda = 0, k = 0;
     Source::Polarization tx_pol = Source::Polarization::vertical, rx_pol = Source::Polarization::vertical;
     const SteepIndex* steep = nullptr;   // first-order walls
-    double los_co_db = 0, los_cross_db = -300;   // LOS polarization match |p_rx*·p_tx|², |p_⊥*·p_tx|² [dB]
+    double los_co_db = 0, los_cross_db = -300, los_plane_fs_db = 0;   // LOS polarization match |p_rx*·p_tx|², |p_⊥*·p_tx|² [dB]
 
     // Multipath (built when max_reflection_order ≥ 2 or diffraction).
     PlanarFaces faces;

@@ -44,6 +44,8 @@ public:
     const Material& material_of(std::uint32_t triangle) const { return m_materials[m_material_of_triangle[triangle]]; }
     std::uint16_t material_index_of(std::uint32_t triangle) const { return m_material_of_triangle[triangle]; }
     const std::vector<Material>& materials() const { return m_materials; }
+    /// used_materials()[m] is true when some triangle has material m.
+    const std::vector<bool>& used_materials() const { return m_used; }
     /// Unit normal of triangle t (right-hand rule, double precision, computed from the mesh); (0,0,0) if degenerate.
     Vec3 triangle_normal(std::uint32_t t) const;
 
@@ -53,6 +55,7 @@ private:
     const modeling::TriangleMesh& m_mesh;
     std::vector<Material> m_materials;
     std::vector<std::uint16_t> m_material_of_triangle;
+    std::vector<bool> m_used;
 };
 
 /// Distance [m] by which rays start off (or stop short of) a surface at `p` to avoid self-intersection:

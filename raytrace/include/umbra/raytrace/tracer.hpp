@@ -159,6 +159,12 @@ std::vector<ReceiverResult> trace(const RayScene& scene, const Source& source, c
                                   const TraceOptions& options,
                                   const std::function<void(std::size_t, std::size_t)>& progress = {});
 
+/// Same, into `results` (resized to receivers.size(); its storage is reused from call to call, so that maps traced
+/// repeatedly — satellites, epochs — do not reallocate).
+void trace(const RayScene& scene, const Source& source, const std::vector<Vec3>& receivers,
+           const TraceOptions& options, std::vector<ReceiverResult>& results,
+           const std::function<void(std::size_t, std::size_t)>& progress = {});
+
 /// Free-space path gain 20·log10(λ / (4π d)) in dB (Friis, isotropic antennas).
 double free_space_path_gain_db(double distance_m, double frequency_hz);
 
