@@ -284,6 +284,11 @@ private:
                 continue;
             }
             const auto& st = M.triangles[seed];
+            // Walls and roofs merge only within one plane (1 mm, 0.01°): footprint corners stay exact, so the
+            // decimated buildings keep their outlines and no terrain creeps under a footprint.
+            const bool flat_only = C.kind != SurfaceKind::terrain;
+            const double ftol = flat_only ? std::min(tol, 1e-3) : tol;
+            const double fcos = flat_only ? std::cos(0.01 * M_PI / 180.0) : cos_max;
             Plane& P = C.plane;
             P.ref = M.vertices[st[0]];
             P.vertical = M.kind[seed] == SurfaceKind::terrain && n0.z > 1e-3;
@@ -304,10 +309,10 @@ private:
                     const std::uint32_t g = h / 3;
                     if (cluster[g] != none || M.kind[g] != C.kind || M.building[g] != C.building) continue;
                     const Vec3 ng = M.normal(g);
-                    if (dot(ng, pn) < cos_max) continue;
+                    if (dot(ng, pn) < fcos) continue;
                     const auto& gt = M.triangles[g];
-                    if (P.distance(M.vertices[gt[0]]) > tol || P.distance(M.vertices[gt[1]]) > tol ||
-                        P.distance(M.vertices[gt[2]]) > tol)
+                    if (P.distance(M.vertices[gt[0]]) > ftol || P.distance(M.vertices[gt[1]]) > ftol ||
+                        P.distance(M.vertices[gt[2]]) > ftol)
                         continue;
                     cluster[g] = id;
                     C.faces.push_back(g);
@@ -319,7 +324,7 @@ private:
                         Plane Q = P;
                         bool ok = fit(sums, Q, normal_sum);
                         for (std::size_t i = 0; ok && i < C.faces.size(); ++i)
-                            for (auto v : M.triangles[C.faces[i]]) ok = ok && Q.distance(M.vertices[v]) <= tol;
+                            for (auto v : M.triangles[C.faces[i]]) ok = ok && Q.distance(M.vertices[v]) <= ftol;
                         if (ok) P = Q, pn = P.normal();
                         else refit = false;
                     }
@@ -338,7 +343,7 @@ private:
             bool moved = false;
             for (std::uint32_t id = 0; id < clusters.size(); ++id) {
                 Cluster& C = clusters[id];
-                if (C.faces.size() >= small || C.kept) continue;
+                if (C.faces.size() >= small || C.kept || C.kind != SurfaceKind::terrain) continue;
                 for (std::size_t i = 0; i < C.faces.size();) {
                     const std::uint32_t f = C.faces[i];
                     std::uint32_t target = none;

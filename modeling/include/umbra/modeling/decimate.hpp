@@ -10,8 +10,9 @@
 namespace umbra::modeling {
 
 struct DecimateOptions {
-    /// Thesis mergeGrade in [0, 1]: a face joins a cluster when the angle between its normal and the cluster's best
-    /// plane is at most merge_grade × 45° (0: only faces with the same normal merge).
+    /// Thesis mergeGrade in [0, 1]: a terrain face joins a cluster when the angle between its normal and the
+    /// cluster's best plane is at most merge_grade × 45° (0: only faces with the same normal merge). Walls and roofs
+    /// merge only within one plane (1 mm, 0.01°), so building outlines are kept exactly.
     double merge_grade = 1.0;
     /// Bound on the vertical distance, at every grid node, between the decimated terrain and the source DEM, metres
     /// (> 0). Faces join a cluster only while all its vertices stay within 3/4 of the bound (1/2 without a DEM: then
