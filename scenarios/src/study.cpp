@@ -789,7 +789,7 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
         char what[128];
         std::snprintf(what, sizeof what, "%zu satellites, mask %g°", chosen.size(), src.elevation_mask_deg);
         write_map_png((out / "availability.png").string(), l_avail,
-                      name + " — availability (≥ " + std::to_string(gc.min_los_satellites) + " LOS satellites), " +
+                      name + " — availability (>= " + std::to_string(gc.min_los_satellites) + " LOS satellites), " +
                           window + ", " + what,
                       "%", 0, 100);
         record(out / "availability.png");
@@ -800,7 +800,7 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
         record(out / "mean_los.png");
         const auto pr = robust_range(l_pdop.values, 1.0, 1.0);
         write_map_png((out / "mean_pdop.png").string(), l_pdop,
-                      name + " — mean PDOP over epochs with ≥ 4 LOS satellites (grey: never), " + window, "PDOP",
+                      name + " — mean PDOP over epochs with >= 4 LOS satellites (grey: never), " + window, "PDOP",
                       pr.first, pr.second, true);
         record(out / "mean_pdop.png");
         const auto mr = robust_range(l_p95.values, 0.0, 1.0);
