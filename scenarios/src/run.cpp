@@ -24,6 +24,7 @@
 #include "umbra/scenarios/outputs.hpp"
 #include "umbra/scenarios/gnss_plots.hpp"
 #include "internal/objects.hpp"
+#include "internal/progress.hpp"
 #include <complex>
 #include "umbra/scenarios/scene_build.hpp"
 #include "umbra/scenarios/study.hpp"
@@ -31,53 +32,10 @@
 namespace umbra::scenarios {
 namespace {
 
-using Clock = std::chrono::steady_clock;
 using nlohmann::json;
 
-/// Stage timer and progress lines on stderr.
-class Stages {
-public:
-    explicit Stages(bool quiet) : m_quiet(quiet) {}
-    void begin(const std::string& name) {
-        m_name = name;
-        m_start = Clock::now();
-        if (!m_quiet) std::cerr << "[umbra] " << name << " ..." << std::endl;
-    }
-    void end() {
-        const double s = std::chrono::duration<double>(Clock::now() - m_start).count();
-        m_timings[m_name] = std::round(s * 1000.0) / 1000.0;
-        if (!m_quiet) std::cerr << "[umbra] " << m_name << " done in " << s << " s" << std::endl;
-    }
-    const json& timings() const { return m_timings; }
-    bool quiet() const { return m_quiet; }
-
-private:
-    bool m_quiet;
-    std::string m_name;
-    Clock::time_point m_start;
-    json m_timings = json::object();
-};
-
-/// A text progress bar on stderr, redrawn at most every percent.
-class ProgressBar {
-public:
-    ProgressBar(bool quiet, std::string label) : m_quiet(quiet), m_label(std::move(label)) {}
-    void operator()(std::size_t done, std::size_t total) {
-        if (m_quiet || total == 0) return;
-        const int percent = int(100.0 * double(done) / double(total));
-        if (percent == m_last) return;
-        m_last = percent;
-        const int width = 40, filled = percent * width / 100;
-        std::cerr << "\r[umbra] " << m_label << " [" << std::string(std::size_t(filled), '#')
-                  << std::string(std::size_t(width - filled), '.') << "] " << percent << "% (" << done << "/" << total
-                  << ")" << (done == total ? "\n" : "") << std::flush;
-    }
-
-private:
-    bool m_quiet;
-    std::string m_label;
-    int m_last = -1;
-};
+using internal::ProgressBar;
+using Stages = internal::StageLog;
 
 raytrace::Source make_source(const Scenario& sc, const geo::ElevationGrid& grid, const Vec3& origin,
                              double convergence_deg) {

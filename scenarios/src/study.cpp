@@ -25,6 +25,7 @@
 #include "umbra/geo/error.hpp"
 #include "umbra/geo/look_angles.hpp"
 #include "umbra/raytrace/tracer.hpp"
+#include "internal/progress.hpp"
 
 namespace umbra::scenarios {
 
@@ -271,32 +272,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using nlohmann::json;
 
-/// Stage timings (as run.cpp's) and progress lines on stderr.
-class StudyStages {
-public:
-    explicit StudyStages(bool quiet) : m_quiet(quiet) {}
-    void begin(const std::string& name) {
-        m_name = name;
-        m_start = Clock::now();
-        if (!m_quiet) std::cerr << "[umbra] " << name << " ..." << std::endl;
-    }
-    void end() {
-        const double s = std::chrono::duration<double>(Clock::now() - m_start).count();
-        m_timings[m_name] = std::round(s * 1000.0) / 1000.0;
-        if (!m_quiet) std::cerr << "[umbra] " << m_name << " done in " << s << " s" << std::endl;
-    }
-    void note(const std::string& text) const {
-        if (!m_quiet) std::cerr << "[umbra] " << text << std::endl;
-    }
-    const json& timings() const { return m_timings; }
-    bool quiet() const { return m_quiet; }
-
-private:
-    bool m_quiet;
-    std::string m_name;
-    Clock::time_point m_start;
-    json m_timings = json::object();
-};
+using StudyStages = internal::StageLog;
 
 /// |error| histogram for percentiles without keeping every value: bin 0 = exactly zero (a lone LOS path: below
 /// 1 µm), bin 1 = (0, 1 cm), then 62 log-spaced bins up to 1 km (×1.2 each, ~20 % resolution; the percentile is
