@@ -9,6 +9,7 @@ add_library(umbra_geo
   src/rinex.cpp
   src/sp3.cpp
   src/ephemeris.cpp
+  src/fixed_sources.cpp
   src/contours.cpp
 )
 add_library(umbra::geo ALIAS umbra_geo)

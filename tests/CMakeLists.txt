@@ -25,6 +25,7 @@ umbra_test_binary(test_geo SOURCES
   geo/test_rinex.cpp
   geo/test_sp3.cpp
   geo/test_ephemeris.cpp
+  geo/test_fixed_sources.cpp
   LIBS umbra::geo)
 umbra_test_binary(test_modeling SOURCES
   modeling/test_terrain.cpp

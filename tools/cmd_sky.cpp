@@ -1,4 +1,5 @@
-// umbra sky (--tle FILE | --rinex FILE | --sp3 FILE) [--sat NAME ...] (--site LAT,LON,H | --point X,Y)
+// umbra sky (--tle FILE | --rinex FILE | --sp3 FILE | fixed: --ecef X,Y,Z[:NAME] --geo LON[:NAME] --azel AZ,EL[,R][:NAME])
+//           [--sat NAME ...] (--site LAT,LON,H | --point X,Y)
 //           --start ISO --end ISO --step SECONDS [--scene SCENARIO.toml] [--plot PNG]
 // Satellite look angles from a site over a time window, as CSV on stdout; with a scene, line of sight from the point.
 #include <cmath>
@@ -12,6 +13,7 @@
 #include "commands.hpp"
 #include "umbra/geo/ephemeris.hpp"
 #include "umbra/geo/error.hpp"
+#include "umbra/geo/fixed_sources.hpp"
 #include "umbra/geo/look_angles.hpp"
 #include "umbra/scenarios/scenario.hpp"
 #include "umbra/scenarios/scene_build.hpp"
@@ -23,6 +25,7 @@ namespace {
 struct SkyArgs {
     std::string tle, rinex, sp3;
     std::vector<std::string> sats;
+    std::vector<std::string> ecef, geo, azel;  ///< fixed sources
     std::string site, point, start, end, scene, plot;
     double step_s = 0;
     std::optional<double> agl_m;
@@ -60,13 +63,12 @@ std::string csv_field(const std::string& s) {
 }
 
 int sky_command(const SkyArgs& a) {
-    // Source.
-    std::unique_ptr<geo::Ephemeris> eph;
-    if (!a.tle.empty()) eph = geo::load_tle(a.tle);
-    else if (!a.rinex.empty()) eph = geo::load_rinex_nav(a.rinex, a.unhealthy);
-    else eph = geo::load_sp3(a.sp3);
-    for (const auto& p : eph->problems()) std::cerr << "warning: " << p << "\n";
-    const std::vector<std::size_t> chosen = geo::select_satellites(*eph, a.sats);
+    // Fixed sources are parsed before anything is loaded (an az/el one once the site is known, below).
+    const bool fixed = !a.ecef.empty() || !a.geo.empty() || !a.azel.empty();
+    std::vector<geo::FixedSatellite> fixed_sats;
+    for (std::size_t i = 0; i < a.ecef.size(); ++i)
+        fixed_sats.push_back(geo::parse_ecef_source(a.ecef[i], "--ecef", int(i + 1)));
+    for (const auto& g : a.geo) fixed_sats.push_back(geo::parse_geostationary_source(g, "--geo"));
 
     // Time window.
     const geo::UtcTime start = geo::parse_iso8601(a.start), end = geo::parse_iso8601(a.end);
@@ -129,6 +131,18 @@ int sky_command(const SkyArgs& a) {
     if (!(site.lon_deg >= -180 && site.lon_deg <= 360))
         throw InputError("--site", "longitude " + std::to_string(site.lon_deg) + " is not in [-180, 360]");
     const geo::EnuFrame frame(site);
+
+    // Source.
+    std::unique_ptr<geo::Ephemeris> eph;
+    if (fixed) {
+        for (std::size_t i = 0; i < a.azel.size(); ++i)
+            fixed_sats.push_back(geo::parse_azel_source(a.azel[i], site, "--azel", int(i + 1)));
+        eph = geo::fixed_ephemeris(std::move(fixed_sats), "fixed sources");
+    } else if (!a.tle.empty()) eph = geo::load_tle(a.tle);
+    else if (!a.rinex.empty()) eph = geo::load_rinex_nav(a.rinex, a.unhealthy);
+    else eph = geo::load_sp3(a.sp3);
+    for (const auto& p : eph->problems()) std::cerr << "warning: " << p << "\n";
+    const std::vector<std::size_t> chosen = geo::select_satellites(*eph, a.sats);
 
     // Rows.
     std::string out = scene ? "time_utc,sat,az_deg,el_deg,range_m,los\n" : "time_utc,sat,az_deg,el_deg,range_m\n";
@@ -198,6 +212,16 @@ void register_sky(CLI::App& app, Action& action) {
     auto* sp3 = cmd->add_option("--sp3", args->sp3, "SP3-c/d precise orbit file");
     tle->excludes(rinex)->excludes(sp3);
     rinex->excludes(sp3);
+    auto* ecef = cmd->add_option("--ecef", args->ecef,
+                                 "fixed satellite at an ECEF position: X,Y,Z[:NAME] (WGS84 metres; repeatable)");
+    auto* geo = cmd->add_option("--geo", args->geo,
+                                "geostationary satellite: LON[:NAME] (degrees east in [-180, 180], on the equator "
+                                "at 42,164,172 m from the Earth's centre; repeatable)");
+    auto* azel = cmd->add_option("--azel", args->azel,
+                                 "fixed direction from the site: AZ,EL[,RANGE][:NAME] (degrees; RANGE in metres, "
+                                 "default 20,200 km, only sets range_m; repeatable). --ecef/--geo/--azel combine "
+                                 "with each other, not with --tle/--rinex/--sp3");
+    for (auto* f : {ecef, geo, azel}) f->excludes(tle)->excludes(rinex)->excludes(sp3);
     cmd->add_option("--sat", args->sats,
                     "satellites: a system (GPS, G, Galileo ...), an id (G05) or a name as the file gives it; "
                     "repeatable; default all");
@@ -217,8 +241,9 @@ void register_sky(CLI::App& app, Action& action) {
     cmd->add_flag("--unhealthy", args->unhealthy, "RINEX: use satellites flagged unhealthy too");
     cmd->add_flag("--quiet,-q", args->quiet, "no notes on stderr (warnings stay)");
     cmd->callback([args, cmd, &action] {
-        if (args->tle.empty() && args->rinex.empty() && args->sp3.empty())
-            throw CLI::RequiredError("one of --tle, --rinex, --sp3");
+        if (args->tle.empty() && args->rinex.empty() && args->sp3.empty() && args->ecef.empty() &&
+            args->geo.empty() && args->azel.empty())
+            throw CLI::RequiredError("one of --tle, --rinex, --sp3, --ecef, --geo, --azel");
         if (args->site.empty() && args->point.empty()) throw CLI::RequiredError("--site (or --point with --scene)");
         action = [args] { return sky_command(*args); };
     });

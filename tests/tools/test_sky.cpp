@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -280,4 +281,84 @@ TEST_CASE("umbra sky bad input: error: and a non-zero status", "[tools][sky][err
         CHECK_THAT(r.err, Contains(c.expect));
         if (c.status == 2) CHECK_THAT(r.err, Contains("error:"));
     }
+}
+
+TEST_CASE("umbra sky fixed sources: geostationary closed form, ECEF zenith, az/el, bad input", "[tools][sky][fixed]") {
+    // Site in the northern hemisphere; a geostationary satellite at its longitude is due south. The closed form
+    // el = atan((cos φc·cos Δλ − R/r) / sqrt(1 − cos²φc·cos²Δλ)) uses the geocentric latitude φc and radius R of the
+    // site and gives the elevation above the geocentric horizon; umbra's is above the ellipsoid-normal horizon, and
+    // with Δλ = 0 the two differ by exactly φ − φc (the satellite is in the meridian plane). Tolerance: the CSV's
+    // 4 decimals (1e-4 deg); the uncorrected closed form agrees within 0.2 deg.
+    const double lat = 51.0153, lon = -3.1, h = 0.0;
+    const double a = 6378137.0, f = 1.0 / 298.257223563, e2 = f * (2 - f);
+    const double phi = lat * M_PI / 180, lam = lon * M_PI / 180;
+    const double n = a / std::sqrt(1 - e2 * std::sin(phi) * std::sin(phi));
+    const double px = n * std::cos(phi), pz = n * (1 - e2) * std::sin(phi);
+    const double R = std::hypot(px, pz), phi_c = std::atan2(pz, px), r = 42164172.0;
+    const double el_closed = std::atan((std::cos(phi_c) - R / r) / std::sqrt(1 - std::cos(phi_c) * std::cos(phi_c))) *
+                             180 / M_PI;
+    // ECEF point 1000 km straight above the site (own geodetic → ECEF and up vector).
+    const Vec3 up{std::cos(phi) * std::cos(lam), std::cos(phi) * std::sin(lam), std::sin(phi)};
+    const Vec3 zenith = Vec3{px * std::cos(lam), px * std::sin(lam), pz} + up * 1e6;
+    char ecef[160];
+    std::snprintf(ecef, sizeof ecef, "%.4f,%.4f,%.4f:ZENITH", zenith.x, zenith.y, zenith.z);
+    const Run run = sky("--geo -3.1 --geo 19.2:ASTRA --ecef " + std::string(ecef) +
+                            " --azel 123.5,12.25 --site 51.0153,-3.1,0 --start 2012-10-31T00:00:00Z "
+                            "--end 2012-10-31T01:00:00Z --step 1800",
+                        "fixed");
+    INFO(run.err);
+    REQUIRE(run.status == 0);
+    std::string header;
+    const auto rows = parse_csv(run.out, header);
+    CHECK(header == "time_utc,sat,az_deg,el_deg,range_m");
+    REQUIRE(rows.size() == 3 * 4);
+    std::map<std::string, int> seen;
+    for (const auto& row : rows) {
+        ++seen[row.sat];
+        if (row.sat == "GEO 3.1W") {
+            CHECK(std::abs(row.az - 180.0) < 1e-4);
+            CHECK(std::abs(row.el - (el_closed - (phi - phi_c) * 180 / M_PI)) < 1e-4);
+            CHECK(std::abs(row.el - el_closed) < 0.2);
+            CHECK(std::abs(row.range - std::sqrt(R * R + r * r - 2 * R * r * std::cos(phi_c))) < 1e-2);
+        } else if (row.sat == "ASTRA") {
+            double az, el, range;
+            expected_look(lat, lon, h, Vec3{r * std::cos(19.2 * M_PI / 180), r * std::sin(19.2 * M_PI / 180), 0}, az,
+                          el, range);
+            CHECK(az_diff(row.az, az) < 1e-4);
+            CHECK(std::abs(row.el - el) < 1e-4);
+            CHECK(std::abs(row.range - range) < 1e-2);
+        } else if (row.sat == "ZENITH") {
+            CHECK(row.el == Approx(90.0).margin(1e-4));
+            CHECK(row.range == Approx(1e6).margin(1e-2));
+        } else {
+            CHECK(row.sat == "AZEL-1");
+            CHECK(std::abs(row.az - 123.5) < 1e-4);
+            CHECK(std::abs(row.el - 12.25) < 1e-4);
+            CHECK(std::abs(row.range - 20200e3) < 1e-2);
+        }
+    }
+    CHECK(seen.size() == 4);
+    // --sat selects fixed sources by name.
+    const Run one = sky("--geo 19.2:ASTRA --geo -3.1 --sat ASTRA --site 51,-3,0 --start 2012-10-31T00:00:00Z "
+                        "--end 2012-10-31T00:00:00Z --step 60",
+                        "fixed-sat");
+    REQUIRE(one.status == 0);
+    CHECK(parse_csv(one.out, header).size() == 1);
+
+    const std::string window = " --site 51,-3,0 --start 2012-10-31T00:00:00Z --end 2012-10-31T01:00:00Z --step 600";
+    struct Bad {
+        std::string args, option, value;
+    };
+    for (const Bad& b : {Bad{"--geo 200", "--geo", "200"}, Bad{"--geo east", "--geo", "east"},
+                         Bad{"--ecef 1,2", "--ecef", "1,2"}, Bad{"--ecef 1,2,x", "--ecef", "x"},
+                         Bad{"--ecef 1,2,3,4", "--ecef", "1,2,3,4"}, Bad{"--azel 10,95", "--azel", "10,95"},
+                         Bad{"--azel 10", "--azel", "10"}}) {
+        const Run e = sky(b.args + window, "fixed-bad");
+        INFO(b.args << ": " << e.err);
+        CHECK(e.status != 0);
+        CHECK_THAT(e.err, Contains("error: " + b.option) && Contains(b.value) && Contains("expected"));
+    }
+    const Run both = sky("--geo 10 --rinex " + k_gnss + "/brdc3050.12n" + window, "fixed-both");
+    CHECK(both.status != 0);
+    CHECK_THAT(both.err, Contains("--geo"));
 }
