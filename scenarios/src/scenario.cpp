@@ -36,6 +36,7 @@ const char* const kKeys[] = {
     "source.receiver_polarization",
     "constellation.ephemeris", "constellation.format", "constellation.satellites", "constellation.start",
     "constellation.end", "constellation.step_s", "constellation.elevation_mask_deg",
+    "constellation.geostationary_lon_deg",
     "receivers.grid", "receivers.grid_spacing_m", "receivers.height_m", "receivers.above_roofs", "receivers.extent",
     "receivers.point.name", "receivers.point.x", "receivers.point.y", "receivers.point.height_m",
     "trace.reflections", "trace.max_reflection_distance_m", "trace.threads",
@@ -575,9 +576,31 @@ void read_source(const TableReader& t, SourceConfig& c, bool constellation) {
 }
 
 void read_constellation(const TableReader& t, SourceConfig& c) {
-    auto e = t.existing_path("ephemeris");
-    if (!e) t.missing("ephemeris", "a TLE, RINEX navigation or SP3 file");
-    c.ephemeris_path = *e;
+    if (const toml::node* n = t.get("geostationary_lon_deg")) {
+        const char* shape = "an array of longitudes in degrees east, [-180, 180]";
+        auto a = n->as_array();
+        if (!a || a->empty()) t.wrong_type("geostationary_lon_deg", *n, shape);
+        for (std::size_t i = 0; i < a->size(); ++i) {
+            const toml::node& x = *a->get(i);
+            double v = 0;
+            if (auto k = x.as_integer()) v = static_cast<double>(k->get());
+            else if (auto f = x.as_floating_point()) v = f->get();
+            else t.wrong_type("geostationary_lon_deg", *n, shape);
+            if (!(v >= -180.0 && v <= 180.0))
+                t.ctx().fail(x.source().begin.line ? x.source() : t.key_region("geostationary_lon_deg"),
+                             t.dotted("geostationary_lon_deg") + "[" + std::to_string(i) + "] = " + format_number(v) +
+                                 " is not in [-180, 180] (degrees east)");
+            c.geostationary_lon_deg.push_back(v);
+        }
+        if (t.has("ephemeris") || t.has("format"))
+            t.ctx().fail(t.key_region(t.has("ephemeris") ? "ephemeris" : "format"),
+                         "constellation.geostationary_lon_deg and constellation.ephemeris/format are exclusive: "
+                         "give the satellites either as an ephemeris file or as geostationary longitudes");
+    } else {
+        auto e = t.existing_path("ephemeris");
+        if (!e) t.missing("ephemeris", "a TLE, RINEX navigation or SP3 file (or constellation.geostationary_lon_deg)");
+        c.ephemeris_path = *e;
+    }
     if (auto f = t.choice("format", {"auto", "tle", "rinex", "sp3"})) c.ephemeris_format = *f;
     if (auto s = strings(t, "satellites")) c.satellites = *s;
     auto start = instant(t, "start");

@@ -23,6 +23,7 @@
 #include "internal/files.hpp"
 #include "internal/gdal_util.hpp"
 #include "umbra/geo/error.hpp"
+#include "umbra/geo/fixed_sources.hpp"
 #include "umbra/geo/look_angles.hpp"
 #include "umbra/raytrace/tracer.hpp"
 #include "internal/progress.hpp"
@@ -400,8 +401,22 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
     const auto& gc = sc.gnss;
 
     // 1. Satellites.
-    stages.begin("reading the ephemeris " + src.ephemeris_path);
-    const std::unique_ptr<geo::Ephemeris> eph = load_ephemeris(src.ephemeris_path, src.ephemeris_format);
+    const bool geostationary = !src.geostationary_lon_deg.empty();
+    const std::string sources = geostationary ? "constellation.geostationary_lon_deg" : src.ephemeris_path;
+    stages.begin(geostationary ? "placing the geostationary satellites" : "reading the ephemeris " + sources);
+    std::unique_ptr<geo::Ephemeris> eph;
+    if (geostationary) {
+        std::vector<geo::FixedSatellite> sats;
+        for (double lon : src.geostationary_lon_deg) {
+            char text[40];
+            std::snprintf(text, sizeof text, "%.17g", lon);
+            sats.push_back(
+                geo::parse_geostationary_source(text, sc.location_of("constellation.geostationary_lon_deg")));
+        }
+        eph = geo::fixed_ephemeris(std::move(sats), sources);
+    } else {
+        eph = load_ephemeris(src.ephemeris_path, src.ephemeris_format);
+    }
     std::vector<std::size_t> chosen;
     try {
         chosen = geo::select_satellites(*eph, src.satellites);
@@ -503,7 +518,7 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
         os << "no satellite is above the elevation mask (" << src.elevation_mask_deg << "°) at any of the "
            << epochs.size() << " epochs from " << geo::format_iso8601(src.start) << " to "
            << geo::format_iso8601(src.end) << " (" << chosen.size() << " satellite(s) selected from "
-           << src.ephemeris_path << ")";
+           << sources << ")";
         throw InputError(sc.location_of("constellation.start"), os.str());
     }
 

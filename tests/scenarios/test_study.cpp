@@ -398,3 +398,46 @@ TEST_CASE("A line-of-sight-only study agrees with its series receiver", "[scenar
     CHECK(std::stod((*street)[11]) == Approx(cn0_sum / los).margin(0.01));           // same C/N0 both ways
     CHECK(std::stod((*street)[10]) < 0.01);                                           // no multipath
 }
+
+TEST_CASE("A study of geostationary satellites (constellation.geostationary_lon_deg)", "[scenarios][gnss][fixed]") {
+    const std::string path0 = (fs::path(UMBRA_BINARY_DIR) / "inline.toml").string();
+    const std::string window = "start = \"2012-10-31T00:00:00Z\"\nend = \"2012-10-31T00:30:00Z\"\nstep_s = 900";
+    const Scenario s =
+        parse_scenario_text(scenario_text("geostationary_lon_deg = [-3.1, 19.2]\n" + window), path0);
+    CHECK(s.source.geostationary_lon_deg == std::vector<double>{-3.1, 19.2});
+    CHECK(s.source.ephemeris_path.empty());
+    auto err = [&](const std::string& c) {
+        return error_of([&] { parse_scenario_text(scenario_text(c + "\n" + window), path0); });
+    };
+    CHECK_THAT(err("geostationary_lon_deg = [200]"),
+               Contains("constellation.geostationary_lon_deg[0] = 200 is not in [-180, 180]"));
+    CHECK_THAT(err("geostationary_lon_deg = [\"east\"]"), Contains("constellation.geostationary_lon_deg"));
+    CHECK_THAT(err("geostationary_lon_deg = []"), Contains("constellation.geostationary_lon_deg"));
+    CHECK_THAT(err("geostationary_lon_deg = [0]\nephemeris = \"" + k_gnss + "/brdc3050.12n\""),
+               Contains("exclusive"));
+
+    const fs::path dir = fs::path(UMBRA_BINARY_DIR) / "test_study" / "geo";
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    const std::string path = (dir / "gnss.toml").string();
+    std::ofstream(path) << scenario_text("geostationary_lon_deg = [-3.1, 19.2]\nsatellites = [\"GEO 3.1W\"]\n" + window,
+                                         "", "reflections = false");
+    RunOptions options;
+    options.out_dir = (dir / "out").string();
+    options.quiet = true;
+    run_study(parse_scenario(path), options);
+    const auto summary = nlohmann::json::parse(slurp(fs::path(options.out_dir) / "summary.json"));
+    CHECK(summary["inputs"]["ephemeris_kind"] == "fixed");
+    REQUIRE(summary["constellation"]["satellites"].size() == 1);
+    CHECK(summary["constellation"]["epochs"] == 3);
+    std::vector<std::string> hs;
+    const auto rows = read_csv(fs::path(options.out_dir) / "series_satellites.csv", hs);
+    REQUIRE(rows.size() == 3);  // the street receiver, 3 epochs
+    // Taunton (51.0 N, 3.1 W): the satellite at the scene's longitude within a few hundredths of a degree is due
+    // south at about 31.6 deg (umbra sky's closed-form test gives 31.6132 at 51.0153 N, 3.1 W).
+    for (const auto& r : rows) {
+        CHECK(r[2] == "GEO 3.1W");
+        CHECK(std::abs(std::stod(r[3]) - 180.0) < 0.5);
+        CHECK(std::abs(std::stod(r[4]) - 31.61) < 0.1);
+    }
+}

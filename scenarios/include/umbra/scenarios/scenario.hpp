@@ -76,6 +76,9 @@ struct SourceConfig {
     // [constellation]
     std::string ephemeris_path;           ///< constellation.ephemeris: TLE, RINEX 2 navigation or SP3 file (required)
     std::string ephemeris_format = "auto";  ///< constellation.format: "auto" | "tle" | "rinex" | "sp3"
+    /// constellation.geostationary_lon_deg: fixed geostationary satellites ("GEO 19.2E", geo/fixed_sources.hpp)
+    /// instead of an ephemeris file (then ephemeris_path is empty)
+    std::vector<double> geostationary_lon_deg;
     std::vector<std::string> satellites;  ///< selectors (system, id or name, geo::select_satellites); empty: all
     geo::UtcTime start, end;              ///< time window, UTC, start < end (required)
     double step_s = 300;                  ///< [1, 86400]
