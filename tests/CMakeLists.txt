@@ -52,5 +52,6 @@ umbra_test_binary(test_tools SOURCES
   tools/test_cli.cpp
   tools/test_sky.cpp
   tools/test_reconstruct.cpp
+  tools/test_scene.cpp
   LIBS umbra::scenarios)
 add_dependencies(test_tools umbra)

@@ -2,6 +2,8 @@
 // non-zero exit status.
 #include <catch2/catch.hpp>
 
+#include "tools/cli_support.hpp"
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -14,30 +16,9 @@ using Catch::Matchers::Contains;
 
 namespace {
 
-struct Run {
-    int status = -1;
-    std::string out, err;
-};
-
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-}
-
-Run run_tool(const std::string& args, const std::string& tag) {
-    const fs::path dir = fs::path(UMBRA_BINARY_DIR) / "cli-test" / tag;
-    fs::create_directories(dir);
-    const std::string cmd = std::string(UMBRA_TOOL_PATH) + " " + args + " >" + (dir / "stdout").string() + " 2>" +
-                            (dir / "stderr").string();
-    Run r;
-    const int raw = std::system(cmd.c_str());
-    r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-    r.out = slurp(dir / "stdout");
-    r.err = slurp(dir / "stderr");
-    return r;
-}
+using Run = umbra::test::ToolRun;
+using umbra::test::run_tool;
+using umbra::test::slurp;
 
 std::string write_scenario(const std::string& name, const std::string& text) {
     const fs::path p = fs::path(UMBRA_TEST_DATA_DIR) / "taunton_small";

@@ -1,0 +1,40 @@
+// Running the umbra tool from tests: exit status, stdout and stderr captured in files under the build folder.
+#pragma once
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace umbra::test {
+
+struct ToolRun {
+    int status = -1;
+    std::string out, err;
+};
+
+inline std::string slurp(const std::filesystem::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+}
+
+/// Runs `umbra ARGS`; `tag` names the folder (under UMBRA_BINARY_DIR/cli-test) that keeps its stdout and stderr.
+inline ToolRun run_tool(const std::string& args, const std::string& tag) {
+    namespace fs = std::filesystem;
+    const fs::path dir = fs::path(UMBRA_BINARY_DIR) / "cli-test" / tag;
+    fs::create_directories(dir);
+    const std::string cmd = std::string(UMBRA_TOOL_PATH) + " " + args + " >" + (dir / "stdout").string() + " 2>" +
+                            (dir / "stderr").string();
+    ToolRun r;
+    const int raw = std::system(cmd.c_str());
+    r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+    r.out = slurp(dir / "stdout");
+    r.err = slurp(dir / "stderr");
+    return r;
+}
+
+}  // namespace umbra::test
