@@ -1,5 +1,7 @@
 // Tracer benchmark on the Taunton scene (one command: build/bench/bench_trace [SCENARIO.toml] [--quick]):
-//  1. LOS-only coverage vs raw Embree rtcOccluded16 of the same rays (same scene flags, same packets), ratio;
+//  1. LOS-only coverage (raytrace::trace_coverage, flat arrays) vs raw Embree rtcOccluded16 of the same rays (same
+//     scene flags, same packets, same order), with the coherent and the default context (the faster is the baseline),
+//     interleaved, median of 15; ratio; LOS counts, 1-vs-2-thread and trace()-vs-coverage agreement checked;
 //  2. full coverage (LOS + reflections up to order 2 + first-order diffraction): receivers/s, paths/s;
 //  3. growth with reflection order and receiver count;
 //  4. threads 1 → 2 efficiency, and determinism across thread counts.
@@ -14,6 +16,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstdint>
 #include <cstring>
 #include <functional>
 #include <limits>
@@ -70,7 +73,8 @@ struct RawEmbree {
         rtcReleaseDevice(device);
     }
     /// LOS of every receiver towards direction u; returns the number of free rays.
-    std::size_t los(const std::vector<Vec3>& rx, const Vec3& u, int threads) const {
+    /// `coherent`: RTC_INTERSECT_CONTEXT_FLAG_COHERENT (the rays are parallel), else the default (incoherent) context.
+    std::size_t los(const std::vector<Vec3>& rx, const Vec3& u, int threads, bool coherent) const {
         const std::size_t blocks = (rx.size() + 15) / 16;
         std::vector<unsigned char> free(rx.size());
         tbb::task_arena arena(threads);
@@ -93,6 +97,7 @@ struct RawEmbree {
                     }
                     RTCIntersectContext ctx;
                     rtcInitIntersectContext(&ctx);
+                    if (coherent) ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
                     rtcOccluded16(valid, scene, &ctx, &ray);
                     for (int i = 0; i < count; ++i) free[first + i] = ray.tfar[i] != -std::numeric_limits<float>::infinity();
                 }
@@ -123,7 +128,6 @@ int main(int argc, char** argv) {
         else if (std::strcmp(argv[i], "--los-only") == 0) los_only = true;
         else path = argv[i];
     }
-    const int reps = quick ? 1 : 5;
     std::setvbuf(stdout, nullptr, _IONBF, 0);
     const scenarios::Scenario sc = scenarios::parse_scenario(path);
     std::printf("umbra tracer benchmark: %s (%d hardware threads)\n", path.c_str(),
@@ -157,26 +161,56 @@ int main(int argc, char** argv) {
         std::printf("profile: %zu receivers, %.2f s, %zu paths\n", rx.size(), t, count_paths(r));
         return 0;
     }
-    // 1. LOS only vs raw Embree.
+    // 1. LOS only vs raw Embree: umbra's coverage API (flat arrays) against the raw packets, both context kinds of
+    // the raw baseline (the faster one is the baseline), interleaved with the order rotating from repeat to repeat so
+    // that load from other processes affects all alike.
     raytrace::TraceOptions los_opt;
     los_opt.reflections = false;
     los_opt.keep_paths = false;   // coverage only: what a LOS coverage map needs
     los_opt.threads = 2;
-    std::vector<double> t_umbra, t_raw;
-    std::size_t los_umbra = 0, los_raw = 0;
+    const int los_reps = quick ? 3 : 15;
+    std::vector<double> t_umbra, t_raw_c, t_raw_i;
+    std::size_t los_umbra = 0, los_raw_c = 0, los_raw_i = 0;
     const RawEmbree raw(scene->joined.mesh);
-    std::vector<raytrace::ReceiverResult> los_res;   // reused from run to run, as a map service would
-    for (int r = 0; r < std::max(reps + 2, 3); ++r) {
-        t_raw.push_back(seconds([&] { los_raw = raw.los(rx, normalized(src.direction_to_source), 2); }));
-        t_umbra.push_back(seconds([&] { raytrace::trace(*scene->ray_scene, src, rx, los_opt, los_res); }));
+    const Vec3 u = normalized(src.direction_to_source);
+    raytrace::Coverage cov;   // reused from run to run, as a map service would
+    for (int r = 0; r < los_reps; ++r) {
+        for (int k = 0; k < 3; ++k) {
+            switch ((r + k) % 3) {
+                case 0: t_raw_c.push_back(seconds([&] { los_raw_c = raw.los(rx, u, 2, true); })); break;
+                case 1: t_raw_i.push_back(seconds([&] { los_raw_i = raw.los(rx, u, 2, false); })); break;
+                default: t_umbra.push_back(seconds([&] { raytrace::trace_coverage(*scene->ray_scene, src, rx, los_opt, cov); }));
+            }
+        }
         los_umbra = 0;
-        for (const auto& x : los_res) los_umbra += x.los;
+        for (std::uint8_t x : cov.los) los_umbra += x;
     }
-    const double tu = median(t_umbra), tr = median(t_raw);
-    std::printf("\n[1] LOS-only coverage, 2 threads, median of %zu\n", t_umbra.size());
-    std::printf("    raw Embree rtcOccluded16: %.3f s (%.1f Mrays/s), LOS %zu\n", tr, rx.size() / tr / 1e6, los_raw);
-    std::printf("    umbra trace (LOS only):   %.3f s (%.1f Mrays/s), LOS %zu\n", tu, rx.size() / tu / 1e6, los_umbra);
-    std::printf("    ratio umbra / raw = %.3f (target <= 1.25)%s\n", tu / tr, los_umbra == los_raw ? "" : "  [LOS counts differ]");
+    const double tu = median(t_umbra), trc = median(t_raw_c), tri = median(t_raw_i);
+    const bool coherent_faster = trc <= tri;
+    const double tr = coherent_faster ? trc : tri;
+    const std::size_t los_raw = coherent_faster ? los_raw_c : los_raw_i;
+    // Same answers: the raw variants agree, 1 and 2 threads agree bitwise, and trace() (ReceiverResult) agrees.
+    raytrace::Coverage cov1;
+    raytrace::TraceOptions los_one = los_opt;
+    los_one.threads = 1;
+    raytrace::trace_coverage(*scene->ray_scene, src, rx, los_one, cov1);
+    const bool cov_det = cov1.los == cov.los && cov1.path_gain_db == cov.path_gain_db &&
+                         cov1.cross_path_gain_db == cov.cross_path_gain_db;
+    std::vector<raytrace::ReceiverResult> los_res;
+    raytrace::trace(*scene->ray_scene, src, rx, los_opt, los_res);
+    std::size_t trace_differ = 0;
+    for (std::size_t i = 0; i < rx.size(); ++i)
+        trace_differ += los_res[i].los != bool(cov.los[i]) || los_res[i].path_gain_db != cov.path_gain_db[i] ||
+                        los_res[i].cross_path_gain_db != cov.cross_path_gain_db[i];
+    std::printf("\n[1] LOS-only coverage, 2 threads, median of %zu (interleaved)\n", t_umbra.size());
+    std::printf("    raw Embree rtcOccluded16, coherent ctx:   %.4f s (%.1f Mrays/s), LOS %zu\n", trc, rx.size() / trc / 1e6, los_raw_c);
+    std::printf("    raw Embree rtcOccluded16, incoherent ctx: %.4f s (%.1f Mrays/s), LOS %zu\n", tri, rx.size() / tri / 1e6, los_raw_i);
+    std::printf("    umbra trace_coverage (LOS only):          %.4f s (%.1f Mrays/s), LOS %zu\n", tu, rx.size() / tu / 1e6, los_umbra);
+    std::printf("    ratio umbra / raw (%s, the faster) = %.3f (target <= 1.25)%s\n", coherent_faster ? "coherent" : "incoherent",
+                tu / tr, los_umbra == los_raw && los_raw_c == los_raw_i ? "" : "  [LOS counts differ]");
+    std::printf("    determinism: coverage 1 vs 2 threads %s; trace() ReceiverResult vs coverage: %zu receivers differ\n",
+                cov_det ? "bitwise identical" : "DIFFER", trace_differ);
+    if (!cov_det || trace_differ != 0 || los_umbra != los_raw) return 1;
 
     if (los_only) return 0;
     // 2. Full coverage.

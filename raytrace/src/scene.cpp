@@ -194,6 +194,46 @@ void RayScene::occluded16(const Vec3* origins, const Vec3* directions, const dou
     for (int i = 0; i < count; ++i) blocked[i] = ray.tfar[i] == -std::numeric_limits<float>::infinity();
 }
 
+void RayScene::line_of_sight16(const Vec3* points, int count, const Vec3& direction, const Vec3* target,
+                               std::uint8_t* free) const {
+    UMBRA_CHECK(count >= 0 && count <= 16, "line_of_sight16: count = " + std::to_string(count));
+    alignas(64) int valid[16];
+    alignas(64) RTCRay16 ray;
+    const float inf = std::numeric_limits<float>::infinity();
+    const double target_eps = target ? surface_offset_m(*target) : 0.0;
+    for (int i = 0; i < 16; ++i) {
+        const bool on = i < count;
+        valid[i] = on ? -1 : 0;
+        const Vec3 p = on ? points[i] : Vec3{0, 0, 0};
+        const double eps = surface_offset_m(p);
+        Vec3 d = direction;
+        float t_max = inf;
+        if (target) {
+            const Vec3 to = *target - p;
+            const double len = norm(to);
+            d = len > 0 ? to / len : Vec3{0, 0, 1};
+            t_max = to_float_t(std::max(0.0, len - eps - target_eps));
+        }
+        ray.org_x[i] = static_cast<float>(p.x + d.x * eps);
+        ray.org_y[i] = static_cast<float>(p.y + d.y * eps);
+        ray.org_z[i] = static_cast<float>(p.z + d.z * eps);
+        ray.dir_x[i] = static_cast<float>(d.x);
+        ray.dir_y[i] = static_cast<float>(d.y);
+        ray.dir_z[i] = static_cast<float>(d.z);
+        ray.tnear[i] = 0.0f;
+        ray.tfar[i] = on ? t_max : 0.0f;
+        ray.time[i] = 0;
+        ray.mask[i] = 0xFFFFFFFFu;
+        ray.id[i] = static_cast<unsigned>(i);
+        ray.flags[i] = 0;
+    }
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    rtcOccluded16(valid, m_impl->scene, &context, &ray);
+    for (int i = 0; i < count; ++i) free[i] = ray.tfar[i] != -inf;
+}
+
 void RayScene::intersect16(const Vec3* origins, const Vec3* directions, const double* t_min, const double* t_max,
                            int count, Hit* hits) const {
     UMBRA_CHECK(count >= 0 && count <= 16, "intersect16: count = " + std::to_string(count));

@@ -1,6 +1,7 @@
 // Tracing: line of sight and first-order specular reflections (image method), polarimetric Fresnel field,
 // coherent sum per receiver. Stages per block of 16 receivers: packet rays (LOS, first reflection guess) →
 // exact specular points (double) → ray checks of both legs → field (Fresnel, polarization) → sum.
+// trace_coverage with LOS only: one coherent rtcOccluded16 packet per block, gains straight into flat arrays.
 #include "umbra/raytrace/tracer.hpp"
 
 #include <tbb/blocked_range.h>
@@ -247,23 +248,21 @@ void trace_block(const Setup& s, const std::vector<Vec3>& receivers, std::size_t
         r.strongest_path = -1;
         r.n_paths = 0;
     }
-    // Stage 1: line of sight, one packet.
+    // Stage 1: line of sight, one coherent packet (RayScene::line_of_sight16: from rx + ε·dir towards the source).
     for (int i = 0; i < count; ++i) {
         const Vec3& rx = receivers[first + i];
-        const double eps = surface_offset_m(rx);
         if (s.plane) {
             dir[i] = s.u;
             los_len[i] = kInf;
-            t_max[i] = kInf;
         } else {
             const Vec3 d = s.source.position - rx;
             los_len[i] = norm(d);
             dir[i] = los_len[i] > 0 ? d / los_len[i] : Vec3{0, 0, 1};
-            t_max[i] = std::max(0.0, los_len[i] - eps - surface_offset_m(s.source.position));
         }
-        org[i] = rx + dir[i] * eps;
     }
-    s.scene.occluded16(org, dir, t_max, count, blocked);
+    std::uint8_t free[kBlock];
+    s.scene.line_of_sight16(receivers.data() + first, count, s.u, s.plane ? nullptr : &s.source.position, free);
+    for (int i = 0; i < count; ++i) blocked[i] = !free[i];
     if (!s.options.keep_paths && !s.options.reflections && !s.options.diffraction) {
         // Coverage only, LOS only: the gain is Friis times the (ray-independent) polarization match; no path lists.
         for (int i = 0; i < count; ++i) {
@@ -436,19 +435,9 @@ double free_space_path_gain_db(double distance_m, double frequency_hz) {
     return 20.0 * std::log10(lambda / (4.0 * kPi * distance_m));
 }
 
-std::vector<ReceiverResult> trace(const RayScene& scene, const Source& source, const std::vector<Vec3>& receivers,
-                                  const TraceOptions& options,
-                                  const std::function<void(std::size_t, std::size_t)>& progress) {
-    std::vector<ReceiverResult> results;
-    trace(scene, source, receivers, options, results, progress);
-    return results;
-}
-
-void trace(const RayScene& scene, const Source& source, const std::vector<Vec3>& receivers,
-           const TraceOptions& options, std::vector<ReceiverResult>& results,
-           const std::function<void(std::size_t, std::size_t)>& progress) {
-    validate(scene, source, options);
-    Context s(scene);
+namespace {
+/// The context's source-derived constants.
+void set_up(Context& s, const Source& source, const TraceOptions& options) {
     s.source = source;
     s.options = options;
     s.tx_pol = source.polarization;
@@ -467,6 +456,23 @@ void trace(const RayScene& scene, const Source& source, const std::vector<Vec3>&
         s.los_plane_fs_db = 20 * std::log10(s.lambda / (4 * kPi * source.range_m));
     }
     s.k = 2 * kPi / s.lambda;
+}
+}  // namespace
+
+std::vector<ReceiverResult> trace(const RayScene& scene, const Source& source, const std::vector<Vec3>& receivers,
+                                  const TraceOptions& options,
+                                  const std::function<void(std::size_t, std::size_t)>& progress) {
+    std::vector<ReceiverResult> results;
+    trace(scene, source, receivers, options, results, progress);
+    return results;
+}
+
+void trace(const RayScene& scene, const Source& source, const std::vector<Vec3>& receivers,
+           const TraceOptions& options, std::vector<ReceiverResult>& results,
+           const std::function<void(std::size_t, std::size_t)>& progress) {
+    validate(scene, source, options);
+    Context s(scene);
+    set_up(s, source, options);
 
     results.resize(receivers.size());
     const std::size_t total = receivers.size();
@@ -503,6 +509,63 @@ void trace(const RayScene& scene, const Source& source, const std::vector<Vec3>&
         });
     });
     if (progress) progress(total, total);
+}
+
+void trace_coverage(const RayScene& scene, const Source& source, const std::vector<Vec3>& receivers,
+                    const TraceOptions& options, Coverage& out) {
+    const std::size_t total = receivers.size();
+    out.los.resize(total);
+    out.path_gain_db.resize(total);
+    out.cross_path_gain_db.resize(total);
+    if (options.reflections || options.diffraction) {
+        TraceOptions o = options;
+        o.keep_paths = false;
+        const std::vector<ReceiverResult> r = trace(scene, source, receivers, o);
+        for (std::size_t i = 0; i < total; ++i) {
+            out.los[i] = r[i].los;
+            out.path_gain_db[i] = r[i].path_gain_db;
+            out.cross_path_gain_db[i] = r[i].cross_path_gain_db;
+        }
+        return;
+    }
+    validate(scene, source, options);
+    Context s(scene);
+    set_up(s, source, options);
+    const std::size_t blocks = (total + kBlock - 1) / kBlock;
+    const int threads = options.threads > 0 ? options.threads : tbb::task_arena::automatic;
+    const Vec3 target = s.plane ? Vec3{} : source.position;
+    const Vec3* to = s.plane ? nullptr : &target;
+    const double co = s.los_plane_fs_db + s.los_co_db, cross = s.los_plane_fs_db + s.los_cross_db;
+    const double plane_co = std::max(-300.0, co), plane_cross = std::max(-300.0, cross);
+    tbb::task_arena arena(threads);
+    arena.execute([&] {
+        using Range = tbb::blocked_range<std::size_t>;
+        tbb::parallel_for(Range(0, blocks, 8), [&](const Range& range) {
+            for (std::size_t b = range.begin(); b != range.end(); ++b) {
+                const std::size_t first = b * kBlock;
+                const int count = static_cast<int>(std::min<std::size_t>(kBlock, total - first));
+                std::uint8_t* los = out.los.data() + first;
+                s.scene.line_of_sight16(receivers.data() + first, count, s.u, to, los);
+                double* g = out.path_gain_db.data() + first;
+                double* gx = out.cross_path_gain_db.data() + first;
+                if (s.plane) {
+                    for (int i = 0; i < count; ++i) {
+                        g[i] = los[i] ? plane_co : -300.0;
+                        gx[i] = los[i] ? plane_cross : -300.0;
+                    }
+                    continue;
+                }
+                for (int i = 0; i < count; ++i) {
+                    g[i] = gx[i] = -300.0;
+                    const double d = norm(source.position - receivers[first + i]);
+                    if (!los[i] || !(d > 0)) continue;
+                    const double fs = 20 * std::log10(s.lambda / (4 * kPi * d));
+                    g[i] = std::max(-300.0, fs + s.los_co_db);
+                    gx[i] = std::max(-300.0, fs + s.los_cross_db);
+                }
+            }
+        });
+    });
 }
 
 }  // namespace umbra::raytrace

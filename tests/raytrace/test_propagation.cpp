@@ -482,6 +482,60 @@ TEST_CASE("coverage-only mode (keep_paths = false) gives the same gains", "[rayt
                 CHECK(ra[i].path_gain_db == Approx(rb[i].path_gain_db).margin(1e-9));
                 CHECK(ra[i].cross_path_gain_db == Approx(rb[i].cross_path_gain_db).margin(1e-9));
             }
+            // The flat-array API: the same values as trace(), bitwise, whatever the thread count; storage reused.
+            Coverage cov;
+            for (int threads : {1, 2}) {
+                TraceOptions c = b;
+                c.threads = threads;
+                trace_coverage(scene, src, rx, c, cov);
+                REQUIRE(cov.los.size() == rx.size());
+                REQUIRE(cov.path_gain_db.size() == rx.size());
+                REQUIRE(cov.cross_path_gain_db.size() == rx.size());
+                for (std::size_t i = 0; i < rx.size(); ++i) {
+                    CHECK(bool(cov.los[i]) == rb[i].los);
+                    CHECK(cov.path_gain_db[i] == rb[i].path_gain_db);
+                    CHECK(cov.cross_path_gain_db[i] == rb[i].cross_path_gain_db);
+                }
+            }
         }
+    }
+}
+
+TEST_CASE("LOS-only coverage: flags and Friis gains, blocked receivers at -300 dB", "[raytrace][coverage]") {
+    Mesh m;
+    m.box({-10, -10, 0}, {10, 10, 20}, 0);
+    const RayScene scene(m.mesh, {material_by_name("concrete")}, m.material);
+    // 37 receivers (not a multiple of 16: a partial packet), on a line through the box's shadow.
+    std::vector<Vec3> rx;
+    for (int i = 0; i < 37; ++i) rx.push_back({-40.3 + 2.5 * i, -20.0, 1.5});
+    TraceOptions o;
+    o.reflections = false;
+    o.keep_paths = false;
+    Coverage cov;
+    Source plane;
+    plane.direction_to_source = normalized(Vec3{0, 1, 1});   // from the north at 45°: the box shades y = −30 … −10
+    trace_coverage(scene, plane, rx, o, cov);
+    const double fs = free_space_path_gain_db(plane.range_m, plane.frequency_hz);
+    std::size_t blocked = 0;
+    for (std::size_t i = 0; i < rx.size(); ++i) {
+        const bool shade = std::abs(rx[i].x) < 10;   // the ray enters the box's south face at z = 11.5 m < 20 m
+        CHECK(bool(cov.los[i]) == !shade);
+        if (shade) CHECK(cov.path_gain_db[i] == -300.0);
+        else CHECK(cov.path_gain_db[i] == Approx(fs).margin(1e-9));
+        CHECK(cov.cross_path_gain_db[i] == -300.0);   // vertical to vertical: no cross-polar LOS
+        blocked += shade;
+    }
+    CHECK(blocked == 8);
+    // A point source north of the box, 5 m high: blocked where the ray crosses the box (it leaves the north face
+    // at x/2: |x| < 20 m), Friis elsewhere.
+    const Source pt = point_source({0, 40, 5}, 2.4e9, Source::Polarization::vertical);
+    trace_coverage(scene, pt, rx, o, cov);
+    const auto ref = trace(scene, pt, rx, o);
+    for (std::size_t i = 0; i < rx.size(); ++i) {
+        CHECK(bool(cov.los[i]) == ref[i].los);
+        CHECK(cov.path_gain_db[i] == ref[i].path_gain_db);
+        if (cov.los[i]) CHECK(cov.path_gain_db[i] == Approx(free_space_path_gain_db(norm(rx[i] - pt.position), 2.4e9)).margin(1e-9));
+        else CHECK(cov.path_gain_db[i] == -300.0);
+        CHECK(bool(cov.los[i]) == (std::abs(rx[i].x) >= 20));
     }
 }

@@ -36,6 +36,13 @@ public:
     /// Occlusion of up to 16 rays at once (Embree packets, rtcOccluded16), t in (0, t_max[i]); `blocked[i]` is set
     /// for each i < count. Start origins off surfaces (see `surface_offset_m`).
     void occluded16(const Vec3* origins, const Vec3* directions, const double* t_max, int count, bool* blocked) const;
+    /// Line of sight of up to 16 points at once, one rtcOccluded16 packet (coherent context: the rays are close and
+    /// parallel or converging). Ray i starts at points[i] + surface_offset_m(points[i])·d_i, d_i the unit direction
+    /// towards the source: `direction` for a plane wave (`target` null, t unbounded), else towards *target, stopping
+    /// surface_offset_m short of both ends (a point at the target: d_i = +z, t_max = 0). free[i] = 1 when nothing
+    /// blocks the ray, 0 otherwise, for each i < count; the same rays as occluded16 with those origins and limits.
+    void line_of_sight16(const Vec3* points, int count, const Vec3& direction, const Vec3* target,
+                         std::uint8_t* free) const;
     /// First hits of up to 16 rays at once (rtcIntersect16), t in (t_min[i], t_max[i]); `hits[i]` for i < count.
     void intersect16(const Vec3* origins, const Vec3* directions, const double* t_min, const double* t_max, int count,
                      Hit* hits) const;

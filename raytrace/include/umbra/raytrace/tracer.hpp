@@ -165,6 +165,22 @@ void trace(const RayScene& scene, const Source& source, const std::vector<Vec3>&
            const TraceOptions& options, std::vector<ReceiverResult>& results,
            const std::function<void(std::size_t, std::size_t)>& progress = {});
 
+/// Coverage only, as flat arrays (one entry per receiver, in the receivers' order): what a coverage map needs,
+/// without a ReceiverResult (and its path list) per receiver.
+struct Coverage {
+    std::vector<std::uint8_t> los;           ///< 1: line of sight
+    std::vector<double> path_gain_db;        ///< as ReceiverResult::path_gain_db (−300 when no path)
+    std::vector<double> cross_path_gain_db;  ///< as ReceiverResult::cross_path_gain_db
+};
+
+/// Coverage of every receiver (local frame), into `out` (resized; storage reused from call to call). The values
+/// are those of trace() (keep_paths has no effect here). With `reflections` and `diffraction` off (LOS only) this
+/// is the lean path: one rtcOccluded16 packet per 16 consecutive receivers, and the Friis gain written straight into
+/// the arrays; otherwise it traces as trace() does and copies the gains. Deterministic whatever the thread count.
+/// Throws as trace().
+void trace_coverage(const RayScene& scene, const Source& source, const std::vector<Vec3>& receivers,
+                    const TraceOptions& options, Coverage& out);
+
 /// Free-space path gain 20·log10(λ / (4π d)) in dB (Friis, isotropic antennas).
 double free_space_path_gain_db(double distance_m, double frequency_hz);
 
