@@ -22,11 +22,9 @@ inline std::string slurp(const std::filesystem::path& p) {
     return ss.str();
 }
 
-/// Runs `umbra ARGS`; `tag` names the folder (under UMBRA_BINARY_DIR/cli-test) that keeps its stdout and stderr.
-inline ToolRun run_tool(const std::string& args, const std::string& tag) {
-    namespace fs = std::filesystem;
-    const fs::path dir = fs::path(UMBRA_BINARY_DIR) / "cli-test" / tag;
-    fs::create_directories(dir);
+/// Runs `umbra ARGS`, keeping its stdout and stderr in files of the folder `dir` (created if missing).
+inline ToolRun run_tool_in(const std::string& args, const std::filesystem::path& dir) {
+    std::filesystem::create_directories(dir);
     const std::string cmd = std::string(UMBRA_TOOL_PATH) + " " + args + " >" + (dir / "stdout").string() + " 2>" +
                             (dir / "stderr").string();
     ToolRun r;
@@ -35,6 +33,11 @@ inline ToolRun run_tool(const std::string& args, const std::string& tag) {
     r.out = slurp(dir / "stdout");
     r.err = slurp(dir / "stderr");
     return r;
+}
+
+/// Runs `umbra ARGS`; `tag` names the folder (under UMBRA_BINARY_DIR/cli-test) that keeps its stdout and stderr.
+inline ToolRun run_tool(const std::string& args, const std::string& tag) {
+    return run_tool_in(args, std::filesystem::path(UMBRA_BINARY_DIR) / "cli-test" / tag);
 }
 
 }  // namespace umbra::test

@@ -2,6 +2,8 @@
 // report's checks; bad input gives "error: …" naming the file and a non-zero exit status.
 #include <catch2/catch.hpp>
 
+#include "tools/cli_support.hpp"
+
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -16,17 +18,8 @@ using Catch::Matchers::Contains;
 
 namespace {
 
-struct Run {
-    int status = -1;
-    std::string out, err;
-};
-
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-}
+using Run = umbra::test::ToolRun;
+using umbra::test::slurp;
 
 fs::path work_dir(const std::string& tag) {
     const fs::path dir = fs::path(UMBRA_BINARY_DIR) / "reconstruct-test" / tag;
@@ -35,16 +28,7 @@ fs::path work_dir(const std::string& tag) {
     return dir;
 }
 
-Run run_tool(const std::string& args, const fs::path& dir) {
-    const std::string cmd = std::string(UMBRA_TOOL_PATH) + " " + args + " >" + (dir / "stdout").string() + " 2>" +
-                            (dir / "stderr").string();
-    Run r;
-    const int raw = std::system(cmd.c_str());
-    r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-    r.out = slurp(dir / "stdout");
-    r.err = slurp(dir / "stderr");
-    return r;
-}
+Run run_tool(const std::string& args, const fs::path& dir) { return umbra::test::run_tool_in(args, dir); }
 
 const std::string kStack = std::string(UMBRA_TEST_DATA_DIR) + "/slices/prostate_rtstruct_contours.txt";
 

@@ -3,6 +3,8 @@
 // bad input gives "error: …" and a non-zero status.
 #include <catch2/catch.hpp>
 
+#include "tools/cli_support.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -26,29 +28,11 @@ namespace {
 
 const std::string k_gnss = std::string(UMBRA_TEST_DATA_DIR) + "/gnss-2012";
 
-struct Run {
-    int status = -1;
-    std::string out, err;
-};
-
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-}
+using Run = umbra::test::ToolRun;
+using umbra::test::slurp;
 
 Run sky(const std::string& args, const std::string& tag) {
-    const fs::path dir = fs::path(UMBRA_BINARY_DIR) / "sky-test" / tag;
-    fs::create_directories(dir);
-    const std::string cmd = std::string(UMBRA_TOOL_PATH) + " sky " + args + " >" + (dir / "stdout").string() + " 2>" +
-                            (dir / "stderr").string();
-    Run r;
-    const int raw = std::system(cmd.c_str());
-    r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-    r.out = slurp(dir / "stdout");
-    r.err = slurp(dir / "stderr");
-    return r;
+    return umbra::test::run_tool_in("sky " + args, fs::path(UMBRA_BINARY_DIR) / "sky-test" / tag);
 }
 
 struct Row {
