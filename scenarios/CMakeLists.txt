@@ -3,6 +3,7 @@ add_library(umbra_scenarios
   src/outputs.cpp
   src/png.cpp
   src/internal/font.cpp
+  src/internal/canvas.cpp
   src/scene_build.cpp
   src/objects.cpp        # canonical scenes: flat / no terrain, [[objects]]
   src/gnss_plots.cpp

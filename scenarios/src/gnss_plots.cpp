@@ -12,6 +12,7 @@
 #include <gdal_priv.h>
 
 #include "internal/files.hpp"
+#include "internal/canvas.hpp"
 #include "internal/font.hpp"
 #include "internal/gdal_util.hpp"
 #include "umbra/geo/error.hpp"
@@ -19,67 +20,17 @@
 namespace umbra::scenarios {
 namespace {
 
-using Rgb = std::array<std::uint8_t, 3>;
+using internal::Canvas;
+using internal::draw_text;
+using internal::encode_png;
+using internal::Rgb;
+using internal::text_width;
 constexpr Rgb kInk{30, 30, 30}, kGrid{200, 200, 200}, kMaskGrey{150, 150, 150}, kNoData{190, 190, 190},
     kLos{0, 150, 60}, kNlos{215, 40, 40}, kUnknown{40, 90, 200}, kSky{245, 248, 255};
 constexpr int kScale = 2;
 constexpr int kLine = (internal::kGlyphHeight + 2) * kScale;
 constexpr double kPi = 3.14159265358979323846;
 
-struct Canvas {
-    int width, height;
-    std::vector<std::uint8_t> rgb;
-    Canvas(int w, int h) : width(w), height(h), rgb(std::size_t(w) * std::size_t(h) * 3, 255) {}
-    void set(int x, int y, const Rgb& c) {
-        if (x < 0 || y < 0 || x >= width || y >= height) return;
-        std::uint8_t* p = &rgb[(std::size_t(y) * std::size_t(width) + std::size_t(x)) * 3];
-        p[0] = c[0], p[1] = c[1], p[2] = c[2];
-    }
-    void fill(int x0, int y0, int w, int h, const Rgb& c) {
-        for (int y = y0; y < y0 + h; ++y)
-            for (int x = x0; x < x0 + w; ++x) set(x, y, c);
-    }
-    void disc(double cx, double cy, double r, const Rgb& c) {
-        for (int y = int(std::floor(cy - r)); y <= int(std::ceil(cy + r)); ++y)
-            for (int x = int(std::floor(cx - r)); x <= int(std::ceil(cx + r)); ++x)
-                if ((x - cx) * (x - cx) + (y - cy) * (y - cy) <= r * r) set(x, y, c);
-    }
-    void line(double x0, double y0, double x1, double y1, const Rgb& c, double width = 1.0) {
-        const double len = std::hypot(x1 - x0, y1 - y0);
-        const int steps = std::max(1, int(std::ceil(len * 2)));
-        for (int i = 0; i <= steps; ++i) {
-            const double t = double(i) / steps;
-            const double x = x0 + t * (x1 - x0), y = y0 + t * (y1 - y0);
-            if (width <= 1.0) set(int(std::lround(x)), int(std::lround(y)), c);
-            else disc(x, y, width / 2, c);
-        }
-    }
-    void circle(double cx, double cy, double r, const Rgb& c) {
-        const int steps = std::max(16, int(r * 8));
-        for (int i = 0; i < steps; ++i) {
-            const double a = 2 * kPi * i / steps;
-            set(int(std::lround(cx + r * std::cos(a))), int(std::lround(cy + r * std::sin(a))), c);
-        }
-    }
-};
-
-int text_width(const std::string& text, int scale = kScale) {
-    int w = 0;
-    for (char32_t cp : internal::decode_utf8(text)) w += (internal::glyph_for(cp).width + 1) * scale;
-    return w > 0 ? w - scale : 0;
-}
-
-int draw_text(Canvas& c, int x, int y, const std::string& text, const Rgb& colour, int scale = kScale) {
-    const int x0 = x;
-    for (char32_t cp : internal::decode_utf8(text)) {
-        const internal::Glyph& g = internal::glyph_for(cp);
-        for (int r = 0; r < internal::kGlyphHeight; ++r)
-            for (int col = 0; col < g.width; ++col)
-                if (g.rows[r][col] == '#') c.fill(x + col * scale, y + r * scale, scale, scale, colour);
-        x += (g.width + 1) * scale;
-    }
-    return x - x0;
-}
 
 void draw_centred(Canvas& c, int cx, int y, const std::string& text, const Rgb& colour, int scale = kScale) {
     draw_text(c, cx - text_width(text, scale) / 2, y, text, colour, scale);
@@ -143,35 +94,6 @@ std::string tick(double v, double step) {
     return buf;
 }
 
-void encode_png(const std::string& path, const Canvas& canvas) {
-    internal::ensure_gdal_registered();
-    internal::GdalErrorScope errors;
-    GDALDriver* mem = GetGDALDriverManager()->GetDriverByName("MEM");
-    GDALDriver* png = GetGDALDriverManager()->GetDriverByName("PNG");
-    if (!mem || !png) throw InputError(path, "GDAL has no MEM or PNG driver");
-    GDALDataset* ds = mem->Create("", canvas.width, canvas.height, 3, GDT_Byte, nullptr);
-    if (!ds) throw InputError(path, "cannot create the in-memory image: " + errors.last_message());
-    int bands[3] = {1, 2, 3};
-    const CPLErr io = ds->RasterIO(GF_Write, 0, 0, canvas.width, canvas.height,
-                                   const_cast<std::uint8_t*>(canvas.rgb.data()), canvas.width, canvas.height,
-                                   GDT_Byte, 3, bands, 3, GSpacing(canvas.width) * 3, 1, nullptr);
-    if (io != CE_None) {
-        GDALClose(ds);
-        throw InputError(path, "cannot fill the in-memory image: " + errors.last_message());
-    }
-    const std::string temp = internal::make_temp_beside(path);
-    internal::TempGuard guard(temp);
-    char** options = CSLSetNameValue(nullptr, "ZLEVEL", "6");
-    GDALDataset* out = png->CreateCopy(temp.c_str(), ds, FALSE, options, nullptr, nullptr);
-    CSLDestroy(options);
-    GDALClose(ds);
-    if (!out) throw InputError(path, "cannot encode the PNG: " + errors.last_message());
-    GDALClose(out);
-    if (errors.failed()) throw InputError(path, "cannot encode the PNG: " + errors.last_message());
-    internal::commit_temp(temp, path);
-    guard.release();
-    std::remove((temp + ".aux.xml").c_str());
-}
 
 }  // namespace
 

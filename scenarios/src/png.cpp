@@ -13,6 +13,7 @@
 #include <gdal_priv.h>
 
 #include "internal/files.hpp"
+#include "internal/canvas.hpp"
 #include "internal/font.hpp"
 #include "internal/gdal_util.hpp"
 #include "umbra/geo/error.hpp"
@@ -21,55 +22,20 @@
 namespace umbra::scenarios {
 namespace {
 
-using Rgb = std::array<std::uint8_t, 3>;
+using internal::Canvas;
+using internal::draw_text;
+using internal::encode_png;
+using internal::Rgb;
+using internal::text_width;
 
 constexpr Rgb kWhite{255, 255, 255}, kInk{30, 30, 30}, kFrame{90, 90, 90}, kNoDataGrey{190, 190, 190},
     kNote{80, 80, 80};
-constexpr int kTextScale = 2;                       // 5×7 glyphs drawn at 10×14 px
+using internal::kTextScale;
 constexpr int kLineHeight = (internal::kGlyphHeight + 2) * kTextScale;
 constexpr int kMapLongSide = 800;                   // target size of the map's longer side, px
 
 // ---- canvas and text ----------------------------------------------------------------------------------------------
 
-struct Canvas {
-    int width, height;
-    std::vector<std::uint8_t> rgb;
-    Canvas(int w, int h) : width(w), height(h), rgb(static_cast<std::size_t>(w) * h * 3, 255) {}
-    void set(int x, int y, const Rgb& c) {
-        if (x < 0 || y < 0 || x >= width || y >= height) return;
-        std::uint8_t* p = &rgb[(static_cast<std::size_t>(y) * width + x) * 3];
-        p[0] = c[0], p[1] = c[1], p[2] = c[2];
-    }
-    void fill(int x0, int y0, int w, int h, const Rgb& c) {
-        for (int y = y0; y < y0 + h; ++y)
-            for (int x = x0; x < x0 + w; ++x) set(x, y, c);
-    }
-    void frame(int x0, int y0, int w, int h, const Rgb& c) {  // 1-px outline just outside the box
-        fill(x0 - 1, y0 - 1, w + 2, 1, c);
-        fill(x0 - 1, y0 + h, w + 2, 1, c);
-        fill(x0 - 1, y0, 1, h, c);
-        fill(x0 + w, y0, 1, h, c);
-    }
-};
-
-int text_width(const std::string& text, int scale = kTextScale) {
-    int w = 0;
-    for (char32_t cp : internal::decode_utf8(text)) w += (internal::glyph_for(cp).width + 1) * scale;
-    return w > 0 ? w - scale : 0;
-}
-
-/// Draws `text` with its top-left corner at (x, y); returns the width drawn.
-int draw_text(Canvas& c, int x, int y, const std::string& text, const Rgb& colour, int scale = kTextScale) {
-    const int x0 = x;
-    for (char32_t cp : internal::decode_utf8(text)) {
-        const internal::Glyph& g = internal::glyph_for(cp);
-        for (int r = 0; r < internal::kGlyphHeight; ++r)
-            for (int col = 0; col < g.width; ++col)
-                if (g.rows[r][col] == '#') c.fill(x + col * scale, y + r * scale, scale, scale, colour);
-        x += (g.width + 1) * scale;
-    }
-    return x - x0;
-}
 
 /// Splits `text` into lines no wider than `max_width` px, at spaces where possible.
 std::vector<std::string> wrap(const std::string& text, int max_width) {
@@ -194,38 +160,6 @@ MapImage resample(const CoverageGrid& g) {
 
 // ---- encoding -----------------------------------------------------------------------------------------------------
 
-void encode_png(const std::string& path, const Canvas& canvas) {
-    internal::ensure_gdal_registered();
-    internal::GdalErrorScope errors;
-    GDALDriver* mem = GetGDALDriverManager()->GetDriverByName("MEM");
-    GDALDriver* png = GetGDALDriverManager()->GetDriverByName("PNG");
-    if (!mem || !png) throw InputError(path, "GDAL has no MEM or PNG driver");
-    GDALDataset* ds = mem->Create("", canvas.width, canvas.height, 3, GDT_Byte, nullptr);
-    if (!ds) throw InputError(path, "cannot create the in-memory image: " + errors.last_message());
-    int bands[3] = {1, 2, 3};
-    const CPLErr io = ds->RasterIO(GF_Write, 0, 0, canvas.width, canvas.height,
-                                   const_cast<std::uint8_t*>(canvas.rgb.data()), canvas.width, canvas.height,
-                                   GDT_Byte, 3, bands, 3, static_cast<GSpacing>(canvas.width) * 3, 1, nullptr);
-    const GDALColorInterp interp[3] = {GCI_RedBand, GCI_GreenBand, GCI_BlueBand};
-    for (int b = 0; b < 3; ++b) ds->GetRasterBand(b + 1)->SetColorInterpretation(interp[b]);
-    if (io != CE_None) {
-        GDALClose(ds);
-        throw InputError(path, "cannot fill the in-memory image: " + errors.last_message());
-    }
-
-    const std::string temp = internal::make_temp_beside(path);
-    internal::TempGuard guard(temp);
-    char** options = CSLSetNameValue(nullptr, "ZLEVEL", "6");
-    GDALDataset* out = png->CreateCopy(temp.c_str(), ds, FALSE, options, nullptr, nullptr);
-    CSLDestroy(options);
-    GDALClose(ds);
-    if (!out) throw InputError(path, "cannot encode the PNG: " + errors.last_message());
-    GDALClose(out);
-    if (errors.failed()) throw InputError(path, "cannot encode the PNG: " + errors.last_message());
-    internal::commit_temp(temp, path);
-    guard.release();
-    std::remove((temp + ".aux.xml").c_str());
-}
 
 }  // namespace
 
