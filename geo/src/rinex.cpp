@@ -9,17 +9,13 @@
 #include <sstream>
 
 #include "umbra/geo/error.hpp"
+#include "internal/text.hpp"
 
 namespace umbra::geo {
 
 namespace {
 
-std::string trim(const std::string& s) {
-    const auto b = s.find_first_not_of(" \t\r\n");
-    if (b == std::string::npos) return "";
-    const auto e = s.find_last_not_of(" \t\r\n");
-    return s.substr(b, e - b + 1);
-}
+using internal::trim;
 
 struct Line {
     const std::string& text;
@@ -65,15 +61,7 @@ struct Line {
 }  // namespace
 
 RinexNav parse_rinex_nav(const std::string& text, const std::string& source, const RinexParseOptions& options) {
-    std::vector<std::string> lines;
-    {
-        std::istringstream in(text);
-        std::string l;
-        while (std::getline(in, l)) {
-            while (!l.empty() && (l.back() == '\r' || l.back() == '\n')) l.pop_back();
-            lines.push_back(l);
-        }
-    }
+    const std::vector<std::string> lines = internal::split_lines(text);
     auto where = [&](std::size_t i) { return source + ":" + std::to_string(i + 1); };
     RinexNav nav;
 

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "umbra/geo/error.hpp"
+#include "internal/text.hpp"
 
 namespace umbra::geo {
 
@@ -18,12 +19,7 @@ namespace {
 
 constexpr std::int64_t k_gps_epoch_mjd = 44244;  // 1980-01-06
 
-std::string trim(const std::string& s) {
-    const auto b = s.find_first_not_of(" \t\r\n");
-    if (b == std::string::npos) return "";
-    const auto e = s.find_last_not_of(" \t\r\n");
-    return s.substr(b, e - b + 1);
-}
+using internal::trim;
 
 /// One line of the file with fixed-column field readers that name the field, its columns and text on failure.
 struct Line {
@@ -108,15 +104,7 @@ int Sp3::index_of(const std::string& id) const {
 }
 
 Sp3 parse_sp3(const std::string& text, const std::string& source) {
-    std::vector<std::string> lines;
-    {
-        std::istringstream in(text);
-        std::string l;
-        while (std::getline(in, l)) {
-            while (!l.empty() && (l.back() == '\r' || l.back() == '\n')) l.pop_back();
-            lines.push_back(l);
-        }
-    }
+    const std::vector<std::string> lines = internal::split_lines(text);
     auto where = [&](std::size_t i) { return source + ":" + std::to_string(i + 1); };
     Sp3 out;
     out.source = source;

@@ -8,17 +8,13 @@
 
 #include "umbra/geo/error.hpp"
 #include "umbra/geo/sgp4.hpp"
+#include "internal/text.hpp"
 
 namespace umbra::geo {
 
 namespace {
 
-std::string trim(const std::string& s) {
-    const auto b = s.find_first_not_of(" \t\r\n");
-    if (b == std::string::npos) return "";
-    const auto e = s.find_last_not_of(" \t\r\n");
-    return s.substr(b, e - b + 1);
-}
+using internal::trim;
 
 struct LineReader {
     const std::string& line;
