@@ -27,16 +27,6 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr std::size_t kExhaustiveFaces = 64;    // eligible faces up to which every chain is tried
 constexpr std::size_t kExhaustiveEdges = 512;   // edges up to which every edge is tried for every receiver
 
-/// Is p (on the triangle's plane) inside triangle abc, barycentric coordinates ≥ −tol?
-bool inside_triangle(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& p, double tol) {
-    const Vec3 N = cross(b - a, c - a);
-    const double nn = dot(N, N);
-    if (nn == 0) return false;
-    const double l0 = dot(cross(c - b, p - b), N) / nn;
-    const double l1 = dot(cross(a - c, p - c), N) / nn;
-    const double l2 = dot(cross(b - a, p - a), N) / nn;
-    return l0 >= -tol && l1 >= -tol && l2 >= -tol;
-}
 
 /// Projection of a point onto the face's dominant plane (the two axes other than the normal's largest).
 struct FaceAxes {

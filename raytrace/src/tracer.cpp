@@ -46,17 +46,7 @@ Triangle triangle_of(const RayScene& scene, std::uint32_t t) {
     return {m.vertices[tri[0]], m.vertices[tri[1]], m.vertices[tri[2]], scene.triangle_normal(t)};
 }
 
-/// Is p (on the triangle's plane) inside the triangle, barycentric coordinates ≥ −tol? Edges are inclusive;
-/// duplicates on shared edges are removed afterwards.
-bool inside(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& p, double tol) {
-    const Vec3 N = cross(b - a, c - a);
-    const double nn = dot(N, N);
-    if (nn == 0) return false;
-    const double l0 = dot(cross(c - b, p - b), N) / nn;
-    const double l1 = dot(cross(a - c, p - c), N) / nn;
-    const double l2 = dot(cross(b - a, p - a), N) / nn;
-    return l0 >= -tol && l1 >= -tol && l2 >= -tol;
-}
+using internal::inside_triangle;
 
 double horizontal_distance(const Vec3& a, const Vec3& b) { return std::hypot(a.x - b.x, a.y - b.y); }
 
@@ -131,7 +121,7 @@ void gentle_reflection(const Setup& s, const Vec3& rx, const Hit& first, const V
         // Converged: the ray just cast along `cast_dir` hit T first, and T's plane puts the specular point on
         // that same ray (within 1e-7 rad).
         if (cast_is_specular_guess && norm(dir - cast_dir) < 1e-7) {
-            if (!inside(T.a, T.b, T.c, spec, 1e-6)) return;
+            if (!inside_triangle(T.a, T.b, T.c, spec, 1e-6)) return;
             if (std::abs(h.distance - leg) > 1e-3 * leg + 10 * eps) return;
             if (!source_leg_free(s, spec, T.n)) return;
             out.paths.push_back(make_reflection(s, rx, spec, h.triangle, T.n));
@@ -169,7 +159,7 @@ void wall_reflections(const Setup& s, const Vec3& rx, std::vector<WallCandidate>
             spec = w.k_r + (h_src / (h_src + h_rx)) * (rx - w.k_r);
         }
         if (horizontal_distance(spec, rx) > s.options.max_reflection_distance_m) continue;
-        if (!inside(w.a, w.b, w.c, spec, 1e-9)) continue;
+        if (!inside_triangle(w.a, w.b, w.c, spec, 1e-9)) continue;
         scratch.push_back({*it, spec});
     }
     // Shared edges: the same specular point found in two coplanar triangles counts once (lowest ordinal kept;

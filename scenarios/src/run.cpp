@@ -282,15 +282,7 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
     stages.end();
 
     stages.begin("tracing " + std::to_string(receivers.positions.size()) + " receivers");
-    raytrace::TraceOptions to;
-    to.reflections = sc.trace.reflections;
-    to.max_reflection_distance_m = sc.trace.max_reflection_distance_m;
-    to.threads = sc.trace.threads;
-    to.max_reflection_order = sc.trace.max_reflection_order;
-    to.diffraction = sc.trace.diffraction;
-    to.max_diffraction_distance_m = sc.trace.max_diffraction_distance_m;
-    to.edge_min_turn_deg = sc.trace.edge_min_turn_deg;
-    to.min_face_area_m2 = sc.trace.min_face_area_m2;
+    raytrace::TraceOptions to = trace_options(sc.trace);
     ProgressBar bar(options.quiet, "tracing");
     const auto results = raytrace::trace(scene, source, receivers.positions, to,
                                          [&bar](std::size_t done, std::size_t total) { bar(done, total); });

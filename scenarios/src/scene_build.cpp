@@ -148,6 +148,19 @@ ReceiverSet place_receivers(const Scenario& sc, const geo::ElevationGrid& grid, 
     return rs;
 }
 
+raytrace::TraceOptions trace_options(const TraceConfig& trace) {
+    raytrace::TraceOptions to;
+    to.reflections = trace.reflections;
+    to.max_reflection_distance_m = trace.max_reflection_distance_m;
+    to.threads = trace.threads;
+    to.max_reflection_order = trace.max_reflection_order;
+    to.diffraction = trace.diffraction;
+    to.max_diffraction_distance_m = trace.max_diffraction_distance_m;
+    to.edge_min_turn_deg = trace.edge_min_turn_deg;
+    to.min_face_area_m2 = trace.min_face_area_m2;
+    return to;
+}
+
 std::unique_ptr<BuiltScene> build_scene(const Scenario& sc, const StageHooks& hooks) {
     auto begin = [&](const std::string& name) {
         if (hooks.begin) hooks.begin(name);

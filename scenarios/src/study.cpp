@@ -525,15 +525,7 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
     // 4. Trace every (epoch, satellite) direction once over all receivers; aggregate per receiver.
     const double n0_dbw_hz = noise_density_dbw_hz(gc.antenna_noise_temperature_k, gc.noise_figure_db);
     const bool los_only = !sc.trace.reflections && !sc.trace.diffraction;
-    raytrace::TraceOptions to;
-    to.reflections = sc.trace.reflections;
-    to.max_reflection_distance_m = sc.trace.max_reflection_distance_m;
-    to.threads = sc.trace.threads;
-    to.max_reflection_order = sc.trace.max_reflection_order;
-    to.diffraction = sc.trace.diffraction;
-    to.max_diffraction_distance_m = sc.trace.max_diffraction_distance_m;
-    to.edge_min_turn_deg = sc.trace.edge_min_turn_deg;
-    to.min_face_area_m2 = sc.trace.min_face_area_m2;
+    raytrace::TraceOptions to = trace_options(sc.trace);
     raytrace::Source source;
     source.kind = raytrace::Source::Kind::plane_wave;
     source.frequency_hz = src.frequency_hz;

@@ -14,6 +14,19 @@
 
 namespace umbra::raytrace::internal {
 
+/// Is p (on the triangle's plane) inside triangle abc, barycentric coordinates ≥ −tol? Edges are inclusive
+/// (callers remove duplicates on shared edges); a degenerate triangle contains nothing.
+inline bool inside_triangle(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& p, double tol) {
+    const Vec3 N = cross(b - a, c - a);
+    const double nn = dot(N, N);
+    if (nn == 0) return false;
+    const double l0 = dot(cross(c - b, p - b), N) / nn;
+    const double l1 = dot(cross(a - c, p - c), N) / nn;
+    const double l2 = dot(cross(b - a, p - a), N) / nn;
+    return l0 >= -tol && l1 >= -tol && l2 >= -tol;
+}
+
+
 using Complex = std::complex<double>;
 constexpr double kSpeedOfLight = 299792458.0;
 constexpr double kPi = 3.14159265358979323846;

@@ -16,6 +16,7 @@
 #include "umbra/modeling/mesh_checks.hpp"
 #include "umbra/modeling/terrain.hpp"
 #include "umbra/raytrace/scene.hpp"
+#include "umbra/raytrace/tracer.hpp"
 #include "umbra/scenarios/outputs.hpp"
 #include "umbra/scenarios/scenario.hpp"
 
@@ -52,6 +53,9 @@ struct BuiltScene {
 /// Builds the scene of a scenario. Checks the materials at the source frequency first; throws InputError for bad
 /// input (files, a bad building in "fail" mode).
 std::unique_ptr<BuiltScene> build_scene(const Scenario& scenario, const StageHooks& hooks = {});
+
+/// The tracer's options as the scenario's [trace] section sets them (scenarios/README.md [trace]).
+raytrace::TraceOptions trace_options(const TraceConfig& trace);
 
 /// Receivers in the local frame, and where each grid receiver goes in the coverage raster.
 struct ReceiverSet {
