@@ -1,4 +1,4 @@
-// Satellite sources behind one interface: TLE sets (SGP4), RINEX 2 GPS navigation (IS-GPS-200), SP3 (Lagrange).
+// Satellite sources behind one interface: TLE sets (SGP4), RINEX 2/3 GPS navigation (IS-GPS-200), SP3 (Lagrange).
 #include "umbra/geo/ephemeris.hpp"
 
 #include <algorithm>
@@ -181,6 +181,12 @@ public:
         options.skip_bad_records = true;
         m_nav = parse_rinex_nav(text, source, options);
         for (const auto& s : m_nav.skipped_records) m_problems.push_back(s + ": record skipped");
+        if (!m_nav.skipped_systems.empty()) {  // RINEX 3 mixed file: a note, not an error
+            std::string note;
+            for (const auto& [system, n] : m_nav.skipped_systems)
+                note += (note.empty() ? "" : ", ") + std::to_string(n) + " " + system_name(system);
+            m_problems.push_back(source + ": " + note + " record(s) passed over: only GPS broadcast records are read");
+        }
         std::map<int, std::pair<int, int>> records;  // prn → (healthy, unhealthy)
         std::map<int, int> health;
         for (const auto& e : m_nav.ephemerides) {

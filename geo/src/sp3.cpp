@@ -3,14 +3,13 @@
 #include "umbra/geo/sp3.hpp"
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <fstream>
 #include <sstream>
 
 #include "umbra/geo/error.hpp"
+#include "internal/fixed_columns.hpp"
 #include "internal/text.hpp"
 
 namespace umbra::geo {
@@ -22,49 +21,9 @@ constexpr std::int64_t k_gps_epoch_mjd = 44244;  // 1980-01-06
 using internal::trim;
 
 /// One line of the file with fixed-column field readers that name the field, its columns and text on failure.
-struct Line {
-    const std::string& text;
-    std::string location;
-    std::string field(int col0, int width) const {
-        if (static_cast<int>(text.size()) <= col0) return "";
-        return text.substr(std::size_t(col0), std::size_t(width));
-    }
-    [[noreturn]] void fail(const std::string& name, int col0, int width, const std::string& why) const {
-        std::ostringstream os;
-        os << "field `" << name << "` (columns " << col0 + 1 << "-" << col0 + width << ") = \"" << field(col0, width)
-           << "\" " << why;
-        throw InputError(location, os.str());
-    }
-    double real(const std::string& name, int col0, int width) const {
-        const std::string s = trim(field(col0, width));
-        if (s.empty()) fail(name, col0, width, "is blank");
-        char* end = nullptr;
-        errno = 0;
-        const double v = std::strtod(s.c_str(), &end);
-        if (end == s.c_str() || *end != '\0' || errno == ERANGE || !std::isfinite(v))
-            fail(name, col0, width, "is not a number");
-        return v;
-    }
-    int integer(const std::string& name, int col0, int width) const {
-        const std::string s = trim(field(col0, width));
-        if (s.empty()) fail(name, col0, width, "is blank");
-        char* end = nullptr;
-        const long v = std::strtol(s.c_str(), &end, 10);
-        if (*end != '\0') fail(name, col0, width, "is not an integer");
-        return static_cast<int>(v);
-    }
+struct Line : internal::FixedColumnLine {
     /// Calendar epoch in the SP3 layout "YYYY MM DD HH MM SS.SSSSSSSS" starting at column `col0` (0-based).
-    UtcTime epoch(int col0) const {
-        const int year = integer("year", col0, 4), month = integer("month", col0 + 5, 2),
-                  day = integer("day", col0 + 8, 2), hour = integer("hour", col0 + 11, 2),
-                  minute = integer("minute", col0 + 14, 2);
-        const double second = real("second", col0 + 17, 11);
-        try {
-            return UtcTime::from_calendar(year, month, day, hour, minute, second);
-        } catch (const InputError& e) {
-            throw InputError(location, "epoch: " + e.message());
-        }
-    }
+    UtcTime epoch(int col0) const { return calendar(col0, 11, "epoch"); }
 };
 
 /// "G 1" → "G01"; a blank system letter (SP3-a/b style) means GPS.

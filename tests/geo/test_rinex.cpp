@@ -1,12 +1,16 @@
 // geo: RINEX 2 GPS navigation (brdc3050.12n, 2012-10-31, see tests/data/gnss-2012/SOURCE.txt), IS-GPS-200
-// positions, and the cross-check against SGP4 on the GPS TLEs of 2012-11-01 (TLE_GNSS_20121101.txt).
+// positions, and the cross-check against SGP4 on the GPS TLEs of 2012-11-01 (TLE_GNSS_20121101.txt); RINEX 3 mixed
+// navigation (tests/data/geo/brdm3050_gps_sample.12p: records of brdc3050.12n re-laid out) against RINEX 2.
 #include <catch2/catch.hpp>
 
 #include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <iterator>
 #include <map>
 #include <string>
 
+#include "umbra/geo/ephemeris.hpp"
 #include "umbra/geo/error.hpp"
 #include "umbra/geo/look_angles.hpp"
 #include "umbra/geo/rinex.hpp"
@@ -17,6 +21,7 @@ using Catch::Matchers::Contains;
 
 namespace {
 const std::string k_gnss_dir = std::string(UMBRA_TEST_DATA_DIR) + "/gnss-2012";
+const std::string k_rinex3_path = std::string(UMBRA_TEST_DATA_DIR) + "/geo/brdm3050_gps_sample.12p";
 
 geo::RinexNav brdc() {
     static const geo::RinexNav nav = geo::read_rinex_nav(k_gnss_dir + "/brdc3050.12n");
@@ -76,7 +81,12 @@ TEST_CASE("RINEX 2 navigation header and records", "[geo][rinex]") {
         CHECK_THROWS_WITH(geo::parse_rinex_nav("     3.04           N: GNSS NAV DATA    E: GALILEO          RINEX "
                                                "VERSION / TYPE\n",
                                                "v3.n"),
-                          Contains("v3.n:1") && Contains("RINEX 2"));
+                          Contains("v3.n:1") && Contains("satellite system") && Contains("\"E\"") &&
+                              Contains("'G' (GPS) or 'M' (mixed)"));
+        CHECK_THROWS_WITH(geo::parse_rinex_nav("     1.00           N                                       RINEX "
+                                               "VERSION / TYPE\n",
+                                               "v1.n"),
+                          Contains("v1.n:1") && Contains("format version") && Contains("2.10/2.11 or 3.00-3.05"));
         CHECK_THROWS_WITH(geo::parse_rinex_nav(std::string(k_header).substr(0, 162), "nohdr.n"),
                           Contains("END OF HEADER"));
         CHECK_THROWS_WITH(geo::read_rinex_nav(k_gnss_dir + "/missing.12n"), Contains("cannot open"));
@@ -188,5 +198,279 @@ TEST_CASE("SGP4 on the GPS TLEs agrees with the broadcast ephemerides", "[geo][r
         const double ang_deg = std::acos(std::min(1.0, dot(da, db))) * 180.0 / M_PI;
         INFO("PRN " << prn);
         CHECK(ang_deg < 0.03);
+    }
+}
+
+// ---- RINEX 3 ------------------------------------------------------------------------------------------------------
+
+namespace {
+
+std::string slurp(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    REQUIRE(in);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+/// `text` with the first occurrence of `from` replaced by `to` (which must exist: the fixture is known).
+std::string replaced(std::string text, const std::string& from, const std::string& to) {
+    const auto p = text.find(from);
+    REQUIRE(p != std::string::npos);
+    return text.replace(p, from.size(), to);
+}
+
+/// The lines [first, last] (1-based) of `text` removed.
+std::string without_lines(const std::string& text, int first, int last) {
+    std::string out;
+    std::size_t pos = 0;
+    for (int n = 1; pos < text.size(); ++n) {
+        const auto end = text.find('\n', pos);
+        const std::size_t next = end == std::string::npos ? text.size() : end + 1;
+        if (n < first || n > last) out += text.substr(pos, next - pos);
+        pos = next;
+    }
+    return out;
+}
+
+/// The v2 record of `prn` with the same epoch of clock as `e3`; nullptr when there is none.
+const geo::GpsEphemeris* same_record(const geo::RinexNav& v2, const geo::GpsEphemeris& e3) {
+    const geo::GpsEphemeris* found = nullptr;
+    for (const auto& e : v2.ephemerides)
+        if (e.prn == e3.prn && e.toc.week == e3.toc.week && e.toc.seconds_of_week == e3.toc.seconds_of_week) {
+            if (found) FAIL("two RINEX 2 records of G" << e3.prn << " with the same epoch");
+            found = &e;
+        }
+    return found;
+}
+
+std::string orbit_line(int fields = 4) {  // a RINEX 3 broadcast orbit line of zeros: 4X,4D19.12
+    std::string l = "    ";
+    for (int k = 0; k < fields; ++k) l += " 0.000000000000E+00";
+    return l + "\n";
+}
+
+std::string v3_header(const char* version, char system) {
+    std::string h = std::string("     ") + version + "           N: GNSS NAV DATA    " + system +
+                    ": MIXED            RINEX VERSION / TYPE\n";
+    return h + std::string(60, ' ') + "END OF HEADER       \n";
+}
+
+}  // namespace
+
+TEST_CASE("RINEX 3.04 mixed navigation: the GPS records give the RINEX 2 orbits", "[geo][rinex][rinex3]") {
+    const auto v2 = brdc();
+    const auto v3 = geo::read_rinex_nav(k_rinex3_path);
+
+    // Header: IONOSPHERIC CORR GPSA/GPSB, TIME SYSTEM CORR GPUT and LEAP SECONDS hold brdc3050.12n's values.
+    CHECK(v3.header.version == Approx(3.04));
+    CHECK(v3.header.satellite_system == 'M');
+    REQUIRE(v3.header.has_leap_seconds);
+    CHECK(v3.header.leap_seconds == v2.header.leap_seconds);
+    for (int k = 0; k < 4; ++k) {
+        CHECK(v3.header.ion_alpha[k] == Approx(v2.header.ion_alpha[k]));
+        CHECK(v3.header.ion_beta[k] == Approx(v2.header.ion_beta[k]));
+    }
+    CHECK(v3.header.utc_a0_s == Approx(v2.header.utc_a0_s));
+    CHECK(v3.header.utc_a1_s_s == Approx(v2.header.utc_a1_s_s));
+    CHECK(v3.header.utc_ref_sow == v2.header.utc_ref_sow);
+    CHECK(v3.header.utc_ref_week == 1712);  // continuous week; brdc3050.12n writes it modulo 1024: 688
+    CHECK(v2.header.utc_ref_week + 1024 == v3.header.utc_ref_week);
+
+    // Seven GPS records; the GLONASS record (3 orbit lines in 3.04) and the Galileo record (7) between them are
+    // passed over and counted, and the records after each are read from the right lines.
+    REQUIRE(v3.ephemerides.size() == 7);
+    CHECK(v3.skipped_systems == std::map<char, int>{{'E', 1}, {'R', 1}});
+    CHECK(v3.skipped_records.empty());
+    const int expected_lines[7] = {10, 18, 26, 38, 46, 62, 70};  // R01 at 34-37, E11 at 54-61
+    const int expected_prns[7] = {1, 1, 3, 5, 5, 7, 8};
+    for (std::size_t k = 0; k < 7; ++k) {
+        CHECK(v3.ephemerides[k].source_line == expected_lines[k]);
+        CHECK(v3.ephemerides[k].prn == expected_prns[k]);
+    }
+
+    // Every field equals the RINEX 2 one (the same decimal text, so the same double), and the positions from the
+    // two files agree to 1 mm over the ±2 h validity window.
+    double worst_m = 0;
+    int compared = 0;
+    for (const auto& e3 : v3.ephemerides) {
+        const auto* e2 = same_record(v2, e3);
+        INFO("G" << e3.prn << " toc " << e3.toc.seconds_of_week << " (RINEX 3 line " << e3.source_line << ")");
+        REQUIRE(e2);
+        CHECK(e3.af0_s == e2->af0_s);
+        CHECK(e3.af1_s_s == e2->af1_s_s);
+        CHECK(e3.iode == e2->iode);
+        CHECK(e3.crs_m == e2->crs_m);
+        CHECK(e3.delta_n_rad_s == e2->delta_n_rad_s);
+        CHECK(e3.m0_rad == e2->m0_rad);
+        CHECK(e3.cuc_rad == e2->cuc_rad);
+        CHECK(e3.e == e2->e);
+        CHECK(e3.cus_rad == e2->cus_rad);
+        CHECK(e3.sqrt_a_sqrt_m == e2->sqrt_a_sqrt_m);
+        CHECK(e3.toe_sow == e2->toe_sow);
+        CHECK(e3.cic_rad == e2->cic_rad);
+        CHECK(e3.omega0_rad == e2->omega0_rad);
+        CHECK(e3.cis_rad == e2->cis_rad);
+        CHECK(e3.i0_rad == e2->i0_rad);
+        CHECK(e3.crc_m == e2->crc_m);
+        CHECK(e3.omega_rad == e2->omega_rad);
+        CHECK(e3.omega_dot_rad_s == e2->omega_dot_rad_s);
+        CHECK(e3.idot_rad_s == e2->idot_rad_s);
+        CHECK(e3.toe_week == e2->toe_week);
+        CHECK(e3.sv_health == e2->sv_health);
+        CHECK(e3.tgd_s == e2->tgd_s);
+        CHECK(e3.iodc == e2->iodc);
+        CHECK(e3.transmission_sow == e2->transmission_sow);
+        CHECK(e3.fit_interval_h == e2->fit_interval_h);
+        for (double dt : {-7200.0, -3600.0, -900.0, 0.0, 1800.0, 3600.0, 7200.0}) {
+            geo::GpsTime t = e3.toe();
+            t.seconds_of_week += dt;
+            const Vec3 p3 = geo::gps_satellite_ecef(e3, t), p2 = geo::gps_satellite_ecef(*e2, t);
+            CHECK(norm(p3) > 20'000e3);  // a GPS orbit, not zeros
+            const double d = norm(p3 - p2);
+            worst_m = std::max(worst_m, d);
+            CHECK(d < 1e-3);
+            ++compared;
+        }
+    }
+    CHECK(compared == 49);
+    std::printf("RINEX 3 vs RINEX 2: %d positions of 7 records, largest difference %.3g m\n", compared, worst_m);
+}
+
+TEST_CASE("RINEX 3 through the ephemeris loader used by umbra sky --rinex and GNSS studies", "[geo][rinex][rinex3]") {
+    // load_rinex_nav reads either version from the header; on the epochs below both files' nearest healthy record
+    // is the same one, so the positions agree.
+    const auto e2 = geo::load_rinex_nav(k_gnss_dir + "/brdc3050.12n");
+    const auto e3 = geo::load_rinex_nav(k_rinex3_path);
+    CHECK(e3->kind() == "RINEX navigation");
+    CHECK(e3->names() == std::vector<std::string>{"G01", "G03", "G05", "G07", "G08"});
+    REQUIRE(e3->problems().size() == 1);
+    CHECK_THAT(e3->problems()[0], Contains(k_rinex3_path) && Contains("1 Galileo, 1 GLONASS record(s) passed over") &&
+                                      Contains("only GPS"));
+    auto index_of = [](const geo::Ephemeris& e, const std::string& id) {
+        for (std::size_t i = 0; i < e.size(); ++i)
+            if (e.satellites()[i].id() == id) return i;
+        FAIL("no " << id);
+        return std::size_t(0);
+    };
+    const std::pair<const char*, const char*> cases[] = {
+        {"G01", "2012-10-31T00:20:00Z"}, {"G01", "2012-10-31T02:30:00Z"}, {"G03", "2012-10-31T00:40:00Z"},
+        {"G05", "2012-10-31T02:10:00Z"}, {"G05", "2012-10-31T12:45:00Z"}, {"G07", "2012-10-31T11:30:00Z"},
+        {"G08", "2012-10-31T12:50:00Z"},
+    };
+    for (const auto& [id, when] : cases) {
+        INFO(id << " at " << when);
+        const geo::UtcTime t = geo::parse_iso8601(when);
+        const auto p2 = e2->position_ecef(index_of(*e2, id), t);
+        const auto p3 = e3->position_ecef(index_of(*e3, id), t);
+        REQUIRE(p2);
+        REQUIRE(p3);
+        CHECK(norm(*p3 - *p2) < 1e-3);
+    }
+    // The v3 sample has no G03 record near noon: no position rather than a stale one.
+    std::string why;
+    CHECK_FALSE(e3->position_ecef(index_of(*e3, "G03"), geo::parse_iso8601("2012-10-31T12:00:00Z"), &why));
+    CHECK_THAT(why, Contains("within ±2 h"));
+}
+
+TEST_CASE("RINEX 3 navigation: other systems' line counts, named broken inputs", "[geo][rinex][rinex3]") {
+    const std::string text = slurp(k_rinex3_path);
+    const std::string gps_record = [&] {  // the G01 00:00 record, lines 10-17
+        std::string r;
+        std::size_t pos = text.find("G01 2012 10 31 00 00 00");
+        for (int n = 0; n < 8; ++n) {
+            const auto end = text.find('\n', pos);
+            r += text.substr(pos, end + 1 - pos);
+            pos = end + 1;
+        }
+        return r;
+    }();
+
+    SECTION("SBAS (3 orbit lines), QZSS (7), BeiDou (7), IRNSS (7) records are skipped by their line counts") {
+        std::string body = "S20 2012 10 31 00 01 04 0.000000000000E+00 0.000000000000E+00 0.000000000000E+00\n";
+        body += orbit_line() + orbit_line() + orbit_line();
+        for (const char* sat : {"J01", "C06", "I02"}) {
+            body += std::string(sat) + " 2012 10 31 00 00 00 0.000000000000E+00 0.000000000000E+00 "
+                                       "0.000000000000E+00\n";
+            for (int k = 0; k < 6; ++k) body += orbit_line();
+            body += orbit_line(2);
+        }
+        const auto nav = geo::parse_rinex_nav(v3_header("3.04", 'M') + body + gps_record, "systems.rnx");
+        REQUIRE(nav.ephemerides.size() == 1);
+        CHECK(nav.ephemerides[0].source_line == 3 + 4 + 3 * 8);
+        CHECK(nav.skipped_systems == std::map<char, int>{{'C', 1}, {'I', 1}, {'J', 1}, {'S', 1}});
+    }
+    SECTION("GLONASS has a fourth orbit line from RINEX 3.05 on") {
+        const std::string glonass = "R01 2012 10 31 00 15 00-1.234567800000E-05 0.000000000000E+00 "
+                                    "2.592000000000E+05\n" +
+                                    orbit_line() + orbit_line() + orbit_line() + orbit_line();
+        const auto nav = geo::parse_rinex_nav(v3_header("3.05", 'M') + glonass + gps_record, "v305.rnx");
+        REQUIRE(nav.ephemerides.size() == 1);
+        CHECK(nav.ephemerides[0].source_line == 8);
+        CHECK(nav.skipped_systems == std::map<char, int>{{'R', 1}});
+        // The same record in a file that says 3.04 is one line too long: its fourth orbit line is not a record.
+        CHECK_THROWS_WITH(geo::parse_rinex_nav(v3_header("3.04", 'M') + glonass + gps_record, "v304.rnx"),
+                          Contains("v304.rnx:7") && Contains("field `satellite` (columns 1-3)") &&
+                              Contains("satellite id"));
+    }
+    SECTION("a GPS-only RINEX 3 file ('G')") {
+        const auto nav = geo::parse_rinex_nav(v3_header("3.02", 'G') + gps_record, "gps.rnx");
+        REQUIRE(nav.ephemerides.size() == 1);
+        CHECK(nav.header.satellite_system == 'G');
+        CHECK(nav.ephemerides[0].toe_sow == 259200.0);
+        CHECK(nav.skipped_systems.empty());
+    }
+    SECTION("header errors name line 1, the field, its text and what is expected") {
+        CHECK_THROWS_WITH(geo::parse_rinex_nav(replaced(text, "     3.04", "     3.07"), "v307.rnx"),
+                          Contains("v307.rnx:1") && Contains("format version") && Contains("\"     3.07\"") &&
+                              Contains("2.10/2.11 or 3.00-3.05"));
+        CHECK_THROWS_WITH(geo::parse_rinex_nav(replaced(text, "     3.04", "     4.01"), "v4.rnx"),
+                          Contains("v4.rnx:1") && Contains("RINEX 4") && Contains("not supported"));
+        CHECK_THROWS_WITH(geo::parse_rinex_nav(replaced(text, "N: GNSS NAV DATA", "O: OBSERVATION  "), "obs.rnx"),
+                          Contains("obs.rnx:1") && Contains("file type") && Contains("\"O\"") &&
+                              Contains("not 'N'"));
+        CHECK_THROWS_WITH(geo::parse_rinex_nav(replaced(text, "M: MIXED  ", "R: GLONASS"), "glo.rnx"),
+                          Contains("glo.rnx:1") && Contains("satellite system") && Contains("\"R\""));
+        CHECK_THROWS_WITH(geo::parse_rinex_nav(replaced(text, "GPSA   1.6760E-08", "GPSA   1.67X0E-08"), "ion.rnx"),
+                          Contains("ion.rnx:5") && Contains("GPSA[0]") && Contains("not a number"));
+    }
+    SECTION("record errors name the line, the field and its text") {
+        // Malformed sqrt(A) in the G05 12:00 record (epoch line 46, sqrt(A) on line 48).
+        const std::string bad_sqrt_a = replaced(text, "5.153786291120E+03", "5.15378629X120E+03");
+        CHECK_THROWS_WITH(geo::parse_rinex_nav(bad_sqrt_a, "bad.rnx"),
+                          Contains("bad.rnx:48") && Contains("sqrt(A)") && Contains("columns 62-80") &&
+                              Contains("\" 5.15378629X120E+03\"") && Contains("not a number"));
+        // ... skipped with skip_bad_records: parsing resumes at the Galileo record, which is still passed over.
+        geo::RinexParseOptions skip;
+        skip.skip_bad_records = true;
+        const auto nav = geo::parse_rinex_nav(bad_sqrt_a, "bad.rnx", skip);
+        CHECK(nav.ephemerides.size() == 6);
+        REQUIRE(nav.skipped_records.size() == 1);
+        CHECK_THAT(nav.skipped_records[0], Contains("bad.rnx:48"));
+        CHECK(nav.skipped_systems == std::map<char, int>{{'E', 1}, {'R', 1}});
+
+        CHECK_THROWS_WITH(geo::parse_rinex_nav(replaced(text, "G07 2012 10 31 12", "G07 2012 13 31 12"), "month.rnx"),
+                          Contains("month.rnx:62") && Contains("epoch of clock"));
+        CHECK_THROWS_WITH(geo::parse_rinex_nav(replaced(text, "G07 2012", "X07 2012"), "id.rnx"),
+                          Contains("id.rnx:62") && Contains("\"X07\"") && Contains("satellite id"));
+        CHECK_THROWS_WITH(geo::parse_rinex_nav(replaced(text, "G07 2012", "G7  2012"), "id2.rnx"),
+                          Contains("id2.rnx:62") && Contains("\"G7 \""));
+    }
+    SECTION("truncated records") {
+        // The last GPS record (line 70) cut after its third orbit line.
+        const std::string cut = without_lines(text, 74, 77);
+        CHECK_THROWS_WITH(geo::parse_rinex_nav(cut, "cut.rnx"),
+                          Contains("cut.rnx:70") && Contains("truncated GPS ephemeris record \"G08 2012 10 31 12 00 00\"") &&
+                              Contains("4 lines where 8 are needed"));
+        // The GLONASS record (lines 34-37) missing its last orbit line: the next record's epoch line stands there.
+        CHECK_THROWS_WITH(geo::parse_rinex_nav(without_lines(text, 37, 37), "glo-cut.rnx"),
+                          Contains("glo-cut.rnx:37") && Contains("truncated GLONASS record R01 (line 34)") &&
+                              Contains("\"G05 2012 10 31 02 00 00\"") && Contains("orbit line 3 of 3"));
+        // The Galileo record (lines 54-61) missing one orbit line: a skip by count is checked, not trusted.
+        CHECK_THROWS_WITH(geo::parse_rinex_nav(without_lines(text, 58, 58), "gal-cut.rnx"),
+                          Contains("gal-cut.rnx:61") && Contains("truncated Galileo record E11 (line 54)") &&
+                              Contains("orbit line 7 of 7"));
+        // A GPS record with an orbit line missing: the next record's epoch line is not an orbit line.
+        CHECK_THROWS_WITH(geo::parse_rinex_nav(without_lines(text, 12, 12), "gps-cut.rnx"),
+                          Contains("gps-cut.rnx:17") && Contains("broadcast orbit 7 indent") &&
+                              Contains("\"G01 \""));
     }
 }

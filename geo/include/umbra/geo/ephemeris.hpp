@@ -1,4 +1,4 @@
-// One interface over the satellite sources (TLE + SGP4, RINEX 2 broadcast navigation, SP3 precise orbits): names,
+// One interface over the satellite sources (TLE + SGP4, RINEX 2/3 broadcast navigation, SP3 precise orbits): names,
 // GNSS system and PRN, and the Earth-fixed position at a UTC instant; selection by system, id or name.
 #pragma once
 #include <memory>
@@ -13,7 +13,7 @@ namespace umbra::geo {
 
 /// A satellite as a source names it.
 struct SatelliteInfo {
-    std::string name;   ///< as the file gives it: a TLE title line (trimmed), "G05" for RINEX 2 GPS and SP3
+    std::string name;   ///< as the file gives it: a TLE title line (trimmed), "G05" for RINEX GPS and SP3
     char system = '?';  ///< 'G' GPS, 'R' GLONASS, 'E' Galileo, 'C' BeiDou, 'J' QZSS, 'I' NavIC, 'S' SBAS, '?' unknown
     int prn = 0;        ///< PRN / slot within the system; 0 when unknown
     /// "G05" when system and PRN are known, else the name.
@@ -51,8 +51,9 @@ protected:
 /// be read or holds no usable set. System and PRN are taken from names like "G05", "GPS BIIF-1 (PRN 25)",
 /// "NAVSTAR …", "GSAT0201 (GALILEO 5)", "BEIDOU …", "COSMOS … (GLONASS)", "QZS-1".
 std::unique_ptr<Ephemeris> load_tle(const std::string& path);
-/// Loads a RINEX 2 GPS navigation file. Records that do not parse are skipped and reported; a PRN whose every record
-/// is unhealthy is left out (reported) unless `allow_unhealthy`. Positions use the healthy record with the nearest
+/// Loads a RINEX 2 or 3 GPS navigation file (the version from its header; RINEX 3 mixed files give their GPS
+/// records, the other systems' records are counted in one problems() line). Records that do not parse are skipped
+/// and reported; a PRN whose every record is unhealthy is left out (reported) unless `allow_unhealthy`. Positions use the healthy record with the nearest
 /// toe within ±2 h. Throws InputError for a bad header, an unsupported version, or no usable record.
 std::unique_ptr<Ephemeris> load_rinex_nav(const std::string& path, bool allow_unhealthy = false);
 /// Loads an SP3-c/d file; positions by `lagrange_points`-point interpolation ([2, 20]). Satellites without any

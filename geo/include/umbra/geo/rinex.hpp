@@ -1,5 +1,7 @@
-// RINEX 2 GPS navigation files (2.10/2.11) and broadcast-ephemeris satellite positions (IS-GPS-200 Table 20-IV).
+// RINEX 2 (2.10/2.11) and RINEX 3 (3.00-3.05, GPS or mixed) navigation files: the GPS broadcast ephemerides, and
+// satellite positions from them (IS-GPS-200 Table 20-IV).
 #pragma once
+#include <map>
 #include <string>
 #include <vector>
 
@@ -8,7 +10,8 @@
 
 namespace umbra::geo {
 
-/// One broadcast ephemeris record (RINEX 2.11 Table A4). Angles in radians, times in GPS seconds of week.
+/// One GPS broadcast ephemeris record (RINEX 2.11 Table A4; RINEX 3 GPS records hold the same fields). Angles in
+/// radians, times in GPS seconds of week.
 struct GpsEphemeris {
     int prn = 0;
     GpsTime toc;                 ///< epoch of clock (from the record's calendar epoch, GPS time)
@@ -18,7 +21,7 @@ struct GpsEphemeris {
     double toe_sow = 0, cic_rad = 0, omega0_rad = 0, cis_rad = 0;
     double i0_rad = 0, crc_m = 0, omega_rad = 0, omega_dot_rad_s = 0;
     double idot_rad_s = 0, l2_codes = 0, l2p_flag = 0;
-    int toe_week = 0;            ///< continuous GPS week of toe (RINEX 2 stores it without the 1024 roll-over)
+    int toe_week = 0;            ///< continuous GPS week of toe (RINEX 2 and 3 store it without the 1024 roll-over)
     double sv_accuracy_m = 0, tgd_s = 0, iodc = 0, transmission_sow = 0, fit_interval_h = 0;
     int sv_health = 0;           ///< 0 = healthy
     int source_line = 0;         ///< line of the record's epoch in the file
@@ -26,7 +29,10 @@ struct GpsEphemeris {
 };
 
 struct RinexNavHeader {
-    double version = 0;
+    double version = 0;          ///< 2.10, 2.11, 3.00 … 3.05
+    char satellite_system = 'G'; ///< RINEX 3: 'G' (GPS) or 'M' (mixed); RINEX 2 'N' files are GPS
+    /// ION ALPHA / ION BETA (RINEX 2), IONOSPHERIC CORR GPSA / GPSB (RINEX 3); DELTA-UTC (RINEX 2), TIME SYSTEM
+    /// CORR GPUT (RINEX 3). The reference week is as the file gives it (RINEX 2 files often write it modulo 1024).
     bool has_leap_seconds = false;
     int leap_seconds = 0;        ///< "LEAP SECONDS": GPS − UTC [s]
     double ion_alpha[4] = {0, 0, 0, 0}, ion_beta[4] = {0, 0, 0, 0};
@@ -36,7 +42,10 @@ struct RinexNavHeader {
 
 struct RinexNav {
     RinexNavHeader header;
-    std::vector<GpsEphemeris> ephemerides;  ///< in file order
+    std::vector<GpsEphemeris> ephemerides;  ///< GPS records, in file order
+    /// RINEX 3 mixed files: records of other systems passed over (by their system's line count), per system
+    /// letter ('R' GLONASS, 'E' Galileo, 'C' BeiDou, 'J' QZSS, 'I' IRNSS, 'S' SBAS). A diagnostic, not an error.
+    std::map<char, int> skipped_systems;
     /// With RinexParseOptions::skip_bad_records: one "source:line: message" per record that was skipped.
     std::vector<std::string> skipped_records;
 };
@@ -48,8 +57,11 @@ struct RinexParseOptions {
     bool skip_bad_records = false;
 };
 
-/// Parses a RINEX 2.10/2.11 GPS navigation text ('D' or 'E' exponents, blank trailing fields as 0). Throws
-/// InputError "source:line: ..." naming the field for malformed input, and for other versions/file types.
+/// Parses a GPS navigation text, RINEX 2.10/2.11 or 3.00-3.05 as its first header line says ('D' or 'E'
+/// exponents, blank trailing fields as 0). RINEX 3 files may be GPS ('G') or mixed ('M'): GPS records are read,
+/// the other systems' records are checked to be complete and counted in skipped_systems. Throws InputError
+/// "source:line: ..." naming the field, its text and what was expected, for malformed or truncated input and for
+/// other versions (RINEX 4 included), file types and (RINEX 3) satellite systems.
 RinexNav parse_rinex_nav(const std::string& text, const std::string& source, const RinexParseOptions& options = {});
 RinexNav read_rinex_nav(const std::string& path, const RinexParseOptions& options = {});
 
