@@ -131,6 +131,14 @@ int sky_command(const SkyArgs& a) {
     if (!(site.lon_deg >= -180 && site.lon_deg <= 360))
         throw InputError("--site", "longitude " + std::to_string(site.lon_deg) + " is not in [-180, 360]");
     const geo::EnuFrame frame(site);
+    // Issue 6: heights are ellipsoidal; a geoid offset enters only as the given undulation (no geoid model is built
+    // in). Said on stderr so that the CSV on stdout keeps its columns.
+    if (!a.quiet) {
+        std::cerr << "note: heights are WGS84 ellipsoidal, no geoid model: the site is " << site.height_m
+                  << " m above the ellipsoid";
+        if (scene) std::cerr << "; scene heights are ellipsoidal height − " << a.geoid_undulation_m << " m";
+        std::cerr << "\n";
+    }
 
     // Source.
     std::unique_ptr<geo::Ephemeris> eph;
@@ -208,7 +216,7 @@ void register_sky(CLI::App& app, Action& action) {
     CLI::App* cmd = app.add_subcommand(
         "sky", "satellite azimuth, elevation and range from a site over a time window (CSV on stdout)");
     auto* tle = cmd->add_option("--tle", args->tle, "two/three-line element file (SGP4)");
-    auto* rinex = cmd->add_option("--rinex", args->rinex, "RINEX 2 GPS navigation file (broadcast ephemerides)");
+    auto* rinex = cmd->add_option("--rinex", args->rinex, "RINEX 2 or 3 GPS navigation file (broadcast ephemerides; RINEX 3 mixed files: their GPS records)");
     auto* sp3 = cmd->add_option("--sp3", args->sp3, "SP3-c/d precise orbit file");
     tle->excludes(rinex)->excludes(sp3);
     rinex->excludes(sp3);

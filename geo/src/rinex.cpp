@@ -8,6 +8,7 @@
 #include <functional>
 #include <sstream>
 
+#include "umbra/geo/ephemeris.hpp"  // system_name
 #include "umbra/geo/error.hpp"
 #include "internal/fixed_columns.hpp"
 #include "internal/text.hpp"
@@ -101,19 +102,6 @@ int rinex3_orbit_lines(char system, int version_hundredths) {
         case 'R': return version_hundredths >= 305 ? 4 : 3;
         case 'S': return 3;
         default: return 0;
-    }
-}
-
-const char* rinex3_system_name(char system) {
-    switch (system) {
-        case 'G': return "GPS";
-        case 'R': return "GLONASS";
-        case 'E': return "Galileo";
-        case 'C': return "BeiDou";
-        case 'J': return "QZSS";
-        case 'I': return "IRNSS";
-        case 'S': return "SBAS";
-        default: return "unknown";
     }
 }
 
@@ -269,7 +257,7 @@ RinexNav parse_rinex_nav(const std::string& text, const std::string& source, con
             if (k >= lines.size() || trim(lines[k].substr(0, std::min<std::size_t>(4, lines[k].size()))) != "" ||
                 trim(lines[k]).empty())
                 throw InputError(k < lines.size() ? where(k) : where(i),
-                                 "truncated " + std::string(rinex3_system_name(system)) + " record " + sat +
+                                 "truncated " + std::string(system_name(system)) + " record " + sat +
                                      " (line " + std::to_string(i + 1) + "): " +
                                      (k < lines.size() ? "\"" + trim(lines[k]).substr(0, 23) + "\"" : "end of file") +
                                      " where broadcast orbit line " + std::to_string(r) + " of " +
