@@ -216,7 +216,9 @@ void register_sky(CLI::App& app, Action& action) {
     CLI::App* cmd = app.add_subcommand(
         "sky", "satellite azimuth, elevation and range from a site over a time window (CSV on stdout)");
     auto* tle = cmd->add_option("--tle", args->tle, "two/three-line element file (SGP4)");
-    auto* rinex = cmd->add_option("--rinex", args->rinex, "RINEX 2 or 3 GPS navigation file (broadcast ephemerides; RINEX 3 mixed files: their GPS records)");
+    auto* rinex = cmd->add_option("--rinex", args->rinex,
+                                  "RINEX 2 or 3 GPS navigation file (broadcast ephemerides; of a RINEX 3 mixed "
+                                  "file, the GPS records)");
     auto* sp3 = cmd->add_option("--sp3", args->sp3, "SP3-c/d precise orbit file");
     tle->excludes(rinex)->excludes(sp3);
     rinex->excludes(sp3);

@@ -161,7 +161,8 @@ RinexNav parse_rinex_nav(const std::string& text, const std::string& source, con
             const std::string kind = trim(L.field(0, 4));
             if (kind == "GPSA" || kind == "GPSB") {
                 double* dst = kind == "GPSA" ? nav.header.ion_alpha : nav.header.ion_beta;
-                for (int k = 0; k < 4; ++k) dst[k] = L.fortran_real(kind + "[" + std::to_string(k) + "]", 5 + 12 * k, 12);
+                for (int k = 0; k < 4; ++k)
+                    dst[k] = L.fortran_real(kind + "[" + std::to_string(k) + "]", 5 + 12 * k, 12);
             }
         } else if (label == "DELTA-UTC: A0,A1,T,W") {
             nav.header.utc_a0_s = L.fortran_real("A0", 3, 19);

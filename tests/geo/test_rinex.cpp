@@ -458,7 +458,8 @@ TEST_CASE("RINEX 3 navigation: other systems' line counts, named broken inputs",
         // The last GPS record (line 70) cut after its third orbit line.
         const std::string cut = without_lines(text, 74, 77);
         CHECK_THROWS_WITH(geo::parse_rinex_nav(cut, "cut.rnx"),
-                          Contains("cut.rnx:70") && Contains("truncated GPS ephemeris record \"G08 2012 10 31 12 00 00\"") &&
+                          Contains("cut.rnx:70") &&
+                              Contains("truncated GPS ephemeris record \"G08 2012 10 31 12 00 00\"") &&
                               Contains("4 lines where 8 are needed"));
         // The GLONASS record (lines 34-37) missing its last orbit line: the next record's epoch line stands there.
         CHECK_THROWS_WITH(geo::parse_rinex_nav(without_lines(text, 37, 37), "glo-cut.rnx"),

@@ -31,10 +31,10 @@ struct GpsEphemeris {
 struct RinexNavHeader {
     double version = 0;          ///< 2.10, 2.11, 3.00 … 3.05
     char satellite_system = 'G'; ///< RINEX 3: 'G' (GPS) or 'M' (mixed); RINEX 2 'N' files are GPS
-    /// ION ALPHA / ION BETA (RINEX 2), IONOSPHERIC CORR GPSA / GPSB (RINEX 3); DELTA-UTC (RINEX 2), TIME SYSTEM
-    /// CORR GPUT (RINEX 3). The reference week is as the file gives it (RINEX 2 files often write it modulo 1024).
     bool has_leap_seconds = false;
     int leap_seconds = 0;        ///< "LEAP SECONDS": GPS − UTC [s]
+    /// ION ALPHA / ION BETA (RINEX 2), IONOSPHERIC CORR GPSA / GPSB (RINEX 3); DELTA-UTC (RINEX 2), TIME SYSTEM
+    /// CORR GPUT (RINEX 3). The reference week is as the file gives it (RINEX 2 files often write it modulo 1024).
     double ion_alpha[4] = {0, 0, 0, 0}, ion_beta[4] = {0, 0, 0, 0};
     double utc_a0_s = 0, utc_a1_s_s = 0;
     int utc_ref_sow = 0, utc_ref_week = 0;
