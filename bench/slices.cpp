@@ -1,15 +1,21 @@
 // Slice-reconstruction benchmark (issue 5): time and peak memory for the prostate RT structure set, synthetic stacks
 // of S slices × 50 contours (10 vertices each; S = 25, 50, 100, 200 -> 12.5k .. 100k contour vertices) and the volcano
-// contours (with the score against the grid next to a CDT TIN). Each case runs in a child process so that its peak
-// resident memory is its own.
+// contours (with the score against the grid next to a CDT TIN, and their ratio on the common nodes). Each case runs
+// in a child process so that its peak resident memory is its own.
 //   build/bench/umbra_bench_slices [--quick]
+//   build/bench/umbra_bench_slices --diagnose   where the volcano's error comes from (by triangle kind, error map);
+//                                               UMBRA_DIAG_DUMP=PREFIX also writes PREFIXs.txt / PREFIXC.txt, one
+//                                               line per node: col row grid top-most lowest kind
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <functional>
@@ -93,10 +99,119 @@ std::string summary(const ReconstructReport& r) {
     return buf;
 }
 
+
+/// Where the volcano's error comes from (issue 5): every grid node is scored on the top-most triangle over it, and
+/// the triangle is put in one category by its vertices' heights: "flat" (all three at one height), "steiner" (a
+/// vertex off every level: a Steiner point, a corner, a dome vertex), "border" (a vertex on the map rectangle),
+/// "base" (a vertex below the lowest level), "sloped" (vertices on two levels). Also counted: nodes under more than
+/// one surface height (a surface that is not a height field; the score takes the top-most). Per category: nodes, RMS, mean, max |error|, and the split of the nodes whose
+/// grid height is exactly on a 5 m level. Then an error map, one character per node (north up).
+void diagnose_volcano(const TriangleMesh& m, const geo::ElevationGrid& g, const std::vector<double>& levels,
+                      const MapRect& rect, const char* name) {
+    auto on_level = [&](double z) {
+        for (double h : levels)
+            if (std::abs(z - h) < 1e-9) return true;
+        return false;
+    };
+    const double tol = 1e-6;
+    auto on_border = [&](const Vec3& v) {
+        return std::abs(v.x - rect.x0) < tol || std::abs(v.x - rect.x1) < tol || std::abs(v.y - rect.y0) < tol ||
+               std::abs(v.y - rect.y1) < tol;
+    };
+    const char* names[] = {"flat", "steiner", "border", "base", "sloped"};
+    struct Acc {
+        std::size_t n = 0, n_level = 0;
+        double s = 0, s2 = 0, s2_level = 0, mx = 0;
+    } acc[5];
+    std::string map;
+    std::FILE* dump = std::getenv("UMBRA_DIAG_DUMP") ? std::fopen((std::string(std::getenv("UMBRA_DIAG_DUMP")) + name[0] + ".txt").c_str(), "w") : nullptr;
+    std::size_t folded = 0;
+    double fold_max = 0;
+    for (int r = 0; r < g.rows; ++r) {
+        for (int c = 0; c < g.cols; ++c) {
+            const Vec2 p{g.node_x(c), g.node_y(r)};
+            double z = -1e300, zlow = 1e300;
+            int cat = -1;
+            for (const auto& t : m.triangles) {
+                const Vec3 &a = m.vertices[t[0]], &b = m.vertices[t[1]], &d = m.vertices[t[2]];
+                const double det = (b.x - a.x) * (d.y - a.y) - (b.y - a.y) * (d.x - a.x);
+                if (std::abs(det) < 1e-12) continue;
+                const double u = ((p.x - a.x) * (d.y - a.y) - (p.y - a.y) * (d.x - a.x)) / det;
+                const double v = ((b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x)) / det;
+                if (u < -1e-9 || v < -1e-9 || u + v > 1 + 1e-9) continue;
+                const double zt = a.z + u * (b.z - a.z) + v * (d.z - a.z);
+                zlow = std::min(zlow, zt);
+                if (zt <= z) continue;
+                z = zt;
+                if (a.z == b.z && b.z == d.z) cat = 0;
+                else if (!on_level(a.z) || !on_level(b.z) || !on_level(d.z)) cat = a.z < levels.front() || b.z < levels.front() || d.z < levels.front() ? 3 : 1;
+                else if (on_border(a) || on_border(b) || on_border(d)) cat = 2;
+                else cat = 4;
+            }
+            if (cat < 0) {
+                map += ' ';
+                continue;
+            }
+            const double e = z - g.height_m[g.index(c, r)];
+            if (z - zlow > 1e-6) {
+                ++folded;
+                fold_max = std::max(fold_max, z - zlow);
+            }
+            if (dump) std::fprintf(dump, "%d %d %g %.4f %.4f %d\n", c, r, g.height_m[g.index(c, r)], z, zlow, cat);
+            auto& A = acc[cat];
+            ++A.n;
+            A.s += e;
+            A.s2 += e * e;
+            A.mx = std::max(A.mx, std::abs(e));
+            if (std::fmod(g.height_m[g.index(c, r)], 5.0) == 0) {
+                ++A.n_level;
+                A.s2_level += e * e;
+            }
+            // map: category letter, upper case when |e| >= 1 m; '.' for |e| < 0.5 m
+            const char letter = "fpbBs"[cat];
+            map += std::abs(e) < 0.5 ? '.' : std::abs(e) < 1 ? static_cast<char>(letter) : static_cast<char>(std::toupper(letter));
+        }
+        map += '\n';
+    }
+    std::size_t total = 0;
+    double total2 = 0;
+    for (const auto& A : acc) {
+        total += A.n;
+        total2 += A.s2;
+    }
+    std::printf("%s: %zu nodes, RMS %.3f m; %zu nodes under more than one surface height (fold, up to %.2f m)\n",
+                name, total, std::sqrt(total2 / std::max<std::size_t>(1, total)), folded, fold_max);
+    std::printf("  %-7s %6s %8s %8s %8s %10s %12s %10s\n", "kind", "nodes", "RMS m", "mean m", "max m", "share e^2",
+                "on-level n", "on-lvl RMS");
+    for (int k = 0; k < 5; ++k) {
+        const auto& A = acc[k];
+        if (!A.n) continue;
+        std::printf("  %-7s %6zu %8.3f %8.3f %8.2f %9.1f%% %12zu %10.3f\n", names[k], A.n, std::sqrt(A.s2 / A.n),
+                    A.s / A.n, A.mx, 100 * A.s2 / total2, A.n_level,
+                    A.n_level ? std::sqrt(A.s2_level / A.n_level) : 0.0);
+    }
+    if (dump) std::fclose(dump);
+    std::printf("  map ('.' |e| < 0.5 m; letter = kind f p b B(base) s, capital |e| >= 1 m):\n%s", map.c_str());
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
     const bool quick = argc > 1 && std::strcmp(argv[1], "--quick") == 0;
+    const bool diagnose = argc > 1 && std::strcmp(argv[1], "--diagnose") == 0;
+    if (diagnose) {
+        const std::string volcano = UMBRA_SHARED_DATA_DIR "/volcano-contours/volcano_contours_5m.geojson";
+        const auto lines = read_iso_lines(volcano);
+        const auto g = geo::read_elevation_grid(UMBRA_SHARED_DATA_DIR "/volcano/volcano.asc");
+        const auto t = terrain_from_contours(lines);
+        std::vector<double> levels;
+        for (const auto& l : lines) levels.push_back(l.elevation_m);
+        std::sort(levels.begin(), levels.end());
+        levels.erase(std::unique(levels.begin(), levels.end()), levels.end());
+        diagnose_volcano(t.surface, g, levels, t.rect, "slices");
+        diagnose_volcano(contour_tin(lines), g, levels, t.rect, "CDT TIN");
+        return 0;
+    }
     std::printf("umbra slice reconstruction benchmark (each case in its own process)\n");
     const std::string prostate = UMBRA_SLICES_DATA_DIR "/prostate_rtstruct_contours.txt";
     run_case("prostate RT structure set", [&] {
@@ -133,9 +248,12 @@ int main(int argc, char** argv) {
             const auto t = terrain_from_contours(lines);
             const auto g = geo::read_elevation_grid(grid);
             const auto s = score_against_grid(t.surface, g);
-            char buf[256];
-            std::snprintf(buf, sizeof buf, "%zu levels, %zu triangles, RMS %.3f m, max %.2f m (%zu nodes)",
-                          t.report.slices, t.surface.triangles.size(), s.rms_m, s.max_m, s.nodes);
+            char buf[512];
+            std::snprintf(buf, sizeof buf,
+                          "%zu levels, %zu triangles (%zu Steiner points, %zu flat), RMS %.3f m, max %.2f m "
+                          "(%zu nodes)",
+                          t.report.slices, t.surface.triangles.size(), t.tiling.steiner_points,
+                          t.tiling.flat_triangles, s.rms_m, s.max_m, s.nodes);
             return std::string(buf);
         });
         run_case("volcano contours (CDT TIN)", [&] {
@@ -146,6 +264,20 @@ int main(int argc, char** argv) {
             char buf[256];
             std::snprintf(buf, sizeof buf, "%zu triangles, RMS %.3f m, max %.2f m (%zu nodes, %zu outside)",
                           tin.triangles.size(), s.rms_m, s.max_m, s.nodes, s.missed);
+            return std::string(buf);
+        });
+        // The comparison on the nodes both surfaces cover (the TIN only reaches the contours' convex hull).
+        run_case("volcano slices vs TIN", [&] {
+            const auto lines = read_iso_lines(volcano);
+            const auto g = geo::read_elevation_grid(grid);
+            const auto s = score_against_grid(terrain_from_contours(lines).surface, g);
+            const auto st = score_against_grid(contour_tin(lines), g);
+            const auto a = common_nodes(s, st), b = common_nodes(st, s);
+            char buf[256];
+            std::snprintf(buf, sizeof buf,
+                          "%zu common nodes: slices RMS %.3f m, max %.2f m; TIN RMS %.3f m, max %.2f m; "
+                          "ratio RMS %.3f, max %.3f",
+                          a.nodes, a.rms_m, a.max_m, b.rms_m, b.max_m, a.rms_m / b.rms_m, a.max_m / b.max_m);
             return std::string(buf);
         });
     }

@@ -2,9 +2,13 @@
 // slice reconstruction between levels, scoring against a grid, and the plain CDT TIN baseline.
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <map>
+#include <numeric>
 #include <sstream>
+#include <unordered_map>
+#include <unordered_set>
 
 #include <nlohmann/json.hpp>
 
@@ -174,6 +178,348 @@ std::vector<IsoLine> join_lines(std::vector<IsoLine> in, double tol, std::size_t
 
 }  // namespace
 
+namespace {
+
+/// The terrain between consecutive levels (thesis §4.2.2.1 surface, issue 5): the slab between levels h and h'
+/// is tiled over its band, region(h) \ region(h'), by the lifted 2-D constrained Delaunay triangulation of the
+/// band (the projection tiling for nested slices; with every level's lines and the map rectangle as constraints,
+/// all bands come out of one triangulation, each band face bounded by its own lines only). This replaces the
+/// 3-D Boissonnat-Geiger tiling for terrain: its tetrahedra, projected, are not a height field (on the volcano 256
+/// of 5307 grid nodes lay under two sheets, up to 17 m apart) and they link each contour to the nearest points of
+/// the next level rather than to its visible neighbours. The tiling alone is the plain contour TIN's; the slices
+/// add what the TIN cannot know:
+///  - Flat triangles (all three vertices on one line level) get a Steiner point on the band's skeleton (the
+///    triangle's circumcentre, a vertex of the Voronoi diagram of the contour points, when it lies in the
+///    triangle, else its centroid), at the height interpolated from its distances to the band's two levels
+///    (Thibault & Gold 2000, "Terrain reconstruction from contours by skeleton construction", GeoInformatica 4(4)).
+///    Whether the flat patch is a spur going up or a valley going down is not a guess: the closed regions of
+///    Algorithm 4 say on which side of its level the patch lies.
+///  - A band face bounded by one level only (a summit above the last ring, a depression, the map below the
+///    lowest level) is a cap: heights continue the slope of the neighbouring levels (rise = interval × distance
+///    to the ring / local spacing of the ring from the next level out), bounded by half an interval, since a
+///    further contour would otherwise have been drawn.
+///    The skeleton crosses the flat triangle's chords (its edges that are not line edges): they are split at their
+///    midpoints, heights alike, and the triangle beside each chord is split with it, so that no flat edge is left
+///    for the lift to stop at (on the volcano, the 194 m node beside the 195 m spot height sat on a 190 m chord).
+///  - Spot heights (a ring traced around one grid node comes as a single point) are vertices: summits, pits.
+///  - The map rectangle's corners and the line ends on it close the triangulation, so the surface covers the
+///    whole rectangle (corners take the height of their band like Steiner points).
+/// One planar triangulation lifted: a height field and a 2-manifold with the rectangle as its boundary.
+struct BandTiling {
+    std::vector<Vec3> vertices;
+    std::vector<std::array<std::uint32_t, 3>> triangles;
+    std::size_t steiner = 0, faces = 0, cap_faces = 0, flat_left = 0, spot_heights = 0;
+    std::vector<std::string> notes;
+};
+
+BandTiling tile_bands(const std::vector<IsoLine>& lines, const MapRect& rect, const ContourStack& stack,
+                      double interval) {
+    BandTiling out;
+    std::vector<Vec2> pts;
+    std::vector<double> level;  // NaN: not on a line (border point, corner, Steiner point)
+    std::vector<std::array<std::uint32_t, 2>> cons;
+    struct BorderPoint {
+        double s;
+        std::uint32_t id;
+    };
+    const Border border(rect);
+    std::vector<BorderPoint> on_border;
+    for (const auto& l : lines) {
+        if (l.points.size() == 1) {
+            // A ring traced around a single node comes as one point: a spot height (a summit or the bottom of a
+            // pit at that level), kept as a vertex.
+            pts.push_back(l.points[0]);
+            level.push_back(l.elevation_m);
+            ++out.spot_heights;
+            continue;
+        }
+        if (l.points.size() < 2 || (l.closed && l.points.size() < 3)) continue;
+        const auto base = static_cast<std::uint32_t>(pts.size());
+        const auto n = static_cast<std::uint32_t>(l.points.size());
+        for (const auto& p : l.points) {
+            pts.push_back(p);
+            level.push_back(l.elevation_m);
+        }
+        for (std::uint32_t k = 0; k + 1 < n; ++k) cons.push_back({base + k, base + k + 1});
+        if (l.closed) cons.push_back({base + n - 1, base});
+        if (!l.closed) {
+            on_border.push_back({border.s(l.points.front()), base});
+            on_border.push_back({border.s(l.points.back()), base + n - 1});
+        }
+    }
+    // The rectangle: its corners and the line ends, joined in perimeter order as constraints. (Samples of the
+    // border between the line ends, with heights interpolated like Steiner points, were tried: at 1 and 3 mean
+    // contour edge lengths apart they raised the volcano's RMS from 0.727 to 0.76-0.78 m, the border running
+    // along shelves that a distance ratio lifts; the triangles from the line ends fit better.)
+    for (int k = 0; k < 4; ++k) {
+        on_border.push_back({border.corner_s(k), static_cast<std::uint32_t>(pts.size())});
+        pts.push_back(border.corner(k));
+        level.push_back(std::nan(""));
+    }
+    std::sort(on_border.begin(), on_border.end(), [](const auto& x, const auto& y) { return x.s < y.s; });
+    for (std::size_t i = 0; i < on_border.size(); ++i) {
+        const auto next = on_border[(i + 1) % on_border.size()].id;
+        if (on_border[i].id != next) cons.push_back({on_border[i].id, next});
+    }
+    std::unordered_set<std::uint64_t> constrained;
+    auto key = [](std::uint32_t a, std::uint32_t b) {
+        return (static_cast<std::uint64_t>(std::min(a, b)) << 32) | std::max(a, b);
+    };
+    for (const auto& c : cons) constrained.insert(key(c[0], c[1]));
+    // Band of a point: the highest level whose region (the closed "above h" rings of Algorithm 4) holds it.
+    std::vector<double> slice_z;
+    for (const auto& s : stack.slices) slice_z.push_back(s.z);
+    auto band_of = [&](const Vec2& p) {
+        double h = stack.slices.front().z;  // the base slice: below the lowest level
+        for (std::size_t k = 1; k < stack.slices.size(); ++k) {
+            Rings rs;
+            for (const auto& c : stack.slices[k].contours) rs.push_back(c.points);
+            if (inside_rings(rs, p)) h = stack.slices[k].z;
+        }
+        return h;
+    };
+    auto next_level = [&](double h) {
+        for (double z : slice_z)
+            if (z > h) return z;
+        return h + interval;
+    };
+    std::vector<std::uint32_t> steiner_face;  // per Steiner point: the face it was put in (index into faces)
+    internal::CdtResult cdt;
+    struct Face {
+        double lo = 0, hi = 0;
+        bool has_lo = false, has_hi = false;
+        std::vector<std::array<std::uint32_t, 2>> lo_edges, hi_edges;
+    };
+    std::vector<Face> faces;
+    std::vector<std::uint32_t> face_of_tri;
+    auto build_faces = [&]() {
+        const auto& T = cdt.triangles;
+        std::vector<std::uint32_t> parent(T.size());
+        std::iota(parent.begin(), parent.end(), 0u);
+        auto find = [&](std::uint32_t x) {
+            while (parent[x] != x) x = parent[x] = parent[parent[x]];
+            return x;
+        };
+        std::unordered_map<std::uint64_t, std::uint32_t> edge_tri;
+        for (std::uint32_t t = 0; t < T.size(); ++t)
+            for (int k = 0; k < 3; ++k) {
+                const auto e = key(T[t].v[k], T[t].v[(k + 1) % 3]);
+                if (constrained.count(e)) continue;
+                const auto it = edge_tri.find(e);
+                if (it == edge_tri.end()) edge_tri.emplace(e, t);
+                else parent[find(t)] = find(it->second);
+            }
+        std::unordered_map<std::uint32_t, std::uint32_t> root_face;
+        face_of_tri.assign(T.size(), 0);
+        faces.clear();
+        std::vector<double> best_area;
+        std::vector<Vec2> sample;
+        for (std::uint32_t t = 0; t < T.size(); ++t) {
+            const auto r = find(t);
+            auto it = root_face.find(r);
+            if (it == root_face.end()) {
+                it = root_face.emplace(r, static_cast<std::uint32_t>(faces.size())).first;
+                faces.emplace_back();
+                best_area.push_back(-1);
+                sample.emplace_back();
+            }
+            const std::uint32_t f = it->second;
+            face_of_tri[t] = f;
+            const Vec2 &a = pts[T[t].v[0]], &b = pts[T[t].v[1]], &c = pts[T[t].v[2]];
+            const double area = std::abs(cross2(a, b, c));
+            if (area > best_area[f]) {
+                best_area[f] = area;
+                sample[f] = {(a.x + b.x + c.x) / 3, (a.y + b.y + c.y) / 3};
+            }
+        }
+        for (std::size_t f = 0; f < faces.size(); ++f) {
+            faces[f].lo = band_of(sample[f]);
+            faces[f].hi = next_level(faces[f].lo);
+        }
+        // Boundary edges of each face, by level.
+        for (std::uint32_t t = 0; t < T.size(); ++t) {
+            auto& F = faces[face_of_tri[t]];
+            for (int k = 0; k < 3; ++k) {
+                const std::uint32_t a = T[t].v[k], b = T[t].v[(k + 1) % 3];
+                if (!constrained.count(key(a, b)) || std::isnan(level[a]) || level[a] != level[b]) continue;
+                if (level[a] == F.lo) {
+                    F.lo_edges.push_back({a, b});
+                    F.has_lo = true;
+                } else if (level[a] == F.hi) {
+                    F.hi_edges.push_back({a, b});
+                    F.has_hi = true;
+                }
+            }
+        }
+    };
+    cdt = internal::constrained_delaunay(pts, cons);
+    // Lines of different levels never cross in a contour map; crossing ones make CGAL add vertices, and the
+    // triangles at them are left out (holes in the surface): said, not hidden.
+    if (cdt.added_vertices)
+        out.notes.push_back("surface: " + std::to_string(cdt.added_vertices) +
+                            " crossing(s) of lines or of a line and the rectangle; the triangles there are missing");
+    if (cdt.merged_points)
+        out.notes.push_back("surface: " + std::to_string(cdt.merged_points) + " duplicate point(s) merged");
+    build_faces();
+    // Steiner points in the flat triangles.
+    const std::size_t first_steiner = pts.size();
+    std::vector<std::int64_t> steiner_of_tri(cdt.triangles.size(), -1);
+    for (std::uint32_t t = 0; t < cdt.triangles.size(); ++t) {
+        const auto& v = cdt.triangles[t].v;
+        if (std::isnan(level[v[0]]) || level[v[0]] != level[v[1]] || level[v[1]] != level[v[2]]) continue;
+        const Vec2 &a = pts[v[0]], &b = pts[v[1]], &c = pts[v[2]];
+        const double d = 2 * cross2(a, b, c);
+        if (std::abs(d) < 1e-12) continue;
+        Vec2 p{(a.x + b.x + c.x) / 3, (a.y + b.y + c.y) / 3};
+        const double a2 = a.x * a.x + a.y * a.y, b2 = b.x * b.x + b.y * b.y, c2 = c.x * c.x + c.y * c.y;
+        const Vec2 cc{(a2 * (b.y - c.y) + b2 * (c.y - a.y) + c2 * (a.y - b.y)) / d,
+                      (a2 * (c.x - b.x) + b2 * (a.x - c.x) + c2 * (b.x - a.x)) / d};
+        // Inside the triangle by a margin (a circumcentre on an edge would make slivers).
+        const double m = 0.05 * std::abs(d) / 2;
+        if (cross2(a, b, cc) * (d > 0 ? 1 : -1) > m && cross2(b, c, cc) * (d > 0 ? 1 : -1) > m &&
+            cross2(c, a, cc) * (d > 0 ? 1 : -1) > m)
+            p = cc;
+        steiner_of_tri[t] = static_cast<std::int64_t>(pts.size());
+        pts.push_back(p);
+        level.push_back(std::nan(""));
+        steiner_face.push_back(face_of_tri[t]);
+        ++out.steiner;
+    }
+    // The skeleton crosses the chords of the flat triangles (edges between two vertices of one level that are not
+    // line edges): each such chord is split at its midpoint, so that the lift reaches the triangle beside it.
+    std::unordered_map<std::uint64_t, std::uint32_t> chord_mid;
+    for (std::uint32_t t = 0; t < cdt.triangles.size(); ++t) {
+        if (steiner_of_tri[t] < 0) continue;
+        const auto& v = cdt.triangles[t].v;
+        for (int k = 0; k < 3; ++k) {
+            const std::uint32_t a = v[k], b = v[(k + 1) % 3];
+            if (std::isnan(level[a]) || level[a] != level[b] || constrained.count(key(a, b)) || chord_mid.count(key(a, b)))
+                continue;
+            chord_mid.emplace(key(a, b), static_cast<std::uint32_t>(pts.size()));
+            pts.push_back({(pts[a].x + pts[b].x) / 2, (pts[a].y + pts[b].y) / 2});
+            level.push_back(std::nan(""));
+            steiner_face.push_back(face_of_tri[t]);
+            ++out.steiner;
+        }
+    }
+    // Heights of the points off the lines, from the face they lie in (of the first triangulation: Steiner points
+    // are free points inside a face, so faces do not change).
+    std::vector<std::int64_t> vertex_face(pts.size(), -1);
+    for (std::uint32_t t = 0; t < cdt.triangles.size(); ++t)
+        for (auto v : cdt.triangles[t].v)
+            if (std::isnan(level[v])) vertex_face[v] = face_of_tri[t];
+    for (std::size_t i = first_steiner; i < pts.size(); ++i) vertex_face[i] = steiner_face[i - first_steiner];
+    auto edge_distance = [&](const Vec2& p, const std::vector<std::array<std::uint32_t, 2>>& edges) {
+        double d = 1e300;
+        for (const auto& e : edges) d = std::min(d, segment_distance(p, pts[e[0]], pts[e[1]]));
+        return d;
+    };
+    // Local spacing of a cap's ring from the next level out: the mean distance of the ring's vertices to the
+    // nearest vertex of that level (the slope the cap continues).
+    auto ring_spacing = [&](const std::vector<std::array<std::uint32_t, 2>>& ring, double other) {
+        double sum = 0;
+        std::size_t n = 0;
+        for (const auto& e : ring) {
+            double d = 1e300;
+            for (std::size_t i = 0; i < first_steiner; ++i)
+                if (level[i] == other) d = std::min(d, std::hypot(pts[i].x - pts[e[0]].x, pts[i].y - pts[e[0]].y));
+            if (d < 1e300) {
+                sum += d;
+                ++n;
+            }
+        }
+        return n ? sum / n : 0.0;
+    };
+    std::vector<double> spacing(faces.size(), -1);
+    auto prev_level = [&](double h) {
+        double p = h - interval;
+        for (double z : slice_z)
+            if (z < h) p = z;
+        return p;
+    };
+    std::vector<double> z(pts.size(), 0);
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+        if (!std::isnan(level[i])) {
+            z[i] = level[i];
+            continue;
+        }
+        if (vertex_face[i] < 0) {  // not in any triangle (a duplicate point): any height, unused
+            z[i] = stack.slices.front().z;
+            continue;
+        }
+        const auto f = static_cast<std::size_t>(vertex_face[i]);
+        const Face& F = faces[f];
+        const double dz = F.hi - F.lo;
+        if (F.has_lo && F.has_hi) {
+            const double dl = edge_distance(pts[i], F.lo_edges), dh = edge_distance(pts[i], F.hi_edges);
+            z[i] = F.lo + dz * (dl + dh > 0 ? dl / (dl + dh) : 0.5);
+        } else if (F.has_lo || F.has_hi) {
+            const bool up = F.has_lo;  // a summit over its last ring, else a depression (or the map's lowest part)
+            const auto& ring = up ? F.lo_edges : F.hi_edges;
+            if (spacing[f] < 0) spacing[f] = ring_spacing(ring, up ? prev_level(F.lo) : next_level(F.hi));
+            const double d = edge_distance(pts[i], ring);
+            const double rise = spacing[f] > 0 ? std::min(dz * d / spacing[f], 0.5 * dz) : 0.5 * dz;
+            z[i] = up ? F.lo + rise : F.hi - rise;
+        } else {
+            z[i] = F.lo + 0.5 * dz;
+        }
+    }
+    for (const auto& F : faces) out.cap_faces += (F.has_lo != F.has_hi);
+    out.faces = faces.size();
+    for (std::size_t i = 0; i < pts.size(); ++i) out.vertices.push_back({pts[i].x, pts[i].y, z[i]});
+    // Each flat triangle becomes a star around its Steiner point; the sloped triangles stay as they are (a
+    // Delaunay re-insertion would also re-cut sloped neighbours, whose linear fit between two levels is good).
+    for (std::uint32_t t = 0; t < cdt.triangles.size(); ++t) {
+        const auto& v = cdt.triangles[t].v;
+        const Vec2 &a = pts[v[0]], &b = pts[v[1]], &c = pts[v[2]];
+        if (cross2(a, b, c) <= 0) continue;  // no area (a sliver along a nudged border end)
+        const std::int64_t s = steiner_of_tri[t];
+        // The triangle's boundary with the chord midpoints in it.
+        std::uint32_t ring[6];
+        int n = 0, mids = 0, mid_at = -1;
+        for (int k = 0; k < 3; ++k) {
+            ring[n++] = v[k];
+            const auto it = chord_mid.find(key(v[k], v[(k + 1) % 3]));
+            if (it != chord_mid.end()) {
+                if (mids++ == 0) mid_at = n;
+                ring[n++] = it->second;
+            }
+        }
+        if (s >= 0) {  // a star around the Steiner point (inside the triangle: the fan is valid)
+            for (int k = 0; k < n; ++k) out.triangles.push_back({ring[k], ring[(k + 1) % n], static_cast<std::uint32_t>(s)});
+            continue;
+        }
+        if (mids == 0) {
+            out.triangles.push_back(v);
+            out.flat_left += z[v[0]] == z[v[1]] && z[v[1]] == z[v[2]];
+            continue;
+        }
+        if (mids == 1) {  // two triangles from the midpoint to the opposite vertex
+            const std::uint32_t m = ring[mid_at], p = ring[(mid_at + 1) % 4], o = ring[(mid_at + 2) % 4],
+                                q = ring[(mid_at + 3) % 4];
+            out.triangles.push_back({m, p, o});
+            out.triangles.push_back({o, q, m});
+            continue;
+        }
+        // Two or three midpoints: cut off the corners at the midpoints, then the middle (a triangle or a convex
+        // trapezoid, split along a diagonal).
+        bool is_mid[6] = {};
+        for (int k = 0; k < n; ++k) is_mid[k] = std::isnan(level[ring[k]]) && ring[k] >= first_steiner;
+        std::vector<std::uint32_t> middle;
+        for (int k = 0; k < n; ++k) {
+            if (!is_mid[k] && is_mid[(k + n - 1) % n] && is_mid[(k + 1) % n]) {
+                out.triangles.push_back({ring[(k + n - 1) % n], ring[k], ring[(k + 1) % n]});
+                continue;
+            }
+            middle.push_back(ring[k]);
+        }
+        for (std::size_t k = 1; k + 1 < middle.size(); ++k) out.triangles.push_back({middle[0], middle[k], middle[k + 1]});
+    }
+    return out;
+}
+
+}  // namespace
+
 ContourTerrain terrain_from_contours(const std::vector<IsoLine>& input, const ContourTerrainOptions& options) {
     if (input.empty()) throw InputError("contours", "no iso-line");
     std::size_t joined = 0;
@@ -291,7 +637,7 @@ ContourTerrain terrain_from_contours(const std::vector<IsoLine>& input, const Co
             const auto& l = lines[i];
             if (l.closed && l.points.size() < 3) {
                 out.closing_notes.push_back("line " + l.id + " at " + std::to_string(h) +
-                                            " m is a point (a spot height): not used");
+                                            " m is a point (a spot height): a vertex of the surface only");
                 continue;
             }
             if (l.closed) {
@@ -366,27 +712,18 @@ ContourTerrain terrain_from_contours(const std::vector<IsoLine>& input, const Co
         out.closing_notes.push_back(note);
         if (!slice.contours.empty()) out.stack.slices.push_back(std::move(slice));
     }
+    // The terrain surface: each slab tiled over its band (tile_bands, above).
+    const BandTiling tiling = tile_bands(lines, rect, out.stack, interval);
+    out.tiling = {tiling.faces, tiling.cap_faces, tiling.steiner, tiling.spot_heights, tiling.flat_left};
+    out.closing_notes.insert(out.closing_notes.end(), tiling.notes.begin(), tiling.notes.end());
+    // The closed solid of the stack (the slice reconstruction's report: mapping groups, handles, checks).
     ContourStack stack = out.stack;
     auto rec = reconstruct_surface(stack, {});
     out.report = rec.report;
     out.stack = stack;
-    // The terrain: drop the base cap and the walls on the rectangle.
-    auto on_side = [&](const Vec3& a, const Vec3& b, const Vec3& c) {
-        auto same = [&](double u, double v, double w, double s) {
-            return std::abs(u - s) <= tol && std::abs(v - s) <= tol && std::abs(w - s) <= tol;
-        };
-        return same(a.x, b.x, c.x, rect.x0) || same(a.x, b.x, c.x, rect.x1) || same(a.y, b.y, c.y, rect.y0) ||
-               same(a.y, b.y, c.y, rect.y1);
-    };
-    const double zbase = base.z + 1e-9 * interval;
     auto& m = out.surface;
-    m.vertices = rec.mesh.vertices;
-    for (const auto& t : rec.mesh.triangles) {
-        const Vec3 &a = m.vertices[t[0]], &b = m.vertices[t[1]], &c = m.vertices[t[2]];
-        if (a.z <= zbase && b.z <= zbase && c.z <= zbase) continue;
-        if (on_side(a, b, c)) continue;
-        m.triangles.push_back(t);
-    }
+    m.vertices = tiling.vertices;
+    m.triangles = tiling.triangles;
     m.kind.assign(m.triangles.size(), SurfaceKind::terrain);
     m.building.assign(m.triangles.size(), -1);
     return out;

@@ -8,6 +8,7 @@
 
 #include "umbra/geo/contours.hpp"
 #include "umbra/geo/error.hpp"
+#include "umbra/modeling/mesh_checks.hpp"
 #include "umbra/modeling/slices_terrain.hpp"
 
 using namespace umbra;
@@ -41,9 +42,10 @@ TEST_CASE("volcano contours: closing, reconstruction, score vs the grid and vs a
     const auto sc = common_nodes(s, st), tc = common_nodes(st, s);
     WARN("common " << sc.nodes << " nodes: slices RMS " << sc.rms_m << " m, max " << sc.max_m << " m; TIN RMS "
                    << tc.rms_m << " m, max " << tc.max_m << " m");
-    // Where the TIN wins: the grid holds whole metres, so a quarter of its nodes lie exactly on a 5 m level, many
-    // on shelves (the east flank's 150 m shelf, x 575-655, y 185-265) that a flat TIN triangle fits exactly
-    // while the slice surface rises towards the next level's line (up to +3.6 m). Off those nodes the two agree.
+    // On and off the 5 m levels: the grid holds whole metres, so a quarter of its nodes lie exactly on a level,
+    // many on shelves (the east flank's 150 m shelf, x 575-655, y 185-265) that a flat TIN triangle fits exactly.
+    // The skeleton points lift such patches, so the gain is off the levels (and on the nodes of flat TIN
+    // triangles that are not shelves: ridges, valleys, the summit).
     {
         double on2[2] = {0, 0}, tin2[2] = {0, 0};
         std::size_t n[2] = {0, 0};
@@ -57,7 +59,36 @@ TEST_CASE("volcano contours: closing, reconstruction, score vs the grid and vs a
         WARN("nodes off a level (" << n[0] << "): slices RMS " << std::sqrt(on2[0] / n[0]) << " m, TIN "
                                    << std::sqrt(tin2[0] / n[0]) << " m; on a level (" << n[1] << "): slices "
                                    << std::sqrt(on2[1] / n[1]) << " m, TIN " << std::sqrt(tin2[1] / n[1]) << " m");
-        CHECK(std::sqrt(on2[0] / n[0]) < 1.02 * std::sqrt(tin2[0] / n[0]));  // measured 0.781 vs 0.774
+        CHECK(std::sqrt(on2[0] / n[0]) < std::sqrt(tin2[0] / n[0]));
+    }
+    // The summit is a spot height (gdal_contour's ring around the single 195 m node comes as one point): a vertex,
+    // so the highest node is met exactly.
+    {
+        std::size_t top = 0;
+        for (std::size_t i = 0; i < grid.height_m.size(); ++i)
+            if (grid.height_m[i] > grid.height_m[top]) top = i;
+        REQUIRE(grid.height_m[top] == 195.0);
+        CHECK(std::abs(s.error_m[top]) < 1e-9);
+    }
+    // A height field: every triangle counter-clockwise seen from above, the projected areas summing to the map
+    // rectangle's (with no node missed, the rectangle is covered once), and a 2-manifold with the rectangle as
+    // its only boundary.
+    {
+        double area = 0;
+        std::size_t clockwise = 0;
+        for (const auto& tr : t.surface.triangles) {
+            const Vec3 &a = t.surface.vertices[tr[0]], &b = t.surface.vertices[tr[1]], &c = t.surface.vertices[tr[2]];
+            const double a2 = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
+            clockwise += a2 <= 0;
+            area += 0.5 * a2;
+        }
+        CHECK(clockwise == 0);
+        const double rect_area = (t.rect.x1 - t.rect.x0) * (t.rect.y1 - t.rect.y0);
+        CHECK(std::abs(area - rect_area) < 1e-9 * rect_area);
+        const auto mc = check_mesh(t.surface);
+        CHECK(mc.non_manifold_edges == 0);
+        CHECK(mc.non_manifold_vertices == 0);
+        CHECK(mc.inconsistent_edges == 0);
     }
     // Terraces: the share of the map covered by flat triangles (all three vertices on one level).
     auto flat_share = [](const TriangleMesh& m) {
@@ -76,8 +107,14 @@ TEST_CASE("volcano contours: closing, reconstruction, score vs the grid and vs a
     CHECK(s.missed == 0);            // the slice surface covers the whole map rectangle
     CHECK(st.missed > 0);            // the TIN only its convex hull
     CHECK(s.rms_m < 1.0);            // 5 m contour interval
-    CHECK(sc.rms_m < 1.2 * tc.rms_m);  // measured 0.842 vs 0.751 m: NOT better than the TIN (shelves, above)
-    CHECK(flat_slices < 0.5 * flat_tin);
+    // The target of issue 5: better than the TIN on the same nodes (measured 0.727 vs 0.751 m RMS, 3.86 vs 4.00 m
+    // max; before the band tiling the 3-D tiling gave 0.842 m RMS).
+    CHECK(sc.rms_m < tc.rms_m);
+    CHECK(sc.max_m < tc.max_m);
+    CHECK(t.tiling.flat_triangles == 0);
+    CHECK(flat_slices == 0);
+    CHECK(flat_tin > 0.05);
+    CHECK(t.tiling.spot_heights == 2);  // the summit (195 m) and a 170 m knoll (a node above its eight neighbours)
     CHECK(r.closed);
     CHECK(r.manifold);
     CHECK(t.ambiguous_levels == 0);
@@ -147,4 +184,62 @@ TEST_CASE("contour lines through OGR (GeoJSON, Shapefile) and the surface sample
     WARN("grid_from_surface: " << g.cols << " x " << g.rows << " nodes, " << n << " on volcano nodes, RMS "
                                << (n ? std::sqrt(sum2 / n) : -1) << " m (score_against_grid " << s.rms_m << " m)");
     CHECK(g.cols * g.rows > 4000);
+}
+
+// An analytic hill with a known answer: the elliptic cone z = 22 − 10·ρ, ρ = √((x/400)² + (y/100)²), cut at 0, 5,
+// .., 20 m into closed rings (64 vertices each, uniform in the angle). Inside the top ring (the summit) and at the
+// ends of the long axis (where three vertices of one ring see each other) a TIN of the contour vertices is flat;
+// the slice surface rises there, so against the cone itself it must do better, and the apex (22 m, 2 m above the
+// last ring) must come out above the last ring.
+TEST_CASE("contour terrain of an elliptic cone: better than the TIN against the analytic surface",
+          "[modeling][slices][contour-terrain]") {
+    auto cone = [](double x, double y) { return 22.0 - 10.0 * std::hypot(x / 400.0, y / 100.0); };
+    std::vector<IsoLine> lines;
+    for (int h = 0; h <= 20; h += 5) {
+        IsoLine l;
+        l.elevation_m = h;
+        l.closed = true;
+        l.id = "ring" + std::to_string(h);
+        const double rho = (22.0 - h) / 10.0;
+        for (int j = 0; j < 64; ++j) {
+            const double a = 2 * M_PI * j / 64;
+            l.points.push_back({400.0 * rho * std::cos(a), 100.0 * rho * std::sin(a)});
+        }
+        lines.push_back(std::move(l));
+    }
+    ContourTerrainOptions o;
+    o.rect = {-1000, -300, 1000, 300};
+    const auto t = terrain_from_contours(lines, o);
+    const auto tin = contour_tin(lines);
+    // The truth on a 10 m grid; nodes outside the lowest ring (where the TIN has no triangles) are left out.
+    geo::ElevationGrid g;
+    g.cols = 200;
+    g.rows = 60;
+    g.cell_dx = g.cell_dy = 10;
+    g.origin_x = -1000;
+    g.origin_y = 300;
+    for (int r = 0; r < g.rows; ++r)
+        for (int c = 0; c < g.cols; ++c) {
+            const double z = cone(g.node_x(c), g.node_y(r));
+            g.height_m.push_back(z);
+            g.valid.push_back(z > 0.5 ? 1 : 0);
+        }
+    const auto s = score_against_grid(t.surface, g), st = score_against_grid(tin, g);
+    const auto sc = common_nodes(s, st), tc = common_nodes(st, s);
+    WARN("elliptic cone, " << sc.nodes << " nodes: slices RMS " << sc.rms_m << " m, max " << sc.max_m
+                           << " m; TIN RMS " << tc.rms_m << " m, max " << tc.max_m << " m; "
+                           << t.tiling.steiner_points << " Steiner points");
+    CHECK(s.missed == 0);
+    CHECK(sc.nodes > 3000);
+    CHECK(sc.rms_m < tc.rms_m);
+    CHECK(sc.max_m < tc.max_m);
+    CHECK(t.tiling.flat_triangles == 0);
+    CHECK(t.tiling.cap_faces == 2);  // above the 20 m ring, and the map below the 0 m ring
+    // The apex: the TIN is flat at 20 m there; the slice surface continues the slope of the rings below.
+    double apex = -1e300;
+    for (const auto& v : t.surface.vertices)
+        if (std::hypot(v.x / 400.0, v.y / 100.0) < 0.2) apex = std::max(apex, v.z);
+    WARN("apex: highest vertex inside the 20 m ring " << apex << " m (the cone: 22 m)");
+    CHECK(apex > 20.5);
+    CHECK(apex < 22.5);
 }

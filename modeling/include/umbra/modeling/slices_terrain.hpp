@@ -33,11 +33,23 @@ struct ContourTerrainOptions {
     double border_tolerance_m = 1e-6;  ///< an end closer than this to the rectangle lies on it
 };
 
+/// The tiling of the terrain surface between levels (see terrain_from_contours).
+struct TerrainTilingReport {
+    std::size_t faces = 0;           ///< connected parts of the bands (between the lines and the rectangle)
+    std::size_t cap_faces = 0;       ///< of them bounded by one level only: summits, depressions, the lowest part
+    std::size_t steiner_points = 0;  ///< skeleton points: in flat triangles and at the midpoints of their chords
+    std::size_t spot_heights = 0;    ///< one-point lines (rings around a single grid node) used as vertices
+    std::size_t flat_triangles = 0;  ///< left with three vertices at one height (expected 0)
+};
+
 struct ContourTerrain {
-    TriangleMesh surface;          ///< the terrain surface (walls on the rectangle and the base removed), z up
+    /// The terrain surface over the whole map rectangle, z up: a height field (one lifted planar triangulation),
+    /// each slab between consecutive levels tiled over its band (see terrain_from_contours).
+    TriangleMesh surface;
+    TerrainTilingReport tiling;
     MapRect rect;                  ///< the map rectangle used
     ContourStack stack;            ///< the closed regions "above h" per level, plus a base slice
-    ReconstructReport report;      ///< of the slice reconstruction
+    ReconstructReport report;      ///< of the slice reconstruction of the stack as a closed solid (3-D BG tiling)
     std::vector<std::string> closing_notes;  ///< per level: the side chosen and the evidence; ambiguous cases
     std::size_t ambiguous_levels = 0;
 };
@@ -46,8 +58,13 @@ struct ContourTerrain {
 /// level. Rule (documented, no operator): the border between consecutive line ends alternates above/below; the
 /// parity is the one under which more vertices of higher levels fall inside and of lower levels outside; a tie
 /// picks the smaller region and is reported. A closed ring is a summit unless the nearest enclosing ring of
-/// another level is higher (a depression). Then the stack is reconstructed (mid-height caps for summits and
-/// depressions). Throws InputError for a line end off the rectangle or fewer than 2 levels.
+/// another level is higher (a depression). The surface: the slab between consecutive levels h < h' is tiled over
+/// its band region(h) \ region(h') by the lifted constrained Delaunay triangulation of the band's lines; flat
+/// triangles (three vertices on one level) get Steiner points on the band's skeleton (inside, and at the
+/// midpoints of their chords) at the height interpolated from their distances to the band's two levels
+/// (Thibault & Gold 2000), on the side of the level the closed regions say; spot heights are vertices; caps (a band part bounded by one level: summit, depression, the lowest part of the map) continue
+/// the slope of the neighbouring levels, bounded by half an interval. The stack is also reconstructed as a closed
+/// solid (report). Throws InputError for a line end off the rectangle or fewer than 2 levels.
 ContourTerrain terrain_from_contours(const std::vector<IsoLine>& lines, const ContourTerrainOptions& options = {});
 
 struct HeightScore {
