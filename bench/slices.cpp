@@ -20,6 +20,8 @@
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "umbra/geo/raster.hpp"
 #include "umbra/modeling/slices.hpp"
@@ -55,10 +57,10 @@ ContourStack synthetic(int slices, int contours, int vertices) {
     return s;
 }
 
-/// Runs `body` in a child; prints its line with the child's wall time and peak RSS.
-void run_case(const std::string& name, const std::function<std::string()>& body) {
+/// Runs `body` in a child; prints its line with the child's wall time and peak RSS; returns that time (s), or −1.
+double run_case(const std::string& name, const std::function<std::string()>& body) {
     int pipefd[2];
-    if (pipe(pipefd) != 0) return;
+    if (pipe(pipefd) != 0) return -1;
     std::fflush(stdout);
     const pid_t pid = fork();
     if (pid == 0) {
@@ -88,6 +90,7 @@ void run_case(const std::string& name, const std::function<std::string()>& body)
     wait4(pid, &status, 0, &ru);
     std::printf("%-28s %s  peak %7.1f MB\n", name.c_str(), text.c_str(), ru.ru_maxrss / 1024.0);
     std::fflush(stdout);
+    return std::atof(text.c_str());  // the line starts with the child's own time
 }
 
 std::string summary(const ReconstructReport& r) {
@@ -225,14 +228,22 @@ int main(int argc, char** argv) {
         }
         return std::to_string(stacks.size()) + " ROIs, " + std::to_string(ok) + " closed manifolds";
     });
+    std::vector<std::pair<double, double>> growth;  // (contour vertices, seconds)
     for (int slices : {25, 50, 100, 200}) {
         if (quick && slices > 50) break;
-        run_case("synthetic " + std::to_string(slices) + " x 50 contours", [=] {
+        const double sec = run_case("synthetic " + std::to_string(slices) + " x 50 contours", [=] {
             auto s = synthetic(slices, 50, 10);
             ReconstructOptions o;
             o.check_self_intersection = false;
             return summary(reconstruct_surface(s, o).report);
         });
+        growth.push_back({slices * 50.0 * 10.0, sec});
+    }
+    // Cost growth: each doubling of the input against what n log n predicts for it.
+    for (std::size_t k = 1; k < growth.size(); ++k) {
+        const double n0 = growth[k - 1].first, n1 = growth[k].first;
+        std::printf("  %6.0f -> %6.0f vertices: time x %.2f (n log n: x %.2f)\n", n0, n1,
+                    growth[k].second / growth[k - 1].second, n1 * std::log(n1) / (n0 * std::log(n0)));
     }
     if (!quick)
         run_case("synthetic 200 x 50 + self-x", [=] {

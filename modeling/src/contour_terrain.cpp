@@ -216,7 +216,8 @@ BandTiling tile_bands(const std::vector<IsoLine>& lines, const MapRect& rect, co
                       double interval) {
     BandTiling out;
     std::vector<Vec2> pts;
-    std::vector<double> level;  // NaN: not on a line (border point, corner, Steiner point)
+    std::vector<double> level;  // NaN: not on a line (corner, Steiner point)
+    std::vector<char> is_spot;  // per point (resized below): a one-point line
     std::vector<std::array<std::uint32_t, 2>> cons;
     struct BorderPoint {
         double s;
@@ -228,6 +229,8 @@ BandTiling tile_bands(const std::vector<IsoLine>& lines, const MapRect& rect, co
         if (l.points.size() == 1) {
             // A ring traced around a single node comes as one point: a spot height (a summit or the bottom of a
             // pit at that level), kept as a vertex.
+            is_spot.resize(pts.size() + 1, 0);
+            is_spot.back() = 1;
             pts.push_back(l.points[0]);
             level.push_back(l.elevation_m);
             ++out.spot_heights;
@@ -261,6 +264,7 @@ BandTiling tile_bands(const std::vector<IsoLine>& lines, const MapRect& rect, co
         const auto next = on_border[(i + 1) % on_border.size()].id;
         if (on_border[i].id != next) cons.push_back({on_border[i].id, next});
     }
+    is_spot.resize(pts.size(), 0);
     std::unordered_set<std::uint64_t> constrained;
     auto key = [](std::uint32_t a, std::uint32_t b) {
         return (static_cast<std::uint64_t>(std::min(a, b)) << 32) | std::max(a, b);
@@ -336,9 +340,21 @@ BandTiling tile_bands(const std::vector<IsoLine>& lines, const MapRect& rect, co
             faces[f].lo = band_of(sample[f]);
             faces[f].hi = next_level(faces[f].lo);
         }
-        // Boundary edges of each face, by level.
+        // Boundary edges of each face, by level; a spot height in a face counts as an edge of no length of its
+        // level (the summit above the last ring is then a band between the ring and the spot).
+        std::unordered_set<std::uint32_t> spot_seen;
         for (std::uint32_t t = 0; t < T.size(); ++t) {
             auto& F = faces[face_of_tri[t]];
+            for (auto v : T[t].v) {
+                if (!is_spot[v] || !spot_seen.insert(v).second) continue;
+                if (level[v] == F.lo) {
+                    F.lo_edges.push_back({v, v});
+                    F.has_lo = true;
+                } else if (level[v] == F.hi) {
+                    F.hi_edges.push_back({v, v});
+                    F.has_hi = true;
+                }
+            }
             for (int k = 0; k < 3; ++k) {
                 const std::uint32_t a = T[t].v[k], b = T[t].v[(k + 1) % 3];
                 if (!constrained.count(key(a, b)) || std::isnan(level[a]) || level[a] != level[b]) continue;
@@ -416,13 +432,17 @@ BandTiling tile_bands(const std::vector<IsoLine>& lines, const MapRect& rect, co
     };
     // Local spacing of a cap's ring from the next level out: the mean distance of the ring's vertices to the
     // nearest vertex of that level (the slope the cap continues).
+    std::map<double, std::vector<std::uint32_t>> at_level;
+    for (std::uint32_t i = 0; i < first_steiner; ++i)
+        if (!std::isnan(level[i])) at_level[level[i]].push_back(i);
     auto ring_spacing = [&](const std::vector<std::array<std::uint32_t, 2>>& ring, double other) {
         double sum = 0;
         std::size_t n = 0;
+        const auto it = at_level.find(other);
+        if (it == at_level.end()) return 0.0;
         for (const auto& e : ring) {
             double d = 1e300;
-            for (std::size_t i = 0; i < first_steiner; ++i)
-                if (level[i] == other) d = std::min(d, std::hypot(pts[i].x - pts[e[0]].x, pts[i].y - pts[e[0]].y));
+            for (auto i : it->second) d = std::min(d, std::hypot(pts[i].x - pts[e[0]].x, pts[i].y - pts[e[0]].y));
             if (d < 1e300) {
                 sum += d;
                 ++n;

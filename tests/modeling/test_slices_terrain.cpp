@@ -107,7 +107,7 @@ TEST_CASE("volcano contours: closing, reconstruction, score vs the grid and vs a
     CHECK(s.missed == 0);            // the slice surface covers the whole map rectangle
     CHECK(st.missed > 0);            // the TIN only its convex hull
     CHECK(s.rms_m < 1.0);            // 5 m contour interval
-    // The target of issue 5: better than the TIN on the same nodes (measured 0.727 vs 0.751 m RMS, 3.86 vs 4.00 m
+    // The target of issue 5: better than the TIN on the same nodes (measured 0.724 vs 0.751 m RMS, 3.86 vs 4.00 m
     // max; before the band tiling the 3-D tiling gave 0.842 m RMS).
     CHECK(sc.rms_m < tc.rms_m);
     CHECK(sc.max_m < tc.max_m);

@@ -60,11 +60,13 @@ struct ContourTerrain {
 /// picks the smaller region and is reported. A closed ring is a summit unless the nearest enclosing ring of
 /// another level is higher (a depression). The surface: the slab between consecutive levels h < h' is tiled over
 /// its band region(h) \ region(h') by the lifted constrained Delaunay triangulation of the band's lines; flat
-/// triangles (three vertices on one level) get Steiner points on the band's skeleton (inside, and at the
-/// midpoints of their chords) at the height interpolated from their distances to the band's two levels
-/// (Thibault & Gold 2000), on the side of the level the closed regions say; spot heights are vertices; caps (a band part bounded by one level: summit, depression, the lowest part of the map) continue
-/// the slope of the neighbouring levels, bounded by half an interval. The stack is also reconstructed as a closed
-/// solid (report). Throws InputError for a line end off the rectangle or fewer than 2 levels.
+/// triangles (three vertices on one level) get Steiner points on the band's skeleton (inside, and at the midpoints
+/// of their chords) at the height interpolated from their distances to the band's two levels (Thibault & Gold
+/// 2000), on the side of the level the closed regions say; spot heights are vertices; caps (a band part bounded by
+/// one level: summit, depression, the lowest part of the map) continue the slope of the neighbouring levels,
+/// bounded by half an interval. The stack is also reconstructed as a closed solid (`report`). Notes on crossing
+/// lines (holes left in the surface) go to closing_notes. Throws InputError for a line end off the rectangle or
+/// fewer than 2 levels.
 ContourTerrain terrain_from_contours(const std::vector<IsoLine>& lines, const ContourTerrainOptions& options = {});
 
 struct HeightScore {
