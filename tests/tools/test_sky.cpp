@@ -114,6 +114,28 @@ TEST_CASE("umbra sky --rinex: every row against the broadcast orbit and independ
     CHECK(rows.back().time == "2012-10-31T23:00:00Z");
 }
 
+TEST_CASE("umbra sky --rinex reads RINEX 3 (mixed) like RINEX 2: the same rows from the same broadcast records",
+          "[tools][sky][rinex3]") {
+    // tests/data/geo/brdm3050_gps_sample.12p holds brdc3050.12n's G05/G07/G08 noon records in the RINEX 3.04 layout,
+    // with a GLONASS and a Galileo record between them that must be passed over (and said so on stderr).
+    const std::string window =
+        " --sat G05 G07 G08 --site 51.063,-3.116,60 --start 2012-10-31T11:10:00Z --end 2012-10-31T12:50:00Z --step 600";
+    const Run v2 = sky("--rinex " + k_gnss + "/brdc3050.12n" + window, "rinex-v2");
+    const Run v3 = sky("--rinex " + std::string(UMBRA_TEST_DATA_DIR) + "/geo/brdm3050_gps_sample.12p" + window,
+                       "rinex-v3");
+    INFO(v2.err << v3.err);
+    REQUIRE(v2.status == 0);
+    REQUIRE(v3.status == 0);
+    std::string h2, h3;
+    const auto rows2 = parse_csv(v2.out, h2);
+    const auto rows3 = parse_csv(v3.out, h3);
+    CHECK(h3 == "time_utc,sat,az_deg,el_deg,range_m");
+    REQUIRE(rows3.size() == rows2.size());
+    CHECK(rows3.size() == 11 * 3);
+    CHECK(v3.out == v2.out);  // same records → byte-identical rows (4 decimals, mm)
+    CHECK_THAT(v3.err, Contains("GLONASS") && Contains("Galileo"));
+}
+
 TEST_CASE("umbra sky --tle and --sp3 agree with SGP4 and with the broadcast orbit", "[tools][sky]") {
     SECTION("TLE, two satellites by name, in file order") {
         const Run r = sky("--tle " + k_gnss + "/TLE_GNSS_20121101.txt --sat G01 --sat G05 --site 51.0,-3.1,50 "
