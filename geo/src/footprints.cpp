@@ -20,57 +20,110 @@ struct TransformDeleter {
 };
 using TransformPtr = std::unique_ptr<OGRCoordinateTransformation, TransformDeleter>;
 
-/// Parses the leading number of an attribute value ("12", "12.5", "12 m"); false when there is none.
-bool parse_leading_number(const char* text, double& value) {
+/// Parses a height-like attribute value: a number, optionally followed by a unit "m" (metres) or "ft"/"'" (feet,
+/// × 0.3048, as OSM's height key allows), surrounding blanks allowed. False for anything else (text, NaN, "12 m3").
+bool parse_measure(const char* text, double& value, bool allow_unit) {
     if (!text) return false;
     char* end = nullptr;
     value = std::strtod(text, &end);
-    return end != text && std::isfinite(value);
+    if (end == text || !std::isfinite(value)) return false;
+    while (*end == ' ' || *end == '\t') ++end;
+    if (allow_unit) {
+        if (*end == 'm' && (end[1] == 0 || end[1] == ' ')) ++end;
+        else if (end[0] == 'f' && end[1] == 't') end += 2, value *= 0.3048;
+        else if (*end == '\'') ++end, value *= 0.3048;
+    }
+    while (*end == ' ' || *end == '\t') ++end;
+    return *end == 0;
 }
 
-/// The feature's height and where it came from; sets `problem` for unusable values.
+/// Index of attribute `name` in the feature, or −1. A Shapefile's DBF keeps 10 characters of a field name and
+/// GDAL may write ':' as '_': when `name` itself is absent, its first 10 characters are tried, as written and with
+/// ':' → '_' (so "building:levels" is also found as "building:l" or "building_l", "roof:height" as "roof_heigh").
+int find_field(OGRFeature& feature, const std::string& name) {
+    if (name.empty()) return -1;
+    int index = feature.GetFieldIndex(name.c_str());
+    if (index >= 0) return index;
+    std::string cut = name.substr(0, 10);
+    if (cut != name && (index = feature.GetFieldIndex(cut.c_str())) >= 0) return index;
+    for (char& ch : cut)
+        if (ch == ':') ch = '_';
+    std::string underscored = name;
+    for (char& ch : underscored)
+        if (ch == ':') ch = '_';
+    if ((index = feature.GetFieldIndex(underscored.c_str())) >= 0) return index;
+    if (cut != name && (index = feature.GetFieldIndex(cut.c_str())) >= 0) return index;
+    return -1;
+}
+
+/// The feature's height and where it came from; sets `problem` for unusable values. Precedence (documented with
+/// FootprintReadOptions): height, building:height, building:levels × storey height (+ roof:height), default.
 void resolve_height(OGRFeature& feature, const FootprintReadOptions& options, Footprint& fp) {
-    auto field_value = [&](const std::string& name, double& value, bool& present) {
-        present = false;
-        if (name.empty()) return true;
-        const int index = feature.GetFieldIndex(name.c_str());
-        if (index < 0 || !feature.IsFieldSetAndNotNull(index)) return true;
-        present = true;
+    // One attribute: absent/null → false; present → true with `value`, or `problem` set when it is not a number.
+    auto field_value = [&](const std::string& name, double& value, bool allow_unit, std::string& field_name) {
+        const int index = find_field(feature, name);
+        if (index < 0 || !feature.IsFieldSetAndNotNull(index)) return false;
+        field_name = feature.GetFieldDefnRef(index)->GetNameRef();
         const char* text = feature.GetFieldAsString(index);
-        if (!parse_leading_number(text, value)) {
-            fp.problem = "attribute '" + name + "' = '" + text + "' is not a number";
-            return false;
+        if (!parse_measure(text, value, allow_unit)) {
+            fp.problem = "attribute '" + field_name + "' = '" + text + "' is not a number" +
+                         (allow_unit ? " (metres, or with unit m, ft)" : "");
+            value = 0;
         }
         return true;
     };
+    auto positive = [&](const std::string& field_name, double value, const char* unit, const char* what) {
+        if (value > 0) return true;
+        std::ostringstream os;
+        os << "attribute '" << field_name << "' = " << value << unit << "; " << what << " > 0 is expected";
+        fp.problem = os.str();
+        return false;
+    };
     double value = 0;
-    bool present = false;
-    if (!field_value(options.height_attribute, value, present)) return;
-    if (present) {
-        if (!(value > 0)) {
-            std::ostringstream os;
-            os << "attribute '" << options.height_attribute << "' = " << value << " m; a height > 0 is expected";
-            fp.problem = os.str();
-            return;
-        }
+    std::string field_name;
+    // 1., 2.: total height, ground to the top of the roof (OSM Simple 3D Buildings: `height` includes the roof, so a
+    // flat roof is put at this height and roof:height is not added).
+    for (const std::string* name : {&options.height_attribute, &options.building_height_attribute}) {
+        if (!field_value(*name, value, true, field_name)) continue;
+        if (!fp.problem.empty() || !positive(field_name, value, " m", "a height")) return;
         fp.height_m = value;
-        fp.height_source = "attribute " + options.height_attribute;
+        fp.height_source = "attribute " + field_name;
         return;
     }
-    if (!field_value(options.levels_attribute, value, present)) return;
-    if (present) {
-        if (!(value > 0)) {
+    // 3.: levels below the roof × storey height, plus the roof's own height when given (S3DB: roof:height is the
+    // roof's height above the top level; a flat roof is put at the top of it).
+    if (field_value(options.levels_attribute, value, false, field_name)) {
+        if (!fp.problem.empty()) return;
+        const std::string levels_name = field_name;
+        if (!(value >= 0)) {
+            positive(levels_name, value, "", "a level count");
+            return;
+        }
+        double roof = 0;
+        std::string roof_name;
+        const bool has_roof = field_value(options.roof_height_attribute, roof, true, roof_name);
+        if (!fp.problem.empty()) return;
+        if (has_roof && !(roof >= 0)) {
             std::ostringstream os;
-            os << "attribute '" << options.levels_attribute << "' = " << value << "; a level count > 0 is expected";
+            os << "attribute '" << roof_name << "' = " << roof << " m; a roof height >= 0 is expected";
             fp.problem = os.str();
             return;
         }
-        fp.height_m = value * options.storey_height_m;
         std::ostringstream os;
-        os << options.levels_attribute << " x " << options.storey_height_m << " m";
+        os << levels_name << " x " << options.storey_height_m << " m";
+        if (has_roof) os << " + " << roof_name;
+        fp.height_m = value * options.storey_height_m + roof;
+        if (!(fp.height_m > 0)) {
+            std::ostringstream why;
+            why << "attribute '" << levels_name << "' = " << value << (has_roof ? " and '" + roof_name + "' = 0" : "")
+                << " give no height; a level count > 0 is expected";
+            fp.problem = why.str();
+            return;
+        }
         fp.height_source = os.str();
         return;
     }
+    // 4.: nothing usable; roof:height alone does not make a height (the default is a whole building's).
     fp.height_m = options.default_height_m;
     fp.height_source = "default";
 }

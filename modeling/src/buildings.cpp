@@ -1,10 +1,12 @@
-// Buildings as protrusions of the terrain shell (the ∪* join of the thesis, flat roofs):
+// Buildings as protrusions of the terrain shell (the ∪* join of the thesis, flat roofs, stepped in joined blocks):
 //   1. validate footprints (local coordinates, rings cleaned and oriented),
-//   2. group touching/overlapping footprints and unite each group,
+//   2. group touching/overlapping footprints and unite each group; a block of different heights is split into roof
+//      cells (one per height, the taller member owning an overlap),
 //   3. nudge vertices off the grid's lines so no footprint vertex lies on a mesh edge,
 //   4. locate the outline on the terrain and compute every footprint-edge × mesh-edge crossing once per mesh edge,
 //   5. re-triangulate the cut terrain triangles (CDT), drop what lies under a building,
-//   6. walls from the ground vertices along each ring to the roof, roof by CDT,
+//   6. walls from the ground vertices along each ring to the roof of the cell behind them, step walls between cells
+//      of different heights, each cell's roof by CDT,
 //   7. compact the vertex list.
 #include "umbra/modeling/buildings.hpp"
 
@@ -12,6 +14,7 @@
 #include <cmath>
 #include <functional>
 #include <iomanip>
+#include <map>
 #include <numeric>
 #include <sstream>
 #include <unordered_map>
@@ -173,6 +176,13 @@ std::string validate_rings(Rings& rings, const Where& where) {
     return "";
 }
 
+// One flat part of a stepped roof, in local coordinates (its vertices on the block's outline are outline vertices).
+struct CellDraft {
+    std::string id;  // footprint ids of this height inside it
+    Rings rings;     // outer CCW, holes CW, as CGAL gave them
+    double height_m = 0;
+};
+
 struct Candidate {
     std::string id;
     Rings rings;
@@ -180,6 +190,7 @@ struct Candidate {
     double area = 0;
     Vec2 lo, hi;              // bounding box
     std::size_t members = 1;  // footprints united into it
+    std::vector<CellDraft> cells;  // empty: one flat roof at height_m
 };
 
 void compute_box(Candidate& c) {
@@ -223,6 +234,147 @@ Vec2 interior_probe(const Candidate& c) {
     return r[0];
 }
 
+bool same_xy(Vec2 a, Vec2 b) { return a.x == b.x && a.y == b.y; }
+
+// Points 5 cm inside a footprint, one per edge of its outer ring longer than 20 cm (which cells it reaches).
+std::vector<Vec2> edge_probes(const Rings& rings) {
+    std::vector<Vec2> probes;
+    const Ring& r = rings[0];
+    for (std::size_t i = 0; i < r.size(); ++i) {
+        const Vec2 a = r[i], b = r[(i + 1) % r.size()], d = b - a;
+        const double l = len2d(d);
+        if (l < 0.2) continue;
+        const Vec2 probe = (a + b) * 0.5 + Vec2{-d.y / l, d.x / l} * 0.05;  // left of a CCW ring: inside
+        if (point_in_polygon(probe, rings)) probes.push_back(probe);
+    }
+    return probes;
+}
+
+// Makes the cells' outline vertices the block's own: a cell vertex within 1e-7 m of a block vertex becomes it bit for
+// bit, and a cell vertex on a block edge (where a step wall meets the outline, when the union dropped the member's
+// corner there) is inserted into the block's ring, so that the outer walls are split there and meet the step wall
+// without a T-junction.
+void attach_cells_to_outline(Candidate& b) {
+    constexpr double eps_m = 1e-7;
+    std::vector<Vec2*> cell_points;
+    for (auto& c : b.cells)
+        for (auto& r : c.rings)
+            for (auto& p : r) cell_points.push_back(&p);
+    for (Vec2* p : cell_points)
+        for (const auto& r : b.rings)
+            for (const auto& q : r)
+                if (len2d(*p - q) < eps_m) *p = q;
+    for (auto& r : b.rings) {
+        Ring out;
+        for (std::size_t i = 0; i < r.size(); ++i) {
+            const Vec2 a = r[i], e = r[(i + 1) % r.size()];
+            out.push_back(a);
+            std::vector<std::pair<double, Vec2>> on;
+            for (const Vec2* p : cell_points) {
+                if (same_xy(*p, a) || same_xy(*p, e) || point_segment_distance(*p, a, e) >= eps_m) continue;
+                const double t = dot2(*p - a, e - a) / dot2(e - a, e - a);
+                if (t > 0 && t < 1) on.emplace_back(t, *p);
+            }
+            std::sort(on.begin(), on.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+            for (const auto& [t, p] : on)
+                if (!same_xy(out.back(), p)) out.push_back(p);
+        }
+        r = std::move(out);
+    }
+}
+
+// Removes what rounding to double (and snapping to the outline) can leave of a cell ring: repeated vertices, spikes
+// (a → b → a) and rings of fewer than 3 vertices or no area; a cell whose outer ring goes takes its holes along.
+void clean_cells(Candidate& b) {
+    std::vector<CellDraft> kept;
+    for (auto& c : b.cells) {
+        Rings rings;
+        for (std::size_t k = 0; k < c.rings.size(); ++k) {
+            Ring r;
+            for (const Vec2& p : c.rings[k]) {
+                if (!r.empty() && same_xy(r.back(), p)) continue;
+                r.push_back(p);
+                while (r.size() >= 3 && same_xy(r[r.size() - 3], r.back())) r.resize(r.size() - 2);  // spike
+            }
+            for (bool changed = true; changed && r.size() >= 3;) {  // the same across the ring's closing point
+                changed = false;
+                if (same_xy(r.front(), r.back())) r.pop_back(), changed = true;
+                else if (same_xy(r[r.size() - 2], r.front())) r.pop_back(), r.erase(r.begin()), changed = true;  // spike at the end
+                else if (same_xy(r.back(), r[1])) r.erase(r.begin(), r.begin() + 2), changed = true;  // spike at r[0]
+            }
+            const bool usable = r.size() >= 3 && std::abs(signed_area(r)) > 1e-12;
+            if (k == 0 && !usable) break;
+            if (usable) rings.push_back(std::move(r));
+        }
+        if (rings.empty()) continue;
+        c.rings = std::move(rings);
+        kept.push_back(std::move(c));
+    }
+    b.cells = std::move(kept);
+}
+
+// "" when the cells tile the block: no cell edge crosses another, every cell has area, and their areas add up to the
+// block's.
+std::string cells_consistent(const Candidate& b, const Where& where) {
+    double sum = 0;
+    std::vector<std::array<Vec2, 2>> edges;
+    for (const auto& c : b.cells)
+        for (const auto& r : c.rings) {
+            if (r.size() < 3) return "a roof cell ring has fewer than 3 vertices near " + where(r.empty() ? Vec2{} : r[0]);
+            sum += signed_area(r);
+            for (std::size_t i = 0; i < r.size(); ++i) {
+                Vec2 a = r[i], e = r[(i + 1) % r.size()];
+                if (a.x > e.x || (a.x == e.x && a.y > e.y)) std::swap(a, e);
+                edges.push_back({a, e});
+            }
+        }
+    if (std::abs(sum - b.area) > 1e-6 * std::max(1.0, b.area)) {
+        std::ostringstream os;
+        os << "the roof cells cover " << sum << " m2 of the block's " << b.area << " m2";
+        return os.str();
+    }
+    std::sort(edges.begin(), edges.end(), [](const auto& x, const auto& y) {
+        return x[0].x < y[0].x || (x[0].x == y[0].x && (x[0].y < y[0].y || (x[0].y == y[0].y && (x[1].x < y[1].x || (x[1].x == y[1].x && x[1].y < y[1].y)))));
+    });
+    for (std::size_t i = 0; i < edges.size(); ++i)
+        for (std::size_t j = i + 1; j < edges.size() && edges[j][0].x <= edges[i][1].x; ++j) {
+            const Vec2 a = edges[i][0], e = edges[i][1], c = edges[j][0], d = edges[j][1];
+            const double o1 = orient(a, e, c), o2 = orient(a, e, d), o3 = orient(c, d, a), o4 = orient(c, d, e);
+            if (((o1 > 0 && o2 < 0) || (o1 < 0 && o2 > 0)) && ((o3 > 0 && o4 < 0) || (o3 < 0 && o4 > 0)))
+                return "two roof cell edges cross near " + where(a);
+        }
+    return "";
+}
+
+// Splits block `b` into roof cells by its members (moved outlines `member_rings`, heights, ids); "" or why not.
+std::string split_into_cells(Candidate& b, const std::vector<Rings>& member_rings, const std::vector<double>& heights,
+                             const std::vector<std::string>& ids, const Where& where) {
+    std::vector<internal::RoofCellRings> cells;
+    std::string error;
+    if (!internal::roof_cells(b.rings, member_rings, heights, cells, error)) return "CGAL cannot split the roof (" + error + ")";
+    b.cells.clear();
+    for (auto& c : cells) {
+        CellDraft d;
+        d.rings = std::move(c.rings);
+        d.height_m = c.height_m;
+        std::vector<std::string> here;
+        for (std::size_t m = 0; m < member_rings.size(); ++m) {
+            if (heights[m] != d.height_m) continue;
+            bool reaches = false;
+            for (const Vec2 p : edge_probes(member_rings[m])) reaches = reaches || point_in_polygon(p, d.rings);
+            if (reaches) here.push_back(ids[m]);
+        }
+        d.id = join_ids(here);
+        b.cells.push_back(std::move(d));
+    }
+    attach_cells_to_outline(b);
+    clean_cells(b);
+    const std::string why = validate_rings(b.rings, where);
+    if (!why.empty()) return "the outline with the cells' corners is not valid (" + why + ")";
+    compute_box(b);
+    return cells_consistent(b, where);
+}
+
 // Splits a ring that touches itself (a vertex visited twice, as CGAL writes a union whose parts meet in one point)
 // into simple loops; the repeated points are collected in `pinches`.
 std::vector<Ring> split_at_repeats(const Ring& ring, std::vector<Vec2>& pinches) {
@@ -248,7 +400,8 @@ std::vector<Ring> split_at_repeats(const Ring& ring, std::vector<Vec2>& pinches)
 // named after the footprints inside it ("a+b+c"), height = their maximum. False (with `error`) when the result is not
 // a set of valid, separated polygons.
 bool unite_group(const std::vector<Candidate>& cands, const std::vector<std::size_t>& group, const Where& where,
-                 double touch_tol, std::vector<Candidate>& parts, std::string& error) {
+                 double touch_tol, std::vector<Candidate>& parts, std::string& error,
+                 std::vector<std::string>& flat_roofed) {
     std::vector<internal::PolygonRings> polys;
     for (const std::size_t i : group) polys.push_back(cands[i].rings);
     // Footprints that almost touch (digitised a few mm apart): a vertex within the tolerance of another footprint's
@@ -407,12 +560,15 @@ bool unite_group(const std::vector<Candidate>& cands, const std::vector<std::siz
         out[best].rings.push_back(std::move(h));
     }
     std::vector<std::vector<std::string>> member_ids(out.size());
+    std::vector<std::vector<std::size_t>> member_pos(out.size());  // positions in `group` (and `polys`)
     std::vector<double> heights(out.size(), 0.0);
-    for (const std::size_t i : group) {
+    for (std::size_t g = 0; g < group.size(); ++g) {
+        const std::size_t i = group[g];
         const Vec2 probe = interior_probe(cands[i]);
         for (std::size_t k = 0; k < out.size(); ++k)
             if (point_in_polygon(probe, out[k].rings)) {
                 member_ids[k].push_back(cands[i].id);
+                member_pos[k].push_back(g);
                 heights[k] = std::max(heights[k], cands[i].height_m);
                 break;
             }
@@ -438,6 +594,29 @@ bool unite_group(const std::vector<Candidate>& cands, const std::vector<std::siz
                 error = "parts of their union are closer than 1 cm near " + where(out[b].rings[0][0]);
                 return false;
             }
+    // Stepped roofs: a block whose members differ in height is split into one roof cell per height.
+    for (std::size_t k = 0; k < out.size(); ++k) {
+        std::vector<Rings> member_rings;
+        std::vector<double> member_heights;
+        std::vector<std::string> ids;
+        for (const std::size_t g : member_pos[k]) {
+            member_rings.push_back(polys[g]);
+            member_heights.push_back(cands[group[g]].height_m);
+            ids.push_back(cands[group[g]].id);
+        }
+        if (std::all_of(member_heights.begin(), member_heights.end(), [&](double h) { return h == member_heights[0]; }))
+            continue;
+        const Rings outline = out[k].rings;
+        const std::string why = split_into_cells(out[k], member_rings, member_heights, ids, where);
+        if (!why.empty()) {
+            std::ostringstream os;
+            os << "building " << out[k].id << ": " << why << "; one flat roof at " << out[k].height_m << " m";
+            flat_roofed.push_back(os.str());
+            out[k].cells.clear();
+            out[k].rings = outline;
+            compute_box(out[k]);
+        }
+    }
     parts = std::move(out);
     return true;
 }
@@ -796,9 +975,34 @@ void clip_to_terrain(std::vector<Candidate>& cands, Vec2 lo, Vec2 hi, const Wher
     cands = std::move(kept);
 }
 
+// Footprints of one group whose areas overlap (as read, before hairline gaps were closed), each pair reported once.
+void report_overlaps(const std::vector<Candidate>& cands, const std::vector<std::size_t>& group, const Where& where,
+                     std::vector<std::string>& overlaps) {
+    for (std::size_t a = 0; a < group.size(); ++a)
+        for (std::size_t b = a + 1; b < group.size(); ++b) {
+            const Candidate& p = cands[group[a]];
+            const Candidate& q = cands[group[b]];
+            if (p.lo.x >= q.hi.x || q.lo.x >= p.hi.x || p.lo.y >= q.hi.y || q.lo.y >= p.hi.y) continue;
+            double area = 0;
+            std::string error;
+            if (!internal::polygon_intersection_area(p.rings, q.rings, area, error) || !(area > 1e-6)) continue;
+            std::ostringstream os;
+            os << std::fixed << std::setprecision(2) << "buildings " << p.id << " and " << q.id << " overlap (" << area
+               << " m2) near " << where(p.rings[0][0]) << ": ";
+            os.unsetf(std::ios::fixed);
+            os << std::setprecision(6);
+            if (p.height_m == q.height_m) os << "one roof (both " << p.height_m << " m)";
+            else {
+                const Candidate& tall = p.height_m > q.height_m ? p : q;
+                os << "the overlap takes " << tall.id << "'s roof (" << tall.height_m << " m)";
+            }
+            overlaps.push_back(os.str());
+        }
+}
+
 // Step 2: groups of touching/overlapping footprints (sweep over x-sorted boxes), each united into blocks.
 std::vector<Candidate> unite_touching(std::vector<Candidate>& cands, const JoinOptions& options, const Where& where,
-                                      const Reject& reject, std::size_t& merged_groups) {
+                                      const Reject& reject, std::size_t& merged_groups, JoinResult& result) {
     std::vector<Candidate> blocks;
     const double tol = options.touch_tolerance_m;
     UnionFind uf(cands.size());
@@ -816,9 +1020,10 @@ std::vector<Candidate> unite_touching(std::vector<Candidate>& cands, const JoinO
             blocks.push_back(std::move(cands[group[0]]));
             continue;
         }
+        report_overlaps(cands, group, where, result.overlaps);
         std::string error;
         std::vector<Candidate> parts;
-        if (unite_group(cands, group, where, tol, parts, error)) {
+        if (unite_group(cands, group, where, tol, parts, error, result.flat_roofed)) {
             for (auto& part : parts) {
                 if (part.members > 1) ++merged_groups;
                 blocks.push_back(std::move(part));
@@ -843,7 +1048,8 @@ std::vector<Candidate> unite_touching(std::vector<Candidate>& cands, const JoinO
 // Steps 3 and 4: vertices moved off the grid's lines, blocks that then touch dropped, outlines located on the terrain.
 void nudge_and_place(std::vector<Candidate>& blocks, const Locator& loc, const JoinOptions& options,
                      const Where& where, const Reject& reject, std::size_t& nudged_vertices,
-                     std::vector<Candidate>& placed, std::vector<Placement>& placements) {
+                     std::vector<Candidate>& placed, std::vector<Placement>& placements,
+                     std::vector<std::string>& flat_roofed) {
     const GridFrame& g = loc.g;
     std::vector<Candidate> nudged;
     std::vector<long> moves;
@@ -859,6 +1065,28 @@ void nudge_and_place(std::vector<Candidate>& blocks, const Locator& loc, const J
             continue;
         }
         compute_box(b);
+        if (!b.cells.empty() && moved > 0) {
+            // The cells' outline vertices move with the outline's (bit-equal before, bit-equal after).
+            std::map<std::pair<double, double>, Vec2> moved_to;
+            for (std::size_t k = 0; k < b.rings.size(); ++k)
+                for (std::size_t i = 0; i < b.rings[k].size(); ++i)
+                    if (!same_xy(before[k][i], b.rings[k][i])) moved_to[{before[k][i].x, before[k][i].y}] = b.rings[k][i];
+            for (auto& c : b.cells)
+                for (auto& r : c.rings)
+                    for (auto& p : r) {
+                        const auto it = moved_to.find({p.x, p.y});
+                        if (it != moved_to.end()) p = it->second;
+                    }
+            clean_cells(b);
+            const std::string why = cells_consistent(b, where);
+            if (!why.empty()) {
+                std::ostringstream os;
+                os << "building " << b.id << ": moved off the grid's lines, " << why << "; one flat roof at "
+                   << b.height_m << " m";
+                flat_roofed.push_back(os.str());
+                b.cells.clear();
+            }
+        }
         nudged.push_back(std::move(b));
         moves.push_back(moved);
     }
@@ -896,6 +1124,54 @@ void nudge_and_place(std::vector<Candidate>& blocks, const Locator& loc, const J
         placed.push_back(std::move(b));
         placements.push_back(std::move(pl));
     }
+}
+
+// Needles of a triangulated cell: a cell edge that follows one member edge through several rounded intersection
+// points is straight only up to the rounding (~1e-15 relative), and the CDT may join three such points into a
+// triangle whose long edge passes within nanometres of its third vertex — a T-junction in all but name. Each such
+// triangle (m, a, b), m within 1e-6 m (check_mesh's T-junction tolerance) of the inside of a–b, is flipped with its neighbour (b, a, q) across a–b into
+// (m, a, q) and (m, q, b) when both are counter-clockwise; repeated until none is left (bounded).
+// Returns the number of needles left (in a cell thinner than 1e-6 m every triangle is one).
+std::size_t remove_needles(const std::vector<Vec2>& pts, std::vector<std::array<std::uint32_t, 3>>& tris) {
+    auto needle = [&](std::uint32_t m, std::uint32_t a, std::uint32_t b) {
+        const Vec2 pa = pts[a], pb = pts[b], pm = pts[m];
+        const double s = dot2(pm - pa, pb - pa) / dot2(pb - pa, pb - pa);
+        return s > 0 && s < 1 && point_segment_distance(pm, pa, pb) < 1e-6;
+    };
+    auto count = [&]() {
+        std::size_t n = 0;
+        for (const auto& t : tris) n += needle(t[0], t[1], t[2]) || needle(t[1], t[2], t[0]) || needle(t[2], t[0], t[1]);
+        return n;
+    };
+    for (int pass = 0; pass < 16; ++pass) {
+        std::map<std::pair<std::uint32_t, std::uint32_t>, std::size_t> by_edge;  // directed edge → triangle
+        for (std::size_t t = 0; t < tris.size(); ++t)
+            for (int k = 0; k < 3; ++k) by_edge[{tris[t][k], tris[t][(k + 1) % 3]}] = t;
+        bool changed = false;
+        std::vector<std::uint8_t> touched(tris.size(), 0);
+        for (std::size_t t = 0; t < tris.size(); ++t) {
+            if (touched[t]) continue;
+            for (int k = 0; k < 3; ++k) {
+                const std::uint32_t m = tris[t][k], a = tris[t][(k + 1) % 3], b = tris[t][(k + 2) % 3];
+                const Vec2 pa = pts[a], pb = pts[b], pm = pts[m];
+                if (!needle(m, a, b)) continue;
+                const auto it = by_edge.find({b, a});
+                if (it == by_edge.end() || touched[it->second]) continue;
+                const std::size_t u = it->second;
+                std::uint32_t q = tris[u][0];
+                for (int j = 0; j < 3; ++j)
+                    if (tris[u][j] != a && tris[u][j] != b) q = tris[u][j];
+                if (orient(pm, pa, pts[q]) <= 0 || orient(pm, pts[q], pb) <= 0) continue;
+                tris[t] = {m, a, q};
+                tris[u] = {m, q, b};
+                touched[t] = touched[u] = 1;
+                changed = true;
+                break;
+            }
+        }
+        if (!changed) break;
+    }
+    return count();
 }
 
 // Steps 5–7: the scene under construction — one vertex list shared by terrain, walls and roofs, the crossings owned
@@ -1042,59 +1318,246 @@ struct SceneBuilder {
         }
     }
 
-    // Step 6c: walls from the ground vertices of each ring to the roof, and the roof (CDT with courtyards).
-    void add_walls_and_roof(const Candidate& b, const std::vector<std::vector<std::uint32_t>>& rings,
-                            const JoinOptions& options) {
+    // Step 6c: walls from the ground vertices of each ring up to the roof of the cell behind them, step walls where
+    // two cells of different heights meet (from the lower roof up to the higher), and each cell's roof (CDT with
+    // courtyards). Every wall is a vertical panel over one planar edge whose two vertical sides carry every roof
+    // height met at that point in between, so walls, step walls and roofs share their vertices exactly (no
+    // T-junction, each edge in two triangles). `cells` empty: one flat roof over the whole outline. A stepped roof
+    // that cannot be built consistently adds nothing and returns false with `why`; for a flat roof the same checks
+    // only add diagnostics.
+    bool add_walls_and_roofs(const Candidate& b, const std::vector<std::vector<std::uint32_t>>& ground,
+                             const std::vector<CellDraft>& stepped_cells, const JoinOptions& options, std::string& why) {
+        const bool stepped = !stepped_cells.empty();
+        const std::vector<CellDraft> flat{CellDraft{b.id, b.rings, b.height_m}};
+        const std::vector<CellDraft>& cells = stepped ? stepped_cells : flat;
+        bool failed = false;
+        auto problem = [&](const std::string& text) {
+            if (stepped) {
+                if (!failed) why = text;
+                failed = true;
+            } else {
+                result.diagnostics.push_back("building " + b.id + ": " + text);
+            }
+        };
+        // Reference ground: the mean along the outer ring; no wall lower than min_wall_height_m (JoinOptions).
         double sum = 0, zmax = -1e300, zmin = 1e300;
-        for (const auto v : rings[0]) sum += vertices[v].z;
-        for (const auto& r : rings)
+        for (const auto v : ground[0]) sum += vertices[v].z;
+        for (const auto& r : ground)
             for (const auto v : r) zmax = std::max(zmax, vertices[v].z), zmin = std::min(zmin, vertices[v].z);
-        const double mean = sum / double(rings[0].size());
+        const double mean = sum / double(ground[0].size());
+        auto roof_height = [&](double h) { return std::max(mean + h, zmax + options.min_wall_height_m); };
+
+        // Planar points (by exact coordinates): the outline's ground points, then the cells' inner vertices.
+        std::map<std::pair<double, double>, std::uint32_t> pid_of;
+        std::vector<Vec2> P;
+        std::vector<std::int64_t> ground_of;
+        auto pid = [&](Vec2 p) {
+            const auto [it, fresh] = pid_of.emplace(std::make_pair(p.x, p.y), std::uint32_t(P.size()));
+            if (fresh) {
+                P.push_back(p);
+                ground_of.push_back(-1);
+            }
+            return it->second;
+        };
+        // chain[(a, e)]: the ground points from outline corner a up to (without) the next corner e.
+        std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<std::uint32_t>> chain;
+        std::map<std::pair<std::uint32_t, std::uint32_t>, bool> outline_edges;  // (p, q) consecutive on the ground: used?
+        for (std::size_t k = 0; k < b.rings.size(); ++k) {
+            const Ring& r = b.rings[k];
+            const auto& seq = ground[k];
+            std::vector<std::uint32_t> seq_pid(seq.size());
+            for (std::size_t s = 0; s < seq.size(); ++s) {
+                seq_pid[s] = pid(Vec2{vertices[seq[s]].x, vertices[seq[s]].y});
+                ground_of[seq_pid[s]] = seq[s];
+            }
+            for (std::size_t s = 0; s < seq.size(); ++s) outline_edges[{seq_pid[s], seq_pid[(s + 1) % seq.size()]}] = false;
+            std::vector<std::size_t> at(r.size() + 1, seq.size());
+            for (std::size_t i = 0, s = 0; i < r.size(); ++i) {
+                while (s < seq.size() && !same_xy(P[seq_pid[s]], r[i])) ++s;
+                at[i] = s;
+            }
+            if (at[0] != 0 || at[r.size() - 1] >= seq.size()) {
+                problem("the ground ring lost a corner near " + where(r[0]));
+                continue;
+            }
+            for (std::size_t i = 0; i < r.size(); ++i)
+                chain[{pid(r[i]), pid(r[(i + 1) % r.size()])}] =
+                    std::vector<std::uint32_t>(seq_pid.begin() + std::ptrdiff_t(at[i]), seq_pid.begin() + std::ptrdiff_t(at[i + 1]));
+        }
+        // The cells' rings as planar points, each edge split at every vertex lying on it: the outline's ground points
+        // on outline edges, other cells' vertices on inner edges (where two cells of a third height's neighbours meet).
+        std::vector<std::uint32_t> vertex_pids;
+        for (const auto& r : b.rings)
+            for (const auto& p : r) vertex_pids.push_back(pid(p));
+        for (const auto& c : cells)
+            for (const auto& r : c.rings)
+                for (const auto& p : r) vertex_pids.push_back(pid(p));
+        std::sort(vertex_pids.begin(), vertex_pids.end());
+        vertex_pids.erase(std::unique(vertex_pids.begin(), vertex_pids.end()), vertex_pids.end());
+        std::vector<double> z(cells.size());
+        std::vector<std::vector<std::vector<std::uint32_t>>> cell_rings(cells.size());
+        for (std::size_t c = 0; c < cells.size(); ++c) {
+            z[c] = roof_height(cells[c].height_m);
+            for (const auto& r : cells[c].rings) {
+                std::vector<std::uint32_t> out;
+                for (std::size_t i = 0; i < r.size(); ++i) {
+                    const std::uint32_t a = pid(r[i]), e = pid(r[(i + 1) % r.size()]);
+                    std::vector<std::uint32_t> sub{a};
+                    if (!chain.count({a, e})) {
+                        std::vector<std::pair<double, std::uint32_t>> on;
+                        const Vec2 pa = P[a], pe = P[e];
+                        for (const std::uint32_t q : vertex_pids) {
+                            if (q == a || q == e || point_segment_distance(P[q], pa, pe) >= 1e-7) continue;
+                            const double t = dot2(P[q] - pa, pe - pa) / dot2(pe - pa, pe - pa);
+                            if (t > 0 && t < 1) on.emplace_back(t, q);
+                        }
+                        std::sort(on.begin(), on.end());
+                        for (const auto& x : on) sub.push_back(x.second);
+                    }
+                    sub.push_back(e);
+                    for (std::size_t j = 0; j + 1 < sub.size(); ++j) {
+                        const auto it = chain.find({sub[j], sub[j + 1]});
+                        if (it != chain.end()) out.insert(out.end(), it->second.begin(), it->second.end());
+                        else out.push_back(sub[j]);
+                    }
+                }
+                cell_rings[c].push_back(std::move(out));
+            }
+        }
+        // Roof heights met at each planar point, and the directed edges (material on the left) of each cell.
+        std::vector<std::vector<double>> heights_at(P.size());
+        std::map<std::pair<std::uint32_t, std::uint32_t>, std::size_t> edge_cell;
+        for (std::size_t c = 0; c < cells.size(); ++c)
+            for (const auto& r : cell_rings[c])
+                for (std::size_t i = 0; i < r.size(); ++i) {
+                    heights_at[r[i]].push_back(z[c]);
+                    const std::uint32_t e = r[(i + 1) % r.size()];
+                    if (r[i] == e || !edge_cell.emplace(std::make_pair(r[i], e), c).second)
+                        problem("two roof cells run along the same edge the same way near " + where(P[r[i]]));
+                }
+        for (auto& h : heights_at) {
+            std::sort(h.begin(), h.end());
+            h.erase(std::unique(h.begin(), h.end()), h.end());
+        }
+        std::map<std::pair<std::uint32_t, double>, std::uint32_t> lifted;
+        auto at_height = [&](std::uint32_t p, double zz) {
+            const auto [it, fresh] = lifted.emplace(std::make_pair(p, zz), std::uint32_t(vertices.size()));
+            if (fresh) vertices.push_back(Vec3{P[p].x, P[p].y, zz});
+            return it->second;
+        };
+        struct Tri {
+            std::uint32_t a, b, c;
+            SurfaceKind kind;
+        };
+        std::vector<Tri> tris;
+        // Roofs: one CDT per cell; its triangles must cover the cell exactly, without added vertices.
+        for (std::size_t c = 0; c < cells.size(); ++c) {
+            std::vector<Vec2> pts;
+            std::vector<std::uint32_t> ids;
+            std::map<std::uint32_t, std::uint32_t> local;
+            std::vector<std::array<std::uint32_t, 2>> cons;
+            auto local_of = [&](std::uint32_t p) {
+                const auto [it, fresh] = local.emplace(p, std::uint32_t(ids.size()));
+                if (fresh) {
+                    ids.push_back(p);
+                    pts.push_back(P[p]);
+                }
+                return it->second;
+            };
+            double cell_area = 0;
+            std::size_t n_total = 0;
+            for (const auto& r : cell_rings[c]) {
+                for (std::size_t i = 0; i < r.size(); ++i) {
+                    cons.push_back({local_of(r[i]), local_of(r[(i + 1) % r.size()])});
+                    cell_area += 0.5 * (P[r[i]].x * P[r[(i + 1) % r.size()]].y - P[r[(i + 1) % r.size()]].x * P[r[i]].y);
+                }
+                n_total += r.size();
+            }
+            const internal::CdtResult cdt = internal::constrained_delaunay(pts, cons);
+            double roof_area = 0;
+            std::size_t roof_tris = 0;
+            std::vector<std::array<std::uint32_t, 3>> roof;
+            for (const auto& t : cdt.triangles)
+                if (t.nesting % 2 == 1) roof.push_back(t.v);  // odd nesting: inside the outer ring, outside every courtyard
+            const std::size_t needles = remove_needles(pts, roof);
+            if (needles && stepped) problem("roof cell " + cells[c].id + " is thinner than 1e-6 m near " + where(pts[0]));
+            for (const auto& t : roof) {
+                tris.push_back({at_height(ids[t[0]], z[c]), at_height(ids[t[1]], z[c]), at_height(ids[t[2]], z[c]),
+                                SurfaceKind::roof});
+                roof_area += 0.5 * orient(pts[t[0]], pts[t[1]], pts[t[2]]);
+                ++roof_tris;
+            }
+            // A CDT of simple rings without added points has n + 2h − 2 triangles (Euler); pinched cell rings
+            // (cells meeting in a point) have fewer, so stepped cells are checked by area instead.
+            const std::size_t expected = n_total + 2 * (cell_rings[c].size() - 1) - 2;
+            const bool bad_count = !stepped && roof_tris != expected;
+            if (cdt.added_vertices || bad_count || std::abs(roof_area - cell_area) > 1e-9 * std::max(1.0, cell_area)) {
+                std::ostringstream os;
+                os << "roof" << (stepped ? " cell " + cells[c].id : std::string()) << " has " << roof_tris
+                   << " triangles (expected " << expected << ") of " << roof_area << " m2 (cell: " << cell_area
+                   << " m2), CGAL added " << cdt.added_vertices << " vertices";
+                problem(os.str());
+            }
+        }
+        // Walls: a vertical panel over each cell edge whose other side is lower (another cell, or the ground).
+        auto column = [&](std::uint32_t p, std::uint32_t bottom, double z_lo, double z_hi) {
+            std::vector<std::uint32_t> col{bottom};
+            for (const double h : heights_at[p])
+                if (h > z_lo && h < z_hi) col.push_back(at_height(p, h));
+            col.push_back(at_height(p, z_hi));
+            return col;
+        };
+        // Panel over a → e (the higher side on its left: it faces the lower side), its two vertical sides zipped
+        // together from the bottom: every triangle has a side on one vertical and a corner on the other.
+        auto panel = [&](const std::vector<std::uint32_t>& A, const std::vector<std::uint32_t>& B) {
+            std::size_t i = 0, j = 0;
+            while (i + 1 < A.size() || j + 1 < B.size()) {
+                if (j + 1 < B.size() && (i + 1 == A.size() || vertices[B[j + 1]].z <= vertices[A[i + 1]].z)) {
+                    tris.push_back({A[i], B[j], B[j + 1], SurfaceKind::wall});
+                    ++j;
+                } else {
+                    tris.push_back({A[i], B[j], A[i + 1], SurfaceKind::wall});
+                    ++i;
+                }
+            }
+        };
+        for (const auto& [key, c] : edge_cell) {
+            const auto [a, e] = key;
+            const auto other = edge_cell.find({e, a});
+            if (other != edge_cell.end()) {
+                const double lo = z[other->second];
+                if (z[c] > lo) panel(column(a, at_height(a, lo), lo, z[c]), column(e, at_height(e, lo), lo, z[c]));
+                continue;
+            }
+            const auto outline = outline_edges.find(key);
+            if (outline == outline_edges.end() || outline->second) {
+                problem("a roof cell edge is neither on the outline nor shared with another cell near " + where(P[a]));
+                continue;
+            }
+            outline->second = true;
+            const auto ga = std::uint32_t(ground_of[a]), ge = std::uint32_t(ground_of[e]);
+            panel(column(a, ga, vertices[ga].z, z[c]), column(e, ge, vertices[ge].z, z[c]));
+        }
+        for (const auto& [key, used] : outline_edges)
+            if (!used) {
+                problem("the roof cells leave the outline uncovered near " + where(P[key.first]));
+                break;
+            }
+        if (failed) return false;
+
         PlacedBuilding pb;
         pb.id = b.id;
         pb.rings = b.rings;
         pb.base_z = zmin;
         pb.height_m = b.height_m;
-        pb.roof_z = std::max(mean + b.height_m, zmax + options.min_wall_height_m);
+        pb.roof_z = *std::max_element(z.begin(), z.end());
+        if (stepped)
+            for (std::size_t c = 0; c < cells.size(); ++c)
+                pb.cells.push_back(RoofCell{cells[c].id, cells[c].rings, z[c], cells[c].height_m});
         const std::int32_t owner = std::int32_t(result.buildings.size());
-
-        std::vector<Vec2> pts;
-        std::vector<std::array<std::uint32_t, 2>> cons;
-        std::vector<std::uint32_t> roof_ids;
-        std::size_t n_total = 0;
-        for (const auto& r : rings) {
-            const std::uint32_t first_local = std::uint32_t(pts.size());
-            std::vector<std::uint32_t> roof(r.size());
-            for (std::size_t i = 0; i < r.size(); ++i) {
-                roof[i] = std::uint32_t(vertices.size());
-                vertices.push_back(Vec3{vertices[r[i]].x, vertices[r[i]].y, pb.roof_z});
-                roof_ids.push_back(roof[i]);
-                pts.push_back(Vec2{vertices[r[i]].x, vertices[r[i]].y});
-                cons.push_back({first_local + std::uint32_t(i), first_local + std::uint32_t((i + 1) % r.size())});
-            }
-            // Outer ring CCW, holes CW: (g_i, g_i+1, r_i+1) faces away from the building's solid.
-            for (std::size_t i = 0; i < r.size(); ++i) {
-                const std::size_t j = (i + 1) % r.size();
-                add_tri(r[i], r[j], roof[j], SurfaceKind::wall, owner);
-                add_tri(r[i], roof[j], roof[i], SurfaceKind::wall, owner);
-            }
-            n_total += r.size();
-        }
-        const internal::CdtResult cdt = internal::constrained_delaunay(pts, cons);
-        std::size_t roof_tris = 0;
-        for (const auto& s : cdt.triangles) {
-            if (s.nesting % 2 != 1) continue;  // odd nesting: inside the outer ring, outside every courtyard
-            add_tri(roof_ids[s.v[0]], roof_ids[s.v[1]], roof_ids[s.v[2]], SurfaceKind::roof, owner);
-            ++roof_tris;
-        }
-        const std::size_t expected = n_total + 2 * (rings.size() - 1) - 2;
-        if (cdt.added_vertices || cdt.merged_points || roof_tris != expected) {
-            std::ostringstream os;
-            os << "building " << b.id << ": roof has " << roof_tris << " triangles (expected " << expected
-               << "), CGAL added " << cdt.added_vertices << " and merged " << cdt.merged_points << " vertices";
-            result.diagnostics.push_back(os.str());
-        }
+        for (const auto& t : tris) add_tri(t.a, t.b, t.c, t.kind, owner);
         result.buildings.push_back(std::move(pb));
+        return true;
     }
 
     // Step 7: compact (terrain vertices under buildings are no longer referenced).
@@ -1113,6 +1576,13 @@ struct SceneBuilder {
 };
 
 }  // namespace
+
+double roof_z_at(const PlacedBuilding& b, double x, double y) {
+    double z = -1e300;
+    for (const auto& c : b.cells)
+        if (point_in_polygon(Vec2{x, y}, c.rings)) z = std::max(z, c.roof_z);
+    return z > -1e300 ? z : b.roof_z;
+}
 
 JoinResult join_buildings(const TerrainMesh& terrain, const geo::ElevationGrid& grid,
                           const std::vector<geo::Footprint>& footprints, const JoinOptions& options,
@@ -1144,12 +1614,12 @@ JoinResult join_buildings(const TerrainMesh& terrain, const geo::ElevationGrid& 
                         Vec2{grid.node_x(grid.cols - 1) - origin.x - mx, grid.node_y(0) - origin.y - my}, where, reject,
                         result.clipped);
     }
-    std::vector<Candidate> blocks = unite_touching(cands, options, where, reject, result.merged_groups);
+    std::vector<Candidate> blocks = unite_touching(cands, options, where, reject, result.merged_groups, result);
     const GridFrame g{grid.node_x(0) - origin.x, grid.node_y(0) - origin.y, grid.cell_dx, grid.cell_dy, grid.cols, grid.rows};
     const Locator loc{terrain, g};
     std::vector<Candidate> placed;
     std::vector<Placement> placements;
-    nudge_and_place(blocks, loc, options, where, reject, result.nudged_vertices, placed, placements);
+    nudge_and_place(blocks, loc, options, where, reject, result.nudged_vertices, placed, placements, result.flat_roofed);
 
     result.mesh.origin = origin;
     SceneBuilder scene{terrain, loc, where, result, terrain.mesh.vertices, {}, {}};
@@ -1161,7 +1631,14 @@ JoinResult join_buildings(const TerrainMesh& terrain, const geo::ElevationGrid& 
     result.mesh.triangles.reserve(terrain.mesh.triangles.size() + 8 * scene.cut.size());
     scene.keep_uncut_terrain(placed);
     scene.retriangulate_cut(placed);
-    for (std::size_t bi = 0; bi < placed.size(); ++bi) scene.add_walls_and_roof(placed[bi], ground[bi], options);
+    for (std::size_t bi = 0; bi < placed.size(); ++bi) {
+        std::string why;
+        if (scene.add_walls_and_roofs(placed[bi], ground[bi], placed[bi].cells, options, why)) continue;
+        std::ostringstream os;
+        os << "building " << placed[bi].id << ": " << why << "; one flat roof at " << placed[bi].height_m << " m";
+        result.flat_roofed.push_back(os.str());
+        scene.add_walls_and_roofs(placed[bi], ground[bi], {}, options, why);  // flat: never refuses
+    }
     scene.compact();
     return result;
 }

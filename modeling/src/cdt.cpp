@@ -69,6 +69,7 @@ CdtResult constrained_delaunay(const std::vector<Vec2>& points,
         if (handle[c[0]] != handle[c[1]]) cdt.insert_constraint(handle[c[0]], handle[c[1]]);
     for (auto v = cdt.finite_vertices_begin(); v != cdt.finite_vertices_end(); ++v)
         if (v->info().id == ~0u) ++out.added_vertices;
+    if (cdt.dimension() < 2) return out;  // all points on one line: no triangle (and no faces to flood)
     mark_nesting(cdt);
     out.triangles.reserve(cdt.number_of_faces());
     for (auto f = cdt.finite_faces_begin(); f != cdt.finite_faces_end(); ++f) {

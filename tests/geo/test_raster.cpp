@@ -95,6 +95,63 @@ TEST_CASE("footprints: heights from attributes, levels, default; problems report
     CHECK_THAT(fps[5].problem, Contains("polygon is expected"));
 }
 
+TEST_CASE("footprints: every height attribute, its precedence and its bad values", "[geo][footprints][heights]") {
+    const auto grid = geo::read_elevation_grid(std::string(UMBRA_SCENARIOS_DIR) + "/taunton/data/dtm.tif");
+    geo::FootprintReadOptions options;
+    options.target_crs_wkt = grid.crs_wkt;
+    options.id_attribute = "name";
+    options.default_height_m = 7;
+    options.storey_height_m = 3;
+    const std::string dir = std::string(UMBRA_TEST_DATA_DIR) + "/modeling/heights/";
+    const auto fps = geo::read_footprints(dir + "heights.geojson", options);
+    REQUIRE(fps.size() == 17);
+    auto get = [&](const std::string& id) {
+        for (const auto& f : fps)
+            if (f.id == id) return f;
+        FAIL("no footprint " << id);
+        return geo::Footprint{};
+    };
+    struct Expect {
+        const char* id;
+        double height_m;
+        const char* source;
+    };
+    for (const Expect& e : {Expect{"height", 12.5, "attribute height"}, Expect{"height_unit_m", 15.0, "attribute height"},
+                            Expect{"height_unit_ft", 30 * 0.3048, "attribute height"},
+                            Expect{"building_height", 11.0, "attribute building:height"},
+                            Expect{"height_wins", 10.0, "attribute height"},
+                            Expect{"levels", 12.0, "building:levels x 3 m"},
+                            Expect{"levels_roof", 3 * 3.0 + 2.5, "building:levels x 3 m + roof:height"},
+                            Expect{"height_with_roof", 10.0, "attribute height"},  // roof:height is inside height
+                            Expect{"roof_only", 7.0, "default"}, Expect{"nothing", 7.0, "default"},
+                            Expect{"lower_ignored", 9.0, "attribute height"}}) {
+        INFO(e.id);
+        const auto f = get(e.id);
+        CHECK(f.problem.empty());
+        CHECK(f.height_m == Approx(e.height_m).epsilon(1e-15));
+        CHECK(f.height_source == e.source);
+    }
+    CHECK_THAT(get("bad_negative").problem, Contains("'height' = -3") && Contains("height > 0"));
+    CHECK_THAT(get("bad_nan").problem, Contains("'height' = 'nan' is not a number"));
+    CHECK_THAT(get("bad_text").problem, Contains("'building:levels' = 'two' is not a number"));
+    CHECK_THAT(get("bad_roof").problem, Contains("'roof:height' = -1") && Contains(">= 0"));
+    CHECK_THAT(get("bad_zero_levels").problem, Contains("'building:levels' = 0") && Contains("give no height"));
+    CHECK_THAT(get("bad_building_height").problem, Contains("'building:height' = '12 storeys' is not a number"));
+    // Shapefile-style 10-character names, case-insensitive matching.
+    const auto dbf = geo::read_footprints(dir + "heights_dbf_names.geojson", options);
+    REQUIRE(dbf.size() == 3);
+    CHECK(dbf[0].height_m == 5 * 3.0 + 1);
+    CHECK(dbf[0].height_source == "building_l x 3 m + roof_heigh");
+    CHECK(dbf[1].height_m == 13.0);
+    CHECK(dbf[1].height_source == "attribute building:h");
+    CHECK(dbf[2].height_m == 14.0);
+    // Renamed attributes are used as given; "" switches one off.
+    options.building_height_attribute = "";
+    const auto off = geo::read_footprints(dir + "heights.geojson", options);
+    for (const auto& f : off)
+        if (f.id == "building_height") CHECK(f.height_source == "default");
+}
+
 TEST_CASE("footprints without CRS against a DEM with one is an error", "[geo][footprints][errors]") {
     const auto grid = geo::read_elevation_grid(std::string(UMBRA_SCENARIOS_DIR) + "/taunton/data/dtm.tif");
     const auto path = write_temp("umbra_test_nocrs.csv", "WKT,id\n\"POLYGON((0 0,1 0,1 1,0 0))\",1\n");

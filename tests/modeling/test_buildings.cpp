@@ -73,6 +73,83 @@ std::size_t count_kind(const JoinResult& j, SurfaceKind k) {
 
 }  // namespace
 
+// Stepped roofs: measures of the mesh against the footprints. Relative tolerance of areas: footprints pass through
+// scene-CRS coordinates (~3.2e5 m, spacing of doubles 5.8e-11 m) on their way to local ones, so a 5 m edge is known to
+// ~1e-11 relative; 1e-9 leaves room for the sums, not for a wrong vertex (1 mm on 5 m is 2e-4).
+constexpr double tol = 1e-9;
+namespace {
+
+// Area of the wall triangles lying in the vertical plane x = x0 (all three vertices on it), and whether any of them
+// reaches below z_min.
+double wall_area_in_plane_x(const JoinResult& j, double x0, double z_min, bool& below) {
+    double a = 0;
+    below = false;
+    for (std::size_t t = 0; t < j.mesh.triangle_count(); ++t) {
+        if (j.mesh.kind[t] != SurfaceKind::wall) continue;
+        bool on = true;
+        for (auto v : j.mesh.triangles[t]) on = on && std::abs(j.mesh.vertices[v].x - x0) < 1e-9;
+        if (!on) continue;
+        a += j.mesh.area(t);
+        for (auto v : j.mesh.triangles[t]) below = below || j.mesh.vertices[v].z < z_min - 1e-9;
+    }
+    return a;
+}
+
+// Projected area of the roof triangles at height z.
+double roof_area_at(const JoinResult& j, double z) {
+    double a = 0;
+    for (std::size_t t = 0; t < j.mesh.triangle_count(); ++t) {
+        if (j.mesh.kind[t] != SurfaceKind::roof) continue;
+        const auto& tri = j.mesh.triangles[t];
+        if (std::abs(j.mesh.vertices[tri[0]].z - z) > 1e-9) continue;
+        const Vec3 e1 = j.mesh.vertices[tri[1]] - j.mesh.vertices[tri[0]], e2 = j.mesh.vertices[tri[2]] - j.mesh.vertices[tri[0]];
+        a += 0.5 * (e1.x * e2.y - e1.y * e2.x);
+    }
+    return a;
+}
+
+// Segment p→q against every triangle (Möller–Trumbore): the parameters of the crossings.
+std::vector<double> crossings(const TriangleMesh& m, Vec3 p, Vec3 q) {
+    std::vector<double> ts;
+    const Vec3 d = q - p;
+    for (const auto& tri : m.triangles) {
+        const Vec3 a = m.vertices[tri[0]], e1 = m.vertices[tri[1]] - a, e2 = m.vertices[tri[2]] - a;
+        const Vec3 h = cross(d, e2);
+        const double det = dot(e1, h);
+        if (std::abs(det) < 1e-14) continue;
+        const Vec3 s = p - a;
+        const double u = dot(s, h) / det;
+        if (u < 0 || u > 1) continue;
+        const Vec3 qv = cross(s, e1);
+        const double v = dot(d, qv) / det;
+        if (v < 0 || u + v > 1) continue;
+        const double t = dot(e2, qv) / det;
+        if (t >= 0 && t <= 1) ts.push_back(t);
+    }
+    std::sort(ts.begin(), ts.end());
+    return ts;
+}
+
+// Ray-leak check (as Embree's verify does for closed meshes): the scene is one height field with vertical walls, so
+// every segment from under the terrain to above every roof, inside the terrain's extent, crosses it an odd number of
+// times, and a vertical one exactly once — at the roof height of the cell above it.
+void check_no_leaks(const JoinResult& j, const std::function<double(double, double)>& expected_top, int seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> X(1.5, 18.5), Y(-18.5, -1.5), D(-1.2, 1.2);
+    int odd = 0, n = 400;
+    for (int k = 0; k < n; ++k) {
+        const double x = X(rng), y = Y(rng);
+        const auto vt = crossings(j.mesh, Vec3{x, y, -100}, Vec3{x, y, 200});
+        REQUIRE(vt.size() == 1);
+        CHECK(-100 + 300 * vt[0] == Approx(expected_top(x, y)).margin(1e-6));
+        const auto st = crossings(j.mesh, Vec3{x, y, -100}, Vec3{x + D(rng), y + D(rng), 200});
+        odd += st.size() % 2 == 1;
+    }
+    CHECK(odd == n);
+}
+
+}  // namespace
+
 TEST_CASE("courtyard block on flat ground", "[modeling][buildings]") {
     const Scene s = make_scene([](double, double) { return 50.0; });
     const auto fp = footprint("7", courtyard_block(), 10.0, s.origin);
@@ -222,8 +299,14 @@ TEST_CASE("four houses around a yard unite into one block with a courtyard", "[m
     CHECK(b.id == "n+s+w+e");
     CHECK(b.height_m == 8.0);
     REQUIRE(b.rings.size() == 2);  // the yard is a courtyard
-    CHECK(count_kind(j, SurfaceKind::roof) == roof_vertex_count(j, 0) + 2 * 1 - 2);
+    // Stepped roof: n, s, w at 6 m (one cell around three sides of the yard), e at 8 m over its whole footprint.
+    REQUIRE(b.cells.size() == 2);
+    CHECK(j.flat_roofed.empty());
+    REQUIRE(j.overlaps.size() == 2);  // e overlaps n and s by 3.4 m × 0.5 m each
+    for (const auto& o : j.overlaps) CHECK_THAT(o, Catch::Contains("(1.70 m2)") && Catch::Contains("e's roof (8 m)"));
     check_scene(j, s, 1);
+    CHECK(check_mesh(j.mesh).euler_characteristic == 1);
+    CHECK(roof_area_at(j, 20.0) == Approx(3.4 * 6.2).margin(0.02));
     const double block = 11.3 * 11.5, yard = (12.2 - 7.1) * (12.6 - 7.4);
     // Exact against the placed (possibly nudged: (4.3, -15.7) lies on a cell diagonal) outline, close to the nominal.
     const double placed = test::ring_area(b.rings[0]) + test::ring_area(b.rings[1]);
@@ -261,7 +344,10 @@ TEST_CASE("vertices on grid lines and nodes are nudged; random footprints on rou
     // The ground vertices are on the faceted surface.
     for (const auto& v : j.mesh.vertices) {
         bool is_roof = false;
-        for (const auto& b : j.buildings) is_roof = is_roof || std::abs(v.z - b.roof_z) < 1e-12;
+        for (const auto& b : j.buildings) {
+            is_roof = is_roof || std::abs(v.z - b.roof_z) < 1e-12;
+            for (const auto& c : b.cells) is_roof = is_roof || std::abs(v.z - c.roof_z) < 1e-12;
+        }
         if (is_roof) continue;
         const auto z = terrain_height_at(s.grid, s.origin, v.x, v.y);
         REQUIRE(z.has_value());
@@ -467,4 +553,128 @@ TEST_CASE("OSM samples: buildings from OSM XML (GDAL's OSM driver) on a flat UTM
         CHECK(r.ok());
         CHECK(r.boundary_loops == 1);
     }
+}
+
+
+TEST_CASE("two terraced houses of 6 m and 9 m: two roofs and one 3 m step wall", "[modeling][buildings][stepped]") {
+    const Scene s = make_scene([](double, double) { return 20.0; });
+    // Shared wall x = 9.7, y in [-12.6, -5.2] (7.4 m); every corner off the grid lines and diagonals.
+    const std::vector<geo::Footprint> fps{footprint("A", {rect(4.3, -12.6, 9.7, -5.2)}, 6.0, s.origin),
+                                          footprint("B", {rect(9.7, -12.6, 15.3, -5.2)}, 9.0, s.origin)};
+    const JoinResult j = join_buildings(s.terrain, s.grid, fps, JoinOptions{}, true);
+    REQUIRE(j.buildings.size() == 1);
+    CHECK(j.rejected.empty());
+    CHECK(j.flat_roofed.empty());
+    CHECK(j.overlaps.empty());  // touching is not overlapping
+    CHECK(j.nudged_vertices == 0);
+    const auto& b = j.buildings[0];
+    CHECK(b.id == "A+B");
+    CHECK(b.roof_z == 29.0);
+    REQUIRE(b.cells.size() == 2);
+    for (const auto& c : b.cells) CHECK(c.roof_z == (c.id == "A" ? 26.0 : 29.0));
+    CHECK(roof_z_at(b, 6.0, -8.0) == 26.0);
+    CHECK(roof_z_at(b, 12.0, -8.0) == 29.0);
+    check_scene(j, s, 1);
+    const MeshReport r = check_mesh(j.mesh);
+    CHECK(r.euler_characteristic == 1);  // still one disk
+    CHECK(r.non_manifold_vertices == 0);
+    // Step wall: exactly the shared wall's length × (9 − 6) m, only above the lower roof, facing the lower house.
+    bool below = false;
+    CHECK(wall_area_in_plane_x(j, 9.7, 26.0, below) == Approx(7.4 * 3.0).epsilon(tol));
+    CHECK_FALSE(below);
+    for (std::size_t t = 0; t < j.mesh.triangle_count(); ++t)
+        if (j.mesh.kind[t] == SurfaceKind::wall && std::abs(test::centroid_xy(j.mesh, t).x - 9.7) < 1e-9)
+            CHECK(j.mesh.normal(t).x == Approx(-1.0));
+    // Roofs: each house's own area at its own height; walls: outer perimeters × heights + the step.
+    CHECK(roof_area_at(j, 26.0) == Approx(5.4 * 7.4).epsilon(tol));
+    CHECK(roof_area_at(j, 29.0) == Approx(5.6 * 7.4).epsilon(tol));
+    CHECK(test::kind_area(j.mesh, SurfaceKind::wall, false) ==
+          Approx((2 * 5.4 + 7.4) * 6.0 + (2 * 5.6 + 7.4) * 9.0 + 7.4 * 3.0).epsilon(tol));
+    check_no_leaks(j, [](double x, double y) { return x > 4.3 && x < 15.3 && y > -12.6 && y < -5.2 ? (x < 9.7 ? 26.0 : 29.0) : 20.0; }, 1);
+}
+
+TEST_CASE("an L of three houses of 6, 9 and 12 m on a slope: three roofs, two step walls", "[modeling][buildings][stepped]") {
+    auto plane = [](double x, double y) { return 40.0 + 0.15 * x - 0.1 * y; };
+    const Scene s = make_scene(plane);
+    // A and B share x = 8.7 (4.15 m), B and C share y = -8.6 (4.65 m); all three meet in the outline corner
+    // (8.7, -8.6), where the outside is the fourth quadrant.
+    const std::vector<geo::Footprint> fps{footprint("A", {rect(3.3, -8.6, 8.7, -4.45)}, 6.0, s.origin),
+                                          footprint("B", {rect(8.7, -8.6, 13.35, -4.45)}, 9.0, s.origin),
+                                          footprint("C", {rect(8.7, -14.6, 13.35, -8.6)}, 12.0, s.origin)};
+    const JoinResult j = join_buildings(s.terrain, s.grid, fps, JoinOptions{}, true);
+    REQUIRE(j.buildings.size() == 1);
+    CHECK(j.flat_roofed.empty());
+    const auto& b = j.buildings[0];
+    CHECK(b.id == "A+B+C");
+    REQUIRE(b.cells.size() == 3);
+    double za = 0, zb = 0, zc = 0;
+    for (const auto& c : b.cells) (c.id == "A" ? za : c.id == "B" ? zb : zc) = c.roof_z;
+    // One reference ground for the block (the mean along its outline): the steps are exactly 3 m.
+    CHECK(zb - za == Approx(3.0).epsilon(tol));
+    CHECK(zc - zb == Approx(3.0).epsilon(tol));
+    check_scene(j, s, 1);
+    const MeshReport r = check_mesh(j.mesh);
+    CHECK(r.euler_characteristic == 1);
+    CHECK(r.non_manifold_vertices == 0);
+    // x = 8.7 also carries C's outer wall (y < -8.6): only the part above y = -8.6 is the A|B step.
+    double step_ab = 0;
+    for (std::size_t t = 0; t < j.mesh.triangle_count(); ++t) {
+        if (j.mesh.kind[t] != SurfaceKind::wall) continue;
+        bool on = true;
+        for (auto v : j.mesh.triangles[t]) on = on && std::abs(j.mesh.vertices[v].x - 8.7) < 1e-9 && j.mesh.vertices[v].y > -8.6 - 1e-9;
+        if (!on) continue;
+        step_ab += j.mesh.area(t);
+        for (auto v : j.mesh.triangles[t]) CHECK(j.mesh.vertices[v].z >= za - 1e-9);
+    }
+    CHECK(step_ab == Approx(4.15 * 3.0).epsilon(tol));
+    double step_bc = 0;
+    for (std::size_t t = 0; t < j.mesh.triangle_count(); ++t) {
+        if (j.mesh.kind[t] != SurfaceKind::wall) continue;
+        bool on = true;
+        for (auto v : j.mesh.triangles[t]) on = on && std::abs(j.mesh.vertices[v].y + 8.6) < 1e-9 && j.mesh.vertices[v].x > 8.7 - 1e-9;
+        if (!on) continue;
+        step_bc += j.mesh.area(t);
+        for (auto v : j.mesh.triangles[t]) CHECK(j.mesh.vertices[v].z >= zb - 1e-9);
+    }
+    CHECK(step_bc == Approx(4.65 * 3.0).epsilon(tol));
+    CHECK(roof_area_at(j, za) == Approx(5.4 * 4.15).epsilon(tol));
+    CHECK(roof_area_at(j, zb) == Approx(4.65 * 4.15).epsilon(tol));
+    CHECK(roof_area_at(j, zc) == Approx(4.65 * 6.0).epsilon(tol));
+    check_no_leaks(j, [&](double x, double y) {
+        if (x > 3.3 && x < 8.7 && y > -8.6 && y < -4.45) return za;
+        if (x > 8.7 && x < 13.35 && y > -8.6 && y < -4.45) return zb;
+        if (x > 8.7 && x < 13.35 && y > -14.6 && y < -8.6) return zc;
+        return plane(x, y);
+    }, 2);
+}
+
+TEST_CASE("overlapping footprints: the overlap takes the taller roof and is reported", "[modeling][buildings][stepped]") {
+    const Scene s = make_scene([](double, double) { return 5.0; });
+    // B (9 m) overlaps A (6 m) by 1.1 m × 4.3 m: B's west corners lie inside A, A's east edge crosses B.
+    const std::vector<geo::Footprint> fps{footprint("A", {rect(3.3, -10.6, 9.8, -4.4)}, 6.0, s.origin),
+                                          footprint("B", {rect(8.7, -9.4, 14.2, -5.1)}, 9.0, s.origin)};
+    const JoinResult j = join_buildings(s.terrain, s.grid, fps, JoinOptions{}, true);
+    REQUIRE(j.buildings.size() == 1);
+    REQUIRE(j.overlaps.size() == 1);
+    CHECK_THAT(j.overlaps[0], Catch::Contains("buildings A and B overlap (4.73 m2)") && Catch::Contains("B's roof (9 m)"));
+    CHECK(j.flat_roofed.empty());
+    REQUIRE(j.buildings[0].cells.size() == 2);
+    check_scene(j, s, 1);
+    CHECK(check_mesh(j.mesh).euler_characteristic == 1);
+    // B keeps its whole footprint at 14 m; A keeps the rest at 11 m; A's edge x = 9.8 inside B has no wall at all.
+    CHECK(roof_area_at(j, 14.0) == Approx(5.5 * 4.3).epsilon(tol));
+    CHECK(roof_area_at(j, 11.0) == Approx(6.5 * 6.2 - 1.1 * 4.3).epsilon(tol));
+    bool below = false;
+    CHECK(wall_area_in_plane_x(j, 9.8, 0, below) == Approx((1.2 + 0.7) * 6.0).epsilon(tol));  // outside B only
+    for (std::size_t t = 0; t < j.mesh.triangle_count(); ++t)
+        if (j.mesh.kind[t] == SurfaceKind::wall && std::abs(test::centroid_xy(j.mesh, t).x - 9.8) < 1e-9)
+            CHECK_FALSE((test::centroid_xy(j.mesh, t).y > -9.4 && test::centroid_xy(j.mesh, t).y < -5.1));
+    // B's west edge x = 8.7 is a 3 m step over A's roof, 4.3 m long.
+    CHECK(wall_area_in_plane_x(j, 8.7, 11.0, below) == Approx(4.3 * 3.0).epsilon(tol));
+    CHECK_FALSE(below);
+    check_no_leaks(j, [](double x, double y) {
+        if (x > 8.7 && x < 14.2 && y > -9.4 && y < -5.1) return 14.0;
+        if (x > 3.3 && x < 9.8 && y > -10.6 && y < -4.4) return 11.0;
+        return 5.0;
+    }, 3);
 }

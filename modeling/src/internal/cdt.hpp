@@ -33,4 +33,22 @@ using PolygonRings = std::vector<std::vector<Vec2>>;
 /// Returns false and sets `error` when CGAL rejects the input.
 bool polygon_union(const std::vector<PolygonRings>& polygons, std::vector<PolygonRings>& result, std::string& error);
 
+/// One roof cell of a block: a part of the block's outline at one height.
+struct RoofCellRings {
+    PolygonRings rings;  ///< outer CCW, holes CW; a ring may visit a vertex twice (cells meeting in a point)
+    double height_m = 0;
+};
+
+/// Splits `block` (a united outline) into roof cells by its members (CGAL, exact kernel): for each distinct member
+/// height h, from the tallest down, the cell is block ∩ (members of height h) minus every taller member; the lowest
+/// height also takes whatever part of the block no member covers (filled slivers). Overlaps thus belong to the taller
+/// member. Every cell vertex is an input vertex or an exact intersection of two input edges, rounded to double, so
+/// cells that share a vertex share it bit for bit. False (with `error`) when CGAL rejects the input.
+bool roof_cells(const PolygonRings& block, const std::vector<PolygonRings>& members, const std::vector<double>& heights,
+                std::vector<RoofCellRings>& cells, std::string& error);
+
+/// Area (m²) of the intersection of two polygons with holes (CGAL, exact kernel); false (with `error`) when CGAL
+/// rejects the input.
+bool polygon_intersection_area(const PolygonRings& a, const PolygonRings& b, double& area_m2, std::string& error);
+
 }  // namespace umbra::modeling::internal
