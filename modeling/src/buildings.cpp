@@ -281,6 +281,27 @@ void attach_cells_to_outline(Candidate& b) {
         }
         r = std::move(out);
     }
+    // And the other way round: a block vertex on a cell edge (a corner the cell's ring passes straight through)
+    // becomes a vertex of that cell, so that the cell follows it when the outline is moved off the grid's lines.
+    for (auto& c : b.cells)
+        for (auto& r : c.rings) {
+            Ring out;
+            for (std::size_t i = 0; i < r.size(); ++i) {
+                const Vec2 a = r[i], e = r[(i + 1) % r.size()];
+                out.push_back(a);
+                std::vector<std::pair<double, Vec2>> on;
+                for (const auto& br : b.rings)
+                    for (const Vec2& p : br) {
+                        if (same_xy(p, a) || same_xy(p, e) || point_segment_distance(p, a, e) >= eps_m) continue;
+                        const double t = dot2(p - a, e - a) / dot2(e - a, e - a);
+                        if (t > 0 && t < 1) on.emplace_back(t, p);
+                    }
+                std::sort(on.begin(), on.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+                for (const auto& [t, p] : on)
+                    if (!same_xy(out.back(), p)) out.push_back(p);
+            }
+            r = std::move(out);
+        }
 }
 
 // Removes what rounding to double (and snapping to the outline) can leave of a cell ring: repeated vertices, spikes
@@ -301,6 +322,20 @@ void clean_cells(Candidate& b) {
                 if (same_xy(r.front(), r.back())) r.pop_back(), changed = true;
                 else if (same_xy(r[r.size() - 2], r.front())) r.pop_back(), r.erase(r.begin()), changed = true;  // spike at the end
                 else if (same_xy(r.back(), r[1])) r.erase(r.begin(), r.begin() + 2), changed = true;  // spike at r[0]
+            }
+            // Spikes a few nanometres wide: the block's vertices are rounded intersections, the members' edges exact,
+            // so a member edge along the outline leaves a sliver between them. A vertex v whose ring comes back
+            // along (a neighbour within 1e-7 m of the other edge at v) is dropped; the cell edges are split at
+            // every vertex within the same 1e-7 m when the mesh is built.
+            for (bool changed = true; changed && r.size() >= 3;) {
+                changed = false;
+                for (std::size_t i = 0; i < r.size() && r.size() >= 3; ++i) {
+                    const Vec2 u = r[(i + r.size() - 1) % r.size()], v = r[i], w = r[(i + 1) % r.size()];
+                    if (point_segment_distance(w, u, v) < 1e-7 || point_segment_distance(u, v, w) < 1e-7) {
+                        r.erase(r.begin() + std::ptrdiff_t(i));
+                        changed = true;
+                    }
+                }
             }
             const bool usable = r.size() >= 3 && std::abs(signed_area(r)) > 1e-12;
             if (k == 0 && !usable) break;
@@ -1432,8 +1467,9 @@ struct SceneBuilder {
                 for (std::size_t i = 0; i < r.size(); ++i) {
                     heights_at[r[i]].push_back(z[c]);
                     const std::uint32_t e = r[(i + 1) % r.size()];
-                    if (r[i] == e || !edge_cell.emplace(std::make_pair(r[i], e), c).second)
+                    if (r[i] == e || !edge_cell.emplace(std::make_pair(r[i], e), c).second) {
                         problem("two roof cells run along the same edge the same way near " + where(P[r[i]]));
+                    }
                 }
         for (auto& h : heights_at) {
             std::sort(h.begin(), h.end());

@@ -480,7 +480,7 @@ TEST_CASE("a void enclosed by a footprint disappears under the building", "[mode
 TEST_CASE("random footprints on random grids never break the mesh", "[modeling][buildings][fuzz]") {
     // Random star polygons (some with a square courtyard, a third of the vertices snapped onto grid lines), random
     // cell sizes, voids: whatever is accepted must give a valid scene; whatever is not must be rejected with a reason.
-    std::size_t accepted = 0, rejected = 0;
+    std::size_t accepted = 0, rejected = 0, stepped = 0, flat_roofed = 0;
     for (int seed = 0; seed < 150; ++seed) {
         INFO("seed " << seed);
         std::mt19937 rng(seed);
@@ -521,9 +521,14 @@ TEST_CASE("random footprints on random grids never break the mesh", "[modeling][
         for (const auto& x : j.rejected) CHECK(x.reason.rfind("building " + x.id + ": ", 0) == 0);
         accepted += j.buildings.size();
         rejected += j.rejected.size();
+        for (const auto& b : j.buildings) stepped += !b.cells.empty();
+        flat_roofed += j.flat_roofed.size();
+        for (const auto& f : j.flat_roofed) CHECK_THAT(f, Catch::Contains("one flat roof at"));
     }
-    WARN("fuzz: " << accepted << " blocks placed, " << rejected << " footprints rejected");
+    WARN("fuzz: " << accepted << " blocks placed (" << stepped << " with stepped roofs, " << flat_roofed
+                  << " of different heights roofed flat), " << rejected << " footprints rejected");
     CHECK(accepted > 1500);
+    CHECK(stepped > 100);  // the random heights make most joined blocks stepped: the checks above cover them
 }
 
 TEST_CASE("OSM samples: buildings from OSM XML (GDAL's OSM driver) on a flat UTM terrain pass the certificate",
