@@ -71,10 +71,34 @@ TEST_CASE("broken footprints are skipped or repaired and reported by id", "[mode
     SECTION("hole_outside_shell.geojson") {
         CHECK_THAT(run("hole_outside_shell.geojson").reason_of("hole"), Catch::StartsWith("building hole: hole 1 outside its shell near ("));
     }
-    SECTION("overlapping.geojson: united into one block a+b at the taller height") {
+    SECTION("overlapping.geojson: united into one block a+b, stepped; the overlap is the taller b's and reported") {
         const Outcome o = run("overlapping.geojson");
         CHECK(o.placed("a+b"));
         CHECK(o.joined.merged_groups == 1);
+        REQUIRE(o.joined.overlaps.size() == 1);
+        CHECK_THAT(o.joined.overlaps[0], Catch::StartsWith("buildings a and b overlap (29.16 m2) near (") &&
+                                             Catch::EndsWith("the overlap takes b's roof (12 m)"));
+        CHECK(o.joined.flat_roofed.empty());
+        for (const auto& b : o.joined.buildings)
+            if (b.id == "a+b") {
+                REQUIRE(b.cells.size() == 2);
+                CHECK(b.cells[0].roof_z - b.cells[1].roof_z == Approx(b.cells[0].height_m - b.cells[1].height_m));
+            }
+    }
+    SECTION("bad_heights.geojson: each bad height attribute skips its building, named; fail mode stops at it") {
+        const Outcome o = run("bad_heights.geojson");
+        CHECK_THAT(o.reason_of("lev_text"), Catch::Equals("building lev_text: attribute 'building:levels' = 'three' is not a number"));
+        CHECK_THAT(o.reason_of("h_nan"), Catch::StartsWith("building h_nan: attribute 'height' = 'NaN' is not a number"));
+        CHECK_THAT(o.reason_of("roof_neg"), Catch::Contains("attribute 'roof:height' = -1.5 m; a roof height >= 0 is expected"));
+        CHECK_THAT(o.reason_of("bh_neg"), Catch::Contains("attribute 'building:height' = -4 m; a height > 0 is expected"));
+        CHECK(o.joined.rejected.size() == 4);
+        CHECK(o.placed("lev_roof"));
+        for (const auto& f : o.read)
+            if (f.id == "lev_roof") CHECK(f.height_m == 2 * 3.0 + 2.5);
+        const geo::ElevationGrid grid = geo::read_elevation_grid(dir + "dem_ok.asc");
+        const TerrainMesh t = facet_grid(grid, Vec3{grid.origin_x + 40, grid.origin_y - 40, 0});
+        CHECK_THROWS_WITH(join_buildings(t, grid, o.read, JoinOptions{}, true),
+                          Catch::Contains("building lev_text: attribute 'building:levels' = 'three'"));
     }
     SECTION("negative_height.geojson") {
         CHECK_THAT(run("negative_height.geojson").reason_of("neg"),

@@ -557,6 +557,13 @@ TEST_CASE("OSM samples: buildings from OSM XML (GDAL's OSM driver) on a flat UTM
         const MeshReport r = check_mesh(j.mesh);
         CHECK(r.ok());
         CHECK(r.boundary_loops == 1);
+        std::size_t stepped = 0;
+        for (const auto& b : j.buildings) stepped += !b.cells.empty();
+        WARN(s.vrt << ": " << j.buildings.size() << " buildings, " << stepped << " with stepped roofs, "
+                   << j.flat_roofed.size() << " of different heights roofed flat, " << j.overlaps.size() << " overlaps");
+        for (const auto& f : j.flat_roofed) WARN(f);
+        for (const auto& o : j.overlaps) WARN(o);
+        CHECK(j.flat_roofed.empty());
     }
 }
 
