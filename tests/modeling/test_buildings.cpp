@@ -132,7 +132,7 @@ std::vector<double> crossings(const TriangleMesh& m, Vec3 p, Vec3 q) {
 
 // Ray-leak check (as Embree's verify does for closed meshes): the scene is one height field with vertical walls, so
 // every segment from under the terrain to above every roof, inside the terrain's extent, crosses it an odd number of
-// times, and a vertical one exactly once — at the roof height of the cell above it.
+// times, and a vertical one exactly once — at the roof height of the cell above it (unless `expected_top` says NaN).
 void check_no_leaks(const JoinResult& j, const std::function<double(double, double)>& expected_top, int seed) {
     std::mt19937 rng(seed);
     std::uniform_real_distribution<double> X(1.5, 18.5), Y(-18.5, -1.5), D(-1.2, 1.2);
@@ -141,7 +141,8 @@ void check_no_leaks(const JoinResult& j, const std::function<double(double, doub
         const double x = X(rng), y = Y(rng);
         const auto vt = crossings(j.mesh, Vec3{x, y, -100}, Vec3{x, y, 200});
         REQUIRE(vt.size() == 1);
-        CHECK(-100 + 300 * vt[0] == Approx(expected_top(x, y)).margin(1e-6));
+        const double top = expected_top(x, y);  // NaN: too close to a nudged edge to say
+        if (!std::isnan(top)) CHECK(-100 + 300 * vt[0] == Approx(top).margin(1e-6));
         const auto st = crossings(j.mesh, Vec3{x, y, -100}, Vec3{x + D(rng), y + D(rng), 200});
         odd += st.size() % 2 == 1;
     }
@@ -603,6 +604,47 @@ TEST_CASE("two terraced houses of 6 m and 9 m: two roofs and one 3 m step wall",
     CHECK(test::kind_area(j.mesh, SurfaceKind::wall, false) ==
           Approx((2 * 5.4 + 7.4) * 6.0 + (2 * 5.6 + 7.4) * 9.0 + 7.4 * 3.0).epsilon(tol));
     check_no_leaks(j, [](double x, double y) { return x > 4.3 && x < 15.3 && y > -12.6 && y < -5.2 ? (x < 9.7 ? 26.0 : 29.0) : 20.0; }, 1);
+}
+
+TEST_CASE("terraced houses whose shared wall lies on a grid line: the cells follow the nudged outline",
+          "[modeling][buildings][stepped]") {
+    const Scene s = make_scene([](double x, double y) { return 20.0 + 0.05 * x - 0.02 * y; });
+    // The shared wall x = 10 is a grid line: its two ends (on the outline) are moved 4–9 mm off it, and the step wall
+    // between the two roofs must move with them.
+    const std::vector<geo::Footprint> fps{footprint("A", {rect(4.3, -12.6, 10.0, -5.2)}, 6.0, s.origin),
+                                          footprint("B", {rect(10.0, -12.6, 15.3, -5.2)}, 9.0, s.origin)};
+    const JoinResult j = join_buildings(s.terrain, s.grid, fps, JoinOptions{}, true);
+    REQUIRE(j.buildings.size() == 1);
+    CHECK(j.flat_roofed.empty());
+    CHECK(j.nudged_vertices >= 2);
+    const auto& b = j.buildings[0];
+    REQUIRE(b.cells.size() == 2);
+    check_scene(j, s, 1);
+    const MeshReport r = check_mesh(j.mesh);
+    CHECK(r.euler_characteristic == 1);
+    CHECK(r.non_manifold_vertices == 0);
+    // The roofs tile the placed outline exactly, each cell at its own height, 3 m apart.
+    const double placed = test::ring_area(b.rings[0]);
+    CHECK(test::kind_area(j.mesh, SurfaceKind::roof, true) == Approx(placed).epsilon(tol));
+    CHECK(placed == Approx(11.0 * 7.4).margin(2 * 7.4 * 0.009));
+    const double za = b.cells[0].id == "A" ? b.cells[0].roof_z : b.cells[1].roof_z;
+    const double zb = b.cells[0].id == "A" ? b.cells[1].roof_z : b.cells[0].roof_z;
+    CHECK(zb - za == Approx(3.0).epsilon(tol));
+    CHECK(roof_area_at(j, za) == Approx(5.7 * 7.4).margin(7.4 * 0.009));
+    CHECK(roof_area_at(j, zb) == Approx(5.3 * 7.4).margin(7.4 * 0.009));
+    CHECK(roof_area_at(j, za) + roof_area_at(j, zb) == Approx(placed).epsilon(tol));
+    // No wall below the lower roof near the shared wall (it would be an internal face).
+    for (std::size_t t = 0; t < j.mesh.triangle_count(); ++t) {
+        if (j.mesh.kind[t] != SurfaceKind::wall) continue;
+        const Vec2 c = test::centroid_xy(j.mesh, t);
+        if (std::abs(c.x - 10.0) < 0.01 && c.y > -12.5 && c.y < -5.3)
+            for (auto v : j.mesh.triangles[t]) CHECK(j.mesh.vertices[v].z >= za - 1e-9);
+    }
+    check_no_leaks(j, [&](double x, double y) {
+        if (std::abs(x - 10.0) < 0.01 || std::abs(y + 12.6) < 0.01 || std::abs(y + 5.2) < 0.01) return std::nan("");
+        if (x > 4.3 && x < 15.3 && y > -12.6 && y < -5.2) return x < 10.0 ? za : zb;
+        return 20.0 + 0.05 * x - 0.02 * y;
+    }, 4);
 }
 
 TEST_CASE("an L of three houses of 6, 9 and 12 m on a slope: three roofs, two step walls", "[modeling][buildings][stepped]") {

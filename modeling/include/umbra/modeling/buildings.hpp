@@ -42,6 +42,7 @@ struct RejectedBuilding {
 struct JoinOptions {
     /// Roof height = reference ground height along the outline (its mean) + building height, but never less than
     /// `min_wall_height_m` above the highest ground point of the outline (walls must not invert on steep ground).
+    /// In a stepped block each roof cell is raised alike (two cells raised to the same height meet without a step).
     double min_wall_height_m = 2.0;
     /// Footprints closer than this to each other (metres) form one group: touching or overlapping (terraced houses).
     /// A vertex within this distance of a neighbour's edge is first moved 1 mm past it (hairline gaps close), then the
@@ -75,8 +76,10 @@ struct JoinResult {
     /// Footprints whose areas overlap (not just touch): "buildings A and B overlap (2.40 m2) near (x, y): the overlap
     /// takes B's roof (9 m)" — or "(both 6 m)".
     std::vector<std::string> overlaps;
-    /// Blocks of different heights whose roof could not be split into cells (why); they got one flat roof at the
-    /// tallest member's height, as before stepped roofs. Never expected on clean data.
+    /// Blocks of different heights whose roof could not be split into consistent cells (why: cell edges crossing
+    /// after the outline was moved off the grid's lines, cells thinner than 1e-6 m, ...); they got one flat roof at
+    /// the tallest member's height, as before stepped roofs. None on the OSM samples; ~8% of the stepped blocks of
+    /// the fuzz test (random overlapping stars, a third of their vertices on grid lines).
     std::vector<std::string> flat_roofed;
     std::size_t merged_groups = 0;              ///< groups of touching/overlapping footprints united into one block
     std::size_t nudged_vertices = 0;            ///< footprint vertex moves (4–9 mm each) off grid lines and nodes
