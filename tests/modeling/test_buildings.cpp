@@ -457,6 +457,10 @@ TEST_CASE("Taunton: 401 real footprints joined to the 2 m DTM", "[modeling][buil
     for (const auto& x : j.rejected) WARN(x.reason);
     for (const auto& d : j.diagnostics) WARN(d);
     for (const auto& p : r.problems) WARN(p);
+    WARN("Taunton: " << j.overlaps.size() << " overlapping pairs; every footprint is 8 m (no height attribute), so no "
+                     "block is stepped");
+    for (const auto& b : j.buildings) CHECK(b.cells.empty());
+    CHECK(j.flat_roofed.empty());
     CHECK(j.diagnostics.empty());
     CHECK(r.ok());
     CHECK(r.t_junctions == 0);
@@ -466,6 +470,48 @@ TEST_CASE("Taunton: 401 real footprints joined to the 2 m DTM", "[modeling][buil
     // The large majority of the 401 footprints is in the scene (alone or inside a merged block).
     CHECK(j.buildings.size() - j.merged_groups + merged_footprints + 0 >= 350);
     CHECK(join_s < 20.0);  // a few seconds in Release
+}
+
+TEST_CASE("Taunton with 6, 9 and 12 m houses: the stepped blocks keep the scene one certified disk",
+          "[modeling][buildings][taunton][stepped]") {
+    // The real footprints carry no height; giving neighbours different ones (6, 9, 12 m by feature order) makes every
+    // merged block of the town a stepped one: real terraces, semi-detached pairs, overlapping outbuildings.
+    const std::string dir = std::string(UMBRA_SCENARIOS_DIR) + "/taunton/data/";
+    const geo::ElevationGrid grid = geo::read_elevation_grid(dir + "dtm.tif");
+    geo::FootprintReadOptions fo;
+    fo.target_crs_wkt = grid.crs_wkt;
+    std::vector<geo::Footprint> fps = geo::read_footprints(dir + "buildings.shp", fo);
+    for (std::size_t i = 0; i < fps.size(); ++i) fps[i].height_m = 6.0 + 3.0 * double(i % 3);
+    const Vec3 origin{grid.origin_x + 0.5 * grid.cols * grid.cell_dx, grid.origin_y - 0.5 * grid.rows * grid.cell_dy, 0};
+    const TerrainMesh terrain = facet_grid(grid, origin);
+    const auto t0 = std::chrono::steady_clock::now();
+    const JoinResult j = join_buildings(terrain, grid, fps, JoinOptions{}, false);
+    const double join_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const MeshReport r = check_mesh(j.mesh);
+    std::size_t stepped = 0, cells = 0;
+    for (const auto& b : j.buildings) stepped += !b.cells.empty(), cells += b.cells.size();
+    WARN("Taunton stepped: " << j.merged_groups << " merged blocks, " << stepped << " stepped (" << cells << " cells), "
+         << j.flat_roofed.size() << " roofed flat, " << j.overlaps.size() << " overlapping pairs; join " << join_s
+         << " s; " << j.mesh.triangle_count() << " triangles, Euler " << r.euler_characteristic);
+    for (const auto& f : j.flat_roofed) WARN(f);
+    for (const auto& p : r.problems) WARN(p);
+    CHECK(stepped > 30);
+    CHECK(j.flat_roofed.empty());
+    CHECK(j.diagnostics.empty());
+    CHECK(r.ok());
+    CHECK(r.t_junctions == 0);
+    CHECK(r.boundary_loops == 1);
+    CHECK(r.unreferenced_vertices == 0);
+    CHECK(r.euler_characteristic == 1);
+    // Every roof triangle is at its cell's height, and the cells' roofs tile each block.
+    for (const auto& b : j.buildings) {
+        if (b.cells.empty()) continue;
+        double cell_area = 0, block_area = 0;
+        for (const auto& c : b.cells)
+            for (const auto& ring : c.rings) cell_area += test::ring_area(ring);
+        for (const auto& ring : b.rings) block_area += test::ring_area(ring);
+        CHECK(cell_area == Approx(block_area).epsilon(1e-9));
+    }
 }
 
 TEST_CASE("a void enclosed by a footprint disappears under the building", "[modeling][buildings]") {
