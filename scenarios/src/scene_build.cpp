@@ -92,7 +92,8 @@ ReceiverSet place_receivers(const Scenario& sc, const geo::ElevationGrid& grid, 
     auto height_at = [&](double x_local, double y_local, std::int32_t building) -> std::optional<double> {
         if (building >= 0) {
             if (!rc.above_roofs) return std::nullopt;
-            return buildings[std::size_t(building)].roof_z + rc.height_m;
+            // Stepped blocks: the roof of the cell under the receiver, not the block's highest.
+            return modeling::roof_z_at(buildings[std::size_t(building)], x_local, y_local) + rc.height_m;
         }
         auto ground = modeling::terrain_height_at(grid, origin, x_local, y_local);
         if (!ground) return std::nullopt;
@@ -131,7 +132,7 @@ ReceiverSet place_receivers(const Scenario& sc, const geo::ElevationGrid& grid, 
         std::int32_t building = -1;
         for (std::size_t bi = 0; bi < buildings.size() && building < 0; ++bi)
             if (point_in_building(buildings[bi], x, y)) building = std::int32_t(bi);
-        auto ground = building >= 0 ? std::optional<double>(buildings[std::size_t(building)].roof_z)
+        auto ground = building >= 0 ? std::optional<double>(modeling::roof_z_at(buildings[std::size_t(building)], x, y))
                                     : modeling::terrain_height_at(grid, origin, x, y);
         if (!ground) {
             std::ostringstream os;
@@ -265,7 +266,7 @@ std::unique_ptr<BuiltScene> build_scene(const Scenario& sc, const StageHooks& ho
 
 std::optional<double> surface_height_at(const BuiltScene& scene, double x, double y) {
     for (const auto& b : scene.joined.buildings)
-        if (point_in_building(b, x, y)) return b.roof_z;
+        if (point_in_building(b, x, y)) return modeling::roof_z_at(b, x, y);
     return modeling::terrain_height_at(scene.grid, scene.origin, x, y);
 }
 
