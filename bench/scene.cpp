@@ -5,6 +5,8 @@
 //   build/bench/umbra_bench_scene --full     + the 100k-building city
 //   build/bench/umbra_bench_scene --quick    Taunton once, 1k city
 //   build/bench/umbra_bench_scene --city N   one synthetic city of N buildings
+//   build/bench/umbra_bench_scene --decimation   Taunton decimation only (joined and bare terrain vs greedy TIN,
+//                                                median of 3, no certificate): the quick loop for tuning decimation
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -198,6 +200,47 @@ void run_case(const Case& c, int repeats, bool with_tin, bool hausdorff) {
     std::fflush(stdout);
 }
 
+// Decimation figures only (no certificate), medians of `repeats`: joined Taunton and its bare terrain against the
+// greedy-insertion TIN at the same bound, each result's bound measured independently (vertical_error_at_nodes).
+void run_decimation(const Case& c, int repeats) {
+    const Vec3 origin{std::round(c.grid.origin_x + 0.5 * c.grid.cols * c.grid.cell_dx),
+                      std::round(c.grid.origin_y - 0.5 * c.grid.rows * c.grid.cell_dy), 0};
+    DecimateOptions dopt;
+    dopt.max_vertical_error_m = 0.5;
+    const TerrainMesh terrain = facet_grid(c.grid, origin);
+    const JoinResult j = join_buildings(terrain, c.grid, c.footprints, JoinOptions{}, false);
+    std::vector<double> t_joined, t_bare, t_tin;
+    DecimateResult dj, db;
+    TriangleMesh tin;
+    for (int rep = 0; rep < repeats; ++rep) {
+        auto t0 = Clock::now();
+        dj = decimate(j.mesh, dopt, &c.grid);
+        t_joined.push_back(since(t0));
+        t0 = Clock::now();
+        db = decimate(terrain.mesh, dopt, &c.grid);
+        t_bare.push_back(since(t0));
+        t0 = Clock::now();
+        tin = greedy_insertion_tin(c.grid, origin, dopt.max_vertical_error_m);
+        t_tin.push_back(since(t0));
+    }
+    const double tin_err = vertical_error_at_nodes(tin, c.grid).max_m;
+    const MeshReport rj = check_mesh(dj.mesh), rb = check_mesh(db.mesh);
+    std::printf("== %s decimation at %.2f m, medians of %d\n", c.name.c_str(), dopt.max_vertical_error_m, repeats);
+    for (const auto* d : {&dj, &db}) {
+        const MeshReport& r = d == &dj ? rj : rb;
+        std::printf("  %-7s %8zu -> %zu polygons / %zu contours -> %7zu triangles (%.2fx), %zu Steiner, kept %zu, raw "
+                    "%zu, passes %zu, max err %.3f m, %.3f s; mesh ok=%d loops=%zu tjunctions=%zu nonmanifold=%zu\n",
+                    d == &dj ? "joined" : "bare", d->triangles_before, d->polygons, d->contours, d->triangles_after,
+                    double(d->triangles_before) / double(std::max<std::size_t>(1, d->triangles_after)),
+                    d->steiner_points, d->kept_polygons, d->raw_boundary_polygons, d->passes, d->max_vertical_error_m,
+                    median(d == &dj ? t_joined : t_bare), int(r.ok()), r.boundary_loops, r.t_junctions,
+                    r.non_manifold_edges);
+    }
+    std::printf("  greedy-insertion TIN %zu triangles, max err %.3f m, %.3f s\n", tin.triangle_count(), tin_err,
+                median(t_tin));
+    std::fflush(stdout);
+}
+
 // Each case in a child process: its peak RSS is its own.
 void in_child(const std::function<void()>& body, const std::string& name) {
     std::fflush(stdout);
@@ -218,10 +261,16 @@ void in_child(const std::function<void()>& body, const std::string& name) {
 int main(int argc, char** argv) {
     bool full = false, quick = false;
     int only_city = 0;
+    bool decimation = false;
     for (int i = 1; i < argc; ++i) {
+        decimation = decimation || std::strcmp(argv[i], "--decimation") == 0;
         full = full || std::strcmp(argv[i], "--full") == 0;
         quick = quick || std::strcmp(argv[i], "--quick") == 0;
         if (std::strcmp(argv[i], "--city") == 0 && i + 1 < argc) only_city = std::atoi(argv[++i]);
+    }
+    if (decimation) {
+        run_decimation(taunton(), quick ? 1 : 3);
+        return 0;
     }
     if (only_city > 0) {  // one synthetic city only: --city 100000
         in_child([&] { run_case(synthetic_city(only_city), 1, false, false); }, "city " + std::to_string(only_city));

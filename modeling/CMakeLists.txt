@@ -22,6 +22,7 @@ target_link_libraries(umbra_modeling PRIVATE nlohmann_json::nlohmann_json)
 # Scene decimation, evaluation, certificate and exports (issue 3); CGAL only in src/greedy_tin.cpp (Delaunay baseline).
 target_sources(umbra_modeling PRIVATE
   src/decimate.cpp
+  src/decimate_refine.cpp  # CGAL: refinement of terrain polygons (greedy insertion + vertex removal)
   src/greedy_tin.cpp
   src/certificate.cpp
   src/scene_export.cpp

@@ -10,11 +10,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <memory>
 #include <numeric>
 #include <sstream>
 #include <unordered_map>
 
 #include "internal/cdt.hpp"
+#include "internal/decimate_refine.hpp"
 #include "internal/locate.hpp"
 #include "umbra/modeling/mesh_checks.hpp"
 #include "umbra/geo/error.hpp"
@@ -129,6 +133,7 @@ struct Cluster {
     bool kept = false, raw = false, dirty = true;
     std::vector<std::array<std::uint32_t, 3>> out;  // re-triangulation (when not kept)
     std::size_t rings = 0;
+    std::size_t steiner = 0;  // grid nodes inside the polygon's triangulation (refined terrain)
 };
 
 struct Chain {
@@ -145,26 +150,34 @@ double point_segment_distance3(const Vec3& p, const Vec3& a, const Vec3& b) {
     return norm(p - (a + d * t));
 }
 
-// Douglas–Peucker on verts[i0..i1] (inclusive); marks kept interior vertices.
-void douglas_peucker(const std::vector<Vec3>& V, const std::vector<std::uint32_t>& verts, std::size_t i0,
-                     std::size_t i1, double tol, std::vector<std::uint8_t>& keep) {
+// Douglas–Peucker on the span [i0, i1] (inclusive) of a chain; marks kept interior vertices. `split(a, b)` returns
+// the index in (a, b) to split the span at, or 0 when the segment a–b may replace it.
+template <class Split>
+void douglas_peucker(std::size_t i0, std::size_t i1, std::vector<std::uint8_t>& keep, Split&& split) {
     std::vector<std::pair<std::size_t, std::size_t>> stack{{i0, i1}};
     while (!stack.empty()) {
         const auto [a, b] = stack.back();
         stack.pop_back();
         if (b <= a + 1) continue;
-        double worst = -1;
-        std::size_t at = a;
-        for (std::size_t k = a + 1; k < b; ++k) {
-            const double dist = point_segment_distance3(V[verts[k]], V[verts[a]], V[verts[b]]);
-            if (dist > worst) worst = dist, at = k;
-        }
-        if (worst > tol) {
+        const std::size_t at = split(a, b);
+        if (at != 0) {
             keep[at] = 1;
             stack.push_back({a, at});
             stack.push_back({at, b});
         }
     }
+}
+
+// Classic split rule: the vertex farthest from the segment (3-D distance), when farther than tol.
+std::size_t farthest_beyond(const std::vector<Vec3>& V, const std::vector<std::uint32_t>& verts, std::size_t a,
+                            std::size_t b, double tol) {
+    double worst = -1;
+    std::size_t at = a;
+    for (std::size_t k = a + 1; k < b; ++k) {
+        const double dist = point_segment_distance3(V[verts[k]], V[verts[a]], V[verts[b]]);
+        if (dist > worst) worst = dist, at = k;
+    }
+    return worst > tol ? at : 0;
 }
 
 class Decimator {
@@ -175,6 +188,10 @@ public:
         DecimateResult res;
         res.triangles_before = M.triangles.size();
         m_has_dem = dem != nullptr;
+        if (dem) {
+            m_nodes = std::make_unique<internal::TerrainNodes>(M, *dem);
+            m_cell_m = std::max(dem->cell_dx, dem->cell_dy);
+        }
         build_twins();
         grow_clusters();
         absorb_fragments();
@@ -207,6 +224,7 @@ public:
             res.contours += c.rings;
             res.kept_polygons += c.kept ? 1 : 0;
             res.raw_boundary_polygons += (c.raw && !c.kept) ? 1 : 0;
+            res.steiner_points += c.kept ? 0 : c.steiner;
         }
         res.triangles_after = res.mesh.triangles.size();
         return res;
@@ -228,6 +246,16 @@ private:
     // construction: boundary and nodes within b/2 of one plane are within b of each other).
     double plane_tolerance() const { return (m_has_dem ? 0.75 : 0.5) * opt.max_vertical_error_m; }
     bool m_has_dem = false;
+    // With a DEM, terrain polygons are refined (decimate_refine.cpp): their clusters grow by angle only, since the
+    // bound no longer depends on the cluster being planar, and it is met by inserting grid nodes.
+    std::unique_ptr<internal::TerrainNodes> m_nodes;
+    double m_cell_m = 1;
+    bool refined(SurfaceKind kind) const { return m_nodes && kind == SurfaceKind::terrain; }
+    // The plane tolerance a cluster of this kind grows with (infinite: angle only).
+    double growth_tolerance(SurfaceKind kind) const {
+        if (refined(kind)) return std::numeric_limits<double>::infinity();
+        return kind == SurfaceKind::terrain ? plane_tolerance() : std::min(plane_tolerance(), 1e-3);
+    }
 
     std::uint32_t vert(std::uint32_t he) const { return M.triangles[he / 3][he % 3]; }
     std::uint32_t vert_next(std::uint32_t he) const { return M.triangles[he / 3][(he % 3 + 1) % 3]; }
@@ -268,7 +296,6 @@ private:
     void grow_clusters() {
         const std::size_t nt = M.triangles.size();
         cluster.assign(nt, none);
-        const double tol = plane_tolerance();
         const double cos_max = std::cos(std::max(1e-4, opt.merge_grade * 45.0) * M_PI / 180.0);
         std::vector<std::uint32_t> queue;
         for (std::uint32_t seed = 0; seed < nt; ++seed) {
@@ -287,7 +314,8 @@ private:
             // Walls and roofs merge only within one plane (1 mm, 0.01°): footprint corners stay exact, so the
             // decimated buildings keep their outlines and no terrain creeps under a footprint.
             const bool flat_only = C.kind != SurfaceKind::terrain;
-            const double ftol = flat_only ? std::min(tol, 1e-3) : tol;
+            const double ftol = growth_tolerance(C.kind);
+            const bool by_angle = refined(C.kind);
             const double fcos = flat_only ? std::cos(0.01 * M_PI / 180.0) : cos_max;
             Plane& P = C.plane;
             P.ref = M.vertices[st[0]];
@@ -311,8 +339,8 @@ private:
                     const Vec3 ng = M.normal(g);
                     if (dot(ng, pn) < fcos) continue;
                     const auto& gt = M.triangles[g];
-                    if (P.distance(M.vertices[gt[0]]) > ftol || P.distance(M.vertices[gt[1]]) > ftol ||
-                        P.distance(M.vertices[gt[2]]) > ftol)
+                    if (!by_angle && (P.distance(M.vertices[gt[0]]) > ftol || P.distance(M.vertices[gt[1]]) > ftol ||
+                                      P.distance(M.vertices[gt[2]]) > ftol))
                         continue;
                     cluster[g] = id;
                     C.faces.push_back(g);
@@ -323,7 +351,7 @@ private:
                         next_refit *= 2;
                         Plane Q = P;
                         bool ok = fit(sums, Q, normal_sum);
-                        for (std::size_t i = 0; ok && i < C.faces.size(); ++i)
+                        for (std::size_t i = 0; ok && !by_angle && i < C.faces.size(); ++i)
                             for (auto v : M.triangles[C.faces[i]]) ok = ok && Q.distance(M.vertices[v]) <= ftol;
                         if (ok) P = Q, pn = P.normal();
                         else refit = false;
@@ -337,8 +365,8 @@ private:
     // are all within tolerance of an adjacent large cluster's plane moves into it (the plane is not refitted, so the
     // cluster's invariant holds); emptied clusters are dropped and the ids compacted.
     void absorb_fragments() {
-        const double tol = plane_tolerance();
-        constexpr std::size_t small = 4;
+        const double tol = growth_tolerance(SurfaceKind::terrain);
+        const std::size_t small = m_nodes ? fragment_faces() : 4;
         for (int round = 0; round < 3; ++round) {
             bool moved = false;
             for (std::uint32_t id = 0; id < clusters.size(); ++id) {
@@ -449,10 +477,15 @@ private:
         for (auto& ch : chains) {
             const std::size_t n = ch.verts.size();
             keep.assign(n, ch.raw ? 1 : 0);
+            const bool terrain = refined(clusters[ch.c1].kind) && (ch.c2 == none || refined(clusters[ch.c2].kind));
+            const std::vector<std::uint32_t>* vs = &ch.verts;
+            auto split = [&](std::size_t a, std::size_t b) {
+                return terrain ? terrain_split(*vs, a, b) : farthest_beyond(M.vertices, *vs, a, b, tol);
+            };
             if (!ch.raw) {
                 if (!ch.closed) {
                     keep[0] = keep[n - 1] = 1;
-                    douglas_peucker(M.vertices, ch.verts, 0, n - 1, tol, keep);
+                    douglas_peucker(0, n - 1, keep, split);
                 } else {
                     std::size_t far = 0;
                     double best = -1;
@@ -464,8 +497,9 @@ private:
                     loop.push_back(ch.verts[0]);
                     keep.push_back(0);
                     keep[0] = keep[far] = 1;
-                    douglas_peucker(M.vertices, loop, 0, far, tol, keep);
-                    douglas_peucker(M.vertices, loop, far, n, tol, keep);
+                    vs = &loop;
+                    douglas_peucker(0, far, keep, split);
+                    douglas_peucker(far, n, keep, split);
                     keep.pop_back();
                     if (std::count(keep.begin(), keep.end(), 1) < 3) std::fill(keep.begin(), keep.end(), 1);
                 }
@@ -474,6 +508,72 @@ private:
                 if (keep[k]) kept[ch.verts[k]] = 1;
         }
     }
+
+    // Split rule for a chain between two refined terrain polygons (or one and the border). The chain is a staircase
+    // of grid edges, so the plain 3-D rule at 3/4 of the bound would keep nearly every step. Here a segment may
+    // replace the span when every vertex of the span is within terrain_chain_cells() cells of it in plan and within
+    // the bound of its height there (the refinement inserts what the polygons then need), and every grid node lying
+    // exactly on the segment is within the bound: such a node is on an edge both polygons share, where neither may
+    // insert it. Otherwise the span is split at the vertex of largest deviation (in units of those tolerances).
+    std::size_t terrain_split(const std::vector<std::uint32_t>& verts, std::size_t a, std::size_t b) const {
+        const Vec3 &A = M.vertices[verts[a]], &B = M.vertices[verts[b]];
+        const double bound = opt.max_vertical_error_m, xy_tol = terrain_chain_cells() * m_cell_m;
+        const double dx = B.x - A.x, dy = B.y - A.y, l2 = dx * dx + dy * dy;
+        double worst = -1;
+        std::size_t at = a + 1;
+        for (std::size_t k = a + 1; k < b; ++k) {
+            const Vec3& P = M.vertices[verts[k]];
+            const double t = l2 > 0 ? std::clamp(((P.x - A.x) * dx + (P.y - A.y) * dy) / l2, 0.0, 1.0) : 0.0;
+            const double plan = std::hypot(P.x - (A.x + t * dx), P.y - (A.y + t * dy));
+            const double vertical = std::abs(P.z - (A.z + t * (B.z - A.z)));
+            const double dev = std::max(plan / xy_tol, vertical / bound);
+            if (dev > worst) worst = dev, at = k;
+        }
+        if (worst > 1 || !nodes_on_segment_within(A, B)) return at;
+        return 0;
+    }
+
+    // True when every grid node (with a source terrain vertex) lying on segment A–B in plan is within the bound of
+    // the segment's height there.
+    bool nodes_on_segment_within(const Vec3& A, const Vec3& B) const {
+        const internal::TerrainNodes& N = *m_nodes;
+        const double bound = opt.max_vertical_error_m, eps = 1e-7;
+        const double dx = B.x - A.x, dy = B.y - A.y;
+        auto check = [&](int c, int r, double t) {
+            const std::uint32_t v = N.vertex[N.grid->index(c, r)];
+            return v == none || std::abs(A.z + t * (B.z - A.z) - M.vertices[v].z) <= bound;
+        };
+        if (std::abs(dx) >= std::abs(dy)) {
+            if (dx == 0) return true;
+            int c0, c1;
+            N.cols_in(std::min(A.x, B.x), std::max(A.x, B.x), c0, c1);
+            for (int c = c0; c <= c1; ++c) {
+                const double t = (N.x(c) - A.x) / dx, y = A.y + t * dy;
+                int r0, r1;
+                N.rows_in(y - eps, y + eps, r0, r1);
+                for (int r = r0; r <= r1; ++r)
+                    if (!check(c, r, t)) return false;
+            }
+        } else {
+            int r0, r1;
+            N.rows_in(std::min(A.y, B.y), std::max(A.y, B.y), r0, r1);
+            for (int r = r0; r <= r1; ++r) {
+                const double t = (N.y(r) - A.y) / dy, x = A.x + t * dx;
+                int c0, c1;
+                N.cols_in(x - eps, x + eps, c0, c1);
+                for (int c = c0; c <= c1; ++c)
+                    if (!check(c, r, t)) return false;
+            }
+        }
+        return true;
+    }
+
+    static double env_or(const char* name, double fallback) {
+        const char* s = std::getenv(name);
+        return s ? std::atof(s) : fallback;
+    }
+    double terrain_chain_cells() const { return env_or("UMBRA_DECIM_CHAIN_CELLS", 1.0); }
+    std::size_t fragment_faces() const { return std::size_t(env_or("UMBRA_DECIM_FRAGMENT", 4)); }
 
     void make_raw(std::uint32_t c) {
         Cluster& C = clusters[c];
@@ -583,7 +683,15 @@ private:
         // The triangles must tile the polygon: same area (rings crossing or nested wrongly fail this), and without a
         // pinch exactly n + 2h − 2 of them.
         if (std::abs(tri_area - ring_area) > 1e-9 * ring_area + 1e-12) return false;
-        return cdt.merged_points || C.out.size() == pts.size() + 2 * (rings.size() - 1) - 2;
+        if (!(cdt.merged_points || C.out.size() == pts.size() + 2 * (rings.size() - 1) - 2)) return false;
+        C.steiner = 0;
+        if (!refined(C.kind)) return true;
+        // A pinched polygon (a ring vertex twice) is fine here: the refinement's CDT merges the repeated vertex too.
+        internal::RefineStats stats;
+        if (!internal::refine_terrain_polygon(M.vertices, rings, *m_nodes, opt.max_vertical_error_m, C.out, stats))
+            return false;
+        C.steiner = stats.inserted - stats.removed;
+        return true;
     }
 
     void triangulate_dirty() {

@@ -31,6 +31,7 @@ struct DecimateResult {
     std::size_t kept_polygons = 0;           ///< clusters left as their source triangles (pinched or folding polygon)
     std::size_t raw_boundary_polygons = 0;   ///< clusters whose boundaries were not simplified (crossing or error)
     std::size_t passes = 0;                  ///< re-triangulation passes until every polygon was valid and in bound
+    std::size_t steiner_points = 0;          ///< grid nodes inserted into terrain polygons by the refinement (kept ones)
     double max_vertical_error_m = 0;         ///< measured at the grid nodes (when a DEM was given), metres
     std::size_t nodes_checked = 0;
 };

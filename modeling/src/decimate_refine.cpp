@@ -1,0 +1,282 @@
+// Refinement of a terrain polygon of the decimation (see internal/decimate_refine.hpp).
+//
+// Why: a cluster whose re-triangulation uses only its ring vertices (thesis Algorithm 8) must be planar to within the
+// bound, and on a DEM quantized to 1 m a sloped plane cannot hold its nodes within 3/4 of 0.5 m, so only exactly flat
+// regions merged (issue 3). Here a terrain cluster grows by angle alone and its polygon is triangulated as a
+// constrained Delaunay triangulation of its rings, refined by greedy insertion (Garland & Heckbert 1995, "Fast
+// polygonal approximation of terrains and height fields", algorithm III) of the grid node of largest vertical error,
+// restricted to the polygon, until every node inside is within the bound. The Steiner points are grid nodes the source
+// terrain has a vertex at, so the output's vertices stay a subset of the input's; the rings are constraints, so the
+// shared boundary chains are untouched and neighbouring polygons still meet vertex to vertex.
+//
+// Greedy insertion never takes a point back: a node inserted early, when its triangle was large, is often redundant
+// once finer nodes around it are in. A vertex-removal pass (the decimation step of "refinement + decimation" schemes,
+// e.g. Heckbert & Garland 1997 §4) tries each inserted vertex in insertion order: remove it, let the CDT re-triangulate
+// its star (Delaunay hole filling), and keep the removal when every node of the new triangles is within the bound;
+// otherwise the vertex is put back. Greedy insertion then runs again for any triangle left out of bound (a re-inserted
+// vertex can give a different Delaunay star where nodes are cocircular), so the bound holds at every node on exit.
+#include "internal/decimate_refine.hpp"
+
+#include <CGAL/Constrained_Delaunay_triangulation_2.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Triangulation_face_base_with_info_2.h>
+#include <CGAL/Triangulation_vertex_base_with_info_2.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <deque>
+#include <queue>
+
+namespace umbra::modeling::internal {
+
+TerrainNodes::TerrainNodes(const TriangleMesh& mesh, const geo::ElevationGrid& g) : grid(&g), origin(mesh.origin) {
+    vertex.assign(std::size_t(g.cols) * std::size_t(g.rows), ~0u);
+    std::vector<std::uint8_t> terrain(mesh.vertices.size(), 0);
+    for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
+        if (mesh.kind[t] == SurfaceKind::terrain)
+            for (auto v : mesh.triangles[t]) terrain[v] = 1;
+    for (std::uint32_t v = 0; v < mesh.vertices.size(); ++v) {
+        if (!terrain[v]) continue;
+        const Vec3& p = mesh.vertices[v];
+        const int c = int(std::lround((p.x + origin.x - g.origin_x) / g.cell_dx - 0.5));
+        const int r = int(std::lround((g.origin_y - (p.y + origin.y)) / g.cell_dy - 0.5));
+        if (c < 0 || r < 0 || c >= g.cols || r >= g.rows || !g.is_valid(c, r)) continue;
+        if (std::abs(x(c) - p.x) > 1e-6 || std::abs(y(r) - p.y) > 1e-6) continue;
+        std::uint32_t& slot = vertex[g.index(c, r)];
+        if (slot == ~0u) slot = v;  // pinch copies (facet_grid) share a node: the first is enough
+    }
+}
+
+namespace {
+
+using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+struct VertexInfo {
+    std::uint32_t id = ~0u;  // source vertex
+};
+struct FaceInfo {
+    signed char in = -1;  // 1 inside the polygon, 0 outside, −1 not yet known (a face CGAL just made)
+};
+using Vb = CGAL::Triangulation_vertex_base_with_info_2<VertexInfo, K>;
+using Fbb = CGAL::Triangulation_face_base_with_info_2<FaceInfo, K>;
+using Fb = CGAL::Constrained_triangulation_face_base_2<K, Fbb>;
+using Tds = CGAL::Triangulation_data_structure_2<Vb, Fb>;
+using Cdt = CGAL::Constrained_Delaunay_triangulation_2<K, Tds, CGAL::Exact_predicates_tag>;
+using VH = Cdt::Vertex_handle;
+using FH = Cdt::Face_handle;
+
+struct Worst {
+    double err = -1;
+    std::uint32_t node = 0;
+};
+
+struct Entry {
+    double err;
+    std::uint32_t node;
+    VH v[3];
+    // Largest error first; ties by node index, so the order does not depend on addresses.
+    bool operator<(const Entry& o) const { return err < o.err || (err == o.err && node > o.node); }
+};
+
+class Refiner {
+public:
+    Refiner(const std::vector<Vec3>& V, const TerrainNodes& nodes, double bound) : V(V), N(nodes), bound(bound) {}
+
+    bool run(const std::vector<std::vector<std::uint32_t>>& rings, std::vector<std::array<std::uint32_t, 3>>& out,
+             RefineStats& stats) {
+        build(rings);
+        for (auto f = cdt.finite_faces_begin(); f != cdt.finite_faces_end(); ++f)
+            if (f->info().in == 1) push(f);
+        if (!insert_all(stats)) return false;
+        removal_pass(stats);
+        if (!insert_all(stats)) return false;
+        out.clear();
+        for (auto f = cdt.finite_faces_begin(); f != cdt.finite_faces_end(); ++f)
+            if (f->info().in == 1)
+                out.push_back({f->vertex(0)->info().id, f->vertex(1)->info().id, f->vertex(2)->info().id});
+        return true;
+    }
+
+private:
+    const std::vector<Vec3>& V;
+    const TerrainNodes& N;
+    const double bound;
+    Cdt cdt;
+    std::priority_queue<Entry> heap;
+    std::vector<VH> steiner;  // inserted vertices, in insertion order (null once removed)
+
+    K::Point_2 point_of(std::uint32_t v) const { return K::Point_2(V[v].x, V[v].y); }
+
+    void build(const std::vector<std::vector<std::uint32_t>>& rings) {
+        std::vector<std::vector<VH>> handles;
+        for (const auto& r : rings) {
+            auto& h = handles.emplace_back();
+            for (auto v : r) {
+                VH vh = cdt.insert(point_of(v));
+                if (vh->info().id == ~0u) vh->info().id = v;
+                h.push_back(vh);
+            }
+        }
+        for (const auto& h : handles)
+            for (std::size_t i = 0; i < h.size(); ++i)
+                if (h[i] != h[(i + 1) % h.size()]) cdt.insert_constraint(h[i], h[(i + 1) % h.size()]);
+        // Inside = odd number of constrained edges crossed from the infinite face (CGAL polygon_triangulation example).
+        for (auto f = cdt.all_faces_begin(); f != cdt.all_faces_end(); ++f) f->info().in = -1;
+        std::deque<std::pair<FH, int>> border{{cdt.infinite_face(), 0}};
+        while (!border.empty()) {
+            auto [start, level] = border.front();
+            border.pop_front();
+            if (start->info().in != -1) continue;
+            std::deque<FH> queue{start};
+            start->info().in = static_cast<signed char>(level % 2);
+            while (!queue.empty()) {
+                FH f = queue.front();
+                queue.pop_front();
+                for (int i = 0; i < 3; ++i) {
+                    FH n = f->neighbor(i);
+                    if (n->info().in != -1) continue;
+                    if (cdt.is_constrained(Cdt::Edge(f, i))) {
+                        border.push_back({n, level + 1});
+                    } else {
+                        n->info().in = static_cast<signed char>(level % 2);
+                        queue.push_back(n);
+                    }
+                }
+            }
+        }
+    }
+
+    // The node of largest vertical error inside triangle f (grid nodes with a source vertex; edges and corners
+    // included, so a node on an edge is seen from both sides).
+    Worst scan(FH f) const {
+        Worst w;
+        const Vec3 &a = V[f->vertex(0)->info().id], &b = V[f->vertex(1)->info().id], &c = V[f->vertex(2)->info().id];
+        const double det = (b.x - a.x) * (c.y - a.y) - (c.x - a.x) * (b.y - a.y);
+        if (!(std::abs(det) > 0)) return w;
+        int c0, c1, r0, r1;
+        N.cols_in(std::min({a.x, b.x, c.x}), std::max({a.x, b.x, c.x}), c0, c1);
+        N.rows_in(std::min({a.y, b.y, c.y}), std::max({a.y, b.y, c.y}), r0, r1);
+        const double eps = 1e-12;
+        const geo::ElevationGrid& g = *N.grid;
+        for (int r = r0; r <= r1; ++r) {
+            const double y = N.y(r);
+            for (int col = c0; col <= c1; ++col) {
+                const std::uint32_t n = std::uint32_t(g.index(col, r));
+                const std::uint32_t v = N.vertex[n];
+                if (v == ~0u) continue;
+                const double x = N.x(col);
+                const double l1 = ((x - a.x) * (c.y - a.y) - (c.x - a.x) * (y - a.y)) / det;
+                const double l2 = ((b.x - a.x) * (y - a.y) - (x - a.x) * (b.y - a.y)) / det;
+                if (l1 < -eps || l2 < -eps || l1 + l2 > 1 + eps) continue;
+                const double z = a.z + l1 * (b.z - a.z) + l2 * (c.z - a.z);
+                const double e = std::abs(z - V[v].z);
+                if (e > w.err || (e == w.err && n < w.node)) w.err = e, w.node = n;
+            }
+        }
+        return w;
+    }
+
+    // Scans f and queues it when a node inside is out of bound; returns that node's error.
+    double push(FH f) {
+        const Worst w = scan(f);
+        if (w.err > bound) heap.push(Entry{w.err, w.node, {f->vertex(0), f->vertex(1), f->vertex(2)}});
+        return w.err;
+    }
+
+    VH insert_node(std::uint32_t v, FH hint) {
+        VH vh = cdt.insert(point_of(v), hint);
+        vh->info().id = v;
+        // Delaunay insertion re-triangulates exactly the star of the new vertex, all inside the polygon (the conflict
+        // region never crosses a constrained edge).
+        Cdt::Face_circulator fc = cdt.incident_faces(vh), done = fc;
+        do {
+            fc->info().in = 1;
+        } while (++fc != done);
+        return vh;
+    }
+
+    void push_star(VH vh) {
+        Cdt::Face_circulator fc = cdt.incident_faces(vh), done = fc;
+        do {
+            push(fc);
+        } while (++fc != done);
+    }
+
+    // Greedy insertion until the heap is empty. False when a node out of bound sits on a ring edge or vertex.
+    bool insert_all(RefineStats& stats) {
+        while (!heap.empty()) {
+            const Entry e = heap.top();
+            heap.pop();
+            FH f;
+            if (!cdt.is_face(e.v[0], e.v[1], e.v[2], f)) continue;  // stale: the face was split since
+            const std::uint32_t v = N.vertex[e.node];
+            Cdt::Locate_type lt;
+            int li;
+            FH at = cdt.locate(point_of(v), lt, li, f);
+            if (lt == Cdt::VERTEX || (lt == Cdt::EDGE && cdt.is_constrained(Cdt::Edge(at, li)))) {
+                if (std::getenv("UMBRA_DECIM_DEBUG"))
+                    std::fprintf(stderr, "refine fail: lt=%d node %u err %.3f at (%.2f, %.2f) v%u z=%.2f\n", int(lt), e.node, e.err,
+                                 V[v].x, V[v].y, v, V[v].z);
+                return false;
+            }
+            VH vh = insert_node(v, at);
+            steiner.push_back(vh);
+            ++stats.inserted;
+            push_star(vh);
+        }
+        return true;
+    }
+
+    void removal_pass(RefineStats& stats) {
+        std::vector<VH> around;
+        std::vector<FH> fresh;
+        const std::size_t count = steiner.size();
+        for (std::size_t i = 0; i < count; ++i) {
+            VH vh = steiner[i];
+            if (vh == VH()) continue;
+            around.clear();
+            Cdt::Vertex_circulator vc = cdt.incident_vertices(vh), done = vc;
+            do {
+                around.push_back(vc);
+            } while (++vc != done);
+            const std::uint32_t id = vh->info().id;
+            cdt.remove(vh);
+            // The faces filling the hole are the new ones (info −1) around the former neighbours.
+            fresh.clear();
+            for (VH u : around) {
+                Cdt::Face_circulator fc = cdt.incident_faces(u), fdone = fc;
+                do {
+                    if (!cdt.is_infinite(fc) && fc->info().in == -1) {
+                        fc->info().in = 1;
+                        fresh.push_back(fc);
+                    }
+                } while (++fc != fdone);
+            }
+            bool ok = true;
+            for (FH f : fresh)
+                if (!(scan(f).err <= bound)) {
+                    ok = false;
+                    break;
+                }
+            if (ok) {
+                steiner[i] = VH();
+                ++stats.removed;
+                continue;
+            }
+            VH back = insert_node(id, fresh.empty() ? FH() : fresh.front());
+            steiner[i] = back;
+            push_star(back);
+        }
+    }
+};
+
+}  // namespace
+
+bool refine_terrain_polygon(const std::vector<Vec3>& vertices, const std::vector<std::vector<std::uint32_t>>& rings,
+                            const TerrainNodes& nodes, double bound_m,
+                            std::vector<std::array<std::uint32_t, 3>>& triangles, RefineStats& stats) {
+    Refiner r(vertices, nodes, bound_m);
+    return r.run(rings, triangles, stats);
+}
+
+}  // namespace umbra::modeling::internal

@@ -1,0 +1,54 @@
+// Terrain polygons of the decimation refined by greedy insertion of their own grid nodes (decimate_refine.cpp).
+// Private to the modeling module; CGAL stays in the .cpp.
+#pragma once
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "umbra/geo/raster.hpp"
+#include "umbra/modeling/mesh.hpp"
+
+namespace umbra::modeling::internal {
+
+/// The DEM nodes at which the source terrain has a vertex: the nodes the bound is about, and the only Steiner points
+/// the refinement may insert (so the decimated vertices stay a subset of the input's).
+struct TerrainNodes {
+    const geo::ElevationGrid* grid = nullptr;
+    Vec3 origin;                         ///< the mesh's origin (local = CRS − origin)
+    std::vector<std::uint32_t> vertex;   ///< per grid node: a source terrain vertex there, or ~0u
+
+    /// Maps every terrain vertex of `mesh` that sits on a node of `grid` (to 1e-6 m).
+    TerrainNodes(const TriangleMesh& mesh, const geo::ElevationGrid& grid);
+
+    double x(int col) const { return grid->node_x(col) - origin.x; }
+    double y(int row) const { return grid->node_y(row) - origin.y; }
+    /// Columns (rows) whose nodes lie in [lo, hi] (local metres), clamped to the grid; empty when c0 > c1.
+    void cols_in(double lo, double hi, int& c0, int& c1) const {
+        c0 = std::max(0, int(std::ceil((lo + origin.x - grid->origin_x) / grid->cell_dx - 0.5 - 1e-9)));
+        c1 = std::min(grid->cols - 1, int(std::floor((hi + origin.x - grid->origin_x) / grid->cell_dx - 0.5 + 1e-9)));
+    }
+    void rows_in(double lo, double hi, int& r0, int& r1) const {
+        // node_y decreases with the row: y in [lo, hi] ⇔ row in [(origin_y − hi)/dy − ½, (origin_y − lo)/dy − ½]
+        r0 = std::max(0, int(std::ceil((grid->origin_y - (hi + origin.y)) / grid->cell_dy - 0.5 - 1e-9)));
+        r1 = std::min(grid->rows - 1, int(std::floor((grid->origin_y - (lo + origin.y)) / grid->cell_dy - 0.5 + 1e-9)));
+    }
+};
+
+struct RefineStats {
+    std::size_t inserted = 0;  ///< Steiner points (grid nodes) inserted by greedy insertion, in all rounds
+    std::size_t removed = 0;   ///< of those, removed again by the vertex-removal pass
+};
+
+/// Triangulates one terrain polygon (rings of source vertex ids: outer CCW seen from above, holes CW; the caller has
+/// checked that its plain CDT tiles it) and refines it: the grid node of largest vertical error inside a triangle is
+/// inserted (Garland & Heckbert 1995 greedy insertion, restricted to the polygon) until every node inside is within
+/// `bound_m`; then a vertex-removal pass drops inserted vertices whose removal keeps every node of their star within
+/// the bound. Triangles are source vertex ids, counter-clockwise seen from above. Returns false when a node out of
+/// bound lies on a ring edge (inserting it there would split an edge the neighbouring polygon shares): the caller
+/// then takes the rings unsimplified.
+bool refine_terrain_polygon(const std::vector<Vec3>& vertices, const std::vector<std::vector<std::uint32_t>>& rings,
+                            const TerrainNodes& nodes, double bound_m,
+                            std::vector<std::array<std::uint32_t, 3>>& triangles, RefineStats& stats);
+
+}  // namespace umbra::modeling::internal
