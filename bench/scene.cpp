@@ -39,6 +39,13 @@ using Clock = std::chrono::steady_clock;
 
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
+// CPU seconds of this process (user + system): on a shared, loaded machine wall time mostly measures the others.
+double cpu_s() {
+    rusage ru{};
+    getrusage(RUSAGE_SELF, &ru);
+    return double(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + 1e-6 * double(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+}
+
 double median(std::vector<double> v) {
     std::sort(v.begin(), v.end());
     return v.empty() ? 0 : (v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]));
@@ -209,19 +216,20 @@ void run_decimation(const Case& c, int repeats) {
     dopt.max_vertical_error_m = 0.5;
     const TerrainMesh terrain = facet_grid(c.grid, origin);
     const JoinResult j = join_buildings(terrain, c.grid, c.footprints, JoinOptions{}, false);
-    std::vector<double> t_joined, t_bare, t_tin;
+    std::vector<double> t_joined, t_bare, t_tin, c_joined, c_bare, c_tin;
     DecimateResult dj, db;
     TriangleMesh tin;
     for (int rep = 0; rep < repeats; ++rep) {
         auto t0 = Clock::now();
+        double c0 = cpu_s();
         dj = decimate(j.mesh, dopt, &c.grid);
-        t_joined.push_back(since(t0));
-        t0 = Clock::now();
+        t_joined.push_back(since(t0)), c_joined.push_back(cpu_s() - c0);
+        t0 = Clock::now(), c0 = cpu_s();
         db = decimate(terrain.mesh, dopt, &c.grid);
-        t_bare.push_back(since(t0));
-        t0 = Clock::now();
+        t_bare.push_back(since(t0)), c_bare.push_back(cpu_s() - c0);
+        t0 = Clock::now(), c0 = cpu_s();
         tin = greedy_insertion_tin(c.grid, origin, dopt.max_vertical_error_m);
-        t_tin.push_back(since(t0));
+        t_tin.push_back(since(t0)), c_tin.push_back(cpu_s() - c0);
     }
     const double tin_err = vertical_error_at_nodes(tin, c.grid).max_m;
     const MeshReport rj = check_mesh(dj.mesh), rb = check_mesh(db.mesh);
@@ -229,15 +237,16 @@ void run_decimation(const Case& c, int repeats) {
     for (const auto* d : {&dj, &db}) {
         const MeshReport& r = d == &dj ? rj : rb;
         std::printf("  %-7s %8zu -> %zu polygons / %zu contours -> %7zu triangles (%.2fx), %zu Steiner, kept %zu, raw "
-                    "%zu, passes %zu, max err %.3f m, %.3f s; mesh ok=%d loops=%zu tjunctions=%zu nonmanifold=%zu\n",
+                    "%zu, passes %zu, max err %.3f m, %.3f s (cpu %.3f s); mesh ok=%d loops=%zu tjunctions=%zu "
+                    "nonmanifold=%zu\n",
                     d == &dj ? "joined" : "bare", d->triangles_before, d->polygons, d->contours, d->triangles_after,
                     double(d->triangles_before) / double(std::max<std::size_t>(1, d->triangles_after)),
                     d->steiner_points, d->kept_polygons, d->raw_boundary_polygons, d->passes, d->max_vertical_error_m,
-                    median(d == &dj ? t_joined : t_bare), int(r.ok()), r.boundary_loops, r.t_junctions,
+                    median(d == &dj ? t_joined : t_bare), median(d == &dj ? c_joined : c_bare), int(r.ok()), r.boundary_loops, r.t_junctions,
                     r.non_manifold_edges);
     }
-    std::printf("  greedy-insertion TIN %zu triangles, max err %.3f m, %.3f s\n", tin.triangle_count(), tin_err,
-                median(t_tin));
+    std::printf("  greedy-insertion TIN %zu triangles, max err %.3f m, %.3f s (cpu %.3f s)\n", tin.triangle_count(),
+                tin_err, median(t_tin), median(c_tin));
     std::fflush(stdout);
 }
 

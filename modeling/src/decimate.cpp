@@ -9,11 +9,15 @@
 #include "umbra/modeling/decimate.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <limits>
 #include <memory>
 #include <numeric>
+#include <thread>
+#include <atomic>
 #include <sstream>
 #include <unordered_map>
 
@@ -134,6 +138,8 @@ struct Cluster {
     std::vector<std::array<std::uint32_t, 3>> out;  // re-triangulation (when not kept)
     std::size_t rings = 0;
     std::size_t steiner = 0;  // grid nodes inside the polygon's triangulation (refined terrain)
+    bool pending = false;     // refined terrain: rings valid, refinement still to run
+    std::vector<std::vector<std::uint32_t>> ring_ids;  // refined terrain: the rings it is to run on
 };
 
 struct Chain {
@@ -192,19 +198,31 @@ public:
             m_nodes = std::make_unique<internal::TerrainNodes>(M, *dem);
             m_cell_m = std::max(dem->cell_dx, dem->cell_dy);
         }
+        const bool debug = std::getenv("UMBRA_DECIM_DEBUG") != nullptr;
+        auto t0 = std::chrono::steady_clock::now();
+        auto lap = [&](const char* what) {
+            if (!debug) return;
+            const auto t1 = std::chrono::steady_clock::now();
+            std::fprintf(stderr, "  decimate %-12s %.3f s\n", what, std::chrono::duration<double>(t1 - t0).count());
+            t0 = t1;
+        };
         build_twins();
         grow_clusters();
         absorb_fragments();
         build_chains();
+        lap("clusters");
         std::vector<Node> nodes;
         if (dem) nodes = dem_nodes(*dem);
         simplify_chains();
+        lap("chains");
         for (int pass = 0;; ++pass) {
             res.passes = std::size_t(pass) + 1;
             triangulate_dirty();
+            lap("triangulate");
             assemble(res);
             const bool last = pass >= 40;
             bool again = check_nodes(nodes, res, last);
+            lap("check_nodes");
             if (!again) {
                 // Chains simplified independently may cut through a neighbouring polygon: crossing triangles are
                 // escalated like clusters out of bound (raw rings, then kept; the source mesh has no crossing).
@@ -215,7 +233,9 @@ public:
                     again = true;
                 }
             }
+            lap("crossings");
             if (!again && !last) again = check_topology(res);
+            lap("topology");
             if (!again || last) break;
         }
         assemble(res);
@@ -301,7 +321,7 @@ private:
         for (std::uint32_t seed = 0; seed < nt; ++seed) {
             if (cluster[seed] != none) continue;
             const std::uint32_t id = std::uint32_t(clusters.size());
-            clusters.push_back(Cluster{M.kind[seed], M.building[seed], {}, {}, {}, false, false, true, {}, 0});
+            clusters.push_back(Cluster{M.kind[seed], M.building[seed], {}, {}, {}, false, false, true, {}, 0, 0, false, {}});
             Cluster& C = clusters.back();
             cluster[seed] = id;
             C.faces.push_back(seed);
@@ -316,6 +336,7 @@ private:
             const bool flat_only = C.kind != SurfaceKind::terrain;
             const double ftol = growth_tolerance(C.kind);
             const bool by_angle = refined(C.kind);
+            const std::uint64_t seed_tile = by_angle ? tile_of(seed) : 0;
             const double fcos = flat_only ? std::cos(0.01 * M_PI / 180.0) : cos_max;
             Plane& P = C.plane;
             P.ref = M.vertices[st[0]];
@@ -336,6 +357,7 @@ private:
                     if (h == none) continue;
                     const std::uint32_t g = h / 3;
                     if (cluster[g] != none || M.kind[g] != C.kind || M.building[g] != C.building) continue;
+                    if (by_angle && tile_of(g) != seed_tile) continue;
                     const Vec3 ng = M.normal(g);
                     if (dot(ng, pn) < fcos) continue;
                     const auto& gt = M.triangles[g];
@@ -478,9 +500,12 @@ private:
             const std::size_t n = ch.verts.size();
             keep.assign(n, ch.raw ? 1 : 0);
             const bool terrain = refined(clusters[ch.c1].kind) && (ch.c2 == none || refined(clusters[ch.c2].kind));
+            // Along the mesh border (grid edge, void rims) the plan shape is kept: cutting a corner would leave
+            // nodes uncovered or lay terrain over a void; only collinear vertices go.
+            const double plan_tol = ch.c2 == none ? 1e-9 : terrain_chain_cells() * m_cell_m;
             const std::vector<std::uint32_t>* vs = &ch.verts;
             auto split = [&](std::size_t a, std::size_t b) {
-                return terrain ? terrain_split(*vs, a, b) : farthest_beyond(M.vertices, *vs, a, b, tol);
+                return terrain ? terrain_split(*vs, a, b, plan_tol) : farthest_beyond(M.vertices, *vs, a, b, tol);
             };
             if (!ch.raw) {
                 if (!ch.closed) {
@@ -511,13 +536,14 @@ private:
 
     // Split rule for a chain between two refined terrain polygons (or one and the border). The chain is a staircase
     // of grid edges, so the plain 3-D rule at 3/4 of the bound would keep nearly every step. Here a segment may
-    // replace the span when every vertex of the span is within terrain_chain_cells() cells of it in plan and within
+    // replace the span when every vertex of the span is within xy_tol of it in plan and within
     // the bound of its height there (the refinement inserts what the polygons then need), and every grid node lying
     // exactly on the segment is within the bound: such a node is on an edge both polygons share, where neither may
     // insert it. Otherwise the span is split at the vertex of largest deviation (in units of those tolerances).
-    std::size_t terrain_split(const std::vector<std::uint32_t>& verts, std::size_t a, std::size_t b) const {
+    std::size_t terrain_split(const std::vector<std::uint32_t>& verts, std::size_t a, std::size_t b,
+                              double xy_tol) const {
         const Vec3 &A = M.vertices[verts[a]], &B = M.vertices[verts[b]];
-        const double bound = opt.max_vertical_error_m, xy_tol = terrain_chain_cells() * m_cell_m;
+        const double bound = opt.max_vertical_error_m;
         const double dx = B.x - A.x, dy = B.y - A.y, l2 = dx * dx + dy * dy;
         double worst = -1;
         std::size_t at = a + 1;
@@ -572,8 +598,24 @@ private:
         const char* s = std::getenv(name);
         return s ? std::atof(s) : fallback;
     }
-    double terrain_chain_cells() const { return env_or("UMBRA_DECIM_CHAIN_CELLS", 1.0); }
-    std::size_t fragment_faces() const { return std::size_t(env_or("UMBRA_DECIM_FRAGMENT", 4)); }
+    // Refined terrain clusters stay within tiles of refine_tile_cells() × refine_tile_cells() grid cells, fixed by the
+    // grid (not by the thread count), so that refine_pending has several polygons of similar size to spread over the
+    // cores; the tile borders are straight chains, which simplify to a few vertices.
+    std::uint64_t tile_of(std::uint32_t t) const {
+        const auto& tri = M.triangles[t];
+        const Vec3 c = (M.vertices[tri[0]] + M.vertices[tri[1]] + M.vertices[tri[2]]) / 3.0;
+        const geo::ElevationGrid& g = *m_nodes->grid;
+        const double tile = refine_tile_cells();
+        const auto i = std::int64_t(std::floor((c.x + M.origin.x - g.origin_x) / g.cell_dx / tile));
+        const auto j = std::int64_t(std::floor((g.origin_y - (c.y + M.origin.y)) / g.cell_dy / tile));
+        return (std::uint64_t(std::uint32_t(i)) << 32) | std::uint32_t(j);
+    }
+    const double m_tile_cells = env_or("UMBRA_DECIM_TILE", 256);
+    const double m_chain_cells = env_or("UMBRA_DECIM_CHAIN_CELLS", 1.0);
+    const double m_fragment_faces = env_or("UMBRA_DECIM_FRAGMENT", 4);
+    double refine_tile_cells() const { return m_tile_cells; }
+    double terrain_chain_cells() const { return m_chain_cells; }
+    std::size_t fragment_faces() const { return std::size_t(m_fragment_faces); }
 
     void make_raw(std::uint32_t c) {
         Cluster& C = clusters[c];
@@ -592,6 +634,12 @@ private:
     // Thesis Algorithms 7–8 for one cluster: rings from the boundary half-edges (region on their left), reduced to the
     // kept vertices, projected on the cluster's plane and triangulated (CDT, no Steiner point). False when the polygon
     // is pinched, folded or its simplified rings cross.
+    static bool fail(const Cluster& C, int line) {
+        if (std::getenv("UMBRA_DECIM_DEBUG") && C.faces.size() > 1000)
+            std::fprintf(stderr, "  triangulate failed (line %d) for a cluster of %zu faces kind %d raw %d\n", line,
+                         C.faces.size(), int(C.kind), int(C.raw));
+        return false;
+    }
     bool triangulate(Cluster& C, std::uint32_t id) {
         C.out.clear();
         C.rings = 0;
@@ -618,19 +666,19 @@ private:
             std::uint32_t he = boundary[i];
             for (std::size_t guard = 0; guard <= boundary.size(); ++guard) {
                 const std::size_t k = index_of(he);
-                if (k >= boundary.size() || boundary[k] != he) return false;
+                if (k >= boundary.size() || boundary[k] != he) return fail(C, 637);
                 if (done[k]) break;
                 done[k] = 1;
                 if (kept[vert(he)]) ring.push_back(vert(he));
                 std::uint32_t h = next_of(he);
                 for (int turn = 0; !is_boundary(h); ++turn) {
-                    if (turn > 1000) return false;
+                    if (turn > 1000) return fail(C, 643);
                     h = next_of(twin[h]);
                 }
                 he = h;
             }
-            if (he != boundary[i]) return false;
-            if (ring.size() < 3) return false;
+            if (he != boundary[i]) return fail(C, 648);
+            if (ring.size() < 3) return fail(C, 649);
             rings.push_back(std::move(ring));
         }
         C.rings = rings.size();
@@ -666,32 +714,66 @@ private:
             }
             ring_area += 0.5 * area;
         }
-        if (!(ring_area > 0)) return false;
+        if (!(ring_area > 0)) return fail(C, 685);
         const internal::CdtResult cdt = internal::constrained_delaunay(pts, cons);
-        if (cdt.added_vertices) return false;
+        if (cdt.added_vertices) return fail(C, 687);
         double tri_area = 0;
         for (const auto& t : cdt.triangles) {
             if (t.nesting % 2 != 1) continue;
             const std::array<std::uint32_t, 3> tri{ids[t.v[0]], ids[t.v[1]], ids[t.v[2]]};
             const Vec3 a = M.vertices[tri[0]], b = M.vertices[tri[1]], c = M.vertices[tri[2]];
             const Vec3 nn = cross(b - a, c - a);
-            if (!(dot(nn, up) > 1e-12 * dot(nn, nn))) return false;  // folded over the projection
+            if (!(dot(nn, up) > 1e-12 * dot(nn, nn))) return fail(C, 694);  // folded over the projection
             const Vec2 &p0 = pts[t.v[0]], &p1 = pts[t.v[1]], &p2 = pts[t.v[2]];
             tri_area += 0.5 * ((p1.x - p0.x) * (p2.y - p0.y) - (p2.x - p0.x) * (p1.y - p0.y));
             C.out.push_back(tri);
         }
         // The triangles must tile the polygon: same area (rings crossing or nested wrongly fail this), and without a
         // pinch exactly n + 2h − 2 of them.
-        if (std::abs(tri_area - ring_area) > 1e-9 * ring_area + 1e-12) return false;
-        if (!(cdt.merged_points || C.out.size() == pts.size() + 2 * (rings.size() - 1) - 2)) return false;
+        if (std::abs(tri_area - ring_area) > 1e-9 * ring_area + 1e-12) return fail(C, 701);
+        if (!(cdt.merged_points || C.out.size() == pts.size() + 2 * (rings.size() - 1) - 2)) return fail(C, 702);
         C.steiner = 0;
-        if (!refined(C.kind)) return true;
-        // A pinched polygon (a ring vertex twice) is fine here: the refinement's CDT merges the repeated vertex too.
-        internal::RefineStats stats;
-        if (!internal::refine_terrain_polygon(M.vertices, rings, *m_nodes, opt.max_vertical_error_m, C.out, stats))
-            return false;
-        C.steiner = stats.inserted - stats.removed;
+        C.pending = refined(C.kind);
+        // A pinched polygon (a ring vertex twice) is fine for the refinement: its CDT merges the repeated vertex too.
+        if (C.pending) C.ring_ids = std::move(rings);
         return true;
+    }
+
+    // Refines the pending terrain polygons (decimate_refine.cpp), largest first, on up to hardware_concurrency
+    // threads: each polygon is refined on its own from its own rings, so the result does not depend on the thread
+    // count or the order. Returns the clusters whose refinement failed (a node out of bound on a ring edge).
+    std::vector<std::uint32_t> refine_pending() {
+        std::vector<std::uint32_t> todo;
+        for (std::uint32_t id = 0; id < clusters.size(); ++id)
+            if (clusters[id].pending) todo.push_back(id);
+        std::stable_sort(todo.begin(), todo.end(), [&](std::uint32_t a, std::uint32_t b) {
+            return clusters[a].faces.size() > clusters[b].faces.size();
+        });
+        std::vector<std::uint8_t> ok(todo.size(), 0);
+        std::atomic<std::size_t> next{0};
+        auto work = [&] {
+            for (std::size_t i; (i = next.fetch_add(1)) < todo.size();) {
+                Cluster& C = clusters[todo[i]];
+                internal::RefineStats stats;
+                ok[i] = internal::refine_terrain_polygon(M.vertices, C.ring_ids, *m_nodes, opt.max_vertical_error_m,
+                                                         C.out, stats);
+                C.steiner = stats.inserted - stats.removed;
+            }
+        };
+        const std::size_t threads = std::min<std::size_t>(todo.size(), std::max(1u, std::thread::hardware_concurrency()));
+        std::vector<std::thread> pool;
+        for (std::size_t t = 1; t < threads; ++t) pool.emplace_back(work);
+        work();
+        for (auto& t : pool) t.join();
+        std::vector<std::uint32_t> failed;
+        for (std::size_t i = 0; i < todo.size(); ++i) {
+            Cluster& C = clusters[todo[i]];
+            C.pending = false;
+            C.ring_ids.clear();
+            C.ring_ids.shrink_to_fit();
+            if (!ok[i]) failed.push_back(todo[i]);
+        }
+        return failed;
     }
 
     void triangulate_dirty() {
@@ -707,6 +789,7 @@ private:
                     C.kept = true;
                     continue;
                 }
+                C.pending = false;
                 if (triangulate(C, id)) continue;
                 if (!C.raw) {
                     make_raw(id);
@@ -714,7 +797,12 @@ private:
                     C.kept = true;
                 }
             }
-            if (!any) return;
+            if (any) continue;
+            // Every polygon is valid: refine terrain now (a polygon made raw because of a neighbour would otherwise be
+            // refined twice).
+            const std::vector<std::uint32_t> failed = refine_pending();
+            if (failed.empty()) return;
+            for (auto id : failed) escalate(id);
         }
     }
 

@@ -26,12 +26,14 @@
 #include <cstdio>
 #include <cstdlib>
 #include <deque>
+#include <limits>
 #include <queue>
 
 namespace umbra::modeling::internal {
 
 TerrainNodes::TerrainNodes(const TriangleMesh& mesh, const geo::ElevationGrid& g) : grid(&g), origin(mesh.origin) {
     vertex.assign(std::size_t(g.cols) * std::size_t(g.rows), ~0u);
+    height.assign(vertex.size(), std::numeric_limits<double>::quiet_NaN());
     std::vector<std::uint8_t> terrain(mesh.vertices.size(), 0);
     for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
         if (mesh.kind[t] == SurfaceKind::terrain)
@@ -44,7 +46,7 @@ TerrainNodes::TerrainNodes(const TriangleMesh& mesh, const geo::ElevationGrid& g
         if (c < 0 || r < 0 || c >= g.cols || r >= g.rows || !g.is_valid(c, r)) continue;
         if (std::abs(x(c) - p.x) > 1e-6 || std::abs(y(r) - p.y) > 1e-6) continue;
         std::uint32_t& slot = vertex[g.index(c, r)];
-        if (slot == ~0u) slot = v;  // pinch copies (facet_grid) share a node: the first is enough
+        if (slot == ~0u) slot = v, height[g.index(c, r)] = p.z;  // pinch copies (facet_grid) share a node
     }
 }
 
@@ -147,30 +149,46 @@ private:
     }
 
     // The node of largest vertical error inside triangle f (grid nodes with a source vertex; edges and corners
-    // included, so a node on an edge is seen from both sides).
-    Worst scan(FH f) const {
+    // included, so a node on an edge is seen from both sides). Rows are scanned over the triangle's span at that row
+    // (scanline), the height of the triangle's plane linear in (x, y). Returns early, with an error above
+    // `stop_above`, once a node is beyond it.
+    Worst scan(FH f, double stop_above = std::numeric_limits<double>::infinity()) const {
         Worst w;
         const Vec3 &a = V[f->vertex(0)->info().id], &b = V[f->vertex(1)->info().id], &c = V[f->vertex(2)->info().id];
         const double det = (b.x - a.x) * (c.y - a.y) - (c.x - a.x) * (b.y - a.y);
         if (!(std::abs(det) > 0)) return w;
-        int c0, c1, r0, r1;
-        N.cols_in(std::min({a.x, b.x, c.x}), std::max({a.x, b.x, c.x}), c0, c1);
+        // z(x, y) = a.z + gx (x − a.x) + gy (y − a.y)
+        const double gx = ((c.y - a.y) * (b.z - a.z) - (b.y - a.y) * (c.z - a.z)) / det;
+        const double gy = ((b.x - a.x) * (c.z - a.z) - (c.x - a.x) * (b.z - a.z)) / det;
+        int r0, r1;
         N.rows_in(std::min({a.y, b.y, c.y}), std::max({a.y, b.y, c.y}), r0, r1);
-        const double eps = 1e-12;
         const geo::ElevationGrid& g = *N.grid;
+        const Vec3* P[3] = {&a, &b, &c};
         for (int r = r0; r <= r1; ++r) {
             const double y = N.y(r);
+            double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+            for (int k = 0; k < 3; ++k) {
+                const Vec3 &p = *P[k], &q = *P[(k + 1) % 3];
+                if ((y - p.y) * (y - q.y) > 0) continue;
+                if (p.y == q.y) {
+                    lo = std::min({lo, p.x, q.x}), hi = std::max({hi, p.x, q.x});
+                } else {
+                    const double x = p.x + (y - p.y) / (q.y - p.y) * (q.x - p.x);
+                    lo = std::min(lo, x), hi = std::max(hi, x);
+                }
+            }
+            if (!(lo <= hi)) continue;
+            int c0, c1;
+            const double eps = 1e-9 * (1 + std::abs(lo) + std::abs(hi));
+            N.cols_in(lo - eps, hi + eps, c0, c1);
+            const double zrow = a.z + gy * (y - a.y);
+            const double* h = N.height.data() + g.index(0, r);
             for (int col = c0; col <= c1; ++col) {
-                const std::uint32_t n = std::uint32_t(g.index(col, r));
-                const std::uint32_t v = N.vertex[n];
-                if (v == ~0u) continue;
-                const double x = N.x(col);
-                const double l1 = ((x - a.x) * (c.y - a.y) - (c.x - a.x) * (y - a.y)) / det;
-                const double l2 = ((b.x - a.x) * (y - a.y) - (x - a.x) * (b.y - a.y)) / det;
-                if (l1 < -eps || l2 < -eps || l1 + l2 > 1 + eps) continue;
-                const double z = a.z + l1 * (b.z - a.z) + l2 * (c.z - a.z);
-                const double e = std::abs(z - V[v].z);
-                if (e > w.err || (e == w.err && n < w.node)) w.err = e, w.node = n;
+                const double e = std::abs(zrow + gx * (N.x(col) - a.x) - h[col]);  // NaN (no vertex): never larger
+                if (e > w.err) {
+                    w.err = e, w.node = std::uint32_t(g.index(col, r));
+                    if (e > stop_above) return w;
+                }
             }
         }
         return w;
@@ -254,7 +272,7 @@ private:
             }
             bool ok = true;
             for (FH f : fresh)
-                if (!(scan(f).err <= bound)) {
+                if (!(scan(f, bound).err <= bound)) {
                     ok = false;
                     break;
                 }

@@ -3,6 +3,7 @@
 
 #include <chrono>
 #include <random>
+#include <set>
 
 #include "modeling/fixtures.hpp"
 #include "umbra/geo/error.hpp"
@@ -141,4 +142,79 @@ TEST_CASE("greedy-insertion TIN meets its bound", "[modeling][decimate]") {
     CHECK(tin.triangle_count() < 2 * 49 * 39);
     const TerrainMesh t = facet_grid(grid, o);
     CHECK(brute_max_vertical_error(tin, grid, t.mesh) <= 0.25 + 1e-9);
+}
+
+TEST_CASE("terrain quantized to 1 m: the error budget is used, the bound holds at every node, fewer triangles than "
+          "greedy TIN", "[modeling][decimate]") {
+    // A sloped, rolling surface rounded to whole metres (as the Taunton DTM): no plane holds its nodes within
+    // 3/4 of 0.5 m over more than a few cells, so a purely planar clustering gains little here (issue 3).
+    auto height = [](double x, double y) {
+        return std::round(0.37 * x - 0.21 * y + 4 * std::sin(0.11 * x) * std::cos(0.07 * y));
+    };
+    const auto grid = make_grid(80, 64, 1.0, 1.0, height, {{30, 30}, {31, 30}});
+    const Vec3 o = origin_of(grid);
+    const TerrainMesh t = facet_grid(grid, o);
+    DecimateOptions opt;
+    opt.max_vertical_error_m = 0.5;
+    const DecimateResult d = decimate(t.mesh, opt, &grid);
+    INFO(d.triangles_before << " -> " << d.polygons << " polygons / " << d.contours << " contours -> "
+                            << d.triangles_after << ", " << d.steiner_points << " Steiner, kept " << d.kept_polygons);
+    const double brute = brute_max_vertical_error(d.mesh, grid, t.mesh);
+    CHECK(brute <= 0.5 + 1e-9);
+    CHECK(d.max_vertical_error_m <= 0.5 * (1 + 1e-9));
+    CHECK(brute > 0.25);  // the budget is used: not only exactly planar regions merged
+    CHECK(d.steiner_points > 0);
+    require_clean(d.mesh, check_mesh(t.mesh).boundary_loops);
+    // Vertices are a subset of the input's (grid nodes), exactly.
+    std::set<std::array<double, 3>> source;
+    for (const auto& v : t.mesh.vertices) source.insert({v.x, v.y, v.z});
+    std::size_t foreign = 0;
+    for (const auto& v : d.mesh.vertices) foreign += source.count({v.x, v.y, v.z}) ? 0 : 1;
+    CHECK(foreign == 0);
+    // Same bound, same grid, without voids (greedy TIN needs them filled): fewer triangles than greedy insertion.
+    const auto full = make_grid(80, 64, 1.0, 1.0, height);
+    const TerrainMesh tf = facet_grid(full, o);
+    const DecimateResult df = decimate(tf.mesh, opt, &full);
+    const TriangleMesh tin = greedy_insertion_tin(full, o, 0.5);
+    INFO("decimated " << df.triangles_after << " vs greedy TIN " << tin.triangle_count());
+    CHECK(brute_max_vertical_error(df.mesh, full, tf.mesh) <= 0.5 + 1e-9);
+    CHECK(brute_max_vertical_error(tin, full, tf.mesh) <= 0.5 + 1e-9);
+    require_clean(df.mesh, 1);
+    CHECK(df.triangles_after < tin.triangle_count());
+    // Deterministic: a second run gives the same mesh.
+    const DecimateResult again = decimate(tf.mesh, opt, &full);
+    CHECK(again.mesh.triangles == df.mesh.triangles);
+    CHECK(again.mesh.vertices.size() == df.mesh.vertices.size());
+}
+
+TEST_CASE("quantized terrain with buildings: walls and roofs stay exact, terrain within the bound, watertight",
+          "[modeling][decimate]") {
+    const auto grid = make_grid(60, 50, 1.0, 1.0, [](double x, double y) {
+        return std::round(10 + 0.3 * x + 2 * std::sin(0.2 * x - 0.1 * y));
+    });
+    const Vec3 o = origin_of(grid);
+    const TerrainMesh t = facet_grid(grid, o);
+    std::vector<geo::Footprint> fps{footprint("a", {rect(10.3, -20.2, 21.1, -12.7)}, 8, o),
+                                    footprint("b", {rect(23.6, -20.2, 27.7, -12.7)}, 12, o),
+                                    footprint("c", {rect(35.4, -40.3, 46.2, -31.9), rect(38.5, -37.5, 42.5, -34.5, false)},
+                                              6, o)};
+    const JoinResult j = join_buildings(t, grid, fps, JoinOptions{}, true);
+    REQUIRE(j.buildings.size() == 3);
+    DecimateOptions opt;
+    opt.max_vertical_error_m = 0.5;
+    const DecimateResult d = decimate(j.mesh, opt, &grid);
+    INFO(d.triangles_before << " -> " << d.polygons << " polygons -> " << d.triangles_after << ", kept "
+                            << d.kept_polygons << ", raw " << d.raw_boundary_polygons);
+    CHECK(brute_max_vertical_error(d.mesh, grid, j.mesh) <= 0.5 + 1e-9);
+    require_clean(d.mesh, check_mesh(j.mesh).boundary_loops);
+    CHECK(d.triangles_after < d.triangles_before / 3);
+    // Roofs are flat at their building's height: every roof vertex has the height of a source roof vertex of the
+    // same building (walls and roofs merge only within one plane, so nothing is moved).
+    std::set<std::pair<std::int32_t, double>> roof_heights;
+    for (std::size_t i = 0; i < j.mesh.triangle_count(); ++i)
+        if (j.mesh.kind[i] == SurfaceKind::roof)
+            for (auto v : j.mesh.triangles[i]) roof_heights.insert({j.mesh.building[i], j.mesh.vertices[v].z});
+    for (std::size_t i = 0; i < d.mesh.triangle_count(); ++i)
+        if (d.mesh.kind[i] == SurfaceKind::roof)
+            for (auto v : d.mesh.triangles[i]) CHECK(roof_heights.count({d.mesh.building[i], d.mesh.vertices[v].z}));
 }

@@ -17,6 +17,7 @@ struct TerrainNodes {
     const geo::ElevationGrid* grid = nullptr;
     Vec3 origin;                         ///< the mesh's origin (local = CRS − origin)
     std::vector<std::uint32_t> vertex;   ///< per grid node: a source terrain vertex there, or ~0u
+    std::vector<double> height;          ///< per grid node: that vertex's height, NaN without one
 
     /// Maps every terrain vertex of `mesh` that sits on a node of `grid` (to 1e-6 m).
     TerrainNodes(const TriangleMesh& mesh, const geo::ElevationGrid& grid);
