@@ -4,15 +4,18 @@
 //   3. chains: the boundary between two clusters (or a cluster and the border) as vertex paths between corners,
 //      each simplified once (Douglas–Peucker) so both sides use the same vertices,
 //   4. one polygon per cluster (rings from its boundary half-edges), re-triangulated by CDT; a polygon that CGAL
-//      cannot triangulate as given (crossing simplified chains, pinches, folds) is redone with raw chains, then kept,
+//      cannot triangulate as given (crossing simplified chains, pinches, folds) is redone with raw chains, then kept;
+//      with a DEM, once every polygon is valid, terrain polygons are refined with their own grid nodes
+//      (decimate_refine.cpp: greedy insertion, then vertex removal) until every node is within the bound,
 //   5. the vertical error measured at every DEM node; clusters out of bound are redone with raw chains.
+// Why terrain is refined rather than merged only where planar: on a DEM quantized to 1 m (Taunton) a sloped plane
+// cannot hold its nodes within 3/4 of 0.5 m, so planar clustering merged only exactly flat regions (3.6x, max error
+// 0.000 m); refined polygons use the whole error budget (6.1x on Taunton, fewer triangles than a greedy-insertion
+// TIN of the same grid at the same bound, since the removal pass takes back what greedy insertion over-inserts).
 #include "umbra/modeling/decimate.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <limits>
 #include <memory>
 #include <numeric>
@@ -198,31 +201,19 @@ public:
             m_nodes = std::make_unique<internal::TerrainNodes>(M, *dem);
             m_cell_m = std::max(dem->cell_dx, dem->cell_dy);
         }
-        const bool debug = std::getenv("UMBRA_DECIM_DEBUG") != nullptr;
-        auto t0 = std::chrono::steady_clock::now();
-        auto lap = [&](const char* what) {
-            if (!debug) return;
-            const auto t1 = std::chrono::steady_clock::now();
-            std::fprintf(stderr, "  decimate %-12s %.3f s\n", what, std::chrono::duration<double>(t1 - t0).count());
-            t0 = t1;
-        };
         build_twins();
         grow_clusters();
         absorb_fragments();
         build_chains();
-        lap("clusters");
         std::vector<Node> nodes;
         if (dem) nodes = dem_nodes(*dem);
         simplify_chains();
-        lap("chains");
         for (int pass = 0;; ++pass) {
             res.passes = std::size_t(pass) + 1;
             triangulate_dirty();
-            lap("triangulate");
             assemble(res);
             const bool last = pass >= 40;
             bool again = check_nodes(nodes, res, last);
-            lap("check_nodes");
             if (!again) {
                 // Chains simplified independently may cut through a neighbouring polygon: crossing triangles are
                 // escalated like clusters out of bound (raw rings, then kept; the source mesh has no crossing).
@@ -233,9 +224,7 @@ public:
                     again = true;
                 }
             }
-            lap("crossings");
             if (!again && !last) again = check_topology(res);
-            lap("topology");
             if (!again || last) break;
         }
         assemble(res);
@@ -388,6 +377,8 @@ private:
     // cluster's invariant holds); emptied clusters are dropped and the ids compacted.
     void absorb_fragments() {
         const double tol = growth_tolerance(SurfaceKind::terrain);
+        // Refined terrain: the bound no longer depends on a cluster's shape, so fragments up to 32 faces join a
+        // neighbour (fewer chains, fewer polygons).
         const std::size_t small = m_nodes ? fragment_faces() : 4;
         for (int round = 0; round < 3; ++round) {
             bool moved = false;
@@ -594,10 +585,6 @@ private:
         return true;
     }
 
-    static double env_or(const char* name, double fallback) {
-        const char* s = std::getenv(name);
-        return s ? std::atof(s) : fallback;
-    }
     // Refined terrain clusters stay within tiles of refine_tile_cells() × refine_tile_cells() grid cells, fixed by the
     // grid (not by the thread count), so that refine_pending has several polygons of similar size to spread over the
     // cores; the tile borders are straight chains, which simplify to a few vertices.
@@ -610,12 +597,12 @@ private:
         const auto j = std::int64_t(std::floor((g.origin_y - (c.y + M.origin.y)) / g.cell_dy / tile));
         return (std::uint64_t(std::uint32_t(i)) << 32) | std::uint32_t(j);
     }
-    const double m_tile_cells = env_or("UMBRA_DECIM_TILE", 256);
-    const double m_chain_cells = env_or("UMBRA_DECIM_CHAIN_CELLS", 1.0);
-    const double m_fragment_faces = env_or("UMBRA_DECIM_FRAGMENT", 4);
-    double refine_tile_cells() const { return m_tile_cells; }
-    double terrain_chain_cells() const { return m_chain_cells; }
-    std::size_t fragment_faces() const { return std::size_t(m_fragment_faces); }
+    // Measured on Taunton at 0.5 m (bench --decimation, fragments of 4 faces): tiles of 128 / 256 / 512 cells give
+    // 274.7k / 272.7k / 271.3k joined triangles for 2.37 / 2.78 / 3.09 s of CPU; a plan tolerance of 0.5 / 1 / 2 cells
+    // 286.9k / 272.7k / 272.7k triangles; fragments of 32 faces 271.6k (bare terrain: 167 → 21 polygons).
+    static double refine_tile_cells() { return 256; }
+    static double terrain_chain_cells() { return 1.0; }
+    static std::size_t fragment_faces() { return 32; }
 
     void make_raw(std::uint32_t c) {
         Cluster& C = clusters[c];
@@ -634,12 +621,6 @@ private:
     // Thesis Algorithms 7–8 for one cluster: rings from the boundary half-edges (region on their left), reduced to the
     // kept vertices, projected on the cluster's plane and triangulated (CDT, no Steiner point). False when the polygon
     // is pinched, folded or its simplified rings cross.
-    static bool fail(const Cluster& C, int line) {
-        if (std::getenv("UMBRA_DECIM_DEBUG") && C.faces.size() > 1000)
-            std::fprintf(stderr, "  triangulate failed (line %d) for a cluster of %zu faces kind %d raw %d\n", line,
-                         C.faces.size(), int(C.kind), int(C.raw));
-        return false;
-    }
     bool triangulate(Cluster& C, std::uint32_t id) {
         C.out.clear();
         C.rings = 0;
@@ -666,19 +647,19 @@ private:
             std::uint32_t he = boundary[i];
             for (std::size_t guard = 0; guard <= boundary.size(); ++guard) {
                 const std::size_t k = index_of(he);
-                if (k >= boundary.size() || boundary[k] != he) return fail(C, 637);
+                if (k >= boundary.size() || boundary[k] != he) return false;
                 if (done[k]) break;
                 done[k] = 1;
                 if (kept[vert(he)]) ring.push_back(vert(he));
                 std::uint32_t h = next_of(he);
                 for (int turn = 0; !is_boundary(h); ++turn) {
-                    if (turn > 1000) return fail(C, 643);
+                    if (turn > 1000) return false;
                     h = next_of(twin[h]);
                 }
                 he = h;
             }
-            if (he != boundary[i]) return fail(C, 648);
-            if (ring.size() < 3) return fail(C, 649);
+            if (he != boundary[i]) return false;
+            if (ring.size() < 3) return false;
             rings.push_back(std::move(ring));
         }
         C.rings = rings.size();
@@ -714,24 +695,24 @@ private:
             }
             ring_area += 0.5 * area;
         }
-        if (!(ring_area > 0)) return fail(C, 685);
+        if (!(ring_area > 0)) return false;
         const internal::CdtResult cdt = internal::constrained_delaunay(pts, cons);
-        if (cdt.added_vertices) return fail(C, 687);
+        if (cdt.added_vertices) return false;
         double tri_area = 0;
         for (const auto& t : cdt.triangles) {
             if (t.nesting % 2 != 1) continue;
             const std::array<std::uint32_t, 3> tri{ids[t.v[0]], ids[t.v[1]], ids[t.v[2]]};
             const Vec3 a = M.vertices[tri[0]], b = M.vertices[tri[1]], c = M.vertices[tri[2]];
             const Vec3 nn = cross(b - a, c - a);
-            if (!(dot(nn, up) > 1e-12 * dot(nn, nn))) return fail(C, 694);  // folded over the projection
+            if (!(dot(nn, up) > 1e-12 * dot(nn, nn))) return false;  // folded over the projection
             const Vec2 &p0 = pts[t.v[0]], &p1 = pts[t.v[1]], &p2 = pts[t.v[2]];
             tri_area += 0.5 * ((p1.x - p0.x) * (p2.y - p0.y) - (p2.x - p0.x) * (p1.y - p0.y));
             C.out.push_back(tri);
         }
         // The triangles must tile the polygon: same area (rings crossing or nested wrongly fail this), and without a
         // pinch exactly n + 2h − 2 of them.
-        if (std::abs(tri_area - ring_area) > 1e-9 * ring_area + 1e-12) return fail(C, 701);
-        if (!(cdt.merged_points || C.out.size() == pts.size() + 2 * (rings.size() - 1) - 2)) return fail(C, 702);
+        if (std::abs(tri_area - ring_area) > 1e-9 * ring_area + 1e-12) return false;
+        if (!(cdt.merged_points || C.out.size() == pts.size() + 2 * (rings.size() - 1) - 2)) return false;
         C.steiner = 0;
         C.pending = refined(C.kind);
         // A pinched polygon (a ring vertex twice) is fine for the refinement: its CDT merges the repeated vertex too.

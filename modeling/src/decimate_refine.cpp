@@ -23,8 +23,6 @@
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
 
 #include <algorithm>
-#include <cstdio>
-#include <cstdlib>
 #include <deque>
 #include <limits>
 #include <queue>
@@ -90,6 +88,8 @@ public:
         for (auto f = cdt.finite_faces_begin(); f != cdt.finite_faces_end(); ++f)
             if (f->info().in == 1) push(f);
         if (!insert_all(stats)) return false;
+        // One removal pass: on Taunton (bare terrain, 0.5 m) it takes greedy insertion's 312.5k triangles to 263.1k;
+        // a second pass gives 259.0k for 0.35 s more CPU.
         removal_pass(stats);
         if (!insert_all(stats)) return false;
         out.clear();
@@ -231,12 +231,7 @@ private:
             Cdt::Locate_type lt;
             int li;
             FH at = cdt.locate(point_of(v), lt, li, f);
-            if (lt == Cdt::VERTEX || (lt == Cdt::EDGE && cdt.is_constrained(Cdt::Edge(at, li)))) {
-                if (std::getenv("UMBRA_DECIM_DEBUG"))
-                    std::fprintf(stderr, "refine fail: lt=%d node %u err %.3f at (%.2f, %.2f) v%u z=%.2f\n", int(lt), e.node, e.err,
-                                 V[v].x, V[v].y, v, V[v].z);
-                return false;
-            }
+            if (lt == Cdt::VERTEX || (lt == Cdt::EDGE && cdt.is_constrained(Cdt::Edge(at, li)))) return false;
             VH vh = insert_node(v, at);
             steiner.push_back(vh);
             ++stats.inserted;

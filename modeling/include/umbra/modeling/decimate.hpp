@@ -15,10 +15,12 @@ struct DecimateOptions {
     /// merge only within one plane (1 mm, 0.01°), so building outlines are kept exactly.
     double merge_grade = 1.0;
     /// Bound on the vertical distance, at every grid node, between the decimated terrain and the source DEM, metres
-    /// (> 0). Faces join a cluster only while all its vertices stay within 3/4 of the bound (1/2 without a DEM: then
-    /// the bound holds by construction) of the cluster's plane (vertical distance for terrain, orthogonal for walls
-    /// and roofs); with a DEM the result is measured at every node, and a cluster out of bound is redone without
-    /// boundary simplification, then kept as its source triangles, until every node is within the bound.
+    /// (> 0). With a DEM, terrain clusters grow by angle alone (within tiles of 256 cells, fragments of < 32 faces
+    /// absorbed) and each terrain polygon is refined by greedy insertion of its own grid nodes, then thinned by vertex
+    /// removal, until every node inside it is within the bound. Without a DEM, faces join a cluster only while all its
+    /// vertices stay within 1/2 of the bound of the cluster's plane (then the bound holds by construction) and no
+    /// point is inserted. Either way the result is measured at every node (with a DEM), and a cluster out of bound is
+    /// redone without boundary simplification, then kept as its source triangles, until every node is within it.
     double max_vertical_error_m = 0.5;
 };
 
@@ -38,9 +40,14 @@ struct DecimateResult {
 
 /// Decimates `mesh` (thesis Algorithm 6: region growing with a least-squares/PCA best plane per cluster; Algorithm 7:
 /// one polygon per cluster, rings from the cluster's boundary edges; Algorithm 8: each polygon re-triangulated by a
-/// CGAL constrained Delaunay triangulation of its ring vertices, no Steiner point). Clusters never mix surface kinds or
-/// buildings. The boundary between two clusters is one chain of vertices simplified once (Douglas–Peucker, tolerance
-/// max_vertical_error_m / 2) and used by both, so the result stays watertight without T-junctions.
+/// CGAL constrained Delaunay triangulation of its ring vertices). Walls and roofs: no Steiner point, so they stay
+/// exactly planar. Terrain with a DEM: the polygon's triangulation is refined with grid nodes the input has a vertex
+/// at (Garland–Heckbert greedy insertion restricted to the polygon, then a vertex-removal pass), so the output's
+/// vertices are a subset of the input's. Clusters never mix surface kinds or buildings. The boundary between two
+/// clusters is one chain of vertices simplified once (Douglas–Peucker: 3/4 of the bound in 3-D next to walls and
+/// roofs; between terrain polygons one cell in plan and the bound in height, every node on a simplified edge within
+/// the bound; along the mesh border the plan is kept) and used by both, so the result stays watertight without
+/// T-junctions. Deterministic: terrain polygons are refined in parallel, each on its own.
 /// `dem`: the grid the terrain was faceted from (nullptr: the bound is not measured, only built in); nodes are
 /// checked where the input mesh has terrain over them (not under buildings).
 /// Throws InputError for merge_grade outside [0, 1] or max_vertical_error_m ≤ 0.
