@@ -269,34 +269,35 @@ private:
     std::uint32_t vert(std::uint32_t he) const { return M.triangles[he / 3][he % 3]; }
     std::uint32_t vert_next(std::uint32_t he) const { return M.triangles[he / 3][(he % 3 + 1) % 3]; }
 
+    // Half-edges bucketed by their smaller vertex (a counting sort: linear, where sorting 3n keys took a tenth of
+    // the decimation on Taunton), then matched within each bucket by the larger one. Same pairs as a full sort by
+    // (edge, half-edge): buckets are filled in half-edge order and sorted stably.
     void build_twins() {
-        const std::size_t nt = M.triangles.size();
-        struct He {
-            std::uint64_t key;
-            std::uint32_t he;
-            bool operator<(const He& o) const { return key < o.key || (key == o.key && he < o.he); }
-        };
-        std::vector<He> hs;
-        hs.reserve(3 * nt);
-        for (std::size_t t = 0; t < nt; ++t)
-            for (std::uint32_t k = 0; k < 3; ++k) {
-                const std::uint32_t a = M.triangles[t][k], b = M.triangles[t][(k + 1) % 3];
-                hs.push_back({(std::uint64_t(std::min(a, b)) << 32) | std::max(a, b), std::uint32_t(3 * t + k)});
-            }
-        std::sort(hs.begin(), hs.end());
+        const std::size_t nt = M.triangles.size(), nv = M.vertices.size();
+        auto lo_of = [&](std::uint32_t he) { return std::min(vert(he), vert_next(he)); };
+        auto hi_of = [&](std::uint32_t he) { return std::max(vert(he), vert_next(he)); };
+        std::vector<std::uint32_t> start(nv + 1, 0);
+        for (std::uint32_t he = 0; he < 3 * nt; ++he) ++start[lo_of(he) + 1];
+        for (std::size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
+        std::vector<std::uint32_t> items(3 * nt), fill(start.begin(), start.end() - 1);
+        for (std::uint32_t he = 0; he < 3 * nt; ++he) items[fill[lo_of(he)]++] = he;
         twin.assign(3 * nt, none);
-        corner.assign(M.vertices.size(), 0);
-        for (std::size_t i = 0; i < hs.size();) {
-            std::size_t j = i;
-            while (j < hs.size() && hs[j].key == hs[i].key) ++j;
-            if (j - i == 2 && vert(hs[i].he) != vert(hs[i + 1].he)) {
-                twin[hs[i].he] = hs[i + 1].he;
-                twin[hs[i + 1].he] = hs[i].he;
-            } else if (j - i != 1) {
-                // Non-manifold or inconsistently oriented edge: its ends are corners (never simplified away).
-                corner[std::uint32_t(hs[i].key >> 32)] = corner[std::uint32_t(hs[i].key)] = 1;
+        corner.assign(nv, 0);
+        for (std::size_t v = 0; v < nv; ++v) {
+            const auto b = items.begin() + start[v], e = items.begin() + start[v + 1];
+            std::stable_sort(b, e, [&](std::uint32_t x, std::uint32_t y) { return hi_of(x) < hi_of(y); });
+            for (auto i = b; i != e;) {
+                auto j = i;
+                while (j != e && hi_of(*j) == hi_of(*i)) ++j;
+                if (j - i == 2 && vert(*i) != vert(*(i + 1))) {
+                    twin[*i] = *(i + 1);
+                    twin[*(i + 1)] = *i;
+                } else if (j - i != 1) {
+                    // Non-manifold or inconsistently oriented edge: its ends are corners (never simplified away).
+                    corner[v] = corner[hi_of(*i)] = 1;
+                }
+                i = j;
             }
-            i = j;
         }
     }
 

@@ -248,11 +248,23 @@ private:
             VH vh = steiner[i];
             if (vh == VH()) continue;
             around.clear();
+            const std::uint32_t id = vh->info().id;
+            // Whatever triangulates the hole interpolates the neighbours' heights, so a vertex more than the bound
+            // above all of them or below all of them (a peak or a pit, most of greedy insertion's vertices on a
+            // quantized DEM) cannot go: skip it without touching the triangulation.
+            double zmin = std::numeric_limits<double>::infinity(), zmax = -zmin;
             Cdt::Vertex_circulator vc = cdt.incident_vertices(vh), done = vc;
+            bool hull = false;
             do {
                 around.push_back(vc);
+                if (cdt.is_infinite(vc)) {
+                    hull = true;
+                    break;
+                }
+                const double z = V[vc->info().id].z;
+                zmin = std::min(zmin, z), zmax = std::max(zmax, z);
             } while (++vc != done);
-            const std::uint32_t id = vh->info().id;
+            if (hull || V[id].z < zmin - bound || V[id].z > zmax + bound) continue;
             cdt.remove(vh);
             // The faces filling the hole are the new ones (info −1) around the former neighbours.
             fresh.clear();
