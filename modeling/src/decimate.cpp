@@ -189,6 +189,20 @@ std::size_t farthest_beyond(const std::vector<Vec3>& V, const std::vector<std::u
     return worst > tol ? at : 0;
 }
 
+// Runs f(begin, end) over [0, n) in contiguous chunks, one per hardware thread; f must only write its own range, so
+// the result does not depend on the thread count.
+template <class F>
+void parallel_chunks(std::size_t n, F&& f) {
+    const std::size_t threads =
+        std::max<std::size_t>(1, std::min<std::size_t>(std::thread::hardware_concurrency(), n / 4096 + 1));
+    const std::size_t step = (n + threads - 1) / threads;
+    std::vector<std::thread> pool;
+    for (std::size_t k = 1; k < threads; ++k)
+        pool.emplace_back([&f, k, step, n] { f(std::min(n, k * step), std::min(n, (k + 1) * step)); });
+    f(0, std::min(n, step));
+    for (auto& t : pool) t.join();
+}
+
 class Decimator {
 public:
     Decimator(const TriangleMesh& mesh, const DecimateOptions& o) : M(mesh), opt(o) {}
@@ -794,17 +808,21 @@ private:
     };
 
     std::vector<Node> dem_nodes(const geo::ElevationGrid& g) const {
-        std::vector<Node> nodes;
         internal::TerrainLocator loc(M);
-        for (int r = 0; r < g.rows; ++r)
-            for (int c = 0; c < g.cols; ++c) {
-                if (!g.is_valid(c, r)) continue;
-                const double x = g.node_x(c) - M.origin.x, y = g.node_y(r) - M.origin.y;
-                std::uint32_t t;
-                double z;
-                if (!loc.locate(x, y, t, z)) continue;  // under a building or in a void
-                nodes.push_back({x, y, g.height_m[g.index(c, r)], cluster[t]});
-            }
+        std::vector<std::vector<Node>> per_row(std::size_t(g.rows));
+        parallel_chunks(per_row.size(), [&](std::size_t r0, std::size_t r1) {
+            for (std::size_t r = r0; r < r1; ++r)
+                for (int c = 0; c < g.cols; ++c) {
+                    if (!g.is_valid(c, int(r))) continue;
+                    const double x = g.node_x(c) - M.origin.x, y = g.node_y(int(r)) - M.origin.y;
+                    std::uint32_t t;
+                    double z;
+                    if (!loc.locate(x, y, t, z)) continue;  // under a building or in a void
+                    per_row[r].push_back({x, y, g.height_m[g.index(c, int(r))], cluster[t]});
+                }
+        });
+        std::vector<Node> nodes;
+        for (const auto& row : per_row) nodes.insert(nodes.end(), row.begin(), row.end());
         return nodes;
     }
 
@@ -856,11 +874,19 @@ private:
         bool violated = false;
         res.max_vertical_error_m = 0;
         res.nodes_checked = nodes.size();
-        for (const auto& nd : nodes) {
-            std::uint32_t t;
-            double z;
-            const bool found = loc.locate(nd.x, nd.y, t, z);
-            const double err = found ? std::abs(z - nd.h) : 1e300;
+        std::vector<double> errs(nodes.size());
+        std::vector<std::uint32_t> tris(nodes.size());
+        parallel_chunks(nodes.size(), [&](std::size_t i0, std::size_t i1) {
+            for (std::size_t i = i0; i < i1; ++i) {
+                double z;
+                errs[i] = loc.locate(nodes[i].x, nodes[i].y, tris[i], z) ? std::abs(z - nodes[i].h) : 1e300;
+            }
+        });
+        for (std::size_t i = 0; i < nodes.size(); ++i) {
+            const Node& nd = nodes[i];
+            const std::uint32_t t = tris[i];
+            const double err = errs[i];
+            const bool found = err < 1e300;
             res.max_vertical_error_m = std::max(res.max_vertical_error_m, err);
             if (err <= bound) continue;
             violated = true;
