@@ -56,6 +56,7 @@ struct VertexInfo {
 };
 struct FaceInfo {
     signed char in = -1;  // 1 inside the polygon, 0 outside, −1 not yet known (a face CGAL just made)
+    bool ok = false;      // scanned since it was made (or last changed), every node inside within the bound
 };
 using Vb = CGAL::Triangulation_vertex_base_with_info_2<VertexInfo, K>;
 using Fbb = CGAL::Triangulation_face_base_with_info_2<FaceInfo, K>;
@@ -197,6 +198,7 @@ private:
     // Scans f and queues it when a node inside is out of bound; returns that node's error.
     double push(FH f) {
         const Worst w = scan(f);
+        f->info().ok = !(w.err > bound);
         if (w.err > bound) heap.push(Entry{w.err, w.node, {f->vertex(0), f->vertex(1), f->vertex(2)}});
         return w.err;
     }
@@ -241,8 +243,9 @@ private:
     }
 
     void removal_pass(RefineStats& stats) {
-        std::vector<VH> around;
+        std::vector<VH> around, after;
         std::vector<FH> fresh;
+        std::vector<std::array<VH, 3>> fresh_vertices;
         const std::size_t count = steiner.size();
         for (std::size_t i = 0; i < count; ++i) {
             VH vh = steiner[i];
@@ -265,6 +268,11 @@ private:
                 zmin = std::min(zmin, z), zmax = std::max(zmax, z);
             } while (++vc != done);
             if (hull || V[id].z < zmin - bound || V[id].z > zmax + bound) continue;
+            bool star_ok = true;
+            Cdt::Face_circulator sc = cdt.incident_faces(vh), sdone = sc;
+            do {
+                star_ok = star_ok && sc->info().ok;
+            } while (++sc != sdone);
             cdt.remove(vh);
             // The faces filling the hole are the new ones (info −1) around the former neighbours.
             fresh.clear();
@@ -284,13 +292,37 @@ private:
                     break;
                 }
             if (ok) {
+                for (FH f : fresh) f->info().ok = true;
                 steiner[i] = VH();
                 ++stats.removed;
                 continue;
             }
+            fresh_vertices.clear();
+            for (FH f : fresh) fresh_vertices.push_back({f->vertex(0), f->vertex(1), f->vertex(2)});
             VH back = insert_node(id, fresh.empty() ? FH() : fresh.front());
             steiner[i] = back;
-            push_star(back);
+            // Where nodes are cocircular the Delaunay star of the vertex put back may differ from the one it had:
+            // then its faces are scanned again, and so is any hole face that survived it. The same neighbours give
+            // the same fan, whose faces were all in bound when star_ok.
+            after.clear();
+            Cdt::Vertex_circulator ac = cdt.incident_vertices(back), adone = ac;
+            do {
+                after.push_back(ac);
+            } while (++ac != adone);
+            std::sort(around.begin(), around.end());
+            std::sort(after.begin(), after.end());
+            if (star_ok && after == around) {
+                Cdt::Face_circulator fc = cdt.incident_faces(back), fdone = fc;
+                do {
+                    fc->info().ok = true;
+                } while (++fc != fdone);
+            } else {
+                push_star(back);
+                for (const auto& t : fresh_vertices) {
+                    FH f;
+                    if (cdt.is_face(t[0], t[1], t[2], f)) push(f);
+                }
+            }
         }
     }
 };
