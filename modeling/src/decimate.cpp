@@ -19,6 +19,7 @@
 #include <limits>
 #include <memory>
 #include <numeric>
+#include <exception>
 #include <thread>
 #include <atomic>
 #include <sstream>
@@ -227,18 +228,43 @@ public:
             triangulate_dirty();
             assemble(res);
             const bool last = pass >= 40;
-            bool again = check_nodes(nodes, res, last);
-            if (!again) {
+            // Clusters that fail a check are escalated once per pass however many of their nodes or triangles
+            // fail (raw rings first, then source triangles), so one defect does not cost a whole terrain tile.
+            std::vector<std::uint32_t> offenders;
+            bool again = check_nodes(nodes, res, last, offenders);
+            if (!again && !last) {
                 // Chains simplified independently may cut through a neighbouring polygon: crossing triangles are
                 // escalated like clusters out of bound (raw rings, then kept; the source mesh has no crossing).
-                for (const auto& pr : internal::crossing_triangle_pairs(res.mesh)) {
-                    if (last) break;
-                    escalate(out_cluster[pr.first]);
-                    escalate(out_cluster[pr.second]);
-                    again = true;
+                // Both checks only read the assembled mesh, so they run side by side.
+                std::vector<std::pair<std::uint32_t, std::uint32_t>> crossings;
+                std::exception_ptr error;
+                std::thread side([&] {
+                    try {
+                        crossings = internal::crossing_triangle_pairs(res.mesh);
+                    } catch (...) {
+                        error = std::current_exception();
+                    }
+                });
+                std::vector<std::uint32_t> misplaced;
+                try {
+                    misplaced = topology_offenders(res.mesh);
+                } catch (...) {
+                    side.join();
+                    throw;
                 }
+                side.join();
+                if (error) std::rethrow_exception(error);
+                for (const auto& pr : crossings) {
+                    offenders.push_back(out_cluster[pr.first]);
+                    offenders.push_back(out_cluster[pr.second]);
+                }
+                if (offenders.empty())
+                    for (auto t : misplaced) offenders.push_back(out_cluster[t]);
+                again = !offenders.empty();
             }
-            if (!again && !last) again = check_topology(res);
+            std::sort(offenders.begin(), offenders.end());
+            offenders.erase(std::unique(offenders.begin(), offenders.end()), offenders.end());
+            for (auto id : offenders) escalate(id);
             if (!again || last) break;
         }
         assemble(res);
@@ -325,7 +351,8 @@ private:
         for (std::uint32_t seed = 0; seed < nt; ++seed) {
             if (cluster[seed] != none) continue;
             const std::uint32_t id = std::uint32_t(clusters.size());
-            clusters.push_back(Cluster{M.kind[seed], M.building[seed], {}, {}, {}, false, false, true, {}, 0, 0, false, {}});
+            clusters.push_back(
+                Cluster{M.kind[seed], M.building[seed], {}, {}, {}, false, false, true, {}, 0, 0, false, {}});
             Cluster& C = clusters.back();
             cluster[seed] = id;
             C.faces.push_back(seed);
@@ -756,7 +783,8 @@ private:
                 C.steiner = stats.inserted - stats.removed;
             }
         };
-        const std::size_t threads = std::min<std::size_t>(todo.size(), std::max(1u, std::thread::hardware_concurrency()));
+        const std::size_t threads =
+            std::min<std::size_t>(todo.size(), std::max(1u, std::thread::hardware_concurrency()));
         std::vector<std::thread> pool;
         for (std::size_t t = 1; t < threads; ++t) pool.emplace_back(work);
         work();
@@ -828,34 +856,30 @@ private:
 
     // Final checks on the assembled mesh (independently simplified chains can still pass through another polygon's
     // vertex, or pull terrain over a footprint): T-junctions (check_mesh) and terrain triangles whose centroid lies
-    // under a roof. The clusters involved are escalated; true when any was.
-    bool check_topology(DecimateResult& res) {
-        bool any = false;
-        const MeshReport rep = check_mesh(res.mesh);
+    // under a roof. Returns the output triangles involved (read-only: runs beside the crossing check).
+    static std::vector<std::uint32_t> topology_offenders(const TriangleMesh& mesh) {
+        std::vector<std::uint32_t> out;
+        const MeshReport rep = check_mesh(mesh);
         if (!rep.t_junction_list.empty()) {
-            std::vector<std::uint8_t> flagged(res.mesh.vertices.size(), 0);
+            std::vector<std::uint8_t> flagged(mesh.vertices.size(), 0);
             for (const auto& tj : rep.t_junction_list) flagged[tj[0]] = flagged[tj[1]] = flagged[tj[2]] = 1;
-            for (std::size_t t = 0; t < res.mesh.triangles.size(); ++t)
-                for (auto v : res.mesh.triangles[t])
+            for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
+                for (auto v : mesh.triangles[t])
                     if (flagged[v]) {
-                        escalate(out_cluster[t]);
-                        any = true;
+                        out.push_back(std::uint32_t(t));
                         break;
                     }
         }
-        internal::TerrainLocator roofs(res.mesh, SurfaceKind::roof);
-        for (std::size_t t = 0; t < res.mesh.triangles.size(); ++t) {
-            if (res.mesh.kind[t] != SurfaceKind::terrain) continue;
-            const auto& tri = res.mesh.triangles[t];
-            const Vec3 c = (res.mesh.vertices[tri[0]] + res.mesh.vertices[tri[1]] + res.mesh.vertices[tri[2]]) / 3.0;
+        internal::TerrainLocator roofs(mesh, SurfaceKind::roof);
+        for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+            if (mesh.kind[t] != SurfaceKind::terrain) continue;
+            const auto& tri = mesh.triangles[t];
+            const Vec3 c = (mesh.vertices[tri[0]] + mesh.vertices[tri[1]] + mesh.vertices[tri[2]]) / 3.0;
             std::uint32_t rt;
             double z;
-            if (roofs.locate(c.x, c.y, rt, z)) {
-                escalate(out_cluster[t]);
-                any = true;
-            }
+            if (roofs.locate(c.x, c.y, rt, z)) out.push_back(std::uint32_t(t));
         }
-        return any;
+        return out;
     }
 
     // A cluster out of bound: first its rings are taken unsimplified (its region is then exactly the cluster's), then
@@ -866,8 +890,9 @@ private:
         else if (!C.kept) C.kept = true, C.dirty = true;
     }
 
-    // Returns true when some node was out of bound (and its clusters were made raw).
-    bool check_nodes(const std::vector<Node>& nodes, DecimateResult& res, bool final_pass) {
+    // Returns true when some node was out of bound (its clusters are added to `offenders`).
+    bool check_nodes(const std::vector<Node>& nodes, DecimateResult& res, bool final_pass,
+                     std::vector<std::uint32_t>& offenders) {
         if (nodes.empty()) return false;
         internal::TerrainLocator loc(res.mesh);
         const double bound = opt.max_vertical_error_m * (1 + 1e-9) + 1e-9;
@@ -891,8 +916,8 @@ private:
             if (err <= bound) continue;
             violated = true;
             if (final_pass) continue;
-            escalate(nd.source_cluster);
-            if (found) escalate(out_cluster[t]);
+            offenders.push_back(nd.source_cluster);
+            if (found) offenders.push_back(out_cluster[t]);
         }
         return violated;
     }

@@ -4,17 +4,17 @@
 // bound, and on a DEM quantized to 1 m a sloped plane cannot hold its nodes within 3/4 of 0.5 m, so only exactly flat
 // regions merged (issue 3). Here a terrain cluster grows by angle alone and its polygon is triangulated as a
 // constrained Delaunay triangulation of its rings, refined by greedy insertion (Garland & Heckbert 1995, "Fast
-// polygonal approximation of terrains and height fields", algorithm III) of the grid node of largest vertical error,
+// polygonal approximation of terrains and height fields") of the grid node of largest vertical error,
 // restricted to the polygon, until every node inside is within the bound. The Steiner points are grid nodes the source
 // terrain has a vertex at, so the output's vertices stay a subset of the input's; the rings are constraints, so the
 // shared boundary chains are untouched and neighbouring polygons still meet vertex to vertex.
 //
 // Greedy insertion never takes a point back: a node inserted early, when its triangle was large, is often redundant
-// once finer nodes around it are in. A vertex-removal pass (the decimation step of "refinement + decimation" schemes,
-// e.g. Heckbert & Garland 1997 §4) tries each inserted vertex in insertion order: remove it, let the CDT re-triangulate
-// its star (Delaunay hole filling), and keep the removal when every node of the new triangles is within the bound;
-// otherwise the vertex is put back. Greedy insertion then runs again for any triangle left out of bound (a re-inserted
-// vertex can give a different Delaunay star where nodes are cocircular), so the bound holds at every node on exit.
+// once finer nodes around it are in. So a vertex-removal pass follows (decimation after refinement) and tries each
+// inserted vertex in insertion order: remove it, let the CDT re-triangulate its star (Delaunay hole filling), and
+// keep the removal when every node of the new triangles is within the bound; otherwise the vertex is put back.
+// Greedy insertion then runs again for any triangle left out of bound (a vertex put back can get a different
+// Delaunay star where nodes are cocircular), so the bound holds at every node on exit.
 #include "internal/decimate_refine.hpp"
 
 #include <CGAL/Constrained_Delaunay_triangulation_2.h>

@@ -194,10 +194,10 @@ TEST_CASE("quantized terrain with buildings: walls and roofs stay exact, terrain
     });
     const Vec3 o = origin_of(grid);
     const TerrainMesh t = facet_grid(grid, o);
+    const std::vector<Vec2> court = rect(38.5, -37.5, 42.5, -34.5, false);
     std::vector<geo::Footprint> fps{footprint("a", {rect(10.3, -20.2, 21.1, -12.7)}, 8, o),
                                     footprint("b", {rect(23.6, -20.2, 27.7, -12.7)}, 12, o),
-                                    footprint("c", {rect(35.4, -40.3, 46.2, -31.9), rect(38.5, -37.5, 42.5, -34.5, false)},
-                                              6, o)};
+                                    footprint("c", {rect(35.4, -40.3, 46.2, -31.9), court}, 6, o)};
     const JoinResult j = join_buildings(t, grid, fps, JoinOptions{}, true);
     REQUIRE(j.buildings.size() == 3);
     DecimateOptions opt;
