@@ -4,17 +4,29 @@
 //   3. chains: the boundary between two clusters (or a cluster and the border) as vertex paths between corners,
 //      each simplified once (Douglas–Peucker) so both sides use the same vertices,
 //   4. one polygon per cluster (rings from its boundary half-edges), re-triangulated by CDT; a polygon that CGAL
-//      cannot triangulate as given (crossing simplified chains, pinches, folds) is redone with raw chains, then kept,
+//      cannot triangulate as given (crossing simplified chains, pinches, folds) is redone with raw chains, then kept;
+//      with a DEM, once every polygon is valid, terrain polygons are refined with their own grid nodes
+//      (decimate_refine.cpp: greedy insertion, then vertex removal) until every node is within the bound,
 //   5. the vertical error measured at every DEM node; clusters out of bound are redone with raw chains.
+// Why terrain is refined rather than merged only where planar: on a DEM quantized to 1 m (Taunton) a sloped plane
+// cannot hold its nodes within 3/4 of 0.5 m, so planar clustering merged only exactly flat regions (3.6x, max error
+// 0.000 m); refined polygons use the whole error budget (6.1x on Taunton, fewer triangles than a greedy-insertion
+// TIN of the same grid at the same bound, since the removal pass takes back what greedy insertion over-inserts).
 #include "umbra/modeling/decimate.hpp"
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <memory>
 #include <numeric>
+#include <exception>
+#include <thread>
+#include <atomic>
 #include <sstream>
 #include <unordered_map>
 
 #include "internal/cdt.hpp"
+#include "internal/decimate_refine.hpp"
 #include "internal/locate.hpp"
 #include "umbra/modeling/mesh_checks.hpp"
 #include "umbra/geo/error.hpp"
@@ -129,6 +141,9 @@ struct Cluster {
     bool kept = false, raw = false, dirty = true;
     std::vector<std::array<std::uint32_t, 3>> out;  // re-triangulation (when not kept)
     std::size_t rings = 0;
+    std::size_t steiner = 0;  // grid nodes inside the polygon's triangulation (refined terrain)
+    bool pending = false;     // refined terrain: rings valid, refinement still to run
+    std::vector<std::vector<std::uint32_t>> ring_ids;  // refined terrain: the rings it is to run on
 };
 
 struct Chain {
@@ -145,26 +160,48 @@ double point_segment_distance3(const Vec3& p, const Vec3& a, const Vec3& b) {
     return norm(p - (a + d * t));
 }
 
-// Douglas–Peucker on verts[i0..i1] (inclusive); marks kept interior vertices.
-void douglas_peucker(const std::vector<Vec3>& V, const std::vector<std::uint32_t>& verts, std::size_t i0,
-                     std::size_t i1, double tol, std::vector<std::uint8_t>& keep) {
+// Douglas–Peucker on the span [i0, i1] (inclusive) of a chain; marks kept interior vertices. `split(a, b)` returns
+// the index in (a, b) to split the span at, or 0 when the segment a–b may replace it.
+template <class Split>
+void douglas_peucker(std::size_t i0, std::size_t i1, std::vector<std::uint8_t>& keep, Split&& split) {
     std::vector<std::pair<std::size_t, std::size_t>> stack{{i0, i1}};
     while (!stack.empty()) {
         const auto [a, b] = stack.back();
         stack.pop_back();
         if (b <= a + 1) continue;
-        double worst = -1;
-        std::size_t at = a;
-        for (std::size_t k = a + 1; k < b; ++k) {
-            const double dist = point_segment_distance3(V[verts[k]], V[verts[a]], V[verts[b]]);
-            if (dist > worst) worst = dist, at = k;
-        }
-        if (worst > tol) {
+        const std::size_t at = split(a, b);
+        if (at != 0) {
             keep[at] = 1;
             stack.push_back({a, at});
             stack.push_back({at, b});
         }
     }
+}
+
+// Classic split rule: the vertex farthest from the segment (3-D distance), when farther than tol.
+std::size_t farthest_beyond(const std::vector<Vec3>& V, const std::vector<std::uint32_t>& verts, std::size_t a,
+                            std::size_t b, double tol) {
+    double worst = -1;
+    std::size_t at = a;
+    for (std::size_t k = a + 1; k < b; ++k) {
+        const double dist = point_segment_distance3(V[verts[k]], V[verts[a]], V[verts[b]]);
+        if (dist > worst) worst = dist, at = k;
+    }
+    return worst > tol ? at : 0;
+}
+
+// Runs f(begin, end) over [0, n) in contiguous chunks, one per hardware thread; f must only write its own range, so
+// the result does not depend on the thread count.
+template <class F>
+void parallel_chunks(std::size_t n, F&& f) {
+    const std::size_t threads =
+        std::max<std::size_t>(1, std::min<std::size_t>(std::thread::hardware_concurrency(), n / 4096 + 1));
+    const std::size_t step = (n + threads - 1) / threads;
+    std::vector<std::thread> pool;
+    for (std::size_t k = 1; k < threads; ++k)
+        pool.emplace_back([&f, k, step, n] { f(std::min(n, k * step), std::min(n, (k + 1) * step)); });
+    f(0, std::min(n, step));
+    for (auto& t : pool) t.join();
 }
 
 class Decimator {
@@ -175,6 +212,10 @@ public:
         DecimateResult res;
         res.triangles_before = M.triangles.size();
         m_has_dem = dem != nullptr;
+        if (dem) {
+            m_nodes = std::make_unique<internal::TerrainNodes>(M, *dem);
+            m_cell_m = std::max(dem->cell_dx, dem->cell_dy);
+        }
         build_twins();
         grow_clusters();
         absorb_fragments();
@@ -187,18 +228,43 @@ public:
             triangulate_dirty();
             assemble(res);
             const bool last = pass >= 40;
-            bool again = check_nodes(nodes, res, last);
-            if (!again) {
+            // Clusters that fail a check are escalated once per pass however many of their nodes or triangles
+            // fail (raw rings first, then source triangles), so one defect does not cost a whole terrain tile.
+            std::vector<std::uint32_t> offenders;
+            bool again = check_nodes(nodes, res, last, offenders);
+            if (!again && !last) {
                 // Chains simplified independently may cut through a neighbouring polygon: crossing triangles are
                 // escalated like clusters out of bound (raw rings, then kept; the source mesh has no crossing).
-                for (const auto& pr : internal::crossing_triangle_pairs(res.mesh)) {
-                    if (last) break;
-                    escalate(out_cluster[pr.first]);
-                    escalate(out_cluster[pr.second]);
-                    again = true;
+                // Both checks only read the assembled mesh, so they run side by side.
+                std::vector<std::pair<std::uint32_t, std::uint32_t>> crossings;
+                std::exception_ptr error;
+                std::thread side([&] {
+                    try {
+                        crossings = internal::crossing_triangle_pairs(res.mesh);
+                    } catch (...) {
+                        error = std::current_exception();
+                    }
+                });
+                std::vector<std::uint32_t> misplaced;
+                try {
+                    misplaced = topology_offenders(res.mesh);
+                } catch (...) {
+                    side.join();
+                    throw;
                 }
+                side.join();
+                if (error) std::rethrow_exception(error);
+                for (const auto& pr : crossings) {
+                    offenders.push_back(out_cluster[pr.first]);
+                    offenders.push_back(out_cluster[pr.second]);
+                }
+                if (offenders.empty())
+                    for (auto t : misplaced) offenders.push_back(out_cluster[t]);
+                again = !offenders.empty();
             }
-            if (!again && !last) again = check_topology(res);
+            std::sort(offenders.begin(), offenders.end());
+            offenders.erase(std::unique(offenders.begin(), offenders.end()), offenders.end());
+            for (auto id : offenders) escalate(id);
             if (!again || last) break;
         }
         assemble(res);
@@ -207,6 +273,7 @@ public:
             res.contours += c.rings;
             res.kept_polygons += c.kept ? 1 : 0;
             res.raw_boundary_polygons += (c.raw && !c.kept) ? 1 : 0;
+            res.steiner_points += c.kept ? 0 : c.steiner;
         }
         res.triangles_after = res.mesh.triangles.size();
         return res;
@@ -228,38 +295,49 @@ private:
     // construction: boundary and nodes within b/2 of one plane are within b of each other).
     double plane_tolerance() const { return (m_has_dem ? 0.75 : 0.5) * opt.max_vertical_error_m; }
     bool m_has_dem = false;
+    // With a DEM, terrain polygons are refined (decimate_refine.cpp): their clusters grow by angle only, since the
+    // bound no longer depends on the cluster being planar, and it is met by inserting grid nodes.
+    std::unique_ptr<internal::TerrainNodes> m_nodes;
+    double m_cell_m = 1;
+    bool refined(SurfaceKind kind) const { return m_nodes && kind == SurfaceKind::terrain; }
+    // The plane tolerance a cluster of this kind grows with (infinite: angle only).
+    double growth_tolerance(SurfaceKind kind) const {
+        if (refined(kind)) return std::numeric_limits<double>::infinity();
+        return kind == SurfaceKind::terrain ? plane_tolerance() : std::min(plane_tolerance(), 1e-3);
+    }
 
     std::uint32_t vert(std::uint32_t he) const { return M.triangles[he / 3][he % 3]; }
     std::uint32_t vert_next(std::uint32_t he) const { return M.triangles[he / 3][(he % 3 + 1) % 3]; }
 
+    // Half-edges bucketed by their smaller vertex (a counting sort: linear, where sorting 3n keys took a tenth of
+    // the decimation on Taunton), then matched within each bucket by the larger one. Same pairs as a full sort by
+    // (edge, half-edge): buckets are filled in half-edge order and sorted stably.
     void build_twins() {
-        const std::size_t nt = M.triangles.size();
-        struct He {
-            std::uint64_t key;
-            std::uint32_t he;
-            bool operator<(const He& o) const { return key < o.key || (key == o.key && he < o.he); }
-        };
-        std::vector<He> hs;
-        hs.reserve(3 * nt);
-        for (std::size_t t = 0; t < nt; ++t)
-            for (std::uint32_t k = 0; k < 3; ++k) {
-                const std::uint32_t a = M.triangles[t][k], b = M.triangles[t][(k + 1) % 3];
-                hs.push_back({(std::uint64_t(std::min(a, b)) << 32) | std::max(a, b), std::uint32_t(3 * t + k)});
-            }
-        std::sort(hs.begin(), hs.end());
+        const std::size_t nt = M.triangles.size(), nv = M.vertices.size();
+        auto lo_of = [&](std::uint32_t he) { return std::min(vert(he), vert_next(he)); };
+        auto hi_of = [&](std::uint32_t he) { return std::max(vert(he), vert_next(he)); };
+        std::vector<std::uint32_t> start(nv + 1, 0);
+        for (std::uint32_t he = 0; he < 3 * nt; ++he) ++start[lo_of(he) + 1];
+        for (std::size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
+        std::vector<std::uint32_t> items(3 * nt), fill(start.begin(), start.end() - 1);
+        for (std::uint32_t he = 0; he < 3 * nt; ++he) items[fill[lo_of(he)]++] = he;
         twin.assign(3 * nt, none);
-        corner.assign(M.vertices.size(), 0);
-        for (std::size_t i = 0; i < hs.size();) {
-            std::size_t j = i;
-            while (j < hs.size() && hs[j].key == hs[i].key) ++j;
-            if (j - i == 2 && vert(hs[i].he) != vert(hs[i + 1].he)) {
-                twin[hs[i].he] = hs[i + 1].he;
-                twin[hs[i + 1].he] = hs[i].he;
-            } else if (j - i != 1) {
-                // Non-manifold or inconsistently oriented edge: its ends are corners (never simplified away).
-                corner[std::uint32_t(hs[i].key >> 32)] = corner[std::uint32_t(hs[i].key)] = 1;
+        corner.assign(nv, 0);
+        for (std::size_t v = 0; v < nv; ++v) {
+            const auto b = items.begin() + start[v], e = items.begin() + start[v + 1];
+            std::stable_sort(b, e, [&](std::uint32_t x, std::uint32_t y) { return hi_of(x) < hi_of(y); });
+            for (auto i = b; i != e;) {
+                auto j = i;
+                while (j != e && hi_of(*j) == hi_of(*i)) ++j;
+                if (j - i == 2 && vert(*i) != vert(*(i + 1))) {
+                    twin[*i] = *(i + 1);
+                    twin[*(i + 1)] = *i;
+                } else if (j - i != 1) {
+                    // Non-manifold or inconsistently oriented edge: its ends are corners (never simplified away).
+                    corner[v] = corner[hi_of(*i)] = 1;
+                }
+                i = j;
             }
-            i = j;
         }
     }
 
@@ -268,13 +346,13 @@ private:
     void grow_clusters() {
         const std::size_t nt = M.triangles.size();
         cluster.assign(nt, none);
-        const double tol = plane_tolerance();
         const double cos_max = std::cos(std::max(1e-4, opt.merge_grade * 45.0) * M_PI / 180.0);
         std::vector<std::uint32_t> queue;
         for (std::uint32_t seed = 0; seed < nt; ++seed) {
             if (cluster[seed] != none) continue;
             const std::uint32_t id = std::uint32_t(clusters.size());
-            clusters.push_back(Cluster{M.kind[seed], M.building[seed], {}, {}, {}, false, false, true, {}, 0});
+            clusters.push_back(
+                Cluster{M.kind[seed], M.building[seed], {}, {}, {}, false, false, true, {}, 0, 0, false, {}});
             Cluster& C = clusters.back();
             cluster[seed] = id;
             C.faces.push_back(seed);
@@ -287,7 +365,9 @@ private:
             // Walls and roofs merge only within one plane (1 mm, 0.01°): footprint corners stay exact, so the
             // decimated buildings keep their outlines and no terrain creeps under a footprint.
             const bool flat_only = C.kind != SurfaceKind::terrain;
-            const double ftol = flat_only ? std::min(tol, 1e-3) : tol;
+            const double ftol = growth_tolerance(C.kind);
+            const bool by_angle = refined(C.kind);
+            const std::uint64_t seed_tile = by_angle ? tile_of(seed) : 0;
             const double fcos = flat_only ? std::cos(0.01 * M_PI / 180.0) : cos_max;
             Plane& P = C.plane;
             P.ref = M.vertices[st[0]];
@@ -308,11 +388,12 @@ private:
                     if (h == none) continue;
                     const std::uint32_t g = h / 3;
                     if (cluster[g] != none || M.kind[g] != C.kind || M.building[g] != C.building) continue;
+                    if (by_angle && tile_of(g) != seed_tile) continue;
                     const Vec3 ng = M.normal(g);
                     if (dot(ng, pn) < fcos) continue;
                     const auto& gt = M.triangles[g];
-                    if (P.distance(M.vertices[gt[0]]) > ftol || P.distance(M.vertices[gt[1]]) > ftol ||
-                        P.distance(M.vertices[gt[2]]) > ftol)
+                    if (!by_angle && (P.distance(M.vertices[gt[0]]) > ftol || P.distance(M.vertices[gt[1]]) > ftol ||
+                                      P.distance(M.vertices[gt[2]]) > ftol))
                         continue;
                     cluster[g] = id;
                     C.faces.push_back(g);
@@ -323,7 +404,7 @@ private:
                         next_refit *= 2;
                         Plane Q = P;
                         bool ok = fit(sums, Q, normal_sum);
-                        for (std::size_t i = 0; ok && i < C.faces.size(); ++i)
+                        for (std::size_t i = 0; ok && !by_angle && i < C.faces.size(); ++i)
                             for (auto v : M.triangles[C.faces[i]]) ok = ok && Q.distance(M.vertices[v]) <= ftol;
                         if (ok) P = Q, pn = P.normal();
                         else refit = false;
@@ -337,8 +418,10 @@ private:
     // are all within tolerance of an adjacent large cluster's plane moves into it (the plane is not refitted, so the
     // cluster's invariant holds); emptied clusters are dropped and the ids compacted.
     void absorb_fragments() {
-        const double tol = plane_tolerance();
-        constexpr std::size_t small = 4;
+        const double tol = growth_tolerance(SurfaceKind::terrain);
+        // Refined terrain: the bound no longer depends on a cluster's shape, so fragments up to 32 faces join a
+        // neighbour (fewer chains, fewer polygons).
+        const std::size_t small = m_nodes ? fragment_faces() : 4;
         for (int round = 0; round < 3; ++round) {
             bool moved = false;
             for (std::uint32_t id = 0; id < clusters.size(); ++id) {
@@ -449,10 +532,18 @@ private:
         for (auto& ch : chains) {
             const std::size_t n = ch.verts.size();
             keep.assign(n, ch.raw ? 1 : 0);
+            const bool terrain = refined(clusters[ch.c1].kind) && (ch.c2 == none || refined(clusters[ch.c2].kind));
+            // Along the mesh border (grid edge, void rims) the plan shape is kept: cutting a corner would leave
+            // nodes uncovered or lay terrain over a void; only collinear vertices go.
+            const double plan_tol = ch.c2 == none ? 1e-9 : terrain_chain_cells() * m_cell_m;
+            const std::vector<std::uint32_t>* vs = &ch.verts;
+            auto split = [&](std::size_t a, std::size_t b) {
+                return terrain ? terrain_split(*vs, a, b, plan_tol) : farthest_beyond(M.vertices, *vs, a, b, tol);
+            };
             if (!ch.raw) {
                 if (!ch.closed) {
                     keep[0] = keep[n - 1] = 1;
-                    douglas_peucker(M.vertices, ch.verts, 0, n - 1, tol, keep);
+                    douglas_peucker(0, n - 1, keep, split);
                 } else {
                     std::size_t far = 0;
                     double best = -1;
@@ -464,8 +555,9 @@ private:
                     loop.push_back(ch.verts[0]);
                     keep.push_back(0);
                     keep[0] = keep[far] = 1;
-                    douglas_peucker(M.vertices, loop, 0, far, tol, keep);
-                    douglas_peucker(M.vertices, loop, far, n, tol, keep);
+                    vs = &loop;
+                    douglas_peucker(0, far, keep, split);
+                    douglas_peucker(far, n, keep, split);
                     keep.pop_back();
                     if (std::count(keep.begin(), keep.end(), 1) < 3) std::fill(keep.begin(), keep.end(), 1);
                 }
@@ -474,6 +566,85 @@ private:
                 if (keep[k]) kept[ch.verts[k]] = 1;
         }
     }
+
+    // Split rule for a chain between two refined terrain polygons (or one and the border). The chain is a staircase
+    // of grid edges, so the plain 3-D rule at 3/4 of the bound would keep nearly every step. Here a segment may
+    // replace the span when every vertex of the span is within xy_tol of it in plan and within
+    // the bound of its height there (the refinement inserts what the polygons then need), and every grid node lying
+    // exactly on the segment is within the bound: such a node is on an edge both polygons share, where neither may
+    // insert it. Otherwise the span is split at the vertex of largest deviation (in units of those tolerances).
+    std::size_t terrain_split(const std::vector<std::uint32_t>& verts, std::size_t a, std::size_t b,
+                              double xy_tol) const {
+        const Vec3 &A = M.vertices[verts[a]], &B = M.vertices[verts[b]];
+        const double bound = opt.max_vertical_error_m;
+        const double dx = B.x - A.x, dy = B.y - A.y, l2 = dx * dx + dy * dy;
+        double worst = -1;
+        std::size_t at = a + 1;
+        for (std::size_t k = a + 1; k < b; ++k) {
+            const Vec3& P = M.vertices[verts[k]];
+            const double t = l2 > 0 ? std::clamp(((P.x - A.x) * dx + (P.y - A.y) * dy) / l2, 0.0, 1.0) : 0.0;
+            const double plan = std::hypot(P.x - (A.x + t * dx), P.y - (A.y + t * dy));
+            const double vertical = std::abs(P.z - (A.z + t * (B.z - A.z)));
+            const double dev = std::max(plan / xy_tol, vertical / bound);
+            if (dev > worst) worst = dev, at = k;
+        }
+        if (worst > 1 || !nodes_on_segment_within(A, B)) return at;
+        return 0;
+    }
+
+    // True when every grid node (with a source terrain vertex) lying on segment A–B in plan is within the bound of
+    // the segment's height there.
+    bool nodes_on_segment_within(const Vec3& A, const Vec3& B) const {
+        const internal::TerrainNodes& N = *m_nodes;
+        const double bound = opt.max_vertical_error_m, eps = 1e-7;
+        const double dx = B.x - A.x, dy = B.y - A.y;
+        auto check = [&](int c, int r, double t) {
+            const std::uint32_t v = N.vertex[N.grid->index(c, r)];
+            return v == none || std::abs(A.z + t * (B.z - A.z) - M.vertices[v].z) <= bound;
+        };
+        if (std::abs(dx) >= std::abs(dy)) {
+            if (dx == 0) return true;
+            int c0, c1;
+            N.cols_in(std::min(A.x, B.x), std::max(A.x, B.x), c0, c1);
+            for (int c = c0; c <= c1; ++c) {
+                const double t = (N.x(c) - A.x) / dx, y = A.y + t * dy;
+                int r0, r1;
+                N.rows_in(y - eps, y + eps, r0, r1);
+                for (int r = r0; r <= r1; ++r)
+                    if (!check(c, r, t)) return false;
+            }
+        } else {
+            int r0, r1;
+            N.rows_in(std::min(A.y, B.y), std::max(A.y, B.y), r0, r1);
+            for (int r = r0; r <= r1; ++r) {
+                const double t = (N.y(r) - A.y) / dy, x = A.x + t * dx;
+                int c0, c1;
+                N.cols_in(x - eps, x + eps, c0, c1);
+                for (int c = c0; c <= c1; ++c)
+                    if (!check(c, r, t)) return false;
+            }
+        }
+        return true;
+    }
+
+    // Refined terrain clusters stay within tiles of refine_tile_cells() × refine_tile_cells() grid cells, fixed by the
+    // grid (not by the thread count), so that refine_pending has several polygons of similar size to spread over the
+    // cores; the tile borders are straight chains, which simplify to a few vertices.
+    std::uint64_t tile_of(std::uint32_t t) const {
+        const auto& tri = M.triangles[t];
+        const Vec3 c = (M.vertices[tri[0]] + M.vertices[tri[1]] + M.vertices[tri[2]]) / 3.0;
+        const geo::ElevationGrid& g = *m_nodes->grid;
+        const double tile = refine_tile_cells();
+        const auto i = std::int64_t(std::floor((c.x + M.origin.x - g.origin_x) / g.cell_dx / tile));
+        const auto j = std::int64_t(std::floor((g.origin_y - (c.y + M.origin.y)) / g.cell_dy / tile));
+        return (std::uint64_t(std::uint32_t(i)) << 32) | std::uint32_t(j);
+    }
+    // Measured on Taunton at 0.5 m (bench --decimation, fragments of 4 faces): tiles of 128 / 256 / 512 cells give
+    // 274.7k / 272.7k / 271.3k joined triangles for 2.37 / 2.78 / 3.09 s of CPU; a plan tolerance of 0.5 / 1 / 2 cells
+    // 286.9k / 272.7k / 272.7k triangles; fragments of 32 faces 271.6k (bare terrain: 167 → 21 polygons).
+    static double refine_tile_cells() { return 256; }
+    static double terrain_chain_cells() { return 1.0; }
+    static std::size_t fragment_faces() { return 32; }
 
     void make_raw(std::uint32_t c) {
         Cluster& C = clusters[c];
@@ -583,7 +754,50 @@ private:
         // The triangles must tile the polygon: same area (rings crossing or nested wrongly fail this), and without a
         // pinch exactly n + 2h − 2 of them.
         if (std::abs(tri_area - ring_area) > 1e-9 * ring_area + 1e-12) return false;
-        return cdt.merged_points || C.out.size() == pts.size() + 2 * (rings.size() - 1) - 2;
+        if (!(cdt.merged_points || C.out.size() == pts.size() + 2 * (rings.size() - 1) - 2)) return false;
+        C.steiner = 0;
+        C.pending = refined(C.kind);
+        // A pinched polygon (a ring vertex twice) is fine for the refinement: its CDT merges the repeated vertex too.
+        if (C.pending) C.ring_ids = std::move(rings);
+        return true;
+    }
+
+    // Refines the pending terrain polygons (decimate_refine.cpp), largest first, on up to hardware_concurrency
+    // threads: each polygon is refined on its own from its own rings, so the result does not depend on the thread
+    // count or the order. Returns the clusters whose refinement failed (a node out of bound on a ring edge).
+    std::vector<std::uint32_t> refine_pending() {
+        std::vector<std::uint32_t> todo;
+        for (std::uint32_t id = 0; id < clusters.size(); ++id)
+            if (clusters[id].pending) todo.push_back(id);
+        std::stable_sort(todo.begin(), todo.end(), [&](std::uint32_t a, std::uint32_t b) {
+            return clusters[a].faces.size() > clusters[b].faces.size();
+        });
+        std::vector<std::uint8_t> ok(todo.size(), 0);
+        std::atomic<std::size_t> next{0};
+        auto work = [&] {
+            for (std::size_t i; (i = next.fetch_add(1)) < todo.size();) {
+                Cluster& C = clusters[todo[i]];
+                internal::RefineStats stats;
+                ok[i] = internal::refine_terrain_polygon(M.vertices, C.ring_ids, *m_nodes, opt.max_vertical_error_m,
+                                                         C.out, stats);
+                C.steiner = stats.inserted - stats.removed;
+            }
+        };
+        const std::size_t threads =
+            std::min<std::size_t>(todo.size(), std::max(1u, std::thread::hardware_concurrency()));
+        std::vector<std::thread> pool;
+        for (std::size_t t = 1; t < threads; ++t) pool.emplace_back(work);
+        work();
+        for (auto& t : pool) t.join();
+        std::vector<std::uint32_t> failed;
+        for (std::size_t i = 0; i < todo.size(); ++i) {
+            Cluster& C = clusters[todo[i]];
+            C.pending = false;
+            C.ring_ids.clear();
+            C.ring_ids.shrink_to_fit();
+            if (!ok[i]) failed.push_back(todo[i]);
+        }
+        return failed;
     }
 
     void triangulate_dirty() {
@@ -599,6 +813,7 @@ private:
                     C.kept = true;
                     continue;
                 }
+                C.pending = false;
                 if (triangulate(C, id)) continue;
                 if (!C.raw) {
                     make_raw(id);
@@ -606,7 +821,12 @@ private:
                     C.kept = true;
                 }
             }
-            if (!any) return;
+            if (any) continue;
+            // Every polygon is valid: refine terrain now (a polygon made raw because of a neighbour would otherwise be
+            // refined twice).
+            const std::vector<std::uint32_t> failed = refine_pending();
+            if (failed.empty()) return;
+            for (auto id : failed) escalate(id);
         }
     }
 
@@ -616,50 +836,50 @@ private:
     };
 
     std::vector<Node> dem_nodes(const geo::ElevationGrid& g) const {
-        std::vector<Node> nodes;
         internal::TerrainLocator loc(M);
-        for (int r = 0; r < g.rows; ++r)
-            for (int c = 0; c < g.cols; ++c) {
-                if (!g.is_valid(c, r)) continue;
-                const double x = g.node_x(c) - M.origin.x, y = g.node_y(r) - M.origin.y;
-                std::uint32_t t;
-                double z;
-                if (!loc.locate(x, y, t, z)) continue;  // under a building or in a void
-                nodes.push_back({x, y, g.height_m[g.index(c, r)], cluster[t]});
-            }
+        std::vector<std::vector<Node>> per_row(std::size_t(g.rows));
+        parallel_chunks(per_row.size(), [&](std::size_t r0, std::size_t r1) {
+            for (std::size_t r = r0; r < r1; ++r)
+                for (int c = 0; c < g.cols; ++c) {
+                    if (!g.is_valid(c, int(r))) continue;
+                    const double x = g.node_x(c) - M.origin.x, y = g.node_y(int(r)) - M.origin.y;
+                    std::uint32_t t;
+                    double z;
+                    if (!loc.locate(x, y, t, z)) continue;  // under a building or in a void
+                    per_row[r].push_back({x, y, g.height_m[g.index(c, int(r))], cluster[t]});
+                }
+        });
+        std::vector<Node> nodes;
+        for (const auto& row : per_row) nodes.insert(nodes.end(), row.begin(), row.end());
         return nodes;
     }
 
     // Final checks on the assembled mesh (independently simplified chains can still pass through another polygon's
     // vertex, or pull terrain over a footprint): T-junctions (check_mesh) and terrain triangles whose centroid lies
-    // under a roof. The clusters involved are escalated; true when any was.
-    bool check_topology(DecimateResult& res) {
-        bool any = false;
-        const MeshReport rep = check_mesh(res.mesh);
+    // under a roof. Returns the output triangles involved (read-only: runs beside the crossing check).
+    static std::vector<std::uint32_t> topology_offenders(const TriangleMesh& mesh) {
+        std::vector<std::uint32_t> out;
+        const MeshReport rep = check_mesh(mesh);
         if (!rep.t_junction_list.empty()) {
-            std::vector<std::uint8_t> flagged(res.mesh.vertices.size(), 0);
+            std::vector<std::uint8_t> flagged(mesh.vertices.size(), 0);
             for (const auto& tj : rep.t_junction_list) flagged[tj[0]] = flagged[tj[1]] = flagged[tj[2]] = 1;
-            for (std::size_t t = 0; t < res.mesh.triangles.size(); ++t)
-                for (auto v : res.mesh.triangles[t])
+            for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
+                for (auto v : mesh.triangles[t])
                     if (flagged[v]) {
-                        escalate(out_cluster[t]);
-                        any = true;
+                        out.push_back(std::uint32_t(t));
                         break;
                     }
         }
-        internal::TerrainLocator roofs(res.mesh, SurfaceKind::roof);
-        for (std::size_t t = 0; t < res.mesh.triangles.size(); ++t) {
-            if (res.mesh.kind[t] != SurfaceKind::terrain) continue;
-            const auto& tri = res.mesh.triangles[t];
-            const Vec3 c = (res.mesh.vertices[tri[0]] + res.mesh.vertices[tri[1]] + res.mesh.vertices[tri[2]]) / 3.0;
+        internal::TerrainLocator roofs(mesh, SurfaceKind::roof);
+        for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+            if (mesh.kind[t] != SurfaceKind::terrain) continue;
+            const auto& tri = mesh.triangles[t];
+            const Vec3 c = (mesh.vertices[tri[0]] + mesh.vertices[tri[1]] + mesh.vertices[tri[2]]) / 3.0;
             std::uint32_t rt;
             double z;
-            if (roofs.locate(c.x, c.y, rt, z)) {
-                escalate(out_cluster[t]);
-                any = true;
-            }
+            if (roofs.locate(c.x, c.y, rt, z)) out.push_back(std::uint32_t(t));
         }
-        return any;
+        return out;
     }
 
     // A cluster out of bound: first its rings are taken unsimplified (its region is then exactly the cluster's), then
@@ -670,25 +890,34 @@ private:
         else if (!C.kept) C.kept = true, C.dirty = true;
     }
 
-    // Returns true when some node was out of bound (and its clusters were made raw).
-    bool check_nodes(const std::vector<Node>& nodes, DecimateResult& res, bool final_pass) {
+    // Returns true when some node was out of bound (its clusters are added to `offenders`).
+    bool check_nodes(const std::vector<Node>& nodes, DecimateResult& res, bool final_pass,
+                     std::vector<std::uint32_t>& offenders) {
         if (nodes.empty()) return false;
         internal::TerrainLocator loc(res.mesh);
         const double bound = opt.max_vertical_error_m * (1 + 1e-9) + 1e-9;
         bool violated = false;
         res.max_vertical_error_m = 0;
         res.nodes_checked = nodes.size();
-        for (const auto& nd : nodes) {
-            std::uint32_t t;
-            double z;
-            const bool found = loc.locate(nd.x, nd.y, t, z);
-            const double err = found ? std::abs(z - nd.h) : 1e300;
+        std::vector<double> errs(nodes.size());
+        std::vector<std::uint32_t> tris(nodes.size());
+        parallel_chunks(nodes.size(), [&](std::size_t i0, std::size_t i1) {
+            for (std::size_t i = i0; i < i1; ++i) {
+                double z;
+                errs[i] = loc.locate(nodes[i].x, nodes[i].y, tris[i], z) ? std::abs(z - nodes[i].h) : 1e300;
+            }
+        });
+        for (std::size_t i = 0; i < nodes.size(); ++i) {
+            const Node& nd = nodes[i];
+            const std::uint32_t t = tris[i];
+            const double err = errs[i];
+            const bool found = err < 1e300;
             res.max_vertical_error_m = std::max(res.max_vertical_error_m, err);
             if (err <= bound) continue;
             violated = true;
             if (final_pass) continue;
-            escalate(nd.source_cluster);
-            if (found) escalate(out_cluster[t]);
+            offenders.push_back(nd.source_cluster);
+            if (found) offenders.push_back(out_cluster[t]);
         }
         return violated;
     }

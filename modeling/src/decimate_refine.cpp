@@ -1,0 +1,339 @@
+// Refinement of a terrain polygon of the decimation (see internal/decimate_refine.hpp).
+//
+// Why: a cluster whose re-triangulation uses only its ring vertices (thesis Algorithm 8) must be planar to within the
+// bound, and on a DEM quantized to 1 m a sloped plane cannot hold its nodes within 3/4 of 0.5 m, so only exactly flat
+// regions merged (issue 3). Here a terrain cluster grows by angle alone and its polygon is triangulated as a
+// constrained Delaunay triangulation of its rings, refined by greedy insertion (Garland & Heckbert 1995, "Fast
+// polygonal approximation of terrains and height fields") of the grid node of largest vertical error,
+// restricted to the polygon, until every node inside is within the bound. The Steiner points are grid nodes the source
+// terrain has a vertex at, so the output's vertices stay a subset of the input's; the rings are constraints, so the
+// shared boundary chains are untouched and neighbouring polygons still meet vertex to vertex.
+//
+// Greedy insertion never takes a point back: a node inserted early, when its triangle was large, is often redundant
+// once finer nodes around it are in. So a vertex-removal pass follows (decimation after refinement) and tries each
+// inserted vertex in insertion order: remove it, let the CDT re-triangulate its star (Delaunay hole filling), and
+// keep the removal when every node of the new triangles is within the bound; otherwise the vertex is put back.
+// Greedy insertion then runs again for any triangle left out of bound (a vertex put back can get a different
+// Delaunay star where nodes are cocircular), so the bound holds at every node on exit.
+#include "internal/decimate_refine.hpp"
+
+#include <CGAL/Constrained_Delaunay_triangulation_2.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Triangulation_face_base_with_info_2.h>
+#include <CGAL/Triangulation_vertex_base_with_info_2.h>
+
+#include <algorithm>
+#include <deque>
+#include <limits>
+#include <queue>
+
+namespace umbra::modeling::internal {
+
+TerrainNodes::TerrainNodes(const TriangleMesh& mesh, const geo::ElevationGrid& g) : grid(&g), origin(mesh.origin) {
+    vertex.assign(std::size_t(g.cols) * std::size_t(g.rows), ~0u);
+    height.assign(vertex.size(), std::numeric_limits<double>::quiet_NaN());
+    std::vector<std::uint8_t> terrain(mesh.vertices.size(), 0);
+    for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
+        if (mesh.kind[t] == SurfaceKind::terrain)
+            for (auto v : mesh.triangles[t]) terrain[v] = 1;
+    for (std::uint32_t v = 0; v < mesh.vertices.size(); ++v) {
+        if (!terrain[v]) continue;
+        const Vec3& p = mesh.vertices[v];
+        const int c = int(std::lround((p.x + origin.x - g.origin_x) / g.cell_dx - 0.5));
+        const int r = int(std::lround((g.origin_y - (p.y + origin.y)) / g.cell_dy - 0.5));
+        if (c < 0 || r < 0 || c >= g.cols || r >= g.rows || !g.is_valid(c, r)) continue;
+        if (std::abs(x(c) - p.x) > 1e-6 || std::abs(y(r) - p.y) > 1e-6) continue;
+        std::uint32_t& slot = vertex[g.index(c, r)];
+        if (slot == ~0u) slot = v, height[g.index(c, r)] = p.z;  // pinch copies (facet_grid) share a node
+    }
+}
+
+namespace {
+
+using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+struct VertexInfo {
+    std::uint32_t id = ~0u;  // source vertex
+};
+struct FaceInfo {
+    signed char in = -1;  // 1 inside the polygon, 0 outside, −1 not yet known (a face CGAL just made)
+    bool ok = false;      // scanned since it was made (or last changed), every node inside within the bound
+};
+using Vb = CGAL::Triangulation_vertex_base_with_info_2<VertexInfo, K>;
+using Fbb = CGAL::Triangulation_face_base_with_info_2<FaceInfo, K>;
+using Fb = CGAL::Constrained_triangulation_face_base_2<K, Fbb>;
+using Tds = CGAL::Triangulation_data_structure_2<Vb, Fb>;
+using Cdt = CGAL::Constrained_Delaunay_triangulation_2<K, Tds, CGAL::Exact_predicates_tag>;
+using VH = Cdt::Vertex_handle;
+using FH = Cdt::Face_handle;
+
+struct Worst {
+    double err = -1;
+    std::uint32_t node = 0;
+};
+
+struct Entry {
+    double err;
+    std::uint32_t node;
+    VH v[3];
+    // Largest error first; ties by node index, so the order does not depend on addresses.
+    bool operator<(const Entry& o) const { return err < o.err || (err == o.err && node > o.node); }
+};
+
+class Refiner {
+public:
+    Refiner(const std::vector<Vec3>& V, const TerrainNodes& nodes, double bound) : V(V), N(nodes), bound(bound) {}
+
+    bool run(const std::vector<std::vector<std::uint32_t>>& rings, std::vector<std::array<std::uint32_t, 3>>& out,
+             RefineStats& stats) {
+        build(rings);
+        for (auto f = cdt.finite_faces_begin(); f != cdt.finite_faces_end(); ++f)
+            if (f->info().in == 1) push(f);
+        if (!insert_all(stats)) return false;
+        // One removal pass: on Taunton (bare terrain, 0.5 m) it takes greedy insertion's 312.5k triangles to 263.1k;
+        // a second pass gives 259.0k for 0.35 s more CPU.
+        removal_pass(stats);
+        if (!insert_all(stats)) return false;
+        out.clear();
+        for (auto f = cdt.finite_faces_begin(); f != cdt.finite_faces_end(); ++f)
+            if (f->info().in == 1)
+                out.push_back({f->vertex(0)->info().id, f->vertex(1)->info().id, f->vertex(2)->info().id});
+        return true;
+    }
+
+private:
+    const std::vector<Vec3>& V;
+    const TerrainNodes& N;
+    const double bound;
+    Cdt cdt;
+    std::priority_queue<Entry> heap;
+    std::vector<VH> steiner;  // inserted vertices, in insertion order (null once removed)
+
+    K::Point_2 point_of(std::uint32_t v) const { return K::Point_2(V[v].x, V[v].y); }
+
+    void build(const std::vector<std::vector<std::uint32_t>>& rings) {
+        std::vector<std::vector<VH>> handles;
+        for (const auto& r : rings) {
+            auto& h = handles.emplace_back();
+            for (auto v : r) {
+                VH vh = cdt.insert(point_of(v));
+                if (vh->info().id == ~0u) vh->info().id = v;
+                h.push_back(vh);
+            }
+        }
+        for (const auto& h : handles)
+            for (std::size_t i = 0; i < h.size(); ++i)
+                if (h[i] != h[(i + 1) % h.size()]) cdt.insert_constraint(h[i], h[(i + 1) % h.size()]);
+        // Inside = odd number of constrained edges crossed from the infinite face (CGAL polygon_triangulation example).
+        for (auto f = cdt.all_faces_begin(); f != cdt.all_faces_end(); ++f) f->info().in = -1;
+        std::deque<std::pair<FH, int>> border{{cdt.infinite_face(), 0}};
+        while (!border.empty()) {
+            auto [start, level] = border.front();
+            border.pop_front();
+            if (start->info().in != -1) continue;
+            std::deque<FH> queue{start};
+            start->info().in = static_cast<signed char>(level % 2);
+            while (!queue.empty()) {
+                FH f = queue.front();
+                queue.pop_front();
+                for (int i = 0; i < 3; ++i) {
+                    FH n = f->neighbor(i);
+                    if (n->info().in != -1) continue;
+                    if (cdt.is_constrained(Cdt::Edge(f, i))) {
+                        border.push_back({n, level + 1});
+                    } else {
+                        n->info().in = static_cast<signed char>(level % 2);
+                        queue.push_back(n);
+                    }
+                }
+            }
+        }
+    }
+
+    // The node of largest vertical error inside triangle f (grid nodes with a source vertex; edges and corners
+    // included, so a node on an edge is seen from both sides). Rows are scanned over the triangle's span at that row
+    // (scanline), the height of the triangle's plane linear in (x, y). Returns early, with an error above
+    // `stop_above`, once a node is beyond it.
+    Worst scan(FH f, double stop_above = std::numeric_limits<double>::infinity()) const {
+        Worst w;
+        const Vec3 &a = V[f->vertex(0)->info().id], &b = V[f->vertex(1)->info().id], &c = V[f->vertex(2)->info().id];
+        const double det = (b.x - a.x) * (c.y - a.y) - (c.x - a.x) * (b.y - a.y);
+        if (!(std::abs(det) > 0)) return w;
+        // z(x, y) = a.z + gx (x − a.x) + gy (y − a.y)
+        const double gx = ((c.y - a.y) * (b.z - a.z) - (b.y - a.y) * (c.z - a.z)) / det;
+        const double gy = ((b.x - a.x) * (c.z - a.z) - (c.x - a.x) * (b.z - a.z)) / det;
+        int r0, r1;
+        N.rows_in(std::min({a.y, b.y, c.y}), std::max({a.y, b.y, c.y}), r0, r1);
+        const geo::ElevationGrid& g = *N.grid;
+        const Vec3* P[3] = {&a, &b, &c};
+        for (int r = r0; r <= r1; ++r) {
+            const double y = N.y(r);
+            double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+            for (int k = 0; k < 3; ++k) {
+                const Vec3 &p = *P[k], &q = *P[(k + 1) % 3];
+                if ((y - p.y) * (y - q.y) > 0) continue;
+                if (p.y == q.y) {
+                    lo = std::min({lo, p.x, q.x}), hi = std::max({hi, p.x, q.x});
+                } else {
+                    const double x = p.x + (y - p.y) / (q.y - p.y) * (q.x - p.x);
+                    lo = std::min(lo, x), hi = std::max(hi, x);
+                }
+            }
+            if (!(lo <= hi)) continue;
+            int c0, c1;
+            const double eps = 1e-9 * (1 + std::abs(lo) + std::abs(hi));
+            N.cols_in(lo - eps, hi + eps, c0, c1);
+            const double zrow = a.z + gy * (y - a.y);
+            const double* h = N.height.data() + g.index(0, r);
+            for (int col = c0; col <= c1; ++col) {
+                const double e = std::abs(zrow + gx * (N.x(col) - a.x) - h[col]);  // NaN (no vertex): never larger
+                if (e > w.err) {
+                    w.err = e, w.node = std::uint32_t(g.index(col, r));
+                    if (e > stop_above) return w;
+                }
+            }
+        }
+        return w;
+    }
+
+    // Scans f and queues it when a node inside is out of bound; returns that node's error.
+    double push(FH f) {
+        const Worst w = scan(f);
+        f->info().ok = !(w.err > bound);
+        if (w.err > bound) heap.push(Entry{w.err, w.node, {f->vertex(0), f->vertex(1), f->vertex(2)}});
+        return w.err;
+    }
+
+    VH insert_node(std::uint32_t v, FH hint) {
+        VH vh = cdt.insert(point_of(v), hint);
+        vh->info().id = v;
+        // Delaunay insertion re-triangulates exactly the star of the new vertex, all inside the polygon (the conflict
+        // region never crosses a constrained edge).
+        Cdt::Face_circulator fc = cdt.incident_faces(vh), done = fc;
+        do {
+            fc->info().in = 1;
+        } while (++fc != done);
+        return vh;
+    }
+
+    void push_star(VH vh) {
+        Cdt::Face_circulator fc = cdt.incident_faces(vh), done = fc;
+        do {
+            push(fc);
+        } while (++fc != done);
+    }
+
+    // Greedy insertion until the heap is empty. False when a node out of bound sits on a ring edge or vertex.
+    bool insert_all(RefineStats& stats) {
+        while (!heap.empty()) {
+            const Entry e = heap.top();
+            heap.pop();
+            FH f;
+            if (!cdt.is_face(e.v[0], e.v[1], e.v[2], f)) continue;  // stale: the face was split since
+            const std::uint32_t v = N.vertex[e.node];
+            Cdt::Locate_type lt;
+            int li;
+            FH at = cdt.locate(point_of(v), lt, li, f);
+            if (lt == Cdt::VERTEX || (lt == Cdt::EDGE && cdt.is_constrained(Cdt::Edge(at, li)))) return false;
+            VH vh = insert_node(v, at);
+            steiner.push_back(vh);
+            ++stats.inserted;
+            push_star(vh);
+        }
+        return true;
+    }
+
+    void removal_pass(RefineStats& stats) {
+        std::vector<VH> around, after;
+        std::vector<FH> fresh;
+        std::vector<std::array<VH, 3>> fresh_vertices;
+        const std::size_t count = steiner.size();
+        for (std::size_t i = 0; i < count; ++i) {
+            VH vh = steiner[i];
+            if (vh == VH()) continue;
+            around.clear();
+            const std::uint32_t id = vh->info().id;
+            // Whatever triangulates the hole interpolates the neighbours' heights, so a vertex more than the bound
+            // above all of them or below all of them (a peak or a pit, most of greedy insertion's vertices on a
+            // quantized DEM) cannot go: skip it without touching the triangulation.
+            double zmin = std::numeric_limits<double>::infinity(), zmax = -zmin;
+            Cdt::Vertex_circulator vc = cdt.incident_vertices(vh), done = vc;
+            bool hull = false;
+            do {
+                around.push_back(vc);
+                if (cdt.is_infinite(vc)) {
+                    hull = true;
+                    break;
+                }
+                const double z = V[vc->info().id].z;
+                zmin = std::min(zmin, z), zmax = std::max(zmax, z);
+            } while (++vc != done);
+            if (hull || V[id].z < zmin - bound || V[id].z > zmax + bound) continue;
+            bool star_ok = true;
+            Cdt::Face_circulator sc = cdt.incident_faces(vh), sdone = sc;
+            do {
+                star_ok = star_ok && sc->info().ok;
+            } while (++sc != sdone);
+            cdt.remove(vh);
+            // The faces filling the hole are the new ones (info −1) around the former neighbours.
+            fresh.clear();
+            for (VH u : around) {
+                Cdt::Face_circulator fc = cdt.incident_faces(u), fdone = fc;
+                do {
+                    if (!cdt.is_infinite(fc) && fc->info().in == -1) {
+                        fc->info().in = 1;
+                        fresh.push_back(fc);
+                    }
+                } while (++fc != fdone);
+            }
+            bool ok = true;
+            for (FH f : fresh)
+                if (!(scan(f, bound).err <= bound)) {
+                    ok = false;
+                    break;
+                }
+            if (ok) {
+                for (FH f : fresh) f->info().ok = true;
+                steiner[i] = VH();
+                ++stats.removed;
+                continue;
+            }
+            fresh_vertices.clear();
+            for (FH f : fresh) fresh_vertices.push_back({f->vertex(0), f->vertex(1), f->vertex(2)});
+            VH back = insert_node(id, fresh.empty() ? FH() : fresh.front());
+            steiner[i] = back;
+            // Where nodes are cocircular the Delaunay star of the vertex put back may differ from the one it had:
+            // then its faces are scanned again, and so is any hole face that survived it. The same neighbours give
+            // the same fan, whose faces were all in bound when star_ok.
+            after.clear();
+            Cdt::Vertex_circulator ac = cdt.incident_vertices(back), adone = ac;
+            do {
+                after.push_back(ac);
+            } while (++ac != adone);
+            std::sort(around.begin(), around.end());
+            std::sort(after.begin(), after.end());
+            if (star_ok && after == around) {
+                Cdt::Face_circulator fc = cdt.incident_faces(back), fdone = fc;
+                do {
+                    fc->info().ok = true;
+                } while (++fc != fdone);
+            } else {
+                push_star(back);
+                for (const auto& t : fresh_vertices) {
+                    FH f;
+                    if (cdt.is_face(t[0], t[1], t[2], f)) push(f);
+                }
+            }
+        }
+    }
+};
+
+}  // namespace
+
+bool refine_terrain_polygon(const std::vector<Vec3>& vertices, const std::vector<std::vector<std::uint32_t>>& rings,
+                            const TerrainNodes& nodes, double bound_m,
+                            std::vector<std::array<std::uint32_t, 3>>& triangles, RefineStats& stats) {
+    Refiner r(vertices, nodes, bound_m);
+    return r.run(rings, triangles, stats);
+}
+
+}  // namespace umbra::modeling::internal
