@@ -192,10 +192,13 @@ std::size_t farthest_beyond(const std::vector<Vec3>& V, const std::vector<std::u
 
 // Runs f(begin, end) over [0, n) in contiguous chunks, one per hardware thread; f must only write its own range, so
 // the result does not depend on the thread count.
+std::size_t thread_budget(int requested) {
+    return requested > 0 ? std::size_t(requested) : std::max(1u, std::thread::hardware_concurrency());
+}
+
 template <class F>
-void parallel_chunks(std::size_t n, F&& f) {
-    const std::size_t threads =
-        std::max<std::size_t>(1, std::min<std::size_t>(std::thread::hardware_concurrency(), n / 4096 + 1));
+void parallel_chunks(std::size_t n, std::size_t max_threads, F&& f) {
+    const std::size_t threads = std::max<std::size_t>(1, std::min<std::size_t>(max_threads, n / 4096 + 1));
     const std::size_t step = (n + threads - 1) / threads;
     std::vector<std::thread> pool;
     for (std::size_t k = 1; k < threads; ++k)
@@ -784,7 +787,7 @@ private:
             }
         };
         const std::size_t threads =
-            std::min<std::size_t>(todo.size(), std::max(1u, std::thread::hardware_concurrency()));
+            std::min<std::size_t>(todo.size(), thread_budget(opt.threads));
         std::vector<std::thread> pool;
         for (std::size_t t = 1; t < threads; ++t) pool.emplace_back(work);
         work();
@@ -838,7 +841,7 @@ private:
     std::vector<Node> dem_nodes(const geo::ElevationGrid& g) const {
         internal::TerrainLocator loc(M);
         std::vector<std::vector<Node>> per_row(std::size_t(g.rows));
-        parallel_chunks(per_row.size(), [&](std::size_t r0, std::size_t r1) {
+        parallel_chunks(per_row.size(), thread_budget(opt.threads), [&](std::size_t r0, std::size_t r1) {
             for (std::size_t r = r0; r < r1; ++r)
                 for (int c = 0; c < g.cols; ++c) {
                     if (!g.is_valid(c, int(r))) continue;
@@ -901,7 +904,7 @@ private:
         res.nodes_checked = nodes.size();
         std::vector<double> errs(nodes.size());
         std::vector<std::uint32_t> tris(nodes.size());
-        parallel_chunks(nodes.size(), [&](std::size_t i0, std::size_t i1) {
+        parallel_chunks(nodes.size(), thread_budget(opt.threads), [&](std::size_t i0, std::size_t i1) {
             for (std::size_t i = i0; i < i1; ++i) {
                 double z;
                 errs[i] = loc.locate(nodes[i].x, nodes[i].y, tris[i], z) ? std::abs(z - nodes[i].h) : 1e300;
@@ -956,10 +959,11 @@ private:
 }  // namespace
 
 DecimateResult decimate(const TriangleMesh& mesh, const DecimateOptions& options, const geo::ElevationGrid* dem) {
-    if (!(options.merge_grade >= 0 && options.merge_grade <= 1) || !(options.max_vertical_error_m > 0)) {
+    if (!(options.merge_grade >= 0 && options.merge_grade <= 1) || !(options.max_vertical_error_m > 0) ||
+        options.threads < 0) {
         std::ostringstream os;
-        os << "decimation: merge_grade = " << options.merge_grade << " must be in [0, 1] and max_vertical_error_m = "
-           << options.max_vertical_error_m << " must be > 0";
+        os << "decimation: merge_grade = " << options.merge_grade << " must be in [0, 1], max_vertical_error_m = "
+           << options.max_vertical_error_m << " must be > 0 and threads = " << options.threads << " must be >= 0";
         throw InputError("DecimateOptions", os.str());
     }
     UMBRA_CHECK(mesh.kind.size() == mesh.triangles.size() && mesh.building.size() == mesh.triangles.size(),

@@ -227,6 +227,7 @@ std::unique_ptr<BuiltScene> build_scene(const Scenario& sc, const StageHooks& ho
         modeling::DecimateOptions dopt;
         dopt.merge_grade = sc.scene.merge_grade;
         dopt.max_vertical_error_m = sc.scene.max_vertical_error_m;
+        dopt.threads = sc.trace.threads;
         modeling::DecimateResult d = modeling::decimate(s.joined.mesh, dopt, &grid);
         s.undecimated = std::move(s.joined.mesh);
         s.joined.mesh = std::move(d.mesh);

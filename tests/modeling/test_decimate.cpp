@@ -181,10 +181,21 @@ TEST_CASE("terrain quantized to 1 m: the error budget is used, the bound holds a
     CHECK(brute_max_vertical_error(tin, full, tf.mesh) <= 0.5 + 1e-9);
     require_clean(df.mesh, 1);
     CHECK(df.triangles_after < tin.triangle_count());
-    // Deterministic: a second run gives the same mesh.
-    const DecimateResult again = decimate(tf.mesh, opt, &full);
-    CHECK(again.mesh.triangles == df.mesh.triangles);
-    CHECK(again.mesh.vertices.size() == df.mesh.vertices.size());
+    // Deterministic: a second run, and runs on 1 and 3 worker threads, give the same mesh.
+    for (int threads : {0, 1, 3}) {
+        DecimateOptions o = opt;
+        o.threads = threads;
+        const DecimateResult again = decimate(tf.mesh, o, &full);
+        INFO("threads " << threads);
+        CHECK(again.mesh.triangles == df.mesh.triangles);
+        REQUIRE(again.mesh.vertices.size() == df.mesh.vertices.size());
+        bool same_vertices = true;
+        for (std::size_t i = 0; i < df.mesh.vertices.size(); ++i)
+            same_vertices = same_vertices && again.mesh.vertices[i].x == df.mesh.vertices[i].x &&
+                            again.mesh.vertices[i].y == df.mesh.vertices[i].y &&
+                            again.mesh.vertices[i].z == df.mesh.vertices[i].z;
+        CHECK(same_vertices);
+    }
 }
 
 TEST_CASE("quantized terrain with buildings: walls and roofs stay exact, terrain within the bound, watertight",
