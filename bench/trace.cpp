@@ -18,6 +18,7 @@
 #include <cstdlib>
 #include <cstdint>
 #include <cstring>
+#include <ctime>
 #include <functional>
 #include <limits>
 #include <string>
@@ -220,8 +221,12 @@ int main(int argc, char** argv) {
     full.threads = 2;
     std::vector<double> t_full;
     std::vector<raytrace::ReceiverResult> res2;
-    for (int r = 0; r < (quick ? 1 : 3); ++r)
+    std::vector<double> cpu_full;   // process CPU time per run: on a shared machine, wall time ≥ CPU / threads
+    for (int r = 0; r < (quick ? 1 : 3); ++r) {
+        const std::clock_t c0 = std::clock();
         t_full.push_back(seconds([&] { res2 = raytrace::trace(*scene->ray_scene, src, rx, full); }));
+        cpu_full.push_back(double(std::clock() - c0) / CLOCKS_PER_SEC);
+    }
     const double tf = median(t_full);
     const std::size_t np = count_paths(res2);
     std::size_t by_kind[8] = {};
@@ -232,6 +237,8 @@ int main(int argc, char** argv) {
         }
     std::printf("\n[2] full coverage (LOS + R up to order 2 + D1), 2 threads, median of %zu: %.2f s (target < 60 s)\n",
                 t_full.size(), tf);
+    std::printf("    CPU time per run (both threads): median %.2f s; CPU / 2 = %.2f s bounds the wall time on 2 idle cores from below\n", median(cpu_full),
+                median(cpu_full) / 2);
     std::printf("    %.0f receivers/s, %.0f paths/s, %zu paths (LOS %zu, R %zu, RR %zu, D %zu, RD %zu, DR %zu)\n",
                 rx.size() / tf, np / tf, np, by_kind[0], by_kind[1], by_kind[2], by_kind[3], by_kind[4], by_kind[5]);
 

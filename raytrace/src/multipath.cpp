@@ -1,7 +1,7 @@
 // Multipath beyond first order: multi-bounce specular chains (image method) and UTD edge diffraction (D, R-D, D-R).
-// Stages (STYLE.md §9): candidate search (every chain / edge in small scenes; rays shot from the source and a 2-D
-// cell index in large ones) → exact geometry in double (images, Keller points) → validation (inside faces, legs
-// unoccluded) → field (Fresnel, UTD, polarization).
+// Stages (STYLE.md §9): candidate search (every chain / edge / (edge, face) pair in small scenes; rays shot from the
+// source and 2-D cell indices of chains, edges and R-D / D-R pairs in large ones) → exact geometry in double
+// (images, Keller points) → validation (inside faces, legs unoccluded) → field (Fresnel, UTD, polarization).
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -14,6 +14,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <tuple>
 #include <unordered_set>
 
 #include "internal/context.hpp"
@@ -249,14 +250,16 @@ void discover_chains(Context& c, const std::vector<Vec3>& receivers) {
             chain.clear();
             for (int bounce = 0; bounce <= order; ++bounce) {
                 const Hit h = c.scene.intersect(o, d, bounce == 0 ? 0.0 : surface_offset_m(o), kInf);
-                const double t_end = h.hit ? h.distance : D;
+                const double t_end = h.hit ? h.distance : kInf;
                 if (chain.size() >= 2) {
                     auto [it, fresh] = L.chain_ids.emplace(chain, std::uint32_t(L.chains.size()));
                     if (fresh) L.chains.push_back(chain);
                     const std::uint32_t id = it->second;
                     // Cells within one ray spacing (plus a metre) of the ray: neighbouring rays of the same
                     // chain cover the rest of its beam.
-                    const double len = std::min(t_end, D);
+                    // The limit is horizontal (try_chain): follow the ray until its horizontal reach is D.
+                    const double dh = std::hypot(d.x, d.y);
+                    const double len = std::min(t_end, dh > 1e-12 ? D / dh : D);
                     const double step = 0.5 * grid.cell, r = spacing + 1.0;
                     cells.clear();
                     for (double t = 0; t <= len + step; t += step) {
@@ -330,6 +333,383 @@ void index_edges(Context& c, const std::vector<Vec3>& receivers) {
     index->fill(entries);
     c.edge_index = index;
 }
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------------------------
+// R-D / D-R candidates in large scenes: (edge, face) pairs, each entered in the receiver cells its diffracted
+// cone can reach. The image idea makes both a plain diffraction by a "virtual" edge:
+// - R-D: the wave reflected by face F (plane wave: the mirrored direction; point source: the source's image)
+//   diffracted by edge E. Only the part of E that the reflected beam lights (Q whose back-projection lands inside F,
+//   on F's front side) can hold the Keller point.
+// - D-R: with the receiver's image rx' in F, D-R is E diffracting towards rx'; mirrored once more, the receiver
+//   itself sees the mirror image E' of E, lit by the mirrored incident wave. So the cells of E' are registered.
+// The cell tests are conservative (a box holding the cell's receivers against the distance limit and, for a plane
+// wave, the Keller cone); the exact geometry and every validation stay in try_diffraction.
+
+/// Q(s) = a + s·e for s ∈ [s0, s1], lit by a plane wave along `k` (plane) — or by a point source, then without
+/// the Keller test — as seen by the receivers. `front`: the receivers must be in front of this face (D-R).
+struct LitSegment {
+    Vec3 a, e;
+    double s0 = 0, s1 = 0;
+    bool plane = true;
+    Vec3 k;
+    double cot = 0;                       // plane wave: cot β₀ = k·ê / |k × ê| (set_cot)
+    const PlanarFace* front = nullptr;
+};
+
+/// Sets g.cot; false when the plane wave runs (within 1e-10) along the edge — no Keller point (keller_point).
+bool set_cot(LitSegment& g) {
+    if (!g.plane) return true;
+    const double cb = dot(g.k, g.e), sb = std::sqrt(std::max(0.0, 1 - cb * cb));
+    if (sb < 1e-10) return false;
+    g.cot = cb / sb;
+    return true;
+}
+
+struct PairIndex : CellGrid {
+    struct Pair {
+        std::uint32_t edge, face;
+        std::uint8_t after;   // 0: R-D (reflection before the edge), 1: D-R
+    };
+    std::vector<Pair> pairs;            // sorted by (edge, face, after): the exhaustive search's order
+    std::vector<LitSegment> segments;   // per pair: its lit segment as the receivers see it (front: unused)
+    std::vector<double> z_lo, z_hi;     // per cell: heights of its receivers (lo > hi: none)
+    static constexpr int kBlock = 4;    // blocks of kBlock × kBlock cells, tested first
+    int bx = 0, by = 0;
+    std::vector<double> bz_lo, bz_hi;   // per block
+};
+
+namespace {
+
+bool pair_less(const PairIndex::Pair& p, const PairIndex::Pair& q) {
+    return std::tie(p.edge, p.face, p.after) < std::tie(q.edge, q.face, q.after);
+}
+
+/// Is a plane wave along k incident on the edge from its exterior? (φ' of the incident direction; the same for
+/// every point of a straight edge.) Inclusive by a margin: try_diffraction decides exactly.
+bool lit_from_exterior(const Edge& e, const Vec3& k) {
+    const double phi_p = edge_angle(e, e.a - k);
+    return !(phi_p > e.n * kPi + 1e-6 && phi_p < 2 * kPi - 1e-6);
+}
+
+/// Clips [s0, s1] to where the affine function g0 + g1·s is ≥ −tol; false when empty.
+bool clip_affine(double g0, double g1, double tol, double& s0, double& s1) {
+    if (std::abs(g1) < 1e-300) return g0 >= -tol;
+    const double root = (-tol - g0) / g1;
+    if (g1 > 0) s0 = std::max(s0, root);
+    else s1 = std::min(s1, root);
+    return s0 <= s1;
+}
+
+/// Part of edge `e` (as s ∈ [s0, s1]) in front of face F and inside the beam that F reflects: the plane wave along
+/// k_r (plane) or the rays from the image I through F (point source). The beam of a triangle is bounded by three
+/// planes through its sides (parallel to k_r, or through I); Q(s) is affine, so each triangle gives an interval, and
+/// the hull of the triangles' intervals is kept (conservative). Expanded by 1 mm.
+bool beam_interval(const Context& c, const PlanarFace& F, const Edge& e, bool plane, const Vec3& k_r, const Vec3& I,
+                   double& s0, double& s1) {
+    double lo = 0, hi = e.length;
+    if (!clip_affine(dot(F.n, e.a) - F.d, dot(F.n, e.e), 1e-9, lo, hi)) return false;   // in front: n·Q − d ≥ 0
+    const auto& mesh = c.scene.mesh();
+    // Where Q(lo), Q(hi) project onto the plane (along k_r, or from I): the projection of the segment is the segment
+    // between them, so triangles whose boxes miss its box (with a margin) cannot light it.
+    auto project = [&](const Vec3& q) {
+        if (plane) return q - (plane_height(F, q) / dot(F.n, k_r)) * k_r;
+        const double hq = plane_height(F, q), hi_ = plane_height(F, I);
+        return I + (-hi_ / (hq - hi_)) * (q - I);
+    };
+    if (plane ? !(dot(F.n, k_r) > 0) : !(plane_height(F, I) < 0)) return false;
+    const Vec3 pa = project(e.a + lo * e.e), pb = project(e.a + hi * e.e);
+    const double mg = 1e-3 + 1e-6 * norm(pb - pa);
+    const Vec3 plo{std::min(pa.x, pb.x) - mg, std::min(pa.y, pb.y) - mg, std::min(pa.z, pb.z) - mg};
+    const Vec3 phi{std::max(pa.x, pb.x) + mg, std::max(pa.y, pb.y) + mg, std::max(pa.z, pb.z) + mg};
+    if (phi.x < F.lo.x || phi.y < F.lo.y || phi.z < F.lo.z || plo.x > F.hi.x || plo.y > F.hi.y || plo.z > F.hi.z)
+        return false;
+    double u0 = kInf, u1 = -kInf;
+    for (std::uint32_t t : F.triangles) {
+        const auto& tr = mesh.triangles[t];
+        const Vec3 p[3] = {mesh.vertices[tr[0]], mesh.vertices[tr[1]], mesh.vertices[tr[2]]};
+        if (std::max({p[0].x, p[1].x, p[2].x}) < plo.x || std::min({p[0].x, p[1].x, p[2].x}) > phi.x ||
+            std::max({p[0].y, p[1].y, p[2].y}) < plo.y || std::min({p[0].y, p[1].y, p[2].y}) > phi.y ||
+            std::max({p[0].z, p[1].z, p[2].z}) < plo.z || std::min({p[0].z, p[1].z, p[2].z}) > phi.z)
+            continue;
+        const Vec3 centre = (1.0 / 3.0) * (p[0] + p[1] + p[2]);
+        const Vec3 inside = plane ? centre + k_r : centre + (centre - I);   // a point of the beam
+        double a = lo, b = hi;
+        bool ok = true;
+        for (int j = 0; j < 3 && ok; ++j) {
+            const Vec3& pi = p[j];
+            const Vec3& pj = p[(j + 1) % 3];
+            const Vec3 m = plane ? cross(pj - pi, k_r) : cross(pi - I, pj - I);
+            const double mm = norm(m);
+            if (mm < 1e-300) { ok = false; break; }
+            const double sign = dot(m, inside - pi) >= 0 ? 1.0 : -1.0;
+            ok = clip_affine(sign * dot(m, e.a - pi), sign * dot(m, e.e), 1e-9 * mm * (1 + norm(e.a - pi)), a, b);
+        }
+        if (ok) u0 = std::min(u0, a), u1 = std::max(u1, b);
+    }
+    if (!(u0 <= u1)) return false;
+    s0 = std::max(0.0, u0 - 1e-3);
+    s1 = std::min(e.length, u1 + 1e-3);
+    return s0 <= s1;
+}
+
+/// Can a point X of the box [lo, hi] have its Keller point (plane wave along k, edge a + s·ê) on [s0, s1]? The
+/// diffraction point of X is s*(X) = (X − a)·ê − r(X)·cot β₀ (keller_point), with r the distance to the edge's line.
+/// Over the box, (X − a)·ê lies within its centre value ± Σ|ê_i|·h_i (h: half sides), and r within its centre value
+/// ± |h| (r is 1-Lipschitz). Conservative; false also when the wave runs along the edge (no Keller point).
+bool keller_box(const Vec3& a, const Vec3& e, const Vec3& k, double s0, double s1, const Vec3& lo, const Vec3& hi) {
+    const double cb = dot(k, e), sb = std::sqrt(std::max(0.0, 1 - cb * cb));
+    if (sb < 1e-10) return false;   // keller_point: none below 1e-9
+    const double cot = cb / sb;
+    const Vec3 c = 0.5 * (lo + hi) - a, h = 0.5 * (hi - lo);
+    const double lc = dot(c, e), rc = norm(c - lc * e);
+    const double lh = std::abs(e.x) * h.x + std::abs(e.y) * h.y + std::abs(e.z) * h.z, hd = norm(h);
+    const double r_lo = std::max(0.0, rc - hd), r_hi = rc + hd;
+    const double s_lo = lc - lh - std::max(cot * r_lo, cot * r_hi), s_hi = lc + lh - std::min(cot * r_lo, cot * r_hi);
+    const double m = 1e-6 * (1 + std::abs(s_lo) + std::abs(s_hi));
+    return !(s_hi < s0 - m || s_lo > s1 + m);
+}
+
+/// Enters candidate `id` in every cell that may hold a receiver for which segment `g` gives a Keller point on
+/// [s0, s1] within `D` (3-D distance ≥ horizontal distance; plane wave: Keller cone, see below).
+void register_cells(const PairIndex& index, const LitSegment& g, double D, std::uint32_t id,
+                    std::vector<std::uint64_t>& out) {
+    const double cs = index.cell;
+    const Vec3 A = g.a + g.s0 * g.e, B = g.a + g.s1 * g.e;
+    const int ix0 = std::max(0, int(std::floor((std::min(A.x, B.x) - D - cs - index.x0) / cs)));
+    const int ix1 = std::min(index.nx - 1, int(std::floor((std::max(A.x, B.x) + D + cs - index.x0) / cs)));
+    const int iy0 = std::max(0, int(std::floor((std::min(A.y, B.y) - D - cs - index.y0) / cs)));
+    const int iy1 = std::min(index.ny - 1, int(std::floor((std::max(A.y, B.y) + D + cs - index.y0) / cs)));
+    if (ix0 > ix1 || iy0 > iy1) return;
+    const double ex = B.x - A.x, ey = B.y - A.y, l2 = ex * ex + ey * ey;
+    // A box (cells [i0, i1] × [j0, j1], heights [zl, zh]) that may hold a receiver of this segment: within D
+    // (horizontally, from its centre with the half diagonal) of the segment, partly in front of the face (D-R), and
+    // (plane wave) meeting the Keller cone of the lit part.
+    auto may_hold = [&](int i0, int i1, int j0, int j1, double zl, double zh) {
+        if (zl > zh) return false;   // no receiver
+        const double xl = index.x0 + i0 * cs, xh = index.x0 + (i1 + 1) * cs;
+        const double yl = index.y0 + j0 * cs, yh = index.y0 + (j1 + 1) * cs;
+        const double x = 0.5 * (xl + xh), y = 0.5 * (yl + yh), half_diag = 0.5 * std::sqrt((xh - xl) * (xh - xl) + (yh - yl) * (yh - yl)) + 1e-6;
+        double t = l2 > 0 ? ((x - A.x) * ex + (y - A.y) * ey) / l2 : 0;
+        t = std::clamp(t, 0.0, 1.0);
+        const double dx = x - A.x - t * ex, dy = y - A.y - t * ey;
+        if (dx * dx + dy * dy > (D + half_diag) * (D + half_diag)) return false;
+        if (g.front) {
+            double hmax = -kInf;
+            for (int k = 0; k < 8; ++k) hmax = std::max(hmax, plane_height(*g.front, {k & 1 ? xh : xl, k & 2 ? yh : yl, k & 4 ? zh : zl}));
+            if (hmax <= 0) return false;
+        }
+        return !g.plane || keller_box(g.a, g.e, g.k, g.s0, g.s1, {xl, yl, zl}, {xh, yh, zh});
+    };
+    constexpr int K = PairIndex::kBlock;
+    for (int by = iy0 / K; by <= iy1 / K; ++by)
+        for (int bx = ix0 / K; bx <= ix1 / K; ++bx) {
+            const std::size_t b = std::size_t(by) * std::size_t(index.bx) + std::size_t(bx);
+            const int ci0 = std::max(ix0, bx * K), ci1 = std::min(ix1, bx * K + K - 1);
+            const int cj0 = std::max(iy0, by * K), cj1 = std::min(iy1, by * K + K - 1);
+            if (!may_hold(bx * K, bx * K + K - 1, by * K, by * K + K - 1, index.bz_lo[b], index.bz_hi[b])) continue;
+            for (int iy = cj0; iy <= cj1; ++iy)
+                for (int ix = ci0; ix <= ci1; ++ix) {
+                    const std::size_t cell = std::size_t(iy) * std::size_t(index.nx) + std::size_t(ix);
+                    if (may_hold(ix, ix, iy, iy, index.z_lo[cell], index.z_hi[cell]))
+                        out.push_back((std::uint64_t(cell) << 32) | id);
+                }
+        }
+}
+
+/// Edges bucketed by their horizontal bounding box on a uniform grid (for the face → nearby edges queries).
+struct EdgeBuckets {
+    double x0 = 0, y0 = 0, cell = 32;
+    int nx = 1, ny = 1;
+    std::vector<std::uint32_t> offsets, ids;
+    double z_lo = kInf, z_hi = -kInf;   // height range of all edges
+    explicit EdgeBuckets(const std::vector<Edge>& edges) {
+        double xa = kInf, xb = -kInf, ya = kInf, yb = -kInf;
+        for (const Edge& e : edges) {
+            xa = std::min({xa, e.a.x, e.b.x}), xb = std::max({xb, e.a.x, e.b.x});
+            ya = std::min({ya, e.a.y, e.b.y}), yb = std::max({yb, e.a.y, e.b.y});
+            z_lo = std::min({z_lo, e.a.z, e.b.z}), z_hi = std::max({z_hi, e.a.z, e.b.z});
+        }
+        if (edges.empty()) xa = xb = ya = yb = 0;
+        x0 = xa, y0 = ya;
+        nx = int((xb - xa) / cell) + 1, ny = int((yb - ya) / cell) + 1;
+        std::vector<std::uint64_t> entries;
+        for (std::uint32_t i = 0; i < edges.size(); ++i) {
+            const Edge& e = edges[i];
+            int i0, i1, j0, j1;
+            range(std::min(e.a.x, e.b.x), std::max(e.a.x, e.b.x), std::min(e.a.y, e.b.y), std::max(e.a.y, e.b.y), i0, i1, j0, j1);
+            for (int j = j0; j <= j1; ++j)
+                for (int k = i0; k <= i1; ++k) entries.push_back((std::uint64_t(j * nx + k) << 32) | i);
+        }
+        std::sort(entries.begin(), entries.end());
+        offsets.assign(std::size_t(nx) * std::size_t(ny) + 1, 0);
+        ids.resize(entries.size());
+        for (std::size_t k = 0; k < entries.size(); ++k) ids[k] = std::uint32_t(entries[k]), ++offsets[(entries[k] >> 32) + 1];
+        for (std::size_t k = 1; k < offsets.size(); ++k) offsets[k] += offsets[k - 1];
+    }
+    void range(double xa, double xb, double ya, double yb, int& i0, int& i1, int& j0, int& j1) const {
+        i0 = std::clamp(int(std::floor((xa - x0) / cell)), 0, nx - 1), i1 = std::clamp(int(std::floor((xb - x0) / cell)), 0, nx - 1);
+        j0 = std::clamp(int(std::floor((ya - y0) / cell)), 0, ny - 1), j1 = std::clamp(int(std::floor((yb - y0) / cell)), 0, ny - 1);
+    }
+    /// Every edge whose bucket overlaps the box, each once (`seen`: per-edge stamps, `stamp` unique per call).
+    template <class F>
+    void visit(double xa, double xb, double ya, double yb, std::vector<std::uint32_t>& seen, std::uint32_t stamp, F&& f) const {
+        if (xb < x0 || yb < y0 || xa > x0 + nx * cell || ya > y0 + ny * cell) return;
+        int i0, i1, j0, j1;
+        range(xa, xb, ya, yb, i0, i1, j0, j1);
+        for (int j = j0; j <= j1; ++j)
+            for (int i = i0; i <= i1; ++i) {
+                const std::size_t b = std::size_t(j) * std::size_t(nx) + std::size_t(i);
+                for (std::uint32_t k = offsets[b]; k < offsets[b + 1]; ++k)
+                    if (seen[ids[k]] != stamp) seen[ids[k]] = stamp, f(ids[k]);
+            }
+    }
+};
+
+void index_pairs(Context& c, const std::vector<Vec3>& receivers) {
+    auto index = std::make_shared<PairIndex>();
+    index->setup(receivers);
+    index->z_lo.assign(std::size_t(index->nx) * std::size_t(index->ny), kInf);
+    index->z_hi.assign(index->z_lo.size(), -kInf);
+    for (const Vec3& r : receivers) {
+        const std::int64_t cell = index->cell_of(r.x, r.y);
+        if (cell < 0) continue;
+        index->z_lo[std::size_t(cell)] = std::min(index->z_lo[std::size_t(cell)], r.z);
+        index->z_hi[std::size_t(cell)] = std::max(index->z_hi[std::size_t(cell)], r.z);
+    }
+    constexpr int K = PairIndex::kBlock;
+    index->bx = (index->nx + K - 1) / K, index->by = (index->ny + K - 1) / K;
+    index->bz_lo.assign(std::size_t(index->bx) * std::size_t(index->by), kInf);
+    index->bz_hi.assign(index->bz_lo.size(), -kInf);
+    for (int iy = 0; iy < index->ny; ++iy)
+        for (int ix = 0; ix < index->nx; ++ix) {
+            const std::size_t cell = std::size_t(iy) * std::size_t(index->nx) + std::size_t(ix);
+            const std::size_t b = std::size_t(iy / K) * std::size_t(index->bx) + std::size_t(ix / K);
+            index->bz_lo[b] = std::min(index->bz_lo[b], index->z_lo[cell]);
+            index->bz_hi[b] = std::max(index->bz_hi[b], index->z_hi[cell]);
+        }
+    const EdgeBuckets buckets(c.edges);
+    const double D = c.options.max_diffraction_distance_m, R = c.options.max_reflection_distance_m;
+    std::vector<char> lit(c.edges.size(), 1);   // D-R (plane wave): the edge is lit by the incident wave
+    if (c.plane)
+        for (std::size_t i = 0; i < c.edges.size(); ++i) lit[i] = lit_from_exterior(c.edges[i], c.k_i);
+    // 1. Pairs, per face (in parallel), with their lit segments.
+    struct Local {
+        std::vector<PairIndex::Pair> pairs;
+        std::vector<LitSegment> segments;
+        std::vector<std::uint32_t> seen;
+        std::uint32_t stamp = 0;
+    };
+    tbb::enumerable_thread_specific<Local> locals;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, c.eligible.size(), 16), [&](const tbb::blocked_range<std::size_t>& r) {
+        Local& L = locals.local();
+        if (L.seen.empty()) L.seen.assign(c.edges.size(), 0);
+        for (std::size_t fi = r.begin(); fi != r.end(); ++fi) {
+            const std::uint32_t f = c.eligible[fi];
+            const PlanarFace& F = c.faces.faces[f];
+            // R-D: edges in the reflected beam. The beam is followed to where its Keller points can still serve a
+            // receiver: horizontally within R + D of the face (reflection point within R of the receiver, edge within
+            // D), vertically within the edges' height range.
+            bool rd = false;
+            Vec3 k_r, I;
+            if (c.plane) {
+                rd = dot(c.k_i, F.n) < 0;
+                k_r = mirror_dir(F.n, c.k_i);
+            } else {
+                rd = plane_height(F, c.source.position) > 0;
+                I = mirror_point(F, c.source.position);
+            }
+            if (rd) {
+                double xa = F.lo.x, xb = F.hi.x, ya = F.lo.y, yb = F.hi.y;
+                if (c.plane) {
+                    const double kh = std::hypot(k_r.x, k_r.y);
+                    double T = kh > 1e-12 ? (R + D) / kh : kInf;
+                    if (k_r.z > 1e-12) T = std::min(T, (buckets.z_hi - F.lo.z) / k_r.z);
+                    if (k_r.z < -1e-12) T = std::min(T, (F.hi.z - buckets.z_lo) / -k_r.z);
+                    T = std::max(T, 0.0);
+                    if (std::isfinite(T)) {
+                        xa = std::min(xa, F.lo.x + T * k_r.x), xb = std::max(xb, F.hi.x + T * k_r.x);
+                        ya = std::min(ya, F.lo.y + T * k_r.y), yb = std::max(yb, F.hi.y + T * k_r.y);
+                    } else {
+                        xa -= R + D, xb += R + D, ya -= R + D, yb += R + D;
+                    }
+                } else {
+                    // Rays from I through the face's box, out to R + D horizontally beyond it: within the hull of the
+                    // box's corners and their images scaled from I by Λ = 1 + (R + D)/(horizontal distance I → box).
+                    const double dx = std::max({0.0, F.lo.x - I.x, I.x - F.hi.x}), dy = std::max({0.0, F.lo.y - I.y, I.y - F.hi.y});
+                    const double dmin = std::hypot(dx, dy);
+                    if (dmin > 1.0) {
+                        const double lam = 1 + (R + D) / dmin;
+                        for (int k = 0; k < 8; ++k) {
+                            const Vec3 p{k & 1 ? F.hi.x : F.lo.x, k & 2 ? F.hi.y : F.lo.y, k & 4 ? F.hi.z : F.lo.z};
+                            const Vec3 q = I + lam * (p - I);
+                            xa = std::min(xa, q.x), xb = std::max(xb, q.x), ya = std::min(ya, q.y), yb = std::max(yb, q.y);
+                        }
+                        xa = std::max(xa, F.lo.x - R - D), xb = std::min(xb, F.hi.x + R + D);
+                        ya = std::max(ya, F.lo.y - R - D), yb = std::min(yb, F.hi.y + R + D);
+                    } else {
+                        xa -= R + D, xb += R + D, ya -= R + D, yb += R + D;
+                    }
+                }
+                buckets.visit(xa, xb, ya, yb, L.seen, ++L.stamp, [&](std::uint32_t ei) {
+                    const Edge& e = c.edges[ei];
+                    if (c.plane && !lit_from_exterior(e, k_r)) return;
+                    LitSegment g;
+                    if (!beam_interval(c, F, e, c.plane, k_r, I, g.s0, g.s1)) return;
+                    g.a = e.a, g.e = e.e, g.plane = c.plane, g.k = k_r;
+                    if (!set_cot(g)) return;
+                    L.pairs.push_back({ei, f, 0});
+                    L.segments.push_back(g);
+                });
+            }
+            // D-R: edges within D of the face (the unfolded leg edge → face → receiver is at most D), lit by the
+            // source, the part in front of the face; seen from the receivers as the mirror image.
+            buckets.visit(F.lo.x - D, F.hi.x + D, F.lo.y - D, F.hi.y + D, L.seen, ++L.stamp, [&](std::uint32_t ei) {
+                const Edge& e = c.edges[ei];
+                if (!lit[ei]) return;
+                LitSegment g;
+                g.s0 = 0, g.s1 = e.length;
+                if (!clip_affine(dot(F.n, e.a) - F.d, dot(F.n, e.e), 1e-9, g.s0, g.s1)) return;
+                g.s0 = std::max(0.0, g.s0 - 1e-3), g.s1 = std::min(e.length, g.s1 + 1e-3);
+                // The diffracted ray reaches the face within D: the face's box within D of the lit part and, for a
+                // plane wave, on the part's Keller cone (the reflection point has the receiver's Keller point).
+                const Vec3 A = e.a + g.s0 * e.e, B = e.a + g.s1 * e.e;
+                if (std::min(A.x, B.x) - D > F.hi.x || std::max(A.x, B.x) + D < F.lo.x || std::min(A.y, B.y) - D > F.hi.y ||
+                    std::max(A.y, B.y) + D < F.lo.y || std::min(A.z, B.z) - D > F.hi.z || std::max(A.z, B.z) + D < F.lo.z)
+                    return;
+                if (c.plane && !keller_box(e.a, e.e, c.k_i, g.s0, g.s1, F.lo, F.hi)) return;
+                g.a = mirror_point(F, e.a), g.e = mirror_dir(F.n, e.e), g.plane = c.plane, g.k = mirror_dir(F.n, c.k_i);
+                g.front = &F;
+                if (!set_cot(g)) return;
+                L.pairs.push_back({ei, f, 1});
+                L.segments.push_back(g);
+            });
+        }
+    });
+    // 2. Deterministic ids: pairs sorted as the exhaustive search visits them.
+    std::vector<std::pair<PairIndex::Pair, const LitSegment*>> all;
+    for (const Local& L : locals)
+        for (std::size_t k = 0; k < L.pairs.size(); ++k) all.push_back({L.pairs[k], &L.segments[k]});
+    tbb::parallel_sort(all.begin(), all.end(), [](const auto& p, const auto& q) { return pair_less(p.first, q.first); });
+    index->pairs.reserve(all.size());
+    index->segments.reserve(all.size());
+    for (const auto& p : all) index->pairs.push_back(p.first), index->segments.push_back(*p.second);
+    // 3. Cells.
+    tbb::enumerable_thread_specific<std::vector<std::uint64_t>> entries_local;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, all.size(), 256), [&](const tbb::blocked_range<std::size_t>& r) {
+        auto& out = entries_local.local();
+        for (std::size_t i = r.begin(); i != r.end(); ++i) register_cells(*index, *all[i].second, D, std::uint32_t(i), out);
+    });
+    std::vector<std::uint64_t> entries;
+    for (const auto& v : entries_local) entries.insert(entries.end(), v.begin(), v.end());
+    index->fill(entries);
+    c.pair_index = index;
+}
+
+}  // namespace
+
+namespace {
 
 // ---------------------------------------------------------------------------------------------------------------
 // Exact chains by the image method.
@@ -538,7 +918,9 @@ void try_diffraction(const Context& c, std::uint32_t ei, const Vec3& rx, std::in
     }
     Vec3 Q;
     if (!keller_point(e, in, target, Q)) return;
-    if (norm(Q - rx) > c.options.max_diffraction_distance_m) return;
+    // The diffracted leg, unfolded through the reflection for D-R (edge → face → receiver = edge → image), is at most
+    // max_diffraction_distance_m.
+    if (norm(target - Q) > c.options.max_diffraction_distance_m) return;
     // Angles in the wedge's exterior.
     const Vec3 s_in_dir = in.plane ? in.k : normalized(Q - in.point);
     const double phi_p = edge_angle(e, Q - s_in_dir);
@@ -571,6 +953,9 @@ void try_diffraction(const Context& c, std::uint32_t ei, const Vec3& rx, std::in
             if (hq <= 0 || ht >= 0) return;
             P = Q + (hq / (hq - ht)) * (target - Q);
         }
+        // The reflection point within max_reflection_distance_m (horizontal) of the receiver, as for reflections.
+        const double px = P.x - rx.x, py = P.y - rx.y, R = c.options.max_reflection_distance_m;
+        if (px * px + py * py > R * R) return;
         const std::int64_t t = triangle_of_point(c, std::uint32_t(fr), P);
         if (t < 0) return;
         ptri = std::uint32_t(t);
@@ -649,16 +1034,24 @@ void build_multipath(Context& c, const std::vector<Vec3>& receivers) {
                           }), c.edges.end());
         lap("edges", c.edges.size());
     }
-    c.exhaustive = c.eligible.size() <= kExhaustiveFaces;
+    using Search = TraceOptions::CandidateSearch;
+    const Search search = c.options.candidate_search;
+    c.exhaustive = search == Search::exhaustive || (search == Search::automatic && c.eligible.size() <= kExhaustiveFaces);
     if (receivers.empty()) return;
     if (c.options.max_reflection_order >= 2 && c.options.reflections && !c.exhaustive) {
         discover_chains(c, receivers);
         lap("candidate chains", c.chains.size());
         lap("chain index entries", c.chain_index->ids.size());
     }
-    if (c.options.diffraction && c.edges.size() > kExhaustiveEdges) {
+    if (c.options.diffraction && search != Search::exhaustive &&
+        (search == Search::indexed || c.edges.size() > kExhaustiveEdges)) {
         index_edges(c, receivers);
         lap("edge index entries", c.edge_index->ids.size());
+    }
+    if (c.options.diffraction && c.options.diffraction_with_reflection && c.options.reflections && !c.exhaustive) {
+        index_pairs(c, receivers);
+        lap("R-D / D-R candidate pairs", c.pair_index->pairs.size());
+        lap("pair index entries", c.pair_index->ids.size());
     }
 }
 
@@ -677,9 +1070,35 @@ void higher_order_reflections(const Context& c, const Vec3& rx, ReceiverResult& 
 }
 
 void diffraction_paths(const Context& c, const Vec3& rx, ReceiverResult& out) {
+    const bool with_reflection = c.options.diffraction_with_reflection && c.options.reflections;
+    const bool every_face = with_reflection && c.exhaustive;
+    // Indexed R-D / D-R pairs for this receiver, sorted by (edge, face, kind): merged into the edge order so that
+    // the paths come in the exhaustive search's order (per edge: D, then per face R-D, D-R).
+    const std::uint32_t *pb = nullptr, *pe = nullptr;
+    if (with_reflection && c.pair_index) std::tie(pb, pe) = c.pair_index->at(rx);
+    // A quick test on the pair's lit segment (contiguous, plane wave) before the exact one: the receiver's Keller
+    // point on the lit part and within the distance limit, with margins far above rounding (conservative).
+    const double D = c.options.max_diffraction_distance_m;
+    auto may_reach = [&](const LitSegment& g) {
+        if (!g.plane) return true;
+        const Vec3 d = rx - g.a;
+        const double st = dot(d, g.e), rt = std::sqrt(std::max(0.0, dot(d, d) - st * st));
+        const double s = st - rt * g.cot, m = 1e-6 * (1 + std::abs(s) + rt);
+        if (s < g.s0 - m || s > g.s1 + m) return false;
+        // |Q − rx|² = (s − st)² + rt² for Q = a + s·ê.
+        const double Dm = D + 1e-6 * (1 + D);
+        return (s - st) * (s - st) + rt * rt <= Dm * Dm;
+    };
+    auto pairs_before = [&](std::uint32_t edge_end) {
+        for (; pb != pe && c.pair_index->pairs[*pb].edge < edge_end; ++pb) {
+            const PairIndex::Pair& q = c.pair_index->pairs[*pb];
+            if (may_reach(c.pair_index->segments[*pb])) try_diffraction(c, q.edge, rx, q.face, q.after == 0, out);
+        }
+    };
     auto one_edge = [&](std::uint32_t ei) {
+        pairs_before(ei);
         try_diffraction(c, ei, rx, -1, false, out);
-        if (c.options.diffraction_with_reflection && c.options.reflections && c.exhaustive)
+        if (every_face)
             for (std::uint32_t f : c.eligible) {
                 try_diffraction(c, ei, rx, f, true, out);
                 try_diffraction(c, ei, rx, f, false, out);
@@ -687,10 +1106,11 @@ void diffraction_paths(const Context& c, const Vec3& rx, ReceiverResult& out) {
     };
     if (!c.edge_index) {
         for (std::uint32_t ei = 0; ei < c.edges.size(); ++ei) one_edge(ei);
-        return;
+    } else {
+        const auto [b, e] = c.edge_index->at(rx);
+        for (const std::uint32_t* it = b; it != e; ++it) one_edge(*it);
     }
-    const auto [b, e] = c.edge_index->at(rx);
-    for (const std::uint32_t* it = b; it != e; ++it) one_edge(*it);
+    pairs_before(~0u);
 }
 
 }  // namespace umbra::raytrace::internal

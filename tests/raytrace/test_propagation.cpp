@@ -539,3 +539,115 @@ TEST_CASE("LOS-only coverage: flags and Friis gains, blocked receivers at -300 d
         CHECK(bool(cov.los[i]) == (std::abs(rx[i].x) >= 20));
     }
 }
+
+namespace {
+
+/// The unit vector from a to b.
+Vec3 unit(const Vec3& a, const Vec3& b) { return normalized(b - a); }
+
+}  // namespace
+
+TEST_CASE("R-D and D-R: the large-scene candidate index finds the exhaustive search's paths", "[raytrace][utd][rd_dr]") {
+    // Ground + two concrete blocks; receivers at several heights around them. The same scene traced with every
+    // (edge, face) pair tried for every receiver and with the candidate index (forced) must give the same D, R-D and
+    // D-R paths, in the same order, with the same field (1e-9 relative); and each R-D / D-R path obeys the laws that
+    // define it, checked here by hand: the reflection point on its face with the law of reflection, the diffraction
+    // point on its edge on the Keller cone (angle to the edge kept).
+    Mesh m;
+    m.quad({-200, -200, 0}, {200, -200, 0}, {200, 200, 0}, {-200, 200, 0}, 0, SurfaceKind::terrain);
+    m.box({-20, 10, 0}, {15, 30, 16}, 1);
+    m.box({-5, -40, 0}, {25, -22, 11}, 1);
+    const RayScene scene(m.mesh, {material_by_name("medium_dry_ground"), material_by_name("concrete")}, m.material);
+    const std::vector<Edge> edges = extract_edges(m.mesh, 20);
+    std::vector<Vec3> rx;
+    for (int j = 0; j < 24; ++j)
+        for (int i = 0; i < 24; ++i) {
+            const Vec3 p{-70.0 + 6.1 * i, -75.0 + 6.3 * j, 1.5 + 0.37 * ((i * 7 + j * 3) % 13)};
+            const bool in_a = p.x > -20 && p.x < 15 && p.y > 10 && p.y < 30, in_b = p.x > -5 && p.x < 25 && p.y > -40 && p.y < -22;
+            if (!in_a && !in_b) rx.push_back(p);
+        }
+    std::vector<Source> sources;
+    for (const Vec3 dir : {Vec3{0.3, -0.5, 0.6}, Vec3{-0.7, 0.2, 0.35}, Vec3{0.1, 0.9, 0.8}}) {
+        Source s;
+        s.kind = Source::Kind::plane_wave;
+        s.direction_to_source = normalized(dir);
+        s.frequency_hz = 1575.42e6;
+        s.polarization = Source::Polarization::rhcp;
+        sources.push_back(s);
+    }
+    sources.push_back(point_source({-60, -10, 25}, 2.4e9, Source::Polarization::vertical));
+    std::size_t n_rd = 0, n_dr = 0, n_d = 0;
+    for (const Source& src : sources) {
+        TraceOptions all;
+        all.diffraction = true;
+        all.max_diffraction_distance_m = 60;
+        all.max_reflection_distance_m = 80;
+        all.candidate_search = TraceOptions::CandidateSearch::exhaustive;
+        TraceOptions indexed = all;
+        indexed.candidate_search = TraceOptions::CandidateSearch::indexed;
+        indexed.threads = 2;
+        const auto ra = trace(scene, src, rx, all), rb = trace(scene, src, rx, indexed);
+        for (std::size_t i = 0; i < rx.size(); ++i) {
+            std::vector<const Path*> da, dbb;
+            for (const Path& p : ra[i].paths)
+                if (p.type == PathType::diffraction) da.push_back(&p);
+            for (const Path& p : rb[i].paths)
+                if (p.type == PathType::diffraction) dbb.push_back(&p);
+            INFO("receiver " << i << " at " << rx[i].x << ", " << rx[i].y << ", " << rx[i].z);
+            REQUIRE(da.size() == dbb.size());
+            for (std::size_t k = 0; k < da.size(); ++k) {
+                const Path &a = *da[k], &b = *dbb[k];
+                REQUIRE(path_type_name(a) == path_type_name(b));
+                REQUIRE(a.interactions.size() == b.interactions.size());
+                for (std::size_t q = 0; q < a.interactions.size(); ++q) {
+                    CHECK(a.interactions[q].edge == b.interactions[q].edge);
+                    CHECK(a.interactions[q].triangle == b.interactions[q].triangle);
+                }
+                const double scale = std::abs(a.amplitude) + std::abs(a.amplitude_cross);
+                CHECK(std::abs(a.amplitude - b.amplitude) <= 1e-9 * scale);
+                CHECK(std::abs(a.amplitude_cross - b.amplitude_cross) <= 1e-9 * scale);
+                // The hand-derived geometry.
+                const std::string t = path_type_name(a);
+                n_d += t == "D", n_rd += t == "RD", n_dr += t == "DR";
+                if (t != "RD" && t != "DR") continue;
+                const bool rd = t == "RD";
+                const Interaction& refl = a.interactions[rd ? 0 : 1];
+                const Interaction& dif = a.interactions[rd ? 1 : 0];
+                const Edge& e = edges[dif.edge];
+                const Vec3 P = refl.point, Q = dif.point;
+                // Q on the edge segment.
+                const double s = dot(Q - e.a, e.e);
+                CHECK(s >= -1e-9);
+                CHECK(s <= e.length + 1e-9);
+                CHECK(norm(Q - (e.a + s * e.e)) < 1e-9);
+                // P on its triangle's plane; law of reflection there.
+                const auto& tr = m.mesh.triangles[refl.triangle];
+                const Vec3 n = normalized(cross(m.mesh.vertices[tr[1]] - m.mesh.vertices[tr[0]],
+                                                m.mesh.vertices[tr[2]] - m.mesh.vertices[tr[0]]));
+                CHECK(std::abs(dot(n, P - m.mesh.vertices[tr[0]])) < 1e-9);
+                const bool plane = src.kind == Source::Kind::plane_wave;
+                const Vec3 k_src = plane ? -normalized(src.direction_to_source) : Vec3{};
+                const Vec3 k_in = rd ? (plane ? k_src : unit(src.position, P)) : unit(Q, P);
+                const Vec3 k_out = rd ? unit(P, Q) : unit(P, rx[i]);
+                CHECK(norm(k_out - (k_in - 2 * dot(k_in, n) * n)) < 1e-9);
+                // Keller cone at Q: the incident and diffracted rays make the same angle with the edge.
+                const Vec3 s_in = rd ? unit(P, Q) : (plane ? k_src : unit(src.position, Q));
+                const Vec3 s_out = rd ? unit(Q, rx[i]) : unit(Q, P);
+                CHECK(std::abs(dot(s_in, e.e) - dot(s_out, e.e)) < 1e-9);
+                // Path length: the legs.
+                const double legs = rd ? norm(Q - P) + norm(rx[i] - Q) : norm(P - Q) + norm(rx[i] - P);
+                const double first = rd ? (plane ? src.range_m - dot(normalized(src.direction_to_source), P) : norm(P - src.position))
+                                        : (plane ? src.range_m - dot(normalized(src.direction_to_source), Q) : norm(Q - src.position));
+                CHECK(a.length_m == Approx(first + legs).epsilon(1e-12));
+            }
+        }
+        // Determinism of the index whatever the thread count.
+        indexed.threads = 1;
+        const auto r1 = trace(scene, src, rx, indexed);
+        for (std::size_t i = 0; i < rx.size(); ++i) CHECK(r1[i].path_gain_db == rb[i].path_gain_db);
+    }
+    std::printf("R-D / D-R index vs exhaustive: %zu receivers x %zu sources, D %zu, RD %zu, DR %zu paths (identical)\n",
+                rx.size(), sources.size(), n_d, n_rd, n_dr);
+    CHECK(n_rd > 50);
+    CHECK(n_dr > 50);
+}

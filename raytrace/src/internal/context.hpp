@@ -48,6 +48,7 @@ inline Complex received(const CVec& p, const Field& e) {
 
 struct ChainIndex;   // multipath.cpp
 struct EdgeIndex;
+struct PairIndex;
 struct FaceGrids;
 
 struct Context {
@@ -67,9 +68,10 @@ struct Context {
     std::vector<std::uint32_t> eligible;      // faces taking part in multi-bounce / R-D / D-R
     std::vector<Edge> edges;
     std::vector<std::vector<std::uint32_t>> chains;   // candidate face sequences (order ≥ 2)
-    bool exhaustive = true;                   // small scene: every chain / edge for every receiver
+    bool exhaustive = true;                   // small scene: every chain / (edge, face) pair for every receiver
     std::shared_ptr<ChainIndex> chain_index;
     std::shared_ptr<EdgeIndex> edge_index;
+    std::shared_ptr<PairIndex> pair_index;    // large scenes: R-D / D-R candidates (edge, face) per receiver cell
     std::shared_ptr<FaceGrids> face_grids;
 
     explicit Context(const RayScene& s) : scene(s) {}

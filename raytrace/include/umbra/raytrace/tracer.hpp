@@ -46,7 +46,12 @@
 //   diffraction point satisfies the Keller cone in closed form (double); spreading √(s'/(s(s+s'))) (point source)
 //   or 1/√s (plane wave). Edge-fixed dyadic: E_d = −D_s (E·β̂₀') β̂₀ − D_h (E·φ̂') φ̂, with φ̂' = −ê×ŝ'/|ê×ŝ'|,
 //   β̂₀' = ŝ'×φ̂', φ̂ = ê×ŝ/|ê×ŝ|, β̂₀ = ŝ×φ̂ (K-P 1974 eq. 19). R-D and D-R use the image of the source / receiver
-//   in each eligible face (small scenes only).
+//   in each eligible face: every (edge, face) pair in small scenes; in large ones a candidate index of the pairs
+//   (R-D: the edges lit by the wave the face reflects, the lit part only; D-R: the edges within
+//   max_diffraction_distance_m of the face, seen by the receivers as their mirror image in it), each entered in the
+//   receiver cells its diffracted Keller cone can reach (conservative tests), then made exact as in small scenes —
+//   the same paths. Limits: the diffracted leg (D-R: unfolded, edge → face → receiver) at most
+//   max_diffraction_distance_m, the reflection point within max_reflection_distance_m (horizontal) of the receiver.
 // - Polarization: Jones vectors in the (h, v) basis of each ray ((h, v, k) is right-handed): vertical (0, 1),
 //   horizontal (1, 0), slant (1, 1)/√2, RHCP (1, −j)/√2, LHCP (1, +j)/√2 (IEEE, e^{+jωt}). The receiving antenna
 //   is described by the wave it is matched to, along the arriving ray: co = p_rx*·E, cross = p_⊥*·E with p_⊥ the
@@ -135,7 +140,8 @@ struct TraceOptions {
     /// First-order UTD edge diffraction (and R-D, D-R when `diffraction_with_reflection`).
     bool diffraction = false;
     bool diffraction_with_reflection = true;
-    /// Edges farther than this from the receiver (3-D distance to the segment) are not considered [m].
+    /// Edges farther than this from the receiver (3-D distance to the segment; D-R: along the path, edge → reflection
+    /// → receiver) are not considered [m].
     double max_diffraction_distance_m = 100;
     /// Wedges whose exterior angle exceeds 180° by less than this are flat, not edges [deg], (0, 180].
     double edge_min_turn_deg = 20;
@@ -146,6 +152,11 @@ struct TraceOptions {
     /// Ray spacing of the candidate-chain search in large scenes [m] (plane wave: across the beam; point source:
     /// at 100 m from the source).
     double sbr_spacing_m = 1.0;
+    /// How multi-bounce chains and R-D / D-R (edge, face) pairs are found: `automatic` tries every candidate in small
+    /// scenes (≤ 64 eligible faces) and uses the candidate indices otherwise; `exhaustive` / `indexed` force one way
+    /// (validation: on the same scene both must give the same diffraction paths; `indexed` also shoots rays for the
+    /// chains, `exhaustive` tries every edge for every receiver).
+    enum class CandidateSearch { automatic, exhaustive, indexed } candidate_search = CandidateSearch::automatic;
     /// Keep every receiver's path list (off: coverage only — gains, delay spread, n_paths; LOS-only coverage then
     /// skips building paths at all).
     bool keep_paths = true;
