@@ -72,14 +72,16 @@ Rgb viridis(double t) {
     return c;
 }
 
+constexpr float kNoPathDb = -300;      // the tracer's "no path" value
+constexpr Rgb kNoPathWhite{248, 248, 248};
 constexpr double kMinAutoSpanDb = 20;  // an automatic colour scale spans at least this much
 
 /// 2nd–98th percentile of the finite values, widened downwards to kMinAutoSpanDb (a map that is almost all line of
 /// sight would otherwise get a 3 dB scale and every shadow would look alike); [-200, -120] when there are none.
-std::pair<double, double> auto_range(const std::vector<float>& values) {
+std::pair<double, double> auto_range(const std::vector<float>& values, bool none_value = false) {
     std::vector<float> v;
     for (float x : values)
-        if (std::isfinite(x)) v.push_back(x);
+        if (std::isfinite(x) && !(none_value && x <= kNoPathDb)) v.push_back(x);
     if (v.empty()) return {-200, -120};
     std::sort(v.begin(), v.end());
     const auto at = [&](double q) { return static_cast<double>(v[static_cast<std::size_t>(std::floor(q * (v.size() - 1)))]); };
@@ -121,7 +123,9 @@ struct MapImage {
     std::vector<float> db;  ///< NaN = no receiver
 };
 
-MapImage resample(const CoverageGrid& g) {
+/// `values`: the band drawn (cols·rows). With `none_value`, cells at or below −300 (no path of the band's kind) are
+/// kept apart: a block of them reduces to "none" (−inf) only when it has no other finite value.
+MapImage resample(const CoverageGrid& g, const std::vector<float>& values, bool none_value) {
     const int long_side = std::max(g.cols, g.rows);
     MapImage m{};
     // The integer factor whose result is nearest to kMapLongSide on a log scale (900 cells stay 900 px, not 450).
@@ -135,9 +139,10 @@ MapImage resample(const CoverageGrid& g) {
         m.metres_per_px = g.spacing_m / k;
         m.db.resize(static_cast<std::size_t>(m.width) * m.height);
         for (int y = 0; y < m.height; ++y)
-            for (int x = 0; x < m.width; ++x)
-                m.db[static_cast<std::size_t>(y) * m.width + x] =
-                    g.path_gain_db[static_cast<std::size_t>(y / k) * g.cols + x / k];
+            for (int x = 0; x < m.width; ++x) {
+                const float v = values[static_cast<std::size_t>(y / k) * g.cols + x / k];
+                m.db[static_cast<std::size_t>(y) * m.width + x] = none_value && v <= kNoPathDb ? -INFINITY : v;
+            }
     } else {
         const int k = nearest_factor(static_cast<double>(long_side) / kMapLongSide);
         m.width = (g.cols + k - 1) / k, m.height = (g.rows + k - 1) / k;
@@ -146,13 +151,15 @@ MapImage resample(const CoverageGrid& g) {
         for (int y = 0; y < m.height; ++y)
             for (int x = 0; x < m.width; ++x) {
                 double sum = 0;
-                int n = 0;
+                int n = 0, none = 0;
                 for (int r = y * k; r < std::min(g.rows, (y + 1) * k); ++r)
                     for (int c = x * k; c < std::min(g.cols, (x + 1) * k); ++c) {
-                        const float v = g.path_gain_db[static_cast<std::size_t>(r) * g.cols + c];
-                        if (std::isfinite(v)) sum += v, ++n;
+                        const float v = values[static_cast<std::size_t>(r) * g.cols + c];
+                        if (none_value && v <= kNoPathDb) ++none;
+                        else if (std::isfinite(v)) sum += v, ++n;
                     }
                 if (n) m.db[static_cast<std::size_t>(y) * m.width + x] = static_cast<float>(sum / n);
+                else if (none) m.db[static_cast<std::size_t>(y) * m.width + x] = -INFINITY;
             }
     }
     return m;
@@ -165,26 +172,39 @@ MapImage resample(const CoverageGrid& g) {
 
 void write_coverage_png(const std::string& path, const CoverageGrid& grid, const std::string& title, double min_db,
                         double max_db) {
+    write_band_png(path, grid, grid.path_gain_db, title.empty() ? "path gain" : title, "dB", min_db, max_db, "");
+}
+
+std::pair<double, double> band_png_range(const std::vector<const std::vector<float>*>& bands) {
+    std::vector<float> all;
+    for (const auto* b : bands) all.insert(all.end(), b->begin(), b->end());
+    return auto_range(all, true);
+}
+
+void write_band_png(const std::string& path, const CoverageGrid& grid, const std::vector<float>& values,
+                    const std::string& title, const std::string& unit, double min_db, double max_db,
+                    const std::string& no_path_label) {
     const std::size_t n = static_cast<std::size_t>(std::max(grid.cols, 0)) * static_cast<std::size_t>(std::max(grid.rows, 0));
-    UMBRA_CHECK(grid.cols > 0 && grid.rows > 0 && grid.path_gain_db.size() == n,
-                "coverage grid must be non-empty with cols*rows path gains");
+    UMBRA_CHECK(grid.cols > 0 && grid.rows > 0 && values.size() == n,
+                "coverage grid must be non-empty with cols*rows values in the band");
     if (!(std::isfinite(min_db) && std::isfinite(max_db)) || min_db > max_db)
         throw InputError(path, "colour range [" + format_tick(min_db, 0.01) + ", " + format_tick(max_db, 0.01) +
-                                   "] dB is not an interval min <= max");
-    if (min_db == max_db) std::tie(min_db, max_db) = auto_range(grid.path_gain_db);
+                                   "] " + unit + " is not an interval min <= max");
+    const bool none_value = !no_path_label.empty();
+    if (min_db == max_db) std::tie(min_db, max_db) = auto_range(values, none_value);
 
-    const MapImage map = resample(grid);
+    const MapImage map = resample(grid, values, none_value);
 
     // Layout, in px: title lines, then [map | colour bar + tick labels], then a scale bar and a note.
     constexpr int margin = 16, bar_gap = 20, bar_w = 22, tick_len = 5, label_gap = 4, min_bar_h = 220;
     const double step = nice_step(max_db - min_db, 6);
     std::vector<double> ticks;
     for (double v = std::ceil(min_db / step - 1e-9) * step; v <= max_db + step * 1e-9; v += step) ticks.push_back(v);
-    int label_w = text_width("dB");
+    int label_w = text_width(unit);
     for (double v : ticks) label_w = std::max(label_w, text_width(format_tick(v, step)));
     const int right_w = bar_gap + bar_w + tick_len + label_gap + label_w;
     const int content_w = std::max(map.width + right_w, 560);
-    const std::vector<std::string> title_lines = wrap(title.empty() ? "path gain" : title, content_w);
+    const std::vector<std::string> title_lines = wrap(title, content_w);
     const int title_h = static_cast<int>(title_lines.size()) * kLineHeight;
     const int map_x = margin, map_y = margin + title_h + kLineHeight + 8;  // a line for the bar's unit, clear of the ticks
     // The bar leaves room at both ends for the triangles that mark values beyond its range (as matplotlib's
@@ -205,7 +225,10 @@ void write_coverage_png(const std::string& path, const CoverageGrid& grid, const
     for (int y = 0; y < map.height; ++y)
         for (int x = 0; x < map.width; ++x) {
             const float v = map.db[static_cast<std::size_t>(y) * map.width + x];
-            canvas.set(map_x + x, map_y + y, std::isfinite(v) ? viridis((v - min_db) / (max_db - min_db)) : kNoDataGrey);
+            canvas.set(map_x + x, map_y + y,
+                       std::isfinite(v) ? viridis((v - min_db) / (max_db - min_db))
+                       : v < 0          ? kNoPathWhite   // −inf: no path of this kind (resample)
+                                        : kNoDataGrey);
         }
     canvas.frame(map_x, map_y, map.width, map.height, kFrame);
 
@@ -216,7 +239,8 @@ void write_coverage_png(const std::string& path, const CoverageGrid& grid, const
         canvas.fill(bar_x, bar_y + y, bar_w, 1, viridis(1.0 - static_cast<double>(y) / (bar_h - 1)));
     canvas.frame(bar_x, bar_y, bar_w, bar_h, kFrame);
     bool below = false, above = false;
-    for (float v : grid.path_gain_db) below |= v < min_db, above |= v > max_db;
+    for (float v : values)
+        if (!(none_value && v <= kNoPathDb)) below |= v < min_db, above |= v > max_db;
     const auto triangle = [&](int base_y, int dir, const Rgb& colour) {  // dir −1: apex up, +1: apex down
         for (int i = 0; i < tri_h; ++i) {
             const int half = static_cast<int>(std::lround((bar_w / 2.0) * (tri_h - i) / tri_h));
@@ -229,7 +253,7 @@ void write_coverage_png(const std::string& path, const CoverageGrid& grid, const
     if (above) triangle(bar_y - tri_gap, -1, viridis(1));
     if (below) triangle(bar_y + bar_h + tri_gap - 1, +1, viridis(0));
     const int glyph_h = internal::kCapHeight * kTextScale;  // centre labels on the digits, not the descenders
-    draw_text(canvas, bar_x, map_y - kLineHeight - 4, "dB", kInk);
+    draw_text(canvas, bar_x, map_y - kLineHeight - 4, unit, kInk);
     for (double v : ticks) {
         const int y = bar_y + static_cast<int>(std::lround((max_db - v) / (max_db - min_db) * (bar_h - 1)));
         canvas.fill(bar_x + bar_w, y, tick_len, 1, kInk);
@@ -254,7 +278,12 @@ void write_coverage_png(const std::string& path, const CoverageGrid& grid, const
     int x = map_x + draw_text(canvas, map_x, ny, note, kNote) + 16;
     canvas.fill(x, ny, glyph_h, glyph_h, kNoDataGrey);
     canvas.frame(x, ny, glyph_h, glyph_h, kFrame);
-    draw_text(canvas, x + glyph_h + 6, ny, "no receiver", kNote);
+    x += glyph_h + 6 + draw_text(canvas, x + glyph_h + 6, ny, "no receiver", kNote) + 16;
+    if (none_value) {
+        canvas.fill(x, ny, glyph_h, glyph_h, kNoPathWhite);
+        canvas.frame(x, ny, glyph_h, glyph_h, kFrame);
+        draw_text(canvas, x + glyph_h + 6, ny, no_path_label, kNote);
+    }
 
     encode_png(path, canvas);
 }

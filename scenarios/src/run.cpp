@@ -237,10 +237,16 @@ void add_multipath_bands(ReceiverSet& rs, const std::vector<raytrace::ReceiverRe
     }
 }
 
-std::string png_title(const Scenario& sc) {
+const char* polarization_name(raytrace::Source::Polarization p) {
+    using P = raytrace::Source::Polarization;
+    return p == P::vertical ? "vertical" : p == P::horizontal ? "horizontal" : p == P::slant ? "slant" : p == P::rhcp ? "RHCP" : "LHCP";
+}
+
+/// `what`: the quantity mapped ("path gain [dB]" for coverage.png).
+std::string png_title(const Scenario& sc, const std::string& what = "path gain [dB]") {
     std::ostringstream os;
     os.precision(6);
-    os << (sc.name.empty() ? std::string("umbra") : sc.name) << " — path gain [dB], " << sc.source.frequency_hz / 1e6
+    os << (sc.name.empty() ? std::string("umbra") : sc.name) << " — " << what << ", " << sc.source.frequency_hz / 1e6
        << " MHz, ";
     if (sc.source.kind == SourceConfig::Kind::satellite)
         os << "satellite az " << sc.source.azimuth_deg << "° el " << sc.source.elevation_deg << "°";
@@ -301,6 +307,49 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
         write_coverage_png((out / "coverage.png").string(), receivers.coverage, png_title(sc),
                            auto_range ? 0.0 : sc.output.png_min_db, auto_range ? 0.0 : sc.output.png_max_db);
         record(out / "coverage.png");
+        // Mechanism maps (bands reflection_* / diffraction_*): the coherent sum of the reflected (R, RR, …) or the
+        // diffracted (D, RD, DR) paths alone, co- and cross-polar, on one colour scale so that the four compare.
+        const auto& extra = receivers.coverage.extra;
+        auto band = [&](const char* name) -> const std::vector<float>* {
+            for (const auto& b : extra)
+                if (b.name == name) return &b.values;
+            return nullptr;
+        };
+        struct MechanismMap {
+            const char* band;
+            const char* file;
+            std::string what;
+            const char* none;
+            bool on;
+        };
+        // Co-polar: the receiving antenna's polarization; cross-polar: its orthogonal partner (tracer.hpp).
+        using Pol = raytrace::Source::Polarization;
+        const Pol rx_pol = source.receiver_polarization.value_or(source.polarization);
+        const std::string co = std::string("co-polar (") + polarization_name(rx_pol) + ")";
+        const std::string cross = std::string("cross-polar (") +
+                                  (rx_pol == Pol::vertical     ? "horizontal"
+                                   : rx_pol == Pol::horizontal ? "vertical"
+                                   : rx_pol == Pol::slant      ? "slant −45°"
+                                   : rx_pol == Pol::rhcp       ? "LHCP"
+                                                               : "RHCP") + ")";
+        const std::string refl = "reflected paths (R, RR, ...), ", diff = "diffracted paths (D, RD, DR), ";
+        const MechanismMap maps[4] = {
+            {"reflection_co_db", "coverage_reflection_co.png", refl + co + " path gain [dB]", "no reflected path", to.reflections},
+            {"reflection_cross_db", "coverage_reflection_cross.png", refl + cross + " path gain [dB]", "no reflected path", to.reflections},
+            {"diffraction_co_db", "coverage_diffraction_co.png", diff + co + " path gain [dB]", "no diffracted path", to.diffraction},
+            {"diffraction_cross_db", "coverage_diffraction_cross.png", diff + cross + " path gain [dB]", "no diffracted path", to.diffraction}};
+        std::vector<const std::vector<float>*> shown;
+        for (const auto& mm : maps)
+            if (mm.on && band(mm.band)) shown.push_back(band(mm.band));
+        if (!shown.empty()) {
+            const auto [lo, hi] = band_png_range(shown);
+            for (const auto& mm : maps) {
+                if (!mm.on || !band(mm.band)) continue;
+                write_band_png((out / mm.file).string(), receivers.coverage, *band(mm.band), png_title(sc, mm.what), "dB",
+                               lo, hi, mm.none);
+                record(out / mm.file);
+            }
+        }
     }
     write_file_atomically((out / "receivers.csv").string(), format_receivers_csv(receivers, results, origin, source));
     record(out / "receivers.csv");

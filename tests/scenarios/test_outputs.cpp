@@ -2,6 +2,8 @@
 // scene.glb; and the atomic-write contract (no temp files left behind, errors name the path).
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -228,6 +230,63 @@ TEST_CASE("coverage.png is an RGB picture with the map scaled to about 800 px", 
     // A copy for people to look at.
     fs::copy_file(path, fs::path(UMBRA_BINARY_DIR) / "test_outputs" / "example_coverage.png",
                   fs::copy_options::overwrite_existing);
+}
+
+TEST_CASE("mechanism band PNGs: coverage.png's layout, NoData grey, no-path white, a readable range", "[scenarios][outputs][png]") {
+    GdalInit init;
+    const fs::path dir = scratch("png_band");
+    // 200 × 100 cells (×4 → 800 × 400 px): a NaN hole (no receiver), a block of −300 (no path of this kind), the
+    // rest a gradient from −190 to −130 dB.
+    CoverageGrid g;
+    g.cols = 200, g.rows = 100, g.spacing_m = 2;
+    std::vector<float> band;
+    for (int r = 0; r < g.rows; ++r)
+        for (int c = 0; c < g.cols; ++c) {
+            const bool hole = (c - 60) * (c - 60) + (r - 50) * (r - 50) < 15 * 15;
+            g.path_gain_db.push_back(-150);
+            band.push_back(hole ? NAN : c < 20 ? -300.0f : static_cast<float>(-190 + 60.0 * c / g.cols));
+        }
+    g.los = g.n_paths = g.power_dbm = g.path_gain_db;
+    // The automatic range leaves the −300 cells out: the 2nd–98th percentile of the gradient.
+    const auto [lo, hi] = band_png_range({&band});
+    CHECK(lo > -190);
+    CHECK(lo < -180);
+    CHECK(hi > -135);
+    CHECK(hi < -130);
+    const std::string path = (dir / "coverage_reflection_co.png").string();
+    write_band_png(path, g, band, "Test — reflected paths, co-polar (RHCP) path gain [dB]", "dB", lo, hi, "no reflected path");
+    write_coverage_png((dir / "coverage.png").string(), g, "Test — path gain [dB]", -200, -120);
+    CHECK(listing(dir) == std::vector<std::string>{"coverage.png", "coverage_reflection_co.png"});
+    GDALDataset* ds = static_cast<GDALDataset*>(GDALOpen(path.c_str(), GA_ReadOnly));
+    GDALDataset* cov = static_cast<GDALDataset*>(GDALOpen((dir / "coverage.png").string().c_str(), GA_ReadOnly));
+    REQUIRE(ds);
+    REQUIRE(cov);
+    CHECK(std::string(ds->GetDriver()->GetDescription()) == "PNG");
+    CHECK(ds->GetRasterCount() == 3);
+    CHECK(ds->GetRasterXSize() == cov->GetRasterXSize());   // same layout as coverage.png
+    CHECK(ds->GetRasterYSize() == cov->GetRasterYSize());
+    const int map_x = 16, map_y = 16 + 22 + 22 + 8;
+    auto pixel = [&](int x, int y) {
+        std::array<unsigned char, 3> p{};
+        for (int b = 0; b < 3; ++b)
+            CHECK(ds->GetRasterBand(b + 1)->RasterIO(GF_Read, x, y, 1, 1, &p[b], 1, 1, GDT_Byte, 0, 0) == CE_None);
+        return p;
+    };
+    const auto hole = pixel(map_x + 60 * 4 + 2, map_y + 50 * 4 + 2);
+    CHECK(hole == std::array<unsigned char, 3>{190, 190, 190});
+    const auto none = pixel(map_x + 10 * 4, map_y + 10 * 4);
+    CHECK(none == std::array<unsigned char, 3>{248, 248, 248});
+    // Not one colour: along a map row the gradient gives many distinct colours, dark (low) on the left, bright on the
+    // right (viridis: purple → yellow).
+    std::vector<std::array<unsigned char, 3>> row;
+    for (int c = 21; c < 200; c += 2) row.push_back(pixel(map_x + c * 4 + 1, map_y + 5 * 4));
+    std::sort(row.begin(), row.end());
+    CHECK(std::unique(row.begin(), row.end()) - row.begin() > 40);
+    const auto left = pixel(map_x + 25 * 4, map_y + 5 * 4), right = pixel(map_x + 195 * 4, map_y + 5 * 4);
+    CHECK(int(left[0]) + left[1] + left[2] < int(right[0]) + right[1] + right[2]);
+    GDALClose(ds);
+    GDALClose(cov);
+    fs::copy_file(path, fs::path(UMBRA_BINARY_DIR) / "test_outputs" / "example_band.png", fs::copy_options::overwrite_existing);
 }
 
 TEST_CASE("coverage.png scales large grids down and small grids up", "[scenarios][outputs][png]") {

@@ -2,6 +2,7 @@
 #pragma once
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "umbra/modeling/mesh.hpp"
@@ -38,6 +39,18 @@ void write_coverage_geotiff(const std::string& path, const CoverageGrid& grid, c
 /// `min_db == max_db` picks the 2nd–98th percentile range, widened downwards to at least 20 dB.
 void write_coverage_png(const std::string& path, const CoverageGrid& grid, const std::string& title,
                         double min_db, double max_db);
+
+/// A coverage band as a PNG laid out as coverage.png: `values` (cols·rows; NaN where no receiver, grey; with a
+/// non-empty `no_path_label`, values ≤ −300 — the tracer's "no path of this kind" — are drawn white and named so
+/// in the legend, and left out of the automatic range), the colour bar labelled `unit`. `min_db == max_db`: the
+/// automatic range as for coverage.png.
+void write_band_png(const std::string& path, const CoverageGrid& grid, const std::vector<float>& values,
+                    const std::string& title, const std::string& unit, double min_db, double max_db,
+                    const std::string& no_path_label);
+
+/// One automatic colour range for several bands (so that their maps compare): the 2nd–98th percentile of their
+/// pooled values other than NaN and ≤ −300, widened downwards to at least 20 dB.
+std::pair<double, double> band_png_range(const std::vector<const std::vector<float>*>& bands);
 
 /// scene.glb: binary glTF 2.0, one mesh, one primitive per surface kind with a coloured material, positions in the
 /// local frame as float (glTF's y-up convention: glTF (x, y, z) = local (x, z, −y)).
