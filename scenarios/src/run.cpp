@@ -308,7 +308,7 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
                            auto_range ? 0.0 : sc.output.png_min_db, auto_range ? 0.0 : sc.output.png_max_db);
         record(out / "coverage.png");
         // Mechanism maps (bands reflection_* / diffraction_*): the coherent sum of the reflected (R, RR, …) or the
-        // diffracted (D, RD, DR) paths alone, co- and cross-polar, on one colour scale so that the four compare.
+        // diffracted (D, RD, DR) paths alone, co- and cross-polar.
         const auto& extra = receivers.coverage.extra;
         auto band = [&](const char* name) -> const std::vector<float>* {
             for (const auto& b : extra)
@@ -334,20 +334,18 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
                                                                : "RHCP") + ")";
         const std::string refl = "reflected paths (R, RR, ...), ", diff = "diffracted paths (D, RD, DR), ";
         const MechanismMap maps[4] = {
-            {"reflection_co_db", "coverage_reflection_co.png", refl + co + " path gain [dB]", "no reflected path", to.reflections},
-            {"reflection_cross_db", "coverage_reflection_cross.png", refl + cross + " path gain [dB]", "no reflected path", to.reflections},
-            {"diffraction_co_db", "coverage_diffraction_co.png", diff + co + " path gain [dB]", "no diffracted path", to.diffraction},
-            {"diffraction_cross_db", "coverage_diffraction_cross.png", diff + cross + " path gain [dB]", "no diffracted path", to.diffraction}};
-        std::vector<const std::vector<float>*> shown;
-        for (const auto& mm : maps)
-            if (mm.on && band(mm.band)) shown.push_back(band(mm.band));
-        if (!shown.empty()) {
-            const auto [lo, hi] = band_png_range(shown);
-            for (const auto& mm : maps) {
-                if (!mm.on || !band(mm.band)) continue;
-                write_band_png((out / mm.file).string(), receivers.coverage, *band(mm.band), png_title(sc, mm.what), "dB",
-                               lo, hi, mm.none);
-                record(out / mm.file);
+            {"reflection_co_db", "coverage_reflection_co.png", refl + co + " path gain [dB]", "no reflected path or below −300 dB", to.reflections},
+            {"reflection_cross_db", "coverage_reflection_cross.png", refl + cross + " path gain [dB]", "no reflected path or below −300 dB", to.reflections},
+            {"diffraction_co_db", "coverage_diffraction_co.png", diff + co + " path gain [dB]", "no diffracted path or below −300 dB", to.diffraction},
+            {"diffraction_cross_db", "coverage_diffraction_cross.png", diff + cross + " path gain [dB]", "no diffracted path or below −300 dB", to.diffraction}};
+        // Co and cross of one mechanism share an automatic colour scale (a handedness flip reads off one bar).
+        for (int m = 0; m < 4; m += 2) {
+            if (!maps[m].on || !band(maps[m].band) || !band(maps[m + 1].band)) continue;
+            const auto [lo, hi] = band_png_range({band(maps[m].band), band(maps[m + 1].band)});
+            for (int k = m; k < m + 2; ++k) {
+                write_band_png((out / maps[k].file).string(), receivers.coverage, *band(maps[k].band),
+                               png_title(sc, maps[k].what), "dB", lo, hi, maps[k].none);
+                record(out / maps[k].file);
             }
         }
     }
