@@ -344,27 +344,39 @@ void index_edges(Context& c, const std::vector<Vec3>& receivers) {
 //   on F's front side) can hold the Keller point.
 // - D-R: with the receiver's image rx' in F, D-R is E diffracting towards rx'; mirrored once more, the receiver
 //   itself sees the mirror image E' of E, lit by the mirrored incident wave. So the cells of E' are registered.
-// The cell tests are conservative (a box holding the cell's receivers against the distance limit and, for a plane
-// wave, the Keller cone); the exact geometry and every validation stay in try_diffraction.
+// The cell tests are conservative (a box holding the cell's receivers against the distance limit and the Keller
+// cone, plane wave or point source); the exact geometry and every validation stay in try_diffraction.
 
-/// Q(s) = a + s·e for s ∈ [s0, s1], lit by a plane wave along `k` (plane) — or by a point source, then without
-/// the Keller test — as seen by the receivers. `front`: the receivers must be in front of this face (D-R).
+/// Q(s) = a + s·e for s ∈ [s0, s1], lit by a plane wave along `k` (plane) or from the point `src` (point source:
+/// the source or its image), as seen by the receivers. `front`: the receivers must be in front of this face (D-R).
 struct LitSegment {
     Vec3 a, e;
     double s0 = 0, s1 = 0;
     bool plane = true;
-    Vec3 k;
-    double cot = 0;                       // plane wave: cot β₀ = k·ê / |k × ê| (set_cot)
+    Vec3 k, src;
+    double cot = 0;                       // plane wave: cot β₀ = k·ê / |k × ê|
+    double ss = 0, rs = 0;                // point: the source's abscissa along the edge and distance to its line
     const PlanarFace* front = nullptr;
 };
 
-/// Sets g.cot; false when the plane wave runs (within 1e-10) along the edge — no Keller point (keller_point).
-bool set_cot(LitSegment& g) {
-    if (!g.plane) return true;
+/// Sets the Keller constants; false when a plane wave runs (within 1e-10) along the edge — no Keller point
+/// (keller_point: none below 1e-9).
+bool prepare(LitSegment& g) {
+    if (!g.plane) {
+        const Vec3 d = g.src - g.a;
+        g.ss = dot(d, g.e), g.rs = norm(d - g.ss * g.e);
+        return true;
+    }
     const double cb = dot(g.k, g.e), sb = std::sqrt(std::max(0.0, 1 - cb * cb));
     if (sb < 1e-10) return false;
     g.cot = cb / sb;
     return true;
+}
+
+/// The Keller point of a target at abscissa st along the edge and distance rt from its line (keller_point):
+/// plane wave s = st − rt·cot β₀; point source s = ss + (st − ss)·rs/(rs + rt) (the unfolded path is straight).
+double keller_s(const LitSegment& g, double st, double rt) {
+    return g.plane ? st - rt * g.cot : g.ss + (st - g.ss) * g.rs / (g.rs + rt);
 }
 
 struct PairIndex : CellGrid {
@@ -454,25 +466,28 @@ bool beam_interval(const Context& c, const PlanarFace& F, const Edge& e, bool pl
     return s0 <= s1;
 }
 
-/// Can a point X of the box [lo, hi] have its Keller point (plane wave along k, edge a + s·ê) on [s0, s1]? The
-/// diffraction point of X is s*(X) = (X − a)·ê − r(X)·cot β₀ (keller_point), with r the distance to the edge's line.
-/// Over the box, (X − a)·ê lies within its centre value ± Σ|ê_i|·h_i (h: half sides), and r within its centre value
-/// ± |h| (r is 1-Lipschitz). Conservative; false also when the wave runs along the edge (no Keller point).
-bool keller_box(const Vec3& a, const Vec3& e, const Vec3& k, double s0, double s1, const Vec3& lo, const Vec3& hi) {
-    const double cb = dot(k, e), sb = std::sqrt(std::max(0.0, 1 - cb * cb));
-    if (sb < 1e-10) return false;   // keller_point: none below 1e-9
-    const double cot = cb / sb;
-    const Vec3 c = 0.5 * (lo + hi) - a, h = 0.5 * (hi - lo);
-    const double lc = dot(c, e), rc = norm(c - lc * e);
-    const double lh = std::abs(e.x) * h.x + std::abs(e.y) * h.y + std::abs(e.z) * h.z, hd = norm(h);
+/// Can a point X of the box [lo, hi] have its Keller point on [g.s0, g.s1]? Over the box, the abscissa st = (X − a)·ê
+/// lies within its centre value ± Σ|ê_i|·h_i (h: half sides), and the distance rt to the edge's line within its
+/// centre value ± |h| (rt is 1-Lipschitz); keller_s is monotone in st and in rt separately, so its range over that
+/// rectangle is spanned by the four corners. Conservative.
+bool keller_box(const LitSegment& g, const Vec3& lo, const Vec3& hi) {
+    const Vec3 c = 0.5 * (lo + hi) - g.a, h = 0.5 * (hi - lo);
+    const double lc = dot(c, g.e), rc = norm(c - lc * g.e);
+    const double lh = std::abs(g.e.x) * h.x + std::abs(g.e.y) * h.y + std::abs(g.e.z) * h.z, hd = norm(h);
     const double r_lo = std::max(0.0, rc - hd), r_hi = rc + hd;
-    const double s_lo = lc - lh - std::max(cot * r_lo, cot * r_hi), s_hi = lc + lh - std::min(cot * r_lo, cot * r_hi);
+    if (!g.plane && g.rs + r_lo < 1e-9) return true;   // near-degenerate: keep
+    double s_lo = kInf, s_hi = -kInf;
+    for (double st : {lc - lh, lc + lh})
+        for (double rt : {r_lo, r_hi}) {
+            const double v = keller_s(g, st, rt);
+            s_lo = std::min(s_lo, v), s_hi = std::max(s_hi, v);
+        }
     const double m = 1e-6 * (1 + std::abs(s_lo) + std::abs(s_hi));
-    return !(s_hi < s0 - m || s_lo > s1 + m);
+    return !(s_hi < g.s0 - m || s_lo > g.s1 + m);
 }
 
 /// Enters candidate `id` in every cell that may hold a receiver for which segment `g` gives a Keller point on
-/// [s0, s1] within `D` (3-D distance ≥ horizontal distance; plane wave: Keller cone, see below).
+/// [s0, s1] within `D` (3-D distance ≥ horizontal distance; Keller cone: keller_box).
 void register_cells(const PairIndex& index, const LitSegment& g, double D, std::uint32_t id,
                     std::vector<std::uint64_t>& out) {
     const double cs = index.cell;
@@ -485,7 +500,7 @@ void register_cells(const PairIndex& index, const LitSegment& g, double D, std::
     const double ex = B.x - A.x, ey = B.y - A.y, l2 = ex * ex + ey * ey;
     // A box (cells [i0, i1] × [j0, j1], heights [zl, zh]) that may hold a receiver of this segment: within D
     // (horizontally, from its centre with the half diagonal) of the segment, partly in front of the face (D-R), and
-    // (plane wave) meeting the Keller cone of the lit part.
+    // meeting the Keller cone of the lit part.
     auto may_hold = [&](int i0, int i1, int j0, int j1, double zl, double zh) {
         if (zl > zh) return false;   // no receiver
         const double xl = index.x0 + i0 * cs, xh = index.x0 + (i1 + 1) * cs;
@@ -500,7 +515,7 @@ void register_cells(const PairIndex& index, const LitSegment& g, double D, std::
             for (int k = 0; k < 8; ++k) hmax = std::max(hmax, plane_height(*g.front, {k & 1 ? xh : xl, k & 2 ? yh : yl, k & 4 ? zh : zl}));
             if (hmax <= 0) return false;
         }
-        return !g.plane || keller_box(g.a, g.e, g.k, g.s0, g.s1, {xl, yl, zl}, {xh, yh, zh});
+        return keller_box(g, {xl, yl, zl}, {xh, yh, zh});
     };
     constexpr int K = PairIndex::kBlock;
     for (int by = iy0 / K; by <= iy1 / K; ++by)
@@ -657,8 +672,8 @@ void index_pairs(Context& c, const std::vector<Vec3>& receivers) {
                     if (c.plane && !lit_from_exterior(e, k_r)) return;
                     LitSegment g;
                     if (!beam_interval(c, F, e, c.plane, k_r, I, g.s0, g.s1)) return;
-                    g.a = e.a, g.e = e.e, g.plane = c.plane, g.k = k_r;
-                    if (!set_cot(g)) return;
+                    g.a = e.a, g.e = e.e, g.plane = c.plane, g.k = k_r, g.src = I;
+                    if (!prepare(g)) return;
                     L.pairs.push_back({ei, f, 0});
                     L.segments.push_back(g);
                 });
@@ -678,10 +693,13 @@ void index_pairs(Context& c, const std::vector<Vec3>& receivers) {
                 if (std::min(A.x, B.x) - D > F.hi.x || std::max(A.x, B.x) + D < F.lo.x || std::min(A.y, B.y) - D > F.hi.y ||
                     std::max(A.y, B.y) + D < F.lo.y || std::min(A.z, B.z) - D > F.hi.z || std::max(A.z, B.z) + D < F.lo.z)
                     return;
-                if (c.plane && !keller_box(e.a, e.e, c.k_i, g.s0, g.s1, F.lo, F.hi)) return;
+                LitSegment real = g;
+                real.a = e.a, real.e = e.e, real.plane = c.plane, real.k = c.k_i, real.src = c.source.position;
+                if (!prepare(real) || !keller_box(real, F.lo, F.hi)) return;
                 g.a = mirror_point(F, e.a), g.e = mirror_dir(F.n, e.e), g.plane = c.plane, g.k = mirror_dir(F.n, c.k_i);
+                g.src = mirror_point(F, c.source.position);
                 g.front = &F;
-                if (!set_cot(g)) return;
+                if (!prepare(g)) return;
                 L.pairs.push_back({ei, f, 1});
                 L.segments.push_back(g);
             });
@@ -1076,14 +1094,14 @@ void diffraction_paths(const Context& c, const Vec3& rx, ReceiverResult& out) {
     // the paths come in the exhaustive search's order (per edge: D, then per face R-D, D-R).
     const std::uint32_t *pb = nullptr, *pe = nullptr;
     if (with_reflection && c.pair_index) std::tie(pb, pe) = c.pair_index->at(rx);
-    // A quick test on the pair's lit segment (contiguous, plane wave) before the exact one: the receiver's Keller
+    // A quick test on the pair's lit segment (contiguous) before the exact one: the receiver's Keller
     // point on the lit part and within the distance limit, with margins far above rounding (conservative).
     const double D = c.options.max_diffraction_distance_m;
     auto may_reach = [&](const LitSegment& g) {
-        if (!g.plane) return true;
         const Vec3 d = rx - g.a;
         const double st = dot(d, g.e), rt = std::sqrt(std::max(0.0, dot(d, d) - st * st));
-        const double s = st - rt * g.cot, m = 1e-6 * (1 + std::abs(s) + rt);
+        if (!g.plane && g.rs + rt < 1e-9) return true;   // near-degenerate: the exact test decides
+        const double s = keller_s(g, st, rt), m = 1e-6 * (1 + std::abs(s) + rt);
         if (s < g.s0 - m || s > g.s1 + m) return false;
         // |Q − rx|² = (s − st)² + rt² for Q = a + s·ê.
         const double Dm = D + 1e-6 * (1 + D);

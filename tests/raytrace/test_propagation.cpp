@@ -576,8 +576,10 @@ TEST_CASE("R-D and D-R: the large-scene candidate index finds the exhaustive sea
         sources.push_back(s);
     }
     sources.push_back(point_source({-60, -10, 25}, 2.4e9, Source::Polarization::vertical));
+    sources.push_back(point_source({45, 55, 6}, 2.4e9, Source::Polarization::lhcp));
     std::size_t n_rd = 0, n_dr = 0, n_d = 0;
     for (const Source& src : sources) {
+        const std::size_t rd_before = n_rd, dr_before = n_dr;
         TraceOptions all;
         all.diffraction = true;
         all.max_diffraction_distance_m = 60;
@@ -641,6 +643,9 @@ TEST_CASE("R-D and D-R: the large-scene candidate index finds the exhaustive sea
                 CHECK(a.length_m == Approx(first + legs).epsilon(1e-12));
             }
         }
+        // Every source, plane wave and point, exercises both kinds.
+        CHECK(n_rd > rd_before);
+        CHECK(n_dr > dr_before);
         // Determinism of the index whatever the thread count.
         indexed.threads = 1;
         const auto r1 = trace(scene, src, rx, indexed);
