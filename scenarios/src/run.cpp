@@ -402,6 +402,8 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
     for (const auto& f : footprints) read_problems += !f.problem.empty();
     json rejected = json::array();
     for (const auto& r : joined.rejected) rejected.push_back({{"id", r.id}, {"reason", r.reason}});
+    std::size_t stepped_blocks = 0;  // blocks whose members' roofs differ: one roof cell per height
+    for (const auto& b : joined.buildings) stepped_blocks += b.cells.size() > 1;
     std::size_t tri_by_kind[3] = {0, 0, 0};
     for (auto k : joined.mesh.kind) ++tri_by_kind[std::size_t(k)];
     json source_json;
@@ -423,7 +425,8 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
     json frame = {{"crs", geo::crs_name(grid.crs_wkt)},
                   {"origin_crs", {origin.x, origin.y, origin.z}},
                   {"axes", "x = grid east, y = grid north, z = height (m); local = scene CRS - origin_crs"},
-                  {"meridian_convergence_deg", convergence_deg}};
+                  {"meridian_convergence_deg", convergence_deg},
+                  {"heights", "as the DEM gives them; no geoid model is applied"}};
     if (!grid.crs_wkt.empty()) {
         const auto g = geo::geodetic_from_crs(grid.crs_wkt, origin.x, origin.y, 0.0);
         frame["origin_wgs84"] = {{"lat_deg", g.lat_deg}, {"lon_deg", g.lon_deg}};
@@ -451,6 +454,10 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
           {"rejected_count", joined.rejected.size()},
           {"rejected", rejected},
           {"nudged_vertices", joined.nudged_vertices},
+          {"stepped_blocks", stepped_blocks},
+          {"overlaps", joined.overlaps},
+          {"clipped", joined.clipped},
+          {"flat_roofed", joined.flat_roofed},
           {"default_height_m", sc.buildings.default_height_m},
           {"on_bad_building", sc.buildings.fail_on_bad_building ? "fail" : "skip"}}},
         {"scene",

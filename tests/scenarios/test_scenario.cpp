@@ -16,6 +16,7 @@
 #include "umbra/scenarios/scene_build.hpp"
 
 using namespace umbra::scenarios;
+namespace fs = std::filesystem;
 
 namespace {
 
@@ -350,4 +351,45 @@ TEST_CASE("terrain.contours: iso-lines instead of a DEM", "[scenarios][parser][c
     CHECK(scene->report.ok());
     REQUIRE(!notes.empty());
     CHECK(notes.front().rfind("contour terrain: 39 lines, 21 levels", 0) == 0);
+}
+
+TEST_CASE("receivers above a stepped block sit on the roof of the cell under them", "[scenarios][receivers][stepped]") {
+    // Two terraced houses sharing a wall, 6 m and 12 m tall, on the small Taunton DTM: the block keeps one roof cell
+    // per height over one reference ground, so receivers above the roofs must be 6 m apart in height, each
+    // rc.height_m above its own cell (not all at the block's highest roof).
+    const fs::path dir = fs::path(UMBRA_BINARY_DIR) / "stepped-receivers";
+    fs::create_directories(dir);
+    const fs::path fp = dir / "terrace.geojson";
+    {
+        std::ofstream out(fp);
+        out << R"({"type": "FeatureCollection",
+ "crs": {"type": "name", "properties": {"name": "urn:ogc:def:crs:EPSG::27700"}},
+ "features": [
+  {"type": "Feature", "properties": {"id": "low", "height": 6},
+   "geometry": {"type": "Polygon", "coordinates": [[[321950.3, 129770.3], [321961.1, 129770.3], [321961.1, 129789.7],
+                                                    [321950.3, 129789.7], [321950.3, 129770.3]]]}},
+  {"type": "Feature", "properties": {"id": "high", "height": 12},
+   "geometry": {"type": "Polygon", "coordinates": [[[321961.1, 129770.3], [321971.7, 129770.3], [321971.7, 129789.7],
+                                                    [321961.1, 129789.7], [321961.1, 129770.3]]]}}]})";
+    }
+    const std::string text = "version = 1\nname = \"stepped\"\n[terrain]\ndem = \"" + std::string(UMBRA_TEST_DATA_DIR) +
+                             "/taunton_small/dtm.tif\"\n[buildings]\nfootprints = \"" + fp.string() +
+                             "\"\nid_attribute = \"id\"\n[source]\nazimuth_deg = 180.0\nelevation_deg = 40.0\n"
+                             "[receivers]\ngrid_spacing_m = 2.0\nheight_m = 1.5\nabove_roofs = true\n";
+    const Scenario s = parse_scenario_text(text, (dir / "stepped.toml").string());
+    const auto scene = build_scene(s);
+    REQUIRE(scene->joined.buildings.size() == 1);
+    REQUIRE(scene->joined.buildings[0].cells.size() == 2);
+    const ReceiverSet rs = place_receivers(s, scene->grid, scene->origin, scene->joined.buildings);
+    std::set<double> low, high;
+    for (const auto& p : rs.positions) {
+        const double x = p.x + scene->origin.x, y = p.y + scene->origin.y;
+        if (y < 129771 || y > 129789) continue;
+        if (x > 321951 && x < 321960) low.insert(p.z);
+        if (x > 321962 && x < 321971) high.insert(p.z);
+    }
+    REQUIRE(low.size() == 1);   // one flat roof per cell
+    REQUIRE(high.size() == 1);
+    CHECK(*high.begin() - *low.begin() == Approx(6.0).margin(1e-9));
+    CHECK(*high.begin() == Approx(scene->joined.buildings[0].roof_z + 1.5).margin(1e-9));
 }
