@@ -5,6 +5,7 @@
 //   build/bench/umbra_bench_scene --full     + the 100k-building city
 //   build/bench/umbra_bench_scene --quick    Taunton once, 1k city
 //   build/bench/umbra_bench_scene --city N   one synthetic city of N buildings
+#include <sys/mman.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -109,6 +110,14 @@ Case synthetic_city(int n) {
     return c;
 }
 
+// Per-case times written by the child processes into memory shared with the parent, for the n log n lines.
+struct CaseTimes {
+    double joined_tris, build_s, decimate_s, certify_s, certify_raw_s;
+};
+constexpr int max_results = 8;
+CaseTimes* g_results = nullptr;
+int g_result_count = 0;  // the parent counts the children; a child writes the slot of its number
+
 struct Row {
     std::map<std::string, std::vector<double>> t;  // stage → seconds per repeat
     std::size_t terrain_tris = 0, joined_tris = 0, decimated_tris = 0, polygons = 0, contours = 0, tin_tris = 0,
@@ -195,6 +204,9 @@ void run_case(const Case& c, int repeats, bool with_tin, bool hausdorff) {
     std::printf("RESULT %s buildings=%zu joined=%zu build_s=%.4f decimate_s=%.4f certify_s=%.4f\n", c.name.c_str(),
                 c.footprints.size(), row.joined_tris, build, median(row.t["decimate"]),
                 median(row.t["certify_decimated"]));
+    if (g_results && g_result_count < max_results)
+        g_results[g_result_count] = CaseTimes{double(row.joined_tris), build, median(row.t["decimate"]),
+                                                median(row.t["certify_decimated"]), median(row.t["certify_raw"])};
     std::fflush(stdout);
 }
 
@@ -210,6 +222,7 @@ void in_child(const std::function<void()>& body, const std::string& name) {
     int status = 0;
     rusage ru{};
     wait4(pid, &status, 0, &ru);
+    ++g_result_count;
     std::printf("  peak memory %s: %.0f MiB (exit %d)\n", name.c_str(), ru.ru_maxrss / 1024.0, WEXITSTATUS(status));
 }
 
@@ -227,13 +240,30 @@ int main(int argc, char** argv) {
         in_child([&] { run_case(synthetic_city(only_city), 1, false, false); }, "city " + std::to_string(only_city));
         return 0;
     }
+    g_results = static_cast<CaseTimes*>(
+        mmap(nullptr, sizeof(CaseTimes) * max_results, PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS, -1, 0));
+    if (g_results == MAP_FAILED) g_results = nullptr;
     std::printf("umbra scene benchmark (issue 3): decimation at max_vertical_error_m = 0.5, merge_grade = 1\n");
     in_child([&] { run_case(taunton(), quick ? 1 : 3, true, true); }, "taunton");
     std::vector<int> sizes{1000};
     if (!quick) sizes.push_back(10000);
     if (full) sizes.push_back(100000);
     for (int n : sizes) in_child([&] { run_case(synthetic_city(n), 1, false, false); }, "city " + std::to_string(n));
-    std::printf("\nn log n check: the RESULT lines give build/decimate/certify seconds per size; ratio of times between "
-                "sizes vs (n2 log n2)/(n1 log n1) with n = joined triangles.\n");
+    std::printf("\nn log n check: time ratio between consecutive sizes vs (n2 log n2)/(n1 log n1), n = joined "
+                "triangles (time ratio / n log n ratio near 1: n log n scaling); case 0 is Taunton, whose certify(decimated) "
+                "also computes the Hausdorff distance (the cities' do not)\n");
+    for (int i = 1; g_results && i < std::min(g_result_count, max_results); ++i) {
+        const CaseTimes &a = g_results[i - 1], &b = g_results[i];
+        if (!(a.joined_tris > 1 && b.joined_tris > 1)) continue;  // a child that failed wrote nothing
+        const double nlogn = b.joined_tris * std::log(b.joined_tris) / (a.joined_tris * std::log(a.joined_tris));
+        std::printf("  case %d -> %d: n %.0f -> %.0f, n log n ratio %.3f\n", i - 1, i, a.joined_tris, b.joined_tris,
+                    nlogn);
+        const char* names[] = {"build", "decimate", "certify(decimated)", "certify(raw)"};
+        const double ta[] = {a.build_s, a.decimate_s, a.certify_s, a.certify_raw_s};
+        const double tb[] = {b.build_s, b.decimate_s, b.certify_s, b.certify_raw_s};
+        for (int k = 0; k < 4; ++k)
+            std::printf("    %-20s %8.3f s -> %8.3f s: time ratio %7.3f, / n log n ratio %6.3f\n", names[k], ta[k],
+                        tb[k], tb[k] / ta[k], tb[k] / ta[k] / nlogn);
+    }
     return 0;
 }

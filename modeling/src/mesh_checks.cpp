@@ -55,7 +55,8 @@ public:
         for (std::size_t i = 0; i < sorted_keys.size(); ++i)
             if (i == 0 || sorted_keys[i] != sorted_keys[i - 1]) ++distinct;
         std::size_t cap = 16;
-        while (cap < 2 * distinct) cap <<= 1;
+        m_shift = 60;
+        while (cap < 2 * distinct) cap <<= 1, --m_shift;
         m_mask = cap - 1;
         m_slots.assign(cap, Slot{empty_key, 0, 0});
         for (std::size_t i = 0; i < sorted_keys.size();) {
@@ -83,11 +84,12 @@ private:
         std::uint64_t key;
         std::uint32_t begin, end;
     };
-    std::size_t slot_of(std::uint64_t key) const {
-        return std::size_t((key * 0x9E3779B97F4A7C15ull) >> 17) & m_mask;
-    }
+    // Fibonacci hashing: the top bits of the product depend on every bit of the key (the low bits taken before
+    // ignored the x cell, bits 42 and up, so a row of cells shared one probe chain).
+    std::size_t slot_of(std::uint64_t key) const { return std::size_t((key * 0x9E3779B97F4A7C15ull) >> m_shift); }
     std::vector<Slot> m_slots;
     std::size_t m_mask = 0;
+    int m_shift = 60;
 };
 
 }  // namespace
@@ -140,20 +142,32 @@ MeshReport check_mesh(const TriangleMesh& mesh, double t_junction_tolerance_m) {
         else ++r.unreferenced_vertices;
     }
 
-    // 2. Edges: sort half-edges by undirected key.
+    // 2. Edges: half-edges ordered by undirected key (then corner). A counting sort on the smaller vertex, then a
+    //    sort within each vertex's few half-edges: O(n), the order a global sort would give.
     std::vector<HalfEdge> he;
-    he.reserve(3 * nt);
-    for (std::size_t t = 0; t < nt; ++t) {
-        const auto& tri = mesh.triangles[t];
-        if (tri[0] >= nv || tri[1] >= nv || tri[2] >= nv) continue;
-        for (int k = 0; k < 3; ++k) {
-            const std::uint32_t a = tri[k], b = tri[(k + 1) % 3];
-            if (a == b) continue;
+    {
+        std::vector<std::uint32_t> first(nv + 1, 0);
+        auto each_half_edge = [&](auto&& f) {
+            for (std::size_t t = 0; t < nt; ++t) {
+                const auto& tri = mesh.triangles[t];
+                if (tri[0] >= nv || tri[1] >= nv || tri[2] >= nv) continue;
+                for (int k = 0; k < 3; ++k) {
+                    const std::uint32_t a = tri[k], b = tri[(k + 1) % 3];
+                    if (a != b) f(a, b, std::uint32_t(3 * t + k));
+                }
+            }
+        };
+        each_half_edge([&](std::uint32_t a, std::uint32_t b, std::uint32_t) { ++first[std::min(a, b) + 1]; });
+        for (std::size_t v = 0; v < nv; ++v) first[v + 1] += first[v];
+        he.resize(first[nv]);
+        std::vector<std::uint32_t> fill(first.begin(), first.end() - 1);
+        each_half_edge([&](std::uint32_t a, std::uint32_t b, std::uint32_t corner) {
             const std::uint32_t lo = std::min(a, b), hi = std::max(a, b);
-            he.push_back(HalfEdge{(std::uint64_t(lo) << 32) | hi, std::uint32_t(3 * t + k), a < b});
-        }
+            he[fill[lo]++] = HalfEdge{(std::uint64_t(lo) << 32) | hi, corner, a < b};
+        });
+        for (std::size_t v = 0; v < nv; ++v)
+            if (first[v + 1] - first[v] > 1) std::sort(he.begin() + first[v], he.begin() + first[v + 1]);
     }
-    std::sort(he.begin(), he.end());
 
     auto corner_of = [&](std::uint32_t t, std::uint32_t v) -> std::uint32_t {
         const auto& tri = mesh.triangles[t];

@@ -3,6 +3,8 @@
 #include <catch2/catch.hpp>
 
 #include <filesystem>
+#include <limits>
+#include <queue>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -65,7 +67,134 @@ int crossings(const TriangleMesh& m, const Vec3& p, const Vec3& q) {
     return n;
 }
 
+// Brute force for the Hausdorff tests: the distance from a point to a mesh by a scan of every triangle (closest
+// point on a triangle: Ericson, Real-Time Collision Detection §5.1.5), and the one-sided distance sup over `from` of
+// d(p, to) by best-first branch and bound (the largest upper bound is split first), with the convexity bound over
+// every triangle of `to` (no grid, no guess, no pruning).
+Vec3 closest_point(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
+    const Vec3 ab = b - a, ac = c - a, ap = p - a;
+    const double d1 = dot(ab, ap), d2 = dot(ac, ap);
+    if (d1 <= 0 && d2 <= 0) return a;
+    const Vec3 bp = p - b;
+    const double d3 = dot(ab, bp), d4 = dot(ac, bp);
+    if (d3 >= 0 && d4 <= d3) return b;
+    const double vc = d1 * d4 - d3 * d2;
+    if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + ab * (d1 / (d1 - d3));
+    const Vec3 cp = p - c;
+    const double d5 = dot(ab, cp), d6 = dot(ac, cp);
+    if (d6 >= 0 && d5 <= d6) return c;
+    const double vb = d5 * d2 - d1 * d6;
+    if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + ac * (d2 / (d2 - d6));
+    const double va = d3 * d6 - d5 * d4;
+    if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+    const double denom = 1 / (va + vb + vc);
+    return a + ab * (vb * denom) + ac * (vc * denom);
+}
+
+double brute_distance(const Vec3& p, const TriangleMesh& m, std::size_t s) {
+    const auto& t = m.triangles[s];
+    return norm(p - closest_point(p, m.vertices[t[0]], m.vertices[t[1]], m.vertices[t[2]]));
+}
+
+double brute_distance(const Vec3& p, const TriangleMesh& m) {
+    double d = std::numeric_limits<double>::infinity();
+    for (std::size_t s = 0; s < m.triangles.size(); ++s) d = std::min(d, brute_distance(p, m, s));
+    return d;
+}
+
+double brute_one_sided(const TriangleMesh& from, const TriangleMesh& to, double tol) {
+    struct Tri {
+        Vec3 p[3];
+        double d[3];
+        double bound;
+    };
+    auto bound = [&](const Vec3* p) {
+        double u = std::numeric_limits<double>::infinity();
+        for (std::size_t s = 0; s < to.triangles.size(); ++s)
+            u = std::min(u, std::max({brute_distance(p[0], to, s), brute_distance(p[1], to, s),
+                                      brute_distance(p[2], to, s)}));
+        return u;
+    };
+    auto cmp = [](const Tri& a, const Tri& b) { return a.bound < b.bound; };
+    std::priority_queue<Tri, std::vector<Tri>, decltype(cmp)> queue(cmp);
+    double lower = 0;
+    for (const auto& t : from.triangles) {
+        Tri n;
+        for (int k = 0; k < 3; ++k) n.p[k] = from.vertices[t[k]], n.d[k] = brute_distance(n.p[k], to);
+        lower = std::max({lower, n.d[0], n.d[1], n.d[2]});
+        n.bound = bound(n.p);
+        queue.push(n);
+    }
+    while (!queue.empty() && queue.top().bound > lower + tol) {
+        const Tri n = queue.top();
+        queue.pop();
+        const Vec3 m[3] = {(n.p[0] + n.p[1]) * 0.5, (n.p[1] + n.p[2]) * 0.5, (n.p[2] + n.p[0]) * 0.5};
+        double md[3];
+        for (int k = 0; k < 3; ++k) md[k] = brute_distance(m[k], to), lower = std::max(lower, md[k]);
+        const Vec3 kids[4][3] = {{n.p[0], m[0], m[2]}, {m[0], n.p[1], m[1]}, {m[2], m[1], n.p[2]}, {m[0], m[1], m[2]}};
+        for (const auto& k : kids) {
+            Tri c;
+            for (int i = 0; i < 3; ++i) c.p[i] = k[i], c.d[i] = brute_distance(k[i], to);
+            c.bound = bound(c.p);
+            queue.push(c);
+        }
+    }
+    return lower;
+}
+
+TriangleMesh single_triangle(Vec3 a, Vec3 b, Vec3 c) {
+    TriangleMesh m;
+    m.vertices = {a, b, c};
+    m.triangles = {{0, 1, 2}};
+    m.kind = {SurfaceKind::terrain};
+    m.building = {-1};
+    return m;
+}
+
 }  // namespace
+
+TEST_CASE("Hausdorff: grid search and bounds equal a brute-force branch and bound to 1e-9",
+          "[modeling][certificate][hausdorff]") {
+    // Two rough height fields over the same 6 m square on different grids (1.0 m and 1.5 m nodes).
+    std::mt19937 rng(11);
+    std::normal_distribution<double> noise(0, 0.2);
+    const auto ga = make_grid(7, 7, 1.0, 1.0, [&](double x, double) { return 0.3 * std::sin(x) + noise(rng); });
+    const auto gb = make_grid(5, 5, 1.5, 1.5, [&](double x, double) { return 0.1 + 0.02 * x + noise(rng); });
+    const TerrainMesh a = facet_grid(ga, origin_of(ga)), b = facet_grid(gb, origin_of(ga));
+    const HausdorffStats h = hausdorff_distance(a.mesh, b.mesh, 1e-10);
+    const double ab = brute_one_sided(a.mesh, b.mesh, 1e-10), ba = brute_one_sided(b.mesh, a.mesh, 1e-10);
+    CHECK(h.within_tolerance);
+    CHECK(std::abs(h.a_to_b_m - ab) < 1e-9);
+    CHECK(std::abs(h.b_to_a_m - ba) < 1e-9);
+    CHECK(h.symmetric_m == std::max(h.a_to_b_m, h.b_to_a_m));
+    CHECK(h.a_to_b_upper_m - h.a_to_b_m <= 1e-10 * (1 + 1e-6));
+    CHECK(h.b_to_a_upper_m - h.b_to_a_m <= 1e-10 * (1 + 1e-6));
+    // From b the farthest point is not a vertex (a vertex sampling would miss it); from a it is a noise spike.
+    double at_b = 0;
+    for (const auto& v : b.mesh.vertices) at_b = std::max(at_b, brute_distance(v, a.mesh));
+    CHECK(at_b < h.b_to_a_m - 1e-3);
+}
+
+TEST_CASE("Hausdorff: a maximum inside a triangle, under a pyramid's apex", "[modeling][certificate][hausdorff]") {
+    // A flat triangle under a square pyramid (apex (0.5, 0.5, c), faces of slope k, base 4 m wide): the farthest point
+    // of the triangle from the pyramid is under the apex, at distance c / sqrt(1 + k²) from each face's plane, and no
+    // subdivision point of the triangle falls there exactly (its barycentric coordinates are not dyadic).
+    const double c = 1.0, k = 0.5, half = 2.0, base_z = c - k * half;
+    TriangleMesh pyramid;
+    pyramid.vertices = {{0.5 - half, 0.5 - half, base_z}, {0.5 + half, 0.5 - half, base_z},
+                        {0.5 + half, 0.5 + half, base_z}, {0.5 - half, 0.5 + half, base_z}, {0.5, 0.5, c}};
+    pyramid.triangles = {{0, 1, 4}, {1, 2, 4}, {2, 3, 4}, {3, 0, 4}};
+    pyramid.kind.assign(4, SurfaceKind::roof);
+    pyramid.building.assign(4, 0);
+    const TriangleMesh flat = single_triangle({0.1, 0.1, 0}, {0.93, 0.2, 0}, {0.37, 0.9, 0});
+    const HausdorffStats h = hausdorff_distance(flat, pyramid, 1e-11);
+    const double exact = c / std::sqrt(1 + k * k);
+    CHECK(h.within_tolerance);
+    CHECK(h.a_to_b_m == Approx(exact).margin(1e-9));
+    CHECK(h.a_to_b_upper_m >= exact - 1e-12);
+    // The triangle's corners alone (what a vertex sampling sees) fall well short.
+    for (const auto& v : flat.vertices) CHECK(brute_distance(v, pyramid) < exact - 0.05);
+}
 
 TEST_CASE("certificate of a joined scene", "[modeling][certificate]") {
     const Scene s = city();
@@ -112,12 +241,16 @@ TEST_CASE("Hausdorff distance of a plane shifted by 0.3 m", "[modeling][certific
     const TerrainMesh a = facet_grid(g, origin_of(g));
     TerrainMesh b = a;
     for (auto& v : b.mesh.vertices) v.z += 0.3;
-    const HausdorffStats h = hausdorff_distance(a.mesh, b.mesh, 0.5);
+    const HausdorffStats h = hausdorff_distance(a.mesh, b.mesh, 1e-4);
     // The perpendicular distance between parallel planes z = 0.1x and z = 0.1x + 0.3, but at the borders the
     // nearest point of the other sheet can be its edge: between 0.3·cos(atan 0.1) and 0.3.
     CHECK(h.a_to_b_m == Approx(0.3).margin(0.002));
     CHECK(h.b_to_a_m == Approx(0.3).margin(0.002));
+    CHECK(h.within_tolerance);
+    CHECK(h.a_to_b_upper_m >= h.a_to_b_m);
+    CHECK(h.a_to_b_upper_m <= h.a_to_b_m + 1e-4);
     CHECK(h.a_to_b_rms_m > 0.29);
+    CHECK(h.a_to_b_rms_m <= h.a_to_b_upper_m);
     const VerticalErrorStats v = vertical_error_at_nodes(b.mesh, g);
     CHECK(v.max_m == Approx(0.3));
     CHECK(v.rms_m == Approx(0.3));

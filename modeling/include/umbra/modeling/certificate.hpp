@@ -24,17 +24,26 @@ struct VerticalErrorStats {
 VerticalErrorStats vertical_error_at_nodes(const TriangleMesh& scene, const geo::ElevationGrid& dem,
                                            const TriangleMesh* reference = nullptr);
 
-/// Hausdorff distance between two surfaces, metres, estimated on samples: every vertex, edge midpoint and a
-/// barycentric lattice of spacing ≤ `spacing_m` on each triangle, each at its exact distance to the other surface
-/// (nearest triangle by a uniform grid search). A lower bound of the true distance, off by at most about
-/// spacing_m × the surfaces' slope difference.
+/// Hausdorff distance between two surfaces (their triangles; unreferenced vertices are not part of a surface),
+/// metres, computed, not sampled: branch and bound on the triangles of each side (Guthe, Borodin & Klein 2005). The
+/// distance from a point to the other surface is exact (nearest triangle by a uniform grid search); the maximum over
+/// a triangle is bounded above by convexity (the distance to one triangle of the other surface is convex, so its
+/// maximum over a triangle is at a corner) and by the 1-Lipschitz bound, and triangles are split in four until
+/// every bound is within `tolerance_m` of the largest distance evaluated. So the true one-sided distance D satisfies
+/// a_to_b_m <= D <= a_to_b_upper_m <= a_to_b_m + tolerance_m (when `within_tolerance`).
 struct HausdorffStats {
-    double a_to_b_m = 0, b_to_a_m = 0;  ///< one-sided: max over samples of a of the distance to b, and back
+    double a_to_b_m = 0, b_to_a_m = 0;  ///< one-sided: largest distance attained (a lower bound of the sup)
     double symmetric_m = 0;             ///< max of the two
+    double a_to_b_upper_m = 0, b_to_a_upper_m = 0, symmetric_upper_m = 0;  ///< proven upper bounds
+    double tolerance_m = 0;
+    bool within_tolerance = true;       ///< false: the work cap was hit; the upper bounds hold but are looser
+    /// Root mean square distance over each surface (area-weighted corner rule on the leaves of the subdivision:
+    /// an estimate, not a bound).
     double a_to_b_rms_m = 0, b_to_a_rms_m = 0;
-    std::size_t samples_a = 0, samples_b = 0;
+    std::size_t samples_a = 0, samples_b = 0;  ///< points of a (of b) where the distance was evaluated
+    std::size_t leaves_a = 0, leaves_b = 0;    ///< (sub)triangles whose bound was accepted
 };
-HausdorffStats hausdorff_distance(const TriangleMesh& a, const TriangleMesh& b, double spacing_m = 1.0);
+HausdorffStats hausdorff_distance(const TriangleMesh& a, const TriangleMesh& b, double tolerance_m = 1e-3);
 
 /// Pairs of triangles that cross (an edge of one passes strictly through the interior of the other, more than 1e-9 m
 /// from its plane and edges). Triangles sharing an edge are not tested (a fold shows in check_mesh as orientation);
@@ -62,9 +71,11 @@ struct SceneCertificate {
 
 /// Certifies a scene. `dem`: the grid the terrain came from (vertical errors); `source`: the undecimated scene
 /// (Algorithm 5 faceting through the DEM nodes + footprints extruded to their roofs: the source data as a surface)
-/// for the Hausdorff distance and the set of nodes checked; nullptr skips them.
+/// for the Hausdorff distance and the set of nodes checked; nullptr skips them. `hausdorff_tolerance_m`: the gap
+/// allowed between the Hausdorff distance reported and its proven upper bound (capped at 1 cm: callers written for
+/// the former sampling spacing, such as 2.0, still get a tight result).
 SceneCertificate certify_scene(const TriangleMesh& scene, const std::vector<PlacedBuilding>& buildings,
                                const geo::ElevationGrid* dem = nullptr, const TriangleMesh* source = nullptr,
-                               double hausdorff_spacing_m = 1.0);
+                               double hausdorff_tolerance_m = 1e-3);
 
 }  // namespace umbra::modeling
