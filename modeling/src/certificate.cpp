@@ -3,6 +3,7 @@
 #include "umbra/modeling/certificate.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <future>
 #include <iomanip>
@@ -336,6 +337,36 @@ struct Corner {
     std::uint32_t s;  // its nearest triangle there
 };
 
+// For each triangle, the triangle across each edge (edge k from corner k to k + 1); no_triangle at a border or a
+// non-manifold edge. Half-edges bucketed by their smaller vertex: O(n).
+std::vector<std::array<std::uint32_t, 3>> triangle_neighbours(const TriangleMesh& m) {
+    const std::size_t nv = m.vertices.size(), nt = m.triangles.size();
+    std::vector<std::array<std::uint32_t, 3>> nb(nt, {no_triangle, no_triangle, no_triangle});
+    std::vector<std::uint32_t> first(nv + 1, 0);
+    for (const auto& t : m.triangles)
+        for (int k = 0; k < 3; ++k) ++first[std::min(t[k], t[(k + 1) % 3]) + 1];
+    for (std::size_t v = 0; v < nv; ++v) first[v + 1] += first[v];
+    std::vector<std::uint32_t> fill(first.begin(), first.end() - 1), corner(first[nv]);
+    for (std::uint32_t t = 0; t < nt; ++t)
+        for (int k = 0; k < 3; ++k) {
+            const auto& tri = m.triangles[t];
+            corner[fill[std::min(tri[k], tri[(k + 1) % 3])]++] = 3 * t + std::uint32_t(k);
+        }
+    auto other_end = [&](std::uint32_t cn) {
+        const auto& tri = m.triangles[cn / 3];
+        return std::max(tri[cn % 3], tri[(cn % 3 + 1) % 3]);
+    };
+    for (std::size_t v = 0; v < nv; ++v)
+        for (std::uint32_t i = first[v]; i < first[v + 1]; ++i) {
+            const std::uint32_t hi = other_end(corner[i]);
+            std::uint32_t match = no_triangle, count = 0;
+            for (std::uint32_t j = first[v]; j < first[v + 1]; ++j)
+                if (j != i && other_end(corner[j]) == hi) match = corner[j], ++count;
+            if (count == 1) nb[corner[i] / 3][corner[i] % 3] = match / 3;
+        }
+    return nb;
+}
+
 // Projected bound of a (sub)triangle T = P0 P1 P2 against the other mesh: in T's plane frame (u, v in the plane,
 // w along its normal n), the triangles S of the other mesh facing the same way (n_S · n >= 1/2) near T are
 // projected onto the plane and clipped with T. Over each piece T ∩ proj(S) the point of S above or below a point p
@@ -344,8 +375,9 @@ struct Corner {
 // overlap), the largest |w_S| at the piece vertices bounds sup over T of d(p, other). It follows the other surface
 // across its edges, where the one-triangle bound cannot (coplanar retriangulations: roofs, walls, flat terrain).
 // +inf when T is (near) degenerate, not covered by triangles within `reach` of it, or the bound exceeds `reach`.
-double projected_bound(const Corner* c, const TriangleMesh& to, const TriangleGrid& grid, double reach,
-                       std::vector<std::uint32_t>& stamp, std::uint32_t& query) {
+double projected_bound(const Corner* c, const TriangleMesh& to, const TriangleGrid& grid,
+                       const std::vector<std::array<std::uint32_t, 3>>& neighbours, double reach,
+                       std::vector<std::uint32_t>& stamp, std::uint32_t& query, std::vector<std::uint32_t>& work) {
     const Vec3 &p0 = c[0].p, &p1 = c[1].p, &p2 = c[2].p;
     const Vec3 cr = cross(p1 - p0, p2 - p0);
     const double l01 = norm(p1 - p0), twice_area = norm(cr);
@@ -361,28 +393,28 @@ double projected_bound(const Corner* c, const TriangleMesh& to, const TriangleGr
     const Vec3 lo = box.lo - r, hi = box.hi + r;
     if (++query == 0) std::fill(stamp.begin(), stamp.end(), 0), query = 1;
     double covered = 0, worst = -1;
-    auto piece = [&](std::uint32_t s) {
-                    if (worst > reach || stamp[s] == query) return;
+    auto piece = [&](std::uint32_t s) -> bool {
+                    if (worst > reach || stamp[s] == query) return false;
                     stamp[s] = query;
                     const Box& sb = grid.boxes[s];
                     if (sb.hi.x < lo.x || sb.lo.x > hi.x || sb.hi.y < lo.y || sb.lo.y > hi.y || sb.hi.z < lo.z ||
                         sb.lo.z > hi.z)
-                        return;
+                        return false;
                     const auto& tri = to.triangles[s];
                     const Vec3 q[3] = {to.vertices[tri[0]] - p0, to.vertices[tri[1]] - p0, to.vertices[tri[2]] - p0};
                     const Vec3 ns = cross(q[1] - q[0], q[2] - q[0]);
                     const double ls = norm(ns);
-                    if (!(ls > 0) || dot(ns, n) < 0.5 * ls) return;
+                    if (!(ls > 0) || dot(ns, n) < 0.5 * ls) return false;
                     double su[3], sv[3], sw[3];
                     for (int k = 0; k < 3; ++k) su[k] = dot(q[k], e1), sv[k] = dot(q[k], e2), sw[k] = dot(q[k], n);
                     if (std::max({su[0], su[1], su[2]}) < tu_lo || std::min({su[0], su[1], su[2]}) > tu_hi ||
                         std::max({sv[0], sv[1], sv[2]}) < 0 || std::min({sv[0], sv[1], sv[2]}) > tv[2])
-                        return;  // the projections' boxes are apart
+                        return false;  // the projections' boxes are apart
                     // Wholly beyond reach along n: never needed (a witness farther than reach makes no useful bound,
                     // and the pieces nearer cover T or the bound fails).
-                    if (std::min({sw[0], sw[1], sw[2]}) > reach || std::max({sw[0], sw[1], sw[2]}) < -reach) return;
+                    if (std::min({sw[0], sw[1], sw[2]}) > reach || std::max({sw[0], sw[1], sw[2]}) < -reach) return false;
                     const double det = (su[1] - su[0]) * (sv[2] - sv[0]) - (su[2] - su[0]) * (sv[1] - sv[0]);
-                    if (!(det > 0)) return;
+                    if (!(det > 0)) return false;
                     auto left_of = [](double au, double av, double bu, double bv, double pu_, double pv_) {
                         return (bu - au) * (pv_ - av) - (bv - av) * (pu_ - au);
                     };
@@ -394,7 +426,7 @@ double projected_bound(const Corner* c, const TriangleMesh& to, const TriangleGr
                     if (s_in_t) {
                         covered += 0.5 * det;
                         worst = std::max({worst, std::abs(sw[0]), std::abs(sw[1]), std::abs(sw[2])});
-                        return;
+                        return det > 0;
                     }
                     // Sutherland–Hodgman: T clipped by the three edges of proj(S) (counter-clockwise: inside is on
                     // the left). T inside proj(S) comes out unchanged.
@@ -418,9 +450,10 @@ double projected_bound(const Corner* c, const TriangleMesh& to, const TriangleGr
                         m = out_n;
                         for (int k = 0; k < m; ++k) pu[k] = qu[k], pv[k] = qv[k];
                     }
-                    if (m < 3) return;
+                    if (m < 3) return false;
                     double a = 0;
                     for (int k = 0; k < m; ++k) a += pu[k] * pv[(k + 1) % m] - pu[(k + 1) % m] * pv[k];
+                    if (!(a > 0)) return false;
                     covered += 0.5 * a;
                     for (int k = 0; k < m; ++k) {
                         const double l1 = ((pu[k] - su[0]) * (sv[2] - sv[0]) - (su[2] - su[0]) * (pv[k] - sv[0])) / det;
@@ -428,13 +461,20 @@ double projected_bound(const Corner* c, const TriangleMesh& to, const TriangleGr
                         const double w = std::abs(sw[0] + l1 * (sw[1] - sw[0]) + l2 * (sw[2] - sw[0]));
                         worst = std::max(worst, w);
                     }
+                    return true;
                 };
     const double area_t = 0.5 * twice_area;
     auto covers = [&] { return worst >= 0 && worst <= reach && std::abs(covered - area_t) <= 1e-9 * area_t; };
-    // First the corners' nearest triangles alone (enough where T straddles one edge of the other surface), then
-    // every triangle in reach.
+    // First a walk over the other surface from the corners' nearest triangles, across edges, through the triangles
+    // whose projections meet T; then, if that did not cover T (a gap in the other surface, say), every triangle in
+    // reach.
+    work.clear();
     for (int k = 0; k < 3; ++k)
-        if (c[k].s != no_triangle) piece(c[k].s);
+        if (c[k].s != no_triangle) work.push_back(c[k].s);
+    for (std::size_t i = 0; i < work.size() && worst <= reach; ++i)
+        if (piece(work[i]))
+            for (auto nb : neighbours[work[i]])
+                if (nb != no_triangle && stamp[nb] != query) work.push_back(nb);
     if (covers()) return worst * (1 + 1e-12) + 1e-12 * longest;
     const int i0 = grid.ix(lo.x), i1 = grid.ix(hi.x), j0 = grid.iy(lo.y), j1 = grid.iy(hi.y), k0 = grid.iz(lo.z),
               k1 = grid.iz(hi.z);
@@ -476,7 +516,8 @@ OneSide hausdorff_one_side(const TriangleMesh& from, const TriangleMesh& to, dou
         return out;
     }
     const TriangleGrid grid(to, 1.0);
-    std::vector<std::uint32_t> stamp(to.triangles.size(), 0);
+    const std::vector<std::array<std::uint32_t, 3>> neighbours = triangle_neighbours(to);
+    std::vector<std::uint32_t> stamp(to.triangles.size(), 0), work;
     std::uint32_t query = 0;
     // 1. Every referenced vertex, in index order (neighbouring indexes are neighbouring points in a faceted grid, so
     //    the previous vertex's nearest triangle is a close guess).
@@ -554,7 +595,8 @@ OneSide hausdorff_one_side(const TriangleMesh& from, const TriangleMesh& to, dou
             const Corner* c = n.c;
             double bound = bounds[k];
             if (bound > lower + tolerance_m) {
-                bound = std::min(bound, projected_bound(c, to, grid, lower + tolerance_m, stamp, query));
+                bound = std::min(bound,
+                                 projected_bound(c, to, grid, neighbours, lower + tolerance_m, stamp, query, work));
             }
             bounds[k] = bound;
         }

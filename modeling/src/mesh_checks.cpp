@@ -1,5 +1,5 @@
 // Mesh invariants, computed from the triangles alone: edge multiplicity, orientation, fans, boundary loops and
-// T-junctions (spatial hash). Sized for scenes of a few million triangles: sorting and flat arrays, no node maps.
+// T-junctions (uniform grid). Sized for scenes of a few million triangles: sorting and flat arrays, no node maps.
 #include "umbra/modeling/mesh_checks.hpp"
 
 #include <algorithm>
@@ -46,51 +46,6 @@ std::string at(const Vec3& p) {
 void note(MeshReport& r, const std::string& s) {
     if (r.problems.size() < max_problems) r.problems.push_back(s);
 }
-
-// Open-addressing hash of spatial cells → range in a vertex list sorted by cell.
-class CellHash {
-public:
-    void build(const std::vector<std::uint64_t>& sorted_keys) {
-        std::size_t distinct = 0;
-        for (std::size_t i = 0; i < sorted_keys.size(); ++i)
-            if (i == 0 || sorted_keys[i] != sorted_keys[i - 1]) ++distinct;
-        std::size_t cap = 16;
-        m_shift = 60;
-        while (cap < 2 * distinct) cap <<= 1, --m_shift;
-        m_mask = cap - 1;
-        m_slots.assign(cap, Slot{empty_key, 0, 0});
-        for (std::size_t i = 0; i < sorted_keys.size();) {
-            std::size_t j = i;
-            while (j < sorted_keys.size() && sorted_keys[j] == sorted_keys[i]) ++j;
-            std::size_t h = slot_of(sorted_keys[i]);
-            while (m_slots[h].key != empty_key) h = (h + 1) & m_mask;
-            m_slots[h] = Slot{sorted_keys[i], std::uint32_t(i), std::uint32_t(j)};
-            i = j;
-        }
-    }
-    // [begin, end) in the sorted list, or an empty range.
-    std::pair<std::uint32_t, std::uint32_t> find(std::uint64_t key) const {
-        std::size_t h = slot_of(key);
-        while (m_slots[h].key != empty_key) {
-            if (m_slots[h].key == key) return {m_slots[h].begin, m_slots[h].end};
-            h = (h + 1) & m_mask;
-        }
-        return {0, 0};
-    }
-
-private:
-    static constexpr std::uint64_t empty_key = ~std::uint64_t(0);
-    struct Slot {
-        std::uint64_t key;
-        std::uint32_t begin, end;
-    };
-    // Fibonacci hashing: the top bits of the product depend on every bit of the key (the low bits taken before
-    // ignored the x cell, bits 42 and up, so a row of cells shared one probe chain).
-    std::size_t slot_of(std::uint64_t key) const { return std::size_t((key * 0x9E3779B97F4A7C15ull) >> m_shift); }
-    std::vector<Slot> m_slots;
-    std::size_t m_mask = 0;
-    int m_shift = 60;
-};
 
 }  // namespace
 
@@ -229,63 +184,73 @@ MeshReport check_mesh(const TriangleMesh& mesh, double t_junction_tolerance_m) {
         }
     }
 
-    // 5. T-junctions: a vertex strictly inside an edge it does not end. Spatial hash of the used vertices with a cell
-    //    about the mean edge length, so an edge visits a handful of cells.
+    // 5. T-junctions: a vertex strictly inside an edge it does not end. A dense grid of the used vertices in xy (CSR)
+    //    with a cell about the mean edge length, so an edge visits a handful of cells (z is filtered per vertex: a
+    //    wall's vertices share their cells). Within an edge the junctions are reported in (x, y, z) cell order, then
+    //    by vertex.
     if (!unique_edges.empty() && r.vertices > 0) {
         double total_len = 0;
         for (const auto& e : unique_edges) total_len += norm(V[e[1]] - V[e[0]]);
         const double tol = t_junction_tolerance_m;
         const double cell = std::max(total_len / double(unique_edges.size()), 100 * tol);
-        Vec3 lo{1e300, 1e300, 1e300};
+        Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
         for (std::size_t v = 0; v < nv; ++v)
-            if (used[v]) lo = Vec3{std::min(lo.x, V[v].x), std::min(lo.y, V[v].y), std::min(lo.z, V[v].z)};
+            if (used[v]) {
+                lo = Vec3{std::min(lo.x, V[v].x), std::min(lo.y, V[v].y), std::min(lo.z, V[v].z)};
+                hi = Vec3{std::max(hi.x, V[v].x), std::max(hi.y, V[v].y), std::max(hi.z, V[v].z)};
+            }
         const double inv = 1.0 / cell;
-        auto coord = [&](double x, double l) -> std::int64_t {
+        auto coord = [&](double x, double l) -> std::int64_t {  // the order key of a junction
             return std::clamp<std::int64_t>(std::int64_t(std::floor((x - l) * inv)) + 1, 0, (1 << 21) - 1);
         };
-        auto key_of = [](std::int64_t ix, std::int64_t iy, std::int64_t iz) {
-            return (std::uint64_t(ix) << 42) | (std::uint64_t(iy) << 21) | std::uint64_t(iz);
-        };
-        std::vector<std::pair<std::uint64_t, std::uint32_t>> cells;
-        cells.reserve(r.vertices);
+        double cell2 = cell;
+        int gx = 1, gy = 1;
+        for (;;) {
+            gx = int(std::min(1e9, (hi.x - lo.x) / cell2)) + 1, gy = int(std::min(1e9, (hi.y - lo.y) / cell2)) + 1;
+            if (double(gx) * gy <= 16e6) break;
+            cell2 *= 1.5;
+        }
+        const double inv2 = 1.0 / cell2;
+        auto gcx = [&](double x) { return std::clamp(int(std::floor((x - lo.x) * inv2)), 0, gx - 1); };
+        auto gcy = [&](double y) { return std::clamp(int(std::floor((y - lo.y) * inv2)), 0, gy - 1); };
+        std::vector<std::uint32_t> cstart(std::size_t(gx) * gy + 1, 0);
         for (std::size_t v = 0; v < nv; ++v)
-            if (used[v])
-                cells.emplace_back(key_of(coord(V[v].x, lo.x), coord(V[v].y, lo.y), coord(V[v].z, lo.z)),
-                                   std::uint32_t(v));
-        std::sort(cells.begin(), cells.end());
-        std::vector<std::uint64_t> keys(cells.size());
-        std::vector<std::uint32_t> ids(cells.size());
-        for (std::size_t i = 0; i < cells.size(); ++i) keys[i] = cells[i].first, ids[i] = cells[i].second;
-        CellHash hash;
-        hash.build(keys);
+            if (used[v]) ++cstart[std::size_t(gcy(V[v].y)) * gx + gcx(V[v].x) + 1];
+        for (std::size_t c = 1; c < cstart.size(); ++c) cstart[c] += cstart[c - 1];
+        std::vector<std::uint32_t> ids(cstart.back()), cfill(cstart.begin(), cstart.end() - 1);
+        for (std::size_t v = 0; v < nv; ++v)
+            if (used[v]) ids[cfill[std::size_t(gcy(V[v].y)) * gx + gcx(V[v].x)]++] = std::uint32_t(v);
+        std::vector<std::pair<std::array<std::int64_t, 3>, std::uint32_t>> hits;
         for (const auto& e : unique_edges) {
             const Vec3 A = V[e[0]], B = V[e[1]];
             const Vec3 d = B - A;
             const double len2 = dot(d, d);
             if (!(len2 > 0)) continue;
             const double len = std::sqrt(len2);
-            const std::int64_t x0 = coord(std::min(A.x, B.x) - tol, lo.x), x1 = coord(std::max(A.x, B.x) + tol, lo.x);
-            const std::int64_t y0 = coord(std::min(A.y, B.y) - tol, lo.y), y1 = coord(std::max(A.y, B.y) + tol, lo.y);
-            const std::int64_t z0 = coord(std::min(A.z, B.z) - tol, lo.z), z1 = coord(std::max(A.z, B.z) + tol, lo.z);
-            for (std::int64_t ix = x0; ix <= x1; ++ix)
-                for (std::int64_t iy = y0; iy <= y1; ++iy)
-                    for (std::int64_t iz = z0; iz <= z1; ++iz) {
-                        const auto range = hash.find(key_of(ix, iy, iz));
-                        for (std::uint32_t k = range.first; k < range.second; ++k) {
-                            const std::uint32_t v = ids[k];
-                            if (v == e[0] || v == e[1]) continue;
-                            const Vec3 ap = V[v] - A;
-                            const double s = dot(ap, d) / len2;
-                            // Strictly inside: further than the tolerance from both ends.
-                            if (s * len <= tol || (1 - s) * len <= tol) continue;
-                            const Vec3 off = ap - d * s;
-                            if (dot(off, off) < tol * tol) {
-                                ++r.t_junctions;
-                                if (r.t_junction_list.size() < 100000) r.t_junction_list.push_back({v, e[0], e[1]});
-                                note(r, "T-junction: vertex " + at(V[v]) + " lies on edge " + at(A) + " - " + at(B));
-                            }
-                        }
+            const double z0 = std::min(A.z, B.z) - tol, z1 = std::max(A.z, B.z) + tol;
+            hits.clear();
+            for (int j = gcy(std::min(A.y, B.y) - tol); j <= gcy(std::max(A.y, B.y) + tol); ++j)
+                for (int i = gcx(std::min(A.x, B.x) - tol); i <= gcx(std::max(A.x, B.x) + tol); ++i) {
+                    const std::size_t c = std::size_t(j) * gx + i;
+                    for (std::uint32_t k = cstart[c]; k < cstart[c + 1]; ++k) {
+                        const std::uint32_t v = ids[k];
+                        if (V[v].z < z0 || V[v].z > z1 || v == e[0] || v == e[1]) continue;
+                        const Vec3 ap = V[v] - A;
+                        const double s = dot(ap, d) / len2;
+                        // Strictly inside: further than the tolerance from both ends.
+                        if (s * len <= tol || (1 - s) * len <= tol) continue;
+                        const Vec3 off = ap - d * s;
+                        if (dot(off, off) < tol * tol)
+                            hits.push_back({{coord(V[v].x, lo.x), coord(V[v].y, lo.y), coord(V[v].z, lo.z)}, v});
                     }
+                }
+            std::sort(hits.begin(), hits.end());
+            for (const auto& h : hits) {
+                const std::uint32_t v = h.second;
+                ++r.t_junctions;
+                if (r.t_junction_list.size() < 100000) r.t_junction_list.push_back({v, e[0], e[1]});
+                note(r, "T-junction: vertex " + at(V[v]) + " lies on edge " + at(A) + " - " + at(B));
+            }
         }
     }
     return r;
