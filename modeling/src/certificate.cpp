@@ -498,7 +498,6 @@ double projected_bound(const Corner* c, const TriangleMesh& to, const TriangleGr
 // cheap bounds fail, which raises L), then the decisions against that L.
 struct Node {
     Corner c[3];
-    std::uint32_t tri;  // the triangle of `from` it is part of
     int depth;
 };
 
@@ -543,7 +542,6 @@ OneSide hausdorff_one_side(const TriangleMesh& from, const TriangleMesh& to, dou
         const auto& tri = from.triangles[t];
         Node n;
         for (int k = 0; k < 3; ++k) n.c[k] = Corner{from.vertices[tri[k]], vd[tri[k]], vs[tri[k]]};
-        n.tri = t;
         n.depth = 0;
         level.push_back(n);
     }
@@ -615,10 +613,10 @@ OneSide hausdorff_one_side(const TriangleMesh& from, const TriangleMesh& to, dou
                 const Corner m12 = evaluate((c[1].p + c[2].p) * 0.5, c[1].s);
                 const Corner m20 = evaluate((c[2].p + c[0].p) * 0.5, c[2].s);
                 lower = std::max({lower, m01.d, m12.d, m20.d});
-                next.push_back(Node{{c[0], m01, m20}, n.tri, n.depth + 1});
-                next.push_back(Node{{m01, c[1], m12}, n.tri, n.depth + 1});
-                next.push_back(Node{{m20, m12, c[2]}, n.tri, n.depth + 1});
-                next.push_back(Node{{m01, m12, m20}, n.tri, n.depth + 1});
+                next.push_back(Node{{c[0], m01, m20}, n.depth + 1});
+                next.push_back(Node{{m01, c[1], m12}, n.depth + 1});
+                next.push_back(Node{{m20, m12, c[2]}, n.depth + 1});
+                next.push_back(Node{{m01, m12, m20}, n.depth + 1});
                 nodes += 4;
                 continue;
             }
@@ -706,12 +704,19 @@ std::size_t count_self_intersections_impl(const TriangleMesh& m, std::vector<std
     auto same = [&](std::uint32_t u, std::uint32_t v) { const Vec3 &a = m.vertices[u], &b = m.vertices[v];
         return u == v || (a.x == b.x && a.y == b.y && a.z == b.z);
     };
-    auto test_pair = [&](std::uint32_t p, std::uint32_t q, std::size_t c) {
+    std::vector<std::array<int, 3>> first_cell(nt);
+    for (std::size_t t = 0; t < nt; ++t)
+        first_cell[t] = {grid.ix(boxes[t].lo.x), grid.iy(boxes[t].lo.y), grid.iz(boxes[t].lo.z)};
+    auto test_pair = [&](std::uint32_t p, std::uint32_t q, const std::array<int, 3>& c) {
         const Box &A = boxes[p], &B = boxes[q];
         const Vec3 lo{std::max(A.lo.x, B.lo.x), std::max(A.lo.y, B.lo.y), std::max(A.lo.z, B.lo.z)};
         if (lo.x > std::min(A.hi.x, B.hi.x) || lo.y > std::min(A.hi.y, B.hi.y) || lo.z > std::min(A.hi.z, B.hi.z))
             return false;
-        if (grid.cell(grid.ix(lo.x), grid.iy(lo.y), grid.iz(lo.z)) != c) return false;  // test each pair once
+        // Test each pair once, in the cell of the low corner of the boxes' overlap (ix, iy, iz are monotonic: the
+        // cell of a max is the max of the cells).
+        if (std::max(first_cell[p][0], first_cell[q][0]) != c[0] || std::max(first_cell[p][1], first_cell[q][1]) != c[1] ||
+            std::max(first_cell[p][2], first_cell[q][2]) != c[2])
+            return false;
         const bool a_through_b = straddles(p, q), b_through_a = straddles(q, p);
         if (!a_through_b && !b_through_a) return false;
         const auto &ta = m.triangles[p], &tb = m.triangles[q];
@@ -734,9 +739,11 @@ std::size_t count_self_intersections_impl(const TriangleMesh& m, std::vector<std
         return hit;
     };
     grid.for_each_cell([&](const std::uint32_t* begin, const std::uint32_t* end, std::size_t c) {
+        const std::array<int, 3> cijk{int(c % std::size_t(grid.nx)), int(c / std::size_t(grid.nx) % std::size_t(grid.ny)),
+                                      int(c / (std::size_t(grid.nx) * std::size_t(grid.ny)))};
         for (const std::uint32_t* p = begin; p != end; ++p)
             for (const std::uint32_t* q = p + 1; q != end; ++q) {
-                if (!test_pair(*p, *q, c)) continue;
+                if (!test_pair(*p, *q, cijk)) continue;
                 if (pairs) pairs->emplace_back(*p, *q);
                 if (examples && examples->size() < 10)
                     examples->push_back("triangles " + std::to_string(*p) + " " + at(m.vertices[m.triangles[*p][0]]) +

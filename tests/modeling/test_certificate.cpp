@@ -212,10 +212,13 @@ TEST_CASE("certificate of a joined scene", "[modeling][certificate]") {
     CHECK(c.vertical->max_m < 1e-9);
     REQUIRE(c.hausdorff);
     CHECK(c.hausdorff->symmetric_m < 1e-6);
+    CHECK(c.hausdorff->symmetric_upper_m < 1e-6);  // a proven bound, not a sample: the scene is its own source
+    CHECK(c.hausdorff->within_tolerance);
     const std::string j = c.to_json();
     for (const char* key : {"\"border_loops\": 1", "\"self_intersections\": 0", "\"t_junctions\": 0",
                             "\"euler_characteristic\"", "\"faces_under_buildings\": 0", "\"hausdorff_m\"",
-                            "\"vertical_error_m\"", "\"orientation_consistent\": true", "\"min_angle_deg\""})
+                            "\"vertical_error_m\"", "\"orientation_consistent\": true", "\"min_angle_deg\"",
+                            "not sampled", "\"symmetric_upper\"", "\"within_tolerance\": true"})
         CHECK_THAT(j, Catch::Contains(key));
 }
 
