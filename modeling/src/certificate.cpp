@@ -337,36 +337,6 @@ struct Corner {
     std::uint32_t s;  // its nearest triangle there
 };
 
-// For each triangle, the triangle across each edge (edge k from corner k to k + 1); no_triangle at a border or a
-// non-manifold edge. Half-edges bucketed by their smaller vertex: O(n).
-std::vector<std::array<std::uint32_t, 3>> triangle_neighbours(const TriangleMesh& m) {
-    const std::size_t nv = m.vertices.size(), nt = m.triangles.size();
-    std::vector<std::array<std::uint32_t, 3>> nb(nt, {no_triangle, no_triangle, no_triangle});
-    std::vector<std::uint32_t> first(nv + 1, 0);
-    for (const auto& t : m.triangles)
-        for (int k = 0; k < 3; ++k) ++first[std::min(t[k], t[(k + 1) % 3]) + 1];
-    for (std::size_t v = 0; v < nv; ++v) first[v + 1] += first[v];
-    std::vector<std::uint32_t> fill(first.begin(), first.end() - 1), corner(first[nv]);
-    for (std::uint32_t t = 0; t < nt; ++t)
-        for (int k = 0; k < 3; ++k) {
-            const auto& tri = m.triangles[t];
-            corner[fill[std::min(tri[k], tri[(k + 1) % 3])]++] = 3 * t + std::uint32_t(k);
-        }
-    auto other_end = [&](std::uint32_t cn) {
-        const auto& tri = m.triangles[cn / 3];
-        return std::max(tri[cn % 3], tri[(cn % 3 + 1) % 3]);
-    };
-    for (std::size_t v = 0; v < nv; ++v)
-        for (std::uint32_t i = first[v]; i < first[v + 1]; ++i) {
-            const std::uint32_t hi = other_end(corner[i]);
-            std::uint32_t match = no_triangle, count = 0;
-            for (std::uint32_t j = first[v]; j < first[v + 1]; ++j)
-                if (j != i && other_end(corner[j]) == hi) match = corner[j], ++count;
-            if (count == 1) nb[corner[i] / 3][corner[i] % 3] = match / 3;
-        }
-    return nb;
-}
-
 // Projected bound of a (sub)triangle T = P0 P1 P2 against the other mesh: in T's plane frame (u, v in the plane,
 // w along its normal n), the triangles S of the other mesh facing the same way (n_S · n >= 1/2) near T are
 // projected onto the plane and clipped with T. Over each piece T ∩ proj(S) the point of S above or below a point p
@@ -375,9 +345,8 @@ std::vector<std::array<std::uint32_t, 3>> triangle_neighbours(const TriangleMesh
 // overlap), the largest |w_S| at the piece vertices bounds sup over T of d(p, other). It follows the other surface
 // across its edges, where the one-triangle bound cannot (coplanar retriangulations: roofs, walls, flat terrain).
 // +inf when T is (near) degenerate, not covered by triangles within `reach` of it, or the bound exceeds `reach`.
-double projected_bound(const Corner* c, const TriangleMesh& to, const TriangleGrid& grid,
-                       const std::vector<std::array<std::uint32_t, 3>>& neighbours, double reach,
-                       std::vector<std::uint32_t>& stamp, std::uint32_t& query, std::vector<std::uint32_t>& work) {
+double projected_bound(const Corner* c, const TriangleMesh& to, const TriangleGrid& grid, double reach,
+                       std::vector<std::uint32_t>& stamp, std::uint32_t& query) {
     const Vec3 &p0 = c[0].p, &p1 = c[1].p, &p2 = c[2].p;
     const Vec3 cr = cross(p1 - p0, p2 - p0);
     const double l01 = norm(p1 - p0), twice_area = norm(cr);
@@ -465,16 +434,10 @@ double projected_bound(const Corner* c, const TriangleMesh& to, const TriangleGr
                 };
     const double area_t = 0.5 * twice_area;
     auto covers = [&] { return worst >= 0 && worst <= reach && std::abs(covered - area_t) <= 1e-9 * area_t; };
-    // First a walk over the other surface from the corners' nearest triangles, across edges, through the triangles
-    // whose projections meet T; then, if that did not cover T (a gap in the other surface, say), every triangle in
-    // reach.
-    work.clear();
+    // First the corners' nearest triangles alone (enough where T straddles one edge of the other surface), then
+    // every triangle in reach. (A walk across the other surface's edges from them measured slower than the grid.)
     for (int k = 0; k < 3; ++k)
-        if (c[k].s != no_triangle) work.push_back(c[k].s);
-    for (std::size_t i = 0; i < work.size() && worst <= reach; ++i)
-        if (piece(work[i]))
-            for (auto nb : neighbours[work[i]])
-                if (nb != no_triangle && stamp[nb] != query) work.push_back(nb);
+        if (c[k].s != no_triangle) piece(c[k].s);
     if (covers()) return worst * (1 + 1e-12) + 1e-12 * longest;
     const int i0 = grid.ix(lo.x), i1 = grid.ix(hi.x), j0 = grid.iy(lo.y), j1 = grid.iy(hi.y), k0 = grid.iz(lo.z),
               k1 = grid.iz(hi.z);
@@ -514,9 +477,8 @@ OneSide hausdorff_one_side(const TriangleMesh& from, const TriangleMesh& to, dou
         out.max_m = out.upper_m = out.rms_m = std::numeric_limits<double>::infinity();
         return out;
     }
-    const TriangleGrid grid(to, 1.0);
-    const std::vector<std::array<std::uint32_t, 3>> neighbours = triangle_neighbours(to);
-    std::vector<std::uint32_t> stamp(to.triangles.size(), 0), work;
+    const TriangleGrid grid(to);
+    std::vector<std::uint32_t> stamp(to.triangles.size(), 0);
     std::uint32_t query = 0;
     // 1. Every referenced vertex, in index order (neighbouring indexes are neighbouring points in a faceted grid, so
     //    the previous vertex's nearest triangle is a close guess).
@@ -593,8 +555,7 @@ OneSide hausdorff_one_side(const TriangleMesh& from, const TriangleMesh& to, dou
             const Corner* c = n.c;
             double bound = bounds[k];
             if (bound > lower + tolerance_m) {
-                bound = std::min(bound,
-                                 projected_bound(c, to, grid, neighbours, lower + tolerance_m, stamp, query, work));
+                bound = std::min(bound, projected_bound(c, to, grid, lower + tolerance_m, stamp, query));
             }
             bounds[k] = bound;
         }
