@@ -266,55 +266,21 @@ std::string num(double v) {
 std::size_t count_self_intersections_impl(const TriangleMesh& m, std::vector<std::string>* examples,
                                           std::vector<std::pair<std::uint32_t, std::uint32_t>>* pairs);
 
-namespace {
-
-// (x, y) in the xy projection of triangle t (within 1e-9 in barycentric terms, as TerrainLocator::locate), and the
-// surface height there.
-bool over_triangle(const TriangleMesh& m, std::uint32_t t, double x, double y, double& z) {
-    const auto& tri = m.triangles[t];
-    const Vec3 &a = m.vertices[tri[0]], &b = m.vertices[tri[1]], &p = m.vertices[tri[2]];
-    const double det = (b.x - a.x) * (p.y - a.y) - (p.x - a.x) * (b.y - a.y);
-    if (!(std::abs(det) > 0)) return false;
-    const double l1 = ((x - a.x) * (p.y - a.y) - (p.x - a.x) * (y - a.y)) / det;
-    const double l2 = ((b.x - a.x) * (y - a.y) - (x - a.x) * (b.y - a.y)) / det;
-    const double eps = 1e-9;
-    if (!(l1 >= -eps && l2 >= -eps && l1 + l2 <= 1 + eps)) return false;
-    z = a.z + l1 * (b.z - a.z) + l2 * (p.z - a.z);
-    return true;
-}
-
-// TerrainLocator with the previous answer tried first: nodes are visited in row order, so consecutive nodes mostly
-// fall in the same (decimated: large) triangle.
-struct HintedLocator {
-    const TriangleMesh& mesh;
-    internal::TerrainLocator loc;
-    std::uint32_t hint = no_triangle;
-    explicit HintedLocator(const TriangleMesh& m) : mesh(m), loc(m) {}
-    bool locate(double x, double y, double& z) {
-        if (hint != no_triangle && over_triangle(mesh, hint, x, y, z)) return true;
-        std::uint32_t t;
-        if (!loc.locate(x, y, t, z)) return false;
-        hint = t;
-        return true;
-    }
-};
-
-}  // namespace
-
 VerticalErrorStats vertical_error_at_nodes(const TriangleMesh& scene, const geo::ElevationGrid& g,
                                            const TriangleMesh* reference) {
     VerticalErrorStats s;
-    HintedLocator loc(scene);
-    std::optional<HintedLocator> ref;
+    internal::TerrainLocator loc(scene);
+    std::optional<internal::TerrainLocator> ref;
     if (reference) ref.emplace(*reference);
     double sum2 = 0, sum = 0;
     for (int r = 0; r < g.rows; ++r)
         for (int c = 0; c < g.cols; ++c) {
             if (!g.is_valid(c, r)) continue;
             const double x = g.node_x(c) - scene.origin.x, y = g.node_y(r) - scene.origin.y;
+            std::uint32_t t;
             double z;
-            if (ref && !ref->locate(x, y, z)) continue;
-            const bool found = loc.locate(x, y, z);
+            if (ref && !ref->locate(x, y, t, z)) continue;
+            const bool found = loc.locate(x, y, t, z);
             if (!ref && !found) continue;
             ++s.nodes;
             if (!found) {
