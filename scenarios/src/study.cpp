@@ -221,13 +221,56 @@ double code_multipath_error_m(const std::vector<CodePath>& paths, double chip_ra
         da = db;
     }
     if ((db > 0) == (da > 0) && db != 0.0) return std::numeric_limits<double>::quiet_NaN();  // no lock point
+    if (db == 0.0) return b / chip_rate_hz * k_c_m_s;
+    // The zero inside the bracket, exactly: the triangle correlation is piecewise linear with knots at
+    // ε = τ_i ± d/2 + {−1, 0, 1}, so between consecutive knots E(ε) and L(ε) are linear and D(ε) is a quadratic.
+    // Narrow the bracket to the piece holding the sign change, then solve that quadratic (fitted through three
+    // points, exact up to rounding). This replaces ~20 bisection steps: the study calls this once per receiver,
+    // satellite and epoch (issue 6's speed target).
     double lo = std::min(a, b), hi = std::max(a, b);
-    for (int it = 0; it < 60 && hi - lo > 1e-7; ++it) {  // 1e-7 chip: 0.03 mm at 1.023 Mchip/s
-        const double mid = 0.5 * (lo + hi);
-        if (discriminator(mid) > 0) hi = mid;
-        else lo = mid;
+    double d_lo = lo == a ? da : db, d_hi = lo == a ? db : da;
+    double knots[6 * 8];
+    std::size_t n_knots = 0;
+    for (std::size_t i = 0; i < paths.size() && n_knots + 6 <= sizeof(knots) / sizeof(knots[0]); ++i)
+        for (double side : {-half, half})
+            for (double k : {-1.0, 0.0, 1.0}) {
+                const double x = tau[i] + side + k;
+                if (x > lo && x < hi) knots[n_knots++] = x;
+            }
+    if (paths.size() > 8) n_knots = 0;  // many paths: no knot list (bisection below finds the piece)
+    std::sort(knots, knots + n_knots);
+    for (std::size_t k = 0; k < n_knots; ++k) {
+        const double dk = discriminator(knots[k]);
+        if (dk == 0.0) return knots[k] / chip_rate_hz * k_c_m_s;
+        if ((dk > 0) == (d_lo > 0)) lo = knots[k], d_lo = dk;
+        else {
+            hi = knots[k], d_hi = dk;
+            break;
+        }
     }
-    return 0.5 * (lo + hi) / chip_rate_hz * k_c_m_s;
+    if (paths.size() > 8)
+        for (int it = 0; it < 60 && hi - lo > 1e-7; ++it) {  // 1e-7 chip: 0.03 mm at 1.023 Mchip/s
+            const double mid = 0.5 * (lo + hi);
+            const double dm = discriminator(mid);
+            if ((dm > 0) == (d_lo > 0)) lo = mid, d_lo = dm;
+            else hi = mid, d_hi = dm;
+        }
+    // D(lo + t) = q2 t² + q1 t + d_lo on [0, w], through D at lo, the middle and hi.
+    const double w = hi - lo;
+    const double d_mid = discriminator(lo + 0.5 * w);
+    const double q2 = 2.0 * (d_hi - 2.0 * d_mid + d_lo) / (w * w);
+    const double q1 = (4.0 * d_mid - d_hi - 3.0 * d_lo) / w;
+    double t = 0.5 * w;
+    if (std::fabs(q2) * w < 1e-12 * (std::fabs(q1) + std::fabs(d_lo) / w)) {
+        t = -d_lo / q1;
+    } else {
+        const double disc = std::max(0.0, q1 * q1 - 4.0 * q2 * d_lo);
+        const double qq = -0.5 * (q1 + std::copysign(std::sqrt(disc), q1));  // stable roots: qq/q2 and d_lo/qq
+        const double r1 = qq / q2, r2 = qq != 0.0 ? d_lo / qq : r1;
+        t = (r1 >= -1e-12 * w && r1 <= w * (1 + 1e-12)) ? r1 : r2;
+    }
+    t = std::clamp(t, 0.0, w);
+    return (lo + t) / chip_rate_hz * k_c_m_s;
 }
 
 double noise_density_dbw_hz(double antenna_noise_temperature_k, double noise_figure_db) {

@@ -3,7 +3,10 @@
 // checked against an independent recomputation from its own time series.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <complex>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -97,6 +100,69 @@ double envelope_chips(double a, double delta, double d, int sign) {
 }
 
 }  // namespace
+
+TEST_CASE("Code multipath error with several paths equals a brute-force discriminator zero", "[scenarios][gnss][multipath]") {
+    // Reference: the early-minus-late power discriminator of triangle correlations (the same model), its zero found
+    // by a fine scan from the strongest path's delay towards the sign change, then 200 bisections. Random sets of
+    // 2–6 paths (excess delays up to 1.5 chip, amplitudes 0.05–1, any phase), three correlator spacings.
+    const double chip_rate = 1.023e6, chip_m = k_c / chip_rate;
+    std::uint64_t state = 12345;
+    auto uniform = [&] {
+        state = state * 6364136223846793005ull + 1442695040888963407ull;
+        return double(state >> 11) * (1.0 / 9007199254740992.0);
+    };
+    auto tri = [](double x) { return std::max(0.0, 1.0 - std::fabs(x)); };
+    double worst = 0;
+    int compared = 0;
+    for (int trial = 0; trial < 3000; ++trial) {
+        const double d = trial % 3 == 0 ? 1.0 : (trial % 3 == 1 ? 0.5 : 0.1);
+        std::vector<CodePath> paths = {{0.0, {1.0, 0.0}}};
+        const int n = 1 + trial % 5;
+        for (int k = 0; k < n; ++k)
+            paths.push_back({1.5 * uniform() / chip_rate, std::polar(0.05 + 0.95 * uniform(), 2 * M_PI * uniform())});
+        std::size_t strongest = 0;
+        for (std::size_t i = 0; i < paths.size(); ++i)
+            if (std::abs(paths[i].amplitude) > std::abs(paths[strongest].amplitude)) strongest = i;
+        auto disc = [&](double eps) {
+            std::complex<double> e, l;
+            for (const auto& p : paths) {
+                e += p.amplitude * tri(eps - d / 2 - p.delay_s * chip_rate);
+                l += p.amplitude * tri(eps + d / 2 - p.delay_s * chip_rate);
+            }
+            return std::norm(e) - std::norm(l);
+        };
+        const double h = std::min(d / 8.0, 0.1);
+        double x = paths[strongest].delay_s * chip_rate, fx = disc(x);
+        const double dir = fx > 0 ? -1.0 : 1.0;
+        double y = x, fy = fx;
+        bool found = fx == 0.0;
+        for (double walked = 0; !found && walked < 2.0 + d; walked += h) {
+            y = x + dir * h;
+            fy = disc(y);
+            if ((fy > 0) != (fx > 0) || fy == 0.0) found = true;
+            else x = y, fx = fy;
+        }
+        const double got = code_multipath_error_m(paths, chip_rate, d);
+        if (!found) {
+            CHECK(std::isnan(got));
+            continue;
+        }
+        double lo = std::min(x, y), hi = std::max(x, y), flo = lo == x ? fx : fy;
+        for (int it = 0; it < 200; ++it) {
+            const double mid = 0.5 * (lo + hi), fm = disc(mid);
+            if ((fm > 0) == (flo > 0) && fm != 0.0) lo = mid, flo = fm;
+            else hi = mid;
+        }
+        const double want = 0.5 * (lo + hi) * chip_m;
+        INFO("trial " << trial << " d " << d << " paths " << paths.size());
+        REQUIRE(std::isfinite(got));
+        CHECK(std::fabs(got - want) < 1e-6);
+        worst = std::max(worst, std::fabs(got - want));
+        ++compared;
+    }
+    CHECK(compared > 2500);
+    std::printf("multipath vs brute-force discriminator zero: %d sets, max difference %.2e m\n", compared, worst);
+}
 
 TEST_CASE("DOP of a hand-computed geometry", "[scenarios][gnss][dop]") {
     // One satellite at the zenith and three on the horizon 120° apart. GᵀG = [[1.5,0,0,0],[0,1.5,0,0],[0,0,1,−1],
