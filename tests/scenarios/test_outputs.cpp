@@ -89,6 +89,14 @@ struct GdalInit {
     GdalInit() { GDALAllRegister(); }
 };
 
+/// The RGB of one pixel of an opened PNG.
+std::array<unsigned char, 3> rgb_at(GDALDataset* ds, int x, int y) {
+    std::array<unsigned char, 3> p{};
+    for (int b = 0; b < 3; ++b)
+        CHECK(ds->GetRasterBand(b + 1)->RasterIO(GF_Read, x, y, 1, 1, &p[b], 1, 1, GDT_Byte, 0, 0) == CE_None);
+    return p;
+}
+
 }  // namespace
 
 TEST_CASE("write_file_atomically writes the contents and leaves no temp files", "[scenarios][outputs]") {
@@ -215,12 +223,7 @@ TEST_CASE("coverage.png is an RGB picture with the map scaled to about 800 px", 
     CHECK(ds->GetRasterYSize() < 600);
     // The NoData hole is grey (R = G = B), the map elsewhere is coloured.
     const int map_x = 16, map_y = 16 + 22 + 22 + 8;  // margin, one title line, the colour bar's unit line
-    auto pixel = [&](int x, int y) {
-        std::array<unsigned char, 3> p{};
-        for (int b = 0; b < 3; ++b)
-            CHECK(ds->GetRasterBand(b + 1)->RasterIO(GF_Read, x, y, 1, 1, &p[b], 1, 1, GDT_Byte, 0, 0) == CE_None);
-        return p;
-    };
+    auto pixel = [&](int x, int y) { return rgb_at(ds, x, y); };
     const auto hole = pixel(map_x + 60 * 4 + 2, map_y + 50 * 4 + 2);
     CHECK(hole[0] == hole[1]);
     CHECK(hole[1] == hole[2]);
@@ -266,12 +269,7 @@ TEST_CASE("mechanism band PNGs: coverage.png's layout, NoData grey, no-path whit
     CHECK(ds->GetRasterXSize() == cov->GetRasterXSize());   // same layout as coverage.png
     CHECK(ds->GetRasterYSize() == cov->GetRasterYSize());
     const int map_x = 16, map_y = 16 + 22 + 22 + 8;
-    auto pixel = [&](int x, int y) {
-        std::array<unsigned char, 3> p{};
-        for (int b = 0; b < 3; ++b)
-            CHECK(ds->GetRasterBand(b + 1)->RasterIO(GF_Read, x, y, 1, 1, &p[b], 1, 1, GDT_Byte, 0, 0) == CE_None);
-        return p;
-    };
+    auto pixel = [&](int x, int y) { return rgb_at(ds, x, y); };
     const auto hole = pixel(map_x + 60 * 4 + 2, map_y + 50 * 4 + 2);
     CHECK(hole == std::array<unsigned char, 3>{190, 190, 190});
     const auto none = pixel(map_x + 10 * 4, map_y + 10 * 4);
