@@ -92,15 +92,7 @@ public:
         m_source = source;
         // Group the text into sets as parse_tle_text does, but parse each set on its own so that one bad set is
         // skipped and reported instead of stopping the whole file.
-        std::vector<std::string> lines;
-        {
-            std::istringstream in(text);
-            std::string l;
-            while (std::getline(in, l)) {
-                while (!l.empty() && (l.back() == '\r' || l.back() == '\n')) l.pop_back();
-                lines.push_back(l);
-            }
-        }
+        const std::vector<std::string> lines = internal::split_lines(text);
         auto is_element = [](const std::string& l, char n) { return l.size() >= 2 && l[0] == n && l[1] == ' '; };
         auto where = [&](std::size_t i) { return source + ":" + std::to_string(i + 1); };
         TleParseOptions strict;

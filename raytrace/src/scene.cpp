@@ -165,6 +165,24 @@ bool RayScene::occluded(const Vec3& origin, const Vec3& direction, double t_min,
     return ray.tfar == -std::numeric_limits<float>::infinity();
 }
 
+namespace {
+/// Lane i of a 16-ray packet: origin, direction, [0, tfar], all masks, no time.
+void set_ray16(RTCRay16& ray, int i, const Vec3& origin, const Vec3& direction, float tfar) {
+    ray.org_x[i] = static_cast<float>(origin.x);
+    ray.org_y[i] = static_cast<float>(origin.y);
+    ray.org_z[i] = static_cast<float>(origin.z);
+    ray.dir_x[i] = static_cast<float>(direction.x);
+    ray.dir_y[i] = static_cast<float>(direction.y);
+    ray.dir_z[i] = static_cast<float>(direction.z);
+    ray.tnear[i] = 0.0f;
+    ray.tfar[i] = tfar;
+    ray.time[i] = 0;
+    ray.mask[i] = 0xFFFFFFFFu;
+    ray.id[i] = static_cast<unsigned>(i);
+    ray.flags[i] = 0;
+}
+}  // namespace
+
 void RayScene::occluded16(const Vec3* origins, const Vec3* directions, const double* t_max, int count,
                           bool* blocked) const {
     UMBRA_CHECK(count >= 0 && count <= 16, "occluded16: count = " + std::to_string(count));
@@ -175,18 +193,7 @@ void RayScene::occluded16(const Vec3* origins, const Vec3* directions, const dou
         valid[i] = on ? -1 : 0;
         const Vec3 o = on ? origins[i] : Vec3{0, 0, 0};
         const Vec3 d = on ? directions[i] : Vec3{0, 0, 1};
-        ray.org_x[i] = static_cast<float>(o.x);
-        ray.org_y[i] = static_cast<float>(o.y);
-        ray.org_z[i] = static_cast<float>(o.z);
-        ray.dir_x[i] = static_cast<float>(d.x);
-        ray.dir_y[i] = static_cast<float>(d.y);
-        ray.dir_z[i] = static_cast<float>(d.z);
-        ray.tnear[i] = 0.0f;
-        ray.tfar[i] = on ? to_float_t(t_max[i]) : 0.0f;
-        ray.time[i] = 0;
-        ray.mask[i] = 0xFFFFFFFFu;
-        ray.id[i] = static_cast<unsigned>(i);
-        ray.flags[i] = 0;
+        set_ray16(ray, i, o, d, on ? to_float_t(t_max[i]) : 0.0f);
     }
     RTCIntersectContext context;
     rtcInitIntersectContext(&context);
@@ -214,18 +221,7 @@ void RayScene::line_of_sight16(const Vec3* points, int count, const Vec3& direct
             d = len > 0 ? to / len : Vec3{0, 0, 1};
             t_max = to_float_t(std::max(0.0, len - eps - target_eps));
         }
-        ray.org_x[i] = static_cast<float>(p.x + d.x * eps);
-        ray.org_y[i] = static_cast<float>(p.y + d.y * eps);
-        ray.org_z[i] = static_cast<float>(p.z + d.z * eps);
-        ray.dir_x[i] = static_cast<float>(d.x);
-        ray.dir_y[i] = static_cast<float>(d.y);
-        ray.dir_z[i] = static_cast<float>(d.z);
-        ray.tnear[i] = 0.0f;
-        ray.tfar[i] = on ? t_max : 0.0f;
-        ray.time[i] = 0;
-        ray.mask[i] = 0xFFFFFFFFu;
-        ray.id[i] = static_cast<unsigned>(i);
-        ray.flags[i] = 0;
+        set_ray16(ray, i, p + d * eps, d, on ? t_max : 0.0f);
     }
     RTCIntersectContext context;
     rtcInitIntersectContext(&context);

@@ -229,15 +229,17 @@ double code_multipath_error_m(const std::vector<CodePath>& paths, double chip_ra
     // satellite and epoch (issue 6's speed target).
     double lo = std::min(a, b), hi = std::max(a, b);
     double d_lo = lo == a ? da : db, d_hi = lo == a ? db : da;
-    double knots[6 * 8];
+    // Up to 8 paths (the usual case) the knots sit on the stack; with more, bisection below finds the piece.
+    constexpr std::size_t kMaxKnotPaths = 8;
+    const bool by_knots = paths.size() <= kMaxKnotPaths;
+    double knots[6 * kMaxKnotPaths];
     std::size_t n_knots = 0;
-    for (std::size_t i = 0; i < paths.size() && n_knots + 6 <= sizeof(knots) / sizeof(knots[0]); ++i)
+    for (std::size_t i = 0; by_knots && i < paths.size(); ++i)
         for (double side : {-half, half})
             for (double k : {-1.0, 0.0, 1.0}) {
                 const double x = tau[i] + side + k;
                 if (x > lo && x < hi) knots[n_knots++] = x;
             }
-    if (paths.size() > 8) n_knots = 0;  // many paths: no knot list (bisection below finds the piece)
     std::sort(knots, knots + n_knots);
     for (std::size_t k = 0; k < n_knots; ++k) {
         const double dk = discriminator(knots[k]);
@@ -248,7 +250,7 @@ double code_multipath_error_m(const std::vector<CodePath>& paths, double chip_ra
             break;
         }
     }
-    if (paths.size() > 8)
+    if (!by_knots)
         for (int it = 0; it < 60 && hi - lo > 1e-7; ++it) {  // 1e-7 chip: 0.03 mm at 1.023 Mchip/s
             const double mid = 0.5 * (lo + hi);
             const double dm = discriminator(mid);

@@ -1,5 +1,6 @@
 // Small in-memory grids and footprints for the modeling tests.
 #pragma once
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <string>
@@ -93,6 +94,29 @@ inline Vec2 centroid_xy(const modeling::TriangleMesh& m, std::size_t t) {
     const auto& tri = m.triangles[t];
     return Vec2{(m.vertices[tri[0]].x + m.vertices[tri[1]].x + m.vertices[tri[2]].x) / 3.0,
                 (m.vertices[tri[0]].y + m.vertices[tri[1]].y + m.vertices[tri[2]].y) / 3.0};
+}
+
+/// Parameters t in [0, 1] where the segment p→q crosses triangles of `m` (Möller–Trumbore; triangles parallel to the
+/// segment skipped), sorted. A brute-force scan for ray-leak tests.
+inline std::vector<double> segment_crossings(const modeling::TriangleMesh& m, const Vec3& p, const Vec3& q) {
+    std::vector<double> ts;
+    const Vec3 d = q - p;
+    for (const auto& tri : m.triangles) {
+        const Vec3 a = m.vertices[tri[0]], e1 = m.vertices[tri[1]] - a, e2 = m.vertices[tri[2]] - a;
+        const Vec3 h = cross(d, e2);
+        const double det = dot(e1, h);
+        if (std::abs(det) < 1e-15) continue;
+        const Vec3 s = p - a;
+        const double u = dot(s, h) / det;
+        if (u < 0 || u > 1) continue;
+        const Vec3 qv = cross(s, e1);
+        const double v = dot(d, qv) / det;
+        if (v < 0 || u + v > 1) continue;
+        const double t = dot(e2, qv) / det;
+        if (t >= 0 && t <= 1) ts.push_back(t);
+    }
+    std::sort(ts.begin(), ts.end());
+    return ts;
 }
 
 }  // namespace umbra::test

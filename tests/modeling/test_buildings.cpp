@@ -108,28 +108,6 @@ double roof_area_at(const JoinResult& j, double z) {
     return a;
 }
 
-// Segment p→q against every triangle (Möller–Trumbore): the parameters of the crossings.
-std::vector<double> crossings(const TriangleMesh& m, Vec3 p, Vec3 q) {
-    std::vector<double> ts;
-    const Vec3 d = q - p;
-    for (const auto& tri : m.triangles) {
-        const Vec3 a = m.vertices[tri[0]], e1 = m.vertices[tri[1]] - a, e2 = m.vertices[tri[2]] - a;
-        const Vec3 h = cross(d, e2);
-        const double det = dot(e1, h);
-        if (std::abs(det) < 1e-14) continue;
-        const Vec3 s = p - a;
-        const double u = dot(s, h) / det;
-        if (u < 0 || u > 1) continue;
-        const Vec3 qv = cross(s, e1);
-        const double v = dot(d, qv) / det;
-        if (v < 0 || u + v > 1) continue;
-        const double t = dot(e2, qv) / det;
-        if (t >= 0 && t <= 1) ts.push_back(t);
-    }
-    std::sort(ts.begin(), ts.end());
-    return ts;
-}
-
 // Ray-leak check (as Embree's verify does for closed meshes): the scene is one height field with vertical walls, so
 // every segment from under the terrain to above every roof, inside the terrain's extent, crosses it an odd number of
 // times, and a vertical one exactly once — at the roof height of the cell above it (unless `expected_top` says NaN).
@@ -139,11 +117,11 @@ void check_no_leaks(const JoinResult& j, const std::function<double(double, doub
     int odd = 0, n = 400;
     for (int k = 0; k < n; ++k) {
         const double x = X(rng), y = Y(rng);
-        const auto vt = crossings(j.mesh, Vec3{x, y, -100}, Vec3{x, y, 200});
+        const auto vt = umbra::test::segment_crossings(j.mesh, Vec3{x, y, -100}, Vec3{x, y, 200});
         REQUIRE(vt.size() == 1);
         const double top = expected_top(x, y);  // NaN: too close to a nudged edge to say
         if (!std::isnan(top)) CHECK(-100 + 300 * vt[0] == Approx(top).margin(1e-6));
-        const auto st = crossings(j.mesh, Vec3{x, y, -100}, Vec3{x + D(rng), y + D(rng), 200});
+        const auto st = umbra::test::segment_crossings(j.mesh, Vec3{x, y, -100}, Vec3{x + D(rng), y + D(rng), 200});
         odd += st.size() % 2 == 1;
     }
     CHECK(odd == n);

@@ -46,24 +46,10 @@ Scene city() {
     return s;
 }
 
-// Segment–triangle crossing count (Möller–Trumbore on the open segment).
+// Segment–triangle crossing count on the open segment (0 < t < 1).
 int crossings(const TriangleMesh& m, const Vec3& p, const Vec3& q) {
     int n = 0;
-    const Vec3 d = q - p;
-    for (const auto& t : m.triangles) {
-        const Vec3 a = m.vertices[t[0]], e1 = m.vertices[t[1]] - a, e2 = m.vertices[t[2]] - a;
-        const Vec3 h = cross(d, e2);
-        const double det = dot(e1, h);
-        if (std::abs(det) < 1e-15) continue;
-        const Vec3 s = p - a;
-        const double u = dot(s, h) / det;
-        if (u < 0 || u > 1) continue;
-        const Vec3 qv = cross(s, e1);
-        const double v = dot(d, qv) / det;
-        if (v < 0 || u + v > 1) continue;
-        const double tt = dot(e2, qv) / det;
-        if (tt > 0 && tt < 1) ++n;
-    }
+    for (double t : umbra::test::segment_crossings(m, p, q)) n += t > 0 && t < 1;
     return n;
 }
 

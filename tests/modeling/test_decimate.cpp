@@ -128,6 +128,9 @@ TEST_CASE("decimation options are validated", "[modeling][decimate]") {
     bad.merge_grade = 0.5;
     bad.max_vertical_error_m = 0;
     CHECK_THROWS_WITH(decimate(t.mesh, bad), Catch::Contains("max_vertical_error_m = 0"));
+    bad.max_vertical_error_m = 0.5;
+    bad.threads = -1;
+    CHECK_THROWS_WITH(decimate(t.mesh, bad), Catch::Contains("threads = -1 must be >= 0"));
 }
 
 TEST_CASE("greedy-insertion TIN meets its bound", "[modeling][decimate]") {

@@ -14,14 +14,14 @@
 using namespace umbra;
 using namespace umbra::modeling;
 
+namespace {
+// Copies of shared/data/volcano{,-contours} live in the repo (tests/data/shared): a missing file is a failure.
+const std::string k_volcano_lines = UMBRA_SHARED_DATA_DIR "/volcano-contours/volcano_contours_5m.geojson";
+const std::string k_volcano_grid = UMBRA_SHARED_DATA_DIR "/volcano/volcano.asc";
+}  // namespace
+
 TEST_CASE("volcano contours: closing, reconstruction, score vs the grid and vs a CDT TIN", "[modeling][slices][contour-terrain]") {
-    const std::string dir = UMBRA_SHARED_DATA_DIR;
-    const std::string lines_path = dir + "/volcano-contours/volcano_contours_5m.geojson";
-    const std::string grid_path = dir + "/volcano/volcano.asc";
-    if (!std::filesystem::exists(lines_path) || !std::filesystem::exists(grid_path)) {
-        WARN("shared volcano data not found: skipped");
-        return;
-    }
+    const std::string lines_path = k_volcano_lines, grid_path = k_volcano_grid;
     const auto lines = read_iso_lines(lines_path);
     CHECK(lines.size() == 39);
     const auto grid = geo::read_elevation_grid(grid_path);
@@ -122,13 +122,7 @@ TEST_CASE("volcano contours: closing, reconstruction, score vs the grid and vs a
 
 TEST_CASE("contour lines through OGR (GeoJSON, Shapefile) and the surface sampled to a grid",
           "[modeling][slices][contour-terrain][ogr]") {
-    const std::string dir = UMBRA_SHARED_DATA_DIR;
-    const std::string lines_path = dir + "/volcano-contours/volcano_contours_5m.geojson";
-    const std::string grid_path = dir + "/volcano/volcano.asc";
-    if (!std::filesystem::exists(lines_path) || !std::filesystem::exists(grid_path)) {
-        WARN("shared volcano data not found: skipped");
-        return;
-    }
+    const std::string lines_path = k_volcano_lines, grid_path = k_volcano_grid;
     const auto ogr = geo::read_contour_lines(lines_path, "elev");
     const auto json = read_iso_lines(lines_path);
     const auto lines = iso_lines_from(ogr);
@@ -140,7 +134,7 @@ TEST_CASE("contour lines through OGR (GeoJSON, Shapefile) and the surface sample
     }
     CHECK_THROWS_WITH(geo::read_contour_lines(lines_path, "height"),
                       Catch::Contains("no attribute 'height'"));
-    CHECK_THROWS_WITH(geo::read_contour_lines(dir + "/volcano/no-such-file.shp"), Catch::Contains("cannot open"));
+    CHECK_THROWS_WITH(geo::read_contour_lines(std::string(UMBRA_SHARED_DATA_DIR) + "/volcano/no-such-file.shp"), Catch::Contains("cannot open"));
     // The same lines as an ESRI Shapefile (when ogr2ogr is installed).
     const auto shp_dir = std::filesystem::temp_directory_path() / "umbra_test_contours_shp";
     std::filesystem::remove_all(shp_dir);

@@ -323,10 +323,7 @@ TEST_CASE("every scenario shipped under scenarios/ parses", "[scenarios][parser]
 
 TEST_CASE("terrain.contours: iso-lines instead of a DEM", "[scenarios][parser][contours]") {
     const std::string lines = std::string(UMBRA_SHARED_DATA_DIR) + "/volcano-contours/volcano_contours_5m.geojson";
-    if (!std::filesystem::exists(lines)) {
-        WARN("shared volcano contours not found: skipped");
-        return;
-    }
+    REQUIRE(std::filesystem::exists(lines));  // a repo copy (tests/data/shared): never skipped
     const std::string head = "version = 1\n[terrain]\ncontours = \"" + lines + "\"\n";  // 3 lines
     const Scenario s = parse_scenario_text(head + "cell_m = 10\n", kInline);
     CHECK(s.terrain.kind == TerrainConfig::Kind::contours);

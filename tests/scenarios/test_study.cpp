@@ -104,7 +104,7 @@ double envelope_chips(double a, double delta, double d, int sign) {
 TEST_CASE("Code multipath error with several paths equals a brute-force discriminator zero", "[scenarios][gnss][multipath]") {
     // Reference: the early-minus-late power discriminator of triangle correlations (the same model), its zero found
     // by a fine scan from the strongest path's delay towards the sign change, then 200 bisections. Random sets of
-    // 2–6 paths (excess delays up to 1.5 chip, amplitudes 0.05–1, any phase), three correlator spacings.
+    // 2–11 paths (excess delays up to 1.5 chip, amplitudes 0.05–1, any phase), three correlator spacings.
     const double chip_rate = 1.023e6, chip_m = k_c / chip_rate;
     std::uint64_t state = 12345;
     auto uniform = [&] {
@@ -117,7 +117,7 @@ TEST_CASE("Code multipath error with several paths equals a brute-force discrimi
     for (int trial = 0; trial < 3000; ++trial) {
         const double d = trial % 3 == 0 ? 1.0 : (trial % 3 == 1 ? 0.5 : 0.1);
         std::vector<CodePath> paths = {{0.0, {1.0, 0.0}}};
-        const int n = 1 + trial % 5;
+        const int n = 1 + trial % 10;  // 2–11 paths: over 8 the solver bisects to 1e-7 chip before the quadratic
         for (int k = 0; k < n; ++k)
             paths.push_back({1.5 * uniform() / chip_rate, std::polar(0.05 + 0.95 * uniform(), 2 * M_PI * uniform())});
         std::size_t strongest = 0;
@@ -156,7 +156,8 @@ TEST_CASE("Code multipath error with several paths equals a brute-force discrimi
         const double want = 0.5 * (lo + hi) * chip_m;
         INFO("trial " << trial << " d " << d << " paths " << paths.size());
         REQUIRE(std::isfinite(got));
-        CHECK(std::fabs(got - want) < 1e-6);
+        // Exact on its quadratic piece (≤ 8 paths); with more, within the 1e-7-chip bisection bracket (0.03 mm).
+        CHECK(std::fabs(got - want) < (paths.size() <= 8 ? 1e-6 : 1e-7 * chip_m));
         worst = std::max(worst, std::fabs(got - want));
         ++compared;
     }
