@@ -35,6 +35,7 @@ add_library(umbra_warnings INTERFACE)
 add_library(umbra::warnings ALIAS umbra_warnings)
 target_compile_options(umbra_warnings INTERFACE -Wall -Wextra -Wpedantic -Wno-unused-parameter)
 
+add_subdirectory(base)
 add_subdirectory(geo)
 add_subdirectory(modeling)
 add_subdirectory(raytrace)

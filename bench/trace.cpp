@@ -50,7 +50,7 @@ double median(std::vector<double> v) {
 struct RawEmbree {
     RTCDevice device;
     RTCScene scene;
-    explicit RawEmbree(const modeling::TriangleMesh& mesh) {
+    explicit RawEmbree(const TriangleMesh& mesh) {
         device = rtcNewDevice(nullptr);
         scene = rtcNewScene(device);
         rtcSetSceneFlags(scene, RTC_SCENE_FLAG_ROBUST);

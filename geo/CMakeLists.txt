@@ -1,5 +1,4 @@
 add_library(umbra_geo
-  src/error.cpp
   src/raster.cpp
   src/footprints.cpp
   src/frames.cpp
@@ -14,4 +13,4 @@ add_library(umbra_geo
 )
 add_library(umbra::geo ALIAS umbra_geo)
 target_include_directories(umbra_geo PUBLIC include PRIVATE src)
-target_link_libraries(umbra_geo PRIVATE GDAL::GDAL umbra_ext::GeographicLib umbra::warnings)
+target_link_libraries(umbra_geo PUBLIC umbra::base PRIVATE GDAL::GDAL umbra_ext::GeographicLib umbra::warnings)

@@ -1,5 +1,4 @@
 add_library(umbra_modeling
-  src/mesh.cpp
   src/terrain.cpp
   src/buildings.cpp
   src/mesh_checks.cpp

@@ -9,4 +9,4 @@ add_library(umbra_raytrace
 )
 add_library(umbra::raytrace ALIAS umbra_raytrace)
 target_include_directories(umbra_raytrace PUBLIC include PRIVATE src)
-target_link_libraries(umbra_raytrace PUBLIC umbra::modeling PRIVATE embree TBB::tbb umbra::warnings)
+target_link_libraries(umbra_raytrace PUBLIC umbra::base PRIVATE embree TBB::tbb umbra::warnings)

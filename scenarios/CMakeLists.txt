@@ -12,5 +12,5 @@ add_library(umbra_scenarios
 )
 add_library(umbra::scenarios ALIAS umbra_scenarios)
 target_include_directories(umbra_scenarios PUBLIC include PRIVATE src)
-target_link_libraries(umbra_scenarios PUBLIC umbra::raytrace
+target_link_libraries(umbra_scenarios PUBLIC umbra::modeling umbra::raytrace
   PRIVATE tomlplusplus::tomlplusplus GDAL::GDAL TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json umbra::warnings)

@@ -55,3 +55,12 @@ umbra_test_binary(test_tools SOURCES
   tools/test_scene.cpp
   LIBS umbra::scenarios)
 add_dependencies(test_tools umbra)
+
+# Byte-identity of the end-to-end outputs (tests/golden/cases.txt) against tests/golden/manifest.txt.
+# Regenerate after an intended change of results: build/tests/umbra_golden ... --update (see tests/golden/README.md).
+add_executable(umbra_golden golden/golden.cpp)
+target_link_libraries(umbra_golden PRIVATE nlohmann_json::nlohmann_json umbra::warnings)
+add_test(NAME golden_outputs COMMAND umbra_golden --tool $<TARGET_FILE:umbra> --src ${PROJECT_SOURCE_DIR}
+         --cases ${CMAKE_CURRENT_SOURCE_DIR}/golden/cases.txt --manifest ${CMAKE_CURRENT_SOURCE_DIR}/golden/manifest.txt
+         --work ${CMAKE_CURRENT_BINARY_DIR}/golden)
+set_tests_properties(golden_outputs PROPERTIES TIMEOUT 1200 LABELS golden)

@@ -6,7 +6,7 @@
 #include <sstream>
 
 #include "commands.hpp"
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 #include "umbra/modeling/slices.hpp"
 #include "umbra/scenarios/outputs.hpp"
 
@@ -83,7 +83,7 @@ int reconstruct_command(const ReconstructArgs& a) {
     if (ext != ".ply" && ext != ".obj" && ext != ".glb")
         throw InputError("--out", "'" + a.out + "': expected a .ply, .obj or .glb file name");
     auto stacks = modeling::read_contour_stacks(a.contours);
-    modeling::TriangleMesh all;
+    TriangleMesh all;
     std::vector<std::string> reports;
     bool ok = true;
     bool found = a.stack.empty();
@@ -95,7 +95,7 @@ int reconstruct_command(const ReconstructArgs& a) {
         const auto base = static_cast<std::uint32_t>(all.vertices.size());
         all.vertices.insert(all.vertices.end(), r.mesh.vertices.begin(), r.mesh.vertices.end());
         for (auto t : r.mesh.triangles) all.triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
-        all.kind.insert(all.kind.end(), r.mesh.triangles.size(), modeling::SurfaceKind::wall);
+        all.kind.insert(all.kind.end(), r.mesh.triangles.size(), SurfaceKind::wall);
         all.building.insert(all.building.end(), r.mesh.triangles.size(), static_cast<std::int32_t>(s));
         const auto& rep = r.report;
         ok = ok && rep.closed && rep.manifold && rep.oriented;

@@ -7,7 +7,7 @@
 #include <sstream>
 
 #include "commands.hpp"
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 #include "umbra/modeling/scene_export.hpp"
 #include "umbra/scenarios/outputs.hpp"
 #include "umbra/scenarios/scene_build.hpp"

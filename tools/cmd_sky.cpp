@@ -12,7 +12,7 @@
 
 #include "commands.hpp"
 #include "umbra/geo/ephemeris.hpp"
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 #include "umbra/geo/fixed_sources.hpp"
 #include "umbra/geo/look_angles.hpp"
 #include "umbra/scenarios/scenario.hpp"

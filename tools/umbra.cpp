@@ -3,7 +3,7 @@
 #include <iostream>
 
 #include "commands.hpp"
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 
 int main(int argc, char** argv) {
     CLI::App app{"umbra - ray-tracing propagation workbench"};

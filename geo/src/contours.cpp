@@ -11,7 +11,7 @@
 #include <sstream>
 
 #include "internal/gdal_init.hpp"
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 
 namespace umbra::geo {
 namespace {

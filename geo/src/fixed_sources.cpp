@@ -7,7 +7,7 @@
 #include <set>
 #include <sstream>
 
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 
 namespace umbra::geo {
 

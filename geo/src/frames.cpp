@@ -12,7 +12,7 @@
 #include <sstream>
 
 #include "internal/gdal_init.hpp"
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 #include "umbra/geo/raster.hpp"
 
 namespace umbra::geo {

@@ -10,7 +10,7 @@
 #include <memory>
 #include <sstream>
 
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 #include "internal/gdal_init.hpp"
 
 namespace umbra::geo {

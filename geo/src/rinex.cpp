@@ -9,7 +9,7 @@
 #include <sstream>
 
 #include "umbra/geo/ephemeris.hpp"  // system_name
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 #include "internal/fixed_columns.hpp"
 #include "internal/text.hpp"
 

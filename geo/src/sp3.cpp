@@ -8,7 +8,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 #include "internal/fixed_columns.hpp"
 #include "internal/text.hpp"
 

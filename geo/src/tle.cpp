@@ -6,7 +6,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 #include "umbra/geo/sgp4.hpp"
 #include "internal/text.hpp"
 

@@ -20,7 +20,7 @@
 #include <unordered_map>
 
 #include "internal/cdt.hpp"
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 
 namespace umbra::modeling {
 namespace {

@@ -14,7 +14,7 @@
 
 #include "internal/cdt.hpp"
 #include "slices/internal.hpp"
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 #include "umbra/modeling/slices_terrain.hpp"
 
 namespace umbra::modeling {

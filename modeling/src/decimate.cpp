@@ -29,7 +29,7 @@
 #include "internal/decimate_refine.hpp"
 #include "internal/locate.hpp"
 #include "umbra/modeling/mesh_checks.hpp"
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 
 namespace umbra::modeling {
 namespace {

@@ -10,7 +10,7 @@
 #include <queue>
 #include <sstream>
 
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 #include "umbra/modeling/decimate.hpp"
 
 namespace umbra::modeling {

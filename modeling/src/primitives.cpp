@@ -4,7 +4,7 @@
 #include <cmath>
 #include <string>
 
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 
 namespace umbra::modeling {
 namespace {

@@ -10,7 +10,7 @@
 #include <sstream>
 #include <vector>
 
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 
 namespace umbra::modeling {
 namespace {

@@ -13,7 +13,7 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-Vec3 tri_normal(const modeling::TriangleMesh& m, std::uint32_t t) {
+Vec3 tri_normal(const TriangleMesh& m, std::uint32_t t) {
     const auto& tr = m.triangles[t];
     const Vec3 n = cross(m.vertices[tr[1]] - m.vertices[tr[0]], m.vertices[tr[2]] - m.vertices[tr[0]]);
     const double l = norm(n);
@@ -23,7 +23,7 @@ Vec3 tri_normal(const modeling::TriangleMesh& m, std::uint32_t t) {
 bool same(const Vec3& a, const Vec3& b) { return a.x == b.x && a.y == b.y && a.z == b.z; }
 
 /// The vertex of triangle t that is at neither end of edge (a, b) (compared by position).
-std::uint32_t third_vertex(const modeling::TriangleMesh& m, const std::array<std::uint32_t, 3>& t, std::uint32_t a,
+std::uint32_t third_vertex(const TriangleMesh& m, const std::array<std::uint32_t, 3>& t, std::uint32_t a,
                            std::uint32_t b) {
     for (std::uint32_t v : t)
         if (!same(m.vertices[v], m.vertices[a]) && !same(m.vertices[v], m.vertices[b])) return v;
@@ -37,7 +37,7 @@ struct EdgeList {
     std::vector<std::uint32_t> offsets, tris;                     // CSR: triangles of keys[i]
 };
 
-EdgeList edge_list(const modeling::TriangleMesh& m) {
+EdgeList edge_list(const TriangleMesh& m) {
     const std::size_t V = m.vertices.size();
     std::vector<std::uint32_t> order(V);
     std::iota(order.begin(), order.end(), 0u);
@@ -82,7 +82,7 @@ double edge_angle(const Edge& edge, const Vec3& p) {
     return phi;
 }
 
-std::vector<Edge> extract_edges(const modeling::TriangleMesh& m, double min_turn_deg) {
+std::vector<Edge> extract_edges(const TriangleMesh& m, double min_turn_deg) {
     std::vector<Edge> out;
     const double min_turn = min_turn_deg * kPi / 180;
     const EdgeList el = edge_list(m);
@@ -125,7 +125,7 @@ std::vector<Edge> extract_edges(const modeling::TriangleMesh& m, double min_turn
     return out;
 }
 
-PlanarFaces planar_faces(const modeling::TriangleMesh& m) {
+PlanarFaces planar_faces(const TriangleMesh& m) {
     const std::size_t T = m.triangles.size();
     std::vector<std::uint32_t> parent(T);
     std::iota(parent.begin(), parent.end(), 0u);

@@ -6,7 +6,7 @@
 #include <limits>
 #include <sstream>
 
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 
 namespace umbra::raytrace {
 namespace {

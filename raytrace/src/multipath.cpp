@@ -1047,8 +1047,8 @@ void build_multipath(Context& c, const std::vector<Vec3>& receivers) {
         c.edges = extract_edges(mesh, c.options.edge_min_turn_deg);
         if (!c.options.terrain_edges && mesh.kind.size() == mesh.triangles.size())
             c.edges.erase(std::remove_if(c.edges.begin(), c.edges.end(), [&](const Edge& e) {
-                              return mesh.kind[e.tri0] == modeling::SurfaceKind::terrain &&
-                                     mesh.kind[e.trin] == modeling::SurfaceKind::terrain;
+                              return mesh.kind[e.tri0] == SurfaceKind::terrain &&
+                                     mesh.kind[e.trin] == SurfaceKind::terrain;
                           }), c.edges.end());
         lap("edges", c.edges.size());
     }

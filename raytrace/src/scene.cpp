@@ -8,7 +8,7 @@
 #include <limits>
 #include <string>
 
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 
 namespace umbra::raytrace {
 namespace {
@@ -45,7 +45,7 @@ struct RayScene::Impl {
     }
 };
 
-RayScene::RayScene(const modeling::TriangleMesh& mesh, std::vector<Material> materials,
+RayScene::RayScene(const TriangleMesh& mesh, std::vector<Material> materials,
                    std::vector<std::uint16_t> material_of_triangle)
     : m_impl(std::make_unique<Impl>()), m_mesh(mesh), m_materials(std::move(materials)),
       m_material_of_triangle(std::move(material_of_triangle)) {

@@ -62,7 +62,7 @@ const std::uint32_t* SteepIndex::begin(const Vec3& p, const std::uint32_t*& end)
 SteepIndex::SteepIndex(const RayScene& scene, const Source& source, const std::vector<Vec3>& receivers,
                        double max_distance_m, double steep_normal_z) {
     if (receivers.empty()) return;
-    const modeling::TriangleMesh& mesh = scene.mesh();
+    const TriangleMesh& mesh = scene.mesh();
     const bool plane = source.kind == Source::Kind::plane_wave;
     const Vec3 u = plane ? normalized(source.direction_to_source) : Vec3{0, 0, 0};
     const Vec3 k_i = -u;

@@ -18,7 +18,7 @@
 
 #include "internal/context.hpp"
 #include "internal/steep_index.hpp"
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 
 namespace umbra::raytrace {
 namespace {

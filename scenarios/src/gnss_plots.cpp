@@ -15,7 +15,7 @@
 #include "internal/canvas.hpp"
 #include "internal/font.hpp"
 #include "internal/gdal_util.hpp"
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 
 namespace umbra::scenarios {
 namespace {

@@ -21,16 +21,16 @@ geo::ElevationGrid synthetic_terrain_grid(const Scenario& sc) {
     return g;
 }
 
-void add_scenario_objects(const Scenario& sc, const Vec3& origin, modeling::TriangleMesh& mesh,
+void add_scenario_objects(const Scenario& sc, const Vec3& origin, TriangleMesh& mesh,
                           std::vector<raytrace::Material>& materials, std::vector<std::uint16_t>& material_of_triangle) {
     if (sc.terrain.kind == TerrainConfig::Kind::none) {
         // Keep everything but the synthetic terrain.
-        modeling::TriangleMesh kept;
+        TriangleMesh kept;
         kept.origin = mesh.origin;
         kept.vertices = mesh.vertices;
         std::vector<std::uint16_t> kept_mat;
         for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
-            if (mesh.kind[t] == modeling::SurfaceKind::terrain) continue;
+            if (mesh.kind[t] == SurfaceKind::terrain) continue;
             kept.triangles.push_back(mesh.triangles[t]);
             kept.kind.push_back(mesh.kind[t]);
             kept.building.push_back(mesh.building[t]);

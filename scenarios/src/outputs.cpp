@@ -23,7 +23,7 @@
 
 #include "internal/files.hpp"
 #include "internal/gdal_util.hpp"
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 
 namespace umbra::scenarios {
 
@@ -197,14 +197,14 @@ double srgb_to_linear(double c8) {
 }
 
 struct KindStyle {
-    modeling::SurfaceKind kind;
+    SurfaceKind kind;
     const char* name;
     std::array<double, 3> srgb;  ///< 0..255
 };
 const KindStyle kStyles[] = {
-    {modeling::SurfaceKind::terrain, "terrain", {125, 120, 70}},  // green-brown
-    {modeling::SurfaceKind::wall, "walls", {205, 205, 200}},      // light grey
-    {modeling::SurfaceKind::roof, "roofs", {140, 40, 35}},        // dark red
+    {SurfaceKind::terrain, "terrain", {125, 120, 70}},  // green-brown
+    {SurfaceKind::wall, "walls", {205, 205, 200}},      // light grey
+    {SurfaceKind::roof, "roofs", {140, 40, 35}},        // dark red
 };
 
 /// Appends raw bytes to the buffer, 4-byte aligned, and returns the new buffer view index.
@@ -238,7 +238,7 @@ int add_accessor(tinygltf::Model& model, int view, int component, int type, std:
 
 }  // namespace
 
-void write_scene_glb(const std::string& path, const modeling::TriangleMesh& mesh) {
+void write_scene_glb(const std::string& path, const TriangleMesh& mesh) {
     const std::size_t nv = mesh.vertices.size();
     UMBRA_CHECK(mesh.kind.size() == mesh.triangles.size(), "mesh needs one surface kind per triangle");
     for (const auto& t : mesh.triangles)
@@ -291,7 +291,7 @@ void write_scene_glb(const std::string& path, const modeling::TriangleMesh& mesh
             add_accessor(model, pos_view, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3, count, lo, hi);
         // Smooth normals only for terrain; walls and roofs are left without, so viewers shade them flat (glTF 2.0
         // §3.7.2.1: without NORMAL, clients compute flat normals), which keeps building edges crisp.
-        if (style.kind == modeling::SurfaceKind::terrain) {
+        if (style.kind == SurfaceKind::terrain) {
             std::vector<float> normals;
             normals.reserve(count * 3);
             for (const Vec3& s : normal_sum) {

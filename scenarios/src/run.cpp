@@ -12,7 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 #include "umbra/geo/frames.hpp"
 #include "umbra/geo/raster.hpp"
 #include "umbra/modeling/buildings.hpp"

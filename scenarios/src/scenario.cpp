@@ -12,7 +12,7 @@
 
 #include <toml++/toml.h>
 
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 #include "umbra/raytrace/materials.hpp"
 
 namespace umbra::scenarios {

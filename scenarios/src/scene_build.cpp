@@ -11,7 +11,7 @@
 #include "internal/gdal_util.hpp"
 #include "internal/objects.hpp"
 #include "umbra/geo/contours.hpp"
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 #include "umbra/modeling/slices_terrain.hpp"
 #include "umbra/raytrace/materials.hpp"
 
@@ -231,7 +231,7 @@ std::unique_ptr<BuiltScene> build_scene(const Scenario& sc, const StageHooks& ho
         modeling::DecimateResult d = modeling::decimate(s.joined.mesh, dopt, &grid);
         s.undecimated = std::move(s.joined.mesh);
         s.joined.mesh = std::move(d.mesh);
-        d.mesh = modeling::TriangleMesh{};
+        d.mesh = TriangleMesh{};
         s.decimation = std::move(d);
         end();
         note("decimation: " + std::to_string(s.decimation->triangles_before) + " -> " +

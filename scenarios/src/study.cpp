@@ -22,7 +22,7 @@
 
 #include "internal/files.hpp"
 #include "internal/gdal_util.hpp"
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 #include "umbra/geo/fixed_sources.hpp"
 #include "umbra/geo/look_angles.hpp"
 #include "umbra/raytrace/tracer.hpp"

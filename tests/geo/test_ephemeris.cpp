@@ -10,7 +10,7 @@
 #include <string>
 
 #include "umbra/geo/ephemeris.hpp"
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 #include "umbra/geo/rinex.hpp"
 #include "umbra/geo/sp3.hpp"
 

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 #include "umbra/geo/fixed_sources.hpp"
 #include "umbra/geo/look_angles.hpp"
 

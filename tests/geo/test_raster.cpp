@@ -6,7 +6,7 @@
 #include <fstream>
 #include <string>
 
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 #include "umbra/geo/frames.hpp"
 #include "umbra/geo/raster.hpp"
 

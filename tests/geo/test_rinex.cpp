@@ -11,7 +11,7 @@
 #include <string>
 
 #include "umbra/geo/ephemeris.hpp"
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 #include "umbra/geo/look_angles.hpp"
 #include "umbra/geo/rinex.hpp"
 #include "umbra/geo/sgp4.hpp"

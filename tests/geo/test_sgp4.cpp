@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 #include "umbra/geo/look_angles.hpp"
 #include "umbra/geo/sgp4.hpp"
 

@@ -8,7 +8,7 @@
 #include <cstdio>
 #include <string>
 
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 #include "umbra/geo/rinex.hpp"
 #include "umbra/geo/sp3.hpp"
 

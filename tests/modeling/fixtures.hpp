@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "umbra/geo/raster.hpp"
-#include "umbra/modeling/mesh.hpp"
+#include "umbra/base/mesh.hpp"
 
 namespace umbra::test {
 
@@ -75,7 +75,7 @@ inline bool in_polygon(Vec2 p, const std::vector<std::vector<Vec2>>& rings) {
 }
 
 /// Area of the triangles of one kind, projected on the xy plane when `projected`.
-inline double kind_area(const modeling::TriangleMesh& m, modeling::SurfaceKind kind, bool projected) {
+inline double kind_area(const TriangleMesh& m, SurfaceKind kind, bool projected) {
     double a = 0;
     for (std::size_t t = 0; t < m.triangles.size(); ++t) {
         if (m.kind[t] != kind) continue;
@@ -90,7 +90,7 @@ inline double kind_area(const modeling::TriangleMesh& m, modeling::SurfaceKind k
     return a;
 }
 
-inline Vec2 centroid_xy(const modeling::TriangleMesh& m, std::size_t t) {
+inline Vec2 centroid_xy(const TriangleMesh& m, std::size_t t) {
     const auto& tri = m.triangles[t];
     return Vec2{(m.vertices[tri[0]].x + m.vertices[tri[1]].x + m.vertices[tri[2]].x) / 3.0,
                 (m.vertices[tri[0]].y + m.vertices[tri[1]].y + m.vertices[tri[2]].y) / 3.0};
@@ -98,7 +98,7 @@ inline Vec2 centroid_xy(const modeling::TriangleMesh& m, std::size_t t) {
 
 /// Parameters t in [0, 1] where the segment p→q crosses triangles of `m` (Möller–Trumbore; triangles parallel to the
 /// segment skipped), sorted. A brute-force scan for ray-leak tests.
-inline std::vector<double> segment_crossings(const modeling::TriangleMesh& m, const Vec3& p, const Vec3& q) {
+inline std::vector<double> segment_crossings(const TriangleMesh& m, const Vec3& p, const Vec3& q) {
     std::vector<double> ts;
     const Vec3 d = q - p;
     for (const auto& tri : m.triangles) {

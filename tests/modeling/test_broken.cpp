@@ -2,7 +2,7 @@
 // the file, a repaired or skipped building reported by id, never a crash and never a silent hole in the scene.
 #include <catch2/catch.hpp>
 
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 #include "umbra/geo/raster.hpp"
 #include "umbra/modeling/buildings.hpp"
 #include "umbra/modeling/certificate.hpp"

@@ -8,7 +8,7 @@
 #include <set>
 
 #include "modeling/fixtures.hpp"
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 #include "umbra/modeling/buildings.hpp"
 #include "umbra/modeling/mesh_checks.hpp"
 #include "umbra/modeling/terrain.hpp"

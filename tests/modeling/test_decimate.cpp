@@ -6,7 +6,7 @@
 #include <set>
 
 #include "modeling/fixtures.hpp"
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 #include "umbra/modeling/buildings.hpp"
 #include "umbra/modeling/decimate.hpp"
 #include "umbra/modeling/mesh_checks.hpp"

@@ -8,7 +8,7 @@
 #include <sstream>
 
 #include "modeling/test_slices_fixtures.hpp"
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 #include "umbra/modeling/slices.hpp"
 
 using namespace umbra;

@@ -123,7 +123,7 @@ inline double point_triangle_distance(const Vec3& p, const Vec3& a, const Vec3& 
 }
 
 /// Max over mesh samples (vertices, edge midpoints, centroids) of |sdf|: the mesh -> surface half of Hausdorff.
-inline double mesh_to_surface(const modeling::TriangleMesh& m, const Implicit& sdf) {
+inline double mesh_to_surface(const TriangleMesh& m, const Implicit& sdf) {
     double worst = 0;
     for (const auto& t : m.triangles) {
         const Vec3 a = m.vertices[t[0]], b = m.vertices[t[1]], c = m.vertices[t[2]];
@@ -134,7 +134,7 @@ inline double mesh_to_surface(const modeling::TriangleMesh& m, const Implicit& s
 }
 
 /// Max over surface samples of the distance to the mesh: the surface -> mesh half of Hausdorff.
-inline double surface_to_mesh(const modeling::TriangleMesh& m, const std::vector<Vec3>& samples) {
+inline double surface_to_mesh(const TriangleMesh& m, const std::vector<Vec3>& samples) {
     double worst = 0;
     for (const auto& p : samples) {
         double best = 1e300;
@@ -145,21 +145,21 @@ inline double surface_to_mesh(const modeling::TriangleMesh& m, const std::vector
     return worst;
 }
 
-inline double longest_edge(const modeling::TriangleMesh& m) {
+inline double longest_edge(const TriangleMesh& m) {
     double l = 0;
     for (const auto& t : m.triangles)
         for (int k = 0; k < 3; ++k) l = std::max(l, norm(m.vertices[t[k]] - m.vertices[t[(k + 1) % 3]]));
     return l;
 }
 
-inline double surface_area(const modeling::TriangleMesh& m) {
+inline double surface_area(const TriangleMesh& m) {
     double a = 0;
     for (std::size_t t = 0; t < m.triangles.size(); ++t) a += m.area(t);
     return a;
 }
 
 /// Enclosed volume (divergence theorem; positive for an outward-oriented closed mesh).
-inline double volume(const modeling::TriangleMesh& m) {
+inline double volume(const TriangleMesh& m) {
     double v = 0;
     for (const auto& t : m.triangles) v += dot(m.vertices[t[0]], cross(m.vertices[t[1]], m.vertices[t[2]])) / 6;
     return v;
@@ -167,7 +167,7 @@ inline double volume(const modeling::TriangleMesh& m) {
 
 /// Symmetric difference area between the input region of a slice and the section of the mesh just above it,
 /// relative to the input area.
-inline double reslice_error(const modeling::TriangleMesh& m, modeling::Slice s, double dz) {
+inline double reslice_error(const TriangleMesh& m, modeling::Slice s, double dz) {
     modeling::orient_and_nest(s, "reslice");
     modeling::Rings input;
     for (const auto& c : s.contours) input.push_back(c.points);

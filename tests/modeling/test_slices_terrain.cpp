@@ -7,7 +7,7 @@
 #include <filesystem>
 
 #include "umbra/geo/contours.hpp"
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 #include "umbra/modeling/mesh_checks.hpp"
 #include "umbra/modeling/slices_terrain.hpp"
 

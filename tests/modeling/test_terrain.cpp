@@ -4,7 +4,7 @@
 #include <random>
 
 #include "modeling/fixtures.hpp"
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 #include "umbra/modeling/mesh_checks.hpp"
 #include "umbra/modeling/terrain.hpp"
 

@@ -5,7 +5,7 @@
 #include <complex>
 #include <string>
 
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 #include "umbra/raytrace/materials.hpp"
 
 using namespace umbra;

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "raytrace/reference.hpp"
-#include "umbra/modeling/mesh.hpp"
+#include "umbra/base/mesh.hpp"
 #include "umbra/raytrace/edges.hpp"
 #include "umbra/raytrace/materials.hpp"
 #include "umbra/raytrace/scene.hpp"
@@ -20,8 +20,8 @@
 
 using namespace umbra;
 using namespace umbra::raytrace;
-using modeling::SurfaceKind;
-using modeling::TriangleMesh;
+using umbra::SurfaceKind;
+using umbra::TriangleMesh;
 using Complex = std::complex<double>;
 using umbra_ref::kPi;
 

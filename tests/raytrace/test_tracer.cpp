@@ -8,16 +8,16 @@
 #include <thread>
 #include <vector>
 
-#include "umbra/geo/error.hpp"
-#include "umbra/modeling/mesh.hpp"
+#include "umbra/base/error.hpp"
+#include "umbra/base/mesh.hpp"
 #include "umbra/raytrace/materials.hpp"
 #include "umbra/raytrace/scene.hpp"
 #include "umbra/raytrace/tracer.hpp"
 
 using namespace umbra;
 using namespace umbra::raytrace;
-using modeling::SurfaceKind;
-using modeling::TriangleMesh;
+using umbra::SurfaceKind;
+using umbra::TriangleMesh;
 using Complex = std::complex<double>;
 
 namespace {

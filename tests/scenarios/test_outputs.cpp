@@ -20,13 +20,13 @@
 #endif
 #include <tiny_gltf.h>
 
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 #include "umbra/scenarios/outputs.hpp"
 
 namespace fs = std::filesystem;
 using namespace umbra::scenarios;
-using umbra::modeling::SurfaceKind;
-using umbra::modeling::TriangleMesh;
+using umbra::SurfaceKind;
+using umbra::TriangleMesh;
 
 namespace {
 

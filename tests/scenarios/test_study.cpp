@@ -22,7 +22,7 @@
 #include <gdal/gdal_priv.h>
 #endif
 
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 #include "umbra/raytrace/tracer.hpp"
 #include "umbra/scenarios/run.hpp"
 #include "umbra/scenarios/scenario.hpp"

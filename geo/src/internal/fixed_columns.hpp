@@ -9,7 +9,7 @@
 #include <sstream>
 #include <string>
 
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 #include "umbra/geo/time.hpp"
 #include "internal/text.hpp"
 

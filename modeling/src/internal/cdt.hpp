@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "umbra/geo/vec.hpp"
+#include "umbra/base/vec.hpp"
 
 namespace umbra::modeling::internal {
 

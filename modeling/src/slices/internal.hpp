@@ -4,8 +4,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "umbra/geo/vec.hpp"
-#include "umbra/modeling/mesh.hpp"
+#include "umbra/base/vec.hpp"
+#include "umbra/base/mesh.hpp"
 #include "umbra/modeling/slices.hpp"
 
 namespace umbra::modeling::slices_internal {

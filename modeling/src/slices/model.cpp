@@ -13,7 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "slices/internal.hpp"
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 
 namespace umbra::modeling {
 using namespace slices_internal;

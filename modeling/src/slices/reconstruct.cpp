@@ -9,7 +9,7 @@
 
 #include "internal/cdt.hpp"
 #include "slices/internal.hpp"
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 
 namespace umbra::modeling {
 using namespace slices_internal;

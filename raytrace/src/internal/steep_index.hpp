@@ -4,7 +4,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "umbra/geo/vec.hpp"
+#include "umbra/base/vec.hpp"
 #include "umbra/raytrace/scene.hpp"
 #include "umbra/raytrace/tracer.hpp"
 

@@ -16,7 +16,7 @@
 #include "internal/files.hpp"
 #include "internal/font.hpp"
 #include "internal/gdal_util.hpp"
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 #include "umbra/scenarios/outputs.hpp"
 
 namespace umbra::scenarios::internal {

@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "umbra/geo/raster.hpp"
-#include "umbra/modeling/mesh.hpp"
+#include "umbra/base/mesh.hpp"
 #include "umbra/raytrace/materials.hpp"
 #include "umbra/raytrace/tracer.hpp"
 #include "umbra/scenarios/scenario.hpp"
@@ -19,7 +19,7 @@ geo::ElevationGrid synthetic_terrain_grid(const Scenario& scenario);
 /// Appends the scenario's objects to `mesh` (local frame: scene coordinates minus `origin`) with their materials
 /// (appended to `materials`, indices in `material_of_triangle`); for terrain kind "none" removes the terrain's
 /// triangles first.
-void add_scenario_objects(const Scenario& scenario, const Vec3& origin, modeling::TriangleMesh& mesh,
+void add_scenario_objects(const Scenario& scenario, const Vec3& origin, TriangleMesh& mesh,
                           std::vector<raytrace::Material>& materials, std::vector<std::uint16_t>& material_of_triangle);
 
 /// "vertical" | "horizontal" | "slant" | "rhcp" | "lhcp" → the tracer's polarization.

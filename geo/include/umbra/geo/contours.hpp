@@ -3,7 +3,7 @@
 #include <string>
 #include <vector>
 
-#include "umbra/geo/vec.hpp"
+#include "umbra/base/vec.hpp"
 
 namespace umbra::geo {
 

@@ -7,7 +7,7 @@
 
 #include "umbra/geo/ephemeris.hpp"
 #include "umbra/geo/frames.hpp"
-#include "umbra/geo/vec.hpp"
+#include "umbra/base/vec.hpp"
 
 namespace umbra::geo {
 

@@ -2,7 +2,7 @@
 #pragma once
 #include <string>
 
-#include "umbra/geo/vec.hpp"
+#include "umbra/base/vec.hpp"
 
 namespace umbra::geo {
 

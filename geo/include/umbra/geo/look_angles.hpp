@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "umbra/geo/frames.hpp"
-#include "umbra/geo/vec.hpp"
+#include "umbra/base/vec.hpp"
 
 namespace umbra::geo {
 

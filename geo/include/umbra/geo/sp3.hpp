@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "umbra/geo/time.hpp"
-#include "umbra/geo/vec.hpp"
+#include "umbra/base/vec.hpp"
 
 namespace umbra::geo {
 

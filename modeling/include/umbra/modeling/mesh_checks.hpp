@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "umbra/modeling/mesh.hpp"
+#include "umbra/base/mesh.hpp"
 
 namespace umbra::modeling {
 

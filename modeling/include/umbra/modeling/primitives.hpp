@@ -3,7 +3,7 @@
 #include <array>
 #include <vector>
 
-#include "umbra/modeling/mesh.hpp"
+#include "umbra/base/mesh.hpp"
 
 namespace umbra::modeling {
 

@@ -5,7 +5,7 @@
 #include <array>
 #include <string>
 
-#include "umbra/modeling/mesh.hpp"
+#include "umbra/base/mesh.hpp"
 
 namespace umbra::modeling {
 

@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "umbra/geo/vec.hpp"
-#include "umbra/modeling/mesh.hpp"
+#include "umbra/base/vec.hpp"
+#include "umbra/base/mesh.hpp"
 #include "umbra/modeling/mesh_checks.hpp"
 
 namespace umbra::modeling {

@@ -6,7 +6,7 @@
 
 #include "umbra/geo/contours.hpp"
 #include "umbra/geo/raster.hpp"
-#include "umbra/modeling/mesh.hpp"
+#include "umbra/base/mesh.hpp"
 #include "umbra/modeling/slices.hpp"
 
 namespace umbra::modeling {

@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "umbra/geo/raster.hpp"
-#include "umbra/modeling/mesh.hpp"
+#include "umbra/base/mesh.hpp"
 
 namespace umbra::modeling {
 

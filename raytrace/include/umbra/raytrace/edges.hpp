@@ -3,8 +3,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "umbra/geo/vec.hpp"
-#include "umbra/modeling/mesh.hpp"
+#include "umbra/base/vec.hpp"
+#include "umbra/base/mesh.hpp"
 
 namespace umbra::raytrace {
 
@@ -24,7 +24,7 @@ struct Edge {
 /// Wedges of the mesh: edges shared by exactly two triangles whose exterior angle is at least 180° + min_turn_deg
 /// (convex edges only), including a triangle and its reversed twin (a zero-thickness screen, n = 2). Edges of
 /// one triangle only (the mesh border) and non-manifold edges are not wedges. Order: by vertex pair, deterministic.
-std::vector<Edge> extract_edges(const modeling::TriangleMesh& mesh, double min_turn_deg);
+std::vector<Edge> extract_edges(const TriangleMesh& mesh, double min_turn_deg);
 
 /// Exterior angle φ ∈ [0, 2π) of point p about the edge (edge frame above).
 double edge_angle(const Edge& edge, const Vec3& p);
@@ -42,6 +42,6 @@ struct PlanarFaces {
     std::vector<PlanarFace> faces;
     std::vector<std::uint32_t> face_of_triangle;
 };
-PlanarFaces planar_faces(const modeling::TriangleMesh& mesh);
+PlanarFaces planar_faces(const TriangleMesh& mesh);
 
 }  // namespace umbra::raytrace

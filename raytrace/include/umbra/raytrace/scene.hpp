@@ -4,8 +4,8 @@
 #include <memory>
 #include <vector>
 
-#include "umbra/geo/vec.hpp"
-#include "umbra/modeling/mesh.hpp"
+#include "umbra/base/vec.hpp"
+#include "umbra/base/mesh.hpp"
 #include "umbra/raytrace/materials.hpp"
 
 namespace umbra::raytrace {
@@ -23,7 +23,7 @@ class RayScene {
 public:
     /// `material_of_triangle[t]` indexes `materials`. Throws InputError when the sizes or indices disagree,
     /// InternalError when Embree fails (the device error callback's message is included).
-    RayScene(const modeling::TriangleMesh& mesh, std::vector<Material> materials,
+    RayScene(const TriangleMesh& mesh, std::vector<Material> materials,
              std::vector<std::uint16_t> material_of_triangle);
     ~RayScene();
     RayScene(const RayScene&) = delete;
@@ -47,7 +47,7 @@ public:
     void intersect16(const Vec3* origins, const Vec3* directions, const double* t_min, const double* t_max, int count,
                      Hit* hits) const;
 
-    const modeling::TriangleMesh& mesh() const { return m_mesh; }
+    const TriangleMesh& mesh() const { return m_mesh; }
     const Material& material_of(std::uint32_t triangle) const { return m_materials[m_material_of_triangle[triangle]]; }
     std::uint16_t material_index_of(std::uint32_t triangle) const { return m_material_of_triangle[triangle]; }
     const std::vector<Material>& materials() const { return m_materials; }
@@ -59,7 +59,7 @@ public:
 private:
     struct Impl;
     std::unique_ptr<Impl> m_impl;
-    const modeling::TriangleMesh& m_mesh;
+    const TriangleMesh& m_mesh;
     std::vector<Material> m_materials;
     std::vector<std::uint16_t> m_material_of_triangle;
     std::vector<bool> m_used;

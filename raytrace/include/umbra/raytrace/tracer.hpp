@@ -65,7 +65,7 @@
 #include <string>
 #include <vector>
 
-#include "umbra/geo/vec.hpp"
+#include "umbra/base/vec.hpp"
 #include "umbra/raytrace/scene.hpp"
 
 namespace umbra::raytrace {

@@ -5,7 +5,7 @@
 #include <utility>
 #include <vector>
 
-#include "umbra/modeling/mesh.hpp"
+#include "umbra/base/mesh.hpp"
 
 namespace umbra::scenarios {
 
@@ -54,6 +54,6 @@ std::pair<double, double> band_png_range(const std::vector<const std::vector<flo
 
 /// scene.glb: binary glTF 2.0, one mesh, one primitive per surface kind with a coloured material, positions in the
 /// local frame as float (glTF's y-up convention: glTF (x, y, z) = local (x, z, −y)).
-void write_scene_glb(const std::string& path, const modeling::TriangleMesh& mesh);
+void write_scene_glb(const std::string& path, const TriangleMesh& mesh);
 
 }  // namespace umbra::scenarios

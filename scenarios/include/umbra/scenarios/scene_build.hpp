@@ -41,7 +41,7 @@ struct BuiltScene {
     modeling::MeshReport report;                ///< of the final mesh (decimated when [scene] decimate)
     /// [scene] decimate: the statistics, and the joined mesh before decimation (joined.mesh is then the decimated one).
     std::optional<modeling::DecimateResult> decimation;
-    modeling::TriangleMesh undecimated;
+    TriangleMesh undecimated;
     modeling::SceneCertificate certificate;     ///< of joined.mesh vs the DEM (and vs `undecimated` when decimated)
     std::unique_ptr<raytrace::RayScene> ray_scene;  ///< materials: 0 terrain, 1 walls, 2 roofs
 

@@ -1,6 +1,6 @@
-#include "umbra/modeling/mesh.hpp"
+#include "umbra/base/mesh.hpp"
 
-namespace umbra::modeling {
+namespace umbra {
 
 const char* to_string(SurfaceKind kind) {
     switch (kind) {
@@ -23,4 +23,4 @@ double TriangleMesh::area(std::size_t t) const {
     return 0.5 * norm(cross(vertices[tri[1]] - vertices[tri[0]], vertices[tri[2]] - vertices[tri[0]]));
 }
 
-}  // namespace umbra::modeling
+}  // namespace umbra

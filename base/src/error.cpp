@@ -1,4 +1,4 @@
-#include "umbra/geo/error.hpp"
+#include "umbra/base/error.hpp"
 
 #include <sstream>
 

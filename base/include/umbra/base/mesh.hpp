@@ -6,9 +6,9 @@
 #include <string>
 #include <vector>
 
-#include "umbra/geo/vec.hpp"
+#include "umbra/base/vec.hpp"
 
-namespace umbra::modeling {
+namespace umbra {
 
 /// What a triangle is, for materials and reports.
 enum class SurfaceKind : std::uint8_t { terrain = 0, wall = 1, roof = 2 };
@@ -29,4 +29,4 @@ struct TriangleMesh {
     double area(std::size_t t) const;
 };
 
-}  // namespace umbra::modeling
+}  // namespace umbra

@@ -1,0 +1,13 @@
+# umbra_base: the vocabulary every module shares (vectors, the mesh, errors, plane geometry, union-find, the one
+# parallel_for, atomic files, constants). No GIS or geometry-kernel dependency; oneTBB stays in parallel.cpp.
+add_library(umbra_base
+  src/error.cpp
+  src/mesh.cpp
+  src/geometry2d.cpp
+  src/parallel.cpp
+  src/files.cpp
+  src/constants.cpp
+)
+add_library(umbra::base ALIAS umbra_base)
+target_include_directories(umbra_base PUBLIC include)
+target_link_libraries(umbra_base PRIVATE TBB::tbb umbra::warnings)
