@@ -147,6 +147,7 @@ int main(int argc, char** argv) {
     }
     try {
         src = fs::canonical(src).string();
+        tool = fs::absolute(tool).string();
         const auto cases = read_cases(cases_path);
         std::map<std::string, std::string> actual;  // "case/file" -> "size hash"
         for (const auto& c : cases) {
