@@ -1,6 +1,9 @@
 add_library(umbra_geo
+  src/gdal.cpp
   src/raster.cpp
+  src/geotiff.cpp
   src/footprints.cpp
+  src/crs.cpp
   src/frames.cpp
   src/time.cpp
   src/tle.cpp

@@ -7,6 +7,7 @@
 
 #include "commands.hpp"
 #include "umbra/base/error.hpp"
+#include "umbra/base/files.hpp"
 #include "umbra/modeling/slices.hpp"
 #include "umbra/scenarios/outputs.hpp"
 
@@ -120,7 +121,7 @@ int reconstruct_command(const ReconstructArgs& a) {
           << ",\n  \"mapping_groups\": " << (a.naive ? "false" : "true") << ",\n  \"stacks\": [\n";
         for (std::size_t i = 0; i < reports.size(); ++i) j << reports[i] << (i + 1 < reports.size() ? ",\n" : "\n");
         j << "  ]\n}\n";
-        scenarios::write_file_atomically(a.report, j.str());
+        umbra::write_text_atomically(a.report, j.str());
     }
     if (!a.quiet) std::cout << "mesh: " << a.out << (a.report.empty() ? "" : ", report: " + a.report) << "\n";
     return ok ? 0 : 3;

@@ -8,6 +8,8 @@
 
 #include "commands.hpp"
 #include "umbra/base/error.hpp"
+#include "umbra/base/files.hpp"
+#include "umbra/geo/crs.hpp"
 #include "umbra/modeling/scene_export.hpp"
 #include "umbra/scenarios/outputs.hpp"
 #include "umbra/scenarios/scene_build.hpp"
@@ -74,7 +76,7 @@ int scene_command(const SceneArgs& a) {
           << d->triangles_after << ", \"kept_polygons\": " << d->kept_polygons << "},\n";
     j << "  \"outputs\": [\"scene.glb\", \"scene.ply\", \"scene.obj\", \"scene.mtl\", \"mitsuba/scene.xml\", \"frame.json\"],\n"
       << "  \"certificate\": " << cert.to_json(2) << "\n}\n";
-    scenarios::write_file_atomically((out / "summary.json").string(), j.str());
+    umbra::write_text_atomically((out / "summary.json").string(), j.str());
     if (!a.quiet) {
         std::cout << "scene: " << mesh.triangle_count() << " triangles, " << cert.mesh.boundary_loops
                   << " border loop(s), " << cert.mesh.t_junctions << " T-junctions, " << cert.self_intersections

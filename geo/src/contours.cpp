@@ -10,8 +10,8 @@
 #include <memory>
 #include <sstream>
 
-#include "internal/gdal_init.hpp"
 #include "umbra/base/error.hpp"
+#include "umbra/geo/gdal.hpp"
 
 namespace umbra::geo {
 namespace {
@@ -52,9 +52,10 @@ void add_curve(const OGRSimpleCurve& curve, double elevation, const std::string&
 }  // namespace
 
 ContourLines read_contour_lines(const std::string& path, const std::string& elevation_attribute) {
-    internal::ensure_gdal_registered();
+    ensure_gdal_registered();
+    const GdalErrorScope errors;
     std::unique_ptr<GDALDataset> ds(GDALDataset::Open(path.c_str(), GDAL_OF_VECTOR | GDAL_OF_READONLY));
-    if (!ds) throw InputError(path, "cannot open as an OGR vector file (" + internal::last_gdal_error() + ")");
+    if (!ds) throw InputError(path, "cannot open as an OGR vector file (" + errors.last_message() + ")");
     ContourLines result;
     std::unique_ptr<OGRSpatialReference> first_srs;
     bool first_layer = true;

@@ -1,4 +1,6 @@
-// Building footprints through OGR, reprojected to the scene CRS.
+// Building footprints through OGR, reprojected to the scene CRS (footprints.hpp).
+#include "umbra/geo/footprints.hpp"
+
 #include <gdal_priv.h>
 #include <ogr_spatialref.h>
 #include <ogrsf_frmts.h>
@@ -8,9 +10,8 @@
 #include <memory>
 #include <sstream>
 
-#include "internal/gdal_init.hpp"
 #include "umbra/base/error.hpp"
-#include "umbra/geo/raster.hpp"
+#include "umbra/geo/gdal.hpp"
 
 namespace umbra::geo {
 namespace {
@@ -161,9 +162,10 @@ Ring read_ring(const OGRLinearRing& ring, OGRCoordinateTransformation* transform
 }  // namespace
 
 std::vector<Footprint> read_footprints(const std::string& path, const FootprintReadOptions& options) {
-    internal::ensure_gdal_registered();
+    ensure_gdal_registered();
+    const GdalErrorScope errors;
     std::unique_ptr<GDALDataset> ds(GDALDataset::Open(path.c_str(), GDAL_OF_VECTOR | GDAL_OF_READONLY));
-    if (!ds) throw InputError(path, "cannot open as a vector file of footprints (" + internal::last_gdal_error() + ")");
+    if (!ds) throw InputError(path, "cannot open as a vector file of footprints (" + errors.last_message() + ")");
 
     OGRSpatialReference target;
     const bool has_target = !options.target_crs_wkt.empty();
@@ -193,7 +195,7 @@ std::vector<Footprint> read_footprints(const std::string& path, const FootprintR
                 transform.reset(OGRCreateCoordinateTransformation(&source, &target));
                 if (!transform) {
                     throw InputError(path, std::string("cannot transform from '") + source.GetName() + "' to '" +
-                                               target.GetName() + "' (" + internal::last_gdal_error() + ")");
+                                               target.GetName() + "' (" + errors.last_message() + ")");
                 }
             }
         }

@@ -1,4 +1,4 @@
-// Elevation grids through GDAL.
+// Elevation grids read through GDAL (raster.hpp); the GeoTIFF writer is in geotiff.cpp.
 #include "umbra/geo/raster.hpp"
 
 #include <gdal_priv.h>
@@ -11,7 +11,7 @@
 #include <sstream>
 
 #include "umbra/base/error.hpp"
-#include "internal/gdal_init.hpp"
+#include "umbra/geo/gdal.hpp"
 
 namespace umbra::geo {
 
@@ -50,6 +50,7 @@ std::unique_ptr<GDALDataset> warp_to_utm(GDALDataset& src, const std::string& pa
         throw InputError(path, "geographic raster centre is not a valid longitude/latitude");
     if (lon > 180) lon -= 360;
     const std::string epsg = "EPSG:" + std::to_string(utm_epsg(lon, lat));
+    const GdalErrorScope errors;
     const char* argv[] = {"-t_srs", epsg.c_str(), "-r", "bilinear", "-dstnodata", "-3.4028234663852886e+38",
                           "-of", "MEM", nullptr};
     GDALWarpAppOptions* opts = GDALWarpAppOptionsNew(const_cast<char**>(argv), nullptr);
@@ -57,7 +58,7 @@ std::unique_ptr<GDALDataset> warp_to_utm(GDALDataset& src, const std::string& pa
     int usage_error = 0;
     GDALDatasetH out = GDALWarp("", nullptr, 1, &in, opts, &usage_error);
     GDALWarpAppOptionsFree(opts);
-    if (!out) throw InputError(path, "cannot reproject the geographic raster to " + epsg + " (" + internal::last_gdal_error() + ")");
+    if (!out) throw InputError(path, "cannot reproject the geographic raster to " + epsg + " (" + errors.last_message() + ")");
     note = std::string("reprojected from '") + (srs.GetName() ? srs.GetName() : "?") + "' to " + epsg +
            " (UTM zone of the centre, bilinear)";
     return std::unique_ptr<GDALDataset>(GDALDataset::FromHandle(out));
@@ -66,9 +67,10 @@ std::unique_ptr<GDALDataset> warp_to_utm(GDALDataset& src, const std::string& pa
 }  // namespace
 
 ElevationGrid read_elevation_grid(const std::string& path) {
-    internal::ensure_gdal_registered();
+    ensure_gdal_registered();
+    const GdalErrorScope errors;
     std::unique_ptr<GDALDataset> ds(GDALDataset::Open(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));
-    if (!ds) throw InputError(path, "cannot open as an elevation raster (" + internal::last_gdal_error() + ")");
+    if (!ds) throw InputError(path, "cannot open as an elevation raster (" + errors.last_message() + ")");
     if (ds->GetRasterCount() < 1) throw InputError(path, "raster has no band");
     ElevationGrid grid;
     grid.source = path;
@@ -116,7 +118,7 @@ ElevationGrid read_elevation_grid(const std::string& path) {
     grid.valid.assign(n, 1);
     if (band->RasterIO(GF_Read, 0, 0, grid.cols, grid.rows, grid.height_m.data(), grid.cols, grid.rows, GDT_Float64, 0,
                        0) != CE_None) {
-        throw InputError(path, "cannot read band 1 (" + internal::last_gdal_error() + ")");
+        throw InputError(path, "cannot read band 1 (" + errors.last_message() + ")");
     }
     std::size_t valid = 0;
     for (std::size_t i = 0; i < n; ++i) {

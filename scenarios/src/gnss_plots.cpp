@@ -8,13 +8,10 @@
 #include <cstdio>
 #include <limits>
 
-#include <cpl_string.h>
-#include <gdal_priv.h>
-
-#include "internal/files.hpp"
 #include "internal/canvas.hpp"
+#include "internal/colormap.hpp"
 #include "internal/font.hpp"
-#include "internal/gdal_util.hpp"
+#include "umbra/base/constants.hpp"
 #include "umbra/base/error.hpp"
 
 namespace umbra::scenarios {
@@ -25,51 +22,25 @@ using internal::draw_text;
 using internal::encode_png;
 using internal::Rgb;
 using internal::text_width;
+using internal::viridis;
+using internal::wrap_text;
 constexpr Rgb kInk{30, 30, 30}, kGrid{200, 200, 200}, kMaskGrey{150, 150, 150}, kNoData{190, 190, 190},
     kLos{0, 150, 60}, kNlos{215, 40, 40}, kUnknown{40, 90, 200}, kSky{245, 248, 255};
 constexpr int kScale = 2;
 constexpr int kLine = (internal::kGlyphHeight + 2) * kScale;
-constexpr double kPi = 3.14159265358979323846;
 
 
 void draw_centred(Canvas& c, int cx, int y, const std::string& text, const Rgb& colour, int scale = kScale) {
     draw_text(c, cx - text_width(text, scale) / 2, y, text, colour, scale);
 }
 
-/// Title lines no wider than the canvas (split at spaces).
+/// Title lines no wider than the canvas less a 10 px margin each side, centred; returns the y below them.
 int draw_title(Canvas& c, const std::string& title, int y) {
-    std::string line, word;
-    std::vector<std::string> lines;
-    auto flush = [&] {
-        if (word.empty()) return;
-        const std::string cand = line.empty() ? word : line + " " + word;
-        if (text_width(cand) <= c.width - 20 || line.empty()) line = cand;
-        else lines.push_back(line), line = word;
-        word.clear();
-    };
-    for (char ch : title) {
-        if (ch == ' ') flush();
-        else word += ch;
-    }
-    flush();
-    if (!line.empty()) lines.push_back(line);
-    for (const auto& l : lines) {
+    for (const auto& l : wrap_text(title, c.width - 20)) {
         draw_centred(c, c.width / 2, y, l, kInk);
         y += kLine;
     }
     return y;
-}
-
-Rgb viridis(double t) {
-    static const Rgb stops[11] = {{68, 1, 84},    {72, 36, 117},  {65, 68, 135},  {53, 95, 141},
-                                  {42, 120, 142}, {33, 145, 140}, {34, 168, 132}, {68, 191, 112},
-                                  {122, 209, 81}, {189, 223, 38}, {253, 231, 37}};
-    t = std::clamp(t, 0.0, 1.0) * 10.0;
-    const int i = std::min(9, int(t));
-    const double f = t - i;
-    Rgb c;
-    for (int k = 0; k < 3; ++k) c[std::size_t(k)] = std::uint8_t(std::lround(stops[i][k] + f * (stops[i + 1][k] - stops[i][k])));
-    return c;
 }
 
 /// Distinct colours for series (Tableau 10).
@@ -105,7 +76,7 @@ void write_sky_plot_png(const std::string& path, const std::string& title, const
     int y = draw_title(c, title, 10) + 24;
     const double radius = 340, cx = c.width / 2.0, cy = y + radius + 6;
     auto to_xy = [&](double az_deg, double el_deg, double& x, double& yy) {
-        const double r = radius * (90.0 - el_deg) / 90.0, a = az_deg * kPi / 180.0;
+        const double r = radius * (90.0 - el_deg) / 90.0, a = az_deg * pi / 180.0;
         x = cx + r * std::sin(a);
         yy = cy - r * std::cos(a);
     };
@@ -117,7 +88,7 @@ void write_sky_plot_png(const std::string& path, const std::string& title, const
             Rgb colour = kSky;
             if (mask && mask->az_cells > 0) {
                 const double el = 90.0 - 90.0 * r / radius;
-                double az = std::atan2(dx, dy) * 180.0 / kPi;
+                double az = std::atan2(dx, dy) * 180.0 / pi;
                 if (az < 0) az += 360.0;
                 const int ai = std::min(mask->az_cells - 1, int(az / 360.0 * mask->az_cells));
                 const int ei = std::min(mask->el_cells - 1, int(el / 90.0 * mask->el_cells));
@@ -174,14 +145,14 @@ void write_sky_plot_png(const std::string& path, const std::string& title, const
     encode_png(path, c);
 }
 
-void write_map_png(const std::string& path, const MapLayer& layer, const std::string& title, const std::string& unit,
-                   double min, double max, bool reverse) {
+void write_map_png(const std::string& path, const geo::RasterGrid& layer, const std::vector<float>& values,
+                   const std::string& title, const std::string& unit, double min, double max, bool reverse) {
     if (!(min < max)) {
         char buf[128];
         std::snprintf(buf, sizeof buf, "map range [%g, %g] is not an interval min < max", min, max);
         throw InputError(path, buf);
     }
-    UMBRA_CHECK(layer.values.size() == std::size_t(layer.cols) * std::size_t(layer.rows), "layer size mismatch");
+    UMBRA_CHECK(values.size() == layer.cell_count(), "layer size mismatch");
     const int factor = std::max(1, 760 / std::max(layer.cols, layer.rows));
     const int map_w = layer.cols * factor, map_h = layer.rows * factor;
     Canvas c(std::max(map_w + 180, 500), 0);
@@ -194,7 +165,7 @@ void write_map_png(const std::string& path, const MapLayer& layer, const std::st
     const int x0 = 20;
     for (int r = 0; r < layer.rows; ++r)
         for (int col = 0; col < layer.cols; ++col) {
-            const float v = layer.values[std::size_t(r) * std::size_t(layer.cols) + std::size_t(col)];
+            const float v = values[std::size_t(r) * std::size_t(layer.cols) + std::size_t(col)];
             Rgb colour = kNoData;
             if (!std::isnan(v)) {
                 double t = (v - min) / (max - min);

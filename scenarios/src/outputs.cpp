@@ -1,190 +1,27 @@
-// Output writers: atomic files, coverage.tif (GDAL GTiff) and scene.glb (tinygltf). coverage.png is in png.cpp.
+// Output writers: coverage.tif (geo::write_geotiff) and scene.glb (tinygltf). The coverage PNGs are in png.cpp.
 #include "umbra/scenarios/outputs.hpp"
 
 #include <array>
-#include <cerrno>
 #include <cmath>
-#include <cstdio>
-#include <cstring>
-#include <filesystem>
 #include <limits>
-#include <mutex>
 #include <sstream>
 
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
-
-#include <cpl_conv.h>
-#include <cpl_error.h>
-#include <gdal_priv.h>
-#include <ogr_spatialref.h>
 #include <tiny_gltf.h>
 
-#include "internal/files.hpp"
-#include "internal/gdal_util.hpp"
 #include "umbra/base/error.hpp"
+#include "umbra/base/files.hpp"
 
 namespace umbra::scenarios {
 
-// ---- atomic files ---------------------------------------------------------------------------------------------------
-
-namespace internal {
-
-namespace {
-std::string folder_of(const std::string& path) {
-    const std::string f = std::filesystem::path(path).parent_path().string();
-    return f.empty() ? "." : f;
-}
-}  // namespace
-
-std::string make_temp_beside(const std::string& path) {
-    if (path.empty()) throw InputError("", "cannot write a file with an empty name");
-    std::string pattern = path + ".tmp-XXXXXX";
-    const int fd = ::mkstemp(pattern.data());
-    if (fd < 0)
-        throw InputError(path, std::string("cannot create a temporary file in folder '") + folder_of(path) +
-                                   "': " + std::strerror(errno));
-    // mkstemp creates 0600; outputs are ordinary files others may read.
-    ::fchmod(fd, 0644);
-    ::close(fd);
-    return pattern;
-}
-
-void commit_temp(const std::string& temp, const std::string& path) {
-    if (std::rename(temp.c_str(), path.c_str()) != 0) {
-        const int e = errno;
-        discard_temp(temp);
-        throw InputError(path, std::string("cannot rename the temporary file onto it: ") + std::strerror(e));
-    }
-}
-
-void discard_temp(const std::string& temp) noexcept {
-    std::remove(temp.c_str());
-    std::remove((temp + ".aux.xml").c_str());
-}
-
-void ensure_gdal_registered() {
-    static std::once_flag once;
-    std::call_once(once, [] { GDALAllRegister(); });
-}
-
-GdalErrorScope::GdalErrorScope() {
-    CPLPushErrorHandler(CPLQuietErrorHandler);
-    CPLErrorReset();
-}
-GdalErrorScope::~GdalErrorScope() { CPLPopErrorHandler(); }
-std::string GdalErrorScope::last_message() const {
-    const char* m = CPLGetLastErrorMsg();
-    return m && *m ? m : "unknown GDAL error";
-}
-bool GdalErrorScope::failed() const { return CPLGetLastErrorType() >= CE_Failure; }
-
-}  // namespace internal
-
-void write_file_atomically(const std::string& path, const std::string& contents) {
-    const std::string temp = internal::make_temp_beside(path);
-    internal::TempGuard guard(temp);
-    const int fd = ::open(temp.c_str(), O_WRONLY | O_TRUNC | O_CLOEXEC);
-    if (fd < 0) throw InputError(path, std::string("cannot open the temporary file '") + temp + "': " + std::strerror(errno));
-    const char* p = contents.data();
-    std::size_t left = contents.size();
-    while (left > 0) {
-        const ssize_t n = ::write(fd, p, left);
-        if (n < 0) {
-            if (errno == EINTR) continue;
-            const int e = errno;
-            ::close(fd);
-            throw InputError(path, std::string("cannot write the temporary file '") + temp + "': " + std::strerror(e));
-        }
-        p += n;
-        left -= static_cast<std::size_t>(n);
-    }
-    // fsync before rename: otherwise a crash can leave a complete-looking name over empty contents.
-    if (::fsync(fd) != 0 || ::close(fd) != 0)
-        throw InputError(path, std::string("cannot flush the temporary file '") + temp + "': " + std::strerror(errno));
-    internal::commit_temp(temp, path);
-    guard.release();
-}
-
 // ---- coverage.tif ---------------------------------------------------------------------------------------------------
 
-namespace {
-
-constexpr float kNoData = -9999.0f;
-
-void check_grid(const CoverageGrid& g) {
-    const std::size_t n = static_cast<std::size_t>(g.cols) * static_cast<std::size_t>(g.rows);
-    UMBRA_CHECK(g.cols > 0 && g.rows > 0, "coverage grid is empty");
-    UMBRA_CHECK(g.spacing_m > 0 && std::isfinite(g.spacing_m), "coverage grid spacing must be positive");
-    UMBRA_CHECK(g.path_gain_db.size() == n && g.los.size() == n && g.n_paths.size() == n && g.power_dbm.size() == n,
-                "coverage grid bands must hold cols*rows values");
-}
-
-}  // namespace
-
-void write_coverage_geotiff(const std::string& path, const CoverageGrid& grid, const std::string& crs_wkt) {
-    check_grid(grid);
-    internal::ensure_gdal_registered();
-    internal::GdalErrorScope errors;
-
-    OGRSpatialReference srs;
-    if (!crs_wkt.empty()) {
-        if (srs.importFromWkt(crs_wkt.c_str()) != OGRERR_NONE)
-            throw InputError(path, "the scene CRS is not valid WKT: '" + crs_wkt.substr(0, 80) + "'");
-        srs.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
-    }
-
-    GDALDriver* driver = GetGDALDriverManager()->GetDriverByName("GTiff");
-    if (!driver) throw InputError(path, "GDAL has no GTiff driver");
-
-    const std::string temp = internal::make_temp_beside(path);
-    internal::TempGuard guard(temp);
-    char** options = nullptr;
-    options = CSLSetNameValue(options, "COMPRESS", "LZW");
-    options = CSLSetNameValue(options, "PREDICTOR", "3");  // floating-point predictor: LZW then compresses floats well
-    options = CSLSetNameValue(options, "BIGTIFF", "IF_SAFER");
-    options = CSLSetNameValue(options, "INTERLEAVE", "BAND");  // written and usually read one band at a time
-    if (grid.cols >= 512 && grid.rows >= 512) options = CSLSetNameValue(options, "TILED", "YES");
-    const int band_count = 4 + int(grid.extra.size());
-    GDALDataset* ds = driver->Create(temp.c_str(), grid.cols, grid.rows, band_count, GDT_Float32, options);
-    CSLDestroy(options);
-    if (!ds) throw InputError(path, "cannot create the GeoTIFF: " + errors.last_message());
-
-    // Geotransform of the cell corners: cell (col,row) is centred at origin + (col + 0.5, −(row + 0.5))·spacing.
-    double gt[6] = {grid.origin_x, grid.spacing_m, 0.0, grid.origin_y, 0.0, -grid.spacing_m};
-    ds->SetGeoTransform(gt);
-    if (!crs_wkt.empty()) ds->SetSpatialRef(&srs);
-    ds->SetMetadataItem("AREA_OR_POINT", "Area");
-
-    struct BandSpec {
-        const std::vector<float>* values;
-        const char* description;
-        const char* unit;
-    };
-    std::vector<BandSpec> bands = {{&grid.path_gain_db, "path_gain_db", "dB"},
-                                   {&grid.los, "los", ""},
-                                   {&grid.n_paths, "n_paths", ""},
-                                   {&grid.power_dbm, "power_dbm", "dBm"}};
-    for (const auto& b : grid.extra) bands.push_back({&b.values, b.name.c_str(), b.unit.c_str()});
-    std::vector<float> buffer;
-    bool ok = true;
-    for (int b = 0; b < band_count && ok; ++b) {
-        GDALRasterBand* band = ds->GetRasterBand(b + 1);
-        band->SetDescription(bands[b].description);
-        if (*bands[b].unit) band->SetUnitType(bands[b].unit);
-        band->SetNoDataValue(kNoData);
-        buffer = *bands[b].values;
-        for (float& v : buffer)
-            if (!std::isfinite(v)) v = kNoData;
-        ok = band->RasterIO(GF_Write, 0, 0, grid.cols, grid.rows, buffer.data(), grid.cols, grid.rows, GDT_Float32,
-                            0, 0) == CE_None;
-    }
-    GDALClose(ds);
-    if (!ok || errors.failed()) throw InputError(path, "cannot write the GeoTIFF: " + errors.last_message());
-    internal::commit_temp(temp, path);
-    guard.release();
-    std::remove((temp + ".aux.xml").c_str());
+void write_coverage_geotiff(const std::string& path, const geo::RasterGrid& grid, const std::string& crs_wkt) {
+    geo::GeoTiffLayout layout;
+    layout.float_predictor = true;   // LZW then compresses the floats well
+    layout.band_interleaved = true;  // written and usually read one band at a time
+    layout.bigtiff_if_safer = true;
+    layout.tiled_from_cells = 512;
+    geo::write_geotiff(path, grid, crs_wkt, layout);
 }
 
 // ---- scene.glb ------------------------------------------------------------------------------------------------------
@@ -345,7 +182,7 @@ void write_scene_glb(const std::string& path, const TriangleMesh& mesh) {
     tinygltf::TinyGLTF writer;
     if (!writer.WriteGltfSceneToStream(&model, out, false, true))
         throw InputError(path, "tinygltf could not serialise the scene");
-    write_file_atomically(path, out.str());
+    write_text_atomically(path, out.str());
 }
 
 }  // namespace umbra::scenarios

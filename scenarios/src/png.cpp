@@ -9,13 +9,10 @@
 #include <tuple>
 #include <vector>
 
-#include <cpl_string.h>
-#include <gdal_priv.h>
-
-#include "internal/files.hpp"
 #include "internal/canvas.hpp"
+#include "internal/colormap.hpp"
 #include "internal/font.hpp"
-#include "internal/gdal_util.hpp"
+#include "umbra/base/constants.hpp"
 #include "umbra/base/error.hpp"
 #include "umbra/scenarios/outputs.hpp"
 
@@ -27,6 +24,8 @@ using internal::draw_text;
 using internal::encode_png;
 using internal::Rgb;
 using internal::text_width;
+using internal::viridis;
+using internal::wrap_text;
 
 constexpr Rgb kWhite{255, 255, 255}, kInk{30, 30, 30}, kFrame{90, 90, 90}, kNoDataGrey{190, 190, 190},
     kNote{80, 80, 80};
@@ -34,45 +33,9 @@ using internal::kTextScale;
 constexpr int kLineHeight = (internal::kGlyphHeight + 2) * kTextScale;
 constexpr int kMapLongSide = 800;                   // target size of the map's longer side, px
 
-// ---- canvas and text ----------------------------------------------------------------------------------------------
+// ---- colour and range ---------------------------------------------------------------------------------------------
 
-
-/// Splits `text` into lines no wider than `max_width` px, at spaces where possible.
-std::vector<std::string> wrap(const std::string& text, int max_width) {
-    std::vector<std::string> lines;
-    std::string line, word;
-    auto flush_word = [&] {
-        if (word.empty()) return;
-        const std::string candidate = line.empty() ? word : line + " " + word;
-        if (text_width(candidate) <= max_width || line.empty()) line = candidate;
-        else lines.push_back(line), line = word;
-        word.clear();
-    };
-    for (char ch : text) {
-        if (ch == ' ') flush_word();
-        else word += ch;
-    }
-    flush_word();
-    if (!line.empty()) lines.push_back(line);
-    return lines;
-}
-
-// ---- colour -------------------------------------------------------------------------------------------------------
-
-/// Matplotlib's viridis sampled at 0, 0.1, …, 1 (van der Walt & Smith, 2015), interpolated linearly.
-Rgb viridis(double t) {
-    static const Rgb stops[11] = {{68, 1, 84},    {72, 36, 117},  {65, 68, 135},  {53, 95, 141},
-                                  {42, 120, 142}, {33, 145, 140}, {34, 168, 132}, {68, 191, 112},
-                                  {122, 209, 81}, {189, 223, 38}, {253, 231, 37}};
-    t = std::clamp(t, 0.0, 1.0) * 10.0;
-    const int i = std::min(9, static_cast<int>(t));
-    const double f = t - i;
-    Rgb c;
-    for (int k = 0; k < 3; ++k) c[k] = static_cast<std::uint8_t>(std::lround(stops[i][k] + f * (stops[i + 1][k] - stops[i][k])));
-    return c;
-}
-
-constexpr float kNoPathDb = -300;      // the tracer's "no path" value
+constexpr float kNoPathDb = float(no_path_db);  // the tracer's "no path" value
 constexpr Rgb kNoPathWhite{248, 248, 248};
 constexpr double kMinAutoSpanDb = 20;  // an automatic colour scale spans at least this much
 
@@ -125,7 +88,7 @@ struct MapImage {
 
 /// `values`: the band drawn (cols·rows). With `none_value`, cells at or below −300 (no path of the band's kind) are
 /// kept apart: a block of them reduces to "none" (−inf) only when it has no other finite value.
-MapImage resample(const CoverageGrid& g, const std::vector<float>& values, bool none_value) {
+MapImage resample(const geo::RasterGrid& g, const std::vector<float>& values, bool none_value) {
     const int long_side = std::max(g.cols, g.rows);
     MapImage m{};
     // The integer factor whose result is nearest to kMapLongSide on a log scale (900 cells stay 900 px, not 450).
@@ -165,14 +128,11 @@ MapImage resample(const CoverageGrid& g, const std::vector<float>& values, bool 
     return m;
 }
 
-// ---- encoding -----------------------------------------------------------------------------------------------------
-
-
 }  // namespace
 
-void write_coverage_png(const std::string& path, const CoverageGrid& grid, const std::string& title, double min_db,
+void write_coverage_png(const std::string& path, const geo::RasterGrid& grid, const std::string& title, double min_db,
                         double max_db) {
-    write_band_png(path, grid, grid.path_gain_db, title.empty() ? "path gain" : title, "dB", min_db, max_db, "");
+    write_band_png(path, grid, grid.band("path_gain_db").values, title.empty() ? "path gain" : title, "dB", min_db, max_db, "");
 }
 
 std::pair<double, double> band_png_range(const std::vector<const std::vector<float>*>& bands) {
@@ -181,7 +141,7 @@ std::pair<double, double> band_png_range(const std::vector<const std::vector<flo
     return auto_range(all, true);
 }
 
-void write_band_png(const std::string& path, const CoverageGrid& grid, const std::vector<float>& values,
+void write_band_png(const std::string& path, const geo::RasterGrid& grid, const std::vector<float>& values,
                     const std::string& title, const std::string& unit, double min_db, double max_db,
                     const std::string& no_path_label) {
     const std::size_t n = static_cast<std::size_t>(std::max(grid.cols, 0)) * static_cast<std::size_t>(std::max(grid.rows, 0));
@@ -204,7 +164,7 @@ void write_band_png(const std::string& path, const CoverageGrid& grid, const std
     for (double v : ticks) label_w = std::max(label_w, text_width(format_tick(v, step)));
     const int right_w = bar_gap + bar_w + tick_len + label_gap + label_w;
     const int content_w = std::max(map.width + right_w, 560);
-    const std::vector<std::string> title_lines = wrap(title, content_w);
+    const std::vector<std::string> title_lines = wrap_text(title, content_w);
     const int title_h = static_cast<int>(title_lines.size()) * kLineHeight;
     const int map_x = margin, map_y = margin + title_h + kLineHeight + 8;  // a line for the bar's unit, clear of the ticks
     // The bar leaves room at both ends for the triangles that mark values beyond its range (as matplotlib's

@@ -13,7 +13,8 @@
 #include <sstream>
 
 #include "umbra/base/error.hpp"
-#include "umbra/geo/frames.hpp"
+#include "umbra/base/files.hpp"
+#include "umbra/geo/crs.hpp"
 #include "umbra/geo/raster.hpp"
 #include "umbra/modeling/buildings.hpp"
 #include "umbra/modeling/mesh_checks.hpp"
@@ -189,33 +190,29 @@ std::string format_cir_csv(const ReceiverSet& rs, const std::vector<raytrace::Re
 }
 
 void fill_coverage(ReceiverSet& rs, const std::vector<raytrace::ReceiverResult>& results) {
-    CoverageGrid& g = rs.coverage;
-    const std::size_t n = std::size_t(g.cols) * std::size_t(g.rows);
-    const float nan = std::numeric_limits<float>::quiet_NaN();
-    g.path_gain_db.assign(n, nan);
-    g.los.assign(n, nan);
-    g.n_paths.assign(n, nan);
-    g.power_dbm.assign(n, nan);
+    geo::RasterGrid& g = rs.coverage;
+    const char* names[4][2] = {{"path_gain_db", "dB"}, {"los", ""}, {"n_paths", ""}, {"power_dbm", "dBm"}};
+    const std::size_t first = g.bands.size();
+    for (const auto& nm : names) g.add_band(nm[0], nm[1]);
     for (std::size_t i = 0; i < rs.positions.size(); ++i) {
         if (rs.cell[i] < 0) continue;
         const auto c = std::size_t(rs.cell[i]);
-        g.path_gain_db[c] = float(results[i].path_gain_db);
-        g.los[c] = results[i].los ? 1.0f : 0.0f;
-        g.n_paths[c] = float(results[i].paths.size());
-        g.power_dbm[c] = float(results[i].power_dbm);
+        g.bands[first + 0].values[c] = float(results[i].path_gain_db);
+        g.bands[first + 1].values[c] = results[i].los ? 1.0f : 0.0f;
+        g.bands[first + 2].values[c] = float(results[i].paths.size());
+        g.bands[first + 3].values[c] = float(results[i].power_dbm);
     }
 }
 
 /// Coverage bands 5… (scenarios/README.md and the main README's outputs table).
 void add_multipath_bands(ReceiverSet& rs, const std::vector<raytrace::ReceiverResult>& results, const raytrace::Source& src) {
-    CoverageGrid& g = rs.coverage;
-    const std::size_t n = std::size_t(g.cols) * std::size_t(g.rows);
+    geo::RasterGrid& g = rs.coverage;
     const float nan = std::numeric_limits<float>::quiet_NaN();
     const char* names[9][2] = {{"cross_path_gain_db", "dB"}, {"rel_free_space_db", "dB"}, {"rms_delay_spread_ns", "ns"},
                                {"strongest_path_type", ""}, {"reflection_co_db", "dB"}, {"reflection_cross_db", "dB"},
                                {"diffraction_co_db", "dB"}, {"diffraction_cross_db", "dB"}, {"n_diffracted", ""}};
-    const std::size_t first = g.extra.size();
-    for (const auto& nm : names) g.extra.push_back({nm[0], nm[1], std::vector<float>(n, nan)});
+    const std::size_t first = g.bands.size();
+    for (const auto& nm : names) g.add_band(nm[0], nm[1]);
     auto type_code = [](const raytrace::Path& p) {
         // 0 LOS, 1 R, 2 RR, 3 three or more reflections, 4 D, 5 R-D, 6 D-R, 7 other.
         const std::string t = raytrace::path_type_name(p);
@@ -233,7 +230,7 @@ void add_multipath_bands(ReceiverSet& rs, const std::vector<raytrace::ReceiverRe
                             float(r.rms_delay_spread_s * 1e9),
                             r.strongest_path >= 0 ? float(type_code(r.paths[std::size_t(r.strongest_path)])) : nan,
                             float(m.refl_co), float(m.refl_cross), float(m.diff_co), float(m.diff_cross), float(nd)};
-        for (int b = 0; b < 9; ++b) g.extra[first + std::size_t(b)].values[c] = v[b];
+        for (int b = 0; b < 9; ++b) g.bands[first + std::size_t(b)].values[c] = v[b];
     }
 }
 
@@ -309,7 +306,7 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
         record(out / "coverage.png");
         // Mechanism maps (bands reflection_* / diffraction_*): the coherent sum of the reflected (R, RR, …) or the
         // diffracted (D, RD, DR) paths alone, co- and cross-polar.
-        const auto& extra = receivers.coverage.extra;
+        const auto& extra = receivers.coverage.bands;
         auto band = [&](const char* name) -> const std::vector<float>* {
             for (const auto& b : extra)
                 if (b.name == name) return &b.values;
@@ -349,10 +346,10 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
             }
         }
     }
-    write_file_atomically((out / "receivers.csv").string(), format_receivers_csv(receivers, results, origin, source));
+    umbra::write_text_atomically((out / "receivers.csv").string(), format_receivers_csv(receivers, results, origin, source));
     record(out / "receivers.csv");
     if (sc.output.paths.value_or(results.size() <= 10000)) {
-        write_file_atomically((out / "paths.csv").string(), format_paths_csv(results, origin, scene));
+        umbra::write_text_atomically((out / "paths.csv").string(), format_paths_csv(results, origin, scene));
         record(out / "paths.csv");
     }
     if (sc.output.cir) {
@@ -361,7 +358,7 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
             if (!receivers.names[i].empty()) which.push_back(i);
         if (which.empty() && results.size() <= 10000)
             for (std::size_t i = 0; i < results.size(); ++i) which.push_back(i);
-        write_file_atomically((out / "cir.csv").string(), format_cir_csv(receivers, results, which));
+        umbra::write_text_atomically((out / "cir.csv").string(), format_cir_csv(receivers, results, which));
         record(out / "cir.csv");
         if (!which.empty()) {
             // Power-delay profile of the first chosen receiver: one dot per path, co + cross power.
@@ -428,7 +425,7 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
                   {"meridian_convergence_deg", convergence_deg},
                   {"heights", "as the DEM gives them; no geoid model is applied"}};
     if (!grid.crs_wkt.empty()) {
-        const auto g = geo::geodetic_from_crs(grid.crs_wkt, origin.x, origin.y, 0.0);
+        const auto g = geo::geodetic_from_projected(grid.crs_wkt, origin.x, origin.y, 0.0);
         frame["origin_wgs84"] = {{"lat_deg", g.lat_deg}, {"lon_deg", g.lon_deg}};
     }
     json summary = {
@@ -497,7 +494,7 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
     const fs::path summary_path = out / "summary.json";
     rr.outputs.push_back(summary_path.string());
     summary["outputs"] = rr.outputs;
-    write_file_atomically(summary_path.string(), summary.dump(2) + "\n");
+    umbra::write_text_atomically(summary_path.string(), summary.dump(2) + "\n");
     return rr;
 }
 

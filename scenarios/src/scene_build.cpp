@@ -6,11 +6,9 @@
 #include <cmath>
 #include <sstream>
 
-#include <ogr_spatialref.h>
-
-#include "internal/gdal_util.hpp"
 #include "internal/objects.hpp"
 #include "umbra/geo/contours.hpp"
+#include "umbra/geo/crs.hpp"
 #include "umbra/base/error.hpp"
 #include "umbra/modeling/slices_terrain.hpp"
 #include "umbra/raytrace/materials.hpp"
@@ -57,7 +55,7 @@ namespace {
 
 /// For every coverage cell, the building whose footprint contains its centre (−1: none). Buildings are rasterized
 /// over their bounding boxes, so the cost is the buildings' area, not cells × buildings.
-std::vector<std::int32_t> building_mask(const CoverageGrid& g, const Vec3& origin,
+std::vector<std::int32_t> building_mask(const geo::RasterGrid& g, const Vec3& origin,
                                         const std::vector<modeling::PlacedBuilding>& buildings) {
     std::vector<std::int32_t> mask(std::size_t(g.cols) * std::size_t(g.rows), -1);
     for (std::size_t bi = 0; bi < buildings.size(); ++bi) {
@@ -103,7 +101,7 @@ ReceiverSet place_receivers(const Scenario& sc, const geo::ElevationGrid& grid, 
         std::array<double, 4> extent{grid.origin_x, grid.origin_y - grid.rows * grid.cell_dy,
                                      grid.origin_x + grid.cols * grid.cell_dx, grid.origin_y};
         if (rc.extent) extent = *rc.extent;
-        CoverageGrid& g = rs.coverage;
+        geo::RasterGrid& g = rs.coverage;
         g.spacing_m = rc.grid_spacing_m;
         g.origin_x = extent[0];
         g.origin_y = extent[3];
@@ -274,25 +272,11 @@ std::optional<double> surface_height_at(const BuiltScene& scene, double x, doubl
 Vec2 scene_xy_from_geodetic(const BuiltScene& scene, const geo::GeodeticPoint& p) {
     if (scene.grid.crs_wkt.empty())
         throw InputError(scene.grid.source, "the terrain has no CRS: a WGS84 site cannot be placed in the scene");
-    internal::ensure_gdal_registered();
-    internal::GdalErrorScope errors;
-    OGRSpatialReference wgs84, target;
-    wgs84.SetWellKnownGeogCS("WGS84");
-    if (target.importFromWkt(scene.grid.crs_wkt.c_str()) != OGRERR_NONE)
-        throw InputError(scene.grid.source, "the scene CRS is not valid WKT");
-    wgs84.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);  // x = lon, y = lat
-    target.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
-    std::unique_ptr<OGRCoordinateTransformation, void (*)(OGRCoordinateTransformation*)> t(
-        OGRCreateCoordinateTransformation(&wgs84, &target), OGRCoordinateTransformation::DestroyCT);
-    double x = p.lon_deg, y = p.lat_deg;
-    if (!t || !t->Transform(1, &x, &y)) {
-        std::ostringstream os;
-        os.precision(10);
-        os << "cannot transform the site (lat " << p.lat_deg << ", lon " << p.lon_deg << ") to the scene CRS ("
-           << errors.last_message() << ")";
-        throw InputError(scene.grid.source, os.str());
+    try {
+        return geo::projected_from_geodetic(scene.grid.crs_wkt, p);
+    } catch (const InputError& e) {
+        throw InputError(scene.grid.source, "cannot place the site in the scene CRS: " + e.message());
     }
-    return {x, y};
 }
 
 }  // namespace umbra::scenarios

@@ -15,14 +15,11 @@
 #include <sstream>
 #include <thread>
 
-#include <cpl_string.h>
-#include <gdal_priv.h>
 #include <nlohmann/json.hpp>
-#include <ogr_spatialref.h>
 
-#include "internal/files.hpp"
-#include "internal/gdal_util.hpp"
 #include "umbra/base/error.hpp"
+#include "umbra/base/files.hpp"
+#include "umbra/geo/crs.hpp"
 #include "umbra/geo/fixed_sources.hpp"
 #include "umbra/geo/look_angles.hpp"
 #include "umbra/raytrace/tracer.hpp"
@@ -130,7 +127,7 @@ ScenePoint place_point(const BuiltScene& scene, const Vec2& scene_xy, double hei
     p.scene_xy = scene_xy;
     p.local = {x, y, *surface + height_above_surface_m};
     if (scene.grid.crs_wkt.empty()) throw InputError(scene.grid.source, "the terrain has no CRS: no WGS84 position");
-    p.geodetic = geo::geodetic_from_crs(scene.grid.crs_wkt, scene_xy.x, scene_xy.y, p.local.z + geoid_undulation_m);
+    p.geodetic = geo::geodetic_from_projected(scene.grid.crs_wkt, scene_xy.x, scene_xy.y, p.local.z + geoid_undulation_m);
     return p;
 }
 
@@ -383,41 +380,6 @@ std::string fmt(double v, int decimals) {
     return buf;
 }
 
-/// Multi-band Float32 GeoTIFF (NoData −9999), written beside and renamed.
-void write_layers_geotiff(const std::string& path, const std::vector<std::pair<std::string, const MapLayer*>>& bands,
-                          const std::string& crs_wkt) {
-    UMBRA_CHECK(!bands.empty(), "no band to write");
-    const MapLayer& g = *bands.front().second;
-    internal::ensure_gdal_registered();
-    internal::GdalErrorScope errors;
-    GDALDriver* drv = GetGDALDriverManager()->GetDriverByName("GTiff");
-    if (!drv) throw InputError(path, "GDAL has no GTiff driver");
-    const std::string temp = internal::make_temp_beside(path);
-    internal::TempGuard guard(temp);
-    char** opts = CSLSetNameValue(nullptr, "COMPRESS", "LZW");
-    GDALDataset* ds = drv->Create(temp.c_str(), g.cols, g.rows, int(bands.size()), GDT_Float32, opts);
-    CSLDestroy(opts);
-    if (!ds) throw InputError(path, "cannot create the GeoTIFF: " + errors.last_message());
-    double gt[6] = {g.origin_x, g.spacing_m, 0, g.origin_y, 0, -g.spacing_m};
-    ds->SetGeoTransform(gt);
-    if (!crs_wkt.empty()) ds->SetProjection(crs_wkt.c_str());
-    bool ok = true;
-    for (std::size_t b = 0; b < bands.size(); ++b) {
-        std::vector<float> v = bands[b].second->values;
-        for (float& x : v)
-            if (std::isnan(x)) x = -9999.0f;
-        GDALRasterBand* band = ds->GetRasterBand(int(b) + 1);
-        band->SetNoDataValue(-9999.0);
-        band->SetDescription(bands[b].first.c_str());
-        ok = ok && band->RasterIO(GF_Write, 0, 0, g.cols, g.rows, v.data(), g.cols, g.rows, GDT_Float32, 0, 0,
-                                  nullptr) == CE_None;
-    }
-    GDALClose(ds);
-    if (!ok || errors.failed()) throw InputError(path, "cannot write the GeoTIFF: " + errors.last_message());
-    internal::commit_temp(temp, path);
-    guard.release();
-}
-
 /// The 2nd–98th percentile range of the finite values (for map colour scales).
 std::pair<double, double> robust_range(const std::vector<float>& v, double floor_lo, double min_span) {
     std::vector<float> f;
@@ -527,7 +489,7 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
     const double origin_ground = modeling::terrain_height_at(scene.grid, scene.origin, 0, 0).value_or(0.0);
     if (scene.grid.crs_wkt.empty()) throw InputError(sc.terrain.dem_path, "the terrain has no CRS: satellites cannot be placed");
     const geo::GeodeticPoint origin_geo =
-        geo::geodetic_from_crs(scene.grid.crs_wkt, scene.origin.x, scene.origin.y, origin_ground);
+        geo::geodetic_from_projected(scene.grid.crs_wkt, scene.origin.x, scene.origin.y, origin_ground);
     const geo::EnuFrame frame(origin_geo);
     std::vector<geo::UtcTime> epochs;
     const double span = src.end.seconds_since(src.start);
@@ -790,53 +752,50 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
         rx_cn0[i] = cn0_n[i] ? cn0_sum[i] / cn0_n[i] : nan;
     }
     if (rs.grid_receivers > 0) {
-        const CoverageGrid& cg = rs.coverage;
-        auto layer = [&](const std::vector<double>& v) {
-            MapLayer m;
-            m.cols = cg.cols;
-            m.rows = cg.rows;
-            m.origin_x = cg.origin_x;
-            m.origin_y = cg.origin_y;
-            m.spacing_m = cg.spacing_m;
-            m.values.assign(std::size_t(cg.cols) * std::size_t(cg.rows), std::numeric_limits<float>::quiet_NaN());
+        geo::RasterGrid layers = rs.coverage.cells_only();
+        auto layer = [&](const char* name, const std::vector<double>& v) {
+            geo::RasterBand& band = layers.add_band(name, "");
             for (std::size_t i = 0; i < n_rx; ++i)
-                if (rs.cell[i] >= 0) m.values[std::size_t(rs.cell[i])] = float(v[i]);
-            return m;
+                if (rs.cell[i] >= 0) band.values[std::size_t(rs.cell[i])] = float(v[i]);
         };
-        const MapLayer l_avail = layer(rx_avail), l_los = layer(rx_los), l_nlos = layer(rx_nlos),
-                       l_blocked = layer(rx_blocked), l_pdop = layer(rx_pdop), l_p95 = layer(rx_p95),
-                       l_cn0 = layer(rx_cn0);
-        write_layers_geotiff((out / "gnss.tif").string(),
-                             {{"availability_pct", &l_avail}, {"mean_los", &l_los}, {"mean_nlos_only", &l_nlos},
-                              {"mean_blocked", &l_blocked}, {"mean_pdop", &l_pdop}, {"p95_multipath_m", &l_p95},
-                              {"mean_cn0_dbhz", &l_cn0}},
-                             scene.grid.crs_wkt);
+        layer("availability_pct", rx_avail);
+        layer("mean_los", rx_los);
+        layer("mean_nlos_only", rx_nlos);
+        layer("mean_blocked", rx_blocked);
+        layer("mean_pdop", rx_pdop);
+        layer("p95_multipath_m", rx_p95);
+        layer("mean_cn0_dbhz", rx_cn0);
+        const std::vector<float>& l_avail = layers.band("availability_pct").values;
+        const std::vector<float>& l_los = layers.band("mean_los").values;
+        const std::vector<float>& l_pdop = layers.band("mean_pdop").values;
+        const std::vector<float>& l_p95 = layers.band("p95_multipath_m").values;
+        geo::write_geotiff((out / "gnss.tif").string(), layers, scene.grid.crs_wkt);
         record(out / "gnss.tif");
         const std::string name = sc.name.empty() ? std::string("umbra") : sc.name;
         const std::string window = geo::format_iso8601(src.start) + " to " + geo::format_iso8601(src.end);
         char what[128];
         std::snprintf(what, sizeof what, "%zu satellites, mask %g°", chosen.size(), src.elevation_mask_deg);
-        write_map_png((out / "availability.png").string(), l_avail,
+        write_map_png((out / "availability.png").string(), layers, l_avail,
                       name + " — availability (>= " + std::to_string(gc.min_los_satellites) + " LOS satellites), " +
                           window + ", " + what,
                       "%", 0, 100);
         record(out / "availability.png");
         double max_los = 1;
         for (double v : rx_los) max_los = std::max(max_los, v);
-        write_map_png((out / "mean_los.png").string(), l_los, name + " — mean number of LOS satellites, " + window,
+        write_map_png((out / "mean_los.png").string(), layers, l_los, name + " — mean number of LOS satellites, " + window,
                       "satellites", 0, std::ceil(max_los));
         record(out / "mean_los.png");
-        const auto pr = robust_range(l_pdop.values, 1.0, 1.0);
-        write_map_png((out / "mean_pdop.png").string(), l_pdop,
+        const auto pr = robust_range(l_pdop, 1.0, 1.0);
+        write_map_png((out / "mean_pdop.png").string(), layers, l_pdop,
                       name + " — mean PDOP over epochs with >= 4 LOS satellites (grey: never), " + window, "PDOP",
                       pr.first, pr.second, true);
         record(out / "mean_pdop.png");
-        const auto mr = robust_range(l_p95.values, 0.0, 1.0);
+        const auto mr = robust_range(l_p95, 0.0, 1.0);
         char mp_title[256];
         std::snprintf(mp_title, sizeof mp_title,
                       " — 95th percentile |code multipath error|, chip rate %.4g MHz, E-L spacing %g chip, ",
                       gc.chip_rate_hz / 1e6, gc.correlator_spacing_chips);
-        write_map_png((out / "multipath_p95.png").string(), l_p95, name + mp_title + window, "m", 0.0, mr.second);
+        write_map_png((out / "multipath_p95.png").string(), layers, l_p95, name + mp_title + window, "m", 0.0, mr.second);
         record(out / "multipath_p95.png");
     }
 
@@ -851,7 +810,7 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
                    fmt(rx_los[i], 3) + "," + fmt(rx_nlos[i], 3) + "," + fmt(rx_blocked[i], 3) + "," +
                    fmt(rx_pdop[i], 3) + "," + fmt(rx_p95[i], 3) + "," + fmt(rx_cn0[i], 2) + "\n";
         }
-        write_file_atomically((out / "gnss_receivers.csv").string(), csv);
+        umbra::write_text_atomically((out / "gnss_receivers.csv").string(), csv);
         record(out / "gnss_receivers.csv");
     }
 
@@ -919,9 +878,9 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
                                &mask, list);
             record(out / ("sky_" + base + ".png"));
         }
-        write_file_atomically((out / "series_satellites.csv").string(), sat_csv);
+        umbra::write_text_atomically((out / "series_satellites.csv").string(), sat_csv);
         record(out / "series_satellites.csv");
-        write_file_atomically((out / "series_epochs.csv").string(), ep_csv);
+        umbra::write_text_atomically((out / "series_epochs.csv").string(), ep_csv);
         record(out / "series_epochs.csv");
     }
     stages.end();
@@ -1021,7 +980,7 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
     const fs::path summary_path = out / "summary.json";
     rr.outputs.push_back(summary_path.string());
     summary["outputs"] = rr.outputs;
-    write_file_atomically(summary_path.string(), summary.dump(2) + "\n");
+    umbra::write_text_atomically(summary_path.string(), summary.dump(2) + "\n");
     return rr;
 }
 

@@ -7,7 +7,8 @@
 #include <string>
 
 #include "umbra/base/error.hpp"
-#include "umbra/geo/frames.hpp"
+#include "umbra/geo/crs.hpp"
+#include "umbra/geo/footprints.hpp"
 #include "umbra/geo/raster.hpp"
 
 using namespace umbra;

@@ -7,6 +7,7 @@
 #include <utility>
 #include <vector>
 
+#include "umbra/geo/footprints.hpp"
 #include "umbra/geo/raster.hpp"
 #include "umbra/base/mesh.hpp"
 

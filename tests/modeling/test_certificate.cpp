@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "modeling/fixtures.hpp"
+#include "umbra/geo/crs.hpp"
 #include "umbra/modeling/buildings.hpp"
 #include "umbra/modeling/certificate.hpp"
 #include "umbra/modeling/decimate.hpp"

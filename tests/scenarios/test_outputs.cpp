@@ -21,6 +21,7 @@
 #include <tiny_gltf.h>
 
 #include "umbra/base/error.hpp"
+#include "umbra/base/files.hpp"
 #include "umbra/scenarios/outputs.hpp"
 
 namespace fs = std::filesystem;
@@ -56,19 +57,21 @@ std::string epsg_wkt(int code) {
     return s;
 }
 
-/// A 5 × 3 grid with a NaN cell, in British National Grid coordinates.
-CoverageGrid small_grid() {
-    CoverageGrid g;
+/// A 5 × 3 grid with a NaN cell, in British National Grid coordinates: coverage.tif's first four bands.
+umbra::geo::RasterGrid small_grid() {
+    umbra::geo::RasterGrid g;
     g.cols = 5, g.rows = 3;
     g.origin_x = 321000, g.origin_y = 130800, g.spacing_m = 2;
-    for (int i = 0; i < g.cols * g.rows; ++i) {
-        g.path_gain_db.push_back(-150.0f + i);
-        g.los.push_back(static_cast<float>(i % 2));
-        g.n_paths.push_back(static_cast<float>(i % 3));
-        g.power_dbm.push_back(-120.0f + 0.5f * i);
-    }
+    std::vector<float>& gain = g.add_band("path_gain_db", "dB").values;
+    for (int i = 0; i < g.cols * g.rows; ++i) gain[i] = -150.0f + i;
+    std::vector<float>& los = g.add_band("los", "").values;
+    for (int i = 0; i < g.cols * g.rows; ++i) los[i] = static_cast<float>(i % 2);
+    std::vector<float>& n_paths = g.add_band("n_paths", "").values;
+    for (int i = 0; i < g.cols * g.rows; ++i) n_paths[i] = static_cast<float>(i % 3);
+    std::vector<float>& power = g.add_band("power_dbm", "dBm").values;
+    for (int i = 0; i < g.cols * g.rows; ++i) power[i] = -120.0f + 0.5f * i;
     const std::size_t hole = 1 * 5 + 2;  // row 1, col 2
-    g.path_gain_db[hole] = g.los[hole] = g.n_paths[hole] = g.power_dbm[hole] = NAN;
+    for (auto& b : g.bands) b.values[hole] = NAN;
     return g;
 }
 
@@ -99,11 +102,11 @@ std::array<unsigned char, 3> rgb_at(GDALDataset* ds, int x, int y) {
 
 }  // namespace
 
-TEST_CASE("write_file_atomically writes the contents and leaves no temp files", "[scenarios][outputs]") {
+TEST_CASE("write_text_atomically writes the contents and leaves no temp files", "[scenarios][outputs]") {
     const fs::path dir = scratch("atomic");
     const std::string path = (dir / "report.json").string();
-    write_file_atomically(path, "first");
-    write_file_atomically(path, std::string("second\0with nul", 15));  // replaces, binary-safe
+    umbra::write_text_atomically(path, "first");
+    umbra::write_text_atomically(path, std::string("second\0with nul", 15));  // replaces, binary-safe
     std::ifstream in(path, std::ios::binary);
     std::stringstream ss;
     ss << in.rdbuf();
@@ -112,11 +115,11 @@ TEST_CASE("write_file_atomically writes the contents and leaves no temp files", 
     CHECK((fs::status(path).permissions() & fs::perms::others_read) != fs::perms::none);
 }
 
-TEST_CASE("write_file_atomically names the path when the folder is missing", "[scenarios][outputs][errors]") {
+TEST_CASE("write_text_atomically names the path when the folder is missing", "[scenarios][outputs][errors]") {
     const fs::path dir = scratch("atomic_missing");
     const std::string path = (dir / "no_such_folder" / "x.txt").string();
     try {
-        write_file_atomically(path, "x");
+        umbra::write_text_atomically(path, "x");
         FAIL("no InputError");
     } catch (const umbra::InputError& e) {
         CHECK(e.location() == path);
@@ -125,7 +128,7 @@ TEST_CASE("write_file_atomically names the path when the folder is missing", "[s
     CHECK(listing(dir).empty());
     // The rename fails when the target is a folder: the temporary file is removed again.
     fs::create_directory(dir / "taken");
-    CHECK_THROWS_WITH(write_file_atomically((dir / "taken").string(), "x"),
+    CHECK_THROWS_WITH(umbra::write_text_atomically((dir / "taken").string(), "x"),
                       Catch::Contains("cannot rename the temporary file onto it"));
     CHECK(listing(dir) == std::vector<std::string>{"taken"});
 }
@@ -134,7 +137,7 @@ TEST_CASE("coverage.tif reads back with size, georeferencing, bands, NoData and 
     GdalInit init;
     const fs::path dir = scratch("geotiff");
     const std::string path = (dir / "coverage.tif").string();
-    const CoverageGrid g = small_grid();
+    const umbra::geo::RasterGrid g = small_grid();
     write_coverage_geotiff(path, g, epsg_wkt(27700));
     CHECK(listing(dir) == std::vector<std::string>{"coverage.tif"});
 
@@ -162,7 +165,8 @@ TEST_CASE("coverage.tif reads back with size, georeferencing, bands, NoData and 
 
     REQUIRE(ds->GetRasterCount() == 4);
     const char* names[4] = {"path_gain_db", "los", "n_paths", "power_dbm"};
-    const std::vector<float>* expected[4] = {&g.path_gain_db, &g.los, &g.n_paths, &g.power_dbm};
+    const std::vector<float>* expected[4] = {&g.bands[0].values, &g.bands[1].values, &g.bands[2].values,
+                                             &g.bands[3].values};
     for (int b = 0; b < 4; ++b) {
         GDALRasterBand* band = ds->GetRasterBand(b + 1);
         INFO("band " << b + 1);
@@ -201,14 +205,15 @@ TEST_CASE("coverage.png is an RGB picture with the map scaled to about 800 px", 
     const fs::path dir = scratch("png");
     const std::string path = (dir / "coverage.png").string();
     // 200 × 100 cells → ×4 → a 800 × 400 px map.
-    CoverageGrid g;
+    umbra::geo::RasterGrid g;
+    std::vector<float> gain;
     g.cols = 200, g.rows = 100, g.spacing_m = 2;
     for (int r = 0; r < g.rows; ++r)
         for (int c = 0; c < g.cols; ++c) {
             const bool hole = (c - 60) * (c - 60) + (r - 50) * (r - 50) < 15 * 15;  // a "building" with no receiver
-            g.path_gain_db.push_back(hole ? NAN : static_cast<float>(-190 + 70.0 * c / g.cols - 10.0 * r / g.rows));
+            gain.push_back(hole ? NAN : static_cast<float>(-190 + 70.0 * c / g.cols - 10.0 * r / g.rows));
         }
-    g.los = g.n_paths = g.power_dbm = g.path_gain_db;
+    g.bands = {{"path_gain_db", "dB", gain}};
     write_coverage_png(path, g, "Test — path gain, GPS L1 1575.42 MHz, sat az 135° el 35°", -200, -120);
     CHECK(listing(dir) == std::vector<std::string>{"coverage.png"});
 
@@ -240,16 +245,17 @@ TEST_CASE("mechanism band PNGs: coverage.png's layout, NoData grey, no-path whit
     const fs::path dir = scratch("png_band");
     // 200 × 100 cells (×4 → 800 × 400 px): a NaN hole (no receiver), a block of −300 (no path of this kind), the
     // rest a gradient from −190 to −130 dB.
-    CoverageGrid g;
+    umbra::geo::RasterGrid g;
+    std::vector<float> gain;
     g.cols = 200, g.rows = 100, g.spacing_m = 2;
     std::vector<float> band;
     for (int r = 0; r < g.rows; ++r)
         for (int c = 0; c < g.cols; ++c) {
             const bool hole = (c - 60) * (c - 60) + (r - 50) * (r - 50) < 15 * 15;
-            g.path_gain_db.push_back(-150);
+            gain.push_back(-150);
             band.push_back(hole ? NAN : c < 20 ? -300.0f : static_cast<float>(-190 + 60.0 * c / g.cols));
         }
-    g.los = g.n_paths = g.power_dbm = g.path_gain_db;
+    g.bands = {{"path_gain_db", "dB", gain}};
     // The automatic range leaves the −300 cells out: the 2nd–98th percentile of the gradient.
     const auto [lo, hi] = band_png_range({&band});
     CHECK(lo > -190);
@@ -291,11 +297,11 @@ TEST_CASE("coverage.png scales large grids down and small grids up", "[scenarios
     GdalInit init;
     const fs::path dir = scratch("png_sizes");
     for (const auto& [cols, rows] : {std::pair<int, int>{2000, 1000}, std::pair<int, int>{3, 2}}) {
-        CoverageGrid g;
+        umbra::geo::RasterGrid g;
         g.cols = cols, g.rows = rows, g.spacing_m = 1;
-        g.path_gain_db.assign(static_cast<std::size_t>(cols) * rows, -150.0f);
-        g.path_gain_db[0] = NAN;
-        g.los = g.n_paths = g.power_dbm = g.path_gain_db;
+        std::vector<float>& gain = g.add_band("path_gain_db", "dB").values;
+        std::fill(gain.begin(), gain.end(), -150.0f);
+        gain[0] = NAN;
         const std::string path = (dir / ("c" + std::to_string(cols) + ".png")).string();
         write_coverage_png(path, g, "auto range", 0, 0);  // equal → automatic range
         GDALDataset* ds = static_cast<GDALDataset*>(GDALOpen(path.c_str(), GA_ReadOnly));
@@ -311,16 +317,17 @@ TEST_CASE("coverage.png scales large grids down and small grids up", "[scenarios
 TEST_CASE("coverage.png of a 900 × 900 grid keeps one pixel per cell", "[scenarios][outputs][png]") {
     GdalInit init;
     const fs::path dir = scratch("png_900");
-    CoverageGrid g;
+    umbra::geo::RasterGrid g;
+    std::vector<float> gain;
     g.cols = g.rows = 900, g.spacing_m = 2, g.origin_x = 321000, g.origin_y = 130800;
     for (int r = 0; r < g.rows; ++r)
         for (int c = 0; c < g.cols; ++c) {
             const bool building = (c / 60) % 3 == 1 && (r / 45) % 4 == 2;
             const double v = -135 - 20 * std::exp(-((c - 300.0) * (c - 300.0) + (r - 500.0) * (r - 500.0)) / 2e4) +
                              4 * std::sin(c / 25.0) * std::cos(r / 31.0) - 0.02 * r;
-            g.path_gain_db.push_back(building ? NAN : static_cast<float>(v));
+            gain.push_back(building ? NAN : static_cast<float>(v));
         }
-    g.los = g.n_paths = g.power_dbm = g.path_gain_db;
+    g.bands = {{"path_gain_db", "dB", gain}};
     const std::string path = (dir / "coverage.png").string();
     write_coverage_png(path, g, "Taunton — path gain, GPS L1 1575.42 MHz, sat az 135° el 35° (synthetic values)", 0, 0);
     GDALDataset* ds = static_cast<GDALDataset*>(GDALOpen(path.c_str(), GA_ReadOnly));

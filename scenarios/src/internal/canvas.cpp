@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <memory>
 #include <string>
 #include <tuple>
 #include <vector>
@@ -13,11 +14,10 @@
 #include <cpl_string.h>
 #include <gdal_priv.h>
 
-#include "internal/files.hpp"
 #include "internal/font.hpp"
-#include "internal/gdal_util.hpp"
 #include "umbra/base/error.hpp"
-#include "umbra/scenarios/outputs.hpp"
+#include "umbra/base/files.hpp"
+#include "umbra/geo/gdal.hpp"
 
 namespace umbra::scenarios::internal {
 
@@ -39,13 +39,35 @@ int draw_text(Canvas& c, int x, int y, const std::string& text, const Rgb& colou
     return x - x0;
 }
 
+std::vector<std::string> wrap_text(const std::string& text, int max_width, int scale) {
+    std::vector<std::string> lines;
+    std::string line, word;
+    auto flush_word = [&] {
+        if (word.empty()) return;
+        const std::string candidate = line.empty() ? word : line + " " + word;
+        if (text_width(candidate, scale) <= max_width || line.empty()) line = candidate;
+        else lines.push_back(line), line = word;
+        word.clear();
+    };
+    for (char ch : text) {
+        if (ch == ' ') flush_word();
+        else word += ch;
+    }
+    flush_word();
+    if (!line.empty()) lines.push_back(line);
+    return lines;
+}
+
 void encode_png(const std::string& path, const Canvas& canvas) {
-    ensure_gdal_registered();
-    GdalErrorScope errors;
+    geo::ensure_gdal_registered();
+    const geo::GdalErrorScope errors;
     GDALDriver* mem = GetGDALDriverManager()->GetDriverByName("MEM");
     GDALDriver* png = GetGDALDriverManager()->GetDriverByName("PNG");
     if (!mem || !png) throw InputError(path, "GDAL has no MEM or PNG driver");
-    GDALDataset* ds = mem->Create("", canvas.width, canvas.height, 3, GDT_Byte, nullptr);
+    struct Close {
+        void operator()(GDALDataset* d) const { GDALClose(d); }
+    };
+    const std::unique_ptr<GDALDataset, Close> ds(mem->Create("", canvas.width, canvas.height, 3, GDT_Byte, nullptr));
     if (!ds) throw InputError(path, "cannot create the in-memory image: " + errors.last_message());
     int bands[3] = {1, 2, 3};
     const CPLErr io = ds->RasterIO(GF_Write, 0, 0, canvas.width, canvas.height,
@@ -53,23 +75,19 @@ void encode_png(const std::string& path, const Canvas& canvas) {
                                    GDT_Byte, 3, bands, 3, static_cast<GSpacing>(canvas.width) * 3, 1, nullptr);
     const GDALColorInterp interp[3] = {GCI_RedBand, GCI_GreenBand, GCI_BlueBand};
     for (int b = 0; b < 3; ++b) ds->GetRasterBand(b + 1)->SetColorInterpretation(interp[b]);
-    if (io != CE_None) {
-        GDALClose(ds);
-        throw InputError(path, "cannot fill the in-memory image: " + errors.last_message());
-    }
+    if (io != CE_None) throw InputError(path, "cannot fill the in-memory image: " + errors.last_message());
 
-    const std::string temp = make_temp_beside(path);
-    TempGuard guard(temp);
-    char** options = CSLSetNameValue(nullptr, "ZLEVEL", "6");
-    GDALDataset* out = png->CreateCopy(temp.c_str(), ds, FALSE, options, nullptr, nullptr);
-    CSLDestroy(options);
-    GDALClose(ds);
-    if (!out) throw InputError(path, "cannot encode the PNG: " + errors.last_message());
-    GDALClose(out);
-    if (errors.failed()) throw InputError(path, "cannot encode the PNG: " + errors.last_message());
-    commit_temp(temp, path);
-    guard.release();
-    std::remove((temp + ".aux.xml").c_str());
+    std::string written;  // the temporary's name, to remove a side-car GDAL may leave beside it
+    write_file_atomically(path, [&](const std::string& temp) {
+        written = temp;
+        CPLStringList options;
+        options.SetNameValue("ZLEVEL", "6");
+        GDALDataset* out = png->CreateCopy(temp.c_str(), ds.get(), FALSE, options.List(), nullptr, nullptr);
+        if (!out) throw InputError(path, "cannot encode the PNG: " + errors.last_message());
+        GDALClose(out);
+        if (errors.failed()) throw InputError(path, "cannot encode the PNG: " + errors.last_message());
+    });
+    std::remove((written + ".aux.xml").c_str());
 }
 
 }  // namespace umbra::scenarios::internal

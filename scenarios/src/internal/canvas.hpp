@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "umbra/base/constants.hpp"
+
 namespace umbra::scenarios::internal {
 
 using Rgb = std::array<std::uint8_t, 3>;
@@ -50,7 +52,7 @@ struct Canvas {
     void circle(double cx, double cy, double r, const Rgb& c) {
         const int steps = std::max(16, int(r * 8));
         for (int i = 0; i < steps; ++i) {
-            const double a = 2 * 3.14159265358979323846 * i / steps;
+            const double a = two_pi * i / steps;
             set(int(std::lround(cx + r * std::cos(a))), int(std::lround(cy + r * std::sin(a))), c);
         }
     }
@@ -60,6 +62,9 @@ struct Canvas {
 int text_width(const std::string& text, int scale = kTextScale);
 /// Draws `text` with its top-left corner at (x, y); returns the width drawn.
 int draw_text(Canvas& c, int x, int y, const std::string& text, const Rgb& colour, int scale = kTextScale);
+/// Splits `text` into lines no wider than `max_width` px at `scale`, at spaces; a single word wider than that stays
+/// whole on its own line.
+std::vector<std::string> wrap_text(const std::string& text, int max_width, int scale = kTextScale);
 /// Encodes the canvas as an RGB PNG at `path`, atomically. Throws InputError naming the path on failure.
 void encode_png(const std::string& path, const Canvas& canvas);
 

@@ -1,6 +1,6 @@
-// Coordinate frames: geodetic (WGS84), ECEF, local ENU, and directions given as azimuth/elevation.
+// Coordinate frames: geodetic (WGS84), ECEF, local ENU, and directions given as azimuth/elevation. Projected CRSs
+// and their transforms to and from WGS84 are in crs.hpp.
 #pragma once
-#include <string>
 
 #include "umbra/base/vec.hpp"
 
@@ -10,9 +10,6 @@ struct GeodeticPoint {
     double lat_deg = 0, lon_deg = 0, height_m = 0;  ///< WGS84, ellipsoidal height
 };
 
-/// Converts a point of a projected/geographic CRS (WKT) to WGS84 geodetic. Throws InputError when PROJ cannot.
-GeodeticPoint geodetic_from_crs(const std::string& crs_wkt, double x, double y, double height_m);
-
 /// ECEF (WGS84, metres) of a geodetic point (GeographicLib::Geocentric).
 Vec3 ecef_from_geodetic(const GeodeticPoint& p);
 
@@ -20,7 +17,9 @@ Vec3 ecef_from_geodetic(const GeodeticPoint& p);
 /// north, any value) and elevation (degrees above the horizon, [-90, 90]).
 Vec3 enu_direction_from_az_el(double azimuth_deg, double elevation_deg);
 
-/// A local ENU frame anchored at a geodetic origin (GeographicLib::LocalCartesian).
+/// A local ENU frame anchored at a geodetic origin: the tangent plane of the WGS84 ellipsoid there (x east, y north,
+/// z up along the ellipsoid normal), metres. ECEF ↔ ENU is the rotation by the origin's geodetic latitude φ and
+/// longitude λ about its ECEF position (rows east = (−sin λ, cos λ, 0), north, up = the ellipsoid normal).
 class EnuFrame {
 public:
     explicit EnuFrame(const GeodeticPoint& origin);

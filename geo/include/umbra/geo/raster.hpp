@@ -1,10 +1,9 @@
-// Elevation grids and the GIS readers that fill them (GDAL behind the interface).
+// North-up rasters: elevation grids read from any GDAL raster, and Float32 result grids written as GeoTIFF.
+// GDAL stays behind the interface.
 #pragma once
 #include <cstdint>
 #include <string>
 #include <vector>
-
-#include "umbra/base/vec.hpp"
 
 namespace umbra::geo {
 
@@ -35,56 +34,54 @@ struct ElevationGrid {
 /// node at all. NoData and NaN values become invalid nodes.
 ElevationGrid read_elevation_grid(const std::string& path);
 
-/// A polygon ring as read: vertices without the closing repetition.
-using Ring = std::vector<Vec2>;
-
-/// One building footprint as read from a vector file, already in the target CRS.
-struct Footprint {
-    std::string id;              ///< feature id as the file gives it (an id attribute if configured, else the FID)
-    std::vector<Ring> rings;     ///< rings[0] = outer shell, then holes; orientation as in the file
-    double height_m = 0;         ///< extrusion height above ground, metres (> 0): where the flat roof is
-    std::string height_source;   ///< "attribute height", "attribute building:height", "building:levels x 3 m",
-                                 ///< "building:levels x 3 m + roof:height", "default"
-    std::string problem;         ///< non-empty when the feature is unusable: why (the building is then reported)
+/// One named layer of a RasterGrid: Float32 values, row-major from the north, NaN (or any non-finite value) where
+/// there is no value.
+struct RasterBand {
+    std::string name;            ///< band description in the GeoTIFF ("path_gain_db")
+    std::string unit;            ///< GDAL unit type ("dB", "dBm", "ns"); "" for none (counts, flags, codes)
+    std::vector<float> values;   ///< cols·rows values
 };
 
-/// Where a footprint's height comes from, first match wins (the same for Shapefile, GeoJSON, OSM through a VRT, any
-/// OGR source):
-///   1. `height_attribute` (total height, ground to the top of the roof, metres);
-///   2. `building_height_attribute` (the same meaning: OSM's building:height);
-///   3. `levels_attribute` × `storey_height_m`, plus `roof_height_attribute` when present (OSM Simple 3D Buildings:
-///      levels count the storeys below the roof; roof:height is the roof's own height on top of them);
-///   4. `default_height_m`.
-/// Roofs are flat, at the resulting height: with 1./2. the roof's own height is part of the total (roof:height is
-/// then not added, the walls are not lowered either). Values are numbers, optionally with a unit "m" or "ft"/"'"
-/// (feet); a level count has no unit. An attribute that is missing or null falls through to the next rule; one that
-/// is present but not a number, NaN, ≤ 0 (heights, and levels + roof), or < 0 (levels, roof:height) makes the
-/// footprint unusable: `problem` names the attribute and value (the building is reported by id and skipped, or stops
-/// the run with on_bad_building = "fail"). Attributes of a lower rule are not checked once a higher rule applies.
-/// Field names are matched case-insensitively; a name that is absent is also tried cut to a Shapefile's 10
-/// characters and with ':' written as '_' ("building_l", "roof_heigh").
-struct FootprintReadOptions {
-    std::string height_attribute = "height";                    ///< total height, metres
-    std::string building_height_attribute = "building:height";  ///< total height, metres (OSM); "" to ignore
-    std::string levels_attribute = "building:levels";           ///< number of storeys below the roof
-    std::string roof_height_attribute = "roof:height";          ///< roof's own height, metres; "" to ignore
-    double storey_height_m = 3.0;                               ///< metres per level
-    double default_height_m = 10.0;                             ///< used when no attribute gives a height
-    std::string id_attribute;                                   ///< empty: use the OGR FID
-    std::string target_crs_wkt;                                 ///< reproject to this CRS; empty: keep the file's coordinates
+/// A north-up grid of square cells carrying named bands: the one raster type for results. Cell (col, row) is
+/// centred at x = origin_x + (col + 0.5)·spacing_m, y = origin_y − (row + 0.5)·spacing_m (pixel-is-area, as GDAL);
+/// row 0 is the northernmost row. Coordinates are in the scene CRS (metres).
+struct RasterGrid {
+    int cols = 0, rows = 0;
+    double origin_x = 0, origin_y = 0;  ///< top-left corner of the top-left cell
+    double spacing_m = 1;               ///< cell side, > 0
+    std::vector<RasterBand> bands;      ///< written in this order (bands 1, 2, …)
+
+    std::size_t cell_count() const { return std::size_t(cols) * std::size_t(rows); }
+    double cell_x(int col) const { return origin_x + (col + 0.5) * spacing_m; }
+    double cell_y(int row) const { return origin_y - (row + 0.5) * spacing_m; }
+
+    /// The same cells without any band.
+    RasterGrid cells_only() const { return {cols, rows, origin_x, origin_y, spacing_m, {}}; }
+    /// Appends a band of cols·rows NaN and returns it (the reference lasts until the next band is added).
+    RasterBand& add_band(const std::string& name, const std::string& unit);
+    /// The band called `name`, or nullptr.
+    const RasterBand* find_band(const std::string& name) const;
+    /// The band called `name`; a missing band is a bug of the caller (InternalError).
+    const RasterBand& band(const std::string& name) const;
 };
 
-/// Reads polygon footprints (Shapefile, GeoJSON, any OGR vector source; every layer).
-/// Throws InputError for a file that cannot be opened, a file without CRS when a target CRS is set (and vice versa),
-/// or a CRS transform that fails. Per-feature problems (unclosed ring, too few vertices, non-polygon geometry,
-/// negative height) do not throw: the footprint is returned with `problem` set, so the caller reports and skips it.
-std::vector<Footprint> read_footprints(const std::string& path, const FootprintReadOptions& options);
+/// How write_geotiff lays out the file (GDAL GTiff creation options). Every file is LZW-compressed.
+struct GeoTiffLayout {
+    bool float_predictor = false;   ///< PREDICTOR=3: floating-point horizontal differencing, LZW then compresses better
+    bool band_interleaved = false;  ///< INTERLEAVE=BAND (one band after the other); false: GDAL's PIXEL interleaving
+    bool bigtiff_if_safer = false;  ///< BIGTIFF=IF_SAFER: BigTIFF when the file might exceed 4 GiB
+    int tiled_from_cells = 0;       ///< 256×256 tiles when cols and rows are both ≥ this; 0: strips whatever the size
+};
 
-/// Human-readable name of a CRS given as WKT ("OSGB36 / British National Grid", "EPSG:27700"); "" for none.
-std::string crs_name(const std::string& wkt);
+/// Writes `grid` as a Float32 GeoTIFF at `path`, atomically (umbra/base/files.hpp): one band per grid band, in order,
+/// each with its description, its unit type when it has one, and NoData = −9999 where the value is not finite; the
+/// geotransform of the cell corners, raster type pixel-is-area, and the CRS `crs_wkt` (none when empty).
+/// Throws InputError naming `path` for a WKT that cannot be parsed or a GDAL failure (the previous file stays);
+/// InternalError for a grid without cells, without bands, with a spacing ≤ 0 or a band of the wrong size.
+void write_geotiff(const std::string& path, const RasterGrid& grid, const std::string& crs_wkt,
+                   const GeoTiffLayout& layout = {});
 
-/// Meridian convergence at (x,y) of a projected CRS: the angle, in degrees, from grid north to true north measured
-/// clockwise, i.e. azimuth_grid = azimuth_true − convergence. 0 for a grid without CRS.
-double grid_convergence_deg(const std::string& crs_wkt, double x, double y);
+/// The NoData value of write_geotiff's files.
+inline constexpr float geotiff_no_data = -9999.0f;
 
 }  // namespace umbra::geo

@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "umbra/geo/footprints.hpp"
 #include "umbra/geo/raster.hpp"
 #include "umbra/modeling/terrain.hpp"
 

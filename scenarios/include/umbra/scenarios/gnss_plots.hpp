@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include "umbra/geo/raster.hpp"
+
 namespace umbra::scenarios {
 
 /// Directions blocked as seen from a point: cells of `az_cells` × `el_cells` over azimuth [0, 360) (true, clockwise
@@ -31,18 +33,11 @@ struct SkyTrack {
 void write_sky_plot_png(const std::string& path, const std::string& title, const SkyMask* mask,
                         const std::vector<SkyTrack>& tracks);
 
-/// A north-up raster layer in the scene CRS (cell (col,row) centred at origin_x + (col+0.5)·spacing,
-/// origin_y − (row+0.5)·spacing); NaN where there is no value.
-struct MapLayer {
-    int cols = 0, rows = 0;
-    double origin_x = 0, origin_y = 0, spacing_m = 1;
-    std::vector<float> values;
-};
-
-/// Map in viridis over [min, max] (reversed when `reverse`: low values bright), NaN grey, a colour bar labelled in
-/// `unit`, a title and a scale bar. Throws InputError on write failure or min ≥ max.
-void write_map_png(const std::string& path, const MapLayer& layer, const std::string& title, const std::string& unit,
-                   double min, double max, bool reverse = false);
+/// Map of one band of `layer` (`values`: cols·rows, row-major from the north) in viridis over [min, max] (reversed
+/// when `reverse`: low values bright), NaN grey, a colour bar labelled in `unit`, a title and a scale bar. Throws
+/// InputError on write failure or min ≥ max.
+void write_map_png(const std::string& path, const geo::RasterGrid& layer, const std::vector<float>& values,
+                   const std::string& title, const std::string& unit, double min, double max, bool reverse = false);
 
 /// One panel of a time-series plot: named series over the common x values (NaN = gap), lines or dots.
 struct SeriesPanel {

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "umbra/geo/frames.hpp"
+#include "umbra/geo/footprints.hpp"
 #include "umbra/geo/raster.hpp"
 #include "umbra/modeling/buildings.hpp"
 #include "umbra/modeling/certificate.hpp"
@@ -62,7 +63,7 @@ struct ReceiverSet {
     std::vector<Vec3> positions;       ///< local frame
     std::vector<std::string> names;    ///< "" for grid receivers
     std::vector<std::int64_t> cell;    ///< coverage cell index, −1 for named points
-    CoverageGrid coverage;             ///< geometry set here; values filled after tracing
+    geo::RasterGrid coverage;          ///< geometry set here; bands filled after tracing
     std::size_t grid_cells = 0, grid_receivers = 0, in_buildings = 0, over_voids = 0;
 };
 
