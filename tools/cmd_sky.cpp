@@ -34,25 +34,8 @@ struct SkyArgs {
     bool unhealthy = false, quiet = false;
 };
 
-std::vector<double> numbers(const std::string& text, const std::string& option, std::size_t min_count,
-                            std::size_t max_count) {
-    std::vector<double> v;
-    std::stringstream ss(text);
-    std::string item;
-    while (std::getline(ss, item, ',')) {
-        char* end = nullptr;
-        const double x = std::strtod(item.c_str(), &end);
-        if (item.empty() || *end != '\0' || !std::isfinite(x))
-            throw InputError(option, "\"" + text + "\": \"" + item + "\" is not a number");
-        v.push_back(x);
-    }
-    if (v.size() < min_count || v.size() > max_count)
-        throw InputError(option, "\"" + text + "\" has " + std::to_string(v.size()) + " numbers, expected " +
-                                     (min_count == max_count ? std::to_string(min_count)
-                                                             : std::to_string(min_count) + " or " +
-                                                                   std::to_string(max_count)));
-    return v;
-}
+constexpr const char* k_site_form = "LAT,LON,H: degrees and metres (ellipsoidal height)";
+constexpr const char* k_point_form = "X,Y: scene CRS metres";
 
 /// RFC 4180 quoting for names with commas or quotes.
 std::string csv_field(const std::string& s) {
@@ -89,10 +72,10 @@ int sky_command(const SkyArgs& a) {
         Vec2 xy;
         double above = a.agl_m.value_or(1.5);
         if (!a.point.empty()) {
-            const auto v = numbers(a.point, "--point", 2, 2);
+            const auto v = geo::parse_numbers(a.point, "--point", k_point_form, 2, 2);
             xy = {v[0], v[1]};
         } else {
-            const auto v = numbers(a.site, "--site", 3, 3);
+            const auto v = geo::parse_numbers(a.site, "--site", k_site_form, 3, 3);
             xy = scenarios::scene_xy_from_geodetic(*scene, {v[0], v[1], v[2]});
             if (!a.agl_m) {
                 // No geoid model: the ellipsoidal height becomes a scene height only through the given undulation.
@@ -117,13 +100,13 @@ int sky_command(const SkyArgs& a) {
         point = scenarios::place_point(*scene, xy, above, a.geoid_undulation_m);
         site = point->geodetic;
         if (!a.site.empty() && a.point.empty()) {
-            const auto v = numbers(a.site, "--site", 3, 3);
+            const auto v = geo::parse_numbers(a.site, "--site", k_site_form, 3, 3);
             site = {v[0], v[1], v[2]};  // look angles from the site as given (ellipsoidal height)
         }
     } else {
         if (!a.point.empty()) throw InputError("--point", "a scene point needs --scene SCENARIO.toml");
         if (a.agl_m) throw InputError("--agl", "a height above the surface needs --scene SCENARIO.toml");
-        const auto v = numbers(a.site, "--site", 3, 3);
+        const auto v = geo::parse_numbers(a.site, "--site", k_site_form, 3, 3);
         site = {v[0], v[1], v[2]};
     }
     if (!(site.lat_deg >= -90 && site.lat_deg <= 90))

@@ -7,13 +7,12 @@
 #include <set>
 #include <sstream>
 
+#include "umbra/base/constants.hpp"
 #include "umbra/base/error.hpp"
 
 namespace umbra::geo {
 
 namespace {
-
-constexpr double k_deg2rad = 0.017453292519943295769236907684886;
 
 std::string num(double x) {
     char buf[64];
@@ -25,7 +24,6 @@ std::string num(double x) {
 std::vector<double> spec_numbers(const std::string& text, const std::string& option, const std::string& form,
                                  std::size_t min_count, std::size_t max_count, std::string& name) {
     const auto colon = text.find(':');
-    const std::string numbers = text.substr(0, colon);
     name.clear();
     if (colon != std::string::npos) {
         name = text.substr(colon + 1);
@@ -33,21 +31,7 @@ std::vector<double> spec_numbers(const std::string& text, const std::string& opt
         name = b == std::string::npos ? "" : name.substr(b, e - b + 1);
         if (name.empty()) throw InputError(option, "\"" + text + "\": empty name after ':' (expected " + form + ")");
     }
-    std::vector<double> v;
-    std::stringstream ss(numbers);
-    std::string item;
-    while (std::getline(ss, item, ',')) {
-        char* end = nullptr;
-        const double x = std::strtod(item.c_str(), &end);
-        if (item.empty() || *end != '\0' || !std::isfinite(x))
-            throw InputError(option, "\"" + text + "\": \"" + item + "\" is not a number (expected " + form + ")");
-        v.push_back(x);
-    }
-    if (!numbers.empty() && numbers.back() == ',')
-        throw InputError(option, "\"" + text + "\": trailing comma (expected " + form + ")");
-    if (v.size() < min_count || v.size() > max_count)
-        throw InputError(option, "\"" + text + "\" has " + std::to_string(v.size()) + " number(s), expected " + form);
-    return v;
+    return parse_numbers(text.substr(0, colon), option, form, min_count, max_count, text);
 }
 
 class FixedEphemeris final : public Ephemeris {
@@ -79,10 +63,30 @@ private:
 
 }  // namespace
 
+std::vector<double> parse_numbers(const std::string& text, const std::string& option, const std::string& form,
+                                  std::size_t min_count, std::size_t max_count, const std::string& quoted) {
+    const std::string& shown = quoted.empty() ? text : quoted;
+    std::vector<double> v;
+    std::stringstream ss(text);
+    std::string item;
+    while (std::getline(ss, item, ',')) {
+        char* end = nullptr;
+        const double x = std::strtod(item.c_str(), &end);
+        if (item.empty() || *end != '\0' || !std::isfinite(x))
+            throw InputError(option, "\"" + shown + "\": \"" + item + "\" is not a number (expected " + form + ")");
+        v.push_back(x);
+    }
+    if (!text.empty() && text.back() == ',')
+        throw InputError(option, "\"" + shown + "\": trailing comma (expected " + form + ")");
+    if (v.size() < min_count || v.size() > max_count)
+        throw InputError(option, "\"" + shown + "\" has " + std::to_string(v.size()) + " number(s), expected " + form);
+    return v;
+}
+
 Vec3 geostationary_ecef(double lon_deg, const std::string& what) {
     if (!(std::isfinite(lon_deg) && lon_deg >= -180.0 && lon_deg <= 180.0))
         throw InputError(what, "longitude " + num(lon_deg) + " is not in [-180, 180] degrees east");
-    const double l = lon_deg * k_deg2rad;
+    const double l = lon_deg * rad_per_deg;
     return {k_geostationary_radius_m * std::cos(l), k_geostationary_radius_m * std::sin(l), 0.0};
 }
 

@@ -45,7 +45,7 @@ void write_geotiff(const std::string& path, const RasterGrid& grid, const std::s
     OGRSpatialReference srs;
     if (!crs_wkt.empty()) {
         if (srs.importFromWkt(crs_wkt.c_str()) != OGRERR_NONE)
-            throw InputError(path, "the scene CRS is not valid WKT: '" + crs_wkt.substr(0, 80) + "'");
+            throw InputError(path, "the CRS is not valid WKT: '" + crs_wkt.substr(0, 80) + "'");
         srs.SetAxisMappingStrategy(OAMS_TRADITIONAL_GIS_ORDER);
     }
     GDALDriver* driver = GetGDALDriverManager()->GetDriverByName("GTiff");

@@ -8,44 +8,40 @@
 
 #include <cmath>
 
+#include "umbra/base/constants.hpp"
+
 namespace umbra::geo {
 
 namespace {
 
-constexpr double k_pi = 3.14159265358979323846;
-constexpr double k_two_pi = 2.0 * k_pi;
 constexpr double k_x2o3 = 2.0 / 3.0;
 
 struct GravityConstants {
     double tumin, mu, radiusearthkm, xke, j2, j3, j4, j3oj2;
 };
 
+/// The constants of sgp4unit's getgravconst: μ [km³/s²], Earth radius [km], J2, J3, J4; xke [1/min] as given by
+/// Spacetrack Report #3 for wgs72_old, else from μ and the radius: xke = 60 / sqrt(R³/μ).
 GravityConstants gravity_constants(GravityModel model) {
     GravityConstants g{};
+    const auto set = [&g](double mu, double radius_km, double j2, double j3, double j4) {
+        g.mu = mu;
+        g.radiusearthkm = radius_km;
+        g.xke = 60.0 / std::sqrt(g.radiusearthkm * g.radiusearthkm * g.radiusearthkm / g.mu);
+        g.j2 = j2;
+        g.j3 = j3;
+        g.j4 = j4;
+    };
     switch (model) {
         case GravityModel::wgs72_old:  // Spacetrack Report #3 low-precision values
-            g.mu = 398600.79964;
-            g.radiusearthkm = 6378.135;
+            set(398600.79964, 6378.135, 0.001082616, -0.00000253881, -0.00000165597);
             g.xke = 0.0743669161;
-            g.j2 = 0.001082616;
-            g.j3 = -0.00000253881;
-            g.j4 = -0.00000165597;
             break;
         case GravityModel::wgs72:
-            g.mu = 398600.8;
-            g.radiusearthkm = 6378.135;
-            g.xke = 60.0 / std::sqrt(g.radiusearthkm * g.radiusearthkm * g.radiusearthkm / g.mu);
-            g.j2 = 0.001082616;
-            g.j3 = -0.00000253881;
-            g.j4 = -0.00000165597;
+            set(398600.8, 6378.135, 0.001082616, -0.00000253881, -0.00000165597);
             break;
         case GravityModel::wgs84:
-            g.mu = 398600.5;
-            g.radiusearthkm = 6378.137;
-            g.xke = 60.0 / std::sqrt(g.radiusearthkm * g.radiusearthkm * g.radiusearthkm / g.mu);
-            g.j2 = 0.00108262998905;
-            g.j3 = -0.00000253215306;
-            g.j4 = -0.00000161098761;
+            set(398600.5, 6378.137, 0.00108262998905, -0.00000253215306, -0.00000161098761);
             break;
     }
     g.tumin = 1.0 / g.xke;
@@ -128,7 +124,7 @@ DeepCommon dscom(Record& r, double epoch, double ep, double argpp, double tc, do
     r.pgho = 0.0;
     r.pho = 0.0;
     c.day = epoch + 18261.5 + tc / 1440.0;
-    const double xnodce = std::fmod(4.5236020 - 9.2422029e-4 * c.day, k_two_pi);
+    const double xnodce = std::fmod(4.5236020 - 9.2422029e-4 * c.day, two_pi);
     const double stem = std::sin(xnodce);
     const double ctem = std::cos(xnodce);
     const double zcosil = 0.91375164 - 0.03568096 * ctem;
@@ -221,8 +217,8 @@ DeepCommon dscom(Record& r, double epoch, double ep, double argpp, double tc, do
         }
     }
 
-    r.zmol = std::fmod(4.7199672 + 0.22997150 * c.day - c.gam, k_two_pi);
-    r.zmos = std::fmod(6.2565837 + 0.017201977 * c.day, k_two_pi);
+    r.zmol = std::fmod(4.7199672 + 0.22997150 * c.day - c.gam, two_pi);
+    r.zmos = std::fmod(6.2565837 + 0.017201977 * c.day, two_pi);
 
     // Solar periodic coefficients.
     r.se2 = 2.0 * c.ss1 * c.ss6;
@@ -317,21 +313,21 @@ void dpper(const Record& r, double t, bool init, PeriodicElements& p) {
         const double dbet = -ph * sinop + pinc * cosip * cosop;
         alfdp = alfdp + dalf;
         betdp = betdp + dbet;
-        p.nodep = std::fmod(p.nodep, k_two_pi);
+        p.nodep = std::fmod(p.nodep, two_pi);
         // AFSPC-compatible mode wraps the node, which is used without a trigonometric function next.
-        if (p.nodep < 0.0 && r.mode == Sgp4OpsMode::afspc) p.nodep = p.nodep + k_two_pi;
+        if (p.nodep < 0.0 && r.mode == Sgp4OpsMode::afspc) p.nodep = p.nodep + two_pi;
         double xls = p.mp + p.argpp + cosip * p.nodep;
         const double dls = pl + pgh - pinc * p.nodep * sinip;
         xls = xls + dls;
-        xls = std::fmod(xls, k_two_pi);  // the 2020 reference code keeps this reduction
+        xls = std::fmod(xls, two_pi);  // the 2020 reference code keeps this reduction
         const double xnoh = p.nodep;
         p.nodep = std::atan2(alfdp, betdp);
-        if (p.nodep < 0.0 && r.mode == Sgp4OpsMode::afspc) p.nodep = p.nodep + k_two_pi;
-        if (std::fabs(xnoh - p.nodep) > k_pi) {
+        if (p.nodep < 0.0 && r.mode == Sgp4OpsMode::afspc) p.nodep = p.nodep + two_pi;
+        if (std::fabs(xnoh - p.nodep) > pi) {
             if (p.nodep < xnoh)
-                p.nodep = p.nodep + k_two_pi;
+                p.nodep = p.nodep + two_pi;
             else
-                p.nodep = p.nodep - k_two_pi;
+                p.nodep = p.nodep - two_pi;
         }
         p.mp = p.mp + pl;
         p.argpp = xls - p.mp - cosip * p.nodep;
@@ -360,7 +356,7 @@ void dsinit(Record& r, const DeepCommon& c, double tc, double xpidot, double ecc
     const double sls = -zns * c.ss3 * (c.sz1 + c.sz3 - 14.0 - 6.0 * emsq);
     const double sghs = c.ss4 * zns * (c.sz31 + c.sz33 - 6.0);
     double shs = -zns * c.ss2 * (c.sz21 + c.sz23);
-    if (inclm < 5.2359877e-2 || inclm > k_pi - 5.2359877e-2) shs = 0.0;  // sgp4fix for 180° inclination
+    if (inclm < 5.2359877e-2 || inclm > pi - 5.2359877e-2) shs = 0.0;  // sgp4fix for 180° inclination
     if (sinim != 0.0) shs = shs / sinim;
     const double sgs = sghs - cosim * shs;
 
@@ -370,7 +366,7 @@ void dsinit(Record& r, const DeepCommon& c, double tc, double xpidot, double ecc
     r.dmdt = sls - znl * c.s3 * (c.z1 + c.z3 - 14.0 - 6.0 * emsq);
     const double sghl = c.s4 * znl * (c.z31 + c.z33 - 6.0);
     double shll = -znl * c.s2 * (c.z21 + c.z23);
-    if (inclm < 5.2359877e-2 || inclm > k_pi - 5.2359877e-2) shll = 0.0;
+    if (inclm < 5.2359877e-2 || inclm > pi - 5.2359877e-2) shll = 0.0;
     r.domdt = sgs + sghl;
     r.dnodt = shs;
     if (sinim != 0.0) {
@@ -379,7 +375,7 @@ void dsinit(Record& r, const DeepCommon& c, double tc, double xpidot, double ecc
     }
 
     // Resonance terms (the secular updates at t = 0 of the reference code change nothing and are left out).
-    const double theta = std::fmod(r.gsto + tc * rptim, k_two_pi);
+    const double theta = std::fmod(r.gsto + tc * rptim, two_pi);
     if (r.irez == 0) return;
     const double aonv = std::pow(nm / r.g.xke, k_x2o3);
 
@@ -452,7 +448,7 @@ void dsinit(Record& r, const DeepCommon& c, double tc, double xpidot, double ecc
         temp = 2.0 * temp1 * root54;
         r.d5421 = temp * f542 * g521;
         r.d5433 = temp * f543 * g533;
-        r.xlamo = std::fmod(r.mo + r.nodeo + r.nodeo - theta - theta, k_two_pi);
+        r.xlamo = std::fmod(r.mo + r.nodeo + r.nodeo - theta - theta, two_pi);
         r.xfact = r.mdot + r.dmdt + 2.0 * (r.nodedot + r.dnodt - rptim) - r.no_unkozai;
     }
 
@@ -468,7 +464,7 @@ void dsinit(Record& r, const DeepCommon& c, double tc, double xpidot, double ecc
         r.del2 = 2.0 * r.del1 * f220 * g200 * q22;
         r.del3 = 3.0 * r.del1 * f330 * g300 * q33 * aonv;
         r.del1 = r.del1 * f311 * g310 * q31 * aonv;
-        r.xlamo = std::fmod(r.mo + r.nodeo + r.argpo - theta, k_two_pi);
+        r.xlamo = std::fmod(r.mo + r.nodeo + r.argpo - theta, two_pi);
         r.xfact = r.mdot + xpidot - rptim + r.dmdt + r.domdt + r.dnodt - r.no_unkozai;
     }
 }
@@ -480,7 +476,7 @@ void dspace(const Record& r, double tc, MeanState& m) {
                  stepp = 720.0, stepn = -720.0, step2 = 259200.0;
 
     m.dndt = 0.0;
-    const double theta = std::fmod(r.gsto + tc * rptim, k_two_pi);
+    const double theta = std::fmod(r.gsto + tc * rptim, two_pi);
     m.em = m.em + r.dedt * m.t;
     m.inclm = m.inclm + r.didt * m.t;
     m.argpm = m.argpm + r.domdt * m.t;
@@ -592,10 +588,10 @@ TemeState propagate_record(const Record& r, double tsince) {
     if (m.em < 1.0e-6) m.em = 1.0e-6;  // avoid a divide by zero
     m.mm = m.mm + r.no_unkozai * templ;
     double xlm = m.mm + m.argpm + m.nodem;
-    m.nodem = std::fmod(m.nodem, k_two_pi);
-    m.argpm = std::fmod(m.argpm, k_two_pi);
-    xlm = std::fmod(xlm, k_two_pi);
-    m.mm = std::fmod(xlm - m.argpm - m.nodem, k_two_pi);
+    m.nodem = std::fmod(m.nodem, two_pi);
+    m.argpm = std::fmod(m.argpm, two_pi);
+    xlm = std::fmod(xlm, two_pi);
+    m.mm = std::fmod(xlm - m.argpm - m.nodem, two_pi);
 
     // Lunar-solar periodics.
     PeriodicElements p{m.em, m.inclm, m.nodem, m.argpm, m.mm};
@@ -608,8 +604,8 @@ TemeState propagate_record(const Record& r, double tsince) {
         xincp = p.inclp;
         if (xincp < 0.0) {
             xincp = -xincp;
-            p.nodep = p.nodep + k_pi;
-            p.argpp = p.argpp - k_pi;
+            p.nodep = p.nodep + pi;
+            p.argpp = p.argpp - pi;
         }
         if (p.ep < 0.0 || p.ep > 1.0) {
             out.error = Sgp4Error::perturbed_eccentricity;
@@ -630,7 +626,7 @@ TemeState propagate_record(const Record& r, double tsince) {
     const double xl = p.mp + p.argpp + p.nodep + temp * xlcof * axnl;
 
     // Kepler's equation in the (axnl, aynl) form, corrections limited to 0.95 rad, at most 10 iterations.
-    const double u = std::fmod(xl - p.nodep, k_two_pi);
+    const double u = std::fmod(xl - p.nodep, two_pi);
     double eo1 = u, tem5 = 9999.9, sineo1 = 0.0, coseo1 = 0.0;
     for (int ktr = 1; std::fabs(tem5) >= 1.0e-12 && ktr <= 10; ++ktr) {
         sineo1 = std::sin(eo1);
@@ -728,9 +724,9 @@ void initialise(Record& r) {
         const double ds70 = std::floor(ts70 + 1.0e-8);
         const double tfrac = ts70 - ds70;
         const double c1 = 1.72027916940703639e-2, thgr70 = 1.7321343856509374, fk5r = 5.07551419432269442e-15;
-        const double c1p2p = c1 + k_two_pi;
-        r.gsto = std::fmod(thgr70 + c1 * ds70 + c1p2p * tfrac + ts70 * ts70 * fk5r, k_two_pi);
-        if (r.gsto < 0.0) r.gsto += k_two_pi;
+        const double c1p2p = c1 + two_pi;
+        r.gsto = std::fmod(thgr70 + c1 * ds70 + c1p2p * tfrac + ts70 * ts70 * fk5r, two_pi);
+        if (r.gsto < 0.0) r.gsto += two_pi;
     } else {
         r.gsto = gmst_rad(epoch + 2433281.5);  // IAU-82 (Vallado's gstime)
     }
@@ -800,7 +796,7 @@ void initialise(Record& r) {
         r.x7thm1 = 7.0 * cosio2 - 1.0;
 
         // Deep space for periods of 225 min and more.
-        if ((2 * k_pi / r.no_unkozai) >= 225.0) {
+        if ((2 * pi / r.no_unkozai) >= 225.0) {
             r.deep = true;
             r.isimp = 1;
             const double tc = 0.0;
@@ -843,8 +839,8 @@ Sgp4::Sgp4(const Tle& tle, GravityModel gravity, Sgp4OpsMode mode) : m_rec(std::
     r.tle = tle;
     r.g = gravity_constants(gravity);
     r.mode = mode;
-    const double deg2rad = k_pi / 180.0;
-    const double xpdotp = 1440.0 / (2.0 * k_pi);  // rev/day → rad/min
+    const double deg2rad = pi / 180.0;
+    const double xpdotp = 1440.0 / (2.0 * pi);  // rev/day → rad/min
     r.no_kozai = tle.mean_motion_rev_per_day / xpdotp;
     r.bstar = tle.bstar_per_earth_radius;
     r.inclo = tle.inclination_deg * deg2rad;

@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <sstream>
 
+#include "umbra/base/constants.hpp"
 #include "umbra/base/error.hpp"
 
 namespace umbra::geo {
@@ -13,7 +14,6 @@ namespace umbra::geo {
 namespace {
 
 constexpr double k_day_s = 86400.0;
-constexpr double k_two_pi = 6.283185307179586476925286766559;
 
 bool is_leap_year(int y) { return (y % 4 == 0 && y % 100 != 0) || y % 400 == 0; }
 
@@ -229,8 +229,8 @@ double gmst_rad(double jd_ut1) {
     const double tut1 = (jd_ut1 - 2451545.0) / 36525.0;
     double temp = -6.2e-6 * tut1 * tut1 * tut1 + 0.093104 * tut1 * tut1 +
                   (876600.0 * 3600 + 8640184.812866) * tut1 + 67310.54841;
-    temp = std::fmod(temp * (k_two_pi / 360.0) / 240.0, k_two_pi);  // 360°/86400 s = 1/240 °/s
-    if (temp < 0.0) temp += k_two_pi;
+    temp = std::fmod(temp * (two_pi / 360.0) / 240.0, two_pi);  // 360°/86400 s = 1/240 °/s
+    if (temp < 0.0) temp += two_pi;
     return temp;
 }
 
@@ -243,8 +243,8 @@ double gmst_rad(const UtcTime& ut1) {
     const double frac_s = ut1.seconds_of_day() - 43200.0;
     double temp = -6.2e-6 * tut1 * tut1 * tut1 + 0.093104 * tut1 * tut1 + frac_s + 8640184.812866 * tut1 +
                   67310.54841;
-    temp = std::fmod(temp * (k_two_pi / 360.0) / 240.0, k_two_pi);
-    if (temp < 0.0) temp += k_two_pi;
+    temp = std::fmod(temp * (two_pi / 360.0) / 240.0, two_pi);
+    if (temp < 0.0) temp += two_pi;
     return temp;
 }
 

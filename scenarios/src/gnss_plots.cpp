@@ -17,13 +17,7 @@
 namespace umbra::scenarios {
 namespace {
 
-using internal::Canvas;
-using internal::draw_text;
-using internal::encode_png;
-using internal::Rgb;
-using internal::text_width;
-using internal::viridis;
-using internal::wrap_text;
+using namespace internal;  // the canvas, its text, the colour map
 constexpr Rgb kInk{30, 30, 30}, kGrid{200, 200, 200}, kMaskGrey{150, 150, 150}, kNoData{190, 190, 190},
     kLos{0, 150, 60}, kNlos{215, 40, 40}, kUnknown{40, 90, 200}, kSky{245, 248, 255};
 constexpr int kScale = 2;

@@ -19,17 +19,10 @@
 namespace umbra::scenarios {
 namespace {
 
-using internal::Canvas;
-using internal::draw_text;
-using internal::encode_png;
-using internal::Rgb;
-using internal::text_width;
-using internal::viridis;
-using internal::wrap_text;
+using namespace internal;  // the canvas, its text, the colour map
 
 constexpr Rgb kWhite{255, 255, 255}, kInk{30, 30, 30}, kFrame{90, 90, 90}, kNoDataGrey{190, 190, 190},
     kNote{80, 80, 80};
-using internal::kTextScale;
 constexpr int kLineHeight = (internal::kGlyphHeight + 2) * kTextScale;
 constexpr int kMapLongSide = 800;                   // target size of the map's longer side, px
 

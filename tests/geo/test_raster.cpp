@@ -1,10 +1,13 @@
-// geo: GDAL readers and frames, against files whose content is documented (SOURCE.txt) and hand-made inputs.
+// geo: GDAL readers and the GeoTIFF writer, CRS transforms and frames, against files whose content is documented
+// (SOURCE.txt) and hand-made inputs.
 #include <catch2/catch.hpp>
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include "umbra/base/error.hpp"
 #include "umbra/geo/crs.hpp"
@@ -193,4 +196,65 @@ TEST_CASE("frames: ECEF/ENU round trip and convergence of the British National G
     const auto grid = geo::read_elevation_grid(std::string(UMBRA_SCENARIOS_DIR) + "/taunton/data/dtm.tif");
     const double gamma = geo::grid_convergence_deg(grid.crs_wkt, 321900, 129900);
     CHECK(std::abs(gamma - (-0.868)) < 0.02);
+}
+
+TEST_CASE("crs: projected ↔ geodetic round trip in the British National Grid", "[geo][crs]") {
+    const auto grid = geo::read_elevation_grid(std::string(UMBRA_SCENARIOS_DIR) + "/taunton/data/dtm.tif");
+    const geo::GeodeticPoint p = geo::geodetic_from_projected(grid.crs_wkt, 321900, 129900, 42.0);
+    // Taunton, Somerset: about 51.06° N, 3.11° W; the height is passed through.
+    CHECK(p.lat_deg == Approx(51.06).margin(0.02));
+    CHECK(p.lon_deg == Approx(-3.11).margin(0.02));
+    CHECK(p.height_m == 42.0);
+    // The inverse ignores the height: round trip from height 0 (the OSGB36 datum shift depends on it, by mm).
+    const geo::GeodeticPoint p0 = geo::geodetic_from_projected(grid.crs_wkt, 321900, 129900, 0);
+    const Vec2 back = geo::projected_from_geodetic(grid.crs_wkt, p0);
+    CHECK(std::abs(back.x - 321900) < 1e-3);
+    CHECK(std::abs(back.y - 129900) < 1e-3);
+    CHECK_THROWS_AS(geo::projected_from_geodetic("NOT WKT", p), InputError);
+    CHECK_THROWS_AS(geo::geodetic_from_projected("NOT WKT", 0, 0, 0), InputError);
+}
+
+TEST_CASE("write_geotiff: bands in order, non-finite values as NoData, CRS; nothing left on failure", "[geo][geotiff]") {
+    const std::string dir = std::string(UMBRA_BINARY_DIR) + "/test_geotiff";
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    const auto dtm = geo::read_elevation_grid(std::string(UMBRA_SCENARIOS_DIR) + "/taunton/data/dtm.tif");
+    geo::RasterGrid g;
+    g.cols = 4, g.rows = 2, g.origin_x = 321000, g.origin_y = 130800, g.spacing_m = 5;
+    geo::RasterBand& a = g.add_band("a", "m");
+    for (std::size_t i = 0; i < a.values.size(); ++i) a.values[i] = float(i);
+    a.values[1] = INFINITY;
+    g.add_band("b", "").values[6] = 7.5f;  // the rest NaN
+    CHECK(g.find_band("b") == &g.bands[1]);
+    CHECK(g.find_band("c") == nullptr);
+    CHECK_THROWS_AS(g.band("c"), InternalError);
+    CHECK(g.cell_x(0) == 321002.5);
+    CHECK(g.cell_y(1) == 130792.5);
+    const std::string path = dir + "/grid.tif";
+    geo::write_geotiff(path, g, dtm.crs_wkt);
+
+    // Read back as an elevation grid (band 1): NoData where the value was not finite, and the georeferencing.
+    const auto back = geo::read_elevation_grid(path);
+    CHECK(back.cols == 4);
+    CHECK(back.rows == 2);
+    CHECK(back.origin_x == 321000);
+    CHECK(back.cell_dx == 5);
+    CHECK_THAT(geo::crs_name(back.crs_wkt), Contains("British National Grid"));
+    CHECK(back.is_valid(0, 0));
+    CHECK(!back.is_valid(1, 0));
+    CHECK(back.height_m[back.index(3, 1)] == 7.0);
+    CHECK(std::vector<std::string>{"grid.tif"} == [&] {
+        std::vector<std::string> names;
+        for (const auto& e : std::filesystem::directory_iterator(dir)) names.push_back(e.path().filename().string());
+        return names;
+    }());
+
+    // A bad CRS leaves the previous file alone and no temporary behind.
+    CHECK_THROWS_AS(geo::write_geotiff(path, g, "NOT WKT"), InputError);
+    std::size_t files = 0;
+    for (const auto& e : std::filesystem::directory_iterator(dir)) files += e.path().filename() == "grid.tif" ? 1 : 100;
+    CHECK(files == 1);
+    // A band of the wrong size is a caller's bug.
+    g.bands[1].values.pop_back();
+    CHECK_THROWS_AS(geo::write_geotiff(path, g, ""), InternalError);
 }

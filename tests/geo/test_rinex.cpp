@@ -11,6 +11,7 @@
 #include <string>
 
 #include "umbra/geo/ephemeris.hpp"
+#include "umbra/base/constants.hpp"
 #include "umbra/base/error.hpp"
 #include "umbra/geo/look_angles.hpp"
 #include "umbra/geo/rinex.hpp"
@@ -195,7 +196,7 @@ TEST_CASE("SGP4 on the GPS TLEs agrees with the broadcast ephemerides", "[geo][r
         const auto b = geo::look_angles(site, sgp4.propagate_ecef(geo::utc_from_gps(tg)).position_m);
         const Vec3 da = geo::enu_direction_from_az_el(a.az_deg, a.el_deg);
         const Vec3 db = geo::enu_direction_from_az_el(b.az_deg, b.el_deg);
-        const double ang_deg = std::acos(std::min(1.0, dot(da, db))) * 180.0 / M_PI;
+        const double ang_deg = std::acos(std::min(1.0, dot(da, db))) * 180.0 / umbra::pi;
         INFO("PRN " << prn);
         CHECK(ang_deg < 0.03);
     }

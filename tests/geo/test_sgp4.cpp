@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "umbra/base/constants.hpp"
 #include "umbra/base/error.hpp"
 #include "umbra/geo/look_angles.hpp"
 #include "umbra/geo/sgp4.hpp"
@@ -258,7 +259,7 @@ TEST_CASE("AFSPC operation mode stays close to the improved mode", "[geo][sgp4]"
 TEST_CASE("TEME to Earth-fixed rotation and look angles", "[geo][sgp4][look]") {
     // A rotation by GMST about z: at gmst = 90° the TEME x axis becomes −y.
     Vec3 r, v;
-    geo::ecef_from_teme({7000, 0, 0}, {0, 7.5, 0}, M_PI / 2, r, v);
+    geo::ecef_from_teme({7000, 0, 0}, {0, 7.5, 0}, umbra::pi / 2, r, v);
     CHECK(r.x == Approx(0).margin(1e-9));
     CHECK(r.y == Approx(-7000));
     CHECK(v.x == Approx(7.5 - 7.29211514670698e-5 * 7000));  // inertial minus ω × r

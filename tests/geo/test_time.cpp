@@ -4,6 +4,7 @@
 #include <cmath>
 #include <string>
 
+#include "umbra/base/constants.hpp"
 #include "umbra/base/error.hpp"
 #include "umbra/geo/time.hpp"
 
@@ -66,8 +67,8 @@ TEST_CASE("GPS time and the leap second table", "[geo][time][gps]") {
 TEST_CASE("GMST (IAU-82) against Vallado's examples", "[geo][time][gmst]") {
     // Vallado (2013) example 3-5: 1992-08-20 12:14 UT1 → GMST 152.578787886°.
     const auto t = geo::UtcTime::from_calendar(1992, 8, 20, 12, 14);
-    CHECK(geo::gmst_rad(t) * 180.0 / M_PI == Approx(152.578787886).margin(1e-8));
+    CHECK(geo::gmst_rad(t) * 180.0 / umbra::pi == Approx(152.578787886).margin(1e-8));
     CHECK(geo::gmst_rad(t.julian_date()) == Approx(geo::gmst_rad(t)).margin(1e-9));
     // At J2000.0 GMST = 67310.54841 s = 280.46061837°.
-    CHECK(geo::gmst_rad(2451545.0) * 180.0 / M_PI == Approx(280.46061837).margin(1e-8));
+    CHECK(geo::gmst_rad(2451545.0) * 180.0 / umbra::pi == Approx(280.46061837).margin(1e-8));
 }

@@ -30,6 +30,12 @@ Vec3 geostationary_ecef(double lon_deg, const std::string& what = "geostationary
 Vec3 ecef_from_azel(const GeodeticPoint& site, double az_deg, double el_deg, double range_m,
                     const std::string& what = "azimuth/elevation");
 
+/// Parses the comma-separated numbers of an option value ("51.06,-3.11,60"): between `min_count` and `max_count`
+/// finite numbers. Throws InputError naming `option`, the value (`quoted` when given: the whole text the numbers
+/// were cut from) and the expected `form` for an empty item, a non-number, a trailing comma or a wrong count.
+std::vector<double> parse_numbers(const std::string& text, const std::string& option, const std::string& form,
+                                  std::size_t min_count, std::size_t max_count, const std::string& quoted = "");
+
 /// Parses "X,Y,Z[:NAME]" (ECEF metres). Default name "ECEF-<n>" (n = `ordinal`). Throws InputError naming `option`,
 /// the value and the expected form for a malformed text (three finite numbers needed).
 FixedSatellite parse_ecef_source(const std::string& text, const std::string& option = "--ecef", int ordinal = 1);
