@@ -34,8 +34,8 @@ struct SkyArgs {
     bool unhealthy = false, quiet = false;
 };
 
-constexpr const char* k_site_form = "LAT,LON,H: degrees and metres (ellipsoidal height)";
-constexpr const char* k_point_form = "X,Y: scene CRS metres";
+constexpr const char* k_site_form = "3 numbers LAT,LON,H (degrees, metres of ellipsoidal height)";
+constexpr const char* k_point_form = "2 numbers X,Y (scene CRS metres)";
 
 /// RFC 4180 quoting for names with commas or quotes.
 std::string csv_field(const std::string& s) {

@@ -2,8 +2,9 @@
 #pragma once
 #include <cmath>
 
-#include "umbra/geo/frames.hpp"
+#include "umbra/base/constants.hpp"
 #include "umbra/base/vec.hpp"
+#include "umbra/geo/frames.hpp"
 
 namespace umbra::geo {
 
@@ -21,15 +22,14 @@ inline LookAngles look_angles(const EnuFrame& site, const Vec3& target_ecef) {
     LookAngles out;
     out.range_m = norm(enu);
     const double horizontal = std::hypot(enu.x, enu.y);
-    constexpr double rad2deg = 57.295779513082320876798154814105;
     if (out.range_m == 0.0) {
         out.el_deg = 90.0;
         return out;
     }
-    out.el_deg = std::atan2(enu.z, horizontal) * rad2deg;
+    out.el_deg = std::atan2(enu.z, horizontal) * deg_per_rad;
     // Below ~1e-9 of the range the azimuth is numerically meaningless: report 0 for the zenith/nadir.
     if (horizontal > 1e-9 * out.range_m) {
-        out.az_deg = std::atan2(enu.x, enu.y) * rad2deg;
+        out.az_deg = std::atan2(enu.x, enu.y) * deg_per_rad;
         if (out.az_deg < 0.0) out.az_deg += 360.0;
         if (out.az_deg >= 360.0) out.az_deg -= 360.0;
     }
