@@ -5,15 +5,21 @@ set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# ccache, when installed, for every compile; CCACHE_BASEDIR makes paths relative to the source tree, so that every
+# clone on one machine shares the cache. An explicit -DCMAKE_CXX_COMPILER_LAUNCHER wins.
+find_program(UMBRA_CCACHE ccache)
+if(UMBRA_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${CMAKE_SOURCE_DIR} ${UMBRA_CCACHE})
+endif()
+
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
 # CTest must come before CGAL: CGAL's config turns BUILD_TESTING off otherwise.
 include(CTest)
-list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake" /usr/share/cmake/geographiclib)
+list(APPEND CMAKE_MODULE_PATH /usr/share/cmake/geographiclib)   # Debian's FindGeographicLib.cmake
 
-find_package(Threads REQUIRED)
 find_package(GDAL REQUIRED)                 # CMake's module: target GDAL::GDAL
 find_package(GeographicLib REQUIRED)        # Debian ships only the Find module: make a target
 if(NOT TARGET umbra_ext::GeographicLib)

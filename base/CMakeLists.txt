@@ -11,3 +11,7 @@ add_library(umbra_base
 add_library(umbra::base ALIAS umbra_base)
 target_include_directories(umbra_base PUBLIC include)
 target_link_libraries(umbra_base PRIVATE TBB::tbb umbra::warnings)
+
+# umbra/base/version.hpp, from project(VERSION ...): the one place the version is written.
+configure_file(version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/umbra/base/version.hpp @ONLY)
+target_include_directories(umbra_base PUBLIC ${CMAKE_CURRENT_BINARY_DIR}/generated)
