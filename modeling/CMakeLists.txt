@@ -1,29 +1,31 @@
+# umbra_modeling: buildings, terrain, slice reconstruction, scene decimation and exports.
+# Plain sources: no CGAL header, no CGAL compile flags.
 add_library(umbra_modeling
   src/terrain.cpp
   src/buildings.cpp
   src/mesh_checks.cpp
-  src/cdt.cpp            # CGAL: constrained Delaunay triangulation (see src/internal/cdt.hpp)
-  src/polygon_union.cpp  # CGAL: Boolean union of touching footprints (the expensive TU to compile)
-)
-add_library(umbra::modeling ALIAS umbra_modeling)
-target_include_directories(umbra_modeling PUBLIC include PRIVATE src)
-target_link_libraries(umbra_modeling PUBLIC umbra::geo PRIVATE umbra::warnings)
-# CGAL only where it is used (cdt.cpp, polygon_union.cpp); no public header includes it.
-target_link_libraries(umbra_modeling PRIVATE CGAL::CGAL)
-# Slice-contour reconstruction (issue 5): CGAL only in src/slices/delaunay.cpp.
-target_sources(umbra_modeling PRIVATE
+  src/primitives.cpp
   src/slices/model.cpp
   src/slices/reconstruct.cpp
-  src/slices/delaunay.cpp  # CGAL: 3-D Delaunay tetrahedra, self-intersection check
   src/contour_terrain.cpp
-)
-target_link_libraries(umbra_modeling PRIVATE nlohmann_json::nlohmann_json)
-# Scene decimation, evaluation, certificate and exports (issue 3); CGAL only in src/greedy_tin.cpp (Delaunay baseline).
-target_sources(umbra_modeling PRIVATE
   src/decimate.cpp
-  src/decimate_refine.cpp  # CGAL: refinement of terrain polygons (greedy insertion + vertex removal)
-  src/greedy_tin.cpp
   src/certificate.cpp
   src/scene_export.cpp
 )
-target_sources(umbra_modeling PRIVATE src/primitives.cpp)   # canonical-scene primitives (physics)
+add_library(umbra::modeling ALIAS umbra_modeling)
+target_include_directories(umbra_modeling PUBLIC include PRIVATE src)
+target_link_libraries(umbra_modeling
+  PUBLIC umbra::geo
+  PRIVATE umbra::warnings umbra_modeling_cgal nlohmann_json::nlohmann_json)
+
+# The translation units that include CGAL. Only they get CGAL's usage requirements (-frounding-math, GMP/MPFR
+# include paths); umbra_modeling links their objects. No public header includes CGAL.
+add_library(umbra_modeling_cgal OBJECT
+  src/cdt.cpp
+  src/polygon_union.cpp
+  src/slices/delaunay.cpp
+  src/decimate_refine.cpp
+  src/greedy_tin.cpp
+)
+target_include_directories(umbra_modeling_cgal PRIVATE include src)
+target_link_libraries(umbra_modeling_cgal PRIVATE umbra::geo umbra::warnings CGAL::CGAL)
