@@ -7,7 +7,10 @@ add_library(umbra_scenarios
   src/scene_build.cpp
   src/objects.cpp        # canonical scenes: flat / no terrain, [[objects]]
   src/gnss_plots.cpp
+  src/gnss_scene.cpp
+  src/gnss_receiver.cpp
   src/study.cpp
+  src/study_outputs.cpp
   src/run.cpp
 )
 add_library(umbra::scenarios ALIAS umbra_scenarios)

@@ -1,0 +1,143 @@
+// The stages of a constellation study and the data that passes between them, in the order run_gnss_study calls
+// them: satellites (ephemeris, selection) → scene (build_scene) → receivers → sky over the window → trace epochs →
+// aggregate per receiver → outputs → summary. Each stage reads only its arguments and reports progress on the
+// StageLog it is given.
+#pragma once
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "internal/progress.hpp"
+#include "umbra/geo/ephemeris.hpp"
+#include "umbra/geo/frames.hpp"
+#include "umbra/raytrace/tracer.hpp"
+#include "umbra/scenarios/gnss_receiver.hpp"
+#include "umbra/scenarios/run.hpp"
+#include "umbra/scenarios/scenario.hpp"
+#include "umbra/scenarios/scene_build.hpp"
+
+namespace umbra::scenarios::internal {
+
+/// The satellites of the study: the ephemeris (or the fixed geostationary set) and the selected ones.
+struct StudySatellites {
+    std::unique_ptr<geo::Ephemeris> ephemeris;
+    std::vector<std::size_t> chosen;     ///< indices into ephemeris->satellites(), as constellation.satellites selects
+    std::string sources;                 ///< where they come from, for messages: the ephemeris path or the key
+    std::vector<std::string> problems;   ///< skipped records, then satellites without a position (sky_over_window)
+};
+
+/// The study's receivers, with the order line-of-sight sweeps cast them in.
+struct StudyReceivers {
+    ReceiverSet set;
+    std::vector<std::size_t> sweep_order;  ///< receiver index of each sweep slot
+    std::vector<Vec3> sweep_positions;     ///< set.positions in sweep order (local frame, m)
+    std::vector<std::size_t> series;       ///< receivers with per-epoch outputs (named points), ascending
+};
+
+/// A satellite above the mask at one epoch, seen from the scene's origin.
+struct Visible {
+    std::size_t sat;       ///< index into the ephemeris
+    double az_deg, el_deg, range_m;  ///< true azimuth, elevation [deg]; slant range [m]
+    Vec3 direction;        ///< local frame, unit, towards the satellite
+    double eirp_dbw;
+};
+
+/// The epochs of the window and the satellites above the elevation mask at each.
+struct StudySky {
+    geo::GeodeticPoint origin_geo;              ///< the scene origin on the ground, WGS84
+    std::vector<geo::UtcTime> epochs;           ///< start, start + step, … up to end (included)
+    std::vector<std::vector<Visible>> visible;  ///< per epoch, in the order of StudySatellites::chosen
+    std::size_t visible_total = 0;              ///< satellite-epochs above the mask
+};
+
+/// The plane wave every satellite is traced as (direction, range and EIRP are set per satellite and epoch).
+struct StudySource {
+    raytrace::Source source;
+    bool polarization_written = false;  ///< source.polarization is in the scenario file
+};
+
+/// One (epoch, satellite) outcome at a series receiver.
+struct SeriesRow {
+    std::size_t epoch, sat;
+    double az_deg, el_deg, range_m;
+    int state;             ///< 1 LOS, 2 NLOS-only, 0 blocked
+    std::size_t n_paths;
+    double path_gain_db, cn0_dbhz, multipath_m, nlos_excess_m;  ///< NaN where there is no path
+};
+
+/// One epoch's satellite counts and DOP at a series receiver.
+struct EpochRow {
+    std::size_t epoch;
+    int los, nlos, blocked;
+    Dop dop;  ///< of the LOS satellites
+};
+
+/// |code multipath error| histogram bins per receiver (see the aggregate stage).
+inline constexpr int k_error_bins = 64;
+
+/// Per-receiver sums over the window, the series receivers' rows, and the work done.
+struct StudyTally {
+    std::vector<std::uint32_t> available, los, nlos, blocked;  ///< epochs available; satellite counts summed
+    std::vector<std::uint32_t> pdop_n, cn0_n;
+    std::vector<double> pdop_sum, cn0_sum;
+    std::vector<std::uint32_t> error_hist;  ///< k_error_bins per receiver
+    std::map<std::size_t, std::vector<SeriesRow>> series;    ///< series receiver → rows, epoch-major
+    std::map<std::size_t, std::vector<EpochRow>> epoch_rows; ///< series receiver → one row per epoch
+    std::uint64_t evaluations = 0, los_evaluations = 0, traces = 0;
+    double trace_s = 0, aggregate_s = 0;  ///< wall time in the tracer and in the per-receiver sums
+};
+
+/// The per-receiver results the outputs show (NaN where undefined: no PDOP epoch, no path).
+struct ReceiverFigures {
+    std::vector<double> availability_pct, mean_los, mean_nlos_only, mean_blocked, mean_pdop, p95_multipath_m,
+        mean_cn0_dbhz;
+};
+
+/// True when the study traces line of sight only (no reflections, no diffraction): sweeps instead of traces.
+inline bool los_only(const TraceConfig& trace) { return !trace.reflections && !trace.diffraction; }
+
+/// Stage 1: reads the ephemeris (or places the geostationary satellites) and selects the satellites.
+StudySatellites load_satellites(const Scenario& sc, StageLog& log);
+
+/// Stage 3: places the receivers, orders them for the sweeps, picks the series receivers.
+StudyReceivers place_study_receivers(const Scenario& sc, const BuiltScene& scene, StageLog& log);
+
+/// Stage 4: the epochs and the satellites above the mask at each; satellites without a position are added to
+/// sats.problems. Throws InputError when no satellite is above the mask at any epoch.
+StudySky sky_over_window(const Scenario& sc, const BuiltScene& scene, StudySatellites& sats, StageLog& log);
+
+/// The plane wave of the study's satellites (frequency, polarization; RHCP unless the file sets one).
+StudySource study_source(const Scenario& sc);
+
+/// Stage 5: traces every epoch's satellites over all receivers (one trace per distinct direction) and sums the
+/// outcomes per receiver. The sums do not depend on sc.trace.threads.
+StudyTally trace_epochs(const Scenario& sc, const BuiltScene& scene, const StudyReceivers& receivers,
+                        const StudySky& sky, const StudySource& source, StageLog& log);
+
+/// Stage 6: the per-receiver figures over `n_epochs` epochs.
+ReceiverFigures aggregate_receivers(const StudyTally& tally, std::size_t n_epochs);
+
+/// Everything a writer of the study's outputs reads.
+struct StudyResults {
+    const Scenario& sc;
+    const BuiltScene& scene;
+    const StudySatellites& sats;
+    const StudyReceivers& receivers;
+    const StudySky& sky;
+    const StudySource& source;
+    const StudyTally& tally;
+    const ReceiverFigures& figures;
+};
+
+/// Stage 7: maps (gnss.tif, PNGs), the receivers table, the series receivers' CSVs and plots, into `out`; returns
+/// the paths written.
+std::vector<std::string> write_study_outputs(const StudyResults& study, const std::filesystem::path& out, StageLog& log);
+
+/// Stage 8: summary.json in `out`, listing rr.outputs (summary.json last) and setting rr's figures; `total_s` is the run's wall time so far.
+void write_study_summary(const StudyResults& study, const std::filesystem::path& out, const StageLog& log,
+                         double total_s, RunResult& rr);
+
+}  // namespace umbra::scenarios::internal

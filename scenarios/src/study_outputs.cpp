@@ -1,0 +1,414 @@
+// The constellation study's outputs: gnss.tif and its PNG maps, the receivers table, the series receivers' CSVs,
+// time-series and sky plots, and summary.json (scenarios/README.md, GNSS study outputs).
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <limits>
+#include <map>
+
+#include <cpl_string.h>
+#include <gdal_priv.h>
+#include <nlohmann/json.hpp>
+
+#include "internal/files.hpp"
+#include "internal/gdal_util.hpp"
+#include "internal/study_stages.hpp"
+#include "internal/summary.hpp"
+#include "umbra/base/error.hpp"
+#include "umbra/geo/ephemeris.hpp"
+#include "umbra/scenarios/gnss_plots.hpp"
+#include "umbra/scenarios/gnss_scene.hpp"
+#include "umbra/scenarios/outputs.hpp"
+
+namespace umbra::scenarios {
+
+namespace {
+
+
+std::string safe_name(const std::string& s) {
+    std::string out;
+    for (char c : s) out += (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_') ? c : '_';
+    return out.empty() ? "point" : out;
+}
+
+std::string fmt(double v, int decimals) {
+    if (!std::isfinite(v)) return "";
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+    return buf;
+}
+
+/// Multi-band Float32 GeoTIFF (NoData −9999), written beside and renamed.
+void write_layers_geotiff(const std::string& path, const std::vector<std::pair<std::string, const MapLayer*>>& bands,
+                          const std::string& crs_wkt) {
+    UMBRA_CHECK(!bands.empty(), "no band to write");
+    const MapLayer& g = *bands.front().second;
+    internal::ensure_gdal_registered();
+    internal::GdalErrorScope errors;
+    GDALDriver* drv = GetGDALDriverManager()->GetDriverByName("GTiff");
+    if (!drv) throw InputError(path, "GDAL has no GTiff driver");
+    const std::string temp = internal::make_temp_beside(path);
+    internal::TempGuard guard(temp);
+    char** opts = CSLSetNameValue(nullptr, "COMPRESS", "LZW");
+    GDALDataset* ds = drv->Create(temp.c_str(), g.cols, g.rows, int(bands.size()), GDT_Float32, opts);
+    CSLDestroy(opts);
+    if (!ds) throw InputError(path, "cannot create the GeoTIFF: " + errors.last_message());
+    double gt[6] = {g.origin_x, g.spacing_m, 0, g.origin_y, 0, -g.spacing_m};
+    ds->SetGeoTransform(gt);
+    if (!crs_wkt.empty()) ds->SetProjection(crs_wkt.c_str());
+    bool ok = true;
+    for (std::size_t b = 0; b < bands.size(); ++b) {
+        std::vector<float> v = bands[b].second->values;
+        for (float& x : v)
+            if (std::isnan(x)) x = -9999.0f;
+        GDALRasterBand* band = ds->GetRasterBand(int(b) + 1);
+        band->SetNoDataValue(-9999.0);
+        band->SetDescription(bands[b].first.c_str());
+        ok = ok && band->RasterIO(GF_Write, 0, 0, g.cols, g.rows, v.data(), g.cols, g.rows, GDT_Float32, 0, 0,
+                                  nullptr) == CE_None;
+    }
+    GDALClose(ds);
+    if (!ok || errors.failed()) throw InputError(path, "cannot write the GeoTIFF: " + errors.last_message());
+    internal::commit_temp(temp, path);
+    guard.release();
+}
+
+/// The 2nd–98th percentile range of the finite values (for map colour scales).
+std::pair<double, double> robust_range(const std::vector<float>& v, double floor_lo, double min_span) {
+    std::vector<float> f;
+    for (float x : v)
+        if (std::isfinite(x)) f.push_back(x);
+    if (f.empty()) return {floor_lo, floor_lo + min_span};
+    std::sort(f.begin(), f.end());
+    double lo = f[std::size_t(0.02 * double(f.size() - 1))], hi = f[std::size_t(0.98 * double(f.size() - 1))];
+    lo = std::max(lo, floor_lo);
+    if (hi - lo < min_span) hi = lo + min_span;
+    return {lo, hi};
+}
+
+}  // namespace
+
+namespace internal {
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using Record = std::function<void(const fs::path&)>;
+
+/// gnss.tif (one band per figure over the receiver grid) and the PNG maps of availability, LOS count, PDOP and
+/// multipath.
+void write_maps(const StudyResults& study, const fs::path& out, const Record& record) {
+    const Scenario& sc = study.sc;
+    const auto& src = sc.source;
+    const auto& gc = sc.gnss;
+    const BuiltScene& scene = study.scene;
+    const ReceiverSet& rs = study.receivers.set;
+    const std::size_t n_rx = rs.positions.size();
+    const std::vector<std::size_t>& chosen = study.sats.chosen;
+    const auto& rx_avail = study.figures.availability_pct;
+    const auto& rx_los = study.figures.mean_los;
+    const auto& rx_nlos = study.figures.mean_nlos_only;
+    const auto& rx_blocked = study.figures.mean_blocked;
+    const auto& rx_pdop = study.figures.mean_pdop;
+    const auto& rx_p95 = study.figures.p95_multipath_m;
+    const auto& rx_cn0 = study.figures.mean_cn0_dbhz;
+    const CoverageGrid& cg = rs.coverage;
+    auto layer = [&](const std::vector<double>& v) {
+        MapLayer m;
+        m.cols = cg.cols;
+        m.rows = cg.rows;
+        m.origin_x = cg.origin_x;
+        m.origin_y = cg.origin_y;
+        m.spacing_m = cg.spacing_m;
+        m.values.assign(std::size_t(cg.cols) * std::size_t(cg.rows), std::numeric_limits<float>::quiet_NaN());
+        for (std::size_t i = 0; i < n_rx; ++i)
+            if (rs.cell[i] >= 0) m.values[std::size_t(rs.cell[i])] = float(v[i]);
+        return m;
+    };
+    const MapLayer l_avail = layer(rx_avail), l_los = layer(rx_los), l_nlos = layer(rx_nlos),
+                   l_blocked = layer(rx_blocked), l_pdop = layer(rx_pdop), l_p95 = layer(rx_p95),
+                   l_cn0 = layer(rx_cn0);
+    write_layers_geotiff((out / "gnss.tif").string(),
+                         {{"availability_pct", &l_avail}, {"mean_los", &l_los}, {"mean_nlos_only", &l_nlos},
+                          {"mean_blocked", &l_blocked}, {"mean_pdop", &l_pdop}, {"p95_multipath_m", &l_p95},
+                          {"mean_cn0_dbhz", &l_cn0}},
+                         scene.grid.crs_wkt);
+    record(out / "gnss.tif");
+    const std::string name = sc.name.empty() ? std::string("umbra") : sc.name;
+    const std::string window = geo::format_iso8601(src.start) + " to " + geo::format_iso8601(src.end);
+    char what[128];
+    std::snprintf(what, sizeof what, "%zu satellites, mask %g°", chosen.size(), src.elevation_mask_deg);
+    write_map_png((out / "availability.png").string(), l_avail,
+                  name + " — availability (>= " + std::to_string(gc.min_los_satellites) + " LOS satellites), " +
+                      window + ", " + what,
+                  "%", 0, 100);
+    record(out / "availability.png");
+    double max_los = 1;
+    for (double v : rx_los) max_los = std::max(max_los, v);
+    write_map_png((out / "mean_los.png").string(), l_los, name + " — mean number of LOS satellites, " + window,
+                  "satellites", 0, std::ceil(max_los));
+    record(out / "mean_los.png");
+    const auto pr = robust_range(l_pdop.values, 1.0, 1.0);
+    write_map_png((out / "mean_pdop.png").string(), l_pdop,
+                  name + " — mean PDOP over epochs with >= 4 LOS satellites (grey: never), " + window, "PDOP",
+                  pr.first, pr.second, true);
+    record(out / "mean_pdop.png");
+    const auto mr = robust_range(l_p95.values, 0.0, 1.0);
+    char mp_title[256];
+    std::snprintf(mp_title, sizeof mp_title,
+                  " — 95th percentile |code multipath error|, chip rate %.4g MHz, E-L spacing %g chip, ",
+                  gc.chip_rate_hz / 1e6, gc.correlator_spacing_chips);
+    write_map_png((out / "multipath_p95.png").string(), l_p95, name + mp_title + window, "m", 0.0, mr.second);
+    record(out / "multipath_p95.png");
+}
+
+/// gnss_receivers.csv: every receiver's position (scene CRS) and figures.
+void write_receivers_table(const StudyResults& study, const fs::path& out, const Record& record) {
+    const BuiltScene& scene = study.scene;
+    const ReceiverSet& rs = study.receivers.set;
+    const std::size_t n_rx = rs.positions.size();
+    const auto& rx_avail = study.figures.availability_pct;
+    const auto& rx_los = study.figures.mean_los;
+    const auto& rx_nlos = study.figures.mean_nlos_only;
+    const auto& rx_blocked = study.figures.mean_blocked;
+    const auto& rx_pdop = study.figures.mean_pdop;
+    const auto& rx_p95 = study.figures.p95_multipath_m;
+    const auto& rx_cn0 = study.figures.mean_cn0_dbhz;
+    std::string csv = "rx,name,x,y,z,availability_pct,mean_los,mean_nlos_only,mean_blocked,mean_pdop,"
+                      "p95_multipath_m,mean_cn0_dbhz\n";
+    for (std::size_t i = 0; i < n_rx; ++i) {
+        const Vec3& p = rs.positions[i];
+        csv += std::to_string(i) + "," + rs.names[i] + "," + fmt(p.x + scene.origin.x, 3) + "," +
+               fmt(p.y + scene.origin.y, 3) + "," + fmt(p.z + scene.origin.z, 3) + "," + fmt(rx_avail[i], 2) + "," +
+               fmt(rx_los[i], 3) + "," + fmt(rx_nlos[i], 3) + "," + fmt(rx_blocked[i], 3) + "," +
+               fmt(rx_pdop[i], 3) + "," + fmt(rx_p95[i], 3) + "," + fmt(rx_cn0[i], 2) + "\n";
+    }
+    write_file_atomically((out / "gnss_receivers.csv").string(), csv);
+    record(out / "gnss_receivers.csv");
+}
+
+/// The series receivers' time series: series_satellites.csv, series_epochs.csv, and per receiver its time-series
+/// plot and its sky plot over the scene's obstruction mask.
+void write_series(const StudyResults& study, const fs::path& out, const Record& record) {
+    const Scenario& sc = study.sc;
+    const auto& src = sc.source;
+    const auto& gc = sc.gnss;
+    const BuiltScene& scene = study.scene;
+    const ReceiverSet& rs = study.receivers.set;
+    const std::vector<std::size_t>& series_rx = study.receivers.series;
+    const auto& series = study.tally.series;
+    const auto& epoch_rows = study.tally.epoch_rows;
+    const auto& eph = study.sats.ephemeris;
+    const std::vector<geo::UtcTime>& epochs = study.sky.epochs;
+    const std::size_t n_epochs = epochs.size();
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    const bool whole_seconds = std::fmod(src.step_s, 1.0) == 0.0;
+    if (!series_rx.empty()) {
+        std::string sat_csv = "time_utc,receiver,sat,az_deg,el_deg,range_m,state,n_paths,path_gain_db,cn0_dbhz,"
+                              "multipath_error_m,strongest_nlos_excess_delay_m\n";
+        std::string ep_csv = "time_utc,receiver,n_los,n_nlos_only,n_blocked,available,gdop,pdop,hdop,vdop\n";
+        static const char* state_name[3] = {"blocked", "LOS", "NLOS"};
+        std::vector<double> hours(n_epochs);
+        for (std::size_t e = 0; e < n_epochs; ++e) hours[e] = epochs[e].seconds_since(src.start) / 3600.0;
+        for (std::size_t i : series_rx) {
+            for (const auto& r : series.at(i))
+                sat_csv += geo::format_iso8601(epochs[r.epoch], whole_seconds ? 0 : 3) + "," + rs.names[i] + "," +
+                           eph->satellites()[r.sat].name + "," + fmt(r.az_deg, 4) + "," + fmt(r.el_deg, 4) + "," +
+                           fmt(r.range_m, 3) + "," + state_name[r.state] + "," + std::to_string(r.n_paths) + "," + fmt(r.path_gain_db, 3) + "," +
+                           fmt(r.cn0_dbhz, 2) + "," + fmt(r.multipath_m, 3) + "," + fmt(r.nlos_excess_m, 3) + "\n";
+            SeriesPanel counts{"satellites", {{"LOS", {}}, {"NLOS only", {}}, {"blocked", {}}}, false};
+            SeriesPanel dop{"PDOP", {{"PDOP", {}}, {"HDOP", {}}, {"VDOP", {}}}, false};
+            for (const auto& r : epoch_rows.at(i)) {
+                ep_csv += geo::format_iso8601(epochs[r.epoch], whole_seconds ? 0 : 3) + "," + rs.names[i] + "," +
+                          std::to_string(r.los) + "," + std::to_string(r.nlos) + "," + std::to_string(r.blocked) + "," +
+                          (r.los >= gc.min_los_satellites ? "1" : "0") + "," + fmt(r.dop.gdop, 3) + "," +
+                          fmt(r.dop.pdop, 3) + "," + fmt(r.dop.hdop, 3) + "," + fmt(r.dop.vdop, 3) + "\n";
+                counts.series[0].y.push_back(r.los);
+                counts.series[1].y.push_back(r.nlos);
+                counts.series[2].y.push_back(r.blocked);
+                dop.series[0].y.push_back(r.dop.pdop);
+                dop.series[1].y.push_back(r.dop.hdop);
+                dop.series[2].y.push_back(r.dop.vdop);
+            }
+            // Per satellite: multipath error and C/N0 over time (dots).
+            std::map<std::size_t, std::size_t> sat_series;
+            SeriesPanel mp{"code multipath error [m]", {}, true}, cn0{"C/N0 [dB-Hz]", {}, true};
+            for (const auto& r : series.at(i)) {
+                auto it = sat_series.find(r.sat);
+                if (it == sat_series.end()) {
+                    it = sat_series.emplace(r.sat, mp.series.size()).first;
+                    mp.series.push_back({eph->satellites()[r.sat].id(), std::vector<double>(n_epochs, nan)});
+                    cn0.series.push_back({eph->satellites()[r.sat].id(), std::vector<double>(n_epochs, nan)});
+                }
+                mp.series[it->second].y[r.epoch] = r.multipath_m;
+                cn0.series[it->second].y[r.epoch] = r.cn0_dbhz;
+            }
+            const std::string base = safe_name(rs.names[i]);
+            write_time_series_png((out / ("series_" + base + ".png")).string(),
+                                  (sc.name.empty() ? std::string("umbra") : sc.name) + " — receiver '" + rs.names[i] +
+                                      "': satellites above " + fmt(src.elevation_mask_deg, 0) + "°, DOP, multipath, C/N0",
+                                  "hours since " + geo::format_iso8601(src.start), hours, {counts, dop, mp, cn0});
+            record(out / ("series_" + base + ".png"));
+            // Sky plot with the obstruction mask from this receiver.
+            std::map<std::size_t, SkyTrack> tracks;
+            for (const auto& r : series.at(i)) {
+                SkyTrack& t = tracks[r.sat];
+                t.label = eph->satellites()[r.sat].id();
+                t.points.push_back({r.az_deg, r.el_deg, r.state == 1 ? 1 : 2});
+            }
+            std::vector<SkyTrack> list;
+            for (auto& [s, t] : tracks) list.push_back(std::move(t));
+            const SkyMask mask = sky_mask(scene, rs.positions[i]);
+            write_sky_plot_png((out / ("sky_" + base + ".png")).string(),
+                               "Sky from '" + rs.names[i] + "', " + geo::format_iso8601(src.start) + " to " +
+                                   geo::format_iso8601(src.end) + " — grey: blocked by the scene",
+                               &mask, list);
+            record(out / ("sky_" + base + ".png"));
+        }
+        write_file_atomically((out / "series_satellites.csv").string(), sat_csv);
+        record(out / "series_satellites.csv");
+        write_file_atomically((out / "series_epochs.csv").string(), ep_csv);
+        record(out / "series_epochs.csv");
+    }
+}
+
+}  // namespace
+
+std::vector<std::string> write_study_outputs(const StudyResults& study, const fs::path& out, StageLog& log) {
+    std::vector<std::string> outputs;
+    const Record record = [&outputs](const fs::path& p) { outputs.push_back(p.string()); };
+    log.begin("writing outputs");
+    if (study.receivers.set.grid_receivers > 0) write_maps(study, out, record);
+    write_receivers_table(study, out, record);
+    write_series(study, out, record);
+    log.end();
+    return outputs;
+}
+
+void write_study_summary(const StudyResults& study, const fs::path& out, const StageLog& log, double total_s,
+                         RunResult& rr) {
+    const Scenario& sc = study.sc;
+    const auto& src = sc.source;
+    const auto& gc = sc.gnss;
+    const BuiltScene& scene = study.scene;
+    const ReceiverSet& rs = study.receivers.set;
+    const std::size_t n_rx = rs.positions.size();
+    const std::vector<std::size_t>& series_rx = study.receivers.series;
+    const auto& eph = study.sats.ephemeris;
+    const std::vector<std::size_t>& chosen = study.sats.chosen;
+    const std::vector<std::string>& problems = study.sats.problems;
+    const geo::GeodeticPoint& origin_geo = study.sky.origin_geo;
+    const std::size_t n_epochs = study.sky.epochs.size();
+    const std::size_t visible_total = study.sky.visible_total;
+    const bool pol_written = study.source.polarization_written;
+    const double n0_dbw_hz = noise_density_dbw_hz(gc.antenna_noise_temperature_k, gc.noise_figure_db);
+    const std::uint64_t evaluations = study.tally.evaluations, los_evaluations = study.tally.los_evaluations,
+                        traces = study.tally.traces;
+    const double trace_s = study.tally.trace_s, aggregate_s = study.tally.aggregate_s;
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    const auto& rx_avail = study.figures.availability_pct;
+    const auto& rx_los = study.figures.mean_los;
+    const auto& rx_nlos = study.figures.mean_nlos_only;
+    const auto& rx_blocked = study.figures.mean_blocked;
+    const auto& rx_pdop = study.figures.mean_pdop;
+    const auto& rx_p95 = study.figures.p95_multipath_m;
+    const auto& rx_cn0 = study.figures.mean_cn0_dbhz;
+    rr.receivers = n_rx;
+    rr.los_fraction = evaluations ? double(los_evaluations) / double(evaluations) : 0.0;
+    rr.mesh_ok = scene.report.ok();
+    auto mean_of = [&](const std::vector<double>& v) {
+        double s = 0;
+        std::size_t n = 0;
+        for (double x : v)
+            if (std::isfinite(x)) s += x, ++n;
+        return n ? s / double(n) : nan;
+    };
+    json sats = json::array();
+    for (std::size_t s : chosen) {
+        const auto& info = eph->satellites()[s];
+        sats.push_back({{"name", info.name}, {"id", info.id()}, {"system", geo::system_name(info.system)},
+                        {"eirp_dbw", src.eirp_given ? src.eirp_dbm - 30.0 : nominal_eirp_dbw(info.system)}});
+    }
+    json frame_json = {{"crs", geo::crs_name(scene.grid.crs_wkt)},
+                       {"origin_crs", {scene.origin.x, scene.origin.y, scene.origin.z}},
+                       {"origin_wgs84", {{"lat_deg", origin_geo.lat_deg}, {"lon_deg", origin_geo.lon_deg},
+                                         {"height_m", origin_geo.height_m}}},
+                       {"heights", "scene heights used as ellipsoidal heights (no geoid model configured)"},
+                       {"axes", "x = grid east, y = grid north, z = height (m); local = scene CRS - origin_crs"},
+                       {"meridian_convergence_deg", scene.convergence_deg}};
+    json timings = log.timings();
+    timings["trace_s"] = std::round(trace_s * 1000) / 1000;
+    timings["aggregate_s"] = std::round(aggregate_s * 1000) / 1000;
+    timings["total_s"] = std::round(total_s * 1000) / 1000;
+    json summary = {
+        {"umbra_version", "0.1.0"},
+        {"study", "gnss constellation"},
+        {"scenario", {{"path", sc.path}, {"name", sc.name}, {"description", sc.description}}},
+        {"inputs",
+         {{"dem", sc.terrain.dem_path}, {"footprints", sc.buildings.footprints_path}, {"ephemeris", src.ephemeris_path},
+          {"ephemeris_kind", eph->kind()}}},
+        {"frame", frame_json},
+        {"scene",
+         {{"triangles", scene.joined.mesh.triangle_count()},
+          {"buildings_used", scene.joined.buildings.size()},
+          {"buildings_rejected", scene.joined.rejected.size()},
+          {"mesh_ok", scene.report.ok()}}},
+        {"constellation",
+         {{"satellites", sats},
+          {"skipped_and_problems", problems},
+          {"start_utc", geo::format_iso8601(src.start)},
+          {"end_utc", geo::format_iso8601(src.end)},
+          {"step_s", src.step_s},
+          {"epochs", n_epochs},
+          {"elevation_mask_deg", src.elevation_mask_deg},
+          {"satellite_epochs_above_mask", visible_total},
+          {"mean_satellites_above_mask", double(visible_total) / double(n_epochs)},
+          {"frequency_hz", src.frequency_hz},
+          {"polarization", pol_written ? src.polarization : std::string("rhcp")}}},
+        {"receiver_model",
+         {{"min_los_satellites", gc.min_los_satellites},
+          {"chip_rate_hz", gc.chip_rate_hz},
+          {"correlator_spacing_chips", gc.correlator_spacing_chips},
+          {"dll", "non-coherent early-minus-late power, ideal triangular correlation (infinite bandwidth)"},
+          {"noise_figure_db", gc.noise_figure_db},
+          {"antenna_noise_temperature_k", gc.antenna_noise_temperature_k},
+          {"antenna_gain_dbi", gc.antenna_gain_dbi},
+          {"noise_density_dbw_hz", n0_dbw_hz}}},
+        {"trace",
+         {{"reflections", sc.trace.reflections},
+          {"max_reflection_distance_m", sc.trace.max_reflection_distance_m},
+          {"max_reflection_order", sc.trace.max_reflection_order},
+          {"diffraction", sc.trace.diffraction},
+          {"line_of_sight_sweep", los_only(sc.trace)}}},
+        {"receivers",
+         {{"count", n_rx},
+          {"grid_receivers", rs.grid_receivers},
+          {"points", sc.receivers.points.size()},
+          {"series_receivers", series_rx.size()},
+          {"spacing_m", sc.receivers.grid_spacing_m},
+          {"height_m", sc.receivers.height_m}}},
+        {"results",
+         {{"mean_availability_pct", mean_of(rx_avail)},
+          {"mean_los", mean_of(rx_los)},
+          {"mean_nlos_only", mean_of(rx_nlos)},
+          {"mean_blocked", mean_of(rx_blocked)},
+          {"mean_pdop", mean_of(rx_pdop)},
+          {"mean_p95_multipath_m", mean_of(rx_p95)},
+          {"mean_cn0_dbhz", mean_of(rx_cn0)},
+          {"los_fraction", rr.los_fraction}}},
+        {"performance",
+         {{"satellite_epoch_receiver_evaluations", evaluations},
+          {"traces", traces},
+          {"evaluations_per_s", total_s > 0 ? double(evaluations) / total_s : 0.0},
+          {"evaluations_per_trace_s", trace_s > 0 ? double(evaluations) / trace_s : 0.0}}},
+        {"timings_s", timings},
+    };
+    write_summary_json(out, summary, rr);
+}
+
+}  // namespace internal
+
+}  // namespace umbra::scenarios
