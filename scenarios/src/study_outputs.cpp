@@ -26,13 +26,14 @@ namespace umbra::scenarios {
 
 namespace {
 
-
+/// `s` with every character but letters, digits, '-' and '_' replaced by '_' ("point" when empty): a file name part.
 std::string safe_name(const std::string& s) {
     std::string out;
     for (char c : s) out += (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_') ? c : '_';
     return out.empty() ? "point" : out;
 }
 
+/// `v` with `decimals` decimals ("%.*f"); "" for NaN and infinities (an empty CSV field).
 std::string fmt(double v, int decimals) {
     if (!std::isfinite(v)) return "";
     char buf[64];
@@ -100,21 +101,19 @@ using Record = std::function<void(const fs::path&)>;
 
 /// gnss.tif (one band per figure over the receiver grid) and the PNG maps of availability, LOS count, PDOP and
 /// multipath.
-void write_maps(const StudyResults& study, const fs::path& out, const Record& record) {
-    const Scenario& sc = study.sc;
+void write_maps(const Scenario& sc, const BuiltScene& scene, const ReceiverSet& rs,
+                const std::vector<std::size_t>& chosen, const ReceiverFigures& figures, const fs::path& out,
+                const Record& record) {
     const auto& src = sc.source;
     const auto& gc = sc.gnss;
-    const BuiltScene& scene = study.scene;
-    const ReceiverSet& rs = study.receivers.set;
     const std::size_t n_rx = rs.positions.size();
-    const std::vector<std::size_t>& chosen = study.sats.chosen;
-    const auto& rx_avail = study.figures.availability_pct;
-    const auto& rx_los = study.figures.mean_los;
-    const auto& rx_nlos = study.figures.mean_nlos_only;
-    const auto& rx_blocked = study.figures.mean_blocked;
-    const auto& rx_pdop = study.figures.mean_pdop;
-    const auto& rx_p95 = study.figures.p95_multipath_m;
-    const auto& rx_cn0 = study.figures.mean_cn0_dbhz;
+    const auto& rx_avail = figures.availability_pct;
+    const auto& rx_los = figures.mean_los;
+    const auto& rx_nlos = figures.mean_nlos_only;
+    const auto& rx_blocked = figures.mean_blocked;
+    const auto& rx_pdop = figures.mean_pdop;
+    const auto& rx_p95 = figures.p95_multipath_m;
+    const auto& rx_cn0 = figures.mean_cn0_dbhz;
     const CoverageGrid& cg = rs.coverage;
     auto layer = [&](const std::vector<double>& v) {
         MapLayer m;
@@ -166,25 +165,18 @@ void write_maps(const StudyResults& study, const fs::path& out, const Record& re
 }
 
 /// gnss_receivers.csv: every receiver's position (scene CRS) and figures.
-void write_receivers_table(const StudyResults& study, const fs::path& out, const Record& record) {
-    const BuiltScene& scene = study.scene;
-    const ReceiverSet& rs = study.receivers.set;
+void write_receivers_table(const BuiltScene& scene, const ReceiverSet& rs, const ReceiverFigures& f,
+                           const fs::path& out, const Record& record) {
     const std::size_t n_rx = rs.positions.size();
-    const auto& rx_avail = study.figures.availability_pct;
-    const auto& rx_los = study.figures.mean_los;
-    const auto& rx_nlos = study.figures.mean_nlos_only;
-    const auto& rx_blocked = study.figures.mean_blocked;
-    const auto& rx_pdop = study.figures.mean_pdop;
-    const auto& rx_p95 = study.figures.p95_multipath_m;
-    const auto& rx_cn0 = study.figures.mean_cn0_dbhz;
     std::string csv = "rx,name,x,y,z,availability_pct,mean_los,mean_nlos_only,mean_blocked,mean_pdop,"
                       "p95_multipath_m,mean_cn0_dbhz\n";
     for (std::size_t i = 0; i < n_rx; ++i) {
         const Vec3& p = rs.positions[i];
         csv += std::to_string(i) + "," + rs.names[i] + "," + fmt(p.x + scene.origin.x, 3) + "," +
-               fmt(p.y + scene.origin.y, 3) + "," + fmt(p.z + scene.origin.z, 3) + "," + fmt(rx_avail[i], 2) + "," +
-               fmt(rx_los[i], 3) + "," + fmt(rx_nlos[i], 3) + "," + fmt(rx_blocked[i], 3) + "," +
-               fmt(rx_pdop[i], 3) + "," + fmt(rx_p95[i], 3) + "," + fmt(rx_cn0[i], 2) + "\n";
+               fmt(p.y + scene.origin.y, 3) + "," + fmt(p.z + scene.origin.z, 3) + "," +
+               fmt(f.availability_pct[i], 2) + "," + fmt(f.mean_los[i], 3) + "," + fmt(f.mean_nlos_only[i], 3) + "," +
+               fmt(f.mean_blocked[i], 3) + "," + fmt(f.mean_pdop[i], 3) + "," + fmt(f.p95_multipath_m[i], 3) + "," +
+               fmt(f.mean_cn0_dbhz[i], 2) + "\n";
     }
     write_file_atomically((out / "gnss_receivers.csv").string(), csv);
     record(out / "gnss_receivers.csv");
@@ -192,17 +184,15 @@ void write_receivers_table(const StudyResults& study, const fs::path& out, const
 
 /// The series receivers' time series: series_satellites.csv, series_epochs.csv, and per receiver its time-series
 /// plot and its sky plot over the scene's obstruction mask.
-void write_series(const StudyResults& study, const fs::path& out, const Record& record) {
-    const Scenario& sc = study.sc;
+void write_series(const Scenario& sc, const BuiltScene& scene, const StudyReceivers& receivers,
+                  const geo::Ephemeris& ephemeris, const std::vector<geo::UtcTime>& epochs, const StudyTally& tally,
+                  const fs::path& out, const Record& record) {
     const auto& src = sc.source;
     const auto& gc = sc.gnss;
-    const BuiltScene& scene = study.scene;
-    const ReceiverSet& rs = study.receivers.set;
-    const std::vector<std::size_t>& series_rx = study.receivers.series;
-    const auto& series = study.tally.series;
-    const auto& epoch_rows = study.tally.epoch_rows;
-    const auto& eph = study.sats.ephemeris;
-    const std::vector<geo::UtcTime>& epochs = study.sky.epochs;
+    const ReceiverSet& rs = receivers.set;
+    const std::vector<std::size_t>& series_rx = receivers.series;
+    const auto& series = tally.series;
+    const auto& epoch_rows = tally.epoch_rows;
     const std::size_t n_epochs = epochs.size();
     const double nan = std::numeric_limits<double>::quiet_NaN();
     const bool whole_seconds = std::fmod(src.step_s, 1.0) == 0.0;
@@ -216,7 +206,7 @@ void write_series(const StudyResults& study, const fs::path& out, const Record& 
         for (std::size_t i : series_rx) {
             for (const auto& r : series.at(i))
                 sat_csv += geo::format_iso8601(epochs[r.epoch], whole_seconds ? 0 : 3) + "," + rs.names[i] + "," +
-                           eph->satellites()[r.sat].name + "," + fmt(r.az_deg, 4) + "," + fmt(r.el_deg, 4) + "," +
+                           ephemeris.satellites()[r.sat].name + "," + fmt(r.az_deg, 4) + "," + fmt(r.el_deg, 4) + "," +
                            fmt(r.range_m, 3) + "," + state_name[r.state] + "," + std::to_string(r.n_paths) + "," + fmt(r.path_gain_db, 3) + "," +
                            fmt(r.cn0_dbhz, 2) + "," + fmt(r.multipath_m, 3) + "," + fmt(r.nlos_excess_m, 3) + "\n";
             SeriesPanel counts{"satellites", {{"LOS", {}}, {"NLOS only", {}}, {"blocked", {}}}, false};
@@ -240,8 +230,8 @@ void write_series(const StudyResults& study, const fs::path& out, const Record& 
                 auto it = sat_series.find(r.sat);
                 if (it == sat_series.end()) {
                     it = sat_series.emplace(r.sat, mp.series.size()).first;
-                    mp.series.push_back({eph->satellites()[r.sat].id(), std::vector<double>(n_epochs, nan)});
-                    cn0.series.push_back({eph->satellites()[r.sat].id(), std::vector<double>(n_epochs, nan)});
+                    mp.series.push_back({ephemeris.satellites()[r.sat].id(), std::vector<double>(n_epochs, nan)});
+                    cn0.series.push_back({ephemeris.satellites()[r.sat].id(), std::vector<double>(n_epochs, nan)});
                 }
                 mp.series[it->second].y[r.epoch] = r.multipath_m;
                 cn0.series[it->second].y[r.epoch] = r.cn0_dbhz;
@@ -256,7 +246,7 @@ void write_series(const StudyResults& study, const fs::path& out, const Record& 
             std::map<std::size_t, SkyTrack> tracks;
             for (const auto& r : series.at(i)) {
                 SkyTrack& t = tracks[r.sat];
-                t.label = eph->satellites()[r.sat].id();
+                t.label = ephemeris.satellites()[r.sat].id();
                 t.points.push_back({r.az_deg, r.el_deg, r.state == 1 ? 1 : 2});
             }
             std::vector<SkyTrack> list;
@@ -281,9 +271,11 @@ std::vector<std::string> write_study_outputs(const StudyResults& study, const fs
     std::vector<std::string> outputs;
     const Record record = [&outputs](const fs::path& p) { outputs.push_back(p.string()); };
     log.begin("writing outputs");
-    if (study.receivers.set.grid_receivers > 0) write_maps(study, out, record);
-    write_receivers_table(study, out, record);
-    write_series(study, out, record);
+    if (study.receivers.set.grid_receivers > 0)
+        write_maps(study.sc, study.scene, study.receivers.set, study.sats.chosen, study.figures, out, record);
+    write_receivers_table(study.scene, study.receivers.set, study.figures, out, record);
+    write_series(study.sc, study.scene, study.receivers, *study.sats.ephemeris, study.sky.epochs, study.tally, out,
+                 record);
     log.end();
     return outputs;
 }
@@ -309,13 +301,7 @@ void write_study_summary(const StudyResults& study, const fs::path& out, const S
                         traces = study.tally.traces;
     const double trace_s = study.tally.trace_s, aggregate_s = study.tally.aggregate_s;
     const double nan = std::numeric_limits<double>::quiet_NaN();
-    const auto& rx_avail = study.figures.availability_pct;
-    const auto& rx_los = study.figures.mean_los;
-    const auto& rx_nlos = study.figures.mean_nlos_only;
-    const auto& rx_blocked = study.figures.mean_blocked;
-    const auto& rx_pdop = study.figures.mean_pdop;
-    const auto& rx_p95 = study.figures.p95_multipath_m;
-    const auto& rx_cn0 = study.figures.mean_cn0_dbhz;
+    const ReceiverFigures& f = study.figures;
     rr.receivers = n_rx;
     rr.los_fraction = evaluations ? double(los_evaluations) / double(evaluations) : 0.0;
     rr.mesh_ok = scene.report.ok();
@@ -391,13 +377,13 @@ void write_study_summary(const StudyResults& study, const fs::path& out, const S
           {"spacing_m", sc.receivers.grid_spacing_m},
           {"height_m", sc.receivers.height_m}}},
         {"results",
-         {{"mean_availability_pct", mean_of(rx_avail)},
-          {"mean_los", mean_of(rx_los)},
-          {"mean_nlos_only", mean_of(rx_nlos)},
-          {"mean_blocked", mean_of(rx_blocked)},
-          {"mean_pdop", mean_of(rx_pdop)},
-          {"mean_p95_multipath_m", mean_of(rx_p95)},
-          {"mean_cn0_dbhz", mean_of(rx_cn0)},
+         {{"mean_availability_pct", mean_of(f.availability_pct)},
+          {"mean_los", mean_of(f.mean_los)},
+          {"mean_nlos_only", mean_of(f.mean_nlos_only)},
+          {"mean_blocked", mean_of(f.mean_blocked)},
+          {"mean_pdop", mean_of(f.mean_pdop)},
+          {"mean_p95_multipath_m", mean_of(f.p95_multipath_m)},
+          {"mean_cn0_dbhz", mean_of(f.mean_cn0_dbhz)},
           {"los_fraction", rr.los_fraction}}},
         {"performance",
          {{"satellite_epoch_receiver_evaluations", evaluations},
