@@ -22,6 +22,7 @@
 #include <gdal/gdal_priv.h>
 #endif
 
+#include "umbra/base/constants.hpp"
 #include "umbra/base/error.hpp"
 #include "umbra/raytrace/tracer.hpp"
 #include "umbra/scenarios/run.hpp"
@@ -34,8 +35,6 @@ using namespace umbra::scenarios;
 using Catch::Matchers::Contains;
 
 namespace {
-
-constexpr double k_c = 299792458.0;
 
 std::string error_of(const std::function<void()>& f) {
     try {
@@ -87,6 +86,22 @@ std::vector<std::vector<std::string>> read_csv(const fs::path& p, std::vector<st
     return rows;
 }
 
+/// Writes `text` as build/test_study/NAME/gnss.toml (the folder emptied first), runs its study quietly into
+/// NAME/out and returns that folder.
+fs::path run_study_of(const std::string& name, const std::string& text, RunResult* result = nullptr) {
+    const fs::path dir = fs::path(UMBRA_BINARY_DIR) / "test_study" / name;
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    const std::string path = (dir / "gnss.toml").string();
+    std::ofstream(path) << text;
+    RunOptions options;
+    options.out_dir = (dir / "out").string();
+    options.quiet = true;
+    const RunResult rr = run_study(parse_scenario(path), options);  // run_study hands a constellation to run_gnss_study
+    if (result) *result = rr;
+    return options.out_dir;
+}
+
 /// The closed-form code multipath error envelope of a coherent early–late DLL with an ideal triangular correlation,
 /// two paths (relative amplitude a, delay delta chips, in phase: sign +1, out of phase: −1), spacing d chips (d ≤ 1):
 /// e.g. Braasch (1996), "Multipath effects", in GPS: Theory and Applications vol. I, ch. 14; derived region by region
@@ -105,7 +120,7 @@ TEST_CASE("Code multipath error with several paths equals a brute-force discrimi
     // Reference: the early-minus-late power discriminator of triangle correlations (the same model), its zero found
     // by a fine scan from the strongest path's delay towards the sign change, then 200 bisections. Random sets of
     // 2–11 paths (excess delays up to 1.5 chip, amplitudes 0.05–1, any phase), three correlator spacings.
-    const double chip_rate = 1.023e6, chip_m = k_c / chip_rate;
+    const double chip_rate = 1.023e6, chip_m = speed_of_light_m_s / chip_rate;
     std::uint64_t state = 12345;
     auto uniform = [&] {
         state = state * 6364136223846793005ull + 1442695040888963407ull;
@@ -193,7 +208,7 @@ TEST_CASE("DOP of a hand-computed geometry", "[scenarios][gnss][dop]") {
 }
 
 TEST_CASE("Code multipath error against the two-path error envelope", "[scenarios][gnss][multipath]") {
-    const double chip_rate = 1.023e6, chip_m = k_c / chip_rate;
+    const double chip_rate = 1.023e6, chip_m = speed_of_light_m_s / chip_rate;
     double worst = 0;
     for (double d : {1.0, 0.5, 0.1}) {
         for (double a : {0.1, 0.5, 0.9}) {
@@ -219,7 +234,7 @@ TEST_CASE("Code multipath error against the two-path error envelope", "[scenario
     CHECK(code_multipath_error_m({{0, 1.0}, {0.3 / chip_rate, 0.5}}, chip_rate, 0.1) == Approx(0.025 * chip_m).margin(1e-4));
     SECTION("single paths, symmetry, no path") {
         CHECK(code_multipath_error_m({{0, {0.3, 0.4}}}, chip_rate, 1.0) == 0.0);
-        CHECK(code_multipath_error_m({{1e-7, 0.2}}, chip_rate, 1.0) == Approx(1e-7 * k_c));  // NLOS: its delay
+        CHECK(code_multipath_error_m({{1e-7, 0.2}}, chip_rate, 1.0) == Approx(1e-7 * speed_of_light_m_s));  // NLOS: its delay
         for (double phase : {0.4, 1.3, 2.2}) {  // a phase and its opposite give the same error
             const double p = code_multipath_error_m({{0, 1.0}, {0.2 / chip_rate, std::polar(0.5, phase)}}, chip_rate, 1.0);
             const double m = code_multipath_error_m({{0, 1.0}, {0.2 / chip_rate, std::polar(0.5, -phase)}}, chip_rate, 1.0);
@@ -279,19 +294,13 @@ TEST_CASE("Scenario keys of a constellation study", "[scenarios][gnss][parser]")
 }
 
 TEST_CASE("A 24 h GPS study on the small Taunton scene", "[scenarios][gnss][study]") {
-    const fs::path dir = fs::path(UMBRA_BINARY_DIR) / "test_study" / "gps24";
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-    const std::string path = (dir / "gnss.toml").string();
-    std::ofstream(path) << scenario_text("ephemeris = \"" + k_gnss + "/brdc3050.12n\"\nstart = \"2012-10-31T00:00:00Z\"\n"
-                                         "end = \"2012-10-31T23:50:00Z\"\nstep_s = 600\nelevation_mask_deg = 5",
-                                         "", "reflections = true");
-    const Scenario sc = parse_scenario(path);
-    RunOptions options;
-    options.out_dir = (dir / "out").string();
-    options.quiet = true;
-    const RunResult rr = run_study(sc, options);  // run_study hands a constellation to run_gnss_study
-    const fs::path out = options.out_dir;
+    RunResult rr;
+    const fs::path out =
+        run_study_of("gps24",
+                     scenario_text("ephemeris = \"" + k_gnss + "/brdc3050.12n\"\nstart = \"2012-10-31T00:00:00Z\"\n"
+                                   "end = \"2012-10-31T23:50:00Z\"\nstep_s = 600\nelevation_mask_deg = 5",
+                                   "", "reflections = true"),
+                     &rr);
     for (const char* f : {"gnss.tif", "availability.png", "mean_los.png", "mean_pdop.png", "multipath_p95.png",
                           "gnss_receivers.csv", "series_satellites.csv", "series_epochs.csv", "series_street.png",
                           "sky_street.png", "summary.json"})
@@ -439,20 +448,13 @@ TEST_CASE("los_sweep casts exactly the tracer's line-of-sight rays", "[scenarios
 }
 
 TEST_CASE("A line-of-sight-only study agrees with its series receiver", "[scenarios][gnss][study]") {
-    const fs::path dir = fs::path(UMBRA_BINARY_DIR) / "test_study" / "los";
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-    const std::string path = (dir / "gnss.toml").string();
-    std::ofstream(path) << scenario_text("ephemeris = \"" + k_gnss + "/brdc3050.12n\"\nstart = \"2012-10-31T06:00:00Z\"\n"
-                                         "end = \"2012-10-31T12:00:00Z\"\nstep_s = 900",
-                                         "", "reflections = false");
-    RunOptions options;
-    options.out_dir = (dir / "out").string();
-    options.quiet = true;
-    run_study(parse_scenario(path), options);
+    const fs::path out =
+        run_study_of("los", scenario_text("ephemeris = \"" + k_gnss + "/brdc3050.12n\"\nstart = \"2012-10-31T06:00:00Z\"\n"
+                                          "end = \"2012-10-31T12:00:00Z\"\nstep_s = 900",
+                                          "", "reflections = false"));
     std::vector<std::string> hs, hr;
-    const auto sats = read_csv(fs::path(options.out_dir) / "series_satellites.csv", hs);
-    const auto rx = read_csv(fs::path(options.out_dir) / "gnss_receivers.csv", hr);
+    const auto sats = read_csv(out / "series_satellites.csv", hs);
+    const auto rx = read_csv(out / "gnss_receivers.csv", hr);
     int los = 0;
     double cn0_sum = 0;
     for (const auto& r : sats) {
@@ -483,22 +485,15 @@ TEST_CASE("A study of geostationary satellites (constellation.geostationary_lon_
     CHECK_THAT(err("geostationary_lon_deg = [0]\nephemeris = \"" + k_gnss + "/brdc3050.12n\""),
                Contains("exclusive"));
 
-    const fs::path dir = fs::path(UMBRA_BINARY_DIR) / "test_study" / "geo";
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-    const std::string path = (dir / "gnss.toml").string();
-    std::ofstream(path) << scenario_text("geostationary_lon_deg = [-3.1, 19.2]\nsatellites = [\"GEO 3.1W\"]\n" + window,
-                                         "", "reflections = false");
-    RunOptions options;
-    options.out_dir = (dir / "out").string();
-    options.quiet = true;
-    run_study(parse_scenario(path), options);
-    const auto summary = nlohmann::json::parse(slurp(fs::path(options.out_dir) / "summary.json"));
+    const fs::path out = run_study_of(
+        "geo", scenario_text("geostationary_lon_deg = [-3.1, 19.2]\nsatellites = [\"GEO 3.1W\"]\n" + window, "",
+                             "reflections = false"));
+    const auto summary = nlohmann::json::parse(slurp(out / "summary.json"));
     CHECK(summary["inputs"]["ephemeris_kind"] == "fixed");
     REQUIRE(summary["constellation"]["satellites"].size() == 1);
     CHECK(summary["constellation"]["epochs"] == 3);
     std::vector<std::string> hs;
-    const auto rows = read_csv(fs::path(options.out_dir) / "series_satellites.csv", hs);
+    const auto rows = read_csv(out / "series_satellites.csv", hs);
     REQUIRE(rows.size() == 3);  // the street receiver, 3 epochs
     // Taunton (51.0 N, 3.1 W): the satellite at the scene's longitude within a few hundredths of a degree is due
     // south at about 31.6 deg (umbra sky's closed-form test gives 31.6132 at 51.0153 N, 3.1 W).
@@ -506,5 +501,24 @@ TEST_CASE("A study of geostationary satellites (constellation.geostationary_lon_
         CHECK(r[2] == "GEO 3.1W");
         CHECK(std::abs(std::stod(r[3]) - 180.0) < 0.5);
         CHECK(std::abs(std::stod(r[4]) - 31.61) < 0.1);
+    }
+}
+
+TEST_CASE("A study's outputs do not depend on the thread count", "[scenarios][gnss][study][threads]") {
+    // Reflections (traces, per-receiver C/N0 and multipath sums in parallel) and line of sight only (parallel
+    // sweeps); every output but summary.json (timings) byte for byte, with 1 and 2 threads.
+    const std::string window = "ephemeris = \"" + k_gnss + "/brdc3050.12n\"\nstart = \"2012-10-31T00:00:00Z\"\n"
+                               "end = \"2012-10-31T02:00:00Z\"\nstep_s = 1800";
+    for (const std::string trace : {"reflections = true", "reflections = false"}) {
+        INFO(trace);
+        const fs::path one = run_study_of("threads1", scenario_text(window, "", trace + "\nthreads = 1"));
+        const fs::path two = run_study_of("threads2", scenario_text(window, "", trace + "\nthreads = 2"));
+        for (const char* f : {"gnss.tif", "gnss_receivers.csv", "series_satellites.csv", "series_epochs.csv",
+                              "availability.png", "multipath_p95.png"}) {
+            INFO(f);
+            const std::string a = slurp(one / f);
+            CHECK(!a.empty());
+            CHECK(a == slurp(two / f));
+        }
     }
 }
