@@ -1,6 +1,6 @@
 # Benchmarks, built with everything else so that CI keeps them compiling; run by hand (figures are printed):
 #   build/bench/umbra_bench_gnss            GNSS study, quick: Taunton, 20 m receivers, 2 h of GPS at 5 min
-#   build/bench/umbra_bench_gnss --full     the issue-6 benchmark: 5 m receivers, 24 h at 5 min
+#   build/bench/umbra_bench_gnss --full     GNSS study, full: 5 m receivers, 24 h at 5 min, against its time targets
 #   build/bench/bench_trace [--quick]       the tracer on the Taunton scene (raytrace)
 # CTest runs the GNSS benchmark at its smoke size only (label "bench", seconds) to keep the program working.
 add_executable(umbra_bench_gnss gnss_study.cpp)

@@ -1,4 +1,4 @@
-// GNSS study benchmark (issue 6): the Taunton scene, the GPS constellation of tests/data/gnss-2012 (brdc3050.12n),
+// GNSS study benchmark: the Taunton scene, the GPS constellation of tests/data/gnss-2012 (brdc3050.12n),
 // receivers on a grid, a time window at 5-minute steps. Prints run times (medians over repeats), satellite-epoch-
 // receiver evaluations per second, peak memory, and ratios against a baseline measured in the same run: one
 // raytrace::trace call over the same receivers from one direction (the unit of work the study repeats).
@@ -7,8 +7,8 @@
 //                    [--out DIR]
 //     --refl-hours H: the run with reflections covers only the first H hours (its figures are then also
 //                     extrapolated to the whole window, from its time per evaluation: the sweep is linear)
-//     default  20 m receivers, 2 h     (about a minute on 2 cores)
-//     --full   5 m receivers, 24 h     (the issue's benchmark: LOS-only target < 60 s, reflections < 10 min)
+//     default  20 m receivers, 2 h
+//     --full   5 m receivers, 24 h     (targets, reported as met or not: LOS only < 60 s, reflections < 10 min)
 //     --smoke  40 m receivers, 30 min  (CTest)
 #include <sys/resource.h>
 
@@ -22,10 +22,10 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "umbra/base/error.hpp"
+#include "umbra/base/parallel.hpp"
 #include "umbra/raytrace/tracer.hpp"
 #include "umbra/scenarios/scenario.hpp"
 #include "umbra/scenarios/scene_build.hpp"
@@ -239,9 +239,9 @@ int main(int argc, char** argv) {
                 std::printf("  target with first-order reflections < 600 s: %s (%.1f s%s)\n", refl_s < 600 ? "met" : "NOT met",
                             refl_s, refl_hours < size.hours ? ", extrapolated" : "");
         }
-        std::printf("  total benchmark time %.1f s; %u hardware threads (CPU/wall above: the cores this process got, "
+        std::printf("  total benchmark time %.1f s; %d threads (CPU/wall above: the cores this process got, "
                     "lower when the machine is shared); outputs in %s\n",
-                    seconds_since(t_all), std::thread::hardware_concurrency(), out.string().c_str());
+                    seconds_since(t_all), thread_count(0), out.string().c_str());
     } catch (const std::exception& e) {
         std::cerr << "error: " << e.what() << "\n";
         return 2;
