@@ -224,7 +224,8 @@ private:
                     ++m_counts.blocked[i];
                     continue;
                 }
-                m_tally.cn0_sum[i] += carrier_to_noise_dbhz(v.eirp_dbw, r.path_gain_db, m_gc.antenna_gain_dbi, m_n0_dbw_hz);
+                m_tally.cn0_sum[i] +=
+                    carrier_to_noise_dbhz(v.eirp_dbw, r.path_gain_db, m_gc.antenna_gain_dbi, m_n0_dbw_hz);
                 ++m_tally.cn0_n[i];
                 double mp = 0;
                 if (r.paths.size() > 1 || !r.los) {
@@ -253,7 +254,8 @@ private:
         for (std::size_t k = 0; k < series_rx.size(); ++k) {
             const std::size_t i = series_rx[k];
             const auto& r = series_res[k];
-            SeriesRow row{e, v.sat, v.az_deg, v.el_deg, v.range_m, r.los ? 1 : (r.paths.empty() ? 0 : 2), r.paths.size(),
+            const int state = r.los ? 1 : (r.paths.empty() ? 0 : 2);
+            SeriesRow row{e, v.sat, v.az_deg, v.el_deg, v.range_m, state, r.paths.size(),
                           r.paths.empty() ? nan : r.path_gain_db, nan, nan, nan};
             if (!r.paths.empty()) {
                 row.cn0_dbhz = carrier_to_noise_dbhz(v.eirp_dbw, r.path_gain_db, m_gc.antenna_gain_dbi, m_n0_dbw_hz);
@@ -276,11 +278,12 @@ private:
     /// open area share the full set).
     void sum_epoch(std::size_t e, const std::vector<Visible>& vis) {
         const auto t2 = Clock::now();
+        const double frequency_hz = m_sc.source.frequency_hz;
         std::vector<double> los_cn0(vis.size());  // line-of-sight-only runs: free-space C/N0 per satellite
         for (std::size_t k = 0; k < vis.size(); ++k)
-            los_cn0[k] = carrier_to_noise_dbhz(vis[k].eirp_dbw,
-                                               raytrace::free_space_path_gain_db(vis[k].range_m, m_sc.source.frequency_hz),
-                                               m_gc.antenna_gain_dbi, m_n0_dbw_hz);
+            los_cn0[k] =
+                carrier_to_noise_dbhz(vis[k].eirp_dbw, raytrace::free_space_path_gain_db(vis[k].range_m, frequency_hz),
+                                      m_gc.antenna_gain_dbi, m_n0_dbw_hz);
         auto figures_of = [&](const std::uint64_t* bits) {
             SetFigures f;
             std::vector<Vec3> dirs;
@@ -319,7 +322,8 @@ private:
             }
         });
         for (std::size_t i : m_rx.series)
-            m_tally.epoch_rows[i].push_back({e, c.los[i], c.nlos[i], c.blocked[i], figures_of(&c.los_bits[i * words]).dop});
+            m_tally.epoch_rows[i].push_back(
+                {e, c.los[i], c.nlos[i], c.blocked[i], figures_of(&c.los_bits[i * words]).dop});
         m_tally.aggregate_s += seconds_between(t2, Clock::now());
     }
 
@@ -396,11 +400,13 @@ StudySky sky_over_window(const Scenario& sc, const BuiltScene& scene, StudySatel
     StudySky sky;
     log.begin("satellite positions");
     const double origin_ground = modeling::terrain_height_at(scene.grid, scene.origin, 0, 0).value_or(0.0);
-    if (scene.grid.crs_wkt.empty()) throw InputError(sc.terrain.dem_path, "the terrain has no CRS: satellites cannot be placed");
+    if (scene.grid.crs_wkt.empty())
+        throw InputError(sc.terrain.dem_path, "the terrain has no CRS: satellites cannot be placed");
     sky.origin_geo = geo::geodetic_from_crs(scene.grid.crs_wkt, scene.origin.x, scene.origin.y, origin_ground);
     const geo::EnuFrame frame(sky.origin_geo);
     const double span = src.end.seconds_since(src.start);
-    for (long k = 0; double(k) * src.step_s <= span + 1e-6; ++k) sky.epochs.push_back(src.start.plus_seconds(double(k) * src.step_s));
+    for (long k = 0; double(k) * src.step_s <= span + 1e-6; ++k)
+        sky.epochs.push_back(src.start.plus_seconds(double(k) * src.step_s));
     sky.visible.resize(sky.epochs.size());
     std::map<std::size_t, std::pair<int, std::string>> no_position;  // sat → (epochs, first reason)
     for (std::size_t e = 0; e < sky.epochs.size(); ++e) {
@@ -475,7 +481,8 @@ StudyTally trace_epochs(const Scenario& sc, const BuiltScene& scene, const Study
     for (std::size_t e = 0; e < n_epochs; ++e) {
         tracer.epoch(e, sky.visible[e]);
         if (!log.quiet())
-            std::cerr << "\r[umbra] epoch " << e + 1 << "/" << n_epochs << (e + 1 == n_epochs ? "\n" : "") << std::flush;
+            std::cerr << "\r[umbra] epoch " << e + 1 << "/" << n_epochs << (e + 1 == n_epochs ? "\n" : "")
+                      << std::flush;
     }
     log.end();
     return tally;

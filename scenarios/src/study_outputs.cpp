@@ -207,8 +207,9 @@ void write_series(const Scenario& sc, const BuiltScene& scene, const StudyReceiv
             for (const auto& r : series.at(i))
                 sat_csv += geo::format_iso8601(epochs[r.epoch], whole_seconds ? 0 : 3) + "," + rs.names[i] + "," +
                            ephemeris.satellites()[r.sat].name + "," + fmt(r.az_deg, 4) + "," + fmt(r.el_deg, 4) + "," +
-                           fmt(r.range_m, 3) + "," + state_name[r.state] + "," + std::to_string(r.n_paths) + "," + fmt(r.path_gain_db, 3) + "," +
-                           fmt(r.cn0_dbhz, 2) + "," + fmt(r.multipath_m, 3) + "," + fmt(r.nlos_excess_m, 3) + "\n";
+                           fmt(r.range_m, 3) + "," + state_name[r.state] + "," + std::to_string(r.n_paths) + "," +
+                           fmt(r.path_gain_db, 3) + "," + fmt(r.cn0_dbhz, 2) + "," + fmt(r.multipath_m, 3) + "," +
+                           fmt(r.nlos_excess_m, 3) + "\n";
             SeriesPanel counts{"satellites", {{"LOS", {}}, {"NLOS only", {}}, {"blocked", {}}}, false};
             SeriesPanel dop{"PDOP", {{"PDOP", {}}, {"HDOP", {}}, {"VDOP", {}}}, false};
             for (const auto& r : epoch_rows.at(i)) {

@@ -134,9 +134,11 @@ struct StudyResults {
 
 /// Stage 7: maps (gnss.tif, PNGs), the receivers table, the series receivers' CSVs and plots, into `out`; returns
 /// the paths written.
-std::vector<std::string> write_study_outputs(const StudyResults& study, const std::filesystem::path& out, StageLog& log);
+std::vector<std::string> write_study_outputs(const StudyResults& study, const std::filesystem::path& out,
+                                             StageLog& log);
 
-/// Stage 8: summary.json in `out`, listing rr.outputs (summary.json last) and setting rr's figures; `total_s` is the run's wall time so far.
+/// Stage 8: summary.json in `out`, listing rr.outputs (summary.json last), and rr's figures; `total_s` is the run's
+/// wall time so far [s].
 void write_study_summary(const StudyResults& study, const std::filesystem::path& out, const StageLog& log,
                          double total_s, RunResult& rr);
 
