@@ -52,6 +52,11 @@ GravityConstants gravity_constants(GravityModel model) {
 }  // namespace
 
 namespace detail {
+/// The long-period periodic coefficients of one perturbing body (dscom, used by dpper).
+struct BodyPeriodics {
+    double e2 = 0, e3 = 0, i2 = 0, i3 = 0, l2 = 0, l3 = 0, l4 = 0, gh2 = 0, gh3 = 0, gh4 = 0, h2 = 0, h3 = 0;
+};
+
 // Everything fixed at initialisation (sgp4init's satrec, without the time-varying members).
 struct Sgp4Record {
     Tle tle;
@@ -73,10 +78,11 @@ struct Sgp4Record {
     // Deep space.
     int irez = 0;
     double d2201 = 0, d2211 = 0, d3210 = 0, d3222 = 0, d4410 = 0, d4422 = 0, d5220 = 0, d5232 = 0, d5421 = 0,
-           d5433 = 0, dedt = 0, del1 = 0, del2 = 0, del3 = 0, didt = 0, dmdt = 0, dnodt = 0, domdt = 0, e3 = 0,
-           ee2 = 0, peo = 0, pgho = 0, pho = 0, pinco = 0, plo = 0, se2 = 0, se3 = 0, sgh2 = 0, sgh3 = 0, sgh4 = 0,
-           sh2 = 0, sh3 = 0, si2 = 0, si3 = 0, sl2 = 0, sl3 = 0, sl4 = 0, gsto = 0, xfact = 0, xgh2 = 0, xgh3 = 0,
-           xgh4 = 0, xh2 = 0, xh3 = 0, xi2 = 0, xi3 = 0, xl2 = 0, xl3 = 0, xl4 = 0, xlamo = 0, zmol = 0, zmos = 0;
+           d5433 = 0, dedt = 0, del1 = 0, del2 = 0, del3 = 0, didt = 0, dmdt = 0, dnodt = 0, domdt = 0, peo = 0,
+           pgho = 0, pho = 0, pinco = 0, plo = 0, gsto = 0, xfact = 0, xlamo = 0, zmol = 0, zmos = 0;
+    // Long-period periodic coefficients: the Sun's are sgp4unit's se2, se3, si2, si3, sl2 … sl4, sgh2 … sgh4, sh2,
+    // sh3; the Moon's ee2, e3, xi2, xi3, xl2 … xl4, xgh2 … xgh4, xh2, xh3.
+    BodyPeriodics sun, moon;
 };
 }  // namespace detail
 
@@ -91,14 +97,36 @@ struct MeanState {
     double atime = 0, xli = 0, xni = 0, dndt = 0;
 };
 
+// dscom's terms of one perturbing body.
+struct BodyTerms {
+    double s1, s2, s3, s4, s5, s6, s7, z1, z2, z3, z11, z12, z13, z21, z22, z23, z31, z32, z33;
+};
+
 // Intermediate values of dscom used by dsinit (initialisation only).
 struct DeepCommon {
     double sinim, cosim, sinomm, cosomm, snodm, cnodm, day, emsq, gam, rtemsq;
-    double s1, s2, s3, s4, s5, s6, s7, ss1, ss2, ss3, ss4, ss5, ss6, ss7;
-    double sz1, sz2, sz3, sz11, sz12, sz13, sz21, sz22, sz23, sz31, sz32, sz33;
-    double z1, z2, z3, z11, z12, z13, z21, z22, z23, z31, z32, z33;
+    // The Sun's terms are sgp4unit's ss1 … ss7, sz1 … sz33; the Moon's s1 … s7, z1 … z33.
+    BodyTerms sun, moon;
     double nm, em;
 };
+
+/// dscom's periodic coefficients of one body from its terms; `ze` is the body's eccentricity constant (zes, zel).
+detail::BodyPeriodics body_periodics(const BodyTerms& b, double emsq, double ze) {
+    detail::BodyPeriodics p;
+    p.e2 = 2.0 * b.s1 * b.s6;
+    p.e3 = 2.0 * b.s1 * b.s7;
+    p.i2 = 2.0 * b.s2 * b.z12;
+    p.i3 = 2.0 * b.s2 * (b.z13 - b.z11);
+    p.l2 = -2.0 * b.s3 * b.z2;
+    p.l3 = -2.0 * b.s3 * (b.z3 - b.z1);
+    p.l4 = -2.0 * b.s3 * (-21.0 - 9.0 * emsq) * ze;
+    p.gh2 = 2.0 * b.s4 * b.z32;
+    p.gh3 = 2.0 * b.s4 * (b.z33 - b.z31);
+    p.gh4 = -18.0 * b.s4 * ze;
+    p.h2 = -2.0 * b.s2 * b.z22;
+    p.h3 = -2.0 * b.s2 * (b.z23 - b.z21);
+    return p;
+}
 
 // dscom: lunar-solar terms common to the secular and periodic deep-space parts (Vallado 2006, SDP4 dscom).
 DeepCommon dscom(Record& r, double epoch, double ep, double argpp, double tc, double inclp, double nodep, double np) {
@@ -144,6 +172,7 @@ DeepCommon dscom(Record& r, double epoch, double ep, double argpp, double tc, do
     double cc = c1ss;
     const double xnoi = 1.0 / c.nm;
     for (int lsflg = 1; lsflg <= 2; ++lsflg) {
+        BodyTerms& b = lsflg == 1 ? c.sun : c.moon;
         const double a1 = zcosg * zcosh + zsing * zcosi * zsinh;
         const double a3 = -zsing * zcosh + zcosg * zcosi * zsinh;
         const double a7 = -zcosg * zsinh + zsing * zcosi * zcosh;
@@ -164,49 +193,30 @@ DeepCommon dscom(Record& r, double epoch, double ep, double argpp, double tc, do
         const double x7 = a5 * c.cosomm;
         const double x8 = a6 * c.cosomm;
 
-        c.z31 = 12.0 * x1 * x1 - 3.0 * x3 * x3;
-        c.z32 = 24.0 * x1 * x2 - 6.0 * x3 * x4;
-        c.z33 = 12.0 * x2 * x2 - 3.0 * x4 * x4;
-        c.z1 = 3.0 * (a1 * a1 + a2 * a2) + c.z31 * c.emsq;
-        c.z2 = 6.0 * (a1 * a3 + a2 * a4) + c.z32 * c.emsq;
-        c.z3 = 3.0 * (a3 * a3 + a4 * a4) + c.z33 * c.emsq;
-        c.z11 = -6.0 * a1 * a5 + c.emsq * (-24.0 * x1 * x7 - 6.0 * x3 * x5);
-        c.z12 = -6.0 * (a1 * a6 + a3 * a5) + c.emsq * (-24.0 * (x2 * x7 + x1 * x8) - 6.0 * (x3 * x6 + x4 * x5));
-        c.z13 = -6.0 * a3 * a6 + c.emsq * (-24.0 * x2 * x8 - 6.0 * x4 * x6);
-        c.z21 = 6.0 * a2 * a5 + c.emsq * (24.0 * x1 * x5 - 6.0 * x3 * x7);
-        c.z22 = 6.0 * (a4 * a5 + a2 * a6) + c.emsq * (24.0 * (x2 * x5 + x1 * x6) - 6.0 * (x4 * x7 + x3 * x8));
-        c.z23 = 6.0 * a4 * a6 + c.emsq * (24.0 * x2 * x6 - 6.0 * x4 * x8);
-        c.z1 = c.z1 + c.z1 + betasq * c.z31;
-        c.z2 = c.z2 + c.z2 + betasq * c.z32;
-        c.z3 = c.z3 + c.z3 + betasq * c.z33;
-        c.s3 = cc * xnoi;
-        c.s2 = -0.5 * c.s3 / c.rtemsq;
-        c.s4 = c.s3 * c.rtemsq;
-        c.s1 = -15.0 * c.em * c.s4;
-        c.s5 = x1 * x3 + x2 * x4;
-        c.s6 = x2 * x3 + x1 * x4;
-        c.s7 = x2 * x4 - x1 * x3;
+        b.z31 = 12.0 * x1 * x1 - 3.0 * x3 * x3;
+        b.z32 = 24.0 * x1 * x2 - 6.0 * x3 * x4;
+        b.z33 = 12.0 * x2 * x2 - 3.0 * x4 * x4;
+        b.z1 = 3.0 * (a1 * a1 + a2 * a2) + b.z31 * c.emsq;
+        b.z2 = 6.0 * (a1 * a3 + a2 * a4) + b.z32 * c.emsq;
+        b.z3 = 3.0 * (a3 * a3 + a4 * a4) + b.z33 * c.emsq;
+        b.z11 = -6.0 * a1 * a5 + c.emsq * (-24.0 * x1 * x7 - 6.0 * x3 * x5);
+        b.z12 = -6.0 * (a1 * a6 + a3 * a5) + c.emsq * (-24.0 * (x2 * x7 + x1 * x8) - 6.0 * (x3 * x6 + x4 * x5));
+        b.z13 = -6.0 * a3 * a6 + c.emsq * (-24.0 * x2 * x8 - 6.0 * x4 * x6);
+        b.z21 = 6.0 * a2 * a5 + c.emsq * (24.0 * x1 * x5 - 6.0 * x3 * x7);
+        b.z22 = 6.0 * (a4 * a5 + a2 * a6) + c.emsq * (24.0 * (x2 * x5 + x1 * x6) - 6.0 * (x4 * x7 + x3 * x8));
+        b.z23 = 6.0 * a4 * a6 + c.emsq * (24.0 * x2 * x6 - 6.0 * x4 * x8);
+        b.z1 = b.z1 + b.z1 + betasq * b.z31;
+        b.z2 = b.z2 + b.z2 + betasq * b.z32;
+        b.z3 = b.z3 + b.z3 + betasq * b.z33;
+        b.s3 = cc * xnoi;
+        b.s2 = -0.5 * b.s3 / c.rtemsq;
+        b.s4 = b.s3 * c.rtemsq;
+        b.s1 = -15.0 * c.em * b.s4;
+        b.s5 = x1 * x3 + x2 * x4;
+        b.s6 = x2 * x3 + x1 * x4;
+        b.s7 = x2 * x4 - x1 * x3;
 
-        if (lsflg == 1) {  // keep the solar values, switch to the Moon
-            c.ss1 = c.s1;
-            c.ss2 = c.s2;
-            c.ss3 = c.s3;
-            c.ss4 = c.s4;
-            c.ss5 = c.s5;
-            c.ss6 = c.s6;
-            c.ss7 = c.s7;
-            c.sz1 = c.z1;
-            c.sz2 = c.z2;
-            c.sz3 = c.z3;
-            c.sz11 = c.z11;
-            c.sz12 = c.z12;
-            c.sz13 = c.z13;
-            c.sz21 = c.z21;
-            c.sz22 = c.z22;
-            c.sz23 = c.z23;
-            c.sz31 = c.z31;
-            c.sz32 = c.z32;
-            c.sz33 = c.z33;
+        if (lsflg == 1) {  // the Sun done: switch to the Moon
             zcosg = zcosgl;
             zsing = zsingl;
             zcosi = zcosil;
@@ -220,33 +230,8 @@ DeepCommon dscom(Record& r, double epoch, double ep, double argpp, double tc, do
     r.zmol = std::fmod(4.7199672 + 0.22997150 * c.day - c.gam, two_pi);
     r.zmos = std::fmod(6.2565837 + 0.017201977 * c.day, two_pi);
 
-    // Solar periodic coefficients.
-    r.se2 = 2.0 * c.ss1 * c.ss6;
-    r.se3 = 2.0 * c.ss1 * c.ss7;
-    r.si2 = 2.0 * c.ss2 * c.sz12;
-    r.si3 = 2.0 * c.ss2 * (c.sz13 - c.sz11);
-    r.sl2 = -2.0 * c.ss3 * c.sz2;
-    r.sl3 = -2.0 * c.ss3 * (c.sz3 - c.sz1);
-    r.sl4 = -2.0 * c.ss3 * (-21.0 - 9.0 * c.emsq) * zes;
-    r.sgh2 = 2.0 * c.ss4 * c.sz32;
-    r.sgh3 = 2.0 * c.ss4 * (c.sz33 - c.sz31);
-    r.sgh4 = -18.0 * c.ss4 * zes;
-    r.sh2 = -2.0 * c.ss2 * c.sz22;
-    r.sh3 = -2.0 * c.ss2 * (c.sz23 - c.sz21);
-
-    // Lunar periodic coefficients.
-    r.ee2 = 2.0 * c.s1 * c.s6;
-    r.e3 = 2.0 * c.s1 * c.s7;
-    r.xi2 = 2.0 * c.s2 * c.z12;
-    r.xi3 = 2.0 * c.s2 * (c.z13 - c.z11);
-    r.xl2 = -2.0 * c.s3 * c.z2;
-    r.xl3 = -2.0 * c.s3 * (c.z3 - c.z1);
-    r.xl4 = -2.0 * c.s3 * (-21.0 - 9.0 * c.emsq) * zel;
-    r.xgh2 = 2.0 * c.s4 * c.z32;
-    r.xgh3 = 2.0 * c.s4 * (c.z33 - c.z31);
-    r.xgh4 = -18.0 * c.s4 * zel;
-    r.xh2 = -2.0 * c.s2 * c.z22;
-    r.xh3 = -2.0 * c.s2 * (c.z23 - c.z21);
+    r.sun = body_periodics(c.sun, c.emsq, zes);
+    r.moon = body_periodics(c.moon, c.emsq, zel);
     return c;
 }
 
@@ -254,36 +239,31 @@ struct PeriodicElements {
     double ep, inclp, nodep, argpp, mp;
 };
 
+// One body's long-period periodics at mean anomaly `zm` (dpper: ses … shs for the Sun, sel … shll for the Moon).
+struct PeriodicTerms {
+    double e, i, l, gh, h;
+};
+PeriodicTerms periodic_terms(const detail::BodyPeriodics& b, double zm, double ze) {
+    const double zf = zm + 2.0 * ze * std::sin(zm);
+    const double sinzf = std::sin(zf);
+    const double f2 = 0.5 * sinzf * sinzf - 0.25;
+    const double f3 = -0.5 * sinzf * std::cos(zf);
+    return {b.e2 * f2 + b.e3 * f3, b.i2 * f2 + b.i3 * f3, b.l2 * f2 + b.l3 * f3 + b.l4 * sinzf,
+            b.gh2 * f2 + b.gh3 * f3 + b.gh4 * sinzf, b.h2 * f2 + b.h3 * f3};
+}
+
 // dpper: lunar-solar long-period periodics, zero at epoch by design. With `init` nothing is applied (the epoch
 // call only evaluates the terms, which are then subtracted through peo … pho; those are zero in this version).
 void dpper(const Record& r, double t, bool init, PeriodicElements& p) {
     const double zns = 1.19459e-5, zes = 0.01675, znl = 1.5835218e-4, zel = 0.05490;
 
-    double zm = init ? r.zmos : r.zmos + zns * t;
-    double zf = zm + 2.0 * zes * std::sin(zm);
-    double sinzf = std::sin(zf);
-    double f2 = 0.5 * sinzf * sinzf - 0.25;
-    double f3 = -0.5 * sinzf * std::cos(zf);
-    const double ses = r.se2 * f2 + r.se3 * f3;
-    const double sis = r.si2 * f2 + r.si3 * f3;
-    const double sls = r.sl2 * f2 + r.sl3 * f3 + r.sl4 * sinzf;
-    const double sghs = r.sgh2 * f2 + r.sgh3 * f3 + r.sgh4 * sinzf;
-    const double shs = r.sh2 * f2 + r.sh3 * f3;
-    zm = init ? r.zmol : r.zmol + znl * t;
-    zf = zm + 2.0 * zel * std::sin(zm);
-    sinzf = std::sin(zf);
-    f2 = 0.5 * sinzf * sinzf - 0.25;
-    f3 = -0.5 * sinzf * std::cos(zf);
-    const double sel = r.ee2 * f2 + r.e3 * f3;
-    const double sil = r.xi2 * f2 + r.xi3 * f3;
-    const double sll = r.xl2 * f2 + r.xl3 * f3 + r.xl4 * sinzf;
-    const double sghl = r.xgh2 * f2 + r.xgh3 * f3 + r.xgh4 * sinzf;
-    const double shll = r.xh2 * f2 + r.xh3 * f3;
-    double pe = ses + sel;
-    double pinc = sis + sil;
-    double pl = sls + sll;
-    double pgh = sghs + sghl;
-    double ph = shs + shll;
+    const PeriodicTerms sun = periodic_terms(r.sun, init ? r.zmos : r.zmos + zns * t, zes);
+    const PeriodicTerms moon = periodic_terms(r.moon, init ? r.zmol : r.zmol + znl * t, zel);
+    double pe = sun.e + moon.e;
+    double pinc = sun.i + moon.i;
+    double pl = sun.l + moon.l;
+    double pgh = sun.gh + moon.gh;
+    double ph = sun.h + moon.h;
     if (init) return;
 
     pe = pe - r.peo;
@@ -351,21 +331,21 @@ void dsinit(Record& r, const DeepCommon& c, double tc, double xpidot, double ecc
     if (nm >= 8.26e-3 && nm <= 9.24e-3 && em >= 0.5) r.irez = 2;         // two per day, eccentric
 
     // Solar secular terms.
-    const double ses = c.ss1 * zns * c.ss5;
-    const double sis = c.ss2 * zns * (c.sz11 + c.sz13);
-    const double sls = -zns * c.ss3 * (c.sz1 + c.sz3 - 14.0 - 6.0 * emsq);
-    const double sghs = c.ss4 * zns * (c.sz31 + c.sz33 - 6.0);
-    double shs = -zns * c.ss2 * (c.sz21 + c.sz23);
+    const double ses = c.sun.s1 * zns * c.sun.s5;
+    const double sis = c.sun.s2 * zns * (c.sun.z11 + c.sun.z13);
+    const double sls = -zns * c.sun.s3 * (c.sun.z1 + c.sun.z3 - 14.0 - 6.0 * emsq);
+    const double sghs = c.sun.s4 * zns * (c.sun.z31 + c.sun.z33 - 6.0);
+    double shs = -zns * c.sun.s2 * (c.sun.z21 + c.sun.z23);
     if (inclm < 5.2359877e-2 || inclm > pi - 5.2359877e-2) shs = 0.0;  // sgp4fix for 180° inclination
     if (sinim != 0.0) shs = shs / sinim;
     const double sgs = sghs - cosim * shs;
 
     // Lunar secular terms.
-    r.dedt = ses + c.s1 * znl * c.s5;
-    r.didt = sis + c.s2 * znl * (c.z11 + c.z13);
-    r.dmdt = sls - znl * c.s3 * (c.z1 + c.z3 - 14.0 - 6.0 * emsq);
-    const double sghl = c.s4 * znl * (c.z31 + c.z33 - 6.0);
-    double shll = -znl * c.s2 * (c.z21 + c.z23);
+    r.dedt = ses + c.moon.s1 * znl * c.moon.s5;
+    r.didt = sis + c.moon.s2 * znl * (c.moon.z11 + c.moon.z13);
+    r.dmdt = sls - znl * c.moon.s3 * (c.moon.z1 + c.moon.z3 - 14.0 - 6.0 * emsq);
+    const double sghl = c.moon.s4 * znl * (c.moon.z31 + c.moon.z33 - 6.0);
+    double shll = -znl * c.moon.s2 * (c.moon.z21 + c.moon.z23);
     if (inclm < 5.2359877e-2 || inclm > pi - 5.2359877e-2) shll = 0.0;
     r.domdt = sgs + sghl;
     r.dnodt = shs;

@@ -14,6 +14,7 @@
 #include "internal/summary.hpp"
 #include "umbra/base/error.hpp"
 #include "umbra/base/files.hpp"
+#include "umbra/geo/crs.hpp"
 #include "umbra/geo/ephemeris.hpp"
 #include "umbra/scenarios/gnss_plots.hpp"
 #include "umbra/scenarios/gnss_scene.hpp"
