@@ -13,6 +13,7 @@
 #include "umbra/base/error.hpp"
 #include "umbra/geo/rinex.hpp"
 #include "umbra/geo/sp3.hpp"
+#include "broadcast_sp3.hpp"
 
 using namespace umbra;
 using Catch::Matchers::Contains;
@@ -20,7 +21,6 @@ using Catch::Matchers::Contains;
 namespace {
 const std::string k_gnss_dir = std::string(UMBRA_TEST_DATA_DIR) + "/gnss-2012";
 const std::string k_shared_gnss_dir = std::string(UMBRA_SHARED_DATA_DIR) + "/gnss-2012";
-constexpr double k_week_s = 1712 * 604800.0;
 }  // namespace
 
 TEST_CASE("RINEX source: healthy GPS satellites, unhealthy ones reported", "[geo][ephemeris]") {
@@ -132,26 +132,13 @@ TEST_CASE("A bad record is skipped and reported; the rest loads", "[geo][ephemer
 }
 
 TEST_CASE("SP3 source agrees with the RINEX source it was derived from", "[geo][ephemeris][sp3]") {
-    // SP3 from the noon records at 15-min steps (as in test_sp3.cpp); between 11:00 and 13:00 the RINEX source uses
+    // SP3 from the noon records at 15-min steps (broadcast_sp3.hpp); between 11:00 and 13:00 the RINEX source uses
     // the same records, so the two sources agree to the interpolation error.
-    const auto nav = geo::read_rinex_nav(k_gnss_dir + "/brdc3050.12n");
-    geo::Sp3 sp3;
-    std::vector<const geo::GpsEphemeris*> used;
-    sp3.interval_s = 900;
-    for (int e = 0; e < 97; ++e) sp3.epoch_gps_s.push_back(k_week_s + 259200.0 + 900.0 * e);
-    const geo::GpsTime noon{1712, 259200.0 + 43200.0};
-    for (int prn = 1; prn <= 32; ++prn) {
-        const auto* rec = geo::select_ephemeris(nav, prn, noon);
-        if (!rec) continue;
-        char id[8];
-        std::snprintf(id, sizeof id, "G%02d", prn);
-        sp3.satellites.push_back(id);
-        used.push_back(rec);
-        std::vector<Vec3> pos;
-        for (double s : sp3.epoch_gps_s) pos.push_back(geo::gps_satellite_ecef(*rec, geo::GpsTime{1712, s - k_week_s}));
-        sp3.position_m.push_back(pos);
-        sp3.valid.emplace_back(pos.size(), 1);
-    }
+    const geo::test::BroadcastSp3& d = geo::test::broadcast_sp3();
+    const geo::RinexNav& nav = d.nav;
+    const geo::Sp3& sp3 = d.sp3;
+    const std::vector<const geo::GpsEphemeris*>& used = d.record;
+    const geo::GpsTime noon = geo::test::k_noon;
     const auto s = geo::sp3_ephemeris_from_text(geo::format_sp3(sp3), "derived.sp3");
     const auto r = geo::load_rinex_nav(k_gnss_dir + "/brdc3050.12n");
     CHECK(s->kind() == "SP3");

@@ -1,7 +1,5 @@
-// geo: SP3-c/d precise orbits. There is no real SP3 file in the data, so the tests write one *derived from the
-// broadcast ephemeris* (brdc3050.12n): for each GPS satellite one broadcast record (the one nearest noon) is evaluated
-// at 15-min steps over 2012-10-31 and written as SP3-c. A single record is a smooth orbit, so the Lagrange
-// interpolator's accuracy is checked against the exact broadcast position at off-grid epochs.
+// geo: SP3-c/d precise orbits, written from the broadcast-derived content of broadcast_sp3.hpp as SP3-c; the
+// Lagrange interpolator's accuracy is checked against the exact broadcast position at off-grid epochs.
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -11,6 +9,7 @@
 #include "umbra/base/error.hpp"
 #include "umbra/geo/rinex.hpp"
 #include "umbra/geo/sp3.hpp"
+#include "broadcast_sp3.hpp"
 
 using namespace umbra;
 using Catch::Matchers::Contains;
@@ -18,43 +17,10 @@ using Catch::Matchers::Contains;
 namespace {
 
 const std::string k_gnss_dir = std::string(UMBRA_TEST_DATA_DIR) + "/gnss-2012";
-constexpr double k_day_start_gps_s = 1712 * 604800.0 + 259200.0;  // 2012-10-31T00:00:00 GPS
 
-struct Derived {
-    geo::Sp3 sp3;
-    std::vector<geo::GpsEphemeris> record;  ///< per satellite, the record used
-};
+using geo::test::k_day_start_gps_s;
 
-/// SP3 content from the broadcast orbits: 97 epochs (24 h at 900 s), every PRN with a healthy record at noon.
-Derived derived_from_broadcast() {
-    const auto nav = geo::read_rinex_nav(k_gnss_dir + "/brdc3050.12n");
-    Derived d;
-    d.sp3.interval_s = 900.0;
-    d.sp3.coordinate_system = "WGS84";
-    d.sp3.orbit_type = "BCT";
-    d.sp3.agency = "UMBR";
-    for (int e = 0; e < 97; ++e) d.sp3.epoch_gps_s.push_back(k_day_start_gps_s + 900.0 * e);
-    const geo::GpsTime noon{1712, 259200.0 + 43200.0};
-    for (int prn = 1; prn <= 32; ++prn) {
-        const auto* rec = geo::select_ephemeris(nav, prn, noon);
-        if (!rec) continue;
-        char id[8];
-        std::snprintf(id, sizeof id, "G%02d", prn);
-        d.sp3.satellites.push_back(id);
-        d.record.push_back(*rec);
-        std::vector<Vec3> pos;
-        for (double s : d.sp3.epoch_gps_s)
-            pos.push_back(geo::gps_satellite_ecef(*rec, geo::GpsTime{1712, s - 1712 * 604800.0}));
-        d.sp3.position_m.push_back(pos);
-        d.sp3.valid.emplace_back(pos.size(), 1);
-    }
-    return d;
-}
-
-const Derived& derived() {
-    static const Derived d = derived_from_broadcast();
-    return d;
-}
+const geo::test::BroadcastSp3& derived() { return geo::test::broadcast_sp3(); }
 
 Vec3 broadcast_at(const geo::GpsEphemeris& rec, double gps_s) {
     return geo::gps_satellite_ecef(rec, geo::GpsTime{1712, gps_s - 1712 * 604800.0});
@@ -97,7 +63,7 @@ TEST_CASE("SP3 Lagrange interpolation reproduces the broadcast orbit to < 1 cm o
             for (std::size_t s = 0; s < sp3.satellites.size(); ++s) {
                 const auto p = geo::sp3_position_gps(sp3, s, t, points);
                 REQUIRE(p);
-                const double err = norm(*p - broadcast_at(d.record[s], t));
+                const double err = norm(*p - broadcast_at(*d.record[s], t));
                 (edge ? worst_edge : worst) = std::max(edge ? worst_edge : worst, err);
                 ++n;
             }
@@ -138,7 +104,7 @@ TEST_CASE("SP3 interpolation: grid epochs, time scales, span and gaps", "[geo][s
         const double t_near = k_day_start_gps_s + 900.0 * 44 + 100.0;  // 4 intervals before the gap
         const auto p = geo::sp3_position_gps(g, 0, t_near, 9);
         REQUIRE(p);
-        CHECK(norm(*p - broadcast_at(d.record[0], t_near)) < 0.05);  // an off-centre window: still a few cm at most
+        CHECK(norm(*p - broadcast_at(*d.record[0], t_near)) < 0.05);  // an off-centre window: still a few cm at most
         CHECK_FALSE(geo::sp3_position_gps(g, 0, k_day_start_gps_s + 900.0 * 48 - 100.0));  // the gap itself
         CHECK(geo::sp3_position_gps(g, 1, k_day_start_gps_s + 900.0 * 48 - 100.0));          // other satellites
     }

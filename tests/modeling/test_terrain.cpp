@@ -5,6 +5,7 @@
 
 #include "modeling/fixtures.hpp"
 #include "umbra/base/error.hpp"
+#include "umbra/geo/crs.hpp"
 #include "umbra/modeling/mesh_checks.hpp"
 #include "umbra/modeling/terrain.hpp"
 
