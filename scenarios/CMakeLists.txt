@@ -5,6 +5,7 @@ add_library(umbra_scenarios
   src/internal/font.cpp
   src/internal/canvas.cpp
   src/scene_build.cpp
+  src/adapters.cpp
   src/objects.cpp        # canonical scenes: flat / no terrain, [[objects]]
   src/gnss_plots.cpp
   src/study.cpp

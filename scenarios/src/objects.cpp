@@ -24,14 +24,25 @@ geo::ElevationGrid synthetic_terrain_grid(const Scenario& sc) {
 void add_scenario_objects(const Scenario& sc, const Vec3& origin, TriangleMesh& mesh,
                           std::vector<raytrace::Material>& materials, std::vector<std::uint16_t>& material_of_triangle) {
     if (sc.terrain.kind == TerrainConfig::Kind::none) {
-        // Keep everything but the synthetic terrain.
+        // Keep everything but the synthetic terrain: its triangles, and the vertices only they use (the others keep
+        // their order, so the kept triangles' vertex order is unchanged).
         TriangleMesh kept;
         kept.origin = mesh.origin;
-        kept.vertices = mesh.vertices;
         std::vector<std::uint16_t> kept_mat;
+        std::vector<std::uint32_t> used(mesh.vertices.size(), 0);
+        for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
+            if (mesh.kind[t] != SurfaceKind::terrain)
+                for (std::uint32_t v : mesh.triangles[t]) used[v] = 1;
+        std::vector<std::uint32_t> index(mesh.vertices.size(), 0);
+        for (std::size_t v = 0; v < mesh.vertices.size(); ++v) {
+            if (!used[v]) continue;
+            index[v] = std::uint32_t(kept.vertices.size());
+            kept.vertices.push_back(mesh.vertices[v]);
+        }
         for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
             if (mesh.kind[t] == SurfaceKind::terrain) continue;
-            kept.triangles.push_back(mesh.triangles[t]);
+            const auto& tri = mesh.triangles[t];
+            kept.triangles.push_back({index[tri[0]], index[tri[1]], index[tri[2]]});
             kept.kind.push_back(mesh.kind[t]);
             kept.building.push_back(mesh.building[t]);
             kept_mat.push_back(material_of_triangle[t]);
@@ -71,15 +82,6 @@ void add_scenario_objects(const Scenario& sc, const Vec3& origin, TriangleMesh& 
         material_of_triangle.resize(mesh.triangles.size(), mi);
         for (std::size_t t = first; t < mesh.triangles.size(); ++t) material_of_triangle[t] = mi;
     }
-}
-
-raytrace::Source::Polarization polarization_from_name(const std::string& n) {
-    using P = raytrace::Source::Polarization;
-    if (n == "horizontal") return P::horizontal;
-    if (n == "slant") return P::slant;
-    if (n == "rhcp") return P::rhcp;
-    if (n == "lhcp") return P::lhcp;
-    return P::vertical;
 }
 
 }  // namespace umbra::scenarios::internal

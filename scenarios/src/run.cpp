@@ -5,13 +5,18 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <complex>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <limits>
-#include <nlohmann/json.hpp>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
+#include "internal/progress.hpp"
+#include "internal/summary.hpp"
+#include "umbra/base/constants.hpp"
 #include "umbra/base/error.hpp"
 #include "umbra/geo/frames.hpp"
 #include "umbra/geo/raster.hpp"
@@ -21,11 +26,9 @@
 #include "umbra/raytrace/materials.hpp"
 #include "umbra/raytrace/scene.hpp"
 #include "umbra/raytrace/tracer.hpp"
-#include "umbra/scenarios/outputs.hpp"
+#include "umbra/scenarios/adapters.hpp"
 #include "umbra/scenarios/gnss_plots.hpp"
-#include "internal/objects.hpp"
-#include "internal/progress.hpp"
-#include <complex>
+#include "umbra/scenarios/outputs.hpp"
 #include "umbra/scenarios/scene_build.hpp"
 #include "umbra/scenarios/study.hpp"
 
@@ -37,51 +40,17 @@ using nlohmann::json;
 using internal::ProgressBar;
 using Stages = internal::StageLog;
 
-raytrace::Source make_source(const Scenario& sc, const geo::ElevationGrid& grid, const Vec3& origin,
-                             double convergence_deg) {
-    const auto& s = sc.source;
-    raytrace::Source src;
-    src.frequency_hz = s.frequency_hz;
-    src.eirp_dbm = s.eirp_dbm;
-    src.polarization = internal::polarization_from_name(s.polarization);
-    if (!s.receiver_polarization.empty()) src.receiver_polarization = internal::polarization_from_name(s.receiver_polarization);
-    if (s.kind == SourceConfig::Kind::satellite) {
-        src.kind = raytrace::Source::Kind::plane_wave;
-        // The scene frame is the grid's (x = grid east, y = grid north): rotate the true azimuth by the meridian
-        // convergence so that the satellite is where it is in the sky, not where grid north suggests.
-        src.direction_to_source = geo::enu_direction_from_az_el(s.azimuth_deg - convergence_deg, s.elevation_deg);
-        src.range_m = s.range_m;
-    } else {
-        src.kind = raytrace::Source::Kind::point;
-        const double x = s.position.x - origin.x, y = s.position.y - origin.y;
-        const auto ground = modeling::terrain_height_at(grid, origin, x, y);
-        if (!ground) {
-            std::ostringstream os;
-            os.precision(10);
-            os << "source.position (" << s.position.x << ", " << s.position.y << ") is outside the terrain or over a void";
-            throw InputError(sc.path, os.str());
-        }
-        src.position = {x, y, *ground + s.height_above_ground_m};
-    }
-    return src;
-}
-
 json mesh_report_json(const modeling::MeshReport& r) {
-    return json{{"ok", r.ok()},
-                {"vertices", r.vertices},
-                {"triangles", r.triangles},
-                {"edges", r.edges},
-                {"boundary_edges", r.boundary_edges},
-                {"boundary_loops", r.boundary_loops},
-                {"non_manifold_edges", r.non_manifold_edges},
-                {"inconsistently_oriented_edges", r.inconsistent_edges},
-                {"non_manifold_vertices", r.non_manifold_vertices},
-                {"t_junctions", r.t_junctions},
-                {"degenerate_triangles", r.degenerate_triangles},
-                {"unreferenced_vertices", r.unreferenced_vertices},
-                {"euler_characteristic", r.euler_characteristic},
-                {"min_angle_deg", r.min_angle_deg},
-                {"problems", r.problems}};
+    json j = {{"ok", r.ok()}, {"euler_characteristic", r.euler_characteristic}, {"min_angle_deg", r.min_angle_deg},
+              {"problems", r.problems}};
+    const std::pair<const char*, std::size_t> counts[] = {
+        {"vertices", r.vertices}, {"triangles", r.triangles}, {"edges", r.edges},
+        {"boundary_edges", r.boundary_edges}, {"boundary_loops", r.boundary_loops},
+        {"non_manifold_edges", r.non_manifold_edges}, {"inconsistently_oriented_edges", r.inconsistent_edges},
+        {"non_manifold_vertices", r.non_manifold_vertices}, {"t_junctions", r.t_junctions},
+        {"degenerate_triangles", r.degenerate_triangles}, {"unreferenced_vertices", r.unreferenced_vertices}};
+    for (const auto& [key, count] : counts) j[key] = count;
+    return j;
 }
 
 /// Free-space path gain [dB] at the receiver's distance from the source (plane wave: the range), matched antennas.
@@ -91,9 +60,9 @@ double free_space_db(const raytrace::Source& src, const Vec3& rx) {
 }
 
 /// Power sums of a receiver's paths by mechanism: coherent co / cross sums of the reflection-only and of the
-/// diffraction paths, in dB (−300 when none).
+/// diffraction paths, in dB (no_path_db when none).
 struct MechanismPower {
-    double refl_co = -300, refl_cross = -300, diff_co = -300, diff_cross = -300;
+    double refl_co = no_path_db, refl_cross = no_path_db, diff_co = no_path_db, diff_cross = no_path_db;
 };
 MechanismPower mechanism_power(const raytrace::ReceiverResult& r) {
     std::complex<double> rc = 0, rx = 0, dc = 0, dx = 0;
@@ -101,8 +70,7 @@ MechanismPower mechanism_power(const raytrace::ReceiverResult& r) {
         if (p.type == raytrace::PathType::reflection) rc += p.amplitude, rx += p.amplitude_cross;
         if (p.type == raytrace::PathType::diffraction) dc += p.amplitude, dx += p.amplitude_cross;
     }
-    auto db = [](std::complex<double> v) { return std::norm(v) > 0 ? std::max(-300.0, 10 * std::log10(std::norm(v))) : -300.0; };
-    return {db(rc), db(rx), db(dc), db(dx)};
+    return {power_db(std::norm(rc)), power_db(std::norm(rx)), power_db(std::norm(dc)), power_db(std::norm(dx))};
 }
 
 std::string format_receivers_csv(const ReceiverSet& rs, const std::vector<raytrace::ReceiverResult>& results,
@@ -114,8 +82,8 @@ std::string format_receivers_csv(const ReceiverSet& rs, const std::vector<raytra
     for (std::size_t i = 0; i < rs.positions.size(); ++i) {
         const Vec3& p = rs.positions[i];
         const auto& r = results[i];
-        const double rel = r.path_gain_db > -300 ? r.path_gain_db - free_space_db(src, p) : -300.0;
-        const double cross_dbm = r.cross_path_gain_db > -300 ? src.eirp_dbm + r.cross_path_gain_db : -300.0;
+        const double rel = r.path_gain_db > no_path_db ? r.path_gain_db - free_space_db(src, p) : no_path_db;
+        const double cross_dbm = r.cross_path_gain_db > no_path_db ? src.eirp_dbm + r.cross_path_gain_db : no_path_db;
         const std::string strongest = r.strongest_path >= 0 ? raytrace::path_type_name(r.paths[std::size_t(r.strongest_path)]) : "";
         const int n = std::snprintf(line, sizeof line, "%zu,%s,%.3f,%.3f,%.3f,%d,%zu,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%s\n", i,
                                     rs.names[i].c_str(), p.x + origin.x, p.y + origin.y, p.z + origin.z, r.los ? 1 : 0,
@@ -134,9 +102,9 @@ std::string format_paths_csv(const std::vector<raytrace::ReceiverResult>& result
     char line[512];
     auto az_el = [](const Vec3& k, double& az, double& el) {
         // Direction the ray travels, as an azimuth (clockwise from grid north) and elevation.
-        az = std::atan2(k.x, k.y) * 180 / 3.14159265358979323846;
+        az = std::atan2(k.x, k.y) * 180 / pi;
         if (az < 0) az += 360;
-        el = std::asin(std::clamp(k.z, -1.0, 1.0)) * 180 / 3.14159265358979323846;
+        el = std::asin(std::clamp(k.z, -1.0, 1.0)) * 180 / pi;
     };
     for (std::size_t i = 0; i < results.size(); ++i)
         for (std::size_t k = 0; k < results[i].paths.size(); ++k) {
@@ -156,10 +124,10 @@ std::string format_paths_csv(const std::vector<raytrace::ReceiverResult>& result
             }
             const double co = std::norm(p.amplitude), cr = std::norm(p.amplitude_cross);
             const int n = std::snprintf(line, sizeof line, "%zu,%zu,%s,%.4f,%.4f,%.4f,%.6e,%.6e,%.6e,%.6e,%.3f,%.3f,%.2f,%.2f,%.2f,%.2f,",
-                                        i, k, raytrace::path_type_name(p).c_str(), p.length_m, p.length_m / 299792458.0 * 1e9,
+                                        i, k, raytrace::path_type_name(p).c_str(), p.length_m, p.length_m / speed_of_light_m_s * 1e9,
                                         p.excess_delay_s * 1e9, p.amplitude.real(), p.amplitude.imag(),
                                         p.amplitude_cross.real(), p.amplitude_cross.imag(),
-                                        co > 0 ? 10 * std::log10(co) : -300.0, cr > 0 ? 10 * std::log10(cr) : -300.0, a1, e1, a2, e2);
+                                        co > 0 ? 10 * std::log10(co) : no_path_db, cr > 0 ? 10 * std::log10(cr) : no_path_db, a1, e1, a2, e2);
             out.append(line, std::size_t(n));
             out += pts + "," + tris + "," + mats + "\n";
         }
@@ -179,9 +147,9 @@ std::string format_cir_csv(const ReceiverSet& rs, const std::vector<raytrace::Re
             const auto& p = results[i].paths[order[t]];
             const double w = std::norm(p.amplitude) + std::norm(p.amplitude_cross);
             const int n = std::snprintf(line, sizeof line, "%zu,%s,%zu,%.4f,%.4f,%.6e,%.6e,%.6e,%.6e,%.3f,%s\n", i, rs.names[i].c_str(), t,
-                                        p.length_m / 299792458.0 * 1e9, p.excess_delay_s * 1e9, p.amplitude.real(),
+                                        p.length_m / speed_of_light_m_s * 1e9, p.excess_delay_s * 1e9, p.amplitude.real(),
                                         p.amplitude.imag(), p.amplitude_cross.real(), p.amplitude_cross.imag(),
-                                        w > 0 ? 10 * std::log10(w) : -300.0, raytrace::path_type_name(p).c_str());
+                                        w > 0 ? 10 * std::log10(w) : no_path_db, raytrace::path_type_name(p).c_str());
             out.append(line, std::size_t(n));
         }
     }
@@ -229,7 +197,7 @@ void add_multipath_bands(ReceiverSet& rs, const std::vector<raytrace::ReceiverRe
         std::size_t nd = 0;
         for (const auto& p : r.paths) nd += p.type == raytrace::PathType::diffraction;
         const float v[9] = {float(r.cross_path_gain_db),
-                            float(r.path_gain_db > -300 ? r.path_gain_db - free_space_db(src, rs.positions[i]) : -300.0),
+                            float(r.path_gain_db > no_path_db ? r.path_gain_db - free_space_db(src, rs.positions[i]) : no_path_db),
                             float(r.rms_delay_spread_s * 1e9),
                             r.strongest_path >= 0 ? float(type_code(r.paths[std::size_t(r.strongest_path)])) : nan,
                             float(m.refl_co), float(m.refl_cross), float(m.diff_co), float(m.diff_cross), float(nd)};
@@ -284,7 +252,7 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
 
     stages.begin("placing receivers");
     ReceiverSet receivers = place_receivers(sc, grid, origin, joined.buildings);
-    const raytrace::Source source = make_source(sc, grid, origin, convergence_deg);
+    const raytrace::Source source = source_for(sc, *built);
     stages.end();
 
     stages.begin("tracing " + std::to_string(receivers.positions.size()) + " receivers");
@@ -420,7 +388,7 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
     }
     source_json["frequency_hz"] = sc.source.frequency_hz;
     source_json["eirp_dbm"] = sc.source.eirp_dbm;
-    source_json["polarization"] = sc.source.polarization;
+    source_json["polarization"] = polarization_name(sc.source.polarization);
 
     json frame = {{"crs", geo::crs_name(grid.crs_wkt)},
                   {"origin_crs", {origin.x, origin.y, origin.z}},
@@ -483,7 +451,7 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
         {"timings_s", stages.timings()},
         {"outputs", rr.outputs},
     };
-    // The scene certificate (issue 3): invariants, crossings, errors vs the DEM (and vs the undecimated scene).
+    // The scene certificate: invariants, crossings, errors vs the DEM (and vs the undecimated scene).
     summary["certificate"] = json::parse(built->certificate.to_json());
     if (const auto& d = built->decimation)
         summary["scene"]["decimation"] = {{"merge_grade", sc.scene.merge_grade},
@@ -494,10 +462,7 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
                                           {"triangles_after", d->triangles_after},
                                           {"kept_polygons", d->kept_polygons},
                                           {"measured_max_vertical_error_m", d->max_vertical_error_m}};
-    const fs::path summary_path = out / "summary.json";
-    rr.outputs.push_back(summary_path.string());
-    summary["outputs"] = rr.outputs;
-    write_file_atomically(summary_path.string(), summary.dump(2) + "\n");
+    internal::write_summary_json(summary, out, rr.outputs);
     return rr;
 }
 

@@ -353,13 +353,56 @@ private:
     std::vector<std::string> m_allowed;
 };
 
+// ---- enumerated keys ---------------------------------------------------------------------------------------------
+
+/// The choices of an enumerated key, in the order the messages list them.
+template <typename E>
+using EnumNames = std::vector<std::pair<E, const char*>>;
+
+const EnumNames<TerrainConfig::Kind> kTerrainKinds = {{TerrainConfig::Kind::dem, "dem"},
+                                                      {TerrainConfig::Kind::flat, "flat"},
+                                                      {TerrainConfig::Kind::none, "none"},
+                                                      {TerrainConfig::Kind::contours, "contours"}};
+const EnumNames<ObjectConfig::Kind> kObjectKinds = {{ObjectConfig::Kind::box, "box"},
+                                                    {ObjectConfig::Kind::wall, "wall"},
+                                                    {ObjectConfig::Kind::screen, "screen"},
+                                                    {ObjectConfig::Kind::wedge, "wedge"}};
+const EnumNames<Polarization> kPolarizations = {{Polarization::vertical, "vertical"},
+                                                {Polarization::horizontal, "horizontal"},
+                                                {Polarization::slant, "slant"},
+                                                {Polarization::rhcp, "rhcp"},
+                                                {Polarization::lhcp, "lhcp"}};
+const EnumNames<EphemerisFormat> kEphemerisFormats = {{EphemerisFormat::auto_detect, "auto"},
+                                                      {EphemerisFormat::tle, "tle"},
+                                                      {EphemerisFormat::rinex, "rinex"},
+                                                      {EphemerisFormat::sp3, "sp3"}};
+
+template <typename E>
+const char* enum_name(const EnumNames<E>& names, E value) {
+    for (const auto& [e, name] : names)
+        if (e == value) return name;
+    UMBRA_CHECK(false, "an enumerator without a name");
+    return "";
+}
+
+/// A string key that must be one of `names`, as its enumerator.
+template <typename E>
+std::optional<E> enum_choice(const TableReader& t, const std::string& key, const EnumNames<E>& names) {
+    std::vector<std::string> options;
+    for (const auto& entry : names) options.emplace_back(entry.second);
+    const auto s = t.choice(key, options);
+    if (!s) return std::nullopt;
+    for (const auto& [e, name] : names)
+        if (*s == name) return e;
+    return std::nullopt;  // not reached: choice() accepts only the names
+}
+
 // ---- sections -----------------------------------------------------------------------------------------------------
 
 void read_terrain(const TableReader& t, TerrainConfig& c) {
     if (t.has("contours")) c.kind = TerrainConfig::Kind::contours;
-    if (auto k = t.choice("kind", {"dem", "flat", "none", "contours"})) {
-        const auto kind = *k == "dem" ? TerrainConfig::Kind::dem : *k == "flat" ? TerrainConfig::Kind::flat
-                        : *k == "none" ? TerrainConfig::Kind::none : TerrainConfig::Kind::contours;
+    if (auto k = enum_choice(t, "kind", kTerrainKinds)) {
+        const auto kind = *k;
         if (t.has("contours") && kind != TerrainConfig::Kind::contours)
             t.ctx().fail(t.key_region("contours"), "terrain.contours applies only to terrain.kind = \"contours\"");
         c.kind = kind;
@@ -410,10 +453,9 @@ void read_objects(const TableReader& top, Scenario& s) {
         const std::string shown = "objects[" + std::to_string(i) + "].";
         TableReader r(top.ctx(), *a->get(i)->as_table(), "objects.", shown);
         ObjectConfig o;
-        auto k = r.choice("kind", {"box", "wall", "screen", "wedge"});
+        const auto k = enum_choice(r, "kind", kObjectKinds);
         if (!k) r.missing("kind", "\"box\", \"wall\", \"screen\" or \"wedge\"");
-        o.kind = *k == "box" ? ObjectConfig::Kind::box : *k == "wall" ? ObjectConfig::Kind::wall
-                 : *k == "screen" ? ObjectConfig::Kind::screen : ObjectConfig::Kind::wedge;
+        o.kind = *k;
         o.material = s.materials.walls;
         if (auto m = r.choice("material", names)) o.material = *m;
         try {
@@ -426,7 +468,7 @@ void read_objects(const TableReader& top, Scenario& s) {
             : std::vector<std::string>{"corners"};
         for (const char* key : {"min", "max", "corners", "position", "z_range", "faces_deg", "length_m"})
             if (r.has(key) && std::find(uses.begin(), uses.end(), key) == uses.end())
-                top.ctx().fail(r.key_region(key), shown + key + " does not apply to kind = " + quote(*k));
+                top.ctx().fail(r.key_region(key), shown + key + " does not apply to kind = " + quote(enum_name(kObjectKinds, o.kind)));
         auto point3 = [&](const char* key) {
             auto v = r.numbers(key, 3, closed(-1e7, 1e7), "an array of 3 numbers [x, y, z]");
             if (!v) r.missing(key, "[x, y, z] in metres (scene coordinates)");
@@ -568,11 +610,11 @@ void read_source(const TableReader& t, SourceConfig& c, bool constellation) {
     t.number("frequency_hz", closed(1e6, 1e12), c.frequency_hz);
     t.number("eirp_dbm", closed(-100, 120), c.eirp_dbm);
     c.eirp_given = t.has("eirp_dbm");
-    const std::vector<std::string> pols = {"vertical", "horizontal", "slant", "rhcp", "lhcp"};
-    // GNSS signals are right-hand circular: a satellite without a written polarization transmits RHCP.
-    if (c.kind != SourceConfig::Kind::transmitter && !t.has("polarization")) c.polarization = "rhcp";
-    if (auto p = t.choice("polarization", pols)) c.polarization = *p;
-    if (auto p = t.choice("receiver_polarization", pols)) c.receiver_polarization = *p;
+    // GNSS signals are right-hand circular: a satellite (or constellation) without a written polarization transmits
+    // RHCP; a transmitter, vertical.
+    c.polarization = c.kind == SourceConfig::Kind::transmitter ? Polarization::vertical : Polarization::rhcp;
+    if (auto p = enum_choice(t, "polarization", kPolarizations)) c.polarization = *p;
+    if (auto p = enum_choice(t, "receiver_polarization", kPolarizations)) c.receiver_polarization = *p;
 }
 
 void read_constellation(const TableReader& t, SourceConfig& c) {
@@ -601,7 +643,7 @@ void read_constellation(const TableReader& t, SourceConfig& c) {
         if (!e) t.missing("ephemeris", "a TLE, RINEX navigation or SP3 file (or constellation.geostationary_lon_deg)");
         c.ephemeris_path = *e;
     }
-    if (auto f = t.choice("format", {"auto", "tle", "rinex", "sp3"})) c.ephemeris_format = *f;
+    if (auto f = enum_choice(t, "format", kEphemerisFormats)) c.ephemeris_format = *f;
     if (auto s = strings(t, "satellites")) c.satellites = *s;
     auto start = instant(t, "start");
     auto end = instant(t, "end");
@@ -751,6 +793,10 @@ Scenario read_document(const toml::table& doc, const std::string& path) {
 }
 
 }  // namespace
+
+const char* polarization_name(Polarization polarization) { return enum_name(kPolarizations, polarization); }
+
+const char* ephemeris_format_name(EphemerisFormat format) { return enum_name(kEphemerisFormats, format); }
 
 std::string Scenario::location_of(const std::string& dotted_key) const {
     auto it = key_locations.find(dotted_key);

@@ -12,20 +12,12 @@
 #include "internal/objects.hpp"
 #include "umbra/geo/contours.hpp"
 #include "umbra/base/error.hpp"
+#include "umbra/base/geometry2d.hpp"
 #include "umbra/modeling/slices_terrain.hpp"
 #include "umbra/raytrace/materials.hpp"
 
 namespace umbra::scenarios {
 namespace {
-
-bool point_in_ring(const std::vector<Vec2>& ring, double x, double y) {
-    bool inside = false;
-    for (std::size_t i = 0, j = ring.size() - 1; i < ring.size(); j = i++) {
-        const Vec2 &a = ring[i], &b = ring[j];
-        if ((a.y > y) != (b.y > y) && x < (b.x - a.x) * (y - a.y) / (b.y - a.y) + a.x) inside = !inside;
-    }
-    return inside;
-}
 
 /// terrain.contours: iso-lines through OGR → slice reconstruction (thesis §4.2.2.1) → the surface sampled at
 /// terrain.cell_m, in the lines' CRS. The rest of the pipeline sees an ordinary grid.
@@ -47,10 +39,7 @@ geo::ElevationGrid contour_terrain_grid(const Scenario& sc, const std::function<
 }  // namespace
 
 bool point_in_building(const modeling::PlacedBuilding& b, double x, double y) {
-    if (b.rings.empty() || !point_in_ring(b.rings[0], x, y)) return false;
-    for (std::size_t h = 1; h < b.rings.size(); ++h)
-        if (point_in_ring(b.rings[h], x, y)) return false;
-    return true;
+    return point_in_polygon(b.rings, {x, y});
 }
 
 namespace {
@@ -149,19 +138,6 @@ ReceiverSet place_receivers(const Scenario& sc, const geo::ElevationGrid& grid, 
     return rs;
 }
 
-raytrace::TraceOptions trace_options(const TraceConfig& trace) {
-    raytrace::TraceOptions to;
-    to.reflections = trace.reflections;
-    to.max_reflection_distance_m = trace.max_reflection_distance_m;
-    to.threads = trace.threads;
-    to.max_reflection_order = trace.max_reflection_order;
-    to.diffraction = trace.diffraction;
-    to.max_diffraction_distance_m = trace.max_diffraction_distance_m;
-    to.edge_min_turn_deg = trace.edge_min_turn_deg;
-    to.min_face_area_m2 = trace.min_face_area_m2;
-    return to;
-}
-
 std::unique_ptr<BuiltScene> build_scene(const Scenario& sc, const StageHooks& hooks) {
     auto begin = [&](const std::string& name) {
         if (hooks.begin) hooks.begin(name);
@@ -191,14 +167,7 @@ std::unique_ptr<BuiltScene> build_scene(const Scenario& sc, const StageHooks& ho
 
     if (!sc.buildings.footprints_path.empty()) {
         begin("reading footprints " + sc.buildings.footprints_path);
-        geo::FootprintReadOptions fo;
-        fo.height_attribute = sc.buildings.height_attribute;
-        fo.levels_attribute = sc.buildings.levels_attribute;
-        fo.storey_height_m = sc.buildings.storey_height_m;
-        fo.default_height_m = sc.buildings.default_height_m;
-        fo.id_attribute = sc.buildings.id_attribute;
-        fo.target_crs_wkt = grid.crs_wkt;
-        s.footprints = geo::read_footprints(sc.buildings.footprints_path, fo);
+        s.footprints = geo::read_footprints(sc.buildings.footprints_path, footprint_options(sc.buildings, grid.crs_wkt));
         end();
     }
 
@@ -213,10 +182,8 @@ std::unique_ptr<BuiltScene> build_scene(const Scenario& sc, const StageHooks& ho
     end();
 
     begin("joining buildings to the terrain");
-    modeling::JoinOptions jo;
-    jo.min_wall_height_m = sc.buildings.min_wall_height_m;
-    jo.clip_to_terrain = sc.buildings.clip_at_border;
-    s.joined = modeling::join_buildings(s.terrain, grid, s.footprints, jo, sc.buildings.fail_on_bad_building);
+    s.joined = modeling::join_buildings(s.terrain, grid, s.footprints, join_options(sc.buildings),
+                                        sc.buildings.fail_on_bad_building);
     end();
     if (!s.joined.rejected.empty())
         note(std::to_string(s.joined.rejected.size()) + " building(s) rejected (see summary.json), first: " +
@@ -224,11 +191,7 @@ std::unique_ptr<BuiltScene> build_scene(const Scenario& sc, const StageHooks& ho
 
     if (sc.scene.decimate) {
         begin("decimating the scene (thesis Algorithms 6-8)");
-        modeling::DecimateOptions dopt;
-        dopt.merge_grade = sc.scene.merge_grade;
-        dopt.max_vertical_error_m = sc.scene.max_vertical_error_m;
-        dopt.threads = sc.trace.threads;
-        modeling::DecimateResult d = modeling::decimate(s.joined.mesh, dopt, &grid);
+        modeling::DecimateResult d = modeling::decimate(s.joined.mesh, decimate_options(sc.scene, sc.trace), &grid);
         s.undecimated = std::move(s.joined.mesh);
         s.joined.mesh = std::move(d.mesh);
         d.mesh = TriangleMesh{};
@@ -239,8 +202,25 @@ std::unique_ptr<BuiltScene> build_scene(const Scenario& sc, const StageHooks& ho
              " contours -> " + std::to_string(s.decimation->triangles_after) + " triangles");
     }
 
+    // The traced mesh: [[objects]] appended (and, for terrain.kind = "none", the synthetic ground removed) before the
+    // checks, so that the certificate describes what is traced. The objects are not joined to the terrain.
+    std::vector<std::uint16_t> material_of_triangle(s.joined.mesh.triangle_count());
+    for (std::size_t t = 0; t < material_of_triangle.size(); ++t)
+        material_of_triangle[t] = std::uint16_t(s.joined.mesh.kind[t]);  // 0 terrain, 1 wall, 2 roof
+    std::vector<raytrace::Material> materials{terrain_material, wall_material, roof_material};
+    internal::add_scenario_objects(sc, s.origin, s.joined.mesh, materials, material_of_triangle);
+    if (s.decimation) {
+        // The reference of the Hausdorff distance gets the same objects (its materials are not needed).
+        std::vector<raytrace::Material> reference_materials = materials;
+        std::vector<std::uint16_t> reference_material_of_triangle(s.undecimated.triangle_count(), 0);
+        internal::add_scenario_objects(sc, s.origin, s.undecimated, reference_materials,
+                                       reference_material_of_triangle);
+    }
+
     begin("certifying the scene mesh");
-    s.certificate = modeling::certify_scene(s.joined.mesh, s.joined.buildings, &grid,
+    // terrain.kind = "none": no ground, so no DEM to measure the scene against.
+    const geo::ElevationGrid* dem = sc.terrain.kind == TerrainConfig::Kind::none ? nullptr : &grid;
+    s.certificate = modeling::certify_scene(s.joined.mesh, s.joined.buildings, dem,
                                             s.decimation ? &s.undecimated : nullptr, 2.0);
     s.report = s.certificate.mesh;
     end();
@@ -254,12 +234,6 @@ std::unique_ptr<BuiltScene> build_scene(const Scenario& sc, const StageHooks& ho
     }
 
     begin("building the ray scene (Embree)");
-    std::vector<std::uint16_t> material_of_triangle(s.joined.mesh.triangle_count());
-    for (std::size_t t = 0; t < material_of_triangle.size(); ++t)
-        material_of_triangle[t] = std::uint16_t(s.joined.mesh.kind[t]);  // 0 terrain, 1 wall, 2 roof
-    std::vector<raytrace::Material> materials{terrain_material, wall_material, roof_material};
-    // [[objects]] (and no ground for terrain.kind = "none"), after the checks: they are not joined to the terrain.
-    internal::add_scenario_objects(sc, s.origin, s.joined.mesh, materials, material_of_triangle);
     s.ray_scene = std::make_unique<raytrace::RayScene>(s.joined.mesh, std::move(materials), std::move(material_of_triangle));
     end();
     return out;

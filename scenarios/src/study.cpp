@@ -27,6 +27,7 @@
 #include "umbra/geo/look_angles.hpp"
 #include "umbra/raytrace/tracer.hpp"
 #include "internal/progress.hpp"
+#include "internal/summary.hpp"
 
 namespace umbra::scenarios {
 
@@ -460,7 +461,7 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
         }
         eph = geo::fixed_ephemeris(std::move(sats), sources);
     } else {
-        eph = load_ephemeris(src.ephemeris_path, src.ephemeris_format);
+        eph = load_ephemeris(src.ephemeris_path, ephemeris_format_name(src.ephemeris_format));
     }
     std::vector<std::size_t> chosen;
     try {
@@ -571,19 +572,7 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
     const double n0_dbw_hz = noise_density_dbw_hz(gc.antenna_noise_temperature_k, gc.noise_figure_db);
     const bool los_only = !sc.trace.reflections && !sc.trace.diffraction;
     raytrace::TraceOptions to = trace_options(sc.trace);
-    raytrace::Source source;
-    source.kind = raytrace::Source::Kind::plane_wave;
-    source.frequency_hz = src.frequency_hz;
-    // GNSS signals are right-hand circular: without source.polarization in the file, RHCP in and out.
-    const bool pol_written = sc.key_locations.count("source.polarization") > 0;
-    using Pol = raytrace::Source::Polarization;
-    const std::map<std::string, Pol> polarizations = {{"vertical", Pol::vertical}, {"horizontal", Pol::horizontal},
-                                                      {"slant", Pol::slant},       {"rhcp", Pol::rhcp},
-                                                      {"lhcp", Pol::lhcp}};
-    if (pol_written && !polarizations.count(src.polarization))
-        throw InputError(sc.location_of("source.polarization"),
-                         "source.polarization = \"" + src.polarization + "\" is not a polarization the tracer knows");
-    source.polarization = pol_written ? polarizations.at(src.polarization) : Pol::rhcp;
+    raytrace::Source source = source_for(sc, scene);  // the plane-wave template: direction, range, EIRP per satellite
 
     std::vector<std::uint32_t> avail(n_rx, 0), los_sum(n_rx, 0), nlos_sum(n_rx, 0), blocked_sum(n_rx, 0);
     std::vector<std::uint32_t> pdop_n(n_rx, 0), cn0_n(n_rx, 0);
@@ -979,7 +968,7 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
           {"satellite_epochs_above_mask", visible_total},
           {"mean_satellites_above_mask", double(visible_total) / double(n_epochs)},
           {"frequency_hz", src.frequency_hz},
-          {"polarization", pol_written ? src.polarization : std::string("rhcp")}}},
+          {"polarization", polarization_name(src.polarization)}}},
         {"receiver_model",
          {{"min_los_satellites", gc.min_los_satellites},
           {"chip_rate_hz", gc.chip_rate_hz},
@@ -1018,10 +1007,7 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
           {"evaluations_per_trace_s", trace_s > 0 ? double(evaluations) / trace_s : 0.0}}},
         {"timings_s", timings},
     };
-    const fs::path summary_path = out / "summary.json";
-    rr.outputs.push_back(summary_path.string());
-    summary["outputs"] = rr.outputs;
-    write_file_atomically(summary_path.string(), summary.dump(2) + "\n");
+    internal::write_summary_json(summary, out, rr.outputs);
     return rr;
 }
 

@@ -11,6 +11,7 @@
 #include "raytrace/reference.hpp"
 #include "umbra/geo/frames.hpp"
 #include "umbra/raytrace/tracer.hpp"
+#include "umbra/scenarios/adapters.hpp"
 #include "umbra/scenarios/run.hpp"
 #include "umbra/scenarios/scenario.hpp"
 #include "umbra/scenarios/scene_build.hpp"
@@ -33,30 +34,16 @@ struct Run {
     std::vector<raytrace::ReceiverResult> res;
 };
 
-/// Builds and traces a parsed scenario (the source as `umbra run` makes it, polarization given).
+/// Builds and traces a parsed scenario with the source and options `umbra run` makes (adapters.hpp), the
+/// polarizations given.
 Run run(const scenarios::Scenario& sc, P pol, std::optional<P> rx_pol = std::nullopt) {
     Run r;
     r.scene = scenarios::build_scene(sc);
     r.rx = scenarios::place_receivers(sc, r.scene->grid, r.scene->origin, r.scene->joined.buildings).positions;
-    const auto& s = sc.source;
-    r.src.frequency_hz = s.frequency_hz;
+    r.src = scenarios::source_for(sc, *r.scene);
     r.src.polarization = pol;
     r.src.receiver_polarization = rx_pol;
-    if (s.kind == scenarios::SourceConfig::Kind::transmitter) {
-        r.src.kind = raytrace::Source::Kind::point;
-        const double x = s.position.x - r.scene->origin.x, y = s.position.y - r.scene->origin.y;
-        r.src.position = {x, y, *scenarios::surface_height_at(*r.scene, x, y) + s.height_above_ground_m};
-    } else {
-        r.src.kind = raytrace::Source::Kind::plane_wave;
-        r.src.direction_to_source = geo::enu_direction_from_az_el(s.azimuth_deg, s.elevation_deg);
-        r.src.range_m = s.range_m;
-    }
-    raytrace::TraceOptions o;
-    o.max_reflection_distance_m = sc.trace.max_reflection_distance_m;
-    o.max_reflection_order = sc.trace.max_reflection_order;
-    o.diffraction = sc.trace.diffraction;
-    o.max_diffraction_distance_m = sc.trace.max_diffraction_distance_m;
-    r.res = raytrace::trace(*r.scene->ray_scene, r.src, r.rx, o);
+    r.res = raytrace::trace(*r.scene->ray_scene, r.src, r.rx, scenarios::trace_options(sc.trace));
     return r;
 }
 
@@ -85,7 +72,7 @@ TEST_CASE("canonical scenes: every file runs with `umbra run`", "[raytrace][cano
 TEST_CASE("canonical two_ray_*: field ratio to 1e-4", "[raytrace][canonical][two_ray]") {
     for (const char* f : {"two_ray_ground_v.toml", "two_ray_ground_h.toml", "two_ray_pec_v.toml", "two_ray_pec_h.toml"}) {
         const auto sc = scenarios::parse_scenario(canonical(f));
-        const P pol = sc.source.polarization == "vertical" ? P::vertical : P::horizontal;
+        const P pol = sc.source.polarization == scenarios::Polarization::vertical ? P::vertical : P::horizontal;
         const Run r = run(sc, pol);
         const bool pec = sc.materials.terrain == "perfect_electric_conductor";
         const Complex eta = umbra_ref::eta_p2040(15, -0.1, 0.035, 1.63, 2.4);

@@ -12,6 +12,7 @@
 #include <string>
 
 #include "umbra/base/error.hpp"
+#include "umbra/scenarios/adapters.hpp"
 #include "umbra/scenarios/scenario.hpp"
 #include "umbra/scenarios/scene_build.hpp"
 
@@ -71,7 +72,7 @@ TEST_CASE("a scenario with every key round-trips into the struct", "[scenarios][
     CHECK(s.source.range_m == 2.5e7);
     CHECK(s.source.frequency_hz == 1227.6e6);
     CHECK(s.source.eirp_dbm == 10);
-    CHECK(s.source.polarization == "horizontal");
+    CHECK(s.source.polarization == Polarization::horizontal);
     CHECK(s.receivers.grid);
     CHECK(s.receivers.grid_spacing_m == 5);
     CHECK(s.receivers.height_m == 2);
@@ -389,4 +390,102 @@ TEST_CASE("receivers above a stepped block sit on the roof of the cell under the
     REQUIRE(high.size() == 1);
     CHECK(*high.begin() - *low.begin() == Approx(6.0).margin(1e-9));
     CHECK(*high.begin() == Approx(scene->joined.buildings[0].roof_z + 1.5).margin(1e-9));
+}
+
+TEST_CASE("polarizations are decided in the parser: rhcp for satellites, vertical for transmitters", "[scenarios][parser]") {
+    const Scenario satellite = parse_scenario_text(kHead, kInline);
+    CHECK(satellite.source.polarization == Polarization::rhcp);
+    CHECK_FALSE(satellite.source.receiver_polarization);
+    const Scenario transmitter =
+        parse_scenario_text(kHead + "[source]\nkind = \"transmitter\"\nposition = [0, 0]\n", kInline);
+    CHECK(transmitter.source.polarization == Polarization::vertical);
+    const Scenario written =
+        parse_scenario_text(kHead + "[source]\npolarization = \"slant\"\nreceiver_polarization = \"lhcp\"\n", kInline);
+    CHECK(written.source.polarization == Polarization::slant);
+    REQUIRE(written.source.receiver_polarization);
+    CHECK(*written.source.receiver_polarization == Polarization::lhcp);
+    // The names the summary prints are the names the file writes.
+    for (const char* name : {"vertical", "horizontal", "slant", "rhcp", "lhcp"}) {
+        const Scenario s = parse_scenario_text(kHead + "[source]\npolarization = \"" + name + "\"\n", kInline);
+        CHECK(std::string(polarization_name(s.source.polarization)) == name);
+    }
+    CHECK(std::string(ephemeris_format_name(EphemerisFormat::auto_detect)) == "auto");
+    CHECK(std::string(ephemeris_format_name(EphemerisFormat::sp3)) == "sp3");
+}
+
+TEST_CASE("the source and options adapters follow the scenario", "[scenarios][adapters]") {
+    const std::string text = "version = 1\n[terrain]\nkind = \"flat\"\nextent = [-100, -100, 100, 100]\nheight_m = 4\n"
+                             "[source]\nkind = \"transmitter\"\nposition = [10, -20]\nheight_above_ground_m = 6\n"
+                             "eirp_dbm = 30\nreceiver_polarization = \"horizontal\"\n"
+                             "[trace]\nmax_reflection_order = 2\ndiffraction = true\nthreads = 3\n"
+                             "[buildings]\nmin_wall_height_m = 3\non_border = \"clip\"\n"
+                             "[scene]\nmerge_grade = 0.5\n[receivers]\ngrid = false\n[[receivers.point]]\nx = 0\ny = 0\n";
+    const Scenario s = parse_scenario_text(text, kInline);
+    const auto scene = build_scene(s);
+    const umbra::raytrace::Source src = source_for(s, *scene);
+    using P = umbra::raytrace::Source::Polarization;
+    CHECK(src.kind == umbra::raytrace::Source::Kind::point);
+    CHECK(src.position.x + scene->origin.x == Approx(10));
+    CHECK(src.position.y + scene->origin.y == Approx(-20));
+    CHECK(src.position.z == Approx(4 + 6));
+    CHECK(src.eirp_dbm == 30);
+    CHECK(src.polarization == P::vertical);
+    REQUIRE(src.receiver_polarization);
+    CHECK(*src.receiver_polarization == P::horizontal);
+    const auto to = trace_options(s.trace);
+    CHECK(to.max_reflection_order == 2);
+    CHECK(to.diffraction);
+    CHECK(to.threads == 3);
+    const auto jo = join_options(s.buildings);
+    CHECK(jo.min_wall_height_m == 3);
+    CHECK(jo.clip_to_terrain);
+    const auto dop = decimate_options(s.scene, s.trace);
+    CHECK(dop.merge_grade == 0.5);
+    CHECK(dop.threads == 3);
+    CHECK(footprint_options(s.buildings, "WKT").target_crs_wkt == "WKT");
+
+    const Scenario off = parse_scenario_text(
+        "version = 1\n[terrain]\nkind = \"flat\"\nextent = [-100, -100, 100, 100]\n"
+        "[source]\nkind = \"transmitter\"\nposition = [500, 0]\n[receivers]\ngrid = false\n[[receivers.point]]\nx = 0\ny = 0\n",
+        kInline);
+    const auto off_scene = build_scene(off);
+    CHECK_THAT(error_of([&] { source_for(off, *off_scene); }),
+               Catch::Contains("source.position (500, 0) is outside the terrain"));
+}
+
+TEST_CASE("[[objects]] are certified as traced: terrain \"none\" has no phantom ground", "[scenarios][objects]") {
+    const std::string box = "[[objects]]\nkind = \"box\"\nmin = [-5, -5, 0]\nmax = [5, 5, 10]\n"
+                            "[source]\nkind = \"transmitter\"\nposition = [-50, 0]\n"
+                            "[receivers]\ngrid = false\n[[receivers.point]]\nx = 50\ny = 0\n";
+    auto terrain_triangles = [](const umbra::TriangleMesh& m) {
+        return std::size_t(std::count(m.kind.begin(), m.kind.end(), umbra::SurfaceKind::terrain));
+    };
+    SECTION("terrain none: the certificate describes the box alone") {
+        const Scenario s =
+            parse_scenario_text("version = 1\n[terrain]\nkind = \"none\"\nextent = [-100, -100, 100, 100]\n" + box,
+                                kInline);
+        const auto scene = build_scene(s);
+        const auto& traced = scene->ray_scene->mesh();
+        CHECK(traced.triangle_count() == 12);
+        CHECK(terrain_triangles(traced) == 0);
+        CHECK(scene->joined.mesh.triangle_count() == traced.triangle_count());
+        CHECK(scene->certificate.mesh.triangles == traced.triangle_count());
+        CHECK(scene->report.triangles == traced.triangle_count());
+        CHECK(scene->certificate.mesh.boundary_edges == 24);  // the box's six quads (modeling::add_box), no ground border
+        CHECK(scene->certificate.mesh.vertices == 24);        // nor the ground's vertices
+        CHECK(scene->certificate.mesh.unreferenced_vertices == 0);
+        CHECK_FALSE(scene->certificate.vertical);  // no ground, no DEM to measure against
+        CHECK(scene->certificate.ok());
+    }
+    SECTION("flat terrain: the ground and the box are both certified") {
+        const Scenario s =
+            parse_scenario_text("version = 1\n[terrain]\nkind = \"flat\"\nextent = [-100, -100, 100, 100]\n" + box,
+                                kInline);
+        const auto scene = build_scene(s);
+        const auto& traced = scene->ray_scene->mesh();
+        CHECK(terrain_triangles(traced) > 0);
+        CHECK(traced.triangle_count() == terrain_triangles(traced) + 12);
+        CHECK(scene->certificate.mesh.triangles == traced.triangle_count());
+        CHECK(scene->certificate.vertical);
+    }
 }

@@ -7,7 +7,6 @@
 #include "umbra/geo/raster.hpp"
 #include "umbra/base/mesh.hpp"
 #include "umbra/raytrace/materials.hpp"
-#include "umbra/raytrace/tracer.hpp"
 #include "umbra/scenarios/scenario.hpp"
 
 namespace umbra::scenarios::internal {
@@ -17,12 +16,9 @@ namespace umbra::scenarios::internal {
 geo::ElevationGrid synthetic_terrain_grid(const Scenario& scenario);
 
 /// Appends the scenario's objects to `mesh` (local frame: scene coordinates minus `origin`) with their materials
-/// (appended to `materials`, indices in `material_of_triangle`); for terrain kind "none" removes the terrain's
-/// triangles first.
+/// (appended to `materials` after its first three, one slot per distinct name; indices in `material_of_triangle`,
+/// one per triangle of `mesh`); for terrain kind "none" removes the terrain's triangles first.
 void add_scenario_objects(const Scenario& scenario, const Vec3& origin, TriangleMesh& mesh,
                           std::vector<raytrace::Material>& materials, std::vector<std::uint16_t>& material_of_triangle);
-
-/// "vertical" | "horizontal" | "slant" | "rhcp" | "lhcp" → the tracer's polarization.
-raytrace::Source::Polarization polarization_from_name(const std::string& name);
 
 }  // namespace umbra::scenarios::internal

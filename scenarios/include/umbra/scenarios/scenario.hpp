@@ -56,6 +56,20 @@ struct MaterialsConfig {
     std::string roofs = "concrete";
 };
 
+/// A wave's polarization (source.polarization, source.receiver_polarization). The tracer's own enum is reached
+/// through adapters.hpp, so that this header stays free of the tracer.
+enum class Polarization { vertical, horizontal, slant, rhcp, lhcp };
+
+/// The name a scenario file writes: "vertical" | "horizontal" | "slant" | "rhcp" | "lhcp".
+const char* polarization_name(Polarization polarization);
+
+/// constellation.format: how the ephemeris file is read; auto_detect reads its first line (SP3 "#c"/"#d", a RINEX
+/// "RINEX VERSION / TYPE" header, else TLE).
+enum class EphemerisFormat { auto_detect, tle, rinex, sp3 };
+
+/// The name a scenario file writes: "auto" | "tle" | "rinex" | "sp3".
+const char* ephemeris_format_name(EphemerisFormat format);
+
 struct SourceConfig {
     /// constellation: set when the file has a [constellation] section (real satellites from an ephemeris file over
     /// a time window, a GNSS study, study.hpp); source.kind is then "satellite" (the default) in the file.
@@ -71,11 +85,14 @@ struct SourceConfig {
     double frequency_hz = 1575.42e6;      ///< [1e6, 1e12]
     double eirp_dbm = 0;                  ///< [-100, 120]
     bool eirp_given = false;              ///< eirp_dbm was written (a constellation then uses it for every satellite)
-    std::string polarization = "vertical";  ///< "vertical" | "horizontal" | "slant" | "rhcp" | "lhcp"; satellites: "rhcp"
-    std::string receiver_polarization;      ///< same choices; "" = as the source
+    /// source.polarization; default vertical for a transmitter, rhcp for a satellite or a constellation (GNSS signals
+    /// are right-hand circular).
+    Polarization polarization = Polarization::vertical;
+    /// source.receiver_polarization: the receiving antenna's; nullopt = matched to the source's polarization.
+    std::optional<Polarization> receiver_polarization;
     // [constellation]
     std::string ephemeris_path;           ///< constellation.ephemeris: TLE, RINEX 2 navigation or SP3 file (required)
-    std::string ephemeris_format = "auto";  ///< constellation.format: "auto" | "tle" | "rinex" | "sp3"
+    EphemerisFormat ephemeris_format = EphemerisFormat::auto_detect;  ///< constellation.format
     /// constellation.geostationary_lon_deg: fixed geostationary satellites ("GEO 19.2E", geo/fixed_sources.hpp)
     /// instead of an ephemeris file (then ephemeris_path is empty)
     std::vector<double> geostationary_lon_deg;

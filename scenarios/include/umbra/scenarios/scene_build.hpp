@@ -1,5 +1,6 @@
 // The scene half of the study pipeline, shared by `umbra run`, `umbra sky --scene` and GNSS study runs:
-// read inputs → facet terrain → join buildings → certify mesh → build the ray scene; and the receivers on it.
+// read inputs → facet terrain → join buildings → (decimate) → add [[objects]] → certify mesh → build the ray scene;
+// and the receivers on it.
 #pragma once
 #include <cstdint>
 #include <functional>
@@ -17,6 +18,7 @@
 #include "umbra/modeling/terrain.hpp"
 #include "umbra/raytrace/scene.hpp"
 #include "umbra/raytrace/tracer.hpp"
+#include "umbra/scenarios/adapters.hpp"  // the scenario → options conversions (trace_options, ...)
 #include "umbra/scenarios/outputs.hpp"
 #include "umbra/scenarios/scenario.hpp"
 
@@ -37,13 +39,17 @@ struct BuiltScene {
     Vec3 origin;                              ///< local frame origin in the scene CRS: the grid centre, whole metres
     double convergence_deg = 0;               ///< meridian convergence at the origin (azimuth_grid = true − this)
     modeling::TerrainMesh terrain;
+    /// Terrain and buildings joined; `joined.mesh` is the traced mesh: decimated when [scene] decimate, with the
+    /// [[objects]] appended, and without the synthetic ground for terrain.kind = "none".
     modeling::JoinResult joined;
-    modeling::MeshReport report;                ///< of the final mesh (decimated when [scene] decimate)
+    modeling::MeshReport report;                ///< of joined.mesh (certificate.mesh)
     /// [scene] decimate: the statistics, and the joined mesh before decimation (joined.mesh is then the decimated one).
     std::optional<modeling::DecimateResult> decimation;
-    TriangleMesh undecimated;
-    modeling::SceneCertificate certificate;     ///< of joined.mesh vs the DEM (and vs `undecimated` when decimated)
-    std::unique_ptr<raytrace::RayScene> ray_scene;  ///< materials: 0 terrain, 1 walls, 2 roofs
+    TriangleMesh undecimated;                   ///< with the same [[objects]] appended
+    /// Of joined.mesh, vs the DEM (none for terrain.kind = "none") and vs `undecimated` when decimated.
+    modeling::SceneCertificate certificate;
+    /// Of joined.mesh; materials: 0 terrain, 1 walls, 2 roofs, then one per distinct [[objects]] material.
+    std::unique_ptr<raytrace::RayScene> ray_scene;
 
     BuiltScene() = default;
     BuiltScene(const BuiltScene&) = delete;
@@ -53,9 +59,6 @@ struct BuiltScene {
 /// Builds the scene of a scenario. Checks the materials at the source frequency first; throws InputError for bad
 /// input (files, a bad building in "fail" mode).
 std::unique_ptr<BuiltScene> build_scene(const Scenario& scenario, const StageHooks& hooks = {});
-
-/// The tracer's options as the scenario's [trace] section sets them (scenarios/README.md [trace]).
-raytrace::TraceOptions trace_options(const TraceConfig& trace);
 
 /// Receivers in the local frame, and where each grid receiver goes in the coverage raster.
 struct ReceiverSet {

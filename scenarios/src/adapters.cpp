@@ -1,0 +1,101 @@
+// Scenario → library options (see adapters.hpp).
+#include "umbra/scenarios/adapters.hpp"
+
+#include <sstream>
+
+#include "umbra/base/error.hpp"
+#include "umbra/geo/frames.hpp"
+#include "umbra/modeling/terrain.hpp"
+#include "umbra/scenarios/scene_build.hpp"
+
+namespace umbra::scenarios {
+
+raytrace::Source::Polarization tracer_polarization(Polarization polarization) {
+    using P = raytrace::Source::Polarization;
+    switch (polarization) {
+        case Polarization::vertical: return P::vertical;
+        case Polarization::horizontal: return P::horizontal;
+        case Polarization::slant: return P::slant;
+        case Polarization::rhcp: return P::rhcp;
+        case Polarization::lhcp: return P::lhcp;
+    }
+    return P::vertical;
+}
+
+raytrace::Source source_for(const Scenario& sc, const BuiltScene& scene) {
+    const auto& s = sc.source;
+    raytrace::Source src;
+    src.frequency_hz = s.frequency_hz;
+    src.eirp_dbm = s.eirp_dbm;
+    src.polarization = tracer_polarization(s.polarization);
+    if (s.receiver_polarization) src.receiver_polarization = tracer_polarization(*s.receiver_polarization);
+    switch (s.kind) {
+        case SourceConfig::Kind::satellite:
+            src.kind = raytrace::Source::Kind::plane_wave;
+            // The scene frame is the grid's (x = grid east, y = grid north): rotate the true azimuth by the meridian
+            // convergence so that the satellite is where it is in the sky, not where grid north suggests.
+            src.direction_to_source =
+                geo::enu_direction_from_az_el(s.azimuth_deg - scene.convergence_deg, s.elevation_deg);
+            src.range_m = s.range_m;
+            break;
+        case SourceConfig::Kind::constellation:
+            src.kind = raytrace::Source::Kind::plane_wave;  // direction, range and EIRP: per satellite
+            break;
+        case SourceConfig::Kind::transmitter: {
+            src.kind = raytrace::Source::Kind::point;
+            const double x = s.position.x - scene.origin.x, y = s.position.y - scene.origin.y;
+            const auto ground = modeling::terrain_height_at(scene.grid, scene.origin, x, y);
+            if (!ground) {
+                std::ostringstream os;
+                os.precision(10);
+                os << "source.position (" << s.position.x << ", " << s.position.y
+                   << ") is outside the terrain or over a void";
+                throw InputError(sc.path, os.str());
+            }
+            src.position = {x, y, *ground + s.height_above_ground_m};
+            break;
+        }
+    }
+    return src;
+}
+
+raytrace::TraceOptions trace_options(const TraceConfig& trace) {
+    raytrace::TraceOptions to;
+    to.reflections = trace.reflections;
+    to.max_reflection_distance_m = trace.max_reflection_distance_m;
+    to.threads = trace.threads;
+    to.max_reflection_order = trace.max_reflection_order;
+    to.diffraction = trace.diffraction;
+    to.max_diffraction_distance_m = trace.max_diffraction_distance_m;
+    to.edge_min_turn_deg = trace.edge_min_turn_deg;
+    to.min_face_area_m2 = trace.min_face_area_m2;
+    return to;
+}
+
+modeling::JoinOptions join_options(const BuildingsConfig& buildings) {
+    modeling::JoinOptions jo;
+    jo.min_wall_height_m = buildings.min_wall_height_m;
+    jo.clip_to_terrain = buildings.clip_at_border;
+    return jo;
+}
+
+modeling::DecimateOptions decimate_options(const SceneConfig& scene, const TraceConfig& trace) {
+    modeling::DecimateOptions d;
+    d.merge_grade = scene.merge_grade;
+    d.max_vertical_error_m = scene.max_vertical_error_m;
+    d.threads = trace.threads;
+    return d;
+}
+
+geo::FootprintReadOptions footprint_options(const BuildingsConfig& buildings, const std::string& target_crs_wkt) {
+    geo::FootprintReadOptions fo;
+    fo.height_attribute = buildings.height_attribute;
+    fo.levels_attribute = buildings.levels_attribute;
+    fo.storey_height_m = buildings.storey_height_m;
+    fo.default_height_m = buildings.default_height_m;
+    fo.id_attribute = buildings.id_attribute;
+    fo.target_crs_wkt = target_crs_wkt;
+    return fo;
+}
+
+}  // namespace umbra::scenarios
