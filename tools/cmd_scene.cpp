@@ -1,5 +1,5 @@
 // umbra scene SCENARIO.toml --out DIR — the scenario's scene without tracing: glb, PLY, OBJ, Mitsuba 3 / Sionna RT,
-// the local frame, and summary.json with the scene certificate (issue 3).
+// the local frame, and summary.json with the scene certificate.
 #include <chrono>
 #include <filesystem>
 #include <iostream>

@@ -131,7 +131,7 @@ int sky_command(const SkyArgs& a) {
     if (!(site.lon_deg >= -180 && site.lon_deg <= 360))
         throw InputError("--site", "longitude " + std::to_string(site.lon_deg) + " is not in [-180, 360]");
     const geo::EnuFrame frame(site);
-    // Issue 6: heights are ellipsoidal; a geoid offset enters only as the given undulation (no geoid model is built
+    // Heights are ellipsoidal; a geoid offset enters only as the given undulation (no geoid model is built
     // in). Said on stderr so that the CSV on stdout keeps its columns.
     if (!a.quiet) {
         std::cerr << "note: heights are WGS84 ellipsoidal, no geoid model: the site is " << site.height_m

@@ -61,13 +61,11 @@ raytrace::Source source_for(const Scenario& sc, const BuiltScene& scene) {
 
 raytrace::TraceOptions trace_options(const TraceConfig& trace) {
     raytrace::TraceOptions to;
-    to.reflections = trace.reflections;
-    to.max_reflection_distance_m = trace.max_reflection_distance_m;
     to.threads = trace.threads;
-    to.max_reflection_order = trace.max_reflection_order;
+    to.reflections = trace.reflections;
+    to.max_reflection_distance_m = trace.max_reflection_distance_m, to.max_reflection_order = trace.max_reflection_order;
     to.diffraction = trace.diffraction;
-    to.max_diffraction_distance_m = trace.max_diffraction_distance_m;
-    to.edge_min_turn_deg = trace.edge_min_turn_deg;
+    to.max_diffraction_distance_m = trace.max_diffraction_distance_m, to.edge_min_turn_deg = trace.edge_min_turn_deg;
     to.min_face_area_m2 = trace.min_face_area_m2;
     return to;
 }
@@ -89,11 +87,9 @@ modeling::DecimateOptions decimate_options(const SceneConfig& scene, const Trace
 
 geo::FootprintReadOptions footprint_options(const BuildingsConfig& buildings, const std::string& target_crs_wkt) {
     geo::FootprintReadOptions fo;
-    fo.height_attribute = buildings.height_attribute;
-    fo.levels_attribute = buildings.levels_attribute;
-    fo.storey_height_m = buildings.storey_height_m;
-    fo.default_height_m = buildings.default_height_m;
     fo.id_attribute = buildings.id_attribute;
+    fo.height_attribute = buildings.height_attribute, fo.levels_attribute = buildings.levels_attribute;
+    fo.storey_height_m = buildings.storey_height_m, fo.default_height_m = buildings.default_height_m;
     fo.target_crs_wkt = target_crs_wkt;
     return fo;
 }

@@ -454,34 +454,34 @@ TEST_CASE("the source and options adapters follow the scenario", "[scenarios][ad
 }
 
 TEST_CASE("[[objects]] are certified as traced: terrain \"none\" has no phantom ground", "[scenarios][objects]") {
-    const std::string box = "[[objects]]\nkind = \"box\"\nmin = [-5, -5, 0]\nmax = [5, 5, 10]\n"
-                            "[source]\nkind = \"transmitter\"\nposition = [-50, 0]\n"
-                            "[receivers]\ngrid = false\n[[receivers.point]]\nx = 50\ny = 0\n";
+    // One box on the terrain of `kind`; the box is the mesh of modeling::add_box: six quads, 12 triangles.
+    auto built = [](const std::string& kind) {
+        return build_scene(parse_scenario_text(
+            "version = 1\n[terrain]\nkind = \"" + kind + "\"\nextent = [-100, -100, 100, 100]\n"
+            "[[objects]]\nkind = \"box\"\nmin = [-5, -5, 0]\nmax = [5, 5, 10]\n"
+            "[source]\nkind = \"transmitter\"\nposition = [-50, 0]\n"
+            "[receivers]\ngrid = false\n[[receivers.point]]\nx = 50\ny = 0\n",
+            kInline));
+    };
     auto terrain_triangles = [](const umbra::TriangleMesh& m) {
         return std::size_t(std::count(m.kind.begin(), m.kind.end(), umbra::SurfaceKind::terrain));
     };
     SECTION("terrain none: the certificate describes the box alone") {
-        const Scenario s =
-            parse_scenario_text("version = 1\n[terrain]\nkind = \"none\"\nextent = [-100, -100, 100, 100]\n" + box,
-                                kInline);
-        const auto scene = build_scene(s);
+        const auto scene = built("none");
         const auto& traced = scene->ray_scene->mesh();
         CHECK(traced.triangle_count() == 12);
         CHECK(terrain_triangles(traced) == 0);
         CHECK(scene->joined.mesh.triangle_count() == traced.triangle_count());
         CHECK(scene->certificate.mesh.triangles == traced.triangle_count());
         CHECK(scene->report.triangles == traced.triangle_count());
-        CHECK(scene->certificate.mesh.boundary_edges == 24);  // the box's six quads (modeling::add_box), no ground border
+        CHECK(scene->certificate.mesh.boundary_edges == 24);  // the box's six quads, no ground border
         CHECK(scene->certificate.mesh.vertices == 24);        // nor the ground's vertices
         CHECK(scene->certificate.mesh.unreferenced_vertices == 0);
         CHECK_FALSE(scene->certificate.vertical);  // no ground, no DEM to measure against
         CHECK(scene->certificate.ok());
     }
     SECTION("flat terrain: the ground and the box are both certified") {
-        const Scenario s =
-            parse_scenario_text("version = 1\n[terrain]\nkind = \"flat\"\nextent = [-100, -100, 100, 100]\n" + box,
-                                kInline);
-        const auto scene = build_scene(s);
+        const auto scene = built("flat");
         const auto& traced = scene->ray_scene->mesh();
         CHECK(terrain_triangles(traced) > 0);
         CHECK(traced.triangle_count() == terrain_triangles(traced) + 12);
