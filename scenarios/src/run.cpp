@@ -462,7 +462,7 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
                                           {"triangles_after", d->triangles_after},
                                           {"kept_polygons", d->kept_polygons},
                                           {"measured_max_vertical_error_m", d->max_vertical_error_m}};
-    internal::write_summary_json(summary, out, rr.outputs);
+    internal::write_summary_json(out, summary, rr);
     return rr;
 }
 

@@ -1,23 +1,20 @@
-// summary.json, the last output of a study run (umbra run, the GNSS study).
+// summary.json of a run: written last, listing every output of the run, itself included.
 #pragma once
 #include <filesystem>
-#include <string>
-#include <vector>
-
 #include <nlohmann/json.hpp>
 
 #include "umbra/scenarios/outputs.hpp"
+#include "umbra/scenarios/run.hpp"
 
 namespace umbra::scenarios::internal {
 
-/// Writes `summary` (indented by 2, one trailing newline) atomically to OUT_DIR/summary.json. Its path is appended to
-/// `outputs` first and `summary["outputs"]` set to the list, so that the summary names every output, itself included.
-inline void write_summary_json(nlohmann::json& summary, const std::filesystem::path& out_dir,
-                               std::vector<std::string>& outputs) {
-    const std::filesystem::path path = out_dir / "summary.json";
-    outputs.push_back(path.string());
-    summary["outputs"] = outputs;
-    write_file_atomically(path.string(), summary.dump(2) + "\n");
+/// Appends out/summary.json to rr.outputs, sets summary["outputs"] to the whole list and writes `summary` there
+/// (JSON indented by 2, a final newline; atomically, see write_file_atomically).
+inline void write_summary_json(const std::filesystem::path& out, nlohmann::json& summary, RunResult& rr) {
+    const std::filesystem::path summary_path = out / "summary.json";
+    rr.outputs.push_back(summary_path.string());
+    summary["outputs"] = rr.outputs;
+    write_file_atomically(summary_path.string(), summary.dump(2) + "\n");
 }
 
 }  // namespace umbra::scenarios::internal
