@@ -1,5 +1,6 @@
 // The propagation study pipeline, as a few named stages joined by explicit data:
-// read inputs → facet terrain → join buildings → certify mesh → build ray scene → place receivers → trace → write.
+// read inputs → facet terrain → join buildings → add [[objects]] → certify mesh → build ray scene (scene_build.hpp)
+// → place receivers → trace → write.
 #include "umbra/scenarios/run.hpp"
 
 #include <algorithm>

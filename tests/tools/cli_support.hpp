@@ -40,4 +40,14 @@ inline ToolRun run_tool(const std::string& args, const std::string& tag) {
     return run_tool_in(args, std::filesystem::path(UMBRA_BINARY_DIR) / "cli-test" / tag);
 }
 
+/// UMBRA_BINARY_DIR/cli-test/NAME, removed first: the output folder of one test, without a previous run's files.
+inline std::filesystem::path fresh_output_dir(const std::string& name) {
+    const std::filesystem::path dir = std::filesystem::path(UMBRA_BINARY_DIR) / "cli-test" / name;
+    std::filesystem::remove_all(dir);
+    return dir;
+}
+
+/// The small Taunton scenario of the test data (a DTM tile with footprints).
+inline std::string small_taunton_scenario() { return std::string(UMBRA_TEST_DATA_DIR) + "/taunton_small/small.toml"; }
+
 }  // namespace umbra::test

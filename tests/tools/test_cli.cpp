@@ -17,7 +17,9 @@ using Catch::Matchers::Contains;
 namespace {
 
 using Run = umbra::test::ToolRun;
+using umbra::test::fresh_output_dir;
 using umbra::test::run_tool;
+using umbra::test::small_taunton_scenario;
 using umbra::test::slurp;
 
 std::string write_scenario(const std::string& name, const std::string& text) {
@@ -36,10 +38,8 @@ std::string write_scenario(const std::string& name, const std::string& text) {
 }  // namespace
 
 TEST_CASE("umbra run on a small Taunton scenario writes the five outputs", "[tools][cli]") {
-    const fs::path out = fs::path(UMBRA_BINARY_DIR) / "cli-test" / "small-out";
-    fs::remove_all(out);
-    const std::string scenario = std::string(UMBRA_TEST_DATA_DIR) + "/taunton_small/small.toml";
-    const Run r = run_tool("run " + scenario + " --out " + out.string() + " --quiet", "small");
+    const fs::path out = fresh_output_dir("small-out");
+    const Run r = run_tool("run " + small_taunton_scenario() + " --out " + out.string() + " --quiet", "small");
     INFO(r.err);
     REQUIRE(r.status == 0);
     CHECK(r.err.empty());  // --quiet: no progress

@@ -10,7 +10,9 @@
 
 namespace fs = std::filesystem;
 using Catch::Matchers::Contains;
+using umbra::test::fresh_output_dir;
 using umbra::test::run_tool;
+using umbra::test::small_taunton_scenario;
 using umbra::test::slurp;
 
 namespace {
@@ -23,10 +25,8 @@ long ply_count(const std::string& ply, const std::string& element) {
 }  // namespace
 
 TEST_CASE("umbra scene writes glb, PLY, OBJ, Mitsuba XML, frame and certificate", "[tools][cli][scene]") {
-    const fs::path out = fs::path(UMBRA_BINARY_DIR) / "cli-test" / "scene-out";
-    fs::remove_all(out);
-    const std::string scenario = std::string(UMBRA_TEST_DATA_DIR) + "/taunton_small/small.toml";
-    const auto r = run_tool("scene " + scenario + " --out " + out.string() + " -q", "scene");
+    const fs::path out = fresh_output_dir("scene-out");
+    const auto r = run_tool("scene " + small_taunton_scenario() + " --out " + out.string() + " -q", "scene");
     INFO(r.err);
     REQUIRE(r.status == 0);
     for (const char* f : {"scene.glb", "scene.ply", "scene.obj", "scene.mtl", "frame.json", "summary.json",

@@ -30,6 +30,7 @@ const std::string k_gnss = std::string(UMBRA_TEST_DATA_DIR) + "/gnss-2012";
 
 using Run = umbra::test::ToolRun;
 using umbra::test::slurp;
+using umbra::test::small_taunton_scenario;
 
 Run sky(const std::string& args, const std::string& tag) {
     return umbra::test::run_tool_in("sky " + args, fs::path(UMBRA_BINARY_DIR) / "sky-test" / tag);
@@ -209,7 +210,7 @@ TEST_CASE("umbra sky --tle and --sp3 agree with SGP4 and with the broadcast orbi
 }
 
 TEST_CASE("umbra sky --scene adds line of sight from the point and --plot writes the sky plot", "[tools][sky][scene]") {
-    const std::string scene = std::string(UMBRA_TEST_DATA_DIR) + "/taunton_small/small.toml";
+    const std::string scene = small_taunton_scenario();
     const fs::path png = fs::path(UMBRA_BINARY_DIR) / "sky-test" / "sky.png";
     fs::remove(png);
     const std::string window = " --start 2012-10-31T00:00:00Z --end 2012-10-31T23:55:00Z --step 300 --min-el 0";
