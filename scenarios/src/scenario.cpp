@@ -662,7 +662,7 @@ void read_constellation(const TableReader& t, SourceConfig& c) {
     t.number("elevation_mask_deg", closed_open(0, 90), c.elevation_mask_deg);
 }
 
-void read_gnss(const TableReader& t, GnssConfig& c) {
+void read_gnss(const TableReader& t, GnssConfig& c, const std::vector<ReceiverPoint>& points) {
     t.integer("min_los_satellites", 1, 32, c.min_los_satellites);
     t.number("chip_rate_hz", closed(1e3, 1e9), c.chip_rate_hz);
     t.number("correlator_spacing_chips", Range{0, 2, true, true}, c.correlator_spacing_chips);
@@ -671,7 +671,8 @@ void read_gnss(const TableReader& t, GnssConfig& c) {
     t.number("antenna_gain_dbi", closed(-50, 50), c.antenna_gain_dbi);
     if (auto s = strings(t, "series_receivers")) {
         c.series_receivers = *s;
-        c.series_given = true;
+    } else {
+        for (const auto& p : points) c.series_receivers.push_back(p.name);  // default: every named point
     }
 }
 
@@ -781,7 +782,7 @@ Scenario read_document(const toml::table& doc, const std::string& path) {
     read_output(section("output"), s.output);
     if (top.has("gnss") && !constellation)
         ctx.fail(top.key_region("gnss"), "[gnss] applies only to a study with [constellation]");
-    read_gnss(section("gnss"), s.gnss);
+    read_gnss(section("gnss"), s.gnss, s.receivers.points);
     for (const auto& name : s.gnss.series_receivers) {
         const bool known = std::any_of(s.receivers.points.begin(), s.receivers.points.end(),
                                        [&](const ReceiverPoint& p) { return p.name == name; });

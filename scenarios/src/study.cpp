@@ -387,8 +387,7 @@ StudyReceivers place_study_receivers(const Scenario& sc, const BuiltScene& scene
     for (std::size_t i = 0; i < positions.size(); ++i) {
         const std::string& name = out.set.names[i];
         if (name.empty()) continue;
-        if (!gc.series_given ||
-            std::find(gc.series_receivers.begin(), gc.series_receivers.end(), name) != gc.series_receivers.end())
+        if (std::find(gc.series_receivers.begin(), gc.series_receivers.end(), name) != gc.series_receivers.end())
             out.series.push_back(i);
     }
     return out;

@@ -489,3 +489,9 @@ TEST_CASE("[[objects]] are certified as traced: terrain \"none\" has no phantom 
         CHECK(scene->certificate.vertical);
     }
 }
+
+TEST_CASE("gnss.series_receivers defaults to every named point, in file order", "[scenarios][parser]") {
+    const std::string points = "[[receivers.point]]\nname = \"b\"\nx = 1\ny = 2\n[[receivers.point]]\nx = 3\ny = 4\n";
+    const Scenario s = parse_scenario_text(kHead + points, kInline);
+    CHECK(s.gnss.series_receivers == std::vector<std::string>{"b", "point 2"});
+}

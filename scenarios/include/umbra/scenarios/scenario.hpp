@@ -110,8 +110,8 @@ struct GnssConfig {
     double noise_figure_db = 2;           ///< [0, 30]
     double antenna_noise_temperature_k = 130;  ///< [0, 10000]
     double antenna_gain_dbi = 0;          ///< [-50, 50]: receiving antenna gain, every direction
-    std::vector<std::string> series_receivers;  ///< names of [[receivers.point]] with time series; default: all points
-    bool series_given = false;
+    /// Names of the [[receivers.point]] that get time series; default: every point, in file order.
+    std::vector<std::string> series_receivers;
 };
 
 struct ReceiverPoint {
