@@ -36,7 +36,7 @@ umbra_test_binary(test_modeling SOURCES
   modeling/test_broken.cpp
   modeling/test_slices.cpp
   modeling/test_slices_terrain.cpp
-  LIBS umbra::modeling)
+  LIBS umbra::modeling nlohmann_json::nlohmann_json)
 umbra_test_binary(test_raytrace SOURCES
   raytrace/test_materials.cpp
   raytrace/test_tracer.cpp

@@ -1,59 +1,26 @@
-// The scene certificate: vertical errors at DEM nodes, sampled Hausdorff distance, triangle-triangle crossings,
-// slivers, terrain under buildings; JSON for summary.json.
+// The scene certificate: vertical errors at DEM nodes, the Hausdorff distance to the source by branch and bound (the
+// distance attained and a proven upper bound), triangle-triangle crossings, slivers, terrain under buildings; JSON for
+// summary.json.
 #include "umbra/modeling/certificate.hpp"
 
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <future>
 #include <iomanip>
 #include <limits>
 #include <numeric>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
+#include "internal/json_text.hpp"
 #include "internal/locate.hpp"
+#include "umbra/base/geometry2d.hpp"
+#include "umbra/base/geometry3d.hpp"
+#include "umbra/base/parallel.hpp"
 
 namespace umbra::modeling {
 namespace {
-
-// Closest point on triangle abc to p (Ericson, Real-Time Collision Detection §5.1.5).
-Vec3 closest_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
-    const Vec3 ab = b - a, ac = c - a, ap = p - a;
-    const double d1 = dot(ab, ap), d2 = dot(ac, ap);
-    if (d1 <= 0 && d2 <= 0) return a;
-    const Vec3 bp = p - b;
-    const double d3 = dot(ab, bp), d4 = dot(ac, bp);
-    if (d3 >= 0 && d4 <= d3) return b;
-    const double vc = d1 * d4 - d3 * d2;
-    if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + ab * (d1 / (d1 - d3));
-    const Vec3 cp = p - c;
-    const double d5 = dot(ab, cp), d6 = dot(ac, cp);
-    if (d6 >= 0 && d5 <= d6) return c;
-    const double vb = d5 * d2 - d1 * d6;
-    if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + ac * (d2 / (d2 - d6));
-    const double va = d3 * d6 - d5 * d4;
-    if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
-    const double denom = 1 / (va + vb + vc);
-    return a + ab * (vb * denom) + ac * (vc * denom);
-}
-
-// Squared distance from p to segment ab.
-double segment_dist2(const Vec3& p, const Vec3& a, const Vec3& b) {
-    const Vec3 ab = b - a;
-    const double l2 = dot(ab, ab);
-    const double s = l2 > 0 ? std::clamp(dot(p - a, ab) / l2, 0.0, 1.0) : 0.0;
-    const Vec3 d = p - (a + ab * s);
-    return dot(d, d);
-}
-
-// Squared distance from p to triangle abc; a degenerate triangle (where the barycentric solve divides by zero) is
-// the union of its edges.
-double triangle_dist2(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
-    const Vec3 d = p - closest_on_triangle(p, a, b, c);
-    const double d2 = dot(d, d);
-    if (std::isfinite(d2)) return d2;
-    return std::min({segment_dist2(p, a, b), segment_dist2(p, b, c), segment_dist2(p, c, a)});
-}
 
 struct Box {
     Vec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
@@ -119,7 +86,7 @@ public:
 
     double dist2(const Vec3& p, std::uint32_t t) const {
         const auto& tri = M.triangles[t];
-        return triangle_dist2(p, M.vertices[tri[0]], M.vertices[tri[1]], M.vertices[tri[2]]);
+        return point_triangle_distance2(p, M.vertices[tri[0]], M.vertices[tri[1]], M.vertices[tri[2]]);
     }
 
     // Squared distance from p to the mesh, and in `tri` the nearest triangle (the smallest index among equally near
@@ -246,20 +213,6 @@ std::string at(const Vec3& p) {
     return os.str();
 }
 
-bool in_ring(const Vec2& p, const std::vector<Vec2>& r) {
-    bool inside = false;
-    for (std::size_t i = 0, j = r.size() - 1; i < r.size(); j = i++)
-        if ((r[i].y > p.y) != (r[j].y > p.y) && p.x < r[j].x + (p.y - r[j].y) * (r[i].x - r[j].x) / (r[i].y - r[j].y))
-            inside = !inside;
-    return inside;
-}
-
-std::string num(double v) {
-    if (!std::isfinite(v)) return "null";
-    std::ostringstream os;
-    os << std::setprecision(9) << v;
-    return os.str();
-}
 
 }  // namespace
 
@@ -568,9 +521,10 @@ OneSide hausdorff_one_side(const TriangleMesh& from, const TriangleMesh& to, dou
 HausdorffStats hausdorff_distance(const TriangleMesh& a, const TriangleMesh& b, double tolerance_m) {
     HausdorffStats h;
     h.tolerance_m = tolerance_m;
-    // The two sides are independent: one on another thread.
-    std::future<OneSide> other = std::async(std::launch::async, [&] { return hausdorff_one_side(b, a, tolerance_m); });
-    const OneSide ab = hausdorff_one_side(a, b, tolerance_m), ba = other.get();
+    // The two sides are independent: they run concurrently.
+    OneSide ab, ba;
+    parallel_invoke([&] { ab = hausdorff_one_side(a, b, tolerance_m); },
+                    [&] { ba = hausdorff_one_side(b, a, tolerance_m); });
     h.a_to_b_m = ab.max_m, h.a_to_b_upper_m = ab.upper_m, h.a_to_b_rms_m = ab.rms_m;
     h.b_to_a_m = ba.max_m, h.b_to_a_upper_m = ba.upper_m, h.b_to_a_rms_m = ba.rms_m;
     h.samples_a = ab.evaluations, h.samples_b = ba.evaluations;
@@ -692,81 +646,72 @@ bool SceneCertificate::ok(double max_vertical_error_m) const {
 }
 
 std::string SceneCertificate::to_json(int indent) const {
-    const std::string pad(std::size_t(indent), ' '), in = pad + "  ";
-    std::ostringstream j;
-    j << "{\n"
-      << in << "\"ok\": " << (ok() ? "true" : "false") << ",\n"
-      << in << "\"bounded\": " << (bounded ? "true" : "false") << ",\n"
-      << in << "\"closed\": " << (closed ? "true" : "false") << ",\n"
-      << in << "\"triangles\": " << mesh.triangles << ",\n"
-      << in << "\"vertices\": " << mesh.vertices << ",\n"
-      << in << "\"edges\": " << mesh.edges << ",\n"
-      << in << "\"border_loops\": " << mesh.boundary_loops << ",\n"
-      << in << "\"boundary_edges\": " << mesh.boundary_edges << ",\n"
-      << in << "\"non_manifold_edges\": " << mesh.non_manifold_edges << ",\n"
-      << in << "\"non_manifold_vertices\": " << mesh.non_manifold_vertices << ",\n"
-      << in << "\"t_junctions\": " << mesh.t_junctions << ",\n"
-      << in << "\"inconsistently_oriented_edges\": " << mesh.inconsistent_edges << ",\n"
-      << in << "\"orientation_consistent\": " << (mesh.inconsistent_edges == 0 ? "true" : "false") << ",\n"
-      << in << "\"degenerate_triangles\": " << mesh.degenerate_triangles << ",\n"
-      << in << "\"min_angle_deg\": " << num(mesh.min_angle_deg) << ",\n"
-      << in << "\"sliver_angle_deg\": " << num(sliver_angle_deg) << ",\n"
-      << in << "\"sliver_triangles\": " << sliver_triangles << ",\n"
-      << in << "\"self_intersections\": " << self_intersections << ",\n"
-      << in << "\"euler_characteristic\": " << mesh.euler_characteristic << ",\n"
-      << in << "\"faces_under_buildings\": " << faces_under_buildings;
+    nlohmann::ordered_json j = {
+        {"ok", ok()},
+        {"bounded", bounded},
+        {"closed", closed},
+        {"triangles", mesh.triangles},
+        {"vertices", mesh.vertices},
+        {"edges", mesh.edges},
+        {"border_loops", mesh.boundary_loops},
+        {"boundary_edges", mesh.boundary_edges},
+        {"non_manifold_edges", mesh.non_manifold_edges},
+        {"non_manifold_vertices", mesh.non_manifold_vertices},
+        {"t_junctions", mesh.t_junctions},
+        {"inconsistently_oriented_edges", mesh.inconsistent_edges},
+        {"orientation_consistent", mesh.inconsistent_edges == 0},
+        {"degenerate_triangles", mesh.degenerate_triangles},
+        {"min_angle_deg", mesh.min_angle_deg},
+        {"sliver_angle_deg", sliver_angle_deg},
+        {"sliver_triangles", sliver_triangles},
+        {"self_intersections", self_intersections},
+        {"euler_characteristic", mesh.euler_characteristic},
+        {"faces_under_buildings", faces_under_buildings},
+    };
     if (vertical)
-        j << ",\n"
-          << in << "\"vertical_error_m\": {\"nodes\": " << vertical->nodes << ", \"uncovered\": " << vertical->uncovered
-          << ", \"max\": " << num(vertical->max_m) << ", \"rms\": " << num(vertical->rms_m)
-          << ", \"mean\": " << num(vertical->mean_m) << "}";
+        j["vertical_error_m"] = {{"nodes", vertical->nodes},
+                                 {"uncovered", vertical->uncovered},
+                                 {"max", vertical->max_m},
+                                 {"rms", vertical->rms_m},
+                                 {"mean", vertical->mean_m}};
     if (hausdorff)
-        j << ",\n"
-          << in << "\"hausdorff_m\": {\"scene_to_source\": " << num(hausdorff->a_to_b_m)
-          << ", \"source_to_scene\": " << num(hausdorff->b_to_a_m) << ", \"symmetric\": " << num(hausdorff->symmetric_m)
-          << ", \"scene_to_source_rms\": " << num(hausdorff->a_to_b_rms_m)
-          << ", \"source_to_scene_rms\": " << num(hausdorff->b_to_a_rms_m)
-          << ", \"scene_to_source_upper\": " << num(hausdorff->a_to_b_upper_m)
-          << ", \"source_to_scene_upper\": " << num(hausdorff->b_to_a_upper_m)
-          << ", \"symmetric_upper\": " << num(hausdorff->symmetric_upper_m)
-          << ", \"method\": \"branch and bound, exact point distances, not sampled\", \"tolerance\": "
-          << num(hausdorff->tolerance_m) << ", \"within_tolerance\": " << (hausdorff->within_tolerance ? "true" : "false")
-          << ", \"evaluations_scene\": " << hausdorff->samples_a << ", \"evaluations_source\": " << hausdorff->samples_b
-          << "}";
-    j << ",\n" << in << "\"problems\": [";
-    for (std::size_t i = 0; i < problems.size(); ++i) {
-        std::string s;
-        for (char ch : problems[i]) s += (ch == '"' || ch == '\\') ? std::string("\\") + ch : std::string(1, ch);
-        j << (i ? ", " : "") << "\"" << s << "\"";
-    }
-    j << "]\n" << pad << "}";
-    return j.str();
+        j["hausdorff_m"] = {{"scene_to_source", hausdorff->a_to_b_m},
+                            {"source_to_scene", hausdorff->b_to_a_m},
+                            {"symmetric", hausdorff->symmetric_m},
+                            {"scene_to_source_rms", hausdorff->a_to_b_rms_m},
+                            {"source_to_scene_rms", hausdorff->b_to_a_rms_m},
+                            {"scene_to_source_upper", hausdorff->a_to_b_upper_m},
+                            {"source_to_scene_upper", hausdorff->b_to_a_upper_m},
+                            {"symmetric_upper", hausdorff->symmetric_upper_m},
+                            {"method", "branch and bound, exact point distances, not sampled"},
+                            {"tolerance", hausdorff->tolerance_m},
+                            {"within_tolerance", hausdorff->within_tolerance},
+                            {"evaluations_scene", hausdorff->samples_a},
+                            {"evaluations_source", hausdorff->samples_b}};
+    j["problems"] = problems;
+    // Lengths and angles with 9 significant digits (a micrometre on lengths up to a kilometre).
+    return internal::json_text(j, 9, indent);
 }
 
-SceneCertificate certify_scene(const TriangleMesh& scene, const std::vector<PlacedBuilding>& buildings,
-                               const geo::ElevationGrid* dem, const TriangleMesh* source,
-                               double hausdorff_tolerance_m) {
-    SceneCertificate c;
-    // The independent checks run concurrently (each its own thread, results gathered in a fixed order, so the
-    // certificate does not depend on the number of cores): the Hausdorff distance (two more threads inside), the
-    // crossings, and the rest here.
-    std::future<HausdorffStats> hausdorff;
-    if (source)
-        hausdorff = std::async(std::launch::async, [&] {
-            return hausdorff_distance(scene, *source, std::min(hausdorff_tolerance_m, 1e-2));
-        });
+namespace {
+
+// Everything but the Hausdorff distance: crossings beside the mesh checks, slivers and vertical errors, then terrain
+// under buildings.
+void check_scene(SceneCertificate& c, const TriangleMesh& scene, const std::vector<PlacedBuilding>& buildings,
+                 const geo::ElevationGrid* dem, const TriangleMesh* source) {
     std::vector<std::string> crossing_examples;
-    std::future<std::size_t> crossings =
-        std::async(std::launch::async, [&] { return count_self_intersections(scene, &crossing_examples); });
-    c.mesh = check_mesh(scene);
-    c.problems = c.mesh.problems;
-    c.bounded = !scene.triangles.empty();
-    for (const auto& v : scene.vertices) c.bounded = c.bounded && std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
-    c.closed = c.mesh.boundary_edges == 0;
-    c.sliver_triangles = count_slivers(scene, c.sliver_angle_deg);
-    if (dem) c.vertical = vertical_error_at_nodes(scene, *dem, source);
-    c.self_intersections = crossings.get();
-    for (const auto& e : crossing_examples)  // as many as fit in the first ten problems, as before
+    parallel_invoke([&] { c.self_intersections = count_self_intersections(scene, &crossing_examples); },
+                    [&] {
+                        c.mesh = check_mesh(scene);
+                        c.problems = c.mesh.problems;
+                        c.bounded = !scene.triangles.empty();
+                        for (const auto& v : scene.vertices)
+                            c.bounded = c.bounded && std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+                        c.closed = c.mesh.boundary_edges == 0;
+                        c.sliver_triangles = count_slivers(scene, c.sliver_angle_deg);
+                        if (dem) c.vertical = vertical_error_at_nodes(scene, *dem, source);
+                    });
+    for (const auto& e : crossing_examples)  // as many as fit in the first ten problems
         if (c.problems.size() < 10) c.problems.push_back(e);
     // Terrain under buildings: centroid of each terrain triangle against the footprints (bucketed by box).
     if (!buildings.empty()) {
@@ -793,10 +738,7 @@ SceneCertificate certify_scene(const TriangleMesh& scene, const std::vector<Plac
             if (p.x < x0 || p.x > x1 || p.y < y0 || p.y > y1) continue;
             const int i = std::min(n - 1, int((p.x - x0) / cw)), j = std::min(n - 1, int((p.y - y0) / ch));
             for (auto bi : bucket[std::size_t(j) * n + i]) {
-                const auto& rings = buildings[bi].rings;
-                bool inside = in_ring(p, rings[0]);
-                for (std::size_t h = 1; h < rings.size() && inside; ++h) inside = !in_ring(p, rings[h]);
-                if (inside) {
+                if (point_in_polygon(buildings[bi].rings, p)) {
                     if (c.faces_under_buildings++ == 0)
                         c.problems.push_back("terrain triangle " + std::to_string(t) + " under building " + buildings[bi].id);
                     break;
@@ -804,7 +746,21 @@ SceneCertificate certify_scene(const TriangleMesh& scene, const std::vector<Plac
             }
         }
     }
-    if (source) c.hausdorff = hausdorff.get();
+}
+
+}  // namespace
+
+SceneCertificate certify_scene(const TriangleMesh& scene, const std::vector<PlacedBuilding>& buildings,
+                               const geo::ElevationGrid* dem, const TriangleMesh* source,
+                               double hausdorff_tolerance_m) {
+    SceneCertificate c;
+    // The independent checks run concurrently, each writing only its own fields, and the problems are appended in a
+    // fixed order (mesh checks, crossings, terrain under buildings), so the certificate does not depend on the
+    // number of cores: the Hausdorff distance (its two sides concurrent again) beside the rest; in the rest, the
+    // crossings beside the mesh checks, then the footprint test.
+    parallel_invoke([&] {
+        if (source) c.hausdorff = hausdorff_distance(scene, *source, std::min(hausdorff_tolerance_m, 1e-2));
+    }, [&] { check_scene(c, scene, buildings, dem, source); });
     return c;
 }
 

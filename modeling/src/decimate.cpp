@@ -15,21 +15,22 @@
 #include "umbra/modeling/decimate.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <memory>
 #include <numeric>
-#include <exception>
-#include <thread>
-#include <atomic>
 #include <sstream>
-#include <unordered_map>
 
 #include "internal/cdt.hpp"
 #include "internal/decimate_refine.hpp"
 #include "internal/locate.hpp"
-#include "umbra/modeling/mesh_checks.hpp"
 #include "umbra/base/error.hpp"
+#include "umbra/base/geometry2d.hpp"
+#include "umbra/base/geometry3d.hpp"
+#include "umbra/base/parallel.hpp"
+#include "umbra/modeling/mesh_checks.hpp"
 
 namespace umbra::modeling {
 namespace {
@@ -153,58 +154,16 @@ struct Chain {
     bool raw = false;
 };
 
-double point_segment_distance3(const Vec3& p, const Vec3& a, const Vec3& b) {
-    const Vec3 d = b - a;
-    const double l2 = dot(d, d);
-    const double t = l2 > 0 ? std::clamp(dot(p - a, d) / l2, 0.0, 1.0) : 0.0;
-    return norm(p - (a + d * t));
-}
-
-// Douglas–Peucker on the span [i0, i1] (inclusive) of a chain; marks kept interior vertices. `split(a, b)` returns
-// the index in (a, b) to split the span at, or 0 when the segment a–b may replace it.
-template <class Split>
-void douglas_peucker(std::size_t i0, std::size_t i1, std::vector<std::uint8_t>& keep, Split&& split) {
-    std::vector<std::pair<std::size_t, std::size_t>> stack{{i0, i1}};
-    while (!stack.empty()) {
-        const auto [a, b] = stack.back();
-        stack.pop_back();
-        if (b <= a + 1) continue;
-        const std::size_t at = split(a, b);
-        if (at != 0) {
-            keep[at] = 1;
-            stack.push_back({a, at});
-            stack.push_back({at, b});
-        }
-    }
-}
-
-// Classic split rule: the vertex farthest from the segment (3-D distance), when farther than tol.
+// Classic Douglas–Peucker split rule: the vertex farthest from the segment (3-D distance), when farther than tol.
 std::size_t farthest_beyond(const std::vector<Vec3>& V, const std::vector<std::uint32_t>& verts, std::size_t a,
                             std::size_t b, double tol) {
     double worst = -1;
     std::size_t at = a;
     for (std::size_t k = a + 1; k < b; ++k) {
-        const double dist = point_segment_distance3(V[verts[k]], V[verts[a]], V[verts[b]]);
+        const double dist = point_segment_distance(V[verts[k]], V[verts[a]], V[verts[b]]);
         if (dist > worst) worst = dist, at = k;
     }
     return worst > tol ? at : 0;
-}
-
-// Runs f(begin, end) over [0, n) in contiguous chunks, one per hardware thread; f must only write its own range, so
-// the result does not depend on the thread count.
-std::size_t thread_budget(int requested) {
-    return requested > 0 ? std::size_t(requested) : std::max(1u, std::thread::hardware_concurrency());
-}
-
-template <class F>
-void parallel_chunks(std::size_t n, std::size_t max_threads, F&& f) {
-    const std::size_t threads = std::max<std::size_t>(1, std::min<std::size_t>(max_threads, n / 4096 + 1));
-    const std::size_t step = (n + threads - 1) / threads;
-    std::vector<std::thread> pool;
-    for (std::size_t k = 1; k < threads; ++k)
-        pool.emplace_back([&f, k, step, n] { f(std::min(n, k * step), std::min(n, (k + 1) * step)); });
-    f(0, std::min(n, step));
-    for (auto& t : pool) t.join();
 }
 
 class Decimator {
@@ -238,25 +197,12 @@ public:
             if (!again && !last) {
                 // Chains simplified independently may cut through a neighbouring polygon: crossing triangles are
                 // escalated like clusters out of bound (raw rings, then kept; the source mesh has no crossing).
-                // Both checks only read the assembled mesh, so they run side by side.
+                // Both checks only read the assembled mesh, so they run side by side (an exception in either is
+                // re-thrown here).
                 std::vector<std::pair<std::uint32_t, std::uint32_t>> crossings;
-                std::exception_ptr error;
-                std::thread side([&] {
-                    try {
-                        crossings = internal::crossing_triangle_pairs(res.mesh);
-                    } catch (...) {
-                        error = std::current_exception();
-                    }
-                });
                 std::vector<std::uint32_t> misplaced;
-                try {
-                    misplaced = topology_offenders(res.mesh);
-                } catch (...) {
-                    side.join();
-                    throw;
-                }
-                side.join();
-                if (error) std::rethrow_exception(error);
+                parallel_invoke([&] { crossings = internal::crossing_triangle_pairs(res.mesh); },
+                                [&] { misplaced = topology_offenders(res.mesh); }, opt.threads);
                 for (const auto& pr : crossings) {
                     offenders.push_back(out_cluster[pr.first]);
                     offenders.push_back(out_cluster[pr.second]);
@@ -312,9 +258,9 @@ private:
     std::uint32_t vert(std::uint32_t he) const { return M.triangles[he / 3][he % 3]; }
     std::uint32_t vert_next(std::uint32_t he) const { return M.triangles[he / 3][(he % 3 + 1) % 3]; }
 
-    // Half-edges bucketed by their smaller vertex (a counting sort: linear, where sorting 3n keys took a tenth of
-    // the decimation on Taunton), then matched within each bucket by the larger one. Same pairs as a full sort by
-    // (edge, half-edge): buckets are filled in half-edge order and sorted stably.
+    // Half-edges bucketed by their smaller vertex (a counting sort: linear in the half-edges, where a sort of all 3n
+    // keys is not), then matched within each bucket by the larger one. Same pairs as a full sort by (edge, half-edge):
+    // buckets are filled in half-edge order and sorted stably.
     void build_twins() {
         const std::size_t nt = M.triangles.size(), nv = M.vertices.size();
         auto lo_of = [&](std::uint32_t he) { return std::min(vert(he), vert_next(he)); };
@@ -605,27 +551,24 @@ private:
             const std::uint32_t v = N.vertex[N.grid->index(c, r)];
             return v == none || std::abs(A.z + t * (B.z - A.z) - M.vertices[v].z) <= bound;
         };
-        if (std::abs(dx) >= std::abs(dy)) {
-            if (dx == 0) return true;
-            int c0, c1;
-            N.cols_in(std::min(A.x, B.x), std::max(A.x, B.x), c0, c1);
-            for (int c = c0; c <= c1; ++c) {
-                const double t = (N.x(c) - A.x) / dx, y = A.y + t * dy;
-                int r0, r1;
-                N.rows_in(y - eps, y + eps, r0, r1);
-                for (int r = r0; r <= r1; ++r)
-                    if (!check(c, r, t)) return false;
-            }
-        } else {
-            int r0, r1;
-            N.rows_in(std::min(A.y, B.y), std::max(A.y, B.y), r0, r1);
-            for (int r = r0; r <= r1; ++r) {
-                const double t = (N.y(r) - A.y) / dy, x = A.x + t * dx;
-                int c0, c1;
-                N.cols_in(x - eps, x + eps, c0, c1);
-                for (int c = c0; c <= c1; ++c)
-                    if (!check(c, r, t)) return false;
-            }
+        // Walk the segment along its major axis (columns when it runs more east–west, rows otherwise), one node
+        // line at a time, and take the nodes of the minor axis within eps of the segment on that line.
+        const bool along_x = std::abs(dx) >= std::abs(dy);
+        if (along_x && dx == 0) return true;  // a point
+        auto nodes_in = [&](bool cols, double lo, double hi, int& i0, int& i1) {
+            if (cols) N.cols_in(lo, hi, i0, i1);
+            else N.rows_in(lo, hi, i0, i1);
+        };
+        const double a0 = along_x ? A.x : A.y, b0 = along_x ? B.x : B.y, d0 = along_x ? dx : dy;
+        const double a1 = along_x ? A.y : A.x, d1 = along_x ? dy : dx;
+        int i0, i1;
+        nodes_in(along_x, std::min(a0, b0), std::max(a0, b0), i0, i1);
+        for (int i = i0; i <= i1; ++i) {
+            const double t = ((along_x ? N.x(i) : N.y(i)) - a0) / d0, m = a1 + t * d1;
+            int j0, j1;
+            nodes_in(!along_x, m - eps, m + eps, j0, j1);
+            for (int j = j0; j <= j1; ++j)
+                if (!(along_x ? check(i, j, t) : check(j, i, t))) return false;
         }
         return true;
     }
@@ -642,9 +585,10 @@ private:
         const auto j = std::int64_t(std::floor((g.origin_y - (c.y + M.origin.y)) / g.cell_dy / tile));
         return (std::uint64_t(std::uint32_t(i)) << 32) | std::uint32_t(j);
     }
-    // Measured on Taunton at 0.5 m (bench --decimation, fragments of 4 faces): tiles of 128 / 256 / 512 cells give
-    // 274.7k / 272.7k / 271.3k joined triangles for 2.37 / 2.78 / 3.09 s of CPU; a plan tolerance of 0.5 / 1 / 2 cells
-    // 286.9k / 272.7k / 272.7k triangles; fragments of 32 faces 271.6k (bare terrain: 167 → 21 polygons).
+    // Chosen on Taunton at 0.5 m (bench --decimation, fragments of 4 faces): tiles of 128 / 256 / 512 cells give
+    // 274.7k / 272.7k / 271.3k joined triangles, for CPU time in the ratio 1 : 1.17 : 1.30 (larger polygons refine
+    // more slowly); a plan tolerance of 0.5 / 1 / 2 cells 286.9k / 272.7k / 272.7k triangles; fragments of 32 faces
+    // 271.6k (bare terrain: 167 → 21 polygons).
     static double refine_tile_cells() { return 256; }
     static double terrain_chain_cells() { return 1.0; }
     static std::size_t fragment_faces() { return 32; }
@@ -765,9 +709,10 @@ private:
         return true;
     }
 
-    // Refines the pending terrain polygons (decimate_refine.cpp), largest first, on up to hardware_concurrency
-    // threads: each polygon is refined on its own from its own rings, so the result does not depend on the thread
-    // count or the order. Returns the clusters whose refinement failed (a node out of bound on a ring edge).
+    // Refines the pending terrain polygons (decimate_refine.cpp) in parallel, one task each, listed largest first so
+    // the long ones start early: each polygon is refined on its own from its own rings and writes only its own
+    // cluster, so the result does not depend on the thread count or the order. Returns the clusters whose refinement
+    // failed (a node out of bound on a ring edge).
     std::vector<std::uint32_t> refine_pending() {
         std::vector<std::uint32_t> todo;
         for (std::uint32_t id = 0; id < clusters.size(); ++id)
@@ -776,22 +721,13 @@ private:
             return clusters[a].faces.size() > clusters[b].faces.size();
         });
         std::vector<std::uint8_t> ok(todo.size(), 0);
-        std::atomic<std::size_t> next{0};
-        auto work = [&] {
-            for (std::size_t i; (i = next.fetch_add(1)) < todo.size();) {
-                Cluster& C = clusters[todo[i]];
-                internal::RefineStats stats;
-                ok[i] = internal::refine_terrain_polygon(M.vertices, C.ring_ids, *m_nodes, opt.max_vertical_error_m,
-                                                         C.out, stats);
-                C.steiner = stats.inserted - stats.removed;
-            }
-        };
-        const std::size_t threads =
-            std::min<std::size_t>(todo.size(), thread_budget(opt.threads));
-        std::vector<std::thread> pool;
-        for (std::size_t t = 1; t < threads; ++t) pool.emplace_back(work);
-        work();
-        for (auto& t : pool) t.join();
+        parallel_for_each_index(todo.size(), opt.threads, [&](std::size_t i) {
+            Cluster& C = clusters[todo[i]];
+            internal::RefineStats stats;
+            ok[i] = internal::refine_terrain_polygon(M.vertices, C.ring_ids, *m_nodes, opt.max_vertical_error_m, C.out,
+                                                     stats);
+            C.steiner = stats.inserted - stats.removed;
+        });
         std::vector<std::uint32_t> failed;
         for (std::size_t i = 0; i < todo.size(); ++i) {
             Cluster& C = clusters[todo[i]];
@@ -841,7 +777,7 @@ private:
     std::vector<Node> dem_nodes(const geo::ElevationGrid& g) const {
         internal::TerrainLocator loc(M);
         std::vector<std::vector<Node>> per_row(std::size_t(g.rows));
-        parallel_chunks(per_row.size(), thread_budget(opt.threads), [&](std::size_t r0, std::size_t r1) {
+        parallel_for(per_row.size(), 16, opt.threads, [&](std::size_t r0, std::size_t r1) {
             for (std::size_t r = r0; r < r1; ++r)
                 for (int c = 0; c < g.cols; ++c) {
                     if (!g.is_valid(c, int(r))) continue;
@@ -904,7 +840,7 @@ private:
         res.nodes_checked = nodes.size();
         std::vector<double> errs(nodes.size());
         std::vector<std::uint32_t> tris(nodes.size());
-        parallel_chunks(nodes.size(), thread_budget(opt.threads), [&](std::size_t i0, std::size_t i1) {
+        parallel_for(nodes.size(), 4096, opt.threads, [&](std::size_t i0, std::size_t i1) {
             for (std::size_t i = i0; i < i1; ++i) {
                 double z;
                 errs[i] = loc.locate(nodes[i].x, nodes[i].y, tris[i], z) ? std::abs(z - nodes[i].h) : 1e300;

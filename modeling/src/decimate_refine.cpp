@@ -2,7 +2,7 @@
 //
 // Why: a cluster whose re-triangulation uses only its ring vertices (thesis Algorithm 8) must be planar to within the
 // bound, and on a DEM quantized to 1 m a sloped plane cannot hold its nodes within 3/4 of 0.5 m, so only exactly flat
-// regions merged (issue 3). Here a terrain cluster grows by angle alone and its polygon is triangulated as a
+// regions merged. Here a terrain cluster grows by angle alone and its polygon is triangulated as a
 // constrained Delaunay triangulation of its rings, refined by greedy insertion (Garland & Heckbert 1995, "Fast
 // polygonal approximation of terrains and height fields") of the grid node of largest vertical error,
 // restricted to the polygon, until every node inside is within the bound. The Steiner points are grid nodes the source
@@ -90,7 +90,7 @@ public:
             if (f->info().in == 1) push(f);
         if (!insert_all(stats)) return false;
         // One removal pass: on Taunton (bare terrain, 0.5 m) it takes greedy insertion's 312.5k triangles to 263.1k;
-        // a second pass gives 259.0k for 0.35 s more CPU.
+        // a second pass would give only 1.6 % fewer (259.0k) for another full pass over the inserted vertices.
         removal_pass(stats);
         if (!insert_all(stats)) return false;
         out.clear();

@@ -1,49 +1,28 @@
-// Scene exporters (see scene_export.hpp). Plain streams; each file written to NAME.tmp then renamed.
+// Scene exporters (see scene_export.hpp). Each file is written whole to a unique temporary file beside it and renamed
+// onto it (umbra/base/files.hpp), so readers never see a partial file and concurrent runs do not collide.
 #include "umbra/modeling/scene_export.hpp"
 
 #include <algorithm>
-#include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <iomanip>
 #include <sstream>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
+#include "internal/json_text.hpp"
 #include "umbra/base/error.hpp"
+#include "umbra/base/files.hpp"
 
 namespace umbra::modeling {
 namespace {
-
-void write_atomically(const std::string& path, const std::string& data) {
-    const std::string tmp = path + ".tmp";
-    {
-        std::ofstream f(tmp, std::ios::binary);
-        if (!f) throw InputError(path, "cannot open for writing");
-        f.write(data.data(), std::streamsize(data.size()));
-        if (!f) throw InputError(path, "write failed");
-    }
-    std::error_code ec;
-    std::filesystem::rename(tmp, path, ec);
-    if (ec) throw InputError(path, "cannot rename " + tmp + " (" + ec.message() + ")");
-}
 
 template <class T>
 void put(std::string& s, T v) {
     char b[sizeof(T)];
     std::memcpy(b, &v, sizeof(T));
     s.append(b, sizeof(T));
-}
-
-std::string json_string(const std::string& in) {
-    std::string s = "\"";
-    for (char c : in) {
-        if (c == '"' || c == '\\') s += '\\', s += c;
-        else if (c == '\n') s += "\\n";
-        else if (static_cast<unsigned char>(c) < 0x20) s += ' ';
-        else s += c;
-    }
-    return s + "\"";
 }
 
 const double kind_rgb[3][3] = {{0.55, 0.45, 0.30}, {0.70, 0.35, 0.25}, {0.50, 0.50, 0.55}};
@@ -67,7 +46,7 @@ void write_scene_ply(const std::string& path, const TriangleMesh& mesh) {
         put(s, std::uint8_t(mesh.kind[t]));
         put(s, std::int32_t(mesh.building[t]));
     }
-    write_atomically(path, s);
+    write_text_atomically(path, s);
 }
 
 void write_scene_obj(const std::string& path, const TriangleMesh& mesh, const SceneMaterials& materials) {
@@ -78,7 +57,7 @@ void write_scene_obj(const std::string& path, const TriangleMesh& mesh, const Sc
     for (int k = 0; k < 3; ++k)
         mtl << "newmtl " << materials.by_kind[std::size_t(k)] << "\nKd " << kind_rgb[k][0] << " " << kind_rgb[k][1]
             << " " << kind_rgb[k][2] << "\n\n";
-    write_atomically((p.parent_path() / mtl_name).string(), mtl.str());
+    write_text_atomically((p.parent_path() / mtl_name).string(), mtl.str());
     std::ostringstream o;
     o << "# umbra scene: local frame x east, y north, z up [m], origin (scene CRS) " << std::setprecision(15)
       << mesh.origin.x << " " << mesh.origin.y << " " << mesh.origin.z << "\nmtllib " << mtl_name << "\n";
@@ -94,7 +73,7 @@ void write_scene_obj(const std::string& path, const TriangleMesh& mesh, const Sc
             o << "f " << tri[0] + 1 << " " << tri[1] + 1 << " " << tri[2] + 1 << "\n";
         }
     }
-    write_atomically(path, o.str());
+    write_text_atomically(path, o.str());
 }
 
 int write_mitsuba_scene(const std::string& dir, const TriangleMesh& mesh, const SceneMaterials& materials) {
@@ -140,27 +119,31 @@ int write_mitsuba_scene(const std::string& dir, const TriangleMesh& mesh, const 
             put(s, std::uint8_t(3));
             for (auto v : f) put(s, v);
         }
-        write_atomically((fs::path(dir) / "meshes" / (n + ".ply")).string(), s);
+        write_text_atomically((fs::path(dir) / "meshes" / (n + ".ply")).string(), s);
         ++files;
         xml << "  <shape type=\"ply\" id=\"mesh-" << n << "\">\n    <string name=\"filename\" value=\"meshes/" << n
             << ".ply\"/>\n    <boolean name=\"face_normals\" value=\"true\"/>\n    <ref id=\"mat-itu_" << n
             << "\" name=\"bsdf\"/>\n  </shape>\n";
     }
     xml << "</scene>\n";
-    write_atomically((fs::path(dir) / "scene.xml").string(), xml.str());
+    write_text_atomically((fs::path(dir) / "scene.xml").string(), xml.str());
     return files;
 }
 
 void write_scene_frame(const std::string& path, const Vec3& origin, const std::string& crs_name,
                        const std::string& crs_wkt, double convergence_deg) {
-    std::ostringstream j;
-    j << std::setprecision(15) << "{\n  \"frame\": \"local\",\n  \"axes\": \"x = grid east, y = grid north, z = up\",\n"
-      << "  \"units\": \"m\",\n  \"origin_in_crs\": [" << origin.x << ", " << origin.y << ", " << origin.z << "],\n"
-      << "  \"crs_to_local\": \"local = crs - origin_in_crs (a translation; heights unchanged)\",\n"
-      << "  \"crs_name\": " << json_string(crs_name) << ",\n  \"crs_wkt\": " << json_string(crs_wkt) << ",\n"
-      << "  \"meridian_convergence_deg\": " << convergence_deg
-      << ",\n  \"convergence_note\": \"azimuth_grid = azimuth_true - meridian_convergence_deg\"\n}\n";
-    write_atomically(path, j.str());
+    const nlohmann::ordered_json frame = {
+        {"frame", "local"},
+        {"axes", "x = grid east, y = grid north, z = up"},
+        {"units", "m"},
+        {"origin_in_crs", {origin.x, origin.y, origin.z}},
+        {"crs_to_local", "local = crs - origin_in_crs (a translation; heights unchanged)"},
+        {"crs_name", crs_name},
+        {"crs_wkt", crs_wkt},
+        {"meridian_convergence_deg", convergence_deg},
+        {"convergence_note", "azimuth_grid = azimuth_true - meridian_convergence_deg"},
+    };
+    write_text_atomically(path, internal::json_text(frame, 15) + "\n");
 }
 
 }  // namespace umbra::modeling

@@ -9,7 +9,10 @@
 #include <random>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
 #include "modeling/fixtures.hpp"
+#include "umbra/base/geometry3d.hpp"
 #include "umbra/modeling/buildings.hpp"
 #include "umbra/modeling/certificate.hpp"
 #include "umbra/modeling/decimate.hpp"
@@ -18,10 +21,6 @@
 
 using namespace umbra;
 using namespace umbra::modeling;
-using umbra::test::footprint;
-using umbra::test::make_grid;
-using umbra::test::origin_of;
-using umbra::test::rect;
 
 namespace {
 
@@ -35,13 +34,14 @@ Scene city() {
     std::mt19937 rng(5);
     std::normal_distribution<double> noise(0, 0.05);
     Scene s;
-    s.grid = make_grid(30, 26, 2.0, 2.0, [&](double x, double y) { return 30 + 0.2 * x - 0.1 * y + noise(rng); });
-    const Vec3 o = origin_of(s.grid);
+    s.grid = test::make_grid(30, 26, 2.0, 2.0, [&](double x, double y) { return 30 + 0.2 * x - 0.1 * y + noise(rng); });
+    const Vec3 o = test::origin_of(s.grid);
     const TerrainMesh t = facet_grid(s.grid, o);
     std::vector<geo::Footprint> fps{
-        footprint("t1", {rect(6.3, -20.1, 14.2, -10.3)}, 7, o), footprint("t2", {rect(14.2, -20.1, 21.7, -10.3)}, 11, o),
-        footprint("c", {rect(30.5, -40.3, 48.2, -24.6), rect(36.1, -35.2, 42.3, -29.4, false)}, 9, o),
-        footprint("h", {{{8.1, -42.2}, {17.3, -40.9}, {15.8, -31.4}, {7.2, -33.6}}}, 5, o)};
+        test::footprint("t1", {test::rect(6.3, -20.1, 14.2, -10.3)}, 7, o),
+        test::footprint("t2", {test::rect(14.2, -20.1, 21.7, -10.3)}, 11, o),
+        test::footprint("c", {test::rect(30.5, -40.3, 48.2, -24.6), test::rect(36.1, -35.2, 42.3, -29.4, false)}, 9, o),
+        test::footprint("h", {{{8.1, -42.2}, {17.3, -40.9}, {15.8, -31.4}, {7.2, -33.6}}}, 5, o)};
     s.joined = join_buildings(t, s.grid, fps, JoinOptions{}, true);
     return s;
 }
@@ -54,32 +54,12 @@ int crossings(const TriangleMesh& m, const Vec3& p, const Vec3& q) {
 }
 
 // Brute force for the Hausdorff tests: the distance from a point to a mesh by a scan of every triangle (closest
-// point on a triangle: Ericson, Real-Time Collision Detection §5.1.5), and the one-sided distance sup over `from` of
+// point on a triangle as the library computes it), and the one-sided distance sup over `from` of
 // d(p, to) by best-first branch and bound (the largest upper bound is split first), with the convexity bound over
 // every triangle of `to` (no grid, no guess, no pruning).
-Vec3 closest_point(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
-    const Vec3 ab = b - a, ac = c - a, ap = p - a;
-    const double d1 = dot(ab, ap), d2 = dot(ac, ap);
-    if (d1 <= 0 && d2 <= 0) return a;
-    const Vec3 bp = p - b;
-    const double d3 = dot(ab, bp), d4 = dot(ac, bp);
-    if (d3 >= 0 && d4 <= d3) return b;
-    const double vc = d1 * d4 - d3 * d2;
-    if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + ab * (d1 / (d1 - d3));
-    const Vec3 cp = p - c;
-    const double d5 = dot(ab, cp), d6 = dot(ac, cp);
-    if (d6 >= 0 && d5 <= d6) return c;
-    const double vb = d5 * d2 - d1 * d6;
-    if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + ac * (d2 / (d2 - d6));
-    const double va = d3 * d6 - d5 * d4;
-    if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
-    const double denom = 1 / (va + vb + vc);
-    return a + ab * (vb * denom) + ac * (vc * denom);
-}
-
 double brute_distance(const Vec3& p, const TriangleMesh& m, std::size_t s) {
     const auto& t = m.triangles[s];
-    return norm(p - closest_point(p, m.vertices[t[0]], m.vertices[t[1]], m.vertices[t[2]]));
+    return norm(p - closest_point_on_triangle(p, m.vertices[t[0]], m.vertices[t[1]], m.vertices[t[2]]));
 }
 
 double brute_distance(const Vec3& p, const TriangleMesh& m) {
@@ -144,9 +124,9 @@ TEST_CASE("Hausdorff: grid search and bounds equal a brute-force branch and boun
     // Two rough height fields over the same 6 m square on different grids (1.0 m and 1.5 m nodes).
     std::mt19937 rng(11);
     std::normal_distribution<double> noise(0, 0.2);
-    const auto ga = make_grid(7, 7, 1.0, 1.0, [&](double x, double) { return 0.3 * std::sin(x) + noise(rng); });
-    const auto gb = make_grid(5, 5, 1.5, 1.5, [&](double x, double) { return 0.1 + 0.02 * x + noise(rng); });
-    const TerrainMesh a = facet_grid(ga, origin_of(ga)), b = facet_grid(gb, origin_of(ga));
+    const auto ga = test::make_grid(7, 7, 1.0, 1.0, [&](double x, double) { return 0.3 * std::sin(x) + noise(rng); });
+    const auto gb = test::make_grid(5, 5, 1.5, 1.5, [&](double x, double) { return 0.1 + 0.02 * x + noise(rng); });
+    const TerrainMesh a = facet_grid(ga, test::origin_of(ga)), b = facet_grid(gb, test::origin_of(ga));
     const HausdorffStats h = hausdorff_distance(a.mesh, b.mesh, 1e-10);
     const double ab = brute_one_sided(a.mesh, b.mesh, 1e-10), ba = brute_one_sided(b.mesh, a.mesh, 1e-10);
     CHECK(h.within_tolerance);
@@ -226,8 +206,8 @@ TEST_CASE("crossing triangles and terrain under a building are found", "[modelin
 }
 
 TEST_CASE("Hausdorff distance of a plane shifted by 0.3 m", "[modeling][certificate]") {
-    const auto g = make_grid(11, 11, 1.0, 1.0, [](double x, double) { return 0.1 * x; });
-    const TerrainMesh a = facet_grid(g, origin_of(g));
+    const auto g = test::make_grid(11, 11, 1.0, 1.0, [](double x, double) { return 0.1 * x; });
+    const TerrainMesh a = facet_grid(g, test::origin_of(g));
     TerrainMesh b = a;
     for (auto& v : b.mesh.vertices) v.z += 0.3;
     const HausdorffStats h = hausdorff_distance(a.mesh, b.mesh, 1e-4);
@@ -306,5 +286,32 @@ TEST_CASE("scene exporters: PLY, OBJ with materials, Mitsuba scene, frame", "[mo
         CHECK(fs::exists(dir / "mi" / "meshes" / (std::string(m) + ".ply")));
     }
     CHECK_THAT(slurp(dir / "frame.json"), Catch::Contains("\"crs_name\": \"EPSG:27700\""));
+    for (const auto& e : fs::recursive_directory_iterator(dir))  // every temporary file renamed or removed
+        CHECK(e.path().filename().string().find(".tmp") == std::string::npos);
+    fs::remove_all(dir);
+}
+
+TEST_CASE("scene frame: a CRS name and WKT with quotes, backslashes and control characters stay valid JSON",
+          "[modeling][export]") {
+    namespace fs = std::filesystem;
+    const fs::path dir = fs::temp_directory_path() / "umbra_test_frame";
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    const std::string name = "My \"local\" grid \\ C:\\data\\dtm.tif";
+    const std::string wkt = "LOCAL_CS[\"a \\ b\",\n\tUNIT[\"metre\",1]]\x01 \u00b0";
+    const Vec3 origin{322000.5, 129800, -0.25};
+    write_scene_frame((dir / "frame.json").string(), origin, name, wkt, -0.867092102470111);
+    std::ifstream f(dir / "frame.json", std::ios::binary);
+    std::stringstream text;
+    text << f.rdbuf();
+    nlohmann::json j;
+    REQUIRE_NOTHROW(j = nlohmann::json::parse(text.str()));
+    CHECK(j.at("crs_name") == name);
+    CHECK(j.at("crs_wkt") == wkt);
+    CHECK(j.at("origin_in_crs") == nlohmann::json::array({322000.5, 129800, -0.25}));
+    CHECK(j.at("meridian_convergence_deg").get<double>() == -0.867092102470111);
+    CHECK(j.at("units") == "m");
+    // The layout: one member per line, the origin on one line.
+    CHECK_THAT(text.str(), Catch::Contains("\n  \"origin_in_crs\": [322000.5, 129800, -0.25],\n"));
     fs::remove_all(dir);
 }

@@ -1,5 +1,6 @@
-// The scene certificate (issue 3 §4–5): invariants, self-intersections, and the distance between the scene and its
-// source data, computed from the triangles (never assumed) and written into summary.json.
+// The scene certificate: mesh invariants, self-intersections, and the distance between the scene and its source data
+// (vertical errors at the DEM nodes, the Hausdorff distance with a proven upper bound), all computed from the
+// triangles, for summary.json. Lengths in metres, in the scene's local frame.
 #pragma once
 #include <cstddef>
 #include <optional>
@@ -25,14 +26,14 @@ VerticalErrorStats vertical_error_at_nodes(const TriangleMesh& scene, const geo:
                                            const TriangleMesh* reference = nullptr);
 
 /// Hausdorff distance between two surfaces (their triangles; unreferenced vertices are not part of a surface),
-/// metres, computed, not sampled: branch and bound on the triangles of each side (Guthe, Borodin & Klein 2005). The
+/// metres, by branch and bound on the triangles of each side (Guthe, Borodin & Klein 2005). The
 /// distance from a point to the other surface is exact (nearest triangle by a uniform grid search); the maximum over
 /// a triangle is bounded above by convexity (the distance to one triangle of the other surface is convex, so its
 /// maximum over a triangle is at a corner), by the 1-Lipschitz bound, and by projecting the other surface onto the
 /// triangle's plane (the largest offset over the overlay, where the projected pieces tile the triangle), and
 /// triangles are split in four until every bound is within `tolerance_m` of the largest distance evaluated. So the
 /// true one-sided distance D satisfies a_to_b_m <= D <= a_to_b_upper_m <= a_to_b_m + tolerance_m (when
-/// `within_tolerance`). The two sides run on two threads.
+/// `within_tolerance`). The two sides run concurrently; the result does not depend on the number of cores.
 struct HausdorffStats {
     double a_to_b_m = 0, b_to_a_m = 0;  ///< one-sided: largest distance attained (a lower bound of the sup)
     double symmetric_m = 0;             ///< max of the two
@@ -74,9 +75,9 @@ struct SceneCertificate {
 /// Certifies a scene. `dem`: the grid the terrain came from (vertical errors); `source`: the undecimated scene
 /// (Algorithm 5 faceting through the DEM nodes + footprints extruded to their roofs: the source data as a surface)
 /// for the Hausdorff distance and the set of nodes checked; nullptr skips them. `hausdorff_tolerance_m`: the gap
-/// allowed between the Hausdorff distance reported and its proven upper bound (capped at 1 cm: callers written for
-/// the former sampling spacing, such as 2.0, still get a tight result). The Hausdorff distance and the crossings run
-/// on threads of their own beside the other checks; the result does not depend on the number of cores.
+/// allowed between the Hausdorff distance reported and its proven upper bound, metres (> 0; values above 1 cm are
+/// taken as 1 cm, so the bound is always tight). The Hausdorff distance and the crossings run concurrently with the
+/// other checks; the result does not depend on the number of cores.
 SceneCertificate certify_scene(const TriangleMesh& scene, const std::vector<PlacedBuilding>& buildings,
                                const geo::ElevationGrid* dem = nullptr, const TriangleMesh* source = nullptr,
                                double hausdorff_tolerance_m = 1e-3);
