@@ -1,4 +1,4 @@
-// Scene benchmark (issue 3): Taunton and synthetic cities built, decimated and certified; time per stage (median of
+// Scene benchmark: Taunton and synthetic cities built, decimated and certified; time per stage (median of
 // repeats), peak memory per case (each case runs in a child process), triangle counts, n log n ratios; decimation
 // at max_vertical_error_m = 0.5 against the raw joined mesh and against a greedy-insertion TIN, in the same run.
 //   build/bench/umbra_bench_scene            Taunton (3 repeats) + cities of 1k and 10k buildings
@@ -156,7 +156,7 @@ void run_case(const Case& c, int repeats, bool with_tin, bool hausdorff) {
         const DecimateResult d = decimate(j.mesh, dopt, &c.grid);
         row.t["decimate"].push_back(since(t0));
         t0 = Clock::now();
-        const SceneCertificate cert = certify_scene(d.mesh, j.buildings, &c.grid, hausdorff ? &j.mesh : nullptr, 2.0);
+        const SceneCertificate cert = certify_scene(d.mesh, j.buildings, &c.grid, hausdorff ? &j.mesh : nullptr, 1e-2);
         row.t["certify_decimated"].push_back(since(t0));
         if (rep == 0) {
             t0 = Clock::now();
@@ -301,7 +301,7 @@ int main(int argc, char** argv) {
     g_results = static_cast<CaseTimes*>(
         mmap(nullptr, sizeof(CaseTimes) * max_results, PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS, -1, 0));
     if (g_results == MAP_FAILED) g_results = nullptr;
-    std::printf("umbra scene benchmark (issue 3): decimation at max_vertical_error_m = 0.5, merge_grade = 1\n");
+    std::printf("umbra scene benchmark: decimation at max_vertical_error_m = 0.5, merge_grade = 1\n");
     in_child([&] { run_case(taunton(), quick ? 1 : 3, true, true); }, "taunton");
     std::vector<int> sizes{1000};
     if (!quick) sizes.push_back(10000);

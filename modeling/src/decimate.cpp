@@ -245,7 +245,7 @@ private:
     double plane_tolerance() const { return (m_has_dem ? 0.75 : 0.5) * opt.max_vertical_error_m; }
     bool m_has_dem = false;
     // With a DEM, terrain polygons are refined (decimate_refine.cpp): their clusters grow by angle only, since the
-    // bound no longer depends on the cluster being planar, and it is met by inserting grid nodes.
+    // bound does not depend on the cluster being planar, and it is met by inserting grid nodes.
     std::unique_ptr<internal::TerrainNodes> m_nodes;
     double m_cell_m = 1;
     bool refined(SurfaceKind kind) const { return m_nodes && kind == SurfaceKind::terrain; }
@@ -368,7 +368,7 @@ private:
     // cluster's invariant holds); emptied clusters are dropped and the ids compacted.
     void absorb_fragments() {
         const double tol = growth_tolerance(SurfaceKind::terrain);
-        // Refined terrain: the bound no longer depends on a cluster's shape, so fragments up to 32 faces join a
+        // Refined terrain: the bound does not depend on a cluster's shape, so fragments up to 32 faces join a
         // neighbour (fewer chains, fewer polygons).
         const std::size_t small = m_nodes ? fragment_faces() : 4;
         for (int round = 0; round < 3; ++round) {
@@ -669,20 +669,18 @@ private:
         std::vector<std::uint32_t> ids;
         std::vector<std::array<std::uint32_t, 2>> cons;
         double ring_area = 0;
+        Ring projected;
         for (const auto& r : rings) {
             const std::uint32_t first = std::uint32_t(pts.size());
-            double area = 0;
+            projected.clear();
             for (std::size_t i = 0; i < r.size(); ++i) {
                 const Vec3 p = M.vertices[r[i]];
-                pts.push_back(Vec2{dot(p, u), dot(p, w)});
+                projected.push_back(Vec2{dot(p, u), dot(p, w)});
                 ids.push_back(r[i]);
                 cons.push_back({first + std::uint32_t(i), first + std::uint32_t((i + 1) % r.size())});
             }
-            for (std::size_t i = 0; i < r.size(); ++i) {
-                const Vec2 a = pts[first + i], b = pts[first + (i + 1) % r.size()];
-                area += a.x * b.y - b.x * a.y;
-            }
-            ring_area += 0.5 * area;
+            pts.insert(pts.end(), projected.begin(), projected.end());
+            ring_area += signed_area(projected);
         }
         if (!(ring_area > 0)) return false;
         const internal::CdtResult cdt = internal::constrained_delaunay(pts, cons);
@@ -694,8 +692,7 @@ private:
             const Vec3 a = M.vertices[tri[0]], b = M.vertices[tri[1]], c = M.vertices[tri[2]];
             const Vec3 nn = cross(b - a, c - a);
             if (!(dot(nn, up) > 1e-12 * dot(nn, nn))) return false;  // folded over the projection
-            const Vec2 &p0 = pts[t.v[0]], &p1 = pts[t.v[1]], &p2 = pts[t.v[2]];
-            tri_area += 0.5 * ((p1.x - p0.x) * (p2.y - p0.y) - (p2.x - p0.x) * (p1.y - p0.y));
+            tri_area += 0.5 * orient(pts[t.v[0]], pts[t.v[1]], pts[t.v[2]]);
             C.out.push_back(tri);
         }
         // The triangles must tile the polygon: same area (rings crossing or nested wrongly fail this), and without a

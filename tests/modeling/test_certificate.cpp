@@ -198,11 +198,16 @@ TEST_CASE("crossing triangles and terrain under a building are found", "[modelin
     CHECK(count_self_intersections(m, &ex) == 1);
     CHECK_THAT(ex.at(0), Catch::Contains("cross"));
     PlacedBuilding b;
-    b.id = "under";
+    b.id = "under \"the\" \\ roof\t1";
     b.rings = {{{0.1, 0.1}, {1.5, 0.1}, {0.1, 1.5}}};
     const SceneCertificate c = certify_scene(m, {b});
     CHECK(c.faces_under_buildings == 1);
     CHECK_FALSE(c.ok());
+    // The problems name the building as given, and the JSON stays valid whatever the id holds.
+    nlohmann::json j;
+    REQUIRE_NOTHROW(j = nlohmann::json::parse(c.to_json()));
+    CHECK(j.at("faces_under_buildings") == 1);
+    CHECK(j.at("problems").back() == "terrain triangle 0 under building " + b.id);
 }
 
 TEST_CASE("Hausdorff distance of a plane shifted by 0.3 m", "[modeling][certificate]") {

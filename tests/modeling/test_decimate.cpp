@@ -150,7 +150,7 @@ TEST_CASE("greedy-insertion TIN meets its bound", "[modeling][decimate]") {
 TEST_CASE("terrain quantized to 1 m: the error budget is used, the bound holds at every node, fewer triangles than "
           "greedy TIN", "[modeling][decimate]") {
     // A sloped, rolling surface rounded to whole metres (as the Taunton DTM): no plane holds its nodes within
-    // 3/4 of 0.5 m over more than a few cells, so a purely planar clustering gains little here (issue 3).
+    // 3/4 of 0.5 m over more than a few cells, so a purely planar clustering gains little here.
     auto height = [](double x, double y) {
         return std::round(0.37 * x - 0.21 * y + 4 * std::sin(0.11 * x) * std::cos(0.07 * y));
     };
