@@ -22,8 +22,9 @@ struct DecimateOptions {
     /// point is inserted. Either way the result is measured at every node (with a DEM), and a cluster out of bound is
     /// redone without boundary simplification, then kept as its source triangles, until every node is within it.
     double max_vertical_error_m = 0.5;
-    /// Worker threads (0: one per hardware thread). The result is the same whatever the count: each worker writes
-    /// only its own polygons / node range and results are assembled in a fixed order.
+    /// Worker threads (≥ 0; 0: every core, or the enclosing umbra::parallel_for's workers when called inside one).
+    /// The result is the same whatever the count: each task writes only its own polygons / node range and results
+    /// are assembled in a fixed order.
     int threads = 0;
 };
 
