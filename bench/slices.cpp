@@ -1,4 +1,4 @@
-// Slice-reconstruction benchmark (issue 5): time and peak memory for the prostate RT structure set, synthetic stacks
+// Slice-reconstruction benchmark: time and peak memory for the prostate RT structure set, synthetic stacks
 // of S slices × 50 contours (10 vertices each; S = 25, 50, 100, 200 -> 12.5k .. 100k contour vertices) and the volcano
 // contours (with the score against the grid next to a CDT TIN, and their ratio on the common nodes). Each case runs
 // in a child process so that its peak resident memory is its own.
@@ -23,6 +23,7 @@
 #include <utility>
 #include <vector>
 
+#include "umbra/geo/contours.hpp"
 #include "umbra/geo/raster.hpp"
 #include "umbra/modeling/slices.hpp"
 #include "umbra/modeling/slices_terrain.hpp"
@@ -102,8 +103,7 @@ std::string summary(const ReconstructReport& r) {
     return buf;
 }
 
-
-/// Where the volcano's error comes from (issue 5): every grid node is scored on the top-most triangle over it, and
+/// Where the volcano's error comes from: every grid node is scored on the top-most triangle over it, and
 /// the triangle is put in one category by its vertices' heights: "flat" (all three at one height), "steiner" (a
 /// vertex off every level: a Steiner point, a corner, a dome vertex), "border" (a vertex on the map rectangle),
 /// "base" (a vertex below the lowest level), "sloped" (vertices on two levels). Also counted: nodes under more than
@@ -204,7 +204,7 @@ int main(int argc, char** argv) {
     const bool diagnose = argc > 1 && std::strcmp(argv[1], "--diagnose") == 0;
     if (diagnose) {
         const std::string volcano = UMBRA_SHARED_DATA_DIR "/volcano-contours/volcano_contours_5m.geojson";
-        const auto lines = read_iso_lines(volcano);
+        const auto lines = iso_lines_from(geo::read_contour_lines(volcano, "elev"));
         const auto g = geo::read_elevation_grid(UMBRA_SHARED_DATA_DIR "/volcano/volcano.asc");
         const auto t = terrain_from_contours(lines);
         std::vector<double> levels;
@@ -255,7 +255,7 @@ int main(int argc, char** argv) {
     const std::string grid = UMBRA_SHARED_DATA_DIR "/volcano/volcano.asc";
     if (std::filesystem::exists(volcano) && std::filesystem::exists(grid)) {
         run_case("volcano contours (slices)", [&] {
-            const auto lines = read_iso_lines(volcano);
+            const auto lines = iso_lines_from(geo::read_contour_lines(volcano, "elev"));
             const auto t = terrain_from_contours(lines);
             const auto g = geo::read_elevation_grid(grid);
             const auto s = score_against_grid(t.surface, g);
@@ -268,7 +268,7 @@ int main(int argc, char** argv) {
             return std::string(buf);
         });
         run_case("volcano contours (CDT TIN)", [&] {
-            const auto lines = read_iso_lines(volcano);
+            const auto lines = iso_lines_from(geo::read_contour_lines(volcano, "elev"));
             const auto tin = contour_tin(lines);
             const auto g = geo::read_elevation_grid(grid);
             const auto s = score_against_grid(tin, g);
@@ -279,7 +279,7 @@ int main(int argc, char** argv) {
         });
         // The comparison on the nodes both surfaces cover (the TIN only reaches the contours' convex hull).
         run_case("volcano slices vs TIN", [&] {
-            const auto lines = read_iso_lines(volcano);
+            const auto lines = iso_lines_from(geo::read_contour_lines(volcano, "elev"));
             const auto g = geo::read_elevation_grid(grid);
             const auto s = score_against_grid(terrain_from_contours(lines).surface, g);
             const auto st = score_against_grid(contour_tin(lines), g);

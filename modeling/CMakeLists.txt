@@ -10,9 +10,13 @@ target_include_directories(umbra_modeling PUBLIC include PRIVATE src)
 target_link_libraries(umbra_modeling PUBLIC umbra::geo PRIVATE umbra::warnings)
 # CGAL only where it is used (cdt.cpp, polygon_union.cpp); no public header includes it.
 target_link_libraries(umbra_modeling PRIVATE CGAL::CGAL)
-# Slice-contour reconstruction (issue 5): CGAL only in src/slices/delaunay.cpp.
+# Slice-contour reconstruction and terrain from contours; of these sources only src/slices/delaunay.cpp uses CGAL.
 target_sources(umbra_modeling PRIVATE
-  src/slices/model.cpp
+  src/slices/readers.cpp
+  src/slices/nesting.cpp
+  src/slices/mapping.cpp
+  src/slices/reslice.cpp
+  src/slices/mesh_file.cpp
   src/slices/reconstruct.cpp
   src/slices/delaunay.cpp  # CGAL: 3-D Delaunay tetrahedra, self-intersection check
   src/contour_terrain.cpp

@@ -6,4 +6,4 @@ add_executable(umbra
   cmd_sky.cpp
   cmd_scene.cpp
 )
-target_link_libraries(umbra PRIVATE umbra::scenarios CLI11::CLI11 umbra::warnings)
+target_link_libraries(umbra PRIVATE umbra::scenarios CLI11::CLI11 nlohmann_json::nlohmann_json umbra::warnings)

@@ -1,12 +1,17 @@
-// umbra reconstruct CONTOURS --out MESH [--report JSON] — closed surfaces from planar slice contours (issue 5).
-#include <cstdio>
+// umbra reconstruct CONTOURS --out MESH [--report JSON] — closed surfaces from planar slice contours.
+//
+// The report: one object per stack, the fields of modeling::ReconstructReport; strings are written by nlohmann, the
+// layout (one line per field group) and the numbers (ostream defaults, 6 significant digits) are fixed here.
 #include <filesystem>
 #include <iostream>
 #include <memory>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
 #include "commands.hpp"
 #include "umbra/base/error.hpp"
+#include "umbra/base/files.hpp"
 #include "umbra/modeling/slices.hpp"
 #include "umbra/scenarios/outputs.hpp"
 
@@ -20,19 +25,9 @@ struct ReconstructArgs {
     bool naive = false, quiet = false;
 };
 
+/// A JSON string literal (nlohmann's escaping; bytes that are not UTF-8 become U+FFFD).
 std::string quoted(const std::string& s) {
-    std::string o = "\"";
-    for (char c : s) {
-        if (c == '"' || c == '\\') o += '\\';
-        if (static_cast<unsigned char>(c) < 0x20) {
-            char buf[8];
-            std::snprintf(buf, sizeof buf, "\\u%04x", c);
-            o += buf;
-            continue;
-        }
-        o += c;
-    }
-    return o + "\"";
+    return nlohmann::json(s).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 
 std::string report_json(const std::string& name, const modeling::ReconstructReport& r) {
@@ -120,7 +115,7 @@ int reconstruct_command(const ReconstructArgs& a) {
           << ",\n  \"mapping_groups\": " << (a.naive ? "false" : "true") << ",\n  \"stacks\": [\n";
         for (std::size_t i = 0; i < reports.size(); ++i) j << reports[i] << (i + 1 < reports.size() ? ",\n" : "\n");
         j << "  ]\n}\n";
-        scenarios::write_file_atomically(a.report, j.str());
+        write_text_atomically(a.report, j.str());
     }
     if (!a.quiet) std::cout << "mesh: " << a.out << (a.report.empty() ? "" : ", report: " + a.report) << "\n";
     return ok ? 0 : 3;

@@ -3,73 +3,17 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
-#include <fstream>
 #include <map>
-#include <numeric>
-#include <sstream>
 #include <unordered_map>
 #include <unordered_set>
 
-#include <nlohmann/json.hpp>
-
 #include "internal/cdt.hpp"
-#include "slices/internal.hpp"
 #include "umbra/base/error.hpp"
+#include "umbra/base/geometry2d.hpp"
+#include "umbra/base/union_find.hpp"
 #include "umbra/modeling/slices_terrain.hpp"
 
 namespace umbra::modeling {
-using namespace slices_internal;
-
-std::vector<IsoLine> read_iso_lines(const std::string& path, const std::string& elevation_field) {
-    std::ifstream in(path);
-    if (!in) throw InputError(path, "cannot open the contour-line file");
-    nlohmann::json j;
-    try {
-        in >> j;
-    } catch (const nlohmann::json::exception& e) {
-        throw InputError(path, std::string("invalid GeoJSON: ") + e.what());
-    }
-    if (!j.contains("features") || !j["features"].is_array())
-        throw InputError(path, "no 'features' array; expected a GeoJSON FeatureCollection");
-    std::vector<IsoLine> lines;
-    std::size_t k = 0;
-    for (const auto& f : j["features"]) {
-        const std::string where = path + ": feature " + std::to_string(k++);
-        const auto& props = f.value("properties", nlohmann::json::object());
-        if (!props.contains(elevation_field) || !props[elevation_field].is_number())
-            throw InputError(where, "property '" + elevation_field + "' = " +
-                                        (props.contains(elevation_field) ? props[elevation_field].dump() : "missing") +
-                                        "; expected a number (metres)");
-        const double z = props[elevation_field].get<double>();
-        const auto& g = f.at("geometry");
-        const std::string type = g.value("type", "");
-        std::vector<nlohmann::json> parts;
-        if (type == "LineString") parts.push_back(g.at("coordinates"));
-        else if (type == "MultiLineString")
-            for (const auto& p : g.at("coordinates")) parts.push_back(p);
-        else throw InputError(where, "geometry type '" + type + "'; expected LineString or MultiLineString");
-        for (const auto& coords : parts) {
-            IsoLine l;
-            l.elevation_m = z;
-            l.id = props.contains("ID") ? props["ID"].dump() : std::to_string(k - 1);
-            for (const auto& c : coords) {
-                if (!c.is_array() || c.size() < 2 || !c[0].is_number() || !c[1].is_number())
-                    throw InputError(where, "coordinate " + c.dump() + "; expected [x, y]");
-                const Vec2 p{c[0].get<double>(), c[1].get<double>()};
-                if (l.points.empty() || l.points.back().x != p.x || l.points.back().y != p.y) l.points.push_back(p);
-            }
-            if (l.points.size() >= 3 && l.points.front().x == l.points.back().x &&
-                l.points.front().y == l.points.back().y) {
-                l.points.pop_back();
-                l.closed = true;
-            }
-            if (l.points.size() == 1) l.closed = true;  // a ring shrunk to a point: a spot height (kept, noted)
-            if (l.points.empty()) throw InputError(where, "a line without coordinates");
-            lines.push_back(std::move(l));
-        }
-    }
-    return lines;
-}
 
 namespace {
 
@@ -180,7 +124,7 @@ std::vector<IsoLine> join_lines(std::vector<IsoLine> in, double tol, std::size_t
 
 namespace {
 
-/// The terrain between consecutive levels (thesis §4.2.2.1 surface, issue 5): the slab between levels h and h'
+/// The terrain between consecutive levels (thesis §4.2.2.1 surface): the slab between levels h and h'
 /// is tiled over its band, region(h) \ region(h'), by the lifted 2-D constrained Delaunay triangulation of the
 /// band (the projection tiling for nested slices; with every level's lines and the map rectangle as constraints,
 /// all bands come out of one triangulation, each band face bounded by its own lines only). This replaces the
@@ -278,7 +222,7 @@ BandTiling tile_bands(const std::vector<IsoLine>& lines, const MapRect& rect, co
         for (std::size_t k = 1; k < stack.slices.size(); ++k) {
             Rings rs;
             for (const auto& c : stack.slices[k].contours) rs.push_back(c.points);
-            if (inside_rings(rs, p)) h = stack.slices[k].z;
+            if (point_in_rings(rs, p)) h = stack.slices[k].z;
         }
         return h;
     };
@@ -298,12 +242,7 @@ BandTiling tile_bands(const std::vector<IsoLine>& lines, const MapRect& rect, co
     std::vector<std::uint32_t> face_of_tri;
     auto build_faces = [&]() {
         const auto& T = cdt.triangles;
-        std::vector<std::uint32_t> parent(T.size());
-        std::iota(parent.begin(), parent.end(), 0u);
-        auto find = [&](std::uint32_t x) {
-            while (parent[x] != x) x = parent[x] = parent[parent[x]];
-            return x;
-        };
+        UnionFind parts(T.size());  // triangles joined across unconstrained edges
         std::unordered_map<std::uint64_t, std::uint32_t> edge_tri;
         for (std::uint32_t t = 0; t < T.size(); ++t)
             for (int k = 0; k < 3; ++k) {
@@ -311,15 +250,15 @@ BandTiling tile_bands(const std::vector<IsoLine>& lines, const MapRect& rect, co
                 if (constrained.count(e)) continue;
                 const auto it = edge_tri.find(e);
                 if (it == edge_tri.end()) edge_tri.emplace(e, t);
-                else parent[find(t)] = find(it->second);
+                else parts.unite(t, it->second);
             }
-        std::unordered_map<std::uint32_t, std::uint32_t> root_face;
+        std::unordered_map<std::size_t, std::uint32_t> root_face;  // faces numbered by their first triangle
         face_of_tri.assign(T.size(), 0);
         faces.clear();
         std::vector<double> best_area;
         std::vector<Vec2> sample;
         for (std::uint32_t t = 0; t < T.size(); ++t) {
-            const auto r = find(t);
+            const auto r = parts.find(t);
             auto it = root_face.find(r);
             if (it == root_face.end()) {
                 it = root_face.emplace(r, static_cast<std::uint32_t>(faces.size())).first;
@@ -330,7 +269,7 @@ BandTiling tile_bands(const std::vector<IsoLine>& lines, const MapRect& rect, co
             const std::uint32_t f = it->second;
             face_of_tri[t] = f;
             const Vec2 &a = pts[T[t].v[0]], &b = pts[T[t].v[1]], &c = pts[T[t].v[2]];
-            const double area = std::abs(cross2(a, b, c));
+            const double area = std::abs(orient(a, b, c));
             if (area > best_area[f]) {
                 best_area[f] = area;
                 sample[f] = {(a.x + b.x + c.x) / 3, (a.y + b.y + c.y) / 3};
@@ -384,7 +323,7 @@ BandTiling tile_bands(const std::vector<IsoLine>& lines, const MapRect& rect, co
         const auto& v = cdt.triangles[t].v;
         if (std::isnan(level[v[0]]) || level[v[0]] != level[v[1]] || level[v[1]] != level[v[2]]) continue;
         const Vec2 &a = pts[v[0]], &b = pts[v[1]], &c = pts[v[2]];
-        const double d = 2 * cross2(a, b, c);
+        const double d = 2 * orient(a, b, c);
         if (std::abs(d) < 1e-12) continue;
         Vec2 p{(a.x + b.x + c.x) / 3, (a.y + b.y + c.y) / 3};
         const double a2 = a.x * a.x + a.y * a.y, b2 = b.x * b.x + b.y * b.y, c2 = c.x * c.x + c.y * c.y;
@@ -392,8 +331,8 @@ BandTiling tile_bands(const std::vector<IsoLine>& lines, const MapRect& rect, co
                       (a2 * (c.x - b.x) + b2 * (a.x - c.x) + c2 * (b.x - a.x)) / d};
         // Inside the triangle by a margin (a circumcentre on an edge would make slivers).
         const double m = 0.05 * std::abs(d) / 2;
-        if (cross2(a, b, cc) * (d > 0 ? 1 : -1) > m && cross2(b, c, cc) * (d > 0 ? 1 : -1) > m &&
-            cross2(c, a, cc) * (d > 0 ? 1 : -1) > m)
+        if (orient(a, b, cc) * (d > 0 ? 1 : -1) > m && orient(b, c, cc) * (d > 0 ? 1 : -1) > m &&
+            orient(c, a, cc) * (d > 0 ? 1 : -1) > m)
             p = cc;
         steiner_of_tri[t] = static_cast<std::int64_t>(pts.size());
         pts.push_back(p);
@@ -427,7 +366,7 @@ BandTiling tile_bands(const std::vector<IsoLine>& lines, const MapRect& rect, co
     for (std::size_t i = first_steiner; i < pts.size(); ++i) vertex_face[i] = steiner_face[i - first_steiner];
     auto edge_distance = [&](const Vec2& p, const std::vector<std::array<std::uint32_t, 2>>& edges) {
         double d = 1e300;
-        for (const auto& e : edges) d = std::min(d, segment_distance(p, pts[e[0]], pts[e[1]]));
+        for (const auto& e : edges) d = std::min(d, point_segment_distance(p, pts[e[0]], pts[e[1]]));
         return d;
     };
     // Local spacing of a cap's ring from the next level out: the mean distance of the ring's vertices to the
@@ -492,7 +431,7 @@ BandTiling tile_bands(const std::vector<IsoLine>& lines, const MapRect& rect, co
     for (std::uint32_t t = 0; t < cdt.triangles.size(); ++t) {
         const auto& v = cdt.triangles[t].v;
         const Vec2 &a = pts[v[0]], &b = pts[v[1]], &c = pts[v[2]];
-        if (cross2(a, b, c) <= 0) continue;  // no area (a sliver along a nudged border end)
+        if (orient(a, b, c) <= 0) continue;  // no area (a sliver along a nudged border end)
         const std::int64_t s = steiner_of_tri[t];
         // The triangle's boundary with the chord midpoints in it.
         std::uint32_t ring[6];
@@ -633,8 +572,8 @@ ContourTerrain terrain_from_contours(const std::vector<IsoLine>& input, const Co
         bool found = false;
         for (const auto& o : lines) {
             if (!o.closed || o.points.size() < 3 || o.elevation_m == ring.elevation_m) continue;
-            if (!inside_ring(o.points, ring.points[0])) continue;
-            const double a = std::abs(signed_area(o.points));
+            if (!point_in_ring(o.points, ring.points[0])) continue;
+            const double a = std::abs(modeling::signed_area(o.points));
             if (a < best_area) { best_area = a; best_level = o.elevation_m; found = true; }
         }
         return found && best_level > ring.elevation_m;
@@ -707,10 +646,10 @@ ContourTerrain terrain_from_contours(const std::vector<IsoLine>& input, const Co
             for (int p = 0; p < 2; ++p) {
                 Rings all = cand[p];
                 all.insert(all.end(), closed_rings.begin(), closed_rings.end());
-                for (const auto& r : cand[p]) area[p] += std::abs(signed_area(r));
+                for (const auto& r : cand[p]) area[p] += std::abs(modeling::signed_area(r));
                 for (const auto& [q, level] : evidence) {
                     if (level == h) continue;
-                    const bool in = inside_rings(all, q);
+                    const bool in = point_in_rings(all, q);
                     score[p] += (level > h) == in ? 1 : -1;
                 }
             }

@@ -1,4 +1,4 @@
-// Slice-contour reconstruction (issue 5): readers and their errors, orientation and nesting, mapping groups on the
+// Slice-contour reconstruction: readers and their errors, orientation and nesting, mapping groups on the
 // thesis's Figure 8 example, and closed surfaces of analytic solids checked against the solids themselves.
 #include <catch2/catch.hpp>
 
@@ -175,7 +175,7 @@ TEST_CASE("orientation and inclusion forest (Figure 8)", "[modeling][slices][for
         const auto& id = s.slices[0].contours[i].id;
         depth[id] = n.depth;
         parent[id] = n.parent < 0 ? "" : s.slices[0].contours[n.parent].id;
-        CHECK((signed_area(s.slices[0].contours[i].points) > 0) == n.solid);
+        CHECK((modeling::signed_area(s.slices[0].contours[i].points) > 0) == n.solid);
         CHECK(n.solid == (n.depth % 2 == 0));
     }
     CHECK(depth == std::map<std::string, int>{{"A", 0}, {"B", 1}, {"C", 1}, {"D", 2}, {"E", 2}, {"F", 2}, {"G", 2},
@@ -451,7 +451,7 @@ TEST_CASE("Douglas-Peucker ring simplification", "[modeling][slices][simplify]")
         }
     const auto s = simplify_ring(ring, 1e-3);
     CHECK(s.size() == 4);
-    CHECK(std::abs(signed_area(s) - 100) < 1e-9);
+    CHECK(std::abs(modeling::signed_area(s) - 100) < 1e-9);
     CHECK(simplify_ring(ring, 0).size() == ring.size());
     // A circle whose sagitta exceeds the tolerance keeps every vertex.
     std::vector<Vec2> circle;

@@ -2,6 +2,7 @@
 // slice machinery and scored against the grid they were traced from, next to a plain CDT TIN.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -22,7 +23,7 @@ const std::string k_volcano_grid = UMBRA_SHARED_DATA_DIR "/volcano/volcano.asc";
 
 TEST_CASE("volcano contours: closing, reconstruction, score vs the grid and vs a CDT TIN", "[modeling][slices][contour-terrain]") {
     const std::string lines_path = k_volcano_lines, grid_path = k_volcano_grid;
-    const auto lines = read_iso_lines(lines_path);
+    const auto lines = iso_lines_from(geo::read_contour_lines(lines_path, "elev"));
     CHECK(lines.size() == 39);
     const auto grid = geo::read_elevation_grid(grid_path);
     const auto t = terrain_from_contours(lines);
@@ -107,8 +108,7 @@ TEST_CASE("volcano contours: closing, reconstruction, score vs the grid and vs a
     CHECK(s.missed == 0);            // the slice surface covers the whole map rectangle
     CHECK(st.missed > 0);            // the TIN only its convex hull
     CHECK(s.rms_m < 1.0);            // 5 m contour interval
-    // The target of issue 5: better than the TIN on the same nodes (measured 0.724 vs 0.751 m RMS, 3.86 vs 4.00 m
-    // max; before the band tiling the 3-D tiling gave 0.842 m RMS).
+    // Better than the TIN on the same nodes, in RMS and in the maximum.
     CHECK(sc.rms_m < tc.rms_m);
     CHECK(sc.max_m < tc.max_m);
     CHECK(t.tiling.flat_triangles == 0);
@@ -124,14 +124,28 @@ TEST_CASE("contour lines through OGR (GeoJSON, Shapefile) and the surface sample
           "[modeling][slices][contour-terrain][ogr]") {
     const std::string lines_path = k_volcano_lines, grid_path = k_volcano_grid;
     const auto ogr = geo::read_contour_lines(lines_path, "elev");
-    const auto json = read_iso_lines(lines_path);
     const auto lines = iso_lines_from(ogr);
-    REQUIRE(lines.size() == json.size());
+    // The file's content: 39 lines from 95 to 195 m, 22 of them closed rings, two of those rings around a single
+    // grid node (one point: spot heights), 3004 vertices in all once closing repetitions are dropped.
+    REQUIRE(lines.size() == 39);
+    std::size_t closed = 0, points = 0, spots = 0;
+    double lowest = 1e300, highest = -1e300;
     for (std::size_t i = 0; i < lines.size(); ++i) {
-        CHECK(lines[i].elevation_m == json[i].elevation_m);
-        CHECK(lines[i].closed == json[i].closed);
-        CHECK(lines[i].points.size() == json[i].points.size());
+        CHECK(lines[i].elevation_m == ogr.lines[i].elevation_m);
+        CHECK(lines[i].closed == ogr.lines[i].closed);
+        CHECK(lines[i].points.size() == ogr.lines[i].points.size());
+        CHECK(std::fmod(lines[i].elevation_m, 5.0) == 0);
+        closed += lines[i].closed;
+        points += lines[i].points.size();
+        spots += lines[i].points.size() == 1;
+        lowest = std::min(lowest, lines[i].elevation_m);
+        highest = std::max(highest, lines[i].elevation_m);
     }
+    CHECK(closed == 22);
+    CHECK(points == 3004);
+    CHECK(spots == 2);
+    CHECK(lowest == 95);
+    CHECK(highest == 195);
     CHECK_THROWS_WITH(geo::read_contour_lines(lines_path, "height"),
                       Catch::Contains("no attribute 'height'"));
     CHECK_THROWS_WITH(geo::read_contour_lines(std::string(UMBRA_SHARED_DATA_DIR) + "/volcano/no-such-file.shp"), Catch::Contains("cannot open"));

@@ -1,25 +1,19 @@
-// Private helpers of the slice reconstruction (plain umbra types; CGAL stays in slices/delaunay.cpp).
+// Private helpers shared by the slice reconstruction sources (plain umbra types; CGAL stays in delaunay.cpp).
 #pragma once
 #include <array>
+#include <cstddef>
 #include <cstdint>
+#include <string>
 #include <vector>
 
-#include "umbra/base/vec.hpp"
 #include "umbra/base/mesh.hpp"
+#include "umbra/base/vec.hpp"
 #include "umbra/modeling/slices.hpp"
 
 namespace umbra::modeling::slices_internal {
 
-inline double cross2(const Vec2& o, const Vec2& a, const Vec2& b) {
-    return (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
-}
-
-/// Even-odd point-in-ring test (the point is assumed off the ring).
-bool inside_ring(const std::vector<Vec2>& ring, const Vec2& p);
-/// Even-odd over all rings.
-bool inside_rings(const Rings& rings, const Vec2& p);
-/// Distance from p to the segment ab.
-double segment_distance(const Vec2& p, const Vec2& a, const Vec2& b);
+/// A coordinate for error messages and contour ids: printf "%.10g".
+std::string number_text(double v);
 
 /// Finite cells of the 3-D Delaunay triangulation of `points` (CGAL, exact predicates, symbolic perturbation for
 /// cospherical points), as index quadruples, each positively oriented (the fourth point on the positive side of the

@@ -10,6 +10,8 @@
 #include "internal/cdt.hpp"
 #include "slices/internal.hpp"
 #include "umbra/base/error.hpp"
+#include "umbra/base/geometry2d.hpp"
+#include "umbra/base/union_find.hpp"
 
 namespace umbra::modeling {
 using namespace slices_internal;
@@ -126,7 +128,7 @@ std::vector<Vec2> drop_collinear(const std::vector<Vec2>& in) {
             // a near-duplicate, or the tip of a zero-width spike (a contour that runs out and back).
             const double lmax = std::max({std::hypot(b.x - a.x, b.y - a.y), std::hypot(p.x - a.x, p.y - a.y),
                                           std::hypot(b.x - p.x, b.y - p.y)});
-            const double height = lmax > 0 ? std::abs(cross2(a, p, b)) / lmax : 0;
+            const double height = lmax > 0 ? std::abs(orient(a, p, b)) / lmax : 0;
             if (height <= tol && !changed) {
                 changed = true;  // one at a time keeps the neighbour test exact
                 continue;
@@ -144,7 +146,7 @@ struct Side {
     std::vector<Rings> faces;  ///< inside = inside (even-odd) any face
     bool inside(const Vec2& p) const {
         for (const auto& f : faces)
-            if (inside_rings(f, p)) return true;
+            if (point_in_rings(f, p)) return true;
         return false;
     }
 };
@@ -660,7 +662,7 @@ void cap_face(const std::vector<std::vector<Vec2>>& rings, const std::vector<std
     for (std::size_t i = 0; i < added.size(); ++i) {
         for (const auto& r : rings)
             for (std::size_t k = 0; k < r.size(); ++k)
-                d[i] = std::min(d[i], segment_distance(added[i].p, r[k], r[(k + 1) % r.size()]));
+                d[i] = std::min(d[i], point_segment_distance(added[i].p, r[k], r[(k + 1) % r.size()]));
         dmax = std::max(dmax, d[i]);
     }
     for (std::size_t i = 0; i < added.size(); ++i) {
@@ -669,16 +671,6 @@ void cap_face(const std::vector<std::vector<Vec2>>& rings, const std::vector<std
     }
     for (const auto& t : tris) emit(t[0], t[1], t[2]);
 }
-
-struct UnionFind {
-    std::vector<std::uint32_t> p;
-    explicit UnionFind(std::size_t n) : p(n) { std::iota(p.begin(), p.end(), 0u); }
-    std::uint32_t find(std::uint32_t x) {
-        while (p[x] != x) x = p[x] = p[p[x]];
-        return x;
-    }
-    void unite(std::uint32_t a, std::uint32_t b) { p[find(a)] = find(b); }
-};
 
 }  // namespace
 
@@ -842,7 +834,7 @@ Reconstruction reconstruct_surface(ContourStack& stack, const ReconstructOptions
         double single = 0;
         if (S == 1) {
             double area = 0;
-            for (const auto& c : stack.slices[0].contours) area += signed_area(c.points);
+            for (const auto& c : stack.slices[0].contours) area += modeling::signed_area(c.points);
             single = 0.25 * std::sqrt(std::abs(area));
         }
         std::vector<int> all0(data[0].pts.size()), all1(data[S - 1].pts.size());
@@ -878,7 +870,7 @@ Reconstruction reconstruct_surface(ContourStack& stack, const ReconstructOptions
         uf.unite(t[0], t[1]);
         uf.unite(t[1], t[2]);
     }
-    std::unordered_map<std::uint32_t, std::size_t> comp;
+    std::unordered_map<std::size_t, std::size_t> comp;  // root -> component, numbered by first triangle
     std::vector<std::unordered_set<std::uint64_t>> edges;
     std::vector<std::unordered_set<std::uint32_t>> verts;
     for (const auto& t : mesh.triangles) {

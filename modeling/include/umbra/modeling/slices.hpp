@@ -11,11 +11,15 @@
 #include <string>
 #include <vector>
 
-#include "umbra/base/vec.hpp"
+#include "umbra/base/geometry2d.hpp"
 #include "umbra/base/mesh.hpp"
+#include "umbra/base/vec.hpp"
 #include "umbra/modeling/mesh_checks.hpp"
 
 namespace umbra::modeling {
+
+/// A planar region given by closed rings, each oriented with the region on its left (solids CCW, holes CW).
+using umbra::Rings;
 
 // ---------------------------------------------------------------------------------------------------------------
 // Model and readers
@@ -169,14 +173,15 @@ Reconstruction reconstruct_surface(ContourStack& stack, const ReconstructOptions
 // ---------------------------------------------------------------------------------------------------------------
 // Utilities (used by the checks and the tests)
 
-/// A planar region given by closed rings, each oriented with the region on its left (solids CCW, holes CW).
-using Rings = std::vector<std::vector<Vec2>>;
-
+/// Signed area of a ring, positive for counter-clockwise, by the trapezoid rule ½ Σ (x_j + x_i)(y_i − y_j) over the
+/// edges j → i. The orientation, nesting and overlap ratios of the reconstruction all use this form; it rounds
+/// differently from umbra::signed_area (the shoelace form), so call it qualified where both are visible.
 double signed_area(const std::vector<Vec2>& ring);
-/// Douglas-Peucker simplification of a closed ring: every dropped vertex lies within `tolerance` of the chord that
-/// replaces it; returns the ring unchanged for tolerance <= 0 or when fewer than 3 vertices would remain. The result
-/// may self-intersect where the ring passes closer than `tolerance` to itself (callers check).
-std::vector<Vec2> simplify_ring(const std::vector<Vec2>& ring, double tolerance);
+/// Douglas-Peucker simplification of a closed ring (umbra::simplify_ring): every dropped vertex lies within
+/// `tolerance` of the chord that replaces it; returns the ring unchanged for tolerance <= 0 or when fewer than 3
+/// vertices would remain. The result may self-intersect where the ring passes closer than `tolerance` to itself
+/// (callers check).
+using umbra::simplify_ring;
 /// Area of A ∩ B for two regions (boundaries split at crossings, Green's theorem on the pieces inside the other).
 double region_intersection_area(const Rings& a, const Rings& b);
 double region_area(const Rings& a);

@@ -20,10 +20,6 @@ struct IsoLine {
     std::string id;
 };
 
-/// Reads LineString / MultiLineString features of a GeoJSON file with a numeric property `elevation_field`.
-/// Throws InputError naming the file and the feature for a missing/non-numeric elevation or a bad geometry.
-std::vector<IsoLine> read_iso_lines(const std::string& path, const std::string& elevation_field = "elev");
-
 struct MapRect {
     double x0 = 0, y0 = 0, x1 = 0, y1 = 0;  ///< metres; x0 < x1, y0 < y1
 };
@@ -82,7 +78,8 @@ HeightScore common_nodes(const HeightScore& a, const HeightScore& b);
 /// coordinates are taken as they are (no origin shift).
 HeightScore score_against_grid(const TriangleMesh& surface, const geo::ElevationGrid& grid);
 
-/// Contour lines read through OGR (geo::read_contour_lines: GeoJSON, Shapefile, ...) as iso-lines.
+/// Contour lines read through OGR (geo::read_contour_lines: GeoJSON, Shapefile, ...) as iso-lines: the one reader
+/// of contour-line files, e.g. iso_lines_from(geo::read_contour_lines(path, "elev")).
 std::vector<IsoLine> iso_lines_from(const geo::ContourLines& lines);
 
 /// Samples the top-most surface at the nodes (cell centres) of a grid over `rect` with spacing `cell_m` (rounded
