@@ -688,6 +688,27 @@ ContourTerrain terrain_from_contours(const std::vector<IsoLine>& input, const Co
     return out;
 }
 
+namespace {
+
+/// Running sums of a HeightScore: every added error counts a node and updates the maximum |error|; finish() sets
+/// the RMS and the mean.
+struct ErrorSums {
+    double sum = 0, sum2 = 0;
+    void add(HeightScore& score, double e) {
+        ++score.nodes;
+        sum += e;
+        sum2 += e * e;
+        score.max_m = std::max(score.max_m, std::abs(e));
+    }
+    void finish(HeightScore& score) const {
+        if (!score.nodes) return;
+        score.rms_m = std::sqrt(sum2 / score.nodes);
+        score.mean_m = sum / score.nodes;
+    }
+};
+
+}  // namespace
+
 HeightScore score_against_grid(const TriangleMesh& s, const geo::ElevationGrid& g) {
     // Buckets over the triangles' footprints.
     double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
@@ -711,7 +732,7 @@ HeightScore score_against_grid(const TriangleMesh& s, const geo::ElevationGrid& 
     }
     HeightScore sc;
     sc.error_m.assign(static_cast<std::size_t>(g.rows) * g.cols, std::nan(""));
-    double sum2 = 0, sum = 0;
+    ErrorSums sums;
     for (int r = 0; r < g.rows; ++r)
         for (int c = 0; c < g.cols; ++c) {
             if (!g.is_valid(c, r)) continue;
@@ -736,36 +757,23 @@ HeightScore score_against_grid(const TriangleMesh& s, const geo::ElevationGrid& 
             }
             const double e = z - g.height_m[g.index(c, r)];
             sc.error_m[g.index(c, r)] = e;
-            ++sc.nodes;
-            sum += e;
-            sum2 += e * e;
-            sc.max_m = std::max(sc.max_m, std::abs(e));
+            sums.add(sc, e);
         }
-    if (sc.nodes) {
-        sc.rms_m = std::sqrt(sum2 / sc.nodes);
-        sc.mean_m = sum / sc.nodes;
-    }
+    sums.finish(sc);
     return sc;
 }
 
 HeightScore common_nodes(const HeightScore& a, const HeightScore& b) {
     HeightScore o;
-    double sum = 0, sum2 = 0;
+    ErrorSums sums;
     for (std::size_t i = 0; i < a.error_m.size() && i < b.error_m.size(); ++i) {
         if (std::isnan(a.error_m[i]) || std::isnan(b.error_m[i])) {
             ++o.missed;
             continue;
         }
-        const double e = a.error_m[i];
-        ++o.nodes;
-        sum += e;
-        sum2 += e * e;
-        o.max_m = std::max(o.max_m, std::abs(e));
+        sums.add(o, a.error_m[i]);
     }
-    if (o.nodes) {
-        o.rms_m = std::sqrt(sum2 / o.nodes);
-        o.mean_m = sum / o.nodes;
-    }
+    sums.finish(o);
     return o;
 }
 
@@ -791,10 +799,6 @@ TriangleMesh contour_tin(const std::vector<IsoLine>& lines) {
     m.building.assign(m.triangles.size(), -1);
     return m;
 }
-
-}  // namespace umbra::modeling
-
-namespace umbra::modeling {
 
 std::vector<IsoLine> iso_lines_from(const geo::ContourLines& lines) {
     std::vector<IsoLine> out;

@@ -109,6 +109,20 @@ double max_reslice_error(const Reconstruction& r, const ContourStack& st, double
     return worst;
 }
 
+/// Reconstructs `st` (reconstruct_checked) and checks it against the solid {f < 0} it was cut from: the genera of its
+/// components, the Hausdorff distance mesh -> surface under `bound` slice spacings, and the mesh cut just above each
+/// input slice within 1 % (symmetric difference) of the slice's region.
+Checked check_solid(const ContourStack& st, const Implicit& f, const std::vector<long>& genus, double bound) {
+    auto c = reconstruct_checked(st);
+    INFO(st.name);
+    CHECK(genera(c.r.report) == genus);
+    const double d = mesh_to_surface(c.r.mesh, f);
+    WARN(st.name << ": Hausdorff mesh->surface " << d / c.spacing << " h");
+    CHECK(d < bound * c.spacing);
+    CHECK(max_reslice_error(c.r, st, c.spacing) < 0.01);
+    return c;
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------------------------
@@ -299,34 +313,16 @@ TEST_CASE("sphere and ellipsoid: genus 0, Hausdorff, re-slicing", "[modeling][sl
         const double k1 = std::sqrt(x * x / (a * a * a * a) + y * y / (b * b * b * b) + z * z / (cc * cc * cc * cc));
         return k0 * (k0 - 1) / k1;  // Quilez's ellipsoid distance bound
     };
-    auto se = stack_implicit("ellipsoid", ell, -0.8, 0.8, n, 1.7, 96);
-    auto ce = reconstruct_checked(se);
-    CHECK(genera(ce.r.report) == std::vector<long>{0});
-    const double de = mesh_to_surface(ce.r.mesh, ell);
-    WARN("ellipsoid: Hausdorff mesh->surface " << de / ce.spacing << " h");
-    CHECK(de < 0.3 * ce.spacing);
-    CHECK(max_reslice_error(ce.r, se, ce.spacing) < 0.01);
+    check_solid(stack_implicit("ellipsoid", ell, -0.8, 0.8, n, 1.7, 96), ell, {0}, 0.3);
 }
 
 TEST_CASE("torus about z (annuli) and on its side (branching): genus 1", "[modeling][slices][analytic]") {
     auto tz = [](double x, double y, double z) { return torus_sdf(x, y, z, 0, 0, 0, 1.0, 0.45); };
-    auto st = stack_implicit("torus_z", tz, -0.45, 0.45, 10, 1.6, 96);
-    auto c = reconstruct_checked(st);
-    CHECK(genera(c.r.report) == std::vector<long>{1});
-    const double d = mesh_to_surface(c.r.mesh, tz);
-    WARN("torus about z: Hausdorff mesh->surface " << d / c.spacing << " h");
-    CHECK(d < 0.3 * c.spacing);
-    CHECK(max_reslice_error(c.r, st, c.spacing) < 0.01);
+    check_solid(stack_implicit("torus about z", tz, -0.45, 0.45, 10, 1.6, 96), tz, {1}, 0.3);
 
     // On its side: slices show one disk, then two disks (branching), then one again.
     auto tx = [](double x, double y, double z) { return torus_sdf(x, z, y, 0, 0, 0, 1.0, 0.4); };
-    auto sx = stack_implicit("torus_x", tx, -1.4, 1.4, 20, 1.6, 96);
-    auto cx = reconstruct_checked(sx);
-    CHECK(genera(cx.r.report) == std::vector<long>{1});
-    const double dx = mesh_to_surface(cx.r.mesh, tx);
-    WARN("torus on its side: Hausdorff mesh->surface " << dx / cx.spacing << " h");
-    CHECK(dx < 0.3 * cx.spacing);
-    CHECK(max_reslice_error(cx.r, sx, cx.spacing) < 0.01);
+    check_solid(stack_implicit("torus on its side", tx, -1.4, 1.4, 20, 1.6, 96), tx, {1}, 0.3);
 }
 
 TEST_CASE("two spheres that merge, a hollow sphere, a double torus", "[modeling][slices][analytic]") {
@@ -334,39 +330,24 @@ TEST_CASE("two spheres that merge, a hollow sphere, a double torus", "[modeling]
         return std::min({sphere_sdf(x, y, z, 0, 0, -0.6, 1.0), sphere_sdf(x, y, z, -0.8, 0, 0.6, 0.6),
                          sphere_sdf(x, y, z, 0.8, 0, 0.6, 0.6)});
     };
-    auto sm = stack_implicit("merge", merge, -1.6, 1.2, 20, 1.6, 96);
-    auto cm = reconstruct_checked(sm);
-    CHECK(genera(cm.r.report) == std::vector<long>{0});
+    // Hausdorff bound 0.65 h: the branching slab, where the saddle lies somewhere inside it.
+    const auto cm = check_solid(stack_implicit("merging spheres", merge, -1.6, 1.2, 20, 1.6, 96), merge, {0}, 0.65);
     CHECK(cm.r.report.groups.at("solids") > 0);
-    const double dm = mesh_to_surface(cm.r.mesh, merge);
-    WARN("merging spheres: Hausdorff mesh->surface " << dm / cm.spacing << " h");
-    CHECK(dm < 0.65 * cm.spacing);  // the branching slab: the saddle lies somewhere inside it
-    CHECK(max_reslice_error(cm.r, sm, cm.spacing) < 0.01);
 
     auto hollow = [](double x, double y, double z) {
         const double r = std::sqrt(x * x + y * y + z * z);
         return std::max(r - 1.0, 0.55 - r);
     };
-    auto sh = stack_implicit("hollow", hollow, -1, 1, 16, 1.2, 96);
-    auto ch = reconstruct_checked(sh);
-    CHECK(genera(ch.r.report) == std::vector<long>{0, 0});  // two shells
-    CHECK(ch.r.report.groups.at("hole_cap") == 2);           // the void's floor and ceiling
-    const double dh = mesh_to_surface(ch.r.mesh, hollow);
-    WARN("hollow sphere: Hausdorff mesh->surface " << dh / ch.spacing << " h");
-    CHECK(dh < 0.5 * ch.spacing);
+    // Two shells, each of genus 0.
+    const auto ch = check_solid(stack_implicit("hollow sphere", hollow, -1, 1, 16, 1.2, 96), hollow, {0, 0}, 0.5);
+    CHECK(ch.r.report.groups.at("hole_cap") == 2);  // the void's floor and ceiling
     CHECK(volume(ch.r.mesh) == Approx(4 * M_PI / 3 * (1 - 0.55 * 0.55 * 0.55)).epsilon(0.05));
-    CHECK(max_reslice_error(ch.r, sh, ch.spacing) < 0.01);
 
     auto dtorus = [](double x, double y, double z) {
         return std::min(torus_sdf(x, y, z, -0.9, 0, 0, 0.7, 0.3), torus_sdf(x, y, z, 0.9, 0, 0, 0.7, 0.3));
     };
-    auto sd = stack_implicit("double_torus", dtorus, -0.3, 0.3, 8, 2.0, 128);
-    auto cd = reconstruct_checked(sd);
-    CHECK(genera(cd.r.report) == std::vector<long>{2});
-    const double dd = mesh_to_surface(cd.r.mesh, dtorus);
-    WARN("double torus: Hausdorff mesh->surface " << dd / cd.spacing << " h");
-    CHECK(dd < 0.4 * cd.spacing);  // thin annuli capped at the top and bottom
-    CHECK(max_reslice_error(cd.r, sd, cd.spacing) < 0.01);
+    // Hausdorff bound 0.4 h: thin annuli capped at the top and bottom.
+    check_solid(stack_implicit("double torus", dtorus, -0.3, 0.3, 8, 2.0, 128), dtorus, {2}, 0.4);
 }
 
 TEST_CASE("naive whole-slice tiling bridges unrelated regions; mapping groups do not", "[modeling][slices][baseline]") {
