@@ -120,16 +120,27 @@ std::vector<IsoLine> join_lines(std::vector<IsoLine> in, double tol, std::size_t
     return in;
 }
 
-}  // namespace
-
-namespace {
+/// Appends the vertices of `l` to `pts` (their level to `level`) and its edges to `cons` as constraints, with the
+/// closing edge of a ring; returns the index of its first vertex.
+std::uint32_t append_line(const IsoLine& l, std::vector<Vec2>& pts, std::vector<double>& level,
+                          std::vector<std::array<std::uint32_t, 2>>& cons) {
+    const auto base = static_cast<std::uint32_t>(pts.size());
+    const auto n = static_cast<std::uint32_t>(l.points.size());
+    for (const auto& p : l.points) {
+        pts.push_back(p);
+        level.push_back(l.elevation_m);
+    }
+    for (std::uint32_t k = 0; k + 1 < n; ++k) cons.push_back({base + k, base + k + 1});
+    if (l.closed) cons.push_back({base + n - 1, base});
+    return base;
+}
 
 /// The terrain between consecutive levels (thesis §4.2.2.1 surface): the slab between levels h and h'
 /// is tiled over its band, region(h) \ region(h'), by the lifted 2-D constrained Delaunay triangulation of the
 /// band (the projection tiling for nested slices; with every level's lines and the map rectangle as constraints,
-/// all bands come out of one triangulation, each band face bounded by its own lines only). This replaces the
-/// 3-D Boissonnat-Geiger tiling for terrain: its tetrahedra, projected, are not a height field (on the volcano 256
-/// of 5307 grid nodes lay under two sheets, up to 17 m apart) and they link each contour to the nearest points of
+/// all bands come out of one triangulation, each band face bounded by its own lines only). Terrain does not use
+/// the 3-D Boissonnat-Geiger tiling: its tetrahedra, projected, are not a height field (on the volcano 256
+/// of 5307 grid nodes lie under two sheets, up to 17 m apart) and they link each contour to the nearest points of
 /// the next level rather than to its visible neighbours. The tiling alone is the plain contour TIN's; the slices
 /// add what the TIN cannot know:
 ///  - Flat triangles (all three vertices on one line level) get a Steiner point on the band's skeleton (the
@@ -181,23 +192,17 @@ BandTiling tile_bands(const std::vector<IsoLine>& lines, const MapRect& rect, co
             continue;
         }
         if (l.points.size() < 2 || (l.closed && l.points.size() < 3)) continue;
-        const auto base = static_cast<std::uint32_t>(pts.size());
+        const std::uint32_t base = append_line(l, pts, level, cons);
         const auto n = static_cast<std::uint32_t>(l.points.size());
-        for (const auto& p : l.points) {
-            pts.push_back(p);
-            level.push_back(l.elevation_m);
-        }
-        for (std::uint32_t k = 0; k + 1 < n; ++k) cons.push_back({base + k, base + k + 1});
-        if (l.closed) cons.push_back({base + n - 1, base});
         if (!l.closed) {
             on_border.push_back({border.s(l.points.front()), base});
             on_border.push_back({border.s(l.points.back()), base + n - 1});
         }
     }
-    // The rectangle: its corners and the line ends, joined in perimeter order as constraints. (Samples of the
-    // border between the line ends, with heights interpolated like Steiner points, were tried: at 1 and 3 mean
-    // contour edge lengths apart they raised the volcano's RMS from 0.727 to 0.76-0.78 m, the border running
-    // along shelves that a distance ratio lifts; the triangles from the line ends fit better.)
+    // The rectangle: its corners and the line ends, joined in perimeter order as constraints. No samples of the
+    // border between the line ends: lifted like Steiner points they fit worse than the triangles from the line
+    // ends, since the border runs along shelves that a distance ratio lifts (on the volcano, samples 1 to 3 mean
+    // contour edge lengths apart give 0.76-0.78 m RMS against 0.73 m).
     for (int k = 0; k < 4; ++k) {
         on_border.push_back({border.corner_s(k), static_cast<std::uint32_t>(pts.size())});
         pts.push_back(border.corner(k));
@@ -781,16 +786,7 @@ TriangleMesh contour_tin(const std::vector<IsoLine>& lines) {
     std::vector<Vec2> pts;
     std::vector<double> z;
     std::vector<std::array<std::uint32_t, 2>> cons;
-    for (const auto& l : lines) {
-        const auto base = static_cast<std::uint32_t>(pts.size());
-        const auto n = static_cast<std::uint32_t>(l.points.size());
-        for (const auto& p : l.points) {
-            pts.push_back(p);
-            z.push_back(l.elevation_m);
-        }
-        for (std::uint32_t k = 0; k + 1 < n; ++k) cons.push_back({base + k, base + k + 1});
-        if (l.closed) cons.push_back({base + n - 1, base});
-    }
+    for (const auto& l : lines) append_line(l, pts, z, cons);
     const auto cdt = internal::constrained_delaunay(pts, cons);
     TriangleMesh m;
     for (std::size_t i = 0; i < pts.size(); ++i) m.vertices.push_back({pts[i].x, pts[i].y, z[i]});

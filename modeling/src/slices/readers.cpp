@@ -1,5 +1,7 @@
 // Contour-stack readers and writer: the umbra text and JSON formats and DICOM RT-structure dumps (text or JSON),
-// as documented at read_contour_stacks in slices.hpp.
+// as documented at read_contour_stacks in slices.hpp. These are stacks of closed planar contours per object (ROI),
+// with contour ids and plane checks; contour-line map files (GeoJSON, Shapefile) are read by geo's OGR reader
+// (umbra/geo/contours.hpp) instead.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>

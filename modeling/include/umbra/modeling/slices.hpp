@@ -53,8 +53,10 @@ struct ContourStack {
 ///    "contours": [{"type", "z", "points": [[x, y, z]]}]}]}. One stack per ROI; only CLOSED_PLANAR contours.
 /// Consecutive duplicate vertices and a closing repetition are dropped. Contours of equal z form one slice.
 /// Throws InputError "file:line: ..." (text) or "file: roi/slice/contour ...: ..." (JSON) naming the value and the
-/// expectation: unreadable file, malformed numbers, a point off its contour's plane, fewer than 3 distinct vertices.
+/// expectation: unreadable file, malformed numbers, a point off its contour's plane (|z − z_contour| >
+/// 1e-3 · max(1, |z_contour|)), fewer than 3 distinct vertices, a stack without a closed contour.
 std::vector<ContourStack> read_contour_stacks(const std::string& path);
+/// The same from the file's content; `source` names it in the errors.
 std::vector<ContourStack> parse_contour_stacks(const std::string& text, const std::string& source);
 
 /// Writes a stack in the umbra text format (round-trips through parse_contour_stacks).
@@ -128,7 +130,7 @@ struct ReconstructOptions {
     bool mapping_groups = true;     ///< false: the naive baseline, one BG tiling of whole slices per slab
     bool check_self_intersection = true;
     /// Dense contours are simplified first (Douglas-Peucker, simplify_ring) at this fraction of the smaller slice
-    /// spacing next to the slice; 0 turns it off. A segmentation traced at sub-pixel steps (the prostate stack's
+    /// spacing next to the slice, in [0, 0.1]; 0 turns it off. A segmentation traced at sub-pixel steps (the prostate stack's
     /// rectum: 3329 vertices on a 14-corner polygon, 0.02 mm apart, between 16-vertex slices 5 mm away) otherwise
     /// gives a tiling of needles; 0.002 × 5 mm = 0.01 mm is far below any in-plane resolution. A slice whose
     /// simplified contours would cross keeps its input contours (reported).
@@ -166,8 +168,10 @@ struct Reconstruction {
     ReconstructReport report;
 };
 
-/// Reconstructs the closed surface bounded by the contours of `stack` (orients its contours in place).
-/// Throws InputError for bad contours (see orient_and_nest) or a stack with < 1 slice / non-increasing z.
+/// Reconstructs the closed surface bounded by the contours of `stack` (orients its contours in place, and replaces
+/// those of a slice by their simplification when it is used).
+/// Throws InputError for bad contours (see orient_and_nest), a stack with < 1 slice or non-increasing z, an option
+/// out of its range, or flat end caps on a single slice (no volume).
 Reconstruction reconstruct_surface(ContourStack& stack, const ReconstructOptions& options = {});
 
 // ---------------------------------------------------------------------------------------------------------------
@@ -183,14 +187,19 @@ double signed_area(const std::vector<Vec2>& ring);
 /// (callers check).
 using umbra::simplify_ring;
 /// Area of A ∩ B for two regions (boundaries split at crossings, Green's theorem on the pieces inside the other).
+/// Boundary pieces shared by A and B count once when they run the same way; 0 when either is empty.
 double region_intersection_area(const Rings& a, const Rings& b);
+/// Area of a region: the sum of the signed areas of its rings (holes, clockwise, subtract).
 double region_area(const Rings& a);
 
-/// Cuts `mesh` with the plane z = `z` and returns the section as oriented rings (region on the left).
+/// Cuts `mesh` with the plane z = `z` and returns the section as oriented rings (region on the left, for an
+/// outward-oriented closed mesh), in the mesh's local coordinates (origin not added). A vertex on the plane counts
+/// as above it; chains of fewer than 3 points are dropped.
 Rings slice_mesh(const TriangleMesh& mesh, double z);
 
-/// Writes `mesh` as PLY (binary little-endian) or OBJ, chosen by the extension (.ply, .obj); atomically (temporary
-/// file in the same folder, then rename). Throws InputError for another extension or a write failure.
+/// Writes `mesh` as PLY (binary little-endian, double coordinates) or OBJ (12 significant digits), chosen by the
+/// extension (.ply, .obj), with `mesh.origin` added to every vertex; atomically (umbra/base/files.hpp). Throws
+/// InputError for another extension or a write failure.
 void write_mesh_file(const std::string& path, const TriangleMesh& mesh);
 
 }  // namespace umbra::modeling
