@@ -43,7 +43,8 @@ ContourStack synthetic(int slices, int contours, int vertices) {
         sl.z = k;
         const double t = static_cast<double>(k) / std::max(1, slices - 1);
         for (int c = 0; c < contours; ++c) {
-            const double cx = 4.0 * (c % cols) + 0.4 * std::sin(7 * t + c), cy = 4.0 * (c / cols) + 0.4 * std::cos(5 * t + c);
+            const double cx = 4.0 * (c % cols) + 0.4 * std::sin(7 * t + c);
+            const double cy = 4.0 * (c / cols) + 0.4 * std::cos(5 * t + c);
             const double r = 1.0 + 0.5 * std::sin(3 * t + 0.7 * c);
             Contour con;
             con.id = "s" + std::to_string(k) + "c" + std::to_string(c);
@@ -107,8 +108,9 @@ std::string summary(const ReconstructReport& r) {
 /// the triangle is put in one category by its vertices' heights: "flat" (all three at one height), "steiner" (a
 /// vertex off every level: a Steiner point, a corner, a dome vertex), "border" (a vertex on the map rectangle),
 /// "base" (a vertex below the lowest level), "sloped" (vertices on two levels). Also counted: nodes under more than
-/// one surface height (a surface that is not a height field; the score takes the top-most). Per category: nodes, RMS, mean, max |error|, and the split of the nodes whose
-/// grid height is exactly on a 5 m level. Then an error map, one character per node (north up).
+/// one surface height (a surface that is not a height field; the score takes the top-most). Per category: nodes,
+/// RMS, mean, max |error|, and the split of the nodes whose grid height is exactly on a 5 m level. Then an error
+/// map, one character per node (north up).
 void diagnose_volcano(const TriangleMesh& m, const geo::ElevationGrid& g, const std::vector<double>& levels,
                       const MapRect& rect, const char* name) {
     auto on_level = [&](double z) {
@@ -127,7 +129,8 @@ void diagnose_volcano(const TriangleMesh& m, const geo::ElevationGrid& g, const 
         double s = 0, s2 = 0, s2_level = 0, mx = 0;
     } acc[5];
     std::string map;
-    std::FILE* dump = std::getenv("UMBRA_DIAG_DUMP") ? std::fopen((std::string(std::getenv("UMBRA_DIAG_DUMP")) + name[0] + ".txt").c_str(), "w") : nullptr;
+    const char* dump_prefix = std::getenv("UMBRA_DIAG_DUMP");
+    std::FILE* dump = dump_prefix ? std::fopen((std::string(dump_prefix) + name[0] + ".txt").c_str(), "w") : nullptr;
     std::size_t folded = 0;
     double fold_max = 0;
     for (int r = 0; r < g.rows; ++r) {
@@ -147,7 +150,8 @@ void diagnose_volcano(const TriangleMesh& m, const geo::ElevationGrid& g, const 
                 if (zt <= z) continue;
                 z = zt;
                 if (a.z == b.z && b.z == d.z) cat = 0;
-                else if (!on_level(a.z) || !on_level(b.z) || !on_level(d.z)) cat = a.z < levels.front() || b.z < levels.front() || d.z < levels.front() ? 3 : 1;
+                else if (!on_level(a.z) || !on_level(b.z) || !on_level(d.z))
+                    cat = a.z < levels.front() || b.z < levels.front() || d.z < levels.front() ? 3 : 1;
                 else if (on_border(a) || on_border(b) || on_border(d)) cat = 2;
                 else cat = 4;
             }
@@ -172,7 +176,9 @@ void diagnose_volcano(const TriangleMesh& m, const geo::ElevationGrid& g, const 
             }
             // map: category letter, upper case when |e| >= 1 m; '.' for |e| < 0.5 m
             const char letter = "fpbBs"[cat];
-            map += std::abs(e) < 0.5 ? '.' : std::abs(e) < 1 ? static_cast<char>(letter) : static_cast<char>(std::toupper(letter));
+            map += std::abs(e) < 0.5 ? '.'
+                   : std::abs(e) < 1 ? static_cast<char>(letter)
+                                     : static_cast<char>(std::toupper(letter));
         }
         map += '\n';
     }

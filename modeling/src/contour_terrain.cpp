@@ -91,7 +91,10 @@ std::vector<IsoLine> join_lines(std::vector<IsoLine> in, double tol, std::size_t
                 auto b = in[j].points;
                 if (same(a.back(), b.back())) std::reverse(b.begin(), b.end());
                 else if (same(a.front(), b.front())) std::reverse(a.begin(), a.end());
-                else if (same(a.front(), b.back())) { std::reverse(a.begin(), a.end()); std::reverse(b.begin(), b.end()); }
+                else if (same(a.front(), b.back())) {
+                    std::reverse(a.begin(), a.end());
+                    std::reverse(b.begin(), b.end());
+                }
                 if (!same(a.back(), b.front())) continue;
                 a.insert(a.end(), b.begin() + 1, b.end());
                 // The shared end often comes with a shared last segment (both lines run to the border along the
@@ -100,7 +103,8 @@ std::vector<IsoLine> join_lines(std::vector<IsoLine> in, double tol, std::size_t
                     spike = false;
                     for (std::size_t k = 1; k + 1 < a.size(); ++k)
                         if (same(a[k - 1], a[k + 1]) || same(a[k - 1], a[k])) {
-                            a.erase(a.begin() + static_cast<long>(k), a.begin() + static_cast<long>(k + (same(a[k - 1], a[k]) ? 1 : 2)));
+                            const std::size_t drop = same(a[k - 1], a[k]) ? 1 : 2;
+                            a.erase(a.begin() + static_cast<long>(k), a.begin() + static_cast<long>(k + drop));
                             spike = true;
                             break;
                         }
@@ -353,7 +357,8 @@ BandTiling tile_bands(const std::vector<IsoLine>& lines, const MapRect& rect, co
         const auto& v = cdt.triangles[t].v;
         for (int k = 0; k < 3; ++k) {
             const std::uint32_t a = v[k], b = v[(k + 1) % 3];
-            if (std::isnan(level[a]) || level[a] != level[b] || constrained.count(key(a, b)) || chord_mid.count(key(a, b)))
+            if (std::isnan(level[a]) || level[a] != level[b] || constrained.count(key(a, b)) ||
+                chord_mid.count(key(a, b)))
                 continue;
             chord_mid.emplace(key(a, b), static_cast<std::uint32_t>(pts.size()));
             pts.push_back({(pts[a].x + pts[b].x) / 2, (pts[a].y + pts[b].y) / 2});
@@ -450,7 +455,8 @@ BandTiling tile_bands(const std::vector<IsoLine>& lines, const MapRect& rect, co
             }
         }
         if (s >= 0) {  // a star around the Steiner point (inside the triangle: the fan is valid)
-            for (int k = 0; k < n; ++k) out.triangles.push_back({ring[k], ring[(k + 1) % n], static_cast<std::uint32_t>(s)});
+            for (int k = 0; k < n; ++k)
+                out.triangles.push_back({ring[k], ring[(k + 1) % n], static_cast<std::uint32_t>(s)});
             continue;
         }
         if (mids == 0) {
@@ -477,7 +483,8 @@ BandTiling tile_bands(const std::vector<IsoLine>& lines, const MapRect& rect, co
             }
             middle.push_back(ring[k]);
         }
-        for (std::size_t k = 1; k + 1 < middle.size(); ++k) out.triangles.push_back({middle[0], middle[k], middle[k + 1]});
+        for (std::size_t k = 1; k + 1 < middle.size(); ++k)
+            out.triangles.push_back({middle[0], middle[k], middle[k + 1]});
     }
     return out;
 }
@@ -546,7 +553,10 @@ ContourTerrain terrain_from_contours(const std::vector<IsoLine>& input, const Co
                     Vec2& q = endpoint(e);
                     const double sq = border.s(q);
                     const double t[4][2] = {{1, 0}, {0, 1}, {-1, 0}, {0, -1}};
-                    const int side = sq < border.W ? 0 : sq < border.W + border.H ? 1 : sq < 2 * border.W + border.H ? 2 : 3;
+                    const int side = sq < border.W                ? 0
+                                     : sq < border.W + border.H     ? 1
+                                     : sq < 2 * border.W + border.H ? 2
+                                                                    : 3;
                     const Vec2 n = neighbour(e, t[side]);
                     const double dir = (n.x - q.x) * t[side][0] + (n.y - q.y) * t[side][1] > 0 ? 1 : -1;
                     q.x += dir * eps * t[side][0];
@@ -670,7 +680,8 @@ ContourTerrain terrain_from_contours(const std::vector<IsoLine>& input, const Co
             chosen = cand[pick];
         }
         std::size_t c = 0;
-        for (auto& r : chosen) slice.contours.push_back({std::move(r), "h" + std::to_string(h) + "_chain" + std::to_string(c++)});
+        for (auto& r : chosen)
+            slice.contours.push_back({std::move(r), "h" + std::to_string(h) + "_chain" + std::to_string(c++)});
         for (std::size_t k = 0; k < closed_rings.size(); ++k)
             slice.contours.push_back({closed_rings[k], "h" + std::to_string(h) + "_ring" + closed_ids[k]});
         out.closing_notes.push_back(note);

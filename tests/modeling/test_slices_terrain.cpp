@@ -21,7 +21,8 @@ const std::string k_volcano_lines = UMBRA_SHARED_DATA_DIR "/volcano-contours/vol
 const std::string k_volcano_grid = UMBRA_SHARED_DATA_DIR "/volcano/volcano.asc";
 }  // namespace
 
-TEST_CASE("volcano contours: closing, reconstruction, score vs the grid and vs a CDT TIN", "[modeling][slices][contour-terrain]") {
+TEST_CASE("volcano contours: closing, reconstruction, score vs the grid and vs a CDT TIN",
+          "[modeling][slices][contour-terrain]") {
     const std::string lines_path = k_volcano_lines, grid_path = k_volcano_grid;
     const auto lines = iso_lines_from(geo::read_contour_lines(lines_path, "elev"));
     CHECK(lines.size() == 39);
@@ -148,7 +149,8 @@ TEST_CASE("contour lines through OGR (GeoJSON, Shapefile) and the surface sample
     CHECK(highest == 195);
     CHECK_THROWS_WITH(geo::read_contour_lines(lines_path, "height"),
                       Catch::Contains("no attribute 'height'"));
-    CHECK_THROWS_WITH(geo::read_contour_lines(std::string(UMBRA_SHARED_DATA_DIR) + "/volcano/no-such-file.shp"), Catch::Contains("cannot open"));
+    CHECK_THROWS_WITH(geo::read_contour_lines(std::string(UMBRA_SHARED_DATA_DIR) + "/volcano/no-such-file.shp"),
+                      Catch::Contains("cannot open"));
     // The same lines as an ESRI Shapefile (when ogr2ogr is installed).
     const auto shp_dir = std::filesystem::temp_directory_path() / "umbra_test_contours_shp";
     std::filesystem::remove_all(shp_dir);

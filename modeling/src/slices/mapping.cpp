@@ -72,7 +72,8 @@ double boundary_inside(const Rings& p, SegmentGrid& q, bool take_shared, double 
                     if (shared != 0) return;
                     const auto& r = q.rings()[e.ring];
                     const Vec2 c = r[e.index], d = r[(e.index + 1) % r.size()];
-                    if (point_segment_distance(m, c, d) <= tol) shared = (dx * (d.x - c.x) + dy * (d.y - c.y)) > 0 ? 1 : -1;
+                    if (point_segment_distance(m, c, d) <= tol)
+                        shared = (dx * (d.x - c.x) + dy * (d.y - c.y)) > 0 ? 1 : -1;
                 });
                 bool in;
                 if (shared != 0) in = take_shared && shared > 0;

@@ -68,7 +68,8 @@ SliceForest orient_and_nest(Slice& slice, const std::string& location) {
                         const Vec2 &p = next ? a : c, &q = next ? b : d, &s = next ? d : b;
                         if (orient(p, q, s) == 0 && (q.x - p.x) * (s.x - q.x) + (q.y - p.y) * (s.y - q.y) < 0)
                             throw InputError(loc, where_c(e.ring) + " self-intersects: it folds back at vertex (" +
-                                                      number_text(q.x) + ", " + number_text(q.y) + "); expected a simple polygon");
+                                                      number_text(q.x) + ", " + number_text(q.y) +
+                                                      "); expected a simple polygon");
                         continue;
                     }
                 }

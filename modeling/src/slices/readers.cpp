@@ -187,8 +187,8 @@ std::vector<ContourStack> parse_rtstruct_text(const std::string& text, const std
                 if (p.size() != 3) throw InputError(r.where(), "expected 'x y z', got '" + r.line + "'");
                 const double pz = parse_number(p[2], r, "z");
                 if (std::abs(pz - z) > 1e-3 * std::max(1.0, std::abs(z)))
-                    throw InputError(r.where(), "point z = " + p[2] + " is off the contour plane z = " + number_text(z) +
-                                                    "; expected planar contours");
+                    throw InputError(r.where(), "point z = " + p[2] + " is off the contour plane z = " +
+                                                    number_text(z) + "; expected planar contours");
                 c.points.push_back({parse_number(p[0], r, "x"), parse_number(p[1], r, "y")});
             }
             if (t[2] != "CLOSED_PLANAR") continue;  // points and open polylines carry no region

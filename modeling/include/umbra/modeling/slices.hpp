@@ -130,10 +130,10 @@ struct ReconstructOptions {
     bool mapping_groups = true;     ///< false: the naive baseline, one BG tiling of whole slices per slab
     bool check_self_intersection = true;
     /// Dense contours are simplified first (Douglas-Peucker, simplify_ring) at this fraction of the smaller slice
-    /// spacing next to the slice, in [0, 0.1]; 0 turns it off. A segmentation traced at sub-pixel steps (the prostate stack's
-    /// rectum: 3329 vertices on a 14-corner polygon, 0.02 mm apart, between 16-vertex slices 5 mm away) otherwise
-    /// gives a tiling of needles; 0.002 × 5 mm = 0.01 mm is far below any in-plane resolution. A slice whose
-    /// simplified contours would cross keeps its input contours (reported).
+    /// spacing next to the slice, in [0, 0.1]; 0 turns it off. A segmentation traced at sub-pixel steps (the
+    /// prostate stack's rectum: 3329 vertices on a 14-corner polygon, 0.02 mm apart, between 16-vertex slices 5 mm
+    /// away) otherwise gives a tiling of needles; 0.002 × 5 mm = 0.01 mm is far below any in-plane resolution. A
+    /// slice whose simplified contours would cross keeps its input contours (reported).
     double simplify_fraction = 0.002;
 };
 
