@@ -807,12 +807,7 @@ TriangleMesh contour_tin(const std::vector<IsoLine>& lines) {
     return m;
 }
 
-std::vector<IsoLine> iso_lines_from(const geo::ContourLines& lines) {
-    std::vector<IsoLine> out;
-    out.reserve(lines.lines.size());
-    for (const auto& l : lines.lines) out.push_back({l.points, l.elevation_m, l.closed, l.id});
-    return out;
-}
+std::vector<IsoLine> iso_lines_from(const geo::ContourLines& lines) { return lines.lines; }
 
 geo::ElevationGrid grid_from_surface(const TriangleMesh& surface, const MapRect& rect, double cell_m) {
     if (!(cell_m > 0) || !(rect.x1 > rect.x0 && rect.y1 > rect.y0))

@@ -11,14 +11,9 @@
 
 namespace umbra::modeling {
 
-/// One iso-line: an open polyline ending on the map rectangle, or a closed ring (no closing repetition); a ring
-/// traced around a single node comes as one point (closed, a spot height, not used for the surface).
-struct IsoLine {
-    std::vector<Vec2> points;
-    double elevation_m = 0;
-    bool closed = false;
-    std::string id;
-};
+/// One iso-line (geo's contour line, metres): an open polyline ending on the map rectangle, or a closed ring (no
+/// closing repetition); a ring traced around a single grid node comes as one point (closed: a spot height).
+using IsoLine = geo::ContourLine;
 
 struct MapRect {
     double x0 = 0, y0 = 0, x1 = 0, y1 = 0;  ///< metres; x0 < x1, y0 < y1
@@ -78,8 +73,8 @@ HeightScore common_nodes(const HeightScore& a, const HeightScore& b);
 /// coordinates are taken as they are (no origin shift).
 HeightScore score_against_grid(const TriangleMesh& surface, const geo::ElevationGrid& grid);
 
-/// Contour lines read through OGR (geo::read_contour_lines: GeoJSON, Shapefile, ...) as iso-lines: the one reader
-/// of contour-line files, e.g. iso_lines_from(geo::read_contour_lines(path, "elev")).
+/// The lines of contour-line files read through OGR (geo::read_contour_lines: GeoJSON, Shapefile, ...), e.g.
+/// iso_lines_from(geo::read_contour_lines(path, "elev")).
 std::vector<IsoLine> iso_lines_from(const geo::ContourLines& lines);
 
 /// Samples the top-most surface at the nodes (cell centres) of a grid over `rect` with spacing `cell_m` (rounded
