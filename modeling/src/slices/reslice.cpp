@@ -4,7 +4,7 @@
 #include <cstdint>
 #include <unordered_map>
 
-#include "slices/internal.hpp"
+#include "umbra/modeling/slices.hpp"
 
 namespace umbra::modeling {
 
