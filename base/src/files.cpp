@@ -1,5 +1,6 @@
 #include "umbra/base/files.hpp"
 
+#include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -52,6 +53,12 @@ void write_file_atomically(const std::string& path, const std::function<void(con
     const std::string temp = make_temp_beside(path);
     TempGuard guard(temp);
     write(temp);
+    // The data reach the disk before the rename makes them visible, so a crash leaves the old file or the new one.
+    const int fd = ::open(temp.c_str(), O_RDONLY);
+    if (fd >= 0) {
+        ::fsync(fd);
+        ::close(fd);
+    }
     commit_temp(temp, path);
     guard.release();
 }
