@@ -1,6 +1,7 @@
 // Atomic output files: every writer writes to a uniquely named temporary file beside its target
 // ("NAME.tmp-XXXXXX", so concurrent runs never collide), then renames it onto the target (atomic on POSIX within one
-// file system). A reader never sees a half-written file, and a failed write leaves the previous file in place.
+// file system) after an fsync. A reader never sees a half-written file, a failed write leaves the previous file in
+// place, and a crash leaves either the old contents or the new ones.
 #pragma once
 #include <functional>
 #include <ostream>
