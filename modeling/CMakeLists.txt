@@ -5,7 +5,11 @@ add_library(umbra_modeling
   src/buildings.cpp
   src/mesh_checks.cpp
   src/primitives.cpp
-  src/slices/model.cpp
+  src/slices/readers.cpp
+  src/slices/nesting.cpp
+  src/slices/mapping.cpp
+  src/slices/reslice.cpp
+  src/slices/mesh_file.cpp
   src/slices/reconstruct.cpp
   src/contour_terrain.cpp
   src/decimate.cpp
