@@ -16,7 +16,7 @@ endif()
 # The tracer benchmark (bench/trace.cpp, raytrace's), when present.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/trace.cpp)
   add_executable(bench_trace trace.cpp)
-  target_link_libraries(bench_trace PRIVATE umbra::scenarios embree TBB::tbb umbra::warnings)
+  target_link_libraries(bench_trace PRIVATE umbra::scenarios umbra::base embree umbra::warnings)
   target_compile_definitions(bench_trace PRIVATE
     UMBRA_TAUNTON_SCENARIO="${PROJECT_SOURCE_DIR}/scenarios/taunton/taunton.toml")
 endif()

@@ -7,9 +7,6 @@
 //  4. threads 1 → 2 efficiency, and determinism across thread counts.
 // Medians over repeats; every figure printed.
 #include <embree3/rtcore.h>
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <chrono>
@@ -24,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "umbra/base/parallel.hpp"
 #include "umbra/geo/frames.hpp"
 #include "umbra/raytrace/tracer.hpp"
 #include "umbra/scenarios/scenario.hpp"
@@ -46,7 +44,7 @@ double median(std::vector<double> v) {
 }
 
 /// The baseline: the same mesh in a bare Embree scene (robust, medium quality, as RayScene), the same rays in the
-/// same 16-wide packets, in the same TBB arena.
+/// same 16-wide packets, on the same umbra::parallel_for partition (chunks of 8 packets).
 struct RawEmbree {
     RTCDevice device;
     RTCScene scene;
@@ -78,31 +76,28 @@ struct RawEmbree {
     std::size_t los(const std::vector<Vec3>& rx, const Vec3& u, int threads, bool coherent) const {
         const std::size_t blocks = (rx.size() + 15) / 16;
         std::vector<unsigned char> free(rx.size());
-        tbb::task_arena arena(threads);
-        arena.execute([&] {
-            tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks, 8), [&](const tbb::blocked_range<std::size_t>& r) {
-                for (std::size_t b = r.begin(); b != r.end(); ++b) {
-                    alignas(64) int valid[16];
-                    alignas(64) RTCRay16 ray;
-                    const std::size_t first = b * 16;
-                    const int count = int(std::min<std::size_t>(16, rx.size() - first));
-                    for (int i = 0; i < 16; ++i) {
-                        const bool on = i < count;
-                        valid[i] = on ? -1 : 0;
-                        const Vec3 p = on ? rx[first + i] : Vec3{0, 0, 0};
-                        const double eps = raytrace::surface_offset_m(p);
-                        ray.org_x[i] = float(p.x + u.x * eps), ray.org_y[i] = float(p.y + u.y * eps), ray.org_z[i] = float(p.z + u.z * eps);
-                        ray.dir_x[i] = float(u.x), ray.dir_y[i] = float(u.y), ray.dir_z[i] = float(u.z);
-                        ray.tnear[i] = 0, ray.tfar[i] = on ? std::numeric_limits<float>::infinity() : 0.0f;
-                        ray.time[i] = 0, ray.mask[i] = 0xFFFFFFFFu, ray.id[i] = unsigned(i), ray.flags[i] = 0;
-                    }
-                    RTCIntersectContext ctx;
-                    rtcInitIntersectContext(&ctx);
-                    if (coherent) ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-                    rtcOccluded16(valid, scene, &ctx, &ray);
-                    for (int i = 0; i < count; ++i) free[first + i] = ray.tfar[i] != -std::numeric_limits<float>::infinity();
+        parallel_for(blocks, 8, threads, [&](std::size_t begin, std::size_t end) {
+            for (std::size_t b = begin; b != end; ++b) {
+                alignas(64) int valid[16];
+                alignas(64) RTCRay16 ray;
+                const std::size_t first = b * 16;
+                const int count = int(std::min<std::size_t>(16, rx.size() - first));
+                for (int i = 0; i < 16; ++i) {
+                    const bool on = i < count;
+                    valid[i] = on ? -1 : 0;
+                    const Vec3 p = on ? rx[first + i] : Vec3{0, 0, 0};
+                    const double eps = raytrace::surface_offset_m(p);
+                    ray.org_x[i] = float(p.x + u.x * eps), ray.org_y[i] = float(p.y + u.y * eps), ray.org_z[i] = float(p.z + u.z * eps);
+                    ray.dir_x[i] = float(u.x), ray.dir_y[i] = float(u.y), ray.dir_z[i] = float(u.z);
+                    ray.tnear[i] = 0, ray.tfar[i] = on ? std::numeric_limits<float>::infinity() : 0.0f;
+                    ray.time[i] = 0, ray.mask[i] = 0xFFFFFFFFu, ray.id[i] = unsigned(i), ray.flags[i] = 0;
                 }
-            });
+                RTCIntersectContext ctx;
+                rtcInitIntersectContext(&ctx);
+                if (coherent) ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+                rtcOccluded16(valid, scene, &ctx, &ray);
+                for (int i = 0; i < count; ++i) free[first + i] = ray.tfar[i] != -std::numeric_limits<float>::infinity();
+            }
         });
         std::size_t n = 0;
         for (unsigned char f : free) n += f;
@@ -132,7 +127,7 @@ int main(int argc, char** argv) {
     std::setvbuf(stdout, nullptr, _IONBF, 0);
     const scenarios::Scenario sc = scenarios::parse_scenario(path);
     std::printf("umbra tracer benchmark: %s (%d hardware threads)\n", path.c_str(),
-                int(tbb::this_task_arena::max_concurrency()));
+                thread_count(0));
     double t_build = 0;
     std::unique_ptr<scenarios::BuiltScene> scene;
     t_build = seconds([&] { scene = scenarios::build_scene(sc); });

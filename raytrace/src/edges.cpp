@@ -8,10 +8,11 @@
 #include <tuple>
 #include <utility>
 
+#include "umbra/base/constants.hpp"
+
 namespace umbra::raytrace {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 Vec3 tri_normal(const TriangleMesh& m, std::uint32_t t) {
     const auto& tr = m.triangles[t];
@@ -78,13 +79,13 @@ EdgeList edge_list(const TriangleMesh& m) {
 double edge_angle(const Edge& edge, const Vec3& p) {
     const Vec3 d = p - edge.a;
     double phi = std::atan2(dot(d, edge.n0), dot(d, edge.f0));
-    if (phi < 0) phi += 2 * kPi;
+    if (phi < 0) phi += 2 * pi;
     return phi;
 }
 
 std::vector<Edge> extract_edges(const TriangleMesh& m, double min_turn_deg) {
     std::vector<Edge> out;
-    const double min_turn = min_turn_deg * kPi / 180;
+    const double min_turn = min_turn_deg * pi / 180;
     const EdgeList el = edge_list(m);
     for (std::size_t ei = 0; ei < el.keys.size(); ++ei) {
         const auto& key = el.keys[ei];
@@ -114,12 +115,12 @@ std::vector<Edge> extract_edges(const TriangleMesh& m, double min_turn_deg) {
         E.e = normalized(E.b - E.a);
         E.length = len;
         double psi = std::atan2(dot(f1, E.n0), dot(f1, E.f0));
-        if (psi <= 1e-9) psi += 2 * kPi;   // f1 = f0: a screen (triangle and its reversed twin), ψ = 2π
+        if (psi <= 1e-9) psi += 2 * pi;   // f1 = f0: a screen (triangle and its reversed twin), ψ = 2π
         // Face n must face the exterior: its outward normal points back towards φ < nπ.
-        const Vec3 rot = std::cos(psi - kPi / 2) * E.f0 + std::sin(psi - kPi / 2) * E.n0;  // direction φ = ψ − 90°
+        const Vec3 rot = std::cos(psi - pi / 2) * E.f0 + std::sin(psi - pi / 2) * E.n0;  // direction φ = ψ − 90°
         if (dot(rot, E.nn) < 0.5) continue;   // inconsistent orientation: not a wedge the UTD can treat
-        if (psi < kPi + min_turn) continue;  // flat or concave
-        E.n = psi / kPi;
+        if (psi < pi + min_turn) continue;  // flat or concave
+        E.n = psi / pi;
         out.push_back(E);
     }
     return out;

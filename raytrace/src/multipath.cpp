@@ -1,11 +1,10 @@
 // Multipath beyond first order: multi-bounce specular chains (image method) and UTD edge diffraction (D, R-D, D-R).
-// Stages (STYLE.md §9): candidate search (every chain / edge / (edge, face) pair in small scenes; rays shot from the
+// Stages: candidate search (every chain / edge / (edge, face) pair in small scenes; rays shot from the
 // source and 2-D cell indices of chains, edges and R-D / D-R pairs in large ones) → exact geometry in double
 // (images, Keller points) → validation (inside faces, legs unoccluded) → field (Fresnel, UTD, polarization).
-#include <tbb/blocked_range.h>
+// Per-worker results are gathered in tbb::enumerable_thread_specific (thread-local storage, not a thread pool: the
+// work runs on umbra::parallel_for) and merged in a sorted order, so that nothing depends on the thread count.
 #include <tbb/enumerable_thread_specific.h>
-#include <tbb/parallel_for.h>
-#include <tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <chrono>
@@ -18,6 +17,8 @@
 #include <unordered_set>
 
 #include "internal/context.hpp"
+#include "umbra/base/constants.hpp"
+#include "umbra/base/parallel.hpp"
 #include "umbra/raytrace/utd.hpp"
 
 namespace umbra::raytrace::internal {
@@ -167,9 +168,9 @@ struct CellGrid {
         nx = int((xb - x0) / cell) + 1;
         ny = int((yb - y0) / cell) + 1;
     }
-    /// entries: (cell << 32 | id), sorted and unique.
-    void fill(std::vector<std::uint64_t>& entries) {
-        tbb::parallel_sort(entries.begin(), entries.end());
+    /// entries: (cell << 32 | id), sorted and made unique here (on up to thread_count(threads) workers).
+    void fill(std::vector<std::uint64_t>& entries, int threads) {
+        parallel_sort(entries, threads);
         entries.erase(std::unique(entries.begin(), entries.end()), entries.end());
         offsets.assign(std::size_t(nx) * std::size_t(ny) + 1, 0);
         ids.resize(entries.size());
@@ -222,9 +223,9 @@ void discover_chains(Context& c, const std::vector<Vec3>& receivers) {
                 launches.push_back({centre + (i * spacing) * a + (j * spacing) * b + (radius + 10.0) * c.u, c.k_i});
     } else {
         const double r_ref = 100.0;
-        const std::size_t n = std::size_t(std::min(4e6, 4 * kPi * (r_ref / spacing) * (r_ref / spacing)));
+        const std::size_t n = std::size_t(std::min(4e6, 4 * pi * (r_ref / spacing) * (r_ref / spacing)));
         launches.reserve(n);
-        const double golden = kPi * (3.0 - std::sqrt(5.0));
+        const double golden = pi * (3.0 - std::sqrt(5.0));
         for (std::size_t i = 0; i < n; ++i) {
             const double z = 1 - 2 * (double(i) + 0.5) / double(n), r = std::sqrt(std::max(0.0, 1 - z * z));
             launches.push_back({c.source.position, {r * std::cos(golden * double(i)), r * std::sin(golden * double(i)), z}});
@@ -241,11 +242,11 @@ void discover_chains(Context& c, const std::vector<Vec3>& receivers) {
     const CellGrid& grid = *index;
     tbb::enumerable_thread_specific<Local> locals;
     const double D = c.options.max_reflection_distance_m;
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, launches.size(), 4096), [&](const tbb::blocked_range<std::size_t>& r) {
+    parallel_for(launches.size(), 4096, c.options.threads, [&](std::size_t begin, std::size_t end) {
         Local& L = locals.local();
         std::vector<std::uint32_t> chain;
         std::vector<std::int64_t> cells;
-        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+        for (std::size_t i = begin; i != end; ++i) {
             Vec3 o = launches[i].first, d = launches[i].second;
             chain.clear();
             for (int bounce = 0; bounce <= order; ++bounce) {
@@ -297,7 +298,7 @@ void discover_chains(Context& c, const std::vector<Vec3>& receivers) {
         for (std::size_t k = 0; k < L.chains.size(); ++k) remap[k] = all.at(L.chains[k]);
         for (std::uint64_t e : L.entries) entries.push_back((e & ~0xFFFFFFFFull) | remap[e & 0xFFFFFFFFu]);
     }
-    index->fill(entries);
+    index->fill(entries, c.options.threads);
     c.chain_index = index;
 }
 
@@ -307,9 +308,9 @@ void index_edges(Context& c, const std::vector<Vec3>& receivers) {
     const double D = c.options.max_diffraction_distance_m;
     const double cs = index->cell, half_diag = 0.7072 * cs;
     tbb::enumerable_thread_specific<std::vector<std::uint64_t>> locals;
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, c.edges.size(), 64), [&](const tbb::blocked_range<std::size_t>& r) {
+    parallel_for(c.edges.size(), 64, c.options.threads, [&](std::size_t begin, std::size_t end) {
         auto& out = locals.local();
-        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+        for (std::size_t i = begin; i != end; ++i) {
             const Edge& e = c.edges[i];
             const double xa = std::min(e.a.x, e.b.x) - D - cs, xb = std::max(e.a.x, e.b.x) + D + cs;
             const double ya = std::min(e.a.y, e.b.y) - D - cs, yb = std::max(e.a.y, e.b.y) + D + cs;
@@ -330,7 +331,7 @@ void index_edges(Context& c, const std::vector<Vec3>& receivers) {
     });
     std::vector<std::uint64_t> entries;
     for (const auto& v : locals) entries.insert(entries.end(), v.begin(), v.end());
-    index->fill(entries);
+    index->fill(entries, c.options.threads);
     c.edge_index = index;
 }
 
@@ -402,7 +403,7 @@ bool pair_less(const PairIndex::Pair& p, const PairIndex::Pair& q) {
 /// every point of a straight edge.) Inclusive by a margin: try_diffraction decides exactly.
 bool lit_from_exterior(const Edge& e, const Vec3& k) {
     const double phi_p = edge_angle(e, e.a - k);
-    return !(phi_p > e.n * kPi + 1e-6 && phi_p < 2 * kPi - 1e-6);
+    return !(phi_p > e.n * pi + 1e-6 && phi_p < 2 * pi - 1e-6);
 }
 
 /// Clips [s0, s1] to where the affine function g0 + g1·s is ≥ −tol; false when empty.
@@ -450,13 +451,13 @@ bool beam_interval(const Context& c, const PlanarFace& F, const Edge& e, bool pl
         double a = lo, b = hi;
         bool ok = true;
         for (int j = 0; j < 3 && ok; ++j) {
-            const Vec3& pi = p[j];
-            const Vec3& pj = p[(j + 1) % 3];
-            const Vec3 m = plane ? cross(pj - pi, k_r) : cross(pi - I, pj - I);
+            const Vec3& p_j = p[j];
+            const Vec3& p_next = p[(j + 1) % 3];
+            const Vec3 m = plane ? cross(p_next - p_j, k_r) : cross(p_j - I, p_next - I);
             const double mm = norm(m);
             if (mm < 1e-300) { ok = false; break; }
-            const double sign = dot(m, inside - pi) >= 0 ? 1.0 : -1.0;
-            ok = clip_affine(sign * dot(m, e.a - pi), sign * dot(m, e.e), 1e-9 * mm * (1 + norm(e.a - pi)), a, b);
+            const double sign = dot(m, inside - p_j) >= 0 ? 1.0 : -1.0;
+            ok = clip_affine(sign * dot(m, e.a - p_j), sign * dot(m, e.e), 1e-9 * mm * (1 + norm(e.a - p_j)), a, b);
         }
         if (ok) u0 = std::min(u0, a), u1 = std::max(u1, b);
     }
@@ -617,10 +618,10 @@ void index_pairs(Context& c, const std::vector<Vec3>& receivers) {
         std::uint32_t stamp = 0;
     };
     tbb::enumerable_thread_specific<Local> locals;
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, c.eligible.size(), 16), [&](const tbb::blocked_range<std::size_t>& r) {
+    parallel_for(c.eligible.size(), 16, c.options.threads, [&](std::size_t begin, std::size_t end) {
         Local& L = locals.local();
         if (L.seen.empty()) L.seen.assign(c.edges.size(), 0);
-        for (std::size_t fi = r.begin(); fi != r.end(); ++fi) {
+        for (std::size_t fi = begin; fi != end; ++fi) {
             const std::uint32_t f = c.eligible[fi];
             const PlanarFace& F = c.faces.faces[f];
             // R-D: edges in the reflected beam. The beam is followed to where its Keller points can still serve a
@@ -709,19 +710,19 @@ void index_pairs(Context& c, const std::vector<Vec3>& receivers) {
     std::vector<std::pair<PairIndex::Pair, const LitSegment*>> all;
     for (const Local& L : locals)
         for (std::size_t k = 0; k < L.pairs.size(); ++k) all.push_back({L.pairs[k], &L.segments[k]});
-    tbb::parallel_sort(all.begin(), all.end(), [](const auto& p, const auto& q) { return pair_less(p.first, q.first); });
+    parallel_sort(all, c.options.threads, [](const auto& p, const auto& q) { return pair_less(p.first, q.first); });
     index->pairs.reserve(all.size());
     index->segments.reserve(all.size());
     for (const auto& p : all) index->pairs.push_back(p.first), index->segments.push_back(*p.second);
     // 3. Cells.
     tbb::enumerable_thread_specific<std::vector<std::uint64_t>> entries_local;
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, all.size(), 256), [&](const tbb::blocked_range<std::size_t>& r) {
+    parallel_for(all.size(), 256, c.options.threads, [&](std::size_t begin, std::size_t end) {
         auto& out = entries_local.local();
-        for (std::size_t i = r.begin(); i != r.end(); ++i) register_cells(*index, *all[i].second, D, std::uint32_t(i), out);
+        for (std::size_t i = begin; i != end; ++i) register_cells(*index, *all[i].second, D, std::uint32_t(i), out);
     });
     std::vector<std::uint64_t> entries;
     for (const auto& v : entries_local) entries.insert(entries.end(), v.begin(), v.end());
-    index->fill(entries);
+    index->fill(entries, c.options.threads);
     c.pair_index = index;
 }
 
@@ -815,7 +816,7 @@ void try_chain(const Context& c, const std::uint32_t* f, int N, const Vec3& rx, 
     p.interaction = P[0];
     p.triangle = tri[0];
     p.length_m = len;
-    p.excess_delay_s = (len - direct_length(c, rx)) / kSpeedOfLight;
+    p.excess_delay_s = (len - direct_length(c, rx)) / speed_of_light_m_s;
     p.departure = kdir[0];
     finish_path_field(c, e * path_amplitude(c, len), kdir[N], p);
     out.paths.push_back(std::move(p));
@@ -844,7 +845,7 @@ struct Incoming {
 
 /// Exterior bisector of the edge (unit), to start rays off the edge.
 Vec3 bisector(const Edge& e) {
-    const double a = 0.5 * e.n * kPi;
+    const double a = 0.5 * e.n * pi;
     return std::cos(a) * e.f0 + std::sin(a) * e.n0;
 }
 
@@ -877,7 +878,7 @@ Field diffract(const Context& c, const Edge& e, const Field& ei, const Vec3& s_i
     const double beta0 = std::acos(cb), sb = std::sin(beta0);
     const double L = std::isinf(s_in) ? s_out * sb * sb : s_out * s_in * sb * sb / (s_out + s_in);
     WedgeFaces wf;
-    const double c0 = std::abs(std::sin(phi_p)) * sb, cn = std::abs(std::sin(e.n * kPi - phi)) * sb;
+    const double c0 = std::abs(std::sin(phi_p)) * sb, cn = std::abs(std::sin(e.n * pi - phi)) * sb;
     const FresnelCoefficients g0 = reflection_coefficients(c.scene.material_of(e.tri0), c.source.frequency_hz, c0);
     const FresnelCoefficients gn = reflection_coefficients(c.scene.material_of(e.trin), c.source.frequency_hz, cn);
     wf.r0_soft = g0.te, wf.r0_hard = g0.tm, wf.rn_soft = gn.te, wf.rn_hard = gn.tm;
@@ -905,10 +906,10 @@ double settle_boundaries(const Context& c, const Edge& e, double phi, double phi
             refln |= f == fn;
         }
     }
-    if (std::abs(phi - phi_p - kPi) < tol && !los) return phi + nudge;              // ISB, φ − φ' = π
-    if (std::abs(phi_p - phi - kPi) < tol && !los) return phi - nudge;              // ISB, φ' − φ = π
-    if (std::abs(phi + phi_p - kPi) < tol && !refl0) return phi + nudge;            // RSB of face 0
-    if (std::abs(phi + phi_p - (2 * e.n - 1) * kPi) < tol && !refln) return phi - nudge;  // RSB of face n
+    if (std::abs(phi - phi_p - pi) < tol && !los) return phi + nudge;              // ISB, φ − φ' = π
+    if (std::abs(phi_p - phi - pi) < tol && !los) return phi - nudge;              // ISB, φ' − φ = π
+    if (std::abs(phi + phi_p - pi) < tol && !refl0) return phi + nudge;            // RSB of face 0
+    if (std::abs(phi + phi_p - (2 * e.n - 1) * pi) < tol && !refln) return phi - nudge;  // RSB of face n
     return phi;
 }
 
@@ -943,7 +944,7 @@ void try_diffraction(const Context& c, std::uint32_t ei, const Vec3& rx, std::in
     const Vec3 s_in_dir = in.plane ? in.k : normalized(Q - in.point);
     const double phi_p = edge_angle(e, Q - s_in_dir);
     double phi = edge_angle(e, target);
-    const double nmax = e.n * kPi;
+    const double nmax = e.n * pi;
     if (!(phi_p > 1e-9 && phi_p < nmax - 1e-9) || !(phi >= 0 && phi <= nmax)) return;
     if (fr < 0) phi = settle_boundaries(c, e, phi, phi_p, out);
     const Vec3 s_out_dir = normalized(target - Q);
@@ -1020,7 +1021,7 @@ void try_diffraction(const Context& c, std::uint32_t ei, const Vec3& rx, std::in
     p.interaction = p.interactions.front().point;
     p.triangle = p.interactions.front().triangle;
     p.length_m = len_q + s_out;
-    p.excess_delay_s = (p.length_m - direct_length(c, rx)) / kSpeedOfLight;
+    p.excess_delay_s = (p.length_m - direct_length(c, rx)) / speed_of_light_m_s;
     p.departure = k0;
     finish_path_field(c, e_rx, k_arr, p);
     out.paths.push_back(std::move(p));

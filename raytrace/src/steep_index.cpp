@@ -2,14 +2,14 @@
 // entered into the grid cells (with receivers) the beam can reach within the maximum reflection distance.
 #include "internal/steep_index.hpp"
 
-#include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
-#include <tbb/parallel_for.h>
-#include <tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
+
+#include "umbra/base/constants.hpp"
+#include "umbra/base/parallel.hpp"
 
 namespace umbra::raytrace::internal {
 namespace {
@@ -60,7 +60,7 @@ const std::uint32_t* SteepIndex::begin(const Vec3& p, const std::uint32_t*& end)
 }
 
 SteepIndex::SteepIndex(const RayScene& scene, const Source& source, const std::vector<Vec3>& receivers,
-                       double max_distance_m, double steep_normal_z) {
+                       double max_distance_m, double steep_normal_z, int threads) {
     if (receivers.empty()) return;
     const TriangleMesh& mesh = scene.mesh();
     const bool plane = source.kind == Source::Kind::plane_wave;
@@ -121,13 +121,14 @@ SteepIndex::SteepIndex(const RayScene& scene, const Source& source, const std::v
             for (int ix = ix0; ix <= ix1; ++ix) fn(static_cast<std::int64_t>(iy) * m_nx + ix, ix, iy);
     };
 
-    // 3. Sweep each triangle's beam; entries (cell << 32 | ordinal), sorted afterwards for determinism.
+    // 3. Sweep each triangle's beam; entries (cell << 32 | ordinal), sorted afterwards for determinism. The entry
+    // lists are thread-local storage (tbb::enumerable_thread_specific, not a thread pool: the work runs on
+    // umbra::parallel_for); their order is lost in the sort.
     tbb::enumerable_thread_specific<std::vector<std::uint64_t>> local_entries;
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, m_triangles.size(), 256),
-                      [&](const tbb::blocked_range<std::size_t>& range) {
+    parallel_for(m_triangles.size(), 256, threads, [&](std::size_t first, std::size_t last) {
         std::vector<std::uint64_t>& out = local_entries.local();
         std::vector<std::int64_t> marked;
-        for (std::size_t i = range.begin(); i != range.end(); ++i) {
+        for (std::size_t i = first; i != last; ++i) {
             const SteepTriangle& s = m_triangles[i];
             marked.clear();
             const Vec3 P[3] = {s.a, s.b, s.c};
@@ -175,11 +176,11 @@ SteepIndex::SteepIndex(const RayScene& scene, const Source& source, const std::v
                 double mid = ang[0], a_lo = 0, a_hi = 0;
                 if (cone) {
                     for (int k = 1; k < 3; ++k) {
-                        double d = std::remainder(ang[k] - mid, 2 * M_PI);
+                        double d = std::remainder(ang[k] - mid, 2 * pi);
                         a_lo = std::min(a_lo, d);
                         a_hi = std::max(a_hi, d);
                     }
-                    if (a_hi - a_lo > 170.0 * M_PI / 180.0) cone = false;
+                    if (a_hi - a_lo > 170.0 * pi / 180.0) cone = false;
                 }
                 const Vec3 e_lo{std::cos(mid + a_lo), std::sin(mid + a_lo), 0};
                 const Vec3 e_hi{std::cos(mid + a_hi), std::sin(mid + a_hi), 0};
@@ -213,7 +214,7 @@ SteepIndex::SteepIndex(const RayScene& scene, const Source& source, const std::v
                     for (const Vec3& p : P) r_max = std::max(r_max, std::hypot(p.x - I.x, p.y - I.y));
                     r_max += D + cs;
                     const double span = a_hi - a_lo;
-                    const int segs = static_cast<int>(std::ceil(span / (10.0 * M_PI / 180.0))) + 1;
+                    const int segs = static_cast<int>(std::ceil(span / (10.0 * pi / 180.0))) + 1;
                     const double delta = span / segs;
                     const double radius = r_max / std::cos(0.5 * delta);
                     for (int k = 0; k <= segs; ++k) {
@@ -286,7 +287,7 @@ SteepIndex::SteepIndex(const RayScene& scene, const Source& source, const std::v
     for (const auto& v : local_entries) total += v.size();
     entries.reserve(total);
     for (const auto& v : local_entries) entries.insert(entries.end(), v.begin(), v.end());
-    tbb::parallel_sort(entries.begin(), entries.end());
+    parallel_sort(entries, threads);
 
     m_ids.resize(entries.size());
     for (std::size_t k = 0; k < entries.size(); ++k) {

@@ -4,10 +4,6 @@
 // trace_coverage with LOS only: one coherent rtcOccluded16 packet per block, gains straight into flat arrays.
 #include "umbra/raytrace/tracer.hpp"
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
-
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -18,7 +14,9 @@
 
 #include "internal/context.hpp"
 #include "internal/steep_index.hpp"
+#include "umbra/base/constants.hpp"
 #include "umbra/base/error.hpp"
+#include "umbra/base/parallel.hpp"
 
 namespace umbra::raytrace {
 namespace {
@@ -32,8 +30,6 @@ using internal::Complex;
 using internal::Context;
 using internal::Field;
 using internal::field_of;
-using internal::kPi;
-using internal::kSpeedOfLight;
 using Setup = internal::Context;
 
 struct Triangle {
@@ -75,7 +71,7 @@ Path make_reflection(const Setup& s, const Vec3& rx, const Vec3& spec, std::uint
     p.triangle = t;
     p.interactions.push_back({Interaction::Kind::reflection, spec, t, 0, s.scene.material_index_of(t)});
     p.length_m = (s.plane ? s.source.range_m - dot(s.u, spec) : norm(spec - s.source.position)) + leg2;
-    p.excess_delay_s = (p.length_m - internal::direct_length(s, rx)) / kSpeedOfLight;
+    p.excess_delay_s = (p.length_m - internal::direct_length(s, rx)) / speed_of_light_m_s;
     p.departure = k_in;
     const Field e = internal::reflect_field(field_of(polarization_vector(s.tx_pol, k_in)), k_in, k_out, n, g);
     internal::finish_path_field(s, e * internal::path_amplitude(s, p.length_m), k_out, p);
@@ -189,8 +185,6 @@ void wall_reflections(const Setup& s, const Vec3& rx, std::vector<WallCandidate>
     }
 }
 
-double to_db(double g) { return g > 0 ? std::max(-300.0, 10 * std::log10(g)) : -300.0; }
-
 void finish(const Setup& s, ReceiverResult& r) {
     Complex sum = 0, sum_x = 0;
     double p_total = 0, m1 = 0, m2 = 0, best = -1;
@@ -199,19 +193,19 @@ void finish(const Setup& s, ReceiverResult& r) {
         sum += p.amplitude;
         sum_x += p.amplitude_cross;
         const double w = std::norm(p.amplitude) + std::norm(p.amplitude_cross);
-        const double tau = p.length_m / kSpeedOfLight;
+        const double tau = p.length_m / speed_of_light_m_s;
         p_total += w;
         m1 += w * tau;
         m2 += w * tau * tau;
         if (w > best) best = w, r.strongest_path = int(i);
     }
     r.n_paths = r.paths.size();
-    r.path_gain_db = to_db(std::norm(sum));
-    r.cross_path_gain_db = to_db(std::norm(sum_x));
-    r.power_dbm = r.path_gain_db > -300.0 ? s.source.eirp_dbm + r.path_gain_db : -300.0;
+    r.path_gain_db = power_db(std::norm(sum));
+    r.cross_path_gain_db = power_db(std::norm(sum_x));
+    r.power_dbm = r.path_gain_db > no_path_db ? s.source.eirp_dbm + r.path_gain_db : no_path_db;
     if (p_total > 0) {
         // Delays relative to the first path keep the moments well conditioned (plane-wave lengths are ~2e7 m).
-        const double t0 = r.paths.front().length_m / kSpeedOfLight;
+        const double t0 = r.paths.front().length_m / speed_of_light_m_s;
         const double mean = m1 / p_total - t0;
         const double var = m2 / p_total - 2 * t0 * (m1 / p_total) + t0 * t0 - mean * mean;
         r.rms_delay_spread_s = std::sqrt(std::max(0.0, var));
@@ -233,7 +227,7 @@ void trace_block(const Setup& s, const std::vector<Vec3>& receivers, std::size_t
         ReceiverResult& r = results[first + i];
         r.paths.clear();
         r.los = false;
-        r.path_gain_db = r.power_dbm = r.cross_path_gain_db = -300;
+        r.path_gain_db = r.power_dbm = r.cross_path_gain_db = no_path_db;
         r.rms_delay_spread_s = 0;
         r.strongest_path = -1;
         r.n_paths = 0;
@@ -259,11 +253,11 @@ void trace_block(const Setup& s, const std::vector<Vec3>& receivers, std::size_t
             ReceiverResult& r = results[first + i];
             r.los = !blocked[i];
             if (!r.los || !(s.plane || los_len[i] > 0)) continue;
-            const double fs = s.plane ? s.los_plane_fs_db : 20 * std::log10(s.lambda / (4 * kPi * los_len[i]));
+            const double fs = s.plane ? s.los_plane_fs_db : 20 * std::log10(s.lambda / (4 * pi * los_len[i]));
             r.n_paths = 1;
-            r.path_gain_db = std::max(-300.0, fs + s.los_co_db);
-            r.cross_path_gain_db = std::max(-300.0, fs + s.los_cross_db);
-            r.power_dbm = r.path_gain_db > -300.0 ? s.source.eirp_dbm + r.path_gain_db : -300.0;
+            r.path_gain_db = std::max(no_path_db, fs + s.los_co_db);
+            r.cross_path_gain_db = std::max(no_path_db, fs + s.los_cross_db);
+            r.power_dbm = r.path_gain_db > no_path_db ? s.source.eirp_dbm + r.path_gain_db : no_path_db;
         }
         return;
     }
@@ -390,7 +384,7 @@ namespace internal {
 Complex path_amplitude(const Context& c, double length_m) {
     const double spread = c.plane ? c.source.range_m : length_m;
     const double ref = c.plane ? c.source.range_m : 0.0;
-    return std::polar(c.lambda / (4 * kPi * spread), -c.k * (length_m - ref));
+    return std::polar(c.lambda / (4 * pi * spread), -c.k * (length_m - ref));
 }
 
 double direct_length(const Context& c, const Vec3& rx) {
@@ -421,8 +415,8 @@ Field reflect_field(const Field& e, const Vec3& k_in, const Vec3& k_out, const V
 }  // namespace internal
 
 double free_space_path_gain_db(double distance_m, double frequency_hz) {
-    const double lambda = kSpeedOfLight / frequency_hz;
-    return 20.0 * std::log10(lambda / (4.0 * kPi * distance_m));
+    const double lambda = speed_of_light_m_s / frequency_hz;
+    return 20.0 * std::log10(lambda / (4.0 * pi * distance_m));
 }
 
 namespace {
@@ -437,15 +431,15 @@ void set_up(Context& s, const Source& source, const TraceOptions& options) {
         s.u = normalized(source.direction_to_source);
         s.k_i = -s.u;
     }
-    s.lambda = kSpeedOfLight / source.frequency_hz;
+    s.lambda = speed_of_light_m_s / source.frequency_hz;
     {
         const Vec3 k{1, 0, 0};   // any ray: both Jones vectors live in the same (h, v) basis
         const Field e = field_of(polarization_vector(s.tx_pol, k));
-        s.los_co_db = to_db(std::norm(internal::received(polarization_vector(s.rx_pol, k), e)));
-        s.los_cross_db = to_db(std::norm(internal::received(orthogonal_polarization_vector(s.rx_pol, k), e)));
-        s.los_plane_fs_db = 20 * std::log10(s.lambda / (4 * kPi * source.range_m));
+        s.los_co_db = power_db(std::norm(internal::received(polarization_vector(s.rx_pol, k), e)));
+        s.los_cross_db = power_db(std::norm(internal::received(orthogonal_polarization_vector(s.rx_pol, k), e)));
+        s.los_plane_fs_db = 20 * std::log10(s.lambda / (4 * pi * source.range_m));
     }
-    s.k = 2 * kPi / s.lambda;
+    s.k = 2 * pi / s.lambda;
 }
 }  // namespace
 
@@ -467,36 +461,33 @@ void trace(const RayScene& scene, const Source& source, const std::vector<Vec3>&
     results.resize(receivers.size());
     const std::size_t total = receivers.size();
     const std::size_t blocks = (total + kBlock - 1) / kBlock;
-    const int threads = options.threads > 0 ? options.threads : tbb::task_arena::automatic;
-    tbb::task_arena arena(threads);
     const std::thread::id caller = std::this_thread::get_id();
     std::atomic<std::size_t> done{0};
     auto last_report = std::chrono::steady_clock::now();
 
-    arena.execute([&] {
-        std::unique_ptr<internal::SteepIndex> steep;
-        if (options.reflections)
-            steep = std::make_unique<internal::SteepIndex>(scene, source, receivers,
-                                                           options.max_reflection_distance_m, kSteepNormalZ);
-        s.steep = steep.get();
-        if (options.max_reflection_order >= 2 || options.diffraction) internal::build_multipath(s, receivers);
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks, 8),
-                          [&](const tbb::blocked_range<std::size_t>& range) {
-            std::vector<WallCandidate> scratch;
-            for (std::size_t b = range.begin(); b != range.end(); ++b) {
-                const std::size_t first = b * kBlock;
-                const int count = static_cast<int>(std::min<std::size_t>(kBlock, total - first));
-                trace_block(s, receivers, first, count, results, scratch);
-                done.fetch_add(static_cast<std::size_t>(count), std::memory_order_relaxed);
+    std::unique_ptr<internal::SteepIndex> steep;
+    if (options.reflections)
+        steep = std::make_unique<internal::SteepIndex>(scene, source, receivers, options.max_reflection_distance_m,
+                                                       kSteepNormalZ, options.threads);
+    s.steep = steep.get();
+    if (options.max_reflection_order >= 2 || options.diffraction) internal::build_multipath(s, receivers);
+    // Chunks of 8 blocks; each block is traced alone, so the partition does not change the results. Progress is
+    // reported by the calling thread only (it takes part in the loop).
+    parallel_for(blocks, 8, options.threads, [&](std::size_t begin, std::size_t end) {
+        std::vector<WallCandidate> scratch;
+        for (std::size_t b = begin; b != end; ++b) {
+            const std::size_t first = b * kBlock;
+            const int count = static_cast<int>(std::min<std::size_t>(kBlock, total - first));
+            trace_block(s, receivers, first, count, results, scratch);
+            done.fetch_add(static_cast<std::size_t>(count), std::memory_order_relaxed);
+        }
+        if (progress && std::this_thread::get_id() == caller) {
+            const auto now = std::chrono::steady_clock::now();
+            if (now - last_report > std::chrono::milliseconds(200)) {
+                last_report = now;
+                progress(done.load(std::memory_order_relaxed), total);
             }
-            if (progress && std::this_thread::get_id() == caller) {
-                const auto now = std::chrono::steady_clock::now();
-                if (now - last_report > std::chrono::milliseconds(200)) {
-                    last_report = now;
-                    progress(done.load(std::memory_order_relaxed), total);
-                }
-            }
-        });
+        }
     });
     if (progress) progress(total, total);
 }
@@ -522,39 +513,34 @@ void trace_coverage(const RayScene& scene, const Source& source, const std::vect
     Context s(scene);
     set_up(s, source, options);
     const std::size_t blocks = (total + kBlock - 1) / kBlock;
-    const int threads = options.threads > 0 ? options.threads : tbb::task_arena::automatic;
     const Vec3 target = s.plane ? Vec3{} : source.position;
     const Vec3* to = s.plane ? nullptr : &target;
     const double co = s.los_plane_fs_db + s.los_co_db, cross = s.los_plane_fs_db + s.los_cross_db;
-    const double plane_co = std::max(-300.0, co), plane_cross = std::max(-300.0, cross);
-    tbb::task_arena arena(threads);
-    arena.execute([&] {
-        using Range = tbb::blocked_range<std::size_t>;
-        tbb::parallel_for(Range(0, blocks, 8), [&](const Range& range) {
-            for (std::size_t b = range.begin(); b != range.end(); ++b) {
-                const std::size_t first = b * kBlock;
-                const int count = static_cast<int>(std::min<std::size_t>(kBlock, total - first));
-                std::uint8_t* los = out.los.data() + first;
-                s.scene.line_of_sight16(receivers.data() + first, count, s.u, to, los);
-                double* g = out.path_gain_db.data() + first;
-                double* gx = out.cross_path_gain_db.data() + first;
-                if (s.plane) {
-                    for (int i = 0; i < count; ++i) {
-                        g[i] = los[i] ? plane_co : -300.0;
-                        gx[i] = los[i] ? plane_cross : -300.0;
-                    }
-                    continue;
-                }
+    const double plane_co = std::max(no_path_db, co), plane_cross = std::max(no_path_db, cross);
+    parallel_for(blocks, 8, options.threads, [&](std::size_t begin, std::size_t end) {
+        for (std::size_t b = begin; b != end; ++b) {
+            const std::size_t first = b * kBlock;
+            const int count = static_cast<int>(std::min<std::size_t>(kBlock, total - first));
+            std::uint8_t* los = out.los.data() + first;
+            s.scene.line_of_sight16(receivers.data() + first, count, s.u, to, los);
+            double* g = out.path_gain_db.data() + first;
+            double* gx = out.cross_path_gain_db.data() + first;
+            if (s.plane) {
                 for (int i = 0; i < count; ++i) {
-                    g[i] = gx[i] = -300.0;
-                    const double d = norm(source.position - receivers[first + i]);
-                    if (!los[i] || !(d > 0)) continue;
-                    const double fs = 20 * std::log10(s.lambda / (4 * kPi * d));
-                    g[i] = std::max(-300.0, fs + s.los_co_db);
-                    gx[i] = std::max(-300.0, fs + s.los_cross_db);
+                    g[i] = los[i] ? plane_co : no_path_db;
+                    gx[i] = los[i] ? plane_cross : no_path_db;
                 }
+                continue;
             }
-        });
+            for (int i = 0; i < count; ++i) {
+                g[i] = gx[i] = no_path_db;
+                const double d = norm(source.position - receivers[first + i]);
+                if (!los[i] || !(d > 0)) continue;
+                const double fs = 20 * std::log10(s.lambda / (4 * pi * d));
+                g[i] = std::max(no_path_db, fs + s.los_co_db);
+                gx[i] = std::max(no_path_db, fs + s.los_cross_db);
+            }
+        }
     });
 }
 

@@ -3,10 +3,11 @@
 
 #include <cmath>
 
+#include "umbra/base/constants.hpp"
+
 namespace umbra::raytrace {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 using Complex = std::complex<double>;
 
 /// Standard Fresnel integrals C(x), S(x) = ∫_0^x cos/sin(πt²/2) dt and their complements, by the power series
@@ -16,7 +17,7 @@ Complex fresnel_complement(double x) {
     if (x <= 1.5) {
         // Series: C = Σ (−1)^k (π/2)^{2k} x^{4k+1} / ((2k)!(4k+1)), S = Σ (−1)^k (π/2)^{2k+1} x^{4k+3}/((2k+1)!(4k+3)).
         double sum_c = 0, sum_s = 0, term = x;  // term = (π x²/2)^m x / m!
-        const double f = 0.5 * kPi * x * x;
+        const double f = 0.5 * pi * x * x;
         for (int m = 0; m < 60; ++m) {
             const double contrib = term / (2 * m + 1);
             const int r = m % 4;  // m even → C (sign (−1)^{m/2}); m odd → S (sign (−1)^{(m−1)/2})
@@ -30,7 +31,7 @@ Complex fresnel_complement(double x) {
         return {0.5 - sum_c, -(0.5 - sum_s)};
     }
     // Continued fraction (modified Lentz) for erfc: C + jS = (1+j)/2 · (1 − e^{jπx²/2}·h·(1 − j)x ...).
-    const double pix2 = kPi * x * x;
+    const double pix2 = pi * x * x;
     Complex b(1.0, -pix2), cc(1e300, 0), d = 1.0 / b, h = d;
     int n = -1;
     for (int k = 2; k <= 200; ++k) {
@@ -54,24 +55,24 @@ Complex fresnel_complement(double x) {
 /// (K-P 1974 eq. 27) when ε, the distance to the boundary, is tiny (taken on the lit side, ε → 0⁺).
 Complex cot_f(double n, double kL, double beta, int sign) {
     // N^± nearest integer to (β ± π)/(2πn); ε = π ± β − 2πnN^± (sign +), π − β + 2πnN^− (sign −).
-    const double N = std::round((beta + sign * kPi) / (2 * kPi * n));
-    const double eps = sign > 0 ? kPi + beta - 2 * kPi * n * N : kPi - beta + 2 * kPi * n * N;
+    const double N = std::round((beta + sign * pi) / (2 * pi * n));
+    const double eps = sign > 0 ? pi + beta - 2 * pi * n * N : pi - beta + 2 * pi * n * N;
     if (std::abs(eps) < 1e-10) {
         // ε > 0 is the lit side of every boundary (GO present); the tracer settles which side applies.
         const double sg = 1.0;
-        const Complex e = std::polar(1.0, kPi / 4);
-        return n * (std::sqrt(2 * kPi * kL) * sg - 2 * kL * eps * e) * e;
+        const Complex e = std::polar(1.0, pi / 4);
+        return n * (std::sqrt(2 * pi * kL) * sg - 2 * kL * eps * e) * e;
     }
-    const double c = std::cos((2 * kPi * n * N - beta) / 2);
+    const double c = std::cos((2 * pi * n * N - beta) / 2);
     const double a = 2 * c * c;
-    return (1.0 / std::tan((kPi + sign * beta) / (2 * n))) * utd_transition(kL * a);
+    return (1.0 / std::tan((pi + sign * beta) / (2 * n))) * utd_transition(kL * a);
 }
 
 }  // namespace
 
 Complex fresnel_tail(double x) {
     // ∫_x^∞ e^{−jτ²} dτ = √(π/2)·[(1/2 − C(x')) − j(1/2 − S(x'))], x' = x·√(2/π).
-    return std::sqrt(kPi / 2) * fresnel_complement(x * std::sqrt(2 / kPi));
+    return std::sqrt(pi / 2) * fresnel_complement(x * std::sqrt(2 / pi));
 }
 
 Complex utd_transition(double x) {
@@ -85,7 +86,7 @@ UtdCoefficients utd_wedge(double n, double k, double L, double phi, double phi_p
                           const WedgeFaces& faces) {
     const double kL = k * L;
     const double sb = std::sin(beta0);
-    const Complex pre = -std::polar(1.0, -kPi / 4) / (2 * n * std::sqrt(2 * kPi * k) * sb);
+    const Complex pre = -std::polar(1.0, -pi / 4) / (2 * n * std::sqrt(2 * pi * k) * sb);
     const double bm = phi - phi_p, bp = phi + phi_p;
     const Complex t1 = cot_f(n, kL, bm, +1), t2 = cot_f(n, kL, bm, -1);
     const Complex t3 = cot_f(n, kL, bp, +1), t4 = cot_f(n, kL, bp, -1);

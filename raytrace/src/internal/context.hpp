@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "internal/steep_index.hpp"
+#include "umbra/base/constants.hpp"
 #include "umbra/raytrace/edges.hpp"
 #include "umbra/raytrace/scene.hpp"
 #include "umbra/raytrace/tracer.hpp"
@@ -28,8 +29,6 @@ inline bool inside_triangle(const Vec3& a, const Vec3& b, const Vec3& c, const V
 
 
 using Complex = std::complex<double>;
-constexpr double kSpeedOfLight = 299792458.0;
-constexpr double kPi = 3.14159265358979323846;
 
 /// A complex field 3-vector.
 struct Field {
@@ -61,7 +60,7 @@ struct Context {
     double lambda = 0, k = 0;
     Source::Polarization tx_pol = Source::Polarization::vertical, rx_pol = Source::Polarization::vertical;
     const SteepIndex* steep = nullptr;   // first-order walls
-    double los_co_db = 0, los_cross_db = -300, los_plane_fs_db = 0;   // LOS polarization match |p_rx*·p_tx|², |p_⊥*·p_tx|² [dB]
+    double los_co_db = 0, los_cross_db = no_path_db, los_plane_fs_db = 0;   // LOS polarization match |p_rx*·p_tx|², |p_⊥*·p_tx|² [dB]
 
     // Multipath (built when max_reflection_order ≥ 2 or diffraction).
     PlanarFaces faces;
@@ -85,7 +84,7 @@ double direct_length(const Context& c, const Vec3& rx);
 /// E_r = Γ_TE (E·e_s) e_s + Γ_TM (E·e_p,i) e_p,r (P.2040-3 §2.2, reference vectors as in materials.hpp).
 Field reflect_field(const Field& e, const Vec3& k_in, const Vec3& k_out, const Vec3& n, const FresnelCoefficients& g);
 
-/// Builds faces, edges, candidate chains and indices (in the current TBB arena).
+/// Builds faces, edges, candidate chains and indices, on up to thread_count(c.options.threads) workers.
 void build_multipath(Context& c, const std::vector<Vec3>& receivers);
 /// Adds the reflection paths of order 2..max_reflection_order for receiver rx.
 void higher_order_reflections(const Context& c, const Vec3& rx, ReceiverResult& out);

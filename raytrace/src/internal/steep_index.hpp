@@ -1,5 +1,6 @@
 // Candidate search for reflections off steep triangles (walls): a 2-D uniform grid over the receivers in which
-// each steep triangle is entered into every cell its reflected beam can reach (STYLE.md §9, stage 1).
+// each steep triangle is entered into every cell its reflected beam can reach. Conservative: the tracer makes each
+// candidate exact (image method) and drops those without a specular point.
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -21,9 +22,10 @@ struct SteepTriangle {
 class SteepIndex {
 public:
     /// Builds the index for one source and receiver set. `steep_normal_z`: triangles with |n_z| below it are steep.
-    /// Runs in parallel in the current TBB arena; the result does not depend on the thread count.
+    /// Runs on up to thread_count(threads) workers (umbra/base/parallel.hpp); the result does not depend on the
+    /// thread count.
     SteepIndex(const RayScene& scene, const Source& source, const std::vector<Vec3>& receivers,
-               double max_distance_m, double steep_normal_z);
+               double max_distance_m, double steep_normal_z, int threads);
 
     /// Candidates (indices into triangles()) for a receiver at `p`, sorted.
     const std::uint32_t* begin(const Vec3& p, const std::uint32_t*& end) const;
