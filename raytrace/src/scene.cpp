@@ -13,7 +13,7 @@
 namespace umbra::raytrace {
 namespace {
 
-// Embree reports errors through one device callback (STYLE.md §7). Throwing across Embree's C API is not safe,
+// Embree reports errors through one device callback. Throwing across Embree's C API is not safe,
 // so the callback records the message and `check` turns it into an exception after each setup call.
 thread_local std::string t_embree_error;
 
@@ -32,6 +32,52 @@ void check(const char* what) {
 float to_float_t(double t) {
     if (t >= static_cast<double>(std::numeric_limits<float>::max())) return std::numeric_limits<float>::infinity();
     return static_cast<float>(t);
+}
+
+/// One ray: origin, direction, t in [max(0, t_min), t_max] (float; beyond float's range: unbounded), all masks.
+void set_ray(RTCRay& ray, const Vec3& origin, const Vec3& direction, double t_min, double t_max) {
+    ray.org_x = static_cast<float>(origin.x);
+    ray.org_y = static_cast<float>(origin.y);
+    ray.org_z = static_cast<float>(origin.z);
+    ray.dir_x = static_cast<float>(direction.x);
+    ray.dir_y = static_cast<float>(direction.y);
+    ray.dir_z = static_cast<float>(direction.z);
+    ray.tnear = static_cast<float>(std::max(0.0, t_min));
+    ray.tfar = to_float_t(t_max);
+    ray.time = 0;
+    ray.mask = 0xFFFFFFFFu;
+    ray.id = 0;
+    ray.flags = 0;
+}
+
+/// Lane i of a 16-ray packet: origin, direction, t in [tnear, tfar], all masks, no time.
+void set_ray16(RTCRay16& ray, int i, const Vec3& origin, const Vec3& direction, float tnear, float tfar) {
+    ray.org_x[i] = static_cast<float>(origin.x);
+    ray.org_y[i] = static_cast<float>(origin.y);
+    ray.org_z[i] = static_cast<float>(origin.z);
+    ray.dir_x[i] = static_cast<float>(direction.x);
+    ray.dir_y[i] = static_cast<float>(direction.y);
+    ray.dir_z[i] = static_cast<float>(direction.z);
+    ray.tnear[i] = tnear;
+    ray.tfar[i] = tfar;
+    ray.time[i] = 0;
+    ray.mask[i] = 0xFFFFFFFFu;
+    ray.id[i] = static_cast<unsigned>(i);
+    ray.flags[i] = 0;
+}
+
+/// A packet of `count` ≤ 16 rays from per-ray arrays: lane i < count is valid, with t in
+/// [max(0, t_min[i]) (0 when t_min is null), t_max[i]]; the other lanes are invalid and empty.
+void set_packet16(RTCRay16& ray, int* valid, const Vec3* origins, const Vec3* directions, const double* t_min,
+                  const double* t_max, int count) {
+    for (int i = 0; i < 16; ++i) {
+        const bool on = i < count;
+        valid[i] = on ? -1 : 0;
+        const Vec3 o = on ? origins[i] : Vec3{0, 0, 0};
+        const Vec3 d = on ? directions[i] : Vec3{0, 0, 1};
+        const float tnear = on && t_min ? static_cast<float>(std::max(0.0, t_min[i])) : 0.0f;
+        set_ray16(ray, i, o, d, tnear, on ? to_float_t(t_max[i]) : 0.0f);
+    }
 }
 
 }  // namespace
@@ -121,18 +167,7 @@ Hit RayScene::intersect(const Vec3& origin, const Vec3& direction, double t_min,
     RTCIntersectContext context;
     rtcInitIntersectContext(&context);
     RTCRayHit rh;
-    rh.ray.org_x = static_cast<float>(origin.x);
-    rh.ray.org_y = static_cast<float>(origin.y);
-    rh.ray.org_z = static_cast<float>(origin.z);
-    rh.ray.dir_x = static_cast<float>(direction.x);
-    rh.ray.dir_y = static_cast<float>(direction.y);
-    rh.ray.dir_z = static_cast<float>(direction.z);
-    rh.ray.tnear = static_cast<float>(std::max(0.0, t_min));
-    rh.ray.tfar = to_float_t(t_max);
-    rh.ray.time = 0;
-    rh.ray.mask = 0xFFFFFFFFu;
-    rh.ray.id = 0;
-    rh.ray.flags = 0;
+    set_ray(rh.ray, origin, direction, t_min, t_max);
     rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
     rtcIntersect1(m_impl->scene, &context, &rh);
@@ -149,52 +184,17 @@ bool RayScene::occluded(const Vec3& origin, const Vec3& direction, double t_min,
     RTCIntersectContext context;
     rtcInitIntersectContext(&context);
     RTCRay ray;
-    ray.org_x = static_cast<float>(origin.x);
-    ray.org_y = static_cast<float>(origin.y);
-    ray.org_z = static_cast<float>(origin.z);
-    ray.dir_x = static_cast<float>(direction.x);
-    ray.dir_y = static_cast<float>(direction.y);
-    ray.dir_z = static_cast<float>(direction.z);
-    ray.tnear = static_cast<float>(std::max(0.0, t_min));
-    ray.tfar = to_float_t(t_max);
-    ray.time = 0;
-    ray.mask = 0xFFFFFFFFu;
-    ray.id = 0;
-    ray.flags = 0;
+    set_ray(ray, origin, direction, t_min, t_max);
     rtcOccluded1(m_impl->scene, &context, &ray);
     return ray.tfar == -std::numeric_limits<float>::infinity();
 }
-
-namespace {
-/// Lane i of a 16-ray packet: origin, direction, [0, tfar], all masks, no time.
-void set_ray16(RTCRay16& ray, int i, const Vec3& origin, const Vec3& direction, float tfar) {
-    ray.org_x[i] = static_cast<float>(origin.x);
-    ray.org_y[i] = static_cast<float>(origin.y);
-    ray.org_z[i] = static_cast<float>(origin.z);
-    ray.dir_x[i] = static_cast<float>(direction.x);
-    ray.dir_y[i] = static_cast<float>(direction.y);
-    ray.dir_z[i] = static_cast<float>(direction.z);
-    ray.tnear[i] = 0.0f;
-    ray.tfar[i] = tfar;
-    ray.time[i] = 0;
-    ray.mask[i] = 0xFFFFFFFFu;
-    ray.id[i] = static_cast<unsigned>(i);
-    ray.flags[i] = 0;
-}
-}  // namespace
 
 void RayScene::occluded16(const Vec3* origins, const Vec3* directions, const double* t_max, int count,
                           bool* blocked) const {
     UMBRA_CHECK(count >= 0 && count <= 16, "occluded16: count = " + std::to_string(count));
     alignas(64) int valid[16];
     alignas(64) RTCRay16 ray;
-    for (int i = 0; i < 16; ++i) {
-        const bool on = i < count;
-        valid[i] = on ? -1 : 0;
-        const Vec3 o = on ? origins[i] : Vec3{0, 0, 0};
-        const Vec3 d = on ? directions[i] : Vec3{0, 0, 1};
-        set_ray16(ray, i, o, d, on ? to_float_t(t_max[i]) : 0.0f);
-    }
+    set_packet16(ray, valid, origins, directions, nullptr, t_max, count);
     RTCIntersectContext context;
     rtcInitIntersectContext(&context);
     rtcOccluded16(valid, m_impl->scene, &context, &ray);
@@ -221,7 +221,7 @@ void RayScene::line_of_sight16(const Vec3* points, int count, const Vec3& direct
             d = len > 0 ? to / len : Vec3{0, 0, 1};
             t_max = to_float_t(std::max(0.0, len - eps - target_eps));
         }
-        set_ray16(ray, i, p + d * eps, d, on ? t_max : 0.0f);
+        set_ray16(ray, i, p + d * eps, d, 0.0f, on ? t_max : 0.0f);
     }
     RTCIntersectContext context;
     rtcInitIntersectContext(&context);
@@ -235,23 +235,8 @@ void RayScene::intersect16(const Vec3* origins, const Vec3* directions, const do
     UMBRA_CHECK(count >= 0 && count <= 16, "intersect16: count = " + std::to_string(count));
     alignas(64) int valid[16];
     alignas(64) RTCRayHit16 rh;
+    set_packet16(rh.ray, valid, origins, directions, t_min, t_max, count);
     for (int i = 0; i < 16; ++i) {
-        const bool on = i < count;
-        valid[i] = on ? -1 : 0;
-        const Vec3 o = on ? origins[i] : Vec3{0, 0, 0};
-        const Vec3 d = on ? directions[i] : Vec3{0, 0, 1};
-        rh.ray.org_x[i] = static_cast<float>(o.x);
-        rh.ray.org_y[i] = static_cast<float>(o.y);
-        rh.ray.org_z[i] = static_cast<float>(o.z);
-        rh.ray.dir_x[i] = static_cast<float>(d.x);
-        rh.ray.dir_y[i] = static_cast<float>(d.y);
-        rh.ray.dir_z[i] = static_cast<float>(d.z);
-        rh.ray.tnear[i] = on ? static_cast<float>(std::max(0.0, t_min[i])) : 0.0f;
-        rh.ray.tfar[i] = on ? to_float_t(t_max[i]) : 0.0f;
-        rh.ray.time[i] = 0;
-        rh.ray.mask[i] = 0xFFFFFFFFu;
-        rh.ray.id[i] = static_cast<unsigned>(i);
-        rh.ray.flags[i] = 0;
         rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
         rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
     }

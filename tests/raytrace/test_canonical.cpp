@@ -8,7 +8,9 @@
 #include <filesystem>
 #include <string>
 
+#include "raytrace/fixtures.hpp"
 #include "raytrace/reference.hpp"
+#include "umbra/base/constants.hpp"
 #include "umbra/geo/frames.hpp"
 #include "umbra/raytrace/tracer.hpp"
 #include "umbra/scenarios/run.hpp"
@@ -19,10 +21,10 @@ using namespace umbra;
 using Complex = std::complex<double>;
 using umbra_ref::kPi;
 using P = raytrace::Source::Polarization;
+using raytrace::fixtures::db;
+using raytrace::fixtures::total;
 
 namespace {
-
-constexpr double kC = 299792458.0;
 
 std::string canonical(const std::string& name) { return std::string(UMBRA_SCENARIOS_DIR) + "/canonical/" + name; }
 
@@ -60,13 +62,6 @@ Run run(const scenarios::Scenario& sc, P pol, std::optional<P> rx_pol = std::nul
     return r;
 }
 
-Complex total(const raytrace::ReceiverResult& r) {
-    Complex s = 0;
-    for (const auto& p : r.paths) s += p.amplitude;
-    return s;
-}
-double db(Complex v) { return 20 * std::log10(std::abs(v)); }
-
 }  // namespace
 
 TEST_CASE("canonical scenes: every file runs with `umbra run`", "[raytrace][canonical]") {
@@ -89,14 +84,15 @@ TEST_CASE("canonical two_ray_*: field ratio to 1e-4", "[raytrace][canonical][two
         const Run r = run(sc, pol);
         const bool pec = sc.materials.terrain == "perfect_electric_conductor";
         const Complex eta = umbra_ref::eta_p2040(15, -0.1, 0.035, 1.63, 2.4);
-        const double k = 2 * kPi * 2.4e9 / kC, ht = 30, hr = 1.5;
+        const double k = 2 * kPi * 2.4e9 / speed_of_light_m_s, ht = 30, hr = 1.5;
         double max_err = 0;
         for (std::size_t i = 0; i < r.rx.size(); ++i) {
             const double d = r.rx[i].x, d1 = std::hypot(d, ht - hr), d2 = std::hypot(d, ht + hr), c = (ht + hr) / d2;
             const Complex g = pec ? Complex(pol == P::vertical ? 1.0 : -1.0)
                                   : (pol == P::vertical ? umbra_ref::gamma_tm(eta, c) : umbra_ref::gamma_te(eta, c));
             const Complex ref = 1.0 + g * (d1 / d2) * std::polar(1.0, -k * (d2 - d1));
-            const Complex got = total(r.res[i]) / (kC / 2.4e9 / (4 * kPi * d1) * std::polar(1.0, -k * d1));
+            const Complex los = speed_of_light_m_s / 2.4e9 / (4 * kPi * d1) * std::polar(1.0, -k * d1);
+            const Complex got = total(r.res[i]) / los;
             max_err = std::max(max_err, std::abs(got - ref));
             CHECK(std::abs(got - ref) < 1e-4);
         }
@@ -106,7 +102,7 @@ TEST_CASE("canonical two_ray_*: field ratio to 1e-4", "[raytrace][canonical][two
 
 TEST_CASE("canonical knife_edge: exact half-plane soft/hard, P.526 J(v)", "[raytrace][canonical][knife_edge]") {
     auto sc = scenarios::parse_scenario(canonical("knife_edge.toml"));
-    const double k = 2 * kPi * 1.575e9 / kC, lambda = kC / 1.575e9;
+    const double k = 2 * kPi * 1.575e9 / speed_of_light_m_s, lambda = speed_of_light_m_s / 1.575e9;
     double max_err = 0;
     std::printf("canonical knife_edge: h, v, exact soft, exact hard, UTD soft, UTD hard, J(v) [dB loss]\n");
     for (int hi = -5; hi <= 20; ++hi) {
@@ -141,7 +137,7 @@ TEST_CASE("canonical knife_edge: exact half-plane soft/hard, P.526 J(v)", "[rayt
 
 TEST_CASE("canonical wedge_90: UTD vs the exact PEC wedge, source at 60 and 120 degrees", "[raytrace][canonical][wedge]") {
     auto sc = scenarios::parse_scenario(canonical("wedge_90.toml"));
-    const double k = 2 * kPi * 1.575e9 / kC, lambda = kC / 1.575e9;
+    const double k = 2 * kPi * 1.575e9 / speed_of_light_m_s, lambda = speed_of_light_m_s / 1.575e9;
     for (double src_deg : {60.0, 120.0}) {
         const double a = src_deg * kPi / 180;
         sc.source.position = {-100 * std::cos(a), 100 * std::sin(a)};
@@ -175,10 +171,10 @@ TEST_CASE("canonical wall_reflection: Fresnel to 1e-6, RHCP co/cross fractions",
         const Complex te = umbra_ref::gamma_te(eta, c), tm = umbra_ref::gamma_tm(eta, c);
         auto refl = [&](P tx, P rx) {
             const Run r = run(sc, tx, rx);
-            const double scale = kC / 2.4e9 / (4 * kPi * r.src.range_m);
+            const double scale = speed_of_light_m_s / 2.4e9 / (4 * kPi * r.src.range_m);
             for (const auto& p : r.res[0].paths)
                 if (p.type == raytrace::PathType::reflection) {
-                    const Complex ph = std::polar(scale, -2 * kPi * 2.4e9 / kC * (p.length_m - r.src.range_m));
+                    const Complex ph = std::polar(scale, -2 * kPi * 2.4e9 / speed_of_light_m_s * (p.length_m - r.src.range_m));
                     return std::make_pair(p.amplitude / ph, p.amplitude_cross / ph);
                 }
             return std::make_pair(Complex(NAN), Complex(NAN));

@@ -10,7 +10,9 @@
 #include <string>
 #include <vector>
 
+#include "raytrace/fixtures.hpp"
 #include "raytrace/reference.hpp"
+#include "umbra/base/constants.hpp"
 #include "umbra/base/mesh.hpp"
 #include "umbra/raytrace/edges.hpp"
 #include "umbra/raytrace/materials.hpp"
@@ -20,60 +22,12 @@
 
 using namespace umbra;
 using namespace umbra::raytrace;
+using namespace umbra::raytrace::fixtures;
 using umbra::SurfaceKind;
 using umbra::TriangleMesh;
 using Complex = std::complex<double>;
 using umbra_ref::kPi;
 
-namespace {
-
-constexpr double kC = 299792458.0;
-
-struct Mesh {
-    TriangleMesh mesh;
-    std::vector<std::uint16_t> material;
-    void quad(Vec3 a, Vec3 b, Vec3 c, Vec3 d, std::uint16_t mat, SurfaceKind kind = SurfaceKind::wall) {
-        const auto base = static_cast<std::uint32_t>(mesh.vertices.size());
-        for (const Vec3& v : {a, b, c, d}) mesh.vertices.push_back(v);
-        mesh.triangles.push_back({base, base + 1, base + 2});
-        mesh.triangles.push_back({base, base + 2, base + 3});
-        for (int i = 0; i < 2; ++i) mesh.kind.push_back(kind), mesh.building.push_back(0), material.push_back(mat);
-    }
-    /// Closed box, outward normals (all six faces).
-    void box(Vec3 lo, Vec3 hi, std::uint16_t mat) {
-        const double x0 = lo.x, y0 = lo.y, z0 = lo.z, x1 = hi.x, y1 = hi.y, z1 = hi.z;
-        quad({x0, y0, z0}, {x1, y0, z0}, {x1, y0, z1}, {x0, y0, z1}, mat);  // −y
-        quad({x1, y0, z0}, {x1, y1, z0}, {x1, y1, z1}, {x1, y0, z1}, mat);  // +x
-        quad({x1, y1, z0}, {x0, y1, z0}, {x0, y1, z1}, {x1, y1, z1}, mat);  // +y
-        quad({x0, y1, z0}, {x0, y0, z0}, {x0, y0, z1}, {x0, y1, z1}, mat);  // −x
-        quad({x0, y0, z1}, {x1, y0, z1}, {x1, y1, z1}, {x0, y1, z1}, mat, SurfaceKind::roof);  // top
-        quad({x0, y1, z0}, {x1, y1, z0}, {x1, y0, z0}, {x0, y0, z0}, mat, SurfaceKind::roof);  // bottom
-    }
-    /// Two-sided screen: the quad and its reversed twin.
-    void screen(Vec3 a, Vec3 b, Vec3 c, Vec3 d, std::uint16_t mat) {
-        quad(a, b, c, d, mat);
-        quad(d, c, b, a, mat);
-    }
-};
-
-Source point_source(Vec3 p, double f, Source::Polarization pol) {
-    Source s;
-    s.kind = Source::Kind::point;
-    s.position = p;
-    s.frequency_hz = f;
-    s.polarization = pol;
-    return s;
-}
-
-Complex total(const ReceiverResult& r) {
-    Complex sum = 0;
-    for (const Path& p : r.paths) sum += p.amplitude;
-    return sum;
-}
-
-double db(Complex v) { return 20 * std::log10(std::abs(v)); }
-
-}  // namespace
 
 TEST_CASE("UTD transition function against direct integration and its limits", "[raytrace][utd]") {
     // F(X) = 2j√X e^{jX} ∫_{√X}^∞ e^{−jτ²}dτ (K-P 1974 eq. 26); the tail integral by Simpson on the
@@ -105,10 +59,10 @@ struct WedgeRun {
 WedgeRun wedge_90(double phi_src_deg, Source::Polarization pol) {
     // Block x ∈ [−500, 0], y ∈ [−500, 0], z ∈ [−500, 500]. Face 0 = the face y = 0 (normal +y); φ from −x
     // towards +y, exterior φ ∈ [0°, 270°], face n is x = 0 (normal +x).
-    Mesh m;
-    m.box({-500, -500, -500}, {0, 0, 500}, 0);
+    MeshBuilder m;
+    m.closed_box({-500, -500, -500}, {0, 0, 500}, 0);
     const RayScene scene(m.mesh, {material_by_name("perfect_electric_conductor")}, m.material);
-    const double f = 1.575e9, k = 2 * kPi * f / kC, lambda = kC / f;
+    const double f = 1.575e9, k = 2 * kPi * f / speed_of_light_m_s, lambda = speed_of_light_m_s / f;
     auto at = [](double r, double phi_deg) {
         const double a = phi_deg * kPi / 180;
         return Vec3{-r * std::cos(a), r * std::sin(a), 0};
@@ -168,10 +122,10 @@ struct KnifeEdge {
     Complex traced, exact;
 };
 KnifeEdge knife_edge(double h, bool soft, double rx_z = 0) {
-    Mesh m;
+    MeshBuilder m;
     m.screen({0, -3000, -3000}, {0, 3000, -3000}, {0, 3000, h}, {0, -3000, h}, 0);
     const RayScene scene(m.mesh, {material_by_name("perfect_electric_conductor")}, m.material);
-    const double f = 1.575e9, k = 2 * kPi * f / kC;
+    const double f = 1.575e9, k = 2 * kPi * f / speed_of_light_m_s;
     // E ∥ edge (y) is soft: for rays along ±x that is the horizontal polarization h(k) = z × k.
     const Source src = point_source({-1000, 0, 0}, f, soft ? Source::Polarization::horizontal : Source::Polarization::vertical);
     TraceOptions opt;
@@ -180,7 +134,7 @@ KnifeEdge knife_edge(double h, bool soft, double rx_z = 0) {
     const Vec3 rx{200, 0, rx_z};
     const auto r = trace(scene, src, {rx}, opt);
     const double d = norm(rx - src.position);
-    const Complex fs = kC / f / (4 * kPi * d) * std::polar(1.0, -k * d);
+    const Complex fs = speed_of_light_m_s / f / (4 * kPi * d) * std::polar(1.0, -k * d);
     KnifeEdge out;
     out.traced = total(r[0]) / fs;
     // Half-plane (n = 2): face 0 is the source side (normal −x), φ from −z towards −x.
@@ -199,7 +153,7 @@ KnifeEdge knife_edge(double h, bool soft, double rx_z = 0) {
 
 TEST_CASE("knife edge: UTD against the exact half-plane solution, P.526 J(v) between soft and hard",
           "[raytrace][utd][knife_edge]") {
-    const double lambda = kC / 1.575e9;
+    const double lambda = speed_of_light_m_s / 1.575e9;
     double max_err = 0, max_err_sb = 0;
     std::printf("knife edge (1000 m / 200 m, 1.575 GHz): h [m], v, loss soft / hard exact, UTD soft / hard, J(v) [dB]\n");
     for (int hi = -5; hi <= 20; ++hi) {
@@ -245,17 +199,18 @@ TEST_CASE("total field is continuous across the shadow boundary of a knife edge"
 
 TEST_CASE("multi-bounce in a PEC street canyon: image positions, energy", "[raytrace][multibounce]") {
     // Walls y = −10 (facing +y) and y = +10 (facing −y), x ∈ [−500, 500], z ∈ [−50, 50].
-    Mesh m;
-    m.quad({-500, -10, -50}, {500, -10, -50}, {500, -10, 50}, {-500, -10, 50}, 0);   // normal +y? check below
-    m.quad({500, 10, -50}, {-500, 10, -50}, {-500, 10, 50}, {500, 10, 50}, 0);
-    // Orientation: (b − a) × (c − a) for the first quad = (1000,0,0) × (1000,0,100) → (0, −1e5, 0)·… fix by test.
+    MeshBuilder m;
+    // As written, both quads face away from the street: (b − a) × (c − a) of the first is (1000, 0, 0) × (1000, 0, 100)
+    // = (0, −1e5, 0). The flip below turns them inwards.
+    m.quad({-500, -10, -50}, {500, -10, -50}, {500, -10, 50}, {-500, -10, 50}, SurfaceKind::wall, 0);
+    m.quad({500, 10, -50}, {-500, 10, -50}, {-500, 10, 50}, {500, 10, 50}, SurfaceKind::wall, 0);
     const Vec3 n0 = normalized(cross(m.mesh.vertices[1] - m.mesh.vertices[0], m.mesh.vertices[2] - m.mesh.vertices[0]));
     if (n0.y < 0) {
         // Flip both walls so that they face the street.
         for (auto& t : m.mesh.triangles) std::swap(t[1], t[2]);
     }
     const RayScene scene(m.mesh, {material_by_name("perfect_electric_conductor")}, m.material);
-    const double f = 2.4e9, lambda = kC / f;
+    const double f = 2.4e9, lambda = speed_of_light_m_s / f;
     const Vec3 S{0, -5, 5}, R{50, 3, 5};
     TraceOptions opt;
     opt.max_reflection_order = 3;
@@ -288,12 +243,12 @@ TEST_CASE("multi-bounce in a PEC street canyon: image positions, energy", "[rayt
 }
 
 TEST_CASE("multi-bounce, plane wave: law of reflection and phase reference at each point", "[raytrace][multibounce]") {
-    Mesh m;
+    MeshBuilder m;
     // A 10 m wide canyon, walls 60 m high; satellite at azimuth 30°, elevation 75°; receiver 2 m from the wall
     // y = +5. Rise per crossing C = 10/cos30°·tan75° = 43.1 m; first back-leg rises a = 34.5 m (to y = −5) or
     // b = 8.6 m (to y = +5): R at z = 36.0, RR at 53.2, RRR at 79.1 m (> 60: none); LOS blocked by the near wall.
-    m.quad({500, -5, 0}, {-500, -5, 0}, {-500, -5, 60}, {500, -5, 60}, 0);
-    m.quad({-500, 5, 0}, {500, 5, 0}, {500, 5, 60}, {-500, 5, 60}, 0);
+    m.quad({500, -5, 0}, {-500, -5, 0}, {-500, -5, 60}, {500, -5, 60}, SurfaceKind::wall, 0);
+    m.quad({-500, 5, 0}, {500, 5, 0}, {500, 5, 60}, {-500, 5, 60}, SurfaceKind::wall, 0);
     const Vec3 n0 = normalized(cross(m.mesh.vertices[1] - m.mesh.vertices[0], m.mesh.vertices[2] - m.mesh.vertices[0]));
     if (n0.y < 0)
         for (auto& t : m.mesh.triangles) std::swap(t[1], t[2]);
@@ -342,8 +297,8 @@ TEST_CASE("multi-bounce, plane wave: law of reflection and phase reference at ea
 TEST_CASE("wall reflection: Fresnel TE/TM to 1e-6 and circular handedness", "[raytrace][fresnel][polarization]") {
     // Concrete wall in the plane x = 0 facing +x; a plane wave in the horizontal plane at incidence θ from the
     // normal: vertical polarization is TE (E ⟂ plane of incidence), horizontal is TM.
-    Mesh m;
-    m.quad({0, -3000, -3000}, {0, 3000, -3000}, {0, 3000, 3000}, {0, -3000, 3000}, 0);
+    MeshBuilder m;
+    m.quad({0, -3000, -3000}, {0, 3000, -3000}, {0, 3000, 3000}, {0, -3000, 3000}, SurfaceKind::wall, 0);
     const Vec3 nn = normalized(cross(m.mesh.vertices[1] - m.mesh.vertices[0], m.mesh.vertices[2] - m.mesh.vertices[0]));
     REQUIRE(nn.x > 0.99);
     const RayScene scene(m.mesh, {material_by_name("concrete")}, m.material);
@@ -356,7 +311,7 @@ TEST_CASE("wall reflection: Fresnel TE/TM to 1e-6 and circular handedness", "[ra
         src.kind = Source::Kind::plane_wave;
         src.direction_to_source = {std::cos(th), std::sin(th), 0};
         src.frequency_hz = f;
-        const double scale = kC / f / (4 * kPi * src.range_m);
+        const double scale = speed_of_light_m_s / f / (4 * kPi * src.range_m);
         const Vec3 R{1.0, 0, 0};
         auto refl = [&](Source::Polarization tx, Source::Polarization rx) {
             src.polarization = tx;
@@ -364,7 +319,7 @@ TEST_CASE("wall reflection: Fresnel TE/TM to 1e-6 and circular handedness", "[ra
             const auto r = trace(scene, src, {R}, TraceOptions{});
             for (const Path& p : r[0].paths)
                 if (p.type == PathType::reflection) {
-                    const Complex phase = std::polar(1.0, -2 * kPi * f / kC * (p.length_m - src.range_m));
+                    const Complex phase = std::polar(1.0, -2 * kPi * f / speed_of_light_m_s * (p.length_m - src.range_m));
                     return std::make_pair(p.amplitude / (scale * phase), p.amplitude_cross / (scale * phase));
                 }
             return std::make_pair(Complex(NAN), Complex(NAN));
@@ -396,7 +351,7 @@ TEST_CASE("wall reflection: Fresnel TE/TM to 1e-6 and circular handedness", "[ra
     src.frequency_hz = f;
     src.polarization = Source::Polarization::rhcp;
     const auto r = trace(pec, src, {{1, 0, 0}}, TraceOptions{});
-    const double scale = kC / f / (4 * kPi * src.range_m);
+    const double scale = speed_of_light_m_s / f / (4 * kPi * src.range_m);
     for (const Path& p : r[0].paths)
         if (p.type == PathType::reflection) {
             CHECK(std::norm(p.amplitude) < 1e-20);
@@ -406,10 +361,10 @@ TEST_CASE("wall reflection: Fresnel TE/TM to 1e-6 and circular handedness", "[ra
 
 TEST_CASE("two-ray over flat ground: field ratio to 1e-4", "[raytrace][two_ray]") {
     for (const char* ground : {"medium_dry_ground", "perfect_electric_conductor"}) {
-        Mesh m;
-        m.quad({-20000, -20000, 0}, {20000, -20000, 0}, {20000, 20000, 0}, {-20000, 20000, 0}, 0, SurfaceKind::terrain);
+        MeshBuilder m;
+        m.quad({-20000, -20000, 0}, {20000, -20000, 0}, {20000, 20000, 0}, {-20000, 20000, 0}, SurfaceKind::terrain, 0);
         const RayScene scene(m.mesh, {material_by_name(ground)}, m.material);
-        const double f = 2.4e9, k = 2 * kPi * f / kC, ht = 30, hr = 1.5;
+        const double f = 2.4e9, k = 2 * kPi * f / speed_of_light_m_s, ht = 30, hr = 1.5;
         const Complex eta = std::string(ground) == "perfect_electric_conductor" ? Complex(0) :
                             umbra_ref::eta_p2040(15, -0.1, 0.035, 1.63, 2.4);
         std::vector<Vec3> rx;
@@ -425,7 +380,7 @@ TEST_CASE("two-ray over flat ground: field ratio to 1e-4", "[raytrace][two_ray]"
                 else g = pol == Source::Polarization::vertical ? umbra_ref::gamma_tm(eta, cos_t) : umbra_ref::gamma_te(eta, cos_t);
                 // E/E_LOS = 1 + Γ·(d1/d2)·e^{−jk(d2 − d1)}; over flat ground v(k) reflects with Γ_TM, h with Γ_TE.
                 const Complex ref = 1.0 + g * (d1 / d2) * std::polar(1.0, -k * (d2 - d1));
-                const Complex los = kC / f / (4 * kPi * d1) * std::polar(1.0, -k * d1);
+                const Complex los = speed_of_light_m_s / f / (4 * kPi * d1) * std::polar(1.0, -k * d1);
                 const Complex got = total(res[i]) / los;
                 max_err = std::max(max_err, std::abs(got - ref));
                 INFO(ground << " d = " << d);
@@ -437,10 +392,10 @@ TEST_CASE("two-ray over flat ground: field ratio to 1e-4", "[raytrace][two_ray]"
 }
 
 TEST_CASE("reciprocity: swapping transmitter and receiver keeps the path gain", "[raytrace][reciprocity]") {
-    Mesh m;
-    m.quad({-300, -300, 0}, {300, -300, 0}, {300, 300, 0}, {-300, 300, 0}, 0, SurfaceKind::terrain);
-    m.box({-20, 10, 0}, {20, 30, 15}, 1);
-    m.box({-20, -30, 0}, {20, -12, 12}, 1);
+    MeshBuilder m;
+    m.quad({-300, -300, 0}, {300, -300, 0}, {300, 300, 0}, {-300, 300, 0}, SurfaceKind::terrain, 0);
+    m.closed_box({-20, 10, 0}, {20, 30, 15}, 1);
+    m.closed_box({-20, -30, 0}, {20, -12, 12}, 1);
     for (const char* walls : {"concrete", "perfect_electric_conductor"}) {
         const RayScene scene(m.mesh, {material_by_name("medium_dry_ground"), material_by_name(walls)}, m.material);
         TraceOptions opt;
@@ -458,9 +413,9 @@ TEST_CASE("reciprocity: swapping transmitter and receiver keeps the path gain", 
 }
 
 TEST_CASE("coverage-only mode (keep_paths = false) gives the same gains", "[raytrace][coverage]") {
-    Mesh m;
-    m.quad({-300, -300, 0}, {300, -300, 0}, {300, 300, 0}, {-300, 300, 0}, 0, SurfaceKind::terrain);
-    m.box({-20, 10, 0}, {20, 30, 15}, 1);
+    MeshBuilder m;
+    m.quad({-300, -300, 0}, {300, -300, 0}, {300, 300, 0}, {-300, 300, 0}, SurfaceKind::terrain, 0);
+    m.closed_box({-20, 10, 0}, {20, 30, 15}, 1);
     const RayScene scene(m.mesh, {material_by_name("medium_dry_ground"), material_by_name("concrete")}, m.material);
     std::vector<Vec3> rx;
     for (int i = 0; i < 40; ++i) rx.push_back({-100.0 + 5 * i, 40.0 - 2 * i, 1.5});
@@ -502,8 +457,8 @@ TEST_CASE("coverage-only mode (keep_paths = false) gives the same gains", "[rayt
 }
 
 TEST_CASE("LOS-only coverage: flags and Friis gains, blocked receivers at -300 dB", "[raytrace][coverage]") {
-    Mesh m;
-    m.box({-10, -10, 0}, {10, 10, 20}, 0);
+    MeshBuilder m;
+    m.closed_box({-10, -10, 0}, {10, 10, 20}, 0);
     const RayScene scene(m.mesh, {material_by_name("concrete")}, m.material);
     // 37 receivers (not a multiple of 16: a partial packet), on a line through the box's shadow.
     std::vector<Vec3> rx;
@@ -553,10 +508,10 @@ TEST_CASE("R-D and D-R: the large-scene candidate index finds the exhaustive sea
     // D-R paths, in the same order, with the same field (1e-9 relative); and each R-D / D-R path obeys the laws that
     // define it, checked here by hand: the reflection point on its face with the law of reflection, the diffraction
     // point on its edge on the Keller cone (angle to the edge kept).
-    Mesh m;
-    m.quad({-200, -200, 0}, {200, -200, 0}, {200, 200, 0}, {-200, 200, 0}, 0, SurfaceKind::terrain);
-    m.box({-20, 10, 0}, {15, 30, 16}, 1);
-    m.box({-5, -40, 0}, {25, -22, 11}, 1);
+    MeshBuilder m;
+    m.quad({-200, -200, 0}, {200, -200, 0}, {200, 200, 0}, {-200, 200, 0}, SurfaceKind::terrain, 0);
+    m.closed_box({-20, 10, 0}, {15, 30, 16}, 1);
+    m.closed_box({-5, -40, 0}, {25, -22, 11}, 1);
     const RayScene scene(m.mesh, {material_by_name("medium_dry_ground"), material_by_name("concrete")}, m.material);
     const std::vector<Edge> edges = extract_edges(m.mesh, 20);
     std::vector<Vec3> rx;

@@ -2,14 +2,18 @@
 // determinism. Every reference value is computed here, independently of the tracer.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <complex>
 #include <thread>
 #include <vector>
 
+#include "raytrace/fixtures.hpp"
+#include "umbra/base/constants.hpp"
 #include "umbra/base/error.hpp"
 #include "umbra/base/mesh.hpp"
+#include "umbra/base/parallel.hpp"
 #include "umbra/raytrace/materials.hpp"
 #include "umbra/raytrace/scene.hpp"
 #include "umbra/raytrace/tracer.hpp"
@@ -19,45 +23,11 @@ using namespace umbra::raytrace;
 using umbra::SurfaceKind;
 using umbra::TriangleMesh;
 using Complex = std::complex<double>;
+using umbra::raytrace::fixtures::MeshBuilder;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kC = 299792458.0;
 constexpr double kF = 1.57542e9;  // GPS L1
-
-struct MeshBuilder {
-    TriangleMesh mesh;
-    std::vector<std::uint16_t> material;
-    /// Quad a-b-c-d, counter-clockwise seen from outside (the side the normal points to).
-    void quad(Vec3 a, Vec3 b, Vec3 c, Vec3 d, SurfaceKind kind, std::uint16_t mat) {
-        const auto base = static_cast<std::uint32_t>(mesh.vertices.size());
-        for (const Vec3& v : {a, b, c, d}) mesh.vertices.push_back(v);
-        mesh.triangles.push_back({base, base + 1, base + 2});
-        mesh.triangles.push_back({base, base + 2, base + 3});
-        for (int i = 0; i < 2; ++i) {
-            mesh.kind.push_back(kind);
-            mesh.building.push_back(kind == SurfaceKind::terrain ? -1 : 0);
-            material.push_back(mat);
-        }
-    }
-    /// Flat ground z = z0 over [-L, L]², normal +z.
-    void ground(double L, double z0 = 0) {
-        quad({-L, -L, z0}, {L, -L, z0}, {L, L, z0}, {-L, L, z0}, SurfaceKind::terrain, 0);
-    }
-    /// Wall in the plane x = x0, y in [y0, y1], z in [z0, z1], facing +x.
-    void wall_facing_plus_x(double x0, double y0, double y1, double z0, double z1) {
-        quad({x0, y0, z0}, {x0, y1, z0}, {x0, y1, z1}, {x0, y0, z1}, SurfaceKind::wall, 1);
-    }
-    /// Closed box (4 walls + roof), outward normals.
-    void box(double x0, double y0, double x1, double y1, double h) {
-        quad({x0, y0, 0}, {x1, y0, 0}, {x1, y0, h}, {x0, y0, h}, SurfaceKind::wall, 1);  // −y face
-        quad({x1, y0, 0}, {x1, y1, 0}, {x1, y1, h}, {x1, y0, h}, SurfaceKind::wall, 1);  // +x face
-        quad({x1, y1, 0}, {x0, y1, 0}, {x0, y1, h}, {x1, y1, h}, SurfaceKind::wall, 1);  // +y face
-        quad({x0, y1, 0}, {x0, y0, 0}, {x0, y0, h}, {x0, y1, h}, SurfaceKind::wall, 1);  // −x face
-        quad({x0, y0, h}, {x1, y0, h}, {x1, y1, h}, {x0, y1, h}, SurfaceKind::roof, 1);  // roof
-    }
-};
 
 RayScene make_scene(const MeshBuilder& b, const char* ground = "medium_dry_ground", const char* walls = "concrete") {
     return RayScene(b.mesh, {material_by_name(ground), material_by_name(walls)}, b.material);
@@ -66,7 +36,7 @@ RayScene make_scene(const MeshBuilder& b, const char* ground = "medium_dry_groun
 Source plane_wave(double az_deg, double el_deg, Source::Polarization pol = Source::Polarization::vertical) {
     Source s;
     s.kind = Source::Kind::plane_wave;
-    const double az = az_deg * kPi / 180, el = el_deg * kPi / 180;
+    const double az = az_deg * pi / 180, el = el_deg * pi / 180;
     s.direction_to_source = {std::cos(el) * std::sin(az), std::cos(el) * std::cos(az), std::sin(el)};
     s.range_m = 20'200'000.0;
     s.frequency_hz = kF;
@@ -75,12 +45,7 @@ Source plane_wave(double az_deg, double el_deg, Source::Polarization pol = Sourc
 }
 
 Source point_source(Vec3 p, Source::Polarization pol = Source::Polarization::vertical) {
-    Source s;
-    s.kind = Source::Kind::point;
-    s.position = p;
-    s.frequency_hz = kF;
-    s.polarization = pol;
-    return s;
+    return fixtures::point_source(p, kF, pol);
 }
 
 /// Reference Fresnel coefficients, written out here from ITU-R P.2040-3 eqs. 31a/31b (θ from the normal).
@@ -96,8 +61,8 @@ Complex ref_gamma_tm(Complex eta, double cos_t) {
 const Complex kEtaGround{14.33347930097723, -0.8379487069108071};
 const Complex kEtaConcrete{5.24, -0.7523825890220421};
 
-double lambda() { return kC / kF; }
-double k0() { return 2 * kPi / lambda(); }
+double lambda() { return speed_of_light_m_s / kF; }
+double k0() { return 2 * pi / lambda(); }
 
 const Path* find_path(const ReceiverResult& r, PathType type, std::uint32_t tri_min = 0, std::uint32_t tri_max = ~0u) {
     for (const Path& p : r.paths)
@@ -109,7 +74,7 @@ const Path* find_path(const ReceiverResult& r, PathType type, std::uint32_t tri_
 
 TEST_CASE("free-space path gain is Friis", "[raytrace][tracer]") {
     // λ = 0.190294 m at 1.57542 GHz; d = 1000 m: 20·log10(λ/(4π·1000)).
-    CHECK(free_space_path_gain_db(1000, kF) == Approx(20 * std::log10(0.19029367279836487 / (4 * kPi * 1000))));
+    CHECK(free_space_path_gain_db(1000, kF) == Approx(20 * std::log10(0.19029367279836487 / (4 * pi * 1000))));
     CHECK(free_space_path_gain_db(1000, kF) == Approx(-96.3949).margin(1e-3));
 }
 
@@ -180,13 +145,13 @@ TEST_CASE("point source and one wall: image method by hand", "[raytrace][tracer]
         CHECK(refl->interaction.y == Approx(8.0 / 3.0).epsilon(1e-12));
         CHECK(refl->interaction.z == Approx(5.0).epsilon(1e-12));
         CHECK(refl->length_m == Approx(L).epsilon(1e-12));
-        CHECK(refl->excess_delay_s == Approx((L - d) / kC).epsilon(1e-9));
+        CHECK(refl->excess_delay_s == Approx((L - d) / speed_of_light_m_s).epsilon(1e-9));
         const Complex gamma = pol == Source::Polarization::vertical ? ref_gamma_te(kEtaConcrete, cos_i)
                                                                     : ref_gamma_tm(kEtaConcrete, cos_i);
-        const Complex expected = gamma * lambda() / (4 * kPi * L) * std::exp(Complex(0, -k0() * L));
+        const Complex expected = gamma * lambda() / (4 * pi * L) * std::exp(Complex(0, -k0() * L));
         CHECK(refl->amplitude.real() == Approx(expected.real()).epsilon(1e-9));
         CHECK(refl->amplitude.imag() == Approx(expected.imag()).epsilon(1e-9));
-        const Complex los = lambda() / (4 * kPi * d) * std::exp(Complex(0, -k0() * d));
+        const Complex los = lambda() / (4 * pi * d) * std::exp(Complex(0, -k0() * d));
         CHECK(r[0].path_gain_db == Approx(10 * std::log10(std::norm(los + expected))).epsilon(1e-9));
     }
     // Behind the wall: no reflection (the wall reflects on its front side only), no LOS.
@@ -210,7 +175,7 @@ TEST_CASE("plane wave over flat ground: two-ray closed form, TM for vertical, TE
     MeshBuilder b;
     b.ground(2000);
     const RayScene scene = make_scene(b);
-    const double el = 30 * kPi / 180, h = 1.5;
+    const double el = 30 * pi / 180, h = 1.5;
     const Vec3 rx{3, -7, h};
     // Two-ray model (e.g. Rappaport eq. 4.50 with the P.2040-3 eq. 31 coefficients): the reflected ray travels
     // 2h·sin(el) farther; |E| = |1 + Γ(θ)·e^{−j·2k·h·sin el}|·λ/(4πR), θ = 90° − el from the normal.
@@ -218,8 +183,8 @@ TEST_CASE("plane wave over flat ground: two-ray closed form, TM for vertical, TE
     const Complex g_te = ref_gamma_te(kEtaGround, std::sin(el));
     const Complex phase = std::exp(Complex(0, -2 * k0() * h * std::sin(el)));
     const double R = 20'200'000.0;
-    const double tm_db = 20 * std::log10(std::abs(1.0 + g_tm * phase) * lambda() / (4 * kPi * R));
-    const double te_db = 20 * std::log10(std::abs(1.0 + g_te * phase) * lambda() / (4 * kPi * R));
+    const double tm_db = 20 * std::log10(std::abs(1.0 + g_tm * phase) * lambda() / (4 * pi * R));
+    const double te_db = 20 * std::log10(std::abs(1.0 + g_te * phase) * lambda() / (4 * pi * R));
     REQUIRE(std::abs(tm_db - te_db) > 1.0);  // the test can tell them apart
 
     const Source v = plane_wave(40, 30, Source::Polarization::vertical);
@@ -238,8 +203,8 @@ TEST_CASE("plane wave over flat ground: two-ray closed form, TM for vertical, TE
     CHECK(refl->interaction.x == Approx(rx.x + 3 * u.x).epsilon(1e-9));
     CHECK(refl->interaction.y == Approx(rx.y + 3 * u.y).epsilon(1e-9));
     CHECK(refl->interaction.z == Approx(0).margin(1e-9));
-    CHECK(refl->excess_delay_s == Approx(2 * h * std::sin(el) / kC).epsilon(1e-6));
-    const Complex expected = g_tm * lambda() / (4 * kPi * R) * phase *
+    CHECK(refl->excess_delay_s == Approx(2 * h * std::sin(el) / speed_of_light_m_s).epsilon(1e-6));
+    const Complex expected = g_tm * lambda() / (4 * pi * R) * phase *
                              std::exp(Complex(0, k0() * dot(u, rx)));  // phase referenced to the origin
     CHECK(refl->amplitude.real() == Approx(expected.real()).epsilon(1e-6));
     CHECK(refl->amplitude.imag() == Approx(expected.imag()).epsilon(1e-6));
@@ -265,10 +230,10 @@ TEST_CASE("point source over flat ground: image method, TM for vertical, TE for 
         CHECK(refl->length_m == Approx(L).epsilon(1e-12));
         const Complex g = pol == Source::Polarization::vertical ? ref_gamma_tm(kEtaGround, 32 / L)
                                                                 : ref_gamma_te(kEtaGround, 32 / L);
-        const Complex expected = g * lambda() / (4 * kPi * L) * std::exp(Complex(0, -k0() * L));
+        const Complex expected = g * lambda() / (4 * pi * L) * std::exp(Complex(0, -k0() * L));
         CHECK(refl->amplitude.real() == Approx(expected.real()).epsilon(1e-9));
         CHECK(refl->amplitude.imag() == Approx(expected.imag()).epsilon(1e-9));
-        const Complex los = lambda() / (4 * kPi * d) * std::exp(Complex(0, -k0() * d));
+        const Complex los = lambda() / (4 * pi * d) * std::exp(Complex(0, -k0() * d));
         CHECK(r[0].path_gain_db == Approx(10 * std::log10(std::norm(los + expected))).epsilon(1e-9));
     }
 }
@@ -277,7 +242,7 @@ TEST_CASE("plane wave over tilted ground: the fixed-point search finds the exact
           "[raytrace][tracer][reflection]") {
     // A plane tilted 10° about the x axis: z = y·tan 10°, normal (0, −sin 10°, cos 10°).
     MeshBuilder b;
-    const double t = std::tan(10 * kPi / 180), L = 500;
+    const double t = std::tan(10 * pi / 180), L = 500;
     b.quad({-L, -L, -L * t}, {L, -L, -L * t}, {L, L, L * t}, {-L, L, L * t}, SurfaceKind::terrain, 0);
     const RayScene scene = make_scene(b);
     for (double az : {200.0, 180.0}) {
@@ -286,7 +251,7 @@ TEST_CASE("plane wave over tilted ground: the fixed-point search finds the exact
         const auto r = trace(scene, src, {rx}, TraceOptions{});
         const Path* refl = find_path(r[0], PathType::reflection);
         REQUIRE(refl != nullptr);
-        const double s10 = std::sin(10 * kPi / 180), c10 = std::cos(10 * kPi / 180);
+        const double s10 = std::sin(10 * pi / 180), c10 = std::cos(10 * pi / 180);
         const Vec3 n{0, -s10, c10};
         const Vec3 ki = -1.0 * src.direction_to_source;
         const Vec3 kr = ki - 2 * dot(ki, n) * n;
@@ -300,7 +265,7 @@ TEST_CASE("plane wave over tilted ground: the fixed-point search finds the exact
             const Complex g = ref_gamma_tm(kEtaGround, -dot(ki, n));
             const double L = src.range_m - dot(src.direction_to_source, spec) + norm(rx - spec);
             const Complex expected =
-                g * lambda() / (4 * kPi * src.range_m) * std::exp(Complex(0, -k0() * (L - src.range_m)));
+                g * lambda() / (4 * pi * src.range_m) * std::exp(Complex(0, -k0() * (L - src.range_m)));
             CHECK(refl->amplitude.real() == Approx(expected.real()).epsilon(1e-6));
             CHECK(refl->amplitude.imag() == Approx(expected.imag()).epsilon(1e-6));
         }
@@ -327,7 +292,7 @@ TEST_CASE("plane wave: ground and wall reflections, blocked legs", "[raytrace][t
     CHECK(wall->interaction.y == Approx(spec.y).epsilon(1e-9));
     CHECK(wall->interaction.z == Approx(spec.z).epsilon(1e-9));
     CHECK(wall->length_m == Approx(src.range_m - dot(u, spec) + norm(rx - spec)).epsilon(1e-12));
-    CHECK(std::abs(wall->amplitude) <= lambda() / (4 * kPi * src.range_m));
+    CHECK(std::abs(wall->amplitude) <= lambda() / (4 * pi * src.range_m));
     const Path* ground = find_path(r[0], PathType::reflection, 0, 1);
     REQUIRE(ground != nullptr);
     CHECK(ground->interaction.z == Approx(0).margin(1e-9));
@@ -500,6 +465,45 @@ TEST_CASE("results do not depend on the thread count", "[raytrace][tracer][deter
         }
         CHECK(mismatches == 0);
         CHECK(walls > 0);  // the scene exercises the wall search
+    }
+}
+
+TEST_CASE("parallel_sort (the candidate indices' sort): sorted, and ties in one order for any thread count",
+          "[raytrace][determinism]") {
+    std::uint64_t state = 12345;
+    auto next = [&] {
+        state = state * 6364136223846793005ull + 1442695040888963407ull;   // Knuth's MMIX LCG
+        return state >> 11;
+    };
+    // Around the run length (2^14) and over several merge rounds.
+    for (std::size_t n : {0, 1, 1000, 16384, 16385, 100000, 300001}) {
+        INFO("n = " << n);
+        std::vector<std::uint64_t> keys(n);
+        for (auto& k : keys) k = next();
+        std::vector<std::uint64_t> sorted = keys;
+        std::sort(sorted.begin(), sorted.end());
+        // (key with many ties, original position), compared on the key only.
+        using Tied = std::pair<std::uint64_t, std::size_t>;
+        std::vector<Tied> tied(n);
+        for (std::size_t i = 0; i < n; ++i) tied[i] = {keys[i] % 97, i};
+        std::vector<Tied> tied_sorted = tied;
+        std::sort(tied_sorted.begin(), tied_sorted.end());
+        const auto by_key = [](const Tied& a, const Tied& b) { return a.first < b.first; };
+        std::vector<Tied> tied_one_thread;
+        for (int threads : {1, 2, 3, 0}) {
+            INFO("threads = " << threads);
+            std::vector<std::uint64_t> k = keys;
+            parallel_sort(k, threads);
+            CHECK(k == sorted);
+            std::vector<Tied> t = tied;
+            parallel_sort(t, threads, by_key);
+            CHECK(std::is_sorted(t.begin(), t.end(), by_key));
+            std::vector<Tied> t_full = t;
+            std::sort(t_full.begin(), t_full.end());
+            CHECK(t_full == tied_sorted);   // a permutation of the input
+            if (threads == 1) tied_one_thread = t;
+            else CHECK(t == tied_one_thread);
+        }
     }
 }
 

@@ -17,7 +17,7 @@ struct Hit {
 };
 
 /// Owns an Embree device and scene built from a TriangleMesh. Queries are thread-safe.
-/// Embree sees float copies of the local-frame vertices (keep the mesh near the local origin, STYLE.md §4) and a
+/// Embree sees float copies of the local-frame vertices (keep the mesh near the local origin: float spacing grows with the coordinates) and a
 /// robust (watertight) build. The mesh is referenced, not copied: it must outlive the RayScene.
 class RayScene {
 public:

@@ -65,6 +65,7 @@
 #include <string>
 #include <vector>
 
+#include "umbra/base/constants.hpp"
 #include "umbra/base/vec.hpp"
 #include "umbra/raytrace/scene.hpp"
 
@@ -121,9 +122,9 @@ struct ReceiverResult {
     bool los = false;
     std::vector<Path> paths;           ///< LOS first, then the gentle-surface reflection, then walls by triangle,
                                        ///< then higher orders by chain, then diffraction by edge
-    double path_gain_db = -300;        ///< 10·log10(|Σ co-polar amplitudes|²); −300 when no path
-    double power_dbm = -300;           ///< eirp + path gain
-    double cross_path_gain_db = -300;  ///< 10·log10(|Σ cross-polar amplitudes|²)
+    double path_gain_db = no_path_db;        ///< 10·log10(|Σ co-polar amplitudes|²), at least no_path_db (no path)
+    double power_dbm = no_path_db;           ///< EIRP + path gain [dBm]; no_path_db when no path
+    double cross_path_gain_db = no_path_db;  ///< 10·log10(|Σ cross-polar amplitudes|²), at least no_path_db
     double rms_delay_spread_s = 0;     ///< power-weighted (co + cross, per path) RMS spread of the path delays
     int strongest_path = -1;           ///< index into paths of the largest |co|² + |cross|²; −1 when none
                                        ///< (or when the paths are not kept)
@@ -134,7 +135,7 @@ struct TraceOptions {
     bool reflections = true;
     /// Reflection candidates farther than this from the receiver (horizontal distance) are not considered.
     double max_reflection_distance_m = 500;
-    int threads = 0;                   ///< 0: all hardware threads
+    int threads = 0;                   ///< workers (umbra::thread_count): > 0 that many, ≤ 0 every core
     /// Highest number of specular reflections per path, [1, 6]. 1: the first-order search above only.
     int max_reflection_order = 1;
     /// First-order UTD edge diffraction (and R-D, D-R when `diffraction_with_reflection`).
@@ -180,7 +181,7 @@ void trace(const RayScene& scene, const Source& source, const std::vector<Vec3>&
 /// without a ReceiverResult (and its path list) per receiver.
 struct Coverage {
     std::vector<std::uint8_t> los;           ///< 1: line of sight
-    std::vector<double> path_gain_db;        ///< as ReceiverResult::path_gain_db (−300 when no path)
+    std::vector<double> path_gain_db;        ///< as ReceiverResult::path_gain_db (no_path_db when no path)
     std::vector<double> cross_path_gain_db;  ///< as ReceiverResult::cross_path_gain_db
 };
 

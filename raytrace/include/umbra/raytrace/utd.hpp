@@ -21,7 +21,7 @@ struct WedgeFaces {
     std::complex<double> rn_soft = -1, rn_hard = 1;   ///< face n at incidence nπ − φ
 };
 
-/// Wedge diffraction coefficients (K-P 1974 eq. 25 / McNamara et al. eq. 4.XX; Luebbers 1984 eq. 4):
+/// Wedge diffraction coefficients (K-P 1974 eq. 25; Luebbers 1984 eq. 4):
 ///   D = −e^{−jπ/4}/(2n√(2πk)·sinβ₀) · [cot((π+(φ−φ'))/2n)·F(kLa⁺(φ−φ')) + cot((π−(φ−φ'))/2n)·F(kLa⁻(φ−φ'))
 ///        + R_n·cot((π+(φ+φ'))/2n)·F(kLa⁺(φ+φ')) + R_0·cot((π−(φ+φ'))/2n)·F(kLa⁻(φ+φ'))]
 /// with a^±(β) = 2cos²((2nπN^± − β)/2), N^± the integers nearest (β ± π)/(2πn). For a perfect conductor R = ∓1
