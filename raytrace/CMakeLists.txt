@@ -9,4 +9,5 @@ add_library(umbra_raytrace
 )
 add_library(umbra::raytrace ALIAS umbra_raytrace)
 target_include_directories(umbra_raytrace PUBLIC include PRIVATE src)
+# TBB: thread-local storage only (tbb::enumerable_thread_specific); the work runs on umbra::parallel_for.
 target_link_libraries(umbra_raytrace PUBLIC umbra::base PRIVATE embree TBB::tbb umbra::warnings)

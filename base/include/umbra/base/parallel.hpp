@@ -38,7 +38,8 @@ int max_workers(int threads);
 
 /// Sorts `v` by `less` (a strict weak order) on up to thread_count(threads) workers. The order of elements that
 /// compare equal does not depend on the thread count either: runs of a fixed length are sorted (std::sort), then
-/// merged pairwise and stably, in rounds. Needs T default-constructible (a buffer of v.size() elements).
+/// merged pairwise and stably in rounds, each merge cut into pieces of the run length at fixed output positions.
+/// Needs T default-constructible (a buffer of v.size() elements).
 template <class T, class Less = std::less<T>>
 void parallel_sort(std::vector<T>& v, int threads, Less less = Less{}) {
     constexpr std::size_t run = std::size_t(1) << 14;
@@ -47,21 +48,39 @@ void parallel_sort(std::vector<T>& v, int threads, Less less = Less{}) {
         std::sort(v.begin(), v.end(), less);
         return;
     }
-    parallel_for_each_index((n + run - 1) / run, threads, [&](std::size_t r) {
+    const std::size_t pieces = (n + run - 1) / run;
+    parallel_for_each_index(pieces, threads, [&](std::size_t r) {
         std::sort(v.begin() + std::ptrdiff_t(r * run), v.begin() + std::ptrdiff_t(std::min(n, (r + 1) * run)), less);
     });
     std::vector<T> buffer(n);
-    std::vector<T>* from = &v;
-    std::vector<T>* to = &buffer;
+    T* from = v.data();
+    T* to = buffer.data();
     for (std::size_t width = run; width < n; width *= 2) {
-        parallel_for_each_index((n + 2 * width - 1) / (2 * width), threads, [&](std::size_t pair) {
-            const auto at = [&](std::vector<T>* w, std::size_t i) { return w->begin() + std::ptrdiff_t(i); };
-            const std::size_t a = pair * 2 * width, m = std::min(n, a + width), e = std::min(n, a + 2 * width);
-            std::merge(at(from, a), at(from, m), at(from, m), at(from, e), at(to, a), less);
+        // Output piece p lies in one merge (2·width is a multiple of the run length): a = [a0, m), b = [m, e).
+        parallel_for_each_index(pieces, threads, [&](std::size_t p) {
+            const std::size_t a0 = p * run / (2 * width) * (2 * width);
+            const std::size_t m = std::min(n, a0 + width), e = std::min(n, a0 + 2 * width);
+            const T* a = from + a0;
+            const T* b = from + m;
+            const std::size_t na = m - a0, nb = e - m;
+            // Elements of a among the first k of the stable merge (a first on ties): the smallest i with
+            // b[k − i − 1] < a[i] (merge path).
+            const auto from_a = [&](std::size_t k) {
+                std::size_t lo = k > nb ? k - nb : 0, hi = std::min(k, na);
+                while (lo < hi) {
+                    const std::size_t i = lo + (hi - lo) / 2;
+                    if (less(b[k - i - 1], a[i])) hi = i;
+                    else lo = i + 1;
+                }
+                return lo;
+            };
+            const std::size_t k0 = p * run - a0, k1 = std::min(n, (p + 1) * run) - a0;
+            const std::size_t i0 = from_a(k0), i1 = from_a(k1);
+            std::merge(a + i0, a + i1, b + (k0 - i0), b + (k1 - i1), to + a0 + k0, less);
         });
         std::swap(from, to);
     }
-    if (from != &v) v.swap(buffer);
+    if (from != v.data()) v.swap(buffer);
 }
 
 }  // namespace umbra

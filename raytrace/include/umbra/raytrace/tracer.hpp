@@ -36,7 +36,7 @@
 // Multipath (max_reflection_order ≥ 2, diffraction)
 // - Faces: coplanar triangles sharing edges are merged into planar faces. Multi-bounce chains use only faces of at
 //   least `min_face_area_m2` (terrain facets of a DEM take part in first-order reflection only).
-// - Candidate chains (sequences of faces): every chain up to the order in small scenes (≤ kExhaustiveFaces eligible
+// - Candidate chains (sequences of faces): every chain up to the order in small scenes (≤ 64 eligible
 //   faces); otherwise discovered by shooting rays from the source (spacing `sbr_spacing_m`) and recording the face
 //   sequences they follow, each registered in the 2-D cells its rays cross. Every candidate is then made exact by
 //   the image method (double) and validated: each point inside its face, on the front side, each leg unoccluded.
