@@ -13,7 +13,6 @@
 namespace umbra::raytrace {
 namespace {
 
-
 Vec3 tri_normal(const TriangleMesh& m, std::uint32_t t) {
     const auto& tr = m.triangles[t];
     const Vec3 n = cross(m.vertices[tr[1]] - m.vertices[tr[0]], m.vertices[tr[2]] - m.vertices[tr[0]]);
