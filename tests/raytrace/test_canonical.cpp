@@ -174,7 +174,8 @@ TEST_CASE("canonical wall_reflection: Fresnel to 1e-6, RHCP co/cross fractions",
             const double scale = speed_of_light_m_s / 2.4e9 / (4 * kPi * r.src.range_m);
             for (const auto& p : r.res[0].paths)
                 if (p.type == raytrace::PathType::reflection) {
-                    const Complex ph = std::polar(scale, -2 * kPi * 2.4e9 / speed_of_light_m_s * (p.length_m - r.src.range_m));
+                    const double k = 2 * kPi * 2.4e9 / speed_of_light_m_s;
+                    const Complex ph = std::polar(scale, -k * (p.length_m - r.src.range_m));
                     return std::make_pair(p.amplitude / ph, p.amplitude_cross / ph);
                 }
             return std::make_pair(Complex(NAN), Complex(NAN));

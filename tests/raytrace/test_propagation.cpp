@@ -319,7 +319,8 @@ TEST_CASE("wall reflection: Fresnel TE/TM to 1e-6 and circular handedness", "[ra
             const auto r = trace(scene, src, {R}, TraceOptions{});
             for (const Path& p : r[0].paths)
                 if (p.type == PathType::reflection) {
-                    const Complex phase = std::polar(1.0, -2 * kPi * f / speed_of_light_m_s * (p.length_m - src.range_m));
+                    const double k = 2 * kPi * f / speed_of_light_m_s;
+                    const Complex phase = std::polar(1.0, -k * (p.length_m - src.range_m));
                     return std::make_pair(p.amplitude / (scale * phase), p.amplitude_cross / (scale * phase));
                 }
             return std::make_pair(Complex(NAN), Complex(NAN));

@@ -60,7 +60,8 @@ struct Context {
     double lambda = 0, k = 0;
     Source::Polarization tx_pol = Source::Polarization::vertical, rx_pol = Source::Polarization::vertical;
     const SteepIndex* steep = nullptr;   // first-order walls
-    double los_co_db = 0, los_cross_db = no_path_db, los_plane_fs_db = 0;   // LOS polarization match |p_rx*·p_tx|², |p_⊥*·p_tx|² [dB]
+    // LOS polarization match |p_rx*·p_tx|², |p_⊥*·p_tx|² [dB]; plane wave: free-space gain at range_m [dB].
+    double los_co_db = 0, los_cross_db = no_path_db, los_plane_fs_db = 0;
 
     // Multipath (built when max_reflection_order ≥ 2 or diffraction).
     PlanarFaces faces;

@@ -17,8 +17,9 @@ struct Hit {
 };
 
 /// Owns an Embree device and scene built from a TriangleMesh. Queries are thread-safe.
-/// Embree sees float copies of the local-frame vertices (keep the mesh near the local origin: float spacing grows with the coordinates) and a
-/// robust (watertight) build. The mesh is referenced, not copied: it must outlive the RayScene.
+/// Embree sees float copies of the local-frame vertices (keep the mesh near the local origin: float spacing grows
+/// with the coordinates) and a robust (watertight) build. The mesh is referenced, not copied: it must outlive the
+/// RayScene.
 class RayScene {
 public:
     /// `material_of_triangle[t]` indexes `materials`. Throws InputError when the sizes or indices disagree,
