@@ -58,6 +58,10 @@ int worker_index() {
     return i < 0 ? 0 : i;
 }
 
-int max_workers(int threads) { return thread_count(threads); }
+int max_workers(int threads) {
+    // A parallel_for with threads > 0 runs in its own arena of thread_count(threads) slots; with threads ≤ 0, or on
+    // its serial path, the body runs in the caller's arena, whose slots may be more (a nested call).
+    return std::max(thread_count(threads), tbb::this_task_arena::max_concurrency());
+}
 
 }  // namespace umbra

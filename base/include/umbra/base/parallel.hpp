@@ -33,7 +33,8 @@ void parallel_invoke(const std::function<void()>& a, const std::function<void()>
 /// buffers; 0 outside of one.
 int worker_index();
 
-/// Number of distinct worker_index() values a call made with `threads` can see, to size per-worker scratch arrays.
+/// An upper bound of worker_index() + 1 inside a parallel_for(…, threads, …) started from the calling context (also
+/// on its serial path and when nested), to size per-worker scratch arrays.
 int max_workers(int threads);
 
 /// Sorts `v` by `less` (a strict weak order) on up to thread_count(threads) workers. The order of elements that
