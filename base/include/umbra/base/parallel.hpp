@@ -29,7 +29,7 @@ void parallel_for_each_index(std::size_t n, int threads, const std::function<voi
 /// exception.
 void parallel_invoke(const std::function<void()>& a, const std::function<void()>& b, int threads = 0);
 
-/// Index of the calling worker in [0, thread_count(threads)) inside a parallel_for body, for per-worker scratch
+/// Index of the calling worker in [0, max_workers(threads)) inside a parallel_for body, for per-worker scratch
 /// buffers; 0 outside of one.
 int worker_index();
 
