@@ -3,6 +3,11 @@
 add_library(umbra_modeling
   src/terrain.cpp
   src/buildings.cpp
+  src/building_rings.cpp
+  src/building_blocks.cpp
+  src/building_placement.cpp
+  src/building_terrain_cut.cpp
+  src/building_extrusion.cpp
   src/mesh_checks.cpp
   src/primitives.cpp
   src/slices/model.cpp

@@ -8,26 +8,12 @@
 #include <numeric>
 #include <sstream>
 
+#include "umbra/base/union_find.hpp"
+
 namespace umbra::modeling {
 namespace {
 
 constexpr std::size_t max_problems = 20;
-
-struct UnionFind {
-    std::vector<std::uint32_t> parent;
-    explicit UnionFind(std::size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0u); }
-    std::uint32_t find(std::uint32_t x) {
-        while (parent[x] != x) {
-            parent[x] = parent[parent[x]];
-            x = parent[x];
-        }
-        return x;
-    }
-    void unite(std::uint32_t a, std::uint32_t b) {
-        a = find(a), b = find(b);
-        if (a != b) parent[std::max(a, b)] = std::min(a, b);
-    }
-};
 
 struct HalfEdge {
     std::uint64_t key;     // (min vertex << 32) | max vertex
@@ -162,7 +148,7 @@ MeshReport check_mesh(const TriangleMesh& mesh, double t_junction_tolerance_m) {
 
     // 3. Boundary loops: connected components of the boundary-edge graph.
     for (std::size_t v = 0; v < nv; ++v)
-        if (on_boundary[v] && boundary_uf.find(std::uint32_t(v)) == v) ++r.boundary_loops;
+        if (on_boundary[v] && boundary_uf.find(v) == v) ++r.boundary_loops;
 
     // 4. Vertex fans: the corners of a vertex joined across its interior edges must form one component.
     {
@@ -173,7 +159,7 @@ MeshReport check_mesh(const TriangleMesh& mesh, double t_junction_tolerance_m) {
             for (int k = 0; k < 3; ++k) {
                 const std::uint32_t v = tri[k];
                 if (v >= nv) continue;
-                const std::uint32_t root = corners.find(std::uint32_t(3 * t + k));
+                const std::uint32_t root = std::uint32_t(corners.find(3 * t + k));
                 if (first_root[v] == ~0u) first_root[v] = root;
                 else if (first_root[v] != root && !flagged[v]) {
                     flagged[v] = 1;
