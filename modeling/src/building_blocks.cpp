@@ -39,6 +39,26 @@ Vec2 interior_probe(const Candidate& c) {
     return probes.empty() ? c.rings[0][0] : probes[0];
 }
 
+// `r` with every one of `points` that lies within `eps_m` of the inside of one of its edges inserted into that edge,
+// in order along it (a point equal to the vertex before it is not repeated).
+Ring with_points_on_edges(const Ring& r, const std::vector<Vec2>& points, double eps_m) {
+    Ring out;
+    for (std::size_t i = 0; i < r.size(); ++i) {
+        const Vec2 a = r[i], e = r[(i + 1) % r.size()];
+        out.push_back(a);
+        std::vector<std::pair<double, Vec2>> on;
+        for (const Vec2& p : points) {
+            if (same_xy(p, a) || same_xy(p, e) || point_segment_distance(p, a, e) >= eps_m) continue;
+            const double t = dot(p - a, e - a) / dot(e - a, e - a);
+            if (t > 0 && t < 1) on.emplace_back(t, p);
+        }
+        std::sort(on.begin(), on.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+        for (const auto& [t, p] : on)
+            if (!same_xy(out.back(), p)) out.push_back(p);
+    }
+    return out;
+}
+
 // Makes the cells' outline vertices the block's own: a cell vertex within 1e-7 m of a block vertex becomes it bit for
 // bit, and a cell vertex on a block edge (where a step wall meets the outline, when the union dropped the member's
 // corner there) is inserted into the block's ring, so that the outer walls are split there and meet the step wall
@@ -53,44 +73,15 @@ void attach_cells_to_outline(Candidate& b) {
         for (const auto& r : b.rings)
             for (const auto& q : r)
                 if (norm(*p - q) < eps_m) *p = q;
-    for (auto& r : b.rings) {
-        Ring out;
-        for (std::size_t i = 0; i < r.size(); ++i) {
-            const Vec2 a = r[i], e = r[(i + 1) % r.size()];
-            out.push_back(a);
-            std::vector<std::pair<double, Vec2>> on;
-            for (const Vec2* p : cell_points) {
-                if (same_xy(*p, a) || same_xy(*p, e) || point_segment_distance(*p, a, e) >= eps_m) continue;
-                const double t = dot(*p - a, e - a) / dot(e - a, e - a);
-                if (t > 0 && t < 1) on.emplace_back(t, *p);
-            }
-            std::sort(on.begin(), on.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
-            for (const auto& [t, p] : on)
-                if (!same_xy(out.back(), p)) out.push_back(p);
-        }
-        r = std::move(out);
-    }
+    std::vector<Vec2> cell_xy;
+    for (const Vec2* p : cell_points) cell_xy.push_back(*p);
+    for (auto& r : b.rings) r = with_points_on_edges(r, cell_xy, eps_m);
     // And the other way round: a block vertex on a cell edge (a corner the cell's ring passes straight through)
     // becomes a vertex of that cell, so that the cell follows it when the outline is moved off the grid's lines.
+    std::vector<Vec2> outline_xy;
+    for (const auto& r : b.rings) outline_xy.insert(outline_xy.end(), r.begin(), r.end());
     for (auto& c : b.cells)
-        for (auto& r : c.rings) {
-            Ring out;
-            for (std::size_t i = 0; i < r.size(); ++i) {
-                const Vec2 a = r[i], e = r[(i + 1) % r.size()];
-                out.push_back(a);
-                std::vector<std::pair<double, Vec2>> on;
-                for (const auto& br : b.rings)
-                    for (const Vec2& p : br) {
-                        if (same_xy(p, a) || same_xy(p, e) || point_segment_distance(p, a, e) >= eps_m) continue;
-                        const double t = dot(p - a, e - a) / dot(e - a, e - a);
-                        if (t > 0 && t < 1) on.emplace_back(t, p);
-                    }
-                std::sort(on.begin(), on.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
-                for (const auto& [t, p] : on)
-                    if (!same_xy(out.back(), p)) out.push_back(p);
-            }
-            r = std::move(out);
-        }
+        for (auto& r : c.rings) r = with_points_on_edges(r, outline_xy, eps_m);
 }
 
 }  // namespace
