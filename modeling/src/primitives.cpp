@@ -1,15 +1,14 @@
-// Canonical-scene primitives (see primitives.hpp).
+// Canonical-scene primitives: analytic quads and solids appended to a mesh as triangles.
 #include "umbra/modeling/primitives.hpp"
 
 #include <cmath>
 #include <string>
 
+#include "umbra/base/constants.hpp"
 #include "umbra/base/error.hpp"
 
 namespace umbra::modeling {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 std::uint32_t add_vertex(TriangleMesh& m, const Vec3& p) {
     m.vertices.push_back(p);
@@ -84,7 +83,7 @@ std::size_t add_wedge(TriangleMesh& m, double x, double y, double z0, double z1,
     double span = std::fmod(a1_deg - a0_deg + 720.0, 360.0);
     if (!(span > 0 && span < 180)) throw InputError("wedge", "interior angle " + std::to_string(span) + "° is not in (0, 180)");
     if (!(z0 < z1) || !(length > 0)) throw InputError("wedge", "needs z0 < z1 and length > 0");
-    const double a0 = a0_deg * kPi / 180, a1 = a1_deg * kPi / 180;
+    const double a0 = a0_deg * pi / 180, a1 = a1_deg * pi / 180;
     const Vec3 e0{x, y, z0}, e1{x, y, z1};
     const Vec3 p0{x + length * std::cos(a0), y + length * std::sin(a0), z0}, p1{x + length * std::cos(a1), y + length * std::sin(a1), z0};
     const Vec3 q0{p0.x, p0.y, z1}, q1{p1.x, p1.y, z1};

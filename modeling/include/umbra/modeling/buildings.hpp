@@ -77,12 +77,11 @@ struct JoinResult {
     /// takes B's roof (9 m)" — or "(both 6 m)".
     std::vector<std::string> overlaps;
     /// Blocks of different heights whose roof could not be split into consistent cells (why: cell edges crossing
-    /// after the outline was moved off the grid's lines, cells thinner than 1e-6 m, ...); they got one flat roof at
-    /// the tallest member's height, as before stepped roofs. None on the OSM samples; ~8% of the stepped blocks of
-    /// the fuzz test (random overlapping stars, a third of their vertices on grid lines).
+    /// after the outline was moved off the grid's lines, cells thinner than 1e-6 m, ...); each got one flat roof at
+    /// the tallest member's height. One entry per such block: "building ID: why; one flat roof at H m".
     std::vector<std::string> flat_roofed;
     std::size_t merged_groups = 0;              ///< groups of touching/overlapping footprints united into one block
-    std::size_t nudged_vertices = 0;            ///< footprint vertex moves (4–9 mm each) off grid lines and nodes
+    std::size_t nudged_vertices = 0;            ///< footprint vertex moves off grid lines and nodes (JoinOptions)
     std::size_t cut_triangles = 0;              ///< terrain triangles re-triangulated along footprint edges
     std::size_t removed_terrain_triangles = 0;  ///< terrain triangles entirely under a building
     /// Internal anomalies (CGAL added a vertex, a roof with an unexpected triangle count): never expected; each

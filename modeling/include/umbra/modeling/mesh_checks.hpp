@@ -32,8 +32,8 @@ struct MeshReport {
     std::vector<std::array<std::uint32_t, 3>> t_junction_list;
 };
 
-/// Computes the report in O(n) (half-edges bucketed by vertex, union-find fans, a uniform xy grid of vertices for
-/// T-junctions; about 0.4 s of CPU for the 1.7M triangles of Taunton). `t_junction_tolerance_m`: a vertex closer
+/// Computes the report in O(n) (half-edges bucketed by their smaller vertex, union-find over triangle corners for
+/// the fans, a uniform xy grid of vertices for T-junctions). `t_junction_tolerance_m` (metres, > 0): a vertex closer
 /// than this to the interior of an edge it is not an end of counts as a T-junction.
 MeshReport check_mesh(const TriangleMesh& mesh, double t_junction_tolerance_m = 1e-6);
 

@@ -7,10 +7,10 @@
 
 namespace umbra::modeling {
 
-/// Appends triangles to `mesh` (local frame, metres), outward-facing (counter-clockwise seen from outside), each
-/// with `kind` per triangle (walls for steep triangles, roofs for the others when `kind` is wall) and
-/// `building` = −1. Returns the index of the first triangle added. Preconditions (else InputError):
-/// positive sizes, non-degenerate quads.
+// Each function appends triangles to `mesh` (local frame, metres; its own vertices, none shared with earlier
+// triangles), outward-facing (counter-clockwise seen from outside), with building = −1 and kind terrain for the
+// ground, else wall where the triangle is steeper than 60° (|n_z| < 0.5·|n|) and roof otherwise. Each returns the
+// index of the first triangle it added. Preconditions (else InputError): positive sizes, non-degenerate quads.
 
 /// Flat ground z = height over [xmin, xmax] × [ymin, ymax] (two triangles, normal +z, kind terrain).
 std::size_t add_flat_ground(TriangleMesh& mesh, double xmin, double ymin, double xmax, double ymax, double height);
