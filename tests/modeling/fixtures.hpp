@@ -7,8 +7,10 @@
 #include <utility>
 #include <vector>
 
-#include "umbra/geo/raster.hpp"
 #include "umbra/base/mesh.hpp"
+#include "umbra/geo/raster.hpp"
+#include "umbra/modeling/buildings.hpp"
+#include "umbra/modeling/terrain.hpp"
 
 namespace umbra::test {
 
@@ -31,6 +33,29 @@ inline geo::ElevationGrid make_grid(int cols, int rows, double dx, double dy,
 
 /// The scene origin that puts node (0, 0) at local (0, 0): the grid's local y then runs 0, −dy, −2dy, …
 inline Vec3 origin_of(const geo::ElevationGrid& g) { return Vec3{g.node_x(0), g.node_y(0), 0}; }
+
+/// A grid with its scene origin (origin_of) and its faceted terrain (facet_grid): what join_buildings takes.
+struct GridScene {
+    geo::ElevationGrid grid;
+    Vec3 origin;
+    modeling::TerrainMesh terrain;
+};
+
+/// make_grid(cols, rows, dx, dy, f, voids), faceted with the origin at node (0, 0).
+inline GridScene grid_scene(int cols, int rows, double dx, double dy, const std::function<double(double, double)>& f,
+                            const std::vector<std::pair<int, int>>& voids = {}) {
+    GridScene s;
+    s.grid = make_grid(cols, rows, dx, dy, f, voids);
+    s.origin = origin_of(s.grid);
+    s.terrain = modeling::facet_grid(s.grid, s.origin);
+    return s;
+}
+
+/// Footprints (scene CRS) joined to the scene's terrain; a bad footprint throws unless `fail_on_bad_building` is false.
+inline modeling::JoinResult join(const GridScene& s, const std::vector<geo::Footprint>& footprints,
+                                 const modeling::JoinOptions& options = {}, bool fail_on_bad_building = true) {
+    return modeling::join_buildings(s.terrain, s.grid, footprints, options, fail_on_bad_building);
+}
 
 /// A footprint given in local coordinates (converted to scene CRS with `origin`).
 inline geo::Footprint footprint(const std::string& id, const std::vector<std::vector<Vec2>>& local_rings,

@@ -20,19 +20,17 @@ using test::rect;
 
 namespace {
 
-struct Scene {
-    geo::ElevationGrid grid;
-    Vec3 origin;
-    TerrainMesh terrain;
-};
+using Scene = test::GridScene;
 
 // 21×21 nodes, 1 m cells: local x in [0, 20], y in [-20, 0].
-Scene make_scene(const std::function<double(double, double)>& f, std::vector<std::pair<int, int>> voids = {}) {
-    Scene s;
-    s.grid = test::make_grid(21, 21, 1.0, 1.0, f, voids);
-    s.origin = test::origin_of(s.grid);
-    s.terrain = facet_grid(s.grid, s.origin);
-    return s;
+Scene make_scene(const std::function<double(double, double)>& f, const std::vector<std::pair<int, int>>& voids = {}) {
+    return test::grid_scene(21, 21, 1.0, 1.0, f, voids);
+}
+
+// Footprint "A" (outer ring `a`, height_a_m) and "B" (`b`, height_b_m) joined with the default options.
+JoinResult join_pair(const Scene& s, const std::vector<Vec2>& a, double height_a_m, const std::vector<Vec2>& b,
+                     double height_b_m) {
+    return test::join(s, {footprint("A", {a}, height_a_m, s.origin), footprint("B", {b}, height_b_m, s.origin)});
 }
 
 // A 9.4 m × 9.4 m block with a 3.5 m × 3.5 m courtyard, deliberately off the grid lines.
@@ -55,6 +53,17 @@ void check_scene(const JoinResult& j, const Scene& s, std::size_t loops) {
         if (j.mesh.kind[t] != SurfaceKind::terrain) continue;
         for (const auto& b : j.buildings) CHECK_FALSE(test::in_polygon(test::centroid_xy(j.mesh, t), b.rings));
     }
+}
+
+// The joined scene is one disk: a 2-manifold with a single boundary loop, no T-junction, every vertex used, Euler
+// characteristic 1, and the join reported no internal anomaly.
+void check_one_disk(const JoinResult& j, const MeshReport& r) {
+    CHECK(j.diagnostics.empty());
+    CHECK(r.ok());
+    CHECK(r.t_junctions == 0);
+    CHECK(r.boundary_loops == 1);
+    CHECK(r.unreferenced_vertices == 0);
+    CHECK(r.euler_characteristic == 1);
 }
 
 std::size_t roof_vertex_count(const JoinResult& j, std::int32_t b) {
@@ -132,7 +141,7 @@ void check_no_leaks(const JoinResult& j, const std::function<double(double, doub
 TEST_CASE("courtyard block on flat ground", "[modeling][buildings]") {
     const Scene s = make_scene([](double, double) { return 50.0; });
     const auto fp = footprint("7", courtyard_block(), 10.0, s.origin);
-    const JoinResult j = join_buildings(s.terrain, s.grid, {fp}, JoinOptions{}, true);
+    const JoinResult j = test::join(s, {fp});
     REQUIRE(j.buildings.size() == 1);
     CHECK(j.rejected.empty());
     check_scene(j, s, 1);  // only the terrain's outer border is open
@@ -165,7 +174,7 @@ TEST_CASE("courtyard block on sloped ground keeps the exact terrain surface", "[
     auto plane = [](double x, double y) { return 5.0 + 0.3 * x + 0.1 * y; };
     const Scene s = make_scene(plane);
     const auto rings = courtyard_block();
-    const JoinResult j = join_buildings(s.terrain, s.grid, {footprint("sloped", rings, 8.0, s.origin)}, JoinOptions{}, true);
+    const JoinResult j = test::join(s, {footprint("sloped", rings, 8.0, s.origin)});
     REQUIRE(j.buildings.size() == 1);
     check_scene(j, s, 1);
     const auto& b = j.buildings[0];
@@ -270,7 +279,7 @@ TEST_CASE("four houses around a yard unite into one block with a courtyard", "[m
         footprint("w", {rect(4.3, -12.6, 7.1, -7.4)}, 6.0, s.origin),
         footprint("e", {rect(12.2, -13.1, 15.6, -6.9)}, 8.0, s.origin),  // overlaps n and s
     };
-    const JoinResult j = join_buildings(s.terrain, s.grid, fps, JoinOptions{}, true);
+    const JoinResult j = test::join(s, fps);
     CHECK(j.rejected.empty());
     CHECK(j.merged_groups == 1);
     REQUIRE(j.buildings.size() == 1);
@@ -384,7 +393,7 @@ TEST_CASE("bad footprints are rejected with their id, or throw", "[modeling][bui
 TEST_CASE("a footprint crossing the terrain border is clipped 0.3 cell inside it", "[modeling][buildings]") {
     const Scene s = make_scene([](double x, double y) { return 10.0 + 0.3 * x - 0.2 * y; }, {});
     const auto f = footprint("edge", {rect(16.3, -6.4, 23.7, -2.3), rect(17.2, -5.1, 17.9, -3.6, false)}, 6, s.origin);
-    const JoinResult j = join_buildings(s.terrain, s.grid, {f}, JoinOptions{}, true);
+    const JoinResult j = test::join(s, {f});
     REQUIRE(j.buildings.size() == 1);
     REQUIRE(j.clipped.size() == 1);
     CHECK_THAT(j.clipped[0], Catch::Contains("building edge: clipped to the terrain border"));
@@ -439,12 +448,7 @@ TEST_CASE("Taunton: 401 real footprints joined to the 2 m DTM", "[modeling][buil
                      "block is stepped");
     for (const auto& b : j.buildings) CHECK(b.cells.empty());
     CHECK(j.flat_roofed.empty());
-    CHECK(j.diagnostics.empty());
-    CHECK(r.ok());
-    CHECK(r.t_junctions == 0);
-    CHECK(r.boundary_loops == 1);
-    CHECK(r.unreferenced_vertices == 0);
-    CHECK(r.euler_characteristic == 1);  // one disk: buildings are protrusions, not handles
+    check_one_disk(j, r);  // buildings are protrusions, not handles
     // The large majority of the 401 footprints is in the scene (alone or inside a merged block).
     CHECK(j.buildings.size() - j.merged_groups + merged_footprints + 0 >= 350);
     CHECK(join_s < 20.0);  // a few seconds in Release
@@ -475,12 +479,7 @@ TEST_CASE("Taunton with 6, 9 and 12 m houses: the stepped blocks keep the scene 
     for (const auto& p : r.problems) WARN(p);
     CHECK(stepped > 30);
     CHECK(j.flat_roofed.empty());
-    CHECK(j.diagnostics.empty());
-    CHECK(r.ok());
-    CHECK(r.t_junctions == 0);
-    CHECK(r.boundary_loops == 1);
-    CHECK(r.unreferenced_vertices == 0);
-    CHECK(r.euler_characteristic == 1);
+    check_one_disk(j, r);
     // Every roof triangle is at its cell's height, and the cells' roofs tile each block.
     for (const auto& b : j.buildings) {
         if (b.cells.empty()) continue;
@@ -596,9 +595,7 @@ TEST_CASE("OSM samples: buildings from OSM XML (GDAL's OSM driver) on a flat UTM
 TEST_CASE("two terraced houses of 6 m and 9 m: two roofs and one 3 m step wall", "[modeling][buildings][stepped]") {
     const Scene s = make_scene([](double, double) { return 20.0; });
     // Shared wall x = 9.7, y in [-12.6, -5.2] (7.4 m); every corner off the grid lines and diagonals.
-    const std::vector<geo::Footprint> fps{footprint("A", {rect(4.3, -12.6, 9.7, -5.2)}, 6.0, s.origin),
-                                          footprint("B", {rect(9.7, -12.6, 15.3, -5.2)}, 9.0, s.origin)};
-    const JoinResult j = join_buildings(s.terrain, s.grid, fps, JoinOptions{}, true);
+    const JoinResult j = join_pair(s, rect(4.3, -12.6, 9.7, -5.2), 6.0, rect(9.7, -12.6, 15.3, -5.2), 9.0);
     REQUIRE(j.buildings.size() == 1);
     CHECK(j.rejected.empty());
     CHECK(j.flat_roofed.empty());
@@ -635,9 +632,7 @@ TEST_CASE("terraced houses whose shared wall lies on a grid line: the cells foll
     const Scene s = make_scene([](double x, double y) { return 20.0 + 0.05 * x - 0.02 * y; });
     // The shared wall x = 10 is a grid line: its two ends (on the outline) are moved 4–9 mm off it, and the step wall
     // between the two roofs must move with them.
-    const std::vector<geo::Footprint> fps{footprint("A", {rect(4.3, -12.6, 10.0, -5.2)}, 6.0, s.origin),
-                                          footprint("B", {rect(10.0, -12.6, 15.3, -5.2)}, 9.0, s.origin)};
-    const JoinResult j = join_buildings(s.terrain, s.grid, fps, JoinOptions{}, true);
+    const JoinResult j = join_pair(s, rect(4.3, -12.6, 10.0, -5.2), 6.0, rect(10.0, -12.6, 15.3, -5.2), 9.0);
     REQUIRE(j.buildings.size() == 1);
     CHECK(j.flat_roofed.empty());
     CHECK(j.nudged_vertices >= 2);
@@ -679,7 +674,7 @@ TEST_CASE("an L of three houses of 6, 9 and 12 m on a slope: three roofs, two st
     const std::vector<geo::Footprint> fps{footprint("A", {rect(3.3, -8.6, 8.7, -4.45)}, 6.0, s.origin),
                                           footprint("B", {rect(8.7, -8.6, 13.35, -4.45)}, 9.0, s.origin),
                                           footprint("C", {rect(8.7, -14.6, 13.35, -8.6)}, 12.0, s.origin)};
-    const JoinResult j = join_buildings(s.terrain, s.grid, fps, JoinOptions{}, true);
+    const JoinResult j = test::join(s, fps);
     REQUIRE(j.buildings.size() == 1);
     CHECK(j.flat_roofed.empty());
     const auto& b = j.buildings[0];
@@ -729,9 +724,7 @@ TEST_CASE("an L of three houses of 6, 9 and 12 m on a slope: three roofs, two st
 TEST_CASE("overlapping footprints: the overlap takes the taller roof and is reported", "[modeling][buildings][stepped]") {
     const Scene s = make_scene([](double, double) { return 5.0; });
     // B (9 m) overlaps A (6 m) by 1.1 m × 4.3 m: B's west corners lie inside A, A's east edge crosses B.
-    const std::vector<geo::Footprint> fps{footprint("A", {rect(3.3, -10.6, 9.8, -4.4)}, 6.0, s.origin),
-                                          footprint("B", {rect(8.7, -9.4, 14.2, -5.1)}, 9.0, s.origin)};
-    const JoinResult j = join_buildings(s.terrain, s.grid, fps, JoinOptions{}, true);
+    const JoinResult j = join_pair(s, rect(3.3, -10.6, 9.8, -4.4), 6.0, rect(8.7, -9.4, 14.2, -5.1), 9.0);
     REQUIRE(j.buildings.size() == 1);
     REQUIRE(j.overlaps.size() == 1);
     CHECK_THAT(j.overlaps[0], Catch::Contains("buildings A and B overlap (4.73 m2)") && Catch::Contains("B's roof (9 m)"));
