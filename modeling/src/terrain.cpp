@@ -3,10 +3,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numeric>
 #include <sstream>
 
 #include "umbra/base/error.hpp"
+#include "umbra/base/union_find.hpp"
 
 namespace umbra::modeling {
 namespace {
@@ -42,16 +42,7 @@ Block block_corners(int c, int r) { return Block{{c, c, c + 1, c + 1}, {r, r + 1
 // coincident vertices, which no edge joins). Returns the number of vertices added.
 std::size_t split_pinch_vertices(TriangleMesh& mesh) {
     const std::size_t nt = mesh.triangles.size();
-    std::vector<std::uint32_t> parent(3 * nt);
-    std::iota(parent.begin(), parent.end(), 0u);
-    auto find = [&](std::uint32_t x) {
-        while (parent[x] != x) x = parent[x] = parent[parent[x]];
-        return x;
-    };
-    auto unite = [&](std::uint32_t a, std::uint32_t b) {
-        a = find(a), b = find(b);
-        if (a != b) parent[std::max(a, b)] = std::min(a, b);
-    };
+    UnionFind corners(3 * nt);
     struct He {
         std::uint64_t key;
         std::uint32_t corner;
@@ -73,8 +64,8 @@ std::size_t split_pinch_vertices(TriangleMesh& mesh) {
         if (he[i].key != he[i + 1].key) continue;
         const std::uint32_t lo = std::uint32_t(he[i].key >> 32), hi = std::uint32_t(he[i].key);
         const std::uint32_t t1 = he[i].corner / 3, t2 = he[i + 1].corner / 3;
-        unite(corner_of(t1, lo), corner_of(t2, lo));
-        unite(corner_of(t1, hi), corner_of(t2, hi));
+        corners.unite(corner_of(t1, lo), corner_of(t2, lo));
+        corners.unite(corner_of(t1, hi), corner_of(t2, hi));
     }
     std::vector<std::uint32_t> first_root(mesh.vertices.size(), ~0u);
     std::vector<std::pair<std::uint32_t, std::uint32_t>> extra;  // (root, new vertex), few
@@ -82,7 +73,7 @@ std::size_t split_pinch_vertices(TriangleMesh& mesh) {
     for (std::size_t t = 0; t < nt; ++t)
         for (int k = 0; k < 3; ++k) {
             std::uint32_t& v = mesh.triangles[t][k];
-            const std::uint32_t root = find(std::uint32_t(3 * t + k));
+            const std::uint32_t root = std::uint32_t(corners.find(3 * t + k));
             if (first_root[v] == ~0u) first_root[v] = root;
             if (first_root[v] == root) continue;
             auto it = std::find_if(extra.begin(), extra.end(), [&](const auto& e) { return e.first == root; });
@@ -215,10 +206,6 @@ std::optional<double> terrain_height_at(const geo::ElevationGrid& grid, const Ve
     }
     return std::nullopt;
 }
-
-}  // namespace umbra::modeling
-
-namespace umbra::modeling {
 
 geo::ElevationGrid mosaic_grids(const std::vector<geo::ElevationGrid>& tiles) {
     if (tiles.empty()) throw InputError("mosaic", "no tile to merge");
