@@ -44,13 +44,14 @@ struct CellDraft {
     double height_m = 0;
 };
 
+// A footprint, then a block of united footprints, on its way into the scene (local coordinates, metres).
 struct Candidate {
-    std::string id;
-    Rings rings;
-    double height_m = 0;
-    double area = 0;
-    Vec2 lo, hi;              // bounding box
-    std::size_t members = 1;  // footprints united into it
+    std::string id;                // footprint id, or "a+b+c" for a block
+    Rings rings;                   // outer CCW, holes CW
+    double height_m = 0;           // requested height above ground (a block: its tallest member's)
+    double area = 0;               // m², holes subtracted (compute_box)
+    Vec2 lo, hi;                   // bounding box of the outer ring (compute_box)
+    std::size_t members = 1;       // footprints united into it
     std::vector<CellDraft> cells;  // empty: one flat roof at height_m
 };
 
@@ -171,6 +172,7 @@ void nudge_and_place(std::vector<Candidate>& blocks, const Locator& loc, const J
 
 // ---- terrain cut (building_terrain_cut.cpp) and extrusion (building_extrusion.cpp)
 
+// A terrain triangle crossed by outlines: what its re-triangulation must respect.
 struct CutTriangle {
     std::vector<std::array<std::uint32_t, 2>> segments;  // footprint pieces inside it (global vertex ids)
     std::vector<std::uint32_t> points;                   // footprint vertices inside it
