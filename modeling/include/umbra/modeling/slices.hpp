@@ -11,11 +11,15 @@
 #include <string>
 #include <vector>
 
-#include "umbra/base/vec.hpp"
+#include "umbra/base/geometry2d.hpp"
 #include "umbra/base/mesh.hpp"
+#include "umbra/base/vec.hpp"
 #include "umbra/modeling/mesh_checks.hpp"
 
 namespace umbra::modeling {
+
+/// A planar region given by closed rings, each oriented with the region on its left (solids CCW, holes CW).
+using umbra::Rings;
 
 // ---------------------------------------------------------------------------------------------------------------
 // Model and readers
@@ -49,8 +53,10 @@ struct ContourStack {
 ///    "contours": [{"type", "z", "points": [[x, y, z]]}]}]}. One stack per ROI; only CLOSED_PLANAR contours.
 /// Consecutive duplicate vertices and a closing repetition are dropped. Contours of equal z form one slice.
 /// Throws InputError "file:line: ..." (text) or "file: roi/slice/contour ...: ..." (JSON) naming the value and the
-/// expectation: unreadable file, malformed numbers, a point off its contour's plane, fewer than 3 distinct vertices.
+/// expectation: unreadable file, malformed numbers, a point off its contour's plane (|z − z_contour| >
+/// 1e-3 · max(1, |z_contour|)), fewer than 3 distinct vertices, a stack without a closed contour.
 std::vector<ContourStack> read_contour_stacks(const std::string& path);
+/// The same from the file's content; `source` names it in the errors.
 std::vector<ContourStack> parse_contour_stacks(const std::string& text, const std::string& source);
 
 /// Writes a stack in the umbra text format (round-trips through parse_contour_stacks).
@@ -124,10 +130,10 @@ struct ReconstructOptions {
     bool mapping_groups = true;     ///< false: the naive baseline, one BG tiling of whole slices per slab
     bool check_self_intersection = true;
     /// Dense contours are simplified first (Douglas-Peucker, simplify_ring) at this fraction of the smaller slice
-    /// spacing next to the slice; 0 turns it off. A segmentation traced at sub-pixel steps (the prostate stack's
-    /// rectum: 3329 vertices on a 14-corner polygon, 0.02 mm apart, between 16-vertex slices 5 mm away) otherwise
-    /// gives a tiling of needles; 0.002 × 5 mm = 0.01 mm is far below any in-plane resolution. A slice whose
-    /// simplified contours would cross keeps its input contours (reported).
+    /// spacing next to the slice, in [0, 0.1]; 0 turns it off. A segmentation traced at sub-pixel steps (the
+    /// prostate stack's rectum: 3329 vertices on a 14-corner polygon, 0.02 mm apart, between 16-vertex slices 5 mm
+    /// away) otherwise gives a tiling of needles; 0.002 × 5 mm = 0.01 mm is far below any in-plane resolution. A
+    /// slice whose simplified contours would cross keeps its input contours (reported).
     double simplify_fraction = 0.002;
 };
 
@@ -162,30 +168,38 @@ struct Reconstruction {
     ReconstructReport report;
 };
 
-/// Reconstructs the closed surface bounded by the contours of `stack` (orients its contours in place).
-/// Throws InputError for bad contours (see orient_and_nest) or a stack with < 1 slice / non-increasing z.
+/// Reconstructs the closed surface bounded by the contours of `stack` (orients its contours in place, and replaces
+/// those of a slice by their simplification when it is used).
+/// Throws InputError for bad contours (see orient_and_nest), a stack with < 1 slice or non-increasing z, an option
+/// out of its range, or flat end caps on a single slice (no volume).
 Reconstruction reconstruct_surface(ContourStack& stack, const ReconstructOptions& options = {});
 
 // ---------------------------------------------------------------------------------------------------------------
 // Utilities (used by the checks and the tests)
 
-/// A planar region given by closed rings, each oriented with the region on its left (solids CCW, holes CW).
-using Rings = std::vector<std::vector<Vec2>>;
-
+/// Signed area of a ring, positive for counter-clockwise, by the trapezoid rule ½ Σ (x_j + x_i)(y_i − y_j) over the
+/// edges j → i. The orientation, nesting and overlap ratios of the reconstruction all use this form; it rounds
+/// differently from umbra::signed_area (the shoelace form), so call it qualified where both are visible.
 double signed_area(const std::vector<Vec2>& ring);
-/// Douglas-Peucker simplification of a closed ring: every dropped vertex lies within `tolerance` of the chord that
-/// replaces it; returns the ring unchanged for tolerance <= 0 or when fewer than 3 vertices would remain. The result
-/// may self-intersect where the ring passes closer than `tolerance` to itself (callers check).
-std::vector<Vec2> simplify_ring(const std::vector<Vec2>& ring, double tolerance);
+/// Douglas-Peucker simplification of a closed ring (umbra::simplify_ring): every dropped vertex lies within
+/// `tolerance` of the chord that replaces it; returns the ring unchanged for tolerance <= 0 or when fewer than 3
+/// vertices would remain. The result may self-intersect where the ring passes closer than `tolerance` to itself
+/// (callers check).
+using umbra::simplify_ring;
 /// Area of A ∩ B for two regions (boundaries split at crossings, Green's theorem on the pieces inside the other).
+/// Boundary pieces shared by A and B count once when they run the same way; 0 when either is empty.
 double region_intersection_area(const Rings& a, const Rings& b);
+/// Area of a region: the sum of the signed areas of its rings (holes, clockwise, subtract).
 double region_area(const Rings& a);
 
-/// Cuts `mesh` with the plane z = `z` and returns the section as oriented rings (region on the left).
+/// Cuts `mesh` with the plane z = `z` and returns the section as oriented rings (region on the left, for an
+/// outward-oriented closed mesh), in the mesh's local coordinates (origin not added). A vertex on the plane counts
+/// as above it; chains of fewer than 3 points are dropped.
 Rings slice_mesh(const TriangleMesh& mesh, double z);
 
-/// Writes `mesh` as PLY (binary little-endian) or OBJ, chosen by the extension (.ply, .obj); atomically (temporary
-/// file in the same folder, then rename). Throws InputError for another extension or a write failure.
+/// Writes `mesh` as PLY (binary little-endian, double coordinates) or OBJ (12 significant digits), chosen by the
+/// extension (.ply, .obj), with `mesh.origin` added to every vertex; atomically (umbra/base/files.hpp). Throws
+/// InputError for another extension or a write failure.
 void write_mesh_file(const std::string& path, const TriangleMesh& mesh);
 
 }  // namespace umbra::modeling
