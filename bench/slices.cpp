@@ -1,4 +1,4 @@
-// Slice-reconstruction benchmark (issue 5): time and peak memory for the prostate RT structure set, synthetic stacks
+// Slice-reconstruction benchmark: time and peak memory for the prostate RT structure set, synthetic stacks
 // of S slices × 50 contours (10 vertices each; S = 25, 50, 100, 200 -> 12.5k .. 100k contour vertices) and the volcano
 // contours (with the score against the grid next to a CDT TIN, and their ratio on the common nodes). Each case runs
 // in a child process so that its peak resident memory is its own.
@@ -23,6 +23,7 @@
 #include <utility>
 #include <vector>
 
+#include "umbra/geo/contours.hpp"
 #include "umbra/geo/raster.hpp"
 #include "umbra/modeling/slices.hpp"
 #include "umbra/modeling/slices_terrain.hpp"
@@ -42,7 +43,8 @@ ContourStack synthetic(int slices, int contours, int vertices) {
         sl.z = k;
         const double t = static_cast<double>(k) / std::max(1, slices - 1);
         for (int c = 0; c < contours; ++c) {
-            const double cx = 4.0 * (c % cols) + 0.4 * std::sin(7 * t + c), cy = 4.0 * (c / cols) + 0.4 * std::cos(5 * t + c);
+            const double cx = 4.0 * (c % cols) + 0.4 * std::sin(7 * t + c);
+            const double cy = 4.0 * (c / cols) + 0.4 * std::cos(5 * t + c);
             const double r = 1.0 + 0.5 * std::sin(3 * t + 0.7 * c);
             Contour con;
             con.id = "s" + std::to_string(k) + "c" + std::to_string(c);
@@ -102,13 +104,13 @@ std::string summary(const ReconstructReport& r) {
     return buf;
 }
 
-
-/// Where the volcano's error comes from (issue 5): every grid node is scored on the top-most triangle over it, and
+/// Where the volcano's error comes from: every grid node is scored on the top-most triangle over it, and
 /// the triangle is put in one category by its vertices' heights: "flat" (all three at one height), "steiner" (a
 /// vertex off every level: a Steiner point, a corner, a dome vertex), "border" (a vertex on the map rectangle),
 /// "base" (a vertex below the lowest level), "sloped" (vertices on two levels). Also counted: nodes under more than
-/// one surface height (a surface that is not a height field; the score takes the top-most). Per category: nodes, RMS, mean, max |error|, and the split of the nodes whose
-/// grid height is exactly on a 5 m level. Then an error map, one character per node (north up).
+/// one surface height (a surface that is not a height field; the score takes the top-most). Per category: nodes,
+/// RMS, mean, max |error|, and the split of the nodes whose grid height is exactly on a 5 m level. Then an error
+/// map, one character per node (north up).
 void diagnose_volcano(const TriangleMesh& m, const geo::ElevationGrid& g, const std::vector<double>& levels,
                       const MapRect& rect, const char* name) {
     auto on_level = [&](double z) {
@@ -127,7 +129,8 @@ void diagnose_volcano(const TriangleMesh& m, const geo::ElevationGrid& g, const 
         double s = 0, s2 = 0, s2_level = 0, mx = 0;
     } acc[5];
     std::string map;
-    std::FILE* dump = std::getenv("UMBRA_DIAG_DUMP") ? std::fopen((std::string(std::getenv("UMBRA_DIAG_DUMP")) + name[0] + ".txt").c_str(), "w") : nullptr;
+    const char* dump_prefix = std::getenv("UMBRA_DIAG_DUMP");
+    std::FILE* dump = dump_prefix ? std::fopen((std::string(dump_prefix) + name[0] + ".txt").c_str(), "w") : nullptr;
     std::size_t folded = 0;
     double fold_max = 0;
     for (int r = 0; r < g.rows; ++r) {
@@ -147,7 +150,8 @@ void diagnose_volcano(const TriangleMesh& m, const geo::ElevationGrid& g, const 
                 if (zt <= z) continue;
                 z = zt;
                 if (a.z == b.z && b.z == d.z) cat = 0;
-                else if (!on_level(a.z) || !on_level(b.z) || !on_level(d.z)) cat = a.z < levels.front() || b.z < levels.front() || d.z < levels.front() ? 3 : 1;
+                else if (!on_level(a.z) || !on_level(b.z) || !on_level(d.z))
+                    cat = a.z < levels.front() || b.z < levels.front() || d.z < levels.front() ? 3 : 1;
                 else if (on_border(a) || on_border(b) || on_border(d)) cat = 2;
                 else cat = 4;
             }
@@ -172,7 +176,9 @@ void diagnose_volcano(const TriangleMesh& m, const geo::ElevationGrid& g, const 
             }
             // map: category letter, upper case when |e| >= 1 m; '.' for |e| < 0.5 m
             const char letter = "fpbBs"[cat];
-            map += std::abs(e) < 0.5 ? '.' : std::abs(e) < 1 ? static_cast<char>(letter) : static_cast<char>(std::toupper(letter));
+            map += std::abs(e) < 0.5 ? '.'
+                   : std::abs(e) < 1 ? static_cast<char>(letter)
+                                     : static_cast<char>(std::toupper(letter));
         }
         map += '\n';
     }
@@ -204,7 +210,7 @@ int main(int argc, char** argv) {
     const bool diagnose = argc > 1 && std::strcmp(argv[1], "--diagnose") == 0;
     if (diagnose) {
         const std::string volcano = UMBRA_SHARED_DATA_DIR "/volcano-contours/volcano_contours_5m.geojson";
-        const auto lines = read_iso_lines(volcano);
+        const auto lines = iso_lines_from(geo::read_contour_lines(volcano, "elev"));
         const auto g = geo::read_elevation_grid(UMBRA_SHARED_DATA_DIR "/volcano/volcano.asc");
         const auto t = terrain_from_contours(lines);
         std::vector<double> levels;
@@ -255,7 +261,7 @@ int main(int argc, char** argv) {
     const std::string grid = UMBRA_SHARED_DATA_DIR "/volcano/volcano.asc";
     if (std::filesystem::exists(volcano) && std::filesystem::exists(grid)) {
         run_case("volcano contours (slices)", [&] {
-            const auto lines = read_iso_lines(volcano);
+            const auto lines = iso_lines_from(geo::read_contour_lines(volcano, "elev"));
             const auto t = terrain_from_contours(lines);
             const auto g = geo::read_elevation_grid(grid);
             const auto s = score_against_grid(t.surface, g);
@@ -268,7 +274,7 @@ int main(int argc, char** argv) {
             return std::string(buf);
         });
         run_case("volcano contours (CDT TIN)", [&] {
-            const auto lines = read_iso_lines(volcano);
+            const auto lines = iso_lines_from(geo::read_contour_lines(volcano, "elev"));
             const auto tin = contour_tin(lines);
             const auto g = geo::read_elevation_grid(grid);
             const auto s = score_against_grid(tin, g);
@@ -279,7 +285,7 @@ int main(int argc, char** argv) {
         });
         // The comparison on the nodes both surfaces cover (the TIN only reaches the contours' convex hull).
         run_case("volcano slices vs TIN", [&] {
-            const auto lines = read_iso_lines(volcano);
+            const auto lines = iso_lines_from(geo::read_contour_lines(volcano, "elev"));
             const auto g = geo::read_elevation_grid(grid);
             const auto s = score_against_grid(terrain_from_contours(lines).surface, g);
             const auto st = score_against_grid(contour_tin(lines), g);

@@ -3,9 +3,18 @@
 add_library(umbra_modeling
   src/terrain.cpp
   src/buildings.cpp
+  src/building_rings.cpp
+  src/building_blocks.cpp
+  src/building_placement.cpp
+  src/building_terrain_cut.cpp
+  src/building_extrusion.cpp
   src/mesh_checks.cpp
   src/primitives.cpp
-  src/slices/model.cpp
+  src/slices/readers.cpp
+  src/slices/nesting.cpp
+  src/slices/mapping.cpp
+  src/slices/reslice.cpp
+  src/slices/mesh_file.cpp
   src/slices/reconstruct.cpp
   src/contour_terrain.cpp
   src/decimate.cpp

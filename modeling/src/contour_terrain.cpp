@@ -3,73 +3,17 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
-#include <fstream>
 #include <map>
-#include <numeric>
-#include <sstream>
 #include <unordered_map>
 #include <unordered_set>
 
-#include <nlohmann/json.hpp>
-
 #include "internal/cdt.hpp"
-#include "slices/internal.hpp"
 #include "umbra/base/error.hpp"
+#include "umbra/base/geometry2d.hpp"
+#include "umbra/base/union_find.hpp"
 #include "umbra/modeling/slices_terrain.hpp"
 
 namespace umbra::modeling {
-using namespace slices_internal;
-
-std::vector<IsoLine> read_iso_lines(const std::string& path, const std::string& elevation_field) {
-    std::ifstream in(path);
-    if (!in) throw InputError(path, "cannot open the contour-line file");
-    nlohmann::json j;
-    try {
-        in >> j;
-    } catch (const nlohmann::json::exception& e) {
-        throw InputError(path, std::string("invalid GeoJSON: ") + e.what());
-    }
-    if (!j.contains("features") || !j["features"].is_array())
-        throw InputError(path, "no 'features' array; expected a GeoJSON FeatureCollection");
-    std::vector<IsoLine> lines;
-    std::size_t k = 0;
-    for (const auto& f : j["features"]) {
-        const std::string where = path + ": feature " + std::to_string(k++);
-        const auto& props = f.value("properties", nlohmann::json::object());
-        if (!props.contains(elevation_field) || !props[elevation_field].is_number())
-            throw InputError(where, "property '" + elevation_field + "' = " +
-                                        (props.contains(elevation_field) ? props[elevation_field].dump() : "missing") +
-                                        "; expected a number (metres)");
-        const double z = props[elevation_field].get<double>();
-        const auto& g = f.at("geometry");
-        const std::string type = g.value("type", "");
-        std::vector<nlohmann::json> parts;
-        if (type == "LineString") parts.push_back(g.at("coordinates"));
-        else if (type == "MultiLineString")
-            for (const auto& p : g.at("coordinates")) parts.push_back(p);
-        else throw InputError(where, "geometry type '" + type + "'; expected LineString or MultiLineString");
-        for (const auto& coords : parts) {
-            IsoLine l;
-            l.elevation_m = z;
-            l.id = props.contains("ID") ? props["ID"].dump() : std::to_string(k - 1);
-            for (const auto& c : coords) {
-                if (!c.is_array() || c.size() < 2 || !c[0].is_number() || !c[1].is_number())
-                    throw InputError(where, "coordinate " + c.dump() + "; expected [x, y]");
-                const Vec2 p{c[0].get<double>(), c[1].get<double>()};
-                if (l.points.empty() || l.points.back().x != p.x || l.points.back().y != p.y) l.points.push_back(p);
-            }
-            if (l.points.size() >= 3 && l.points.front().x == l.points.back().x &&
-                l.points.front().y == l.points.back().y) {
-                l.points.pop_back();
-                l.closed = true;
-            }
-            if (l.points.size() == 1) l.closed = true;  // a ring shrunk to a point: a spot height (kept, noted)
-            if (l.points.empty()) throw InputError(where, "a line without coordinates");
-            lines.push_back(std::move(l));
-        }
-    }
-    return lines;
-}
 
 namespace {
 
@@ -147,7 +91,10 @@ std::vector<IsoLine> join_lines(std::vector<IsoLine> in, double tol, std::size_t
                 auto b = in[j].points;
                 if (same(a.back(), b.back())) std::reverse(b.begin(), b.end());
                 else if (same(a.front(), b.front())) std::reverse(a.begin(), a.end());
-                else if (same(a.front(), b.back())) { std::reverse(a.begin(), a.end()); std::reverse(b.begin(), b.end()); }
+                else if (same(a.front(), b.back())) {
+                    std::reverse(a.begin(), a.end());
+                    std::reverse(b.begin(), b.end());
+                }
                 if (!same(a.back(), b.front())) continue;
                 a.insert(a.end(), b.begin() + 1, b.end());
                 // The shared end often comes with a shared last segment (both lines run to the border along the
@@ -156,7 +103,8 @@ std::vector<IsoLine> join_lines(std::vector<IsoLine> in, double tol, std::size_t
                     spike = false;
                     for (std::size_t k = 1; k + 1 < a.size(); ++k)
                         if (same(a[k - 1], a[k + 1]) || same(a[k - 1], a[k])) {
-                            a.erase(a.begin() + static_cast<long>(k), a.begin() + static_cast<long>(k + (same(a[k - 1], a[k]) ? 1 : 2)));
+                            const std::size_t drop = same(a[k - 1], a[k]) ? 1 : 2;
+                            a.erase(a.begin() + static_cast<long>(k), a.begin() + static_cast<long>(k + drop));
                             spike = true;
                             break;
                         }
@@ -176,16 +124,27 @@ std::vector<IsoLine> join_lines(std::vector<IsoLine> in, double tol, std::size_t
     return in;
 }
 
-}  // namespace
+/// Appends the vertices of `l` to `pts` (their level to `level`) and its edges to `cons` as constraints, with the
+/// closing edge of a ring; returns the index of its first vertex.
+std::uint32_t append_line(const IsoLine& l, std::vector<Vec2>& pts, std::vector<double>& level,
+                          std::vector<std::array<std::uint32_t, 2>>& cons) {
+    const auto base = static_cast<std::uint32_t>(pts.size());
+    const auto n = static_cast<std::uint32_t>(l.points.size());
+    for (const auto& p : l.points) {
+        pts.push_back(p);
+        level.push_back(l.elevation_m);
+    }
+    for (std::uint32_t k = 0; k + 1 < n; ++k) cons.push_back({base + k, base + k + 1});
+    if (l.closed) cons.push_back({base + n - 1, base});
+    return base;
+}
 
-namespace {
-
-/// The terrain between consecutive levels (thesis §4.2.2.1 surface, issue 5): the slab between levels h and h'
+/// The terrain between consecutive levels (thesis §4.2.2.1 surface): the slab between levels h and h'
 /// is tiled over its band, region(h) \ region(h'), by the lifted 2-D constrained Delaunay triangulation of the
 /// band (the projection tiling for nested slices; with every level's lines and the map rectangle as constraints,
-/// all bands come out of one triangulation, each band face bounded by its own lines only). This replaces the
-/// 3-D Boissonnat-Geiger tiling for terrain: its tetrahedra, projected, are not a height field (on the volcano 256
-/// of 5307 grid nodes lay under two sheets, up to 17 m apart) and they link each contour to the nearest points of
+/// all bands come out of one triangulation, each band face bounded by its own lines only). Terrain does not use
+/// the 3-D Boissonnat-Geiger tiling: its tetrahedra, projected, are not a height field (on the volcano 256
+/// of 5307 grid nodes lie under two sheets, up to 17 m apart) and they link each contour to the nearest points of
 /// the next level rather than to its visible neighbours. The tiling alone is the plain contour TIN's; the slices
 /// add what the TIN cannot know:
 ///  - Flat triangles (all three vertices on one line level) get a Steiner point on the band's skeleton (the
@@ -237,23 +196,17 @@ BandTiling tile_bands(const std::vector<IsoLine>& lines, const MapRect& rect, co
             continue;
         }
         if (l.points.size() < 2 || (l.closed && l.points.size() < 3)) continue;
-        const auto base = static_cast<std::uint32_t>(pts.size());
+        const std::uint32_t base = append_line(l, pts, level, cons);
         const auto n = static_cast<std::uint32_t>(l.points.size());
-        for (const auto& p : l.points) {
-            pts.push_back(p);
-            level.push_back(l.elevation_m);
-        }
-        for (std::uint32_t k = 0; k + 1 < n; ++k) cons.push_back({base + k, base + k + 1});
-        if (l.closed) cons.push_back({base + n - 1, base});
         if (!l.closed) {
             on_border.push_back({border.s(l.points.front()), base});
             on_border.push_back({border.s(l.points.back()), base + n - 1});
         }
     }
-    // The rectangle: its corners and the line ends, joined in perimeter order as constraints. (Samples of the
-    // border between the line ends, with heights interpolated like Steiner points, were tried: at 1 and 3 mean
-    // contour edge lengths apart they raised the volcano's RMS from 0.727 to 0.76-0.78 m, the border running
-    // along shelves that a distance ratio lifts; the triangles from the line ends fit better.)
+    // The rectangle: its corners and the line ends, joined in perimeter order as constraints. No samples of the
+    // border between the line ends: lifted like Steiner points they fit worse than the triangles from the line
+    // ends, since the border runs along shelves that a distance ratio lifts (on the volcano, samples 1 to 3 mean
+    // contour edge lengths apart give 0.76-0.78 m RMS against 0.73 m).
     for (int k = 0; k < 4; ++k) {
         on_border.push_back({border.corner_s(k), static_cast<std::uint32_t>(pts.size())});
         pts.push_back(border.corner(k));
@@ -278,7 +231,7 @@ BandTiling tile_bands(const std::vector<IsoLine>& lines, const MapRect& rect, co
         for (std::size_t k = 1; k < stack.slices.size(); ++k) {
             Rings rs;
             for (const auto& c : stack.slices[k].contours) rs.push_back(c.points);
-            if (inside_rings(rs, p)) h = stack.slices[k].z;
+            if (point_in_rings(rs, p)) h = stack.slices[k].z;
         }
         return h;
     };
@@ -298,12 +251,7 @@ BandTiling tile_bands(const std::vector<IsoLine>& lines, const MapRect& rect, co
     std::vector<std::uint32_t> face_of_tri;
     auto build_faces = [&]() {
         const auto& T = cdt.triangles;
-        std::vector<std::uint32_t> parent(T.size());
-        std::iota(parent.begin(), parent.end(), 0u);
-        auto find = [&](std::uint32_t x) {
-            while (parent[x] != x) x = parent[x] = parent[parent[x]];
-            return x;
-        };
+        UnionFind parts(T.size());  // triangles joined across unconstrained edges
         std::unordered_map<std::uint64_t, std::uint32_t> edge_tri;
         for (std::uint32_t t = 0; t < T.size(); ++t)
             for (int k = 0; k < 3; ++k) {
@@ -311,15 +259,15 @@ BandTiling tile_bands(const std::vector<IsoLine>& lines, const MapRect& rect, co
                 if (constrained.count(e)) continue;
                 const auto it = edge_tri.find(e);
                 if (it == edge_tri.end()) edge_tri.emplace(e, t);
-                else parent[find(t)] = find(it->second);
+                else parts.unite(t, it->second);
             }
-        std::unordered_map<std::uint32_t, std::uint32_t> root_face;
+        std::unordered_map<std::size_t, std::uint32_t> root_face;  // faces numbered by their first triangle
         face_of_tri.assign(T.size(), 0);
         faces.clear();
         std::vector<double> best_area;
         std::vector<Vec2> sample;
         for (std::uint32_t t = 0; t < T.size(); ++t) {
-            const auto r = find(t);
+            const auto r = parts.find(t);
             auto it = root_face.find(r);
             if (it == root_face.end()) {
                 it = root_face.emplace(r, static_cast<std::uint32_t>(faces.size())).first;
@@ -330,7 +278,7 @@ BandTiling tile_bands(const std::vector<IsoLine>& lines, const MapRect& rect, co
             const std::uint32_t f = it->second;
             face_of_tri[t] = f;
             const Vec2 &a = pts[T[t].v[0]], &b = pts[T[t].v[1]], &c = pts[T[t].v[2]];
-            const double area = std::abs(cross2(a, b, c));
+            const double area = std::abs(orient(a, b, c));
             if (area > best_area[f]) {
                 best_area[f] = area;
                 sample[f] = {(a.x + b.x + c.x) / 3, (a.y + b.y + c.y) / 3};
@@ -384,7 +332,7 @@ BandTiling tile_bands(const std::vector<IsoLine>& lines, const MapRect& rect, co
         const auto& v = cdt.triangles[t].v;
         if (std::isnan(level[v[0]]) || level[v[0]] != level[v[1]] || level[v[1]] != level[v[2]]) continue;
         const Vec2 &a = pts[v[0]], &b = pts[v[1]], &c = pts[v[2]];
-        const double d = 2 * cross2(a, b, c);
+        const double d = 2 * orient(a, b, c);
         if (std::abs(d) < 1e-12) continue;
         Vec2 p{(a.x + b.x + c.x) / 3, (a.y + b.y + c.y) / 3};
         const double a2 = a.x * a.x + a.y * a.y, b2 = b.x * b.x + b.y * b.y, c2 = c.x * c.x + c.y * c.y;
@@ -392,8 +340,8 @@ BandTiling tile_bands(const std::vector<IsoLine>& lines, const MapRect& rect, co
                       (a2 * (c.x - b.x) + b2 * (a.x - c.x) + c2 * (b.x - a.x)) / d};
         // Inside the triangle by a margin (a circumcentre on an edge would make slivers).
         const double m = 0.05 * std::abs(d) / 2;
-        if (cross2(a, b, cc) * (d > 0 ? 1 : -1) > m && cross2(b, c, cc) * (d > 0 ? 1 : -1) > m &&
-            cross2(c, a, cc) * (d > 0 ? 1 : -1) > m)
+        if (orient(a, b, cc) * (d > 0 ? 1 : -1) > m && orient(b, c, cc) * (d > 0 ? 1 : -1) > m &&
+            orient(c, a, cc) * (d > 0 ? 1 : -1) > m)
             p = cc;
         steiner_of_tri[t] = static_cast<std::int64_t>(pts.size());
         pts.push_back(p);
@@ -409,7 +357,8 @@ BandTiling tile_bands(const std::vector<IsoLine>& lines, const MapRect& rect, co
         const auto& v = cdt.triangles[t].v;
         for (int k = 0; k < 3; ++k) {
             const std::uint32_t a = v[k], b = v[(k + 1) % 3];
-            if (std::isnan(level[a]) || level[a] != level[b] || constrained.count(key(a, b)) || chord_mid.count(key(a, b)))
+            if (std::isnan(level[a]) || level[a] != level[b] || constrained.count(key(a, b)) ||
+                chord_mid.count(key(a, b)))
                 continue;
             chord_mid.emplace(key(a, b), static_cast<std::uint32_t>(pts.size()));
             pts.push_back({(pts[a].x + pts[b].x) / 2, (pts[a].y + pts[b].y) / 2});
@@ -427,7 +376,7 @@ BandTiling tile_bands(const std::vector<IsoLine>& lines, const MapRect& rect, co
     for (std::size_t i = first_steiner; i < pts.size(); ++i) vertex_face[i] = steiner_face[i - first_steiner];
     auto edge_distance = [&](const Vec2& p, const std::vector<std::array<std::uint32_t, 2>>& edges) {
         double d = 1e300;
-        for (const auto& e : edges) d = std::min(d, segment_distance(p, pts[e[0]], pts[e[1]]));
+        for (const auto& e : edges) d = std::min(d, point_segment_distance(p, pts[e[0]], pts[e[1]]));
         return d;
     };
     // Local spacing of a cap's ring from the next level out: the mean distance of the ring's vertices to the
@@ -492,7 +441,7 @@ BandTiling tile_bands(const std::vector<IsoLine>& lines, const MapRect& rect, co
     for (std::uint32_t t = 0; t < cdt.triangles.size(); ++t) {
         const auto& v = cdt.triangles[t].v;
         const Vec2 &a = pts[v[0]], &b = pts[v[1]], &c = pts[v[2]];
-        if (cross2(a, b, c) <= 0) continue;  // no area (a sliver along a nudged border end)
+        if (orient(a, b, c) <= 0) continue;  // no area (a sliver along a nudged border end)
         const std::int64_t s = steiner_of_tri[t];
         // The triangle's boundary with the chord midpoints in it.
         std::uint32_t ring[6];
@@ -506,7 +455,8 @@ BandTiling tile_bands(const std::vector<IsoLine>& lines, const MapRect& rect, co
             }
         }
         if (s >= 0) {  // a star around the Steiner point (inside the triangle: the fan is valid)
-            for (int k = 0; k < n; ++k) out.triangles.push_back({ring[k], ring[(k + 1) % n], static_cast<std::uint32_t>(s)});
+            for (int k = 0; k < n; ++k)
+                out.triangles.push_back({ring[k], ring[(k + 1) % n], static_cast<std::uint32_t>(s)});
             continue;
         }
         if (mids == 0) {
@@ -533,7 +483,8 @@ BandTiling tile_bands(const std::vector<IsoLine>& lines, const MapRect& rect, co
             }
             middle.push_back(ring[k]);
         }
-        for (std::size_t k = 1; k + 1 < middle.size(); ++k) out.triangles.push_back({middle[0], middle[k], middle[k + 1]});
+        for (std::size_t k = 1; k + 1 < middle.size(); ++k)
+            out.triangles.push_back({middle[0], middle[k], middle[k + 1]});
     }
     return out;
 }
@@ -602,7 +553,10 @@ ContourTerrain terrain_from_contours(const std::vector<IsoLine>& input, const Co
                     Vec2& q = endpoint(e);
                     const double sq = border.s(q);
                     const double t[4][2] = {{1, 0}, {0, 1}, {-1, 0}, {0, -1}};
-                    const int side = sq < border.W ? 0 : sq < border.W + border.H ? 1 : sq < 2 * border.W + border.H ? 2 : 3;
+                    const int side = sq < border.W                ? 0
+                                     : sq < border.W + border.H     ? 1
+                                     : sq < 2 * border.W + border.H ? 2
+                                                                    : 3;
                     const Vec2 n = neighbour(e, t[side]);
                     const double dir = (n.x - q.x) * t[side][0] + (n.y - q.y) * t[side][1] > 0 ? 1 : -1;
                     q.x += dir * eps * t[side][0];
@@ -633,8 +587,8 @@ ContourTerrain terrain_from_contours(const std::vector<IsoLine>& input, const Co
         bool found = false;
         for (const auto& o : lines) {
             if (!o.closed || o.points.size() < 3 || o.elevation_m == ring.elevation_m) continue;
-            if (!inside_ring(o.points, ring.points[0])) continue;
-            const double a = std::abs(signed_area(o.points));
+            if (!point_in_ring(o.points, ring.points[0])) continue;
+            const double a = std::abs(modeling::signed_area(o.points));
             if (a < best_area) { best_area = a; best_level = o.elevation_m; found = true; }
         }
         return found && best_level > ring.elevation_m;
@@ -707,10 +661,10 @@ ContourTerrain terrain_from_contours(const std::vector<IsoLine>& input, const Co
             for (int p = 0; p < 2; ++p) {
                 Rings all = cand[p];
                 all.insert(all.end(), closed_rings.begin(), closed_rings.end());
-                for (const auto& r : cand[p]) area[p] += std::abs(signed_area(r));
+                for (const auto& r : cand[p]) area[p] += std::abs(modeling::signed_area(r));
                 for (const auto& [q, level] : evidence) {
                     if (level == h) continue;
-                    const bool in = inside_rings(all, q);
+                    const bool in = point_in_rings(all, q);
                     score[p] += (level > h) == in ? 1 : -1;
                 }
             }
@@ -726,7 +680,8 @@ ContourTerrain terrain_from_contours(const std::vector<IsoLine>& input, const Co
             chosen = cand[pick];
         }
         std::size_t c = 0;
-        for (auto& r : chosen) slice.contours.push_back({std::move(r), "h" + std::to_string(h) + "_chain" + std::to_string(c++)});
+        for (auto& r : chosen)
+            slice.contours.push_back({std::move(r), "h" + std::to_string(h) + "_chain" + std::to_string(c++)});
         for (std::size_t k = 0; k < closed_rings.size(); ++k)
             slice.contours.push_back({closed_rings[k], "h" + std::to_string(h) + "_ring" + closed_ids[k]});
         out.closing_notes.push_back(note);
@@ -748,6 +703,27 @@ ContourTerrain terrain_from_contours(const std::vector<IsoLine>& input, const Co
     m.building.assign(m.triangles.size(), -1);
     return out;
 }
+
+namespace {
+
+/// Running sums of a HeightScore: every added error counts a node and updates the maximum |error|; finish() sets
+/// the RMS and the mean.
+struct ErrorSums {
+    double sum = 0, sum2 = 0;
+    void add(HeightScore& score, double e) {
+        ++score.nodes;
+        sum += e;
+        sum2 += e * e;
+        score.max_m = std::max(score.max_m, std::abs(e));
+    }
+    void finish(HeightScore& score) const {
+        if (!score.nodes) return;
+        score.rms_m = std::sqrt(sum2 / score.nodes);
+        score.mean_m = sum / score.nodes;
+    }
+};
+
+}  // namespace
 
 HeightScore score_against_grid(const TriangleMesh& s, const geo::ElevationGrid& g) {
     // Buckets over the triangles' footprints.
@@ -772,7 +748,7 @@ HeightScore score_against_grid(const TriangleMesh& s, const geo::ElevationGrid& 
     }
     HeightScore sc;
     sc.error_m.assign(static_cast<std::size_t>(g.rows) * g.cols, std::nan(""));
-    double sum2 = 0, sum = 0;
+    ErrorSums sums;
     for (int r = 0; r < g.rows; ++r)
         for (int c = 0; c < g.cols; ++c) {
             if (!g.is_valid(c, r)) continue;
@@ -797,36 +773,23 @@ HeightScore score_against_grid(const TriangleMesh& s, const geo::ElevationGrid& 
             }
             const double e = z - g.height_m[g.index(c, r)];
             sc.error_m[g.index(c, r)] = e;
-            ++sc.nodes;
-            sum += e;
-            sum2 += e * e;
-            sc.max_m = std::max(sc.max_m, std::abs(e));
+            sums.add(sc, e);
         }
-    if (sc.nodes) {
-        sc.rms_m = std::sqrt(sum2 / sc.nodes);
-        sc.mean_m = sum / sc.nodes;
-    }
+    sums.finish(sc);
     return sc;
 }
 
 HeightScore common_nodes(const HeightScore& a, const HeightScore& b) {
     HeightScore o;
-    double sum = 0, sum2 = 0;
+    ErrorSums sums;
     for (std::size_t i = 0; i < a.error_m.size() && i < b.error_m.size(); ++i) {
         if (std::isnan(a.error_m[i]) || std::isnan(b.error_m[i])) {
             ++o.missed;
             continue;
         }
-        const double e = a.error_m[i];
-        ++o.nodes;
-        sum += e;
-        sum2 += e * e;
-        o.max_m = std::max(o.max_m, std::abs(e));
+        sums.add(o, a.error_m[i]);
     }
-    if (o.nodes) {
-        o.rms_m = std::sqrt(sum2 / o.nodes);
-        o.mean_m = sum / o.nodes;
-    }
+    sums.finish(o);
     return o;
 }
 
@@ -834,16 +797,7 @@ TriangleMesh contour_tin(const std::vector<IsoLine>& lines) {
     std::vector<Vec2> pts;
     std::vector<double> z;
     std::vector<std::array<std::uint32_t, 2>> cons;
-    for (const auto& l : lines) {
-        const auto base = static_cast<std::uint32_t>(pts.size());
-        const auto n = static_cast<std::uint32_t>(l.points.size());
-        for (const auto& p : l.points) {
-            pts.push_back(p);
-            z.push_back(l.elevation_m);
-        }
-        for (std::uint32_t k = 0; k + 1 < n; ++k) cons.push_back({base + k, base + k + 1});
-        if (l.closed) cons.push_back({base + n - 1, base});
-    }
+    for (const auto& l : lines) append_line(l, pts, z, cons);
     const auto cdt = internal::constrained_delaunay(pts, cons);
     TriangleMesh m;
     for (std::size_t i = 0; i < pts.size(); ++i) m.vertices.push_back({pts[i].x, pts[i].y, z[i]});
@@ -853,16 +807,7 @@ TriangleMesh contour_tin(const std::vector<IsoLine>& lines) {
     return m;
 }
 
-}  // namespace umbra::modeling
-
-namespace umbra::modeling {
-
-std::vector<IsoLine> iso_lines_from(const geo::ContourLines& lines) {
-    std::vector<IsoLine> out;
-    out.reserve(lines.lines.size());
-    for (const auto& l : lines.lines) out.push_back({l.points, l.elevation_m, l.closed, l.id});
-    return out;
-}
+std::vector<IsoLine> iso_lines_from(const geo::ContourLines& lines) { return lines.lines; }
 
 geo::ElevationGrid grid_from_surface(const TriangleMesh& surface, const MapRect& rect, double cell_m) {
     if (!(cell_m > 0) || !(rect.x1 > rect.x0 && rect.y1 > rect.y0))

@@ -361,7 +361,7 @@ StudySatellites load_satellites(const Scenario& sc, StageLog& log) {
         }
         out.ephemeris = geo::fixed_ephemeris(std::move(sats), out.sources);
     } else {
-        out.ephemeris = load_ephemeris(src.ephemeris_path, src.ephemeris_format);
+        out.ephemeris = load_ephemeris(src.ephemeris_path, ephemeris_format_name(src.ephemeris_format));
     }
     try {
         out.chosen = geo::select_satellites(*out.ephemeris, src.satellites);
@@ -388,8 +388,7 @@ StudyReceivers place_study_receivers(const Scenario& sc, const BuiltScene& scene
     for (std::size_t i = 0; i < positions.size(); ++i) {
         const std::string& name = out.set.names[i];
         if (name.empty()) continue;
-        if (!gc.series_given ||
-            std::find(gc.series_receivers.begin(), gc.series_receivers.end(), name) != gc.series_receivers.end())
+        if (std::find(gc.series_receivers.begin(), gc.series_receivers.end(), name) != gc.series_receivers.end())
             out.series.push_back(i);
     }
     return out;
@@ -442,24 +441,6 @@ StudySky sky_over_window(const Scenario& sc, const BuiltScene& scene, StudySatel
         throw InputError(sc.location_of("constellation.start"), os.str());
     }
     return sky;
-}
-
-StudySource study_source(const Scenario& sc) {
-    const auto& src = sc.source;
-    raytrace::Source source;
-    source.kind = raytrace::Source::Kind::plane_wave;
-    source.frequency_hz = src.frequency_hz;
-    // GNSS signals are right-hand circular: without source.polarization in the file, RHCP in and out.
-    const bool pol_written = sc.key_locations.count("source.polarization") > 0;
-    using Pol = raytrace::Source::Polarization;
-    const std::map<std::string, Pol> polarizations = {{"vertical", Pol::vertical}, {"horizontal", Pol::horizontal},
-                                                      {"slant", Pol::slant},       {"rhcp", Pol::rhcp},
-                                                      {"lhcp", Pol::lhcp}};
-    if (pol_written && !polarizations.count(src.polarization))
-        throw InputError(sc.location_of("source.polarization"),
-                         "source.polarization = \"" + src.polarization + "\" is not a polarization the tracer knows");
-    source.polarization = pol_written ? polarizations.at(src.polarization) : Pol::rhcp;
-    return {source, pol_written};
 }
 
 StudyTally trace_epochs(const Scenario& sc, const BuiltScene& scene, const StudyReceivers& receivers,
@@ -529,7 +510,7 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
     const std::unique_ptr<BuiltScene> scene = build_scene(sc, hooks);
     const StudyReceivers receivers = place_study_receivers(sc, *scene, log);
     const StudySky sky = sky_over_window(sc, *scene, sats, log);
-    const StudySource source = study_source(sc);
+    const StudySource source{source_for(sc, *scene)};  // adapters.hpp
     const StudyTally tally = trace_epochs(sc, *scene, receivers, sky, source, log);
     const ReceiverFigures figures = aggregate_receivers(tally, sky.epochs.size());
     const StudyResults results{sc, *scene, sats, receivers, sky, source, tally, figures};

@@ -256,7 +256,6 @@ void write_study_summary(const StudyResults& study, const fs::path& out, const S
     const geo::GeodeticPoint& origin_geo = study.sky.origin_geo;
     const std::size_t n_epochs = study.sky.epochs.size();
     const std::size_t visible_total = study.sky.visible_total;
-    const bool pol_written = study.source.polarization_written;
     const double n0_dbw_hz = noise_density_dbw_hz(gc.antenna_noise_temperature_k, gc.noise_figure_db);
     const std::uint64_t evaluations = study.tally.evaluations, los_evaluations = study.tally.los_evaluations,
                         traces = study.tally.traces;
@@ -314,7 +313,7 @@ void write_study_summary(const StudyResults& study, const fs::path& out, const S
           {"satellite_epochs_above_mask", visible_total},
           {"mean_satellites_above_mask", double(visible_total) / double(n_epochs)},
           {"frequency_hz", src.frequency_hz},
-          {"polarization", pol_written ? src.polarization : std::string("rhcp")}}},
+          {"polarization", polarization_name(src.polarization)}}},
         {"receiver_model",
          {{"min_los_satellites", gc.min_los_satellites},
           {"chip_rate_hz", gc.chip_rate_hz},

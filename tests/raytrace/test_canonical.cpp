@@ -8,9 +8,12 @@
 #include <filesystem>
 #include <string>
 
+#include "raytrace/fixtures.hpp"
 #include "raytrace/reference.hpp"
+#include "umbra/base/constants.hpp"
 #include "umbra/geo/frames.hpp"
 #include "umbra/raytrace/tracer.hpp"
+#include "umbra/scenarios/adapters.hpp"
 #include "umbra/scenarios/run.hpp"
 #include "umbra/scenarios/scenario.hpp"
 #include "umbra/scenarios/scene_build.hpp"
@@ -19,10 +22,10 @@ using namespace umbra;
 using Complex = std::complex<double>;
 using umbra_ref::kPi;
 using P = raytrace::Source::Polarization;
+using raytrace::fixtures::db;
+using raytrace::fixtures::total;
 
 namespace {
-
-constexpr double kC = 299792458.0;
 
 std::string canonical(const std::string& name) { return std::string(UMBRA_SCENARIOS_DIR) + "/canonical/" + name; }
 
@@ -33,39 +36,18 @@ struct Run {
     std::vector<raytrace::ReceiverResult> res;
 };
 
-/// Builds and traces a parsed scenario (the source as `umbra run` makes it, polarization given).
+/// Builds and traces a parsed scenario with the source and options `umbra run` makes (adapters.hpp), the
+/// polarizations given.
 Run run(const scenarios::Scenario& sc, P pol, std::optional<P> rx_pol = std::nullopt) {
     Run r;
     r.scene = scenarios::build_scene(sc);
     r.rx = scenarios::place_receivers(sc, r.scene->grid, r.scene->origin, r.scene->joined.buildings).positions;
-    const auto& s = sc.source;
-    r.src.frequency_hz = s.frequency_hz;
+    r.src = scenarios::source_for(sc, *r.scene);
     r.src.polarization = pol;
     r.src.receiver_polarization = rx_pol;
-    if (s.kind == scenarios::SourceConfig::Kind::transmitter) {
-        r.src.kind = raytrace::Source::Kind::point;
-        const double x = s.position.x - r.scene->origin.x, y = s.position.y - r.scene->origin.y;
-        r.src.position = {x, y, *scenarios::surface_height_at(*r.scene, x, y) + s.height_above_ground_m};
-    } else {
-        r.src.kind = raytrace::Source::Kind::plane_wave;
-        r.src.direction_to_source = geo::enu_direction_from_az_el(s.azimuth_deg, s.elevation_deg);
-        r.src.range_m = s.range_m;
-    }
-    raytrace::TraceOptions o;
-    o.max_reflection_distance_m = sc.trace.max_reflection_distance_m;
-    o.max_reflection_order = sc.trace.max_reflection_order;
-    o.diffraction = sc.trace.diffraction;
-    o.max_diffraction_distance_m = sc.trace.max_diffraction_distance_m;
-    r.res = raytrace::trace(*r.scene->ray_scene, r.src, r.rx, o);
+    r.res = raytrace::trace(*r.scene->ray_scene, r.src, r.rx, scenarios::trace_options(sc.trace));
     return r;
 }
-
-Complex total(const raytrace::ReceiverResult& r) {
-    Complex s = 0;
-    for (const auto& p : r.paths) s += p.amplitude;
-    return s;
-}
-double db(Complex v) { return 20 * std::log10(std::abs(v)); }
 
 }  // namespace
 
@@ -85,18 +67,19 @@ TEST_CASE("canonical scenes: every file runs with `umbra run`", "[raytrace][cano
 TEST_CASE("canonical two_ray_*: field ratio to 1e-4", "[raytrace][canonical][two_ray]") {
     for (const char* f : {"two_ray_ground_v.toml", "two_ray_ground_h.toml", "two_ray_pec_v.toml", "two_ray_pec_h.toml"}) {
         const auto sc = scenarios::parse_scenario(canonical(f));
-        const P pol = sc.source.polarization == "vertical" ? P::vertical : P::horizontal;
+        const P pol = sc.source.polarization == scenarios::Polarization::vertical ? P::vertical : P::horizontal;
         const Run r = run(sc, pol);
         const bool pec = sc.materials.terrain == "perfect_electric_conductor";
         const Complex eta = umbra_ref::eta_p2040(15, -0.1, 0.035, 1.63, 2.4);
-        const double k = 2 * kPi * 2.4e9 / kC, ht = 30, hr = 1.5;
+        const double k = 2 * kPi * 2.4e9 / speed_of_light_m_s, ht = 30, hr = 1.5;
         double max_err = 0;
         for (std::size_t i = 0; i < r.rx.size(); ++i) {
             const double d = r.rx[i].x, d1 = std::hypot(d, ht - hr), d2 = std::hypot(d, ht + hr), c = (ht + hr) / d2;
             const Complex g = pec ? Complex(pol == P::vertical ? 1.0 : -1.0)
                                   : (pol == P::vertical ? umbra_ref::gamma_tm(eta, c) : umbra_ref::gamma_te(eta, c));
             const Complex ref = 1.0 + g * (d1 / d2) * std::polar(1.0, -k * (d2 - d1));
-            const Complex got = total(r.res[i]) / (kC / 2.4e9 / (4 * kPi * d1) * std::polar(1.0, -k * d1));
+            const Complex los = speed_of_light_m_s / 2.4e9 / (4 * kPi * d1) * std::polar(1.0, -k * d1);
+            const Complex got = total(r.res[i]) / los;
             max_err = std::max(max_err, std::abs(got - ref));
             CHECK(std::abs(got - ref) < 1e-4);
         }
@@ -106,7 +89,7 @@ TEST_CASE("canonical two_ray_*: field ratio to 1e-4", "[raytrace][canonical][two
 
 TEST_CASE("canonical knife_edge: exact half-plane soft/hard, P.526 J(v)", "[raytrace][canonical][knife_edge]") {
     auto sc = scenarios::parse_scenario(canonical("knife_edge.toml"));
-    const double k = 2 * kPi * 1.575e9 / kC, lambda = kC / 1.575e9;
+    const double k = 2 * kPi * 1.575e9 / speed_of_light_m_s, lambda = speed_of_light_m_s / 1.575e9;
     double max_err = 0;
     std::printf("canonical knife_edge: h, v, exact soft, exact hard, UTD soft, UTD hard, J(v) [dB loss]\n");
     for (int hi = -5; hi <= 20; ++hi) {
@@ -141,7 +124,7 @@ TEST_CASE("canonical knife_edge: exact half-plane soft/hard, P.526 J(v)", "[rayt
 
 TEST_CASE("canonical wedge_90: UTD vs the exact PEC wedge, source at 60 and 120 degrees", "[raytrace][canonical][wedge]") {
     auto sc = scenarios::parse_scenario(canonical("wedge_90.toml"));
-    const double k = 2 * kPi * 1.575e9 / kC, lambda = kC / 1.575e9;
+    const double k = 2 * kPi * 1.575e9 / speed_of_light_m_s, lambda = speed_of_light_m_s / 1.575e9;
     for (double src_deg : {60.0, 120.0}) {
         const double a = src_deg * kPi / 180;
         sc.source.position = {-100 * std::cos(a), 100 * std::sin(a)};
@@ -175,10 +158,11 @@ TEST_CASE("canonical wall_reflection: Fresnel to 1e-6, RHCP co/cross fractions",
         const Complex te = umbra_ref::gamma_te(eta, c), tm = umbra_ref::gamma_tm(eta, c);
         auto refl = [&](P tx, P rx) {
             const Run r = run(sc, tx, rx);
-            const double scale = kC / 2.4e9 / (4 * kPi * r.src.range_m);
+            const double scale = speed_of_light_m_s / 2.4e9 / (4 * kPi * r.src.range_m);
             for (const auto& p : r.res[0].paths)
                 if (p.type == raytrace::PathType::reflection) {
-                    const Complex ph = std::polar(scale, -2 * kPi * 2.4e9 / kC * (p.length_m - r.src.range_m));
+                    const double k = 2 * kPi * 2.4e9 / speed_of_light_m_s;
+                    const Complex ph = std::polar(scale, -k * (p.length_m - r.src.range_m));
                     return std::make_pair(p.amplitude / ph, p.amplitude_cross / ph);
                 }
             return std::make_pair(Complex(NAN), Complex(NAN));

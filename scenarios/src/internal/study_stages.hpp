@@ -55,8 +55,7 @@ struct StudySky {
 
 /// The plane wave every satellite is traced as (direction, range and EIRP are set per satellite and epoch).
 struct StudySource {
-    raytrace::Source source;
-    bool polarization_written = false;  ///< source.polarization is in the scenario file
+    raytrace::Source source;  ///< source_for(scenario, scene) (adapters.hpp)
 };
 
 /// One (epoch, satellite) outcome at a series receiver.
@@ -108,9 +107,6 @@ StudyReceivers place_study_receivers(const Scenario& sc, const BuiltScene& scene
 /// Stage 4: the epochs and the satellites above the mask at each; satellites without a position are added to
 /// sats.problems. Throws InputError when no satellite is above the mask at any epoch.
 StudySky sky_over_window(const Scenario& sc, const BuiltScene& scene, StudySatellites& sats, StageLog& log);
-
-/// The plane wave of the study's satellites (frequency, polarization; RHCP unless the file sets one).
-StudySource study_source(const Scenario& sc);
 
 /// Stage 5: traces every epoch's satellites over all receivers (one trace per distinct direction) and sums the
 /// outcomes per receiver. The sums do not depend on sc.trace.threads.
