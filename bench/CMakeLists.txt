@@ -7,28 +7,26 @@ add_executable(umbra_bench_gnss gnss_study.cpp)
 target_link_libraries(umbra_bench_gnss PRIVATE umbra::scenarios nlohmann_json::nlohmann_json umbra::warnings)
 target_compile_definitions(umbra_bench_gnss PRIVATE
   UMBRA_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/scenarios"
-  UMBRA_GNSS_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data/gnss-2012")
+  UMBRA_GNSS_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data/shared/gnss-2012")
 if(BUILD_TESTING)
   add_test(NAME bench_gnss_smoke COMMAND umbra_bench_gnss --smoke --out ${CMAKE_CURRENT_BINARY_DIR}/smoke)
   set_tests_properties(bench_gnss_smoke PROPERTIES LABELS bench TIMEOUT 600)
 endif()
 
-# The tracer benchmark (bench/trace.cpp, raytrace's), when present.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/trace.cpp)
-  add_executable(bench_trace trace.cpp)
-  target_link_libraries(bench_trace PRIVATE umbra::scenarios umbra::base embree umbra::warnings)
-  target_compile_definitions(bench_trace PRIVATE
-    UMBRA_TAUNTON_SCENARIO="${PROJECT_SOURCE_DIR}/scenarios/taunton/taunton.toml")
-endif()
+# The tracer on the Taunton scene, with a raw-Embree baseline.
+add_executable(bench_trace trace.cpp)
+target_link_libraries(bench_trace PRIVATE umbra::scenarios umbra::base embree umbra::warnings)
+target_compile_definitions(bench_trace PRIVATE
+  UMBRA_TAUNTON_SCENARIO="${PROJECT_SOURCE_DIR}/scenarios/taunton/taunton.toml")
 
-# Slice-contour reconstruction (issue 5): prostate stack, synthetic 200 x 50 contours, volcano vs TIN.
+# Slice-contour reconstruction: prostate stack, synthetic 200 x 50 contours, volcano vs TIN.
 add_executable(umbra_bench_slices slices.cpp)
 target_link_libraries(umbra_bench_slices PRIVATE umbra::modeling umbra::warnings)
 target_compile_definitions(umbra_bench_slices PRIVATE
   UMBRA_SLICES_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data/slices"
   UMBRA_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data/shared")
 
-# Scene build / decimation / certificate (issue 3): Taunton, synthetic cities, greedy TIN baseline.
+# Scene build / decimation / certificate: Taunton, synthetic cities, greedy TIN baseline.
 #   build/bench/umbra_bench_scene [--quick | --full]
 add_executable(umbra_bench_scene scene.cpp)
 target_link_libraries(umbra_bench_scene PRIVATE umbra::modeling umbra::warnings)

@@ -1,4 +1,4 @@
-// GNSS study benchmark: the Taunton scene, the GPS constellation of tests/data/gnss-2012 (brdc3050.12n),
+// GNSS study benchmark: the Taunton scene, the GPS constellation of tests/data/shared/gnss-2012 (brdc3050.12n),
 // receivers on a grid, a time window at 5-minute steps. Prints run times (medians over repeats), satellite-epoch-
 // receiver evaluations per second, peak memory, and ratios against a baseline measured in the same run: one
 // raytrace::trace call over the same receivers from one direction (the unit of work the study repeats).

@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "umbra/base/constants.hpp"
 #include "umbra/geo/raster.hpp"
 #include "umbra/modeling/buildings.hpp"
 #include "umbra/modeling/certificate.hpp"
@@ -97,7 +98,7 @@ Case synthetic_city(int n) {
         for (int j = 0; j < per_side && made < n; ++j) {
             const double cx = g.origin_x + 20 + (i + 0.5) * pitch, cy = g.origin_y - 20 - (j + 0.5) * pitch;
             const double w = pitch * (0.25 + 0.15 * u(rng)), h = pitch * (0.2 + 0.15 * u(rng));
-            const double a = u(rng) * M_PI, ca = std::cos(a), sa = std::sin(a);
+            const double a = u(rng) * umbra::pi, ca = std::cos(a), sa = std::sin(a);
             auto corner = [&](double x, double y) { return Vec2{cx + ca * x - sa * y, cy + sa * x + ca * y}; };
             const bool terrace = (made % 5 == 0) && made + 1 < n;
             geo::Footprint f;

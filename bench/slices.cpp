@@ -23,6 +23,7 @@
 #include <utility>
 #include <vector>
 
+#include "umbra/base/constants.hpp"
 #include "umbra/geo/contours.hpp"
 #include "umbra/geo/raster.hpp"
 #include "umbra/modeling/slices.hpp"
@@ -49,7 +50,7 @@ ContourStack synthetic(int slices, int contours, int vertices) {
             Contour con;
             con.id = "s" + std::to_string(k) + "c" + std::to_string(c);
             for (int v = 0; v < vertices; ++v) {
-                const double a = 2 * M_PI * (v + 0.1 * c) / vertices;
+                const double a = 2 * umbra::pi * (v + 0.1 * c) / vertices;
                 con.points.push_back({cx + r * std::cos(a), cy + r * std::sin(a) * (1 + 0.2 * std::sin(2 * a + t))});
             }
             sl.contours.push_back(std::move(con));

@@ -4,11 +4,13 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
-#include <sstream>
+
+#include <nlohmann/json.hpp>
 
 #include "commands.hpp"
 #include "umbra/base/error.hpp"
 #include "umbra/base/files.hpp"
+#include "umbra/base/version.hpp"
 #include "umbra/geo/crs.hpp"
 #include "umbra/modeling/scene_export.hpp"
 #include "umbra/scenarios/outputs.hpp"
@@ -62,21 +64,28 @@ int scene_command(const SceneArgs& a) {
 
     const auto& cert = built->certificate;
     const bool ok = cert.ok(sc.scene.decimate ? sc.scene.max_vertical_error_m : 0);
-    std::ostringstream j;
-    j.precision(12);
-    j << "{\n  \"scenario\": \"" << sc.path << "\",\n  \"crs\": \"" << crs << "\",\n  \"origin_crs\": [" << built->origin.x
-      << ", " << built->origin.y << ", " << built->origin.z << "],\n  \"buildings\": {\"read\": " << built->footprints.size()
-      << ", \"used\": " << built->joined.buildings.size() << ", \"merged_groups\": " << built->joined.merged_groups
-      << ", \"rejected\": " << built->joined.rejected.size() << ", \"clipped\": " << built->joined.clipped.size()
-      << "},\n";
+    // JSON through nlohmann only: every string (paths, CRS names) is escaped.
+    nlohmann::ordered_json j;
+    j["umbra_version"] = umbra::version_string;
+    j["scenario"] = sc.path;
+    j["crs"] = crs;
+    j["origin_crs"] = {built->origin.x, built->origin.y, built->origin.z};
+    j["buildings"] = {{"read", built->footprints.size()},
+                      {"used", built->joined.buildings.size()},
+                      {"merged_groups", built->joined.merged_groups},
+                      {"rejected", built->joined.rejected.size()},
+                      {"clipped", built->joined.clipped.size()}};
     if (const auto& d = built->decimation)
-        j << "  \"decimation\": {\"merge_grade\": " << sc.scene.merge_grade << ", \"max_vertical_error_m\": "
-          << sc.scene.max_vertical_error_m << ", \"triangles_before\": " << d->triangles_before
-          << ", \"polygons\": " << d->polygons << ", \"contours\": " << d->contours << ", \"triangles_after\": "
-          << d->triangles_after << ", \"kept_polygons\": " << d->kept_polygons << "},\n";
-    j << "  \"outputs\": [\"scene.glb\", \"scene.ply\", \"scene.obj\", \"scene.mtl\", \"mitsuba/scene.xml\", \"frame.json\"],\n"
-      << "  \"certificate\": " << cert.to_json(2) << "\n}\n";
-    umbra::write_text_atomically((out / "summary.json").string(), j.str());
+        j["decimation"] = {{"merge_grade", sc.scene.merge_grade},
+                           {"max_vertical_error_m", sc.scene.max_vertical_error_m},
+                           {"triangles_before", d->triangles_before},
+                           {"polygons", d->polygons},
+                           {"contours", d->contours},
+                           {"triangles_after", d->triangles_after},
+                           {"kept_polygons", d->kept_polygons}};
+    j["outputs"] = {"scene.glb", "scene.ply", "scene.obj", "scene.mtl", "mitsuba/scene.xml", "frame.json"};
+    j["certificate"] = nlohmann::ordered_json::parse(cert.to_json(2));
+    umbra::write_text_atomically((out / "summary.json").string(), j.dump(2) + "\n");
     if (!a.quiet) {
         std::cout << "scene: " << mesh.triangle_count() << " triangles, " << cert.mesh.boundary_loops
                   << " border loop(s), " << cert.mesh.t_junctions << " T-junctions, " << cert.self_intersections

@@ -24,13 +24,9 @@ install_missing() {
 }
 
 build() {
-  local launcher=()
-  command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
-  # Paths below the checkout are hashed relative to it, so every clone on this machine shares the cache.
-  export CCACHE_BASEDIR="$PWD"
-  # CGAL-heavy translation units need ~2.5 GB each: two jobs at most.
+  # CMake finds ccache itself (CMakeLists.txt). CGAL-heavy translation units need ~2.5 GB each: two jobs at most.
   local jobs=$(( $(nproc) < 2 ? $(nproc) : 2 ))
-  cmake -S . -B build -DCMAKE_BUILD_TYPE=Release "${launcher[@]}" >/dev/null
+  cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
   cmake --build build -j"$jobs"
 }
 

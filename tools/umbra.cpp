@@ -1,12 +1,15 @@
 // umbra — command-line entry point. Thin: each command lives in its own cmd_*.cpp; errors are reported here.
 #include <exception>
 #include <iostream>
+#include <string>
 
 #include "commands.hpp"
 #include "umbra/base/error.hpp"
+#include "umbra/base/version.hpp"
 
 int main(int argc, char** argv) {
     CLI::App app{"umbra - ray-tracing propagation workbench"};
+    app.set_version_flag("--version", std::string("umbra ") + umbra::version_string);
     app.require_subcommand(1);
     umbra::tools::Action action;
     umbra::tools::register_run(app, action);

@@ -1,6 +1,7 @@
 // The scene certificate: vertical errors at DEM nodes, the Hausdorff distance to the source by branch and bound (the
 // distance attained and a proven upper bound), triangle-triangle crossings, slivers, terrain under buildings; JSON for
 // summary.json.
+#include "umbra/base/constants.hpp"
 #include "umbra/modeling/certificate.hpp"
 
 #include <algorithm>
@@ -179,7 +180,7 @@ private:
 // sin(angle) = 2·area / (product of the two other edges); below 90° the sine orders angles, so no trigonometry per
 // triangle. Zero-area triangles (and repeated vertices) have a zero angle.
 std::size_t count_slivers(const TriangleMesh& m, double angle_deg) {
-    const double sin_limit = std::sin(angle_deg * M_PI / 180.0);
+    const double sin_limit = std::sin(angle_deg * umbra::pi / 180.0);
     std::size_t n = 0;
     for (const auto& t : m.triangles) {
         const Vec3 a = m.vertices[t[0]], b = m.vertices[t[1]], c = m.vertices[t[2]];

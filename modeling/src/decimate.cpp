@@ -12,6 +12,7 @@
 // cannot hold its nodes within 3/4 of 0.5 m, so planar clustering merged only exactly flat regions (3.6x, max error
 // 0.000 m); refined polygons use the whole error budget (6.1x on Taunton, fewer triangles than a greedy-insertion
 // TIN of the same grid at the same bound, since the removal pass takes back what greedy insertion over-inserts).
+#include "umbra/base/constants.hpp"
 #include "umbra/modeling/decimate.hpp"
 
 #include <algorithm>
@@ -295,7 +296,7 @@ private:
     void grow_clusters() {
         const std::size_t nt = M.triangles.size();
         cluster.assign(nt, none);
-        const double cos_max = std::cos(std::max(1e-4, opt.merge_grade * 45.0) * M_PI / 180.0);
+        const double cos_max = std::cos(std::max(1e-4, opt.merge_grade * 45.0) * umbra::pi / 180.0);
         std::vector<std::uint32_t> queue;
         for (std::uint32_t seed = 0; seed < nt; ++seed) {
             if (cluster[seed] != none) continue;
@@ -317,7 +318,7 @@ private:
             const double ftol = growth_tolerance(C.kind);
             const bool by_angle = refined(C.kind);
             const std::uint64_t seed_tile = by_angle ? tile_of(seed) : 0;
-            const double fcos = flat_only ? std::cos(0.01 * M_PI / 180.0) : cos_max;
+            const double fcos = flat_only ? std::cos(0.01 * umbra::pi / 180.0) : cos_max;
             Plane& P = C.plane;
             P.ref = M.vertices[st[0]];
             P.vertical = M.kind[seed] == SurfaceKind::terrain && n0.z > 1e-3;

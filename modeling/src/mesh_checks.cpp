@@ -1,5 +1,6 @@
 // Mesh invariants, computed from the triangles alone: edge multiplicity, orientation, fans, boundary loops and
 // T-junctions (uniform grid). Sized for scenes of a few million triangles: sorting and flat arrays, no node maps.
+#include "umbra/base/constants.hpp"
 #include "umbra/modeling/mesh_checks.hpp"
 
 #include <algorithm>
@@ -76,7 +77,7 @@ MeshReport check_mesh(const TriangleMesh& mesh, double t_junction_tolerance_m) {
         min_sin = std::min(min_sin, sin_min);
         any_angle = true;
     }
-    r.min_angle_deg = any_angle ? std::asin(std::min(1.0, min_sin)) * 180.0 / M_PI : 0.0;
+    r.min_angle_deg = any_angle ? std::asin(std::min(1.0, min_sin)) * 180.0 / umbra::pi : 0.0;
     for (std::size_t v = 0; v < nv; ++v) {
         if (used[v]) ++r.vertices;
         else ++r.unreferenced_vertices;

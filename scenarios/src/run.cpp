@@ -33,6 +33,7 @@
 #include "umbra/scenarios/outputs.hpp"
 #include "umbra/scenarios/scene_build.hpp"
 #include "umbra/scenarios/study.hpp"
+#include "umbra/base/version.hpp"
 
 namespace umbra::scenarios {
 namespace {
@@ -398,7 +399,7 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
         frame["origin_wgs84"] = {{"lat_deg", g.lat_deg}, {"lon_deg", g.lon_deg}};
     }
     json summary = {
-        {"umbra_version", "0.1.0"},
+        {"umbra_version", umbra::version_string},
         {"scenario", {{"path", sc.path}, {"name", sc.name}, {"description", sc.description}}},
         {"inputs",
          {{"dem", sc.terrain.dem_path}, {"footprints", sc.buildings.footprints_path}, {"crs", geo::crs_name(grid.crs_wkt)}}},

@@ -19,6 +19,7 @@
 #include "umbra/scenarios/gnss_plots.hpp"
 #include "umbra/scenarios/gnss_scene.hpp"
 #include "umbra/scenarios/outputs.hpp"
+#include "umbra/base/version.hpp"
 
 namespace umbra::scenarios {
 
@@ -290,7 +291,7 @@ void write_study_summary(const StudyResults& study, const fs::path& out, const S
     timings["aggregate_s"] = std::round(aggregate_s * 1000) / 1000;
     timings["total_s"] = std::round(total_s * 1000) / 1000;
     json summary = {
-        {"umbra_version", "0.1.0"},
+        {"umbra_version", umbra::version_string},
         {"study", "gnss constellation"},
         {"scenario", {{"path", sc.path}, {"name", sc.name}, {"description", sc.description}}},
         {"inputs",

@@ -24,7 +24,7 @@ struct BroadcastSp3 {
 inline const BroadcastSp3& broadcast_sp3() {
     static const BroadcastSp3 d = [] {
         BroadcastSp3 b;
-        b.nav = read_rinex_nav(std::string(UMBRA_TEST_DATA_DIR) + "/gnss-2012/brdc3050.12n");
+        b.nav = read_rinex_nav(std::string(UMBRA_SHARED_DATA_DIR) + "/gnss-2012/brdc3050.12n");
         b.sp3.interval_s = 900.0;
         b.sp3.coordinate_system = "WGS84";
         b.sp3.orbit_type = "BCT";

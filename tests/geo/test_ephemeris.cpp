@@ -19,8 +19,7 @@ using namespace umbra;
 using Catch::Matchers::Contains;
 
 namespace {
-const std::string k_gnss_dir = std::string(UMBRA_TEST_DATA_DIR) + "/gnss-2012";
-const std::string k_shared_gnss_dir = std::string(UMBRA_SHARED_DATA_DIR) + "/gnss-2012";
+const std::string k_gnss_dir = std::string(UMBRA_SHARED_DATA_DIR) + "/gnss-2012";
 }  // namespace
 
 TEST_CASE("RINEX source: healthy GPS satellites, unhealthy ones reported", "[geo][ephemeris]") {
@@ -58,9 +57,9 @@ TEST_CASE("TLE source: names, systems and PRNs of a multi-GNSS catalogue", "[geo
     CHECK(tle12->satellites()[0].id() == "G32");
     CHECK(geo::select_satellites(*tle12, {"GPS"}).size() == 32);
 
-    // 142 satellites, first token = system + PRN (tests/data/gnss-2012/SOURCE.txt): 31 G, 24 R, 24 E, 44 C, 3 J,
+    // 142 satellites, first token = system + PRN (tests/data/shared/gnss-2012/SOURCE.txt): 31 G, 24 R, 24 E, 44 C, 3 J,
     // 7 I, 9 SBAS ("127 GSAT 8").
-    const auto tle20 = geo::load_tle(k_shared_gnss_dir + "/TLE_GNSS_20201201_extracted.txt");
+    const auto tle20 = geo::load_tle(k_gnss_dir + "/TLE_GNSS_20201201_extracted.txt");
     CHECK(tle20->size() == 142);
     std::map<char, int> by_system;
     for (const auto& s : tle20->satellites()) by_system[s.system] += 1;

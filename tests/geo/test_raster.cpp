@@ -26,7 +26,7 @@ std::string write_temp(const std::string& name, const std::string& text) {
 }  // namespace
 
 TEST_CASE("volcano ESRI ASCII grid is read with its documented size and range", "[geo][raster]") {
-    const auto grid = geo::read_elevation_grid(std::string(UMBRA_TEST_DATA_DIR) + "/volcano/volcano.asc");
+    const auto grid = geo::read_elevation_grid(std::string(UMBRA_SHARED_DATA_DIR) + "/volcano/volcano.asc");
     CHECK(grid.cols == 87);
     CHECK(grid.rows == 61);
     CHECK(grid.cell_dx == 10.0);

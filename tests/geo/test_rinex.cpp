@@ -1,4 +1,4 @@
-// geo: RINEX 2 GPS navigation (brdc3050.12n, 2012-10-31, see tests/data/gnss-2012/SOURCE.txt), IS-GPS-200
+// geo: RINEX 2 GPS navigation (brdc3050.12n, 2012-10-31, see tests/data/shared/gnss-2012/SOURCE.txt), IS-GPS-200
 // positions, and the cross-check against SGP4 on the GPS TLEs of 2012-11-01 (TLE_GNSS_20121101.txt); RINEX 3 mixed
 // navigation (tests/data/geo/brdm3050_gps_sample.12p: records of brdc3050.12n re-laid out) against RINEX 2.
 #include <catch2/catch.hpp>
@@ -21,7 +21,7 @@ using namespace umbra;
 using Catch::Matchers::Contains;
 
 namespace {
-const std::string k_gnss_dir = std::string(UMBRA_TEST_DATA_DIR) + "/gnss-2012";
+const std::string k_gnss_dir = std::string(UMBRA_SHARED_DATA_DIR) + "/gnss-2012";
 const std::string k_rinex3_path = std::string(UMBRA_TEST_DATA_DIR) + "/geo/brdm3050_gps_sample.12p";
 
 geo::RinexNav brdc() {

@@ -16,7 +16,7 @@ using Catch::Matchers::Contains;
 
 namespace {
 
-const std::string k_gnss_dir = std::string(UMBRA_TEST_DATA_DIR) + "/gnss-2012";
+const std::string k_gnss_dir = std::string(UMBRA_SHARED_DATA_DIR) + "/gnss-2012";
 
 using geo::test::k_day_start_gps_s;
 

@@ -6,9 +6,11 @@
 // CASES: one case a line, "NAME: ARGS", where ARGS are umbra's arguments with {src} (the source root) and {out} (the
 // case's output folder) substituted; "> FILE" at the end captures stdout into {out}/FILE. '#' starts a comment.
 // Before hashing, text outputs have the source root and the output folder replaced by "{src}" and "{out}", and JSON
-// outputs lose the fields that legitimately change from run to run (timings, the umbra version, the thread count).
+// outputs are compared by value (parsed and dumped again, so layout and number spelling do not count) without the
+// fields that legitimately change from run to run (timings, throughput, the umbra version, the thread count).
 // Exit status: 0 when every file matches (or --update wrote the manifest), 1 on any difference, 2 on usage errors.
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -68,6 +70,11 @@ void strip(nlohmann::json& j) {
         }
     } else if (j.is_array()) {
         for (auto& v : j) strip(v);
+    } else if (j.is_number_float()) {
+        // JSON numbers compare by value: 1 and 1.0 are the same number, however a writer spells it.
+        const double v = j.get<double>();
+        if (std::isfinite(v) && std::abs(v) < 9007199254740992.0 && v == double(static_cast<long long>(v)))
+            j = static_cast<long long>(v);
     }
 }
 

@@ -7,9 +7,11 @@
 #include <set>
 #include <sstream>
 
+#include "umbra/base/constants.hpp"
 #include "modeling/test_slices_fixtures.hpp"
 #include "umbra/base/error.hpp"
 #include "umbra/modeling/slices.hpp"
+#include "support/errors.hpp"
 
 using namespace umbra;
 using namespace umbra::modeling;
@@ -23,20 +25,13 @@ Contour circle(const std::string& id, double cx, double cy, double r, int n = 48
     Contour c;
     c.id = id;
     for (int k = 0; k < n; ++k) {
-        const double a = 2 * M_PI * (k + 0.25) / n;
+        const double a = 2 * umbra::pi * (k + 0.25) / n;
         c.points.push_back({cx + r * std::cos(a), cy + r * std::sin(a)});
     }
     return c;
 }
 
-std::string error_of(const std::function<void()>& f) {
-    try {
-        f();
-    } catch (const InputError& e) {
-        return e.what();
-    }
-    return "";
-}
+using umbra::test::error_of;
 
 /// Thesis Figure 8: slice i A(B(D(L),E(K)),C(F,G)), H(I(J(M))); slice i+1 1(2(3(4))), 5(6(11),7(10),8(9)).
 /// Geometry chosen so that D's solid also overlaps 5's solid (6 is narrower than B): the overlap relation chains
@@ -215,7 +210,7 @@ TEST_CASE("region intersection area vs the two-circle lens formula", "[modeling]
     auto hole = circle("h", 0, 0, 0.5, n).points;
     std::reverse(hole.begin(), hole.end());
     Rings annulus{a[0], hole};
-    CHECK(region_intersection_area(annulus, a) == Approx(M_PI * (1 - 0.25)).epsilon(1e-4));
+    CHECK(region_intersection_area(annulus, a) == Approx(umbra::pi * (1 - 0.25)).epsilon(1e-4));
     Rings far{circle("f", 5, 0, 1).points};
     CHECK(region_intersection_area(a, far) == 0);
 }
@@ -255,11 +250,11 @@ TEST_CASE("mapping groups: hole validity (Algorithm 2) and 1-handles", "[modelin
     Contour c_shape;
     c_shape.id = "C";
     for (int k = 0; k <= 40; ++k) {  // outer arc 30°..330°, inner arc back
-        const double a = (30 + 300.0 * k / 40) * M_PI / 180;
+        const double a = (30 + 300.0 * k / 40) * umbra::pi / 180;
         c_shape.points.push_back({3 * std::cos(a), 3 * std::sin(a)});
     }
     for (int k = 40; k >= 0; --k) {
-        const double a = (30 + 300.0 * k / 40) * M_PI / 180;
+        const double a = (30 + 300.0 * k / 40) * umbra::pi / 180;
         c_shape.points.push_back({1.8 * std::cos(a), 1.8 * std::sin(a)});
     }
     s.slices = {{0.0, {circle("O", 0, 0, 3), circle("h", 0, 0, 1)}}, {1.0, {c_shape}}};
@@ -295,14 +290,14 @@ TEST_CASE("sphere and ellipsoid: genus 0, Hausdorff, re-slicing", "[modeling][sl
     std::vector<Vec3> samples;
     for (int i = 0; i < 40; ++i)
         for (int j = 0; j < 20; ++j) {
-            const double th = M_PI * (j + 0.5) / 20, ph = 2 * M_PI * i / 40;
+            const double th = umbra::pi * (j + 0.5) / 20, ph = 2 * umbra::pi * i / 40;
             samples.push_back({std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th)});
         }
     const double d2 = surface_to_mesh(c.r.mesh, samples);
     WARN("sphere: Hausdorff mesh->surface " << d1 / h << " h, surface->mesh " << d2 / h << " h, volume "
-                                            << volume(c.r.mesh) << " (4/3 pi = " << 4 * M_PI / 3 << ")");
+                                            << volume(c.r.mesh) << " (4/3 pi = " << 4 * umbra::pi / 3 << ")");
     CHECK(std::max(d1, d2) < 0.3 * h);
-    CHECK(volume(c.r.mesh) == Approx(4 * M_PI / 3).epsilon(0.03));
+    CHECK(volume(c.r.mesh) == Approx(4 * umbra::pi / 3).epsilon(0.03));
     const double e = max_reslice_error(c.r, st, h);
     WARN("sphere: worst re-slicing symmetric difference " << e * 100 << " %");
     CHECK(e < 0.01);
@@ -341,7 +336,7 @@ TEST_CASE("two spheres that merge, a hollow sphere, a double torus", "[modeling]
     // Two shells, each of genus 0.
     const auto ch = check_solid(stack_implicit("hollow sphere", hollow, -1, 1, 16, 1.2, 96), hollow, {0, 0}, 0.5);
     CHECK(ch.r.report.groups.at("hole_cap") == 2);  // the void's floor and ceiling
-    CHECK(volume(ch.r.mesh) == Approx(4 * M_PI / 3 * (1 - 0.55 * 0.55 * 0.55)).epsilon(0.05));
+    CHECK(volume(ch.r.mesh) == Approx(4 * umbra::pi / 3 * (1 - 0.55 * 0.55 * 0.55)).epsilon(0.05));
 
     auto dtorus = [](double x, double y, double z) {
         return std::min(torus_sdf(x, y, z, -0.9, 0, 0, 0.7, 0.3), torus_sdf(x, y, z, 0.9, 0, 0, 0.7, 0.3));
@@ -436,6 +431,6 @@ TEST_CASE("Douglas-Peucker ring simplification", "[modeling][slices][simplify]")
     CHECK(simplify_ring(ring, 0).size() == ring.size());
     // A circle whose sagitta exceeds the tolerance keeps every vertex.
     std::vector<Vec2> circle;
-    for (int k = 0; k < 48; ++k) circle.push_back({std::cos(2 * M_PI * k / 48), std::sin(2 * M_PI * k / 48)});
+    for (int k = 0; k < 48; ++k) circle.push_back({std::cos(2 * umbra::pi * k / 48), std::sin(2 * umbra::pi * k / 48)});
     CHECK(simplify_ring(circle, 1e-3).size() == 48);
 }

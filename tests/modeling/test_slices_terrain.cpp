@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 
+#include "umbra/base/constants.hpp"
 #include "umbra/geo/contours.hpp"
 #include "umbra/base/error.hpp"
 #include "umbra/modeling/mesh_checks.hpp"
@@ -212,7 +213,7 @@ TEST_CASE("contour terrain of an elliptic cone: better than the TIN against the 
         l.id = "ring" + std::to_string(h);
         const double rho = (22.0 - h) / 10.0;
         for (int j = 0; j < 64; ++j) {
-            const double a = 2 * M_PI * j / 64;
+            const double a = 2 * umbra::pi * j / 64;
             l.points.push_back({400.0 * rho * std::cos(a), 100.0 * rho * std::sin(a)});
         }
         lines.push_back(std::move(l));

@@ -15,6 +15,7 @@
 #include "umbra/scenarios/adapters.hpp"
 #include "umbra/scenarios/scenario.hpp"
 #include "umbra/scenarios/scene_build.hpp"
+#include "support/errors.hpp"
 
 using namespace umbra::scenarios;
 namespace fs = std::filesystem;
@@ -24,15 +25,7 @@ namespace {
 const std::string kDir = std::string(UMBRA_TEST_DATA_DIR) + "/scenarios";
 const std::string kBroken = kDir + "/broken";
 
-/// The InputError's what() of `f`, or "" when it does not throw one.
-std::string error_of(const std::function<void()>& f) {
-    try {
-        f();
-    } catch (const umbra::InputError& e) {
-        return e.what();
-    }
-    return "";
-}
+using umbra::test::error_of;
 
 std::string broken(const std::string& name) {
     const std::string path = kBroken + "/" + name;

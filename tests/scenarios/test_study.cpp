@@ -28,6 +28,7 @@
 #include "umbra/scenarios/run.hpp"
 #include "umbra/scenarios/scenario.hpp"
 #include "umbra/scenarios/study.hpp"
+#include "support/errors.hpp"
 
 namespace fs = std::filesystem;
 using namespace umbra;
@@ -36,14 +37,7 @@ using Catch::Matchers::Contains;
 
 namespace {
 
-std::string error_of(const std::function<void()>& f) {
-    try {
-        f();
-    } catch (const InputError& e) {
-        return e.what();
-    }
-    return "";
-}
+using umbra::test::error_of;
 
 std::string slurp(const fs::path& p) {
     std::ifstream in(p, std::ios::binary);
@@ -53,7 +47,7 @@ std::string slurp(const fs::path& p) {
 }
 
 const std::string k_small = std::string(UMBRA_TEST_DATA_DIR) + "/taunton_small";
-const std::string k_gnss = std::string(UMBRA_TEST_DATA_DIR) + "/gnss-2012";
+const std::string k_gnss = std::string(UMBRA_SHARED_DATA_DIR) + "/gnss-2012";
 
 /// A constellation scenario on the small Taunton scene; `extra` is appended (more sections or keys).
 std::string scenario_text(const std::string& constellation, const std::string& extra = "",
@@ -134,7 +128,7 @@ TEST_CASE("Code multipath error with several paths equals a brute-force discrimi
         std::vector<CodePath> paths = {{0.0, {1.0, 0.0}}};
         const int n = 1 + trial % 10;  // 2–11 paths: over 8 the solver bisects to 1e-7 chip before the quadratic
         for (int k = 0; k < n; ++k)
-            paths.push_back({1.5 * uniform() / chip_rate, std::polar(0.05 + 0.95 * uniform(), 2 * M_PI * uniform())});
+            paths.push_back({1.5 * uniform() / chip_rate, std::polar(0.05 + 0.95 * uniform(), 2 * umbra::pi * uniform())});
         std::size_t strongest = 0;
         for (std::size_t i = 0; i < paths.size(); ++i)
             if (std::abs(paths[i].amplitude) > std::abs(paths[strongest].amplitude)) strongest = i;
@@ -186,8 +180,8 @@ TEST_CASE("DOP of a hand-computed geometry", "[scenarios][gnss][dop]") {
     // VDOP = √(4/3), PDOP = √(8/3), TDOP = √(1/3), GDOP = √3.
     const std::vector<Vec3> dirs = {{0, 0, 1},
                                     {0, 1, 0},
-                                    {std::sin(2 * M_PI / 3), std::cos(2 * M_PI / 3), 0},
-                                    {std::sin(4 * M_PI / 3), std::cos(4 * M_PI / 3), 0}};
+                                    {std::sin(2 * umbra::pi / 3), std::cos(2 * umbra::pi / 3), 0},
+                                    {std::sin(4 * umbra::pi / 3), std::cos(4 * umbra::pi / 3), 0}};
     const Dop d = dop_from_directions(dirs);
     REQUIRE(d.valid);
     CHECK(d.hdop == Approx(std::sqrt(4.0 / 3.0)).epsilon(1e-12));
@@ -215,7 +209,7 @@ TEST_CASE("Code multipath error against the two-path error envelope", "[scenario
             for (int sign : {+1, -1}) {
                 for (double delta = 0.0; delta <= 1.8; delta += 0.0137) {
                     const std::vector<CodePath> paths = {{0.0, {1.0, 0.0}},
-                                                         {delta / chip_rate, std::polar(a, sign > 0 ? 0.0 : M_PI)}};
+                                                         {delta / chip_rate, std::polar(a, sign > 0 ? 0.0 : umbra::pi)}};
                     const double got = code_multipath_error_m(paths, chip_rate, d);
                     const double want = envelope_chips(a, delta, d, sign) * chip_m;
                     INFO("d " << d << " a " << a << " sign " << sign << " delta " << delta);
@@ -327,7 +321,7 @@ TEST_CASE("A 24 h GPS study on the small Taunton scene", "[scenarios][gnss][stud
     std::map<std::string, int> n_los, n_nlos, n_blocked;
     const double n0 = noise_density_dbw_hz(130, 2);
     for (const auto& r : sats) {
-        const double az = std::stod(r[3]) * M_PI / 180, el = std::stod(r[4]) * M_PI / 180;
+        const double az = std::stod(r[3]) * umbra::pi / 180, el = std::stod(r[4]) * umbra::pi / 180;
         CHECK(std::stod(r[4]) >= 5.0);
         if (r[6] == "LOS") {
             los_dirs[r[0]].push_back({std::cos(el) * std::sin(az), std::cos(el) * std::cos(az), std::sin(el)});

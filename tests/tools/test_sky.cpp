@@ -3,6 +3,7 @@
 // bad input gives "error: …" and a non-zero status.
 #include <catch2/catch.hpp>
 
+#include "umbra/base/constants.hpp"
 #include "tools/cli_support.hpp"
 
 #include <cmath>
@@ -26,7 +27,7 @@ using namespace umbra;
 
 namespace {
 
-const std::string k_gnss = std::string(UMBRA_TEST_DATA_DIR) + "/gnss-2012";
+const std::string k_gnss = std::string(UMBRA_SHARED_DATA_DIR) + "/gnss-2012";
 
 using Run = umbra::test::ToolRun;
 using umbra::test::slurp;
@@ -63,7 +64,7 @@ std::vector<Row> parse_csv(const std::string& text, std::string& header) {
 /// Independent look angles: WGS84 geodetic → ECEF (closed form), ENU rotation, atan2.
 void expected_look(double lat_deg, double lon_deg, double h, const Vec3& sat, double& az, double& el, double& range) {
     const double a = 6378137.0, f = 1.0 / 298.257223563, e2 = f * (2 - f);
-    const double phi = lat_deg * M_PI / 180, lam = lon_deg * M_PI / 180;
+    const double phi = lat_deg * umbra::pi / 180, lam = lon_deg * umbra::pi / 180;
     const double n = a / std::sqrt(1 - e2 * std::sin(phi) * std::sin(phi));
     const Vec3 site{(n + h) * std::cos(phi) * std::cos(lam), (n + h) * std::cos(phi) * std::sin(lam),
                     (n * (1 - e2) + h) * std::sin(phi)};
@@ -72,8 +73,8 @@ void expected_look(double lat_deg, double lon_deg, double h, const Vec3& sat, do
     const double north = -std::sin(phi) * std::cos(lam) * d.x - std::sin(phi) * std::sin(lam) * d.y + std::cos(phi) * d.z;
     const double up = std::cos(phi) * std::cos(lam) * d.x + std::cos(phi) * std::sin(lam) * d.y + std::sin(phi) * d.z;
     range = std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
-    el = std::atan2(up, std::hypot(east, north)) * 180 / M_PI;
-    az = std::atan2(east, north) * 180 / M_PI;
+    el = std::atan2(up, std::hypot(east, north)) * 180 / umbra::pi;
+    az = std::atan2(east, north) * 180 / umbra::pi;
     if (az < 0) az += 360;
 }
 
@@ -298,12 +299,12 @@ TEST_CASE("umbra sky fixed sources: geostationary closed form, ECEF zenith, az/e
     // 4 decimals (1e-4 deg); the uncorrected closed form agrees within 0.2 deg.
     const double lat = 51.0153, lon = -3.1, h = 0.0;
     const double a = 6378137.0, f = 1.0 / 298.257223563, e2 = f * (2 - f);
-    const double phi = lat * M_PI / 180, lam = lon * M_PI / 180;
+    const double phi = lat * umbra::pi / 180, lam = lon * umbra::pi / 180;
     const double n = a / std::sqrt(1 - e2 * std::sin(phi) * std::sin(phi));
     const double px = n * std::cos(phi), pz = n * (1 - e2) * std::sin(phi);
     const double R = std::hypot(px, pz), phi_c = std::atan2(pz, px), r = 42164172.0;
     const double el_closed = std::atan((std::cos(phi_c) - R / r) / std::sqrt(1 - std::cos(phi_c) * std::cos(phi_c))) *
-                             180 / M_PI;
+                             180 / umbra::pi;
     // ECEF point 1000 km straight above the site (own geodetic → ECEF and up vector).
     const Vec3 up{std::cos(phi) * std::cos(lam), std::cos(phi) * std::sin(lam), std::sin(phi)};
     const Vec3 zenith = Vec3{px * std::cos(lam), px * std::sin(lam), pz} + up * 1e6;
@@ -324,12 +325,12 @@ TEST_CASE("umbra sky fixed sources: geostationary closed form, ECEF zenith, az/e
         ++seen[row.sat];
         if (row.sat == "GEO 3.1W") {
             CHECK(std::abs(row.az - 180.0) < 1e-4);
-            CHECK(std::abs(row.el - (el_closed - (phi - phi_c) * 180 / M_PI)) < 1e-4);
+            CHECK(std::abs(row.el - (el_closed - (phi - phi_c) * 180 / umbra::pi)) < 1e-4);
             CHECK(std::abs(row.el - el_closed) < 0.2);
             CHECK(std::abs(row.range - std::sqrt(R * R + r * r - 2 * R * r * std::cos(phi_c))) < 1e-2);
         } else if (row.sat == "ASTRA") {
             double az, el, range;
-            expected_look(lat, lon, h, Vec3{r * std::cos(19.2 * M_PI / 180), r * std::sin(19.2 * M_PI / 180), 0}, az,
+            expected_look(lat, lon, h, Vec3{r * std::cos(19.2 * umbra::pi / 180), r * std::sin(19.2 * umbra::pi / 180), 0}, az,
                           el, range);
             CHECK(az_diff(row.az, az) < 1e-4);
             CHECK(std::abs(row.el - el) < 1e-4);
