@@ -8,16 +8,14 @@
 #include <sstream>
 
 #include "umbra/base/error.hpp"
+#include "internal/ogr_transform.hpp"
 #include "umbra/geo/gdal.hpp"
 
 namespace umbra::geo {
 
 namespace {
 
-struct TransformDeleter {
-    void operator()(OGRCoordinateTransformation* t) const { OGRCoordinateTransformation::DestroyCT(t); }
-};
-using TransformPtr = std::unique_ptr<OGRCoordinateTransformation, TransformDeleter>;
+using internal::TransformPtr;
 
 enum class Direction { to_wgs84, from_wgs84 };
 

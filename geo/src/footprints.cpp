@@ -11,15 +11,13 @@
 #include <sstream>
 
 #include "umbra/base/error.hpp"
+#include "internal/ogr_transform.hpp"
 #include "umbra/geo/gdal.hpp"
 
 namespace umbra::geo {
 namespace {
 
-struct TransformDeleter {
-    void operator()(OGRCoordinateTransformation* t) const { OGRCoordinateTransformation::DestroyCT(t); }
-};
-using TransformPtr = std::unique_ptr<OGRCoordinateTransformation, TransformDeleter>;
+using internal::TransformPtr;
 
 /// Parses a height-like attribute value: a number, optionally followed by a unit "m" (metres) or "ft"/"'" (feet,
 /// × 0.3048, as OSM's height key allows), surrounding blanks allowed. False for anything else (text, NaN, "12 m3").
