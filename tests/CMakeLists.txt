@@ -18,6 +18,9 @@ function(umbra_test_binary name)
   catch_discover_tests(${name} PROPERTIES TIMEOUT 600)
 endfunction()
 
+umbra_test_binary(test_base SOURCES
+  base/test_base.cpp
+  LIBS umbra::base)
 umbra_test_binary(test_geo SOURCES
   geo/test_raster.cpp
   geo/test_time.cpp

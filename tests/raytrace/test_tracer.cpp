@@ -468,45 +468,6 @@ TEST_CASE("results do not depend on the thread count", "[raytrace][tracer][deter
     }
 }
 
-TEST_CASE("parallel_sort (the candidate indices' sort): sorted, and ties in one order for any thread count",
-          "[raytrace][determinism]") {
-    std::uint64_t state = 12345;
-    auto next = [&] {
-        state = state * 6364136223846793005ull + 1442695040888963407ull;   // Knuth's MMIX LCG
-        return state >> 11;
-    };
-    // Around the run length (2^14) and over several merge rounds.
-    for (std::size_t n : {0, 1, 1000, 16384, 16385, 100000, 300001}) {
-        INFO("n = " << n);
-        std::vector<std::uint64_t> keys(n);
-        for (auto& k : keys) k = next();
-        std::vector<std::uint64_t> sorted = keys;
-        std::sort(sorted.begin(), sorted.end());
-        // (key with many ties, original position), compared on the key only.
-        using Tied = std::pair<std::uint64_t, std::size_t>;
-        std::vector<Tied> tied(n);
-        for (std::size_t i = 0; i < n; ++i) tied[i] = {keys[i] % 97, i};
-        std::vector<Tied> tied_sorted = tied;
-        std::sort(tied_sorted.begin(), tied_sorted.end());
-        const auto by_key = [](const Tied& a, const Tied& b) { return a.first < b.first; };
-        std::vector<Tied> tied_one_thread;
-        for (int threads : {1, 2, 3, 0}) {
-            INFO("threads = " << threads);
-            std::vector<std::uint64_t> k = keys;
-            parallel_sort(k, threads);
-            CHECK(k == sorted);
-            std::vector<Tied> t = tied;
-            parallel_sort(t, threads, by_key);
-            CHECK(std::is_sorted(t.begin(), t.end(), by_key));
-            std::vector<Tied> t_full = t;
-            std::sort(t_full.begin(), t_full.end());
-            CHECK(t_full == tied_sorted);   // a permutation of the input
-            if (threads == 1) tied_one_thread = t;
-            else CHECK(t == tied_one_thread);
-        }
-    }
-}
-
 // Hidden (run on demand: `test_raytrace [.benchmark]`): a Taunton-sized synthetic study, ~2M triangles
 // (900×900-node terrain + ~42k box buildings) and 810k receivers, to time the tracer. Not a correctness test.
 TEST_CASE("benchmark: 900x900 terrain with buildings, 810k receivers", "[.benchmark][raytrace]") {

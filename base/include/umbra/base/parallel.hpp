@@ -13,15 +13,16 @@ namespace umbra {
 /// Worker count that `threads` asks for: `threads` itself when > 0, else every core of the machine (≥ 1).
 int thread_count(int threads);
 
-/// Calls body(begin, end) on disjoint chunks that together cover [0, n), each at most `grain` long (grain ≥ 1),
-/// on up to thread_count(threads) workers; returns when all are done. An exception thrown by a body is re-thrown
-/// here (the others are cancelled). threads ≤ 0 runs in the caller's arena: every core at top level, the
-/// enclosing call's workers when nested.
+/// Calls body(begin, end) on disjoint, non-empty chunks that together cover [0, n), on up to thread_count(threads)
+/// workers; returns when all are done. `grain` (≥ 1) is the size below which a chunk is not split further (TBB's
+/// grain size): chunks may be longer when the workers are busy, so a body must loop over its whole range. An
+/// exception thrown by a body is re-thrown here (the others are cancelled). threads ≤ 0 runs in the caller's arena:
+/// every core at top level, the enclosing call's workers when nested.
 void parallel_for(std::size_t n, std::size_t grain, int threads,
                   const std::function<void(std::size_t begin, std::size_t end)>& body);
 
-/// Calls body(i) for every i in [0, n), as parallel_for with chunks of `grain` (default 1: one index per task,
-/// for coarse, uneven work such as one polygon or one epoch each).
+/// Calls body(i) for every i in [0, n), as parallel_for with grain `grain` (default 1: indices handed out one by one
+/// when workers are free, for coarse, uneven work such as one polygon or one epoch each).
 void parallel_for_each_index(std::size_t n, int threads, const std::function<void(std::size_t i)>& body,
                              std::size_t grain = 1);
 
