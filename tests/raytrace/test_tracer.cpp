@@ -13,7 +13,6 @@
 #include "umbra/base/constants.hpp"
 #include "umbra/base/error.hpp"
 #include "umbra/base/mesh.hpp"
-#include "umbra/base/parallel.hpp"
 #include "umbra/raytrace/materials.hpp"
 #include "umbra/raytrace/scene.hpp"
 #include "umbra/raytrace/tracer.hpp"
