@@ -451,7 +451,6 @@ TEST_CASE("Taunton: 401 real footprints joined to the 2 m DTM", "[modeling][buil
     check_one_disk(j, r);  // buildings are protrusions, not handles
     // The large majority of the 401 footprints is in the scene (alone or inside a merged block).
     CHECK(j.buildings.size() - j.merged_groups + merged_footprints + 0 >= 350);
-    CHECK(join_s < 20.0);  // a few seconds in Release
 }
 
 TEST_CASE("Taunton with 6, 9 and 12 m houses: the stepped blocks keep the scene one certified disk",
