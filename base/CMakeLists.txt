@@ -6,11 +6,12 @@ add_library(umbra_base
   src/geometry2d.cpp
   src/parallel.cpp
   src/files.cpp
+  src/output_dir.cpp
   src/constants.cpp
 )
 add_library(umbra::base ALIAS umbra_base)
 target_include_directories(umbra_base PUBLIC include)
-target_link_libraries(umbra_base PRIVATE TBB::tbb umbra::warnings)
+target_link_libraries(umbra_base PRIVATE TBB::tbb nlohmann_json::nlohmann_json umbra::warnings)
 
 # umbra/base/version.hpp, from project(VERSION ...): the one place the version is written.
 configure_file(version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/umbra/base/version.hpp @ONLY)

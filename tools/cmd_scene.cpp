@@ -1,5 +1,6 @@
 // umbra scene SCENARIO.toml --out DIR — the scenario's scene without tracing: glb, PLY, OBJ, Mitsuba 3 / Sionna RT,
 // the local frame, and summary.json with the scene certificate.
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <iostream>
@@ -10,6 +11,7 @@
 #include "commands.hpp"
 #include "umbra/base/error.hpp"
 #include "umbra/base/files.hpp"
+#include "umbra/base/output_dir.hpp"
 #include "umbra/base/version.hpp"
 #include "umbra/geo/crs.hpp"
 #include "umbra/modeling/scene_export.hpp"
@@ -33,9 +35,8 @@ int scene_command(const SceneArgs& a) {
     if (a.clip) sc.buildings.clip_at_border = true;
     if (a.merge_grade >= 0) sc.scene.merge_grade = a.merge_grade;
     if (a.max_vertical_error_m >= 0) sc.scene.max_vertical_error_m = a.max_vertical_error_m;
-    std::error_code ec;
-    fs::create_directories(a.out, ec);
-    if (ec) throw InputError(a.out, "cannot create the output folder (" + ec.message() + ")");
+    // The output folder first (README.md, Outputs): created, proved writable and locked before any work.
+    OutputFolder folder(a.out, sc.path, [](const std::string& text) { std::cerr << "[umbra] " << text << std::endl; });
 
     scenarios::StageHooks hooks;
     auto t0 = std::chrono::steady_clock::now();
@@ -86,6 +87,20 @@ int scene_command(const SceneArgs& a) {
     j["outputs"] = {"scene.glb", "scene.ply", "scene.obj", "scene.mtl", "mitsuba/scene.xml", "frame.json"};
     j["certificate"] = nlohmann::ordered_json::parse(cert.to_json(2));
     umbra::write_text_atomically((out / "summary.json").string(), j.dump(2) + "\n");
+    {
+        std::vector<std::string> written = {"scene.glb", "scene.ply", "scene.obj", "scene.mtl", "mitsuba/scene.xml"};
+        // write_mitsuba_scene writes one PLY per distinct material that has triangles.
+        std::vector<std::string> with_triangles;
+        for (auto k : mesh.kind) {
+            const std::string& n = materials.by_kind[std::size_t(k)];
+            if (std::find(with_triangles.begin(), with_triangles.end(), n) == with_triangles.end())
+                with_triangles.push_back(n);
+        }
+        for (const auto& n : with_triangles) written.push_back("mitsuba/meshes/" + n + ".ply");
+        written.push_back("frame.json");
+        written.push_back("summary.json");
+        folder.commit(written);  // manifest.json, last
+    }
     if (!a.quiet) {
         std::cout << "scene: " << mesh.triangle_count() << " triangles, " << cert.mesh.boundary_loops
                   << " border loop(s), " << cert.mesh.t_junctions << " T-junctions, " << cert.self_intersections

@@ -54,10 +54,15 @@ void write_file_atomically(const std::string& path, const std::function<void(con
     TempGuard guard(temp);
     write(temp);
     // The data reach the disk before the rename makes them visible, so a crash leaves the old file or the new one.
+    // A full disk may only show at fsync (delayed allocation): then the temporary is dropped, never renamed.
     const int fd = ::open(temp.c_str(), O_RDONLY);
     if (fd >= 0) {
-        ::fsync(fd);
+        const int rc = ::fsync(fd);
+        const int e = errno;
         ::close(fd);
+        if (rc != 0 && e != EINVAL && e != EROFS)
+            throw InputError(path, std::string("write failed (") + std::strerror(e) +
+                                       "); the previous file, if any, is left in place");
     }
     commit_temp(temp, path);
     guard.release();
@@ -67,9 +72,18 @@ void write_stream_atomically(const std::string& path, const std::function<void(s
     write_file_atomically(path, [&](const std::string& temp) {
         std::ofstream out(temp, std::ios::binary | std::ios::trunc);
         if (!out) throw InputError(path, "cannot open the temporary file '" + temp + "' for writing");
+        errno = 0;
         write(out);
         out.flush();
-        if (!out) throw InputError(path, "write failed (disk full or I/O error)");
+        int e = errno;
+        if (out) {
+            out.close();  // flushes what is left; a failure here is a failed write too
+            e = errno;
+        }
+        if (!out)
+            throw InputError(path, std::string("write failed (disk full or I/O error: ") +
+                                       (e != 0 ? std::strerror(e) : "stream error") +
+                                       "); the previous file, if any, is left in place");
     });
 }
 

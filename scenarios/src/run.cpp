@@ -31,6 +31,7 @@
 #include "umbra/scenarios/adapters.hpp"
 #include "umbra/scenarios/gnss_plots.hpp"
 #include "umbra/scenarios/outputs.hpp"
+#include "umbra/base/output_dir.hpp"
 #include "umbra/scenarios/scene_build.hpp"
 #include "umbra/scenarios/study.hpp"
 #include "umbra/base/version.hpp"
@@ -229,9 +230,10 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
     if (sc.source.kind == SourceConfig::Kind::constellation) return run_gnss_study(sc, options);  // study.hpp
     Stages stages(options.quiet);
     namespace fs = std::filesystem;
-    std::error_code ec;
-    fs::create_directories(options.out_dir, ec);
-    if (ec) throw InputError(options.out_dir, "cannot create the output folder: " + ec.message());
+    // The output folder first: a folder that cannot be written or another run's lock stops before any work.
+    OutputFolder folder(options.out_dir, sc.path, [&stages](const std::string& text) {
+        if (!stages.quiet()) std::cerr << "[umbra] " << text << std::endl;
+    });
 
     StageHooks hooks;
     hooks.begin = [&stages](const std::string& name) { stages.begin(name); };
@@ -462,6 +464,7 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
                                           {"kept_polygons", d->kept_polygons},
                                           {"measured_max_vertical_error_m", d->max_vertical_error_m}};
     internal::write_summary_json(out, summary, rr);
+    folder.commit(rr.outputs);  // manifest.json, last
     return rr;
 }
 

@@ -15,6 +15,7 @@
 #include "internal/study_stages.hpp"
 #include "umbra/base/constants.hpp"
 #include "umbra/base/error.hpp"
+#include "umbra/base/output_dir.hpp"
 #include "umbra/base/parallel.hpp"
 #include "umbra/geo/crs.hpp"
 #include "umbra/geo/fixed_sources.hpp"
@@ -497,9 +498,8 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
     using namespace internal;
     const auto t_start = Clock::now();
     StageLog log(options.quiet);
-    std::error_code ec;
-    fs::create_directories(options.out_dir, ec);
-    if (ec) throw InputError(options.out_dir, "cannot create the output folder: " + ec.message());
+    // The output folder first: a folder that cannot be written or another run's lock stops before any work.
+    OutputFolder folder(options.out_dir, sc.path, [&log](const std::string& text) { log.note(text); });
     const fs::path out(options.out_dir);
     StageHooks hooks;
     hooks.begin = [&log](const std::string& name) { log.begin(name); };
@@ -517,6 +517,7 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
     RunResult rr;
     rr.outputs = write_study_outputs(results, out, log);
     write_study_summary(results, out, log, seconds_between(t_start, Clock::now()), rr);
+    folder.commit(rr.outputs);  // manifest.json, last
     return rr;
 }
 

@@ -1,6 +1,12 @@
 // base: plane geometry, union-find, parallel_for and parallel_sort, atomic files, constants — each against a
 // direct computation or an invariant.
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <csignal>
+#include <cstring>
 #include <atomic>
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -13,6 +19,7 @@
 #include "umbra/base/constants.hpp"
 #include "umbra/base/error.hpp"
 #include "umbra/base/files.hpp"
+#include "umbra/base/output_dir.hpp"
 #include "umbra/base/geometry2d.hpp"
 #include "umbra/base/parallel.hpp"
 #include "umbra/base/union_find.hpp"
@@ -241,3 +248,228 @@ TEST_CASE("parallel_sort: sorted, a permutation, and ties in one order for any t
     }
 }
 
+
+// ---- the output folder (umbra/base/output_dir.hpp) ----
+
+namespace {
+
+void put(const fs::path& p, const std::string& text) { std::ofstream(p, std::ios::binary) << text; }
+
+std::vector<std::string> temp_files_in(const fs::path& d) {
+    std::vector<std::string> found;
+    for (const auto& e : fs::directory_iterator(d))
+        if (e.path().filename().string().find(".tmp-") != std::string::npos) found.push_back(e.path().string());
+    return found;
+}
+
+/// The pid of a process that has exited (and been reaped): no process has it right now.
+long dead_pid() {
+    const pid_t child = ::fork();
+    if (child == 0) ::_exit(0);
+    int status = 0;
+    ::waitpid(child, &status, 0);
+    return long(child);
+}
+
+}  // namespace
+
+TEST_CASE("is_umbra_temp_name: only the atomic writers' own temporaries", "[base][files][output]") {
+    CHECK(is_umbra_temp_name("coverage.tif.tmp-Ab12Cd"));
+    CHECK(is_umbra_temp_name("coverage.tif.tmp-Ab12Cd.aux.xml"));
+    CHECK(is_umbra_temp_name(fs::path(make_temp_beside((fresh_dir("temp-name") / "x.csv").string())).filename().string()));
+    CHECK_FALSE(is_umbra_temp_name("notes.tmp-1"));
+    CHECK_FALSE(is_umbra_temp_name("my.tmp-abcdefg"));
+    CHECK_FALSE(is_umbra_temp_name("my.tmp-abc_ef"));
+    CHECK_FALSE(is_umbra_temp_name(".tmp-abcdef"));
+    CHECK_FALSE(is_umbra_temp_name("coverage.tif"));
+}
+
+TEST_CASE("OutputFolder: a second run into a locked folder is refused, naming the first's pid", "[base][output]") {
+    const fs::path d = fresh_dir("out-lock");
+    {
+        OutputFolder first(d.string(), "a.toml");
+        CHECK(fs::exists(d / OutputFolder::lock_name));
+        try {
+            OutputFolder second(d.string(), "b.toml");
+            FAIL("the second run was let in");
+        } catch (const InputError& e) {
+            CHECK_THAT(e.what(), Catch::Matchers::Contains(d.string()));
+            CHECK_THAT(e.what(), Catch::Matchers::Contains("another umbra run (pid " + std::to_string(::getpid()) + ")"));
+        }
+    }
+    CHECK_FALSE(fs::exists(d / OutputFolder::lock_name));  // released
+    CHECK_NOTHROW(OutputFolder(d.string(), "c.toml"));
+}
+
+TEST_CASE("OutputFolder: the stale lock of a killed run is taken over with a note", "[base][output]") {
+    const fs::path d = fresh_dir("out-stale-lock");
+    const long pid = dead_pid();
+    put(d / OutputFolder::lock_name, std::to_string(pid) + "\n");
+    std::vector<std::string> notes;
+    {
+        OutputFolder f(d.string(), "a.toml", [&](const std::string& n) { notes.push_back(n); });
+        CHECK(slurp(d / OutputFolder::lock_name) == std::to_string(::getpid()) + "\n");
+    }
+    REQUIRE(notes.size() == 1);
+    CHECK_THAT(notes[0], Catch::Matchers::Contains("stale lock"));
+    CHECK_THAT(notes[0], Catch::Matchers::Contains("pid " + std::to_string(pid)));
+}
+
+TEST_CASE("OutputFolder: manifest.json last; the previous run's leftovers go, the user's files stay",
+          "[base][output]") {
+    const fs::path d = fresh_dir("out-manifest");
+    put(d / "notes.txt", "mine");  // a user's file: no manifest names it
+    {
+        OutputFolder f(d.string(), "first.toml");
+        write_text_atomically((d / "a.csv").string(), "aaa");
+    }
+    CHECK_FALSE(fs::exists(d / OutputFolder::manifest_name));  // a run without commit leaves no manifest
+    {
+        OutputFolder f(d.string(), "first.toml");
+        write_text_atomically((d / "a.csv").string(), "aaa");
+        write_text_atomically((d / "b.csv").string(), "bbbbb");
+        f.commit({(d / "a.csv").string(), "b.csv"});
+    }
+    const std::string m1 = slurp(d / OutputFolder::manifest_name);
+    CHECK_THAT(m1, Catch::Matchers::Contains("\"scenario\": \"first.toml\""));
+    CHECK_THAT(m1, Catch::Matchers::Contains("\"umbra_version\""));
+    CHECK_THAT(m1, Catch::Matchers::Contains("\"started_utc\""));
+    CHECK_THAT(m1, Catch::Matchers::Contains("\"finished_utc\""));
+    CHECK_THAT(m1, Catch::Matchers::Contains("\"path\": \"a.csv\",\n      \"size\": 3"));
+    CHECK_THAT(m1, Catch::Matchers::Contains("\"path\": \"b.csv\",\n      \"size\": 5"));
+    CHECK(m1.find("notes.txt") == std::string::npos);
+    {
+        OutputFolder f(d.string(), "second.toml");
+        CHECK_FALSE(fs::exists(d / OutputFolder::manifest_name));  // incomplete while the run goes
+        write_text_atomically((d / "a.csv").string(), "a2");
+        f.commit({(d / "a.csv").string()});
+    }
+    CHECK(fs::exists(d / "a.csv"));
+    CHECK_FALSE(fs::exists(d / "b.csv"));  // named by the previous manifest, not written this time
+    CHECK(slurp(d / "notes.txt") == "mine");
+    const std::string m2 = slurp(d / OutputFolder::manifest_name);
+    CHECK_THAT(m2, Catch::Matchers::Contains("second.toml"));
+    CHECK(m2.find("b.csv") == std::string::npos);
+    CHECK_FALSE(fs::exists(d / OutputFolder::previous_manifest_name));
+}
+
+TEST_CASE("OutputFolder: after a killed run the next one still removes what the last complete run named",
+          "[base][output]") {
+    const fs::path d = fresh_dir("out-killed");
+    {
+        OutputFolder f(d.string(), "s.toml");
+        write_text_atomically((d / "a.csv").string(), "a");
+        write_text_atomically((d / "b.csv").string(), "b");
+        f.commit({"a.csv", "b.csv"});
+    }
+    { OutputFolder killed(d.string(), "s.toml"); }  // no commit: as if killed after opening
+    CHECK_FALSE(fs::exists(d / OutputFolder::manifest_name));
+    {
+        OutputFolder f(d.string(), "s.toml");
+        write_text_atomically((d / "a.csv").string(), "a");
+        f.commit({"a.csv"});
+    }
+    CHECK_FALSE(fs::exists(d / "b.csv"));
+    CHECK(fs::exists(d / OutputFolder::manifest_name));
+}
+
+TEST_CASE("OutputFolder: a manifest naming files outside the folder removes nothing there", "[base][output]") {
+    const fs::path d = fresh_dir("out-hostile");
+    const fs::path outside = fresh_dir("out-hostile-victim") / "keep.txt";
+    put(outside, "keep");
+    put(d / OutputFolder::manifest_name,
+        "{\"files\": [{\"path\": \"../out-hostile-victim/keep.txt\", \"size\": 4}, {\"path\": \"" + outside.string() +
+            "\", \"size\": 4}]}");
+    {
+        OutputFolder f(d.string(), "s.toml");
+        f.commit({});
+    }
+    CHECK(fs::exists(outside));
+}
+
+TEST_CASE("OutputFolder: stale temporaries of a killed run are removed, other files are not", "[base][output]") {
+    const fs::path d = fresh_dir("out-temps");
+    fs::create_directories(d / "mitsuba" / "meshes");
+    for (const char* n : {"coverage.tif.tmp-Ab12Cd", "coverage.tif.tmp-Zz99zz.aux.xml", "mitsuba/meshes/x.ply.tmp-q1w2e3"})
+        put(d / n, "partial");
+    for (const char* n : {"notes.tmp-1", "my.tmp-abcdefg", "report.tmp"}) put(d / n, "user");
+    std::vector<std::string> notes;
+    { OutputFolder f(d.string(), "s.toml", [&](const std::string& n) { notes.push_back(n); }); }
+    CHECK_FALSE(fs::exists(d / "coverage.tif.tmp-Ab12Cd"));
+    CHECK_FALSE(fs::exists(d / "coverage.tif.tmp-Zz99zz.aux.xml"));
+    CHECK_FALSE(fs::exists(d / "mitsuba/meshes/x.ply.tmp-q1w2e3"));
+    for (const char* n : {"notes.tmp-1", "my.tmp-abcdefg", "report.tmp"}) CHECK(slurp(d / n) == "user");
+    REQUIRE(notes.size() == 1);
+    CHECK_THAT(notes[0], Catch::Matchers::Contains("removed 3 temporary file(s)"));
+}
+
+TEST_CASE("OutputFolder: a folder that cannot be created or written is an error naming it", "[base][output]") {
+    const fs::path d = fresh_dir("out-unwritable");
+    put(d / "a-file", "x");
+    SECTION("the parent is a file") {
+        const std::string out = (d / "a-file" / "out").string();
+        try {
+            OutputFolder f(out, "s.toml");
+            FAIL("no error");
+        } catch (const InputError& e) {
+            CHECK_THAT(e.what(), Catch::Matchers::Contains(out));
+            CHECK_THAT(e.what(), Catch::Matchers::Contains("cannot create the output folder"));
+        }
+    }
+    SECTION("the folder is a file") {
+        try {
+            OutputFolder f((d / "a-file").string(), "s.toml");
+            FAIL("no error");
+        } catch (const InputError& e) {
+            CHECK_THAT(e.what(), Catch::Matchers::Contains("a-file"));
+        }
+    }
+    SECTION("a read-only folder") {
+        const fs::path ro = d / "ro";
+        fs::create_directories(ro);
+        fs::permissions(ro, fs::perms::owner_read | fs::perms::owner_exec);
+        if (::geteuid() == 0) {
+            WARN("running as root: permissions do not stop writes, the read-only case is not checked");
+        } else {
+            try {
+                OutputFolder f(ro.string(), "s.toml");
+                FAIL("no error");
+            } catch (const InputError& e) {
+                CHECK_THAT(e.what(), Catch::Matchers::Contains("the output folder is not writable"));
+            }
+        }
+        fs::permissions(ro, fs::perms::owner_all);
+    }
+}
+
+TEST_CASE("write_text_atomically on a full disk: an error naming the file and the reason, the old file kept",
+          "[base][files]") {
+    const fs::path d = fresh_dir("full-disk");
+    const fs::path target = d / "big.csv";
+    put(target, "old");
+    // A file size limit in a child process stands in for a full disk: writes past it fail with EFBIG.
+    const pid_t child = ::fork();
+    REQUIRE(child >= 0);
+    if (child == 0) {
+        std::signal(SIGXFSZ, SIG_IGN);
+        const rlimit lim{4096, 4096};
+        ::setrlimit(RLIMIT_FSIZE, &lim);
+        try {
+            write_text_atomically(target.string(), std::string(1 << 20, 'x'));
+        } catch (const InputError& e) {
+            const std::string m = e.what();
+            const bool ok = m.find(target.string()) != std::string::npos && m.find("write failed") != std::string::npos &&
+                            m.find(std::strerror(EFBIG)) != std::string::npos;
+            ::_exit(ok ? 0 : 2);
+        } catch (...) {
+            ::_exit(3);
+        }
+        ::_exit(1);  // no error
+    }
+    int status = 0;
+    ::waitpid(child, &status, 0);
+    REQUIRE(WIFEXITED(status));
+    CHECK(WEXITSTATUS(status) == 0);  // 1: no error, 2: the message lacks the file or the reason
+    CHECK(slurp(target) == "old");
+    CHECK(temp_files_in(d).empty());
+}

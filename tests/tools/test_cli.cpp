@@ -109,3 +109,97 @@ TEST_CASE("umbra run reports bad input with error: and a non-zero status", "[too
         CHECK_THAT(r.err, Contains("building"));
     }
 }
+
+// ---- the output folder contract (README.md, Outputs; umbra/base/output_dir.hpp) ----
+#include <unistd.h>
+
+#include <algorithm>
+#include <vector>
+
+TEST_CASE("umbra run into a folder another live run holds is refused, naming its pid", "[tools][cli][output]") {
+    const fs::path out = fresh_output_dir("locked-out");
+    fs::create_directories(out);
+    const std::string holder = std::to_string(::getpid());  // this test process: alive
+    std::ofstream(out / ".umbra-lock") << holder << "\n";
+    const Run r = run_tool("run " + small_taunton_scenario() + " --out " + out.string() + " --quiet", "locked");
+    CHECK(r.status == 2);
+    CHECK_THAT(r.err, Contains("another umbra run (pid " + holder + ")"));
+    CHECK_THAT(r.err, Contains(out.string()));
+    CHECK_FALSE(fs::exists(out / "summary.json"));   // refused before any work
+    CHECK(slurp(out / ".umbra-lock") == holder + "\n");  // the holder's lock is left alone
+}
+
+TEST_CASE("umbra run: manifest.json names the run; leftovers of the previous run and stale temporaries go",
+          "[tools][cli][output]") {
+    const fs::path out = fresh_output_dir("manifest-out");
+    const std::string cmd = "run " + small_taunton_scenario() + " --out " + out.string() + " --quiet";
+    Run r = run_tool(cmd, "manifest-1");
+    INFO(r.err);
+    REQUIRE(r.status == 0);
+    auto manifest = nlohmann::json::parse(slurp(out / "manifest.json"));
+    CHECK(manifest["scenario"] == small_taunton_scenario());
+    CHECK(manifest.contains("umbra_version"));
+    CHECK(manifest.contains("started_utc"));
+    CHECK(manifest.contains("finished_utc"));
+    std::size_t named = 0;
+    for (const auto& f : manifest["files"]) {
+        const fs::path p = out / f["path"].get<std::string>();
+        CHECK(fs::file_size(p) == f["size"].get<std::uintmax_t>());
+        ++named;
+    }
+    for (const auto& e : fs::directory_iterator(out)) {
+        const std::string name = e.path().filename().string();
+        if (name == "manifest.json") continue;
+        bool listed = false;
+        for (const auto& f : manifest["files"]) listed = listed || f["path"] == name;
+        INFO(name);
+        CHECK(listed);  // every file the run wrote is named
+    }
+    CHECK(named >= 5);
+    CHECK_FALSE(fs::exists(out / ".umbra-lock"));
+
+    // As if the previous run had written old.csv; the user keeps notes.txt here; a killed run left a temporary.
+    manifest["files"].push_back({{"path", "old.csv"}, {"size", 3}});
+    std::ofstream(out / "manifest.json") << manifest.dump(2);
+    std::ofstream(out / "old.csv") << "old";
+    std::ofstream(out / "notes.txt") << "mine";
+    std::ofstream(out / "receivers.csv.tmp-AbC123") << "partial";
+    r = run_tool(cmd, "manifest-2");
+    REQUIRE(r.status == 0);
+    CHECK_FALSE(fs::exists(out / "old.csv"));
+    CHECK(slurp(out / "notes.txt") == "mine");
+    CHECK_FALSE(fs::exists(out / "receivers.csv.tmp-AbC123"));
+    CHECK(slurp(out / "manifest.json").find("old.csv") == std::string::npos);
+}
+
+TEST_CASE("umbra run into a folder that cannot be created is an error naming it", "[tools][cli][output]") {
+    const fs::path dir = fresh_output_dir("unwritable-out");
+    fs::create_directories(dir);
+    std::ofstream(dir / "a-file") << "x";
+    const std::string out = (dir / "a-file" / "out").string();
+    const Run r = run_tool("run " + small_taunton_scenario() + " --out " + out, "unwritable");
+    CHECK(r.status == 2);
+    CHECK_THAT(r.err, Contains(out));
+    CHECK_THAT(r.err, Contains("cannot create the output folder"));
+    CHECK(r.err.find("reading terrain") == std::string::npos);  // no stage ran: the DEM was not read
+}
+
+TEST_CASE("umbra scene: manifest.json names every file it wrote, the Mitsuba meshes included", "[tools][cli][output]") {
+    const fs::path out = fresh_output_dir("scene-manifest-out");
+    const Run r = run_tool("scene " + small_taunton_scenario() + " --out " + out.string() + " --quiet", "scene-manifest");
+    INFO(r.err);
+    REQUIRE(r.status == 0);
+    const auto manifest = nlohmann::json::parse(slurp(out / "manifest.json"));
+    std::vector<std::string> listed;
+    for (const auto& f : manifest["files"]) {
+        listed.push_back(f["path"].get<std::string>());
+        CHECK(fs::file_size(out / listed.back()) == f["size"].get<std::uintmax_t>());
+    }
+    for (const auto& e : fs::recursive_directory_iterator(out)) {
+        if (!e.is_regular_file()) continue;
+        const std::string rel = e.path().lexically_relative(out).string();
+        if (rel == "manifest.json") continue;
+        INFO(rel);
+        CHECK(std::find(listed.begin(), listed.end(), rel) != listed.end());
+    }
+}

@@ -36,7 +36,8 @@ private:
 /// a library writer). The temporary is removed if `write` throws.
 void write_file_atomically(const std::string& path, const std::function<void(const std::string& temp_path)>& write);
 
-/// Writes `path` atomically through a binary std::ostream; a stream error becomes InputError naming `path`.
+/// Writes `path` atomically through a binary std::ostream; a stream error (a full disk: at write, close or fsync)
+/// becomes InputError naming `path` and the system's reason, and the temporary is removed, never renamed into place.
 void write_stream_atomically(const std::string& path, const std::function<void(std::ostream& out)>& write);
 
 /// Writes `content` to `path` atomically.
