@@ -1,5 +1,6 @@
 // base: plane geometry, union-find, parallel_for and parallel_sort, atomic files, constants — each against a
 // direct computation or an invariant.
+#include <sys/mount.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -428,16 +429,21 @@ TEST_CASE("OutputFolder: a folder that cannot be created or written is an error 
         const fs::path ro = d / "ro";
         fs::create_directories(ro);
         fs::permissions(ro, fs::perms::owner_read | fs::perms::owner_exec);
-        if (::geteuid() == 0) {
-            WARN("running as root: permissions do not stop writes, the read-only case is not checked");
+        // Root ignores permissions: a read-only file system mounted there stands in, where mounting is allowed.
+        bool mounted = false;
+        if (::geteuid() == 0) mounted = ::mount("tmpfs", ro.c_str(), "tmpfs", MS_RDONLY, "size=64k") == 0;
+        if (::geteuid() == 0 && !mounted) {
+            WARN("running as root without mount: permissions do not stop writes, the read-only case is not checked");
         } else {
             try {
                 OutputFolder f(ro.string(), "s.toml");
                 FAIL("no error");
             } catch (const InputError& e) {
+                CHECK_THAT(e.what(), Catch::Matchers::Contains(ro.string()));
                 CHECK_THAT(e.what(), Catch::Matchers::Contains("the output folder is not writable"));
             }
         }
+        if (mounted) ::umount(ro.c_str());
         fs::permissions(ro, fs::perms::owner_all);
     }
 }
