@@ -62,14 +62,18 @@ bool volatile_key(const std::string& k) {
     return ends("_seconds") || ends("_time_s") || ends("_ms") || ends("_per_s") || ends("_per_trace_s");
 }
 
-void strip(nlohmann::json& j) {
+// In the output folder's manifest.json the start and end times change every run, and so does the size it records of
+// summary.json (its timings); the files themselves are hashed one by one, so the manifest is compared by its names.
+bool volatile_manifest_key(const std::string& k) { return k == "started_utc" || k == "finished_utc" || k == "size"; }
+
+void strip(nlohmann::json& j, bool manifest) {
     if (j.is_object()) {
         for (auto it = j.begin(); it != j.end();) {
-            if (volatile_key(it.key())) it = j.erase(it);
-            else { strip(*it); ++it; }
+            if (volatile_key(it.key()) || (manifest && volatile_manifest_key(it.key()))) it = j.erase(it);
+            else { strip(*it, manifest); ++it; }
         }
     } else if (j.is_array()) {
-        for (auto& v : j) strip(v);
+        for (auto& v : j) strip(v, manifest);
     } else if (j.is_number_float()) {
         // JSON numbers compare by value: 1 and 1.0 are the same number, however a writer spells it.
         const double v = j.get<double>();
@@ -91,7 +95,7 @@ std::string normalized(const fs::path& file, const std::string& src, const std::
     if (file.extension() == ".json") {
         try {
             auto j = nlohmann::json::parse(data);
-            strip(j);
+            strip(j, file.filename() == "manifest.json");
             data = j.dump(1);
         } catch (const std::exception&) {
             // not JSON after all: hashed as text
