@@ -13,6 +13,7 @@ add_library(umbra_geo
   src/ephemeris.cpp
   src/fixed_sources.cpp
   src/contours.cpp
+  src/input_file.cpp
 )
 add_library(umbra::geo ALIAS umbra_geo)
 target_include_directories(umbra_geo PUBLIC include PRIVATE src)

@@ -29,6 +29,7 @@ umbra_test_binary(test_geo SOURCES
   geo/test_sp3.cpp
   geo/test_ephemeris.cpp
   geo/test_fixed_sources.cpp
+  geo/test_inputs.cpp
   LIBS umbra::geo)
 umbra_test_binary(test_modeling SOURCES
   modeling/test_terrain.cpp

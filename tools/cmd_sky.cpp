@@ -133,6 +133,7 @@ int sky_command(const SkyArgs& a) {
     else if (!a.rinex.empty()) eph = geo::load_rinex_nav(a.rinex, a.unhealthy);
     else eph = geo::load_sp3(a.sp3);
     for (const auto& p : eph->problems()) std::cerr << "warning: " << p << "\n";
+    for (const auto& w : eph->span_warnings(start, end)) std::cerr << "warning: " << w << "\n";
     const std::vector<std::size_t> chosen = geo::select_satellites(*eph, a.sats);
 
     // Rows.

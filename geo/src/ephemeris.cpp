@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <map>
@@ -12,6 +13,7 @@
 #include "umbra/geo/rinex.hpp"
 #include "umbra/geo/sgp4.hpp"
 #include "umbra/geo/sp3.hpp"
+#include "internal/input_file.hpp"
 #include "internal/text.hpp"
 
 namespace umbra::geo {
@@ -26,11 +28,7 @@ std::string upper(std::string s) {
 }
 
 std::string read_text(const std::string& path, const char* what) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw InputError(path, std::string("cannot open ") + what);
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
+    return internal::read_text_file(path, what, internal::k_max_text_ephemeris_bytes);
 }
 
 std::string sat_id(char system, int prn) {
@@ -83,6 +81,8 @@ SatelliteInfo info_from_tle_name(const std::string& name) {
     }
     return info;
 }
+
+std::vector<std::string> Ephemeris::span_warnings(const UtcTime&, const UtcTime&) const { return {}; }
 
 // ---- TLE ----------------------------------------------------------------------------------------------------------
 
@@ -148,6 +148,28 @@ public:
         }
     }
     std::string kind() const override { return "TLE (SGP4)"; }
+    std::vector<std::string> span_warnings(const UtcTime& first, const UtcTime& last) const override {
+        // One line for all sets beyond the limit, naming the farthest: a catalogue of old sets gives one warning.
+        std::size_t beyond = 0, farthest = 0;
+        double farthest_days = 0;
+        for (std::size_t k = 0; k < m_props.size(); ++k) {
+            const UtcTime& epoch = m_props[k].tle().epoch;
+            const double days =
+                std::max(std::abs(first.seconds_since(epoch)), std::abs(last.seconds_since(epoch))) / 86400.0;
+            if (!(days <= k_tle_max_span_days)) {
+                if (beyond++ == 0 || days > farthest_days) farthest = k, farthest_days = days;
+            }
+        }
+        if (beyond == 0) return {};
+        char days_text[32];
+        std::snprintf(days_text, sizeof days_text, "%.1f", farthest_days);
+        return {m_source + ": " + std::to_string(beyond) + " of " + std::to_string(m_props.size()) +
+                " TLE set(s) are propagated more than " + std::to_string(int(k_tle_max_span_days)) +
+                " days from their epoch (farthest: " + m_satellites[farthest].name + ", epoch " +
+                format_iso8601(m_props[farthest].tle().epoch) + ", " + days_text + " days from " +
+                format_iso8601(first) + " .. " + format_iso8601(last) +
+                "); SGP4's accuracy degrades within days of the epoch: use element sets from the time studied"};
+    }
     std::optional<Vec3> position_ecef(std::size_t index, const UtcTime& t, std::string* why) const override {
         UMBRA_CHECK(index < m_props.size(), "satellite index out of range");
         const EcefState st = m_props[index].propagate_ecef(t);
@@ -186,8 +208,12 @@ public:
             (e.sv_health == 0 ? r.first : r.second) += 1;
             if (e.sv_health != 0) health[e.prn] = e.sv_health;
         }
+        std::string first_unhealthy;
         for (const auto& [prn, r] : records) {
             if (r.first == 0 && !allow_unhealthy) {
+                if (first_unhealthy.empty())
+                    first_unhealthy = "G" + std::string(prn < 10 ? "0" : "") + std::to_string(prn) +
+                                      " has SV health " + std::to_string(health[prn]);
                 m_problems.push_back(source + ": G" + (prn < 10 ? "0" : "") + std::to_string(prn) +
                                      ": unhealthy (SV health " + std::to_string(health[prn]) + ") in all " +
                                      std::to_string(r.second) + " records: satellite skipped");
@@ -199,7 +225,23 @@ public:
             info.name = sat_id('G', prn);
             m_satellites.push_back(info);
         }
-        if (m_satellites.empty()) throw InputError(source, "no usable (healthy) broadcast ephemeris record");
+        if (m_satellites.empty()) {
+            // Say what was read and why all of it went: counts, then the first rejected record's line and field.
+            std::size_t unhealthy = 0, others = 0;
+            for (const auto& e : m_nav.ephemerides) unhealthy += e.sv_health != 0;
+            for (const auto& [system, n] : m_nav.skipped_systems) others += std::size_t(n);
+            const std::size_t malformed = m_nav.skipped_records.size();
+            std::string msg = "no usable (healthy) broadcast ephemeris record: " +
+                              std::to_string(m_nav.ephemerides.size() + malformed) + " GPS record(s) read, " +
+                              std::to_string(malformed) + " rejected as malformed, " + std::to_string(unhealthy) +
+                              " unhealthy";
+            if (others > 0) msg += ", " + std::to_string(others) + " of other systems passed over";
+            if (malformed > 0)
+                msg += "; first rejected record: " + m_nav.skipped_records.front();
+            else if (!first_unhealthy.empty())
+                msg += "; first unhealthy: " + first_unhealthy + " (allow unhealthy records to use them)";
+            throw InputError(source, msg);
+        }
     }
     std::string kind() const override { return "RINEX navigation"; }
     std::optional<Vec3> position_ecef(std::size_t index, const UtcTime& t, std::string* why) const override {

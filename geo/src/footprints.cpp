@@ -13,6 +13,7 @@
 #include "umbra/base/error.hpp"
 #include "internal/ogr_transform.hpp"
 #include "umbra/geo/gdal.hpp"
+#include "internal/input_file.hpp"
 
 namespace umbra::geo {
 namespace {
@@ -160,6 +161,7 @@ Ring read_ring(const OGRLinearRing& ring, OGRCoordinateTransformation* transform
 }  // namespace
 
 std::vector<Footprint> read_footprints(const std::string& path, const FootprintReadOptions& options) {
+    internal::check_regular_file(path, "footprint file", internal::k_max_vector_bytes);
     ensure_gdal_registered();
     const GdalErrorScope errors;
     std::unique_ptr<GDALDataset> ds(GDALDataset::Open(path.c_str(), GDAL_OF_VECTOR | GDAL_OF_READONLY));
@@ -222,6 +224,7 @@ std::vector<Footprint> read_footprints(const std::string& path, const FootprintR
             if (polygons.empty()) {
                 Footprint fp;
                 fp.id = id;
+                fp.source = path;
                 fp.problem = type_problem.empty() ? "empty multipolygon" : type_problem;
                 out.push_back(std::move(fp));
                 continue;
@@ -229,7 +232,15 @@ std::vector<Footprint> read_footprints(const std::string& path, const FootprintR
             for (std::size_t part = 0; part < polygons.size(); ++part) {
                 Footprint fp;
                 fp.id = polygons.size() > 1 ? id + "." + std::to_string(part) : id;
+                fp.source = path;
                 resolve_height(*feature, options, fp);
+                if (fp.problem.empty() && !(fp.height_m <= k_max_building_height_m)) {
+                    std::ostringstream os;
+                    os << "height " << fp.height_m << " m (from " << fp.height_source << ") is above "
+                       << k_max_building_height_m << " m; a building height in (0, " << k_max_building_height_m
+                       << "] m is expected (the tallest building is 828 m)";
+                    fp.problem = os.str();
+                }
                 const OGRPolygon& polygon = *polygons[part];
                 if (const OGRLinearRing* shell = polygon.getExteriorRing()) {
                     fp.rings.push_back(read_ring(*shell, transform.get(), fp, 0));

@@ -12,6 +12,7 @@
 
 #include "umbra/base/error.hpp"
 #include "umbra/geo/gdal.hpp"
+#include "internal/input_file.hpp"
 
 namespace umbra::geo {
 
@@ -64,9 +65,37 @@ std::unique_ptr<GDALDataset> warp_to_utm(GDALDataset& src, const std::string& pa
     return std::unique_ptr<GDALDataset>(GDALDataset::FromHandle(out));
 }
 
+// The grid's frame must fit what the scene can hold: the mesh is built in a local frame around the scene origin and
+// traced in float (Embree), where 1e6 m still has a 6 cm resolution.
+void check_grid_frame(const std::string& path, const ElevationGrid& g) {
+    std::ostringstream os;
+    os.precision(10);
+    if (!std::isfinite(g.origin_x) || !std::isfinite(g.origin_y) || !(std::abs(g.origin_x) <= k_max_abs_origin_m) ||
+        !(std::abs(g.origin_y) <= k_max_abs_origin_m)) {
+        os << "grid origin (" << g.origin_x << ", " << g.origin_y << ") is not within +-" << k_max_abs_origin_m
+           << " m of the CRS origin";
+        throw InputError(path, os.str());
+    }
+    for (double cell : {g.cell_dx, g.cell_dy}) {
+        if (!(cell >= k_min_cell_m && cell <= k_max_cell_m)) {
+            os << "cell size " << g.cell_dx << " x " << g.cell_dy << " m is not in [" << k_min_cell_m << ", "
+               << k_max_cell_m << "] m";
+            throw InputError(path, os.str());
+        }
+    }
+    const double ex = (g.cols - 1) * g.cell_dx, ey = (g.rows - 1) * g.cell_dy;
+    if (!(ex <= k_max_extent_m && ey <= k_max_extent_m)) {
+        os << "grid extent " << ex << " x " << ey << " m (" << g.cols << " x " << g.rows << " nodes of " << g.cell_dx
+           << " x " << g.cell_dy << " m) exceeds " << k_max_extent_m
+           << " m per axis, beyond what the scene's float frame holds to centimetres";
+        throw InputError(path, os.str());
+    }
+}
+
 }  // namespace
 
 ElevationGrid read_elevation_grid(const std::string& path) {
+    internal::check_regular_file(path, "elevation raster", internal::k_max_raster_bytes);
     ensure_gdal_registered();
     const GdalErrorScope errors;
     std::unique_ptr<GDALDataset> ds(GDALDataset::Open(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));
@@ -99,6 +128,7 @@ ElevationGrid read_elevation_grid(const std::string& path) {
     grid.origin_y = gt[3];
     grid.cell_dx = gt[1];
     grid.cell_dy = -gt[5];
+    check_grid_frame(path, grid);
     if (const OGRSpatialReference* srs = ds->GetSpatialRef()) {
         if (srs->IsGeographic()) {
             throw InputError(path, std::string("CRS '") + srs->GetName() +
@@ -114,6 +144,14 @@ ElevationGrid read_elevation_grid(const std::string& path) {
     int has_nodata = 0;
     const double nodata = band->GetNoDataValue(&has_nodata);
     const std::size_t n = std::size_t(grid.cols) * std::size_t(grid.rows);
+    const double need = double(grid.cols) * double(grid.rows) * k_grid_bytes_per_node;
+    if (need > double(k_max_grid_bytes)) {
+        std::ostringstream os;
+        os << "raster of " << grid.cols << " x " << grid.rows << " nodes needs " << internal::byte_text(need)
+           << " in memory; at most " << internal::byte_text(double(k_max_grid_bytes))
+           << " is accepted (crop or resample it first, e.g. gdal_translate -srcwin / gdalwarp -tr)";
+        throw InputError(path, os.str());
+    }
     grid.height_m.resize(n);
     grid.valid.assign(n, 1);
     if (band->RasterIO(GF_Read, 0, 0, grid.cols, grid.rows, grid.height_m.data(), grid.cols, grid.rows, GDT_Float64, 0,
@@ -127,6 +165,13 @@ ElevationGrid read_elevation_grid(const std::string& path) {
         if (is_nodata) {
             grid.valid[i] = 0;
             grid.height_m[i] = 0;
+        } else if (!(std::abs(h) <= k_max_abs_height_m)) {
+            std::ostringstream os;
+            os.precision(10);
+            os << "cell (col " << i % std::size_t(grid.cols) << ", row " << i / std::size_t(grid.cols)
+               << ") has height " << h << " m; heights in [-" << k_max_abs_height_m << ", " << k_max_abs_height_m
+               << "] m are expected (or the band's NoData value)";
+            throw InputError(path, os.str());
         } else {
             ++valid;
         }

@@ -12,6 +12,7 @@
 #include "umbra/base/error.hpp"
 #include "internal/fixed_columns.hpp"
 #include "internal/text.hpp"
+#include "internal/input_file.hpp"
 
 namespace umbra::geo {
 
@@ -287,11 +288,7 @@ RinexNav parse_rinex_nav(const std::string& text, const std::string& source, con
 }
 
 RinexNav read_rinex_nav(const std::string& path, const RinexParseOptions& options) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw InputError(path, "cannot open RINEX navigation file");
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    return parse_rinex_nav(ss.str(), path, options);
+    return parse_rinex_nav(internal::read_text_file(path, "RINEX navigation file", internal::k_max_text_ephemeris_bytes), path, options);
 }
 
 namespace {

@@ -11,6 +11,7 @@
 #include "umbra/base/error.hpp"
 #include "internal/fixed_columns.hpp"
 #include "internal/text.hpp"
+#include "internal/input_file.hpp"
 
 namespace umbra::geo {
 
@@ -179,11 +180,7 @@ Sp3 parse_sp3(const std::string& text, const std::string& source) {
 }
 
 Sp3 read_sp3(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw InputError(path, "cannot open SP3 orbit file");
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    return parse_sp3(ss.str(), path);
+    return parse_sp3(internal::read_text_file(path, "SP3 orbit file", internal::k_max_text_ephemeris_bytes), path);
 }
 
 std::string format_sp3(const Sp3& sp3) {

@@ -9,6 +9,7 @@
 #include "umbra/base/error.hpp"
 #include "umbra/geo/sgp4.hpp"
 #include "internal/text.hpp"
+#include "internal/input_file.hpp"
 
 namespace umbra::geo {
 
@@ -221,11 +222,7 @@ std::vector<Tle> parse_tle_text(const std::string& text, const std::string& sour
 }
 
 std::vector<Tle> read_tle_file(const std::string& path, const TleParseOptions& options) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw InputError(path, "cannot open TLE file");
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    return parse_tle_text(ss.str(), path, options);
+    return parse_tle_text(internal::read_text_file(path, "TLE file", internal::k_max_text_ephemeris_bytes), path, options);
 }
 
 }  // namespace umbra::geo

@@ -61,9 +61,13 @@ JoinResult join_buildings(const TerrainMesh& terrain, const geo::ElevationGrid& 
     JoinResult result;
     const Vec3 origin = terrain.mesh.origin;
     const Where where{origin};
+    // A bad building is a fault of the footprint file, not of the terrain: messages carry the footprints' source.
+    std::string footprint_source = "buildings";
+    for (const auto& fp : footprints)
+        if (!fp.source.empty()) { footprint_source = fp.source; break; }
     auto reject = [&](const std::string& id, const std::string& reason, bool is_input_error) {
         const std::string text = "building " + id + ": " + reason;
-        if (fail_on_bad_building && is_input_error) throw InputError(grid.source.empty() ? "buildings" : grid.source, text);
+        if (fail_on_bad_building && is_input_error) throw InputError(footprint_source, text);
         result.rejected.push_back(RejectedBuilding{id, text});
     };
 

@@ -408,6 +408,11 @@ StudySky sky_over_window(const Scenario& sc, const BuiltScene& scene, StudySatel
     for (long k = 0; double(k) * src.step_s <= span + 1e-6; ++k)
         sky.epochs.push_back(src.start.plus_seconds(double(k) * src.step_s));
     sky.visible.resize(sky.epochs.size());
+    if (!sky.epochs.empty())
+        for (const auto& w : eph.span_warnings(sky.epochs.front(), sky.epochs.back())) {
+            sats.problems.push_back(w);
+            log.note("warning: " + w);
+        }
     std::map<std::size_t, std::pair<int, std::string>> no_position;  // sat → (epochs, first reason)
     for (std::size_t e = 0; e < sky.epochs.size(); ++e) {
         for (std::size_t s : sats.chosen) {

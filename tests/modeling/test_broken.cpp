@@ -100,6 +100,16 @@ TEST_CASE("broken footprints are skipped or repaired and reported by id", "[mode
         CHECK_THROWS_WITH(join_buildings(t, grid, o.read, JoinOptions{}, true),
                           Catch::Contains("building lev_text: attribute 'building:levels' = 'three'"));
     }
+    SECTION("geo_too_tall.geojson: heights above 1000 m skip their building; fail mode names the footprint file") {
+        const Outcome o = run("geo_too_tall.geojson");
+        CHECK_THAT(o.reason_of("tall"), Catch::Contains("height 1e+30 m (from attribute height) is above 1000 m"));
+        CHECK_THAT(o.reason_of("tall_levels"), Catch::Contains("height 3000 m (from building:levels x 3 m)"));
+        CHECK(o.joined.rejected.size() == 2);
+        const geo::ElevationGrid grid = geo::read_elevation_grid(dir + "dem_ok.asc");
+        const TerrainMesh t = facet_grid(grid, Vec3{grid.origin_x + 40, grid.origin_y - 40, 0});
+        CHECK_THROWS_WITH(join_buildings(t, grid, o.read, JoinOptions{}, true),
+                          Catch::StartsWith(dir + "geo_too_tall.geojson: building tall: height 1e+30 m"));
+    }
     SECTION("negative_height.geojson") {
         CHECK_THAT(run("negative_height.geojson").reason_of("neg"),
                    Catch::Contains("attribute 'height' = -5 m; a height > 0 is expected"));

@@ -36,6 +36,12 @@ public:
     /// initialisation, a satellite unhealthy in every record).
     const std::vector<std::string>& problems() const { return m_problems; }
 
+    /// Warnings about using this source over the UTC span [first, last], one line each ("SOURCE: ..."); empty when
+    /// the span is fine. Callers report them as warnings before propagating. TLE sets: a set used more than
+    /// k_tle_max_span_days from its epoch (SGP4's error grows by about a kilometre a day from it; a 1957 epoch
+    /// propagated to today is meaningless). Other sources have their own span checks in position_ecef.
+    virtual std::vector<std::string> span_warnings(const UtcTime& first, const UtcTime& last) const;
+
     /// Position of satellite `index` at `t`; nullopt when the source has none there (outside the span of an SP3
     /// file, no healthy broadcast record within ±2 h, an SGP4 error), with the reason in `*why` when given.
     virtual std::optional<Vec3> position_ecef(std::size_t index, const UtcTime& t, std::string* why = nullptr) const = 0;
@@ -45,6 +51,9 @@ protected:
     std::vector<SatelliteInfo> m_satellites;
     std::vector<std::string> m_problems;
 };
+
+/// How far from a TLE set's epoch it may be propagated before span_warnings() says so, days.
+constexpr double k_tle_max_span_days = 30.0;
 
 /// Loads a TLE file (two- and three-line sets). A set that does not parse (field widths, characters, checksum) or
 /// whose SGP4 initialisation fails is skipped and reported in problems(); throws InputError when the file cannot

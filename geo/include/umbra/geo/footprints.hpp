@@ -19,7 +19,12 @@ struct Footprint {
     std::string height_source;   ///< "attribute height", "attribute building:height", "building:levels x 3 m",
                                  ///< "building:levels x 3 m + roof:height", "default"
     std::string problem;         ///< non-empty when the feature is unusable: why (the building is then reported)
+    std::string source;          ///< the file it was read from (the location of messages about this building)
 };
+
+/// The tallest footprint height accepted, metres: the scenario's buildings.default_height_m range (0, 1000]; the
+/// tallest building (Burj Khalifa) is 828 m. A taller resolved height makes the footprint's `problem` say so.
+constexpr double k_max_building_height_m = 1000.0;
 
 /// Where a footprint's height comes from, first match wins (the same for Shapefile, GeoJSON, OSM through a VRT, any
 /// OGR source):
@@ -31,9 +36,9 @@ struct Footprint {
 /// Roofs are flat, at the resulting height: with 1./2. the roof's own height is part of the total (roof:height is
 /// then not added, the walls are not lowered either). Values are numbers, optionally with a unit "m" or "ft"/"'"
 /// (feet); a level count has no unit. An attribute that is missing or null falls through to the next rule; one that
-/// is present but not a number, NaN, ≤ 0 (heights, and levels + roof), or < 0 (levels, roof:height) makes the
-/// footprint unusable: `problem` names the attribute and value (the building is reported by id and skipped, or stops
-/// the run with on_bad_building = "fail"). Attributes of a lower rule are not checked once a higher rule applies.
+/// is present but not a number, NaN, ≤ 0 (heights, and levels + roof), or < 0 (levels, roof:height), or a resolved
+/// height above k_max_building_height_m makes the footprint unusable: `problem` names the attribute and value (the
+/// building is reported by id and skipped, or stops the run with on_bad_building = "fail"). Attributes of a lower rule are not checked once a higher rule applies.
 /// Field names are matched case-insensitively; a name that is absent is also tried cut to a Shapefile's 10
 /// characters and with ':' written as '_' ("building_l", "roof_heigh").
 struct FootprintReadOptions {

@@ -1,0 +1,55 @@
+// Input-file checks shared by every geo reader (internal/input_file.hpp).
+#include "internal/input_file.hpp"
+
+#include <sys/stat.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "umbra/base/error.hpp"
+
+namespace umbra::geo::internal {
+
+std::string byte_text(double bytes) {
+    char buf[64];
+    if (bytes >= double(k_gib))
+        std::snprintf(buf, sizeof buf, "%.3g GiB", bytes / double(k_gib));
+    else if (bytes >= double(k_mib))
+        std::snprintf(buf, sizeof buf, "%.3g MiB", bytes / double(k_mib));
+    else
+        std::snprintf(buf, sizeof buf, "%.0f bytes", bytes);
+    return buf;
+}
+
+void check_regular_file(const std::string& path, const char* what, std::uint64_t max_bytes) {
+    if (path.rfind("/vsi", 0) == 0) return;  // GDAL's virtual file systems
+    struct stat st {};
+    if (::stat(path.c_str(), &st) != 0) return;  // missing or unreadable: the reader's "cannot open" names it
+    std::string kind;
+    if (S_ISDIR(st.st_mode)) kind = "a directory";
+    else if (S_ISFIFO(st.st_mode)) kind = "a FIFO (named pipe)";
+    else if (S_ISCHR(st.st_mode)) kind = "a character device";
+    else if (S_ISBLK(st.st_mode)) kind = "a block device";
+    else if (S_ISSOCK(st.st_mode)) kind = "a socket";
+    else if (!S_ISREG(st.st_mode)) kind = "not a regular file";
+    if (!kind.empty())
+        throw InputError(path, std::string("is ") + kind + "; a regular file is expected as the " + what);
+    const auto size = static_cast<std::uint64_t>(st.st_size);
+    if (size > max_bytes)
+        throw InputError(path, std::string("the ") + what + " is " + byte_text(double(size)) + " (" +
+                                   std::to_string(size) + " bytes); at most " + byte_text(double(max_bytes)) +
+                                   " is accepted");
+}
+
+std::string read_text_file(const std::string& path, const char* what, std::uint64_t max_bytes) {
+    check_regular_file(path, what, max_bytes);
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw InputError(path, std::string("cannot open ") + what);
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+}
+
+}  // namespace umbra::geo::internal
