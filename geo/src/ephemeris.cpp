@@ -18,6 +18,8 @@
 
 namespace umbra::geo {
 
+std::vector<std::string> Ephemeris::span_warnings(const UtcTime&, const UtcTime&) const { return {}; }
+
 namespace {
 
 using internal::trim;
@@ -81,8 +83,6 @@ SatelliteInfo info_from_tle_name(const std::string& name) {
     }
     return info;
 }
-
-std::vector<std::string> Ephemeris::span_warnings(const UtcTime&, const UtcTime&) const { return {}; }
 
 // ---- TLE ----------------------------------------------------------------------------------------------------------
 

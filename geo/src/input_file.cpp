@@ -15,9 +15,9 @@ namespace umbra::geo::internal {
 std::string byte_text(double bytes) {
     char buf[64];
     if (bytes >= double(k_gib))
-        std::snprintf(buf, sizeof buf, "%.3g GiB", bytes / double(k_gib));
+        std::snprintf(buf, sizeof buf, "%.4g GiB", bytes / double(k_gib));
     else if (bytes >= double(k_mib))
-        std::snprintf(buf, sizeof buf, "%.3g MiB", bytes / double(k_mib));
+        std::snprintf(buf, sizeof buf, "%.4g MiB", bytes / double(k_mib));
     else
         std::snprintf(buf, sizeof buf, "%.0f bytes", bytes);
     return buf;

@@ -167,7 +167,6 @@ ElevationGrid read_elevation_grid(const std::string& path) {
             grid.height_m[i] = 0;
         } else if (!(std::abs(h) <= k_max_abs_height_m)) {
             std::ostringstream os;
-            os.precision(10);
             os << "cell (col " << i % std::size_t(grid.cols) << ", row " << i / std::size_t(grid.cols)
                << ") has height " << h << " m; heights in [-" << k_max_abs_height_m << ", " << k_max_abs_height_m
                << "] m are expected (or the band's NoData value)";

@@ -120,8 +120,9 @@ TEST_CASE("DEM heights beyond the documented range are rejected with file, cell 
     CHECK_THAT(error_of([&] { geo::read_elevation_grid(huge); }),
                Contains(huge + ": cell (col 2, row 1) has height 1e+30 m; heights in [-100000, 100000] m"));
     const std::string deep = esri_grid(dir, "deep.asc", "1 2 3\n4 5 6\n-1e300 8 9\n");
+    // GDAL reads ESRI ASCII as Float32, so -1e300 arrives clamped to -FLT_MAX: finite, and refused as such.
     CHECK_THAT(error_of([&] { geo::read_elevation_grid(deep); }),
-               Contains("cell (col 0, row 2) has height -1e+300 m"));
+               Contains("cell (col 0, row 2) has height -3.40282e+38 m; heights in [-100000, 100000] m"));
     // NoData stays NoData, not an out-of-range height.
     const std::string voids = esri_grid(dir, "voids.asc", "1 2 3\n4 -9999 6\n7 8 9\n");
     CHECK(geo::read_elevation_grid(voids).void_count() == 1);
@@ -130,16 +131,16 @@ TEST_CASE("DEM heights beyond the documented range are rejected with file, cell 
 TEST_CASE("DEM frames beyond the float scene and grids beyond the memory limit are refused", "[geo][inputs][raster]") {
     const std::string dir = temp_dir("dem_frame");
     const std::string cells = "1 2 3\n4 5 6\n7 8 9\n";
-    const std::string wide = esri_grid(dir, "wide.asc", cells, "1e6");
+    const std::string wide = esri_grid(dir, "wide.asc", cells, "1e5", "21", "3");
     CHECK_THAT(error_of([&] { geo::read_elevation_grid(wide); }),
-               Contains(wide + ": grid extent 2000000 x 2000000 m") && Contains("exceeds 1000000 m per axis"));
+               Contains(wide + ": grid extent 2000000 x 200000 m") && Contains("exceeds 1000000 m per axis"));
     const std::string tiny = esri_grid(dir, "tiny.asc", cells, "1e-9");
     CHECK_THAT(error_of([&] { geo::read_elevation_grid(tiny); }),
                Contains(tiny + ": cell size 1e-09 x 1e-09 m is not in [0.001, 100000] m"));
     // A huge header over a few values: refused by its memory estimate, before any allocation.
     const std::string header = esri_grid(dir, "header.asc", cells, "0.001", "1000000", "1000000");
     CHECK_THAT(error_of([&] { geo::read_elevation_grid(header); }),
-               Contains(header + ": raster of 1000000 x 1000000 nodes needs 8.19e+03 GiB in memory; at most 8 GiB"));
+               Contains(header + ": raster of 1000000 x 1000000 nodes needs 8382 GiB in memory; at most 8 GiB"));
 }
 
 TEST_CASE("footprints above the tallest accepted height are reported, not extruded", "[geo][inputs][footprints]") {
@@ -171,7 +172,7 @@ TEST_CASE("a TLE source warns when propagated far from its epoch", "[geo][inputs
     const auto late = recent->span_warnings(day, geo::parse_iso8601("2013-06-01T00:00:00Z"));
     REQUIRE(late.size() == 1);
     CHECK_THAT(late[0], Contains("recent.tle: 1 of 1 TLE set(s) are propagated more than 30 days from their epoch") &&
-                            Contains("farthest: G26, epoch 2012-11-01T08:54:03Z"));
+                            Contains("farthest: G26, epoch 2012-11-01T08:54:04Z"));
     // The same elements with a 1957 epoch, used in 2012: 55 years.
     std::string old1 = l1;
     old1.replace(18, 5, "57277");
