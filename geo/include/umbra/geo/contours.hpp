@@ -25,7 +25,8 @@ struct ContourLines {
 /// `path`, whose elevation is the numeric attribute `elevation_attribute` (a string holding a number is accepted).
 /// Throws InputError naming the file (and the feature) for an unreadable file, a missing attribute, a non-numeric
 /// or non-finite elevation, a layer whose CRS differs from the first layer's, a 3-D line whose z disagrees with
-/// its attribute by more than 1e-6 m, or a file without any line.
+/// its attribute by more than 1e-6 m, or a file without any line; and, before opening it, for a path that is not a
+/// regular file (a FIFO, a device, a directory) or a file larger than 4 GiB.
 ContourLines read_contour_lines(const std::string& path, const std::string& elevation_attribute = "elev");
 
 }  // namespace umbra::geo

@@ -64,7 +64,9 @@ std::unique_ptr<Ephemeris> load_tle(const std::string& path);
 /// records, the other systems' records are counted in one problems() line). Records that do not parse are skipped
 /// and reported; a PRN whose every record is unhealthy is left out (reported) unless `allow_unhealthy`. Positions
 /// use the healthy record with the nearest toe within ±2 h. Throws InputError for a bad header, an unsupported
-/// version, or no usable record.
+/// version, or no usable record (the message counts the GPS records read, rejected as malformed and unhealthy, and
+/// quotes the first rejected record's line and field). Every loader refuses a path that is not a regular file or
+/// is larger than 512 MiB.
 std::unique_ptr<Ephemeris> load_rinex_nav(const std::string& path, bool allow_unhealthy = false);
 /// Loads an SP3-c/d file; positions by `lagrange_points`-point interpolation ([2, 20]). Satellites without any
 /// position are reported and left out. Throws InputError for format errors (sp3.hpp).

@@ -52,7 +52,8 @@ struct FootprintReadOptions {
     std::string target_crs_wkt;                                 ///< reproject to this CRS; empty: keep the file's coordinates
 };
 
-/// Reads polygon footprints (Shapefile, GeoJSON, any OGR vector source; every layer).
+/// Reads polygon footprints (Shapefile, GeoJSON, any OGR vector source; every layer). The path must be a regular
+/// file of at most 4 GiB (a FIFO, a device or a directory is refused before opening).
 /// Throws InputError for a file that cannot be opened, a file without CRS when a target CRS is set (and vice versa),
 /// or a CRS transform that fails. Per-feature problems (unclosed ring, too few vertices, non-polygon geometry,
 /// negative height) do not throw: the footprint is returned with `problem` set, so the caller reports and skips it.

@@ -63,6 +63,8 @@ struct RinexParseOptions {
 /// "source:line: ..." naming the field, its text and what was expected, for malformed or truncated input and for
 /// other versions (RINEX 4 included), file types and (RINEX 3) satellite systems.
 RinexNav parse_rinex_nav(const std::string& text, const std::string& source, const RinexParseOptions& options = {});
+/// Reads and parses a file; InputError as parse_rinex_nav, and when the path is not a regular file (a FIFO, a
+/// device, a directory) or is larger than 512 MiB.
 RinexNav read_rinex_nav(const std::string& path, const RinexParseOptions& options = {});
 
 /// The record of `prn` whose toe is nearest to `t` within ±`max_age_s` (default 2 h, the nominal 4 h fit

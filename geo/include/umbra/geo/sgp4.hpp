@@ -54,7 +54,8 @@ Tle parse_tle(const std::string& line1, const std::string& line2, const std::str
 /// with '#' are skipped). `source` names the text in messages (a file name).
 std::vector<Tle> parse_tle_text(const std::string& text, const std::string& source,
                                 const TleParseOptions& options = {});
-/// Reads and parses a file; throws InputError if it cannot be read.
+/// Reads and parses a file; throws InputError if it cannot be read, is not a regular file (a FIFO, a device, a
+/// directory) or is larger than 512 MiB (the limit of every text ephemeris).
 std::vector<Tle> read_tle_file(const std::string& path, const TleParseOptions& options = {});
 
 /// SGP4 error codes as in Vallado's code (0 = none).

@@ -36,7 +36,8 @@ struct Sp3 {
 /// not listed in the header, or a body without epochs. Velocity ('V'), correlation ('EP'/'EV') and comment lines are
 /// skipped.
 Sp3 parse_sp3(const std::string& text, const std::string& source);
-/// Reads and parses a file; throws InputError when it cannot be read.
+/// Reads and parses a file; throws InputError when it cannot be read, is not a regular file (a FIFO, a device, a
+/// directory) or is larger than 512 MiB.
 Sp3 read_sp3(const std::string& path);
 
 /// Writes SP3-c text (positions only, km with 6 decimals, clocks as 999999.999999 "unknown"); epochs must be on
