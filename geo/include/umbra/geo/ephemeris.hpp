@@ -36,6 +36,12 @@ public:
     /// initialisation, a satellite unhealthy in every record).
     const std::vector<std::string>& problems() const { return m_problems; }
 
+    /// Warnings about using this source over the UTC span [first, last], one line each ("SOURCE: ..."); empty when
+    /// the span is fine. Callers report them as warnings before propagating. TLE sets: a set used more than
+    /// k_tle_max_span_days from its epoch (SGP4's error grows by about a kilometre a day from it; a 1957 epoch
+    /// propagated to today is meaningless). Other sources have their own span checks in position_ecef.
+    virtual std::vector<std::string> span_warnings(const UtcTime& first, const UtcTime& last) const;
+
     /// Position of satellite `index` at `t`; nullopt when the source has none there (outside the span of an SP3
     /// file, no healthy broadcast record within ±2 h, an SGP4 error), with the reason in `*why` when given.
     virtual std::optional<Vec3> position_ecef(std::size_t index, const UtcTime& t, std::string* why = nullptr) const = 0;
@@ -46,6 +52,9 @@ protected:
     std::vector<std::string> m_problems;
 };
 
+/// How far from a TLE set's epoch it may be propagated before span_warnings() says so, days.
+constexpr double k_tle_max_span_days = 30.0;
+
 /// Loads a TLE file (two- and three-line sets). A set that does not parse (field widths, characters, checksum) or
 /// whose SGP4 initialisation fails is skipped and reported in problems(); throws InputError when the file cannot
 /// be read or holds no usable set. System and PRN are taken from names like "G05", "GPS BIIF-1 (PRN 25)",
@@ -55,7 +64,9 @@ std::unique_ptr<Ephemeris> load_tle(const std::string& path);
 /// records, the other systems' records are counted in one problems() line). Records that do not parse are skipped
 /// and reported; a PRN whose every record is unhealthy is left out (reported) unless `allow_unhealthy`. Positions
 /// use the healthy record with the nearest toe within ±2 h. Throws InputError for a bad header, an unsupported
-/// version, or no usable record.
+/// version, or no usable record (the message counts the GPS records read, rejected as malformed and unhealthy, and
+/// quotes the first rejected record's line and field). Every loader refuses a path that is not a regular file or
+/// is larger than 512 MiB.
 std::unique_ptr<Ephemeris> load_rinex_nav(const std::string& path, bool allow_unhealthy = false);
 /// Loads an SP3-c/d file; positions by `lagrange_points`-point interpolation ([2, 20]). Satellites without any
 /// position are reported and left out. Throws InputError for format errors (sp3.hpp).
