@@ -18,7 +18,12 @@ struct RunArgs {
 int run_command(const RunArgs& args) {
     const auto scenario = scenarios::parse_scenario(args.scenario_path);
     std::string out_dir = args.out_dir;
-    if (out_dir.empty()) out_dir = (std::filesystem::path("umbra-out") / scenario.name).string();
+    // The default folder stays under umbra-out/: the parser admits only safe names, and a name taken from the file's
+    // stem that is not one (".hidden.toml") is not used as a path.
+    if (out_dir.empty())
+        out_dir = (std::filesystem::path("umbra-out") /
+                   (scenarios::is_safe_name(scenario.name) ? scenario.name : std::string("scenario")))
+                      .string();
     scenarios::RunOptions options;
     options.out_dir = out_dir;
     options.quiet = args.quiet;

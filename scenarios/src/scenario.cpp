@@ -3,6 +3,7 @@
 #include "umbra/scenarios/scenario.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -50,11 +51,16 @@ const char* const kKeys[] = {
 
 constexpr int kVersion = 1;
 
+/// Keys and enum values longer than this get no "did you mean" suggestion and are shortened in messages.
+constexpr std::size_t kMaxSuggestLength = 64;
+
 // ---- small text helpers -------------------------------------------------------------------------------------------
 
 /// Optimal-string-alignment distance (Levenshtein plus adjacent transpositions), case-insensitive:
-/// "recievers" is one edit from "receivers".
+/// "recievers" is one edit from "receivers". Its cost is bounded: a string longer than kMaxSuggestLength is never
+/// compared (the callers skip the suggestion for it), so the matrix is at most (kMaxSuggestLength + 1)² cells.
 std::size_t edit_distance(const std::string& a, const std::string& b) {
+    if (a.size() > kMaxSuggestLength || b.size() > kMaxSuggestLength) return std::max(a.size(), b.size());
     auto lower = [](char c) { return static_cast<char>(std::tolower(static_cast<unsigned char>(c))); };
     const std::size_t n = a.size(), m = b.size();
     std::vector<std::vector<std::size_t>> d(n + 1, std::vector<std::size_t>(m + 1));
@@ -69,6 +75,13 @@ std::size_t edit_distance(const std::string& a, const std::string& b) {
         }
     }
     return d[n][m];
+}
+
+/// A user-written key or value for a message: itself when short, else its first kMaxSuggestLength characters,
+/// "…" and its length, so that a 10 MB key gives a one-line message.
+std::string shown_text(const std::string& s) {
+    if (s.size() <= kMaxSuggestLength) return s;
+    return s.substr(0, kMaxSuggestLength) + "… (" + std::to_string(s.size()) + " characters)";
 }
 
 /// Shortest decimal text that reads back as `v` ("0.1", "-3", "1575420000").
@@ -265,10 +278,11 @@ public:
         std::size_t best = std::string::npos;
         for (const auto& o : options) {
             list += (list.empty() ? "" : ", ") + quote(o);
+            if (s->size() > kMaxSuggestLength) continue;  // too long to be a typo of a choice: no suggestion
             const std::size_t d = edit_distance(*s, o);
             if (d < best) best = d, nearest = o;
         }
-        std::string msg = dotted(key) + " = " + quote(*s) + " is not one of " + list;
+        std::string msg = dotted(key) + " = " + quote(shown_text(*s)) + " is not one of " + list;
         if (best <= std::max<std::size_t>(2, s->size() / 3)) msg += " — did you mean " + quote(nearest) + "?";
         m_ctx.fail(key_region(key), msg);
     }
@@ -321,11 +335,13 @@ private:
         const std::size_t threshold = std::max<std::size_t>(2, k.size() / 3);
         std::string nearest;
         std::size_t best = std::string::npos;
+        const bool suggest = k.size() <= kMaxSuggestLength;  // a longer key is no typo: list the known keys
         for (const auto& a : m_allowed) {
+            if (!suggest) break;
             const std::size_t d = edit_distance(k, a);
             if (d < best) best = d, nearest = m_shown + a;
         }
-        if (best > threshold) {
+        if (suggest && best > threshold) {
             best = std::string::npos;
             for (const char* full : kKeys) {
                 const std::string f = full;
@@ -334,7 +350,7 @@ private:
                 if (d < best) best = d, nearest = f;
             }
         }
-        std::string msg = "unknown key '" + m_shown + k + "'";
+        std::string msg = "unknown key '" + m_shown + shown_text(k) + "'";
         if (best <= threshold) {
             msg += " — did you mean '" + nearest + "'?";
         } else {
@@ -761,7 +777,15 @@ Scenario read_document(const toml::table& doc, const std::string& path) {
                                                 std::to_string(kVersion));
     s.version = kVersion;
     s.name = fs::path(path).stem().string();
-    top.string("name", s.name);
+    if (auto name = top.string("name")) {
+        // The name is the default output folder (umbra-out/NAME): one plain path component, never a way out of it.
+        if (!is_safe_name(*name))
+            ctx.fail(top.key_region("name"),
+                     "name = " + quote(shown_text(*name)) + " is not a safe name: expected 1 to " +
+                         std::to_string(kMaxNameLength) +
+                         " letters, digits, '-', '_', ' ' or '.', not starting with '.' (it names the output folder)");
+        s.name = *name;
+    }
     top.string("description", s.description);
 
     auto section = [&](const char* key) {
@@ -804,7 +828,72 @@ std::string Scenario::location_of(const std::string& dotted_key) const {
     return it == key_locations.end() ? path : it->second;
 }
 
+namespace {
+
+/// Refuses text whose keys and values nest deeper than kMaxNestingDepth before toml++ reads it: toml++ recurses once
+/// per dotted-key part and per nested [ ] / { }, so thousands of levels overflow the stack. One pass, outside
+/// strings and comments: each open bracket adds 1 plus the dotted-key parts written before it, each '.' of the
+/// current key adds 1. Numbers and dates have at most one '.', which keeps the count conservative but harmless.
+void check_nesting(const std::string& text, const std::string& path) {
+    std::vector<std::size_t> open;   // what each open bracket added
+    std::size_t depth = 0;           // sum of `open`
+    std::size_t dots = 0;            // '.' in the current key or value, since the last ',', newline or bracket
+    std::size_t line = 1;
+    auto check = [&] {
+        if (depth + dots > kMaxNestingDepth)
+            throw InputError(path + ":" + std::to_string(line),
+                             "keys and values nest more than " + std::to_string(kMaxNestingDepth) +
+                                 " levels deep here (dotted-key parts plus nested [ ] and { }); the limit is " +
+                                 std::to_string(kMaxNestingDepth));
+    };
+    const std::size_t n = text.size();
+    for (std::size_t i = 0; i < n; ++i) {
+        const char c = text[i];
+        if (c == '\n') {
+            ++line;
+            dots = 0;
+        } else if (c == '#') {  // a comment runs to the end of the line
+            while (i + 1 < n && text[i + 1] != '\n') ++i;
+        } else if (c == '"' || c == '\'') {
+            const bool multi = i + 2 < n && text[i + 1] == c && text[i + 2] == c;
+            const bool escapes = c == '"';
+            i += multi ? 3 : 1;
+            for (; i < n; ++i) {
+                if (text[i] == '\n') {
+                    ++line;
+                    if (!multi) break;  // unterminated: toml++ reports it
+                } else if (escapes && text[i] == '\\') {
+                    if (i + 1 < n && text[i + 1] == '\n') ++line;
+                    ++i;
+                } else if (text[i] == c && (!multi || (i + 2 < n && text[i + 1] == c && text[i + 2] == c))) {
+                    if (multi) {
+                        i += 2;
+                        while (i + 1 < n && text[i + 1] == c) ++i;  // """a"""" ends with a quote in the string
+                    }
+                    break;
+                }
+            }
+        } else if (c == '[' || c == '{') {
+            open.push_back(1 + dots);
+            depth += 1 + dots;
+            dots = 0;
+            check();
+        } else if (c == ']' || c == '}') {
+            if (!open.empty()) depth -= open.back(), open.pop_back();
+            dots = 0;
+        } else if (c == ',') {
+            dots = 0;
+        } else if (c == '.') {
+            ++dots;
+            check();
+        }
+    }
+}
+
+}  // namespace
+
 Scenario parse_scenario_text(const std::string& text, const std::string& path) {
+    check_nesting(text, path);
     toml::table doc;
     try {
         doc = toml::parse(text, path);
@@ -817,12 +906,42 @@ Scenario parse_scenario_text(const std::string& text, const std::string& path) {
 }
 
 Scenario parse_scenario(const std::string& path) {
+    // What the path is, before opening it: a folder or a pipe would otherwise read as an empty or endless file.
+    std::error_code ec;
+    const fs::file_status st = fs::status(path, ec);
+    if (st.type() == fs::file_type::not_found) throw InputError(path, "cannot open the scenario file");
+    if (ec) throw InputError(path, "cannot open the scenario file: " + ec.message());
+    const char* what = nullptr;
+    switch (st.type()) {
+        case fs::file_type::regular: break;
+        case fs::file_type::directory: what = "a directory"; break;
+        case fs::file_type::fifo: what = "a FIFO (named pipe)"; break;
+        case fs::file_type::character: what = "a character device"; break;
+        case fs::file_type::block: what = "a block device"; break;
+        case fs::file_type::socket: what = "a socket"; break;
+        default: what = "not a regular file"; break;
+    }
+    if (what) throw InputError(path, std::string("the scenario path is ") + what + ", expected a regular TOML file");
+    const auto size = fs::file_size(path, ec);
+    if (!ec && size > kMaxScenarioBytes)
+        throw InputError(path, "the scenario file is " + std::to_string(size) + " bytes; the limit is " +
+                                   std::to_string(kMaxScenarioBytes) + " bytes (16 MiB)");
     std::ifstream in(path, std::ios::binary);
     if (!in) throw InputError(path, "cannot open the scenario file");
     std::ostringstream text;
     text << in.rdbuf();
     if (in.bad()) throw InputError(path, "cannot read the scenario file");
+    if (text.str().size() > kMaxScenarioBytes)  // grew while being read
+        throw InputError(path, "the scenario file is over the limit of " + std::to_string(kMaxScenarioBytes) +
+                                   " bytes (16 MiB)");
     return parse_scenario_text(text.str(), path);
+}
+
+bool is_safe_name(const std::string& name) {
+    if (name.empty() || name.size() > kMaxNameLength || name.front() == '.') return false;
+    return std::all_of(name.begin(), name.end(), [](char c) {
+        return std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == ' ' || c == '.';
+    });
 }
 
 std::vector<std::string> known_keys() {

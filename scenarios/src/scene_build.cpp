@@ -94,8 +94,29 @@ ReceiverSet place_receivers(const Scenario& sc, const geo::ElevationGrid& grid, 
         g.spacing_m = rc.grid_spacing_m;
         g.origin_x = extent[0];
         g.origin_y = extent[3];
-        g.cols = std::max(1, int(std::floor((extent[2] - extent[0]) / g.spacing_m + 1e-9)));
-        g.rows = std::max(1, int(std::floor((extent[3] - extent[1]) / g.spacing_m + 1e-9)));
+        // Sized in double first: a tiny spacing or a huge extent must be refused, not overflow int or exhaust memory.
+        const double cols = std::max(1.0, std::floor((extent[2] - extent[0]) / g.spacing_m + 1e-9));
+        const double rows = std::max(1.0, std::floor((extent[3] - extent[1]) / g.spacing_m + 1e-9));
+        if (!(cols * rows <= kMaxGridReceivers)) {
+            // Per receiver at least: its position, name, cell index and building-mask entry.
+            const double bytes = cols * rows * double(sizeof(Vec3) + sizeof(std::string) + sizeof(std::int64_t) +
+                                                      sizeof(std::int32_t));
+            std::ostringstream os;
+            os.precision(6);
+            os << "receivers.grid_spacing_m = " << g.spacing_m << " over ";
+            if (rc.extent)
+                os << "receivers.extent = [" << extent[0] << ", " << extent[1] << ", " << extent[2] << ", "
+                   << extent[3] << "] (" << sc.location_of("receivers.extent") << ")";
+            else
+                os << "the terrain extent [" << extent[0] << ", " << extent[1] << ", " << extent[2] << ", " << extent[3]
+                   << "]";
+            os << " needs " << cols << " x " << rows << " = " << cols * rows << " receivers (at least "
+               << bytes / double(1u << 30) << " GiB); the limit is " << static_cast<long long>(kMaxGridReceivers)
+               << " receivers: use a larger receivers.grid_spacing_m or a smaller receivers.extent";
+            throw InputError(sc.location_of("receivers.grid_spacing_m"), os.str());
+        }
+        g.cols = int(cols);
+        g.rows = int(rows);
         rs.grid_cells = std::size_t(g.cols) * std::size_t(g.rows);
         const auto mask = building_mask(g, origin, buildings);
         for (int r = 0; r < g.rows; ++r)

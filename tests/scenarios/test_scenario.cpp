@@ -2,6 +2,8 @@
 // scenarios/README.md documents exactly the keys the parser knows.
 #include <catch2/catch.hpp>
 
+#include <sys/stat.h>
+
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
@@ -487,4 +489,120 @@ TEST_CASE("gnss.series_receivers defaults to every named point, in file order", 
     const std::string points = "[[receivers.point]]\nname = \"b\"\nx = 1\ny = 2\n[[receivers.point]]\nx = 3\ny = 4\n";
     const Scenario s = parse_scenario_text(kHead + points, kInline);
     CHECK(s.gnss.series_receivers == std::vector<std::string>{"b", "point 2"});
+}
+
+// ---- hostile input: bounded cost, clear refusals ------------------------------------------------------------------
+
+TEST_CASE("keys and values nested beyond the limit are refused before toml++ recurses", "[scenarios][parser][errors]") {
+    std::string dotted = "a";
+    for (int i = 0; i < 200000; ++i) dotted += ".a";  // overflows the stack in toml++ without the check
+    const std::string e1 = inline_error(dotted + " = 1\n");
+    CHECK_THAT(inline_error("[" + dotted + "]\n"), Catch::Contains("inline.toml:4: keys and values nest more than 64"));
+    CHECK_THAT(e1, Catch::Contains("inline.toml:4"));
+    CHECK_THAT(e1, Catch::Contains("the limit is 64"));
+    const std::string e2 = inline_error("x = " + std::string(20000, '[') + std::string(20000, ']') + "\n");
+    CHECK_THAT(e2, Catch::Contains("inline.toml:4"));
+    CHECK_THAT(e2, Catch::Contains("the limit is 64"));
+    std::string tables = "x = ";
+    for (int i = 0; i < 20000; ++i) tables += "{a = ";
+    tables += "1" + std::string(20000, '}') + "\n";
+    const std::string e3 = inline_error(tables);
+    CHECK_THAT(e3, Catch::Contains("inline.toml:4"));
+    CHECK_THAT(e3, Catch::Contains("the limit is 64"));
+    // Dotted parts and brackets add up: 40 of each is over the limit, though neither alone is.
+    std::string mixed = "x = ";
+    for (int i = 0; i < 40; ++i) mixed += "{a.b = ";
+    mixed += "1" + std::string(40, '}') + "\n";
+    CHECK_THAT(inline_error(mixed), Catch::Contains("the limit is 64"));
+    // Dots and brackets in strings and comments are not nesting.
+    const std::string quoted = "version = 1\ndescription = \"" + std::string(500, '[') + std::string(500, '.') +
+                               "\"\n# " + std::string(500, '{') + "\n[terrain]\ndem = \"data/dem.asc\"\n";
+    CHECK(parse_scenario_text(quoted, kInline).description.size() == 1000);
+}
+
+TEST_CASE("a huge unknown key or enum value is reported quickly, shortened, without a suggestion",
+          "[scenarios][parser][errors]") {
+    const std::size_t size = std::size_t(10) << 20;  // 10 MiB: minutes of edit distance without the bound
+    const std::string key(size, 'k');
+    const std::string e1 = inline_error("[receivers]\n" + key + " = 1\n");
+    CHECK_THAT(e1, Catch::Contains("inline.toml:5"));
+    CHECK_THAT(e1, Catch::Contains("unknown key 'receivers.kkkk"));
+    CHECK_THAT(e1, Catch::Contains("(10485760 characters)"));
+    CHECK_THAT(e1, Catch::Contains("known keys in [receivers]"));
+    CHECK(e1.size() < 1000);
+    const std::string e2 = inline_error("[source]\npolarization = \"" + std::string(size, 'v') + "\"\n");
+    CHECK_THAT(e2, Catch::Contains("inline.toml:5"));
+    CHECK_THAT(e2, Catch::Contains("source.polarization = \"vvvv"));
+    CHECK_THAT(e2, Catch::Contains("(10485760 characters)"));
+    CHECK_THAT(e2, Catch::Contains("is not one of"));
+    CHECK_THAT(e2, !Catch::Contains("did you mean"));
+    CHECK(e2.size() < 1000);
+}
+
+TEST_CASE("a scenario path that is not a regular file, or too large, is refused", "[scenarios][parser][errors]") {
+    const fs::path dir = fs::path(UMBRA_BINARY_DIR) / "scenario-paths";
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    const std::string e1 = error_of([&] { parse_scenario(dir.string()); });
+    CHECK_THAT(e1, Catch::Contains(dir.string()));
+    CHECK_THAT(e1, Catch::Contains("is a directory, expected a regular TOML file"));
+    const fs::path fifo = dir / "pipe.toml";
+    REQUIRE(mkfifo(fifo.c_str(), 0600) == 0);
+    const std::string e2 = error_of([&] { parse_scenario(fifo.string()); });  // would block on open without the check
+    CHECK_THAT(e2, Catch::Contains(fifo.string()));
+    CHECK_THAT(e2, Catch::Contains("is a FIFO (named pipe)"));
+    const std::string e3 = error_of([&] { parse_scenario("/dev/null"); });
+    CHECK_THAT(e3, Catch::Contains("/dev/null: the scenario path is a character device"));
+    const fs::path big = dir / "big.toml";
+    {
+        std::ofstream out(big, std::ios::binary);
+        out << "version = 1\n" << std::string(kMaxScenarioBytes, '#') << "\n";
+    }
+    const std::string e4 = error_of([&] { parse_scenario(big.string()); });
+    CHECK_THAT(e4, Catch::Contains(big.string()));
+    CHECK_THAT(e4, Catch::Contains("bytes; the limit is 16777216 bytes (16 MiB)"));
+    fs::remove_all(dir);
+}
+
+TEST_CASE("a receiver grid over the receiver limit is refused with the count it would need",
+          "[scenarios][receivers][errors]") {
+    const std::string head = "version = 1\n[terrain]\nkind = \"flat\"\nextent = [-100, -100, 100, 100]\n";  // 4 lines
+    auto grid_error = [&](const std::string& receivers) {
+        const Scenario s = parse_scenario_text(head + "[receivers]\n" + receivers, kInline);
+        const auto scene = build_scene(s);
+        return error_of([&] { place_receivers(s, scene->grid, scene->origin, scene->joined.buildings); });
+    };
+    // 2e6 x 2e6 receivers: std::bad_alloc without the check.
+    const std::string e1 = grid_error("grid_spacing_m = 1e-4\n");
+    CHECK_THAT(e1, Catch::Contains("inline.toml:6:1: receivers.grid_spacing_m = 0.0001"));
+    CHECK_THAT(e1, Catch::Contains("over the terrain extent [-150, -150, 150, 150]"));
+    CHECK_THAT(e1, Catch::Contains("3e+06 x 3e+06 = 9e+12 receivers"));
+    CHECK_THAT(e1, Catch::Contains("the limit is 50000000 receivers"));
+    CHECK_THAT(e1, Catch::Contains("GiB"));
+    // 1e8 columns overflowed int into a 1 x 1 grid.
+    const std::string e2 = grid_error("extent = [-1e8, -1e8, 1e8, 1e8]\n");
+    CHECK_THAT(e2, Catch::Contains("receivers.grid_spacing_m = 2 over receivers.extent = [-1e+08, -1e+08, 1e+08, 1e+08]"));
+    CHECK_THAT(e2, Catch::Contains("(" + kInline + ":6:1)"));
+    CHECK_THAT(e2, Catch::Contains("1e+08 x 1e+08"));
+    CHECK_THAT(e2, Catch::Contains("the limit is 50000000 receivers"));
+}
+
+TEST_CASE("the scenario name must be one safe path component", "[scenarios][parser][errors]") {
+    auto name_error = [](const std::string& name) {
+        return error_of([&] {
+            parse_scenario_text("version = 1\nname = \"" + name + "\"\n[terrain]\ndem = \"data/dem.asc\"\n", kInline);
+        });
+    };
+    for (const std::string& bad : std::vector<std::string>{"../../x", "/tmp/abs", "a/b", "a\\\\b", ".hidden", "..", "", "tab\\there",
+                                  std::string(101, 'n')}) {
+        INFO(bad);
+        const std::string e = name_error(bad);
+        CHECK_THAT(e, Catch::Contains("inline.toml:2:1: name = \""));
+        CHECK_THAT(e, Catch::Contains("is not a safe name"));
+        CHECK_THAT(e, Catch::Contains("not starting with '.'"));
+    }
+    for (const std::string& good : std::vector<std::string>{"Taunton small", "d00", "phi-1.5_x", std::string(100, 'n')}) {
+        INFO(good);
+        CHECK(name_error(good).empty());
+    }
 }

@@ -203,3 +203,56 @@ TEST_CASE("umbra scene: manifest.json names every file it wrote, the Mitsuba mes
         CHECK(std::find(listed.begin(), listed.end(), rel) != listed.end());
     }
 }
+
+TEST_CASE("command-line errors print error: and exit 2; --help and --version exit 0", "[tools][cli][errors]") {
+    SECTION("a missing required argument") {
+        const Run r = run_tool("run --quiet", "cli-missing-arg");
+        CHECK(r.status == 2);
+        CHECK_THAT(r.err, Contains("error: scenario is required"));
+    }
+    SECTION("a value out of its range") {
+        const Run r = run_tool("scene " + small_taunton_scenario() + " --out " +
+                                   fresh_output_dir("cli-range").string() + " --merge-grade 5 --quiet",
+                               "cli-range-log");
+        CHECK(r.status == 2);
+        CHECK_THAT(r.err, Contains("error: "));
+        CHECK_THAT(r.err, Contains("--merge-grade"));
+    }
+    SECTION("a value that is not a number") {
+        const Run r = run_tool("scene " + small_taunton_scenario() + " --out " +
+                                   fresh_output_dir("cli-nan").string() + " --merge-grade abc --quiet",
+                               "cli-nan-log");
+        CHECK(r.status == 2);
+        CHECK_THAT(r.err, Contains("error: "));
+        CHECK_THAT(r.err, Contains("abc"));
+    }
+    SECTION("an unknown subcommand or option") {
+        const Run r = run_tool("frobnicate", "cli-unknown");
+        CHECK(r.status == 2);
+        CHECK_THAT(r.err, Contains("error: A subcommand is required"));
+        const Run o = run_tool("run " + small_taunton_scenario() + " --bogus", "cli-unknown-option");
+        CHECK(o.status == 2);
+        CHECK_THAT(o.err, Contains("error: "));
+        CHECK_THAT(o.err, Contains("--bogus"));
+    }
+    SECTION("--help and --version") {
+        const Run h = run_tool("--help", "cli-help");
+        CHECK(h.status == 0);
+        CHECK_THAT(h.out, Contains("run"));
+        CHECK_THAT(h.out, Contains("Exit status: 0 success, 2 bad input"));
+        const Run hs = run_tool("run --help", "cli-run-help");
+        CHECK(hs.status == 0);
+        CHECK_THAT(hs.out, Contains("--out"));
+        const Run v = run_tool("--version", "cli-version");
+        CHECK(v.status == 0);
+        CHECK_THAT(v.out, Contains("umbra "));
+    }
+}
+
+TEST_CASE("a scenario path that is a directory is refused as such", "[tools][cli][errors]") {
+    const fs::path dir = fresh_output_dir("cli-dir-scenario");
+    fs::create_directories(dir);
+    const Run r = run_tool("run " + dir.string() + " --quiet", "cli-dir-log");
+    CHECK(r.status == 2);
+    CHECK_THAT(r.err, Contains("error: " + dir.string() + ": the scenario path is a directory"));
+}

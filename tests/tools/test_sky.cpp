@@ -279,7 +279,7 @@ TEST_CASE("umbra sky bad input: error: and a non-zero status", "[tools][sky][err
         {"--rinex " + k_gnss + "/missing.12n" + base, "cannot open", 2},
         {"--sp3 " + k_gnss + "/brdc3050.12n" + base, "not an SP3 header", 2},
         {"--tle " + k_gnss + "/prn_name.txt" + base, "no usable two-line element set", 2},
-        {base, "--tle", 106},
+        {base, "--tle", 2},  // a command-line error: exit 2 like any bad input
     };
     int i = 0;
     for (const auto& c : cases) {

@@ -2,6 +2,7 @@
 // Every key is documented in scenarios/README.md (meaning, unit, default, range); a test checks both agree.
 #pragma once
 #include <array>
+#include <cstddef>
 #include <map>
 #include <optional>
 #include <string>
@@ -158,7 +159,7 @@ struct OutputConfig {
 struct Scenario {
     std::string path;                     ///< the file it came from
     int version = 1;
-    std::string name;
+    std::string name;                     ///< `name` (is_safe_name), default: the file's stem; names umbra-out/NAME
     std::string description;
     TerrainConfig terrain;
     BuildingsConfig buildings;
@@ -178,7 +179,22 @@ struct Scenario {
     std::string location_of(const std::string& dotted_key) const;
 };
 
-/// Parses and validates a scenario file. Throws InputError "FILE:LINE:COL: message" for syntax errors, unknown keys
+/// Limits of the parser, each refused with an InputError naming the file (and line):
+/// the scenario file's size, in bytes (16 MiB; a scenario is a few kB)
+constexpr std::size_t kMaxScenarioBytes = std::size_t(16) << 20;
+/// how deep keys and values may nest: dotted-key parts plus nested [ ] and { } (a scenario needs about 4)
+constexpr std::size_t kMaxNestingDepth = 64;
+/// the length of `name`, which must be a safe single path component (is_safe_name)
+constexpr std::size_t kMaxNameLength = 100;
+/// receivers in the grid (cols × rows, before those inside buildings are dropped): 50 million
+constexpr double kMaxGridReceivers = 50e6;
+
+/// True for a name that is one safe path component: 1 to kMaxNameLength letters, digits, '-', '_', ' ' or '.', not
+/// starting with '.' (so never "..", a hidden folder, an absolute path or a path with separators).
+bool is_safe_name(const std::string& name);
+
+/// Parses and validates a scenario file. The path must be a regular file (not a directory, FIFO or device) of at
+/// most kMaxScenarioBytes. Throws InputError "FILE:LINE:COL: message" for syntax errors, unknown keys
 /// (with the nearest known key suggested), wrong types and out-of-range values; relative paths are resolved against
 /// the file's folder and must exist.
 Scenario parse_scenario(const std::string& path);
