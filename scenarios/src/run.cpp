@@ -434,6 +434,7 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
           {"terrain_triangles", tri_by_kind[0]},
           {"wall_triangles", tri_by_kind[1]},
           {"roof_triangles", tri_by_kind[2]},
+          {"object_triangles", built->object_triangles},
           {"checks", mesh_report_json(report)}}},
         {"materials", {{"terrain", sc.materials.terrain}, {"walls", sc.materials.walls}, {"roofs", sc.materials.roofs}}},
         {"source", source_json},

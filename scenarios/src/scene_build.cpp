@@ -221,28 +221,40 @@ std::unique_ptr<BuiltScene> build_scene(const Scenario& sc, const StageHooks& ho
              " contours -> " + std::to_string(s.decimation->triangles_after) + " triangles");
     }
 
-    // The traced mesh: [[objects]] appended (and, for terrain.kind = "none", the synthetic ground removed) before the
-    // checks, so that the certificate describes what is traced. The objects are not joined to the terrain.
+    // The traced mesh is the joined surface plus the [[objects]]. The objects are free-standing solids and surfaces,
+    // not joined to the terrain as buildings are: where one stands on the ground its corners lie on terrain edges
+    // (T-junctions by construction), so the 2-manifold checks and the certificate cover the joined surface, and the
+    // objects are counted beside it. Only with terrain.kind = "none" (no ground: add_scenario_objects removes the
+    // synthetic one) are the objects the whole scene, and then they are what is certified — never a phantom ground.
     std::vector<std::uint16_t> material_of_triangle(s.joined.mesh.triangle_count());
     for (std::size_t t = 0; t < material_of_triangle.size(); ++t)
         material_of_triangle[t] = std::uint16_t(s.joined.mesh.kind[t]);  // 0 terrain, 1 wall, 2 roof
     std::vector<raytrace::Material> materials{terrain_material, wall_material, roof_material};
-    internal::add_scenario_objects(sc, s.origin, s.joined.mesh, materials, material_of_triangle);
-    if (s.decimation) {
-        // The reference of the Hausdorff distance gets the same objects (its materials are not needed).
-        std::vector<raytrace::Material> reference_materials = materials;
-        std::vector<std::uint16_t> reference_material_of_triangle(s.undecimated.triangle_count(), 0);
-        internal::add_scenario_objects(sc, s.origin, s.undecimated, reference_materials,
-                                       reference_material_of_triangle);
+    const bool objects_only = sc.terrain.kind == TerrainConfig::Kind::none;
+    const std::size_t surface_triangles = s.joined.mesh.triangle_count();
+    auto add_objects = [&] {
+        internal::add_scenario_objects(sc, s.origin, s.joined.mesh, materials, material_of_triangle);
+        s.object_triangles = objects_only ? s.joined.mesh.triangle_count()
+                                          : s.joined.mesh.triangle_count() - surface_triangles;
+    };
+    if (objects_only) {
+        add_objects();
+        if (s.decimation) {
+            // The reference of the Hausdorff distance is the same objects, undecimated (materials not needed).
+            std::vector<raytrace::Material> scratch_materials = materials;
+            std::vector<std::uint16_t> scratch(s.undecimated.triangle_count(), 0);
+            internal::add_scenario_objects(sc, s.origin, s.undecimated, scratch_materials, scratch);
+        }
     }
 
     begin("certifying the scene mesh");
     // terrain.kind = "none": no ground, so no DEM to measure the scene against.
-    const geo::ElevationGrid* dem = sc.terrain.kind == TerrainConfig::Kind::none ? nullptr : &grid;
+    const geo::ElevationGrid* dem = objects_only ? nullptr : &grid;
     s.certificate = modeling::certify_scene(s.joined.mesh, s.joined.buildings, dem,
                                             s.decimation ? &s.undecimated : nullptr, 2.0);
     s.report = s.certificate.mesh;
     end();
+    if (!objects_only && !sc.objects.empty()) add_objects();
     {
         const auto& report = s.report;
         std::ostringstream os;

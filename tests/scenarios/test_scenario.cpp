@@ -448,7 +448,8 @@ TEST_CASE("the source and options adapters follow the scenario", "[scenarios][ad
                Catch::Contains("source.position (500, 0) is outside the terrain"));
 }
 
-TEST_CASE("[[objects]] are certified as traced: terrain \"none\" has no phantom ground", "[scenarios][objects]") {
+TEST_CASE("[[objects]]: terrain \"none\" certifies the objects, no phantom ground; on a ground they stand free",
+          "[scenarios][objects]") {
     // One box on the terrain of `kind`; the box is the mesh of modeling::add_box: six quads, 12 triangles.
     auto built = [](const std::string& kind) {
         return build_scene(parse_scenario_text(
@@ -475,13 +476,29 @@ TEST_CASE("[[objects]] are certified as traced: terrain \"none\" has no phantom 
         CHECK_FALSE(scene->certificate.vertical);  // no ground, no DEM to measure against
         CHECK(scene->certificate.ok());
     }
-    SECTION("flat terrain: the ground and the box are both certified") {
+    SECTION("flat terrain: the ground is certified, the box standing on it is traced beside it") {
         const auto scene = built("flat");
         const auto& traced = scene->ray_scene->mesh();
         CHECK(terrain_triangles(traced) > 0);
         CHECK(traced.triangle_count() == terrain_triangles(traced) + 12);
-        CHECK(scene->certificate.mesh.triangles == traced.triangle_count());
+        CHECK(scene->object_triangles == 12);
+        CHECK(scene->certificate.mesh.triangles == traced.triangle_count() - 12);
         CHECK(scene->certificate.vertical);
+        // The box's bottom corners lie on the ground's edges: not T-junctions of the certified surface.
+        CHECK(scene->certificate.mesh.t_junctions == 0);
+        CHECK(scene->report.ok());
+    }
+    SECTION("a screen and a default wedge standing on flat ground pass the checks") {
+        const auto scene = build_scene(parse_scenario_text(
+            "version = 1\n[terrain]\nkind = \"flat\"\nextent = [-100, -100, 100, 100]\n"
+            "[[objects]]\nkind = \"screen\"\ncorners = [[0, 0, 0], [0, 10, 0], [0, 10, 5], [0, 0, 5]]\n"
+            "[[objects]]\nkind = \"wedge\"\nposition = [20, 20]\n"
+            "[source]\nkind = \"transmitter\"\nposition = [-50, 0]\n"
+            "[receivers]\ngrid = false\n[[receivers.point]]\nx = 50\ny = 0\n",
+            kInline));
+        CHECK(scene->object_triangles > 0);
+        CHECK(scene->report.ok());
+        CHECK(scene->certificate.mesh.t_junctions == 0);
     }
 }
 

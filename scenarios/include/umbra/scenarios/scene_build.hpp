@@ -41,13 +41,19 @@ struct BuiltScene {
     double convergence_deg = 0;               ///< meridian convergence at the origin (azimuth_grid = true − this)
     modeling::TerrainMesh terrain;
     /// Terrain and buildings joined; `joined.mesh` is the traced mesh: decimated when [scene] decimate, with the
-    /// [[objects]] appended, and without the synthetic ground for terrain.kind = "none".
+    /// [[objects]] appended (the last `object_triangles` triangles), and without the synthetic ground for
+    /// terrain.kind = "none".
     modeling::JoinResult joined;
-    modeling::MeshReport report;                ///< of joined.mesh (certificate.mesh)
+    /// Triangles of the [[objects]] at the end of joined.mesh. They are free-standing, not joined to the terrain:
+    /// the checks and the certificate cover the joined surface without them, except for terrain.kind = "none",
+    /// where the objects are the whole scene and are what is certified.
+    std::size_t object_triangles = 0;
+    modeling::MeshReport report;                ///< of the certified mesh (certificate.mesh)
     /// [scene] decimate: the statistics, and the joined mesh before decimation (joined.mesh is then the decimated one).
     std::optional<modeling::DecimateResult> decimation;
-    TriangleMesh undecimated;                   ///< with the same [[objects]] appended
-    /// Of joined.mesh, vs the DEM (none for terrain.kind = "none") and vs `undecimated` when decimated.
+    TriangleMesh undecimated;                   ///< (terrain.kind = "none": with the same [[objects]] appended)
+    /// Of the joined surface (the objects alone for terrain.kind = "none"), vs the DEM (none for "none") and vs
+    /// `undecimated` when decimated.
     modeling::SceneCertificate certificate;
     /// Of joined.mesh; materials: 0 terrain, 1 walls, 2 roofs, then one per distinct [[objects]] material.
     std::unique_ptr<raytrace::RayScene> ray_scene;
