@@ -1,7 +1,8 @@
 #include "umbra/base/output_dir.hpp"
 
 #include <fcntl.h>
-#include <signal.h>
+#include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cctype>
@@ -48,10 +49,20 @@ bool safe_relative(const std::string& p) {
 }
 
 /// Reads the file list of a manifest; a manifest that cannot be parsed names nothing (its files are left alone).
+/// A manifest.json that is not umbra's (no "umbra_version") belongs to someone else: the folder is refused.
 std::set<std::string> manifest_files(const fs::path& manifest, const OutputFolder::Note& note) {
     std::set<std::string> files;
+    nlohmann::json parsed;
     try {
-        const auto j = nlohmann::json::parse(read_all(manifest));
+        parsed = nlohmann::json::parse(read_all(manifest));
+    } catch (const std::exception&) {
+        parsed = nullptr;
+    }
+    if (!parsed.is_object() || !parsed.contains("umbra_version"))
+        throw InputError(manifest.string(), "this manifest was not written by umbra (no \"umbra_version\"); umbra "
+                                            "would replace it: choose another output folder");
+    try {
+        const auto& j = parsed;
         for (const auto& f : j.at("files")) {
             const std::string p = f.at("path").get<std::string>();
             if (safe_relative(p)) files.insert(fs::path(p).lexically_normal().string());
@@ -65,9 +76,15 @@ std::set<std::string> manifest_files(const fs::path& manifest, const OutputFolde
     return files;
 }
 
-bool pid_alive(long pid) {
-    if (pid <= 0) return false;
-    return ::kill(pid_t(pid), 0) == 0 || errno == EPERM;
+/// True when `rel` (relative to `dir`) resolves inside `dir`: no parent folder on the way is a link leading out.
+bool inside_folder(const fs::path& dir, const std::string& rel) {
+    std::error_code ec;
+    const fs::path root = fs::canonical(dir, ec);
+    if (ec) return false;
+    const fs::path parent = fs::weakly_canonical(dir / fs::path(rel).parent_path(), ec);
+    if (ec) return false;
+    const auto r = parent.lexically_relative(root);
+    return !r.empty() && *r.begin() != "..";
 }
 
 }  // namespace
@@ -106,59 +123,42 @@ OutputFolder::OutputFolder(std::string dir, std::string scenario_path, Note note
         ::unlink(probe.c_str());
     }
 
-    // The lock: one run per folder.
+    // The lock: one run per folder. An flock on the lock file, held while this object lives: the kernel releases it
+    // when the process ends however it ends, so a killed run never leaves a stale lock (and no pid test, which pid
+    // reuse in containers would fool, is needed). The file carries the holder's pid for the message.
     const std::string lock = (d / lock_name).string();
     for (int attempt = 0; attempt < 3 && !m_locked; ++attempt) {
-        const int fd = ::open(lock.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0644);
-        if (fd >= 0) {
-            const std::string pid = std::to_string(::getpid()) + "\n";
-            const bool ok = ::write(fd, pid.data(), pid.size()) == ssize_t(pid.size());
+        const int fd = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+        if (fd < 0) throw InputError(lock, std::string("cannot create the lock file: ") + std::strerror(errno));
+        if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+            const int e = errno;
+            const std::string held = read_all(lock);
             ::close(fd);
-            if (!ok) {
-                ::unlink(lock.c_str());
-                throw InputError(lock, "cannot write the lock file of the output folder");
-            }
-            m_locked = true;
-            break;
-        }
-        if (errno != EEXIST) throw InputError(lock, std::string("cannot create the lock file: ") + std::strerror(errno));
-        const std::string held = read_all(lock);
-        long pid = 0;
-        try {
-            pid = std::stol(held);
-        } catch (const std::exception&) {
-            pid = 0;
-        }
-        if (pid_alive(pid))
-            throw InputError(m_dir, "another umbra run (pid " + std::to_string(pid) +
+            if (e != EWOULDBLOCK) throw InputError(lock, std::string("cannot lock the output folder: ") + std::strerror(e));
+            const std::string pid = held.substr(0, held.find_first_of("\r\n"));
+            throw InputError(m_dir, "another umbra run (pid " + (pid.empty() ? std::string("unknown") : pid) +
                                         ") is writing into this output folder (lock file '" + lock +
                                         "'); wait for it to finish or choose another --out");
-        if (m_note)
-            m_note("taking over the stale lock of output folder '" + m_dir + "' (pid " +
-                   (pid > 0 ? std::to_string(pid) : std::string("unknown")) + " is no longer running)");
-        ::unlink(lock.c_str());
+        }
+        // The file may have been removed by the previous holder between our open and our flock: lock the file that is
+        // at the path now, or try again.
+        struct stat at_fd {}, at_path {};
+        if (::fstat(fd, &at_fd) != 0 || ::stat(lock.c_str(), &at_path) != 0 || at_fd.st_ino != at_path.st_ino ||
+            at_fd.st_dev != at_path.st_dev) {
+            ::close(fd);
+            continue;
+        }
+        const std::string pid = std::to_string(::getpid()) + "\n";
+        if (::ftruncate(fd, 0) != 0 || ::pwrite(fd, pid.data(), pid.size(), 0) != ssize_t(pid.size())) {
+            ::close(fd);
+            throw InputError(lock, "cannot write the lock file of the output folder");
+        }
+        m_lock_fd = fd;
+        m_locked = true;
     }
     if (!m_locked) throw InputError(lock, "cannot take the lock of the output folder (it keeps reappearing)");
 
     try {
-        // Temporaries of a killed run (no live run writes here: we hold the lock). A subfolder another run holds
-        // (its own lock file) is left alone.
-        std::size_t stale = 0;
-        for (auto it = fs::recursive_directory_iterator(d, ec); !ec && it != fs::recursive_directory_iterator();
-             it.increment(ec)) {
-            if (it->is_directory(ec)) {
-                if (fs::exists(it->path() / lock_name, ec)) it.disable_recursion_pending();
-                continue;
-            }
-            if (it->is_regular_file(ec) && is_umbra_temp_name(it->path().filename().string())) {
-                fs::remove(it->path(), ec);
-                stale += !ec;
-                ec.clear();
-            }
-        }
-        if (stale > 0 && m_note)
-            m_note("removed " + std::to_string(stale) + " temporary file(s) a killed run left in '" + m_dir + "'");
-
         // The previous manifest is set aside before any output is replaced: the folder reads as incomplete now.
         const fs::path manifest = d / manifest_name, previous = d / previous_manifest_name;
         if (fs::exists(manifest, ec)) {
@@ -168,15 +168,41 @@ OutputFolder::OutputFolder(std::string dir, std::string scenario_path, Note note
         } else if (fs::exists(previous, ec)) {
             m_previous = manifest_files(previous, m_note);  // the run before was killed: its predecessor's list
         }
+        // Temporaries a killed run left beside the files umbra wrote here (the previous manifest's, and the manifest
+        // itself): "NAME.tmp-XXXXXX" with NAME one of them. Other files are the user's and stay, whatever their name.
+        std::set<std::string> owners = m_previous;
+        owners.insert(manifest_name);
+        std::size_t stale = 0;
+        for (auto it = fs::recursive_directory_iterator(d, ec); !ec && it != fs::recursive_directory_iterator();
+             it.increment(ec)) {
+            if (it->is_directory(ec)) {
+                if (fs::exists(it->path() / lock_name, ec)) it.disable_recursion_pending();
+                continue;
+            }
+            const std::string name = it->path().filename().string();
+            if (!it->is_regular_file(ec) || !is_umbra_temp_name(name)) continue;
+            const std::string rel = it->path().lexically_relative(d).string();
+            const std::string owner = rel.substr(0, rel.rfind(".tmp-"));
+            if (!owners.count(owner)) continue;
+            fs::remove(it->path(), ec);
+            stale += !ec;
+            ec.clear();
+        }
+        if (stale > 0 && m_note)
+            m_note("removed " + std::to_string(stale) + " temporary file(s) a killed run left in '" + m_dir + "'");
     } catch (...) {
         ::unlink(lock.c_str());
+        ::close(m_lock_fd);
+        m_lock_fd = -1;
         m_locked = false;
         throw;
     }
 }
 
 OutputFolder::~OutputFolder() {
-    if (m_locked) ::unlink((fs::path(m_dir) / lock_name).c_str());
+    if (!m_locked) return;
+    ::unlink((fs::path(m_dir) / lock_name).c_str());  // before the unlock: a waiting run then re-checks the path
+    ::close(m_lock_fd);
 }
 
 void OutputFolder::commit(const std::vector<std::string>& written) {
@@ -201,7 +227,7 @@ void OutputFolder::commit(const std::vector<std::string>& written) {
     for (const auto& old : m_previous) {
         if (now.count(old)) continue;
         std::error_code ec;
-        if (fs::is_regular_file(d / old, ec)) fs::remove(d / old, ec);
+        if (inside_folder(d, old) && fs::is_regular_file(fs::symlink_status(d / old, ec))) fs::remove(d / old, ec);
     }
     nlohmann::ordered_json j;
     j["umbra_version"] = umbra::version_string;

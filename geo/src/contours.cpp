@@ -53,7 +53,7 @@ void add_curve(const OGRSimpleCurve& curve, double elevation, const std::string&
 }  // namespace
 
 ContourLines read_contour_lines(const std::string& path, const std::string& elevation_attribute) {
-    internal::check_regular_file(path, "contour file", internal::k_max_vector_bytes);
+    internal::check_regular_file(path, "contour file", internal::k_max_vector_bytes, true);
     ensure_gdal_registered();
     const GdalErrorScope errors;
     std::unique_ptr<GDALDataset> ds(GDALDataset::Open(path.c_str(), GDAL_OF_VECTOR | GDAL_OF_READONLY));

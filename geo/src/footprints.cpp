@@ -161,7 +161,7 @@ Ring read_ring(const OGRLinearRing& ring, OGRCoordinateTransformation* transform
 }  // namespace
 
 std::vector<Footprint> read_footprints(const std::string& path, const FootprintReadOptions& options) {
-    internal::check_regular_file(path, "footprint file", internal::k_max_vector_bytes);
+    internal::check_regular_file(path, "footprint file", internal::k_max_vector_bytes, true);
     ensure_gdal_registered();
     const GdalErrorScope errors;
     std::unique_ptr<GDALDataset> ds(GDALDataset::Open(path.c_str(), GDAL_OF_VECTOR | GDAL_OF_READONLY));

@@ -4,9 +4,9 @@
 #include <sys/stat.h>
 
 #include <cerrno>
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
-#include <sstream>
 
 #include "umbra/base/error.hpp"
 
@@ -23,12 +23,15 @@ std::string byte_text(double bytes) {
     return buf;
 }
 
-void check_regular_file(const std::string& path, const char* what, std::uint64_t max_bytes) {
+void check_regular_file(const std::string& path, const char* what, std::uint64_t max_bytes, bool allow_directory) {
     if (path.rfind("/vsi", 0) == 0) return;  // GDAL's virtual file systems
     struct stat st {};
     if (::stat(path.c_str(), &st) != 0) return;  // missing or unreadable: the reader's "cannot open" names it
     std::string kind;
-    if (S_ISDIR(st.st_mode)) kind = "a directory";
+    if (S_ISDIR(st.st_mode)) {
+        if (allow_directory) return;
+        kind = "a directory";
+    }
     else if (S_ISFIFO(st.st_mode)) kind = "a FIFO (named pipe)";
     else if (S_ISCHR(st.st_mode)) kind = "a character device";
     else if (S_ISBLK(st.st_mode)) kind = "a block device";
@@ -47,9 +50,21 @@ std::string read_text_file(const std::string& path, const char* what, std::uint6
     check_regular_file(path, what, max_bytes);
     std::ifstream in(path, std::ios::binary);
     if (!in) throw InputError(path, std::string("cannot open ") + what);
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
+    std::string text(std::size_t(std::min<std::uint64_t>(max_bytes, 64 * k_mib)), '\0');
+    std::size_t used = 0;
+    while (in) {
+        if (used == text.size()) {
+            if (text.size() > max_bytes) break;
+            text.resize(std::size_t(std::min<std::uint64_t>(max_bytes + 1, 2 * std::uint64_t(text.size()))));
+        }
+        in.read(&text[used], std::streamsize(text.size() - used));
+        used += std::size_t(in.gcount());
+    }
+    if (used > max_bytes)
+        throw InputError(path, std::string("the ") + what + " grew past " + byte_text(double(max_bytes)) +
+                                   " while being read; at most that is accepted");
+    text.resize(used);
+    return text;
 }
 
 }  // namespace umbra::geo::internal

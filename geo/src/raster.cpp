@@ -95,7 +95,7 @@ void check_grid_frame(const std::string& path, const ElevationGrid& g) {
 }  // namespace
 
 ElevationGrid read_elevation_grid(const std::string& path) {
-    internal::check_regular_file(path, "elevation raster", internal::k_max_raster_bytes);
+    internal::check_regular_file(path, "elevation raster", internal::k_max_raster_bytes, true);
     ensure_gdal_registered();
     const GdalErrorScope errors;
     std::unique_ptr<GDALDataset> ds(GDALDataset::Open(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));

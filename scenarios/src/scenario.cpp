@@ -928,13 +928,15 @@ Scenario parse_scenario(const std::string& path) {
                                    std::to_string(kMaxScenarioBytes) + " bytes (16 MiB)");
     std::ifstream in(path, std::ios::binary);
     if (!in) throw InputError(path, "cannot open the scenario file");
-    std::ostringstream text;
-    text << in.rdbuf();
+    // At most one byte past the limit is read: a file that grows while being read is refused without being held.
+    std::string text(std::size_t(kMaxScenarioBytes) + 1, '\0');
+    in.read(text.data(), std::streamsize(text.size()));
     if (in.bad()) throw InputError(path, "cannot read the scenario file");
-    if (text.str().size() > kMaxScenarioBytes)  // grew while being read
+    text.resize(std::size_t(in.gcount()));
+    if (text.size() > kMaxScenarioBytes)
         throw InputError(path, "the scenario file is over the limit of " + std::to_string(kMaxScenarioBytes) +
                                    " bytes (16 MiB)");
-    return parse_scenario_text(text.str(), path);
+    return parse_scenario_text(text, path);
 }
 
 bool is_safe_name(const std::string& name) {

@@ -302,18 +302,30 @@ TEST_CASE("OutputFolder: a second run into a locked folder is refused, naming th
     CHECK_NOTHROW(OutputFolder(d.string(), "c.toml"));
 }
 
-TEST_CASE("OutputFolder: the stale lock of a killed run is taken over with a note", "[base][output]") {
+TEST_CASE("OutputFolder: a lock file a killed run left does not block; a held one does, from another process",
+          "[base][output]") {
     const fs::path d = fresh_dir("out-stale-lock");
-    const long pid = dead_pid();
-    put(d / OutputFolder::lock_name, std::to_string(pid) + "\n");
-    std::vector<std::string> notes;
+    put(d / OutputFolder::lock_name, std::to_string(dead_pid()) + "\n");  // the file stays, its flock died with it
     {
-        OutputFolder f(d.string(), "a.toml", [&](const std::string& n) { notes.push_back(n); });
+        OutputFolder f(d.string(), "a.toml");
         CHECK(slurp(d / OutputFolder::lock_name) == std::to_string(::getpid()) + "\n");
+        // Another process (a forked child) is refused while this one holds the folder.
+        const pid_t child = ::fork();
+        if (child == 0) {
+            int code = 1;
+            try {
+                OutputFolder g(d.string(), "b.toml");
+            } catch (const InputError& e) {
+                code = std::string(e.what()).find("another umbra run (pid " + std::to_string(::getppid()) + ")") !=
+                               std::string::npos ? 0 : 2;
+            }
+            ::_exit(code);
+        }
+        int status = -1;
+        ::waitpid(child, &status, 0);
+        CHECK(WIFEXITED(status));
+        CHECK(WEXITSTATUS(status) == 0);
     }
-    REQUIRE(notes.size() == 1);
-    CHECK_THAT(notes[0], Catch::Matchers::Contains("stale lock"));
-    CHECK_THAT(notes[0], Catch::Matchers::Contains("pid " + std::to_string(pid)));
 }
 
 TEST_CASE("OutputFolder: manifest.json last; the previous run's leftovers go, the user's files stay",
@@ -378,9 +390,11 @@ TEST_CASE("OutputFolder: a manifest naming files outside the folder removes noth
     const fs::path d = fresh_dir("out-hostile");
     const fs::path outside = fresh_dir("out-hostile-victim") / "keep.txt";
     put(outside, "keep");
+    // A folder of the user's that is a link leading out of the output folder.
+    fs::create_directory_symlink(outside.parent_path(), d / "tiles");
     put(d / OutputFolder::manifest_name,
-        "{\"files\": [{\"path\": \"../out-hostile-victim/keep.txt\", \"size\": 4}, {\"path\": \"" + outside.string() +
-            "\", \"size\": 4}]}");
+        "{\"umbra_version\": \"0\", \"files\": [{\"path\": \"../out-hostile-victim/keep.txt\", \"size\": 4}, "
+        "{\"path\": \"" + outside.string() + "\", \"size\": 4}, {\"path\": \"tiles/keep.txt\", \"size\": 4}]}");
     {
         OutputFolder f(d.string(), "s.toml");
         f.commit({});
@@ -388,18 +402,33 @@ TEST_CASE("OutputFolder: a manifest naming files outside the folder removes noth
     CHECK(fs::exists(outside));
 }
 
+TEST_CASE("OutputFolder: a manifest.json umbra did not write is refused and kept", "[base][output]") {
+    const fs::path d = fresh_dir("out-foreign");
+    put(d / "data.csv", "theirs");
+    const std::string theirs = "{\"files\": [{\"path\": \"data.csv\"}]}";
+    put(d / OutputFolder::manifest_name, theirs);
+    CHECK_THROWS_WITH(OutputFolder(d.string(), "s.toml"), Catch::Matchers::Contains("not written by umbra"));
+    CHECK(slurp(d / OutputFolder::manifest_name) == theirs);
+    CHECK(slurp(d / "data.csv") == "theirs");
+    CHECK_FALSE(fs::exists(d / OutputFolder::lock_name));
+}
+
 TEST_CASE("OutputFolder: stale temporaries of a killed run are removed, other files are not", "[base][output]") {
     const fs::path d = fresh_dir("out-temps");
     fs::create_directories(d / "mitsuba" / "meshes");
     for (const char* n : {"coverage.tif.tmp-Ab12Cd", "coverage.tif.tmp-Zz99zz.aux.xml", "mitsuba/meshes/x.ply.tmp-q1w2e3"})
         put(d / n, "partial");
-    for (const char* n : {"notes.tmp-1", "my.tmp-abcdefg", "report.tmp"}) put(d / n, "user");
+    for (const char* n : {"notes.tmp-1", "my.tmp-abcdefg", "report.tmp", "data.tmp-202401"}) put(d / n, "user");
+    // The last complete run wrote coverage.tif and the PLY: their temporaries are umbra's; data.tmp-202401 looks
+    // like one but no manifest names "data", so it is the user's.
+    put(d / OutputFolder::manifest_name,
+        "{\"umbra_version\": \"0\", \"files\": [{\"path\": \"coverage.tif\"}, {\"path\": \"mitsuba/meshes/x.ply\"}]}");
     std::vector<std::string> notes;
     { OutputFolder f(d.string(), "s.toml", [&](const std::string& n) { notes.push_back(n); }); }
     CHECK_FALSE(fs::exists(d / "coverage.tif.tmp-Ab12Cd"));
     CHECK_FALSE(fs::exists(d / "coverage.tif.tmp-Zz99zz.aux.xml"));
     CHECK_FALSE(fs::exists(d / "mitsuba/meshes/x.ply.tmp-q1w2e3"));
-    for (const char* n : {"notes.tmp-1", "my.tmp-abcdefg", "report.tmp"}) CHECK(slurp(d / n) == "user");
+    for (const char* n : {"notes.tmp-1", "my.tmp-abcdefg", "report.tmp", "data.tmp-202401"}) CHECK(slurp(d / n) == "user");
     REQUIRE(notes.size() == 1);
     CHECK_THAT(notes[0], Catch::Matchers::Contains("removed 3 temporary file(s)"));
 }

@@ -94,8 +94,27 @@ TEST_CASE("readers refuse a FIFO, a device and a directory before reading them",
         // /dev/zero: endless zeros (std::bad_alloc for the text readers before the check).
         CHECK_THAT(error_of([&] { read("/dev/zero"); }),
                    Contains("/dev/zero: is a character device; a regular file is expected"));
-        CHECK_THAT(error_of([&] { read(folder); }), Contains(folder + ": is a directory"));
+        // A directory: refused by the text readers; the GDAL/OGR readers take folder data sets, so an empty
+        // folder reaches their own "cannot open" error (not a hang, not a crash).
+        const bool gdal = name == "DEM" || name == "footprints" || name == "contours";
+        const std::string e = error_of([&] { read(folder); });
+        if (gdal) CHECK_THAT(e, Contains(folder) && !Contains("is a directory"));
+        else CHECK_THAT(e, Contains(folder + ": is a directory"));
     }
+}
+
+TEST_CASE("a folder of Shapefiles is a footprint data set", "[geo][inputs]") {
+    // As GIS portals deliver them: a folder holding the .shp with its side-cars.
+    const std::string dir = temp_dir("shapefile-folder") + "/buildings";
+    fs::create_directories(dir);
+    for (const char* ext : {".shp", ".shx", ".dbf", ".prj"})
+        fs::copy_file(std::string(UMBRA_SCENARIOS_DIR) + "/taunton/data/buildings" + ext, dir + "/buildings" + ext);
+    geo::FootprintReadOptions options;
+    options.target_crs_wkt = geo::read_elevation_grid(std::string(UMBRA_SCENARIOS_DIR) + "/taunton/data/dtm.tif").crs_wkt;
+    const auto from_folder = geo::read_footprints(dir, options);
+    const auto from_file = geo::read_footprints(dir + "/buildings.shp", options);
+    CHECK(from_folder.size() == 401);
+    CHECK(from_folder.size() == from_file.size());
 }
 
 TEST_CASE("text ephemerides beyond the size limit are refused with their size", "[geo][inputs][bad-input]") {

@@ -113,14 +113,15 @@ TEST_CASE("umbra run reports bad input with error: and a non-zero status", "[too
 // ---- the output folder contract (README.md, Outputs; umbra/base/output_dir.hpp) ----
 #include <unistd.h>
 
+#include "umbra/base/output_dir.hpp"
+
 #include <algorithm>
 #include <vector>
 
 TEST_CASE("umbra run into a folder another live run holds is refused, naming its pid", "[tools][cli][output]") {
     const fs::path out = fresh_output_dir("locked-out");
-    fs::create_directories(out);
-    const std::string holder = std::to_string(::getpid());  // this test process: alive
-    std::ofstream(out / ".umbra-lock") << holder << "\n";
+    const std::string holder = std::to_string(::getpid());
+    const umbra::OutputFolder held(out.string(), "held.toml");  // this test process holds the folder's lock
     const Run r = run_tool("run " + small_taunton_scenario() + " --out " + out.string() + " --quiet", "locked");
     CHECK(r.status == 2);
     CHECK_THAT(r.err, Contains("another umbra run (pid " + holder + ")"));

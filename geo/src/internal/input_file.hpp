@@ -19,13 +19,18 @@ constexpr std::uint64_t k_max_vector_bytes = 4 * k_gib;
 /// Elevation rasters: 16 GiB on disk.
 constexpr std::uint64_t k_max_raster_bytes = 16 * k_gib;
 
-/// Throws InputError(path, ...) when `path` exists but is not a regular file (a FIFO, a device, a directory, a
-/// socket; symbolic links are followed), or when it is larger than `max_bytes` (the message gives both sizes).
+/// Throws InputError(path, ...) when `path` exists but is not a regular file (a FIFO, a device, a socket, and a
+/// directory unless `allow_directory`; symbolic links are followed), or when it is larger than `max_bytes` (the
+/// message gives both sizes). GDAL/OGR readers allow directories: folder data sets (an Esri File Geodatabase
+/// "*.gdb", a folder of Shapefiles, an ArcInfo binary grid) are ordinary inputs, and a folder cannot block a reader
+/// or fill memory as a FIFO or a device can.
 /// `what` names the kind of input ("TLE file"). A path that does not exist passes, so that the reader's own
 /// "cannot open" error reports it. GDAL virtual paths ("/vsizip/...", "/vsicurl/...") are left to GDAL.
-void check_regular_file(const std::string& path, const char* what, std::uint64_t max_bytes);
+void check_regular_file(const std::string& path, const char* what, std::uint64_t max_bytes,
+                        bool allow_directory = false);
 
-/// The whole content of a text input after check_regular_file; InputError "cannot open WHAT" when unreadable.
+/// The whole content of a text input after check_regular_file, read up to max_bytes (a file that grows past it while
+/// being read is refused too); InputError "cannot open WHAT" when unreadable.
 std::string read_text_file(const std::string& path, const char* what, std::uint64_t max_bytes);
 
 /// "1.5 GiB", "12 MiB", "300 bytes": a byte count for messages.

@@ -32,8 +32,9 @@ public:
     using Note = std::function<void(const std::string&)>;
 
     /// Opens `dir` for one run of `scenario_path`. Throws InputError naming the folder when it cannot be created or
-    /// written, or when another live run holds it. `note` receives one-line remarks (a stale lock taken over, stale
-    /// temporaries removed).
+    /// written, when another live run holds its lock (an flock, released by the kernel when a run dies), or when a
+    /// manifest.json there was not written by umbra. Temporaries "NAME.tmp-XXXXXX" a killed run left beside files
+    /// the previous manifest names are removed; no other file is. `note` receives one-line remarks.
     OutputFolder(std::string dir, std::string scenario_path, Note note = {});
     ~OutputFolder();  ///< releases the lock; without commit() the folder stays without manifest.json
     OutputFolder(const OutputFolder&) = delete;
@@ -42,13 +43,15 @@ public:
     const std::string& dir() const { return m_dir; }
 
     /// Finishes the run: `written` are the files this run wrote (paths inside dir(), as handed to the writers, or
-    /// relative to it). Removes the previous run's files not among them, then writes manifest.json.
+    /// relative to it). Removes the previous run's files not among them (never through a link leading out of the
+    /// folder), then writes manifest.json.
     void commit(const std::vector<std::string>& written);
 
 private:
     std::string m_dir, m_scenario, m_started;
     std::set<std::string> m_previous;  ///< files (relative to m_dir) the previous manifest named
     bool m_locked = false;
+    int m_lock_fd = -1;  ///< the flock'ed lock file, open while the object lives
     Note m_note;
 };
 
