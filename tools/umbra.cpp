@@ -1,6 +1,6 @@
 // umbra — command-line entry point. Thin: each command lives in its own cmd_*.cpp; errors are reported here.
 // Exit status: 0 success (and --help, --version), 2 bad input (a command-line error or an InputError, "error: …" on
-// stderr), 1 an internal error; a command may define others (run: 3 when the scene mesh checks fail).
+// stderr), 1 an internal error; a command may define others (run: 3 when the scene mesh checks fail; scene: 3 when the certificate fails).
 #include <exception>
 #include <iostream>
 #include <string>
@@ -14,7 +14,7 @@ int main(int argc, char** argv) {
     app.set_version_flag("--version", std::string("umbra ") + umbra::version_string);
     app.require_subcommand(1);
     app.footer("Exit status: 0 success, 2 bad input (command line or data; \"error: ...\" on stderr), 3 scene mesh "
-               "checks failed (run), 1 internal error.");
+               "checks failed (run) or certificate failed (scene), 1 internal error.");
     umbra::tools::Action action;
     umbra::tools::register_run(app, action);
     umbra::tools::register_reconstruct(app, action);
