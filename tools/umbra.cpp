@@ -1,6 +1,7 @@
 // umbra — command-line entry point. Thin: each command lives in its own cmd_*.cpp; errors are reported here.
 // Exit status: 0 success (and --help, --version), 2 bad input (a command-line error or an InputError, "error: …" on
-// stderr), 1 an internal error; a command may define others (run: 3 when the scene mesh checks fail; scene: 3 when the certificate fails).
+// stderr), 1 an internal error; a command may define others (run: 3 when the scene mesh checks fail; scene: 3 when
+// the certificate fails).
 #include <exception>
 #include <iostream>
 #include <string>
