@@ -7,7 +7,10 @@ cd "$(dirname "$0")/.."
 
 # Debian 12 packages only; nothing is downloaded at build time.
 packages=(build-essential cmake ccache pkg-config libembree-dev libcgal-dev libgeographiclib-dev libtinygltf-dev
-          catch2 libgdal-dev gdal-bin libtbb-dev libtomlplusplus-dev libcli11-dev nlohmann-json3-dev)
+          catch2 libgdal-dev gdal-bin libtbb-dev libtomlplusplus-dev libcli11-dev nlohmann-json3-dev
+          clang-15 libfuzzer-15-dev                                        # fuzz harnesses (tests/fuzz)
+          pybind11-dev python3-dev python3-numpy python3-pytest python3-matplotlib  # Python bindings
+          chromium libjs-three)                                            # report.html: three.js, headless test
 
 install_missing() {
   local missing=()
