@@ -23,6 +23,7 @@ umbra_test_binary(test_base SOURCES
   LIBS umbra::base)
 umbra_test_binary(test_geo SOURCES
   geo/test_raster.cpp
+  geo/test_geographic_dem.cpp
   geo/test_time.cpp
   geo/test_sgp4.cpp
   geo/test_rinex.cpp

@@ -227,23 +227,31 @@ VerticalErrorStats vertical_error_at_nodes(const TriangleMesh& scene, const geo:
     std::optional<internal::TerrainLocator> ref;
     if (reference) ref.emplace(*reference);
     double sum2 = 0, sum = 0;
-    for (int r = 0; r < g.rows; ++r)
-        for (int c = 0; c < g.cols; ++c) {
-            if (!g.is_valid(c, r)) continue;
-            const double x = g.node_x(c) - scene.origin.x, y = g.node_y(r) - scene.origin.y;
-            std::uint32_t t;
-            double z;
-            if (ref && !ref->locate(x, y, t, z)) continue;
-            const bool found = loc.locate(x, y, t, z);
-            if (!ref && !found) continue;
-            ++s.nodes;
-            if (!found) {
-                ++s.uncovered;
-                continue;
-            }
-            const double e = std::abs(z - g.height_m[g.index(c, r)]);
-            s.max_m = std::max(s.max_m, e), sum += e, sum2 += e * e;
+    auto measure = [&](double x_crs, double y_crs, double height_m) {
+        const double x = x_crs - scene.origin.x, y = y_crs - scene.origin.y;
+        std::uint32_t t;
+        double z;
+        if (ref && !ref->locate(x, y, t, z)) return;
+        const bool found = loc.locate(x, y, t, z);
+        if (!ref && !found) return;
+        ++s.nodes;
+        if (!found) {
+            ++s.uncovered;
+            return;
         }
+        const double e = std::abs(z - height_m);
+        s.max_m = std::max(s.max_m, e), sum += e, sum2 += e * e;
+    };
+    // A resampled grid is checked against the input's own pixels, not against the nodes the resampling made.
+    s.at_input_pixels = g.source_pixels.size() > 0;
+    if (s.at_input_pixels) {
+        for (std::size_t i = 0; i < g.source_pixels.size(); ++i)
+            measure(g.source_pixels.x[i], g.source_pixels.y[i], g.source_pixels.height_m[i]);
+    } else {
+        for (int r = 0; r < g.rows; ++r)
+            for (int c = 0; c < g.cols; ++c)
+                if (g.is_valid(c, r)) measure(g.node_x(c), g.node_y(r), g.height_m[g.index(c, r)]);
+    }
     const std::size_t n = s.nodes - s.uncovered;
     if (n) s.mean_m = sum / double(n), s.rms_m = std::sqrt(sum2 / double(n));
     return s;
@@ -675,6 +683,7 @@ std::string SceneCertificate::to_json(int indent) const {
                                  {"max", vertical->max_m},
                                  {"rms", vertical->rms_m},
                                  {"mean", vertical->mean_m}};
+    if (vertical && vertical->at_input_pixels) j["vertical_error_m"]["measured_at"] = "input pixels (resampled DEM)";
     if (hausdorff)
         j["hausdorff_m"] = {{"scene_to_source", hausdorff->a_to_b_m},
                             {"source_to_scene", hausdorff->b_to_a_m},

@@ -404,7 +404,9 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
         {"umbra_version", umbra::version_string},
         {"scenario", {{"path", sc.path}, {"name", sc.name}, {"description", sc.description}}},
         {"inputs",
-         {{"dem", sc.terrain.dem_path}, {"footprints", sc.buildings.footprints_path}, {"crs", geo::crs_name(grid.crs_wkt)}}},
+         {{"dem", sc.terrain.dem_paths.size() > 1 ? nlohmann::json(sc.terrain.dem_paths)
+                                                 : nlohmann::json(sc.terrain.dem_label())},
+          {"footprints", sc.buildings.footprints_path}, {"crs", geo::crs_name(grid.crs_wkt)}}},
         {"frame", frame},
         {"terrain",
          {{"grid_cols", grid.cols},
@@ -455,6 +457,7 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
     };
     // The scene certificate: invariants, crossings, errors vs the DEM (and vs the undecimated scene).
     summary["certificate"] = json::parse(built->certificate.to_json());
+    if (!grid.reprojection.empty()) summary["terrain"]["resampling"] = grid.reprojection;
     if (const auto& d = built->decimation)
         summary["scene"]["decimation"] = {{"merge_grade", sc.scene.merge_grade},
                                           {"max_vertical_error_m", sc.scene.max_vertical_error_m},

@@ -25,7 +25,8 @@ namespace fs = std::filesystem;
 const char* const kKeys[] = {
     "version", "name", "description",
     "terrain.dem", "terrain.kind", "terrain.extent", "terrain.height_m",
-    "terrain.contours", "terrain.elevation_attribute", "terrain.cell_m",
+    "terrain.contours", "terrain.elevation_attribute", "terrain.cell_m", "terrain.crs", "terrain.resample",
+    "terrain.resample_cell_m",
     "objects.kind", "objects.material", "objects.min", "objects.max", "objects.corners", "objects.position",
     "objects.z_range", "objects.faces_deg", "objects.length_m",
     "buildings.footprints", "buildings.id_attribute", "buildings.height_attribute", "buildings.levels_attribute",
@@ -309,14 +310,22 @@ public:
     std::optional<std::string> existing_path(const std::string& key) const {
         auto s = string(key);
         if (!s) return s;
-        if (s->empty()) m_ctx.fail(key_region(key), dotted(key) + " = \"\" is empty: give a file path");
-        fs::path p(*s);
-        if (p.is_relative()) p = m_ctx.folder / p;
-        p = p.lexically_normal();
-        std::error_code ec;
-        if (!fs::exists(p, ec))  // a folder is fine too: some GDAL/OGR datasets are folders
-            m_ctx.fail(key_region(key), dotted(key) + " = " + quote(*s) + ": file not found: " + p.string());
-        return p.string();
+        return resolve_existing(key, *s, dotted(key));
+    }
+    /// One file path or an array of them (non-empty), each as existing_path.
+    std::optional<std::vector<std::string>> existing_paths(const std::string& key) const {
+        const toml::node* n = get(key);
+        if (!n) return std::nullopt;
+        if (n->is_string()) return std::vector<std::string>{*existing_path(key)};
+        auto a = n->as_array();
+        if (!a || a->empty()) wrong_type(key, *n, "a file path or a non-empty array of file paths");
+        std::vector<std::string> out;
+        for (std::size_t i = 0; i < a->size(); ++i) {
+            auto e = a->get(i)->as_string();
+            if (!e) wrong_type(key, *n, "a file path or a non-empty array of file paths");
+            out.push_back(resolve_existing(key, e->get(), dotted(key) + "[" + std::to_string(i) + "]"));
+        }
+        return out;
     }
     /// A sub-table (absent → an empty table, so defaults apply).
     const toml::table& subtable(const std::string& key) const {
@@ -328,6 +337,29 @@ public:
     }
 
 private:
+    /// `text` resolved against the scenario's folder; it must exist. A GDAL virtual path ("/vsigzip/dem.asc.gz",
+    /// "/vsizip/tiles.zip/dem.tif") keeps its prefix; the path after it is resolved and must exist up to the archive.
+    std::string resolve_existing(const std::string& key, const std::string& text, const std::string& shown) const {
+        if (text.empty()) m_ctx.fail(key_region(key), shown + " = \"\" is empty: give a file path");
+        std::string prefix, rest = text;
+        if (text.rfind("/vsi", 0) == 0) {
+            const std::size_t slash = text.find('/', 1);
+            if (slash == std::string::npos) m_ctx.fail(key_region(key), shown + " = " + quote(text) + ": not a GDAL virtual path");
+            prefix = text.substr(0, slash + 1), rest = text.substr(slash + 1);
+        }
+        fs::path p(rest);
+        if (p.is_relative()) p = m_ctx.folder / p;
+        p = p.lexically_normal();
+        std::error_code ec;
+        // A folder is fine too: some GDAL/OGR datasets are folders. Inside an archive, the archive must exist.
+        fs::path probe = p;
+        if (!prefix.empty())
+            while (!probe.empty() && probe != probe.root_path() && !fs::exists(probe, ec)) probe = probe.parent_path();
+        const bool archive_found = probe == p || fs::is_regular_file(probe, ec);
+        if (!fs::exists(probe, ec) || (!prefix.empty() && !archive_found))
+            m_ctx.fail(key_region(key), shown + " = " + quote(text) + ": file not found: " + p.string());
+        return prefix + p.string();
+    }
     /// "unknown key 'recievers' — did you mean 'receivers'?" The nearest key at this level; else a key with a
     /// similar name elsewhere in the schema (a key put in the wrong table); else the list of keys allowed here.
     [[noreturn]] void unknown_key(const toml::key& key) const {
@@ -428,7 +460,7 @@ void read_terrain(const TableReader& t, TerrainConfig& c) {
             if (t.has(k)) t.ctx().fail(t.key_region(k), t.dotted(k) + " applies only to terrain.contours");
     if (c.kind == TerrainConfig::Kind::contours) {
         // Iso-altitude lines: the slice reconstruction (modeling/slices_terrain.hpp), sampled to a grid.
-        for (const char* k : {"dem", "extent", "height_m"})
+        for (const char* k : {"dem", "extent", "height_m", "crs", "resample", "resample_cell_m"})
             if (t.has(k)) t.ctx().fail(t.key_region(k), t.dotted(k) + " does not apply to terrain.contours");
         auto p = t.existing_path("contours");
         if (!p) t.missing("contours", "the iso-altitude lines, an OGR vector file (GeoJSON, Shapefile ...)");
@@ -439,7 +471,8 @@ void read_terrain(const TableReader& t, TerrainConfig& c) {
     }
     if (c.kind != TerrainConfig::Kind::dem) {
         // A scene without a DEM: local metres, no CRS (canonical scenes).
-        if (t.has("dem")) t.ctx().fail(t.key_region("dem"), "terrain.dem applies only to terrain.kind = \"dem\"");
+        for (const char* k : {"dem", "crs", "resample", "resample_cell_m"})
+            if (t.has(k)) t.ctx().fail(t.key_region(k), t.dotted(k) + " applies only to terrain.kind = \"dem\"");
         auto e = t.numbers("extent", 4, closed(-1e7, 1e7), "an array of 4 numbers [xmin, ymin, xmax, ymax]");
         if (!e && c.kind == TerrainConfig::Kind::flat)
             t.missing("extent", "terrain.kind = \"flat\" needs extent = [xmin, ymin, xmax, ymax]");
@@ -453,10 +486,17 @@ void read_terrain(const TableReader& t, TerrainConfig& c) {
     }
     for (const char* k : {"extent", "height_m"})
         if (t.has(k)) t.ctx().fail(t.key_region(k), t.dotted(k) + " applies only to terrain.kind = \"flat\" or \"none\"");
-    auto dem = t.existing_path("dem");
-    if (!dem) t.missing("dem", "the terrain model, a GDAL raster in the scene CRS");
-    c.dem_path = *dem;
+    auto dem = t.existing_paths("dem");
+    if (!dem) t.missing("dem", "the terrain model, a GDAL raster in the scene CRS (or a list of tiles)");
+    c.dem_paths = *dem;
+    t.string("crs", c.dem_options.assign_crs);
+    if (t.has("crs") && c.dem_options.assign_crs.empty())
+        t.ctx().fail(t.key_region("crs"), "terrain.crs = \"\" is empty: give a CRS (\"EPSG:4326\") or \"local\"");
+    if (auto r = t.choice("resample", {"bilinear", "nearest"}))
+        c.dem_options.resampling = *r == "nearest" ? geo::Resampling::nearest : geo::Resampling::bilinear;
+    t.number("resample_cell_m", closed(0.01, 10000), c.dem_options.resample_cell_m);
 }
+
 
 /// [[objects]]: explicit boxes, walls, screens and wedges (canonical scenes).
 void read_objects(const TableReader& top, Scenario& s) {
@@ -950,6 +990,11 @@ std::vector<std::string> known_keys() {
     std::vector<std::string> keys(std::begin(kKeys), std::end(kKeys));
     std::sort(keys.begin(), keys.end());
     return keys;
+}
+
+std::string TerrainConfig::dem_label() const {
+    if (dem_paths.size() <= 1) return dem_paths.empty() ? std::string() : dem_paths[0];
+    return std::to_string(dem_paths.size()) + " tiles (" + dem_paths[0] + ", ...)";
 }
 
 }  // namespace umbra::scenarios

@@ -176,13 +176,14 @@ std::unique_ptr<BuiltScene> build_scene(const Scenario& sc, const StageHooks& ho
     auto out = std::make_unique<BuiltScene>();
     BuiltScene& s = *out;
     const bool contours = sc.terrain.kind == TerrainConfig::Kind::contours;
-    begin("reading terrain " + (sc.terrain.kind == TerrainConfig::Kind::dem ? sc.terrain.dem_path
+    begin("reading terrain " + (sc.terrain.kind == TerrainConfig::Kind::dem ? sc.terrain.dem_label()
                                 : contours ? sc.terrain.contours_path + " (contours)" : std::string("(synthetic)")));
-    s.grid = sc.terrain.kind == TerrainConfig::Kind::dem ? geo::read_elevation_grid(sc.terrain.dem_path)
+    s.grid = sc.terrain.kind == TerrainConfig::Kind::dem ? geo::read_elevation_tiles(sc.terrain.dem_paths, sc.terrain.dem_options)
              : contours ? contour_terrain_grid(sc, note)
                         : internal::synthetic_terrain_grid(sc);   // flat / none
     end();
     const geo::ElevationGrid& grid = s.grid;
+    if (!grid.reprojection.empty()) note("terrain " + grid.reprojection);
 
     if (!sc.buildings.footprints_path.empty()) {
         begin("reading footprints " + sc.buildings.footprints_path);

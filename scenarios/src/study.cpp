@@ -402,7 +402,7 @@ StudySky sky_over_window(const Scenario& sc, const BuiltScene& scene, StudySatel
     log.begin("satellite positions");
     const double origin_ground = modeling::terrain_height_at(scene.grid, scene.origin, 0, 0).value_or(0.0);
     if (scene.grid.crs_wkt.empty())
-        throw InputError(sc.terrain.dem_path, "the terrain has no CRS: satellites cannot be placed");
+        throw InputError(sc.terrain.dem_label(), "the terrain has no CRS: satellites cannot be placed");
     sky.origin_geo = geo::geodetic_from_projected(scene.grid.crs_wkt, scene.origin.x, scene.origin.y, origin_ground);
     const geo::EnuFrame frame(sky.origin_geo);
     const double span = src.end.seconds_since(src.start);

@@ -295,7 +295,9 @@ void write_study_summary(const StudyResults& study, const fs::path& out, const S
         {"study", "gnss constellation"},
         {"scenario", {{"path", sc.path}, {"name", sc.name}, {"description", sc.description}}},
         {"inputs",
-         {{"dem", sc.terrain.dem_path}, {"footprints", sc.buildings.footprints_path}, {"ephemeris", src.ephemeris_path},
+         {{"dem", sc.terrain.dem_paths.size() > 1 ? nlohmann::json(sc.terrain.dem_paths)
+                                                 : nlohmann::json(sc.terrain.dem_label())},
+          {"footprints", sc.buildings.footprints_path}, {"ephemeris", src.ephemeris_path},
           {"ephemeris_kind", eph->kind()}}},
         {"frame", frame_json},
         {"scene",

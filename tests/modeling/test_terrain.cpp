@@ -95,7 +95,7 @@ TEST_CASE("mosaic of tiles sharing a column and abutting: no crack, no duplicate
         return g;
     };
     // West and east tiles share column 4; the south tile abuts row 3 (starts at row 4).
-    const auto m = mosaic_grids({tile(0, 4, 0, 3), tile(4, 8, 0, 3), tile(0, 8, 4, 6)});
+    const auto m = geo::mosaic_grids({tile(0, 4, 0, 3), tile(4, 8, 0, 3), tile(0, 8, 4, 6)});
     REQUIRE(m.cols == 9);
     REQUIRE(m.rows == 7);
     CHECK(m.origin_x == whole.origin_x);
@@ -110,10 +110,10 @@ TEST_CASE("mosaic of tiles sharing a column and abutting: no crack, no duplicate
     CHECK(r.boundary_loops == 2);  // outer border + the void: no seam
     auto shifted = tile(4, 8, 0, 3);
     shifted.origin_x += 0.5;
-    CHECK_THROWS_WITH(mosaic_grids({tile(0, 4, 0, 3), shifted}), Catch::Contains("fraction of a cell"));
+    CHECK_THROWS_WITH(geo::mosaic_grids({tile(0, 4, 0, 3), shifted}), Catch::Contains("fraction of a cell"));
     auto wrong = tile(4, 8, 0, 3);
     wrong.height_m[0] += 1;
-    CHECK_THROWS_WITH(mosaic_grids({tile(0, 4, 0, 3), wrong}), Catch::Contains("on the seam"));
+    CHECK_THROWS_WITH(geo::mosaic_grids({tile(0, 4, 0, 3), wrong}), Catch::Contains("on the seam"));
 }
 
 TEST_CASE("geographic DEM (Luxembourg, WGS84) is reprojected to UTM 32N", "[modeling][terrain][luxembourg]") {

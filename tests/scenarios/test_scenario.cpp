@@ -49,7 +49,7 @@ TEST_CASE("a scenario with every key round-trips into the struct", "[scenarios][
     CHECK(s.version == 1);
     CHECK(s.name == "Full");
     CHECK(s.description == "every key set");
-    CHECK(s.terrain.dem_path == kDir + "/data/dem.asc");
+    CHECK(s.terrain.dem_paths == std::vector<std::string>{kDir + "/data/dem.asc"});
     CHECK(s.buildings.footprints_path == kDir + "/data/buildings.geojson");
     CHECK(s.buildings.id_attribute == "id");
     CHECK(s.buildings.height_attribute == "h");
@@ -302,7 +302,7 @@ TEST_CASE("the README's example scenario parses", "[scenarios][parser][docs]") {
     // Its paths point at the Taunton data in scenarios/taunton/.
     const Scenario s = parse_scenario_text(example, std::string(UMBRA_SCENARIOS_DIR) + "/taunton/example.toml");
     CHECK(s.version == 1);
-    CHECK_FALSE(s.terrain.dem_path.empty());
+    CHECK_FALSE(s.terrain.dem_paths.empty());
 }
 
 TEST_CASE("every scenario shipped under scenarios/ parses", "[scenarios][parser][docs]") {
@@ -622,4 +622,34 @@ TEST_CASE("the scenario name must be one safe path component", "[scenarios][pars
         INFO(good);
         CHECK(name_error(good).empty());
     }
+}
+
+TEST_CASE("a geographic DEM in a scenario: resampled once, certified against its own pixels", "[scenarios][terrain]") {
+    const std::string lux = std::string(UMBRA_SHARED_DATA_DIR) + "/luxembourg/elev.tif";
+    auto scenario = [&](const std::string& terrain_keys) {
+        return parse_scenario_text("version = 1\n[terrain]\n" + terrain_keys +
+                                       "\n[source]\nkind = \"transmitter\"\nposition = [0, 0]\n"
+                                       "[receivers]\ngrid = false\n[[receivers.point]]\nx = 0\ny = 0\n",
+                                   kInline);
+    };
+    const auto scene = build_scene(scenario("dem = \"" + lux + "\""));
+    REQUIRE(scene->certificate.vertical.has_value());
+    const auto& v = *scene->certificate.vertical;
+    CHECK(v.at_input_pixels);
+    CHECK(v.nodes > 4000);  // of the 4608 valid pixels, those with terrain over them
+    CHECK(v.nodes <= 95u * 90u - 3942u);
+    CHECK(v.uncovered == 0);
+    // Bilinear between 30" pixels is metres off the pixels themselves on a hilly country: reported, not zero.
+    CHECK(v.max_m > 1.0);
+    CHECK(v.max_m < 100.0);
+    CHECK_THAT(scene->grid.reprojection, Catch::Contains("NoData never filled"));
+    // The same DEM as one tile in a list, and the resampling keys.
+    const auto listed = build_scene(scenario("dem = [\"" + lux + "\"]\nresample = \"nearest\"\nresample_cell_m = 500"));
+    CHECK(listed->grid.cell_dx == 500);
+    CHECK_THAT(listed->grid.reprojection, Catch::Contains("nearest"));
+    CHECK_THAT(error_of([&] { scenario("dem = []"); }), Catch::Contains("a non-empty array of file paths"));
+    CHECK_THAT(error_of([&] { scenario("dem = \"" + lux + "\"\nresample = \"cubic\""); }),
+               Catch::Contains("is not one of \"bilinear\", \"nearest\""));
+    CHECK_THAT(error_of([&] { scenario("dem = \"/vsigzip/" + kDir + "/no_such.asc.gz\""); }),
+               Catch::Contains("file not found"));
 }

@@ -2,6 +2,7 @@
 // GDAL stays behind the interface.
 #pragma once
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -18,7 +19,14 @@ struct ElevationGrid {
     std::vector<std::uint8_t> valid;    ///< rows·cols flags
     std::string crs_wkt;                ///< empty for a grid without CRS (local metres)
     std::string source;                 ///< file it came from (for messages)
-    std::string reprojection;           ///< "" or what the reader did ("reprojected from 'WGS 84' to EPSG:32632 …")
+    std::string reprojection;           ///< "" or what the reader did ("resampled from 'WGS 84' … to EPSG:32632 …")
+    /// The input's own pixels, when the nodes above are not them (a geographic raster resampled to metres): every
+    /// valid source pixel's centre projected exactly into this grid's CRS, with its height. Empty when the nodes are
+    /// the input's pixels. The certificate measures the terrain against these, not against the resampled nodes.
+    struct Samples {
+        std::vector<double> x, y, height_m;
+        std::size_t size() const { return x.size(); }
+    } source_pixels;
 
     std::size_t index(int col, int row) const { return std::size_t(row) * std::size_t(cols) + std::size_t(col); }
     double node_x(int col) const { return origin_x + (col + 0.5) * cell_dx; }
@@ -40,14 +48,49 @@ constexpr double k_max_extent_m = 1e6;
 constexpr double k_grid_bytes_per_node = 9;
 constexpr unsigned long long k_max_grid_bytes = 8ull << 30;
 
-/// Reads a single-band elevation raster (GeoTIFF, ESRI ASCII, anything GDAL opens).
-/// A geographic (lat/lon) raster is warped in memory to the UTM zone of its centre (bilinear; NoData stays NoData;
-/// `reprojection` says so), so cells are metres, possibly non-square.
+/// How read_elevation_grid turns a geographic (longitude/latitude) raster into metres.
+enum class Resampling { bilinear, nearest };
+
+/// Options of read_elevation_grid (the scenario's [terrain] keys crs, resample, resample_cell_m).
+struct ElevationReadOptions {
+    /// CRS of a raster that carries none (anything OGR's SetFromUserInput reads: "EPSG:4326", WKT, PROJ strings), or
+    /// "local" for a grid that really is in local metres without CRS. "" = none given: a raster without CRS whose
+    /// coordinates look like degrees (every x in [-180, 360], every y in [-90, 90], pixels < 0.05) is refused.
+    /// A raster that has a CRS and a different one given here is refused too (no silent override).
+    std::string assign_crs;
+    /// Geographic rasters only: bilinear (a node has a height only when all four source pixels around it have one)
+    /// or nearest (the pixel the node falls in). NoData is never filled. Unset: bilinear. Set (like resample_cell_m)
+    /// for a raster already in metres, it is refused: nothing would be resampled.
+    std::optional<Resampling> resampling;
+    /// Geographic rasters only: the metric cell of the resampled grid; 0 = the source pixel's smaller side in metres
+    /// at the raster's centre (keeps about the source resolution).
+    double resample_cell_m = 0;
+};
+
+/// Reads a single-band elevation raster (GeoTIFF, ESRI ASCII, a GDAL VRT, anything GDAL opens; GDAL virtual paths
+/// such as "/vsigzip/dem.asc.gz" or "/vsizip/tiles.zip/dem.tif" too).
+/// A geographic (lat/lon) raster is resampled to the UTM zone of its centre (ElevationReadOptions: bilinear or
+/// nearest, at about the source resolution unless a cell is given; NoData stays NoData and is never filled; every
+/// node is placed by an exact inverse projection); `reprojection` says what was done and `source_pixels` keeps the
+/// input's own pixels so that the result can be checked against them.
 /// Throws InputError naming the file when it cannot be opened, has no band, a non-north-up geotransform, or no valid
-/// node at all; when the path is not a regular file (a FIFO, a device, a directory) or beyond 16 GiB; and when the
-/// grid breaks a limit above (the message names the cell (col, row) and value of an out-of-range height, or the
-/// memory the grid would need). NoData and non-finite values become invalid nodes.
-ElevationGrid read_elevation_grid(const std::string& path);
+/// node at all; when the path is not a regular file (a FIFO, a device, a directory) or beyond 16 GiB; when it has no
+/// CRS and looks geographic (see assign_crs); and when the grid breaks a limit above (the message names the cell
+/// (col, row) and value of an out-of-range height, or the memory the grid would need). NoData and non-finite values
+/// become invalid nodes.
+ElevationGrid read_elevation_grid(const std::string& path, const ElevationReadOptions& options = {});
+
+/// Several rasters as one grid: each is read as by read_elevation_grid (before any resampling), the tiles are merged
+/// by mosaic_grids in their own CRS and lattice, and the mosaic is resampled once if it is geographic, so that seams
+/// stay exact. One path is the same as read_elevation_grid. Throws InputError as read_elevation_grid and mosaic_grids.
+ElevationGrid read_elevation_tiles(const std::vector<std::string>& paths, const ElevationReadOptions& options = {});
+
+/// Merges north-up tiles of one CRS and cell size whose node lattices line up (tiles may share a row or column of
+/// nodes, or abut) into one grid covering their bounding box: nodes no tile covers are NoData; a node given by several
+/// tiles takes the first valid value (shared seams agree to 1e-6 m, else InputError names the two tiles). Faceting the
+/// mosaic gives one surface: no crack and no duplicated vertex along a seam.
+/// Throws InputError for an empty list, different cell sizes or CRS, or lattices offset by a fraction of a cell.
+ElevationGrid mosaic_grids(const std::vector<ElevationGrid>& tiles);
 
 /// One named layer of a RasterGrid: Float32 values, row-major from the north, NaN (or any non-finite value) where
 /// there is no value.

@@ -18,10 +18,13 @@ struct VerticalErrorStats {
     std::size_t nodes = 0;      ///< nodes checked (valid, with terrain over them in the reference scene)
     std::size_t uncovered = 0;  ///< of those, nodes with no terrain over them in the scene (a hole: never expected)
     double max_m = 0, rms_m = 0, mean_m = 0;
+    bool at_input_pixels = false;  ///< measured at the input's own pixels (a resampled DEM), not at the grid's nodes
 };
 
 /// Errors at every valid DEM node that `reference` (the undecimated scene: nullptr = `scene` itself) has terrain
-/// over (nodes under buildings and in voids are skipped). Piecewise-linear surface height vs node height.
+/// over (nodes under buildings and in voids are skipped). Piecewise-linear surface height vs node height. A grid
+/// resampled from other pixels (dem.source_pixels not empty) is measured at those pixels instead ("nodes" then
+/// counts pixels).
 VerticalErrorStats vertical_error_at_nodes(const TriangleMesh& scene, const geo::ElevationGrid& dem,
                                            const TriangleMesh* reference = nullptr);
 

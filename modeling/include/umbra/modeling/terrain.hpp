@@ -31,15 +31,8 @@ struct TerrainMesh {
 /// A void whose rim reaches the border, or two voids touching diagonally, make Algorithm 5's surface meet itself in a
 /// single vertex; that vertex is duplicated per triangle fan (`pinch_vertices` copies, appended after the node
 /// vertices), so the result is a 2-manifold with boundary. Non-square cells (cell_dx ≠ cell_dy), ragged valid areas and
-/// single-node holes need nothing special. Tiles of a mosaic: see mosaic_grids.
+/// single-node holes need nothing special. Tiles of a mosaic: see geo::mosaic_grids.
 TerrainMesh facet_grid(const geo::ElevationGrid& grid, const Vec3& origin);
-
-/// Merges north-up tiles of one CRS and cell size whose node lattices line up (tiles may share a row or column of
-/// nodes, or abut) into one grid covering their bounding box: nodes no tile covers are NoData; a node given by several
-/// tiles takes the first valid value (shared seams agree to 1e-6 m, else InputError names the two tiles). Faceting the
-/// mosaic gives one surface: no crack and no duplicated vertex along a seam.
-/// Throws InputError for an empty list, different cell sizes or CRS, or lattices offset by a fraction of a cell.
-geo::ElevationGrid mosaic_grids(const std::vector<geo::ElevationGrid>& tiles);
 
 /// Height of the faceted terrain surface at local (x, y) — the same piecewise-linear surface as facet_grid —
 /// or nullopt over a void or outside the grid.

@@ -8,13 +8,18 @@
 #include <string>
 #include <vector>
 
+#include "umbra/geo/raster.hpp"
 #include "umbra/geo/time.hpp"
 #include "umbra/base/vec.hpp"
 
 namespace umbra::scenarios {
 
 struct TerrainConfig {
-    std::string dem_path;                 ///< [terrain] dem (required) — resolved against the scenario file's folder
+    /// [terrain] dem (required for kind "dem"): one raster or a list of tiles on one lattice, each resolved against
+    /// the scenario file's folder (GDAL virtual paths such as "/vsigzip/dem.asc.gz" too: the inner path is resolved).
+    std::vector<std::string> dem_paths;
+    /// [terrain] crs (for a raster without CRS, or "local"), resample and resample_cell_m (geographic rasters).
+    geo::ElevationReadOptions dem_options;
     /// [terrain] kind: "dem" (the file above), "flat" (a plane at height_m over extent, no CRS: local metres),
     /// "none" (no ground: canonical scenes of objects only; heights are above z = 0) or "contours" (iso-altitude
     /// lines, reconstructed by the slice method and sampled to a grid; implied by terrain.contours).
@@ -24,6 +29,9 @@ struct TerrainConfig {
     double cell_m = 5;                    ///< [terrain] cell_m — grid spacing the contour surface is sampled at
     std::array<double, 4> extent{-1000, -1000, 1000, 1000};  ///< [xmin, ymin, xmax, ymax], flat / none
     double height_m = 0;                  ///< flat: the ground's height, [-1e4, 1e4]
+
+    /// For messages: the DEM's path, "N tiles (FIRST, ...)" for a list, "" without a DEM.
+    std::string dem_label() const;
 };
 
 /// [[objects]]: an explicit solid or surface (canonical scenes). Coordinates in the scene CRS (metres).
