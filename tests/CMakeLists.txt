@@ -27,6 +27,7 @@ umbra_test_binary(test_geo SOURCES
   geo/test_time.cpp
   geo/test_sgp4.cpp
   geo/test_rinex.cpp
+  geo/test_multi_gnss.cpp
   geo/test_sp3.cpp
   geo/test_ephemeris.cpp
   geo/test_fixed_sources.cpp

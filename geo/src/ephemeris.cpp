@@ -186,55 +186,106 @@ private:
 
 // ---- RINEX navigation ---------------------------------------------------------------------------------------------
 
+// Broadcast records of every system of a RINEX file, grouped by satellite. A record is used from its epoch (toe, t_b)
+// within its system's validity: GPS and QZSS ±2 h (IS-GPS-200's 4 h fit interval), Galileo ±2 h (its records come
+// every 10 min, each valid 4 h), BeiDou ±1 h (hourly records), GLONASS ±30 min (records every 30 min, each meant for
+// ±15 min; a missing one is bridged).
+double broadcast_validity_s(char system) {
+    switch (system) {
+        case 'C': return 3600.0;
+        case 'R': return 1800.0;
+        default: return 7200.0;
+    }
+}
+
+/// A record whose orbit lies farther than this from both neighbours' orbits at its own epoch, while the two
+/// neighbours agree with each other, is an upload or transcription error, not an orbit: consecutive healthy records
+/// agree to metres (a test measures it).
+constexpr double k_record_jump_m = 10e3;
+
 class RinexEphemeris final : public Ephemeris {
 public:
-    RinexEphemeris(const std::string& text, const std::string& source, bool allow_unhealthy)
-        : m_allow_unhealthy(allow_unhealthy) {
+    RinexEphemeris(const std::string& text, const std::string& source, bool allow_unhealthy) {
         m_source = source;
         RinexParseOptions options;
         options.skip_bad_records = true;
         m_nav = parse_rinex_nav(text, source, options);
         for (const auto& s : m_nav.skipped_records) m_problems.push_back(s + ": record skipped");
-        if (!m_nav.skipped_systems.empty()) {  // RINEX 3 mixed file: a note, not an error
+        if (!m_nav.skipped_systems.empty()) {  // IRNSS / SBAS records: a note, not an error
             std::string note;
             for (const auto& [system, n] : m_nav.skipped_systems)
                 note += (note.empty() ? "" : ", ") + std::to_string(n) + " " + system_name(system);
-            m_problems.push_back(source + ": " + note + " record(s) passed over: only GPS broadcast records are read");
+            m_problems.push_back(source + ": " + note +
+                                 " record(s) passed over: GPS, GLONASS, Galileo, BeiDou and QZSS records are read");
         }
-        std::map<int, std::pair<int, int>> records;  // prn → (healthy, unhealthy)
-        std::map<int, int> health;
+        // Group the records by satellite, in file order of first appearance.
+        std::map<std::pair<char, int>, std::size_t> index_of;
+        std::vector<std::pair<int, int>> counts;  // (healthy, unhealthy)
+        std::vector<int> last_health;
+        auto slot = [&](char system, int prn) -> std::size_t {
+            auto [it, fresh] = index_of.emplace(std::make_pair(system, prn), m_sats.size());
+            if (fresh) m_sats.push_back({system, prn, {}}), counts.emplace_back(0, 0), last_health.push_back(0);
+            return it->second;
+        };
         for (const auto& e : m_nav.ephemerides) {
-            auto& r = records[e.prn];
-            (e.sv_health == 0 ? r.first : r.second) += 1;
-            if (e.sv_health != 0) health[e.prn] = e.sv_health;
+            const std::size_t k = slot(e.system, e.prn);
+            (e.sv_health == 0 ? counts[k].first : counts[k].second) += 1;
+            if (e.sv_health != 0) last_health[k] = e.sv_health;
+            if (e.sv_health == 0 || allow_unhealthy) m_sats[k].records.push_back({e.toe(), &e, nullptr});
+        }
+        for (const auto& g : m_nav.glonass) {
+            const std::size_t k = slot('R', g.slot);
+            (g.health == 0 ? counts[k].first : counts[k].second) += 1;
+            if (g.health != 0) last_health[k] = g.health;
+            if (g.health == 0 || allow_unhealthy) m_sats[k].records.push_back({g.toc, nullptr, &g});
         }
         std::string first_unhealthy;
-        for (const auto& [prn, r] : records) {
-            if (r.first == 0 && !allow_unhealthy) {
+        std::vector<Sat> kept;
+        std::vector<Sat> all = std::move(m_sats);
+        m_sats.clear();
+        for (std::size_t k = 0; k < all.size(); ++k) {
+            Sat& sat = all[k];
+            const std::string id = sat_id(sat.system, sat.prn);
+            if (sat.records.empty()) {
                 if (first_unhealthy.empty())
-                    first_unhealthy = "G" + std::string(prn < 10 ? "0" : "") + std::to_string(prn) +
-                                      " has SV health " + std::to_string(health[prn]);
-                m_problems.push_back(source + ": G" + (prn < 10 ? "0" : "") + std::to_string(prn) +
-                                     ": unhealthy (SV health " + std::to_string(health[prn]) + ") in all " +
-                                     std::to_string(r.second) + " records: satellite skipped");
+                    first_unhealthy = id + " has SV health " + std::to_string(last_health[k]);
+                m_problems.push_back(source + ": " + id + ": unhealthy (SV health " + std::to_string(last_health[k]) +
+                                     ") in all " + std::to_string(counts[k].second) + " records: satellite skipped");
                 continue;
             }
+            std::stable_sort(sat.records.begin(), sat.records.end(),
+                             [](const Record& a, const Record& b) { return seconds(a.epoch) < seconds(b.epoch); });
+            reject_jumps(sat, id);
             SatelliteInfo info;
-            info.system = 'G';
-            info.prn = prn;
-            info.name = sat_id('G', prn);
+            info.system = sat.system;
+            info.prn = sat.prn;
+            info.name = id;
             m_satellites.push_back(info);
+            kept.push_back(std::move(sat));
         }
+        // Satellites by system (GPS, GLONASS, Galileo, BeiDou, QZSS), then number.
+        auto rank = [](char system) { return std::string("GRECJ").find(system); };
+        std::vector<std::size_t> order(kept.size());
+        for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+        std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+            return std::make_pair(rank(kept[a].system), kept[a].prn) < std::make_pair(rank(kept[b].system), kept[b].prn);
+        });
+        std::vector<SatelliteInfo> infos;
+        for (std::size_t k : order) m_sats.push_back(std::move(kept[k])), infos.push_back(m_satellites[k]);
+        m_satellites = std::move(infos);
         if (m_satellites.empty()) {
             // Say what was read and why all of it went: counts, then the first rejected record's line and field.
             std::size_t unhealthy = 0, others = 0;
             for (const auto& e : m_nav.ephemerides) unhealthy += e.sv_health != 0;
+            for (const auto& g : m_nav.glonass) unhealthy += g.health != 0;
             for (const auto& [system, n] : m_nav.skipped_systems) others += std::size_t(n);
             const std::size_t malformed = m_nav.skipped_records.size();
+            const char file_system = m_nav.header.satellite_system;
+            const std::string kind = file_system == 'M' ? "" : std::string(system_name(file_system)) + " ";
             std::string msg = "no usable (healthy) broadcast ephemeris record: " +
-                              std::to_string(m_nav.ephemerides.size() + malformed) + " GPS record(s) read, " +
-                              std::to_string(malformed) + " rejected as malformed, " + std::to_string(unhealthy) +
-                              " unhealthy";
+                              std::to_string(m_nav.ephemerides.size() + m_nav.glonass.size() + malformed) + " " +
+                              kind + "record(s) read, " + std::to_string(malformed) + " rejected as malformed, " +
+                              std::to_string(unhealthy) + " unhealthy";
             if (others > 0) msg += ", " + std::to_string(others) + " of other systems passed over";
             if (malformed > 0)
                 msg += "; first rejected record: " + m_nav.skipped_records.front();
@@ -245,19 +296,69 @@ public:
     }
     std::string kind() const override { return "RINEX navigation"; }
     std::optional<Vec3> position_ecef(std::size_t index, const UtcTime& t, std::string* why) const override {
-        UMBRA_CHECK(index < m_satellites.size(), "satellite index out of range");
+        UMBRA_CHECK(index < m_sats.size(), "satellite index out of range");
+        const Sat& sat = m_sats[index];
         const GpsTime g = gps_from_utc(t);
-        const GpsEphemeris* e = select_ephemeris(m_nav, m_satellites[index].prn, g, 7200.0, m_allow_unhealthy);
-        if (!e) {
-            if (why) *why = std::string("no ") + (m_allow_unhealthy ? "" : "healthy ") + "broadcast record within ±2 h";
+        const double validity = broadcast_validity_s(sat.system);
+        const Record* best = nullptr;
+        double best_dt = 0;
+        for (const auto& r : sat.records) {
+            if (r.rejected) continue;
+            const double dt = std::fabs(seconds(g) - seconds(r.epoch));
+            if (dt <= validity && (!best || dt < best_dt)) best = &r, best_dt = dt;
+        }
+        if (!best) {
+            if (why) {
+                *why = std::string("no usable broadcast record within ±") +
+                       (validity >= 3600.0 ? std::to_string(int(validity / 3600.0)) + " h"
+                                           : std::to_string(int(validity / 60.0)) + " min");
+            }
             return std::nullopt;
         }
-        return gps_satellite_ecef(*e, g);
+        return position_of(*best, g);
     }
 
 private:
+    struct Record {
+        GpsTime epoch;                      // toe or t_b, GPS time
+        const KeplerEphemeris* kepler;      // one of the two
+        const GlonassEphemeris* glonass;
+        bool rejected = false;
+        int line() const { return kepler ? kepler->source_line : glonass->source_line; }
+    };
+    struct Sat {
+        char system;
+        int prn;
+        std::vector<Record> records;        // by epoch
+    };
+    static double seconds(const GpsTime& t) { return t.week * 604800.0 + t.seconds_of_week; }
+    static Vec3 position_of(const Record& r, const GpsTime& t) {
+        return r.kepler ? kepler_satellite_ecef(*r.kepler, t) : glonass_satellite_ecef(*r.glonass, t);
+    }
+    // A record whose orbit is far from both neighbours' at its own epoch while they agree is rejected (problems()).
+    void reject_jumps(Sat& sat, const std::string& id) {
+        const double validity = broadcast_validity_s(sat.system);
+        for (std::size_t k = 1; k + 1 < sat.records.size(); ++k) {
+            Record &prev = sat.records[k - 1], &self = sat.records[k], &next = sat.records[k + 1];
+            if (prev.rejected) continue;
+            const GpsTime at = self.epoch;
+            if (seconds(at) - seconds(prev.epoch) > validity || seconds(next.epoch) - seconds(at) > validity) continue;
+            const Vec3 p = position_of(self, at), pp = position_of(prev, at), pn = position_of(next, at);
+            const double d_prev = norm(p - pp), d_next = norm(p - pn);
+            if (d_prev > k_record_jump_m && d_next > k_record_jump_m && norm(pp - pn) < k_record_jump_m) {
+                self.rejected = true;
+                std::ostringstream os;
+                os.precision(4);
+                os << m_source << ":" << self.line() << ": " << id << " record is " << std::min(d_prev, d_next) / 1000.0
+                   << " km from its neighbours' orbits at its epoch (lines " << prev.line() << " and " << next.line()
+                   << ", which agree): rejected although flagged healthy";
+                m_problems.push_back(os.str());
+            }
+        }
+    }
+
     RinexNav m_nav;
-    bool m_allow_unhealthy;
+    std::vector<Sat> m_sats;  // parallel to m_satellites
 };
 
 // ---- SP3 ----------------------------------------------------------------------------------------------------------

@@ -17,7 +17,7 @@ inline const GpsTime k_noon{1712, 259200.0 + 43200.0};             ///< the reco
 struct BroadcastSp3 {
     RinexNav nav;                              ///< brdc3050.12n as read
     Sp3 sp3;                                   ///< 97 epochs (24 h at 900 s), every PRN with a healthy noon record
-    std::vector<const GpsEphemeris*> record;   ///< per SP3 satellite, the record used (into `nav`)
+    std::vector<const KeplerEphemeris*> record;   ///< per SP3 satellite, the record used (into `nav`)
 };
 
 /// Built once per test binary.
@@ -31,14 +31,14 @@ inline const BroadcastSp3& broadcast_sp3() {
         b.sp3.agency = "UMBR";
         for (int e = 0; e < 97; ++e) b.sp3.epoch_gps_s.push_back(k_day_start_gps_s + 900.0 * e);
         for (int prn = 1; prn <= 32; ++prn) {
-            const GpsEphemeris* rec = select_ephemeris(b.nav, prn, k_noon);
+            const KeplerEphemeris* rec = select_ephemeris(b.nav, prn, k_noon);
             if (!rec) continue;
             char id[8];
             std::snprintf(id, sizeof id, "G%02d", prn);
             b.sp3.satellites.push_back(id);
             b.record.push_back(rec);
             std::vector<Vec3> pos;
-            for (double s : b.sp3.epoch_gps_s) pos.push_back(gps_satellite_ecef(*rec, GpsTime{1712, s - 1712 * 604800.0}));
+            for (double s : b.sp3.epoch_gps_s) pos.push_back(kepler_satellite_ecef(*rec, GpsTime{1712, s - 1712 * 604800.0}));
             b.sp3.position_m.push_back(pos);
             b.sp3.valid.emplace_back(pos.size(), 1);
         }

@@ -42,7 +42,7 @@ TEST_CASE("RINEX source: healthy GPS satellites, unhealthy ones reported", "[geo
     const geo::UtcTime t = geo::utc_from_gps(g);
     const auto p = eph->position_ecef(4, t);
     REQUIRE(p);
-    const Vec3 q = geo::gps_satellite_ecef(*geo::select_ephemeris(nav, eph->satellites()[4].prn, g), g);
+    const Vec3 q = geo::kepler_satellite_ecef(*geo::select_ephemeris(nav, eph->satellites()[4].prn, g), g);
     CHECK(norm(*p - q) < 1e-6);
     std::string why;
     CHECK_FALSE(eph->position_ecef(0, geo::parse_iso8601("2012-11-03T00:00:00Z"), &why));
@@ -136,7 +136,7 @@ TEST_CASE("SP3 source agrees with the RINEX source it was derived from", "[geo][
     const geo::test::BroadcastSp3& d = geo::test::broadcast_sp3();
     const geo::RinexNav& nav = d.nav;
     const geo::Sp3& sp3 = d.sp3;
-    const std::vector<const geo::GpsEphemeris*>& used = d.record;
+    const std::vector<const geo::KeplerEphemeris*>& used = d.record;
     const geo::GpsTime noon = geo::test::k_noon;
     const auto s = geo::sp3_ephemeris_from_text(geo::format_sp3(sp3), "derived.sp3");
     const auto r = geo::load_rinex_nav(k_gnss_dir + "/brdc3050.12n");

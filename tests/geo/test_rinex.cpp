@@ -79,15 +79,15 @@ TEST_CASE("RINEX 2 navigation header and records", "[geo][rinex]") {
                           Contains("bad.n:6") && Contains("sqrt(A)") && Contains("not a number"));
         CHECK_THROWS_WITH(geo::parse_rinex_nav(std::string(k_header) + std::string(k_record).substr(0, 300), "cut.n"),
                           Contains("cut.n:4") && Contains("truncated"));
-        CHECK_THROWS_WITH(geo::parse_rinex_nav("     3.04           N: GNSS NAV DATA    E: GALILEO          RINEX "
+        CHECK_THROWS_WITH(geo::parse_rinex_nav("     3.04           N: GNSS NAV DATA    X: UNKNOWN          RINEX "
                                                "VERSION / TYPE\n",
                                                "v3.n"),
-                          Contains("v3.n:1") && Contains("satellite system") && Contains("\"E\"") &&
-                              Contains("'G' (GPS) or 'M' (mixed)"));
+                          Contains("v3.n:1") && Contains("satellite system") && Contains("\"X\"") &&
+                              Contains("RINEX 3 system letter"));
         CHECK_THROWS_WITH(geo::parse_rinex_nav("     1.00           N                                       RINEX "
                                                "VERSION / TYPE\n",
                                                "v1.n"),
-                          Contains("v1.n:1") && Contains("format version") && Contains("2.10/2.11 or 3.00-3.05"));
+                          Contains("v1.n:1") && Contains("format version") && Contains("2.10-2.12 or 3.00-3.05"));
         CHECK_THROWS_WITH(geo::parse_rinex_nav(std::string(k_header).substr(0, 162), "nohdr.n"),
                           Contains("END OF HEADER"));
         CHECK_THROWS_WITH(geo::read_rinex_nav(k_gnss_dir + "/missing.12n"), Contains("cannot open"));
@@ -110,7 +110,7 @@ TEST_CASE("Broadcast orbits: semi-major axis 26,560 ± 200 km, speed ≈ 3.87 km
             geo::GpsTime t = e.toe();
             t.seconds_of_week += dt;
             Vec3 r, v;
-            geo::gps_satellite_state(e, t, r, v);
+            geo::kepler_satellite_state(e, t, r, v);
             // Inertial speed: add back the rotation of the Earth-fixed frame (ω × r).
             const Vec3 v_inertial = v + cross(Vec3{0, 0, geo::k_gps_earth_rate_rad_s}, r);
             const double rn = norm(r), vn = norm(v_inertial);
@@ -164,7 +164,7 @@ TEST_CASE("SGP4 on the GPS TLEs agrees with the broadcast ephemerides", "[geo][r
         for (const auto& [prn, sgp4] : by_prn) {
             const auto* e = geo::select_ephemeris(nav, prn, tg);
             if (!e) continue;
-            const Vec3 broadcast = geo::gps_satellite_ecef(*e, tg);
+            const Vec3 broadcast = geo::kepler_satellite_ecef(*e, tg);
             const auto st = sgp4.propagate_ecef(tu);
             REQUIRE(st.error == geo::Sgp4Error::none);
             const double d = norm(st.position_m - broadcast);
@@ -192,7 +192,7 @@ TEST_CASE("SGP4 on the GPS TLEs agrees with the broadcast ephemerides", "[geo][r
     for (const auto& [prn, sgp4] : by_prn) {
         const auto* e = geo::select_ephemeris(nav, prn, tg);
         if (!e) continue;
-        const auto a = geo::look_angles(site, geo::gps_satellite_ecef(*e, tg));
+        const auto a = geo::look_angles(site, geo::kepler_satellite_ecef(*e, tg));
         const auto b = geo::look_angles(site, sgp4.propagate_ecef(geo::utc_from_gps(tg)).position_m);
         const Vec3 da = geo::enu_direction_from_az_el(a.az_deg, a.el_deg);
         const Vec3 db = geo::enu_direction_from_az_el(b.az_deg, b.el_deg);
@@ -233,8 +233,8 @@ std::string without_lines(const std::string& text, int first, int last) {
 }
 
 /// The v2 record of `prn` with the same epoch of clock as `e3`; nullptr when there is none.
-const geo::GpsEphemeris* same_record(const geo::RinexNav& v2, const geo::GpsEphemeris& e3) {
-    const geo::GpsEphemeris* found = nullptr;
+const geo::KeplerEphemeris* same_record(const geo::RinexNav& v2, const geo::KeplerEphemeris& e3) {
+    const geo::KeplerEphemeris* found = nullptr;
     for (const auto& e : v2.ephemerides)
         if (e.prn == e3.prn && e.toc.week == e3.toc.week && e.toc.seconds_of_week == e3.toc.seconds_of_week) {
             if (found) FAIL("two RINEX 2 records of G" << e3.prn << " with the same epoch");
@@ -276,16 +276,19 @@ TEST_CASE("RINEX 3.04 mixed navigation: the GPS records give the RINEX 2 orbits"
     CHECK(v3.header.utc_ref_week == 1712);  // continuous week; brdc3050.12n writes it modulo 1024: 688
     CHECK(v2.header.utc_ref_week + 1024 == v3.header.utc_ref_week);
 
-    // Seven GPS records; the GLONASS record (3 orbit lines in 3.04) and the Galileo record (7) between them are
-    // passed over and counted, and the records after each are read from the right lines.
-    REQUIRE(v3.ephemerides.size() == 7);
-    CHECK(v3.skipped_systems == std::map<char, int>{{'E', 1}, {'R', 1}});
+    // Seven GPS records, the GLONASS record (3 orbit lines in 3.04) and the Galileo record (7) between them; the
+    // records after each are read from the right lines.
+    REQUIRE(v3.ephemerides.size() == 8);
+    REQUIRE(v3.glonass.size() == 1);
+    CHECK(v3.glonass[0].source_line == 34);
+    CHECK(v3.skipped_systems.empty());
     CHECK(v3.skipped_records.empty());
-    const int expected_lines[7] = {10, 18, 26, 38, 46, 62, 70};  // R01 at 34-37, E11 at 54-61
-    const int expected_prns[7] = {1, 1, 3, 5, 5, 7, 8};
-    for (std::size_t k = 0; k < 7; ++k) {
+    const int expected_lines[8] = {10, 18, 26, 38, 46, 54, 62, 70};  // R01 at 34-37, E11 at 54-61
+    const int expected_prns[8] = {1, 1, 3, 5, 5, 11, 7, 8};
+    for (std::size_t k = 0; k < 8; ++k) {
         CHECK(v3.ephemerides[k].source_line == expected_lines[k]);
         CHECK(v3.ephemerides[k].prn == expected_prns[k]);
+        CHECK(v3.ephemerides[k].system == (k == 5 ? 'E' : 'G'));
     }
 
     // Every field equals the RINEX 2 one (the same decimal text, so the same double), and the positions from the
@@ -293,6 +296,7 @@ TEST_CASE("RINEX 3.04 mixed navigation: the GPS records give the RINEX 2 orbits"
     double worst_m = 0;
     int compared = 0;
     for (const auto& e3 : v3.ephemerides) {
+        if (e3.system != 'G') continue;
         const auto* e2 = same_record(v2, e3);
         INFO("G" << e3.prn << " toc " << e3.toc.seconds_of_week << " (RINEX 3 line " << e3.source_line << ")");
         REQUIRE(e2);
@@ -324,7 +328,7 @@ TEST_CASE("RINEX 3.04 mixed navigation: the GPS records give the RINEX 2 orbits"
         for (double dt : {-7200.0, -3600.0, -900.0, 0.0, 1800.0, 3600.0, 7200.0}) {
             geo::GpsTime t = e3.toe();
             t.seconds_of_week += dt;
-            const Vec3 p3 = geo::gps_satellite_ecef(e3, t), p2 = geo::gps_satellite_ecef(*e2, t);
+            const Vec3 p3 = geo::kepler_satellite_ecef(e3, t), p2 = geo::kepler_satellite_ecef(*e2, t);
             CHECK(norm(p3) > 20'000e3);  // a GPS orbit, not zeros
             const double d = norm(p3 - p2);
             worst_m = std::max(worst_m, d);
@@ -342,10 +346,9 @@ TEST_CASE("RINEX 3 through the ephemeris loader used by umbra sky --rinex and GN
     const auto e2 = geo::load_rinex_nav(k_gnss_dir + "/brdc3050.12n");
     const auto e3 = geo::load_rinex_nav(k_rinex3_path);
     CHECK(e3->kind() == "RINEX navigation");
-    CHECK(e3->names() == std::vector<std::string>{"G01", "G03", "G05", "G07", "G08"});
-    REQUIRE(e3->problems().size() == 1);
-    CHECK_THAT(e3->problems()[0], Contains(k_rinex3_path) && Contains("1 Galileo, 1 GLONASS record(s) passed over") &&
-                                      Contains("only GPS"));
+    // Every system's satellites, by system then number (R01 and E11 are synthetic records: read, not checked).
+    CHECK(e3->names() == std::vector<std::string>{"G01", "G03", "G05", "G07", "G08", "R01", "E11"});
+    CHECK(e3->problems().empty());
     auto index_of = [](const geo::Ephemeris& e, const std::string& id) {
         for (std::size_t i = 0; i < e.size(); ++i)
             if (e.satellites()[i].id() == id) return i;
@@ -385,10 +388,10 @@ TEST_CASE("RINEX 3 navigation: other systems' line counts, named broken inputs",
         return r;
     }();
 
-    SECTION("SBAS (3 orbit lines), QZSS (7), BeiDou (7), IRNSS (7) records are skipped by their line counts") {
+    SECTION("SBAS (3 orbit lines) and IRNSS (7) records are skipped by their line counts") {
         std::string body = "S20 2012 10 31 00 01 04 0.000000000000E+00 0.000000000000E+00 0.000000000000E+00\n";
         body += orbit_line() + orbit_line() + orbit_line();
-        for (const char* sat : {"J01", "C06", "I02"}) {
+        for (const char* sat : {"I02"}) {
             body += std::string(sat) + " 2012 10 31 00 00 00 0.000000000000E+00 0.000000000000E+00 "
                                        "0.000000000000E+00\n";
             for (int k = 0; k < 6; ++k) body += orbit_line();
@@ -396,17 +399,24 @@ TEST_CASE("RINEX 3 navigation: other systems' line counts, named broken inputs",
         }
         const auto nav = geo::parse_rinex_nav(v3_header("3.04", 'M') + body + gps_record, "systems.rnx");
         REQUIRE(nav.ephemerides.size() == 1);
-        CHECK(nav.ephemerides[0].source_line == 3 + 4 + 3 * 8);
-        CHECK(nav.skipped_systems == std::map<char, int>{{'C', 1}, {'I', 1}, {'J', 1}, {'S', 1}});
+        CHECK(nav.ephemerides[0].source_line == 3 + 4 + 8);
+        CHECK(nav.skipped_systems == std::map<char, int>{{'I', 1}, {'S', 1}});
     }
     SECTION("GLONASS has a fourth orbit line from RINEX 3.05 on") {
-        const std::string glonass = "R01 2012 10 31 00 15 00-1.234567800000E-05 0.000000000000E+00 "
-                                    "2.592000000000E+05\n" +
-                                    orbit_line() + orbit_line() + orbit_line() + orbit_line();
+        // R03 of brdc3050.12g at 00:15 (km, km/s, km/s²) in the RINEX 3 layout, plus the 3.05 status line.
+        const std::string glonass = "R03 2012 10 31 00 15 00-1.236097887158E-04 0.000000000000E+00 "
+                                    "1.077000000000E+04\n"
+                                    "    -2.380982128906E+04 2.289457321167E-01-3.725290298462E-09 0.000000000000E+00\n"
+                                    "    -8.908935546875E+03 2.536134719849E-01 9.313225746155E-10 5.000000000000E+00\n"
+                                    "     2.209434082031E+03 3.556049346924E+00-1.862645149231E-09 0.000000000000E+00\n" +
+                                    orbit_line();
         const auto nav = geo::parse_rinex_nav(v3_header("3.05", 'M') + glonass + gps_record, "v305.rnx");
         REQUIRE(nav.ephemerides.size() == 1);
         CHECK(nav.ephemerides[0].source_line == 8);
-        CHECK(nav.skipped_systems == std::map<char, int>{{'R', 1}});
+        REQUIRE(nav.glonass.size() == 1);
+        CHECK(nav.glonass[0].frequency_channel == 5);
+        CHECK(nav.glonass[0].position_m.x == Approx(-2.380982128906e7));
+        CHECK(nav.skipped_systems.empty());
         // The same record in a file that says 3.04 is one line too long: its fourth orbit line is not a record.
         CHECK_THROWS_WITH(geo::parse_rinex_nav(v3_header("3.04", 'M') + glonass + gps_record, "v304.rnx"),
                           Contains("v304.rnx:7") && Contains("field `satellite` (columns 1-3)") &&
@@ -422,14 +432,15 @@ TEST_CASE("RINEX 3 navigation: other systems' line counts, named broken inputs",
     SECTION("header errors name line 1, the field, its text and what is expected") {
         CHECK_THROWS_WITH(geo::parse_rinex_nav(replaced(text, "     3.04", "     3.07"), "v307.rnx"),
                           Contains("v307.rnx:1") && Contains("format version") && Contains("\"     3.07\"") &&
-                              Contains("2.10/2.11 or 3.00-3.05"));
+                              Contains("2.10-2.12 or 3.00-3.05"));
         CHECK_THROWS_WITH(geo::parse_rinex_nav(replaced(text, "     3.04", "     4.01"), "v4.rnx"),
                           Contains("v4.rnx:1") && Contains("RINEX 4") && Contains("not supported"));
         CHECK_THROWS_WITH(geo::parse_rinex_nav(replaced(text, "N: GNSS NAV DATA", "O: OBSERVATION  "), "obs.rnx"),
                           Contains("obs.rnx:1") && Contains("file type") && Contains("\"O\"") &&
                               Contains("not 'N'"));
+        // A file that says GLONASS holds GPS records: the first one is refused, naming the file's system.
         CHECK_THROWS_WITH(geo::parse_rinex_nav(replaced(text, "M: MIXED  ", "R: GLONASS"), "glo.rnx"),
-                          Contains("glo.rnx:1") && Contains("satellite system") && Contains("\"R\""));
+                          Contains("glo.rnx:10") && Contains("\"G01\"") && Contains("file's system 'R'"));
         CHECK_THROWS_WITH(geo::parse_rinex_nav(replaced(text, "GPSA   1.6760E-08", "GPSA   1.67X0E-08"), "ion.rnx"),
                           Contains("ion.rnx:5") && Contains("GPSA[0]") && Contains("not a number"));
     }
@@ -439,14 +450,15 @@ TEST_CASE("RINEX 3 navigation: other systems' line counts, named broken inputs",
         CHECK_THROWS_WITH(geo::parse_rinex_nav(bad_sqrt_a, "bad.rnx"),
                           Contains("bad.rnx:48") && Contains("sqrt(A)") && Contains("columns 62-80") &&
                               Contains("\" 5.15378629X120E+03\"") && Contains("not a number"));
-        // ... skipped with skip_bad_records: parsing resumes at the Galileo record, which is still passed over.
+        // ... skipped with skip_bad_records: parsing resumes at the Galileo record.
         geo::RinexParseOptions skip;
         skip.skip_bad_records = true;
         const auto nav = geo::parse_rinex_nav(bad_sqrt_a, "bad.rnx", skip);
-        CHECK(nav.ephemerides.size() == 6);
+        CHECK(nav.ephemerides.size() == 7);  // 6 GPS + E11
+        CHECK(nav.glonass.size() == 1);
         REQUIRE(nav.skipped_records.size() == 1);
         CHECK_THAT(nav.skipped_records[0], Contains("bad.rnx:48"));
-        CHECK(nav.skipped_systems == std::map<char, int>{{'E', 1}, {'R', 1}});
+        CHECK(nav.skipped_systems.empty());
 
         CHECK_THROWS_WITH(geo::parse_rinex_nav(replaced(text, "G07 2012 10 31 12", "G07 2012 13 31 12"), "month.rnx"),
                           Contains("month.rnx:62") && Contains("epoch of clock"));
@@ -472,7 +484,7 @@ TEST_CASE("RINEX 3 navigation: other systems' line counts, named broken inputs",
                               Contains("orbit line 7 of 7"));
         // A GPS record with an orbit line missing: the next record's epoch line is not an orbit line.
         CHECK_THROWS_WITH(geo::parse_rinex_nav(without_lines(text, 12, 12), "gps-cut.rnx"),
-                          Contains("gps-cut.rnx:17") && Contains("broadcast orbit 7 indent") &&
-                              Contains("\"G01 \""));
+                          Contains("gps-cut.rnx:17") && Contains("truncated GPS record G01 (line 10)") &&
+                              Contains("\"G01 2012 10 31 02 00 00\"") && Contains("orbit line 7 of 7"));
     }
 }

@@ -22,8 +22,8 @@ using geo::test::k_day_start_gps_s;
 
 const geo::test::BroadcastSp3& derived() { return geo::test::broadcast_sp3(); }
 
-Vec3 broadcast_at(const geo::GpsEphemeris& rec, double gps_s) {
-    return geo::gps_satellite_ecef(rec, geo::GpsTime{1712, gps_s - 1712 * 604800.0});
+Vec3 broadcast_at(const geo::KeplerEphemeris& rec, double gps_s) {
+    return geo::kepler_satellite_ecef(rec, geo::GpsTime{1712, gps_s - 1712 * 604800.0});
 }
 
 }  // namespace

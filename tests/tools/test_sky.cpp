@@ -104,7 +104,7 @@ TEST_CASE("umbra sky --rinex: every row against the broadcast orbit and independ
         const auto* e = geo::select_ephemeris(nav, prn, g);
         REQUIRE(e);
         double az, el, range;
-        expected_look(51.0, -3.1, 50, geo::gps_satellite_ecef(*e, g), az, el, range);
+        expected_look(51.0, -3.1, 50, geo::kepler_satellite_ecef(*e, g), az, el, range);
         worst_angle = std::max({worst_angle, az_diff(az, row.az), std::fabs(el - row.el)});
         worst_range = std::max(worst_range, std::fabs(range - row.range));
         CHECK(row.range > 19.0e6);
@@ -119,7 +119,7 @@ TEST_CASE("umbra sky --rinex: every row against the broadcast orbit and independ
 TEST_CASE("umbra sky --rinex reads RINEX 3 (mixed) like RINEX 2: the same rows from the same broadcast records",
           "[tools][sky][rinex3]") {
     // tests/data/geo/brdm3050_gps_sample.12p holds brdc3050.12n's G05/G07/G08 noon records in the RINEX 3.04 layout,
-    // with a GLONASS and a Galileo record between them that must be passed over (and said so on stderr).
+    // with a GLONASS and a Galileo record between them, read as records of their systems (not selected here).
     const std::string window =
         " --sat G05 G07 G08 --site 51.063,-3.116,60 --start 2012-10-31T11:10:00Z --end 2012-10-31T12:50:00Z --step 600";
     const Run v2 = sky("--rinex " + k_gnss + "/brdc3050.12n" + window, "rinex-v2");
@@ -135,7 +135,7 @@ TEST_CASE("umbra sky --rinex reads RINEX 3 (mixed) like RINEX 2: the same rows f
     REQUIRE(rows3.size() == rows2.size());
     CHECK(rows3.size() == 11 * 3);
     CHECK(v3.out == v2.out);  // same records → byte-identical rows (4 decimals, mm)
-    CHECK_THAT(v3.err, Contains("GLONASS") && Contains("Galileo"));
+    CHECK_THAT(v3.err, !Contains("passed over"));
 }
 
 TEST_CASE("umbra sky --tle and --sp3 agree with SGP4 and with the broadcast orbit", "[tools][sky]") {
@@ -175,7 +175,7 @@ TEST_CASE("umbra sky --tle and --sp3 agree with SGP4 and with the broadcast orbi
             sp3.satellites.push_back(prn < 10 ? "G0" + std::to_string(prn) : "G" + std::to_string(prn));
             std::vector<Vec3> pos;
             for (double s : sp3.epoch_gps_s)
-                pos.push_back(geo::gps_satellite_ecef(*rec, geo::GpsTime{1712, s - 1712 * 604800.0}));
+                pos.push_back(geo::kepler_satellite_ecef(*rec, geo::GpsTime{1712, s - 1712 * 604800.0}));
             sp3.position_m.push_back(pos);
             sp3.valid.emplace_back(pos.size(), 1);
         }

@@ -60,13 +60,15 @@ constexpr double k_tle_max_span_days = 30.0;
 /// be read or holds no usable set. System and PRN are taken from names like "G05", "GPS BIIF-1 (PRN 25)",
 /// "NAVSTAR …", "GSAT0201 (GALILEO 5)", "BEIDOU …", "COSMOS … (GLONASS)", "QZS-1".
 std::unique_ptr<Ephemeris> load_tle(const std::string& path);
-/// Loads a RINEX 2 or 3 GPS navigation file (the version from its header; RINEX 3 mixed files give their GPS
-/// records, the other systems' records are counted in one problems() line). Records that do not parse are skipped
-/// and reported; a PRN whose every record is unhealthy is left out (reported) unless `allow_unhealthy`. Positions
-/// use the healthy record with the nearest toe within ±2 h. Throws InputError for a bad header, an unsupported
-/// version, or no usable record (the message counts the GPS records read, rejected as malformed and unhealthy, and
-/// quotes the first rejected record's line and field). Every loader refuses a path that is not a regular file or
-/// is larger than 512 MiB.
+/// Loads a RINEX 2 or 3 navigation file (the version from its header): the GPS, GLONASS, Galileo, BeiDou and QZSS
+/// satellites it has records of (a RINEX 3 mixed file gives all of them; IRNSS and SBAS records are counted in one
+/// problems() line). Records that do not parse are skipped and reported; a satellite whose every record is unhealthy
+/// is left out (reported) unless `allow_unhealthy`; a healthy record whose orbit is more than 10 km from both
+/// neighbouring records' orbits at its epoch (while they agree) is rejected and reported. Positions use the record
+/// with the nearest epoch within its system's validity (GPS, QZSS, Galileo ±2 h; BeiDou ±1 h; GLONASS ±30 min).
+/// Throws InputError for a bad header, an unsupported version, or no usable record (the message counts the records
+/// read, rejected as malformed and unhealthy, and quotes the first rejected record's line and field). Every loader
+/// refuses a path that is not a regular file or is larger than 512 MiB.
 std::unique_ptr<Ephemeris> load_rinex_nav(const std::string& path, bool allow_unhealthy = false);
 /// Loads an SP3-c/d file; positions by `lagrange_points`-point interpolation ([2, 20]). Satellites without any
 /// position are reported and left out. Throws InputError for format errors (sp3.hpp).

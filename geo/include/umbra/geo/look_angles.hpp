@@ -15,7 +15,7 @@ struct LookAngles {
 };
 
 /// Look angles from the origin of `site` (an EnuFrame) to a target at `target_ecef` (WGS84 ECEF, metres; e.g. a
-/// satellite from Sgp4::propagate_ecef or gps_satellite_ecef). No refraction, no light-time correction.
+/// satellite from Sgp4::propagate_ecef or kepler_satellite_ecef). No refraction, no light-time correction.
 /// A target at the site itself gives range 0, el 90, az 0.
 inline LookAngles look_angles(const EnuFrame& site, const Vec3& target_ecef) {
     const Vec3 enu = site.enu_from_ecef(target_ecef);
