@@ -13,6 +13,8 @@ add_library(umbra_scenarios
   src/study.cpp
   src/study_outputs.cpp
   src/run.cpp
+  src/summary.cpp        # summary.json of every command, one schema
+  src/suggest.cpp        # "did you mean" for keys, subcommands, options
 )
 add_library(umbra::scenarios ALIAS umbra_scenarios)
 target_include_directories(umbra_scenarios PUBLIC include PRIVATE src)

@@ -118,7 +118,7 @@ int reconstruct_command(const ReconstructArgs& a) {
         write_text_atomically(a.report, j.str());
     }
     if (!a.quiet) std::cout << "mesh: " << a.out << (a.report.empty() ? "" : ", report: " + a.report) << "\n";
-    return ok ? 0 : 3;
+    return ok ? exit_ok : exit_certificate_failed;
 }
 
 }  // namespace

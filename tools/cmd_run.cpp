@@ -29,10 +29,11 @@ int run_command(const RunArgs& args) {
     options.quiet = args.quiet;
     const auto result = scenarios::run_study(scenario, options);
     std::cout << "receivers: " << result.receivers << ", line of sight: " << result.los_fraction * 100.0 << " %\n";
-    std::cout << "scene mesh checks: " << (result.mesh_ok ? "passed" : "FAILED (see summary.json)") << "\n";
+    // The one pass/fail rule of every command: the scene certificate (umbra/scenarios/summary.hpp).
+    std::cout << "scene certificate: " << (result.certificate_ok ? "OK" : "NOT OK (see summary.json)") << "\n";
     std::cout << "outputs in " << std::filesystem::absolute(out_dir).lexically_normal().string() << ":\n";
     for (const auto& p : result.outputs) std::cout << "  " << p << "\n";
-    return result.mesh_ok ? 0 : 3;
+    return result.certificate_ok ? exit_ok : exit_certificate_failed;
 }
 
 }  // namespace

@@ -1,22 +1,19 @@
 // umbra scene SCENARIO.toml --out DIR — the scenario's scene without tracing: glb, PLY, OBJ, Mitsuba 3 / Sionna RT,
 // the local frame, and summary.json with the scene certificate.
 #include <algorithm>
-#include <chrono>
 #include <filesystem>
 #include <iostream>
 #include <memory>
 
-#include <nlohmann/json.hpp>
-
 #include "commands.hpp"
 #include "umbra/base/error.hpp"
-#include "umbra/base/files.hpp"
 #include "umbra/base/output_dir.hpp"
-#include "umbra/base/version.hpp"
 #include "umbra/geo/crs.hpp"
 #include "umbra/modeling/scene_export.hpp"
 #include "umbra/scenarios/outputs.hpp"
+#include "umbra/scenarios/progress.hpp"
 #include "umbra/scenarios/scene_build.hpp"
+#include "umbra/scenarios/summary.hpp"
 
 namespace umbra::tools {
 namespace {
@@ -36,20 +33,14 @@ int scene_command(const SceneArgs& a) {
     if (a.merge_grade >= 0) sc.scene.merge_grade = a.merge_grade;
     if (a.max_vertical_error_m >= 0) sc.scene.max_vertical_error_m = a.max_vertical_error_m;
     // The output folder first (README.md, Outputs): created, proved writable and locked before any work.
-    OutputFolder folder(a.out, sc.path, [](const std::string& text) { std::cerr << "[umbra] " << text << std::endl; });
+    // Progress on stderr, like every command (stdout is for the result lines).
+    scenarios::StageLog log(a.quiet);
+    OutputFolder folder(a.out, sc.path, [&log](const std::string& text) { log.note(text); });
 
     scenarios::StageHooks hooks;
-    auto t0 = std::chrono::steady_clock::now();
-    if (!a.quiet) {
-        hooks.begin = [&](const std::string& name) {
-            t0 = std::chrono::steady_clock::now();
-            std::cout << name << " ... " << std::flush;
-        };
-        hooks.end = [&] {
-            std::cout << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() << " s\n";
-        };
-        hooks.note = [](const std::string& text) { std::cout << "  " << text << "\n"; };
-    }
+    hooks.begin = [&log](const std::string& name) { log.begin(name); };
+    hooks.end = [&log] { log.end(); };
+    hooks.note = [&log](const std::string& text) { log.note(text); };
     const auto built = scenarios::build_scene(sc, hooks);
     const auto& mesh = built->joined.mesh;
     modeling::SceneMaterials materials;
@@ -63,32 +54,8 @@ int scene_command(const SceneArgs& a) {
     modeling::write_scene_frame((out / "frame.json").string(), built->origin, crs, built->grid.crs_wkt,
                                 built->convergence_deg);
 
-    const auto& cert = built->certificate;
-    const bool ok = cert.ok(sc.scene.decimate ? sc.scene.max_vertical_error_m : 0);
-    // JSON through nlohmann only: every string (paths, CRS names) is escaped.
-    nlohmann::ordered_json j;
-    j["umbra_version"] = umbra::version_string;
-    j["scenario"] = sc.path;
-    j["crs"] = crs;
-    j["origin_crs"] = {built->origin.x, built->origin.y, built->origin.z};
-    j["buildings"] = {{"read", built->footprints.size()},
-                      {"used", built->joined.buildings.size()},
-                      {"merged_groups", built->joined.merged_groups},
-                      {"rejected", built->joined.rejected.size()},
-                      {"clipped", built->joined.clipped.size()}};
-    if (const auto& d = built->decimation)
-        j["decimation"] = {{"merge_grade", sc.scene.merge_grade},
-                           {"max_vertical_error_m", sc.scene.max_vertical_error_m},
-                           {"triangles_before", d->triangles_before},
-                           {"polygons", d->polygons},
-                           {"contours", d->contours},
-                           {"triangles_after", d->triangles_after},
-                           {"kept_polygons", d->kept_polygons}};
-    j["outputs"] = {"scene.glb", "scene.ply", "scene.obj", "scene.mtl", "mitsuba/scene.xml", "frame.json"};
-    j["certificate"] = nlohmann::ordered_json::parse(cert.to_json(2));
-    umbra::write_text_atomically((out / "summary.json").string(), j.dump(2) + "\n");
+    std::vector<std::string> written = {"scene.glb", "scene.ply", "scene.obj", "scene.mtl", "mitsuba/scene.xml"};
     {
-        std::vector<std::string> written = {"scene.glb", "scene.ply", "scene.obj", "scene.mtl", "mitsuba/scene.xml"};
         // write_mitsuba_scene writes one PLY per distinct material that has triangles.
         std::vector<std::string> with_triangles;
         for (auto k : mesh.kind) {
@@ -98,19 +65,24 @@ int scene_command(const SceneArgs& a) {
         }
         for (const auto& n : with_triangles) written.push_back("mitsuba/meshes/" + n + ".ply");
         written.push_back("frame.json");
-        written.push_back("summary.json");
-        folder.commit(written);  // manifest.json, last
     }
-    if (!a.quiet) {
-        std::cout << "scene: " << mesh.triangle_count() << " triangles, " << cert.mesh.boundary_loops
-                  << " border loop(s), " << cert.mesh.t_junctions << " T-junctions, " << cert.self_intersections
-                  << " self-intersections, min angle " << cert.mesh.min_angle_deg << " deg";
-        if (cert.vertical) std::cout << ", vertical error max " << cert.vertical->max_m << " m";
-        if (cert.hausdorff) std::cout << ", Hausdorff " << cert.hausdorff->symmetric_m << " m";
-        std::cout << " -> certificate " << (ok ? "OK" : "NOT OK") << "\nwrote " << a.out << " (glb, ply, obj, "
-                  << plys << " Mitsuba PLY, frame.json, summary.json)\n";
-    }
-    return ok ? 0 : 3;
+    // summary.json: the schema of every command (umbra/scenarios/summary.hpp); the certificate decides the exit status.
+    scenarios::Summary summary = scenarios::summary_for("scene", sc, *built);
+    summary.timings.stages = log.timings();
+    summary.timings.total_s = log.elapsed_s();
+    summary.outputs = written;
+    scenarios::write_summary(a.out, summary);
+    folder.commit(summary.outputs);  // manifest.json, last
+    const auto& cert = built->certificate;
+    const bool ok = summary.certificate.passed;
+    std::cout << "scene: " << mesh.triangle_count() << " triangles, " << cert.mesh.boundary_loops << " border loop(s), "
+              << cert.mesh.t_junctions << " T-junctions, " << cert.self_intersections << " self-intersections, min angle "
+              << cert.mesh.min_angle_deg << " deg";
+    if (cert.vertical) std::cout << ", vertical error max " << cert.vertical->max_m << " m";
+    if (cert.hausdorff) std::cout << ", Hausdorff " << cert.hausdorff->symmetric_m << " m";
+    std::cout << " -> certificate " << (ok ? "OK" : "NOT OK (see summary.json)") << "\nwrote " << a.out
+              << " (glb, ply, obj, " << plys << " Mitsuba PLY, frame.json, summary.json)\n";
+    return ok ? exit_ok : exit_certificate_failed;
 }
 
 }  // namespace
@@ -126,7 +98,7 @@ void register_scene(CLI::App& app, Action& action) {
     cmd->add_option("--max-vertical-error", args->max_vertical_error_m, "[scene] max_vertical_error_m, metres")
         ->check(CLI::PositiveNumber);
     cmd->add_flag("--clip", args->clip, "clip footprints crossing the DEM border (overrides buildings.on_border)");
-    cmd->add_flag("--quiet,-q", args->quiet, "no progress on stdout");
+    cmd->add_flag("--quiet,-q", args->quiet, "no progress on stderr");
     cmd->callback([args, &action] { action = [args] { return scene_command(*args); }; });
 }
 

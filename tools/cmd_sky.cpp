@@ -190,7 +190,7 @@ int sky_command(const SkyArgs& a) {
         scenarios::write_sky_plot_png(a.plot, title, scene ? &mask : nullptr, tracks);
         if (!a.quiet) std::cerr << "sky plot: " << a.plot << "\n";
     }
-    return 0;
+    return exit_ok;
 }
 
 }  // namespace

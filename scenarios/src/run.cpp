@@ -13,10 +13,7 @@
 #include <limits>
 #include <sstream>
 
-#include <nlohmann/json.hpp>
-
 #include "internal/progress.hpp"
-#include "internal/summary.hpp"
 #include "umbra/base/constants.hpp"
 #include "umbra/base/error.hpp"
 #include "umbra/base/files.hpp"
@@ -34,28 +31,13 @@
 #include "umbra/base/output_dir.hpp"
 #include "umbra/scenarios/scene_build.hpp"
 #include "umbra/scenarios/study.hpp"
-#include "umbra/base/version.hpp"
+#include "umbra/scenarios/summary.hpp"
 
 namespace umbra::scenarios {
 namespace {
 
-using nlohmann::json;
-
 using internal::ProgressBar;
 using Stages = internal::StageLog;
-
-json mesh_report_json(const modeling::MeshReport& r) {
-    json j = {{"ok", r.ok()}, {"euler_characteristic", r.euler_characteristic}, {"min_angle_deg", r.min_angle_deg},
-              {"problems", r.problems}};
-    const std::pair<const char*, std::size_t> counts[] = {
-        {"vertices", r.vertices}, {"triangles", r.triangles}, {"edges", r.edges},
-        {"boundary_edges", r.boundary_edges}, {"boundary_loops", r.boundary_loops},
-        {"non_manifold_edges", r.non_manifold_edges}, {"inconsistently_oriented_edges", r.inconsistent_edges},
-        {"non_manifold_vertices", r.non_manifold_vertices}, {"t_junctions", r.t_junctions},
-        {"degenerate_triangles", r.degenerate_triangles}, {"unreferenced_vertices", r.unreferenced_vertices}};
-    for (const auto& [key, count] : counts) j[key] = count;
-    return j;
-}
 
 /// Free-space path gain [dB] at the receiver's distance from the source (plane wave: the range), matched antennas.
 double free_space_db(const raytrace::Source& src, const Vec3& rx) {
@@ -243,12 +225,8 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
     };
     const std::unique_ptr<BuiltScene> built = build_scene(sc, hooks);
     const geo::ElevationGrid& grid = built->grid;
-    const std::vector<geo::Footprint>& footprints = built->footprints;
     const Vec3 origin = built->origin;
-    const double convergence_deg = built->convergence_deg;
-    const modeling::TerrainMesh& terrain = built->terrain;
     const modeling::JoinResult& joined = built->joined;
-    const modeling::MeshReport& report = built->report;
     const raytrace::RayScene& scene = *built->ray_scene;
 
     stages.begin("placing receivers");
@@ -359,112 +337,25 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
     record(out / "scene.glb");
     stages.end();
 
-    // Summary.
+    // summary.json (summary.hpp): the shared sections, then the timings, the outputs and the coverage figures.
     std::size_t los = 0, total_paths = 0;
     double gain_sum = 0;
     for (const auto& r : results) los += r.los, total_paths += r.paths.size(), gain_sum += r.path_gain_db;
     rr.receivers = results.size();
     rr.los_fraction = results.empty() ? 0.0 : double(los) / double(results.size());
-    rr.mesh_ok = report.ok();
-
-    std::size_t read_problems = 0;
-    for (const auto& f : footprints) read_problems += !f.problem.empty();
-    json rejected = json::array();
-    for (const auto& r : joined.rejected) rejected.push_back({{"id", r.id}, {"reason", r.reason}});
-    std::size_t stepped_blocks = 0;  // blocks whose members' roofs differ: one roof cell per height
-    for (const auto& b : joined.buildings) stepped_blocks += b.cells.size() > 1;
-    std::size_t tri_by_kind[3] = {0, 0, 0};
-    for (auto k : joined.mesh.kind) ++tri_by_kind[std::size_t(k)];
-    json source_json;
-    if (sc.source.kind == SourceConfig::Kind::satellite) {
-        source_json = {{"kind", "satellite (plane wave)"},
-                       {"azimuth_deg_true", sc.source.azimuth_deg},
-                       {"azimuth_deg_grid", sc.source.azimuth_deg - convergence_deg},
-                       {"elevation_deg", sc.source.elevation_deg},
-                       {"range_m", sc.source.range_m}};
-    } else {
-        source_json = {{"kind", "transmitter (point source)"},
-                       {"position_local_m", {source.position.x, source.position.y, source.position.z}},
-                       {"height_above_ground_m", sc.source.height_above_ground_m}};
-    }
-    source_json["frequency_hz"] = sc.source.frequency_hz;
-    source_json["eirp_dbm"] = sc.source.eirp_dbm;
-    source_json["polarization"] = polarization_name(sc.source.polarization);
-
-    json frame = {{"crs", geo::crs_name(grid.crs_wkt)},
-                  {"origin_crs", {origin.x, origin.y, origin.z}},
-                  {"axes", "x = grid east, y = grid north, z = height (m); local = scene CRS - origin_crs"},
-                  {"meridian_convergence_deg", convergence_deg},
-                  {"heights", "as the DEM gives them; no geoid model is applied"}};
-    if (!grid.crs_wkt.empty()) {
-        const auto g = geo::geodetic_from_projected(grid.crs_wkt, origin.x, origin.y, 0.0);
-        frame["origin_wgs84"] = {{"lat_deg", g.lat_deg}, {"lon_deg", g.lon_deg}};
-    }
-    json summary = {
-        {"umbra_version", umbra::version_string},
-        {"scenario", {{"path", sc.path}, {"name", sc.name}, {"description", sc.description}}},
-        {"inputs",
-         {{"dem", sc.terrain.dem_path}, {"footprints", sc.buildings.footprints_path}, {"crs", geo::crs_name(grid.crs_wkt)}}},
-        {"frame", frame},
-        {"terrain",
-         {{"grid_cols", grid.cols},
-          {"grid_rows", grid.rows},
-          {"cell_size_m", {grid.cell_dx, grid.cell_dy}},
-          {"grid_cells", terrain.cells},
-          {"void_nodes", terrain.void_nodes},
-          {"full_cells", terrain.full_cells},
-          {"partial_cells", terrain.partial_cells},
-          {"triangles", terrain.mesh.triangle_count()}}},
-        {"buildings",
-         {{"read", footprints.size()},
-          {"read_with_problems", read_problems},
-          {"used", joined.buildings.size()},
-          {"merged_groups", joined.merged_groups},
-          {"rejected_count", joined.rejected.size()},
-          {"rejected", rejected},
-          {"nudged_vertices", joined.nudged_vertices},
-          {"stepped_blocks", stepped_blocks},
-          {"overlaps", joined.overlaps},
-          {"clipped", joined.clipped},
-          {"flat_roofed", joined.flat_roofed},
-          {"default_height_m", sc.buildings.default_height_m},
-          {"on_bad_building", sc.buildings.fail_on_bad_building ? "fail" : "skip"}}},
-        {"scene",
-         {{"triangles", joined.mesh.triangle_count()},
-          {"terrain_triangles", tri_by_kind[0]},
-          {"wall_triangles", tri_by_kind[1]},
-          {"roof_triangles", tri_by_kind[2]},
-          {"object_triangles", built->object_triangles},
-          {"checks", mesh_report_json(report)}}},
-        {"materials", {{"terrain", sc.materials.terrain}, {"walls", sc.materials.walls}, {"roofs", sc.materials.roofs}}},
-        {"source", source_json},
-        {"receivers",
-         {{"count", results.size()},
-          {"grid_cells", receivers.grid_cells},
-          {"grid_receivers", receivers.grid_receivers},
-          {"points", sc.receivers.points.size()},
-          {"skipped_inside_buildings", receivers.in_buildings},
-          {"skipped_over_voids", receivers.over_voids},
-          {"height_m", sc.receivers.height_m},
-          {"spacing_m", sc.receivers.grid_spacing_m},
-          {"los_fraction", rr.los_fraction},
-          {"mean_paths", results.empty() ? 0.0 : double(total_paths) / double(results.size())},
-          {"mean_path_gain_db", results.empty() ? 0.0 : gain_sum / double(results.size())}}},
-        {"timings_s", stages.timings()},
-        {"outputs", rr.outputs},
-    };
-    // The scene certificate: invariants, crossings, errors vs the DEM (and vs the undecimated scene).
-    summary["certificate"] = json::parse(built->certificate.to_json());
-    if (const auto& d = built->decimation)
-        summary["scene"]["decimation"] = {{"merge_grade", sc.scene.merge_grade},
-                                          {"max_vertical_error_m", sc.scene.max_vertical_error_m},
-                                          {"triangles_before", d->triangles_before},
-                                          {"polygons", d->polygons},
-                                          {"contours", d->contours},
-                                          {"triangles_after", d->triangles_after},
-                                          {"kept_polygons", d->kept_polygons},
-                                          {"measured_max_vertical_error_m", d->max_vertical_error_m}};
-    internal::write_summary_json(out, summary, rr);
+    Summary summary = summary_for("run", sc, *built);
+    rr.certificate_ok = summary.certificate.passed;
+    summary.inputs.trace = summary_trace(sc.trace);
+    summary.timings.stages = stages.timings();
+    summary.timings.total_s = stages.elapsed_s();
+    summary.outputs = relative_outputs(options.out_dir, rr.outputs);
+    CoverageResults coverage;
+    coverage.receivers = summary_receivers(sc, receivers);
+    coverage.los_fraction = rr.los_fraction;
+    coverage.mean_paths = results.empty() ? 0.0 : double(total_paths) / double(results.size());
+    coverage.mean_path_gain_db = results.empty() ? 0.0 : gain_sum / double(results.size());
+    summary.coverage = coverage;
+    rr.outputs.push_back(write_summary(options.out_dir, summary));
     folder.commit(rr.outputs);  // manifest.json, last
     return rr;
 }

@@ -1,6 +1,7 @@
 // Scenario files: TOML → Scenario, parsed once. Every key the parser accepts is listed in kKeys (the single source of
 // truth for unknown-key checks and known_keys()) and documented in scenarios/README.md; a test keeps the two equal.
 #include "umbra/scenarios/scenario.hpp"
+#include "umbra/scenarios/suggest.hpp"
 
 #include <algorithm>
 #include <cctype>
@@ -51,31 +52,8 @@ const char* const kKeys[] = {
 
 constexpr int kVersion = 1;
 
-/// Keys and enum values longer than this get no "did you mean" suggestion and are shortened in messages.
-constexpr std::size_t kMaxSuggestLength = 64;
-
 // ---- small text helpers -------------------------------------------------------------------------------------------
-
-/// Optimal-string-alignment distance (Levenshtein plus adjacent transpositions), case-insensitive:
-/// "recievers" is one edit from "receivers". Its cost is bounded: a string longer than kMaxSuggestLength is never
-/// compared (the callers skip the suggestion for it), so the matrix is at most (kMaxSuggestLength + 1)² cells.
-std::size_t edit_distance(const std::string& a, const std::string& b) {
-    if (a.size() > kMaxSuggestLength || b.size() > kMaxSuggestLength) return std::max(a.size(), b.size());
-    auto lower = [](char c) { return static_cast<char>(std::tolower(static_cast<unsigned char>(c))); };
-    const std::size_t n = a.size(), m = b.size();
-    std::vector<std::vector<std::size_t>> d(n + 1, std::vector<std::size_t>(m + 1));
-    for (std::size_t i = 0; i <= n; ++i) d[i][0] = i;
-    for (std::size_t j = 0; j <= m; ++j) d[0][j] = j;
-    for (std::size_t i = 1; i <= n; ++i) {
-        for (std::size_t j = 1; j <= m; ++j) {
-            const std::size_t cost = lower(a[i - 1]) == lower(b[j - 1]) ? 0 : 1;
-            d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + cost});
-            if (i > 1 && j > 1 && lower(a[i - 1]) == lower(b[j - 2]) && lower(a[i - 2]) == lower(b[j - 1]))
-                d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
-        }
-    }
-    return d[n][m];
-}
+// (kMaxSuggestLength, edit_distance: umbra/scenarios/suggest.hpp)
 
 /// A user-written key or value for a message: itself when short, else its first kMaxSuggestLength characters,
 /// "…" and its length, so that a 10 MB key gives a one-line message.

@@ -1,5 +1,6 @@
 // The constellation study's outputs: gnss.tif and its PNG maps, the receivers table, the series receivers' CSVs,
-// time-series and sky plots, and summary.json (scenarios/README.md, GNSS study outputs).
+// time-series and sky plots, and the study's part of summary.json (summary.hpp; scenarios/README.md, GNSS study
+// outputs).
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -8,10 +9,7 @@
 #include <limits>
 #include <map>
 
-#include <nlohmann/json.hpp>
-
 #include "internal/study_stages.hpp"
-#include "internal/summary.hpp"
 #include "umbra/base/error.hpp"
 #include "umbra/base/files.hpp"
 #include "umbra/geo/crs.hpp"
@@ -19,7 +17,7 @@
 #include "umbra/scenarios/gnss_plots.hpp"
 #include "umbra/scenarios/gnss_scene.hpp"
 #include "umbra/scenarios/outputs.hpp"
-#include "umbra/base/version.hpp"
+#include "umbra/scenarios/summary.hpp"
 
 namespace umbra::scenarios {
 
@@ -60,7 +58,6 @@ namespace internal {
 namespace {
 
 namespace fs = std::filesystem;
-using nlohmann::json;
 using Record = std::function<void(const fs::path&)>;
 
 /// gnss.tif (one band per figure over the receiver grid) and the PNG maps of availability, LOS count, PDOP and
@@ -247,113 +244,68 @@ void write_study_summary(const StudyResults& study, const fs::path& out, const S
     const Scenario& sc = study.sc;
     const auto& src = sc.source;
     const auto& gc = sc.gnss;
-    const BuiltScene& scene = study.scene;
-    const ReceiverSet& rs = study.receivers.set;
-    const std::size_t n_rx = rs.positions.size();
-    const std::vector<std::size_t>& series_rx = study.receivers.series;
     const auto& eph = study.sats.ephemeris;
-    const std::vector<std::size_t>& chosen = study.sats.chosen;
-    const std::vector<std::string>& problems = study.sats.problems;
-    const geo::GeodeticPoint& origin_geo = study.sky.origin_geo;
-    const std::size_t n_epochs = study.sky.epochs.size();
-    const std::size_t visible_total = study.sky.visible_total;
-    const double n0_dbw_hz = noise_density_dbw_hz(gc.antenna_noise_temperature_k, gc.noise_figure_db);
-    const std::uint64_t evaluations = study.tally.evaluations, los_evaluations = study.tally.los_evaluations,
-                        traces = study.tally.traces;
-    const double trace_s = study.tally.trace_s, aggregate_s = study.tally.aggregate_s;
+    const StudyTally& tally = study.tally;
     const double nan = std::numeric_limits<double>::quiet_NaN();
     const ReceiverFigures& f = study.figures;
-    rr.receivers = n_rx;
-    rr.los_fraction = evaluations ? double(los_evaluations) / double(evaluations) : 0.0;
-    rr.mesh_ok = scene.report.ok();
+    rr.receivers = study.receivers.set.positions.size();
+    rr.los_fraction = tally.evaluations ? double(tally.los_evaluations) / double(tally.evaluations) : 0.0;
+
+    // summary.json (summary.hpp): the shared sections, then what a study alone has.
+    Summary summary = summary_for("gnss study", sc, study.scene);
+    rr.certificate_ok = summary.certificate.passed;
+    summary.inputs.source.ephemeris_kind = eph->kind();
+    summary.inputs.trace = summary_trace(sc.trace);
+    SummaryInputs::ReceiverModel model;
+    model.min_los_satellites = gc.min_los_satellites;
+    model.chip_rate_hz = gc.chip_rate_hz;
+    model.correlator_spacing_chips = gc.correlator_spacing_chips;
+    model.dll = "non-coherent early-minus-late power, ideal triangular correlation (infinite bandwidth)";
+    model.noise_figure_db = gc.noise_figure_db;
+    model.antenna_noise_temperature_k = gc.antenna_noise_temperature_k;
+    model.antenna_gain_dbi = gc.antenna_gain_dbi;
+    model.noise_density_dbw_hz = noise_density_dbw_hz(gc.antenna_noise_temperature_k, gc.noise_figure_db);
+    summary.inputs.receiver_model = model;
+    summary.timings.stages = log.timings();
+    summary.timings.extra = {{"trace_s", std::round(tally.trace_s * 1000) / 1000},
+                             {"aggregate_s", std::round(tally.aggregate_s * 1000) / 1000}};
+    summary.timings.total_s = std::round(total_s * 1000) / 1000;
+    summary.outputs = relative_outputs(out.string(), rr.outputs);
+
+    StudyAggregates agg;
+    agg.receivers = summary_receivers(sc, study.receivers.set);
+    agg.receivers.series_receivers = study.receivers.series.size();
+    for (std::size_t s : study.sats.chosen) {
+        const auto& info = eph->satellites()[s];
+        agg.satellites.push_back({info.name, info.id(), geo::system_name(info.system),
+                                  src.eirp_given ? src.eirp_dbm - 30.0 : nominal_eirp_dbw(info.system)});
+    }
+    agg.skipped_and_problems = study.sats.problems;
+    agg.epochs = study.sky.epochs.size();
+    agg.satellite_epochs_above_mask = study.sky.visible_total;
+    agg.mean_satellites_above_mask = double(study.sky.visible_total) / double(agg.epochs);
     auto mean_of = [&](const std::vector<double>& v) {
-        double s = 0;
+        double sum = 0;
         std::size_t n = 0;
         for (double x : v)
-            if (std::isfinite(x)) s += x, ++n;
-        return n ? s / double(n) : nan;
+            if (std::isfinite(x)) sum += x, ++n;
+        return n ? sum / double(n) : nan;
     };
-    json sats = json::array();
-    for (std::size_t s : chosen) {
-        const auto& info = eph->satellites()[s];
-        sats.push_back({{"name", info.name}, {"id", info.id()}, {"system", geo::system_name(info.system)},
-                        {"eirp_dbw", src.eirp_given ? src.eirp_dbm - 30.0 : nominal_eirp_dbw(info.system)}});
-    }
-    json frame_json = {{"crs", geo::crs_name(scene.grid.crs_wkt)},
-                       {"origin_crs", {scene.origin.x, scene.origin.y, scene.origin.z}},
-                       {"origin_wgs84", {{"lat_deg", origin_geo.lat_deg}, {"lon_deg", origin_geo.lon_deg},
-                                         {"height_m", origin_geo.height_m}}},
-                       {"heights", "scene heights used as ellipsoidal heights (no geoid model configured)"},
-                       {"axes", "x = grid east, y = grid north, z = height (m); local = scene CRS - origin_crs"},
-                       {"meridian_convergence_deg", scene.convergence_deg}};
-    json timings = log.timings();
-    timings["trace_s"] = std::round(trace_s * 1000) / 1000;
-    timings["aggregate_s"] = std::round(aggregate_s * 1000) / 1000;
-    timings["total_s"] = std::round(total_s * 1000) / 1000;
-    json summary = {
-        {"umbra_version", umbra::version_string},
-        {"study", "gnss constellation"},
-        {"scenario", {{"path", sc.path}, {"name", sc.name}, {"description", sc.description}}},
-        {"inputs",
-         {{"dem", sc.terrain.dem_path}, {"footprints", sc.buildings.footprints_path}, {"ephemeris", src.ephemeris_path},
-          {"ephemeris_kind", eph->kind()}}},
-        {"frame", frame_json},
-        {"scene",
-         {{"triangles", scene.joined.mesh.triangle_count()},
-          {"buildings_used", scene.joined.buildings.size()},
-          {"buildings_rejected", scene.joined.rejected.size()},
-          {"mesh_ok", scene.report.ok()}}},
-        {"constellation",
-         {{"satellites", sats},
-          {"skipped_and_problems", problems},
-          {"start_utc", geo::format_iso8601(src.start)},
-          {"end_utc", geo::format_iso8601(src.end)},
-          {"step_s", src.step_s},
-          {"epochs", n_epochs},
-          {"elevation_mask_deg", src.elevation_mask_deg},
-          {"satellite_epochs_above_mask", visible_total},
-          {"mean_satellites_above_mask", double(visible_total) / double(n_epochs)},
-          {"frequency_hz", src.frequency_hz},
-          {"polarization", polarization_name(src.polarization)}}},
-        {"receiver_model",
-         {{"min_los_satellites", gc.min_los_satellites},
-          {"chip_rate_hz", gc.chip_rate_hz},
-          {"correlator_spacing_chips", gc.correlator_spacing_chips},
-          {"dll", "non-coherent early-minus-late power, ideal triangular correlation (infinite bandwidth)"},
-          {"noise_figure_db", gc.noise_figure_db},
-          {"antenna_noise_temperature_k", gc.antenna_noise_temperature_k},
-          {"antenna_gain_dbi", gc.antenna_gain_dbi},
-          {"noise_density_dbw_hz", n0_dbw_hz}}},
-        {"trace",
-         {{"reflections", sc.trace.reflections},
-          {"max_reflection_distance_m", sc.trace.max_reflection_distance_m},
-          {"max_reflection_order", sc.trace.max_reflection_order},
-          {"diffraction", sc.trace.diffraction},
-          {"line_of_sight_sweep", los_only(sc.trace)}}},
-        {"receivers",
-         {{"count", n_rx},
-          {"grid_receivers", rs.grid_receivers},
-          {"points", sc.receivers.points.size()},
-          {"series_receivers", series_rx.size()},
-          {"spacing_m", sc.receivers.grid_spacing_m},
-          {"height_m", sc.receivers.height_m}}},
-        {"results",
-         {{"mean_availability_pct", mean_of(f.availability_pct)},
-          {"mean_los", mean_of(f.mean_los)},
-          {"mean_nlos_only", mean_of(f.mean_nlos_only)},
-          {"mean_blocked", mean_of(f.mean_blocked)},
-          {"mean_pdop", mean_of(f.mean_pdop)},
-          {"mean_p95_multipath_m", mean_of(f.p95_multipath_m)},
-          {"mean_cn0_dbhz", mean_of(f.mean_cn0_dbhz)},
-          {"los_fraction", rr.los_fraction}}},
-        {"performance",
-         {{"satellite_epoch_receiver_evaluations", evaluations},
-          {"traces", traces},
-          {"evaluations_per_s", total_s > 0 ? double(evaluations) / total_s : 0.0},
-          {"evaluations_per_trace_s", trace_s > 0 ? double(evaluations) / trace_s : 0.0}}},
-        {"timings_s", timings},
-    };
-    write_summary_json(out, summary, rr);
+    agg.mean_availability_pct = mean_of(f.availability_pct);
+    agg.mean_los = mean_of(f.mean_los);
+    agg.mean_nlos_only = mean_of(f.mean_nlos_only);
+    agg.mean_blocked = mean_of(f.mean_blocked);
+    agg.mean_pdop = mean_of(f.mean_pdop);
+    agg.mean_p95_multipath_m = mean_of(f.p95_multipath_m);
+    agg.mean_cn0_dbhz = mean_of(f.mean_cn0_dbhz);
+    agg.los_fraction = rr.los_fraction;
+    agg.evaluations = tally.evaluations;
+    agg.traces = tally.traces;
+    agg.line_of_sight_sweep = los_only(sc.trace);
+    agg.evaluations_per_s = total_s > 0 ? double(tally.evaluations) / total_s : 0.0;
+    agg.evaluations_per_trace_s = tally.trace_s > 0 ? double(tally.evaluations) / tally.trace_s : 0.0;
+    summary.study = agg;
+    rr.outputs.push_back(write_summary(out.string(), summary));
 }
 
 }  // namespace internal

@@ -299,7 +299,7 @@ TEST_CASE("A 24 h GPS study on the small Taunton scene", "[scenarios][gnss][stud
                           "gnss_receivers.csv", "series_satellites.csv", "series_epochs.csv", "series_street.png",
                           "sky_street.png", "summary.json"})
         CHECK(fs::exists(out / f));
-    CHECK(rr.mesh_ok);
+    CHECK(rr.certificate_ok);
     CHECK(rr.los_fraction > 0.8);
 
     const auto summary = nlohmann::json::parse(slurp(out / "summary.json"));

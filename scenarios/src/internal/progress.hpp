@@ -1,40 +1,14 @@
-// Progress on stderr shared by the study pipelines: stage lines with timings (for summary.json) and a progress bar.
+// Progress on stderr shared by the study pipelines: stage lines with timings (umbra/scenarios/progress.hpp) and a
+// progress bar.
 #pragma once
-#include <chrono>
-#include <cmath>
 #include <iostream>
-#include <nlohmann/json.hpp>
 #include <string>
+
+#include "umbra/scenarios/progress.hpp"
 
 namespace umbra::scenarios::internal {
 
-/// Times named stages and prints "[umbra] NAME ..." / "... done in S s" unless quiet.
-class StageLog {
-public:
-    explicit StageLog(bool quiet) : m_quiet(quiet) {}
-    void begin(const std::string& name) {
-        m_name = name;
-        m_start = Clock::now();
-        if (!m_quiet) std::cerr << "[umbra] " << name << " ..." << std::endl;
-    }
-    void end() {
-        const double s = std::chrono::duration<double>(Clock::now() - m_start).count();
-        m_timings[m_name] = std::round(s * 1000.0) / 1000.0;
-        if (!m_quiet) std::cerr << "[umbra] " << m_name << " done in " << s << " s" << std::endl;
-    }
-    void note(const std::string& text) const {
-        if (!m_quiet) std::cerr << "[umbra] " << text << std::endl;
-    }
-    const nlohmann::json& timings() const { return m_timings; }
-    bool quiet() const { return m_quiet; }
-
-private:
-    using Clock = std::chrono::steady_clock;
-    bool m_quiet;
-    std::string m_name;
-    Clock::time_point m_start;
-    nlohmann::json m_timings = nlohmann::json::object();
-};
+using StageLog = umbra::scenarios::StageLog;  ///< umbra/scenarios/progress.hpp
 
 /// A text progress bar on stderr, redrawn at most every percent.
 class ProgressBar {

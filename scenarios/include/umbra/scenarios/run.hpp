@@ -16,7 +16,7 @@ struct RunResult {
     std::vector<std::string> outputs;  ///< paths written
     std::size_t receivers = 0;
     double los_fraction = 0;
-    bool mesh_ok = false;
+    bool certificate_ok = false;  ///< the scene certificate passed (summary.hpp, certificate_passed): exit status 0, else 3
 };
 
 /// Runs the whole study. Throws InputError for bad input (the scenario, its files, a bad building in "fail" mode).

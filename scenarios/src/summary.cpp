@@ -1,0 +1,391 @@
+// summary.json, one schema for every command (summary.hpp; scenarios/README.md, "summary.json").
+#include "umbra/scenarios/summary.hpp"
+
+#include <filesystem>
+
+#include <nlohmann/json.hpp>
+
+#include "umbra/base/files.hpp"
+#include "umbra/base/version.hpp"
+#include "umbra/geo/crs.hpp"
+#include "umbra/modeling/terrain.hpp"
+
+namespace umbra::scenarios {
+
+namespace {
+
+using Json = nlohmann::ordered_json;
+
+const char* terrain_kind_name(TerrainConfig::Kind k) {
+    using K = TerrainConfig::Kind;
+    return k == K::dem ? "dem" : k == K::flat ? "flat" : k == K::none ? "none" : "contours";
+}
+
+Json vec3(const Vec3& v) { return Json::array({v.x, v.y, v.z}); }
+
+template <class T>
+void put(Json& j, const char* key, const std::optional<T>& v) {
+    if (v) j[key] = *v;
+}
+
+Json frame_json(const SummaryFrame& f) {
+    Json j = {{"crs", f.crs},
+              {"origin_crs", vec3(f.origin_crs)},
+              {"axes", "x = grid east, y = grid north, z = height (m); local = scene CRS - origin_crs"},
+              {"meridian_convergence_deg", f.meridian_convergence_deg},
+              {"heights", f.heights}};
+    if (f.has_wgs84)
+        j["origin_wgs84"] = {{"lat_deg", f.lat_deg}, {"lon_deg", f.lon_deg}, {"ground_height_m", f.ground_height_m}};
+    return j;
+}
+
+Json inputs_json(const SummaryInputs& in) {
+    Json j = {{"scenario", {{"path", in.scenario_path}, {"name", in.scenario_name}, {"description", in.scenario_description}}},
+              {"terrain", {{"kind", in.terrain_kind}, {"dem", in.dem}, {"contours", in.contours}}},
+              {"footprints", in.footprints},
+              {"materials", {{"terrain", in.material_terrain}, {"walls", in.material_walls}, {"roofs", in.material_roofs}}},
+              {"objects", in.objects}};
+    const auto& s = in.source;
+    Json src = {{"kind", s.kind}, {"frequency_hz", s.frequency_hz}, {"polarization", s.polarization}};
+    put(src, "eirp_dbm", s.eirp_dbm);
+    put(src, "azimuth_deg_true", s.azimuth_deg_true);
+    put(src, "azimuth_deg_grid", s.azimuth_deg_grid);
+    put(src, "elevation_deg", s.elevation_deg);
+    put(src, "range_m", s.range_m);
+    if (s.position_local_m) src["position_local_m"] = vec3(*s.position_local_m);
+    put(src, "height_above_ground_m", s.height_above_ground_m);
+    put(src, "ephemeris", s.ephemeris);
+    put(src, "ephemeris_kind", s.ephemeris_kind);
+    put(src, "start_utc", s.start_utc);
+    put(src, "end_utc", s.end_utc);
+    put(src, "step_s", s.step_s);
+    put(src, "elevation_mask_deg", s.elevation_mask_deg);
+    j["source"] = src;
+    if (const auto& t = in.trace)
+        j["trace"] = {{"reflections", t->reflections},
+                      {"max_reflection_order", t->max_reflection_order},
+                      {"max_reflection_distance_m", t->max_reflection_distance_m},
+                      {"diffraction", t->diffraction}};
+    if (const auto& m = in.receiver_model)
+        j["receiver_model"] = {{"min_los_satellites", m->min_los_satellites},
+                               {"chip_rate_hz", m->chip_rate_hz},
+                               {"correlator_spacing_chips", m->correlator_spacing_chips},
+                               {"dll", m->dll},
+                               {"noise_figure_db", m->noise_figure_db},
+                               {"antenna_noise_temperature_k", m->antenna_noise_temperature_k},
+                               {"antenna_gain_dbi", m->antenna_gain_dbi},
+                               {"noise_density_dbw_hz", m->noise_density_dbw_hz}};
+    return j;
+}
+
+Json buildings_json(const SummaryBuildings& b) {
+    Json rejected = Json::array();
+    for (const auto& [id, reason] : b.rejected) rejected.push_back({{"id", id}, {"reason", reason}});
+    return {{"read", b.read},
+            {"read_with_problems", b.read_with_problems},
+            {"used", b.used},
+            {"merged_groups", b.merged_groups},
+            {"rejected_count", b.rejected.size()},
+            {"rejected", rejected},
+            {"nudged_vertices", b.nudged_vertices},
+            {"stepped_blocks", b.stepped_blocks},
+            {"overlaps", b.overlaps},
+            {"clipped", b.clipped},
+            {"flat_roofed", b.flat_roofed},
+            {"default_height_m", b.default_height_m},
+            {"on_bad_building", b.on_bad_building}};
+}
+
+Json scene_json(const SummaryScene& s) {
+    const auto& t = s.terrain;
+    Json j = {{"triangles", s.triangles},
+              {"terrain_triangles", s.terrain_triangles},
+              {"wall_triangles", s.wall_triangles},
+              {"roof_triangles", s.roof_triangles},
+              {"object_triangles", s.object_triangles},
+              {"terrain",
+               {{"grid_cols", t.grid_cols},
+                {"grid_rows", t.grid_rows},
+                {"cell_size_m", {t.cell_dx_m, t.cell_dy_m}},
+                {"grid_cells", t.grid_cells},
+                {"void_nodes", t.void_nodes},
+                {"full_cells", t.full_cells},
+                {"partial_cells", t.partial_cells},
+                {"triangles", t.triangles}}}};
+    if (const auto& d = s.decimation)
+        j["decimation"] = {{"merge_grade", d->merge_grade},
+                           {"max_vertical_error_m", d->max_vertical_error_m},
+                           {"triangles_before", d->triangles_before},
+                           {"polygons", d->polygons},
+                           {"contours", d->contours},
+                           {"triangles_after", d->triangles_after},
+                           {"kept_polygons", d->kept_polygons},
+                           {"measured_max_vertical_error_m", d->measured_max_vertical_error_m}};
+    return j;
+}
+
+/// The certificate from modeling's value: its mesh invariants, crossings, errors vs the DEM and vs the undecimated
+/// scene; "ok" is the verdict of the one rule (certificate_passed), with the limit it applied.
+Json certificate_json(const SummaryCertificate& sc) {
+    const modeling::SceneCertificate& c = sc.value;
+    const modeling::MeshReport& m = c.mesh;
+    Json j = {{"ok", sc.passed},
+              {"vertical_error_limit_m", sc.vertical_limit_m > 0 ? Json(sc.vertical_limit_m) : Json(nullptr)},
+              {"bounded", c.bounded},
+              {"closed", c.closed},
+              {"triangles", m.triangles},
+              {"vertices", m.vertices},
+              {"edges", m.edges},
+              {"border_loops", m.boundary_loops},
+              {"boundary_edges", m.boundary_edges},
+              {"non_manifold_edges", m.non_manifold_edges},
+              {"non_manifold_vertices", m.non_manifold_vertices},
+              {"t_junctions", m.t_junctions},
+              {"inconsistently_oriented_edges", m.inconsistent_edges},
+              {"orientation_consistent", m.inconsistent_edges == 0},
+              {"degenerate_triangles", m.degenerate_triangles},
+              {"unreferenced_vertices", m.unreferenced_vertices},
+              {"min_angle_deg", m.min_angle_deg},
+              {"sliver_angle_deg", c.sliver_angle_deg},
+              {"sliver_triangles", c.sliver_triangles},
+              {"self_intersections", c.self_intersections},
+              {"euler_characteristic", m.euler_characteristic},
+              {"faces_under_buildings", c.faces_under_buildings}};
+    if (const auto& v = c.vertical)
+        j["vertical_error_m"] = {
+            {"nodes", v->nodes}, {"uncovered", v->uncovered}, {"max", v->max_m}, {"rms", v->rms_m}, {"mean", v->mean_m}};
+    if (const auto& h = c.hausdorff)
+        j["hausdorff_m"] = {{"scene_to_source", h->a_to_b_m},
+                            {"source_to_scene", h->b_to_a_m},
+                            {"symmetric", h->symmetric_m},
+                            {"scene_to_source_rms", h->a_to_b_rms_m},
+                            {"source_to_scene_rms", h->b_to_a_rms_m},
+                            {"scene_to_source_upper", h->a_to_b_upper_m},
+                            {"source_to_scene_upper", h->b_to_a_upper_m},
+                            {"symmetric_upper", h->symmetric_upper_m},
+                            {"method", "branch and bound, exact point distances, not sampled"},
+                            {"tolerance", h->tolerance_m},
+                            {"within_tolerance", h->within_tolerance},
+                            {"evaluations_scene", h->samples_a},
+                            {"evaluations_source", h->samples_b}};
+    j["problems"] = c.problems;
+    return j;
+}
+
+Json timings_json(const SummaryTimings& t) {
+    Json j = Json::object();
+    for (const auto& [name, s] : t.stages) j[name] = s;
+    for (const auto& [name, s] : t.extra) j[name] = s;
+    j["total_s"] = t.total_s;
+    return j;
+}
+
+Json receivers_json(const SummaryReceivers& r) {
+    Json j = {{"count", r.count},
+              {"grid_cells", r.grid_cells},
+              {"grid_receivers", r.grid_receivers},
+              {"points", r.points},
+              {"skipped_inside_buildings", r.skipped_inside_buildings},
+              {"skipped_over_voids", r.skipped_over_voids},
+              {"height_m", r.height_m},
+              {"spacing_m", r.spacing_m}};
+    put(j, "series_receivers", r.series_receivers);
+    return j;
+}
+
+Json coverage_json(const CoverageResults& c) {
+    return {{"receivers", receivers_json(c.receivers)},
+            {"coverage",
+             {{"los_fraction", c.los_fraction}, {"mean_paths", c.mean_paths}, {"mean_path_gain_db", c.mean_path_gain_db}}}};
+}
+
+Json study_json(const StudyAggregates& s) {
+    Json sats = Json::array();
+    for (const auto& x : s.satellites)
+        sats.push_back({{"name", x.name}, {"id", x.id}, {"system", x.system}, {"eirp_dbw", x.eirp_dbw}});
+    return {{"receivers", receivers_json(s.receivers)},
+            {"constellation",
+             {{"satellites", sats},
+              {"skipped_and_problems", s.skipped_and_problems},
+              {"epochs", s.epochs},
+              {"satellite_epochs_above_mask", s.satellite_epochs_above_mask},
+              {"mean_satellites_above_mask", s.mean_satellites_above_mask}}},
+            {"aggregates",
+             {{"mean_availability_pct", s.mean_availability_pct},
+              {"mean_los", s.mean_los},
+              {"mean_nlos_only", s.mean_nlos_only},
+              {"mean_blocked", s.mean_blocked},
+              {"mean_pdop", s.mean_pdop},
+              {"mean_p95_multipath_m", s.mean_p95_multipath_m},
+              {"mean_cn0_dbhz", s.mean_cn0_dbhz},
+              {"los_fraction", s.los_fraction}}},
+            {"performance",
+             {{"satellite_epoch_receiver_evaluations", s.evaluations},
+              {"traces", s.traces},
+              {"line_of_sight_sweep", s.line_of_sight_sweep},
+              {"evaluations_per_s", s.evaluations_per_s},
+              {"evaluations_per_trace_s", s.evaluations_per_trace_s}}}};
+}
+
+}  // namespace
+
+double certificate_vertical_limit_m(const Scenario& sc) { return sc.scene.decimate ? sc.scene.max_vertical_error_m : 0.0; }
+
+bool certificate_passed(const modeling::SceneCertificate& certificate, const Scenario& sc) {
+    return certificate.ok(certificate_vertical_limit_m(sc));
+}
+
+Summary summary_for(const std::string& command, const Scenario& sc, const BuiltScene& built) {
+    Summary s;
+    s.command = command;
+    const bool gnss = sc.source.kind == SourceConfig::Kind::constellation;
+
+    SummaryFrame& f = s.frame;
+    f.crs = geo::crs_name(built.grid.crs_wkt);
+    f.origin_crs = built.origin;
+    f.meridian_convergence_deg = built.convergence_deg;
+    f.heights = gnss ? "scene heights used as ellipsoidal heights (no geoid model configured)"
+                     : "as the DEM gives them; no geoid model is applied";
+    if (!built.grid.crs_wkt.empty()) {
+        f.ground_height_m = modeling::terrain_height_at(built.grid, built.origin, 0, 0).value_or(0.0);
+        const auto g = geo::geodetic_from_projected(built.grid.crs_wkt, built.origin.x, built.origin.y, f.ground_height_m);
+        f.has_wgs84 = true;
+        f.lat_deg = g.lat_deg;
+        f.lon_deg = g.lon_deg;
+    }
+
+    SummaryInputs& in = s.inputs;
+    in.scenario_path = sc.path;
+    in.scenario_name = sc.name;
+    in.scenario_description = sc.description;
+    in.terrain_kind = terrain_kind_name(sc.terrain.kind);
+    in.dem = sc.terrain.dem_path;
+    in.contours = sc.terrain.contours_path;
+    in.footprints = sc.buildings.footprints_path;
+    in.material_terrain = sc.materials.terrain;
+    in.material_walls = sc.materials.walls;
+    in.material_roofs = sc.materials.roofs;
+    in.objects = sc.objects.size();
+    auto& src = in.source;
+    src.frequency_hz = sc.source.frequency_hz;
+    src.polarization = polarization_name(sc.source.polarization);
+    if (sc.source.kind == SourceConfig::Kind::satellite) {
+        src.kind = "satellite (plane wave)";
+        src.eirp_dbm = sc.source.eirp_dbm;
+        src.azimuth_deg_true = sc.source.azimuth_deg;
+        src.azimuth_deg_grid = sc.source.azimuth_deg - built.convergence_deg;
+        src.elevation_deg = sc.source.elevation_deg;
+        src.range_m = sc.source.range_m;
+    } else if (sc.source.kind == SourceConfig::Kind::transmitter) {
+        src.kind = "transmitter (point source)";
+        src.eirp_dbm = sc.source.eirp_dbm;
+        src.position_local_m = source_for(sc, built).position;
+        src.height_above_ground_m = sc.source.height_above_ground_m;
+    } else {
+        src.kind = "constellation";
+        if (sc.source.eirp_given) src.eirp_dbm = sc.source.eirp_dbm;
+        src.ephemeris = sc.source.ephemeris_path;
+        src.start_utc = geo::format_iso8601(sc.source.start);
+        src.end_utc = geo::format_iso8601(sc.source.end);
+        src.step_s = sc.source.step_s;
+        src.elevation_mask_deg = sc.source.elevation_mask_deg;
+    }
+
+    SummaryBuildings& b = s.buildings;
+    const auto& joined = built.joined;
+    b.read = built.footprints.size();
+    for (const auto& fp : built.footprints) b.read_with_problems += !fp.problem.empty();
+    b.used = joined.buildings.size();
+    b.merged_groups = joined.merged_groups;
+    for (const auto& r : joined.rejected) b.rejected.emplace_back(r.id, r.reason);
+    b.nudged_vertices = joined.nudged_vertices;
+    for (const auto& pb : joined.buildings) b.stepped_blocks += pb.cells.size() > 1;  // one roof cell per height
+    b.overlaps = joined.overlaps;
+    b.clipped = joined.clipped;
+    b.flat_roofed = joined.flat_roofed;
+    b.default_height_m = sc.buildings.default_height_m;
+    b.on_bad_building = sc.buildings.fail_on_bad_building ? "fail" : "skip";
+
+    SummaryScene& sn = s.scene;
+    std::size_t by_kind[3] = {0, 0, 0};
+    for (auto k : joined.mesh.kind) ++by_kind[std::size_t(k)];
+    sn.triangles = joined.mesh.triangle_count();
+    sn.terrain_triangles = by_kind[0];
+    sn.wall_triangles = by_kind[1];
+    sn.roof_triangles = by_kind[2];
+    sn.object_triangles = built.object_triangles;
+    const auto& g = built.grid;
+    sn.terrain = {g.cols, g.rows, g.cell_dx, g.cell_dy, built.terrain.cells, built.terrain.void_nodes,
+                  built.terrain.full_cells, built.terrain.partial_cells, built.terrain.mesh.triangle_count()};
+    if (const auto& d = built.decimation)
+        sn.decimation = SummaryScene::Decimation{sc.scene.merge_grade, sc.scene.max_vertical_error_m,
+                                                 d->max_vertical_error_m, d->triangles_before, d->polygons,
+                                                 d->contours, d->triangles_after, d->kept_polygons};
+
+    s.certificate.value = built.certificate;
+    s.certificate.vertical_limit_m = certificate_vertical_limit_m(sc);
+    s.certificate.passed = certificate_passed(built.certificate, sc);
+    return s;
+}
+
+SummaryInputs::Trace summary_trace(const TraceConfig& t) {
+    SummaryInputs::Trace out;
+    out.reflections = t.reflections;
+    out.diffraction = t.diffraction;
+    out.max_reflection_order = t.max_reflection_order;
+    out.max_reflection_distance_m = t.max_reflection_distance_m;
+    return out;
+}
+
+SummaryReceivers summary_receivers(const Scenario& sc, const ReceiverSet& rs) {
+    SummaryReceivers r;
+    r.count = rs.positions.size();
+    r.grid_cells = rs.grid_cells;
+    r.grid_receivers = rs.grid_receivers;
+    r.points = sc.receivers.points.size();
+    r.skipped_inside_buildings = rs.in_buildings;
+    r.skipped_over_voids = rs.over_voids;
+    r.height_m = sc.receivers.height_m;
+    r.spacing_m = sc.receivers.grid_spacing_m;
+    return r;
+}
+
+std::vector<std::string> relative_outputs(const std::string& dir, const std::vector<std::string>& paths) {
+    namespace fs = std::filesystem;
+    std::vector<std::string> out;
+    for (const auto& p : paths) {
+        // A path not inside `dir` (already relative to it) is kept as it is.
+        const fs::path rel = fs::path(p).lexically_relative(dir);
+        const bool inside = !rel.empty() && *rel.begin() != "..";
+        out.push_back(inside ? rel.generic_string() : fs::path(p).generic_string());
+    }
+    return out;
+}
+
+std::string summary_json(const Summary& s) {
+    Json j = {{"schema", summary_schema_name},
+              {"schema_version", summary_schema_version},
+              {"command", s.command},
+              {"umbra_version", umbra::version_string},
+              {"frame", frame_json(s.frame)},
+              {"inputs", inputs_json(s.inputs)},
+              {"buildings", buildings_json(s.buildings)},
+              {"scene", scene_json(s.scene)},
+              {"certificate", certificate_json(s.certificate)},
+              {"timings", timings_json(s.timings)},
+              {"outputs", s.outputs}};
+    if (s.coverage) j["results"] = coverage_json(*s.coverage);
+    else if (s.study) j["results"] = study_json(*s.study);
+    else j["results"] = Json::object();
+    // Strings through nlohmann only (paths, CRS names, reasons are escaped; invalid UTF-8 replaced).
+    return j.dump(2, ' ', false, Json::error_handler_t::replace) + "\n";
+}
+
+std::string write_summary(const std::string& out_dir, Summary& s) {
+    s.outputs.push_back("summary.json");
+    const std::string path = (std::filesystem::path(out_dir) / "summary.json").string();
+    umbra::write_text_atomically(path, summary_json(s));
+    return path;
+}
+
+}  // namespace umbra::scenarios
