@@ -112,15 +112,15 @@ StudyFigures run_study(const scenarios::Scenario& sc, const fs::path& out, int r
     f.median_s = median(times);
     f.cpu_per_wall = (cpu_seconds() - cpu0) / seconds_since(wall0);
     f.repeats = repeats;
-    f.evaluations = s["performance"]["satellite_epoch_receiver_evaluations"].get<double>();
-    f.traces = s["performance"]["traces"].get<double>();
-    f.trace_s = s["timings_s"]["trace_s"].get<double>();
-    f.aggregate_s = s["timings_s"]["aggregate_s"].get<double>();
-    for (const auto& [k, v] : s["timings_s"].items())
+    f.evaluations = s["results"]["performance"]["satellite_epoch_receiver_evaluations"].get<double>();
+    f.traces = s["results"]["performance"]["traces"].get<double>();
+    f.trace_s = s["timings"]["trace_s"].get<double>();
+    f.aggregate_s = s["timings"]["aggregate_s"].get<double>();
+    for (const auto& [k, v] : s["timings"].items())
         if (k.rfind("reading", 0) == 0 || k.rfind("faceting", 0) == 0 || k.rfind("joining", 0) == 0 ||
             k.rfind("checking", 0) == 0 || k.rfind("certifying", 0) == 0 || k.rfind("building", 0) == 0)
             f.build_s += v.get<double>();
-    f.availability = s["results"]["mean_availability_pct"].get<double>();
+    f.availability = s["results"]["aggregates"]["mean_availability_pct"].get<double>();
     f.rss_mib = peak_rss_mib();
     return f;
 }

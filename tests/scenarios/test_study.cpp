@@ -303,12 +303,21 @@ TEST_CASE("A 24 h GPS study on the small Taunton scene", "[scenarios][gnss][stud
     CHECK(rr.los_fraction > 0.8);
 
     const auto summary = nlohmann::json::parse(slurp(out / "summary.json"));
-    CHECK(summary["constellation"]["epochs"] == 144);
-    CHECK(summary["constellation"]["satellites"].size() == 30);
-    CHECK(summary["constellation"]["skipped_and_problems"].size() == 2);  // G24, G27 unhealthy
+    CHECK(summary["results"]["constellation"]["epochs"] == 144);
+    CHECK(summary["results"]["constellation"]["satellites"].size() == 30);
+    CHECK(summary["results"]["constellation"]["skipped_and_problems"].size() == 2);  // G24, G27 unhealthy
     CHECK(summary["frame"].contains("origin_wgs84"));
-    CHECK(summary["performance"]["satellite_epoch_receiver_evaluations"].get<double>() ==
-          summary["constellation"]["satellite_epochs_above_mask"].get<double>() * summary["receivers"]["count"].get<double>());
+    // The schema of every command (summary.hpp): the study has the scene's certificate, and it decides rr.
+    CHECK(summary["schema"] == "umbra-summary");
+    CHECK(summary["command"] == "gnss study");
+    for (const char* section : {"frame", "inputs", "buildings", "scene", "certificate", "timings", "outputs", "results"})
+        CHECK(summary.contains(section));
+    CHECK(summary["certificate"]["ok"] == rr.certificate_ok);
+    CHECK(summary["certificate"]["t_junctions"] == 0);
+    CHECK(summary["certificate"]["triangles"].get<std::size_t>() > 0);
+    CHECK(summary["outputs"].back() == "summary.json");
+    CHECK(summary["results"]["performance"]["satellite_epoch_receiver_evaluations"].get<double>() ==
+          summary["results"]["constellation"]["satellite_epochs_above_mask"].get<double>() * summary["results"]["receivers"]["count"].get<double>());
 
     // The per-epoch counts and DOP of 'street' recomputed from its per-satellite rows.
     std::vector<std::string> hs, he;
@@ -403,11 +412,11 @@ TEST_CASE("Study bad input: no satellite above the mask, bad TLE sets, unknown s
                                              "", "reflections = false");
         run_study(parse_scenario(path), options);
         const auto summary = nlohmann::json::parse(slurp(fs::path(options.out_dir) / "summary.json"));
-        CHECK(summary["constellation"]["satellites"].size() == 31);
-        REQUIRE(summary["constellation"]["skipped_and_problems"].size() == 1);
-        CHECK_THAT(summary["constellation"]["skipped_and_problems"][0].get<std::string>(),
+        CHECK(summary["results"]["constellation"]["satellites"].size() == 31);
+        REQUIRE(summary["results"]["constellation"]["skipped_and_problems"].size() == 1);
+        CHECK_THAT(summary["results"]["constellation"]["skipped_and_problems"][0].get<std::string>(),
                    Contains("bad.tle:") && Contains("G26") && Contains("skipped"));
-        CHECK(summary["inputs"]["ephemeris_kind"] == "TLE (SGP4)");
+        CHECK(summary["inputs"]["source"]["ephemeris_kind"] == "TLE (SGP4)");
     }
 }
 
@@ -483,9 +492,9 @@ TEST_CASE("A study of geostationary satellites (constellation.geostationary_lon_
         "geo", scenario_text("geostationary_lon_deg = [-3.1, 19.2]\nsatellites = [\"GEO 3.1W\"]\n" + window, "",
                              "reflections = false"));
     const auto summary = nlohmann::json::parse(slurp(out / "summary.json"));
-    CHECK(summary["inputs"]["ephemeris_kind"] == "fixed");
-    REQUIRE(summary["constellation"]["satellites"].size() == 1);
-    CHECK(summary["constellation"]["epochs"] == 3);
+    CHECK(summary["inputs"]["source"]["ephemeris_kind"] == "fixed");
+    REQUIRE(summary["results"]["constellation"]["satellites"].size() == 1);
+    CHECK(summary["results"]["constellation"]["epochs"] == 3);
     std::vector<std::string> hs;
     const auto rows = read_csv(out / "series_satellites.csv", hs);
     REQUIRE(rows.size() == 3);  // the street receiver, 3 epochs

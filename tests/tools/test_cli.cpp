@@ -49,10 +49,12 @@ TEST_CASE("umbra run on a small Taunton scenario writes the five outputs", "[too
     for (const auto& e : fs::directory_iterator(out)) CHECK(e.path().string().find(".tmp") == std::string::npos);
 
     const auto summary = nlohmann::json::parse(slurp(out / "summary.json"));
-    CHECK(summary["scene"]["checks"]["ok"] == true);
-    CHECK(summary["scene"]["checks"]["t_junctions"] == 0);
-    CHECK(summary["scene"]["checks"]["non_manifold_edges"] == 0);
-    CHECK(summary["scene"]["checks"]["boundary_loops"] == 1);  // the DEM's outer border only: no voids here
+    CHECK(summary["schema"] == "umbra-summary");
+    CHECK(summary["command"] == "run");
+    CHECK(summary["certificate"]["ok"] == true);
+    CHECK(summary["certificate"]["t_junctions"] == 0);
+    CHECK(summary["certificate"]["non_manifold_edges"] == 0);
+    CHECK(summary["certificate"]["border_loops"] == 1);  // the DEM's outer border only: no voids here
     CHECK(summary["buildings"]["read"] == 22);
     // Some of the 22 footprints cross the clipped DEM's border: they are reported by id, not silently dropped.
     const auto used = summary["buildings"]["used"].get<int>();
@@ -65,7 +67,7 @@ TEST_CASE("umbra run on a small Taunton scenario writes the five outputs", "[too
     }
     CHECK(summary["scene"]["wall_triangles"].get<int>() > 0);
     CHECK(summary["scene"]["roof_triangles"].get<int>() > 0);
-    const double los = summary["receivers"]["los_fraction"];
+    const double los = summary["results"]["coverage"]["los_fraction"];
     CHECK(los > 0.5);   // 35° elevation over low houses: most receivers see the satellite
     CHECK(los < 1.0);   // but not behind buildings
 
@@ -77,7 +79,7 @@ TEST_CASE("umbra run on a small Taunton scenario writes the five outputs", "[too
     CHECK(header.rfind("rx,name,x,y,z,los,n_paths,path_gain_db,power_dbm", 0) == 0);
     std::size_t rows = 0;
     while (std::getline(csv, line)) ++rows, last = line;
-    CHECK(rows == summary["receivers"]["count"].get<std::size_t>());
+    CHECK(rows == summary["results"]["receivers"]["count"].get<std::size_t>());
     CHECK_THAT(last, Contains(",street,"));
 }
 
@@ -230,7 +232,10 @@ TEST_CASE("command-line errors print error: and exit 2; --help and --version exi
     SECTION("an unknown subcommand or option") {
         const Run r = run_tool("frobnicate", "cli-unknown");
         CHECK(r.status == 2);
-        CHECK_THAT(r.err, Contains("error: A subcommand is required"));
+        CHECK_THAT(r.err, Contains("error: unknown subcommand 'frobnicate' (known: run reconstruct sky scene)"));
+        const Run none = run_tool("", "cli-no-subcommand");
+        CHECK(none.status == 2);
+        CHECK_THAT(none.err, Contains("error: A subcommand is required"));
         const Run o = run_tool("run " + small_taunton_scenario() + " --bogus", "cli-unknown-option");
         CHECK(o.status == 2);
         CHECK_THAT(o.err, Contains("error: "));
@@ -240,7 +245,8 @@ TEST_CASE("command-line errors print error: and exit 2; --help and --version exi
         const Run h = run_tool("--help", "cli-help");
         CHECK(h.status == 0);
         CHECK_THAT(h.out, Contains("run"));
-        CHECK_THAT(h.out, Contains("Exit status: 0 success, 2 bad input"));
+        CHECK_THAT(h.out, Contains("Exit status: 0 success, 1 internal error, 2 bad input"));
+        CHECK_THAT(h.out, Contains("3 check failed"));
         const Run hs = run_tool("run --help", "cli-run-help");
         CHECK(hs.status == 0);
         CHECK_THAT(hs.out, Contains("--out"));
