@@ -51,6 +51,7 @@ umbra_test_binary(test_scenarios SOURCES
   scenarios/test_scenario.cpp
   scenarios/test_outputs.cpp
   scenarios/test_study.cpp
+  scenarios/test_summary.cpp
   LIBS umbra::scenarios)
 umbra_test_binary(test_tools SOURCES
   tools/test_cli.cpp

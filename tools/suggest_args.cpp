@@ -26,7 +26,12 @@ bool contains(const std::vector<std::string>& v, const std::string& s) {
 /// "unknown WHAT 'TYPED'[ for 'CONTEXT']; did you mean 'NEAR'?" — or the known names when none is near.
 std::string with_suggestion(const std::string& what, const std::string& typed, const std::string& context,
                             const std::vector<std::string>& known) {
-    std::string msg = "unknown " + what + " '" + typed + "'" + (context.empty() ? "" : " for '" + context + "'");
+    // A name too long to be a typo is shown shortened: the message stays one line.
+    const std::string shown = typed.size() <= scenarios::kMaxSuggestLength
+                                  ? typed
+                                  : typed.substr(0, scenarios::kMaxSuggestLength) + "... (" +
+                                        std::to_string(typed.size()) + " characters)";
+    std::string msg = "unknown " + what + " '" + shown + "'" + (context.empty() ? "" : " for '" + context + "'");
     const std::string near = scenarios::nearest_name(typed, known);
     if (!near.empty()) return msg + "; did you mean '" + near + "'?";
     msg += " (known:";

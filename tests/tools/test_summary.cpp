@@ -3,7 +3,6 @@
 // did-you-mean, progress on stderr.
 #include <catch2/catch.hpp>
 
-#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -131,12 +130,14 @@ TEST_CASE("a mistyped subcommand or option gets a suggestion and exit status 2",
     CHECK(far.status == 2);
     CHECK_THAT(far.err, Contains("unknown option '--decimate' for 'reconstruct'"));
     CHECK(far.err.find("did you mean") == std::string::npos);
-    // Bounded cost: a 100 kB name is not compared (no suggestion) and is refused at once.
-    const auto t0 = std::chrono::steady_clock::now();
+    // Bounded cost: a name longer than kMaxSuggestLength (suggest.hpp) is not compared, so a 100 kB one gets no
+    // suggestion (and no quadratic matrix).
     const auto big = run_tool("run x.toml --" + std::string(100000, 'q'), "dym-big");
     CHECK(big.status == 2);
+    CHECK_THAT(big.err, Contains("unknown option '--qqqq"));
+    CHECK_THAT(big.err, Contains("(100002 characters)"));
+    CHECK(big.err.size() < 1000);  // shortened: one line
     CHECK(big.err.find("did you mean") == std::string::npos);
-    CHECK(std::chrono::steady_clock::now() - t0 < std::chrono::seconds(20));
     // Values, short options and "--" are not names to check.
     const auto ok = run_tool("sky --geo 19.2:ASTRA --site 51.063,-3.116,60 --start 2012-10-31T00:00:00Z "
                              "--end 2012-10-31T01:00:00Z --step 3600 -q", "dym-ok");
