@@ -132,7 +132,7 @@ TEST_CASE("umbra run into a folder another live run holds is refused, naming its
     CHECK(slurp(out / ".umbra-lock") == holder + "\n");  // the holder's lock is left alone
 }
 
-TEST_CASE("umbra run: manifest.json names the run; leftovers of the previous run and stale temporaries go",
+TEST_CASE("umbra run: manifest.json names the run, leftovers of the previous run and stale temporaries go",
           "[tools][cli][output]") {
     const fs::path out = fresh_output_dir("manifest-out");
     const std::string cmd = "run " + small_taunton_scenario() + " --out " + out.string() + " --quiet";
@@ -207,7 +207,7 @@ TEST_CASE("umbra scene: manifest.json names every file it wrote, the Mitsuba mes
     }
 }
 
-TEST_CASE("command-line errors print error: and exit 2; --help and --version exit 0", "[tools][cli][errors]") {
+TEST_CASE("command-line errors print error: and exit 2, --help and --version exit 0", "[tools][cli][errors]") {
     SECTION("a missing required argument") {
         const Run r = run_tool("run --quiet", "cli-missing-arg");
         CHECK(r.status == 2);

@@ -64,7 +64,7 @@ TEST_CASE("umbra reconstruct: the prostate stack to closed manifolds, with a rep
     CHECK_THAT(ply, Contains("element face " + std::to_string(triangles)));
 }
 
-TEST_CASE("umbra reconstruct: one stack, OBJ, flat ends; a stack of the umbra text format", "[tools][reconstruct]") {
+TEST_CASE("umbra reconstruct: one stack, OBJ, flat ends, a stack of the umbra text format", "[tools][reconstruct]") {
     const fs::path dir = work_dir("options");
     auto r = run_tool("reconstruct " + kStack + " --stack Urethra --ends flat -q --out " + (dir / "u.obj").string(),
                       dir);

@@ -144,7 +144,7 @@ TEST_CASE("a mistyped subcommand or option gets a suggestion and exit status 2",
     CHECK(ok.status == 0);
 }
 
-TEST_CASE("progress goes to stderr in run and scene; stdout has only the result lines", "[tools][cli]") {
+TEST_CASE("progress goes to stderr in run and scene, stdout has only the result lines", "[tools][cli]") {
     for (const std::string command : {"run", "scene"}) {
         INFO(command);
         const fs::path out = fresh_output_dir("progress-" + command);
