@@ -17,7 +17,6 @@
 
 #include "umbra/base/vec.hpp"
 #include "umbra/modeling/certificate.hpp"
-#include "umbra/modeling/decimate.hpp"
 #include "umbra/scenarios/scenario.hpp"
 #include "umbra/scenarios/scene_build.hpp"
 
