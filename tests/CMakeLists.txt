@@ -53,12 +53,15 @@ umbra_test_binary(test_scenarios SOURCES
   scenarios/test_scenario.cpp
   scenarios/test_outputs.cpp
   scenarios/test_study.cpp
+  scenarios/test_summary.cpp
   LIBS umbra::scenarios)
 umbra_test_binary(test_tools SOURCES
   tools/test_cli.cpp
   tools/test_sky.cpp
   tools/test_reconstruct.cpp
   tools/test_scene.cpp
+  tools/test_summary.cpp
+  tools/test_readme.cpp
   LIBS umbra::scenarios)
 add_dependencies(test_tools umbra)
 
