@@ -2,6 +2,7 @@ add_library(umbra_scenarios
   src/scenario.cpp
   src/outputs.cpp
   src/png.cpp
+  src/gis_exports.cpp    # coverage.qml, coverage.kmz, paths.geojson
   src/internal/font.cpp
   src/internal/canvas.cpp
   src/scene_build.cpp

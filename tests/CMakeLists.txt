@@ -37,6 +37,7 @@ umbra_test_binary(test_modeling SOURCES
   modeling/test_mesh_checks.cpp
   modeling/test_decimate.cpp
   modeling/test_certificate.cpp
+  modeling/test_sionna_export.cpp
   modeling/test_broken.cpp
   modeling/test_slices.cpp
   modeling/test_slices_terrain.cpp
@@ -50,6 +51,7 @@ umbra_test_binary(test_raytrace SOURCES
 umbra_test_binary(test_scenarios SOURCES
   scenarios/test_scenario.cpp
   scenarios/test_outputs.cpp
+  scenarios/test_gis_outputs.cpp
   scenarios/test_study.cpp
   LIBS umbra::scenarios)
 umbra_test_binary(test_tools SOURCES

@@ -23,7 +23,7 @@ namespace {
 
 struct SceneArgs {
     std::string scenario, out;
-    bool decimate = false, no_decimate = false, quiet = false, clip = false;
+    bool decimate = false, no_decimate = false, quiet = false, clip = false, shape_per_building = false;
     double merge_grade = -1, max_vertical_error_m = -1;
 };
 
@@ -54,11 +54,20 @@ int scene_command(const SceneArgs& a) {
     const auto& mesh = built->joined.mesh;
     modeling::SceneMaterials materials;
     materials.by_kind = {sc.materials.terrain, sc.materials.walls, sc.materials.roofs};
+    // The Mitsuba export takes each triangle's own material (an [[objects]] screen of PEC stays metal).
+    for (const auto& m : built->ray_scene->materials()) materials.names.push_back(m.name);
+    for (std::uint32_t t = 0; t < mesh.triangle_count(); ++t)
+        materials.of_triangle.push_back(built->ray_scene->material_index_of(t));
+    modeling::MitsubaOptions mitsuba;
+    mitsuba.shape_per_building = a.shape_per_building;
+    for (const auto& b : built->joined.buildings) mitsuba.building_ids.push_back(b.id);
     const fs::path out(a.out);
     scenarios::write_scene_glb((out / "scene.glb").string(), mesh);
     modeling::write_scene_ply((out / "scene.ply").string(), mesh);
     modeling::write_scene_obj((out / "scene.obj").string(), mesh, materials);
-    const int plys = modeling::write_mitsuba_scene((out / "mitsuba").string(), mesh, materials);
+    const modeling::MitsubaExport exported =
+        modeling::write_mitsuba_scene((out / "mitsuba").string(), mesh, materials, mitsuba, sc.source.frequency_hz);
+    const std::size_t plys = exported.files.size() - 1;
     const std::string crs = geo::crs_name(built->grid.crs_wkt);
     modeling::write_scene_frame((out / "frame.json").string(), built->origin, crs, built->grid.crs_wkt,
                                 built->convergence_deg);
@@ -88,15 +97,8 @@ int scene_command(const SceneArgs& a) {
     j["certificate"] = nlohmann::ordered_json::parse(cert.to_json(2));
     umbra::write_text_atomically((out / "summary.json").string(), j.dump(2) + "\n");
     {
-        std::vector<std::string> written = {"scene.glb", "scene.ply", "scene.obj", "scene.mtl", "mitsuba/scene.xml"};
-        // write_mitsuba_scene writes one PLY per distinct material that has triangles.
-        std::vector<std::string> with_triangles;
-        for (auto k : mesh.kind) {
-            const std::string& n = materials.by_kind[std::size_t(k)];
-            if (std::find(with_triangles.begin(), with_triangles.end(), n) == with_triangles.end())
-                with_triangles.push_back(n);
-        }
-        for (const auto& n : with_triangles) written.push_back("mitsuba/meshes/" + n + ".ply");
+        std::vector<std::string> written = {"scene.glb", "scene.ply", "scene.obj", "scene.mtl"};
+        for (const auto& f : exported.files) written.push_back("mitsuba/" + f);
         written.push_back("frame.json");
         written.push_back("summary.json");
         folder.commit(written);  // manifest.json, last
@@ -126,6 +128,8 @@ void register_scene(CLI::App& app, Action& action) {
     cmd->add_option("--max-vertical-error", args->max_vertical_error_m, "[scene] max_vertical_error_m, metres")
         ->check(CLI::PositiveNumber);
     cmd->add_flag("--clip", args->clip, "clip footprints crossing the DEM border (overrides buildings.on_border)");
+    cmd->add_flag("--shape-per-building", args->shape_per_building,
+                  "Mitsuba/Sionna export: one shape per building, named building-<footprint id>");
     cmd->add_flag("--quiet,-q", args->quiet, "no progress on stdout");
     cmd->callback([args, &action] { action = [args] { return scene_command(*args); }; });
 }

@@ -32,8 +32,8 @@ const RasterBand& RasterGrid::band(const std::string& name) const {
     return *b;
 }
 
-void write_geotiff(const std::string& path, const RasterGrid& grid, const std::string& crs_wkt,
-                   const GeoTiffLayout& layout) {
+std::vector<std::string> write_geotiff(const std::string& path, const RasterGrid& grid, const std::string& crs_wkt,
+                                       const GeoTiffLayout& layout) {
     UMBRA_CHECK(grid.cols > 0 && grid.rows > 0, "raster grid is empty");
     UMBRA_CHECK(grid.spacing_m > 0 && std::isfinite(grid.spacing_m), "raster grid spacing must be positive");
     UMBRA_CHECK(!grid.bands.empty(), "raster grid has no band to write");
@@ -56,8 +56,16 @@ void write_geotiff(const std::string& path, const RasterGrid& grid, const std::s
     if (layout.float_predictor) options.SetNameValue("PREDICTOR", "3");
     if (layout.bigtiff_if_safer) options.SetNameValue("BIGTIFF", "IF_SAFER");
     if (layout.band_interleaved) options.SetNameValue("INTERLEAVE", "BAND");
-    if (layout.tiled_from_cells > 0 && grid.cols >= layout.tiled_from_cells && grid.rows >= layout.tiled_from_cells)
+    if (layout.tiled ||
+        (layout.tiled_from_cells > 0 && grid.cols >= layout.tiled_from_cells && grid.rows >= layout.tiled_from_cells)) {
         options.SetNameValue("TILED", "YES");
+        options.SetNameValue("BLOCKXSIZE", "256");
+        options.SetNameValue("BLOCKYSIZE", "256");
+    }
+    // Without it a file of three or more bands may be read as an RGB picture (TIFF 6.0 §PhotometricInterpretation).
+    options.SetNameValue("PHOTOMETRIC", "MINISBLACK");
+    bool categorical = false;
+    for (const RasterBand& b : grid.bands) categorical |= !b.categories.empty();
 
     std::string written;  // the temporary's name, to remove a side-car GDAL may leave beside it
     write_file_atomically(path, [&](const std::string& temp) {
@@ -70,6 +78,7 @@ void write_geotiff(const std::string& path, const RasterGrid& grid, const std::s
         ds->SetGeoTransform(gt);
         if (!crs_wkt.empty()) ds->SetSpatialRef(&srs);
         ds->SetMetadataItem("AREA_OR_POINT", "Area");
+        for (const auto& [key, value] : grid.metadata) ds->SetMetadataItem(key.c_str(), value.c_str());
         std::vector<float> buffer;
         bool ok = true;
         for (std::size_t b = 0; b < grid.bands.size() && ok; ++b) {
@@ -77,6 +86,12 @@ void write_geotiff(const std::string& path, const RasterGrid& grid, const std::s
             GDALRasterBand* band = ds->GetRasterBand(int(b) + 1);
             band->SetDescription(source.name.c_str());
             if (!source.unit.empty()) band->SetUnitType(source.unit.c_str());
+            band->SetColorInterpretation(b == 0 ? GCI_GrayIndex : GCI_Undefined);
+            if (!source.categories.empty()) {
+                CPLStringList names;
+                for (const std::string& n : source.categories) names.AddString(n.c_str());
+                band->SetCategoryNames(names.List());
+            }
             band->SetNoDataValue(geotiff_no_data);
             buffer = source.values;
             for (float& v : buffer)
@@ -87,7 +102,18 @@ void write_geotiff(const std::string& path, const RasterGrid& grid, const std::s
         GDALClose(ds);
         if (!ok || errors.failed()) throw InputError(path, "cannot write the GeoTIFF: " + errors.last_message());
     });
-    std::remove((written + ".aux.xml").c_str());
+    std::vector<std::string> files{path};
+    const std::string aux = written + ".aux.xml";
+    if (categorical) {
+        // The PAM side-car GDAL wrote beside the temporary holds the category names: it follows the file.
+        const std::string target = path + ".aux.xml";
+        if (std::rename(aux.c_str(), target.c_str()) != 0)
+            throw InputError(target, "cannot move GDAL's side-car with the category names into place");
+        files.push_back(target);
+    } else {
+        std::remove(aux.c_str());
+    }
+    return files;
 }
 
 }  // namespace umbra::geo

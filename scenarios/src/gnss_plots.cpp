@@ -11,6 +11,7 @@
 #include "internal/canvas.hpp"
 #include "internal/colormap.hpp"
 #include "internal/font.hpp"
+#include "internal/map_png.hpp"
 #include "umbra/base/constants.hpp"
 #include "umbra/base/error.hpp"
 
@@ -37,11 +38,13 @@ int draw_title(Canvas& c, const std::string& title, int y) {
     return y;
 }
 
-/// Distinct colours for series (Tableau 10).
+/// Distinct colours for series: Tableau 10, then its light variants (Tableau 20's), repeating after 20.
 Rgb series_colour(std::size_t i) {
-    static const Rgb p[10] = {{31, 119, 180}, {255, 127, 14}, {44, 160, 44},  {214, 39, 40},  {148, 103, 189},
-                              {140, 86, 75},  {227, 119, 194}, {127, 127, 127}, {188, 189, 34}, {23, 190, 207}};
-    return p[i % 10];
+    static const Rgb p[20] = {{31, 119, 180},  {255, 127, 14},  {44, 160, 44},   {214, 39, 40},   {148, 103, 189},
+                              {140, 86, 75},   {227, 119, 194}, {127, 127, 127}, {188, 189, 34},  {23, 190, 207},
+                              {174, 199, 232}, {255, 187, 120}, {152, 223, 138}, {255, 152, 150}, {197, 176, 213},
+                              {196, 156, 148}, {247, 182, 210}, {199, 199, 199}, {219, 219, 141}, {158, 218, 229}};
+    return p[i % 20];
 }
 
 double nice_step(double span, int target) {
@@ -147,49 +150,7 @@ void write_map_png(const std::string& path, const geo::RasterGrid& layer, const 
         throw InputError(path, buf);
     }
     UMBRA_CHECK(values.size() == layer.cell_count(), "layer size mismatch");
-    const int factor = std::max(1, 760 / std::max(layer.cols, layer.rows));
-    const int map_w = layer.cols * factor, map_h = layer.rows * factor;
-    Canvas c(std::max(map_w + 180, 500), 0);
-    const int title_h = [&] {
-        Canvas probe(c.width, 200);
-        return draw_title(probe, title, 10);
-    }();
-    c = Canvas(c.width, title_h + map_h + 70);
-    int y0 = draw_title(c, title, 10) + 10;
-    const int x0 = 20;
-    for (int r = 0; r < layer.rows; ++r)
-        for (int col = 0; col < layer.cols; ++col) {
-            const float v = values[std::size_t(r) * std::size_t(layer.cols) + std::size_t(col)];
-            Rgb colour = kNoData;
-            if (!std::isnan(v)) {
-                double t = (v - min) / (max - min);
-                colour = viridis(reverse ? 1.0 - t : t);
-            }
-            c.fill(x0 + col * factor, y0 + r * factor, factor, factor, colour);
-        }
-    // Colour bar with ticks in `unit`.
-    const int bx = x0 + map_w + 20, bw = 22, bh = std::min(map_h, 400);
-    for (int i = 0; i < bh; ++i) {
-        const double t = 1.0 - double(i) / (bh - 1);
-        c.fill(bx, y0 + i, bw, 1, viridis(reverse ? 1.0 - t : t));
-    }
-    const double step = nice_step(max - min, 5);
-    for (double v = std::ceil(min / step) * step; v <= max + step * 1e-9; v += step) {
-        const int ty = y0 + int(std::lround((1.0 - (v - min) / (max - min)) * (bh - 1)));
-        c.fill(bx + bw, ty, 5, 1, kInk);
-        draw_text(c, bx + bw + 8, ty - 7, tick(v, step), kInk);
-    }
-    draw_text(c, bx, y0 + bh + 8, unit, kInk);
-    // Scale bar: a round length near a quarter of the map width.
-    const double width_m = layer.cols * layer.spacing_m;
-    const double len_m = nice_step(width_m / 4, 1);
-    const int len_px = int(std::lround(len_m / layer.spacing_m * factor));
-    const int sy = y0 + map_h + 20;
-    c.fill(x0, sy, len_px, 4, kInk);
-    char buf[64];
-    std::snprintf(buf, sizeof buf, len_m >= 1000 ? "%.0f km" : "%.0f m", len_m >= 1000 ? len_m / 1000 : len_m);
-    draw_text(c, x0 + len_px + 10, sy - 5, buf, kInk);
-    encode_png(path, c);
+    internal::write_scalar_map(path, layer, values, title, unit, min, max, "", reverse);
 }
 
 void write_time_series_png(const std::string& path, const std::string& title, const std::string& x_label,
@@ -242,6 +203,15 @@ void write_time_series_png(const std::string& path, const std::string& title, co
                 const int ly = y + int(si) * kLine;
                 c.fill(left + pw + 12, ly + 6, 14, 6, colour);
                 draw_text(c, left + pw + 32, ly, s.name, kInk);
+            } else {
+                // Many series (a satellite each): a compact legend in columns of small text beside the panel.
+                constexpr int line = internal::kGlyphHeight + 3, col_w = 52;
+                const int rows = std::max(1, panel_h / line), col = int(si) / rows, row = int(si) % rows;
+                const int lx = left + pw + 8 + col * col_w, ly = y + row * line;
+                if (lx + col_w <= width) {
+                    c.fill(lx, ly + 2, 8, 6, colour);
+                    draw_text(c, lx + 11, ly, s.name, kInk, 1);
+                }
             }
         }
         y += panel_h + 40;

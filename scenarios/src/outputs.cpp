@@ -3,25 +3,118 @@
 
 #include <array>
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <sstream>
 
 #include <tiny_gltf.h>
 
 #include "umbra/base/error.hpp"
+#include "umbra/base/constants.hpp"
 #include "umbra/base/files.hpp"
+#include "umbra/base/version.hpp"
 
 namespace umbra::scenarios {
 
 // ---- coverage.tif ---------------------------------------------------------------------------------------------------
 
-void write_coverage_geotiff(const std::string& path, const geo::RasterGrid& grid, const std::string& crs_wkt) {
+const std::vector<std::string>& strongest_path_type_names() {
+    static const std::vector<std::string> names{"LOS", "R", "RR", "R3+", "D", "RD", "DR", "other"};
+    return names;
+}
+
+const std::vector<std::string>& path_category_names() {
+    static const std::vector<std::string> names{"LOS", "reflected only", "diffracted", "no path"};
+    return names;
+}
+
+void mark_no_path(geo::RasterGrid& grid) {
+    const geo::RasterBand* n_paths = grid.find_band("n_paths");
+    UMBRA_CHECK(n_paths != nullptr && grid.find_band("los") != nullptr, "coverage grid needs its n_paths and los bands");
+    const std::vector<float> paths = n_paths->values, los = grid.band("los").values;
+    const geo::RasterBand* nd = grid.find_band("n_diffracted");
+    const std::vector<float> diffracted = nd ? nd->values : std::vector<float>(grid.cell_count(), 0.0f);
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    for (geo::RasterBand& b : grid.bands) {
+        // Values of a received signal (dB, dBm, ns): nothing where the receiver has no path; the dB bands also where
+        // their kind of path is missing (the tracer's no_path_db, or a power that small).
+        const bool db = b.unit == "dB" || b.unit == "dBm";
+        if (!db && b.unit != "ns") continue;
+        for (std::size_t c = 0; c < b.values.size(); ++c)
+            if (!(paths[c] > 0) || (db && b.values[c] <= float(no_path_db))) b.values[c] = nan;
+    }
+    if (geo::RasterBand* s = const_cast<geo::RasterBand*>(grid.find_band("strongest_path_type")))
+        s->categories = strongest_path_type_names();
+    geo::RasterBand& cat = grid.add_band("path_category", "");
+    cat.categories = path_category_names();
+    for (std::size_t c = 0; c < cat.values.size(); ++c) {
+        if (!std::isfinite(paths[c])) continue;  // no receiver: NoData
+        cat.values[c] = float(los[c] > 0            ? PathCategory::los
+                              : !(paths[c] > 0)     ? PathCategory::no_path
+                              : diffracted[c] > 0   ? PathCategory::diffracted
+                                                    : PathCategory::reflected_only);
+    }
+}
+
+std::vector<std::pair<std::string, std::string>> coverage_metadata(const Scenario& sc) {
+    const auto& s = sc.source;
+    std::ostringstream source;
+    source.precision(10);
+    if (s.kind == SourceConfig::Kind::satellite)
+        source << "satellite (plane wave), azimuth " << s.azimuth_deg << " deg (true), elevation " << s.elevation_deg
+               << " deg";
+    else
+        source << "transmitter (point source) at (" << s.position.x << ", " << s.position.y << ") scene CRS, "
+               << s.height_above_ground_m << " m above the ground";
+    const auto num = [](double v) {
+        std::ostringstream o;
+        o.precision(12);
+        o << v;
+        return o.str();
+    };
+    return {{"UMBRA_SCENARIO", sc.name},
+            {"UMBRA_VERSION", umbra::version_string},
+            {"FREQUENCY_HZ", num(s.frequency_hz)},
+            {"SOURCE", source.str()},
+            {"POLARIZATION", polarization_name(s.polarization)},
+            {"RECEIVER_POLARIZATION", polarization_name(s.receiver_polarization.value_or(s.polarization))},
+            {"EIRP_DBM", num(s.eirp_dbm)},
+            {"RECEIVER_HEIGHT_M", num(sc.receivers.height_m)},
+            {"NO_PATH", "NoData in the dB, dBm and ns bands; band path_category tells no path (3) from no receiver "
+                        "(NoData)"}};
+}
+
+std::vector<std::string> write_coverage_geotiff(const std::string& path, const geo::RasterGrid& grid,
+                                                const std::string& crs_wkt) {
     geo::GeoTiffLayout layout;
     layout.float_predictor = true;   // LZW then compresses the floats well
     layout.band_interleaved = true;  // written and usually read one band at a time
     layout.bigtiff_if_safer = true;
     layout.tiled_from_cells = 512;
-    geo::write_geotiff(path, grid, crs_wkt, layout);
+    return geo::write_geotiff(path, grid, crs_wkt, layout);
+}
+
+std::vector<std::string> write_coverage_maps(const std::string& dir, const Scenario& sc, const geo::RasterGrid& grid,
+                                             const std::string& crs_wkt, const std::string& title) {
+    namespace fs = std::filesystem;
+    const fs::path out(dir);
+    std::vector<std::string> files = write_coverage_geotiff((out / "coverage.tif").string(), grid, crs_wkt);
+    const auto [lo, hi] = coverage_png_range(grid, sc.output);
+    write_coverage_png((out / "coverage.png").string(), grid, title, lo, hi);
+    files.push_back((out / "coverage.png").string());
+    write_coverage_qml((out / "coverage.qml").string(), lo, hi);
+    files.push_back((out / "coverage.qml").string());
+    const std::string name = sc.name.empty() ? std::string("umbra") : sc.name;
+    write_category_png((out / "coverage_category.png").string(), grid, grid.band("path_category").values,
+                       path_category_names(), path_category_colours(),
+                       name + " — what reaches each receiver: line of sight, reflections only, a diffracted path, "
+                              "nothing");
+    files.push_back((out / "coverage_category.png").string());
+    if (sc.output.kmz && !crs_wkt.empty()) {
+        write_coverage_kmz((out / "coverage.kmz").string(), grid, crs_wkt, lo, hi, name + " path gain");
+        files.push_back((out / "coverage.kmz").string());
+    }
+    return files;
 }
 
 // ---- scene.glb ------------------------------------------------------------------------------------------------------

@@ -269,13 +269,11 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
     const fs::path out(options.out_dir);
     RunResult rr;
     auto record = [&rr](const fs::path& p) { rr.outputs.push_back(p.string()); };
+    mark_no_path(receivers.coverage);  // "no path" is no value; band path_category (outputs.hpp)
+    receivers.coverage.metadata = coverage_metadata(sc);
     if (receivers.grid_receivers > 0) {
-        write_coverage_geotiff((out / "coverage.tif").string(), receivers.coverage, grid.crs_wkt);
-        record(out / "coverage.tif");
-        const bool auto_range = sc.output.png_auto_range;
-        write_coverage_png((out / "coverage.png").string(), receivers.coverage, png_title(sc),
-                           auto_range ? 0.0 : sc.output.png_min_db, auto_range ? 0.0 : sc.output.png_max_db);
-        record(out / "coverage.png");
+        for (const std::string& f : write_coverage_maps(out.string(), sc, receivers.coverage, grid.crs_wkt, png_title(sc)))
+            record(f);
         // Mechanism maps (bands reflection_* / diffraction_*): the coherent sum of the reflected (R, RR, …) or the
         // diffracted (D, RD, DR) paths alone, co- and cross-polar.
         const auto& extra = receivers.coverage.bands;
@@ -324,6 +322,11 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
         umbra::write_text_atomically((out / "paths.csv").string(), format_paths_csv(results, origin, scene));
         record(out / "paths.csv");
     }
+    if (sc.output.geojson.value_or(sc.output.paths.value_or(results.size() <= 10000))) {
+        umbra::write_text_atomically((out / "paths.geojson").string(),
+                                     format_paths_geojson(path_features(results, receivers.positions, source, origin), grid.crs_wkt));
+        record(out / "paths.geojson");
+    }
     if (sc.output.cir) {
         std::vector<std::size_t> which;
         for (std::size_t i = 0; i < receivers.names.size(); ++i)
@@ -360,9 +363,14 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
     stages.end();
 
     // Summary.
-    std::size_t los = 0, total_paths = 0;
-    double gain_sum = 0;
-    for (const auto& r : results) los += r.los, total_paths += r.paths.size(), gain_sum += r.path_gain_db;
+    std::size_t los = 0, total_paths = 0, without_path = 0;
+    double gain_sum = 0;  // over the receivers with a path: "no path" is no value
+    for (const auto& r : results) {
+        los += r.los, total_paths += r.paths.size();
+        if (r.paths.empty()) ++without_path;
+        else gain_sum += r.path_gain_db;
+    }
+    const std::size_t with_path = results.size() - without_path;
     rr.receivers = results.size();
     rr.los_fraction = results.empty() ? 0.0 : double(los) / double(results.size());
     rr.mesh_ok = report.ok();
@@ -449,7 +457,9 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
           {"spacing_m", sc.receivers.grid_spacing_m},
           {"los_fraction", rr.los_fraction},
           {"mean_paths", results.empty() ? 0.0 : double(total_paths) / double(results.size())},
-          {"mean_path_gain_db", results.empty() ? 0.0 : gain_sum / double(results.size())}}},
+          {"mean_path_gain_db", with_path ? json(gain_sum / double(with_path)) : json(nullptr)},
+          {"without_path", without_path},
+          {"without_path_fraction", results.empty() ? 0.0 : double(without_path) / double(results.size())}}},
         {"timings_s", stages.timings()},
         {"outputs", rr.outputs},
     };

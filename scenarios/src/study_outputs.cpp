@@ -79,23 +79,30 @@ void write_maps(const Scenario& sc, const BuiltScene& scene, const ReceiverSet& 
     const auto& rx_p95 = figures.p95_multipath_m;
     const auto& rx_cn0 = figures.mean_cn0_dbhz;
     geo::RasterGrid layers = rs.coverage.cells_only();
-    auto layer = [&](const char* name, const std::vector<double>& v) {
-        geo::RasterBand& band = layers.add_band(name, "");
+    auto layer = [&](const char* name, const char* unit, const std::vector<double>& v) {
+        geo::RasterBand& band = layers.add_band(name, unit);
         for (std::size_t i = 0; i < n_rx; ++i)
             if (rs.cell[i] >= 0) band.values[std::size_t(rs.cell[i])] = float(v[i]);
     };
-    layer("availability_pct", rx_avail);
-    layer("mean_los", rx_los);
-    layer("mean_nlos_only", rx_nlos);
-    layer("mean_blocked", rx_blocked);
-    layer("mean_pdop", rx_pdop);
-    layer("p95_multipath_m", rx_p95);
-    layer("mean_cn0_dbhz", rx_cn0);
+    layer("availability_pct", "%", rx_avail);
+    layer("mean_los", "satellites", rx_los);
+    layer("mean_nlos_only", "satellites", rx_nlos);
+    layer("mean_blocked", "satellites", rx_blocked);
+    layer("mean_pdop", "", rx_pdop);
+    layer("p95_multipath_m", "m", rx_p95);
+    layer("mean_cn0_dbhz", "dB-Hz", rx_cn0);
     const std::vector<float>& l_avail = layers.band("availability_pct").values;
     const std::vector<float>& l_los = layers.band("mean_los").values;
     const std::vector<float>& l_pdop = layers.band("mean_pdop").values;
     const std::vector<float>& l_p95 = layers.band("p95_multipath_m").values;
-    geo::write_geotiff((out / "gnss.tif").string(), layers, scene.grid.crs_wkt);
+    layers.metadata = {{"UMBRA_SCENARIO", sc.name}, {"UMBRA_VERSION", umbra::version_string},
+                       {"WINDOW_UTC", geo::format_iso8601(src.start) + " to " + geo::format_iso8601(src.end)},
+                       {"RECEIVER_HEIGHT_M", std::to_string(sc.receivers.height_m)},
+                       {"NO_VALUE", "NoData: no receiver, or (mean_pdop) never 4 LOS satellites, (mean_cn0_dbhz, "
+                                    "p95_multipath_m) never a received satellite"}};
+    geo::GeoTiffLayout tiles;
+    tiles.tiled = true;  // 256 × 256 tiles: GIS programs read a window without the whole file
+    geo::write_geotiff((out / "gnss.tif").string(), layers, scene.grid.crs_wkt, tiles);
     record(out / "gnss.tif");
     const std::string name = sc.name.empty() ? std::string("umbra") : sc.name;
     const std::string window = geo::format_iso8601(src.start) + " to " + geo::format_iso8601(src.end);

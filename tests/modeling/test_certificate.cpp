@@ -270,7 +270,7 @@ TEST_CASE("scene exporters: PLY, OBJ with materials, Mitsuba scene, frame", "[mo
     SceneMaterials mats;
     write_scene_ply((dir / "s.ply").string(), s.joined.mesh);
     write_scene_obj((dir / "s.obj").string(), s.joined.mesh, mats);
-    CHECK(write_mitsuba_scene((dir / "mi").string(), s.joined.mesh, mats) == 3);
+    CHECK(write_mitsuba_scene((dir / "mi").string(), s.joined.mesh, mats).shapes == 3);
     write_scene_frame((dir / "frame.json").string(), s.joined.mesh.origin, "EPSG:27700", "WKT", 0.5);
     auto slurp = [](const fs::path& p) {
         std::ifstream f(p, std::ios::binary);
@@ -289,7 +289,7 @@ TEST_CASE("scene exporters: PLY, OBJ with materials, Mitsuba scene, frame", "[mo
     const std::string xml = slurp(dir / "mi" / "scene.xml");
     for (const char* m : {"concrete", "brick", "medium_dry_ground"}) {
         CHECK_THAT(xml, Catch::Contains(std::string("id=\"mat-itu_") + m + "\""));
-        CHECK(fs::exists(dir / "mi" / "meshes" / (std::string(m) + ".ply")));
+        CHECK(fs::exists(dir / "mi" / "meshes" / ("mesh-" + std::string(m) + ".ply")));
     }
     CHECK_THAT(slurp(dir / "frame.json"), Catch::Contains("\"crs_name\": \"EPSG:27700\""));
     for (const auto& e : fs::recursive_directory_iterator(dir))  // every temporary file renamed or removed

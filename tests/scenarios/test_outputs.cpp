@@ -100,6 +100,15 @@ std::array<unsigned char, 3> rgb_at(GDALDataset* ds, int x, int y) {
     return p;
 }
 
+/// The x of the map's first column on row `y`: the pixel right of the map's grey frame (coordinate labels and
+/// ticks lie left of it).
+int map_left(GDALDataset* ds, int y) {
+    for (int x = 0; x < ds->GetRasterXSize(); ++x)
+        if (rgb_at(ds, x, y) == std::array<unsigned char, 3>{90, 90, 90}) return x + 1;
+    FAIL("no map frame on row " << y);
+    return -1;
+}
+
 }  // namespace
 
 TEST_CASE("write_text_atomically writes the contents and leaves no temp files", "[scenarios][outputs]") {
@@ -227,7 +236,9 @@ TEST_CASE("coverage.png is an RGB picture with the map scaled to about 800 px", 
     CHECK(ds->GetRasterYSize() > 400);
     CHECK(ds->GetRasterYSize() < 600);
     // The NoData hole is grey (R = G = B), the map elsewhere is coloured.
-    const int map_x = 16, map_y = 16 + 22 + 22 + 8;  // margin, one title line, the colour bar's unit line
+    const int map_y = 16 + 22 + 22 + 8;  // margin, one title line, the colour bar's unit line
+    const int map_x = map_left(ds, map_y + 5);
+    CHECK(map_x > 16);  // the northing labels are left of the map
     auto pixel = [&](int x, int y) { return rgb_at(ds, x, y); };
     const auto hole = pixel(map_x + 60 * 4 + 2, map_y + 50 * 4 + 2);
     CHECK(hole[0] == hole[1]);
@@ -274,7 +285,8 @@ TEST_CASE("mechanism band PNGs: coverage.png's layout, NoData grey, no-path whit
     CHECK(ds->GetRasterCount() == 3);
     CHECK(ds->GetRasterXSize() == cov->GetRasterXSize());   // same layout as coverage.png
     CHECK(ds->GetRasterYSize() == cov->GetRasterYSize());
-    const int map_x = 16, map_y = 16 + 22 + 22 + 8;
+    const int map_y = 16 + 22 + 22 + 8;
+    const int map_x = map_left(ds, map_y + 5);
     auto pixel = [&](int x, int y) { return rgb_at(ds, x, y); };
     const auto hole = pixel(map_x + 60 * 4 + 2, map_y + 50 * 4 + 2);
     CHECK(hole == std::array<unsigned char, 3>{190, 190, 190});
@@ -333,7 +345,7 @@ TEST_CASE("coverage.png of a 900 × 900 grid keeps one pixel per cell", "[scenar
     GDALDataset* ds = static_cast<GDALDataset*>(GDALOpen(path.c_str(), GA_ReadOnly));
     REQUIRE(ds);
     CHECK(ds->GetRasterXSize() > 900);
-    CHECK(ds->GetRasterXSize() < 1100);
+    CHECK(ds->GetRasterXSize() < 1200);  // the map, its northing labels, the colour bar
     CHECK(ds->GetRasterYSize() > 900);
     GDALClose(ds);
 }

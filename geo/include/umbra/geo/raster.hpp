@@ -3,6 +3,7 @@
 #pragma once
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace umbra::geo {
@@ -55,6 +56,9 @@ struct RasterBand {
     std::string name;            ///< band description in the GeoTIFF ("path_gain_db")
     std::string unit;            ///< GDAL unit type ("dB", "dBm", "ns"); "" for none (counts, flags, codes)
     std::vector<float> values;   ///< cols·rows values
+    /// Names of the integer codes 0, 1, … of a categorical band (GDAL category names, kept in the GeoTIFF's
+    /// `.aux.xml` side-car); empty for a band of measurements.
+    std::vector<std::string> categories = {};
 };
 
 /// A north-up grid of square cells carrying named bands: the one raster type for results. Cell (col, row) is
@@ -65,6 +69,9 @@ struct RasterGrid {
     double origin_x = 0, origin_y = 0;  ///< top-left corner of the top-left cell
     double spacing_m = 1;               ///< cell side, > 0
     std::vector<RasterBand> bands;      ///< written in this order (bands 1, 2, …)
+    /// Dataset metadata (GDAL's default domain: KEY=value), written in this order: what the grid is of (frequency,
+    /// source, software version …).
+    std::vector<std::pair<std::string, std::string>> metadata = {};
 
     std::size_t cell_count() const { return std::size_t(cols) * std::size_t(rows); }
     double cell_x(int col) const { return origin_x + (col + 0.5) * spacing_m; }
@@ -86,14 +93,19 @@ struct GeoTiffLayout {
     bool band_interleaved = false;  ///< INTERLEAVE=BAND (one band after the other); false: GDAL's PIXEL interleaving
     bool bigtiff_if_safer = false;  ///< BIGTIFF=IF_SAFER: BigTIFF when the file might exceed 4 GiB
     int tiled_from_cells = 0;       ///< 256×256 tiles when cols and rows are both ≥ this; 0: strips whatever the size
+    bool tiled = false;             ///< 256×256 tiles whatever the size (TILED=YES)
 };
 
 /// Writes `grid` as a Float32 GeoTIFF at `path`, atomically (umbra/base/files.hpp): one band per grid band, in order,
 /// each with its description, its unit type when it has one, and NoData = −9999 where the value is not finite; the
-/// geotransform of the cell corners, raster type pixel-is-area, and the CRS `crs_wkt` (none when empty).
+/// grid's metadata items; PHOTOMETRIC=MINISBLACK with band 1 grey and the others undefined (so that GIS programs do
+/// not read bands 1–3 as red, green, blue); the geotransform of the cell corners, raster type pixel-is-area, and the
+/// CRS `crs_wkt` (none when empty). The category names of categorical bands go into `PATH.aux.xml` (GDAL's PAM
+/// side-car, which GDAL and QGIS read with the file; GeoTIFF has no tag for them), written only when a band has them.
+/// Returns the files written (`path`, and the side-car when written).
 /// Throws InputError naming `path` for a WKT that cannot be parsed or a GDAL failure (the previous file stays);
 /// InternalError for a grid without cells, without bands, with a spacing ≤ 0 or a band of the wrong size.
-void write_geotiff(const std::string& path, const RasterGrid& grid, const std::string& crs_wkt,
+std::vector<std::string> write_geotiff(const std::string& path, const RasterGrid& grid, const std::string& crs_wkt,
                    const GeoTiffLayout& layout = {});
 
 /// The NoData value of write_geotiff's files.

@@ -154,6 +154,8 @@ struct OutputConfig {
     bool png_auto_range = true;           ///< png_range_db absent: the 2nd–98th percentile of the map
     std::optional<bool> paths;            ///< [output] paths: write paths.csv; default: when ≤ 10 000 receivers
     bool cir = false;                     ///< [output] cir: cir.csv (taps per receiver) and pdp.png
+    std::optional<bool> geojson;          ///< [output] geojson: paths.geojson; default: when paths.csv is written
+    bool kmz = true;                      ///< [output] kmz: coverage.kmz (when the scene has a CRS)
 };
 
 struct Scenario {
