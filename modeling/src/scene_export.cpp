@@ -164,7 +164,7 @@ MitsubaExport write_mitsuba_scene(const std::string& dir, const TriangleMesh& me
         << "<!-- umbra scene for Mitsuba 3 / Sionna RT (1.x and 2.x: sionna.rt.load_scene). Local frame: x east,\n"
         << "     y north, z up, metres, origin and CRS in frame.json. Materials: Sionna's ITU radio materials\n"
         << "     (ITU-R P.2040), mapped from umbra's (README, Sionna RT)";
-    if (frequency_hz > 0) xml << "; traced by umbra at " << std::setprecision(10) << frequency_hz << " Hz";
+    if (frequency_hz > 0) xml << "; the scenario's frequency: " << std::setprecision(10) << frequency_hz << " Hz";
     xml << ". -->\n<scene version=\"2.1.0\">\n";
     for (const auto& n : types)
         xml << "  <bsdf type=\"itu-radio-material\" id=\"mat-itu_" << n << "\">\n    <string name=\"type\" value=\"" << n

@@ -182,7 +182,7 @@ void compose_map(const std::string& path, const geo::RasterGrid& g, const std::s
     const int x_label_y = map_y + map_h + tick_len + label_gap;
     const int footer_y = std::max(map_y + body_h, x_label_y + kLineHeight) + 12;
     const int width = margin * 2 + content_w;
-    const int height = footer_y + 3 * kLineHeight + margin;
+    const int height = footer_y + 4 * kLineHeight + margin;
     Canvas canvas(width, height);
 
     for (std::size_t i = 0; i < title_lines.size(); ++i)
@@ -197,6 +197,7 @@ void compose_map(const std::string& path, const geo::RasterGrid& g, const std::s
     }
     for (const auto& [py, label] : y_ticks) {
         canvas.fill(map_x - 1 - tick_len, map_y + py, tick_len, 1, kInk);
+        if (py > map_h - glyph_h) continue;  // the label would meet the eastings' row
         const int ty = std::clamp(map_y + py - glyph_h / 2, map_y - glyph_h / 2, map_y + map_h - glyph_h / 2);
         draw_text(canvas, map_x - 1 - tick_len - label_gap - text_width(label), ty, label, kInk);
     }
@@ -221,13 +222,13 @@ void compose_map(const std::string& path, const geo::RasterGrid& g, const std::s
 
     // Note: grid size, the axes and the swatches.
     char note[200];
-    std::snprintf(note, sizeof note, "%g m cells, %d × %d; ticks: scene CRS easting, northing [m]", g.spacing_m,
+    std::snprintf(note, sizeof note, "%g m cells, %d × %d; ticks: scene CRS [m]", g.spacing_m,
                   g.cols, g.rows);
-    const int ny = footer_y + 2 * kLineHeight;
-    x = map_x + draw_text(canvas, map_x, ny, note, kNote) + 16;
+    int ny = footer_y + 2 * kLineHeight;
+    draw_text(canvas, map_x, ny, note, kNote);
+    ny += kLineHeight;
+    x = map_x;
     for (const Swatch& s : swatches) {
-        const int w = glyph_h + 6 + text_width(s.label) + 16;
-        if (x + w > width) break;
         canvas.fill(x, ny, glyph_h, glyph_h, s.colour);
         canvas.frame(x, ny, glyph_h, glyph_h, kFrame);
         x += glyph_h + 6 + draw_text(canvas, x + glyph_h + 6, ny, s.label, kNote) + 16;

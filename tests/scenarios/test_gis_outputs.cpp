@@ -309,3 +309,31 @@ TEST_CASE("paths.geojson: 3-D LineStrings in the scene CRS that OGR reads with t
     }
     GDALClose(ds);
 }
+
+TEST_CASE("write_geotiff tiled: 256 × 256 blocks whatever the size (gnss.tif's layout), units kept", "[scenarios][outputs][geotiff]") {
+    GDALAllRegister();
+    const fs::path dir = scratch("tiled");
+    umbra::geo::RasterGrid g;
+    g.cols = 300, g.rows = 40, g.spacing_m = 5, g.origin_x = 321000, g.origin_y = 130800;
+    g.add_band("availability_pct", "%").values.assign(g.cell_count(), 50.0f);
+    g.add_band("mean_cn0_dbhz", "dB-Hz").values.assign(g.cell_count(), 45.0f);
+    umbra::geo::GeoTiffLayout layout;
+    layout.tiled = true;
+    umbra::geo::write_geotiff((dir / "gnss.tif").string(), g, bng_wkt(), layout);
+    GDALDataset* ds = static_cast<GDALDataset*>(GDALOpen((dir / "gnss.tif").string().c_str(), GA_ReadOnly));
+    REQUIRE(ds);
+    int bx = 0, by = 0;
+    ds->GetRasterBand(1)->GetBlockSize(&bx, &by);
+    CHECK(bx == 256);
+    CHECK(by == 256);
+    CHECK(std::string(ds->GetRasterBand(1)->GetUnitType()) == "%");
+    CHECK(std::string(ds->GetRasterBand(2)->GetUnitType()) == "dB-Hz");
+    GDALClose(ds);
+    // Untiled (the default) is striped: blocks span the whole width.
+    umbra::geo::write_geotiff((dir / "striped.tif").string(), g, bng_wkt());
+    ds = static_cast<GDALDataset*>(GDALOpen((dir / "striped.tif").string().c_str(), GA_ReadOnly));
+    REQUIRE(ds);
+    ds->GetRasterBand(1)->GetBlockSize(&bx, &by);
+    CHECK(bx == 300);
+    GDALClose(ds);
+}
