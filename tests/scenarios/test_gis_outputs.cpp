@@ -70,6 +70,12 @@ umbra::geo::RasterGrid traced_grid() {
     return g;
 }
 
+umbra::geo::RasterGrid marked_grid() {
+    umbra::geo::RasterGrid g = traced_grid();
+    mark_no_path(g);
+    return g;
+}
+
 std::string slurp(const fs::path& p) {
     std::ifstream f(p, std::ios::binary);
     std::stringstream ss;
@@ -109,8 +115,7 @@ TEST_CASE("mark_no_path: no path is no value, path_category tells it from no rec
 TEST_CASE("coverage.tif: NoData, descriptions, units, metadata, category names, grey not RGB", "[scenarios][outputs][geotiff]") {
     GDALAllRegister();
     const fs::path dir = scratch("tif");
-    umbra::geo::RasterGrid g = traced_grid();
-    mark_no_path(g);
+    umbra::geo::RasterGrid g = marked_grid();
     Scenario sc;
     sc.name = "unit";
     sc.source.frequency_hz = 1575.42e6;
@@ -168,8 +173,7 @@ TEST_CASE("coverage.tif: NoData, descriptions, units, metadata, category names, 
 TEST_CASE("coverage.qml holds exactly coverage.png's colour scale", "[scenarios][outputs][qml]") {
     GDALAllRegister();
     const fs::path dir = scratch("qml");
-    umbra::geo::RasterGrid g = traced_grid();
-    mark_no_path(g);
+    umbra::geo::RasterGrid g = marked_grid();
     OutputConfig fixed;
     fixed.png_min_db = -160, fixed.png_max_db = -120, fixed.png_auto_range = false;
     for (const OutputConfig& output : {OutputConfig{}, fixed}) {
@@ -228,8 +232,7 @@ TEST_CASE("coverage.qml holds exactly coverage.png's colour scale", "[scenarios]
 TEST_CASE("coverage.kmz is a KML super-overlay in WGS84; coverage_category.png is drawn", "[scenarios][outputs][kmz]") {
     GDALAllRegister();
     const fs::path dir = scratch("kmz");
-    umbra::geo::RasterGrid g = traced_grid();
-    mark_no_path(g);
+    umbra::geo::RasterGrid g = marked_grid();
     write_coverage_kmz((dir / "coverage.kmz").string(), g, bng_wkt(), -150, -110, "unit path gain");
     const std::string kmz = slurp(dir / "coverage.kmz");
     REQUIRE(kmz.size() > 4);

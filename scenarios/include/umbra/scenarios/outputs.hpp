@@ -51,16 +51,19 @@ std::vector<std::string> write_coverage_geotiff(const std::string& path, const g
 std::vector<std::string> write_coverage_maps(const std::string& dir, const Scenario& scenario,
                                              const geo::RasterGrid& grid, const std::string& crs_wkt,
                                              const std::string& title);
-/// coverage.png: the grid's band "path_gain_db" mapped through a perceptual colour map (viridis), NoData grey, a
-/// colour bar labelled in dB (with a triangle at an end when values lie beyond it), a title line (UTF-8; ASCII plus
-/// ° — – − × · µ are drawn) and a scale bar. The map is scaled by an integer factor to about 800 px on its longer side.
-/// `min_db == max_db` picks the 2nd–98th percentile range, widened downwards to at least 20 dB.
+/// coverage.png: the grid's band "path_gain_db" mapped through a perceptual colour map (viridis), white where a
+/// receiver has no path (NaN with a finite `path_category`, or ≤ −300 dB), grey where there is no receiver, a colour
+/// bar labelled in dB (with a triangle at an end when values lie beyond it), a title line (UTF-8; ASCII plus
+/// ° — – − × · µ are drawn), coordinate ticks of the scene CRS, a grid-north arrow and a scale bar. The map is scaled
+/// by an integer factor to about 800 px on its longer side. `min_db == max_db` picks the 2nd–98th percentile of the
+/// receivers with a path, widened downwards to at least 20 dB.
 void write_coverage_png(const std::string& path, const geo::RasterGrid& grid, const std::string& title,
                         double min_db, double max_db);
 
 /// A coverage band as a PNG laid out as coverage.png: `values` (cols·rows; NaN where no receiver, grey; with a
-/// non-empty `no_path_label`, values ≤ −300 — the tracer's "no path of this kind" — are drawn white and named so
-/// in the legend, and left out of the automatic range), the colour bar labelled `unit`. `min_db == max_db`: the
+/// non-empty `no_path_label`, NaN where the grid's `path_category` has a receiver and values ≤ −300 — "no path of
+/// this kind" — are drawn white and named so in the legend, and left out of the automatic range), the colour bar
+/// labelled `unit`. `min_db == max_db`: the
 /// automatic range as for coverage.png.
 void write_band_png(const std::string& path, const geo::RasterGrid& grid, const std::vector<float>& values,
                     const std::string& title, const std::string& unit, double min_db, double max_db,
