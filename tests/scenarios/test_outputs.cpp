@@ -230,11 +230,12 @@ TEST_CASE("coverage.png is an RGB picture with the map scaled to about 800 px", 
     REQUIRE(ds);
     CHECK(std::string(ds->GetDriver()->GetDescription()) == "PNG");
     CHECK(ds->GetRasterCount() == 3);
-    // Map 800 px + margins + colour bar and labels; map height 400 + title, unit line and footer.
+    // Map 800 px + northing labels, margins, colour bar and labels; map height 400 + title, unit line, easting labels
+    // and the footer (scale bar and north arrow, note, swatches).
     CHECK(ds->GetRasterXSize() > 800);
     CHECK(ds->GetRasterXSize() < 1000);
     CHECK(ds->GetRasterYSize() > 400);
-    CHECK(ds->GetRasterYSize() < 600);
+    CHECK(ds->GetRasterYSize() < 650);
     // The NoData hole is grey (R = G = B), the map elsewhere is coloured.
     const int map_y = 16 + 22 + 22 + 8;  // margin, one title line, the colour bar's unit line
     const int map_x = map_left(ds, map_y + 5);
