@@ -340,3 +340,15 @@ TEST_CASE("write_geotiff tiled: 256 × 256 blocks whatever the size (gnss.tif's 
     CHECK(bx == 300);
     GDALClose(ds);
 }
+
+TEST_CASE("output.geojson and output.kmz: defaults, switched off, a wrong type is an error", "[scenarios][parser]") {
+    const std::string head = "version = 1\n[terrain]\ndem = \"data/dem.asc\"\n";
+    const std::string path = std::string(UMBRA_TEST_DATA_DIR) + "/scenarios/inline.toml";  // data/dem.asc is there
+    const Scenario defaults = parse_scenario_text(head, path);
+    CHECK_FALSE(defaults.output.geojson.has_value());  // as output.paths
+    CHECK(defaults.output.kmz);
+    const Scenario off = parse_scenario_text(head + "[output]\ngeojson = false\nkmz = false\n", path);
+    CHECK(off.output.geojson == std::optional<bool>(false));
+    CHECK_FALSE(off.output.kmz);
+    CHECK_THROWS_AS(parse_scenario_text(head + "[output]\nkmz = \"yes\"\n", path), umbra::InputError);
+}
