@@ -199,7 +199,11 @@ Json receivers_json(const SummaryReceivers& r) {
 Json coverage_json(const CoverageResults& c) {
     return {{"receivers", receivers_json(c.receivers)},
             {"coverage",
-             {{"los_fraction", c.los_fraction}, {"mean_paths", c.mean_paths}, {"mean_path_gain_db", c.mean_path_gain_db}}}};
+             {{"los_fraction", c.los_fraction},
+              {"mean_paths", c.mean_paths},
+              {"mean_path_gain_db", c.mean_path_gain_db ? Json(*c.mean_path_gain_db) : Json(nullptr)},
+              {"without_path", c.without_path},
+              {"without_path_fraction", c.without_path_fraction}}}};
 }
 
 Json study_json(const StudyAggregates& s) {

@@ -139,7 +139,11 @@ struct SummaryReceivers {
 /// "results" of `umbra run`: the receivers and the coverage figures over them.
 struct CoverageResults {
     SummaryReceivers receivers;
-    double los_fraction = 0, mean_paths = 0, mean_path_gain_db = 0;
+    double los_fraction = 0, mean_paths = 0;
+    /// Over the receivers with a path ("no path" is no value); absent (null) when none has one.
+    std::optional<double> mean_path_gain_db;
+    std::size_t without_path = 0;   ///< receivers with no path at all
+    double without_path_fraction = 0;
 };
 
 /// "results" of a GNSS study: the receivers, the constellation over the window, the aggregates, the work done.
