@@ -13,8 +13,40 @@ add_library(umbra_scenarios
   src/study.cpp
   src/study_outputs.cpp
   src/run.cpp
+  src/report_html.cpp    # report.html writer (template and three.js embedded below)
+  src/report_data.cpp    # report.html of a run / a study
 )
 add_library(umbra::scenarios ALIAS umbra_scenarios)
 target_include_directories(umbra_scenarios PUBLIC include PRIVATE src)
 target_link_libraries(umbra_scenarios PUBLIC umbra::modeling umbra::raytrace
   PRIVATE tomlplusplus::tomlplusplus GDAL::GDAL TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json umbra::warnings)
+
+# report.html's template, style sheet and script, and three.js with its orbit controls (Debian libjs-three), embedded
+# into a generated header at build time; a missing three.js gives a report without its 3-D view (the page says why).
+set(UMBRA_THREE_JS "/usr/share/javascript/three/build/three.min.js" CACHE FILEPATH "three.js (non-module build) for report.html")
+set(UMBRA_THREE_ORBIT_JS "/usr/share/javascript/three/examples/js/controls/OrbitControls.js" CACHE FILEPATH
+    "three.js OrbitControls (non-module build) for report.html")
+if(NOT EXISTS "${UMBRA_THREE_JS}" OR NOT EXISTS "${UMBRA_THREE_ORBIT_JS}")
+  message(WARNING "three.js not found (${UMBRA_THREE_JS}, ${UMBRA_THREE_ORBIT_JS}): report.html will have no 3-D view "
+                  "(install libjs-three)")
+endif()
+set(report_assets "${CMAKE_CURRENT_SOURCE_DIR}/report/template.html" "${CMAKE_CURRENT_SOURCE_DIR}/report/report.css"
+                  "${CMAKE_CURRENT_SOURCE_DIR}/report/report.js")
+set(report_three "")
+foreach(f "${UMBRA_THREE_JS}" "${UMBRA_THREE_ORBIT_JS}")
+  if(EXISTS "${f}")
+    list(APPEND report_three "${f}")
+  endif()
+endforeach()
+set(report_header "${CMAKE_CURRENT_BINARY_DIR}/generated/umbra_report_assets.hpp")
+add_custom_command(
+  OUTPUT "${report_header}"
+  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${report_header}
+          -DTEMPLATE=${CMAKE_CURRENT_SOURCE_DIR}/report/template.html -DCSS=${CMAKE_CURRENT_SOURCE_DIR}/report/report.css
+          -DJS=${CMAKE_CURRENT_SOURCE_DIR}/report/report.js -DTHREE_JS=${UMBRA_THREE_JS}
+          -DORBIT_JS=${UMBRA_THREE_ORBIT_JS} -P ${CMAKE_CURRENT_SOURCE_DIR}/report/embed.cmake
+  DEPENDS ${report_assets} ${report_three} "${CMAKE_CURRENT_SOURCE_DIR}/report/embed.cmake"
+  COMMENT "Embedding report.html assets"
+  VERBATIM)
+target_sources(umbra_scenarios PRIVATE "${report_header}")
+target_include_directories(umbra_scenarios PRIVATE "${CMAKE_CURRENT_BINARY_DIR}/generated")

@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "internal/progress.hpp"
+#include "internal/report_data.hpp"
 #include "internal/summary.hpp"
 #include "umbra/base/constants.hpp"
 #include "umbra/base/error.hpp"
@@ -467,6 +468,7 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
                                           {"triangles_after", d->triangles_after},
                                           {"kept_polygons", d->kept_polygons},
                                           {"measured_max_vertical_error_m", d->max_vertical_error_m}};
+    if (sc.output.report) internal::write_run_report(out, sc, *built, receivers, results, source, summary, rr);
     internal::write_summary_json(out, summary, rr);
     folder.commit(rr.outputs);  // manifest.json, last
     return rr;

@@ -44,7 +44,7 @@ const char* const kKeys[] = {
     "trace.reflections", "trace.max_reflection_distance_m", "trace.threads",
     "trace.max_reflection_order", "trace.diffraction", "trace.max_diffraction_distance_m", "trace.edge_min_turn_deg",
     "trace.min_face_area_m2",
-    "output.png_range_db", "output.paths", "output.cir",
+    "output.png_range_db", "output.paths", "output.cir", "output.report",
     "scene.decimate", "scene.merge_grade", "scene.max_vertical_error_m",
     "gnss.min_los_satellites", "gnss.chip_rate_hz", "gnss.correlator_spacing_chips", "gnss.noise_figure_db",
     "gnss.antenna_noise_temperature_k", "gnss.antenna_gain_dbi", "gnss.series_receivers",
@@ -788,6 +788,7 @@ void read_output(const TableReader& t, OutputConfig& c) {
     bool paths = false;
     if (t.has("paths")) t.boolean("paths", paths), c.paths = paths;
     t.boolean("cir", c.cir);
+    t.boolean("report", c.report);
     if (auto r = t.numbers("png_range_db", 2, closed(-500, 200), "an array of 2 numbers [min_db, max_db]")) {
         if (!((*r)[0] < (*r)[1]))
             t.ctx().fail(t.key_region("png_range_db"),

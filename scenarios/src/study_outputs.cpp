@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "internal/report_data.hpp"
 #include "internal/study_stages.hpp"
 #include "internal/summary.hpp"
 #include "umbra/base/error.hpp"
@@ -355,6 +356,7 @@ void write_study_summary(const StudyResults& study, const fs::path& out, const S
           {"evaluations_per_trace_s", trace_s > 0 ? double(evaluations) / trace_s : 0.0}}},
         {"timings_s", timings},
     };
+    if (sc.output.report) write_study_report(study, out, summary, rr);
     write_summary_json(out, summary, rr);
 }
 

@@ -162,6 +162,7 @@ struct OutputConfig {
     bool png_auto_range = true;           ///< png_range_db absent: the 2nd–98th percentile of the map
     std::optional<bool> paths;            ///< [output] paths: write paths.csv; default: when ≤ 10 000 receivers
     bool cir = false;                     ///< [output] cir: cir.csv (taps per receiver) and pdp.png
+    bool report = true;                   ///< [output] report: report.html (report_html.hpp)
 };
 
 struct Scenario {
