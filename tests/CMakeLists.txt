@@ -1,4 +1,5 @@
 include(Catch)
+find_package(ZLIB REQUIRED)  # decoding the report's screenshot (tools/test_report.cpp)
 
 # Data locations are passed in, never found relative to the working directory.
 set(UMBRA_TEST_DEFINITIONS
@@ -58,7 +59,8 @@ umbra_test_binary(test_tools SOURCES
   tools/test_sky.cpp
   tools/test_reconstruct.cpp
   tools/test_scene.cpp
-  LIBS umbra::scenarios)
+  tools/test_report.cpp
+  LIBS umbra::scenarios ZLIB::ZLIB nlohmann_json::nlohmann_json)
 add_dependencies(test_tools umbra)
 
 # Byte-identity of the end-to-end outputs (tests/golden/cases.txt) against tests/golden/manifest.txt.

@@ -367,6 +367,11 @@
     drawnPathCount: function (rx) { return drawn[rx] || 0; },
     status: status
   };
+  // The test hook's answers for every receiver shown, and where the 3-D canvas lies (CSS pixels), for a screenshot.
+  status.receivers = data.receivers.map(function (r) { return r.rx; });
+  status.hook_counts = status.receivers.map(function (rx) { return window.umbraReport.drawnPathCount(rx); });
+  var rect = document.getElementById('canvas3d').getBoundingClientRect();
+  status.canvas = [Math.round(rect.left), Math.round(rect.top), Math.round(rect.width), Math.round(rect.height)];
   status.ready = true;
   writeStatus();
   window.addEventListener('error', writeStatus);

@@ -42,7 +42,8 @@ std::vector<ReportImage> images_of(const std::vector<std::string>& outputs) {
     return images;
 }
 
-/// The 2nd–98th percentile of the finite values, at least `min_span` wide (the colour scale of a band).
+/// The 2nd–98th percentile of the finite values, widened downwards to at least `min_span` (as the PNG maps: the
+/// strong end, e.g. line of sight, stays at the top of the scale).
 std::pair<double, double> percentile_range(const std::vector<float>& values, double min_span) {
     std::vector<float> f;
     for (float v : values)
@@ -50,7 +51,7 @@ std::pair<double, double> percentile_range(const std::vector<float>& values, dou
     if (f.empty()) return {0.0, min_span};
     std::sort(f.begin(), f.end());
     const double lo = f[std::size_t(0.02 * double(f.size() - 1))], hi = f[std::size_t(0.98 * double(f.size() - 1))];
-    return {lo, std::max(hi, lo + min_span)};
+    return {std::min(lo, hi - min_span), hi};
 }
 
 /// Per display vertex: the receiver-grid value of the cell under it (terrain and roofs; walls and cells without a
@@ -86,7 +87,8 @@ ReportBand continuous_band(const ReportMesh& mesh, const geo::RasterGrid& grid, 
     for (float v : cells)
         if (std::isfinite(v) && v > float(no_path_db)) with_value.push_back(v);
     std::tie(b.lo, b.hi) = percentile_range(with_value, min_span);
-    b.note = "scale: 2nd–98th percentile of the receivers with a value";
+    b.note = "scale: 2nd–98th percentile of the receivers with a value, at least " + std::to_string(int(min_span)) +
+             " " + unit + " wide";
     return b;
 }
 
@@ -182,7 +184,7 @@ void write_run_report(const fs::path& out, const Scenario& sc, const BuiltScene&
     } else {
         d.notes = "Paths of the " + std::to_string(chosen.size()) + " named receivers.";
     }
-    const double stub_m = std::max(20.0, 0.3 * scene_diagonal(d.mesh));
+    const double stub_m = std::max(10.0, 0.1 * scene_diagonal(d.mesh));  // a satellite path's first leg, drawn
     for (const auto& [i, why] : chosen) {
         d.receivers.push_back({i, rs.names[i], why, rs.positions[i], results[i].path_gain_db, "dB path gain"});
         for (std::size_t k = 0; k < results[i].paths.size(); ++k) {

@@ -6,8 +6,9 @@
 // CASES: one case a line, "NAME: ARGS", where ARGS are umbra's arguments with {src} (the source root) and {out} (the
 // case's output folder) substituted; "> FILE" at the end captures stdout into {out}/FILE. '#' starts a comment.
 // Before hashing, text outputs have the source root and the output folder replaced by "{src}" and "{out}", and JSON
-// outputs are compared by value (parsed and dumped again, so layout and number spelling do not count) without the
-// fields that legitimately change from run to run (timings, throughput, the umbra version, the thread count).
+// outputs (and the summary.json embedded in report.html) are compared by value (parsed and dumped again, so layout
+// and number spelling do not count) without the fields that legitimately change from run to run (timings,
+// throughput, the umbra version, the thread count).
 // Exit status: 0 when every file matches (or --update wrote the manifest), 1 on any difference, 2 on usage errors.
 #include <algorithm>
 #include <cmath>
@@ -83,7 +84,8 @@ void strip(nlohmann::json& j, bool manifest) {
 }
 
 bool is_text(const fs::path& p) {
-    static const std::set<std::string> ext{".json", ".csv", ".txt", ".obj", ".xml", ".mtl", ".toml", ".vrt", ".gltf"};
+    static const std::set<std::string> ext{".json", ".csv", ".txt", ".obj", ".xml", ".mtl", ".toml", ".vrt", ".gltf",
+                                           ".html"};
     return ext.count(p.extension().string()) > 0;
 }
 
@@ -99,6 +101,20 @@ std::string normalized(const fs::path& file, const std::string& src, const std::
             data = j.dump(1);
         } catch (const std::exception&) {
             // not JSON after all: hashed as text
+        }
+    }
+    if (file.extension() == ".html") {
+        // report.html embeds summary.json in one script element: compared by value without its volatile fields.
+        const std::string open = "<script type=\"application/json\" id=\"umbra-summary\">";
+        const auto a = data.find(open), b = a == std::string::npos ? a : data.find("</script>", a);
+        if (b != std::string::npos) {
+            try {
+                auto j = nlohmann::json::parse(data.substr(a + open.size(), b - a - open.size()));
+                strip(j, false);
+                data.replace(a + open.size(), b - a - open.size(), j.dump(1));
+            } catch (const std::exception&) {
+                // not JSON: hashed as it is
+            }
         }
     }
     return data;
