@@ -17,7 +17,9 @@
 #include <string>
 #include <vector>
 
+#include "support/errors.hpp"
 #include "tools/cli_support.hpp"
+#include "umbra/scenarios/scenario.hpp"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -169,6 +171,17 @@ Image read_png(const std::string& bytes) {
 }
 
 }  // namespace
+
+TEST_CASE("output.report: true by default, a boolean", "[tools][report][parser]") {
+    const std::string dir = std::string(UMBRA_TEST_DATA_DIR) + "/scenarios";
+    const std::string head = "version = 1\n[terrain]\ndem = \"data/dem.asc\"\n";
+    using umbra::scenarios::parse_scenario_text;
+    CHECK(parse_scenario_text(head, dir + "/inline.toml").output.report);
+    CHECK_FALSE(parse_scenario_text(head + "[output]\nreport = false\n", dir + "/inline.toml").output.report);
+    const std::string e = umbra::test::error_of([&] { parse_scenario_text(head + "[output]\nreport = 1\n", dir + "/inline.toml"); });
+    CHECK(e.find("output.report") != std::string::npos);
+    CHECK(e.find(":5:") != std::string::npos);
+}
 
 TEST_CASE("umbra run writes report.html: listed, self-contained, embedding summary.json, deterministic",
           "[tools][report]") {
