@@ -297,8 +297,12 @@ TEST_CASE("A 24 h GPS study on the small Taunton scene", "[scenarios][gnss][stud
                      &rr);
     for (const char* f : {"gnss.tif", "availability.png", "mean_los.png", "mean_pdop.png", "multipath_p95.png",
                           "gnss_receivers.csv", "series_satellites.csv", "series_epochs.csv", "series_street.png",
-                          "sky_street.png", "summary.json"})
+                          "sky_street.png", "report.html", "summary.json"})
         CHECK(fs::exists(out / f));
+    // The report embeds the sky plot and the time series of the named receiver (report_html.hpp).
+    const std::string report = slurp(out / "report.html");
+    CHECK(report.find("\"file\":\"sky_street.png\",\"group\":\"plots\"") != std::string::npos);
+    CHECK(report.find("\"file\":\"series_street.png\",\"group\":\"plots\"") != std::string::npos);
     CHECK(rr.mesh_ok);
     CHECK(rr.los_fraction > 0.8);
 

@@ -19,6 +19,7 @@
 
 #include "support/errors.hpp"
 #include "tools/cli_support.hpp"
+#include "umbra/scenarios/report_html.hpp"
 #include "umbra/scenarios/scenario.hpp"
 
 namespace fs = std::filesystem;
@@ -171,6 +172,52 @@ Image read_png(const std::string& bytes) {
 }
 
 }  // namespace
+
+TEST_CASE("the display mesh keeps a small mesh and coarsens a large one within the budget", "[tools][report][mesh]") {
+    // A 300 × 300 quad terrain (180 000 triangles) on a 1 m grid, z = a slope, and one wall triangle.
+    umbra::TriangleMesh m;
+    const int n = 300;
+    for (int j = 0; j <= n; ++j)
+        for (int i = 0; i <= n; ++i) m.vertices.push_back({double(i), double(j), 0.1 * i});
+    auto at = [&](int i, int j) { return std::uint32_t(j * (n + 1) + i); };
+    for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+            m.triangles.push_back({at(i, j), at(i + 1, j), at(i + 1, j + 1)});
+            m.triangles.push_back({at(i, j), at(i + 1, j + 1), at(i, j + 1)});
+        }
+    m.kind.assign(m.triangles.size(), umbra::SurfaceKind::terrain);
+    const auto w = std::uint32_t(m.vertices.size());
+    m.vertices.push_back({10, 10, 0}), m.vertices.push_back({20, 10, 0}), m.vertices.push_back({10, 10, 8});
+    m.triangles.push_back({w, w + 1, w + 2});
+    m.kind.push_back(umbra::SurfaceKind::wall);
+    m.building.assign(m.triangles.size(), -1);
+
+    const auto same = umbra::scenarios::make_display_mesh(m, 200000);
+    CHECK(same.kinds.size() == m.triangles.size());
+    CHECK(same.cluster_m == 0);
+    CHECK(same.positions.size() == 3 * m.vertices.size());
+
+    const auto coarse = umbra::scenarios::make_display_mesh(m, 20000);
+    CHECK(coarse.kinds.size() <= 20000);
+    CHECK(coarse.kinds.size() > 20000 / 4);  // grown by 25 % a step: not coarser than needed
+    CHECK(coarse.source_triangles == m.triangles.size());
+    CHECK(coarse.cluster_m > 1);
+    CHECK(std::count(coarse.kinds.begin(), coarse.kinds.end(), std::uint8_t(umbra::SurfaceKind::wall)) == 1);
+    // The coarse terrain spans the same ground and its vertices lie on the slope z = 0.1·x.
+    float xmin = 1e9f, xmax = -1e9f, worst = 0;
+    for (std::size_t v = 0; v < coarse.positions.size() / 3; ++v) {
+        const float x = coarse.positions[3 * v], z = coarse.positions[3 * v + 2];
+        xmin = std::min(xmin, x), xmax = std::max(xmax, x);
+        if (!(z == 0 || z == 8)) worst = std::max(worst, std::abs(z - 0.1f * x));
+    }
+    CHECK(xmin < 0.1 * n * 0.1);
+    CHECK(xmax > 0.9 * n);
+    CHECK(worst < 1e-3);
+    // Deterministic.
+    const auto again = umbra::scenarios::make_display_mesh(m, 20000);
+    CHECK(again.positions == coarse.positions);
+    CHECK(again.indices == coarse.indices);
+}
 
 TEST_CASE("output.report: true by default, a boolean", "[tools][report][parser]") {
     const std::string dir = std::string(UMBRA_TEST_DATA_DIR) + "/scenarios";
