@@ -260,7 +260,7 @@ TEST_CASE("umbra run writes report.html: listed, self-contained, embedding summa
     CHECK(without_summary(page) == without_summary(slurp(again / "report.html")));
 }
 
-TEST_CASE("report.html without named receivers shows the strongest and weakest; output.report = false writes none",
+TEST_CASE("report.html without named receivers shows the strongest and weakest, output.report = false writes none",
           "[tools][report]") {
     const fs::path dir = fresh_output_dir("report-nopoints");
     REQUIRE(run_tool("run " + small_scenario_without_points(dir / "in", "paths = true\n").string() + " --out " +
