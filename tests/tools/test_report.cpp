@@ -333,6 +333,8 @@ TEST_CASE("report.html in headless Chromium: no error, a scene on the canvas, ev
     REQUIRE(h > 100);
     REQUIRE(x0 + w <= im.width);
     REQUIRE(y0 + h <= im.height);
+    // An unrendered WebGL canvas reads black: the renderer's clear colour (#dfe6ea) proves a frame was drawn, and the
+    // pixels of other colours that the scene covers a good part of it.
     std::set<std::uint32_t> colours;
     std::size_t not_background = 0, red = 0;
     for (int y = y0; y < y0 + h; ++y)
@@ -343,7 +345,9 @@ TEST_CASE("report.html in headless Chromium: no error, a scene on the canvas, ev
             red += c[0] > 180 && c[1] < 40 && c[2] < 40;  // the transmitter and the LOS path (#e41a1c, #d50000)
         }
     INFO("canvas " << w << "x" << h << ": " << colours.size() << " colours, " << not_background << " not background");
+    const std::size_t area = std::size_t(w) * std::size_t(h);
     CHECK(colours.size() > 200);
-    CHECK(not_background > std::size_t(w) * std::size_t(h) / 5);
+    CHECK(area - not_background > area / 10);
+    CHECK(not_background > area / 5);
     CHECK(red > 20);
 }
