@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "internal/progress.hpp"
+#include "internal/report_data.hpp"
 #include "umbra/base/constants.hpp"
 #include "umbra/base/error.hpp"
 #include "umbra/base/files.hpp"
@@ -365,6 +366,10 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
     coverage.without_path = without_path;
     coverage.without_path_fraction = results.empty() ? 0.0 : double(without_path) / double(results.size());
     summary.coverage = coverage;
+    if (sc.output.report) {
+        internal::write_run_report(out, sc, *built, receivers, results, source, summary, rr);
+        summary.outputs = relative_outputs(options.out_dir, rr.outputs);
+    }
     rr.outputs.push_back(write_summary(options.out_dir, summary));
     folder.commit(rr.outputs);  // manifest.json, last
     return rr;

@@ -9,6 +9,7 @@
 #include <limits>
 #include <map>
 
+#include "internal/report_data.hpp"
 #include "internal/study_stages.hpp"
 #include "umbra/base/error.hpp"
 #include "umbra/base/files.hpp"
@@ -312,6 +313,10 @@ void write_study_summary(const StudyResults& study, const fs::path& out, const S
     agg.evaluations_per_s = total_s > 0 ? double(tally.evaluations) / total_s : 0.0;
     agg.evaluations_per_trace_s = tally.trace_s > 0 ? double(tally.evaluations) / tally.trace_s : 0.0;
     summary.study = agg;
+    if (sc.output.report) {
+        write_study_report(study, out, summary, rr);
+        summary.outputs = relative_outputs(out.string(), rr.outputs);
+    }
     rr.outputs.push_back(write_summary(out.string(), summary));
 }
 

@@ -164,6 +164,7 @@ struct OutputConfig {
     bool cir = false;                     ///< [output] cir: cir.csv (taps per receiver) and pdp.png
     std::optional<bool> geojson;          ///< [output] geojson: paths.geojson; default: when paths.csv is written
     bool kmz = true;                      ///< [output] kmz: coverage.kmz (when the scene has a CRS)
+    bool report = true;                   ///< [output] report: report.html (report_html.hpp)
 };
 
 struct Scenario {
