@@ -100,13 +100,9 @@ void register_scene(CLI::App& app, Action& action) {
     cmd->add_option("--max-vertical-error", args->max_vertical_error_m, "[scene] max_vertical_error_m, metres")
         ->check(CLI::PositiveNumber);
     cmd->add_flag("--clip", args->clip, "clip footprints crossing the DEM border (overrides buildings.on_border)");
-<<<<<<< HEAD
-    cmd->add_flag("--quiet,-q", args->quiet, "no progress on stderr");
-=======
     cmd->add_flag("--shape-per-building", args->shape_per_building,
                   "Mitsuba/Sionna export: one shape per building, named building-<footprint id>");
-    cmd->add_flag("--quiet,-q", args->quiet, "no progress on stdout");
->>>>>>> h-maps
+    cmd->add_flag("--quiet,-q", args->quiet, "no progress on stderr");
     cmd->callback([args, &action] { action = [args] { return scene_command(*args); }; });
 }
 

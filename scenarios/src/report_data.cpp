@@ -8,6 +8,8 @@
 #include <limits>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
 #include "umbra/base/constants.hpp"
 #include "umbra/base/error.hpp"
 #include "umbra/scenarios/report_html.hpp"

@@ -13,6 +13,7 @@
 #include "internal/study_stages.hpp"
 #include "umbra/base/error.hpp"
 #include "umbra/base/files.hpp"
+#include "umbra/base/version.hpp"
 #include "umbra/geo/crs.hpp"
 #include "umbra/geo/ephemeris.hpp"
 #include "umbra/scenarios/gnss_plots.hpp"
