@@ -18,6 +18,7 @@ add_library(umbra_modeling
   src/slices/reconstruct.cpp
   src/contour_terrain.cpp
   src/decimate.cpp
+  src/surface_error.cpp
   src/certificate.cpp
   src/scene_export.cpp
 )

@@ -16,6 +16,7 @@
 
 #include "internal/json_text.hpp"
 #include "internal/locate.hpp"
+#include "internal/surface_error.hpp"
 #include "umbra/base/geometry2d.hpp"
 #include "umbra/base/geometry3d.hpp"
 #include "umbra/base/parallel.hpp"
@@ -246,6 +247,12 @@ VerticalErrorStats vertical_error_at_nodes(const TriangleMesh& scene, const geo:
         }
     const std::size_t n = s.nodes - s.uncovered;
     if (n) s.mean_m = sum / double(n), s.rms_m = std::sqrt(sum2 / double(n));
+    if (reference) {
+        const internal::SurfaceError e = internal::surface_vertical_error(scene, *reference, 0);
+        s.surface_checked = true;
+        s.surface_max_m = e.max_m;
+        s.surface_uncovered = e.uncovered;
+    }
     return s;
 }
 
@@ -640,8 +647,10 @@ std::size_t count_self_intersections_impl(const TriangleMesh& m, std::vector<std
 bool SceneCertificate::ok(double max_vertical_error_m) const {
     bool good = mesh.ok() && bounded && self_intersections == 0 && faces_under_buildings == 0;
     if (vertical) {
-        good = good && vertical->uncovered == 0;
+        good = good && vertical->uncovered == 0 && vertical->surface_uncovered == 0;
         if (max_vertical_error_m > 0) good = good && vertical->max_m <= max_vertical_error_m * (1 + 1e-9);
+        if (max_vertical_error_m > 0 && vertical->surface_checked)
+            good = good && vertical->surface_max_m <= max_vertical_error_m * (1 + 1e-9);
     }
     return good;
 }
@@ -675,6 +684,10 @@ std::string SceneCertificate::to_json(int indent) const {
                                  {"max", vertical->max_m},
                                  {"rms", vertical->rms_m},
                                  {"mean", vertical->mean_m}};
+    if (vertical && vertical->surface_checked) {
+        j["vertical_error_m"]["surface_max"] = vertical->surface_max_m;
+        j["vertical_error_m"]["surface_uncovered"] = vertical->surface_uncovered;
+    }
     if (hausdorff)
         j["hausdorff_m"] = {{"scene_to_source", hausdorff->a_to_b_m},
                             {"source_to_scene", hausdorff->b_to_a_m},

@@ -27,6 +27,7 @@
 #include "internal/cdt.hpp"
 #include "internal/decimate_refine.hpp"
 #include "internal/locate.hpp"
+#include "internal/surface_error.hpp"
 #include "umbra/base/error.hpp"
 #include "umbra/base/geometry2d.hpp"
 #include "umbra/base/geometry3d.hpp"
@@ -167,6 +168,64 @@ std::size_t farthest_beyond(const std::vector<Vec3>& V, const std::vector<std::u
     return worst > tol ? at : 0;
 }
 
+// A polygon may touch itself at a pinch vertex of the source: two copies of one vertex at one position (facet_grid
+// splits such a vertex per fan, so the source is a 2-manifold there). A CDT merges coincident points, so every corner
+// there comes back with one copy's id, which would weld the fans again (a non-manifold vertex). Each corner is given
+// back the copy whose ring wedge holds it: at a ring occurrence of the position, the polygon's inside is the angle
+// from the outgoing ring edge counter-clockwise to the incoming one (region on the left of every ring edge), and a
+// triangle's corner lies in exactly one such wedge (the corner's bisector is tested). (u, w): the projection the
+// polygon was triangulated in, u × w along its outward normal.
+void split_pinched_corners(const std::vector<Vec3>& V, const std::vector<std::vector<std::uint32_t>>& rings,
+                           const Vec3& u, const Vec3& w, std::vector<std::array<std::uint32_t, 3>>& tris) {
+    struct Occurrence {
+        Vec3 p;
+        std::uint32_t id, prev, next;
+    };
+    std::vector<Occurrence> occ;
+    for (const auto& r : rings)
+        for (std::size_t i = 0; i < r.size(); ++i)
+            occ.push_back({V[r[i]], r[i], r[(i + r.size() - 1) % r.size()], r[(i + 1) % r.size()]});
+    auto before = [](const Vec3& a, const Vec3& b) {
+        return a.x < b.x || (a.x == b.x && (a.y < b.y || (a.y == b.y && a.z < b.z)));
+    };
+    std::sort(occ.begin(), occ.end(), [&](const Occurrence& a, const Occurrence& b) {
+        return before(a.p, b.p) || (!before(b.p, a.p) && a.id < b.id);
+    });
+    auto proj = [&](const Vec3& p) { return Vec2{dot(p, u), dot(p, w)}; };
+    auto sub = [](const Vec2& a, const Vec2& b) { return Vec2{a.x - b.x, a.y - b.y}; };
+    auto angle = [](const Vec2& d) { return std::atan2(d.y, d.x); };
+    auto ccw_from = [](double from, double to) {  // counter-clockwise turn from `from` to `to`, in [0, 2π)
+        double a = std::fmod(to - from, 2 * umbra::pi);
+        return a < 0 ? a + 2 * umbra::pi : a;
+    };
+    for (std::size_t g0 = 0; g0 < occ.size();) {
+        std::size_t g1 = g0 + 1;
+        while (g1 < occ.size() && !before(occ[g0].p, occ[g1].p) && !before(occ[g1].p, occ[g0].p)) ++g1;
+        if (occ[g1 - 1].id != occ[g0].id) {  // distinct copies at one position
+            const Vec2 P = proj(occ[g0].p);
+            for (auto& t : tris)
+                for (int k = 0; k < 3; ++k) {
+                    bool copy = false;
+                    for (std::size_t i = g0; i < g1; ++i) copy = copy || occ[i].id == t[k];
+                    if (!copy) continue;
+                    const Vec2 q = sub(proj(V[t[(k + 1) % 3]]), P), r = sub(proj(V[t[(k + 2) % 3]]), P);
+                    const double lq = std::hypot(q.x, q.y), lr = std::hypot(r.x, r.y);
+                    if (!(lq > 0 && lr > 0)) continue;
+                    const double bisector = angle(Vec2{q.x / lq + r.x / lr, q.y / lq + r.y / lr});
+                    for (std::size_t i = g0; i < g1; ++i) {
+                        const double out = angle(sub(proj(V[occ[i].next]), P)), in = angle(sub(proj(V[occ[i].prev]), P));
+                        const double span = ccw_from(out, in);
+                        if (span > 0 && ccw_from(out, bisector) < span) {
+                            t[k] = occ[i].id;
+                            break;
+                        }
+                    }
+                }
+        }
+        g0 = g1;
+    }
+}
+
 class Decimator {
 public:
     Decimator(const TriangleMesh& mesh, const DecimateOptions& o) : M(mesh), opt(o) {}
@@ -175,8 +234,10 @@ public:
         DecimateResult res;
         res.triangles_before = M.triangles.size();
         m_has_dem = dem != nullptr;
+        m_raw = std::make_unique<internal::TerrainLocator>(M);
         if (dem) {
             m_nodes = std::make_unique<internal::TerrainNodes>(M, *dem);
+            m_nodes->raw = m_raw.get();
             m_cell_m = std::max(dem->cell_dx, dem->cell_dy);
         }
         build_twins();
@@ -195,6 +256,8 @@ public:
             // fail (raw rings first, then source triangles), so one defect does not cost a whole terrain tile.
             std::vector<std::uint32_t> offenders;
             bool again = check_nodes(nodes, res, last, offenders);
+            // The surface bound (between the nodes too), measured exactly, with or without a DEM.
+            if (!again) again = check_surface(res, last, offenders);
             if (!again && !last) {
                 // Chains simplified independently may cut through a neighbouring polygon: crossing triangles are
                 // escalated like clusters out of bound (raw rings, then kept; the source mesh has no crossing).
@@ -248,6 +311,7 @@ private:
     // With a DEM, terrain polygons are refined (decimate_refine.cpp): their clusters grow by angle only, since the
     // bound does not depend on the cluster being planar, and it is met by inserting grid nodes.
     std::unique_ptr<internal::TerrainNodes> m_nodes;
+    std::unique_ptr<internal::TerrainLocator> m_raw;  // the source terrain's triangles
     double m_cell_m = 1;
     bool refined(SurfaceKind kind) const { return m_nodes && kind == SurfaceKind::terrain; }
     // The plane tolerance a cluster of this kind grows with (infinite: angle only).
@@ -520,9 +584,9 @@ private:
     // Split rule for a chain between two refined terrain polygons (or one and the border). The chain is a staircase
     // of grid edges, so the plain 3-D rule at 3/4 of the bound would keep nearly every step. Here a segment may
     // replace the span when every vertex of the span is within xy_tol of it in plan and within
-    // the bound of its height there (the refinement inserts what the polygons then need), and every grid node lying
-    // exactly on the segment is within the bound: such a node is on an edge both polygons share, where neither may
-    // insert it. Otherwise the span is split at the vertex of largest deviation (in units of those tolerances).
+    // the bound of its height there (the refinement inserts what the polygons then need), and the source terrain is
+    // within the bound all along the segment (the surface bound on an edge both polygons share, where neither may
+    // insert a point). Otherwise the span is split at the vertex of largest deviation (in units of those tolerances).
     std::size_t terrain_split(const std::vector<std::uint32_t>& verts, std::size_t a, std::size_t b,
                               double xy_tol) const {
         const Vec3 &A = M.vertices[verts[a]], &B = M.vertices[verts[b]];
@@ -538,40 +602,10 @@ private:
             const double dev = std::max(plan / xy_tol, vertical / bound);
             if (dev > worst) worst = dev, at = k;
         }
-        if (worst > 1 || !nodes_on_segment_within(A, B)) return at;
+        // The segment is an edge both polygons keep: the source terrain must be within the bound along it (at every
+        // source edge it crosses and source vertex it passes, grid nodes on it included).
+        if (worst > 1 || !(internal::segment_vertical_error(*m_raw, A, B, bound).err <= bound)) return at;
         return 0;
-    }
-
-    // True when every grid node (with a source terrain vertex) lying on segment A–B in plan is within the bound of
-    // the segment's height there.
-    bool nodes_on_segment_within(const Vec3& A, const Vec3& B) const {
-        const internal::TerrainNodes& N = *m_nodes;
-        const double bound = opt.max_vertical_error_m, eps = 1e-7;
-        const double dx = B.x - A.x, dy = B.y - A.y;
-        auto check = [&](int c, int r, double t) {
-            const std::uint32_t v = N.vertex[N.grid->index(c, r)];
-            return v == none || std::abs(A.z + t * (B.z - A.z) - M.vertices[v].z) <= bound;
-        };
-        // Walk the segment along its major axis (columns when it runs more east–west, rows otherwise), one node
-        // line at a time, and take the nodes of the minor axis within eps of the segment on that line.
-        const bool along_x = std::abs(dx) >= std::abs(dy);
-        if (along_x && dx == 0) return true;  // a point
-        auto nodes_in = [&](bool cols, double lo, double hi, int& i0, int& i1) {
-            if (cols) N.cols_in(lo, hi, i0, i1);
-            else N.rows_in(lo, hi, i0, i1);
-        };
-        const double a0 = along_x ? A.x : A.y, b0 = along_x ? B.x : B.y, d0 = along_x ? dx : dy;
-        const double a1 = along_x ? A.y : A.x, d1 = along_x ? dy : dx;
-        int i0, i1;
-        nodes_in(along_x, std::min(a0, b0), std::max(a0, b0), i0, i1);
-        for (int i = i0; i <= i1; ++i) {
-            const double t = ((along_x ? N.x(i) : N.y(i)) - a0) / d0, m = a1 + t * d1;
-            int j0, j1;
-            nodes_in(!along_x, m - eps, m + eps, j0, j1);
-            for (int j = j0; j <= j1; ++j)
-                if (!(along_x ? check(i, j, t) : check(j, i, t))) return false;
-        }
-        return true;
     }
 
     // Refined terrain clusters stay within tiles of refine_tile_cells() × refine_tile_cells() grid cells, fixed by the
@@ -700,6 +734,7 @@ private:
         // pinch exactly n + 2h − 2 of them.
         if (std::abs(tri_area - ring_area) > 1e-9 * ring_area + 1e-12) return false;
         if (!(cdt.merged_points || C.out.size() == pts.size() + 2 * (rings.size() - 1) - 2)) return false;
+        split_pinched_corners(M.vertices, rings, u, w, C.out);
         C.steiner = 0;
         C.pending = refined(C.kind);
         // A pinched polygon (a ring vertex twice) is fine for the refinement: its CDT merges the repeated vertex too.
@@ -725,6 +760,7 @@ private:
             ok[i] = internal::refine_terrain_polygon(M.vertices, C.ring_ids, *m_nodes, opt.max_vertical_error_m, C.out,
                                                      stats);
             C.steiner = stats.inserted - stats.removed;
+            if (ok[i]) split_pinched_corners(M.vertices, C.ring_ids, Vec3{1, 0, 0}, Vec3{0, 1, 0}, C.out);
         });
         std::vector<std::uint32_t> failed;
         for (std::size_t i = 0; i < todo.size(); ++i) {
@@ -773,7 +809,7 @@ private:
     };
 
     std::vector<Node> dem_nodes(const geo::ElevationGrid& g) const {
-        internal::TerrainLocator loc(M);
+        const internal::TerrainLocator& loc = *m_raw;
         std::vector<std::vector<Node>> per_row(std::size_t(g.rows));
         parallel_for(per_row.size(), 16, opt.threads, [&](std::size_t r0, std::size_t r1) {
             for (std::size_t r = r0; r < r1; ++r)
@@ -825,6 +861,33 @@ private:
         Cluster& C = clusters[id];
         if (!C.raw) make_raw(id);
         else if (!C.kept) C.kept = true, C.dirty = true;
+    }
+
+    // The surface bound: every point of the source terrain within the bound of the decimated terrain over it
+    // (internal/surface_error.hpp: exact, at the vertices of the overlay). Returns true when it fails somewhere; the
+    // clusters of the decimated triangles out of bound, and of the source triangles at a source vertex left
+    // uncovered, are added to `offenders`.
+    bool check_surface(DecimateResult& res, bool final_pass, std::vector<std::uint32_t>& offenders) {
+        std::vector<double> per_triangle;
+        const internal::SurfaceError e = internal::surface_vertical_error(res.mesh, M, opt.threads, &per_triangle);
+        res.surface_max_vertical_error_m = e.max_m;
+        res.surface_uncovered = e.uncovered;
+        const double bound = opt.max_vertical_error_m * (1 + 1e-9) + 1e-9;
+        bool violated = e.uncovered > 0;
+        for (std::size_t t = 0; t < per_triangle.size(); ++t)
+            if (per_triangle[t] > bound) {
+                violated = true;
+                if (!final_pass) offenders.push_back(out_cluster[t]);
+            }
+        if (!e.uncovered_vertices.empty() && !final_pass) {
+            std::vector<std::uint32_t> of_vertex(M.vertices.size(), none);
+            for (std::size_t t = 0; t < M.triangles.size(); ++t)
+                if (M.kind[t] == SurfaceKind::terrain)
+                    for (auto v : M.triangles[t]) of_vertex[v] = cluster[t];
+            for (auto v : e.uncovered_vertices)
+                if (of_vertex[v] != none) offenders.push_back(of_vertex[v]);
+        }
+        return violated;
     }
 
     // Returns true when some node was out of bound (its clusters are added to `offenders`).

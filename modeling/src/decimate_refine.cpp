@@ -16,6 +16,7 @@
 // Greedy insertion then runs again for any triangle left out of bound (a vertex put back can get a different
 // Delaunay star where nodes are cocircular), so the bound holds at every node on exit.
 #include "internal/decimate_refine.hpp"
+#include "internal/surface_error.hpp"
 
 #include <CGAL/Constrained_Delaunay_triangulation_2.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
@@ -66,15 +67,21 @@ using Cdt = CGAL::Constrained_Delaunay_triangulation_2<K, Tds, CGAL::Exact_predi
 using VH = Cdt::Vertex_handle;
 using FH = Cdt::Face_handle;
 
+// The worst point of a triangle: a grid node inside (edge −1), or where its edge `edge` (opposite its vertex `edge`)
+// crosses the source edge (ra, rb).
 struct Worst {
     double err = -1;
     std::uint32_t node = 0;
+    int edge = -1;
+    std::uint32_t ra = ~0u, rb = ~0u;
 };
 
 struct Entry {
     double err;
     std::uint32_t node;
     VH v[3];
+    int edge;
+    std::uint32_t ra, rb;
     // Largest error first; ties by node index, so the order does not depend on addresses.
     bool operator<(const Entry& o) const { return err < o.err || (err == o.err && node > o.node); }
 };
@@ -93,6 +100,17 @@ public:
         // a second pass would give only 1.6 % fewer (259.0k) for another full pass over the inserted vertices.
         removal_pass(stats);
         if (!insert_all(stats)) return false;
+        // A last sweep over every triangle, whatever the bookkeeping above marked: a constraint inserted for a source
+        // edge may flip faces away from it, which only a full scan sees.
+        for (int sweep = 0;; ++sweep) {
+            bool clean = true;
+            for (auto f = cdt.finite_faces_begin(); f != cdt.finite_faces_end(); ++f) {
+                if (f->info().in == -1) return false;  // a face left unclassified: never expected
+                if (f->info().in == 1 && push(f) > bound) clean = false;
+            }
+            if (clean) break;
+            if (sweep >= 16 || !insert_all(stats)) return false;
+        }
         out.clear();
         for (auto f = cdt.finite_faces_begin(); f != cdt.finite_faces_end(); ++f)
             if (f->info().in == 1)
@@ -192,6 +210,16 @@ private:
                 }
             }
         }
+        // The surface bound between the nodes: along each edge, where it crosses source edges (inside the triangle
+        // the difference is linear between the nodes and these crossings).
+        if (N.raw)
+            for (int i = 0; i < 3; ++i) {
+                const SegmentError s = segment_vertical_error(*N.raw, *P[(i + 1) % 3], *P[(i + 2) % 3], stop_above);
+                if (s.err > w.err) {
+                    w.err = s.err, w.edge = i, w.ra = s.a, w.rb = s.b;
+                    if (s.err > stop_above) return w;
+                }
+            }
         return w;
     }
 
@@ -199,7 +227,8 @@ private:
     double push(FH f) {
         const Worst w = scan(f);
         f->info().ok = !(w.err > bound);
-        if (w.err > bound) heap.push(Entry{w.err, w.node, {f->vertex(0), f->vertex(1), f->vertex(2)}});
+        if (w.err > bound)
+            heap.push(Entry{w.err, w.node, {f->vertex(0), f->vertex(1), f->vertex(2)}, w.edge, w.ra, w.rb});
         return w.err;
     }
 
@@ -229,6 +258,10 @@ private:
             heap.pop();
             FH f;
             if (!cdt.is_face(e.v[0], e.v[1], e.v[2], f)) continue;  // stale: the face was split since
+            if (e.edge >= 0) {
+                if (!fix_crossing(f, e, stats)) return false;
+                continue;
+            }
             const std::uint32_t v = N.vertex[e.node];
             Cdt::Locate_type lt;
             int li;
@@ -242,6 +275,69 @@ private:
         return true;
     }
 
+    // A triangle edge crosses source edge (ra, rb) out of bound: insert the end of that source edge of larger
+    // vertical error that is inside the polygon and not yet a vertex; when both ends are vertices, make the source
+    // edge a constraint (its points are then exact, and no edge crosses it again). Each step adds a vertex or a
+    // constraint, so the refinement ends. False when neither is possible (the crossing is on a ring edge, an end
+    // lies outside the polygon or on its ring, or the constraint would cross a ring edge).
+    bool fix_crossing(FH f, const Entry& e, RefineStats& stats) {
+        if (cdt.is_constrained(Cdt::Edge(f, f->index(e.v[e.edge]))) || e.ra == ~0u) return false;
+        const std::uint32_t cand[2] = {e.ra, e.rb};
+        VH present[2];
+        int best = -1;
+        double best_err = -1;
+        FH best_face;
+        for (int k = 0; k < 2; ++k) {
+            Cdt::Locate_type lt;
+            int li;
+            FH at = cdt.locate(point_of(cand[k]), lt, li, f);
+            if (lt == Cdt::VERTEX) {
+                present[k] = at->vertex(li);
+                continue;
+            }
+            if (lt != Cdt::FACE && lt != Cdt::EDGE) continue;
+            if (cdt.is_infinite(at) || at->info().in != 1) continue;
+            if (lt == Cdt::EDGE && cdt.is_constrained(Cdt::Edge(at, li))) continue;
+            const Vec3 &a = V[at->vertex(0)->info().id], &b = V[at->vertex(1)->info().id],
+                       &c = V[at->vertex(2)->info().id], &p = V[cand[k]];
+            const double det = (b.x - a.x) * (c.y - a.y) - (c.x - a.x) * (b.y - a.y);
+            const double l1 = ((p.x - a.x) * (c.y - a.y) - (c.x - a.x) * (p.y - a.y)) / det;
+            const double l2 = ((b.x - a.x) * (p.y - a.y) - (p.x - a.x) * (b.y - a.y)) / det;
+            const double err = std::abs(a.z + l1 * (b.z - a.z) + l2 * (c.z - a.z) - p.z);
+            if (err > best_err) best_err = err, best = k, best_face = at;
+        }
+        if (best >= 0) {
+            VH vh = insert_node(cand[best], best_face);
+            steiner.push_back(vh);
+            ++stats.inserted;
+            push_star(vh);
+            return true;
+        }
+        if (present[0] == VH() || present[1] == VH() || cdt.is_edge(present[0], present[1])) return false;
+        const auto vertices = cdt.number_of_vertices();
+        cdt.insert_constraint(present[0], present[1]);
+        if (cdt.number_of_vertices() != vertices) return false;  // it crossed a ring edge
+        // The faces CGAL made along the constraint (info −1), all inside: classified and scanned.
+        std::vector<FH> stack;
+        for (VH vh : present) {
+            Cdt::Face_circulator fc = cdt.incident_faces(vh), done = fc;
+            do {
+                if (!cdt.is_infinite(fc) && fc->info().in == -1) fc->info().in = 1, stack.push_back(fc);
+            } while (++fc != done);
+        }
+        while (!stack.empty()) {
+            FH g = stack.back();
+            stack.pop_back();
+            push(g);
+            for (int i = 0; i < 3; ++i) {
+                FH n = g->neighbor(i);
+                if (!cdt.is_infinite(n) && n->info().in == -1) n->info().in = 1, stack.push_back(n);
+            }
+        }
+        for (VH vh : present) push_star(vh);
+        return true;
+    }
+
     void removal_pass(RefineStats& stats) {
         std::vector<VH> around, after;
         std::vector<FH> fresh;
@@ -250,6 +346,7 @@ private:
         for (std::size_t i = 0; i < count; ++i) {
             VH vh = steiner[i];
             if (vh == VH()) continue;
+            if (cdt.are_there_incident_constraints(vh)) continue;  // an end of a source edge made a constraint
             around.clear();
             const std::uint32_t id = vh->info().id;
             // Whatever triangulates the hole interpolates the neighbours' heights, so a vertex more than the bound

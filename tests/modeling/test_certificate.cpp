@@ -237,6 +237,13 @@ TEST_CASE("ray leak: segments from below the ground to above a roof always cross
     DecimateOptions opt;
     opt.max_vertical_error_m = 0.3;
     const DecimateResult d = decimate(s.joined.mesh, opt, &s.grid);
+    // The decimated scene passes the certificate, the surface bound included.
+    const SceneCertificate cert = certify_scene(d.mesh, s.joined.buildings, &s.grid, &s.joined.mesh, 1e-2);
+    CHECK(cert.ok(0.3));
+    REQUIRE(cert.vertical);
+    CHECK(cert.vertical->surface_checked);
+    CHECK(cert.vertical->surface_max_m <= 0.3 * (1 + 1e-9));
+    CHECK(cert.mesh.euler_characteristic == check_mesh(s.joined.mesh).euler_characteristic);
     std::mt19937 rng(17);
     std::uniform_real_distribution<double> jitter(-0.3, 0.3), u01(0, 1);
     for (const TriangleMesh* m : {&s.joined.mesh, &d.mesh}) {

@@ -11,6 +11,8 @@
 
 namespace umbra::modeling::internal {
 
+class TerrainLocator;
+
 /// The DEM nodes at which the source terrain has a vertex: the nodes the bound is about, and the only Steiner points
 /// the refinement may insert (so the decimated vertices stay a subset of the input's).
 struct TerrainNodes {
@@ -18,6 +20,9 @@ struct TerrainNodes {
     Vec3 origin;                         ///< the mesh's origin (local = CRS − origin)
     std::vector<std::uint32_t> vertex;   ///< per grid node: a source terrain vertex there, or ~0u
     std::vector<double> height;          ///< per grid node: that vertex's height, NaN without one
+    /// The source terrain's triangles (set by the caller): the surface bound is checked along every edge of the
+    /// refined triangulation against them (raw edges crossed), besides at the nodes inside.
+    const TerrainLocator* raw = nullptr;
 
     /// Maps every terrain vertex of `mesh` that sits on a node of `grid` (to 1e-6 m).
     TerrainNodes(const TriangleMesh& mesh, const geo::ElevationGrid& grid);
@@ -42,12 +47,15 @@ struct RefineStats {
 };
 
 /// Triangulates one terrain polygon (rings of source vertex ids: outer CCW seen from above, holes CW; the caller has
-/// checked that its plain CDT tiles it) and refines it: the grid node of largest vertical error inside a triangle is
-/// inserted (Garland & Heckbert 1995 greedy insertion, restricted to the polygon) until every node inside is within
-/// `bound_m`; then a vertex-removal pass drops inserted vertices whose removal keeps every node of their star within
-/// the bound. Triangles are source vertex ids, counter-clockwise seen from above. Returns false when a node out of
-/// bound lies on a ring edge (inserting it there would split an edge the neighbouring polygon shares): the caller
-/// then takes the rings unsimplified.
+/// checked that its plain CDT tiles it) and refines it until the source terrain is within `bound_m` of it vertically
+/// everywhere (a surface bound): the worst point of a triangle (the grid node of largest vertical error inside, or the
+/// worst crossing of one of its edges with a source edge) is fixed by inserting a grid node (Garland & Heckbert 1995
+/// greedy insertion, restricted to the polygon: the node itself, or the end of the crossed source edge of larger
+/// error), or, when both ends of that source edge are vertices already, by making the source edge a constraint;
+/// then a vertex-removal pass drops inserted vertices whose removal keeps their star within the bound, and a last
+/// sweep checks every triangle. Triangles are source vertex ids, counter-clockwise seen from above. Returns false
+/// when the bound fails on a ring edge or a node out of bound lies on one (inserting it there would split an edge
+/// the neighbouring polygon shares): the caller then takes the rings unsimplified.
 bool refine_terrain_polygon(const std::vector<Vec3>& vertices, const std::vector<std::vector<std::uint32_t>>& rings,
                             const TerrainNodes& nodes, double bound_m,
                             std::vector<std::array<std::uint32_t, 3>>& triangles, RefineStats& stats);

@@ -79,6 +79,28 @@ public:
         return false;
     }
 
+    /// Calls f(triangle) for every triangle listed in a bucket that segment (ax, ay)–(bx, by) passes through (each
+    /// bucket column the segment spans, the rows its y-range covers there, widened by 1e-6 m): every triangle the
+    /// segment meets is among them, some more than once.
+    template <class F>
+    void for_each_on_segment(double ax, double ay, double bx, double by, F&& f) const {
+        if (m_items.empty()) return;
+        if (ax > bx) std::swap(ax, bx), std::swap(ay, by);
+        const int i0 = cx(ax - 1e-6), i1 = cx(bx + 1e-6);
+        for (int i = i0; i <= i1; ++i) {
+            // The segment's y-range within the column [x0 + i·cell, x0 + (i + 1)·cell].
+            const double xa = std::max(ax, m_x0 + i * m_cell), xb = std::min(bx, m_x0 + (i + 1) * m_cell);
+            auto y_at = [&](double x) { return bx > ax ? ay + (by - ay) * std::clamp((x - ax) / (bx - ax), 0.0, 1.0) : ay; };
+            const double ya = i0 == i1 ? ay : y_at(xa), yb = i0 == i1 ? by : y_at(xb);
+            const int j0 = cy(std::min(ya, yb) - 1e-6), j1 = cy(std::max(ya, yb) + 1e-6);
+            for (int j = j0; j <= j1; ++j) {
+                const std::size_t c = std::size_t(j) * m_nx + i;
+                for (std::uint32_t k = m_start[c]; k < m_start[c + 1]; ++k) f(m_items[k]);
+            }
+        }
+    }
+    const TriangleMesh& mesh() const { return m_mesh; }
+
 private:
     int cx(double x) const { return std::clamp(int(std::floor((x - m_x0) / m_cell)), 0, m_nx - 1); }
     int cy(double y) const { return std::clamp(int(std::floor((y - m_y0) / m_cell)), 0, m_ny - 1); }

@@ -18,10 +18,17 @@ struct VerticalErrorStats {
     std::size_t nodes = 0;      ///< nodes checked (valid, with terrain over them in the reference scene)
     std::size_t uncovered = 0;  ///< of those, nodes with no terrain over them in the scene (a hole: never expected)
     double max_m = 0, rms_m = 0, mean_m = 0;
+    /// With a reference: the surface bound, the largest vertical distance from a point of the reference's terrain
+    /// to the scene's terrain over it, exact (measured at every vertex of the overlay of the two triangulations:
+    /// reference vertices, scene vertices, crossings of their edges; the difference is linear in between).
+    bool surface_checked = false;
+    double surface_max_m = 0;
+    std::size_t surface_uncovered = 0;  ///< reference terrain vertices with no scene terrain over them
 };
 
 /// Errors at every valid DEM node that `reference` (the undecimated scene: nullptr = `scene` itself) has terrain
-/// over (nodes under buildings and in voids are skipped). Piecewise-linear surface height vs node height.
+/// over (nodes under buildings and in voids are skipped). Piecewise-linear surface height vs node height. With a
+/// reference, also the surface bound (scene terrain vs reference terrain everywhere, not only at the nodes).
 VerticalErrorStats vertical_error_at_nodes(const TriangleMesh& scene, const geo::ElevationGrid& dem,
                                            const TriangleMesh* reference = nullptr);
 
@@ -66,7 +73,8 @@ struct SceneCertificate {
     std::optional<HausdorffStats> hausdorff;     ///< scene (a) vs source surface (b) (when given)
     std::vector<std::string> problems;
     /// Manifold, consistently oriented, no T-junction, no degenerate triangle, no crossing, nothing under a building,
-    /// no terrain hole over a DEM node, and (when `max_vertical_error_m` > 0) vertical error within it.
+    /// no terrain hole over a DEM node, and (when `max_vertical_error_m` > 0) vertical error within it, at the nodes
+    /// and, where a reference was given, over the whole surface.
     bool ok(double max_vertical_error_m = 0) const;
     /// A JSON object (keys as the fields, snake_case), indented by `indent` spaces after each newline.
     std::string to_json(int indent = 2) const;

@@ -14,13 +14,16 @@ struct DecimateOptions {
     /// cluster's best plane is at most merge_grade × 45° (0: only faces with the same normal merge). Walls and roofs
     /// merge only within one plane (1 mm, 0.01°), so building outlines are kept exactly.
     double merge_grade = 1.0;
-    /// Bound on the vertical distance, at every grid node, between the decimated terrain and the source DEM, metres
-    /// (> 0). With a DEM, terrain clusters grow by angle alone (within tiles of 256 cells, fragments of < 32 faces
-    /// absorbed) and each terrain polygon is refined by greedy insertion of its own grid nodes, then thinned by vertex
-    /// removal, until every node inside it is within the bound. Without a DEM, faces join a cluster only while all its
-    /// vertices stay within 1/2 of the bound of the cluster's plane (then the bound holds by construction) and no
-    /// point is inserted. Either way the result is measured at every node (with a DEM), and a cluster out of bound is
-    /// redone without boundary simplification, then kept as its source triangles, until every node is within it.
+    /// Bound on the vertical distance between the decimated terrain and the source (faceted) terrain, metres (> 0):
+    /// a surface bound, every point of the source terrain within it of the decimated terrain over it (not only the
+    /// grid nodes). With a DEM, terrain clusters grow by angle alone (within tiles of 256 cells, fragments of < 32
+    /// faces absorbed) and each terrain polygon is refined by greedy insertion of its own grid nodes (and source edges
+    /// made constraints where both ends are in), then thinned by vertex removal, until the bound holds at the nodes
+    /// inside it and along every edge (where it crosses source edges). Without a DEM, faces join a cluster only while
+    /// all its vertices stay within 1/2 of the bound of the cluster's plane and no point is inserted. Either way the
+    /// result is measured exactly (every vertex of the overlay of both triangulations, and every node with a DEM),
+    /// and a cluster out of bound is redone without boundary simplification, then kept as its source triangles,
+    /// until the bound holds everywhere. Walls and roofs are kept exact (merged only within one plane).
     double max_vertical_error_m = 0.5;
     /// Worker threads (≥ 0; 0: every core, or the enclosing umbra::parallel_for's workers when called inside one).
     /// The result is the same whatever the count: each task writes only its own polygons / node range and results
@@ -40,6 +43,10 @@ struct DecimateResult {
     std::size_t steiner_points = 0;          ///< grid nodes inserted into terrain polygons by the refinement (kept ones)
     double max_vertical_error_m = 0;         ///< measured at the grid nodes (when a DEM was given), metres
     std::size_t nodes_checked = 0;
+    /// The surface bound measured: the largest vertical distance from a point of the source terrain to the decimated
+    /// terrain over it (exact: at every vertex of the overlay of the two triangulations), metres.
+    double surface_max_vertical_error_m = 0;
+    std::size_t surface_uncovered = 0;       ///< source terrain vertices with no decimated terrain over them (0)
 };
 
 /// Decimates `mesh` (thesis Algorithm 6: region growing with a least-squares/PCA best plane per cluster; Algorithm 7:
