@@ -30,4 +30,5 @@ target_compile_definitions(umbra_bench_slices PRIVATE
 #   build/bench/umbra_bench_scene [--quick | --full]
 add_executable(umbra_bench_scene scene.cpp)
 target_link_libraries(umbra_bench_scene PRIVATE umbra::modeling umbra::warnings)
-target_compile_definitions(umbra_bench_scene PRIVATE UMBRA_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/scenarios")
+target_compile_definitions(umbra_bench_scene PRIVATE UMBRA_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/scenarios"
+  UMBRA_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data/shared")

@@ -7,6 +7,8 @@
 //   build/bench/umbra_bench_scene --city N   one synthetic city of N buildings
 //   build/bench/umbra_bench_scene --decimation   Taunton decimation only (joined and bare terrain vs greedy TIN,
 //                                                median of 3, no certificate): the quick loop for tuning decimation
+//   build/bench/umbra_bench_scene --surface-bound   what the surface bound costs against the node bound (same run,
+//                                                medians of 3; --quick: 1): Taunton joined and bare, Luxembourg
 #include <sys/mman.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -263,6 +265,55 @@ void run_decimation(const Case& c, int repeats) {
     std::fflush(stdout);
 }
 
+// The surface bound (DecimateOptions::surface_bound, the default) against the node bound (the bound at the grid
+// nodes only), same grid, same bound, same run: triangles, time, and both errors measured on each result.
+void run_surface_cost(int repeats) {
+    struct Item {
+        std::string name;
+        geo::ElevationGrid grid;
+        std::vector<geo::Footprint> footprints;
+        double bound_m;
+    };
+    const Case t = taunton();
+    const geo::ElevationGrid lux = geo::read_elevation_grid(std::string(UMBRA_SHARED_DATA_DIR) + "/luxembourg/elev.tif");
+    const std::vector<Item> items{{"taunton joined", t.grid, t.footprints, 0.5},
+                                  {"taunton bare", t.grid, {}, 0.5},
+                                  {"luxembourg bare", lux, {}, 0.5},
+                                  {"luxembourg bare", lux, {}, 5.0}};
+    std::printf("== surface bound vs node bound, medians of %d (ratios: surface / node)\n", repeats);
+    for (const Item& it : items) {
+        const Vec3 origin{std::round(it.grid.origin_x + 0.5 * it.grid.cols * it.grid.cell_dx),
+                          std::round(it.grid.origin_y - 0.5 * it.grid.rows * it.grid.cell_dy), 0};
+        const TerrainMesh terrain = facet_grid(it.grid, origin);
+        const JoinResult j = join_buildings(terrain, it.grid, it.footprints, JoinOptions{}, false);
+        const TriangleMesh& source = it.footprints.empty() ? terrain.mesh : j.mesh;
+        DecimateResult r[2];
+        double wall[2], cpu[2];
+        for (int mode = 0; mode < 2; ++mode) {
+            DecimateOptions dopt;
+            dopt.max_vertical_error_m = it.bound_m;
+            dopt.surface_bound = mode == 1;
+            std::vector<double> tw, tc;
+            for (int rep = 0; rep < repeats; ++rep) {
+                const auto t0 = Clock::now();
+                const double c0 = cpu_s();
+                r[mode] = decimate(source, dopt, &it.grid);
+                tw.push_back(since(t0)), tc.push_back(cpu_s() - c0);
+            }
+            wall[mode] = median(tw), cpu[mode] = median(tc);
+            std::printf("  %-16s %.1f m %-7s %8zu -> %7zu triangles, node max %.3f m, surface max %.3f m, %.3f s "
+                        "(cpu %.3f s)\n",
+                        it.name.c_str(), it.bound_m, mode ? "surface" : "node", r[mode].triangles_before,
+                        r[mode].triangles_after, r[mode].max_vertical_error_m, r[mode].surface_max_vertical_error_m,
+                        wall[mode], cpu[mode]);
+        }
+        std::printf("  %-16s %.1f m ratio   triangles %.2fx, time %.2fx (cpu %.2fx)\n", it.name.c_str(), it.bound_m,
+                    double(r[1].triangles_after) / double(std::max<std::size_t>(1, r[0].triangles_after)),
+                    wall[1] / std::max(1e-9, wall[0]), cpu[1] / std::max(1e-9, cpu[0]));
+        std::fflush(stdout);
+    }
+}
+
 // Each case in a child process: its peak RSS is its own.
 void in_child(const std::function<void()>& body, const std::string& name) {
     std::fflush(stdout);
@@ -284,12 +335,17 @@ void in_child(const std::function<void()>& body, const std::string& name) {
 int main(int argc, char** argv) {
     bool full = false, quick = false;
     int only_city = 0;
-    bool decimation = false;
+    bool decimation = false, surface = false;
     for (int i = 1; i < argc; ++i) {
+        surface = surface || std::strcmp(argv[i], "--surface-bound") == 0;
         decimation = decimation || std::strcmp(argv[i], "--decimation") == 0;
         full = full || std::strcmp(argv[i], "--full") == 0;
         quick = quick || std::strcmp(argv[i], "--quick") == 0;
         if (std::strcmp(argv[i], "--city") == 0 && i + 1 < argc) only_city = std::atoi(argv[++i]);
+    }
+    if (surface) {
+        run_surface_cost(quick ? 1 : 3);
+        return 0;
     }
     if (decimation) {
         run_decimation(taunton(), quick ? 1 : 3);

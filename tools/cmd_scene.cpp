@@ -106,6 +106,8 @@ int scene_command(const SceneArgs& a) {
                   << " border loop(s), " << cert.mesh.t_junctions << " T-junctions, " << cert.self_intersections
                   << " self-intersections, min angle " << cert.mesh.min_angle_deg << " deg";
         if (cert.vertical) std::cout << ", vertical error max " << cert.vertical->max_m << " m";
+        if (cert.vertical && cert.vertical->surface_checked)
+            std::cout << " at the nodes, " << cert.vertical->surface_max_m << " m over the surface";
         if (cert.hausdorff) std::cout << ", Hausdorff " << cert.hausdorff->symmetric_m << " m";
         std::cout << " -> certificate " << (ok ? "OK" : "NOT OK") << "\nwrote " << a.out << " (glb, ply, obj, "
                   << plys << " Mitsuba PLY, frame.json, summary.json)\n";

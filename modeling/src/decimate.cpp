@@ -237,7 +237,7 @@ public:
         m_raw = std::make_unique<internal::TerrainLocator>(M);
         if (dem) {
             m_nodes = std::make_unique<internal::TerrainNodes>(M, *dem);
-            m_nodes->raw = m_raw.get();
+            if (opt.surface_bound) m_nodes->raw = m_raw.get();
             m_cell_m = std::max(dem->cell_dx, dem->cell_dy);
         }
         build_twins();
@@ -604,9 +604,45 @@ private:
         }
         // The segment is an edge both polygons keep: the source terrain must be within the bound along it (at every
         // source edge it crosses and source vertex it passes, grid nodes on it included).
-        if (worst > 1 || !(internal::segment_vertical_error(*m_raw, A, B, bound).err <= bound)) return at;
+        if (worst > 1) return at;
+        if (opt.surface_bound ? !(internal::segment_vertical_error(*m_raw, A, B, bound).err <= bound)
+                              : !nodes_on_segment_within(A, B))
+            return at;
         return 0;
     }
+
+    // Node bound only (DecimateOptions::surface_bound false): true when every grid node (with a source terrain
+    // vertex) lying on segment A–B in plan is within the bound of the segment's height there.
+    bool nodes_on_segment_within(const Vec3& A, const Vec3& B) const {
+        const internal::TerrainNodes& N = *m_nodes;
+        const double bound = opt.max_vertical_error_m, eps = 1e-7;
+        const double dx = B.x - A.x, dy = B.y - A.y;
+        auto check = [&](int c, int r, double t) {
+            const std::uint32_t v = N.vertex[N.grid->index(c, r)];
+            return v == none || std::abs(A.z + t * (B.z - A.z) - M.vertices[v].z) <= bound;
+        };
+        // Walk the segment along its major axis (columns when it runs more east–west, rows otherwise), one node
+        // line at a time, and take the nodes of the minor axis within eps of the segment on that line.
+        const bool along_x = std::abs(dx) >= std::abs(dy);
+        if (along_x && dx == 0) return true;  // a point
+        auto nodes_in = [&](bool cols, double lo, double hi, int& i0, int& i1) {
+            if (cols) N.cols_in(lo, hi, i0, i1);
+            else N.rows_in(lo, hi, i0, i1);
+        };
+        const double a0 = along_x ? A.x : A.y, b0 = along_x ? B.x : B.y, d0 = along_x ? dx : dy;
+        const double a1 = along_x ? A.y : A.x, d1 = along_x ? dy : dx;
+        int i0, i1;
+        nodes_in(along_x, std::min(a0, b0), std::max(a0, b0), i0, i1);
+        for (int i = i0; i <= i1; ++i) {
+            const double t = ((along_x ? N.x(i) : N.y(i)) - a0) / d0, m = a1 + t * d1;
+            int j0, j1;
+            nodes_in(!along_x, m - eps, m + eps, j0, j1);
+            for (int j = j0; j <= j1; ++j)
+                if (!(along_x ? check(i, j, t) : check(j, i, t))) return false;
+        }
+        return true;
+    }
+
 
     // Refined terrain clusters stay within tiles of refine_tile_cells() × refine_tile_cells() grid cells, fixed by the
     // grid (not by the thread count), so that refine_pending has several polygons of similar size to spread over the
@@ -873,6 +909,7 @@ private:
         res.surface_max_vertical_error_m = e.max_m;
         res.surface_uncovered = e.uncovered;
         const double bound = opt.max_vertical_error_m * (1 + 1e-9) + 1e-9;
+        if (!opt.surface_bound) return false;  // measured for the report only
         bool violated = e.uncovered > 0;
         for (std::size_t t = 0; t < per_triangle.size(); ++t)
             if (per_triangle[t] > bound) {

@@ -463,7 +463,8 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
                                           {"contours", d->contours},
                                           {"triangles_after", d->triangles_after},
                                           {"kept_polygons", d->kept_polygons},
-                                          {"measured_max_vertical_error_m", d->max_vertical_error_m}};
+                                          {"measured_max_vertical_error_m", d->max_vertical_error_m},
+                                          {"measured_surface_max_vertical_error_m", d->surface_max_vertical_error_m}};
     internal::write_summary_json(out, summary, rr);
     folder.commit(rr.outputs);  // manifest.json, last
     return rr;

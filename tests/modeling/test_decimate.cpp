@@ -12,6 +12,7 @@
 #include "umbra/modeling/decimate.hpp"
 #include "umbra/modeling/mesh_checks.hpp"
 #include "umbra/modeling/terrain.hpp"
+#include "umbra/geo/raster.hpp"
 
 using namespace umbra;
 using namespace umbra::modeling;
@@ -409,4 +410,55 @@ TEST_CASE("quantized terrain with buildings: walls and roofs stay exact, terrain
     for (std::size_t i = 0; i < d.mesh.triangle_count(); ++i)
         if (d.mesh.kind[i] == SurfaceKind::roof)
             for (auto v : d.mesh.triangles[i]) CHECK(roof_heights.count({d.mesh.building[i], d.mesh.vertices[v].z}));
+}
+
+namespace {
+
+geo::ElevationGrid crop(const geo::ElevationGrid& g, int c0, int r0, int cols, int rows) {
+    geo::ElevationGrid c = g;
+    cols = std::min(cols, g.cols - c0), rows = std::min(rows, g.rows - r0);
+    c.cols = cols, c.rows = rows;
+    c.origin_x = g.origin_x + c0 * g.cell_dx, c.origin_y = g.origin_y - r0 * g.cell_dy;
+    c.height_m.assign(std::size_t(cols) * rows, 0.0);
+    c.valid.assign(std::size_t(cols) * rows, 0);
+    for (int r = 0; r < rows; ++r)
+        for (int k = 0; k < cols; ++k) {
+            c.height_m[c.index(k, r)] = g.height_m[g.index(c0 + k, r0 + r)];
+            c.valid[c.index(k, r)] = g.valid[g.index(c0 + k, r0 + r)];
+        }
+    return c;
+}
+
+}  // namespace
+
+TEST_CASE("real DEMs decimated at 0.5 m: the surface bound holds and the certificate passes",
+          "[modeling][decimate][real]") {
+    struct Case {
+        std::string path;
+        int c0, r0, size;
+        bool brute;  // also the brute-force surface check (small crops: it is quadratic)
+    };
+    const std::string taunton = std::string(UMBRA_SCENARIOS_DIR) + "/taunton/data/dtm.tif";
+    const std::string luxembourg = std::string(UMBRA_SHARED_DATA_DIR) + "/luxembourg/elev.tif";
+    for (const Case& k : {Case{taunton, 300, 420, 48, true}, Case{taunton, 100, 100, 220, false},
+                          Case{luxembourg, 20, 20, 40, true}, Case{luxembourg, 0, 0, 1000, false}}) {
+        const geo::ElevationGrid full = geo::read_elevation_grid(k.path);
+        const geo::ElevationGrid g = crop(full, k.c0, k.r0, k.size, k.size);
+        const Vec3 o{std::round(g.node_x(g.cols / 2)), std::round(g.node_y(g.rows / 2)), 0};
+        const TerrainMesh t = facet_grid(g, o);
+        DecimateOptions opt;
+        opt.max_vertical_error_m = 0.5;
+        const DecimateResult d = decimate(t.mesh, opt, &g);
+        INFO(k.path << " crop " << k.c0 << "," << k.r0 << " " << g.cols << "x" << g.rows << ": pinches "
+                    << t.pinch_vertices << ", " << d.triangles_before << " -> " << d.triangles_after << ", node max "
+                    << d.max_vertical_error_m << ", surface max " << d.surface_max_vertical_error_m);
+        // Taunton (2 m cells, 1 m steps) decimates; Luxembourg's 30" cells (~600 m, relief of tens of metres per
+        // cell) leave nothing within 0.5 m to merge.
+        if (k.path == taunton) CHECK(d.triangles_after < d.triangles_before);
+        CHECK(d.triangles_after <= d.triangles_before);
+        CHECK(d.max_vertical_error_m <= 0.5 * (1 + 1e-9));
+        CHECK(d.surface_max_vertical_error_m <= 0.5 * (1 + 1e-9));
+        require_certified(d.mesh, t.mesh, {}, g, 0.5);
+        if (k.brute) CHECK(brute_surface_error(d.mesh, t.mesh) <= 0.5 * (1 + 1e-9) + 1e-9);
+    }
 }

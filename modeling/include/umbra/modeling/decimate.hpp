@@ -25,6 +25,9 @@ struct DecimateOptions {
     /// and a cluster out of bound is redone without boundary simplification, then kept as its source triangles,
     /// until the bound holds everywhere. Walls and roofs are kept exact (merged only within one plane).
     double max_vertical_error_m = 0.5;
+    /// false: the bound is enforced at the grid nodes only (between them the terrain may depart further; the
+    /// surface error is still measured and reported). For benchmarks of what the surface bound costs.
+    bool surface_bound = true;
     /// Worker threads (≥ 0; 0: every core, or the enclosing umbra::parallel_for's workers when called inside one).
     /// The result is the same whatever the count: each task writes only its own polygons / node range and results
     /// are assembled in a fixed order.
