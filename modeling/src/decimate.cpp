@@ -551,8 +551,20 @@ private:
             // nodes uncovered or lay terrain over a void; only collinear vertices go.
             const double plan_tol = ch.c2 == none ? 1e-9 : terrain_chain_cells() * m_cell_m;
             const std::vector<std::uint32_t>* vs = &ch.verts;
+            // A chain between refined terrain and a wall (a footprint's base): the 3-D rule, and the surface bound
+            // along the segment, which the terrain polygon keeps as a ring edge (else the whole polygon would have to
+            // take its rings unsimplified).
+            const bool beside_terrain =
+                opt.surface_bound && (refined(clusters[ch.c1].kind) || (ch.c2 != none && refined(clusters[ch.c2].kind)));
             auto split = [&](std::size_t a, std::size_t b) {
-                return terrain ? terrain_split(*vs, a, b, plan_tol) : farthest_beyond(M.vertices, *vs, a, b, tol);
+                if (terrain) return terrain_split(*vs, a, b, plan_tol);
+                std::size_t at = farthest_beyond(M.vertices, *vs, a, b, tol);
+                if (at == 0 && beside_terrain && b > a + 1 &&
+                    !(internal::segment_vertical_error(*m_raw, M.vertices[(*vs)[a]], M.vertices[(*vs)[b]],
+                                                       opt.max_vertical_error_m)
+                          .err <= opt.max_vertical_error_m))
+                    at = (a + b) / 2;
+                return at;
             };
             if (!ch.raw) {
                 if (!ch.closed) {

@@ -171,7 +171,7 @@ private:
     // included, so a node on an edge is seen from both sides). Rows are scanned over the triangle's span at that row
     // (scanline), the height of the triangle's plane linear in (x, y). Returns early, with an error above
     // `stop_above`, once a node is beyond it.
-    Worst scan(FH f, double stop_above = std::numeric_limits<double>::infinity()) const {
+    Worst scan(FH f, double stop_above = std::numeric_limits<double>::infinity(), bool edges = true) const {
         Worst w;
         const Vec3 &a = V[f->vertex(0)->info().id], &b = V[f->vertex(1)->info().id], &c = V[f->vertex(2)->info().id];
         const double det = (b.x - a.x) * (c.y - a.y) - (c.x - a.x) * (b.y - a.y);
@@ -212,7 +212,7 @@ private:
         }
         // The surface bound between the nodes: along each edge, where it crosses source edges (inside the triangle
         // the difference is linear between the nodes and these crossings).
-        if (N.raw)
+        if (N.raw && edges)
             for (int i = 0; i < 3; ++i) {
                 const SegmentError s = segment_vertical_error(*N.raw, *P[(i + 1) % 3], *P[(i + 2) % 3], stop_above);
                 if (s.err > w.err) {
@@ -313,7 +313,30 @@ private:
             push_star(vh);
             return true;
         }
-        if (present[0] == VH() || present[1] == VH() || cdt.is_edge(present[0], present[1])) return false;
+        if (present[0] == VH() || present[1] == VH() || cdt.is_edge(present[0], present[1])) {
+            // An end of the source edge lies on the ring or outside: insert the worst node of the two triangles
+            // beside the crossed edge instead (each step still adds a vertex).
+            const int i = f->index(e.v[e.edge]);
+            Worst w = scan(f, std::numeric_limits<double>::infinity(), false);
+            const FH g = f->neighbor(i);
+            if (!cdt.is_infinite(g) && g->info().in == 1) {
+                const Worst w2 = scan(g, std::numeric_limits<double>::infinity(), false);
+                if (w2.err > w.err) w = w2;
+            }
+            if (!(w.err > 0)) return false;
+            const std::uint32_t v = N.vertex[w.node];
+            Cdt::Locate_type lt;
+            int li;
+            FH at = cdt.locate(point_of(v), lt, li, f);
+            if (!(lt == Cdt::FACE || (lt == Cdt::EDGE && !cdt.is_constrained(Cdt::Edge(at, li)))) ||
+                cdt.is_infinite(at) || at->info().in != 1)
+                return false;
+            VH vh = insert_node(v, at);
+            steiner.push_back(vh);
+            ++stats.inserted;
+            push_star(vh);
+            return true;
+        }
         const auto vertices = cdt.number_of_vertices();
         cdt.insert_constraint(present[0], present[1]);
         if (cdt.number_of_vertices() != vertices) return false;  // it crossed a ring edge
