@@ -23,47 +23,6 @@ using umbra::test::rect;
 
 namespace {
 
-// Independent measure: for every valid node, the surface over it (brute force over terrain triangles).
-double brute_max_vertical_error(const TriangleMesh& m, const geo::ElevationGrid& g, const TriangleMesh& source) {
-    double worst = 0;
-    auto height = [](const TriangleMesh& mesh, double x, double y, double& z) {
-        for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
-            if (mesh.kind[t] != SurfaceKind::terrain) continue;
-            const auto& tri = mesh.triangles[t];
-            const Vec3 a = mesh.vertices[tri[0]], b = mesh.vertices[tri[1]], c = mesh.vertices[tri[2]];
-            const double det = (b.x - a.x) * (c.y - a.y) - (c.x - a.x) * (b.y - a.y);
-            const double l1 = ((x - a.x) * (c.y - a.y) - (c.x - a.x) * (y - a.y)) / det;
-            const double l2 = ((b.x - a.x) * (y - a.y) - (x - a.x) * (b.y - a.y)) / det;
-            if (l1 >= -1e-9 && l2 >= -1e-9 && l1 + l2 <= 1 + 1e-9) {
-                z = a.z + l1 * (b.z - a.z) + l2 * (c.z - a.z);
-                return true;
-            }
-        }
-        return false;
-    };
-    for (int r = 0; r < g.rows; ++r)
-        for (int c = 0; c < g.cols; ++c) {
-            if (!g.is_valid(c, r)) continue;
-            const double x = g.node_x(c) - m.origin.x, y = g.node_y(r) - m.origin.y;
-            double z0, z1;
-            if (!height(source, x, y, z0)) continue;  // under a building
-            if (!height(m, x, y, z1)) return 1e300;   // a hole in the decimated terrain
-            worst = std::max(worst, std::abs(z1 - g.height_m[g.index(c, r)]));
-        }
-    return worst;
-}
-
-void require_clean(const TriangleMesh& m, std::size_t loops) {
-    const MeshReport r = check_mesh(m);
-    INFO((r.problems.empty() ? std::string() : r.problems.front()));
-    CHECK(r.ok());
-    CHECK(r.t_junctions == 0);
-    CHECK(r.non_manifold_edges == 0);
-    CHECK(r.inconsistent_edges == 0);
-    CHECK(r.boundary_loops == loops);
-    CHECK(r.unreferenced_vertices == 0);
-}
-
 // Brute-force point location, written apart from the library's: the terrain triangle of `m` over (x, y) (every
 // triangle tried) and the height there.
 bool brute_height(const TriangleMesh& m, double x, double y, double& z) {
@@ -80,6 +39,32 @@ bool brute_height(const TriangleMesh& m, double x, double y, double& z) {
         }
     }
     return false;
+}
+
+// Independent measure: for every valid node, the surface over it (brute force over terrain triangles).
+double brute_max_vertical_error(const TriangleMesh& m, const geo::ElevationGrid& g, const TriangleMesh& source) {
+    double worst = 0;
+    for (int r = 0; r < g.rows; ++r)
+        for (int c = 0; c < g.cols; ++c) {
+            if (!g.is_valid(c, r)) continue;
+            const double x = g.node_x(c) - m.origin.x, y = g.node_y(r) - m.origin.y;
+            double z0, z1;
+            if (!brute_height(source, x, y, z0)) continue;  // under a building
+            if (!brute_height(m, x, y, z1)) return 1e300;   // a hole in the decimated terrain
+            worst = std::max(worst, std::abs(z1 - g.height_m[g.index(c, r)]));
+        }
+    return worst;
+}
+
+void require_clean(const TriangleMesh& m, std::size_t loops) {
+    const MeshReport r = check_mesh(m);
+    INFO((r.problems.empty() ? std::string() : r.problems.front()));
+    CHECK(r.ok());
+    CHECK(r.t_junctions == 0);
+    CHECK(r.non_manifold_edges == 0);
+    CHECK(r.inconsistent_edges == 0);
+    CHECK(r.boundary_loops == loops);
+    CHECK(r.unreferenced_vertices == 0);
 }
 
 // Independent measure of the surface bound: the largest vertical distance from a point of the raw faceted terrain to
