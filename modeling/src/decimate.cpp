@@ -6,12 +6,15 @@
 //   4. one polygon per cluster (rings from its boundary half-edges), re-triangulated by CDT; a polygon that CGAL
 //      cannot triangulate as given (crossing simplified chains, pinches, folds) is redone with raw chains, then kept;
 //      with a DEM, once every polygon is valid, terrain polygons are refined with their own grid nodes
-//      (decimate_refine.cpp: greedy insertion, then vertex removal) until every node is within the bound,
-//   5. the vertical error measured at every DEM node; clusters out of bound are redone with raw chains.
+//      (decimate_refine.cpp: greedy insertion, then vertex removal) until the source terrain is within the bound of
+//      them everywhere (at the nodes and where their edges cross source edges: a surface bound),
+//   5. the vertical error measured at every DEM node and over the whole surface (internal/surface_error.hpp: exact,
+//      at the vertices of the overlay); clusters out of bound are redone with raw chains, then kept.
 // Why terrain is refined rather than merged only where planar: on a DEM quantized to 1 m (Taunton) a sloped plane
 // cannot hold its nodes within 3/4 of 0.5 m, so planar clustering merged only exactly flat regions (3.6x, max error
-// 0.000 m); refined polygons use the whole error budget (6.1x on Taunton, fewer triangles than a greedy-insertion
-// TIN of the same grid at the same bound, since the removal pass takes back what greedy insertion over-inserts).
+// 0.000 m); refined polygons use the whole error budget. With the bound held at the nodes only (surface_bound false)
+// Taunton decimates 6.1x, but between the nodes the terrain is then up to 1.3 m off at a 0.5 m bound; the surface
+// bound costs about 2.1x the triangles (bench/scene.cpp --surface-bound).
 #include "umbra/base/constants.hpp"
 #include "umbra/modeling/decimate.hpp"
 

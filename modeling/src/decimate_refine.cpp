@@ -5,16 +5,19 @@
 // regions merged. Here a terrain cluster grows by angle alone and its polygon is triangulated as a
 // constrained Delaunay triangulation of its rings, refined by greedy insertion (Garland & Heckbert 1995, "Fast
 // polygonal approximation of terrains and height fields") of the grid node of largest vertical error,
-// restricted to the polygon, until every node inside is within the bound. The Steiner points are grid nodes the source
-// terrain has a vertex at, so the output's vertices stay a subset of the input's; the rings are constraints, so the
-// shared boundary chains are untouched and neighbouring polygons still meet vertex to vertex.
+// restricted to the polygon, until every node inside is within the bound, and every edge is within it of the source
+// terrain where it crosses source edges (the surface bound: inside a triangle the difference of the two surfaces is
+// linear between those points). A crossing out of bound inserts an end of the crossed source edge, or makes that
+// source edge a constraint when both ends are in. The Steiner points are grid nodes the source terrain has a vertex
+// at, so the output's vertices stay a subset of the input's; the rings are constraints, so the shared boundary chains
+// are untouched and neighbouring polygons still meet vertex to vertex.
 //
 // Greedy insertion never takes a point back: a node inserted early, when its triangle was large, is often redundant
 // once finer nodes around it are in. So a vertex-removal pass follows (decimation after refinement) and tries each
 // inserted vertex in insertion order: remove it, let the CDT re-triangulate its star (Delaunay hole filling), and
-// keep the removal when every node of the new triangles is within the bound; otherwise the vertex is put back.
+// keep the removal when the new triangles are within the bound (nodes and edges); otherwise the vertex is put back.
 // Greedy insertion then runs again for any triangle left out of bound (a vertex put back can get a different
-// Delaunay star where nodes are cocircular), so the bound holds at every node on exit.
+// Delaunay star where nodes are cocircular), and a last sweep scans every triangle, so the bound holds on exit.
 #include "internal/decimate_refine.hpp"
 #include "internal/surface_error.hpp"
 
