@@ -123,7 +123,8 @@ Json scene_json(const SummaryScene& s) {
                            {"contours", d->contours},
                            {"triangles_after", d->triangles_after},
                            {"kept_polygons", d->kept_polygons},
-                           {"measured_max_vertical_error_m", d->measured_max_vertical_error_m}};
+                           {"measured_max_vertical_error_m", d->measured_max_vertical_error_m},
+                           {"measured_surface_max_vertical_error_m", d->measured_surface_max_vertical_error_m}};
     return j;
 }
 
@@ -154,9 +155,15 @@ Json certificate_json(const SummaryCertificate& sc) {
               {"self_intersections", c.self_intersections},
               {"euler_characteristic", m.euler_characteristic},
               {"faces_under_buildings", c.faces_under_buildings}};
-    if (const auto& v = c.vertical)
+    if (const auto& v = c.vertical) {
         j["vertical_error_m"] = {
             {"nodes", v->nodes}, {"uncovered", v->uncovered}, {"max", v->max_m}, {"rms", v->rms_m}, {"mean", v->mean_m}};
+        if (v->at_input_pixels) j["vertical_error_m"]["measured_at"] = "input pixels (resampled DEM)";
+        if (v->surface_checked) {
+            j["vertical_error_m"]["surface_max"] = v->surface_max_m;
+            j["vertical_error_m"]["surface_uncovered"] = v->surface_uncovered;
+        }
+    }
     if (const auto& h = c.hausdorff)
         j["hausdorff_m"] = {{"scene_to_source", h->a_to_b_m},
                             {"source_to_scene", h->b_to_a_m},
@@ -328,7 +335,8 @@ Summary summary_for(const std::string& command, const Scenario& sc, const BuiltS
     if (const auto& d = built.decimation)
         sn.decimation = SummaryScene::Decimation{sc.scene.merge_grade, sc.scene.max_vertical_error_m,
                                                  d->max_vertical_error_m, d->triangles_before, d->polygons,
-                                                 d->contours, d->triangles_after, d->kept_polygons};
+                                                 d->contours, d->triangles_after, d->kept_polygons,
+                                                 d->surface_max_vertical_error_m};
 
     s.certificate.value = built.certificate;
     s.certificate.vertical_limit_m = certificate_vertical_limit_m(sc);
