@@ -3,6 +3,7 @@ add_library(umbra_geo
   src/raster.cpp
   src/geotiff.cpp
   src/footprints.cpp
+  src/osm_tags.cpp
   src/crs.cpp
   src/frames.cpp
   src/time.cpp
@@ -17,4 +18,5 @@ add_library(umbra_geo
 )
 add_library(umbra::geo ALIAS umbra_geo)
 target_include_directories(umbra_geo PUBLIC include PRIVATE src)
-target_link_libraries(umbra_geo PUBLIC umbra::base PRIVATE GDAL::GDAL umbra_ext::GeographicLib umbra::warnings)
+find_package(BZip2 REQUIRED)
+target_link_libraries(umbra_geo PUBLIC umbra::base PRIVATE GDAL::GDAL BZip2::BZip2 umbra_ext::GeographicLib umbra::warnings)

@@ -30,7 +30,8 @@ umbra_test_binary(test_geo SOURCES
   geo/test_ephemeris.cpp
   geo/test_fixed_sources.cpp
   geo/test_inputs.cpp
-  LIBS umbra::geo)
+  geo/test_footprints.cpp
+  LIBS umbra::geo GDAL::GDAL)
 umbra_test_binary(test_modeling SOURCES
   modeling/test_terrain.cpp
   modeling/test_buildings.cpp
