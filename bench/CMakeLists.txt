@@ -31,3 +31,8 @@ target_compile_definitions(umbra_bench_slices PRIVATE
 add_executable(umbra_bench_scene scene.cpp)
 target_link_libraries(umbra_bench_scene PRIVATE umbra::modeling umbra::warnings)
 target_compile_definitions(umbra_bench_scene PRIVATE UMBRA_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/scenarios")
+
+# OSM town: ~15k buildings read from a synthetic .osm as downloaded, 2000 x 2000 DEM at 10 m; build + certify and
+# decimation times, peak memory, GeoJSON read baseline.   build/bench/umbra_bench_buildings [--buildings N]
+add_executable(umbra_bench_buildings buildings.cpp)
+target_link_libraries(umbra_bench_buildings PRIVATE umbra::modeling GDAL::GDAL umbra::warnings)

@@ -8,6 +8,7 @@ add_library(umbra_modeling
   src/building_placement.cpp
   src/building_terrain_cut.cpp
   src/building_extrusion.cpp
+  src/buildings_report.cpp
   src/mesh_checks.cpp
   src/primitives.cpp
   src/slices/readers.cpp

@@ -41,7 +41,8 @@ umbra_test_binary(test_modeling SOURCES
   modeling/test_broken.cpp
   modeling/test_slices.cpp
   modeling/test_slices_terrain.cpp
-  LIBS umbra::modeling nlohmann_json::nlohmann_json)
+  modeling/test_osm_buildings.cpp
+  LIBS umbra::modeling nlohmann_json::nlohmann_json GDAL::GDAL)
 umbra_test_binary(test_raytrace SOURCES
   raytrace/test_materials.cpp
   raytrace/test_tracer.cpp

@@ -14,6 +14,7 @@
 #include "umbra/base/output_dir.hpp"
 #include "umbra/base/version.hpp"
 #include "umbra/geo/crs.hpp"
+#include "umbra/modeling/buildings_report.hpp"
 #include "umbra/modeling/scene_export.hpp"
 #include "umbra/scenarios/outputs.hpp"
 #include "umbra/scenarios/scene_build.hpp"
@@ -76,6 +77,25 @@ int scene_command(const SceneArgs& a) {
                       {"merged_groups", built->joined.merged_groups},
                       {"rejected", built->joined.rejected.size()},
                       {"clipped", built->joined.clipped.size()}};
+    const bool has_buildings = !sc.buildings.footprints_path.empty();
+    if (has_buildings) {
+        // Footprints and blocks counted apart; every rejection with its reason (as umbra run's summary).
+        const auto& fr = built->footprint_report;
+        nlohmann::ordered_json reasons = nlohmann::ordered_json::array();
+        for (const auto& r : built->joined.rejected) reasons.push_back({{"id", r.id}, {"reason", r.reason}});
+        nlohmann::ordered_json skipped = nlohmann::ordered_json::array();
+        for (const auto& k : fr.skipped) skipped.push_back({{"id", k.id}, {"reason", k.reason}});
+        j["buildings"]["footprints_read"] = built->footprints.size();
+        j["buildings"]["blocks"] = built->joined.buildings.size();
+        j["buildings"]["rejected_reasons"] = reasons;
+        j["buildings"]["skipped"] = skipped;
+        j["buildings"]["not_buildings"] = fr.not_buildings;
+        j["buildings"]["layers_skipped"] = fr.layers_skipped;
+        j["buildings"]["read_errors"] = fr.read_errors;
+        j["buildings"]["warnings"] = fr.warnings;
+        modeling::write_buildings_geojson((out / "buildings.geojson").string(), built->footprints, fr.skipped,
+                                          built->joined, crs);
+    }
     if (const auto& d = built->decimation)
         j["decimation"] = {{"merge_grade", sc.scene.merge_grade},
                            {"max_vertical_error_m", sc.scene.max_vertical_error_m},
@@ -85,6 +105,7 @@ int scene_command(const SceneArgs& a) {
                            {"triangles_after", d->triangles_after},
                            {"kept_polygons", d->kept_polygons}};
     j["outputs"] = {"scene.glb", "scene.ply", "scene.obj", "scene.mtl", "mitsuba/scene.xml", "frame.json"};
+    if (has_buildings) j["outputs"].push_back("buildings.geojson");
     j["certificate"] = nlohmann::ordered_json::parse(cert.to_json(2));
     umbra::write_text_atomically((out / "summary.json").string(), j.dump(2) + "\n");
     {
@@ -98,6 +119,7 @@ int scene_command(const SceneArgs& a) {
         }
         for (const auto& n : with_triangles) written.push_back("mitsuba/meshes/" + n + ".ply");
         written.push_back("frame.json");
+        if (has_buildings) written.push_back("buildings.geojson");
         written.push_back("summary.json");
         folder.commit(written);  // manifest.json, last
     }

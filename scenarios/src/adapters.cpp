@@ -91,6 +91,8 @@ geo::FootprintReadOptions footprint_options(const BuildingsConfig& buildings, co
     fo.height_attribute = buildings.height_attribute, fo.levels_attribute = buildings.levels_attribute;
     fo.storey_height_m = buildings.storey_height_m, fo.default_height_m = buildings.default_height_m;
     fo.target_crs_wkt = target_crs_wkt;
+    fo.layer = buildings.layer, fo.where = buildings.where, fo.geometry_field = buildings.geometry_field;
+    fo.allow_read_errors = buildings.warn_on_read_error;
     return fo;
 }
 

@@ -30,7 +30,8 @@ const char* const kKeys[] = {
     "objects.z_range", "objects.faces_deg", "objects.length_m",
     "buildings.footprints", "buildings.id_attribute", "buildings.height_attribute", "buildings.levels_attribute",
     "buildings.storey_height_m", "buildings.default_height_m", "buildings.min_wall_height_m",
-    "buildings.on_bad_building", "buildings.on_border",
+    "buildings.on_bad_building", "buildings.on_border", "buildings.layer", "buildings.where",
+    "buildings.geometry_field", "buildings.on_read_error",
     "materials.terrain", "materials.walls", "materials.roofs",
     "source.kind", "source.azimuth_deg", "source.elevation_deg", "source.range_m", "source.position",
     "source.height_above_ground_m", "source.frequency_hz", "source.eirp_dbm", "source.polarization",
@@ -536,6 +537,10 @@ void read_buildings(const TableReader& t, BuildingsConfig& c) {
     t.number("min_wall_height_m", closed(0.1, 100), c.min_wall_height_m);
     if (auto s = t.choice("on_bad_building", {"skip", "fail"})) c.fail_on_bad_building = *s == "fail";
     if (auto s = t.choice("on_border", {"reject", "clip"})) c.clip_at_border = *s == "clip";
+    t.string("layer", c.layer);
+    t.string("where", c.where);
+    t.string("geometry_field", c.geometry_field);
+    if (auto s = t.choice("on_read_error", {"fail", "warn"})) c.warn_on_read_error = *s == "warn";
 }
 
 void read_scene(const TableReader& t, SceneConfig& c) {

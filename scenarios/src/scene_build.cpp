@@ -186,8 +186,23 @@ std::unique_ptr<BuiltScene> build_scene(const Scenario& sc, const StageHooks& ho
 
     if (!sc.buildings.footprints_path.empty()) {
         begin("reading footprints " + sc.buildings.footprints_path);
-        s.footprints = geo::read_footprints(sc.buildings.footprints_path, footprint_options(sc.buildings, grid.crs_wkt));
+        s.footprints = geo::read_footprints(sc.buildings.footprints_path, footprint_options(sc.buildings, grid.crs_wkt),
+                                            &s.footprint_report);
         end();
+        const geo::FootprintReadReport& fr = s.footprint_report;
+        if (!fr.layers_skipped.empty() || fr.not_buildings || !fr.skipped.empty()) {
+            std::string text = std::to_string(s.footprints.size()) + " footprint(s) read";
+            if (fr.not_buildings) text += ", " + std::to_string(fr.not_buildings) + " area(s) that are not buildings skipped";
+            if (!fr.skipped.empty())
+                text += ", " + std::to_string(fr.skipped.size()) + " building(s) skipped (first: " + fr.skipped.front().id +
+                        ": " + fr.skipped.front().reason + ")";
+            if (!fr.layers_skipped.empty()) {
+                text += "; layers not read:";
+                for (const auto& l : fr.layers_skipped) text += " " + l;
+            }
+            note(text);
+        }
+        for (const auto& w : fr.warnings) note("warning: " + w);
     }
 
     // The local frame: the grid's centre, rounded to whole metres, so Embree's floats stay within ~1 km of 0.

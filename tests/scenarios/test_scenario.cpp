@@ -623,3 +623,19 @@ TEST_CASE("the scenario name must be one safe path component", "[scenarios][pars
         CHECK(name_error(good).empty());
     }
 }
+
+TEST_CASE("buildings source keys: layer, geometry_field, where, on_read_error", "[scenarios][parser]") {
+    const Scenario s = parse_scenario_text(kHead + "[buildings]\nlayer = \"StavebniObjekty\"\n"
+                                                   "geometry_field = \"OriginalniHranice\"\n"
+                                                   "where = \"PocetPodlazi > 0\"\non_read_error = \"warn\"\n",
+                                           kInline);
+    CHECK(s.buildings.layer == "StavebniObjekty");
+    CHECK(s.buildings.geometry_field == "OriginalniHranice");
+    CHECK(s.buildings.where == "PocetPodlazi > 0");
+    CHECK(s.buildings.warn_on_read_error);
+    const Scenario d = parse_scenario_text(kHead, kInline);
+    CHECK(d.buildings.layer.empty());
+    CHECK(!d.buildings.warn_on_read_error);
+    CHECK(inline_error("[buildings]\non_read_error = \"ignore\"\n") ==
+          kInline + ":5:1: buildings.on_read_error = \"ignore\" is not one of \"fail\", \"warn\"");
+}

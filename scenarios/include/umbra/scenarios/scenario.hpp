@@ -48,6 +48,10 @@ struct BuildingsConfig {
     double min_wall_height_m = 2.0;       ///< [0.1, 100]
     bool fail_on_bad_building = false;    ///< on_bad_building = "skip" | "fail"
     bool clip_at_border = false;          ///< on_border = "reject" | "clip"
+    std::string layer;                    ///< [buildings] layer — empty: the only polygon layer
+    std::string where;                    ///< [buildings] where — OGR SQL attribute filter; empty: every feature
+    std::string geometry_field;           ///< [buildings] geometry_field — empty: the only polygon geometry field
+    bool warn_on_read_error = false;      ///< on_read_error = "fail" | "warn"
 };
 
 /// ITU-R P.2040-3 names (raytrace::material_names()); the parser checks each covers source.frequency_hz.

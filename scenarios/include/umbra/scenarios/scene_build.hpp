@@ -37,6 +37,7 @@ struct StageHooks {
 struct BuiltScene {
     geo::ElevationGrid grid;
     std::vector<geo::Footprint> footprints;   ///< as read (problems included)
+    geo::FootprintReadReport footprint_report;  ///< layers skipped, non-buildings, skipped features, read errors
     Vec3 origin;                              ///< local frame origin in the scene CRS: the grid centre, whole metres
     double convergence_deg = 0;               ///< meridian convergence at the origin (azimuth_grid = true − this)
     modeling::TerrainMesh terrain;
