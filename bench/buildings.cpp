@@ -68,14 +68,24 @@ int write_town(const fs::path& osm_path, const fs::path& geojson_path, int n, co
     std::fprintf(osm, "<?xml version='1.0' encoding='UTF-8'?>\n<osm version=\"0.6\" generator=\"umbra_bench_buildings\">\n");
     std::fprintf(gj, "{\"type\":\"FeatureCollection\",\"crs\":{\"type\":\"name\",\"properties\":{\"name\":\"EPSG:32632\"}},\"features\":[\n");
     long node = 1, way = 1, relation = 1;
+    // OSM files list every node, then every way, then every relation (the OSM driver reads them in that order).
+    std::string ways, relations;
+    auto append = [](std::string& to, const char* format, auto... args) {
+        char buffer[512];
+        std::snprintf(buffer, sizeof buffer, format, args...);
+        to += buffer;
+    };
     // The town: a 6 km square at the DEM's centre, buildings on a jittered lattice.
     const double x0 = 500000 + 7000, y0 = 5200000 - 13000;
     const int side = int(std::ceil(std::sqrt(double(n))));
     const double pitch = 6000.0 / side;
-    auto write_node = [&](double x, double y) {
+    auto write_node = [&](double x, double y, const char* tags = nullptr) {
         double lon = x, lat = y;
         to_wgs->Transform(1, &lon, &lat);
-        std::fprintf(osm, "<node id=\"%ld\" lat=\"%.7f\" lon=\"%.7f\" version=\"1\"/>\n", node, lat, lon);
+        if (tags)
+            std::fprintf(osm, "<node id=\"%ld\" lat=\"%.7f\" lon=\"%.7f\" version=\"1\">%s</node>\n", node, lat, lon, tags);
+        else
+            std::fprintf(osm, "<node id=\"%ld\" lat=\"%.7f\" lon=\"%.7f\" version=\"1\"/>\n", node, lat, lon);
         return node++;
     };
     int buildings = 0;
@@ -96,50 +106,48 @@ int write_town(const fs::path& osm_path, const fs::path& geojson_path, int n, co
             for (const auto& p : ring) ids.push_back(write_node(p.first, p.second));
             const int levels = 1 + int(u(rng) * 6);
             const bool relation_building = buildings % 500 == 250;
-            std::fprintf(osm, "<way id=\"%ld\" version=\"1\">", way);
-            for (long id : ids) std::fprintf(osm, "<nd ref=\"%ld\"/>", id);
-            std::fprintf(osm, "<nd ref=\"%ld\"/>", ids[0]);
+            append(ways, "<way id=\"%ld\" version=\"1\">", way);
+            for (long id : ids) append(ways, "<nd ref=\"%ld\"/>", id);
+            append(ways, "<nd ref=\"%ld\"/>", ids[0]);
             const long outer_way = way++;
             double height = 10;
             if (!relation_building) {
-                std::fprintf(osm, "<tag k=\"building\" v=\"%s\"/>", buildings % 7 == 0 ? "house" : "yes");
+                append(ways, "<tag k=\"building\" v=\"%s\"/>", buildings % 7 == 0 ? "house" : "yes");
                 if (buildings % 4 == 1) {
                     height = 4 + 30 * u(rng);
-                    std::fprintf(osm, "<tag k=\"height\" v=\"%.1f\"/>", height);
+                    append(ways, "<tag k=\"height\" v=\"%.1f\"/>", height);
                 } else if (buildings % 2 == 0) {
                     height = levels * 3.0;
-                    std::fprintf(osm, "<tag k=\"building:levels\" v=\"%d\"/>", levels);
+                    append(ways, "<tag k=\"building:levels\" v=\"%d\"/>", levels);
                 }
-                std::fprintf(osm, "<tag k=\"addr:housenumber\" v=\"%d\"/><tag k=\"source\" v=\"survey\"/>", buildings);
+                append(ways, "<tag k=\"addr:housenumber\" v=\"%d\"/><tag k=\"source\" v=\"survey\"/>", buildings);
             }
-            std::fprintf(osm, "</way>\n");
+            ways += "</way>\n";
             if (relation_building) {
                 // An inner courtyard: a small square at the centre of the first rectangle's half.
                 std::vector<long> inner;
                 for (const auto& p : {corner(-0.6 * w, -0.6 * h), corner(-0.2 * w, -0.6 * h), corner(-0.2 * w, -0.2 * h),
                                       corner(-0.6 * w, -0.2 * h)})
                     inner.push_back(write_node(p.first, p.second));
-                std::fprintf(osm, "<way id=\"%ld\" version=\"1\">", way);
-                for (long id : inner) std::fprintf(osm, "<nd ref=\"%ld\"/>", id);
-                std::fprintf(osm, "<nd ref=\"%ld\"/></way>\n", inner[0]);
-                std::fprintf(osm, "<relation id=\"%ld\" version=\"1\"><member type=\"way\" ref=\"%ld\" role=\"outer\"/>"
+                append(ways, "<way id=\"%ld\" version=\"1\">", way);
+                for (long id : inner) append(ways, "<nd ref=\"%ld\"/>", id);
+                append(ways, "<nd ref=\"%ld\"/></way>\n", inner[0]);
+                append(relations, "<relation id=\"%ld\" version=\"1\"><member type=\"way\" ref=\"%ld\" role=\"outer\"/>"
                                   "<member type=\"way\" ref=\"%ld\" role=\"inner\"/><tag k=\"type\" v=\"multipolygon\"/>"
                                   "<tag k=\"building\" v=\"yes\"/></relation>\n",
                              relation++, outer_way, way);
                 ++way;
             }
             // Non-buildings beside it: a POI node with tags, a road (open way), a landuse area (closed way).
-            const long poi = write_node(cx + 0.45 * pitch, cy);
-            (void)poi;
-            std::fprintf(osm, "<node id=\"%ld\" lat=\"0\" lon=\"0\" version=\"1\"><tag k=\"amenity\" v=\"bench\"/></node>\n", node++);
+            write_node(cx + 0.45 * pitch, cy, "<tag k=\"amenity\" v=\"bench\"/>");
             const long r0 = write_node(cx - 0.5 * pitch, cy + 0.45 * pitch), r1 = write_node(cx + 0.5 * pitch, cy + 0.45 * pitch);
-            std::fprintf(osm, "<way id=\"%ld\" version=\"1\"><nd ref=\"%ld\"/><nd ref=\"%ld\"/><tag k=\"highway\" v=\"residential\"/></way>\n",
+            append(ways, "<way id=\"%ld\" version=\"1\"><nd ref=\"%ld\"/><nd ref=\"%ld\"/><tag k=\"highway\" v=\"residential\"/></way>\n",
                          way++, r0, r1);
             std::vector<long> lu;
             for (const auto& p : {std::pair<double, double>{cx - 0.48 * pitch, cy - 0.48 * pitch},
                                   {cx - 0.3 * pitch, cy - 0.48 * pitch}, {cx - 0.3 * pitch, cy - 0.3 * pitch}})
                 lu.push_back(write_node(p.first, p.second));
-            std::fprintf(osm, "<way id=\"%ld\" version=\"1\"><nd ref=\"%ld\"/><nd ref=\"%ld\"/><nd ref=\"%ld\"/><nd ref=\"%ld\"/>"
+            append(ways, "<way id=\"%ld\" version=\"1\"><nd ref=\"%ld\"/><nd ref=\"%ld\"/><nd ref=\"%ld\"/><nd ref=\"%ld\"/>"
                               "<tag k=\"landuse\" v=\"grass\"/></way>\n", way++, lu[0], lu[1], lu[2], lu[0]);
             // GeoJSON baseline: the outline (without the courtyard), with its height.
             std::fprintf(gj, "%s{\"type\":\"Feature\",\"properties\":{\"height\":%.3f},\"geometry\":{\"type\":\"Polygon\",\"coordinates\":[[",
@@ -150,6 +158,8 @@ int write_town(const fs::path& osm_path, const fs::path& geojson_path, int n, co
             std::fprintf(gj, "]]}}");
             ++buildings;
         }
+    std::fputs(ways.c_str(), osm);
+    std::fputs(relations.c_str(), osm);
     std::fprintf(osm, "</osm>\n");
     std::fprintf(gj, "\n]}\n");
     std::fclose(osm);
@@ -160,7 +170,7 @@ int write_town(const fs::path& osm_path, const fs::path& geojson_path, int n, co
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
     int n = 15000;
     fs::path dir = fs::temp_directory_path() / "umbra_bench_buildings";
     for (int i = 1; i < argc; ++i) {
@@ -225,4 +235,13 @@ int main(int argc, char** argv) {
                 "peak_rss_mib=%.0f\n",
                 fps.size(), build_certify_s, decimate_s, peak_rss_mib());
     return 0;
+}
+
+int main(int argc, char** argv) {
+    try {
+        return run(argc, argv);
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "error: %s\n", e.what());
+        return 1;
+    }
 }

@@ -12,38 +12,42 @@ namespace umbra::modeling {
 std::vector<FootprintStatus> footprint_statuses(const std::vector<geo::Footprint>& footprints,
                                                 const std::vector<geo::SkippedFootprint>& skipped,
                                                 const JoinResult& joined) {
-    std::unordered_map<std::string, std::size_t> index;
-    for (std::size_t i = 0; i < footprints.size(); ++i) index.emplace(footprints[i].id, i);
+    // Ids may repeat (an id attribute that is not unique): each maps to all its footprints.
+    std::unordered_map<std::string, std::vector<std::size_t>> index;
+    for (std::size_t i = 0; i < footprints.size(); ++i) index[footprints[i].id].push_back(i);
     std::vector<FootprintStatus> out(footprints.size());
     for (std::size_t i = 0; i < footprints.size(); ++i) out[i].id = footprints[i].id;
-    for (const PlacedBuilding& b : joined.buildings) {
+    // A rejection names a footprint, or a block of several ("a+b"): each member takes the block's reason.
+    auto members_of = [&](const std::string& id) {
+        if (auto it = index.find(id); it != index.end()) return it->second;
         std::vector<std::size_t> members;
-        if (auto it = index.find(b.id); it != index.end()) {
-            members.push_back(it->second);
-        } else {
-            std::size_t start = 0;
-            while (start <= b.id.size()) {
-                const std::size_t plus = std::min(b.id.find('+', start), b.id.size());
-                if (auto m = index.find(b.id.substr(start, plus - start)); m != index.end()) members.push_back(m->second);
-                start = plus + 1;
-            }
+        std::size_t start = 0;
+        while (start <= id.size()) {
+            const std::size_t plus = std::min(id.find('+', start), id.size());
+            if (auto m = index.find(id.substr(start, plus - start)); m != index.end())
+                members.insert(members.end(), m->second.begin(), m->second.end());
+            start = plus + 1;
         }
+        return members;
+    };
+    for (const PlacedBuilding& b : joined.buildings) {
+        const std::vector<std::size_t> members = members_of(b.id);
         for (std::size_t m : members) {
             out[m].status = members.size() > 1 ? "merged" : "used";
             out[m].block = b.id;
         }
     }
     for (const RejectedBuilding& r : joined.rejected) {
-        auto it = index.find(r.id);
-        if (it == index.end()) continue;
-        out[it->second].status = "rejected";
-        out[it->second].block.clear();
-        out[it->second].reason = r.reason;
+        const std::vector<std::size_t> members = members_of(r.id);
+        for (std::size_t m : members) {
+            out[m].status = "rejected";
+            out[m].block = members.size() > 1 ? r.id : std::string();
+            out[m].reason = r.reason;
+        }
     }
-    // A footprint in no block and not named in a rejection: its block was dropped as a whole (the reason is the
-    // block's rejection, under the block's id).
+    // Never expected: a footprint that no block and no rejection names (reported rather than left without status).
     for (auto& s : out)
-        if (s.status.empty()) s.status = "rejected", s.reason = "not in the scene (its block was rejected)";
+        if (s.status.empty()) s.status = "rejected", s.reason = "not in the scene (no block or rejection names it)";
     for (const auto& s : skipped) out.push_back({s.id, "skipped", "", s.reason});
     return out;
 }
@@ -83,9 +87,14 @@ void write_buildings_geojson(const std::string& path, const std::vector<geo::Foo
         }
         features.push_back({{"type", "Feature"}, {"properties", std::move(properties)}, {"geometry", std::move(geometry)}});
     }
+    // "Name (EPSG:N)" is given as the OGC URN that GIS readers (GDAL) recognise.
+    std::string crs = crs_name;
+    const std::size_t epsg = crs_name.rfind("(EPSG:");
+    if (epsg != std::string::npos && crs_name.back() == ')')
+        crs = "urn:ogc:def:crs:EPSG::" + crs_name.substr(epsg + 6, crs_name.size() - epsg - 7);
     json collection = {{"type", "FeatureCollection"},
                        {"name", "buildings"},
-                       {"crs", {{"type", "name"}, {"properties", {{"name", crs_name}}}}},
+                       {"crs", {{"type", "name"}, {"properties", {{"name", crs}}}}},
                        {"features", std::move(features)}};
     write_text_atomically(path, collection.dump(1) + "\n");
 }

@@ -127,14 +127,16 @@ TEST_CASE("buildings.geojson: every footprint with its status, block and height 
         test::footprint("a", {test::rect(5, -15, 10, -10)}, 8, s.origin),
         test::footprint("b", {test::rect(10, -15, 14, -10)}, 12, s.origin),   // touches a: one block
         test::footprint("c", {test::rect(20.2, -25.3, 26.1, -20.4)}, 6, s.origin),
-        test::footprint("d", {test::rect(30, -15, 60, -10)}, 6, s.origin)};  // leaves the terrain: rejected
+        test::footprint("d", {test::rect(30, -15, 60, -10)}, 6, s.origin),   // leaves the terrain: rejected
+        test::footprint("e", {test::rect(30, -30, 36, -25)}, 6, s.origin),
+        test::footprint("f", {test::rect(36, -30, 50, -25)}, 9, s.origin)};  // block e+f leaves it: both rejected
     fps[0].height_source = "attribute height";
     modeling::JoinOptions options;
     options.clip_to_terrain = false;
     const modeling::JoinResult joined = test::join(s, fps, options, false);
     const std::vector<geo::SkippedFootprint> skipped = {{"way/7", "floats above the ground (min_height = 6)"}};
     const auto statuses = modeling::footprint_statuses(fps, skipped, joined);
-    REQUIRE(statuses.size() == 5);
+    REQUIRE(statuses.size() == 7);
     CHECK(statuses[0].status == "merged");
     CHECK(statuses[0].block == "a+b");
     CHECK(statuses[1].status == "merged");
@@ -142,13 +144,17 @@ TEST_CASE("buildings.geojson: every footprint with its status, block and height 
     CHECK(statuses[2].block == "c");
     CHECK(statuses[3].status == "rejected");
     CHECK(!statuses[3].reason.empty());
-    CHECK(statuses[4].status == "skipped");
+    CHECK(statuses[4].status == "rejected");
+    CHECK(statuses[4].block == "e+f");
+    CHECK(statuses[5].status == "rejected");
+    CHECK_THAT(statuses[5].reason, Catch::Contains("outside the terrain"));
+    CHECK(statuses[6].status == "skipped");
     const auto path = std::filesystem::path(UMBRA_BINARY_DIR) / "test_buildings_report.geojson";
-    modeling::write_buildings_geojson(path.string(), fps, skipped, joined, "OSGB36 / British National Grid");
+    modeling::write_buildings_geojson(path.string(), fps, skipped, joined, "OSGB36 / British National Grid (EPSG:27700)");
     std::ifstream in(path);
     const auto j = nlohmann::json::parse(in);
-    REQUIRE(j["features"].size() == 5);
-    CHECK(j["crs"]["properties"]["name"] == "OSGB36 / British National Grid");
+    REQUIRE(j["features"].size() == 7);
+    CHECK(j["crs"]["properties"]["name"] == "urn:ogc:def:crs:EPSG::27700");
     const auto& a = j["features"][0];
     CHECK(a["properties"]["id"] == "a");
     CHECK(a["properties"]["height_m"] == 8);
@@ -157,8 +163,8 @@ TEST_CASE("buildings.geojson: every footprint with its status, block and height 
     CHECK(a["geometry"]["type"] == "Polygon");
     CHECK(a["geometry"]["coordinates"][0].size() == 5);  // closed ring
     CHECK(a["geometry"]["coordinates"][0][0][0] == Approx(5 + s.origin.x));
-    CHECK(j["features"][4]["geometry"].is_null());
-    CHECK(j["features"][4]["properties"]["status"] == "skipped");
+    CHECK(j["features"][6]["geometry"].is_null());
+    CHECK(j["features"][6]["properties"]["status"] == "skipped");
 }
 
 TEST_CASE("Liechtenstein as downloaded: at least 99 % of its 3,722 buildings stand in the scene", "[buildings][osm]") {
