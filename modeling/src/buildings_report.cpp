@@ -79,11 +79,9 @@ void write_buildings_geojson(const std::string& path, const std::vector<geo::Foo
             }
             properties["height_m"] = fp.problem.empty() ? json(fp.height_m) : json(nullptr);
             properties["height_source"] = fp.height_source.empty() ? json(nullptr) : json(fp.height_source);
-            properties["source"] = fp.source;
         } else {
             properties["height_m"] = nullptr;
             properties["height_source"] = nullptr;
-            properties["source"] = nullptr;
         }
         features.push_back({{"type", "Feature"}, {"properties", std::move(properties)}, {"geometry", std::move(geometry)}});
     }

@@ -27,7 +27,8 @@ std::vector<FootprintStatus> footprint_statuses(const std::vector<geo::Footprint
 /// Writes `path` (atomically): a GeoJSON FeatureCollection with one Feature per footprint_statuses entry. Geometry:
 /// the footprint's polygon as read, in the scene CRS (named in the collection's "crs" member, the GeoJSON 2008 form;
 /// not WGS84), null for a skipped feature or one without rings. Properties: id, status, block, reason, height_m,
-/// height_source (the attribute the height came from, "default", ...), source (the file).
+/// height_source (the attribute the height came from, "default", ...). (The file read is summary.json's; no path
+/// is written here, so the file is the same wherever the inputs lie.)
 void write_buildings_geojson(const std::string& path, const std::vector<geo::Footprint>& footprints,
                              const std::vector<geo::SkippedFootprint>& skipped, const JoinResult& joined,
                              const std::string& crs_name);
