@@ -59,6 +59,7 @@ umbra_test_binary(test_tools SOURCES
   tools/test_sky.cpp
   tools/test_reconstruct.cpp
   tools/test_scene.cpp
+  tools/test_scene_buildings.cpp
   LIBS umbra::scenarios)
 add_dependencies(test_tools umbra)
 
