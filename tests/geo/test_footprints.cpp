@@ -2,7 +2,7 @@
 // 2.0/3.0 LoD0/LoD1; the other_tags (hstore) parser and OSM lengths; layer / geometry field / filter choice.
 #include <catch2/catch.hpp>
 
-#include <ogr_spatialref.h>
+#include "support/epsg_wkt.hpp"
 #include <ogrsf_frmts.h>
 
 #include <filesystem>
@@ -16,20 +16,11 @@
 #include "umbra/geo/osm_tags.hpp"
 
 using namespace umbra;
+using umbra::test::wkt_of_epsg;
 using Catch::Contains;
 namespace fs = std::filesystem;
 
 namespace {
-
-std::string wkt_of_epsg(int code) {
-    OGRSpatialReference srs;
-    srs.importFromEPSG(code);
-    char* text = nullptr;
-    srs.exportToWkt(&text);
-    std::string out = text;
-    CPLFree(text);
-    return out;
-}
 
 const std::string k_shared = UMBRA_SHARED_DATA_DIR;
 const std::string k_data = std::string(UMBRA_TEST_DATA_DIR) + "/geo/";

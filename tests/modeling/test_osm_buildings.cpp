@@ -2,7 +2,7 @@
 // the ground in the built mesh; the per-footprint report (buildings.geojson) says what became of each footprint.
 #include <catch2/catch.hpp>
 
-#include <ogr_spatialref.h>
+#include "support/epsg_wkt.hpp"
 
 #include <filesystem>
 #include <fstream>
@@ -15,18 +15,9 @@
 #include "umbra/modeling/buildings_report.hpp"
 
 using namespace umbra;
+using umbra::test::wkt_of_epsg;
 
 namespace {
-
-std::string wkt_of_epsg(int code) {
-    OGRSpatialReference srs;
-    srs.importFromEPSG(code);
-    char* text = nullptr;
-    srs.exportToWkt(&text);
-    std::string out = text;
-    CPLFree(text);
-    return out;
-}
 
 bool inside(const std::vector<Vec2>& ring, Vec2 p) {
     bool in = false;
