@@ -333,3 +333,37 @@ TEST_CASE("CityGML 2.0 and 3.0 LoD0 footprints and LoD1 solids", "[footprints][c
     CHECK(ids == std::set<std::string>{"C1", "C2"});  // reading went on past C3
     CHECK(listing(dir) == std::set<std::string>{"citygml2_lod0_lod1.gml", "citygml3_lod0_lod1.gml", "citygml3_shell.gml"});
 }
+
+TEST_CASE("broken OSM downloads give clear errors", "[footprints][osm]") {
+    const std::string oakland = k_shared + "/osm-samples/West-Oakland.osm.bz2";
+    const fs::path dir = scratch_copy("osm_broken", {});
+    geo::FootprintReadOptions options;
+    options.target_crs_wkt = wkt_of_epsg(32610);
+    {
+        // A download cut short: the bzip2 stream ends before its end mark.
+        std::ifstream in(oakland, std::ios::binary);
+        std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+        std::ofstream((dir / "cut.osm.bz2").string(), std::ios::binary) << bytes.substr(0, bytes.size() / 2);
+    }
+    CHECK_THROWS_WITH(geo::read_footprints((dir / "cut.osm.bz2").string(), options),
+                      Contains("cut.osm.bz2") && Contains("truncated download?"));
+    std::ofstream((dir / "not_bzip2.osm.bz2").string()) << "<osm></osm>";
+    CHECK_THROWS_WITH(geo::read_footprints((dir / "not_bzip2.osm.bz2").string(), options),
+                      Contains("is not valid bzip2 data"));
+    // OSM XML that breaks off inside a way: GDAL's parse error is the error, never "0 buildings" silently.
+    std::ofstream((dir / "cut.osm").string())
+        << "<?xml version='1.0' encoding='UTF-8'?>\n<osm version=\"0.6\">\n"
+           "<node id=\"1\" lat=\"37.807\" lon=\"-122.300\"/><node id=\"2\" lat=\"37.807\" lon=\"-122.299\"/>"
+           "<node id=\"3\" lat=\"37.808\" lon=\"-122.299\"/>\n<way id=\"9\"><nd ref=\"1\"/><nd ref=\"2\"/><nd ref";
+    CHECK_THROWS_WITH(geo::read_footprints((dir / "cut.osm").string(), options),
+                      Contains("cut.osm") && Contains("GDAL read error") && Contains("parsing of data around byte"));
+    // An extract without any building: an error that says what was there.
+    std::ofstream((dir / "roads.osm").string())
+        << "<?xml version='1.0' encoding='UTF-8'?>\n<osm version=\"0.6\">\n"
+           "<node id=\"1\" lat=\"37.807\" lon=\"-122.300\"/><node id=\"2\" lat=\"37.807\" lon=\"-122.299\"/>\n"
+           "<way id=\"9\"><nd ref=\"1\"/><nd ref=\"2\"/><tag k=\"highway\" v=\"residential\"/></way>\n</osm>\n";
+    CHECK_THROWS_WITH(geo::read_footprints((dir / "roads.osm").string(), options),
+                      Contains("no building footprint read (driver OSM, layer(s) 'multipolygons': 0 feature(s)"));
+    options.layer = "lines";
+    CHECK_THROWS_WITH(geo::read_footprints(oakland, options), Contains("leave buildings.layer out"));
+}
