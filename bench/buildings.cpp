@@ -1,6 +1,7 @@
 // OSM town benchmark: ~15k buildings read from an .osm file as downloaded (every kind of OSM object in it, not
 // pre-filtered), on a 10 m DEM of 2000 x 2000 nodes (4 M cells), built, certified and decimated; time per stage,
-// peak memory. Baseline in the same run: the same footprints read from a GeoJSON (the pre-filtered input).
+// peak memory. Baselines in the same run: the same footprints read from a GeoJSON (the pre-filtered input), and
+// the .osm read as umbra read it before (GDAL's stock OSM configuration, every layer, every feature built).
 //   build/bench/umbra_bench_buildings [--buildings N] [--keep DIR]
 // The town is synthetic (written by this program, deterministic): N rectangular and L-shaped building ways (with
 // building:levels on half of them, height on a quarter), one building multipolygon relation with a courtyard per
@@ -16,11 +17,15 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <memory>
+#include <stdexcept>
 #include <random>
 #include <string>
 #include <vector>
 
+#include <gdal_priv.h>
 #include <ogr_spatialref.h>
+#include <ogrsf_frmts.h>
 
 #include "umbra/geo/footprints.hpp"
 #include "umbra/geo/raster.hpp"
@@ -203,6 +208,21 @@ int run(int argc, char** argv) {
     t0 = Clock::now();
     const auto baseline = geo::read_footprints(gj.string(), fo);
     const double read_geojson_s = since(t0);
+    // Before: GDAL's stock configuration, every layer's features built (interleaved reading, as GDAL requires
+    // when all layers are read) — the points, lines and non-building areas umbra then rejected one by one.
+    t0 = Clock::now();
+    std::size_t stock_features = 0, stock_areas = 0;
+    {
+        std::unique_ptr<GDALDataset> ds(GDALDataset::Open(osm.c_str(), GDAL_OF_VECTOR | GDAL_OF_READONLY));
+        if (!ds) throw std::runtime_error("GDAL cannot open " + osm.string());
+        OGRLayer* layer = nullptr;
+        while (OGRFeature* f = ds->GetNextFeature(&layer, nullptr, nullptr, nullptr)) {
+            ++stock_features;
+            stock_areas += std::string(layer->GetName()) == "multipolygons";
+            OGRFeature::DestroyFeature(f);
+        }
+    }
+    const double read_stock_s = since(t0);
     t0 = Clock::now();
     geo::FootprintReadReport report;
     const auto fps = geo::read_footprints(osm.string(), fo, &report);
@@ -226,6 +246,9 @@ int run(int argc, char** argv) {
                 "GeoJSON of the same %zu outlines %.2f s (ratio %.2f)\n",
                 fps.size(), report.not_buildings, report.layers_skipped.size(), read_osm_s, baseline.size(),
                 read_geojson_s, read_osm_s / std::max(read_geojson_s, 1e-9));
+    std::printf("before: GDAL's stock OSM configuration, all layers: %zu features (%zu areas, buildings or not) in "
+                "%.2f s (ratio umbra/stock %.2f)\n",
+                stock_features, stock_areas, read_stock_s, read_osm_s / std::max(read_stock_s, 1e-9));
     std::printf("facet %.2f s, join %.2f s (%zu blocks, %zu merged groups, %zu rejected), certify %.2f s (ok=%d)\n",
                 facet_s, join_s, joined.buildings.size(), joined.merged_groups, joined.rejected.size(), certify_s,
                 int(raw.ok()));
