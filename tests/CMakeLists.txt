@@ -33,7 +33,8 @@ umbra_test_binary(test_geo SOURCES
   geo/test_ephemeris.cpp
   geo/test_fixed_sources.cpp
   geo/test_inputs.cpp
-  LIBS umbra::geo)
+  geo/test_footprints.cpp
+  LIBS umbra::geo GDAL::GDAL)
 umbra_test_binary(test_modeling SOURCES
   modeling/test_terrain.cpp
   modeling/test_buildings.cpp
@@ -44,7 +45,8 @@ umbra_test_binary(test_modeling SOURCES
   modeling/test_broken.cpp
   modeling/test_slices.cpp
   modeling/test_slices_terrain.cpp
-  LIBS umbra::modeling nlohmann_json::nlohmann_json)
+  modeling/test_osm_buildings.cpp
+  LIBS umbra::modeling nlohmann_json::nlohmann_json GDAL::GDAL)
 umbra_test_binary(test_raytrace SOURCES
   raytrace/test_materials.cpp
   raytrace/test_tracer.cpp
@@ -66,6 +68,7 @@ umbra_test_binary(test_tools SOURCES
   tools/test_summary.cpp
   tools/test_readme.cpp
   tools/test_report.cpp
+  tools/test_scene_buildings.cpp
   LIBS umbra::scenarios ZLIB::ZLIB nlohmann_json::nlohmann_json)
 add_dependencies(test_tools umbra)
 

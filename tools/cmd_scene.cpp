@@ -9,6 +9,7 @@
 #include "umbra/base/error.hpp"
 #include "umbra/base/output_dir.hpp"
 #include "umbra/geo/crs.hpp"
+#include "umbra/modeling/buildings_report.hpp"
 #include "umbra/modeling/scene_export.hpp"
 #include "umbra/scenarios/outputs.hpp"
 #include "umbra/scenarios/progress.hpp"
@@ -67,6 +68,11 @@ int scene_command(const SceneArgs& a) {
     {
         for (const auto& f : exported.files) written.push_back("mitsuba/" + f);
         written.push_back("frame.json");
+        if (!sc.buildings.footprints_path.empty()) {
+            modeling::write_buildings_geojson((out / "buildings.geojson").string(), built->footprints,
+                                              built->footprint_report.skipped, built->joined, crs);
+            written.push_back("buildings.geojson");
+        }
     }
     // summary.json: the schema of every command (umbra/scenarios/summary.hpp); the certificate decides the exit status.
     scenarios::Summary summary = scenarios::summary_for("scene", sc, *built);

@@ -83,6 +83,8 @@ Json inputs_json(const SummaryInputs& in) {
 Json buildings_json(const SummaryBuildings& b) {
     Json rejected = Json::array();
     for (const auto& [id, reason] : b.rejected) rejected.push_back({{"id", id}, {"reason", reason}});
+    Json skipped = Json::array();
+    for (const auto& [id, reason] : b.skipped) skipped.push_back({{"id", id}, {"reason", reason}});
     return {{"read", b.read},
             {"read_with_problems", b.read_with_problems},
             {"used", b.used},
@@ -95,7 +97,13 @@ Json buildings_json(const SummaryBuildings& b) {
             {"clipped", b.clipped},
             {"flat_roofed", b.flat_roofed},
             {"default_height_m", b.default_height_m},
-            {"on_bad_building", b.on_bad_building}};
+            {"on_bad_building", b.on_bad_building},
+            {"blocks", b.blocks},
+            {"skipped", skipped},
+            {"not_buildings", b.not_buildings},
+            {"layers_skipped", b.layers_skipped},
+            {"read_errors", b.read_errors},
+            {"warnings", b.warnings}};
 }
 
 Json scene_json(const SummaryScene& s) {
@@ -319,6 +327,13 @@ Summary summary_for(const std::string& command, const Scenario& sc, const BuiltS
     b.flat_roofed = joined.flat_roofed;
     b.default_height_m = sc.buildings.default_height_m;
     b.on_bad_building = sc.buildings.fail_on_bad_building ? "fail" : "skip";
+    b.blocks = joined.buildings.size();
+    const geo::FootprintReadReport& fr = built.footprint_report;
+    for (const auto& k : fr.skipped) b.skipped.emplace_back(k.id, k.reason);
+    b.not_buildings = fr.not_buildings;
+    b.layers_skipped = fr.layers_skipped;
+    b.read_errors = fr.read_errors;
+    b.warnings = fr.warnings;
 
     SummaryScene& sn = s.scene;
     std::size_t by_kind[3] = {0, 0, 0};

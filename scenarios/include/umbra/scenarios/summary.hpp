@@ -95,6 +95,13 @@ struct SummaryBuildings {
     std::vector<std::string> overlaps, clipped, flat_roofed;  ///< one line each, naming the building
     double default_height_m = 0;
     std::string on_bad_building;  ///< "skip" | "fail"
+    // What the footprint reader passed over (geo::FootprintReadReport): footprints and blocks are counted apart.
+    std::size_t blocks = 0;                                     ///< building blocks in the scene (united footprints)
+    std::vector<std::pair<std::string, std::string>> skipped;   ///< (id, reason): read, not used (OSM parts, lifted)
+    std::size_t not_buildings = 0;                              ///< OSM areas that are not buildings
+    std::vector<std::string> layers_skipped;
+    std::size_t read_errors = 0;                                ///< GDAL read errors let through (on_read_error)
+    std::vector<std::string> warnings;
 };
 
 /// "scene": the traced (exported) mesh, its terrain part and the decimation.
