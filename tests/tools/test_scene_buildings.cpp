@@ -56,10 +56,12 @@ TEST_CASE("umbra scene reads an OSM extract as downloaded and reports every foot
     REQUIRE(r.status == 0);
     const auto summary = nlohmann::json::parse(slurp(out / "summary.json"));
     const auto& b = summary["buildings"];
-    CHECK(b["footprints_read"] == 32);
+    // summary.json's one schema: footprints read, blocks, every rejection with its reason.
+    CHECK(b["read"] == 32);
+    CHECK(b["blocks"] == b["used"]);
     CHECK(b["layers_skipped"].size() == 4);
-    CHECK(b["rejected_reasons"].size() == b["rejected"].get<std::size_t>());
-    for (const auto& reason : b["rejected_reasons"]) CHECK(!reason["reason"].get<std::string>().empty());
+    CHECK(b["rejected"].size() == b["rejected_count"].get<std::size_t>());
+    for (const auto& reason : b["rejected"]) CHECK(!reason["reason"].get<std::string>().empty());
     REQUIRE(fs::exists(out / "buildings.geojson"));
     const auto gj = nlohmann::json::parse(slurp(out / "buildings.geojson"));
     CHECK(gj["crs"]["properties"]["name"] == "urn:ogc:def:crs:EPSG::32632");
