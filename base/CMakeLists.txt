@@ -7,6 +7,7 @@ add_library(umbra_base
   src/parallel.cpp
   src/files.cpp
   src/output_dir.cpp
+  src/memory_budget.cpp
   src/constants.cpp
 )
 add_library(umbra::base ALIAS umbra_base)

@@ -31,3 +31,8 @@ target_compile_definitions(umbra_bench_slices PRIVATE
 add_executable(umbra_bench_scene scene.cpp)
 target_link_libraries(umbra_bench_scene PRIVATE umbra::modeling umbra::warnings)
 target_compile_definitions(umbra_bench_scene PRIVATE UMBRA_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/scenarios")
+
+# One circular footprint of 10k..160k vertices joined to flat terrain: time vs n, ratios vs n log n and n^2.
+#   build/bench/umbra_bench_footprint [--quick | --n N]
+add_executable(umbra_bench_footprint footprint.cpp)
+target_link_libraries(umbra_bench_footprint PRIVATE umbra::modeling umbra::warnings)

@@ -4,6 +4,7 @@ add_library(umbra_modeling
   src/terrain.cpp
   src/buildings.cpp
   src/building_rings.cpp
+  src/segment_index.cpp
   src/building_blocks.cpp
   src/building_placement.cpp
   src/building_terrain_cut.cpp

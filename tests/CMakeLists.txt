@@ -40,7 +40,10 @@ umbra_test_binary(test_modeling SOURCES
   modeling/test_broken.cpp
   modeling/test_slices.cpp
   modeling/test_slices_terrain.cpp
+  modeling/test_footprint_scale.cpp
   LIBS umbra::modeling nlohmann_json::nlohmann_json)
+# test_footprint_scale checks modeling's private spatial indexes against the all-pairs loops.
+target_include_directories(test_modeling PRIVATE ${PROJECT_SOURCE_DIR}/modeling/src)
 umbra_test_binary(test_raytrace SOURCES
   raytrace/test_materials.cpp
   raytrace/test_tracer.cpp
@@ -57,6 +60,7 @@ umbra_test_binary(test_tools SOURCES
   tools/test_sky.cpp
   tools/test_reconstruct.cpp
   tools/test_scene.cpp
+  tools/test_broken_inputs.cpp
   LIBS umbra::scenarios)
 add_dependencies(test_tools umbra)
 

@@ -19,7 +19,7 @@ namespace umbra::tools {
 namespace {
 
 struct ReconstructArgs {
-    std::string contours, out, report, ends = "dome", stack;
+    std::string contours, out, report, ends = "dome", stack, max_memory;
     double threshold = 0.1;
     double simplify = modeling::ReconstructOptions{}.simplify_fraction;
     bool naive = false, quiet = false;
@@ -66,6 +66,7 @@ std::string report_json(const std::string& name, const modeling::ReconstructRepo
 }
 
 int reconstruct_command(const ReconstructArgs& a) {
+    apply_max_memory(a.max_memory);
     modeling::ReconstructOptions o;
     o.threshold = a.threshold;
     o.simplify_fraction = a.simplify;
@@ -138,6 +139,7 @@ void register_reconstruct(CLI::App& app, Action& action) {
     cmd->add_option("--stack", args->stack, "only the stack (ROI) of this name");
     cmd->add_flag("--naive", args->naive, "baseline: tile whole slices without mapping groups");
     cmd->add_flag("--quiet,-q", args->quiet, "no summary on stdout");
+    add_max_memory_option(cmd, args->max_memory);
     cmd->callback([args, &action] { action = [args] { return reconstruct_command(*args); }; });
 }
 

@@ -11,11 +11,12 @@ namespace umbra::tools {
 namespace {
 
 struct RunArgs {
-    std::string scenario_path, out_dir;
+    std::string scenario_path, out_dir, max_memory;
     bool quiet = false;
 };
 
 int run_command(const RunArgs& args) {
+    apply_max_memory(args.max_memory);
     const auto scenario = scenarios::parse_scenario(args.scenario_path);
     std::string out_dir = args.out_dir;
     // The default folder stays under umbra-out/: the parser admits only safe names, and a name taken from the file's
@@ -43,6 +44,7 @@ void register_run(CLI::App& app, Action& action) {
     cmd->add_option("scenario", args->scenario_path, "scenario file (TOML); keys: scenarios/README.md")->required();
     cmd->add_option("--out", args->out_dir, "output folder (default: umbra-out/<scenario name>)");
     cmd->add_flag("--quiet,-q", args->quiet, "no progress on stderr");
+    add_max_memory_option(cmd, args->max_memory);
     cmd->callback([args, &action] { action = [args] { return run_command(*args); }; });
 }
 

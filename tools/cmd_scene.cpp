@@ -22,13 +22,14 @@ namespace umbra::tools {
 namespace {
 
 struct SceneArgs {
-    std::string scenario, out;
+    std::string scenario, out, max_memory;
     bool decimate = false, no_decimate = false, quiet = false, clip = false;
     double merge_grade = -1, max_vertical_error_m = -1;
 };
 
 int scene_command(const SceneArgs& a) {
     namespace fs = std::filesystem;
+    apply_max_memory(a.max_memory);
     scenarios::Scenario sc = scenarios::parse_scenario(a.scenario);
     if (a.decimate) sc.scene.decimate = true;
     if (a.no_decimate) sc.scene.decimate = false;
@@ -127,6 +128,7 @@ void register_scene(CLI::App& app, Action& action) {
         ->check(CLI::PositiveNumber);
     cmd->add_flag("--clip", args->clip, "clip footprints crossing the DEM border (overrides buildings.on_border)");
     cmd->add_flag("--quiet,-q", args->quiet, "no progress on stdout");
+    add_max_memory_option(cmd, args->max_memory);
     cmd->callback([args, &action] { action = [args] { return scene_command(*args); }; });
 }
 

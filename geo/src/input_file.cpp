@@ -6,9 +6,11 @@
 #include <cerrno>
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 
 #include "umbra/base/error.hpp"
+#include "umbra/base/memory_budget.hpp"
 
 namespace umbra::geo::internal {
 
@@ -48,9 +50,14 @@ void check_regular_file(const std::string& path, const char* what, std::uint64_t
 
 std::string read_text_file(const std::string& path, const char* what, std::uint64_t max_bytes) {
     check_regular_file(path, what, max_bytes);
+    // The text is held whole and its readers split it into lines: at least twice the file's size.
+    std::error_code ec;
+    const std::uint64_t size = std::filesystem::file_size(path, ec);
+    if (!ec) check_memory(2.0 * double(size), path, std::string("reading the ") + what + " (" + byte_text(double(size)) + ")");
     std::ifstream in(path, std::ios::binary);
     if (!in) throw InputError(path, std::string("cannot open ") + what);
-    std::string text(std::size_t(std::min<std::uint64_t>(max_bytes, 64 * k_mib)), '\0');
+    const std::uint64_t first = ec ? 64 * k_mib : size + 1;
+    std::string text(std::size_t(std::min<std::uint64_t>(max_bytes, first)), '\0');
     std::size_t used = 0;
     while (in) {
         if (used == text.size()) {

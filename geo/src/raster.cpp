@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "umbra/base/error.hpp"
+#include "umbra/base/memory_budget.hpp"
 #include "umbra/geo/gdal.hpp"
 #include "internal/input_file.hpp"
 
@@ -51,6 +52,9 @@ std::unique_ptr<GDALDataset> warp_to_utm(GDALDataset& src, const std::string& pa
         throw InputError(path, "geographic raster centre is not a valid longitude/latitude");
     if (lon > 180) lon -= 360;
     const std::string epsg = "EPSG:" + std::to_string(utm_epsg(lon, lat));
+    // The warped copy is held in memory (GDAL's MEM driver, doubles): about the source's node count.
+    check_memory(double(src.GetRasterXSize()) * double(src.GetRasterYSize()) * sizeof(double), path,
+                 "reprojecting the geographic raster to UTM in memory");
     const GdalErrorScope errors;
     const char* argv[] = {"-t_srs", epsg.c_str(), "-r", "bilinear", "-dstnodata", "-3.4028234663852886e+38",
                           "-of", "MEM", nullptr};
@@ -144,14 +148,10 @@ ElevationGrid read_elevation_grid(const std::string& path) {
     int has_nodata = 0;
     const double nodata = band->GetNoDataValue(&has_nodata);
     const std::size_t n = std::size_t(grid.cols) * std::size_t(grid.rows);
-    const double need = double(grid.cols) * double(grid.rows) * k_grid_bytes_per_node;
-    if (need > double(k_max_grid_bytes)) {
-        std::ostringstream os;
-        os << "raster of " << grid.cols << " x " << grid.rows << " nodes needs " << internal::byte_text(need)
-           << " in memory; at most " << internal::byte_text(double(k_max_grid_bytes))
-           << " is accepted (crop or resample it first, e.g. gdal_translate -srcwin / gdalwarp -tr)";
-        throw InputError(path, os.str());
-    }
+    std::ostringstream what;
+    what << "raster of " << grid.cols << " x " << grid.rows
+         << " nodes (crop or resample it first, e.g. gdal_translate -srcwin / gdalwarp -tr)";
+    check_memory(double(grid.cols) * double(grid.rows) * k_grid_bytes_per_node, path, what.str());
     grid.height_m.resize(n);
     grid.valid.assign(n, 1);
     if (band->RasterIO(GF_Read, 0, 0, grid.cols, grid.rows, grid.height_m.data(), grid.cols, grid.rows, GDT_Float64, 0,

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "internal/buildings_internal.hpp"
+#include "internal/segment_index.hpp"
 
 namespace umbra::modeling::internal {
 
@@ -43,25 +44,73 @@ double segment_distance(Vec2 a, Vec2 b, Vec2 c, Vec2 d) {
 
 std::string ring_name(std::size_t k) { return k == 0 ? "outer ring" : "hole " + std::to_string(k); }
 
-// Ring self-intersection (closed segments; adjacent segments may only share their common vertex). Returns the index
-// of an offending segment or -1.
+// The segments of rings, segment i of ring k joining vertex i and i + 1 (mod the size).
+std::vector<IndexedSegment> segments_of(const Ring& r) {
+    std::vector<IndexedSegment> segs(r.size());
+    for (std::size_t i = 0; i < r.size(); ++i) segs[i] = {r[i], r[(i + 1) % r.size()]};
+    return segs;
+}
+
+// Segments i < j of ring r conflict: adjacent ones fold back (collinear, opposite directions: a self-overlap), others
+// share a point (closed segments).
+bool ring_segments_conflict(const Ring& r, std::size_t i, std::size_t j) {
+    const std::size_t n = r.size();
+    const Vec2 a = r[i], b = r[(i + 1) % n], c = r[j], d = r[(j + 1) % n];
+    const bool next = j == i + 1, prev = (j + 1) % n == i;
+    if (next || prev) {
+        const Vec2 u = next ? a - b : b - a, v = next ? d - c : c - d;
+        return orient({0, 0}, u, v) == 0 && dot(u, v) > 0;
+    }
+    return segments_touch(a, b, c, d);
+}
+
+// Ring self-intersection (closed segments; adjacent segments may only share their common vertex). Returns the
+// smallest index i of a conflicting pair i < j (the first a loop over every pair finds), or -1. The pairs come from
+// the segment index (n log n); adjacent pairs are tested directly, every one.
 long self_intersection(const Ring& r) {
     const std::size_t n = r.size();
-    for (std::size_t i = 0; i < n; ++i) {
-        const Vec2 a = r[i], b = r[(i + 1) % n];
-        for (std::size_t j = i + 1; j < n; ++j) {
-            const Vec2 c = r[j], d = r[(j + 1) % n];
-            const bool next = j == i + 1, prev = (j + 1) % n == i;
-            if (next || prev) {
-                // Adjacent: fold-back (collinear, opposite directions) is a self-overlap.
-                const Vec2 u = next ? a - b : b - a, v = next ? d - c : c - d;
-                if (orient({0, 0}, u, v) == 0 && dot(u, v) > 0) return long(i);
-                continue;
-            }
-            if (segments_touch(a, b, c, d)) return long(i);
+    long best = -1;
+    auto consider = [&](std::size_t i, std::size_t j) {
+        if ((best < 0 || long(i) < best) && ring_segments_conflict(r, i, j)) best = long(i);
+    };
+    for (std::size_t i = 0; i + 1 < n; ++i) consider(i, i + 1);
+    if (n > 2) consider(0, n - 1);
+    near_segment_pairs(segments_of(r), 0.0, [&](std::size_t i, std::size_t j) {
+        const bool adjacent = j == i + 1 || (i == 0 && j == n - 1);
+        if (!adjacent) consider(i, j);
+    });
+    return best;
+}
+
+// For every pair of rings g < h whose segments share a point: touching[h] holds g (sorted, unique). One segment index
+// over all rings.
+std::vector<std::vector<std::size_t>> touching_rings(const Rings& rings) {
+    std::vector<IndexedSegment> segs;
+    std::vector<std::pair<std::size_t, std::size_t>> owner;  // ring, segment index in it
+    for (std::size_t k = 0; k < rings.size(); ++k)
+        for (std::size_t i = 0; i < rings[k].size(); ++i) {
+            segs.push_back({rings[k][i], rings[k][(i + 1) % rings[k].size()]});
+            owner.emplace_back(k, i);
         }
-    }
-    return -1;
+    std::vector<std::vector<std::size_t>> touching(rings.size());
+    near_segment_pairs(segs, 0.0, [&](std::size_t s, std::size_t t) {
+        std::size_t g = owner[s].first, h = owner[t].first;
+        if (g == h) return;
+        if (g > h) std::swap(g, h), std::swap(s, t);
+        auto& list = touching[h];
+        if (std::find(list.begin(), list.end(), g) != list.end()) return;
+        // The loops' operand order: the later ring's segment first.
+        if (segments_touch(segs[t].a, segs[t].b, segs[s].a, segs[s].b)) list.push_back(g);
+    });
+    for (auto& list : touching) std::sort(list.begin(), list.end());
+    return touching;
+}
+
+// p lies outside the bounding box [lo, hi] of a ring widened by a margin far above rounding: point_in_ring(r, p) is false then
+// (no edge's crossing can lie beyond p, or every crossing does and they come in pairs).
+bool surely_outside(Vec2 lo, Vec2 hi, Vec2 p) {
+    const double m = 1e-9 * (1 + std::max({std::abs(lo.x), std::abs(lo.y), std::abs(hi.x), std::abs(hi.y)}));
+    return p.x < lo.x - m || p.x > hi.x + m || p.y < lo.y - m || p.y > hi.y + m;
 }
 
 // Cleans one ring: local coordinates, no closing repetition, no consecutive duplicates.
@@ -98,21 +147,28 @@ std::string validate_rings(Rings& rings, const Where& where) {
         const bool ccw = signed_area(r) > 0;
         if ((k == 0) != ccw) std::reverse(r.begin(), r.end());
     }
+    if (rings.size() == 1) return "";
     const Ring& outer = rings[0];
+    const std::vector<std::vector<std::size_t>> touching = touching_rings(rings);
+    std::vector<Vec2> lo(rings.size()), hi(rings.size());
+    for (std::size_t k = 0; k < rings.size(); ++k) {
+        lo[k] = hi[k] = rings[k][0];
+        for (const auto& p : rings[k]) {
+            lo[k] = {std::min(lo[k].x, p.x), std::min(lo[k].y, p.y)};
+            hi[k] = {std::max(hi[k].x, p.x), std::max(hi[k].y, p.y)};
+        }
+    }
+    auto inside = [&](std::size_t k, Vec2 p) {
+        return !surely_outside(lo[k], hi[k], p) && point_in_ring(rings[k], p);
+    };
     for (std::size_t h = 1; h < rings.size(); ++h) {
         const Ring& hole = rings[h];
-        bool crosses = false;
-        for (std::size_t i = 0; i < hole.size() && !crosses; ++i)
-            for (std::size_t j = 0; j < outer.size() && !crosses; ++j)
-                crosses = segments_touch(hole[i], hole[(i + 1) % hole.size()], outer[j], outer[(j + 1) % outer.size()]);
+        const auto& touch_h = touching[h];
+        const bool crosses = !touch_h.empty() && touch_h[0] == 0;
         if (crosses || !point_in_ring(outer, hole[0])) return ring_name(h) + " outside its shell near " + where(hole[0]);
         for (std::size_t g = 1; g < h; ++g) {
-            const Ring& other = rings[g];
-            bool touch = point_in_ring(other, hole[0]) || point_in_ring(hole, other[0]);
-            for (std::size_t i = 0; i < hole.size() && !touch; ++i)
-                for (std::size_t j = 0; j < other.size() && !touch; ++j)
-                    touch = segments_touch(hole[i], hole[(i + 1) % hole.size()], other[j],
-                                           other[(j + 1) % other.size()]);
+            const bool touch = inside(g, hole[0]) || inside(h, rings[g][0]) ||
+                               std::binary_search(touch_h.begin(), touch_h.end(), g);
             if (touch) return ring_name(h) + " overlaps " + ring_name(g) + " near " + where(hole[0]);
         }
     }
@@ -132,12 +188,29 @@ void compute_box(Candidate& c) {
 
 bool candidates_touch(const Candidate& a, const Candidate& b, double tol) {
     if (a.lo.x > b.hi.x + tol || b.lo.x > a.hi.x + tol || a.lo.y > b.hi.y + tol || b.lo.y > a.hi.y + tol) return false;
-    for (const auto& ra : a.rings)
-        for (std::size_t i = 0; i < ra.size(); ++i)
-            for (const auto& rb : b.rings)
-                for (std::size_t j = 0; j < rb.size(); ++j)
-                    if (segment_distance(ra[i], ra[(i + 1) % ra.size()], rb[j], rb[(j + 1) % rb.size()]) <= tol)
-                        return true;
+    std::size_t na = 0, nb = 0;
+    for (const auto& r : a.rings) na += r.size();
+    for (const auto& r : b.rings) nb += r.size();
+    if (na * nb <= 4096) {
+        for (const auto& ra : a.rings)
+            for (std::size_t i = 0; i < ra.size(); ++i)
+                for (const auto& rb : b.rings)
+                    for (std::size_t j = 0; j < rb.size(); ++j)
+                        if (segment_distance(ra[i], ra[(i + 1) % ra.size()], rb[j], rb[(j + 1) % rb.size()]) <= tol)
+                            return true;
+    } else {
+        // Large outlines: the pairs within tol from the segment index (the same distance test on each).
+        std::vector<IndexedSegment> segs;
+        for (const Candidate* c : {&a, &b})
+            for (const auto& r : c->rings)
+                for (std::size_t i = 0; i < r.size(); ++i) segs.push_back({r[i], r[(i + 1) % r.size()]});
+        bool near = false;
+        near_segment_pairs(segs, tol, [&](std::size_t s, std::size_t t) {
+            if (near || s >= na || t < na) return;  // s < t: s in a, t in b
+            near = segment_distance(segs[s].a, segs[s].b, segs[t].a, segs[t].b) <= tol;
+        });
+        if (near) return true;
+    }
     return point_in_polygon(b.rings, a.rings[0][0]) || point_in_polygon(a.rings, b.rings[0][0]);
 }
 

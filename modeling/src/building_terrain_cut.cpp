@@ -7,6 +7,7 @@
 
 #include "internal/buildings_internal.hpp"
 #include "internal/cdt.hpp"
+#include "internal/segment_index.hpp"
 
 namespace umbra::modeling::internal {
 
@@ -57,6 +58,7 @@ void SceneBuilder::keep_uncut_terrain(const std::vector<Candidate>& placed) {
     std::vector<std::uint8_t> removed(terrain.mesh.triangles.size(), 0);
     for (const auto& kv : cut) removed[kv.first] = 1;
     for (const auto& b : placed) {
+        const PolygonIndex under(b.rings);  // point_in_polygon(b.rings, .) in O(log n) a query
         const int c0 = std::max(0, int(std::floor(g.u(b.lo.x)))), c1 = std::min(g.cols - 2, int(std::floor(g.u(b.hi.x))));
         const int r0 = std::max(0, int(std::floor(g.w(b.hi.y)))), r1 = std::min(g.rows - 2, int(std::floor(g.w(b.lo.y))));
         for (int rr = r0; rr <= r1; ++rr)
@@ -67,7 +69,7 @@ void SceneBuilder::keep_uncut_terrain(const std::vector<Candidate>& placed) {
                     if (t < 0 || removed[std::size_t(t)]) continue;
                     const auto& tri = terrain.mesh.triangles[std::size_t(t)];
                     const Vec3 c3 = (vertices[tri[0]] + vertices[tri[1]] + vertices[tri[2]]) / 3.0;
-                    if (point_in_polygon(b.rings, {c3.x, c3.y})) {
+                    if (under.contains({c3.x, c3.y})) {
                         removed[std::size_t(t)] = 1;
                         ++result.removed_terrain_triangles;
                     }
@@ -91,6 +93,9 @@ void SceneBuilder::retriangulate_cut(const std::vector<Candidate>& placed) {
     cut_ids.reserve(cut.size());
     for (const auto& kv : cut) cut_ids.push_back(kv.first);
     std::sort(cut_ids.begin(), cut_ids.end());
+    std::vector<PolygonIndex> footprint;  // point_in_polygon(placed[i].rings, .) in O(log n) a query
+    footprint.reserve(placed.size());
+    for (const auto& b : placed) footprint.emplace_back(b.rings);
     for (const std::uint32_t t : cut_ids) {
         const CutTriangle& ct = cut[t];
         ids.clear(), pts.clear(), cons.clear(), local.clear();
@@ -131,7 +136,7 @@ void SceneBuilder::retriangulate_cut(const std::vector<Candidate>& placed) {
             const Vec2 c{(pts[s.v[0]].x + pts[s.v[1]].x + pts[s.v[2]].x) / 3.0,
                          (pts[s.v[0]].y + pts[s.v[1]].y + pts[s.v[2]].y) / 3.0};
             bool under = false;
-            for (const auto bi : ct.buildings) under = under || point_in_polygon(placed[std::size_t(bi)].rings, c);
+            for (const auto bi : ct.buildings) under = under || footprint[std::size_t(bi)].contains(c);
             if (!under) add_tri(ids[s.v[0]], ids[s.v[1]], ids[s.v[2]], SurfaceKind::terrain, -1);
         }
     }

@@ -82,6 +82,11 @@ void set_packet16(RTCRay16& ray, int* valid, const Vec3* origins, const Vec3* di
 
 }  // namespace
 
+bool in_float_frame(const Vec3& p) {
+    return std::abs(p.x) <= k_max_local_coordinate_m && std::abs(p.y) <= k_max_local_coordinate_m &&
+           std::abs(p.z) <= k_max_local_coordinate_m;  // false for NaN too
+}
+
 struct RayScene::Impl {
     RTCDevice device = nullptr;
     RTCScene scene = nullptr;
@@ -109,6 +114,15 @@ RayScene::RayScene(const TriangleMesh& mesh, std::vector<Material> materials,
                 throw InputError("RayScene", "triangle " + std::to_string(t) + " refers to vertex " +
                                                  std::to_string(v) + ", not in [0, " +
                                                  std::to_string(mesh.vertices.size()) + ")");
+
+    for (std::size_t i = 0; i < mesh.vertices.size(); ++i)
+        if (!in_float_frame(mesh.vertices[i])) {
+            const Vec3& p = mesh.vertices[i];
+            throw InputError("scene mesh", "vertex " + std::to_string(i) + " at (" + std::to_string(p.x) + ", " +
+                                               std::to_string(p.y) + ", " + std::to_string(p.z) +
+                                               ") m (local frame) is not finite or beyond +-1e7 m, what Embree's "
+                                               "float frame holds");
+        }
 
     m_used.assign(m_materials.size(), false);
     for (std::uint16_t m : m_material_of_triangle) m_used[m] = true;

@@ -305,6 +305,19 @@ void trace_block(const Setup& s, const std::vector<Vec3>& receivers, std::size_t
     }
 }
 
+constexpr const char* k_beyond_frame = "is not finite or beyond +-1e7 m, what Embree's float frame holds";
+
+std::string frame_text(const Vec3& p) {
+    return "(" + std::to_string(p.x) + ", " + std::to_string(p.y) + ", " + std::to_string(p.z) + ")";
+}
+
+void validate_receivers(const std::vector<Vec3>& receivers) {
+    for (std::size_t i = 0; i < receivers.size(); ++i)
+        if (!in_float_frame(receivers[i]))
+            throw InputError("receiver " + std::to_string(i),
+                             "position " + frame_text(receivers[i]) + " m (local frame) " + k_beyond_frame);
+}
+
 void validate(const RayScene& scene, const Source& source, const TraceOptions& options) {
     if (!(source.frequency_hz > 0) || !std::isfinite(source.frequency_hz))
         throw InputError("source", "frequency_hz = " + std::to_string(source.frequency_hz) + " is not > 0");
@@ -314,9 +327,8 @@ void validate(const RayScene& scene, const Source& source, const TraceOptions& o
             throw InputError("source", "direction_to_source has length " + std::to_string(n) + "; must be > 0");
         if (!(source.range_m > 0))
             throw InputError("source", "range_m = " + std::to_string(source.range_m) + " is not > 0");
-    } else if (!std::isfinite(source.position.x) || !std::isfinite(source.position.y) ||
-               !std::isfinite(source.position.z)) {
-        throw InputError("source", "position is not finite");
+    } else if (!in_float_frame(source.position)) {
+        throw InputError("source", "position " + frame_text(source.position) + " m (local frame) " + k_beyond_frame);
     }
     if (!(options.max_reflection_order >= 1 && options.max_reflection_order <= 6))
         throw InputError("trace options", "max_reflection_order = " + std::to_string(options.max_reflection_order) +
@@ -455,6 +467,7 @@ void trace(const RayScene& scene, const Source& source, const std::vector<Vec3>&
            const TraceOptions& options, std::vector<ReceiverResult>& results,
            const std::function<void(std::size_t, std::size_t)>& progress) {
     validate(scene, source, options);
+    validate_receivers(receivers);
     Context s(scene);
     set_up(s, source, options);
 
@@ -510,6 +523,7 @@ void trace_coverage(const RayScene& scene, const Source& source, const std::vect
         return;
     }
     validate(scene, source, options);
+    validate_receivers(receivers);
     Context s(scene);
     set_up(s, source, options);
     const std::size_t blocks = (total + kBlock - 1) / kBlock;

@@ -2,8 +2,11 @@
 #include "internal/objects.hpp"
 
 #include <algorithm>
+#include <sstream>
 
+#include "umbra/base/error.hpp"
 #include "umbra/modeling/primitives.hpp"
+#include "umbra/raytrace/scene.hpp"
 
 namespace umbra::scenarios::internal {
 
@@ -61,7 +64,7 @@ void add_scenario_objects(const Scenario& sc, const Vec3& origin, TriangleMesh& 
             materials.push_back(raytrace::material_by_name(o.material));
             mi = std::uint16_t(materials.size() - 1);
         }
-        const std::size_t first = mesh.triangles.size();
+        const std::size_t first = mesh.triangles.size(), first_vertex = mesh.vertices.size();
         switch (o.kind) {
             case ObjectConfig::Kind::box:
                 modeling::add_box(mesh, local(o.min), local(o.max));
@@ -79,6 +82,17 @@ void add_scenario_objects(const Scenario& sc, const Vec3& origin, TriangleMesh& 
                                     o.z_range[1], o.faces_deg[0], o.faces_deg[1], o.length_m);
                 break;
         }
+        // The scenario bounds each coordinate; relative to the scene origin it must still fit Embree's float frame.
+        for (std::size_t v = first_vertex; v < mesh.vertices.size(); ++v)
+            if (!raytrace::in_float_frame(mesh.vertices[v])) {
+                const Vec3 p = mesh.vertices[v] + origin;
+                std::ostringstream os;
+                os.precision(10);
+                os << "objects[" << (&o - sc.objects.data()) << "] has a vertex at (" << p.x << ", " << p.y << ", "
+                   << p.z << "), more than 1e7 m from the scene origin (" << origin.x << ", " << origin.y
+                   << "): beyond what the scene's float frame holds";
+                throw InputError(sc.path, os.str());
+            }
         material_of_triangle.resize(mesh.triangles.size(), mi);
         for (std::size_t t = first; t < mesh.triangles.size(); ++t) material_of_triangle[t] = mi;
     }

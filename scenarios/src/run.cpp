@@ -20,6 +20,7 @@
 #include "umbra/base/constants.hpp"
 #include "umbra/base/error.hpp"
 #include "umbra/base/files.hpp"
+#include "umbra/base/memory_budget.hpp"
 #include "umbra/geo/crs.hpp"
 #include "umbra/geo/raster.hpp"
 #include "umbra/modeling/buildings.hpp"
@@ -321,6 +322,14 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
     umbra::write_text_atomically((out / "receivers.csv").string(), format_receivers_csv(receivers, results, origin, source));
     record(out / "receivers.csv");
     if (sc.output.paths.value_or(results.size() <= 10000)) {
+        // The CSV is built in memory: ~200 characters a row plus ~40 a point (x y z|triangle|material).
+        double rows = 0, points = 0;
+        for (const auto& r : results) {
+            rows += double(r.paths.size());
+            for (const auto& p : r.paths) points += double(p.interactions.size());
+        }
+        check_memory(200.0 * rows + 40.0 * points, (out / "paths.csv").string(),
+                     "paths.csv of " + std::to_string(std::size_t(rows)) + " rows (output.paths)");
         umbra::write_text_atomically((out / "paths.csv").string(), format_paths_csv(results, origin, scene));
         record(out / "paths.csv");
     }
@@ -330,6 +339,10 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
             if (!receivers.names[i].empty()) which.push_back(i);
         if (which.empty() && results.size() <= 10000)
             for (std::size_t i = 0; i < results.size(); ++i) which.push_back(i);
+        double taps = 0;
+        for (std::size_t i : which) taps += double(results[i].paths.size());
+        check_memory(150.0 * taps, (out / "cir.csv").string(),
+                     "cir.csv of " + std::to_string(std::size_t(taps)) + " taps (output.cir)");
         umbra::write_text_atomically((out / "cir.csv").string(), format_cir_csv(receivers, results, which));
         record(out / "cir.csv");
         if (!which.empty()) {

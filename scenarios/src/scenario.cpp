@@ -518,6 +518,11 @@ void read_objects(const TableReader& top, Scenario& s) {
                 for (std::size_t j = 0; j < 3; ++j) {
                     auto v = p->get(j)->value<double>();
                     if (!v) r.wrong_type("corners", *cn, "an array of 4 arrays of numbers [x, y, z]");
+                    // Like min/max: within what the scene's float (Embree) frame holds, and finite.
+                    if (!(std::abs(*v) <= 1e7))
+                        top.ctx().fail(r.key_region("corners"), shown + "corners[" + std::to_string(q) + "][" +
+                                                                    std::to_string(j) + "] = " + format_number(*v) +
+                                                                    " is not in [-1e7, 1e7] m");
                     o.corners[q][j] = *v;
                 }
             }

@@ -11,8 +11,10 @@
 #include "umbra/geo/crs.hpp"
 #include "umbra/base/error.hpp"
 #include "umbra/base/geometry2d.hpp"
+#include "umbra/base/memory_budget.hpp"
 #include "umbra/modeling/slices_terrain.hpp"
 #include "umbra/raytrace/materials.hpp"
+#include "umbra/raytrace/tracer.hpp"
 
 namespace umbra::scenarios {
 namespace {
@@ -114,6 +116,20 @@ ReceiverSet place_receivers(const Scenario& sc, const geo::ElevationGrid& grid, 
                << bytes / double(1u << 30) << " GiB); the limit is " << static_cast<long long>(kMaxGridReceivers)
                << " receivers: use a larger receivers.grid_spacing_m or a smaller receivers.extent";
             throw InputError(sc.location_of("receivers.grid_spacing_m"), os.str());
+        }
+        {
+            // Per receiver: its placement (position, name, cell, mask), its trace result, the coverage bands and,
+            // when paths.csv is written, at least one kept path and its CSV row (~200 characters).
+            const bool paths = sc.output.paths.value_or(cols * rows <= 10000);
+            const double per_receiver = double(sizeof(Vec3) + sizeof(std::string) + sizeof(std::int64_t) +
+                                               sizeof(std::int32_t) + sizeof(raytrace::ReceiverResult) +
+                                               10 * sizeof(float)) +
+                                        (paths ? double(sizeof(raytrace::Path)) + 200.0 : 0.0);
+            std::ostringstream os;
+            os.precision(6);
+            os << "a receiver grid of " << cols << " x " << rows << " receivers (receivers.grid_spacing_m = "
+               << g.spacing_m << (paths ? ", with output.paths" : "") << ")";
+            check_memory(cols * rows * per_receiver, sc.location_of("receivers.grid_spacing_m"), os.str());
         }
         g.cols = int(cols);
         g.rows = int(rows);

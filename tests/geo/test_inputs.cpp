@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "umbra/base/error.hpp"
+#include "umbra/base/memory_budget.hpp"
 #include "umbra/geo/contours.hpp"
 #include "umbra/geo/ephemeris.hpp"
 #include "umbra/geo/footprints.hpp"
@@ -159,7 +160,15 @@ TEST_CASE("DEM frames beyond the float scene and grids beyond the memory limit a
     // A huge header over a few values: refused by its memory estimate, before any allocation.
     const std::string header = esri_grid(dir, "header.asc", cells, "0.001", "1000000", "1000000");
     CHECK_THAT(error_of([&] { geo::read_elevation_grid(header); }),
-               Contains(header + ": raster of 1000000 x 1000000 nodes needs 8382 GiB in memory; at most 8 GiB"));
+               Contains(header + ": raster of 1000000 x 1000000 nodes") &&
+                   Contains("would need 8382 GiB, the limit is") && Contains("(--max-memory"));
+    // The limit is the memory budget: a 3 x 3 grid (81 bytes) is refused under a 64-byte budget, read under the default.
+    set_memory_limit(64);
+    const std::string small = esri_grid(dir, "small.asc", cells, "1");
+    const std::string e_small = error_of([&] { geo::read_elevation_grid(small); });
+    set_memory_limit(0);
+    CHECK_THAT(e_small, Contains(small + ": raster of 3 x 3 nodes") && Contains("would need 81 bytes, the limit is 64 bytes"));
+    CHECK(error_of([&] { geo::read_elevation_grid(small); }).empty());
 }
 
 TEST_CASE("footprints above the tallest accepted height are reported, not extruded", "[geo][inputs][footprints]") {

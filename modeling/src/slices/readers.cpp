@@ -14,6 +14,7 @@
 
 #include "slices/internal.hpp"
 #include "umbra/base/error.hpp"
+#include "umbra/base/memory_budget.hpp"
 
 namespace umbra::modeling {
 using namespace slices_internal;
@@ -307,6 +308,21 @@ std::vector<ContourStack> parse_contour_stacks(const std::string& text, const st
 }
 
 std::vector<ContourStack> read_contour_stacks(const std::string& path) {
+    // A regular file only: a FIFO would block the read forever, a device (/dev/zero) fill memory, a directory read
+    // as an empty file. The text is held three times while parsed (the stream, its string, the line reader's copy).
+    std::error_code ec;
+    const auto status = std::filesystem::status(path, ec);
+    if (!ec && std::filesystem::exists(status)) {
+        if (!std::filesystem::is_regular_file(status))
+            throw InputError(path, std::string("is ") +
+                                       (std::filesystem::is_directory(status) ? "a directory"
+                                        : std::filesystem::is_fifo(status)    ? "a FIFO (named pipe)"
+                                        : std::filesystem::is_character_file(status) ? "a character device"
+                                                                                     : "not a regular file") +
+                                       "; a regular file is expected as the contour file");
+        const auto size = std::filesystem::file_size(path, ec);
+        if (!ec) check_memory(3.0 * double(size), path, "reading the contour file (" + memory_text(double(size)) + ")");
+    }
     std::ifstream in(path, std::ios::binary);
     if (!in) throw InputError(path, "cannot open the contour file");
     std::ostringstream ss;

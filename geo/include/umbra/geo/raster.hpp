@@ -30,15 +30,14 @@ struct ElevationGrid {
 /// Limits of read_elevation_grid, so that no input reaches the float (Embree) scene frame or memory unchecked:
 /// heights: |h| <= 1e5 m (the Mariana Trench is -11 km, Everest 8.8 km; the margin keeps surfaces of other bodies
 /// and datum offsets); the grid origin within 1e8 m of its CRS's origin (no Earth CRS goes beyond ~4e7 m); cells of
-/// [1e-3, 1e5] m; an extent of at most 1e6 m per axis (float resolution there is 6 cm); and at most 8 GiB in memory
-/// at 9 bytes a node (a double height and a validity flag: ~950 million nodes).
+/// [1e-3, 1e5] m; an extent of at most 1e6 m per axis (float resolution there is 6 cm); and the memory budget
+/// (base/memory_budget.hpp, --max-memory) at 9 bytes a node (a double height and a validity flag).
 constexpr double k_max_abs_height_m = 1e5;
 constexpr double k_max_abs_origin_m = 1e8;
 constexpr double k_min_cell_m = 1e-3;
 constexpr double k_max_cell_m = 1e5;
 constexpr double k_max_extent_m = 1e6;
 constexpr double k_grid_bytes_per_node = 9;
-constexpr unsigned long long k_max_grid_bytes = 8ull << 30;
 
 /// Reads a single-band elevation raster (GeoTIFF, ESRI ASCII, anything GDAL opens).
 /// A geographic (lat/lon) raster is warped in memory to the UTM zone of its centre (bilinear; NoData stays NoData;

@@ -10,6 +10,13 @@
 
 namespace umbra::raytrace {
 
+/// Largest |coordinate| of the local frame that Embree's float copies hold usefully: float spacing is 1 m at 1e7 m
+/// (and inf/NaN would break its BVH build). Vertices, the source and receivers beyond it are bad input.
+constexpr double k_max_local_coordinate_m = 1e7;
+
+/// True when p is finite and each |coordinate| <= k_max_local_coordinate_m.
+bool in_float_frame(const Vec3& p);
+
 struct Hit {
     bool hit = false;
     double distance = 0;       ///< along the (unit) direction, metres
@@ -22,8 +29,9 @@ struct Hit {
 /// RayScene.
 class RayScene {
 public:
-    /// `material_of_triangle[t]` indexes `materials`. Throws InputError when the sizes or indices disagree,
-    /// InternalError when Embree fails (the device error callback's message is included).
+    /// `material_of_triangle[t]` indexes `materials`. Throws InputError when the sizes or indices disagree or a
+    /// vertex is not in_float_frame (the message names it), InternalError when Embree fails (the device error
+    /// callback's message is included).
     RayScene(const TriangleMesh& mesh, std::vector<Material> materials,
              std::vector<std::uint16_t> material_of_triangle);
     ~RayScene();
