@@ -20,6 +20,7 @@ endfunction()
 
 umbra_test_binary(test_base SOURCES
   base/test_base.cpp
+  base/test_memory_budget.cpp
   LIBS umbra::base)
 umbra_test_binary(test_geo SOURCES
   geo/test_raster.cpp
@@ -49,6 +50,7 @@ umbra_test_binary(test_raytrace SOURCES
   raytrace/test_tracer.cpp
   raytrace/test_propagation.cpp
   raytrace/test_canonical.cpp
+  raytrace/test_float_frame.cpp
   LIBS umbra::raytrace umbra::scenarios)
 umbra_test_binary(test_scenarios SOURCES
   scenarios/test_scenario.cpp
