@@ -36,3 +36,4 @@ target_compile_definitions(umbra_bench_scene PRIVATE UMBRA_SCENARIOS_DIR="${PROJ
 #   build/bench/umbra_bench_footprint [--quick | --n N]
 add_executable(umbra_bench_footprint footprint.cpp)
 target_link_libraries(umbra_bench_footprint PRIVATE umbra::modeling umbra::warnings)
+target_include_directories(umbra_bench_footprint PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # support/circle_footprint.hpp

@@ -4,8 +4,6 @@
 //   build/bench/umbra_bench_footprint            n = 10k, 20k, 40k, 80k, 160k (3 repeats up to 40k, then 1)
 //   build/bench/umbra_bench_footprint --quick    n = 10k, 20k, 40k (1 repeat)
 //   build/bench/umbra_bench_footprint --n N      one circle of N vertices
-#include <sys/resource.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -19,48 +17,22 @@
 #include "umbra/geo/raster.hpp"
 #include "umbra/modeling/buildings.hpp"
 #include "umbra/modeling/terrain.hpp"
+#include "support/circle_footprint.hpp"
+#include "timing.hpp"
 
 using namespace umbra;
 using namespace umbra::modeling;
+using umbra::bench::cpu_s;
+using umbra::bench::median;
 
 namespace {
 
-// CPU seconds of this process: on a shared machine wall time mostly measures the others.
-double cpu_s() {
-    rusage ru{};
-    getrusage(RUSAGE_SELF, &ru);
-    return double(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + 1e-6 * double(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
-}
-
-double median(std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    return v.empty() ? 0 : (v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]));
-}
-
-// 81 x 81 nodes of 100 m (8 km square), flat at 20 m.
-geo::ElevationGrid flat_grid() {
-    geo::ElevationGrid g;
-    g.cols = g.rows = 81;
-    g.cell_dx = g.cell_dy = 100.0;
-    g.origin_x = 500000, g.origin_y = 5000000;
-    g.height_m.assign(std::size_t(g.cols) * std::size_t(g.rows), 20.0);
-    g.valid.assign(g.height_m.size(), 1);
-    g.source = "flat";
-    return g;
-}
-
-// A circle of radius 3 km around the grid's centre, `n` vertices, counter-clockwise, 12 m high (as in
-// tests/modeling/test_footprint_scale.cpp).
+// A circle of radius 3 km around the grid's centre, `n` vertices, counter-clockwise, 12 m high.
 geo::Footprint circle(const geo::ElevationGrid& g, std::size_t n) {
-    const double cx = g.origin_x + 4000.3, cy = g.origin_y - 4000.7, r = 3000.0;
     geo::Footprint f;
     f.id = "circle";
     f.height_m = 12;
-    f.rings.emplace_back();
-    for (std::size_t i = 0; i < n; ++i) {
-        const double a = 2 * umbra::pi * double(i) / double(n);
-        f.rings[0].push_back({cx + r * std::cos(a), cy + r * std::sin(a)});
-    }
+    f.rings = {test::circle_ring(g.origin_x + 4000.3, g.origin_y - 4000.7, 3000.0, n)};
     return f;
 }
 
@@ -80,7 +52,7 @@ int main(int argc, char** argv) {
             return 2;
         }
     }
-    const geo::ElevationGrid grid = flat_grid();
+    const geo::ElevationGrid grid = test::flat_circle_grid();
     const Vec3 origin{grid.origin_x + 4000, grid.origin_y - 4000, 0};
     const TerrainMesh terrain = facet_grid(grid, origin);
     std::printf("%10s %12s %14s %12s %10s %12s\n", "vertices", "join_cpu_s", "ratio_nlogn", "ratio_n2", "buildings",

@@ -31,6 +31,7 @@
 #include "umbra/modeling/decimate.hpp"
 #include "umbra/modeling/mesh_checks.hpp"
 #include "umbra/modeling/terrain.hpp"
+#include "timing.hpp"
 
 using namespace umbra;
 using namespace umbra::modeling;
@@ -41,17 +42,8 @@ using Clock = std::chrono::steady_clock;
 
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-// CPU seconds of this process (user + system): on a shared, loaded machine wall time mostly measures the others.
-double cpu_s() {
-    rusage ru{};
-    getrusage(RUSAGE_SELF, &ru);
-    return double(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + 1e-6 * double(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
-}
-
-double median(std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    return v.empty() ? 0 : (v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]));
-}
+using umbra::bench::cpu_s;
+using umbra::bench::median;
 
 struct Case {
     std::string name;

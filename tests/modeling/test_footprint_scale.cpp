@@ -16,9 +16,11 @@
 #include "umbra/modeling/buildings.hpp"
 #include "umbra/modeling/mesh_checks.hpp"
 #include "umbra/modeling/terrain.hpp"
+#include "support/circle_footprint.hpp"
 
 using namespace umbra;
 using namespace umbra::modeling;
+using umbra::test::circle_ring;
 
 namespace {
 
@@ -26,29 +28,6 @@ double distance_between(const internal::IndexedSegment& s, const internal::Index
     if (internal::segments_touch(s.a, s.b, t.a, t.b)) return 0;
     return std::min({point_segment_distance(s.a, t.a, t.b), point_segment_distance(s.b, t.a, t.b),
                      point_segment_distance(t.a, s.a, s.b), point_segment_distance(t.b, s.a, s.b)});
-}
-
-// 81 x 81 nodes of 100 m, flat at 20 m. The circle has a radius of 3 km: with 100k vertices a chord over two edges
-// passes 5.9e-6 m from the vertex it skips, above check_mesh's 1e-6 m T-junction tolerance (at 300 m it would be
-// 5.9e-7 m: the roof's triangulation would read as T-junctions however it is made).
-geo::ElevationGrid flat_grid() {
-    geo::ElevationGrid g;
-    g.cols = g.rows = 81;
-    g.cell_dx = g.cell_dy = 100.0;
-    g.origin_x = 500000, g.origin_y = 5000000;
-    g.height_m.assign(std::size_t(g.cols) * std::size_t(g.rows), 20.0);
-    g.valid.assign(g.height_m.size(), 1);
-    g.source = "flat";
-    return g;
-}
-
-std::vector<Vec2> circle(double cx, double cy, double r, std::size_t n, bool ccw = true) {
-    std::vector<Vec2> ring;
-    for (std::size_t i = 0; i < n; ++i) {
-        const double a = 2 * umbra::pi * double(i) / double(n) * (ccw ? 1 : -1);
-        ring.push_back({cx + r * std::cos(a), cy + r * std::sin(a)});
-    }
-    return ring;
 }
 
 }  // namespace
@@ -102,8 +81,8 @@ TEST_CASE("polygon index: point_in_polygon bit for bit", "[modeling][buildings][
         star.push_back({r * std::cos(a), r * std::sin(a)});
     }
     const std::vector<Rings> shapes = {
-        {star, circle(2, 1, 3, 50, false), circle(-4, -3, 2.5, 7, false)},
-        {circle(0, 0, 300, 100000)},
+        {star, circle_ring(2, 1, 3, 50, false), circle_ring(-4, -3, 2.5, 7, false)},
+        {circle_ring(0, 0, 300, 100000)},
     };
     std::mt19937 rng(3);
     for (const Rings& rings : shapes) {
@@ -131,7 +110,7 @@ TEST_CASE("polygon index: point_in_polygon bit for bit", "[modeling][buildings][
 }
 
 TEST_CASE("a circular footprint of 100,000 vertices is joined with its exact area", "[modeling][buildings][scale]") {
-    const geo::ElevationGrid grid = flat_grid();
+    const geo::ElevationGrid grid = test::flat_circle_grid();
     const Vec3 origin{grid.origin_x + 4000, grid.origin_y - 4000, 0};
     const TerrainMesh terrain = facet_grid(grid, origin);
     const double cx = grid.origin_x + 4000.3, cy = grid.origin_y - 4000.7, radius = 3000;
@@ -139,7 +118,7 @@ TEST_CASE("a circular footprint of 100,000 vertices is joined with its exact are
     geo::Footprint f;
     f.id = "circle";
     f.height_m = 12;
-    f.rings = {circle(cx, cy, radius, n)};
+    f.rings = {circle_ring(cx, cy, radius, n)};
 
     SECTION("accepted: one building, the polygon's area, a closed certified-ready mesh") {
         const JoinResult j = join_buildings(terrain, grid, {f}, JoinOptions{}, true);
@@ -169,7 +148,7 @@ TEST_CASE("a circular footprint of 100,000 vertices is joined with its exact are
         CHECK(r.boundary_loops == 1);
     }
     SECTION("a courtyard of 100,000 vertices is subtracted") {
-        f.rings.push_back(circle(cx, cy, 1000, n, false));
+        f.rings.push_back(circle_ring(cx, cy, 1000, n, false));
         const JoinResult j = join_buildings(terrain, grid, {f}, JoinOptions{}, true);
         REQUIRE(j.buildings.size() == 1);
         double area = 0;
@@ -188,7 +167,7 @@ TEST_CASE("a circular footprint of 100,000 vertices is joined with its exact are
         CHECK(j.rejected[0].reason == "building circle: self-intersecting outer ring near " + where.str());
     }
     SECTION("a courtyard crossing the shell: rejected") {
-        f.rings.push_back(circle(cx + 2500, cy, 1000, n, false));
+        f.rings.push_back(circle_ring(cx + 2500, cy, 1000, n, false));
         const JoinResult j = join_buildings(terrain, grid, {f}, JoinOptions{}, false);
         REQUIRE(j.rejected.size() == 1);
         CHECK_THAT(j.rejected[0].reason, Catch::Contains("hole 1 outside its shell"));
