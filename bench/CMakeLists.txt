@@ -37,3 +37,9 @@ target_compile_definitions(umbra_bench_scene PRIVATE UMBRA_SCENARIOS_DIR="${PROJ
 # decimation times, peak memory, GeoJSON read baseline.   build/bench/umbra_bench_buildings [--buildings N]
 add_executable(umbra_bench_buildings buildings.cpp)
 target_link_libraries(umbra_bench_buildings PRIVATE umbra::modeling GDAL::GDAL umbra::warnings)
+
+# One circular footprint of 10k..160k vertices joined to flat terrain: time vs n, ratios vs n log n and n^2.
+#   build/bench/umbra_bench_footprint [--quick | --n N]
+add_executable(umbra_bench_footprint footprint.cpp)
+target_link_libraries(umbra_bench_footprint PRIVATE umbra::modeling umbra::warnings)
+target_include_directories(umbra_bench_footprint PRIVATE ${PROJECT_SOURCE_DIR}/tests)  # support/circle_footprint.hpp

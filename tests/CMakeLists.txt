@@ -21,6 +21,7 @@ endfunction()
 
 umbra_test_binary(test_base SOURCES
   base/test_base.cpp
+  base/test_memory_budget.cpp
   LIBS umbra::base)
 umbra_test_binary(test_geo SOURCES
   geo/test_raster.cpp
@@ -46,12 +47,16 @@ umbra_test_binary(test_modeling SOURCES
   modeling/test_slices.cpp
   modeling/test_slices_terrain.cpp
   modeling/test_osm_buildings.cpp
+  modeling/test_footprint_scale.cpp
   LIBS umbra::modeling nlohmann_json::nlohmann_json GDAL::GDAL)
+# test_footprint_scale checks modeling's private spatial indexes against the all-pairs loops.
+target_include_directories(test_modeling PRIVATE ${PROJECT_SOURCE_DIR}/modeling/src)
 umbra_test_binary(test_raytrace SOURCES
   raytrace/test_materials.cpp
   raytrace/test_tracer.cpp
   raytrace/test_propagation.cpp
   raytrace/test_canonical.cpp
+  raytrace/test_float_frame.cpp
   LIBS umbra::raytrace umbra::scenarios)
 umbra_test_binary(test_scenarios SOURCES
   scenarios/test_scenario.cpp
@@ -69,6 +74,7 @@ umbra_test_binary(test_tools SOURCES
   tools/test_readme.cpp
   tools/test_report.cpp
   tools/test_scene_buildings.cpp
+  tools/test_broken_inputs.cpp
   LIBS umbra::scenarios ZLIB::ZLIB nlohmann_json::nlohmann_json)
 add_dependencies(test_tools umbra)
 

@@ -5,6 +5,8 @@
 #include <functional>
 #include <string>
 
+#include "umbra/base/memory_budget.hpp"
+
 namespace umbra::tools {
 
 using Action = std::function<int()>;
@@ -35,5 +37,15 @@ std::string version_text();
 /// The first unknown subcommand or long option of the command line, as an error message with a "did you mean"
 /// suggestion; "" when every name is known (suggest_args.cpp). Cost: one bounded edit distance per known name.
 std::string unknown_argument(const CLI::App& app, int argc, const char* const* argv);
+/// --max-memory SIZE on a command (base/memory_budget.hpp): the text is kept and applied by apply_max_memory when the
+/// command runs, so a bad size is an InputError like any other.
+inline void add_max_memory_option(CLI::App* cmd, std::string& text) {
+    cmd->add_option("--max-memory", text,
+                    "refuse inputs whose estimated memory exceeds SIZE (e.g. 8G, 512M; default 3/4 of the machine's "
+                    "physical memory)");
+}
+inline void apply_max_memory(const std::string& text) {
+    if (!text.empty()) set_memory_limit(parse_memory_size(text, "--max-memory"));
+}
 
 }  // namespace umbra::tools

@@ -12,6 +12,7 @@
 
 #include "umbra/base/constants.hpp"
 #include "umbra/base/error.hpp"
+#include "umbra/base/memory_budget.hpp"
 #include "umbra/geo/gdal.hpp"
 #include "internal/input_file.hpp"
 
@@ -97,15 +98,12 @@ void check_grid_frame(const std::string& path, const ElevationGrid& g) {
     }
 }
 
+// A grid of cols x rows nodes at k_grid_bytes_per_node, against the memory budget (--max-memory).
 void check_grid_memory(const std::string& path, double cols, double rows, const char* what) {
-    const double need = cols * rows * k_grid_bytes_per_node;
-    if (need > double(k_max_grid_bytes)) {
-        std::ostringstream os;
-        os << what << " of " << std::llround(cols) << " x " << std::llround(rows) << " nodes needs " << internal::byte_text(need)
-           << " in memory; at most " << internal::byte_text(double(k_max_grid_bytes))
-           << " is accepted (crop or resample it first, e.g. gdal_translate -srcwin / gdalwarp -tr)";
-        throw InputError(path, os.str());
-    }
+    std::ostringstream os;
+    os << what << " of " << std::llround(cols) << " x " << std::llround(rows)
+       << " nodes (crop or resample it first, e.g. gdal_translate -srcwin / gdalwarp -tr)";
+    check_memory(cols * rows * k_grid_bytes_per_node, path, os.str());
 }
 
 // The CRS of the raster as WKT, after the assign_crs rules (ElevationReadOptions).
@@ -385,8 +383,7 @@ ElevationGrid read_elevation_tiles(const std::vector<std::string>& paths, const 
     for (const auto& p : paths) {
         tiles.push_back(read_own_pixels(p, options));
         nodes += double(tiles.back().cols) * double(tiles.back().rows);
-        if (nodes * k_grid_bytes_per_node > double(k_max_grid_bytes))
-            check_grid_memory(p, nodes, 1, "the tiles up to this one, together,");
+        check_grid_memory(p, nodes, 1, "the tiles up to this one, together,");
     }
     ElevationGrid mosaic = mosaic_grids(tiles);
     tiles.clear();
