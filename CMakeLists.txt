@@ -41,6 +41,46 @@ add_library(umbra_warnings INTERFACE)
 add_library(umbra::warnings ALIAS umbra_warnings)
 target_compile_options(umbra_warnings INTERFACE -Wall -Wextra -Wpedantic -Wno-unused-parameter)
 
+# Sanitizers and fuzzing (tests/fuzz, tests/sanitizers; `bash tools/quickstart.sh sanitize`).
+# UMBRA_SANITIZE: a -fsanitize= list such as "address,undefined" (empty: off). Every umbra target links
+# umbra::warnings, which carries umbra::sanitize, so libraries, tools, tests and benches are all instrumented.
+# UBSan findings abort (-fno-sanitize-recover=undefined) so that a finding fails its test; vptr alone stays
+# recoverable because UBSan suppressions (tests/sanitizers/ubsan.supp, CGAL's known reports) only apply to
+# recoverable checks, and UBSAN_OPTIONS=halt_on_error=1 (set on every test) still stops at any unsuppressed one.
+# UMBRA_FUZZ (clang only): the libFuzzer harnesses of tests/fuzz; umbra's own code gets coverage
+# instrumentation (-fsanitize=fuzzer-no-link) and the harnesses link -fsanitize=fuzzer. It implies ASan+UBSan.
+set(UMBRA_SANITIZE "" CACHE STRING "Sanitizers for every umbra target, e.g. address,undefined (empty: none)")
+option(UMBRA_FUZZ "Build the libFuzzer harnesses of tests/fuzz (clang; implies UMBRA_SANITIZE=address,undefined)" OFF)
+if(UMBRA_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "UMBRA_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++-15")
+  endif()
+  if(UMBRA_SANITIZE STREQUAL "")
+    set(UMBRA_SANITIZE "address,undefined" CACHE STRING "" FORCE)
+  endif()
+endif()
+add_library(umbra_sanitize INTERFACE)
+add_library(umbra::sanitize ALIAS umbra_sanitize)
+if(NOT UMBRA_SANITIZE STREQUAL "")
+  set(umbra_sanitize_flags -fsanitize=${UMBRA_SANITIZE} -fno-omit-frame-pointer)
+  if(UMBRA_SANITIZE MATCHES "undefined")
+    list(APPEND umbra_sanitize_flags -fno-sanitize-recover=undefined -fsanitize-recover=vptr)
+  endif()
+  # Line tables only: symbolized stack traces at a small cost in compile time and memory.
+  if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    list(APPEND umbra_sanitize_flags -gline-tables-only)
+  else()
+    list(APPEND umbra_sanitize_flags -g1)
+  endif()
+  target_compile_options(umbra_sanitize INTERFACE ${umbra_sanitize_flags})
+  target_link_options(umbra_sanitize INTERFACE -fsanitize=${UMBRA_SANITIZE})
+endif()
+if(UMBRA_FUZZ)
+  target_compile_options(umbra_sanitize INTERFACE -fsanitize=fuzzer-no-link)
+endif()
+target_link_libraries(umbra_warnings INTERFACE umbra::sanitize)
+include(tests/sanitizers/sanitizers.cmake)   # the sanitizers' runtime options for every test
+
 add_subdirectory(base)
 add_subdirectory(geo)
 add_subdirectory(modeling)
@@ -51,4 +91,7 @@ add_subdirectory(bench)
 if(BUILD_TESTING)
   find_package(Catch2 2 REQUIRED)
   add_subdirectory(tests)
+endif()
+if(UMBRA_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

@@ -68,3 +68,7 @@ add_test(NAME golden_outputs COMMAND umbra_golden --tool $<TARGET_FILE:umbra> --
          --cases ${CMAKE_CURRENT_SOURCE_DIR}/golden/cases.txt --manifest ${CMAKE_CURRENT_SOURCE_DIR}/golden/manifest.txt
          --work ${CMAKE_CURRENT_BINARY_DIR}/golden)
 set_tests_properties(golden_outputs PROPERTIES TIMEOUT 1200 LABELS golden)
+
+# Under UMBRA_SANITIZE: the sanitizers' runtime options on every test (tests/sanitizers/sanitizers.cmake).
+umbra_sanitizer_catch_environment(test_base test_geo test_modeling test_raytrace test_scenarios test_tools)
+umbra_sanitizer_test_environment(golden_outputs)

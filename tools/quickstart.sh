@@ -2,6 +2,8 @@
 # umbra quick start. Two commands, both idempotent and fast when nothing changed:
 #   bash tools/quickstart.sh demo   # install what is missing, build (Release), run the default Taunton study
 #   bash tools/quickstart.sh test   # install what is missing, build (Release), run the whole test suite (ctest)
+#   bash tools/quickstart.sh sanitize [SECONDS]  # the suite under ASan + UBSan (build-asan, clang-15), the replay of
+#                                   # every fuzz corpus, then SECONDS (default 20) of fuzzing per harness (tests/fuzz)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -33,6 +35,15 @@ build() {
   cmake --build build -j"$jobs"
 }
 
+build_sanitized() {
+  # One clang build serves both: every umbra target with ASan + UBSan (umbra::sanitize) and the libFuzzer harnesses
+  # (UMBRA_FUZZ), whose corpus replays are CTest tests of this build. Release optimisation, as the normal suite.
+  local jobs=$(( $(nproc) < 2 ? $(nproc) : 2 ))
+  CC=clang-15 CXX=clang++-15 cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=Release \
+    -DUMBRA_SANITIZE=address,undefined -DUMBRA_FUZZ=ON >/dev/null
+  cmake --build build-asan -j"$jobs"
+}
+
 case "${1:-}" in
   demo)
     install_missing
@@ -45,8 +56,15 @@ case "${1:-}" in
     build
     ctest --test-dir build --output-on-failure -j2
     ;;
+  sanitize)
+    install_missing
+    build_sanitized
+    # ASAN_OPTIONS/UBSAN_OPTIONS/LSAN_OPTIONS come from the tests' CTest properties (tests/sanitizers/).
+    ctest --test-dir build-asan --output-on-failure -j2
+    bash tests/fuzz/run_fuzz.sh build-asan "${2:-20}"
+    ;;
   *)
-    echo "usage: bash tools/quickstart.sh demo|test" >&2
+    echo "usage: bash tools/quickstart.sh demo|test|sanitize [SECONDS]" >&2
     exit 64
     ;;
 esac
