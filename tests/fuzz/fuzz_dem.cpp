@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <string>
 
+#include <cpl_conv.h>
+#include <cpl_error.h>
 #include <cpl_vsi.h>
 #include <gdal.h>
 

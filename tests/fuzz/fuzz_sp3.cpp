@@ -10,8 +10,10 @@
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     const std::string text(reinterpret_cast<const char*>(data), size);
     umbra::fuzz::input_errors_only([&] {
-        const auto sp3 = umbra::geo::parse_sp3(text, "fuzz.sp3");
-        // What the writer makes of a parsed file must parse again (format_sp3 is the inverse of parse_sp3).
+        auto sp3 = umbra::geo::parse_sp3(text, "fuzz.sp3");
+        // What the writer makes of a parsed file must parse again (format_sp3 is the inverse of parse_sp3). The
+        // writer labels epochs in GPS time only; epoch_gps_s is on the GPS scale whatever the file's time system.
+        sp3.time_system = "GPS";
         const std::string again = umbra::geo::format_sp3(sp3);
         try {
             umbra::geo::parse_sp3(again, "fuzz.sp3 (formatted)");

@@ -67,7 +67,8 @@ struct LineReader {
             ++number;
             const auto hash = line.find('#');
             if (hash != std::string::npos) line.erase(hash);
-            if (line.find_first_not_of(" \t\r") != std::string::npos) return true;
+            // The blanks of tokens() (operator>>: isspace), so that a returned line always has a first token.
+            if (line.find_first_not_of(" \t\r\n\v\f") != std::string::npos) return true;
         }
         return false;
     }
@@ -289,7 +290,7 @@ std::vector<ContourStack> parse_contour_stacks(const std::string& text, const st
             stacks = parse_json(text, source);
         } else {
             LineReader r(text, source);
-            r.next();
+            if (!r.next()) throw InputError(source, "no contour data (only comments and blank lines)");
             const auto t = tokens(r.line);
             if (t[0] == "umbra-contours") stacks = parse_umbra_text(text, source);
             else if (t[0] == "ROI") stacks = parse_rtstruct_text(text, source);
@@ -315,15 +316,23 @@ std::vector<ContourStack> read_contour_stacks(const std::string& path) {
 }
 
 std::string format_contour_stacks(const std::vector<ContourStack>& stacks) {
+    // Names and ids are written as one token the text reader reads back: '#' starts a comment there and blanks
+    // separate tokens, so both (and control characters) become '_' (DICOM ids are "ROI#k@z=..", JSON names are
+    // free text); an empty one is written "_".
+    auto token = [](std::string text) {
+        for (char& ch : text)
+            if (ch == '#' || static_cast<unsigned char>(ch) <= ' ' || ch == '\x7f') ch = '_';
+        return text.empty() ? std::string("_") : text;
+    };
     std::ostringstream out;
     out.precision(17);
     out << "umbra-contours 1\n";
     for (const auto& s : stacks) {
-        out << "stack " << s.name << "\n";
+        out << "stack " << token(s.name) << "\n";
         for (const auto& sl : s.slices) {
             out << "slice " << sl.z << "\n";
             for (const auto& c : sl.contours) {
-                out << "contour " << c.id << " " << c.points.size() << "\n";
+                out << "contour " << token(c.id) << " " << c.points.size() << "\n";
                 for (const auto& p : c.points) out << p.x << " " << p.y << "\n";
             }
         }
