@@ -87,8 +87,9 @@ TEST_CASE("readers refuse a FIFO, a device and a directory before reading them",
     REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);  // nobody writes to it: opening it for reading would block forever
     const std::string folder = dir + "/folder";
     fs::create_directories(folder);
-    for (const auto& [name, read] : readers()) {
+    for (const auto& [name, reader] : readers()) {
         INFO(name);
+        const auto& read = reader;  // C++17 lambdas cannot capture a structured binding (clang refuses it)
         CHECK_THAT(error_of([&] { read(fifo); }), Contains(fifo) && Contains("is a FIFO (named pipe)") &&
                                                       Contains("a regular file is expected"));
         // /dev/zero: endless zeros (std::bad_alloc for the text readers before the check).
