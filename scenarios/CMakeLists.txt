@@ -13,6 +13,7 @@ add_library(umbra_scenarios
   src/study.cpp
   src/study_outputs.cpp
   src/run.cpp
+  src/run_results.cpp
 )
 add_library(umbra::scenarios ALIAS umbra_scenarios)
 target_include_directories(umbra_scenarios PUBLIC include PRIVATE src)

@@ -31,6 +31,7 @@
 #include "umbra/scenarios/adapters.hpp"
 #include "umbra/scenarios/gnss_plots.hpp"
 #include "umbra/scenarios/outputs.hpp"
+#include "umbra/scenarios/run_results.hpp"
 #include "umbra/base/output_dir.hpp"
 #include "umbra/scenarios/scene_build.hpp"
 #include "umbra/scenarios/study.hpp"
@@ -58,10 +59,7 @@ json mesh_report_json(const modeling::MeshReport& r) {
 }
 
 /// Free-space path gain [dB] at the receiver's distance from the source (plane wave: the range), matched antennas.
-double free_space_db(const raytrace::Source& src, const Vec3& rx) {
-    const double d = src.kind == raytrace::Source::Kind::plane_wave ? src.range_m : norm(rx - src.position);
-    return d > 0 ? raytrace::free_space_path_gain_db(d, src.frequency_hz) : 0.0;
-}
+double free_space_db(const raytrace::Source& src, const Vec3& rx) { return free_space_gain_db(src, rx); }
 
 /// Power sums of a receiver's paths by mechanism: coherent co / cross sums of the reflection-only and of the
 /// diffraction paths, in dB (no_path_db when none).
@@ -106,9 +104,8 @@ std::string format_paths_csv(const std::vector<raytrace::ReceiverResult>& result
     char line[512];
     auto az_el = [](const Vec3& k, double& az, double& el) {
         // Direction the ray travels, as an azimuth (clockwise from grid north) and elevation.
-        az = std::atan2(k.x, k.y) * 180 / pi;
-        if (az < 0) az += 360;
-        el = std::asin(std::clamp(k.z, -1.0, 1.0)) * 180 / pi;
+        const AzimuthElevation a = direction_az_el(k);
+        az = a.az_deg, el = a.el_deg;
     };
     for (std::size_t i = 0; i < results.size(); ++i)
         for (std::size_t k = 0; k < results[i].paths.size(); ++k) {
@@ -259,8 +256,11 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
     stages.begin("tracing " + std::to_string(receivers.positions.size()) + " receivers");
     raytrace::TraceOptions to = trace_options(sc.trace);
     ProgressBar bar(options.quiet, "tracing");
-    const auto results = raytrace::trace(scene, source, receivers.positions, to,
-                                         [&bar](std::size_t done, std::size_t total) { bar(done, total); });
+    auto results = raytrace::trace(scene, source, receivers.positions, to,
+                                   [&bar, &options](std::size_t done, std::size_t total) {
+                                       if (options.poll) options.poll();
+                                       bar(done, total);
+                                   });
     stages.end();
 
     stages.begin("writing outputs");
@@ -324,12 +324,12 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
         umbra::write_text_atomically((out / "paths.csv").string(), format_paths_csv(results, origin, scene));
         record(out / "paths.csv");
     }
+    std::vector<std::size_t> which;  // the receivers of cir.csv
+    for (std::size_t i = 0; i < receivers.names.size(); ++i)
+        if (!receivers.names[i].empty()) which.push_back(i);
+    if (which.empty() && results.size() <= 10000)
+        for (std::size_t i = 0; i < results.size(); ++i) which.push_back(i);
     if (sc.output.cir) {
-        std::vector<std::size_t> which;
-        for (std::size_t i = 0; i < receivers.names.size(); ++i)
-            if (!receivers.names[i].empty()) which.push_back(i);
-        if (which.empty() && results.size() <= 10000)
-            for (std::size_t i = 0; i < results.size(); ++i) which.push_back(i);
         umbra::write_text_atomically((out / "cir.csv").string(), format_cir_csv(receivers, results, which));
         record(out / "cir.csv");
         if (!which.empty()) {
@@ -466,6 +466,20 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
                                           {"measured_max_vertical_error_m", d->max_vertical_error_m}};
     internal::write_summary_json(out, summary, rr);
     folder.commit(rr.outputs);  // manifest.json, last
+    if (RunResults* keep = options.results) {
+        keep->origin = origin;
+        keep->crs_wkt = grid.crs_wkt;
+        keep->positions = std::move(receivers.positions);
+        keep->names = std::move(receivers.names);
+        keep->cell = std::move(receivers.cell);
+        keep->coverage = std::move(receivers.coverage);
+        keep->source = source;
+        keep->receivers = std::move(results);
+        keep->material_names.clear();
+        for (const auto& m : scene.materials()) keep->material_names.push_back(m.name);
+        keep->cir_receivers = std::move(which);
+        keep->figures.clear();
+    }
     return rr;
 }
 

@@ -21,6 +21,7 @@
 #include "umbra/geo/fixed_sources.hpp"
 #include "umbra/geo/look_angles.hpp"
 #include "umbra/raytrace/tracer.hpp"
+#include "umbra/scenarios/run_results.hpp"
 
 namespace umbra::scenarios {
 
@@ -467,6 +468,7 @@ StudyTally trace_epochs(const Scenario& sc, const BuiltScene& scene, const Study
               " receivers");
     const std::size_t n_epochs = sky.epochs.size();
     for (std::size_t e = 0; e < n_epochs; ++e) {
+        log.poll();
         tracer.epoch(e, sky.visible[e]);
         if (!log.quiet())
             std::cerr << "\r[umbra] epoch " << e + 1 << "/" << n_epochs << (e + 1 == n_epochs ? "\n" : "")
@@ -503,6 +505,7 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
     using namespace internal;
     const auto t_start = Clock::now();
     StageLog log(options.quiet);
+    log.set_poll(options.poll);
     // The output folder first: a folder that cannot be written or another run's lock stops before any work.
     OutputFolder folder(options.out_dir, sc.path, [&log](const std::string& text) { log.note(text); });
     const fs::path out(options.out_dir);
@@ -523,6 +526,21 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
     rr.outputs = write_study_outputs(results, out, log);
     write_study_summary(results, out, log, seconds_between(t_start, Clock::now()), rr);
     folder.commit(rr.outputs);  // manifest.json, last
+    if (RunResults* keep = options.results) {
+        const ReceiverSet& rs = receivers.set;
+        *keep = RunResults{};
+        keep->origin = scene->origin;
+        keep->crs_wkt = scene->grid.crs_wkt;
+        keep->positions = rs.positions;
+        keep->names = rs.names;
+        keep->cell = rs.cell;
+        keep->coverage = rs.coverage.cells_only();
+        keep->source = source.source;
+        keep->figures = {{"availability_pct", figures.availability_pct}, {"mean_los", figures.mean_los},
+                         {"mean_nlos_only", figures.mean_nlos_only},     {"mean_blocked", figures.mean_blocked},
+                         {"mean_pdop", figures.mean_pdop},               {"p95_multipath_m", figures.p95_multipath_m},
+                         {"mean_cn0_dbhz", figures.mean_cn0_dbhz}};
+    }
     return rr;
 }
 

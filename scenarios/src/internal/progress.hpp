@@ -2,6 +2,7 @@
 #pragma once
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -27,10 +28,16 @@ public:
     }
     const nlohmann::json& timings() const { return m_timings; }
     bool quiet() const { return m_quiet; }
+    /// RunOptions::poll, called between long steps (it may throw to abort).
+    void set_poll(std::function<void()> poll) { m_poll = std::move(poll); }
+    void poll() const {
+        if (m_poll) m_poll();
+    }
 
 private:
     using Clock = std::chrono::steady_clock;
     bool m_quiet;
+    std::function<void()> m_poll;
     std::string m_name;
     Clock::time_point m_start;
     nlohmann::json m_timings = nlohmann::json::object();

@@ -1,5 +1,6 @@
 // The propagation study: scenario → terrain + buildings → one scene → Embree → rays → outputs in a folder.
 #pragma once
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -7,9 +8,16 @@
 
 namespace umbra::scenarios {
 
+struct RunResults;  // run_results.hpp
+
 struct RunOptions {
     std::string out_dir;   ///< created if missing; outputs replace same-named files atomically
     bool quiet = false;    ///< no progress on stderr
+    /// When set, filled with the results in memory (run_results.hpp) besides the files.
+    RunResults* results = nullptr;
+    /// When set, called now and then from the calling thread while tracing; it may throw to abort the run (the
+    /// output folder is then left as a killed run leaves it: without manifest.json).
+    std::function<void()> poll;
 };
 
 struct RunResult {

@@ -1,0 +1,63 @@
+# The `umbra` Python package: _umbra (pybind11, over the C++ libraries) and umbra/__init__.py. The package is laid
+# out in the build tree as build/python/umbra/ (PYTHONPATH=build/python) and installed into
+# ${CMAKE_INSTALL_PREFIX}/${UMBRA_PYTHON_INSTALL_DIR}/umbra.
+# NO_EXTRAS: no link-time optimisation (minutes of serial LTRANS for no measurable gain: the work is in the libraries).
+pybind11_add_module(_umbra NO_EXTRAS
+  src/module.cpp
+  src/scenario.cpp
+  src/results.cpp
+  src/scene.cpp
+  src/sky.cpp
+)
+# A shared object cannot hold the local-exec thread-local variables that objects compiled for a position-independent
+# executable use (CGAL's Lazy_exact_nt keeps some): the CGAL translation units are compiled as PIC. The other
+# libraries' objects link into the module as they are.
+set_property(TARGET umbra_modeling_cgal PROPERTY POSITION_INDEPENDENT_CODE ON)
+target_link_libraries(_umbra PRIVATE umbra::scenarios tomlplusplus::tomlplusplus umbra::warnings)
+set(UMBRA_PYTHON_PACKAGE_DIR ${CMAKE_CURRENT_BINARY_DIR}/umbra)
+set_target_properties(_umbra PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${UMBRA_PYTHON_PACKAGE_DIR})
+# The pure-Python half, copied beside the extension at build time (a configure-time copy would go stale).
+set(UMBRA_PYTHON_SOURCES umbra/__init__.py)
+foreach(f IN LISTS UMBRA_PYTHON_SOURCES)
+  add_custom_command(TARGET _umbra POST_BUILD
+    COMMAND ${CMAKE_COMMAND} -E copy_if_different ${CMAKE_CURRENT_SOURCE_DIR}/${f} ${CMAKE_CURRENT_BINARY_DIR}/${f})
+endforeach()
+# Edits of the Python files alone must reach the build tree too.
+add_custom_target(umbra_python_files ALL
+  COMMAND ${CMAKE_COMMAND} -E copy_if_different ${CMAKE_CURRENT_SOURCE_DIR}/umbra/__init__.py ${UMBRA_PYTHON_PACKAGE_DIR}/__init__.py
+  DEPENDS _umbra)
+
+# Install: the site-packages layout of the interpreter under CMAKE_INSTALL_PREFIX (Debian: lib/python3.X/dist-packages,
+# on sys.path for prefix /usr/local); override with -DUMBRA_PYTHON_INSTALL_DIR=DIR (relative to the prefix).
+if(Python_SITEARCH MATCHES "dist-packages")
+  set(umbra_python_default_dir lib/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/dist-packages)
+else()
+  set(umbra_python_default_dir lib/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/site-packages)
+endif()
+set(UMBRA_PYTHON_INSTALL_DIR ${umbra_python_default_dir} CACHE STRING "where `cmake --install` puts the umbra package")
+install(TARGETS _umbra LIBRARY DESTINATION ${UMBRA_PYTHON_INSTALL_DIR}/umbra)
+install(FILES ${UMBRA_PYTHON_SOURCES} DESTINATION ${UMBRA_PYTHON_INSTALL_DIR}/umbra)
+
+# Tests: the pytest suite (tests/python) and the worked example (examples/taunton_coverage.py), run by ctest with the
+# package of this build tree on PYTHONPATH.
+if(BUILD_TESTING)
+  execute_process(COMMAND ${Python_EXECUTABLE} -c "import pytest" RESULT_VARIABLE umbra_pytest_rc OUTPUT_QUIET ERROR_QUIET)
+  if(umbra_pytest_rc EQUAL 0)
+    set(umbra_python_env
+      PYTHONPATH=${CMAKE_CURRENT_BINARY_DIR}
+      UMBRA_TOOL=$<TARGET_FILE:umbra>
+      UMBRA_SOURCE_DIR=${PROJECT_SOURCE_DIR}
+      MPLBACKEND=Agg
+      PYTHONDONTWRITEBYTECODE=1)
+    add_test(NAME python_bindings
+      COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider --basetemp=${CMAKE_CURRENT_BINARY_DIR}/pytest
+              ${PROJECT_SOURCE_DIR}/tests/python)
+    add_test(NAME python_example
+      COMMAND ${Python_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tests/python/run_example.py
+              ${PROJECT_SOURCE_DIR}/examples/taunton_coverage.py ${CMAKE_CURRENT_BINARY_DIR}/example/taunton_coverage.png)
+    set_tests_properties(python_bindings python_example PROPERTIES ENVIRONMENT "${umbra_python_env}" TIMEOUT 1200
+                         LABELS python)
+  else()
+    message(STATUS "umbra: pytest not found for ${Python_EXECUTABLE}: the Python tests are not registered")
+  endif()
+endif()

@@ -1,0 +1,23 @@
+# The Python the bindings are built for: Python_EXECUTABLE when given, else the first of `python3` on PATH and
+# /usr/bin/python3 that imports numpy (a pyenv or virtualenv python3 without numpy is passed over for Debian's).
+# Sets UMBRA_PYTHON_OK and, through PYBIND11_FINDPYTHON, lets pybind11 use CMake's FindPython with that interpreter.
+set(UMBRA_PYTHON_OK FALSE)
+if(NOT Python_EXECUTABLE)
+  find_program(UMBRA_PATH_PYTHON3 NAMES python3 NO_CACHE)
+  foreach(candidate IN ITEMS ${UMBRA_PATH_PYTHON3} /usr/bin/python3)
+    if(EXISTS "${candidate}")
+      execute_process(COMMAND "${candidate}" -c "import numpy" RESULT_VARIABLE numpy_rc OUTPUT_QUIET ERROR_QUIET)
+      if(numpy_rc EQUAL 0)
+        set(Python_EXECUTABLE "${candidate}" CACHE FILEPATH "Python for the umbra bindings")
+        break()
+      endif()
+    endif()
+  endforeach()
+endif()
+if(Python_EXECUTABLE)
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(Python 3.7 COMPONENTS Interpreter Development.Module QUIET)
+  if(Python_FOUND)
+    set(UMBRA_PYTHON_OK TRUE)
+  endif()
+endif()
