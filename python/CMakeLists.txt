@@ -9,10 +9,16 @@ pybind11_add_module(_umbra NO_EXTRAS
   src/scene.cpp
   src/sky.cpp
 )
-# A shared object cannot hold the local-exec thread-local variables that objects compiled for a position-independent
-# executable use (CGAL's Lazy_exact_nt keeps some): the CGAL translation units are compiled as PIC. The other
-# libraries' objects link into the module as they are.
-set_property(TARGET umbra_modeling_cgal PROPERTY POSITION_INDEPENDENT_CODE ON)
+# The libraries are linked into a shared object: they are compiled as position-independent code (the objects of a
+# position-independent executable, the compiler's default, reference extern data and thread-locals in ways a shared
+# object cannot hold). -fno-semantic-interposition keeps the inlining of a non-PIC build (nothing interposes a static
+# library). This applies to the whole build when the bindings are built; outputs do not change (golden test).
+foreach(lib IN ITEMS umbra_base umbra_geo umbra_modeling umbra_modeling_cgal umbra_raytrace umbra_scenarios)
+  set_property(TARGET ${lib} PROPERTY POSITION_INDEPENDENT_CODE ON)
+  if(NOT lib STREQUAL "umbra_modeling_cgal" AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(${lib} PRIVATE -fno-semantic-interposition)
+  endif()
+endforeach()
 target_link_libraries(_umbra PRIVATE umbra::scenarios tomlplusplus::tomlplusplus umbra::warnings)
 set(UMBRA_PYTHON_PACKAGE_DIR ${CMAKE_CURRENT_BINARY_DIR}/umbra)
 set_target_properties(_umbra PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${UMBRA_PYTHON_PACKAGE_DIR})

@@ -37,6 +37,14 @@ __all__ = [
 Scenario = _umbra.Scenario
 
 
+def _input_error(location: str, message: str) -> InputError:
+    """An InputError raised from Python, with the attributes the C++ ones carry."""
+    e = InputError(f"{location}: {message}" if location else message)
+    e.location, e.message = location, message
+    e.file = e.line = e.column = e.key = None
+    return e
+
+
 # --- scenarios ---------------------------------------------------------------------------------------------------
 
 def load_scenario(path: os.PathLike | str) -> Scenario:
@@ -418,7 +426,7 @@ class Scene:
             elif f == "frame":
                 p = os.path.join(out, "frame.json"); self._s.write_frame(p)
             else:
-                raise InputError(f"export: unknown format {f!r} (glb, ply, obj, mitsuba, frame)")
+                raise _input_error("export", f"unknown format {f!r} (glb, ply, obj, mitsuba, frame)")
             written.append(p)
         return written
 
@@ -448,11 +456,11 @@ class Scene:
             names = receivers.names if names is None else names
             receivers = receivers.positions
         if frame not in ("crs", "local"):
-            raise InputError(f"frame = {frame!r} is not \"crs\" or \"local\"")
+            raise _input_error("trace", f"frame = {frame!r} is not \"crs\" or \"local\"")
         if source is None:
             source = _scenario_source(self.scenario)
             if source is None:
-                raise InputError("the scenario has a [constellation]: give a source")
+                raise _input_error(self.scenario.path, "the scenario has a [constellation]: give trace() a source")
         src = source if isinstance(source, _umbra.Source) else self.source(source)
         arr = np.ascontiguousarray(receivers, dtype=np.float64)
         return Trace(self._s.trace(arr, src, frame == "local", options, list(names) if names is not None else []))
