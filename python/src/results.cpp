@@ -4,6 +4,7 @@
 #include <cmath>
 #include <complex>
 #include <cstdio>
+#include <initializer_list>
 #include <limits>
 
 #include "bindings.hpp"
@@ -13,6 +14,12 @@ namespace umbra::python {
 namespace {
 
 using scenarios::RunResults;
+
+/// d[key] = the column as an owned array, for each (key, column); the columns are moved from.
+template <class T>
+void put_columns(py::dict& d, std::initializer_list<std::pair<const char*, std::vector<T>*>> columns) {
+    for (const auto& [key, column] : columns) d[key] = owned_array(std::move(*column));
+}
 
 py::dict receiver_columns(const RunResults& r) {
     const std::size_t n = r.positions.size();
@@ -25,9 +32,7 @@ py::dict receiver_columns(const RunResults& r) {
     py::dict d;
     d["rx"] = owned_array(std::move(rx));
     d["name"] = r.names;
-    d["x"] = owned_array(std::move(x));
-    d["y"] = owned_array(std::move(y));
-    d["z"] = owned_array(std::move(z));
+    put_columns<double>(d, {{"x", &x}, {"y", &y}, {"z", &z}});
     if (r.receivers.size() == n) {
         // As receivers.csv (run.cpp format_receivers_csv).
         std::vector<std::uint8_t> los(n);
@@ -50,13 +55,10 @@ py::dict receiver_columns(const RunResults& r) {
         }
         d["los"] = owned_array(std::move(los));
         d["n_paths"] = owned_array(std::move(n_paths));
-        d["path_gain_db"] = owned_array(std::move(gain));
-        d["power_dbm"] = owned_array(std::vector<double>(power));
-        d["rel_free_space_db"] = owned_array(std::move(rel));
-        d["co_power_dbm"] = owned_array(std::move(power));
-        d["cross_power_dbm"] = owned_array(std::move(cross_dbm));
-        d["cross_path_gain_db"] = owned_array(std::move(cross_gain));
-        d["rms_delay_spread_ns"] = owned_array(std::move(spread));
+        std::vector<double> co_power = power;
+        put_columns<double>(d, {{"path_gain_db", &gain}, {"power_dbm", &power}, {"rel_free_space_db", &rel},
+                                {"co_power_dbm", &co_power}, {"cross_power_dbm", &cross_dbm},
+                                {"cross_path_gain_db", &cross_gain}, {"rms_delay_spread_ns", &spread}});
         d["strongest_path"] = strongest;
     }
     for (const auto& [name, values] : r.figures) d[py::str(name)] = owned_array(std::vector<double>(values));
@@ -106,22 +108,12 @@ py::dict path_columns(const RunResults& r) {
             next += std::int64_t(p.interactions.size());
         }
     py::dict d;
-    d["rx"] = owned_array(std::move(rx));
-    d["path"] = owned_array(std::move(path));
+    put_columns<std::int64_t>(d, {{"rx", &rx}, {"path", &path}});
     d["type"] = type;
-    d["length_m"] = owned_array(std::move(length));
-    d["delay_ns"] = owned_array(std::move(delay));
-    d["excess_delay_ns"] = owned_array(std::move(excess));
-    d["co_re"] = owned_array(std::move(co_re));
-    d["co_im"] = owned_array(std::move(co_im));
-    d["cross_re"] = owned_array(std::move(cr_re));
-    d["cross_im"] = owned_array(std::move(cr_im));
-    d["co_db"] = owned_array(std::move(co_db));
-    d["cross_db"] = owned_array(std::move(cr_db));
-    d["aod_az_deg"] = owned_array(std::move(aod_az));
-    d["aod_el_deg"] = owned_array(std::move(aod_el));
-    d["aoa_az_deg"] = owned_array(std::move(aoa_az));
-    d["aoa_el_deg"] = owned_array(std::move(aoa_el));
+    put_columns<double>(d, {{"length_m", &length}, {"delay_ns", &delay}, {"excess_delay_ns", &excess},
+                            {"co_re", &co_re}, {"co_im", &co_im}, {"cross_re", &cr_re}, {"cross_im", &cr_im},
+                            {"co_db", &co_db}, {"cross_db", &cr_db}, {"aod_az_deg", &aod_az}, {"aod_el_deg", &aod_el},
+                            {"aoa_az_deg", &aoa_az}, {"aoa_el_deg", &aoa_el}});
     d["points"] = points;
     d["triangles"] = triangles;
     d["materials"] = materials;
@@ -151,9 +143,7 @@ py::dict interaction_columns(const RunResults& r) {
     py::dict d;
     d["path_index"] = owned_array(std::move(path_index));
     d["kind"] = owned_array(std::move(kind));
-    d["x"] = owned_array(std::move(x));
-    d["y"] = owned_array(std::move(y));
-    d["z"] = owned_array(std::move(z));
+    put_columns<double>(d, {{"x", &x}, {"y", &y}, {"z", &z}});
     d["triangle"] = owned_array(std::move(triangle));
     d["edge"] = owned_array(std::move(edge));
     d["material"] = owned_array(std::move(material));
@@ -180,15 +170,9 @@ py::dict cir_columns(const RunResults& r, std::size_t i) {
         type.push_back(raytrace::path_type_name(p));
     }
     py::dict d;
-    d["tap"] = owned_array(std::move(tap));
-    d["path"] = owned_array(std::move(path));
-    d["delay_ns"] = owned_array(std::move(delay));
-    d["excess_delay_ns"] = owned_array(std::move(excess));
-    d["co_re"] = owned_array(std::move(co_re));
-    d["co_im"] = owned_array(std::move(co_im));
-    d["cross_re"] = owned_array(std::move(cr_re));
-    d["cross_im"] = owned_array(std::move(cr_im));
-    d["power_db"] = owned_array(std::move(power));
+    put_columns<std::int64_t>(d, {{"tap", &tap}, {"path", &path}});
+    put_columns<double>(d, {{"delay_ns", &delay}, {"excess_delay_ns", &excess}, {"co_re", &co_re}, {"co_im", &co_im},
+                            {"cross_re", &cr_re}, {"cross_im", &cr_im}, {"power_db", &power}});
     d["type"] = type;
     return d;
 }
