@@ -61,6 +61,7 @@ def main():
     extent = (g[2], g[2] + g[0] * g[4], g[3] - g[1] * g[4], g[3])
     finite = gain[np.isfinite(gain) & (gain > -300)]
     vmin, vmax = np.percentile(finite, [2, 98]) if finite.size else (-200, -120)
+    vmin = min(vmin, vmax - 20)  # at least 20 dB, widened downwards (as coverage.png)
     fig, axes = plt.subplots(1, 3, figsize=(17, 5.6), gridspec_kw={"width_ratios": [1.15, 1.15, 1]})
     cmap = matplotlib.colormaps["viridis"].copy()
     cmap.set_bad("0.75")
@@ -68,15 +69,17 @@ def main():
         im = ax.imshow(gain, extent=extent, origin="upper", cmap=cmap, vmin=vmin, vmax=vmax, interpolation="nearest")
         ax.set_xlabel("x (easting) [m]")
         ax.set_ylabel("y (northing) [m]")
+        ax.ticklabel_format(useOffset=False, style="plain")
     fig.colorbar(im, ax=axes[0], label="path gain [dB]", shrink=0.85)
     axes[0].set_title(f"{scenario.name}: path gain, receivers every {g[4]:g} m")
     axes[0].plot(rec["x"][i], rec["y"][i], "r+", ms=14, mew=2)
+    axes[0].tick_params(axis="x", labelrotation=30)
 
     ax = axes[1]
     half = 60.0
     ax.set_xlim(rec["x"][i] - half, rec["x"][i] + half)
     ax.set_ylim(rec["y"][i] - half, rec["y"][i] + half)
-    colours = {"LOS": "white", "R": "tab:red", "RR": "tab:orange", "D": "tab:cyan", "RD": "tab:pink", "DR": "tab:pink"}
+    colours = {"LOS": "black", "R": "tab:red", "RR": "tab:orange", "D": "tab:cyan", "RD": "tab:pink", "DR": "tab:pink"}
     for p in paths:
         rows = inter[p["first_interaction"]:p["first_interaction"] + p["n_interactions"]]
         xs = list(rows["x"]) + [rec["x"][i]]
