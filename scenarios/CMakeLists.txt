@@ -18,6 +18,7 @@ add_library(umbra_scenarios
   src/suggest.cpp        # "did you mean" for keys, subcommands, options
   src/report_html.cpp    # report.html writer (template and three.js embedded below)
   src/report_data.cpp    # report.html of a run / a study
+  src/run_results.cpp    # in-memory results of a run (Python bindings)
 )
 add_library(umbra::scenarios ALIAS umbra_scenarios)
 target_include_directories(umbra_scenarios PUBLIC include PRIVATE src)

@@ -30,6 +30,7 @@
 #include "umbra/scenarios/adapters.hpp"
 #include "umbra/scenarios/gnss_plots.hpp"
 #include "umbra/scenarios/outputs.hpp"
+#include "umbra/scenarios/run_results.hpp"
 #include "umbra/base/output_dir.hpp"
 #include "umbra/scenarios/scene_build.hpp"
 #include "umbra/scenarios/study.hpp"
@@ -42,10 +43,7 @@ using internal::ProgressBar;
 using Stages = internal::StageLog;
 
 /// Free-space path gain [dB] at the receiver's distance from the source (plane wave: the range), matched antennas.
-double free_space_db(const raytrace::Source& src, const Vec3& rx) {
-    const double d = src.kind == raytrace::Source::Kind::plane_wave ? src.range_m : norm(rx - src.position);
-    return d > 0 ? raytrace::free_space_path_gain_db(d, src.frequency_hz) : 0.0;
-}
+double free_space_db(const raytrace::Source& src, const Vec3& rx) { return free_space_gain_db(src, rx); }
 
 /// Power sums of a receiver's paths by mechanism: coherent co / cross sums of the reflection-only and of the
 /// diffraction paths, in dB (no_path_db when none).
@@ -90,9 +88,8 @@ std::string format_paths_csv(const std::vector<raytrace::ReceiverResult>& result
     char line[512];
     auto az_el = [](const Vec3& k, double& az, double& el) {
         // Direction the ray travels, as an azimuth (clockwise from grid north) and elevation.
-        az = std::atan2(k.x, k.y) * 180 / pi;
-        if (az < 0) az += 360;
-        el = std::asin(std::clamp(k.z, -1.0, 1.0)) * 180 / pi;
+        const AzimuthElevation a = direction_az_el(k);
+        az = a.az_deg, el = a.el_deg;
     };
     for (std::size_t i = 0; i < results.size(); ++i)
         for (std::size_t k = 0; k < results[i].paths.size(); ++k) {
@@ -239,8 +236,11 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
     stages.begin("tracing " + std::to_string(receivers.positions.size()) + " receivers");
     raytrace::TraceOptions to = trace_options(sc.trace);
     ProgressBar bar(options.quiet, "tracing");
-    const auto results = raytrace::trace(scene, source, receivers.positions, to,
-                                         [&bar](std::size_t done, std::size_t total) { bar(done, total); });
+    auto results = raytrace::trace(scene, source, receivers.positions, to,
+                                   [&bar, &options](std::size_t done, std::size_t total) {
+                                       if (options.poll) options.poll();
+                                       bar(done, total);
+                                   });
     stages.end();
 
     stages.begin("writing outputs");
@@ -315,12 +315,12 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
                                      format_paths_geojson(path_features(results, receivers.positions, source, origin), grid.crs_wkt));
         record(out / "paths.geojson");
     }
+    std::vector<std::size_t> which;  // the receivers of cir.csv
+    for (std::size_t i = 0; i < receivers.names.size(); ++i)
+        if (!receivers.names[i].empty()) which.push_back(i);
+    if (which.empty() && results.size() <= 10000)
+        for (std::size_t i = 0; i < results.size(); ++i) which.push_back(i);
     if (sc.output.cir) {
-        std::vector<std::size_t> which;
-        for (std::size_t i = 0; i < receivers.names.size(); ++i)
-            if (!receivers.names[i].empty()) which.push_back(i);
-        if (which.empty() && results.size() <= 10000)
-            for (std::size_t i = 0; i < results.size(); ++i) which.push_back(i);
         double taps = 0;
         for (std::size_t i : which) taps += double(results[i].paths.size());
         check_memory(150.0 * taps, (out / "cir.csv").string(),
@@ -385,6 +385,20 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
     }
     rr.outputs.push_back(write_summary(options.out_dir, summary));
     folder.commit(rr.outputs);  // manifest.json, last
+    if (RunResults* keep = options.results) {
+        keep->origin = origin;
+        keep->crs_wkt = grid.crs_wkt;
+        keep->positions = std::move(receivers.positions);
+        keep->names = std::move(receivers.names);
+        keep->cell = std::move(receivers.cell);
+        keep->coverage = std::move(receivers.coverage);
+        keep->source = source;
+        keep->receivers = std::move(results);
+        keep->material_names.clear();
+        for (const auto& m : scene.materials()) keep->material_names.push_back(m.name);
+        keep->cir_receivers = std::move(which);
+        keep->figures.clear();
+    }
     return rr;
 }
 

@@ -2,6 +2,7 @@
 // their timings for summary.json (summary.hpp, SummaryTimings). stdout stays for the data a command prints.
 #pragma once
 #include <chrono>
+#include <functional>
 #include <cmath>
 #include <iostream>
 #include <string>
@@ -35,10 +36,16 @@ public:
         return std::round(std::chrono::duration<double>(Clock::now() - m_created).count() * 1000.0) / 1000.0;
     }
     bool quiet() const { return m_quiet; }
+    /// RunOptions::poll, called between long steps (it may throw to abort, e.g. on Ctrl-C in Python).
+    void set_poll(std::function<void()> poll) { m_poll = std::move(poll); }
+    void poll() const {
+        if (m_poll) m_poll();
+    }
 
 private:
     using Clock = std::chrono::steady_clock;
     bool m_quiet;
+    std::function<void()> m_poll;
     Clock::time_point m_created;
     std::string m_name;
     Clock::time_point m_start;
