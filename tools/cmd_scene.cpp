@@ -45,12 +45,7 @@ int scene_command(const SceneArgs& a) {
     hooks.note = [&log](const std::string& text) { log.note(text); };
     const auto built = scenarios::build_scene(sc, hooks);
     const auto& mesh = built->joined.mesh;
-    modeling::SceneMaterials materials;
-    materials.by_kind = {sc.materials.terrain, sc.materials.walls, sc.materials.roofs};
-    // The Mitsuba export takes each triangle's own material (an [[objects]] screen of PEC stays metal).
-    for (const auto& m : built->ray_scene->materials()) materials.names.push_back(m.name);
-    for (std::uint32_t t = 0; t < mesh.triangle_count(); ++t)
-        materials.of_triangle.push_back(built->ray_scene->material_index_of(t));
+    const modeling::SceneMaterials materials = scenarios::export_materials(sc, *built);
     modeling::MitsubaOptions mitsuba;
     mitsuba.shape_per_building = a.shape_per_building;
     for (const auto& b : built->joined.buildings) mitsuba.building_ids.push_back(b.id);

@@ -227,34 +227,45 @@ VerticalErrorStats vertical_error_at_nodes(const TriangleMesh& scene, const geo:
     internal::TerrainLocator loc(scene);
     std::optional<internal::TerrainLocator> ref;
     if (reference) ref.emplace(*reference);
-    double sum2 = 0, sum = 0;
-    auto measure = [&](double x_crs, double y_crs, double height_m) {
+    struct Tally {
+        std::size_t points = 0, uncovered = 0;
+        double max = 0, sum = 0, sum2 = 0;
+    };
+    auto measure = [&](Tally& a, double x_crs, double y_crs, double height_m) {
         const double x = x_crs - scene.origin.x, y = y_crs - scene.origin.y;
         std::uint32_t t;
         double z;
         if (ref && !ref->locate(x, y, t, z)) return;
         const bool found = loc.locate(x, y, t, z);
         if (!ref && !found) return;
-        ++s.nodes;
+        ++a.points;
         if (!found) {
-            ++s.uncovered;
+            ++a.uncovered;
             return;
         }
         const double e = std::abs(z - height_m);
-        s.max_m = std::max(s.max_m, e), sum += e, sum2 += e * e;
+        a.max = std::max(a.max, e), a.sum += e, a.sum2 += e * e;
     };
-    // A resampled grid is checked against the input's own pixels, not against the nodes the resampling made.
-    s.at_input_pixels = g.source_pixels.size() > 0;
-    if (s.at_input_pixels) {
+    Tally nodes;
+    for (int r = 0; r < g.rows; ++r)
+        for (int c = 0; c < g.cols; ++c)
+            if (g.is_valid(c, r)) measure(nodes, g.node_x(c), g.node_y(r), g.height_m[g.index(c, r)]);
+    s.nodes = nodes.points, s.uncovered = nodes.uncovered, s.max_m = nodes.max;
+    if (const std::size_t n = nodes.points - nodes.uncovered)
+        s.mean_m = nodes.sum / double(n), s.rms_m = std::sqrt(nodes.sum2 / double(n));
+    // A resampled grid is also checked against the input's own pixels: what the resampling itself costs, reported
+    // beside the node figures (the decimation bound is about the nodes and the surface; the resampling is the
+    // user's documented choice).
+    if (g.source_pixels.size() > 0) {
+        Tally px;
         for (std::size_t i = 0; i < g.source_pixels.size(); ++i)
-            measure(g.source_pixels.x[i], g.source_pixels.y[i], g.source_pixels.height_m[i]);
-    } else {
-        for (int r = 0; r < g.rows; ++r)
-            for (int c = 0; c < g.cols; ++c)
-                if (g.is_valid(c, r)) measure(g.node_x(c), g.node_y(r), g.height_m[g.index(c, r)]);
+            measure(px, g.source_pixels.x[i], g.source_pixels.y[i], g.source_pixels.height_m[i]);
+        VerticalErrorStats::InputPixels ip;
+        ip.points = px.points, ip.uncovered = px.uncovered, ip.max_m = px.max;
+        if (const std::size_t n = px.points - px.uncovered)
+            ip.mean_m = px.sum / double(n), ip.rms_m = std::sqrt(px.sum2 / double(n));
+        s.input_pixels = ip;
     }
-    const std::size_t n = s.nodes - s.uncovered;
-    if (n) s.mean_m = sum / double(n), s.rms_m = std::sqrt(sum2 / double(n));
     if (reference) {
         const internal::SurfaceError e = internal::surface_vertical_error(scene, *reference, 0);
         s.surface_checked = true;
@@ -692,7 +703,12 @@ std::string SceneCertificate::to_json(int indent) const {
                                  {"max", vertical->max_m},
                                  {"rms", vertical->rms_m},
                                  {"mean", vertical->mean_m}};
-    if (vertical && vertical->at_input_pixels) j["vertical_error_m"]["measured_at"] = "input pixels (resampled DEM)";
+    if (vertical && vertical->input_pixels)
+        j["vertical_error_m"]["input_pixels"] = {{"points", vertical->input_pixels->points},
+                                                 {"uncovered", vertical->input_pixels->uncovered},
+                                                 {"max", vertical->input_pixels->max_m},
+                                                 {"rms", vertical->input_pixels->rms_m},
+                                                 {"mean", vertical->input_pixels->mean_m}};
     if (vertical && vertical->surface_checked) {
         j["vertical_error_m"]["surface_max"] = vertical->surface_max_m;
         j["vertical_error_m"]["surface_uncovered"] = vertical->surface_uncovered;

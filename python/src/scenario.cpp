@@ -123,7 +123,7 @@ void register_scenario(py::module_& m) {
             d["outputs"] = rr.outputs;
             d["receivers"] = rr.receivers;
             d["los_fraction"] = rr.los_fraction;
-            d["mesh_ok"] = rr.mesh_ok;
+            d["certificate_ok"] = rr.certificate_ok;
             d["results"] = results;
             return d;
         },

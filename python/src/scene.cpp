@@ -13,6 +13,7 @@
 #include "umbra/scenarios/adapters.hpp"
 #include "umbra/scenarios/outputs.hpp"
 #include "umbra/scenarios/scene_build.hpp"
+#include "umbra/scenarios/summary.hpp"
 
 namespace umbra::python {
 namespace {
@@ -153,11 +154,7 @@ py::dict report_dict(const modeling::MeshReport& r) {
     return d;
 }
 
-modeling::SceneMaterials scene_materials(const Scene& s) {
-    modeling::SceneMaterials m;
-    m.by_kind = {s.scenario->materials.terrain, s.scenario->materials.walls, s.scenario->materials.roofs};
-    return m;
-}
+modeling::SceneMaterials scene_materials(const Scene& s) { return scenarios::export_materials(*s.scenario, *s.built); }
 
 }  // namespace
 
@@ -234,11 +231,13 @@ void register_scene(py::module_& m) {
         })
         .def_property_readonly("object_triangles", [](const Scene& s) { return s.built->object_triangles; })
         .def_property_readonly("mesh_report", [](const Scene& s) { return report_dict(s.built->report); })
-        .def_property_readonly("certificate_json", [](const Scene& s) { return s.built->certificate.to_json(2); })
+        .def_property_readonly("summary_json", [](const Scene& s) {
+            // summary.json as `umbra scene` writes it (the one reporting layer), without timings and outputs.
+            return scenarios::summary_json(scenarios::summary_for("scene", *s.scenario, *s.built));
+        })
         .def_property_readonly("certificate_ok", [](const Scene& s) {
-            // As `umbra scene` decides its exit status.
-            const auto& sc = *s.scenario;
-            return s.built->certificate.ok(sc.scene.decimate ? sc.scene.max_vertical_error_m : 0);
+            // The one pass/fail rule of every command (exit status 3 when false).
+            return scenarios::summary_for("scene", *s.scenario, *s.built).certificate.passed;
         })
         .def_property_readonly("decimation", [](const Scene& s) -> py::object {
             const auto& d = s.built->decimation;
@@ -264,9 +263,15 @@ void register_scene(py::module_& m) {
         .def("write_glb", [](const Scene& s, const std::string& p) { scenarios::write_scene_glb(p, s.built->joined.mesh); })
         .def("write_ply", [](const Scene& s, const std::string& p) { modeling::write_scene_ply(p, s.built->joined.mesh); })
         .def("write_obj", [](const Scene& s, const std::string& p) { modeling::write_scene_obj(p, s.built->joined.mesh, scene_materials(s)); })
-        .def("write_mitsuba", [](const Scene& s, const std::string& dir) {
-            return modeling::write_mitsuba_scene(dir, s.built->joined.mesh, scene_materials(s));
-        })
+        .def("write_mitsuba", [](const Scene& s, const std::string& dir, bool shape_per_building) {
+            // As umbra scene: per-triangle materials, Sionna's material names, optionally one shape per building.
+            modeling::MitsubaOptions options;
+            options.shape_per_building = shape_per_building;
+            for (const auto& b : s.built->joined.buildings) options.building_ids.push_back(b.id);
+            const auto exported = modeling::write_mitsuba_scene(dir, s.built->joined.mesh, scene_materials(s), options,
+                                                                s.scenario->source.frequency_hz);
+            return exported.files;  // relative to dir: "scene.xml", "meshes/....ply"
+        }, py::arg("dir"), py::arg("shape_per_building") = false)
         .def("write_frame", [](const Scene& s, const std::string& p) {
             const auto& b = *s.built;
             modeling::write_scene_frame(p, b.origin, geo::crs_name(b.grid.crs_wkt), b.grid.crs_wkt, b.convergence_deg);

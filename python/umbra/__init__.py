@@ -162,11 +162,12 @@ class Study(_Results):
         super().__init__(d["results"])
         self.outputs: list[str] = d["outputs"]
         self.los_fraction: float = d["los_fraction"]
-        self.mesh_ok: bool = d["mesh_ok"]
+        self.certificate_ok: bool = d["certificate_ok"]  # the scene certificate passed (exit status 0, not 3)
 
     @property
     def coverage(self) -> dict[str, np.ndarray]:
-        """The maps, as (rows, cols) float32 arrays north up, NaN where there is no receiver: coverage.tif's bands
+        """The maps, as (rows, cols) float32 arrays north up, NaN where there is no receiver (and, in the dB bands, where
+        the receiver has no path: ``path_category`` is 3 there): coverage.tif's bands
         (path_gain_db, los, n_paths, power_dbm, ...) or, for a GNSS study, gnss.tif's."""
         return self._get("coverage", self._r.coverage_bands)
 
@@ -392,7 +393,7 @@ class Scene:
     @property
     def certificate(self) -> dict:
         """The scene certificate, as summary.json's ``certificate``."""
-        return json.loads(self._s.certificate_json)
+        return json.loads(self._s.summary_json)["certificate"]
 
     @property
     def certificate_ok(self) -> bool:

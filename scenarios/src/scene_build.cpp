@@ -302,6 +302,15 @@ std::unique_ptr<BuiltScene> build_scene(const Scenario& sc, const StageHooks& ho
     return out;
 }
 
+modeling::SceneMaterials export_materials(const Scenario& sc, const BuiltScene& scene) {
+    modeling::SceneMaterials materials;
+    materials.by_kind = {sc.materials.terrain, sc.materials.walls, sc.materials.roofs};
+    for (const auto& m : scene.ray_scene->materials()) materials.names.push_back(m.name);
+    for (std::uint32_t t = 0; t < scene.joined.mesh.triangle_count(); ++t)
+        materials.of_triangle.push_back(scene.ray_scene->material_index_of(t));
+    return materials;
+}
+
 std::optional<double> surface_height_at(const BuiltScene& scene, double x, double y) {
     for (const auto& b : scene.joined.buildings)
         if (point_in_building(b, x, y)) return modeling::roof_z_at(b, x, y);

@@ -166,7 +166,10 @@ Json certificate_json(const SummaryCertificate& sc) {
     if (const auto& v = c.vertical) {
         j["vertical_error_m"] = {
             {"nodes", v->nodes}, {"uncovered", v->uncovered}, {"max", v->max_m}, {"rms", v->rms_m}, {"mean", v->mean_m}};
-        if (v->at_input_pixels) j["vertical_error_m"]["measured_at"] = "input pixels (resampled DEM)";
+        if (const auto& ip = v->input_pixels)
+            j["vertical_error_m"]["input_pixels"] = {
+                {"points", ip->points}, {"uncovered", ip->uncovered}, {"max", ip->max_m}, {"rms", ip->rms_m},
+                {"mean", ip->mean_m}};
         if (v->surface_checked) {
             j["vertical_error_m"]["surface_max"] = v->surface_max_m;
             j["vertical_error_m"]["surface_uncovered"] = v->surface_uncovered;

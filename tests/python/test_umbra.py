@@ -114,8 +114,14 @@ def test_taunton_reduced_equals_cli(src, cli, tmp_path):
     cell = study._r.cell
     grid_rx = cell >= 0
     flat = cov["path_gain_db"].ravel()
-    np.testing.assert_array_equal(flat[cell[grid_rx]], study.receivers["path_gain_db"][grid_rx].astype(np.float32))
-    assert np.isnan(flat).sum() == flat.size - grid_rx.sum()  # NaN where no receiver (inside buildings)
+    # dB bands hold NoData (NaN) where there is no receiver and where a receiver has no path (path_category = 3).
+    with_path = grid_rx & (study.receivers["n_paths"] > 0)
+    np.testing.assert_array_equal(flat[cell[with_path]], study.receivers["path_gain_db"][with_path].astype(np.float32))
+    assert np.isnan(flat[cell[grid_rx & ~with_path]]).all()
+    assert np.isnan(flat).sum() == flat.size - with_path.sum()
+    category = cov["path_category"].ravel()
+    assert (category[cell[grid_rx & ~with_path]] == 3).all()
+    assert np.isnan(category).sum() == flat.size - grid_rx.sum()  # NaN only where no receiver (inside buildings)
     assert set(cov) >= {"path_gain_db", "los", "n_paths", "power_dbm", "rms_delay_spread_ns", "n_diffracted"}
 
 
@@ -169,14 +175,14 @@ def test_scene_arrays_exports_and_certificate_equal_cli(src, cli, tmp_path):
     assert scene.certificate == summary["certificate"]
     assert scene.decimation is not None
     for k in ("triangles_before", "triangles_after", "polygons", "kept_polygons"):
-        assert scene.decimation[k] == summary["decimation"][k]
+        assert scene.decimation[k] == summary["scene"]["decimation"][k]
     v, f = scene.vertices, scene.faces
     assert v.shape[1] == 3 and f.shape[1] == 3 and f.shape[0] == scene.decimation["triangles_after"]
     assert f.max() < v.shape[0]
     assert len(scene.surface_kinds) == len(f) == len(scene.material_index) == len(scene.buildings)
     assert scene.material_names[:3] == ["medium_dry_ground", "brick", "concrete"]
     assert np.all(scene.material_index[scene.surface_kinds == 1] == 1)
-    assert list(scene.origin) == summary["origin_crs"]
+    assert list(scene.origin) == summary["frame"]["origin_crs"]
     # The mesh is the certificate's: Euler characteristic V − E + F of the faces.
     edges = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
     n_edges = len(np.unique(edges, axis=0))

@@ -651,13 +651,15 @@ TEST_CASE("a geographic DEM in a scenario: resampled once, certified against its
     const auto scene = build_scene(scenario("dem = \"" + lux + "\""));
     REQUIRE(scene->certificate.vertical.has_value());
     const auto& v = *scene->certificate.vertical;
-    CHECK(v.at_input_pixels);
-    CHECK(v.nodes > 4000);  // of the 4608 valid pixels, those with terrain over them
-    CHECK(v.nodes <= 95u * 90u - 3942u);
-    CHECK(v.uncovered == 0);
+    CHECK(v.max_m < 1e-6);  // the faceted terrain passes through its own (resampled) nodes
+    REQUIRE(v.input_pixels.has_value());
+    const auto& ip = *v.input_pixels;
+    CHECK(ip.points > 4000);  // of the 4608 valid pixels, those with terrain over them
+    CHECK(ip.points <= 95u * 90u - 3942u);
+    CHECK(ip.uncovered == 0);
     // Bilinear between 30" pixels is metres off the pixels themselves on a hilly country: reported, not zero.
-    CHECK(v.max_m > 1.0);
-    CHECK(v.max_m < 100.0);
+    CHECK(ip.max_m > 1.0);
+    CHECK(ip.max_m < 100.0);
     CHECK_THAT(scene->grid.reprojection, Catch::Contains("NoData never filled"));
     // The same DEM as one tile in a list, and the resampling keys.
     const auto listed = build_scene(scenario("dem = [\"" + lux + "\"]\nresample = \"nearest\"\nresample_cell_m = 500"));

@@ -240,7 +240,7 @@ TEST_CASE("umbra run writes report.html: listed, self-contained, embedding summa
     REQUIRE(page.size() > 1000);
     // Listed in summary.json's outputs and in the folder's manifest.
     const json summary = json::parse(slurp(out / "summary.json"));
-    CHECK(std::count(summary["outputs"].begin(), summary["outputs"].end(), (out / "report.html").string()) == 1);
+    CHECK(std::count(summary["outputs"].begin(), summary["outputs"].end(), "report.html") == 1);
     CHECK(slurp(out / "manifest.json").find("report.html") != std::string::npos);
     // Self-contained: no script, style or image from elsewhere.
     CHECK(page.find("<script src") == std::string::npos);

@@ -79,7 +79,7 @@ TEST_CASE("umbra scene reads an OSM extract as downloaded and reports every foot
         if (p["status"] != "rejected") CHECK(!p["block"].is_null());
     }
     CHECK(levels == 9);
-    CHECK(by_status["rejected"] >= b["rejected"].get<int>());  // a rejected block rejects each member
+    CHECK(by_status["rejected"] >= b["rejected_count"].get<int>());  // a rejected block rejects each member
     CHECK(by_status["used"] + by_status["merged"] > 25);
     const auto manifest = slurp(out / "manifest.json");
     CHECK_THAT(manifest, Contains("buildings.geojson"));

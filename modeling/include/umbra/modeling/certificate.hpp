@@ -18,7 +18,13 @@ struct VerticalErrorStats {
     std::size_t nodes = 0;      ///< nodes checked (valid, with terrain over them in the reference scene)
     std::size_t uncovered = 0;  ///< of those, nodes with no terrain over them in the scene (a hole: never expected)
     double max_m = 0, rms_m = 0, mean_m = 0;
-    bool at_input_pixels = false;  ///< measured at the input's own pixels (a resampled DEM), not at the grid's nodes
+    /// A resampled DEM (ElevationGrid::source_pixels): the same errors at the input's own pixels, i.e. what the
+    /// resampling (and decimation) cost against the data as downloaded. Reported; not part of ok(bound).
+    struct InputPixels {
+        std::size_t points = 0, uncovered = 0;
+        double max_m = 0, rms_m = 0, mean_m = 0;
+    };
+    std::optional<InputPixels> input_pixels;
     /// With a reference: the surface bound, the largest vertical distance from a point of the reference's terrain
     /// to the scene's terrain over it, exact (measured at every vertex of the overlay of the two triangulations:
     /// reference vertices, scene vertices, crossings of their edges; the difference is linear in between).
@@ -29,8 +35,8 @@ struct VerticalErrorStats {
 
 /// Errors at every valid DEM node that `reference` (the undecimated scene: nullptr = `scene` itself) has terrain
 /// over (nodes under buildings and in voids are skipped). Piecewise-linear surface height vs node height. A grid
-/// resampled from other pixels (dem.source_pixels not empty) is measured at those pixels instead ("nodes" then
-/// counts pixels). With a reference, also the surface bound (scene terrain vs reference terrain everywhere, not
+/// resampled from other pixels (dem.source_pixels not empty) is also measured at those pixels (input_pixels). With a
+/// reference, also the surface bound (scene terrain vs reference terrain everywhere, not
 /// only at the nodes).
 VerticalErrorStats vertical_error_at_nodes(const TriangleMesh& scene, const geo::ElevationGrid& dem,
                                            const TriangleMesh* reference = nullptr);

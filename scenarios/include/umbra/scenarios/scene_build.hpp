@@ -16,6 +16,7 @@
 #include "umbra/modeling/certificate.hpp"
 #include "umbra/modeling/decimate.hpp"
 #include "umbra/modeling/mesh_checks.hpp"
+#include "umbra/modeling/scene_export.hpp"
 #include "umbra/modeling/terrain.hpp"
 #include "umbra/raytrace/scene.hpp"
 #include "umbra/raytrace/tracer.hpp"
@@ -88,6 +89,10 @@ bool point_in_building(const modeling::PlacedBuilding& building, double x, doubl
 /// Height of the surface a receiver stands on at local (x, y): the roof inside a building, else the terrain;
 /// nullopt outside the terrain or over a void.
 std::optional<double> surface_height_at(const BuiltScene& scene, double x, double y);
+
+/// The materials of the scene's exports (OBJ, Mitsuba/Sionna): the scenario's material per surface kind, and each
+/// triangle's own material as traced (an [[objects]] screen of PEC stays metal). Used by `umbra scene` and Python.
+modeling::SceneMaterials export_materials(const Scenario& scenario, const BuiltScene& scene);
 
 /// A WGS84 point in the scene CRS (x, y; PROJ through OGR). Throws InputError when the grid has no CRS or the
 /// transformation fails.

@@ -116,8 +116,8 @@ struct SummaryScene {
     Terrain terrain;
     struct Decimation {
         double merge_grade = 0, max_vertical_error_m = 0, measured_max_vertical_error_m = 0;
-        double measured_surface_max_vertical_error_m = 0;  ///< the bound over the whole terrain surface
         std::size_t triangles_before = 0, polygons = 0, contours = 0, triangles_after = 0, kept_polygons = 0;
+        double measured_surface_max_vertical_error_m = 0;  ///< the bound over the whole terrain surface
     };
     std::optional<Decimation> decimation;
 };
