@@ -269,6 +269,34 @@ RinexNav parse_rinex_nav(const std::string& text, const std::string& source, con
         if (prn < 1 || prn > max) E.fail("PRN", col0, width, "is not in [1, " + std::to_string(max) + "]");
     };
 
+    // The record whose epoch line E is lines[i]: its three clock (GLONASS: −τ_n, γ_n, frame time) D19.12 fields from
+    // column `clock_col`, its orbit lines' fields from column `orbit_col` (RINEX 2: 23 and 4, RINEX 3: 24 and 5).
+    auto append_record = [&](const Line& E, std::size_t i, char system, int prn, const GpsTime& toc, int clock_col,
+                             int orbit_col) {
+        if (system == 'R') {
+            GlonassEphemeris g;
+            g.source_line = static_cast<int>(i + 1);
+            g.slot = prn;
+            g.toc = toc;
+            g.minus_tau_n_s = E.fortran_real("SV clock bias (-TauN)", clock_col, 19);
+            g.gamma_n = E.fortran_real("relative frequency bias (GammaN)", clock_col + 19, 19);
+            g.message_frame_time_s = E.fortran_real("message frame time", clock_col + 38, 19);
+            read_glonass_orbit_lines(lines, i, orbit_col, where, g);
+            nav.glonass.push_back(g);
+            return;
+        }
+        KeplerEphemeris eph;
+        eph.system = system;
+        eph.source_line = static_cast<int>(i + 1);
+        eph.prn = prn;
+        eph.toc = toc;
+        eph.af0_s = E.fortran_real("SV clock bias", clock_col, 19);
+        eph.af1_s_s = E.fortran_real("SV clock drift", clock_col + 19, 19);
+        eph.af2_s_s2 = E.fortran_real("SV clock drift rate", clock_col + 38, 19);
+        read_kepler_orbit_lines(lines, i, orbit_col, where, eph);
+        nav.ephemerides.push_back(eph);
+    };
+
     // RINEX 2 record: epoch line "PP YY MM DD HH MM SS.S" (I2,5I3,F5.1) with three D19.12 (GPS: clock bias, drift,
     // drift rate; GLONASS: −τ_n, γ_n, message frame time), then 7 (GPS) or 3 (GLONASS) orbit lines of 4 D19.12 at
     // column 4. RINEX 2.12 QZSS files write the satellite as "J nn" (A1,I2): every field then sits one column later.
@@ -296,28 +324,7 @@ RinexNav parse_rinex_nav(const std::string& text, const std::string& source, con
         } catch (const InputError& e) {
             throw InputError(E.location, "epoch of clock: " + e.message());
         }
-        if (glonass) {
-            GlonassEphemeris g;
-            g.source_line = static_cast<int>(i + 1);
-            g.slot = prn;
-            g.toc = toc;
-            g.minus_tau_n_s = E.fortran_real("SV clock bias (-TauN)", 22 + o, 19);
-            g.gamma_n = E.fortran_real("relative frequency bias (GammaN)", 41 + o, 19);
-            g.message_frame_time_s = E.fortran_real("message frame time", 60 + o, 19);
-            read_glonass_orbit_lines(lines, i, 3 + o, where, g);
-            nav.glonass.push_back(g);
-            return orbit_lines + 1;
-        }
-        KeplerEphemeris eph;
-        eph.system = system;
-        eph.source_line = static_cast<int>(i + 1);
-        eph.prn = prn;
-        eph.toc = toc;
-        eph.af0_s = E.fortran_real("SV clock bias", 22 + o, 19);
-        eph.af1_s_s = E.fortran_real("SV clock drift", 41 + o, 19);
-        eph.af2_s_s2 = E.fortran_real("SV clock drift rate", 60 + o, 19);
-        read_kepler_orbit_lines(lines, i, 3 + o, where, eph);
-        nav.ephemerides.push_back(eph);
+        append_record(E, i, system, prn, toc, 22 + o, 3 + o);
         return orbit_lines + 1;
     };
 
@@ -332,28 +339,7 @@ RinexNav parse_rinex_nav(const std::string& text, const std::string& source, con
         const int prn = E.integer("PRN", 1, 2);
         check_prn(E, system, prn, 1, 2);
         const GpsTime toc = gps_time_of_epoch(system, E.calendar(4, 2, "epoch of clock"));
-        if (system == 'R') {
-            GlonassEphemeris g;
-            g.source_line = static_cast<int>(i + 1);
-            g.slot = prn;
-            g.toc = toc;
-            g.minus_tau_n_s = E.fortran_real("SV clock bias (-TauN)", 23, 19);
-            g.gamma_n = E.fortran_real("relative frequency bias (GammaN)", 42, 19);
-            g.message_frame_time_s = E.fortran_real("message frame time", 61, 19);
-            read_glonass_orbit_lines(lines, i, 4, where, g);
-            nav.glonass.push_back(g);
-            return std::size_t(orbit_lines) + 1;
-        }
-        KeplerEphemeris eph;
-        eph.system = system;
-        eph.source_line = static_cast<int>(i + 1);
-        eph.prn = prn;
-        eph.toc = toc;
-        eph.af0_s = E.fortran_real("SV clock bias", 23, 19);
-        eph.af1_s_s = E.fortran_real("SV clock drift", 42, 19);
-        eph.af2_s_s2 = E.fortran_real("SV clock drift rate", 61, 19);
-        read_kepler_orbit_lines(lines, i, 4, where, eph);
-        nav.ephemerides.push_back(eph);
+        append_record(E, i, system, prn, toc, 23, 4);
         return std::size_t(orbit_lines) + 1;
     };
 
