@@ -33,6 +33,22 @@ build() {
   local jobs=$(( $(nproc) < 2 ? $(nproc) : 2 ))
   cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
   cmake --build build -j"$jobs"
+  link_python_package
+}
+
+link_python_package() {
+  # `import umbra` from anywhere for the Python the bindings were built for (CMake's Python_EXECUTABLE): a .pth file
+  # in its site-packages names this build tree (an editable install; `cmake --install` copies the package instead).
+  local py
+  py=$(sed -n 's/^Python_EXECUTABLE:FILEPATH=//p' build/CMakeCache.txt 2>/dev/null || true)
+  [ -n "$py" ] && [ -d build/python/umbra ] || return 0
+  local site
+  site=$("$py" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])' 2>/dev/null) || return 0
+  if mkdir -p "$site" 2>/dev/null && echo "$(pwd)/build/python" > "$site/umbra-build.pth" 2>/dev/null; then
+    echo "[quickstart] $py can import umbra (this build tree, via $site/umbra-build.pth)" >&2
+  else
+    echo "[quickstart] note: PYTHONPATH=$(pwd)/build/python to import umbra ($site is not writable)" >&2
+  fi
 }
 
 build_sanitized() {
