@@ -383,7 +383,10 @@ ElevationGrid read_elevation_tiles(const std::vector<std::string>& paths, const 
     for (const auto& p : paths) {
         tiles.push_back(read_own_pixels(p, options));
         nodes += double(tiles.back().cols) * double(tiles.back().rows);
-        check_grid_memory(p, nodes, 1, "the tiles up to this one, together,");
+        // Every tile is held until the mosaic is made: their sum counts, not only each one.
+        check_memory(nodes * k_grid_bytes_per_node, p,
+                     "the " + std::to_string(tiles.size()) + " tiles read so far (" +
+                         std::to_string(std::llround(nodes)) + " nodes in all)");
     }
     ElevationGrid mosaic = mosaic_grids(tiles);
     tiles.clear();

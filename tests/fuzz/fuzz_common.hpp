@@ -10,6 +10,7 @@
 #include <typeinfo>
 
 #include "umbra/base/error.hpp"
+#include "umbra/geo/ephemeris.hpp"
 
 namespace umbra::fuzz {
 
@@ -32,6 +33,18 @@ void input_errors_only(Body&& body) {
     }
     catch (...) {
         finding("unexpected exception of a non-std type");
+    }
+}
+
+/// Asks a loaded ephemeris what a study asks of it: the span warnings over [t0, t1] and the positions of its first
+/// satellites at both ends (a position may be absent, with its reason; it may not crash).
+inline void exercise_ephemeris(const umbra::geo::Ephemeris& eph, const umbra::geo::UtcTime& t0,
+                               const umbra::geo::UtcTime& t1) {
+    eph.span_warnings(t0, t1);
+    for (std::size_t i = 0; i < eph.size() && i < 8; ++i) {
+        std::string why;
+        eph.position_ecef(i, t0, &why);
+        eph.position_ecef(i, t1, &why);
     }
 }
 

@@ -16,12 +16,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
             // The sample of tests/data/geo is of 2012-10-31 (day 305); records far from it give nullopt.
             const auto t0 = umbra::geo::UtcTime::from_calendar(2012, 10, 31, 0, 0, 0.0);
             const auto t1 = umbra::geo::UtcTime::from_calendar(2012, 10, 31, 13, 30, 0.0);
-            eph->span_warnings(t0, t1);
-            for (std::size_t i = 0; i < eph->size() && i < 8; ++i) {
-                std::string why;
-                eph->position_ecef(i, t0, &why);
-                eph->position_ecef(i, t1, &why);
-            }
+            umbra::fuzz::exercise_ephemeris(*eph, t0, t1);
         });
     }
     return 0;

@@ -26,12 +26,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         const auto eph = umbra::geo::sp3_ephemeris_from_text(text, "fuzz.sp3", 10);
         const auto t0 = umbra::geo::UtcTime::from_calendar(2012, 11, 1, 0, 0, 0.0);
         const auto t1 = umbra::geo::UtcTime::from_calendar(2012, 11, 1, 0, 7, 30.0);
-        eph->span_warnings(t0, t1);
-        for (std::size_t i = 0; i < eph->size() && i < 8; ++i) {
-            std::string why;
-            eph->position_ecef(i, t0, &why);
-            eph->position_ecef(i, t1, &why);
-        }
+        umbra::fuzz::exercise_ephemeris(*eph, t0, t1);
     });
     return 0;
 }
