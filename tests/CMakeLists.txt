@@ -128,5 +128,5 @@ foreach(case knife_edge street_canyon two_ray_ground_h two_ray_ground_v two_ray_
 endforeach()
 
 # Under UMBRA_SANITIZE: the sanitizers' runtime options on every test (tests/sanitizers/sanitizers.cmake).
-umbra_sanitizer_catch_environment(test_base test_geo test_modeling test_raytrace test_scenarios test_tools test_mpi)
+umbra_sanitizer_catch_environment(test_base test_geo test_modeling test_raytrace test_scenarios test_tools MPI test_mpi)
 umbra_sanitizer_test_environment(golden_outputs)
