@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -60,11 +61,35 @@ std::vector<std::string> split_csv(const std::string& line) {
     return out;
 }
 
+/// A pattern file is text of at most this many bytes (a 0.1° grid over the sphere, 6.5 million rows of ~60
+/// characters, is 390 MB; real files are a few MB).
+constexpr std::uintmax_t k_max_pattern_bytes = std::uintmax_t(512) << 20;
+
+/// Opens a pattern file after checking that it is a regular file of a bounded size: a FIFO would block the reader
+/// forever and /dev/zero (one endless line) would fill memory.
 std::ifstream open_text(const std::string& path, const char* what) {
+    namespace fs = std::filesystem;
+    std::error_code ec;
+    const fs::file_status st = fs::status(path, ec);
+    if (!ec && fs::exists(st) && !fs::is_regular_file(st))
+        throw InputError(path, std::string(fs::is_directory(st) ? "is a directory" : fs::is_fifo(st) ? "is a FIFO (named pipe)"
+                                                                          : "is not a regular file (a device?)") +
+                                   "; a regular file is expected as the " + what);
+    const auto size = fs::file_size(path, ec);
+    if (!ec && size > k_max_pattern_bytes)
+        throw InputError(path, "the " + std::string(what) + " has " + std::to_string(size) + " bytes, more than the " +
+                                   std::to_string(k_max_pattern_bytes) + " a pattern file may have");
     std::ifstream in(path);
     if (!in) throw InputError(path, std::string("cannot open the ") + what);
     return in;
 }
+
+/// Pattern values are bounded so that every field the tracer multiplies a path by, and its power, stays finite:
+/// gains in dBi within ±k_max_gain_dbi (a dish of 100 m at 100 GHz has ~100 dBi), field components within
+/// ±k_max_field (|F|² of 1e100 is 1000 dBi), MSI attenuations within ±k_max_attenuation_db.
+constexpr double k_max_gain_dbi = 300;
+constexpr double k_max_field = 1e100;
+constexpr double k_max_attenuation_db = 1000;
 
 /// Values of a regular axis: first, step, count; false when the sorted distinct values are not evenly spaced.
 bool regular(const std::vector<double>& v, double& step) {
@@ -204,6 +229,17 @@ PatternGrid read_pattern_csv(const std::string& path) {
                                                      "\" is not a finite number" +
                                                      (gain_col ? " (or -inf for no field)" : ""));
         }
+        for (int i = 2; i < 6; ++i) {
+            const bool gain_col = kind == 2 && (i == 2 || i == 4), phase_col = kind == 2 && !gain_col;
+            if (gain_col && std::isinf(v[i])) continue;   // -inf: no field
+            const double limit = gain_col ? k_max_gain_dbi : phase_col ? 1e6 : k_max_field;
+            if (!(std::abs(v[i]) <= limit)) {
+                const char* col = kind == 1 ? columns_complex[i] : columns_gain[i];
+                throw InputError(where(path, n), std::string(col) + " = " + number_text(v[i]) + " is not in [" +
+                                                     number_text(-limit) + ", " + number_text(limit) + "]" +
+                                                     (gain_col ? " dBi (or -inf for no field)" : phase_col ? " degrees" : ""));
+            }
+        }
         if (!(v[0] >= 0 && v[0] <= 180))
             throw InputError(where(path, n), "theta_deg = " + number_text(v[0]) + " is not in [0, 180]");
         if (!(v[1] >= 0 && v[1] < 360))
@@ -236,6 +272,13 @@ PatternGrid read_pattern_csv(const std::string& path) {
         throw InputError(path, "phi_deg starts at " + number_text(phis.front()) + "; expected 0");
     if (!regular(phis, dphi) || (phis.size() > 1 && std::abs(dphi * double(phis.size()) - 360) > 1e-9))
         throw InputError(path, "phi_deg values are not evenly spaced over [0, 360) (expected 0, d, …, 360 − d)");
+    // Every (θ, φ) of the grid once: a grid of more nodes than rows misses some (said below, without allocating
+    // the product of two long axes first).
+    if (double(thetas.size()) * double(phis.size()) > double(rows.size()))
+        throw InputError(path, "the grid of " + std::to_string(thetas.size()) + " theta and " +
+                                   std::to_string(phis.size()) + " phi values needs " +
+                                   number_text(double(thetas.size()) * double(phis.size())) + " rows, the file has " +
+                                   std::to_string(rows.size()) + ": expected every combination once");
     PatternGrid g;
     g.n_theta = thetas.size();
     g.n_phi = phis.size();
@@ -312,8 +355,10 @@ MsiPattern read_msi(const std::string& path) {
             if (!parse_number(key, angle) || !(vs >> att) || (vs >> extra))
                 throw InputError(where(path, n), std::string(cut_name) + " sample \"" + shown(t) +
                                                      "\" is not \"angle attenuation_dB\" (two numbers)");
-            if (!std::isfinite(att))
-                throw InputError(where(path, n), std::string(cut_name) + " attenuation " + shown(rest) + " is not finite");
+            if (!(std::abs(att) <= k_max_attenuation_db))
+                throw InputError(where(path, n), std::string(cut_name) + " attenuation " + shown(rest) + " dB is not in [" +
+                                                     number_text(-k_max_attenuation_db) + ", " +
+                                                     number_text(k_max_attenuation_db) + "]");
             if (!(angle >= 0 && angle < 360))
                 throw InputError(where(path, n), std::string(cut_name) + " angle " + number_text(angle) +
                                                      " is not in [0, 360)");
@@ -357,6 +402,8 @@ MsiPattern read_msi(const std::string& path) {
                 throw InputError(where(path, n), "FREQUENCY \"" + shown(rest) + "\": expected a frequency > 0 in MHz "
                                                                                 "(optionally followed by MHz or GHz)");
             m.frequency_mhz = u == "ghz" ? f * 1000 : f;
+            if (!(m.frequency_mhz <= 1e7))
+                throw InputError(where(path, n), "FREQUENCY \"" + shown(rest) + "\" is above 1e7 MHz (10 THz)");
         } else if (k == "gain") {
             std::istringstream gs(rest);
             std::string value, unit, extra;
@@ -368,6 +415,9 @@ MsiPattern read_msi(const std::string& path) {
                                                                            "(dBd when no unit)");
             // dBd → dBi: + 2.15 dB, the half-wave dipole's gain.
             m.gain_dbi = u == "dbi" ? g : g + 2.15;
+            if (!(std::abs(m.gain_dbi) <= k_max_gain_dbi))
+                throw InputError(where(path, n), "GAIN \"" + shown(rest) + "\" is not in [" + number_text(-k_max_gain_dbi) +
+                                                     ", " + number_text(k_max_gain_dbi) + "] dBi");
             gain_seen = true;
         } else if (n == 1 && k != "name") {
             m.name = t;   // some vendors write the bare name on the first line

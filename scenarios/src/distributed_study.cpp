@@ -67,6 +67,20 @@ void put_rows(Writer& w, const std::map<std::size_t, std::vector<Row>>& rows, co
     }
 }
 
+/// The fields of a row that the output stages use as indices or flags: a corrupted file is an InputError, never
+/// an index out of range (series_satellites.csv names the state) or a bool that is neither (position rows).
+void check_row(const SeriesRow& r, const std::string& file) {
+    if (r.state < 0 || r.state > 2)
+        throw InputError(file, "a series row of satellite state " + std::to_string(r.state) +
+                                   " (0, 1 or 2 expected; a corrupted file?)");
+}
+void check_row(const EpochRow&, const std::string&) {}
+void check_row(const PositionRow& r, const std::string& file) {
+    unsigned char b = 0;
+    std::memcpy(&b, &r.valid, 1);
+    if (b > 1) throw InputError(file, "a position row whose solution flag is " + std::to_string(b) + " (a corrupted file?)");
+}
+
 template <class Row>
 void get_rows(Reader& in, std::map<std::size_t, std::vector<Row>>& rows, const WorkUnit& unit, const std::string& file) {
     const auto n = in.get<std::uint64_t>();
@@ -76,8 +90,9 @@ void get_rows(Reader& in, std::map<std::size_t, std::vector<Row>>& rows, const W
             throw InputError(file, "series rows of receiver " + std::to_string(i) + ", not one of work unit " +
                                        std::to_string(unit.id));
         std::vector<Row>& r = rows[std::size_t(i)];
-        r.resize(std::size_t(in.get<std::uint64_t>()));
+        r.resize(in.count(in.get<std::uint64_t>(), sizeof(Row), "series rows"));
         in.get_n(r.data(), r.size());
+        for (const Row& row : r) check_row(row, file);
     }
 }
 
@@ -148,7 +163,17 @@ void decode_study_unit(const std::string& bytes, const std::string& file, std::u
     if (n != unit.receivers.size())
         throw InputError(file, std::to_string(n) + " receivers, the unit has " + std::to_string(unit.receivers.size()));
     const auto systems = std::size_t(in.get<std::uint32_t>());
-    const bool solutions = in.get<std::uint8_t>() != 0;
+    // GPS, GLONASS, Galileo, BeiDou, QZSS, NavIC, SBAS: a study has a few per-system tallies (k_max_systems bounds
+    // what a corrupted count could make this allocate).
+    constexpr std::size_t k_max_systems = 64;
+    if (systems > k_max_systems)
+        throw InputError(file, "a study work unit of " + std::to_string(systems) + " per-system tallies (at most " +
+                                   std::to_string(k_max_systems) + "; a corrupted file?)");
+    const std::uint8_t solutions_byte = in.get<std::uint8_t>();
+    if (solutions_byte > 1)
+        throw InputError(file, "a study work unit whose position-solution flag is " + std::to_string(solutions_byte) +
+                                   " (a corrupted file?)");
+    const bool solutions = solutions_byte != 0;
     // The whole tally's layout from the first unit; every later one must have the same.
     if (whole.available.empty()) {
         whole.per_system.resize(systems);

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <limits>
@@ -32,10 +33,19 @@ namespace umbra::scenarios {
 std::unique_ptr<geo::Ephemeris> load_ephemeris(const std::string& path, const std::string& format) {
     std::string f = format;
     if (f == "auto" || f.empty()) {
-        std::ifstream in(path, std::ios::binary);
-        if (!in) throw InputError(path, "cannot open the ephemeris file");
+        // Sniffed from the start of the first line, read only from a regular file: a FIFO would block the open and
+        // /dev/zero (one endless line) fill memory. Anything else goes to the TLE reader, whose regular-file check
+        // names it.
+        std::error_code ec;
         std::string first;
-        std::getline(in, first);
+        if (std::filesystem::is_regular_file(path, ec)) {
+            std::ifstream in(path, std::ios::binary);
+            if (!in) throw InputError(path, "cannot open the ephemeris file");
+            char head[256];
+            in.read(head, sizeof head);
+            first.assign(head, std::size_t(in.gcount()));
+            first = first.substr(0, first.find('\n'));
+        }
         if (first.size() >= 2 && first[0] == '#' && (first[1] == 'c' || first[1] == 'd')) f = "sp3";
         else if (first.find("RINEX VERSION / TYPE") != std::string::npos) f = "rinex";
         else f = "tle";

@@ -19,6 +19,9 @@ namespace umbra::scenarios {
 
 namespace {
 
+/// The shortest time between two samples [s] (check_increasing).
+constexpr double k_min_trajectory_step_s = 1e-6;
+
 /// A trajectory file is text of at most this many bytes (a million samples of ~60 characters).
 constexpr std::uintmax_t k_max_trajectory_bytes = std::uintmax_t(256) << 20;
 
@@ -93,11 +96,13 @@ void check_increasing(const Trajectory& tr, const std::string& where_prefix) {
     for (std::size_t k = 1; k < tr.samples.size(); ++k) {
         const auto& a = tr.samples[k - 1];
         const auto& b = tr.samples[k];
-        if (!(b.t_s > a.t_s)) {
+        // At least k_min_trajectory_step_s apart: the receiver's velocity (the Doppler of every path) is the
+        // difference quotient of the positions, which a step of 1e-300 s would make infinite.
+        if (!(b.t_s - a.t_s >= k_min_trajectory_step_s)) {
             std::ostringstream os;
             os.precision(12);
             os << "time " << b.t_s << " s is not after the previous sample's " << a.t_s << " s (line " << a.line
-               << "): times must increase strictly";
+               << "): times must increase strictly, by at least 1 µs";
             throw InputError(where_prefix + ":" + std::to_string(b.line), os.str());
         }
     }
@@ -348,6 +353,14 @@ Trajectory polyline_trajectory(const std::vector<Vec2>& vertices, double speed_m
         at[k] = at[k - 1] + std::hypot(vertices[k].x - vertices[k - 1].x, vertices[k].y - vertices[k - 1].y);
     const double length = at.back();
     const double duration = length / speed_m_s;
+    // Two samples at least, 1 µs apart (check_increasing): the start and the end of the line.
+    if (!(duration >= k_min_trajectory_step_s) || !(step_s >= k_min_trajectory_step_s)) {
+        std::ostringstream os;
+        os.precision(6);
+        os << "the polyline (" << length << " m at " << speed_m_s << " m/s, a sample every " << step_s
+           << " s) gives samples less than 1 µs apart; a trajectory needs at least 2 samples 1 µs apart";
+        throw InputError(where, os.str());
+    }
     if (duration / step_s > double(k_max_trajectory_samples))
         throw InputError(where, "the polyline (" + std::to_string(length) + " m at " + std::to_string(speed_m_s) +
                                     " m/s, a sample every " + std::to_string(step_s) + " s) gives more than " +

@@ -49,7 +49,7 @@ void encode(Writer& w, const raytrace::ReceiverResult& r) {
     }
 }
 
-raytrace::ReceiverResult decode(Reader& in) {
+raytrace::ReceiverResult decode(Reader& in, const std::string& file) {
     raytrace::ReceiverResult r;
     r.los = in.get<std::uint8_t>() != 0;
     r.path_gain_db = in.get<double>(), r.power_dbm = in.get<double>(), r.cross_path_gain_db = in.get<double>();
@@ -57,18 +57,31 @@ raytrace::ReceiverResult decode(Reader& in) {
     r.strongest_path = int(in.get<std::int64_t>());
     r.n_paths = std::size_t(in.get<std::uint64_t>());
     r.diffuse_path_gain_db = in.get<double>(), r.diffuse_cross_path_gain_db = in.get<double>();
-    r.paths.resize(std::size_t(in.get<std::uint64_t>()));
+    // Bytes of a path without interactions and of one interaction as encode() writes them.
+    constexpr std::size_t path_bytes = 1 + 24 + 4 + 8 + 8 + 16 + 16 + 3 * 16 + 24 + 24 + 8;
+    constexpr std::size_t interaction_bytes = 1 + 24 + 4 + 4 + 2;
+    r.paths.resize(in.count(in.get<std::uint64_t>(), path_bytes, "paths"));
+    if (r.strongest_path < -1 || r.strongest_path >= int(r.paths.size()))
+        throw InputError(file, "strongest path " + std::to_string(r.strongest_path) + " of " +
+                                   std::to_string(r.paths.size()) + " paths (a corrupted file?)");
     for (raytrace::Path& p : r.paths) {
-        p.type = raytrace::PathType(in.get<std::uint8_t>());
+        const std::uint8_t type = in.get<std::uint8_t>();
+        if (type > std::uint8_t(raytrace::PathType::scattering))
+            throw InputError(file, "path type " + std::to_string(type) + " is not one umbra writes (a corrupted file?)");
+        p.type = raytrace::PathType(type);
         p.interaction = in.vec3();
         p.triangle = in.get<std::uint32_t>();
         p.length_m = in.get<double>(), p.excess_delay_s = in.get<double>();
         p.amplitude = in.complex(), p.amplitude_cross = in.complex();
         for (auto& f : p.field) f = in.complex();
         p.departure = in.vec3(), p.arrival = in.vec3();
-        p.interactions.resize(std::size_t(in.get<std::uint64_t>()));
+        p.interactions.resize(in.count(in.get<std::uint64_t>(), interaction_bytes, "interactions"));
         for (raytrace::Interaction& it : p.interactions) {
-            it.kind = raytrace::Interaction::Kind(in.get<std::uint8_t>());
+            const std::uint8_t kind = in.get<std::uint8_t>();
+            if (kind > std::uint8_t(raytrace::Interaction::Kind::terrain_profile))
+                throw InputError(file, "interaction kind " + std::to_string(kind) +
+                                           " is not one umbra writes (a corrupted file?)");
+            it.kind = raytrace::Interaction::Kind(kind);
             it.point = in.vec3();
             it.triangle = in.get<std::uint32_t>(), it.edge = in.get<std::uint32_t>();
             it.material = in.get<std::uint16_t>();
@@ -231,7 +244,7 @@ void decode_unit_results(const std::string& bytes, const std::string& file, std:
         if (i != unit.receivers[k] || i >= out.size())
             throw InputError(file, "receiver " + std::to_string(i) + " is not receiver " + std::to_string(k) +
                                        " of work unit " + std::to_string(unit.id));
-        out[std::size_t(i)] = decode(in);
+        out[std::size_t(i)] = decode(in, file);
     }
     if (!in.at_end()) throw InputError(file, "trailing bytes after the last receiver");
 }
@@ -275,12 +288,27 @@ UnitManifest parse_unit_manifest(const std::string& text, const std::string& fil
         const auto j = nlohmann::json::parse(text);
         if (!j.is_object() || j.value("umbra_work_units", 0) != 1)
             throw InputError(file, "not an umbra work unit manifest");
-        m.run_hash = std::stoull(j.at("run_hash").get<std::string>(), nullptr, 16);
-        m.tile_cells = j.at("tile_cells").get<int>();
-        m.units = j.at("units").get<std::size_t>();
+        // Whole numbers in range only: nlohmann's get<int>() of 1e30 or -1 as a size would convert out of range.
+        auto whole = [&](const nlohmann::json& v, const char* key, double max) {
+            const nlohmann::json& x = v.at(key);
+            if (!x.is_number_integer() || (x.is_number_unsigned() ? double(x.get<std::uint64_t>()) > max
+                                                                   : x.get<std::int64_t>() < 0 || double(x.get<std::int64_t>()) > max))
+                throw InputError(file, std::string("unreadable work unit manifest: '") + key + "' = " + x.dump() +
+                                           " is not a whole number in [0, " + std::to_string(std::uint64_t(max)) + "]");
+            return x.is_number_unsigned() ? x.get<std::uint64_t>() : std::uint64_t(x.get<std::int64_t>());
+        };
+        const std::string hash = j.at("run_hash").get<std::string>();
+        if (hash.empty() || hash.size() > 16 || hash.find_first_not_of("0123456789abcdefABCDEF") != std::string::npos)
+            throw InputError(file, "unreadable work unit manifest: run_hash \"" + hash.substr(0, 40) +
+                                       "\" is not 1 to 16 hexadecimal digits");
+        m.run_hash = std::stoull(hash, nullptr, 16);
+        m.tile_cells = int(whole(j, "tile_cells", 2147483647.0));
+        m.units = std::size_t(whole(j, "units", 1e15));
         m.complete = j.at("complete").get<bool>();
-        for (const auto& d : j.at("done")) m.done[d.at("unit").get<std::size_t>()] = d.at("bytes").get<std::uintmax_t>();
-        for (const auto& r : j.at("running")) m.running[r.at("unit").get<std::size_t>()] = r.at("rank").get<int>();
+        if (!j.at("done").is_array() || !j.at("running").is_array())
+            throw InputError(file, "unreadable work unit manifest: 'done' and 'running' must be arrays");
+        for (const auto& d : j.at("done")) m.done[std::size_t(whole(d, "unit", 1e15))] = whole(d, "bytes", 9e18);
+        for (const auto& r : j.at("running")) m.running[std::size_t(whole(r, "unit", 1e15))] = int(whole(r, "rank", 2147483647.0));
     } catch (const InputError&) {
         throw;
     } catch (const std::exception& e) {

@@ -24,6 +24,14 @@ umbra_fuzz_harness(fuzz_sp3 LIBS umbra::geo)
 umbra_fuzz_harness(fuzz_slices LIBS umbra::modeling)
 umbra_fuzz_harness(fuzz_footprints LIBS umbra::modeling)
 umbra_fuzz_harness(fuzz_dem LIBS umbra::modeling GDAL::GDAL)
+# Parsers added after the first harnesses (session 7).
+umbra_fuzz_harness(fuzz_antenna LIBS umbra::raytrace)
+umbra_fuzz_harness(fuzz_trajectory LIBS umbra::scenarios)
+umbra_fuzz_harness(fuzz_osm_tags LIBS umbra::geo GDAL::GDAL)
+umbra_fuzz_harness(fuzz_work_units LIBS umbra::scenarios)
+# The study unit decoder is private to umbra_scenarios (scenarios/src/internal/distributed_study.hpp).
+target_include_directories(fuzz_work_units PRIVATE ${PROJECT_SOURCE_DIR}/scenarios/src)
+umbra_fuzz_harness(fuzz_options LIBS umbra::geo)
 
 # Every harness at once, for `cmake --build ... --target umbra_fuzz`.
 add_custom_target(umbra_fuzz DEPENDS ${UMBRA_FUZZ_HARNESSES})

@@ -6,8 +6,11 @@
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
+#include <fstream>
 #include <string>
 #include <typeinfo>
+
+#include <unistd.h>
 
 #include "umbra/base/error.hpp"
 #include "umbra/geo/ephemeris.hpp"
@@ -47,5 +50,29 @@ inline void exercise_ephemeris(const umbra::geo::Ephemeris& eph, const umbra::ge
         eph.position_ecef(i, t1, &why);
     }
 }
+
+/// A scratch file of this process for readers that take a path and check that it is a regular file (std::filesystem,
+/// not GDAL's /vsimem/): $TMPDIR (or /tmp)/umbra-fuzz-<pid>-<name><ext>, rewritten with each input, removed at exit.
+class ScratchFile {
+public:
+    explicit ScratchFile(const std::string& name, const std::string& ext = "") {
+        const char* tmp = std::getenv("TMPDIR");
+        m_path = std::string(tmp && *tmp ? tmp : "/tmp") + "/umbra-fuzz-" + std::to_string(::getpid()) + "-" + name + ext;
+    }
+    ScratchFile(const ScratchFile&) = delete;
+    ScratchFile& operator=(const ScratchFile&) = delete;
+    ~ScratchFile() { std::remove(m_path.c_str()); }
+    /// Writes `bytes` as the whole file; returns its path.
+    const std::string& write(const std::string& bytes) const {
+        std::ofstream out(m_path, std::ios::binary | std::ios::trunc);
+        out.write(bytes.data(), std::streamsize(bytes.size()));
+        if (!out) finding("cannot write the scratch file " + m_path);
+        return m_path;
+    }
+    const std::string& path() const { return m_path; }
+
+private:
+    std::string m_path;
+};
 
 }  // namespace umbra::fuzz

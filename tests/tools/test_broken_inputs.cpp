@@ -86,6 +86,19 @@ TEST_CASE("named broken inputs: exit status and a message naming the file, place
     fs::create_directories(work);
     const std::string fifo = (work / "fifo").string();
     REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+    // Inputs that cannot be committed, written into @W@ (this run's folder): every templates/NAME.in of the set with
+    // @FIFO@ and @B@ replaced (scenarios naming the FIFO as their DEM, pattern file, ...), and a scenario holding an
+    // unknown key of 10 MB (the did-you-mean search must stay bounded in cost).
+    const fs::path generated = work / "generated";
+    fs::create_directories(generated);
+    for (const auto& e : fs::directory_iterator(dir + "/templates")) {
+        if (e.path().extension() != ".in") continue;
+        std::string text = umbra::test::slurp(e.path());
+        replace_all(text, "@FIFO@", fifo);
+        replace_all(text, "@B@", dir);
+        std::ofstream(generated / e.path().stem()) << text;
+    }
+    std::ofstream(generated / "unknown_key_10mb.toml") << "version = 1\n" << std::string(10u << 20, 'k') << " = 1\n";
 
     std::size_t passed = 0;
     for (const auto& c : cases) {
@@ -94,6 +107,7 @@ TEST_CASE("named broken inputs: exit status and a message naming the file, place
         replace_all(args, "@B@", dir);
         replace_all(args, "@OUT@", (out / "out").string());
         replace_all(args, "@FIFO@", fifo);
+        replace_all(args, "@W@", generated.string());
         fs::create_directories(out);
         const std::string cmd = "timeout 120 " + std::string(UMBRA_TOOL_PATH) + " " + args + " >" +
                                 (out / "stdout").string() + " 2>" + (out / "stderr").string() + " </dev/null";

@@ -4,6 +4,7 @@
 #pragma once
 #include <complex>
 #include <cstddef>
+#include <cstdint>
 #include <cstring>
 #include <string>
 #include <type_traits>
@@ -59,6 +60,15 @@ public:
         return {re, im};
     }
     bool at_end() const { return m_at == m_bytes.size(); }
+    /// A count read from the file, checked against what is left: `n` records of at least `min_bytes` each must fit
+    /// in the rest of the file (so that a corrupted count is this error, never an allocation of its size).
+    std::size_t count(std::uint64_t n, std::size_t min_bytes, const char* what) const {
+        const std::size_t left = m_bytes.size() - m_at;
+        if (min_bytes > 0 && n > left / min_bytes)
+            throw InputError(m_file, "a work unit file that announces " + std::to_string(n) + " " + what + " in " +
+                                         std::to_string(left) + " remaining bytes (a corrupted file?)");
+        return std::size_t(n);
+    }
 
 private:
     const std::string& m_bytes;

@@ -527,9 +527,109 @@ case("slices_memory_budget", 2, "good.txt: reading the contour file && would nee
 case("slices_bad_output_extension", 2, "--out && expected a .ply, .obj or .glb",
      "reconstruct @B@/slices/good.txt --out @OUT@/mesh.stl --quiet")
 
+# ---------------------------------------------------------------- session 7: parsers fuzzed since, issue 17's classes
+# Templates (templates/NAME.in): the test writes them into @W@ with @FIFO@ and @B@ replaced (inputs that cannot be
+# committed: a FIFO's path). @W@/unknown_key_10mb.toml is written by the test itself (10 MB).
+def template(name, text):
+    write("templates/%s.in" % name, text)
+
+
+FLAT = """version = 1
+
+[terrain]
+kind = "flat"
+extent = [-200, -200, 200, 200]
+
+[source]
+kind = "transmitter"
+position = [0, 0]
+height_above_ground_m = 10
+frequency_hz = 2.4e9
+"""
+template("dem_fifo.toml", BASE.replace('dem = "../dem_ok.asc"', 'dem = "@FIFO@"'))
+case("dem_fifo", 2, "FIFO (named pipe); a regular file is expected as the elevation raster", "scene @W@/dem_fifo.toml --out @OUT@ --quiet")
+case("toml_unknown_key_10mb", 2, "unknown_key_10mb.toml && unknown key", "scene @W@/unknown_key_10mb.toml --out @OUT@ --quiet")
+# An ephemeris of format "auto" is sniffed from its first line: /dev/zero has none and a FIFO never ends (neither
+# may be read before the regular-file check).
+template("ephemeris_fifo.toml", SKY.replace('dem = "../dem_ok.asc"', 'dem = "@B@/dem_ok.asc"') + '\n[constellation]\nephemeris = "@FIFO@"\nstart = "2012-10-31T00:00:00Z"\n'
+         'end = "2012-10-31T01:00:00Z"\n')
+case("toml_constellation_ephemeris_fifo", 2, "FIFO (named pipe); a regular file is expected",
+     "run @W@/ephemeris_fifo.toml --out @OUT@ --quiet")
+scenario("constellation_ephemeris_dev_zero",
+         SKY + '\n[constellation]\nephemeris = "/dev/zero"\nstart = "2012-10-31T00:00:00Z"\nend = "2012-10-31T01:00:00Z"\n',
+         2, "/dev/zero: is a character device; a regular file is expected")
+
+def antenna(name, file_name, data, kind, status, expect, mode="w"):
+    if data is not None:
+        write("antenna/" + file_name, data, mode)
+        path = file_name
+    else:
+        path = file_name
+    write("antenna/%s.toml" % name, FLAT + '\n[source.antenna]\nkind = "%s"\nfile = "%s"\n\n[[receivers.point]]\nname = "a"\nx = 50\ny = 0\n'
+          % (kind, path))
+    case("antenna_" + name, status, expect, "scene @B@/antenna/%s.toml --out @OUT@ --quiet" % name)
+
+
+CSV_HEAD = "theta_deg,phi_deg,e_theta_re,e_theta_im,e_phi_re,e_phi_im\n"
+antenna("csv_dev_zero", "/dev/zero", None, "csv", 2, "/dev/zero: is not a regular file (a device?); a regular file is expected as the antenna pattern (CSV)")
+antenna("msi_directory", ".", None, "msi", 2, "is a directory; a regular file is expected as the antenna pattern (MSI)")
+antenna("csv_field_huge", "field_huge.csv", CSV_HEAD + "0,0,1e200,0,0,0\n0,180,1,0,0,0\n180,0,1,0,0,0\n180,180,1,0,0,0\n", "csv", 2,
+        "field_huge.csv:2: e_theta_re = && is not in [-1e+100, 1e+100]")
+antenna("csv_gain_huge", "gain_huge.csv", "theta_deg,phi_deg,gain_theta_dbi,phase_theta_deg,gain_phi_dbi,phase_phi_deg\n"
+        "0,0,3,0,-inf,0\n0,180,3,0,-inf,0\n180,0,3,0,5000,0\n180,180,3,0,-inf,0\n", "csv", 2,
+        "gain_huge.csv:4: gain_phi_dbi = 5000 is not in [-300, 300] dBi")
+antenna("csv_sparse_grid", "sparse.csv", CSV_HEAD + "".join("%g,0,1,0,0,0\n" % (t * 18) for t in range(11)) +
+        "".join("0,%g,1,0,0,0\n" % (p * 36) for p in range(1, 10)), "csv", 2,
+        "sparse.csv: the grid of 11 theta and 10 phi values needs 110 rows, the file has 20")
+antenna("msi_gain_huge", "gain_huge.msi", "NAME a\nGAIN 1e300 dBi\nHORIZONTAL 1\n0 0\nVERTICAL 1\n0 0\n", "msi", 2,
+        "gain_huge.msi:2: GAIN \"1e300 dBi\" is not in [-300, 300] dBi")
+antenna("msi_attenuation_huge", "att_huge.msi", "NAME a\nGAIN 10 dBi\nHORIZONTAL 2\n0 0\n180 -1e305\nVERTICAL 1\n0 0\n", "msi", 2,
+        "att_huge.msi:5: HORIZONTAL attenuation -1e305 dB is not in [-1000, 1000]")
+antenna("msi_frequency_inf", "freq_inf.msi", "NAME a\nFREQUENCY inf GHz\nGAIN 10 dBi\nHORIZONTAL 1\n0 0\nVERTICAL 1\n0 0\n", "msi", 2,
+        "freq_inf.msi:2: FREQUENCY \"inf GHz\" is above 1e7 MHz")
+template("antenna_fifo.toml", FLAT + '\n[source.antenna]\nkind = "msi"\nfile = "@FIFO@"\n\n[[receivers.point]]\nname = "a"\nx = 50\ny = 0\n')
+case("antenna_msi_fifo", 2, "FIFO (named pipe); a regular file is expected as the antenna pattern (MSI)",
+     "scene @W@/antenna_fifo.toml --out @OUT@ --quiet")
+
+
+def trajectory(name, body, status, expect, data=None, file_name=None, crs=False):
+    if data is not None:
+        write("trajectory/" + file_name, data)
+    # GPX needs a scene with a CRS: the BNG terrain of BASE (without its receiver grid).
+    head = BASE.replace('dem = "../dem_ok.asc"', 'dem = "../dem_ok.asc"').replace("[receivers]\ngrid_spacing_m = 8\n", "") if crs else FLAT
+    write("trajectory/%s.toml" % name, head + "\n[trajectory]\n" + body)
+    case("trajectory_" + name, status, expect, "run @B@/trajectory/%s.toml --out @OUT@ --quiet" % name)
+
+
+trajectory("csv_step_1e-300", 'file = "step.csv"\n', 2, "step.csv:3 && time 1e-300 s is not after the previous sample's 0 s && by at least 1 µs",
+           "time,x,y\n0,0,0\n1e-300,10,0\n", "step.csv")
+trajectory("polyline_too_short", "polyline = [[0, 0], [1e-3, 0]]\nspeed_m_s = 1e4\n", 2,
+           "polyline_too_short.toml:14 && the polyline (0.001 m at 10000 m/s && gives samples less than 1 µs apart")
+trajectory("polyline_step_tiny", "polyline = [[0, 0], [100, 0]]\nspeed_m_s = 10\nstep_s = 1e-12\n", 2,
+           "polyline_step_tiny.toml:14 && a sample every 1e-12 s) gives samples less than 1 µs apart")
+trajectory("gpx_no_time", 'file = "no_time.gpx"\n', 2, "no_time.gpx:2 && point has no <time>",
+           '<gpx>\n<trk><trkseg><trkpt lat="51" lon="-3"></trkpt><trkpt lat="51.1" lon="-3"></trkpt></trkseg></trk></gpx>\n',
+           "no_time.gpx", crs=True)
+
+# OSM other_tags (GDAL's hstore field) and lengths with units, through the building reader (on_bad_building = "fail").
+SQ2 = [(320020, 130060), (320030, 130060), (320030, 130050), (320020, 130050), (320020, 130060)]
+footprints("other_tags_malformed", "other_tags.geojson", 2,
+           "other_tags.geojson && building ot && attribute 'other_tags' is not hstore text",
+           fc([poly("ot", SQ2).replace('"height": 8.0', '"other_tags": "\\"building:levels\\"=>\\"3\\" \\"roof:height\\"=>\\"2\\""')], BNG_CRS))
+footprints("height_cubic_metres", "height_m3.geojson", 2,
+           "height_m3.geojson && building m3 && attribute 'height' = '12 m3' is not a number",
+           fc([poly("m3", SQ2, height='"12 m3"')], BNG_CRS))
+
+# umbra sky: a TLE set of 1957 used in 2012 warns; CLI11 range errors say error: and exit 2.
+old1 = tle_lines[1][:18] + "57277" + tle_lines[1][23:]
+chk = sum(int(c) if c.isdigit() else (1 if c == "-" else 0) for c in old1[:68]) % 10
+eph("tle_epoch_1957", "--tle", "epoch_1957.tle", tle_lines[0] + "\n" + old1[:68] + str(chk) + "\n" + tle_lines[2] + "\n", 0,
+    "epoch_1957.tle && epoch 1957-10-04T && SGP4's accuracy degrades")
+case("cli_range_merge_grade", 2, "error: && --merge-grade", "scene @B@/toml/name_traversal.toml --out @OUT@ --quiet --merge-grade 5")
+
 # ---------------------------------------------------------------- the list
 # Receivers and the transmitter are placed by umbra run only (umbra scene builds the scene without them).
-RUN = {"toml_grid_spacing_tiny", "toml_grid_extent_huge", "toml_grid_memory_budget", "toml_transmitter_outside_terrain",
+RUN = {"toml_constellation_ephemeris_dev_zero", "toml_grid_spacing_tiny", "toml_grid_extent_huge", "toml_grid_memory_budget", "toml_transmitter_outside_terrain",
        "toml_transmitter_swapped_xy"}
 cases = [(n, st, e, ("run " + a[len("scene "):]) if n in RUN else a) for n, st, e, a in cases]
 with open(os.path.join(HERE, "cases.txt"), "w") as f:
