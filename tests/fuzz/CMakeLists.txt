@@ -25,7 +25,7 @@ umbra_fuzz_harness(fuzz_slices LIBS umbra::modeling)
 umbra_fuzz_harness(fuzz_footprints LIBS umbra::modeling)
 umbra_fuzz_harness(fuzz_dem LIBS umbra::modeling GDAL::GDAL)
 # Parsers added after the first harnesses (session 7).
-umbra_fuzz_harness(fuzz_antenna LIBS umbra::raytrace)
+umbra_fuzz_harness(fuzz_antenna LIBS umbra::raytrace umbra::geo)
 umbra_fuzz_harness(fuzz_trajectory LIBS umbra::scenarios)
 umbra_fuzz_harness(fuzz_osm_tags LIBS umbra::geo GDAL::GDAL)
 umbra_fuzz_harness(fuzz_work_units LIBS umbra::scenarios)

@@ -10,7 +10,8 @@ build=${1:?build folder (configured with -DUMBRA_FUZZ=ON)}
 seconds=${2:?seconds per harness}
 shift 2
 harnesses=("$@")
-((${#harnesses[@]})) || harnesses=(fuzz_scenario fuzz_tle fuzz_rinex fuzz_sp3 fuzz_slices fuzz_footprints fuzz_dem)
+((${#harnesses[@]})) || harnesses=(fuzz_scenario fuzz_tle fuzz_rinex fuzz_sp3 fuzz_slices fuzz_footprints fuzz_dem fuzz_antenna
+                                   fuzz_trajectory fuzz_osm_tags fuzz_work_units fuzz_options)
 work=${UMBRA_FUZZ_WORK:-$build/fuzz-work}
 # The same runtime options as the tests (tests/sanitizers/sanitizers.cmake).
 supp=$(pwd)/tests/sanitizers

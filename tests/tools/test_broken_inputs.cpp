@@ -4,10 +4,14 @@
 // bad_alloc ("error: internal", status 1) or a vaguer message fails its case.
 #include <catch2/catch.hpp>
 
+#include <sys/mount.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
+#include <cerrno>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -127,4 +131,53 @@ TEST_CASE("named broken inputs: exit status and a message naming the file, place
         passed += ok;
     }
     WARN(passed << " of " << cases.size() << " broken-input cases as expected");
+}
+
+// Issue 17: "a full disk is a clear error and no partial file is renamed into place". The disk is a 512 KiB tmpfs
+// where this process may mount one (root), else an injected write failure: a file size limit (ulimit -f, SIGXFSZ
+// ignored, so that writes past it fail with EFBIG as on a full disk). The small Taunton run writes ~4.4 MB, so it
+// fails part-way: the error names the file and the reason, and every file left in the folder is complete (the same
+// bytes as an unhindered run's), with no temporary, no lock and no manifest.json (the run did not finish).
+TEST_CASE("umbra run on a full disk: a clear error naming the file, only complete files left", "[tools][broken][output]") {
+    const fs::path work = fs::path(UMBRA_BINARY_DIR) / "broken-full-disk";
+    if (fs::exists(work / "disk")) ::umount((work / "disk").c_str());
+    fs::remove_all(work);
+    fs::create_directories(work / "disk");
+    const std::string scenario = std::string(UMBRA_TEST_DATA_DIR) + "/taunton_small/small.toml";
+    const fs::path ref = work / "ref";
+    const std::string tool = UMBRA_TOOL_PATH;
+    REQUIRE(std::system((tool + " run " + scenario + " --out " + ref.string() + " --quiet >/dev/null 2>&1").c_str()) == 0);
+
+    const bool tmpfs = ::geteuid() == 0 && ::mount("tmpfs", (work / "disk").c_str(), "tmpfs", 0, "size=512k") == 0;
+    const fs::path out = work / "disk" / "out";
+    const std::string run = "run " + scenario + " --out " + out.string() + " --quiet";
+    const std::string cmd = tmpfs ? tool + " " + run
+                                  : "trap '' XFSZ; ulimit -f 1024; exec " + tool + " " + run;  // 512 KiB (dash) per file
+    const int raw = std::system(("sh -c \"" + cmd + "\" >" + (work / "stdout").string() + " 2>" + (work / "stderr").string()).c_str());
+    const int status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+    const std::string err = umbra::test::slurp(work / "stderr");
+    INFO((tmpfs ? "a 512 KiB tmpfs" : "ulimit -f (no tmpfs: not root or mount refused)") << "\n" << err);
+    CHECK(status == 2);
+    CHECK_THAT(err, Catch::Contains("error: " + out.string() + "/"));
+    CHECK_THAT(err, Catch::Contains("write failed"));
+    CHECK_THAT(err, Catch::Contains(std::strerror(tmpfs ? ENOSPC : EFBIG)));
+    CHECK(err.find("error: internal") == std::string::npos);
+    std::size_t complete = 0, files = 0;
+    for (const auto& e : fs::recursive_directory_iterator(out)) {
+        if (!e.is_regular_file()) continue;
+        const std::string rel = e.path().lexically_relative(out).string();
+        INFO(rel);
+        ++files;
+        CHECK(rel.find(".tmp-") == std::string::npos);   // no temporary left
+        CHECK(rel != "manifest.json");                     // not finished: no manifest
+        CHECK(rel != ".umbra-lock");                       // the lock is released on the error
+        const bool same = fs::exists(ref / rel) && umbra::test::slurp(e.path()) == umbra::test::slurp(ref / rel);
+        CHECK(same);                                       // no partial file renamed into place
+        complete += same;
+    }
+    std::size_t ref_files = 0;
+    for (const auto& e : fs::recursive_directory_iterator(ref)) ref_files += e.is_regular_file();
+    CHECK(files < ref_files);   // the disk did fill: the run stopped part-way
+    WARN(complete << " complete file(s) of " << ref_files << " before the disk was full");
+    if (tmpfs) ::umount((work / "disk").c_str());
 }

@@ -601,8 +601,8 @@ def trajectory(name, body, status, expect, data=None, file_name=None, crs=False)
     case("trajectory_" + name, status, expect, "run @B@/trajectory/%s.toml --out @OUT@ --quiet" % name)
 
 
-trajectory("csv_step_1e-300", 'file = "step.csv"\n', 2, "step.csv:3 && time 1e-300 s is not after the previous sample's 0 s && by at least 1 µs",
-           "time,x,y\n0,0,0\n1e-300,10,0\n", "step.csv")
+trajectory("csv_step_1e-307", 'file = "step.csv"\n', 2, "step.csv:3 && time 1e-307 s is not after the previous sample's 0 s && by at least 1 µs",
+           "time,x,y\n0,0,0\n1e-307,100000000,0\n", "step.csv")
 trajectory("polyline_too_short", "polyline = [[0, 0], [1e-3, 0]]\nspeed_m_s = 1e4\n", 2,
            "polyline_too_short.toml:14 && the polyline (0.001 m at 10000 m/s && gives samples less than 1 µs apart")
 trajectory("polyline_step_tiny", "polyline = [[0, 0], [100, 0]]\nspeed_m_s = 10\nstep_s = 1e-12\n", 2,
