@@ -88,6 +88,7 @@ umbra_test_binary(test_scenarios SOURCES
   scenarios/test_summary.cpp
   scenarios/test_trajectory.cpp
   scenarios/test_multi_source.cpp
+  scenarios/test_work_unit_files.cpp
   LIBS umbra::scenarios)
 umbra_test_binary(test_tools SOURCES
   tools/test_cli.cpp
