@@ -23,6 +23,8 @@ namespace {
 using umbra::fuzz::finding;
 namespace sc = umbra::scenarios;
 
+constexpr double k_max_fuzz_samples = 1e5;
+
 void check(const sc::Trajectory& tr, const char* what) {
     const auto n = tr.samples.size();
     if (n < 2 || n > sc::k_max_trajectory_samples + 1)
@@ -82,6 +84,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
             if (in.ConsumeBool()) speed = std::ldexp(1.0, -in.ConsumeIntegralInRange<int>(0, 1074));  // tiny speeds
             if (in.ConsumeBool()) step = std::ldexp(1.0, -in.ConsumeIntegralInRange<int>(0, 1074));
             if (!(speed > 0) || !(step > 0)) return;
+            // Polylines of more than k_max_fuzz_samples samples are not fuzzed: a legitimate polyline of up to
+            // k_max_trajectory_samples (1e6) samples takes seconds under the sanitizers on a loaded machine, which
+            // -timeout would report as a hang; the sample limit itself is covered by the trajectory tests.
+            double length = 0;
+            for (std::size_t k = 1; k < v.size(); ++k) length += std::hypot(v[k].x - v[k - 1].x, v[k].y - v[k - 1].y);
+            if (length / speed / step > k_max_fuzz_samples) return;
             check(sc::polyline_trajectory(v, speed, step, start), "polyline");
         }
     });
