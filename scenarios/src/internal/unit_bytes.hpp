@@ -48,6 +48,7 @@ public:
     void get_n(T* v, std::size_t n) {
         static_assert(std::is_trivially_copyable<T>::value, "raw bytes only");
         if ((m_bytes.size() - m_at) / sizeof(T) < n) throw InputError(m_file, "a work unit file cut short (a killed run?)");
+        if (n == 0) return;   // `v` may be an empty vector's data(), a null pointer memcpy may not be given
         std::memcpy(static_cast<void*>(v), m_bytes.data() + m_at, n * sizeof(T));
         m_at += n * sizeof(T);
     }
