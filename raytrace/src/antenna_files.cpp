@@ -272,9 +272,11 @@ PatternGrid read_pattern_csv(const std::string& path) {
         throw InputError(path, "phi_deg starts at " + number_text(phis.front()) + "; expected 0");
     if (!regular(phis, dphi) || (phis.size() > 1 && std::abs(dphi * double(phis.size()) - 360) > 1e-9))
         throw InputError(path, "phi_deg values are not evenly spaced over [0, 360) (expected 0, d, …, 360 − d)");
-    // Every (θ, φ) of the grid once: a grid of more nodes than rows misses some (said below, without allocating
-    // the product of two long axes first).
-    if (double(thetas.size()) * double(phis.size()) > double(rows.size()))
+    // Every (θ, φ) of the grid once: a grid of more nodes than rows misses some. Below a million nodes the check
+    // further down names the first missing node; above, the grid is refused here, before allocating the product of
+    // two long axes (two axes of 1e5 values would ask for 320 GB).
+    const double nodes = double(thetas.size()) * double(phis.size());
+    if (nodes > double(rows.size()) && nodes > 1e6)
         throw InputError(path, "the grid of " + std::to_string(thetas.size()) + " theta and " +
                                    std::to_string(phis.size()) + " phi values needs " +
                                    number_text(double(thetas.size()) * double(phis.size())) + " rows, the file has " +

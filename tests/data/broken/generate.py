@@ -578,9 +578,13 @@ antenna("csv_field_huge", "field_huge.csv", CSV_HEAD + "0,0,1e200,0,0,0\n0,180,1
 antenna("csv_gain_huge", "gain_huge.csv", "theta_deg,phi_deg,gain_theta_dbi,phase_theta_deg,gain_phi_dbi,phase_phi_deg\n"
         "0,0,3,0,-inf,0\n0,180,3,0,-inf,0\n180,0,3,0,5000,0\n180,180,3,0,-inf,0\n", "csv", 2,
         "gain_huge.csv:4: gain_phi_dbi = 5000 is not in [-300, 300] dBi")
-antenna("csv_sparse_grid", "sparse.csv", CSV_HEAD + "".join("%g,0,1,0,0,0\n" % (t * 18) for t in range(11)) +
-        "".join("0,%g,1,0,0,0\n" % (p * 36) for p in range(1, 10)), "csv", 2,
-        "sparse.csv: the grid of 11 theta and 10 phi values needs 110 rows, the file has 20")
+# 1001 theta values (one row each at phi 0) and 1000 phi values (at theta 0): a grid of 1,001,000 nodes from 2000
+# rows, refused before the grid is allocated (two such axes of 1e5 values would ask for 320 GB).
+antenna("csv_sparse_grid", "sparse.csv", CSV_HEAD + "".join("%.2f,0,1,0,0,0\n" % (t * 0.18) for t in range(1001)) +
+        "".join("0,%.2f,1,0,0,0\n" % (p * 0.36) for p in range(1, 1000)), "csv", 2,
+        "sparse.csv: the grid of 1001 theta and 1000 phi values needs 1001000 rows, the file has 2000")
+antenna("csv_missing_node", "missing.csv", CSV_HEAD + "0,0,1,0,0,0\n0,180,1,0,0,0\n180,0,1,0,0,0\n", "csv", 2,
+        "missing.csv: the grid misses (theta_deg, phi_deg) = (180, 180)")
 antenna("msi_gain_huge", "gain_huge.msi", "NAME a\nGAIN 1e300 dBi\nHORIZONTAL 1\n0 0\nVERTICAL 1\n0 0\n", "msi", 2,
         "gain_huge.msi:2: GAIN \"1e300 dBi\" is not in [-300, 300] dBi")
 antenna("msi_attenuation_huge", "att_huge.msi", "NAME a\nGAIN 10 dBi\nHORIZONTAL 2\n0 0\n180 -1e305\nVERTICAL 1\n0 0\n", "msi", 2,
