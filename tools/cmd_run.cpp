@@ -1,4 +1,4 @@
-// umbra run SCENARIO.toml [--out DIR] [--quiet] [--tile-size CELLS] [--resume] [--max-memory-per-rank SIZE] —
+// umbra run SCENARIO.toml [--out DIR] [--quiet] [--tile-size CELLS] [--resume] [--max-memory-per-rank SIZE] [--layout tiles|single] —
 // the propagation study (coverage, constellation study or trajectory); under an MPI launcher (mpirun -n N umbra
 // run …, srun umbra run …) a coverage run or a constellation study runs distributed over the ranks
 // (umbra/scenarios/distributed.hpp, docs/cluster.md).
@@ -19,7 +19,7 @@ namespace umbra::tools {
 namespace {
 
 struct RunArgs {
-    std::string scenario_path, out_dir, max_memory, max_memory_per_rank;
+    std::string scenario_path, out_dir, max_memory, max_memory_per_rank, layout;
     bool quiet = false, resume = false;
     int tile_size = 0;  // 0: not given
 };
@@ -73,6 +73,7 @@ int run_distributed(const RunArgs& args, const mpi::World& world) {
     d.tile_cells = args.tile_size > 0 ? args.tile_size : default_tile_cells;
     d.tile_cells_given = args.tile_size > 0;
     d.resume = args.resume;
+    d.single_layout = args.layout == "single";
     d.quiet = args.quiet || world.rank() != 0;
     std::unique_ptr<scenarios::DistributedRun> run;
     int code = exit_ok;
@@ -137,6 +138,11 @@ void register_run(CLI::App& app, Action& action) {
     cmd->add_flag("--resume", args->resume,
                   "go on with a distributed run that was stopped: skip the work units OUT/units/manifest.json lists "
                   "as done (refused when the scenario changed)");
+    cmd->add_option("--layout", args->layout,
+                    "outputs of a distributed run of several tiles: `tiles` (default: each rank writes its tiles' "
+                    "GeoTIFFs into OUT/tiles/ and rank 0 their VRT coverage_tiles.vrt, no coverage.tif) or `single` "
+                    "(rank 0 writes coverage.tif as one process does); docs/cluster.md")
+        ->check(CLI::IsMember({"tiles", "single"}));
     add_max_memory_option(cmd, args->max_memory);
     cmd->add_option("--max-memory-per-rank", args->max_memory_per_rank,
                     "memory budget of one rank of a distributed run (e.g. 4G; default: --max-memory, else 3/4 of the "
@@ -146,7 +152,8 @@ void register_run(CLI::App& app, Action& action) {
         action = [args] {
             // Under an MPI launcher, or asked for tiles or a resume, the run is distributed (one rank: one process
             // with work units). Otherwise it is the plain single-process run.
-            if (mpi::launched_by_mpi() || args->tile_size != 0 || args->resume || !args->max_memory_per_rank.empty()) {
+            if (mpi::launched_by_mpi() || args->tile_size != 0 || args->resume || !args->max_memory_per_rank.empty() ||
+                !args->layout.empty()) {
                 mpi::World world;
                 return run_distributed(*args, world);
             }

@@ -36,9 +36,11 @@
 #include "umbra/geo/raster.hpp"
 #include "umbra/raytrace/scene.hpp"
 #include "umbra/raytrace/tracer.hpp"
+#include "umbra/scenarios/outputs.hpp"
 #include "umbra/scenarios/scene_build.hpp"
 #include "umbra/scenarios/work_units.hpp"
 #include "internal/distributed_study.hpp"
+#include "internal/run_outputs.hpp"
 
 namespace umbra::scenarios {
 namespace fs = std::filesystem;
@@ -86,6 +88,26 @@ std::string g17(double v) {
     std::snprintf(b, sizeof b, "%.17g", v);
     return b;
 }
+
+/// A tile's GeoTIFF, relative to the run's folder: tiles/PREFIX_rRRR_cCCC.tif.
+std::string tile_file_name(const std::string& prefix, const WorkUnit& u) {
+    char name[96];
+    std::snprintf(name, sizeof name, "tiles/%s_r%03d_c%03d.tif", prefix.c_str(), u.tile_row, u.tile_col);
+    return name;
+}
+
+/// A unit's piece of receivers.csv (its rows, no header), relative to the run's folder.
+std::string csv_piece_name(std::size_t id) {
+    char name[64];
+    std::snprintf(name, sizeof name, "units/receivers-%06zu.csv", id);
+    return name;
+}
+
+/// The VRT (GDAL's virtual raster, which QGIS opens) of the tiles of grid `g` (its size, georeferencing and bands:
+/// names, units, category names): one band per band of `g`, each tile a SimpleSource placed at its cells
+/// (gdal.org/drivers/raster/vrt.html). `tiles`: each tile unit and its file relative to the VRT.
+std::string tiles_vrt(const geo::RasterGrid& g, const std::string& crs_wkt,
+                      const std::vector<std::pair<const WorkUnit*, std::string>>& tiles);
 
 /// Test hook (tests/tools/test_mpi.cpp): UMBRA_TEST_KILL_AT="RANK:UNITS:before|after" makes rank RANK kill itself
 /// (SIGKILL, as a node failure would) before tracing its (UNITS+1)-th unit, or after committing the file of its
@@ -224,6 +246,53 @@ RankMemory study_memory(const internal::StudyTraceRequest& req) {
     return m;
 }
 
+std::string tiles_vrt(const geo::RasterGrid& g, const std::string& crs_wkt,
+                      const std::vector<std::pair<const WorkUnit*, std::string>>& tiles) {
+    std::string vrt = "<VRTDataset rasterXSize=\"" + std::to_string(g.cols) + "\" rasterYSize=\"" + std::to_string(g.rows) + "\">\n";
+    if (!crs_wkt.empty()) vrt += "  <SRS dataAxisToSRSAxisMapping=\"1,2\">" + xml_escape(crs_wkt) + "</SRS>\n";
+    vrt += "  <GeoTransform>" + g17(g.origin_x) + ", " + g17(g.spacing_m) + ", 0, " + g17(g.origin_y) + ", 0, " +
+           g17(-g.spacing_m) + "</GeoTransform>\n";
+    for (std::size_t b = 0; b < g.bands.size(); ++b) {
+        const geo::RasterBand& band = g.bands[b];
+        vrt += "  <VRTRasterBand dataType=\"Float32\" band=\"" + std::to_string(b + 1) + "\">\n";
+        vrt += "    <Description>" + xml_escape(band.name) + "</Description>\n";
+        vrt += "    <NoDataValue>" + g17(geo::geotiff_no_data) + "</NoDataValue>\n";
+        if (!band.unit.empty()) vrt += "    <UnitType>" + xml_escape(band.unit) + "</UnitType>\n";
+        if (!band.categories.empty()) {
+            vrt += "    <CategoryNames>\n";
+            for (const std::string& c : band.categories) vrt += "      <Category>" + xml_escape(c) + "</Category>\n";
+            vrt += "    </CategoryNames>\n";
+        }
+        for (const auto& [u, name] : tiles) {
+            const std::string size = "xSize=\"" + std::to_string(u->cols) + "\" ySize=\"" + std::to_string(u->rows) + "\"";
+            vrt += "    <SimpleSource>\n      <SourceFilename relativeToVRT=\"1\">" + xml_escape(name) +
+                   "</SourceFilename>\n      <SourceBand>" + std::to_string(b + 1) + "</SourceBand>\n" +
+                   "      <SrcRect xOff=\"0\" yOff=\"0\" " + size + "/>\n      <DstRect xOff=\"" + std::to_string(u->col0) +
+                   "\" yOff=\"" + std::to_string(u->row0) + "\" " + size + "/>\n    </SimpleSource>\n";
+        }
+        vrt += "  </VRTRasterBand>\n";
+    }
+    vrt += "</VRTDataset>\n";
+    return vrt;
+}
+
+/// The tile `u` of the whole grid `g`: its cells, the same bands (names, units, categories) and metadata.
+geo::RasterGrid tile_of(const geo::RasterGrid& g, const WorkUnit& u) {
+    geo::RasterGrid t = g.cells_only();
+    t.cols = u.cols, t.rows = u.rows;
+    t.origin_x = g.origin_x + u.col0 * g.spacing_m;
+    t.origin_y = g.origin_y - u.row0 * g.spacing_m;
+    t.metadata = g.metadata;
+    for (const geo::RasterBand& b : g.bands) {
+        geo::RasterBand& tb = t.add_band(b.name, b.unit);
+        tb.categories = b.categories;
+        for (int r = 0; r < u.rows; ++r)
+            std::copy_n(b.values.begin() + std::ptrdiff_t(std::size_t(u.row0 + r) * std::size_t(g.cols) + std::size_t(u.col0)),
+                        u.cols, tb.values.begin() + std::ptrdiff_t(std::size_t(r) * std::size_t(u.cols)));
+    }
+    return t;
+}
+
 }  // namespace
 
 struct DistributedRun::State {
@@ -244,6 +313,12 @@ struct DistributedRun::State {
     std::vector<WorkUnit> units;
     std::vector<std::size_t> anchors;
     std::uint64_t hash = 0;
+    /// The tiled layout (a run of several tiles without --layout single): each rank writes its tiles' GeoTIFFs and
+    /// receivers.csv pieces; rank 0 the VRT and the joined receivers.csv, and no coverage.tif (docs/cluster.md).
+    bool tiled = false;
+    /// Called by the last rank of several once the units are handed out, before its first unit (scene.glb).
+    std::function<void()> side_job;
+    bool side_job_done = false;
 
     // Rank 0: the queue and the manifest, shared by the coordinator thread and the main thread.
     std::mutex mutex;
@@ -258,6 +333,9 @@ struct DistributedRun::State {
     // This rank's figures.
     std::size_t units_traced = 0, receivers_traced = 0, units_written = 0;
     double setup_s = 0, trace_s = 0, write_s = 0, wait_s = 0;
+    double pieces_s = 0;     // writing the units' tiles and receivers.csv pieces (part of write_s)
+    double side_job_s = 0;   // the side job (scene.glb)
+    double join_s = 0;       // rank 0: joining receivers.csv from its pieces
     double trace_cpu_s = 0;  // CPU time of this process (all its threads) while it computed its units
     double assemble_s = 0;  // rank 0: reading the unit files back
     RankMemory rank_memory;  // the estimates the tile size was fitted to
@@ -285,8 +363,12 @@ struct DistributedRun::State {
         const fs::path dir = out() / "units";
         fs::create_directories(dir);
         // Temporaries of unit files a killed rank left (no other run writes here: rank 0 holds the folder's lock).
-        for (const auto& e : fs::directory_iterator(dir))
-            if (e.is_regular_file() && is_umbra_temp_name(e.path().filename().string())) fs::remove(e.path());
+        for (const fs::path& d : {dir, out() / "tiles"}) {
+            std::error_code ec;
+            if (!fs::is_directory(d, ec)) continue;
+            for (const auto& e : fs::directory_iterator(d))
+                if (e.is_regular_file() && is_umbra_temp_name(e.path().filename().string())) fs::remove(e.path());
+        }
         const fs::path mpath = dir / "manifest.json";
         UnitManifest previous;
         bool have_previous = false;
@@ -311,9 +393,18 @@ struct DistributedRun::State {
             // A fresh start: the unit files of an earlier run are removed (their results would not be used).
             for (const auto& e : fs::directory_iterator(dir)) {
                 const std::string name = e.path().filename().string();
-                if (e.is_regular_file() && ((name.rfind("unit-", 0) == 0 && e.path().extension() == ".bin") || name == "manifest.json"))
+                if (e.is_regular_file() && ((name.rfind("unit-", 0) == 0 && e.path().extension() == ".bin") ||
+                                            (name.rfind("receivers-", 0) == 0 && e.path().extension() == ".csv") ||
+                                            name == "manifest.json"))
                     fs::remove(e.path());
             }
+            // And the tiles of an earlier run (another tile size would leave tiles the VRT does not name).
+            std::error_code ec;
+            if (fs::is_directory(out() / "tiles", ec))
+                for (const auto& e : fs::directory_iterator(out() / "tiles")) {
+                    const std::string name = e.path().filename().string();
+                    if (e.is_regular_file() && (name.rfind("coverage_r", 0) == 0 || name.rfind("gnss_r", 0) == 0)) fs::remove(e.path());
+                }
         }
         manifest = UnitManifest{};
         manifest.run_hash = hash;
@@ -374,9 +465,10 @@ struct DistributedRun::State {
             if (const char* f = std::getenv("UMBRA_TEST_FAIL_UNIT"); f && std::strtoul(f, nullptr, 10) == u)
                 throw InputError("UMBRA_TEST_FAIL_UNIT", "failure injected into work unit " + std::to_string(u));
             const auto t_trace = Clock::now();
-            const double cpu0 = process_cpu_s();
+            const double cpu0 = process_cpu_s(), pieces0 = pieces_s;
             const std::string bytes = compute(unit);
-            trace_s += seconds_since(t_trace);
+            trace_s += seconds_since(t_trace) - (pieces_s - pieces0);
+            write_s += pieces_s - pieces0;
             trace_cpu_s += process_cpu_s() - cpu0;
             const auto t_write = Clock::now();
             write_text_atomically((out() / unit_file_name(u)).string(), bytes);
@@ -436,9 +528,26 @@ struct DistributedRun::State {
         }
     }
 
+    /// The side job (scene.glb) on the last rank of several, before its first unit, while the others trace; a
+    /// failure is reported to rank 0 with the first request (so that the job stops, and nobody waits).
+    bool run_side_job() {
+        if (!side_job || world.size() < 2 || world.rank() != world.size() - 1) return true;
+        const auto t = Clock::now();
+        try {
+            side_job();
+            side_job_done = true;
+        } catch (const InputError& e) {
+            fail_here(2, std::string("error: ") + e.what());
+        } catch (const std::exception& e) {
+            fail_here(1, std::string("error: internal: ") + e.what());
+        }
+        side_job_s = seconds_since(t);
+        return side_job_done;
+    }
+
     void worker_loop() {
         long done = -1;
-        bool failed = false;
+        bool failed = !run_side_job();
         for (;;) {
             world.send(0, kTagRequest, std::to_string(done) + " " + (failed ? "1" : "0"));
             const auto t_wait = Clock::now();
@@ -487,6 +596,8 @@ struct DistributedRun::State {
         j["trace_s"] = trace_s;
         j["trace_cpu_s"] = trace_cpu_s;
         j["write_s"] = write_s;
+        j["pieces_s"] = pieces_s;
+        j["side_job_s"] = side_job_s;
         j["wait_s"] = wait_s;
         j["peak_rss_mib"] = mpi::peak_rss_bytes() / (1024.0 * 1024.0);
         return j.dump();
@@ -519,7 +630,9 @@ struct DistributedRun::State {
                                                     options.max_memory_per_rank_bytes, memory, "--max-memory-per-rank");
             units = make_work_units(receivers, options.tile_cells);
             anchors = anchor_receivers(receivers.positions);
-            hash = run_hash(read_file(options.scenario_path), options.tile_cells, receivers);
+            tiled = !options.single_layout && tile_unit_count(units) > 1;
+            // The layout is part of the run: a unit done in one layout has no tile pieces for the other.
+            hash = run_hash(read_file(options.scenario_path) + (tiled ? "\n#layout tiles" : ""), options.tile_cells, receivers);
             compute = std::move(compute_unit);
             if (is_root()) prepare_units();
         } catch (const InputError& e) {
@@ -550,11 +663,13 @@ struct DistributedRun::State {
 
     std::optional<std::vector<raytrace::ReceiverResult>> trace(const TraceRequest& req) {
         kind = "run";
+        if (req.built) side_job = [this, &req] { write_scene_glb((out() / "scene.glb").string(), req.built->joined.mesh); };
         const bool root = run_units(req.receivers, run_memory(req), [this, &req](const WorkUnit& unit) {
             std::vector<raytrace::ReceiverResult> results =
                 raytrace::trace(req.scene, req.source, unit_trace_positions(unit, req.receivers.positions, anchors), req.options);
             results.resize(unit.receivers.size());  // the anchors' results are not this unit's
             receivers_traced += unit.receivers.size();
+            if (tiled) write_pieces(req, unit, results);
             return encode_unit_results(hash, unit, results);
         });
         if (!root) return std::nullopt;
@@ -570,6 +685,70 @@ struct DistributedRun::State {
         assemble_s = seconds_since(t_assemble);
         UMBRA_CHECK(std::count(seen.begin(), seen.end(), 1) == std::ptrdiff_t(n), "the work units do not cover every receiver");
         return results;
+    }
+
+    /// The tiled layout's pieces of unit `unit`, before its unit file (which commits them: a unit whose file exists
+    /// has its pieces): its tile of coverage.tif (the same bands, from its receivers alone: every band is per cell)
+    /// and its rows of receivers.csv, each written atomically.
+    void write_pieces(const TraceRequest& req, const WorkUnit& unit, const std::vector<raytrace::ReceiverResult>& results) {
+        UMBRA_CHECK(req.scenario && req.built, "a tiled run needs the scenario and the scene");
+        const auto t = Clock::now();
+        const ReceiverSet& all = req.receivers;
+        if (unit.tile_row >= 0) {
+            ReceiverSet tile;
+            tile.coverage = all.coverage.cells_only();
+            tile.coverage.cols = unit.cols, tile.coverage.rows = unit.rows;
+            tile.coverage.origin_x = all.coverage.origin_x + unit.col0 * all.coverage.spacing_m;
+            tile.coverage.origin_y = all.coverage.origin_y - unit.row0 * all.coverage.spacing_m;
+            const std::int64_t cols = all.coverage.cols;
+            for (std::size_t i : unit.receivers) {
+                tile.positions.push_back(all.positions[i]);
+                tile.names.push_back(all.names[i]);
+                const std::int64_t row = all.cell[i] / cols - unit.row0, col = all.cell[i] % cols - unit.col0;
+                tile.cell.push_back(row * unit.cols + col);
+                if (!all.indoor.empty()) tile.indoor.push_back(all.indoor[i]);
+            }
+            internal::fill_coverage_bands(*req.scenario, req.scene, tile, results, req.source, req.options);
+            fs::create_directories(out() / "tiles");
+            write_coverage_geotiff((out() / tile_file_name("coverage", unit)).string(), tile.coverage,
+                                   req.built->grid.crs_wkt);
+        }
+        write_text_atomically((out() / csv_piece_name(unit.id)).string(),
+                              internal::receivers_csv_rows(all, results, &unit.receivers, req.built->origin, req.source));
+        pieces_s += seconds_since(t);
+    }
+
+    /// receivers.csv from the units' pieces (rank 0, tiled layout): the header, then every receiver's row in the
+    /// whole set's order — the rows of one process, byte for byte (each piece holds its unit's rows in its order).
+    void join_receivers_csv(const std::string& path) {
+        const auto t = Clock::now();
+        std::size_t n = 0;
+        for (const WorkUnit& u : units) n += u.receivers.size();
+        std::vector<std::string> pieces(units.size());
+        std::vector<std::pair<const char*, std::size_t>> row(n, {nullptr, 0});
+        std::size_t bytes = 0;
+        for (const WorkUnit& u : units) {
+            const fs::path f = out() / csv_piece_name(u.id);
+            pieces[u.id] = read_file(f);
+            const std::string& p = pieces[u.id];
+            std::size_t at = 0;
+            for (std::size_t i : u.receivers) {
+                const std::size_t nl = p.find('\n', at);
+                if (nl == std::string::npos || i >= n) throw InputError(f.string(), "fewer rows than the unit's receivers");
+                row[i] = {p.data() + at, nl + 1 - at};
+                at = nl + 1;
+            }
+            if (at != p.size()) throw InputError(f.string(), "more rows than the unit's receivers");
+            bytes += p.size();
+        }
+        std::string csv = internal::receivers_csv_header();
+        csv.reserve(csv.size() + bytes);
+        for (const auto& [text, size] : row) {
+            UMBRA_CHECK(text != nullptr, "a receiver without a row in receivers.csv's pieces");
+            csv.append(text, size);
+        }
+        write_text_atomically(path, csv);
+        join_s = seconds_since(t);
     }
 
     /// A constellation study (internal/distributed_study.hpp): each unit's receivers over every epoch.
@@ -605,64 +784,35 @@ struct DistributedRun::State {
         return true;
     }
 
-    /// Per-tile GeoTIFFs (tiles/coverage_rRRR_cCCC.tif) and their mosaic coverage_tiles.vrt when the grid has more
-    /// than one tile; the unit files and their manifest (so that the folder's manifest.json names them).
+    /// The tiled layout's outputs once the whole grid `g` is known (its bands: the VRT's): a run's tiles (written by
+    /// the ranks) and their VRT coverage_tiles.vrt; a study's tiles of `g` (gnss.tif's) and gnss_tiles.vrt, written
+    /// here. Then the unit files, their pieces and their manifest (so that the folder's manifest.json names them).
     std::vector<std::string> more_outputs(const geo::RasterGrid& g, const std::string& crs_wkt) {
         std::vector<std::string> written;
-        if (tile_unit_count(units) > 1 && g.cols > 0 && !g.bands.empty()) {
+        if (tiled && g.cols > 0 && !g.bands.empty()) {
+            const std::string prefix = kind == "study" ? "gnss" : "coverage";
             fs::create_directories(out() / "tiles");
             std::vector<std::pair<const WorkUnit*, std::string>> tiles;
             for (const WorkUnit& u : units) {
                 if (u.tile_row < 0) continue;
-                geo::RasterGrid t = g.cells_only();
-                t.cols = u.cols, t.rows = u.rows;
-                t.origin_x = g.origin_x + u.col0 * g.spacing_m;
-                t.origin_y = g.origin_y - u.row0 * g.spacing_m;
-                t.metadata = g.metadata;
-                for (const geo::RasterBand& b : g.bands) {
-                    geo::RasterBand& tb = t.add_band(b.name, b.unit);
-                    tb.categories = b.categories;
-                    for (int r = 0; r < u.rows; ++r)
-                        std::copy_n(b.values.begin() + std::ptrdiff_t(std::size_t(u.row0 + r) * std::size_t(g.cols) + std::size_t(u.col0)),
-                                    u.cols, tb.values.begin() + std::ptrdiff_t(std::size_t(r) * std::size_t(u.cols)));
+                const std::string name = tile_file_name(prefix, u);
+                if (kind == "study") {
+                    for (const std::string& f : geo::write_geotiff((out() / name).string(), tile_of(g, u), crs_wkt)) written.push_back(f);
+                } else {
+                    written.push_back((out() / name).string());
+                    std::error_code ec;
+                    if (fs::exists(out() / (name + ".aux.xml"), ec)) written.push_back((out() / (name + ".aux.xml")).string());
                 }
-                char name[64];
-                std::snprintf(name, sizeof name, "tiles/coverage_r%03d_c%03d.tif", u.tile_row, u.tile_col);
-                for (const std::string& f : geo::write_geotiff((out() / name).string(), t, crs_wkt)) written.push_back(f);
                 tiles.push_back({&u, name});
             }
-            // The VRT (GDAL's virtual raster, which QGIS opens): one band per coverage band, each tile a SimpleSource
-            // placed at its cells (gdal.org/drivers/raster/vrt.html).
-            std::string vrt = "<VRTDataset rasterXSize=\"" + std::to_string(g.cols) + "\" rasterYSize=\"" + std::to_string(g.rows) + "\">\n";
-            if (!crs_wkt.empty()) vrt += "  <SRS dataAxisToSRSAxisMapping=\"1,2\">" + xml_escape(crs_wkt) + "</SRS>\n";
-            vrt += "  <GeoTransform>" + g17(g.origin_x) + ", " + g17(g.spacing_m) + ", 0, " + g17(g.origin_y) + ", 0, " +
-                   g17(-g.spacing_m) + "</GeoTransform>\n";
-            for (std::size_t b = 0; b < g.bands.size(); ++b) {
-                const geo::RasterBand& band = g.bands[b];
-                vrt += "  <VRTRasterBand dataType=\"Float32\" band=\"" + std::to_string(b + 1) + "\">\n";
-                vrt += "    <Description>" + xml_escape(band.name) + "</Description>\n";
-                vrt += "    <NoDataValue>" + g17(geo::geotiff_no_data) + "</NoDataValue>\n";
-                if (!band.unit.empty()) vrt += "    <UnitType>" + xml_escape(band.unit) + "</UnitType>\n";
-                if (!band.categories.empty()) {
-                    vrt += "    <CategoryNames>\n";
-                    for (const std::string& c : band.categories) vrt += "      <Category>" + xml_escape(c) + "</Category>\n";
-                    vrt += "    </CategoryNames>\n";
-                }
-                for (const auto& [u, name] : tiles) {
-                    const std::string size = "xSize=\"" + std::to_string(u->cols) + "\" ySize=\"" + std::to_string(u->rows) + "\"";
-                    vrt += "    <SimpleSource>\n      <SourceFilename relativeToVRT=\"1\">" + xml_escape(name) +
-                           "</SourceFilename>\n      <SourceBand>" + std::to_string(b + 1) + "</SourceBand>\n" +
-                           "      <SrcRect xOff=\"0\" yOff=\"0\" " + size + "/>\n      <DstRect xOff=\"" + std::to_string(u->col0) +
-                           "\" yOff=\"" + std::to_string(u->row0) + "\" " + size + "/>\n    </SimpleSource>\n";
-                }
-                vrt += "  </VRTRasterBand>\n";
-            }
-            vrt += "</VRTDataset>\n";
-            const std::string vrt_path = (out() / "coverage_tiles.vrt").string();
-            write_text_atomically(vrt_path, vrt);
+            const std::string vrt_path = (out() / (prefix + "_tiles.vrt")).string();
+            write_text_atomically(vrt_path, tiles_vrt(g, crs_wkt, tiles));
             written.push_back(vrt_path);
         }
-        for (const WorkUnit& u : units) written.push_back((out() / unit_file_name(u.id)).string());
+        for (const WorkUnit& u : units) {
+            written.push_back((out() / unit_file_name(u.id)).string());
+            if (tiled && kind == "run") written.push_back((out() / csv_piece_name(u.id)).string());
+        }
         written.push_back((out() / "units" / "manifest.json").string());
         return written;
     }
@@ -673,6 +823,7 @@ struct DistributedRun::State {
         j["ranks"] = world.size();
         j["mpi"] = mpi::version_line();
         j["tile_cells"] = options.tile_cells;
+        j["layout"] = tiled ? "tiles" : "single";
         j["max_memory_per_rank_mib"] = options.max_memory_per_rank_bytes / (1024.0 * 1024.0);
         j["memory_estimate_mib"] = {{"fixed", rank_memory.fixed_bytes / (1024.0 * 1024.0)},
                                     {"per_unit_receiver_bytes", rank_memory.per_unit_receiver_bytes},
@@ -683,6 +834,7 @@ struct DistributedRun::State {
         j["scene_per_rank"] = "the whole scene; the certificate on rank 0 only (docs/cluster.md)";
         j["work_wall_s"] = work_wall_s;
         j["assemble_s"] = assemble_s;
+        j["join_receivers_csv_s"] = join_s;
         nlohmann::ordered_json per_rank = nlohmann::ordered_json::array();
         double max_busy = 0, sum_busy = 0, max_rss = 0;
         for (const std::string& f : rank_figures) {
@@ -717,6 +869,9 @@ DistributedHooks DistributedRun::hooks() {
     h.trace = [s](const TraceRequest& req) { return s->trace(req); };
     h.trace_study = [s](const internal::StudyTraceRequest& req, internal::StudyTally& whole) { return s->trace_study(req, whole); };
     h.more_outputs = [s](const geo::RasterGrid& g, const std::string& crs) { return s->more_outputs(g, crs); };
+    h.tiled_layout = [s] { return s->tiled; };
+    h.join_receivers_csv = [s](const std::string& path) { s->join_receivers_csv(path); };
+    h.scene_glb_written = [s] { return s->kind == "run" && s->world.size() > 1; };
     h.summary_section = [s] { return s->summary_section(); };
     return h;
 }

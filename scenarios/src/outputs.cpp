@@ -95,10 +95,11 @@ std::vector<std::string> write_coverage_geotiff(const std::string& path, const g
 }
 
 std::vector<std::string> write_coverage_maps(const std::string& dir, const Scenario& sc, const geo::RasterGrid& grid,
-                                             const std::string& crs_wkt, const std::string& title) {
+                                             const std::string& crs_wkt, const std::string& title, bool geotiff) {
     namespace fs = std::filesystem;
     const fs::path out(dir);
-    std::vector<std::string> files = write_coverage_geotiff((out / "coverage.tif").string(), grid, crs_wkt);
+    std::vector<std::string> files;
+    if (geotiff) files = write_coverage_geotiff((out / "coverage.tif").string(), grid, crs_wkt);
     const auto [lo, hi] = coverage_png_range(grid, sc.output);
     write_coverage_png((out / "coverage.png").string(), grid, title, lo, hi);
     files.push_back((out / "coverage.png").string());

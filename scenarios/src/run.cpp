@@ -63,25 +63,39 @@ MechanismPower mechanism_power(const raytrace::ReceiverResult& r) {
     return {power_db(std::norm(rc)), power_db(std::norm(rx)), power_db(std::norm(dc)), power_db(std::norm(dx))};
 }
 
-std::string format_receivers_csv(const ReceiverSet& rs, const std::vector<raytrace::ReceiverResult>& results,
-                                 const Vec3& origin, const raytrace::Source& src) {
-    std::string out = "rx,name,x,y,z,los,n_paths,path_gain_db,power_dbm,rel_free_space_db,co_power_dbm,"
-                      "cross_power_dbm,cross_path_gain_db,rms_delay_spread_ns,strongest_path\n";
-    out.reserve(rs.positions.size() * 120);
+}  // namespace
+
+namespace internal {
+
+std::string receivers_csv_rows(const ReceiverSet& rs, const std::vector<raytrace::ReceiverResult>& results,
+                               const std::vector<std::size_t>* which, const Vec3& origin, const raytrace::Source& src) {
+    const std::size_t n = which ? which->size() : rs.positions.size();
+    std::string out;
+    out.reserve(n * 120);
     char line[512];
-    for (std::size_t i = 0; i < rs.positions.size(); ++i) {
+    for (std::size_t k = 0; k < n; ++k) {
+        const std::size_t i = which ? (*which)[k] : k;
         const Vec3& p = rs.positions[i];
-        const auto& r = results[i];
+        const auto& r = results[k];
         const double rel = r.path_gain_db > no_path_db ? r.path_gain_db - free_space_db(src, p) : no_path_db;
         const double cross_dbm = r.cross_path_gain_db > no_path_db ? src.eirp_dbm + r.cross_path_gain_db : no_path_db;
         const std::string strongest = r.strongest_path >= 0 ? raytrace::path_type_name(r.paths[std::size_t(r.strongest_path)]) : "";
-        const int n = std::snprintf(line, sizeof line, "%zu,%s,%.3f,%.3f,%.3f,%d,%zu,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%s\n", i,
+        const int m = std::snprintf(line, sizeof line, "%zu,%s,%.3f,%.3f,%.3f,%d,%zu,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%s\n", i,
                                     rs.names[i].c_str(), p.x + origin.x, p.y + origin.y, p.z + origin.z, r.los ? 1 : 0,
                                     r.paths.size(), r.path_gain_db, r.power_dbm, rel, r.power_dbm, cross_dbm,
                                     r.cross_path_gain_db, r.rms_delay_spread_s * 1e9, strongest.c_str());
-        out.append(line, std::size_t(n));
+        out.append(line, std::size_t(m));
     }
     return out;
+}
+
+}  // namespace internal
+
+namespace {
+
+std::string format_receivers_csv(const ReceiverSet& rs, const std::vector<raytrace::ReceiverResult>& results,
+                                 const Vec3& origin, const raytrace::Source& src) {
+    return internal::receivers_csv_header() + internal::receivers_csv_rows(rs, results, nullptr, origin, src);
 }
 
 /// paths.csv: one row per path; joins receivers.csv by `rx`. Points "x y z|x y z" in the scene CRS.
@@ -262,6 +276,23 @@ std::string png_title(const Scenario& sc, const std::string& what = "path gain [
 
 namespace internal {
 
+std::string receivers_csv_header() {
+    return "rx,name,x,y,z,los,n_paths,path_gain_db,power_dbm,rel_free_space_db,co_power_dbm,"
+           "cross_power_dbm,cross_path_gain_db,rms_delay_spread_ns,strongest_path\n";
+}
+
+void fill_coverage_bands(const Scenario& sc, const raytrace::RayScene& scene, ReceiverSet& receivers,
+                         const std::vector<raytrace::ReceiverResult>& results, const raytrace::Source& source,
+                         const raytrace::TraceOptions& to) {
+    fill_coverage(receivers, results);
+    add_multipath_bands(receivers, results, source);
+    const bool transmission = raytrace::transmission_active(scene, to);
+    if (transmission || !receivers.indoor.empty()) add_transmission_bands(receivers, results, transmission);
+    if (to.scattering) add_scattering_bands(receivers, results);
+    mark_no_path(receivers.coverage);  // "no path" is no value; band path_category (outputs.hpp)
+    receivers.coverage.metadata = coverage_metadata(sc);
+}
+
 /// The outputs of one traced source into `out` (run_outputs.hpp).
 std::vector<std::size_t> write_trace_outputs(const std::filesystem::path& out, const Scenario& sc,
                                              const BuiltScene& built, ReceiverSet& receivers,
@@ -272,18 +303,17 @@ std::vector<std::size_t> write_trace_outputs(const std::filesystem::path& out, c
     const geo::ElevationGrid& grid = built.grid;
     const Vec3 origin = built.origin;
     const raytrace::RayScene& scene = *built.ray_scene;
-    fill_coverage(receivers, results);
-    add_multipath_bands(receivers, results, source);
+    fill_coverage_bands(sc, scene, receivers, results, source, to);
     const bool transmission = raytrace::transmission_active(scene, to);
-    if (transmission || !receivers.indoor.empty()) add_transmission_bands(receivers, results, transmission);
-    if (to.scattering) add_scattering_bands(receivers, results);
     auto record = [&rr](const fs::path& p) { rr.outputs.push_back(p.string()); };
-    mark_no_path(receivers.coverage);  // "no path" is no value; band path_category (outputs.hpp)
-    receivers.coverage.metadata = coverage_metadata(sc);
+    // A distributed run of several tiles (distributed.hpp): the ranks wrote the tiles of coverage.tif and the pieces
+    // of receivers.csv; rank 0 writes their VRT and joins the pieces instead.
+    const bool tiled = distributed && distributed->tiled_layout && distributed->tiled_layout();
     if (distributed && distributed->more_outputs)
         for (const std::string& f : distributed->more_outputs(receivers.coverage, grid.crs_wkt)) record(f);
     if (receivers.grid_receivers > 0) {
-        for (const std::string& f : write_coverage_maps(out.string(), sc, receivers.coverage, grid.crs_wkt, png_title(sc)))
+        for (const std::string& f :
+             write_coverage_maps(out.string(), sc, receivers.coverage, grid.crs_wkt, png_title(sc), !tiled))
             record(f);
         // Mechanism maps (bands reflection_* / diffraction_*): the coherent sum of the reflected (R, RR, …) or the
         // diffracted (D, RD, DR) paths alone, co- and cross-polar.
@@ -333,7 +363,8 @@ std::vector<std::size_t> write_trace_outputs(const std::filesystem::path& out, c
             }
         }
     }
-    umbra::write_text_atomically((out / "receivers.csv").string(), format_receivers_csv(receivers, results, origin, source));
+    if (tiled) distributed->join_receivers_csv((out / "receivers.csv").string());
+    else umbra::write_text_atomically((out / "receivers.csv").string(), format_receivers_csv(receivers, results, origin, source));
     record(out / "receivers.csv");
     if (sc.output.paths.value_or(results.size() <= 10000)) {
         // The CSV is built in memory: ~200 characters a row plus ~40 a point (x y z|triangle|material).
@@ -430,7 +461,7 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
     raytrace::TraceOptions to = trace_options(sc.trace);
     std::vector<raytrace::ReceiverResult> results;
     if (options.distributed.trace) {  // tiles over ranks (distributed.hpp)
-        auto traced = options.distributed.trace(TraceRequest{scene, source, receivers, to});
+        auto traced = options.distributed.trace(TraceRequest{scene, source, receivers, to, &sc, built.get()});
         stages.end();
         if (!traced) return {};
         results = std::move(*traced);
@@ -450,7 +481,9 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
     auto record = [&rr](const fs::path& p) { rr.outputs.push_back(p.string()); };
     std::vector<std::size_t> which =
         internal::write_trace_outputs(out, sc, *built, receivers, results, source, to, rr, &options.distributed);
-    write_scene_glb((out / "scene.glb").string(), joined.mesh);
+    // (A distributed run of several ranks: the last rank wrote it while the others traced, the same bytes.)
+    if (!options.distributed.scene_glb_written || !options.distributed.scene_glb_written())
+        write_scene_glb((out / "scene.glb").string(), joined.mesh);
     record(out / "scene.glb");
     stages.end();
 

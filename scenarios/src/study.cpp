@@ -822,9 +822,10 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
     const ReceiverFigures figures = aggregate_receivers(tally, sky.epochs.size(), sats.systems);
     const StudyResults results{sc, *scene, sats, receivers, sky, source, tally, figures};
     RunResult rr;
-    rr.outputs = write_study_outputs(results, out, log);
-    if (options.distributed.more_outputs)  // a distributed study: its work unit files and their manifest
-        for (const std::string& f : options.distributed.more_outputs(geo::RasterGrid{}, std::string())) rr.outputs.push_back(f);
+    geo::RasterGrid maps;  // gnss.tif's grid: a distributed study's tiles of it
+    rr.outputs = write_study_outputs(results, out, log, options.distributed.more_outputs ? &maps : nullptr);
+    if (options.distributed.more_outputs)  // a distributed study: its tiles, work unit files and their manifest
+        for (const std::string& f : options.distributed.more_outputs(maps, scene->grid.crs_wkt)) rr.outputs.push_back(f);
     write_study_summary(results, out, log, seconds_between(t_start, Clock::now()), rr,
                         options.distributed.summary_section ? options.distributed.summary_section() : std::string());
     folder->commit(rr.outputs);  // manifest.json, last

@@ -67,7 +67,7 @@ using Record = std::function<void(const fs::path&)>;
 /// multipath.
 void write_maps(const Scenario& sc, const BuiltScene& scene, const ReceiverSet& rs,
                 const std::vector<std::size_t>& chosen, const ReceiverFigures& figures, const fs::path& out,
-                const Record& record) {
+                const Record& record, geo::RasterGrid* keep) {
     const auto& src = sc.source;
     const auto& gc = sc.gnss;
     const std::size_t n_rx = rs.positions.size();
@@ -120,6 +120,7 @@ void write_maps(const Scenario& sc, const BuiltScene& scene, const ReceiverSet& 
     tiles.tiled = true;  // 256 × 256 tiles: GIS programs read a window without the whole file
     geo::write_geotiff((out / "gnss.tif").string(), layers, scene.grid.crs_wkt, tiles);
     record(out / "gnss.tif");
+    if (keep) *keep = layers;
     const std::string name = sc.name.empty() ? std::string("umbra") : sc.name;
     const std::string window = geo::format_iso8601(src.start) + " to " + geo::format_iso8601(src.end);
     char what[128];
@@ -318,12 +319,13 @@ void write_series(const Scenario& sc, const BuiltScene& scene, const StudyReceiv
 
 }  // namespace
 
-std::vector<std::string> write_study_outputs(const StudyResults& study, const fs::path& out, StageLog& log) {
+std::vector<std::string> write_study_outputs(const StudyResults& study, const fs::path& out, StageLog& log,
+                                             geo::RasterGrid* maps) {
     std::vector<std::string> outputs;
     const Record record = [&outputs](const fs::path& p) { outputs.push_back(p.string()); };
     log.begin("writing outputs");
     if (study.receivers.set.grid_receivers > 0)
-        write_maps(study.sc, study.scene, study.receivers.set, study.sats.chosen, study.figures, out, record);
+        write_maps(study.sc, study.scene, study.receivers.set, study.sats.chosen, study.figures, out, record, maps);
     write_receivers_table(study.scene, study.receivers.set, study.figures, out, record);
     write_series(study.sc, study.scene, study.receivers, *study.sats.ephemeris, study.sky.epochs, study.tally, out,
                  record);

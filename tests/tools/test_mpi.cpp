@@ -106,10 +106,13 @@ bool mpi_available(const char* test) {
     return false;
 }
 
-/// The outputs whose bytes must not depend on the decomposition.
+/// The outputs whose bytes must not depend on the decomposition (coverage.tif: in the single-process layout; the
+/// tiled layout's VRT reads its values bit for bit). scene.glb: written by the last rank of several.
 const std::vector<std::string> compared = {"receivers.csv", "paths.csv", "paths.geojson", "coverage.tif",
                                            "coverage.png", "coverage_category.png", "coverage_reflection_co.png",
-                                           "coverage_diffraction_co.png"};
+                                           "coverage_diffraction_co.png", "scene.glb"};
+
+void require_vrt_matches(const fs::path& tif_path, const fs::path& vrt_path);
 
 /// The plain single-process run of `scenario` (once per scenario file): its folder.
 const fs::path& reference_dir(const fs::path& scenario) {
@@ -147,6 +150,12 @@ void require_same_bytes(const fs::path& ref, const fs::path& got) {
             CHECK(!fs::exists(got / f));
             continue;
         }
+        if (f == "coverage.tif" && !fs::exists(got / f) && fs::exists(got / "coverage_tiles.vrt")) {
+            // The tiled layout: no coverage.tif, and the VRT of the ranks' tiles reads the same values.
+            require_vrt_matches(ref / f, got / "coverage_tiles.vrt");
+            CHECK(fs::exists(got / "tiles"));
+            continue;
+        }
         REQUIRE(fs::exists(got / f));
         CHECK(slurp(ref / f) == slurp(got / f));
     }
@@ -159,11 +168,13 @@ std::size_t count_of(const std::string& text, const std::string& what) {
     return n;
 }
 
-/// Every band of the VRT equals coverage.tif's, value for value (GDAL reads both).
-void require_vrt_matches(const fs::path& dir) {
+/// Every band of the VRT equals the GeoTIFF's, bit for bit, with the same name, georeferencing, NoData and category
+/// names (GDAL reads both).
+void require_vrt_matches(const fs::path& tif_path, const fs::path& vrt_path) {
+    INFO("VRT " << vrt_path.string() << " against " << tif_path.string());
     GDALAllRegister();
-    auto* tif = static_cast<GDALDataset*>(GDALOpen((dir / "coverage.tif").c_str(), GA_ReadOnly));
-    auto* vrt = static_cast<GDALDataset*>(GDALOpen((dir / "coverage_tiles.vrt").c_str(), GA_ReadOnly));
+    auto* tif = static_cast<GDALDataset*>(GDALOpen(tif_path.c_str(), GA_ReadOnly));
+    auto* vrt = static_cast<GDALDataset*>(GDALOpen(vrt_path.c_str(), GA_ReadOnly));
     REQUIRE(tif);
     REQUIRE(vrt);
     REQUIRE(vrt->GetRasterCount() == tif->GetRasterCount());
@@ -181,6 +192,14 @@ void require_vrt_matches(const fs::path& dir) {
         REQUIRE(vrt->GetRasterBand(band)->RasterIO(GF_Read, 0, 0, w, h, b.data(), w, h, GDT_Float32, 0, 0) == CE_None);
         CHECK(std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0);
         CHECK(std::string(tif->GetRasterBand(band)->GetDescription()) == vrt->GetRasterBand(band)->GetDescription());
+        int has_a = 0, has_b = 0;
+        const double nd_a = tif->GetRasterBand(band)->GetNoDataValue(&has_a), nd_b = vrt->GetRasterBand(band)->GetNoDataValue(&has_b);
+        CHECK(has_a == has_b);
+        if (has_a) CHECK(nd_a == nd_b);
+        char** ca = tif->GetRasterBand(band)->GetCategoryNames();
+        char** cb = vrt->GetRasterBand(band)->GetCategoryNames();
+        CHECK(CSLCount(ca) == CSLCount(cb));
+        for (int k = 0; k < CSLCount(ca) && k < CSLCount(cb); ++k) CHECK(std::string(ca[k]) == cb[k]);
     }
     GDALClose(tif);
     GDALClose(vrt);
@@ -270,10 +289,49 @@ TEST_CASE("a tiled run writes the same bytes as one process: lone and mpirun -n 
         INFO(r.err);
         REQUIRE(r.status == 0);
         require_same_bytes(ref, out);
-        require_vrt_matches(out);
+        // The tiled layout: the tiles and their VRT, no coverage.tif; each tile (its own GeoTIFF, as GDAL reads it)
+        // is its window of the reference's coverage.tif.
+        CHECK(!fs::exists(out / "coverage.tif"));
         CHECK(fs::exists(out / "tiles" / "coverage_r000_c000.tif"));
+        {
+            GDALAllRegister();
+            auto* whole = static_cast<GDALDataset*>(GDALOpen((ref / "coverage.tif").c_str(), GA_ReadOnly));
+            auto* tile = static_cast<GDALDataset*>(GDALOpen((out / "tiles" / "coverage_r001_c002.tif").c_str(), GA_ReadOnly));
+            REQUIRE(whole);
+            REQUIRE(tile);
+            REQUIRE(tile->GetRasterXSize() == 16);
+            REQUIRE(tile->GetRasterYSize() == 16);
+            double gw[6], gt[6];
+            whole->GetGeoTransform(gw);
+            tile->GetGeoTransform(gt);
+            CHECK(gt[0] == gw[0] + 2 * 16 * gw[1]);
+            CHECK(gt[3] == gw[3] + 1 * 16 * gw[5]);
+            std::vector<float> a(256), b(256);
+            for (int band = 1; band <= whole->GetRasterCount(); ++band) {
+                REQUIRE(whole->GetRasterBand(band)->RasterIO(GF_Read, 32, 16, 16, 16, a.data(), 16, 16, GDT_Float32, 0, 0) == CE_None);
+                REQUIRE(tile->GetRasterBand(band)->RasterIO(GF_Read, 0, 0, 16, 16, b.data(), 16, 16, GDT_Float32, 0, 0) == CE_None);
+                CHECK(std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0);
+            }
+            GDALClose(whole);
+            GDALClose(tile);
+        }
         const auto summary = slurp(out / "summary.json");
-        CHECK_THAT(summary, Contains("\"distributed\"") && Contains("\"load_imbalance\"") && Contains("\"per_rank\""));
+        CHECK_THAT(summary, Contains("\"distributed\"") && Contains("\"load_imbalance\"") && Contains("\"per_rank\"") &&
+                                Contains("\"layout\": \"tiles\""));
+        CHECK_THAT(slurp(out / "manifest.json"), Contains("coverage_tiles.vrt") && Contains("tiles/coverage_r000_c000.tif"));
+    }
+    {
+        // --layout single: the single-process layout with the same tiles as work units.
+        const fs::path out = work_dir() / "lone-single";
+        fs::remove_all(out);
+        const Run r = shell(tool() + " run " + scenario.string() + " -q --tile-size 16 --layout single --out " + out.string(),
+                            "lone-single");
+        INFO(r.err);
+        REQUIRE(r.status == 0);
+        REQUIRE(fs::exists(out / "coverage.tif"));
+        require_same_bytes(ref, out);
+        CHECK(!fs::exists(out / "coverage_tiles.vrt"));
+        CHECK(!fs::exists(out / "tiles"));
     }
     if (!mpi_available("mpirun -n 1..4")) return;
     for (int n : {1, 2, 3, 4}) {
@@ -286,7 +344,7 @@ TEST_CASE("a tiled run writes the same bytes as one process: lone and mpirun -n 
         INFO("ranks " << n << "\n" << r.err);
         REQUIRE(r.status == 0);
         require_same_bytes(ref, out);
-        require_vrt_matches(out);
+        CHECK(!fs::exists(out / "coverage.tif"));
         CHECK(count_of(r.out, "scene certificate: OK") == 1);  // rank 0 alone reports
         const auto summary = slurp(out / "summary.json");
         CHECK_THAT(summary, Contains("\"ranks\": " + std::to_string(n)));
@@ -457,6 +515,10 @@ void require_same_study_bytes(const fs::path& ref, const fs::path& got) {
         ++compared_files;
     }
     CHECK(compared_files >= 8);  // gnss.tif, gnss_receivers.csv, the maps, the series CSVs and plots
+    // Several tiles: the study maps also as tiles, whose VRT reads gnss.tif's values.
+    if (fs::exists(got / "tiles")) require_vrt_matches(ref / "gnss.tif", got / "gnss_tiles.vrt");
+    else
+        CHECK(!fs::exists(got / "gnss_tiles.vrt"));
     CHECK(fs::exists(got / "manifest.json"));
     CHECK_THAT(slurp(got / "manifest.json"), Contains("unit-000000.bin"));  // the units are the run's outputs too
     CHECK_THAT(slurp(got / "summary.json"), Contains("\"kind\": \"study\""));
@@ -482,6 +544,7 @@ TEST_CASE("a constellation study cut into tiles writes the same bytes as one pro
             INFO(name << ", " << ranks << " ranks, tiles of " << tile << "\n" << r.err);
             REQUIRE(r.status == 0);
             require_same_study_bytes(ref, out);
+            CHECK(fs::exists(out / "gnss_tiles.vrt"));  // several tiles: the study maps' tiles too
         }
     }
     // A rank killed after its first unit, then --resume: the same bytes.

@@ -172,9 +172,9 @@ struct StudyResults {
 };
 
 /// Stage 7: maps (gnss.tif, PNGs), the receivers table, the series receivers' CSVs and plots, into `out`; returns
-/// the paths written.
+/// the paths written. `maps` (may be null): receives gnss.tif's grid (a distributed study's tiles, distributed.hpp).
 std::vector<std::string> write_study_outputs(const StudyResults& study, const std::filesystem::path& out,
-                                             StageLog& log);
+                                             StageLog& log, geo::RasterGrid* maps = nullptr);
 
 /// Stage 8: summary.json in `out`, listing rr.outputs (summary.json last), and rr's figures; `total_s` is the run's
 /// wall time so far [s]; `distributed`: summary.json's "distributed" section (JSON text, "" for none).

@@ -1,8 +1,10 @@
 // A distributed `umbra run`: the receiver grid cut into tiles (work_units.hpp), the tiles handed out one at a time
 // by rank 0 to whichever rank asks first (dynamic balancing), each unit's results committed as a file with the
 // manifest of the units done (so that --resume skips them), and rank 0 joining them into the very outputs one
-// process writes (receivers.csv, coverage.tif, maps: the same bytes), plus per-tile GeoTIFFs, their VRT, and a
-// "distributed" section in summary.json (per-rank timings, memory, load imbalance). docs/cluster.md.
+// process writes (receivers.csv, coverage.tif, maps: the same bytes), and a "distributed" section in summary.json
+// (per-rank timings, memory, load imbalance). With several tiles the layout is tiled by default: each rank writes the
+// GeoTIFF tiles and receivers.csv rows of the units it traced, rank 0 a VRT of the tiles (bit for bit the values of
+// coverage.tif, which it does not write) and receivers.csv joined from the pieces (the same bytes). docs/cluster.md.
 //
 // `umbra run` of a constellation study is cut the same way: receiver tiles, each over every epoch
 // (internal/distributed_study.hpp). Every rank builds the whole scene, the certificate on rank 0 only (no halo
@@ -31,6 +33,10 @@ struct DistributedOptions {
     /// The memory budget of one rank [bytes] (--max-memory-per-rank; 0: none): the tile side is cut to fit it
     /// (work_units.hpp, fit_tile_cells), or the run refused with the sizes when nothing fits.
     double max_memory_per_rank_bytes = 0;
+    /// --layout single: the single-process layout also for a run of several tiles (rank 0 writes coverage.tif and
+    /// receivers.csv from every unit's results). Default: the tiled layout when there are several tiles — each rank
+    /// writes its tiles' GeoTIFFs (tiles/) and receivers.csv pieces, rank 0 the VRT and the joined receivers.csv.
+    bool single_layout = false;
     bool resume = false;        ///< skip the units the folder's units/manifest.json lists as done
     bool quiet = false;         ///< no progress on stderr
 };

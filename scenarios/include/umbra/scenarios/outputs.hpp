@@ -47,10 +47,11 @@ std::vector<std::string> write_coverage_geotiff(const std::string& path, const g
 
 /// The coverage maps of a run into folder `dir`: coverage.tif (and its .aux.xml), coverage.png (`title`),
 /// coverage.qml (the PNG's scale), coverage_category.png (band path_category) and, with output.kmz and a CRS,
-/// coverage.kmz. Returns the files written. `grid` has been through mark_no_path.
+/// coverage.kmz. Returns the files written. `grid` has been through mark_no_path. `geotiff` false: no coverage.tif
+/// (a distributed run's tiled layout: the ranks wrote its tiles, distributed.hpp).
 std::vector<std::string> write_coverage_maps(const std::string& dir, const Scenario& scenario,
                                              const geo::RasterGrid& grid, const std::string& crs_wkt,
-                                             const std::string& title);
+                                             const std::string& title, bool geotiff = true);
 /// coverage.png: the grid's band "path_gain_db" mapped through a perceptual colour map (viridis), white where a
 /// receiver has no path (NaN with a finite `path_category`, or ≤ −300 dB), grey where there is no receiver, a colour
 /// bar labelled in dB (with a triangle at an end when values lie beyond it), a title line (UTF-8; ASCII plus

@@ -19,6 +19,7 @@ namespace umbra::scenarios {
 
 struct RunResults;  // run_results.hpp
 struct ReceiverSet;  // scene_build.hpp
+struct BuiltScene;   // scene_build.hpp
 namespace internal {
 struct StudyTraceRequest;  // internal/distributed_study.hpp
 struct StudyTally;         // internal/study_stages.hpp
@@ -30,6 +31,8 @@ struct TraceRequest {
     const raytrace::Source& source;
     const ReceiverSet& receivers;  ///< every receiver, as placed (grid cells, then named points)
     const raytrace::TraceOptions& options;
+    const Scenario* scenario = nullptr;  ///< the run's scenario (a tile's coverage bands: their metadata)
+    const BuiltScene* built = nullptr;   ///< the scene as built (scene.glb, the CRS and origin of the tile outputs)
 };
 
 /// The hooks of a distributed run (scenarios/distributed.hpp makes them); empty members leave run_study as it is.
@@ -46,6 +49,13 @@ struct DistributedHooks {
     /// Called once the coverage grid is final (before the maps): writes more outputs (per-tile GeoTIFFs, their VRT)
     /// into the folder and returns their paths.
     std::function<std::vector<std::string>(const geo::RasterGrid& coverage, const std::string& crs_wkt)> more_outputs;
+    /// true when the ranks wrote the coverage grid as tiles and receivers.csv as pieces (a run of several tiles,
+    /// distributed.hpp "layout"): coverage.tif is then not written, and receivers.csv is join_receivers_csv's.
+    std::function<bool()> tiled_layout;
+    /// Writes receivers.csv at `path` (atomically) from the ranks' pieces (tiled_layout only).
+    std::function<void(const std::string& path)> join_receivers_csv;
+    /// true when another rank wrote scene.glb (the same bytes): run_study does not write it again.
+    std::function<bool()> scene_glb_written;
     /// summary.json's "distributed" section, a JSON object as text ("" for none).
     std::function<std::string()> summary_section;
 };
