@@ -13,6 +13,7 @@
 //                                 [--no-4]   (--no-bind: no one-core-a-rank runs; --no-4: no 4-rank runs)
 //   --quick: the small Taunton corner and a 2 h study (seconds); default: the full cases (minutes each).
 #include <nlohmann/json.hpp>
+#include <sys/resource.h>
 #include <sys/wait.h>
 
 #include <chrono>
@@ -33,10 +34,31 @@ namespace fs = std::filesystem;
 
 namespace {
 
+/// CPU seconds (user + system) of the waited-for children of this process so far (mpirun waits for its ranks).
+double children_cpu_s() {
+    rusage ru{};
+    getrusage(RUSAGE_CHILDREN, &ru);
+    return double(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) + 1e-6 * double(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+}
+
+/// The 1-minute load average (/proc/loadavg): how busy the machine was with other jobs.
+double load_average() {
+    double l = -1;
+    if (FILE* f = std::fopen("/proc/loadavg", "r")) {
+        if (std::fscanf(f, "%lf", &l) != 1) l = -1;
+        std::fclose(f);
+    }
+    return l;
+}
+
+double g_last_cpu_s = 0;  // CPU of the last run_wall_s command (every process it waited for)
+
 double run_wall_s(const std::string& command) {
     const auto t0 = std::chrono::steady_clock::now();
+    const double cpu0 = children_cpu_s();
     const int raw = std::system(command.c_str());
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    g_last_cpu_s = children_cpu_s() - cpu0;
     if (!WIFEXITED(raw) || WEXITSTATUS(raw) != 0) {
         std::cerr << "umbra_bench_scale: failed (" << raw << "): " << command << "\n";
         std::exit(1);
@@ -94,21 +116,25 @@ fs::path scenario_copy(const fs::path& scenario, const fs::path& dir, const std:
 
 struct Measured {
     double median_s = 0;
+    double median_cpu_s = 0;  // CPU of every process of the run (all ranks, all threads)
     nlohmann::json distributed;  // summary.json's "distributed" section of the last run (null for a plain run)
 };
 
 Measured measure(const std::string& label, const std::string& prefix, const std::string& scenario,
                  const std::string& extra, const fs::path& out, int repeat) {
-    std::vector<double> t;
+    std::vector<double> t, cpu;
+    const double load0 = load_average();
     for (int k = 0; k < repeat; ++k) {
         fs::remove_all(out);
         t.push_back(run_wall_s(prefix + UMBRA_TOOL_PATH + " run " + scenario + " -q --out " + out.string() + extra + " >/dev/null"));
+        cpu.push_back(g_last_cpu_s);
     }
     Measured m;
     m.median_s = umbra::bench::median(t);
-    std::printf("  %-36s median %8.2f s  (", label.c_str(), m.median_s);
+    m.median_cpu_s = umbra::bench::median(cpu);
+    std::printf("  %-36s median %8.2f s wall, %8.2f s CPU  (", label.c_str(), m.median_s, m.median_cpu_s);
     for (double v : t) std::printf(" %.2f", v);
-    std::printf(" )\n");
+    std::printf(" ) load %.1f -> %.1f\n", load0, load_average());
     std::fflush(stdout);
     const auto j = nlohmann::json::parse(slurp(out / "summary.json"), nullptr, false);
     if (j.is_object() && j.contains("distributed")) m.distributed = j.at("distributed");
@@ -117,14 +143,17 @@ Measured measure(const std::string& label, const std::string& prefix, const std:
 
 void per_rank(const nlohmann::json& d) {
     if (d.is_null()) return;
-    std::printf("    load imbalance %.3f, max peak RSS %.0f MiB, work phase %.2f s, rank 0 reading the units back %.2f s\n",
-                d.at("load_imbalance").get<double>(), d.at("max_peak_rss_mib").get<double>(),
-                d.at("work_wall_s").get<double>(), d.value("assemble_s", 0.0));
+    std::printf("    layout %s, load imbalance %.3f, max peak RSS %.0f MiB, work phase %.2f s, rank 0 reading the units "
+                "back %.2f s, joining receivers.csv %.2f s\n",
+                d.value("layout", std::string("single")).c_str(), d.at("load_imbalance").get<double>(),
+                d.at("max_peak_rss_mib").get<double>(), d.at("work_wall_s").get<double>(), d.value("assemble_s", 0.0),
+                d.value("join_receivers_csv_s", 0.0));
     for (const auto& r : d.at("per_rank"))
-        std::printf("    rank %d: %3zu units, %7zu receivers, setup %6.2f s, trace %6.2f s, write %5.2f s, wait %5.2f s, "
-                    "peak RSS %.0f MiB\n",
+        std::printf("    rank %d: %3zu units, %7zu receivers, setup %6.2f s, trace %6.2f s (%6.2f s CPU), write %5.2f s "
+                    "(tiles + CSV pieces %5.2f s), scene.glb %4.2f s, wait %5.2f s, peak RSS %.0f MiB\n",
                     r.at("rank").get<int>(), r.at("units").get<std::size_t>(), r.at("receivers").get<std::size_t>(),
-                    r.at("setup_s").get<double>(), r.at("trace_s").get<double>(), r.at("write_s").get<double>(),
+                    r.at("setup_s").get<double>(), r.at("trace_s").get<double>(), r.value("trace_cpu_s", 0.0),
+                    r.at("write_s").get<double>(), r.value("pieces_s", 0.0), r.value("side_job_s", 0.0),
                     r.at("wait_s").get<double>(), r.at("peak_rss_mib").get<double>());
 }
 
@@ -144,7 +173,10 @@ void strong(const std::string& title, const std::string& scenario, int tile, int
         b1 = measure("mpirun -n 1, one core a rank", launcher(1, true), scenario, tiles, work / "bind1", repeat);
         b2 = measure("mpirun -n 2, one core a rank", launcher(2, true), scenario, tiles, work / "bind2", repeat);
     }
-    std::printf("  launcher + tiling overhead (mpirun -n 1 / plain): %.3f\n", n1.median_s / lone.median_s);
+    std::printf("  launcher + tiling overhead (mpirun -n 1 / plain): %.3f wall, %.3f CPU\n", n1.median_s / lone.median_s,
+                n1.median_cpu_s / lone.median_cpu_s);
+    std::printf("  CPU of 2 ranks / CPU of 1 rank = %.3f (1: the ranks add no work; the replicated scene builds add)\n",
+                n2.median_cpu_s / n1.median_cpu_s);
     std::printf("  2 ranks: speed-up %.3f, efficiency time_1 / (2 time_2) = %.3f (target >= 0.85); against the plain "
                 "process %.3f\n", n1.median_s / n2.median_s, n1.median_s / (2 * n2.median_s), lone.median_s / (2 * n2.median_s));
     if (g_four) std::printf("  4 ranks / 2 ranks time = %.3f (target <= 1: not slower than 2)\n", n4.median_s / n2.median_s);

@@ -831,7 +831,7 @@ struct DistributedRun::State {
         j["tiles"] = tile_unit_count(units);
         j["work_units"] = units.size();
         j["work_units_resumed"] = resumed;
-        j["scene_per_rank"] = "the whole scene; the certificate on rank 0 only (docs/cluster.md)";
+        j["scene_per_rank"] = "the whole scene; the certificate on rank 0 only, on a thread beside its units (docs/cluster.md)";
         j["work_wall_s"] = work_wall_s;
         j["assemble_s"] = assemble_s;
         j["join_receivers_csv_s"] = join_s;

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <future>
 #include <cmath>
 #include <complex>
 #include <cstdio>
@@ -446,6 +447,9 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
     // A worker rank of a distributed run writes no summary: it skips the certificate (the mesh is the same).
     SceneBuildOptions build;
     build.certify = options.distributed.writes_outputs;
+    // Rank 0 of a distributed run certifies on a thread beside its work units (the others skip it), so that it starts
+    // tracing with them (docs/cluster.md, "Where the time goes").
+    build.defer_certificate = bool(options.distributed.trace);
     const std::unique_ptr<BuiltScene> built = build_scene(sc, hooks, build);
     const geo::ElevationGrid& grid = built->grid;
     const Vec3 origin = built->origin;
@@ -461,7 +465,20 @@ RunResult run_study(const Scenario& sc, const RunOptions& options) {
     raytrace::TraceOptions to = trace_options(sc.trace);
     std::vector<raytrace::ReceiverResult> results;
     if (options.distributed.trace) {  // tiles over ranks (distributed.hpp)
+        std::future<double> certificate;
+        if (built->certificate_pending)
+            certificate = std::async(std::launch::async, [&sc, &built] {
+                const auto t = std::chrono::steady_clock::now();
+                certify_built_scene(sc, *built);
+                return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+            });
+        // (A failing trace waits here for the certificate: the future's destructor joins its thread.)
         auto traced = options.distributed.trace(TraceRequest{scene, source, receivers, to, &sc, built.get()});
+        if (certificate.valid()) {
+            const double s = certificate.get();
+            hooks.note("certified the scene mesh beside the work units (" + std::to_string(s) + " s)");
+            hooks.note(certificate_line(*built));
+        }
         stages.end();
         if (!traced) return {};
         results = std::move(*traced);

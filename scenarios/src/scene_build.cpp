@@ -367,29 +367,43 @@ std::unique_ptr<BuiltScene> build_scene(const Scenario& sc, const StageHooks& ho
         }
     }
 
-    if (build.certify) {
+    // Deferred (certify_built_scene, later) only when the certified surface is the whole traced mesh: no [[objects]]
+    // appended after it.
+    const bool defer = build.certify && build.defer_certificate && (objects_only || sc.objects.empty());
+    if (build.certify && !defer) {
         begin("certifying the scene mesh");
-        // terrain.kind = "none": no ground, so no DEM to measure the scene against.
-        const geo::ElevationGrid* dem = objects_only ? nullptr : &grid;
-        s.certificate = modeling::certify_scene(s.joined.mesh, s.joined.buildings, dem,
-                                                s.decimation ? &s.undecimated : nullptr, 2.0);
-        s.report = s.certificate.mesh;
+        s.certificate_pending = true;
+        certify_built_scene(sc, s, {});
         end();
     }
     if (!objects_only && !sc.objects.empty()) add_objects();
-    if (build.certify) {
-        const auto& report = s.report;
-        std::ostringstream os;
-        os << "mesh: " << report.triangles << " triangles, " << report.boundary_loops << " boundary loop(s), "
-           << report.non_manifold_edges << " non-manifold edges, " << report.t_junctions << " T-junctions, "
-           << report.inconsistent_edges << " inconsistently oriented edges -> " << (report.ok() ? "OK" : "NOT OK");
-        note(os.str());
-    }
+    if (build.certify && !defer) note(certificate_line(s));
+    s.certificate_pending = defer;
 
     begin("building the ray scene (Embree)");
     s.ray_scene = std::make_unique<raytrace::RayScene>(s.joined.mesh, std::move(materials), std::move(material_of_triangle));
     end();
     return out;
+}
+
+std::string certificate_line(const BuiltScene& s) {
+    const auto& report = s.report;
+    std::ostringstream os;
+    os << "mesh: " << report.triangles << " triangles, " << report.boundary_loops << " boundary loop(s), "
+       << report.non_manifold_edges << " non-manifold edges, " << report.t_junctions << " T-junctions, "
+       << report.inconsistent_edges << " inconsistently oriented edges -> " << (report.ok() ? "OK" : "NOT OK");
+    return os.str();
+}
+
+void certify_built_scene(const Scenario& sc, BuiltScene& s, const StageHooks& hooks) {
+    if (!s.certificate_pending) return;
+    // terrain.kind = "none": no ground, so no DEM to measure the scene against.
+    const geo::ElevationGrid* dem = sc.terrain.kind == TerrainConfig::Kind::none ? nullptr : &s.grid;
+    s.certificate = modeling::certify_scene(s.joined.mesh, s.joined.buildings, dem,
+                                            s.decimation ? &s.undecimated : nullptr, 2.0);
+    s.report = s.certificate.mesh;
+    s.certificate_pending = false;
+    if (hooks.note) hooks.note(certificate_line(s));
 }
 
 modeling::SceneMaterials export_materials(const Scenario& sc, const BuiltScene& scene) {

@@ -57,6 +57,8 @@ struct BuiltScene {
     /// Of the joined surface (the objects alone for terrain.kind = "none"), vs the DEM (none for "none") and vs
     /// `undecimated` when decimated.
     modeling::SceneCertificate certificate;
+    /// Built with SceneBuildOptions::defer_certificate: the certificate is still to be made (certify_built_scene).
+    bool certificate_pending = false;
     /// Of joined.mesh; materials: 0 terrain, 1 walls, 2 roofs, then one per distinct [[objects]] material.
     std::unique_ptr<raytrace::RayScene> ray_scene;
 
@@ -71,7 +73,19 @@ struct SceneBuildOptions {
     /// certifying only measures it. A distributed run's worker ranks write no summary, so they skip it
     /// (docs/cluster.md, "Where the time goes").
     bool certify = true;
+    /// With `certify`: leave the certificate for certify_built_scene, later (BuiltScene::certificate_pending), so
+    /// that it can run on a thread beside other work — a distributed run's rank 0 certifies while it traces
+    /// (docs/cluster.md). Certified now anyway when [[objects]] are appended after the certified surface.
+    bool defer_certificate = false;
 };
+
+/// The certificate of a scene built with SceneBuildOptions::defer_certificate: fills certificate and report (the
+/// same as build_scene certifying) and clears certificate_pending, then notes the mesh line; nothing when none is
+/// pending. Reads the scene only but those two members, so that it may run beside tracing the same scene.
+void certify_built_scene(const Scenario& scenario, BuiltScene& scene, const StageHooks& hooks = {});
+
+/// "mesh: N triangles, … -> OK" of the scene's certificate report.
+std::string certificate_line(const BuiltScene& scene);
 
 /// Builds the scene of a scenario. Checks the materials at the source frequency first; throws InputError for bad
 /// input (files, a bad building in "fail" mode).
