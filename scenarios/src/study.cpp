@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <future>
 #include <iostream>
 #include <limits>
 #include <map>
@@ -805,7 +806,17 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
     // A worker rank of a distributed run writes no summary: it skips the certificate (the mesh is the same).
     SceneBuildOptions build;
     build.certify = options.distributed.writes_outputs;
+    // Rank 0 of a distributed study certifies on a thread beside the receivers, the sky and its work units
+    // (docs/cluster.md, "Where the time goes"); the thread only fills the certificate.
+    build.defer_certificate = bool(options.distributed.trace_study);
     const std::unique_ptr<BuiltScene> scene = build_scene(sc, hooks, build);
+    std::future<double> certificate;
+    if (scene->certificate_pending)
+        certificate = std::async(std::launch::async, [&sc, &scene] {
+            const auto t = std::chrono::steady_clock::now();
+            certify_built_scene(sc, *scene);
+            return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+        });
     const StudyReceivers receivers = place_study_receivers(sc, *scene, log);
     const StudySky sky = sky_over_window(sc, *scene, sats, log);
     const StudySource source{source_for(sc, *scene)};  // adapters.hpp
@@ -814,6 +825,11 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
         log.begin("tracing " + std::to_string(sky.visible_total) + " satellite-epochs over " +
                   std::to_string(receivers.set.positions.size()) + " receivers (work units)");
         const bool root = options.distributed.trace_study(StudyTraceRequest{sc, *scene, receivers, sky, source}, tally);
+        if (certificate.valid()) {
+            const double s = certificate.get();
+            log.note("certified the scene mesh beside the work units (" + std::to_string(s) + " s)");
+            log.note(certificate_line(*scene));
+        }
         log.end();
         if (!root) return {};
     } else {
