@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <future>
 #include <iostream>
 #include <limits>
 #include <map>
@@ -815,7 +816,17 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
     // A worker rank of a distributed run writes no summary: it skips the certificate (the mesh is the same).
     SceneBuildOptions build;
     build.certify = options.distributed.writes_outputs;
+    // Rank 0 of a distributed study certifies on a thread beside the receivers, the sky and its work units
+    // (docs/cluster.md, "Where the time goes"); the thread only fills the certificate.
+    build.defer_certificate = bool(options.distributed.trace_study);
     const std::unique_ptr<BuiltScene> scene = build_scene(sc, hooks, build);
+    std::future<double> certificate;
+    if (scene->certificate_pending)
+        certificate = std::async(std::launch::async, [&sc, &scene] {
+            const auto t = std::chrono::steady_clock::now();
+            certify_built_scene(sc, *scene);
+            return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+        });
     const StudyReceivers receivers = place_study_receivers(sc, *scene, log);
     const StudySky sky = sky_over_window(sc, *scene, sats, log);
     const StudySource source{source_for(sc, *scene)};  // adapters.hpp
@@ -824,6 +835,11 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
         log.begin("tracing " + std::to_string(sky.visible_total) + " satellite-epochs over " +
                   std::to_string(receivers.set.positions.size()) + " receivers (work units)");
         const bool root = options.distributed.trace_study(StudyTraceRequest{sc, *scene, receivers, sky, source}, tally);
+        if (certificate.valid()) {
+            const double s = certificate.get();
+            log.note("certified the scene mesh beside the work units (" + std::to_string(s) + " s)");
+            log.note(certificate_line(*scene));
+        }
         log.end();
         if (!root) return {};
     } else {
@@ -832,9 +848,10 @@ RunResult run_gnss_study(const Scenario& sc, const RunOptions& options) {
     const ReceiverFigures figures = aggregate_receivers(tally, sky.epochs.size(), sats.systems);
     const StudyResults results{sc, *scene, sats, receivers, sky, source, tally, figures};
     RunResult rr;
-    rr.outputs = write_study_outputs(results, out, log);
-    if (options.distributed.more_outputs)  // a distributed study: its work unit files and their manifest
-        for (const std::string& f : options.distributed.more_outputs(geo::RasterGrid{}, std::string())) rr.outputs.push_back(f);
+    geo::RasterGrid maps;  // gnss.tif's grid: a distributed study's tiles of it
+    rr.outputs = write_study_outputs(results, out, log, options.distributed.more_outputs ? &maps : nullptr);
+    if (options.distributed.more_outputs)  // a distributed study: its tiles, work unit files and their manifest
+        for (const std::string& f : options.distributed.more_outputs(maps, scene->grid.crs_wkt)) rr.outputs.push_back(f);
     write_study_summary(results, out, log, seconds_between(t_start, Clock::now()), rr,
                         options.distributed.summary_section ? options.distributed.summary_section() : std::string());
     folder->commit(rr.outputs);  // manifest.json, last
