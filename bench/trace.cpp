@@ -17,6 +17,9 @@
 //     receivers reached, determinism 1 vs 2 threads.
 //  7. diffuse scattering (materials given S): its cost alone and on top of the full trace, satellite and terrestrial
 //     transmitter; its ray kinds (patch legs) vs raw Embree; determinism across thread counts.
+//  8. --mechanisms [--spacing M] [--stride K] [--reps N]: issue 11's all-mechanism terrestrial case (taunton_tx.toml):
+//     each mechanism's cost on its own against LOS only in the same run, receivers without a path (outdoor, indoor)
+//     as mechanisms are added, and everything on against the 120 s target (mechanisms_cost).
 // Medians over repeats; every figure printed.
 #include <embree3/rtcore.h>
 
@@ -38,6 +41,7 @@
 #include "umbra/base/parallel.hpp"
 #include "umbra/geo/frames.hpp"
 #include "umbra/raytrace/tracer.hpp"
+#include "umbra/scenarios/adapters.hpp"
 #include "umbra/scenarios/scenario.hpp"
 #include "umbra/scenarios/scene_build.hpp"
 
@@ -298,6 +302,152 @@ void scattering_cost(const scenarios::BuiltScene& scene, const raytrace::Source&
     }
 }
 
+/// --mechanisms: issue 11's all-mechanism case, a terrestrial transmitter (scenarios/taunton/taunton_tx.toml: 3.5 GHz,
+/// 25 m above the centre, indoor receivers, the built-in materials with their default thicknesses), materials given
+/// the scattering coefficients of section 7 (terrain 0.3, the rest 0.4) so that diffuse scattering has surfaces.
+/// Every `stride`-th receiver (1: all; the cost per receiver is the same across the grid, so the time of the whole
+/// grid is `stride` × this, less the per-trace set-up, which is printed on its own and not multiplied).
+/// (a) each mechanism's own cost: LOS + that mechanism against LOS only, in the same run (wall and process CPU);
+/// (b) mechanisms added one after the other: receivers without any path, outdoor and indoor;
+/// (c) everything on (LOS, R <= 2, D, RD/DR, D-D, T <= 2, diffuse, terrain profile), the issue's 120 s target.
+/// Medians of `reps`.
+int mechanisms_cost(const scenarios::Scenario& sc0, double spacing_m, long stride, int reps) {
+    scenarios::Scenario sc = sc0;
+    if (spacing_m > 0) sc.receivers.grid_spacing_m = spacing_m;
+    std::unique_ptr<scenarios::BuiltScene> scene;
+    const double t_build = seconds([&] { scene = scenarios::build_scene(sc); });
+    const scenarios::ReceiverSet rs = scenarios::place_receivers(sc, scene->grid, scene->origin, scene->joined.buildings);
+    std::vector<Vec3> rx;
+    std::vector<std::uint8_t> indoor;
+    for (std::size_t i = 0; i < rs.positions.size(); i += std::size_t(std::max(1L, stride))) {
+        rx.push_back(rs.positions[i]);
+        indoor.push_back(rs.indoor.empty() ? 0 : rs.indoor[i]);
+    }
+    std::size_t n_indoor = 0;
+    for (auto x : indoor) n_indoor += x;
+    const raytrace::Source src = scenarios::source_for(sc, *scene);
+    const auto rough = rough_scene(*scene);
+    raytrace::TraceOptions base = scenarios::trace_options(sc.trace);
+    base.threads = 2;
+    std::printf("[8] all mechanisms, terrestrial transmitter: %s, %.1f m grid: %zu receivers (%zu indoor), every %ld-th: "
+                "%zu traced (%zu indoor); %zu triangles; scene build %.1f s; median of %d\n",
+                sc.name.c_str(), sc.receivers.grid_spacing_m, rs.positions.size(), rs.indoor_receivers, stride, rx.size(),
+                n_indoor, scene->joined.mesh.triangle_count(), t_build, reps);
+    std::printf("    materials: ");
+    for (const auto& m : rough->materials())
+        std::printf("%s (thickness %.4g m, S %.1f)  ", m.name.c_str(), m.thickness_m, m.scattering_coefficient);
+    std::printf("\n");
+    raytrace::TraceOptions los = base;
+    los.reflections = los.diffraction = los.double_diffraction = los.scattering = false;
+    los.max_transmissions = 0;
+    los.terrain_diffraction = raytrace::TraceOptions::TerrainDiffraction::none;
+    los.max_reflection_order = 1;
+    struct Set {
+        const char* name;
+        raytrace::TraceOptions o;
+    };
+    auto with = [&](auto f) { raytrace::TraceOptions o = los; f(o); return o; };
+    const auto R2 = [](raytrace::TraceOptions& o) { o.reflections = true, o.max_reflection_order = 2; };
+    const auto D = [](raytrace::TraceOptions& o) { o.diffraction = true, o.diffraction_with_reflection = false; };
+    const auto RD = [](raytrace::TraceOptions& o) { o.reflections = true, o.diffraction = true, o.diffraction_with_reflection = true; };
+    const auto DD = [](raytrace::TraceOptions& o) { o.diffraction = true, o.double_diffraction = true; };
+    const auto T = [&](raytrace::TraceOptions& o) { o.max_transmissions = std::max(2, base.max_transmissions); };
+    const auto S = [](raytrace::TraceOptions& o) { o.scattering = true; };
+    const auto P = [](raytrace::TraceOptions& o) { o.terrain_diffraction = raytrace::TraceOptions::TerrainDiffraction::bullington; };
+    auto all = [&](raytrace::TraceOptions& o) { R2(o), RD(o), DD(o), T(o), S(o), P(o); };
+    struct Run {
+        double wall = 0, cpu = 0;
+        std::size_t out_empty = 0, in_empty = 0, paths = 0;
+        std::map<std::string, std::size_t> kinds;
+        std::vector<raytrace::ReceiverResult> res;
+    };
+    auto run = [&](const raytrace::TraceOptions& o, bool keep) {
+        std::vector<double> w, c;
+        Run r;
+        for (int k = 0; k < reps; ++k) {
+            const std::clock_t c0 = std::clock();
+            w.push_back(seconds([&] { raytrace::trace(*rough, src, rx, o, r.res); }));
+            c.push_back(double(std::clock() - c0) / CLOCKS_PER_SEC);
+        }
+        r.wall = median(w), r.cpu = median(c);
+        for (std::size_t i = 0; i < rx.size(); ++i) {
+            if (r.res[i].paths.empty()) ++(indoor[i] ? r.in_empty : r.out_empty);
+            r.paths += r.res[i].paths.size();
+            for (const auto& p : r.res[i].paths) ++r.kinds[raytrace::path_type_name(p)];
+        }
+        if (!keep) r.res.clear();
+        return r;
+    };
+    const std::size_t n_out = rx.size() - n_indoor;
+    auto shares = [&](const Run& r) {
+        std::printf("without a path: outdoor %zu = %.3f %%, indoor %zu of %zu", r.out_empty,
+                    n_out ? 100.0 * double(r.out_empty) / double(n_out) : 0.0, r.in_empty, n_indoor);
+    };
+    // (a) each mechanism on its own, against LOS only in the same run.
+    const Run r_los = run(los, false);
+    std::printf("    (a) each mechanism on its own: LOS only %.2f s wall, %.2f s CPU\n", r_los.wall, r_los.cpu);
+    const Set own[] = {{"R <= 2", with(R2)},          {"D (first order)", with(D)},   {"R <= 2 + D + RD/DR", with(RD)},
+                       {"D + D-D", with(DD)},         {"T <= 2", with(T)},           {"diffuse scattering", with(S)},
+                       {"terrain profile", with(P)}};
+    double cost_sum = 0;
+    std::map<std::string, double> own_cost;
+    for (const Set& x : own) {
+        const Run r = run(x.o, false);
+        own_cost[x.name] = r.wall - r_los.wall;
+        std::printf("        LOS + %-22s %8.2f s wall (+%7.2f s), %8.2f s CPU (+%7.2f s); %9zu paths; ", x.name, r.wall,
+                    r.wall - r_los.wall, r.cpu, r.cpu - r_los.cpu, r.paths);
+        shares(r);
+        std::printf("\n");
+    }
+    // Costs of the mechanisms alone: RD/DR is (R2 + D + RD/DR) − R2 − D; D-D is (D + D-D) − D.
+    std::printf("        alone: R<=2 %.2f s, D %.2f s, RD/DR %.2f s, D-D %.2f s, T %.2f s, diffuse %.2f s, profile %.2f s (wall, above LOS)\n",
+                own_cost["R <= 2"], own_cost["D (first order)"],
+                own_cost["R <= 2 + D + RD/DR"] - own_cost["R <= 2"] - own_cost["D (first order)"],
+                own_cost["D + D-D"] - own_cost["D (first order)"], own_cost["T <= 2"], own_cost["diffuse scattering"],
+                own_cost["terrain profile"]);
+    (void)cost_sum;
+    // (b) added one after the other.
+    std::printf("    (b) mechanisms added in turn:\n");
+    raytrace::TraceOptions acc = los;
+    const std::pair<const char*, std::function<void(raytrace::TraceOptions&)>> steps[] = {
+        {"LOS", [](raytrace::TraceOptions&) {}}, {"+ R <= 2, D, RD/DR", RD}, {"+ R order 2", R2}, {"+ D-D", DD},
+        {"+ T <= 2", T}, {"+ diffuse", S}, {"+ terrain profile", P}};
+    Run last;
+    for (const auto& [name, f] : steps) {
+        f(acc);
+        last = run(acc, std::string(name) == "+ terrain profile");
+        std::printf("        %-22s %8.2f s wall, %8.2f s CPU; ", name, last.wall, last.cpu);
+        shares(last);
+        std::printf("\n");
+    }
+    // (c) everything on: the target. Extrapolated to the whole grid linearly in receivers.
+    raytrace::TraceOptions every = los;
+    all(every);
+    const Run r_all = run(every, true);
+    std::printf("    (c) everything on (LOS, R<=2, D, RD/DR, D-D, T<=2, diffuse, terrain profile): %.2f s wall, %.2f s CPU "
+                "(CPU / 2 = %.2f s) for %zu receivers; ", r_all.wall, r_all.cpu, r_all.cpu / 2, rx.size());
+    shares(r_all);
+    std::printf("\n        whole grid (x %ld): %.1f s wall, CPU / 2 %.1f s (target < 120 s); LOS baseline %.2f s (x %ld: %.1f s)\n",
+                stride, r_all.wall * double(stride), r_all.cpu / 2 * double(stride), r_los.wall, stride,
+                r_los.wall * double(stride));
+    std::printf("        paths by kind:");
+    for (const auto& [k, n] : r_all.kinds) std::printf(" %s %zu", k.c_str(), n);
+    std::printf("\n");
+    // Determinism: 1 thread against 2.
+    raytrace::TraceOptions one = every;
+    one.threads = 1;
+    if (rx.size() <= 20000) {
+        std::vector<raytrace::ReceiverResult> r1;
+        raytrace::trace(*rough, src, rx, one, r1);
+        std::size_t differ = 0;
+        for (std::size_t i = 0; i < rx.size(); ++i)
+            differ += r1[i].path_gain_db != r_all.res[i].path_gain_db || r1[i].paths.size() != r_all.res[i].paths.size();
+        std::printf("        determinism 1 vs 2 threads: %zu receivers differ\n", differ);
+        if (differ) return 1;
+    }
+    return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -307,6 +457,10 @@ int main(int argc, char** argv) {
     bool los_only = false;
     bool kinds_only = false;   // --kinds N: sections 1, 2 and 5 only, 2 and 5 on N receivers (a block from the middle)
     bool scattering_only = false;   // --scattering: sections 1 and 6 (scattering alone, every receiver) only
+    bool mechanisms = false;   // --mechanisms [--spacing M] [--stride K] [--reps N]: section 8 only (mechanisms_cost)
+    double spacing_m = 0;
+    long stride = 1;
+    int reps = 1;
     long kinds_rx = 0;   // --los-only: section 1 only   // --profile N: only the full trace of the first N receivers (for perf)
     for (int i = 1; i < argc; ++i) {
         if (std::strcmp(argv[i], "--quick") == 0) quick = true;
@@ -314,9 +468,19 @@ int main(int argc, char** argv) {
         else if (std::strcmp(argv[i], "--los-only") == 0) los_only = true;
         else if (std::strcmp(argv[i], "--kinds") == 0 && i + 1 < argc) kinds_only = true, kinds_rx = std::atol(argv[++i]);
         else if (std::strcmp(argv[i], "--scattering") == 0) scattering_only = true;
+        else if (std::strcmp(argv[i], "--mechanisms") == 0) mechanisms = true;
+        else if (std::strcmp(argv[i], "--spacing") == 0 && i + 1 < argc) spacing_m = std::atof(argv[++i]);
+        else if (std::strcmp(argv[i], "--stride") == 0 && i + 1 < argc) stride = std::atol(argv[++i]);
+        else if (std::strcmp(argv[i], "--reps") == 0 && i + 1 < argc) reps = std::atoi(argv[++i]);
         else path = argv[i];
     }
     std::setvbuf(stdout, nullptr, _IONBF, 0);
+    if (mechanisms) {
+        // Default: taunton_tx.toml beside the default scenario.
+        if (path == UMBRA_TAUNTON_SCENARIO) path = path.substr(0, path.size() - std::strlen("taunton.toml")) + "taunton_tx.toml";
+        std::printf("umbra tracer benchmark, all mechanisms: %s (%d hardware threads)\n", path.c_str(), thread_count(0));
+        return mechanisms_cost(scenarios::parse_scenario(path), spacing_m, stride, reps);
+    }
     const scenarios::Scenario sc = scenarios::parse_scenario(path);
     std::printf("umbra tracer benchmark: %s (%d hardware threads)\n", path.c_str(),
                 thread_count(0));

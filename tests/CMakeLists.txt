@@ -72,6 +72,7 @@ umbra_test_binary(test_raytrace SOURCES
   raytrace/test_antenna_scenario.cpp
   raytrace/test_transmission.cpp
   raytrace/test_transmission_scenario.cpp
+  raytrace/test_transmission_defaults.cpp
   raytrace/test_scattering.cpp
   raytrace/test_scattering_trace.cpp
   raytrace/test_double_diffraction.cpp

@@ -14,32 +14,44 @@ namespace umbra::raytrace {
 namespace {
 
 /// One row of ITU-R P.2040-3 Table 3: εr' = a·f^b, σ = c·f^d over [f_min, f_max] GHz.
-Material itu(const char* name, double a, double b, double c, double d, double f_min_ghz, double f_max_ghz) {
+Material itu(const char* name, double a, double b, double c, double d, double f_min_ghz, double f_max_ghz,
+             double thickness_m = 0) {
     Material m;
     m.name = name;
     m.a = a, m.b = b, m.c = c, m.d = d;
     m.f_min_ghz = f_min_ghz, m.f_max_ghz = f_max_ghz;
+    m.thickness_m = thickness_m;
     return m;
 }
 
-// ITU-R P.2040-3 Table 3 ("Material properties"): a, b, c, d, frequency range [GHz].
+// ITU-R P.2040-3 Table 3 ("Material properties"): a, b, c, d, frequency range [GHz]; then the default thickness [m]
+// of the building materials, which makes each a single-layer slab (P.2040-3 §2.2.1.4: its R for reflections, its T
+// for transmission). Table 3 gives no thickness; these are typical construction dimensions (scenarios/README.md
+// "Default thicknesses" names the source of each): concrete 200 mm (a load-bearing wall / floor slab; its slab loss
+// at normal incidence, 19.0 dB at 3.5 GHz, is within 1 dB of 3GPP TR 38.901 Table 7.4.3-1's "concrete" 5 + 4·f_GHz from
+// 2 to 6 GHz; 6 mm glass likewise of its "standard glass" 2 + 0.2·f_GHz),
+// brick 102.5 mm (one leaf of the standard 215 × 102.5 × 65 mm brick, BS EN 771-1 / BS 4729), plasterboard 12.5 mm
+// (the standard board, BS EN 520), wood 40 mm (a solid timber door leaf / panel), glass 6 mm (a float-glass window
+// pane, BS EN 572-2 nominal series), ceiling board 15 mm (a mineral-fibre tile), chipboard and plywood 18 mm (the
+// common sheet, BS EN 312 / BS EN 636), marble 20 mm (a cladding slab), floorboard 22 mm. Metal stays a half-space
+// (a sheet of σ = 10⁷ S/m transmits nothing at these frequencies), and so do the grounds.
 // Glass and ceiling board have two rows in the table; the 220–450 GHz rows are named *_thz.
 const std::vector<Material>& table() {
     static const std::vector<Material> materials = [] {
         std::vector<Material> m = {
             itu("vacuum", 1.0, 0.0, 0.0, 0.0, 0.001, 100.0),
-            itu("concrete", 5.24, 0.0, 0.0462, 0.7822, 1.0, 100.0),
-            itu("brick", 3.91, 0.0, 0.0238, 0.16, 1.0, 40.0),
-            itu("plasterboard", 2.73, 0.0, 0.0085, 0.9395, 1.0, 100.0),
-            itu("wood", 1.99, 0.0, 0.0047, 1.0718, 0.001, 100.0),
-            itu("glass", 6.31, 0.0, 0.0036, 1.3394, 0.1, 100.0),
-            itu("glass_thz", 5.79, 0.0, 0.0004, 1.658, 220.0, 450.0),
-            itu("ceiling_board", 1.48, 0.0, 0.0011, 1.0750, 1.0, 100.0),
-            itu("ceiling_board_thz", 1.52, 0.0, 0.0029, 1.029, 220.0, 450.0),
-            itu("chipboard", 2.58, 0.0, 0.0217, 0.7800, 1.0, 100.0),
-            itu("plywood", 2.71, 0.0, 0.33, 0.0, 1.0, 40.0),
-            itu("marble", 7.074, 0.0, 0.0055, 0.9262, 1.0, 60.0),
-            itu("floorboard", 3.66, 0.0, 0.0044, 1.3515, 50.0, 100.0),
+            itu("concrete", 5.24, 0.0, 0.0462, 0.7822, 1.0, 100.0, 0.2),
+            itu("brick", 3.91, 0.0, 0.0238, 0.16, 1.0, 40.0, 0.1025),
+            itu("plasterboard", 2.73, 0.0, 0.0085, 0.9395, 1.0, 100.0, 0.0125),
+            itu("wood", 1.99, 0.0, 0.0047, 1.0718, 0.001, 100.0, 0.04),
+            itu("glass", 6.31, 0.0, 0.0036, 1.3394, 0.1, 100.0, 0.006),
+            itu("glass_thz", 5.79, 0.0, 0.0004, 1.658, 220.0, 450.0, 0.006),
+            itu("ceiling_board", 1.48, 0.0, 0.0011, 1.0750, 1.0, 100.0, 0.015),
+            itu("ceiling_board_thz", 1.52, 0.0, 0.0029, 1.029, 220.0, 450.0, 0.015),
+            itu("chipboard", 2.58, 0.0, 0.0217, 0.7800, 1.0, 100.0, 0.018),
+            itu("plywood", 2.71, 0.0, 0.33, 0.0, 1.0, 40.0, 0.018),
+            itu("marble", 7.074, 0.0, 0.0055, 0.9262, 1.0, 60.0, 0.02),
+            itu("floorboard", 3.66, 0.0, 0.0044, 1.3515, 50.0, 100.0, 0.022),
             itu("metal", 1.0, 0.0, 1.0e7, 0.0, 1.0, 100.0),
             itu("very_dry_ground", 3.0, 0.0, 0.00015, 2.52, 1.0, 10.0),
             itu("medium_dry_ground", 15.0, -0.1, 0.035, 1.63, 1.0, 10.0),

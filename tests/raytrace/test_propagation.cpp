@@ -301,7 +301,9 @@ TEST_CASE("wall reflection: Fresnel TE/TM to 1e-6 and circular handedness", "[ra
     m.quad({0, -3000, -3000}, {0, 3000, -3000}, {0, 3000, 3000}, {0, -3000, 3000}, SurfaceKind::wall, 0);
     const Vec3 nn = normalized(cross(m.mesh.vertices[1] - m.mesh.vertices[0], m.mesh.vertices[2] - m.mesh.vertices[0]));
     REQUIRE(nn.x > 0.99);
-    const RayScene scene(m.mesh, {material_by_name("concrete")}, m.material);
+    Material half_space = material_by_name("concrete");
+    half_space.thickness_m = 0;   // a half-space: Fresnel eqs. 31a/31b (the built-in's default is a 20 cm slab)
+    const RayScene scene(m.mesh, {half_space}, m.material);
     const double f = 2.4e9;
     const Complex eta = umbra_ref::eta_p2040(5.24, 0, 0.0462, 0.7822, 2.4);
     double max_err = 0, max_circ = 0;

@@ -130,7 +130,8 @@ TEST_CASE("slab limits: no thickness, half-space material, perfect conductor, va
     CHECK(std::abs(none.r_te) == 0.0);
     CHECK(std::abs(none.t_tm - 1.0) < 1e-15);
 
-    const Material& concrete = material_by_name("concrete");  // no thickness: a half-space
+    Material concrete = material_by_name("concrete");
+    concrete.thickness_m = 0;  // no thickness: a half-space
     const SlabCoefficients half = slab_coefficients(concrete, 2e9, 0.6);
     const FresnelCoefficients g = reflection_coefficients(concrete, 2e9, 0.6);
     CHECK(half.r_te == g.te);

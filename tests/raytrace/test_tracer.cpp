@@ -28,8 +28,11 @@ namespace {
 
 constexpr double kF = 1.57542e9;  // GPS L1
 
+/// The walls are half-spaces (thickness 0, Fresnel eqs. 31a/31b), whatever the built-in's default thickness.
 RayScene make_scene(const MeshBuilder& b, const char* ground = "medium_dry_ground", const char* walls = "concrete") {
-    return RayScene(b.mesh, {material_by_name(ground), material_by_name(walls)}, b.material);
+    Material w = material_by_name(walls);
+    w.thickness_m = 0;
+    return RayScene(b.mesh, {material_by_name(ground), w}, b.material);
 }
 
 Source plane_wave(double az_deg, double el_deg, Source::Polarization pol = Source::Polarization::vertical) {

@@ -265,7 +265,7 @@ TEST_CASE("R-T and T-R: a reflection whose leg crosses a wall", "[raytrace][tran
     m.quad({20, 50, -20}, {20, -50, -20}, {20, -50, 20}, {20, 50, 20}, SurfaceKind::wall, 0);   // reflector
     m.screen({5, -50, -20}, {5, 50, -20}, {5, 50, 20}, {5, -50, 20}, 1);                       // glass-like slab
     const Material screen = slab("plasterboard", 0.0125);
-    const RayScene scene(m.mesh, {material_by_name("concrete"), screen}, m.material);
+    const RayScene scene(m.mesh, {slab("concrete", 0.0), screen}, m.material);
     const Vec3 A{0, 0, 0}, B{10, 8, 0};
     TraceOptions o;
     o.max_transmissions = 2;
@@ -353,7 +353,7 @@ TEST_CASE("transmission off: no material with a thickness, or max_transmissions 
     base.diffraction = true;
     TraceOptions on = base;
     on.max_transmissions = 2;
-    const RayScene half_space(m.mesh, {material_by_name("medium_dry_ground"), material_by_name("concrete")}, m.material);
+    const RayScene half_space(m.mesh, {material_by_name("medium_dry_ground"), slab("concrete", 0.0)}, m.material);
     CHECK_FALSE(transmission_active(half_space, on));
     const auto a = trace(half_space, src, rx, base), b = trace(half_space, src, rx, on);
     const RayScene thick(m.mesh, {material_by_name("medium_dry_ground"), slab("concrete", 0.2)}, m.material);

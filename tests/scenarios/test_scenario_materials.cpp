@@ -69,7 +69,9 @@ TEST_CASE("[[materials.custom]]: constant, P.2040 power law, P.527 soil and base
     CHECK(c20.relative_permittivity(f) == umbra::raytrace::material_by_name("concrete").relative_permittivity(f));
     // The slab reflects differently from the half-space of the same concrete.
     const auto r_slab = umbra::raytrace::reflection_coefficients(c20, 3e9, 0.8);
-    const auto r_half = umbra::raytrace::reflection_coefficients(umbra::raytrace::material_by_name("concrete"), 3e9, 0.8);
+    umbra::raytrace::Material half = umbra::raytrace::material_by_name("concrete");
+    half.thickness_m = 0;   // the built-in is a 20 cm slab by default; its half-space
+    const auto r_half = umbra::raytrace::reflection_coefficients(half, 3e9, 0.8);
     CHECK(std::abs(r_slab.te - r_half.te) > 1e-3);
     // An object may name a custom material; the scene carries it.
     const Scenario o = parse_scenario_text(

@@ -26,7 +26,7 @@ struct Material {
     double a = 1, b = 0, c = 0, d = 0;
     double f_min_ghz = 0, f_max_ghz = 0;
     bool perfect_conductor = false;
-    /// Slab thickness [m]; 0 (the default, every built-in material) = a half-space: reflection by eqs. 31a/31b.
+    /// Slab thickness [m]; 0 = a half-space (eqs. 31a/31b: metal, grounds); building materials have a default.
     /// With a thickness, reflection_coefficients() gives the single-layer slab's R (slab.hpp).
     double thickness_m = 0;
     /// Scattering coefficient S in [0, 1] (Degli-Esposti 2007: the specular part is reduced by √(1 − S²)). Parsed,
