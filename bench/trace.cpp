@@ -17,7 +17,7 @@
 //     receivers reached, determinism 1 vs 2 threads.
 //  7. diffuse scattering (materials given S): its cost alone and on top of the full trace, satellite and terrestrial
 //     transmitter; its ray kinds (patch legs) vs raw Embree; determinism across thread counts.
-//  8. --mechanisms [--spacing M] [--stride K] [--reps N]: issue 11's all-mechanism terrestrial case (taunton_tx.toml):
+//  8. --mechanisms [--spacing M] [--stride K] [--reps N] [--all-only]: issue 11's all-mechanism terrestrial case (taunton_tx.toml):
 //     each mechanism's cost on its own against LOS only in the same run, receivers without a path (outdoor, indoor)
 //     as mechanisms are added, and everything on against the 120 s target (mechanisms_cost).
 // Medians over repeats; every figure printed.
@@ -311,7 +311,7 @@ void scattering_cost(const scenarios::BuiltScene& scene, const raytrace::Source&
 /// (b) mechanisms added one after the other: receivers without any path, outdoor and indoor;
 /// (c) everything on (LOS, R <= 2, D, RD/DR, D-D, T <= 2, diffuse, terrain profile), the issue's 120 s target.
 /// Medians of `reps`.
-int mechanisms_cost(const scenarios::Scenario& sc0, double spacing_m, long stride, int reps) {
+int mechanisms_cost(const scenarios::Scenario& sc0, double spacing_m, long stride, int reps, bool all_only) {
     scenarios::Scenario sc = sc0;
     if (spacing_m > 0) sc.receivers.grid_spacing_m = spacing_m;
     std::unique_ptr<scenarios::BuiltScene> scene;
@@ -349,7 +349,9 @@ int mechanisms_cost(const scenarios::Scenario& sc0, double spacing_m, long strid
     auto with = [&](auto f) { raytrace::TraceOptions o = los; f(o); return o; };
     const auto R2 = [](raytrace::TraceOptions& o) { o.reflections = true, o.max_reflection_order = 2; };
     const auto D = [](raytrace::TraceOptions& o) { o.diffraction = true, o.diffraction_with_reflection = false; };
-    const auto RD = [](raytrace::TraceOptions& o) { o.reflections = true, o.diffraction = true, o.diffraction_with_reflection = true; };
+    const auto RD = [](raytrace::TraceOptions& o) {
+        o.reflections = true, o.max_reflection_order = 2, o.diffraction = true, o.diffraction_with_reflection = true;
+    };
     const auto DD = [](raytrace::TraceOptions& o) { o.diffraction = true, o.double_diffraction = true; };
     const auto T = [&](raytrace::TraceOptions& o) { o.max_transmissions = std::max(2, base.max_transmissions); };
     const auto S = [](raytrace::TraceOptions& o) { o.scattering = true; };
@@ -385,41 +387,79 @@ int mechanisms_cost(const scenarios::Scenario& sc0, double spacing_m, long strid
     };
     // (a) each mechanism on its own, against LOS only in the same run.
     const Run r_los = run(los, false);
-    std::printf("    (a) each mechanism on its own: LOS only %.2f s wall, %.2f s CPU\n", r_los.wall, r_los.cpu);
+    if (!all_only) {
+    std::printf("    (a) each mechanism on its own: LOS only %.2f s wall, %.2f s CPU (process CPU, both threads: on a loaded "
+                "machine CPU / 2 is the wall time on 2 idle cores)\n", r_los.wall, r_los.cpu);
     const Set own[] = {{"R <= 2", with(R2)},          {"D (first order)", with(D)},   {"R <= 2 + D + RD/DR", with(RD)},
-                       {"D + D-D", with(DD)},         {"T <= 2", with(T)},           {"diffuse scattering", with(S)},
-                       {"terrain profile", with(P)}};
+                       {"D + D-D", with(DD)},         {"T <= 2", with(T)},
+                       {"T <= 6 (the bound's share)", with([](raytrace::TraceOptions& o) { o.max_transmissions = 6; })},
+                       {"diffuse scattering", with(S)}, {"terrain profile", with(P)}};
     double cost_sum = 0;
-    std::map<std::string, double> own_cost;
+    std::map<std::string, double> own_cost, own_cpu;
     for (const Set& x : own) {
         const Run r = run(x.o, false);
         own_cost[x.name] = r.wall - r_los.wall;
+        own_cpu[x.name] = r.cpu - r_los.cpu;
         std::printf("        LOS + %-22s %8.2f s wall (+%7.2f s), %8.2f s CPU (+%7.2f s); %9zu paths; ", x.name, r.wall,
                     r.wall - r_los.wall, r.cpu, r.cpu - r_los.cpu, r.paths);
         shares(r);
         std::printf("\n");
     }
     // Costs of the mechanisms alone: RD/DR is (R2 + D + RD/DR) − R2 − D; D-D is (D + D-D) − D.
-    std::printf("        alone: R<=2 %.2f s, D %.2f s, RD/DR %.2f s, D-D %.2f s, T %.2f s, diffuse %.2f s, profile %.2f s (wall, above LOS)\n",
-                own_cost["R <= 2"], own_cost["D (first order)"],
-                own_cost["R <= 2 + D + RD/DR"] - own_cost["R <= 2"] - own_cost["D (first order)"],
-                own_cost["D + D-D"] - own_cost["D (first order)"], own_cost["T <= 2"], own_cost["diffuse scattering"],
-                own_cost["terrain profile"]);
+    for (auto* m : {&own_cost, &own_cpu}) {
+        auto& x = *m;
+        std::printf("        alone (%s above LOS): R<=2 %.2f s, D %.2f s, RD/DR %.2f s, D-D %.2f s, T<=2 %.2f s, diffuse "
+                    "%.2f s, profile %.2f s\n", m == &own_cost ? "wall" : "CPU", x["R <= 2"], x["D (first order)"],
+                    x["R <= 2 + D + RD/DR"] - x["R <= 2"] - x["D (first order)"], x["D + D-D"] - x["D (first order)"],
+                    x["T <= 2"], x["diffuse scattering"], x["terrain profile"]);
+    }
     (void)cost_sum;
     // (b) added one after the other.
     std::printf("    (b) mechanisms added in turn:\n");
     raytrace::TraceOptions acc = los;
     const std::pair<const char*, std::function<void(raytrace::TraceOptions&)>> steps[] = {
-        {"LOS", [](raytrace::TraceOptions&) {}}, {"+ R <= 2, D, RD/DR", RD}, {"+ R order 2", R2}, {"+ D-D", DD},
+        {"LOS", [](raytrace::TraceOptions&) {}}, {"+ R <= 2, D, RD/DR", RD}, {"+ D-D", DD},
         {"+ T <= 2", T}, {"+ diffuse", S}, {"+ terrain profile", P}};
     Run last;
     for (const auto& [name, f] : steps) {
         f(acc);
-        last = run(acc, std::string(name) == "+ terrain profile");
+        const bool classify = std::string(name) == "+ diffuse";
+        last = run(acc, classify);
         std::printf("        %-22s %8.2f s wall, %8.2f s CPU; ", name, last.wall, last.cpu);
         shares(last);
         std::printf("\n");
+        if (!classify) continue;
+        // The receivers every traced mechanism leaves empty: what blocks their line of sight (the surfaces along it,
+        // walked to the source), and how far their nearest building edge is (the D limit).
+        const TriangleMesh& mesh = scene->joined.mesh;
+        for (int want_indoor = 0; want_indoor < 2; ++want_indoor) {
+        std::size_t by_terrain = 0, buildings_only = 0, crossings_hist[8] = {};
+        for (std::size_t i = 0; i < rx.size(); ++i) {
+            if (!last.res[i].paths.empty() || int(indoor[i]) != want_indoor) continue;
+            const Vec3 d = src.position - rx[i];
+            const double len = norm(d);
+            const Vec3 u = d / len;
+            double t = raytrace::surface_offset_m(rx[i]);
+            bool terrain = false;
+            int n = 0;
+            while (t < len) {
+                const raytrace::Hit h = rough->intersect(rx[i], u, t, len);
+                if (!h.hit) break;
+                if (mesh.kind[h.triangle] == SurfaceKind::terrain) terrain = true;
+                else ++n;
+                t = h.distance + 2 * raytrace::surface_offset_m(rx[i] + h.distance * u);
+            }
+            (terrain ? by_terrain : buildings_only)++;
+            if (!terrain) crossings_hist[std::min(n, 7)]++;
+        }
+        std::printf("          empty %s receivers: LOS through terrain %zu; through buildings only %zu (building "
+                    "surfaces crossed: 1: %zu, 2: %zu, 3: %zu, 4: %zu, 5: %zu, 6: %zu, >= 7: %zu)\n",
+                    want_indoor ? "indoor" : "outdoor", by_terrain, buildings_only, crossings_hist[1], crossings_hist[2],
+                    crossings_hist[3], crossings_hist[4], crossings_hist[5], crossings_hist[6], crossings_hist[7]);
+        }
+        last.res.clear();
     }
+    }   // !all_only
     // (c) everything on: the target. Extrapolated to the whole grid linearly in receivers.
     raytrace::TraceOptions every = los;
     all(every);
@@ -457,7 +497,8 @@ int main(int argc, char** argv) {
     bool los_only = false;
     bool kinds_only = false;   // --kinds N: sections 1, 2 and 5 only, 2 and 5 on N receivers (a block from the middle)
     bool scattering_only = false;   // --scattering: sections 1 and 6 (scattering alone, every receiver) only
-    bool mechanisms = false;   // --mechanisms [--spacing M] [--stride K] [--reps N]: section 8 only (mechanisms_cost)
+    bool mechanisms = false;   // --mechanisms [--spacing M] [--stride K] [--reps N] [--all-only]: section 8 only
+    bool all_only = false;     // --all-only: section 8's LOS baseline and everything-on run only
     double spacing_m = 0;
     long stride = 1;
     int reps = 1;
@@ -469,6 +510,7 @@ int main(int argc, char** argv) {
         else if (std::strcmp(argv[i], "--kinds") == 0 && i + 1 < argc) kinds_only = true, kinds_rx = std::atol(argv[++i]);
         else if (std::strcmp(argv[i], "--scattering") == 0) scattering_only = true;
         else if (std::strcmp(argv[i], "--mechanisms") == 0) mechanisms = true;
+        else if (std::strcmp(argv[i], "--all-only") == 0) all_only = true;
         else if (std::strcmp(argv[i], "--spacing") == 0 && i + 1 < argc) spacing_m = std::atof(argv[++i]);
         else if (std::strcmp(argv[i], "--stride") == 0 && i + 1 < argc) stride = std::atol(argv[++i]);
         else if (std::strcmp(argv[i], "--reps") == 0 && i + 1 < argc) reps = std::atoi(argv[++i]);
@@ -479,7 +521,7 @@ int main(int argc, char** argv) {
         // Default: taunton_tx.toml beside the default scenario.
         if (path == UMBRA_TAUNTON_SCENARIO) path = path.substr(0, path.size() - std::strlen("taunton.toml")) + "taunton_tx.toml";
         std::printf("umbra tracer benchmark, all mechanisms: %s (%d hardware threads)\n", path.c_str(), thread_count(0));
-        return mechanisms_cost(scenarios::parse_scenario(path), spacing_m, stride, reps);
+        return mechanisms_cost(scenarios::parse_scenario(path), spacing_m, stride, reps, all_only);
     }
     const scenarios::Scenario sc = scenarios::parse_scenario(path);
     std::printf("umbra tracer benchmark: %s (%d hardware threads)\n", path.c_str(),
