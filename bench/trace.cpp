@@ -353,7 +353,7 @@ int mechanisms_cost(const scenarios::Scenario& sc0, double spacing_m, long strid
         o.reflections = true, o.max_reflection_order = 2, o.diffraction = true, o.diffraction_with_reflection = true;
     };
     const auto DD = [](raytrace::TraceOptions& o) { o.diffraction = true, o.double_diffraction = true; };
-    const auto T = [&](raytrace::TraceOptions& o) { o.max_transmissions = std::max(2, base.max_transmissions); };
+    const auto T = [&](raytrace::TraceOptions& o) { o.max_transmissions = 2; };   // the T <= 2
     const auto S = [](raytrace::TraceOptions& o) { o.scattering = true; };
     const auto P = [](raytrace::TraceOptions& o) { o.terrain_diffraction = raytrace::TraceOptions::TerrainDiffraction::bullington; };
     auto all = [&](raytrace::TraceOptions& o) { R2(o), RD(o), DD(o), T(o), S(o), P(o); };
@@ -392,7 +392,7 @@ int mechanisms_cost(const scenarios::Scenario& sc0, double spacing_m, long strid
                 "machine CPU / 2 is the wall time on 2 idle cores)\n", r_los.wall, r_los.cpu);
     const Set own[] = {{"R <= 2", with(R2)},          {"D (first order)", with(D)},   {"R <= 2 + D + RD/DR", with(RD)},
                        {"D + D-D", with(DD)},         {"T <= 2", with(T)},
-                       {"T <= 6 (the bound's share)", with([](raytrace::TraceOptions& o) { o.max_transmissions = 6; })},
+                       {"T <= 6", with([](raytrace::TraceOptions& o) { o.max_transmissions = 6; })},
                        {"diffuse scattering", with(S)}, {"terrain profile", with(P)}};
     double cost_sum = 0;
     std::map<std::string, double> own_cost, own_cpu;
@@ -419,7 +419,9 @@ int mechanisms_cost(const scenarios::Scenario& sc0, double spacing_m, long strid
     raytrace::TraceOptions acc = los;
     const std::pair<const char*, std::function<void(raytrace::TraceOptions&)>> steps[] = {
         {"LOS", [](raytrace::TraceOptions&) {}}, {"+ R <= 2, D, RD/DR", RD}, {"+ D-D", DD},
-        {"+ T <= 2", T}, {"+ diffuse", S}, {"+ terrain profile", P}};
+        {"+ T <= 2", T}, {"+ T <= scenario's bound", [&](raytrace::TraceOptions& o) {
+             o.max_transmissions = std::max(2, base.max_transmissions); }},
+        {"+ diffuse", S}, {"+ terrain profile", P}};
     Run last;
     for (const auto& [name, f] : steps) {
         f(acc);
@@ -467,9 +469,30 @@ int mechanisms_cost(const scenarios::Scenario& sc0, double spacing_m, long strid
     std::printf("    (c) everything on (LOS, R<=2, D, RD/DR, D-D, T<=2, diffuse, terrain profile): %.2f s wall, %.2f s CPU "
                 "(CPU / 2 = %.2f s) for %zu receivers; ", r_all.wall, r_all.cpu, r_all.cpu / 2, rx.size());
     shares(r_all);
-    std::printf("\n        whole grid (x %ld): %.1f s wall, CPU / 2 %.1f s (target < 120 s); LOS baseline %.2f s (x %ld: %.1f s)\n",
-                stride, r_all.wall * double(stride), r_all.cpu / 2 * double(stride), r_los.wall, stride,
-                r_los.wall * double(stride));
+    std::printf("\n");
+    // The whole grid: a trace costs a set-up (edge, pair, chain and D-D indices, scattering patches, over the
+    // receivers' extent) plus a cost per receiver, so it is fitted as a + b·N from this run and one over every other
+    // of these receivers (the same extent), then taken at N = every receiver. LOS likewise.
+    if (stride > 1) {
+        std::vector<Vec3> rx_half;
+        std::vector<std::uint8_t> in_half;
+        for (std::size_t i = 0; i < rx.size(); i += 2) rx_half.push_back(rx[i]), in_half.push_back(indoor[i]);
+        std::vector<raytrace::ReceiverResult> rh;
+        const std::clock_t c0 = std::clock();
+        const double wh = seconds([&] { raytrace::trace(*rough, src, rx_half, every, rh); });
+        const double ch = double(std::clock() - c0) / CLOCKS_PER_SEC;
+        const double n1 = double(rx.size()), n2 = double(rx_half.size()), n = double(rs.positions.size());
+        const double b_cpu = (r_all.cpu - ch) / (n1 - n2), a_cpu = r_all.cpu - b_cpu * n1;
+        const double b_wall = (r_all.wall - wh) / (n1 - n2), a_wall = r_all.wall - b_wall * n1;
+        std::printf("        half of these (%zu receivers): %.2f s wall, %.2f s CPU; fit a + b·N: CPU a = %.2f s, b = %.3g s per "
+                    "receiver; wall a = %.2f s, b = %.3g s\n", rx_half.size(), wh, ch, a_cpu, b_cpu, a_wall, b_wall);
+        std::printf("        whole grid (%zu receivers), everything on: CPU %.1f s, CPU / 2 = %.1f s (the wall time on 2 idle cores; "
+                    "target < 120 s); this run's wall time scaled the same way %.1f s\n", rs.positions.size(),
+                    a_cpu + b_cpu * n, (a_cpu + b_cpu * n) / 2, a_wall + b_wall * n);
+    } else {
+        std::printf("        whole grid: %.1f s wall, CPU / 2 = %.1f s (target < 120 s); LOS baseline %.2f s wall\n", r_all.wall,
+                    r_all.cpu / 2, r_los.wall);
+    }
     std::printf("        paths by kind:");
     for (const auto& [k, n] : r_all.kinds) std::printf(" %s %zu", k.c_str(), n);
     std::printf("\n");
