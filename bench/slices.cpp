@@ -244,6 +244,14 @@ std::string traced_case(const LabelVolume& v, const LabelTraceOptions& o, const 
                       "Hausdorff %.2f mean %.3f voxel diagonals; capped groups %zu",
                       100 * f.volume_error, 100 * f.contour_volume_error, 100 * f.area_error_median,
                       100 * f.area_error_max, f.hausdorff, f.mean_distance, rep.capped_groups);
+        if (std::getenv("UMBRA_SLICES_WHERE")) {
+            // Where the one-sided maxima are (UMBRA_SLICES_WHERE=1), and every warning of the report.
+            const auto& a = f.mesh_to_voxels_at;
+            const auto& c = f.voxels_to_mesh_at;
+            std::printf("  mesh->voxels %.3f at (%.2f, %.2f, %.2f); voxels->mesh %.3f at (%.2f, %.2f, %.2f)\n",
+                        f.mesh_to_voxels, a.x, a.y, a.z, f.voxels_to_mesh, c.x, c.y, c.z);
+            for (const auto& w : rep.warnings) std::printf("  warning: %s\n", w.c_str());
+        }
     }
     std::string out = buf;
     if (!rep.warnings.empty()) out += " [" + std::to_string(rep.warnings.size()) + " warnings: " + rep.warnings[0] + "]";

@@ -436,3 +436,39 @@ TEST_CASE("translation invariance: the same mesh, report and time 1e6 away", "[m
         CHECK(tb < 2 * ta + 0.5);
     }
 }
+
+TEST_CASE("fidelity: a box shifted by one voxel, its distances and where they are attained",
+          "[modeling][slices][volume][fidelity]") {
+    // A 3 × 3 block of unit voxels on one slice (the voxel boundary: the box [0.5, 3.5]² × [−0.5, 0.5]) against the
+    // same box moved +1 along x: every mesh point on its face x = 4.5 is 1 from the voxel face x = 3.5, every
+    // voxel-boundary point on x = 0.5 is 1 from the mesh, and nothing is farther (closed forms).
+    LabelVolume v;
+    v.size = {5, 5, 1};
+    v.spacing = {1, 1, 1};
+    v.source = "block";
+    v.labels.assign(25, 0);
+    for (int j = 1; j <= 3; ++j)
+        for (int i = 1; i <= 3; ++i) v.labels[static_cast<std::size_t>(i + 5 * j)] = 1;
+    LabelTraceOptions o{{1}};
+    o.outline = LabelOutline::voxel_faces;
+    const auto st = trace_label_stack(v, o, "block");
+    TriangleMesh m;
+    const double x0 = 1.5, x1 = 4.5, y0 = 0.5, y1 = 3.5, z0 = -0.5, z1 = 0.5;
+    for (int k = 0; k < 8; ++k) m.vertices.push_back({k & 1 ? x1 : x0, k & 2 ? y1 : y0, k & 4 ? z1 : z0});
+    // Outward faces of the box (vertex k: bit 0 x, bit 1 y, bit 2 z).
+    const std::array<std::array<std::uint32_t, 4>, 6> quads{{{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                                                             {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}}};
+    for (const auto& q : quads) {
+        m.triangles.push_back({q[0], q[1], q[2]});
+        m.triangles.push_back({q[0], q[2], q[3]});
+    }
+    const auto f = measure_fidelity(m, st, v, o);
+    CHECK(f.mesh_volume == Approx(9));
+    CHECK(f.voxel_volume == Approx(9));
+    CHECK(f.voxel_diagonal == Approx(std::sqrt(3.0)));
+    CHECK(f.mesh_to_voxels * f.voxel_diagonal == Approx(1));
+    CHECK(f.voxels_to_mesh * f.voxel_diagonal == Approx(1));
+    CHECK(f.hausdorff == Approx(1 / std::sqrt(3.0)));
+    CHECK(f.mesh_to_voxels_at.x == Approx(4.5));
+    CHECK(f.voxels_to_mesh_at.x == Approx(0.5));
+}

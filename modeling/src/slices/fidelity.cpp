@@ -201,7 +201,7 @@ StackFidelity measure_fidelity(const TriangleMesh& mesh, const ContourStack& sta
     auto sample_mesh = [&](const Vec3& p) {
         const double d = face_grid.nearest(p);
         sum_a += d;
-        max_a = std::max(max_a, d);
+        if (d > max_a) { max_a = d; f.mesh_to_voxels_at = p; }
         ++n_a;
     };
     for (const auto& p : mv) sample_mesh(p);
@@ -213,7 +213,7 @@ StackFidelity measure_fidelity(const TriangleMesh& mesh, const ContourStack& sta
         for (const Vec3& p : {c, b.lo, b.hi}) {
             const double d = tri_grid.nearest(p);
             sum_b += d;
-            max_b = std::max(max_b, d);
+            if (d > max_b) { max_b = d; f.voxels_to_mesh_at = p; }
             ++n_b;
         }
     }

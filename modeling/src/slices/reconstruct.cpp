@@ -746,9 +746,16 @@ std::string tile_group(const SliceData& L, const Side& lower, const SliceData& U
                 const auto key = edge_key(gid[x], gid[y]);
                 if (contour_edges.count(key) || !seen.insert(key).second) continue;
                 const Vec2 a = xy(x), c = xy(y);
-                // An edge between the slices passes over the contours of other groups of either slice only when
-                // the tiling reaches across the slab to a far vertex (a Delaunay tetrahedron whose circumsphere
-                // spans a region of the other slice with no vertex of this group: a sheet through the region).
+                // An edge between the slices passes over the contours of other groups of either slice far from its
+                // own end there only when the tiling reaches across the slab to a far vertex (a Delaunay
+                // tetrahedron whose circumsphere spans a region of the other slice with no vertex of this group: a
+                // sheet through the region). Near its end (within one slab spacing of it in plan) it is the
+                // staircase of a label outline, whose neighbouring contours come within 1/8 voxel of each other;
+                // there the walls are checked against each other for crossing (self-intersection) instead: counted
+                // as a problem, these edges capped 257 of label 6's 319 capped groups (brain MRI, every slice,
+                // voxel faces), and a capped group puts two lids across the slab where the region is solid on both
+                // sides.
+                const double slab = pts.back().z - pts.front().z;
                 for (int side = 0; side < 2 && chord.empty(); ++side) {
                     const bool low = side == 0;
                     if (is_low(x) == is_low(y) && is_low(x) != low) continue;
@@ -758,8 +765,20 @@ std::string tile_group(const SliceData& L, const Side& lower, const SliceData& U
                                    [&](EdgeRef e) {
                                        if (!chord.empty() || member[e.ring]) return;
                                        const auto& r = sd.pts[e.ring];
-                                       if (segments_meet(a, c, r[e.index], r[(e.index + 1) % r.size()]))
-                                           chord = std::string(is_low(x) == is_low(y) ? "a chord in" : "an edge over") +
+                                       const Vec2 &r0 = r[e.index], &r1 = r[(e.index + 1) % r.size()];
+                                       if (!segments_meet(a, c, r0, r1)) return;
+                                       if (is_low(x) != is_low(y)) {
+                                           // Where it crosses, in plan, from its end in this slice.
+                                           const Vec2 end = is_low(x) == low ? a : c, far = is_low(x) == low ? c : a;
+                                           const double o0 = orient(r0, r1, end), o1 = orient(r0, r1, far);
+                                           double from_end = point_segment_distance(end, r0, r1);
+                                           if (o0 != o1) {
+                                               const double t = o0 / (o0 - o1);
+                                               from_end = std::hypot(t * (far.x - end.x), t * (far.y - end.y));
+                                           }
+                                           if (from_end <= slab) return;
+                                       }
+                                       chord = std::string(is_low(x) == is_low(y) ? "a chord in" : "an edge over") +
                                                    " slice z = " + number_text(sd.z) +
                                                    " that meets a contour of another group";
                                    });

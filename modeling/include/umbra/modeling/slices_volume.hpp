@@ -80,6 +80,9 @@ struct StackFidelity {
     double hausdorff = 0;          ///< symmetric Hausdorff distance mesh ↔ voxel boundary, in voxel diagonals
     double mean_distance = 0;      ///< mean of both one-sided mean distances, in voxel diagonals
     double mesh_to_voxels = 0, voxels_to_mesh = 0;  ///< the one-sided maxima, in voxel diagonals
+    /// where the one-sided maxima are attained: the mesh sample farthest from the voxel boundary, the voxel-boundary
+    /// sample farthest from the mesh (input coordinates)
+    Vec3 mesh_to_voxels_at{0, 0, 0}, voxels_to_mesh_at{0, 0, 0};
 };
 
 /// Measures `mesh` (as reconstruct_surface returns it: input coordinates, origin added) against the region of
