@@ -3,6 +3,9 @@
 // contours (with the score against the grid next to a CDT TIN, and their ratio on the common nodes). Each case runs
 // in a child process so that its peak resident memory is its own.
 //   build/bench/umbra_bench_slices [--quick]
+//   build/bench/umbra_bench_slices --label L STEP [faces]   one brain stack (L = 0: the mask) in this process;
+//                                               UMBRA_SLICES_WHERE=1 also prints where the fidelity's one-sided
+//                                               maxima are and every warning (which groups were capped, and why)
 //   build/bench/umbra_bench_slices --diagnose   where the volcano's error comes from (by triangle kind, error map);
 //                                               UMBRA_DIAG_DUMP=PREFIX also writes PREFIXs.txt / PREFIXC.txt, one
 //                                               line per node: col row grid top-most lowest kind
