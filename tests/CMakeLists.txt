@@ -44,6 +44,7 @@ umbra_test_binary(test_modeling SOURCES
   modeling/test_buildings.cpp
   modeling/test_mesh_checks.cpp
   modeling/test_decimate.cpp
+  modeling/test_decimate_osm.cpp
   modeling/test_certificate.cpp
   modeling/test_sionna_export.cpp
   modeling/test_broken.cpp

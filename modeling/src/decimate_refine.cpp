@@ -30,6 +30,7 @@
 #include <deque>
 #include <limits>
 #include <queue>
+#include <unordered_map>
 
 namespace umbra::modeling::internal {
 
@@ -128,6 +129,7 @@ private:
     Cdt cdt;
     std::priority_queue<Entry> heap;
     std::vector<VH> steiner;  // inserted vertices, in insertion order (null once removed)
+    mutable std::unordered_map<std::uint64_t, SegmentError> m_edges;  // edge_error's results
 
     K::Point_2 point_of(std::uint32_t v) const { return K::Point_2(V[v].x, V[v].y); }
 
@@ -217,7 +219,8 @@ private:
         // the difference is linear between the nodes and these crossings).
         if (N.raw && edges)
             for (int i = 0; i < 3; ++i) {
-                const SegmentError s = segment_vertical_error(*N.raw, *P[(i + 1) % 3], *P[(i + 2) % 3], stop_above);
+                const SegmentError s =
+                    edge_error(f->vertex((i + 1) % 3)->info().id, f->vertex((i + 2) % 3)->info().id, stop_above);
                 if (s.err > w.err) {
                     w.err = s.err, w.edge = i, w.ra = s.a, w.rb = s.b;
                     if (s.err > stop_above) return w;
@@ -226,8 +229,30 @@ private:
         return w;
     }
 
-    // Scans f and queues it when a node inside is out of bound; returns that node's error.
+    // A finite face of the polygon. The star of a ring vertex (an end of a source edge made a constraint, below)
+    // reaches outside the polygon and, on the convex hull, into the infinite faces: those are never scanned, queued
+    // or split (an infinite face has no source vertex; a node inserted outside would grow the polygon over its
+    // neighbour).
+    bool inside(FH f) const { return !cdt.is_infinite(f) && f->info().in == 1; }
+
+    // segment_vertical_error along the directed edge u → v (source vertex ids), remembered: a face's edge keeps its
+    // direction (counter-clockwise around the face on its left) as long as it exists, so the edges opposite a new
+    // vertex, and every edge again in the last sweep, are found here instead of walked over the source terrain
+    // again. The same call gives the same result, so the refinement is unchanged. A walk stopped early (an error
+    // beyond `stop_above`) is not kept; a complete one is (it is the result without a stop, and a caller with a stop
+    // only asks whether the error exceeds it).
+    SegmentError edge_error(std::uint32_t u, std::uint32_t v, double stop_above) const {
+        const std::uint64_t key = (std::uint64_t(u) << 32) | v;
+        if (auto it = m_edges.find(key); it != m_edges.end()) return it->second;
+        const SegmentError s = segment_vertical_error(*N.raw, V[u], V[v], stop_above);
+        if (!(s.err > stop_above)) m_edges.emplace(key, s);
+        return s;
+    }
+
+    // Scans f and queues it when a node inside is out of bound; returns that node's error (−1 for a face outside the
+    // polygon, which is left alone).
     double push(FH f) {
+        if (!inside(f)) return -1;
         const Worst w = scan(f);
         f->info().ok = !(w.err > bound);
         if (w.err > bound)
@@ -235,6 +260,17 @@ private:
         return w.err;
     }
 
+    // Where point v would go: true when it is strictly inside the polygon, in a face or on an unconstrained edge
+    // (whose other side is then inside too); `at` is the face that holds it.
+    bool insertable(std::uint32_t v, FH hint, FH& at) const {
+        Cdt::Locate_type lt;
+        int li;
+        at = cdt.locate(point_of(v), lt, li, hint);
+        if (lt == Cdt::EDGE && cdt.is_constrained(Cdt::Edge(at, li))) return false;
+        return (lt == Cdt::FACE || lt == Cdt::EDGE) && inside(at);
+    }
+
+    // Inserts a grid node found insertable at `at` (the star it makes is all inside the polygon).
     VH insert_node(std::uint32_t v, FH hint) {
         VH vh = cdt.insert(point_of(v), hint);
         vh->info().id = v;
@@ -265,11 +301,11 @@ private:
                 if (!fix_crossing(f, e, stats)) return false;
                 continue;
             }
+            // The node lies in f or on its boundary (to the scan's tolerance): on a ring edge or vertex, or just
+            // outside a ring edge, it cannot be inserted.
             const std::uint32_t v = N.vertex[e.node];
-            Cdt::Locate_type lt;
-            int li;
-            FH at = cdt.locate(point_of(v), lt, li, f);
-            if (lt == Cdt::VERTEX || (lt == Cdt::EDGE && cdt.is_constrained(Cdt::Edge(at, li)))) return false;
+            FH at;
+            if (!insertable(v, f, at)) return false;
             VH vh = insert_node(v, at);
             steiner.push_back(vh);
             ++stats.inserted;
@@ -299,7 +335,7 @@ private:
                 continue;
             }
             if (lt != Cdt::FACE && lt != Cdt::EDGE) continue;
-            if (cdt.is_infinite(at) || at->info().in != 1) continue;
+            if (!inside(at)) continue;
             if (lt == Cdt::EDGE && cdt.is_constrained(Cdt::Edge(at, li))) continue;
             const Vec3 &a = V[at->vertex(0)->info().id], &b = V[at->vertex(1)->info().id],
                        &c = V[at->vertex(2)->info().id], &p = V[cand[k]];
@@ -328,12 +364,8 @@ private:
             }
             if (!(w.err > 0)) return false;
             const std::uint32_t v = N.vertex[w.node];
-            Cdt::Locate_type lt;
-            int li;
-            FH at = cdt.locate(point_of(v), lt, li, f);
-            if (!(lt == Cdt::FACE || (lt == Cdt::EDGE && !cdt.is_constrained(Cdt::Edge(at, li)))) ||
-                cdt.is_infinite(at) || at->info().in != 1)
-                return false;
+            FH at;
+            if (!insertable(v, f, at)) return false;
             VH vh = insert_node(v, at);
             steiner.push_back(vh);
             ++stats.inserted;
@@ -360,6 +392,7 @@ private:
                 if (!cdt.is_infinite(n) && n->info().in == -1) n->info().in = 1, stack.push_back(n);
             }
         }
+        // The ends' stars: only their faces inside the polygon are scanned (an end may be a ring vertex).
         for (VH vh : present) push_star(vh);
         return true;
     }
