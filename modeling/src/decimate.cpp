@@ -173,6 +173,19 @@ std::size_t farthest_beyond(const std::vector<Vec3>& V, const std::vector<std::u
     return worst > tol ? at : 0;
 }
 
+// The same rule in plan (xy distance to the segment), for chains whose plan shape is kept.
+std::size_t farthest_in_plan_beyond(const std::vector<Vec3>& V, const std::vector<std::uint32_t>& verts, std::size_t a,
+                                    std::size_t b, double tol) {
+    const Vec3 A{V[verts[a]].x, V[verts[a]].y, 0}, B{V[verts[b]].x, V[verts[b]].y, 0};
+    double worst = -1;
+    std::size_t at = a;
+    for (std::size_t k = a + 1; k < b; ++k) {
+        const double dist = point_segment_distance(Vec3{V[verts[k]].x, V[verts[k]].y, 0}, A, B);
+        if (dist > worst) worst = dist, at = k;
+    }
+    return worst > tol ? at : 0;
+}
+
 // A polygon may touch itself at a pinch vertex of the source: two copies of one vertex at one position (facet_grid
 // splits such a vertex per fan, so the source is a 2-manifold there). A CDT merges coincident points, so every corner
 // there comes back with one copy's id, which would weld the fans again (a non-manifold vertex). Each corner is given
@@ -611,11 +624,18 @@ private:
             // A chain between refined terrain and a wall (a footprint's base): the 3-D rule, and the surface bound
             // along the segment, which the terrain polygon keeps as a ring edge (else the whole polygon would have to
             // take its rings unsimplified).
-            const bool beside_terrain =
-                opt.surface_bound && (refined(clusters[ch.c1].kind) || (ch.c2 != none && refined(clusters[ch.c2].kind)));
+            const bool footprint_base =
+                refined(clusters[ch.c1].kind) || (ch.c2 != none && refined(clusters[ch.c2].kind));
+            const bool beside_terrain = opt.surface_bound && footprint_base;
             auto split = [&](std::size_t a, std::size_t b) {
                 if (terrain) return terrain_split(*vs, a, b, plan_tol);
                 std::size_t at = farthest_beyond(M.vertices, *vs, a, b, tol);
+                // A footprint's base keeps its plan shape, as the border does: a wall is planar to 1 mm only, so a
+                // base vertex within the 3-D tolerance can still be off the segment in plan, and dropping it left a
+                // sliver of source terrain uncovered (or laid terrain under the wall). Only collinear vertices go.
+                // (Each such vertex made its whole terrain tile escalate: raw rings, the neighbouring tiles refined
+                // again, and on the benchmark town tiles of 130k faces kept as their source triangles.)
+                if (at == 0 && footprint_base) at = farthest_in_plan_beyond(M.vertices, *vs, a, b, 1e-9);
                 if (at == 0 && beside_terrain && b > a + 1 &&
                     !(internal::segment_vertical_error(*m_raw, M.vertices[(*vs)[a]], M.vertices[(*vs)[b]],
                                                        opt.max_vertical_error_m)

@@ -447,3 +447,28 @@ TEST_CASE("real DEMs decimated at 0.5 m: the surface bound holds and the certifi
         if (k.brute) CHECK(brute_surface_error(d.mesh, t.mesh) <= 0.5 * (1 + 1e-9) + 1e-9);
     }
 }
+
+TEST_CASE("a footprint's base keeps its plan shape: a vertex 0.5 mm off a wall's line is kept, no terrain escalated",
+          "[modeling][decimate]") {
+    // A wall is one cluster while its faces are within 1 mm and 0.01° of one plane, so its base chain may hold a
+    // vertex that is off the corner-to-corner segment in plan. Dropping it (the 3-D rule alone) left the source
+    // terrain between the segment and that vertex uncovered, and the whole terrain polygon was escalated.
+    const umbra::test::GridScene s = umbra::test::grid_scene(40, 30, 1.0, 1.0, rolling);
+    for (double kink : {0.5e-3, -0.5e-3}) {
+        std::vector<Vec2> ring = rect(12.3, -22.2, 27.6, -9.4);
+        ring.insert(ring.begin() + 1, Vec2{19.95, -22.2 + kink});  // the south wall, bent inwards (+) or outwards (−)
+        const JoinResult j = umbra::test::join(s, {footprint("a", {ring}, 8, s.origin)});
+        REQUIRE(j.buildings.size() == 1);
+        for (double bound : {0.1, 0.5}) {
+            DecimateOptions opt;
+            opt.max_vertical_error_m = bound;
+            const DecimateResult d = decimate(j.mesh, opt, &s.grid);
+            INFO("kink " << kink << " bound " << bound << ": kept " << d.kept_polygons << ", raw "
+                         << d.raw_boundary_polygons << ", passes " << d.passes);
+            CHECK(d.kept_polygons == 0);
+            CHECK(d.passes == 1);  // no check after the first pass found anything to escalate
+            CHECK(d.surface_uncovered == 0);
+            require_certified(d.mesh, j.mesh, j.buildings, s.grid, bound);
+        }
+    }
+}
