@@ -64,8 +64,8 @@ struct DecimateResult {
 /// vertices are a subset of the input's. Clusters never mix surface kinds or buildings. The boundary between two
 /// clusters is one chain of vertices simplified once (Douglas–Peucker: 3/4 of the bound in 3-D next to walls and
 /// roofs; between terrain polygons one cell in plan and the bound in height, every node on a simplified edge within
-/// the bound; along the mesh border and a footprint's base the plan is kept) and used by both, so the result stays watertight without
-/// T-junctions. Deterministic: terrain polygons are refined in parallel, each on its own.
+/// the bound; along the mesh border and a footprint's base the plan is kept) and used by both, so the result stays
+/// watertight without T-junctions. Deterministic: terrain polygons are refined in parallel, each on its own.
 /// `dem`: the grid the terrain was faceted from (nullptr: the bound is not measured, only built in); nodes are
 /// checked where the input mesh has terrain over them (not under buildings).
 /// Throws InputError for merge_grade outside [0, 1] or max_vertical_error_m ≤ 0.
