@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <utility>
 
@@ -108,7 +109,16 @@ FieldStage::FieldStage(const Source& source, const std::vector<Material>& materi
     : m_source(source), m_materials(materials), m_plane(source.kind == Source::Kind::plane_wave) {
     m_lambda = speed_of_light_m_s / source.frequency_hz;
     m_k = 2 * pi / m_lambda;
+    if (m_plane) {
+        m_k_i = -normalized(source.direction_to_source);   // as the tracer's Context::k_i
+        m_transmit_k_i = transmit_polarization(m_source, m_k_i);
+        m_receive_k_i = receive_polarization(m_source, m_k_i);
+    }
 }
+
+namespace {
+bool same_bits(const Vec3& a, const Vec3& b) { return std::memcmp(&a, &b, sizeof(Vec3)) == 0; }
+}  // namespace
 
 Complex FieldStage::spreading_phase(double length_m) const {
     const double spread = m_plane ? m_source.range_m : length_m;
@@ -194,7 +204,8 @@ void FieldStage::evaluate(const PathGeometry& g, Path& p) const {
     p.departure = g.departure;
     // Launch, then each interaction in order. The spreading and phase of the legs before the first edge are
     // applied at that edge (its diffracted leg carries its own); without an edge, to the whole path at the end.
-    Field e = field_of(transmit_polarization(m_source, g.departure));
+    Field e = field_of(m_plane && same_bits(g.departure, m_k_i) ? m_transmit_k_i
+                                                                  : transmit_polarization(m_source, g.departure));
     bool spread = false;
     const GeometryInteraction* previous = nullptr;   // the interaction before gi
     Field e_previous_edge;                            // the field incident on `previous` when it is an edge
@@ -241,7 +252,8 @@ void FieldStage::evaluate(const PathGeometry& g, Path& p) const {
     }
     p.arrival = g.arrival;
     p.field = {e.x, e.y, e.z};
-    const ReceivePolarization rx = receive_polarization(m_source, g.arrival);
+    const ReceivePolarization rx =
+        m_plane && same_bits(g.arrival, m_k_i) ? m_receive_k_i : receive_polarization(m_source, g.arrival);
     p.amplitude = internal::received(rx.co, e);
     p.amplitude_cross = internal::received(rx.cross, e);
 }

@@ -16,6 +16,7 @@
 #include "internal/context.hpp"
 #include "internal/scattering_patches.hpp"
 #include "internal/diffraction_series.hpp"
+#include "internal/horizontal.hpp"
 #include "internal/terrain_profile.hpp"
 #include "internal/steep_index.hpp"
 #include "internal/transmission.hpp"
@@ -48,8 +49,6 @@ Triangle triangle_of(const RayScene& scene, std::uint32_t t) {
 }
 
 using internal::inside_triangle;
-
-double horizontal_distance(const Vec3& a, const Vec3& b) { return std::hypot(a.x - b.x, a.y - b.y); }
 
 /// Is the leg from a reflection point (offset off the surface along n) to the source free?
 bool source_leg_free(const Setup& s, const Vec3& spec, const Vec3& n) {
@@ -119,7 +118,7 @@ void gentle_reflection(const Setup& s, const Vec3& rx, const Hit& first, const V
         if (std::abs(T.n.z) < kSteepNormalZ) return;    // a wall is in the way (handled by the steep search)
         Vec3 spec, dir;
         if (!specular_on_plane(s, T, rx, spec, dir)) return;
-        if (horizontal_distance(spec, rx) > s.options.max_reflection_distance_m) return;
+        if (internal::horizontally_beyond(spec, rx, s.options.max_reflection_distance_m)) return;
         const double leg = norm(spec - rx);
         // Converged: the ray just cast along `cast_dir` hit T first, and T's plane puts the specular point on
         // that same ray (within 1e-7 rad).
@@ -162,7 +161,7 @@ void wall_reflections(const Setup& s, const Vec3& rx, std::vector<WallCandidate>
             const double h_src = dot(w.n, s.source.position - w.a);
             spec = w.k_r + (h_src / (h_src + h_rx)) * (rx - w.k_r);
         }
-        if (horizontal_distance(spec, rx) > s.options.max_reflection_distance_m) continue;
+        if (internal::horizontally_beyond(spec, rx, s.options.max_reflection_distance_m)) continue;
         if (!inside_triangle(w.a, w.b, w.c, spec, 1e-9)) continue;
         scratch.push_back({*it, spec});
     }

@@ -57,6 +57,11 @@ private:
     const std::vector<Material>& m_materials;
     bool m_plane = true;
     double m_lambda = 0, m_k = 0;
+    /// Plane wave: every LOS and first-order path departs along k_i = −normalized(direction_to_source), and every
+    /// LOS path arrives along it; their polarization vectors are computed once (the same functions, the same bits).
+    Vec3 m_k_i{};
+    ComplexVec3 m_transmit_k_i{};
+    ReceivePolarization m_receive_k_i{};
 };
 
 /// Accumulation stage: coherent co/cross sums, path gain, power (EIRP + gain), RMS delay spread (power-weighted,
