@@ -153,17 +153,15 @@ double pseudorange_sigma_m(double el_deg, double cn0_dbhz, double sigma_zenith_m
 }
 
 double seeded_normal(std::uint64_t seed, std::uint64_t a, std::uint64_t b, std::uint64_t c) {
-    auto mix = [](std::uint64_t z) {  // splitmix64 finaliser
-        z += 0x9E3779B97F4A7C15ull;
-        z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-        z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-        return z ^ (z >> 31);
-    };
-    const std::uint64_t h = mix(mix(mix(mix(seed) ^ a) ^ b) ^ c);
-    const std::uint64_t h2 = mix(h);
+    return seeded_normal_of(seeded_key(seed, a, b), c);
+}
+
+double seeded_normal_of(std::uint64_t key, std::uint64_t c) {
+    const std::uint64_t h = seeded_mix(key ^ c);   // splitmix64 of the key (seed, a, b, c), as one chain
+    const std::uint64_t h2 = seeded_mix(h);
     const double u1 = (double(h >> 11) + 0.5) * 0x1.0p-53;  // (0, 1)
     const double u2 = double(h2 >> 11) * 0x1.0p-53;
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * pi * u2);
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * pi * u2);  // Box–Muller
 }
 
 Dop dop_from_directions(const std::vector<Vec3>& directions) {

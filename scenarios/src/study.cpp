@@ -179,6 +179,7 @@ public:
         // Distinct directions only: two entries with the same direction (a satellite listed twice) share a trace.
         m_traced.clear();
         m_swept.clear();
+        m_pool_used = 0;
         for (std::size_t k = 0; k < vis.size(); ++k) satellite(e, k, vis[k]);
         sum_epoch(e, vis);
     }
@@ -216,8 +217,12 @@ private:
     const Results& traced(const Visible& v) {
         auto& slot = m_traced[{v.az_deg, v.el_deg, v.frequency_hz}];
         if (!slot) {
-            slot = std::make_shared<const Results>(
-                raytrace::trace(*m_scene.ray_scene, m_source, m_rx.set.positions, m_options));
+            // The result buffers of earlier epochs are reused (trace's overload that keeps each receiver's path
+            // list storage): the same results without reallocating them every epoch.
+            if (m_pool_used == m_pool.size()) m_pool.push_back(std::make_shared<Results>());
+            const std::shared_ptr<Results>& buffer = m_pool[m_pool_used++];
+            raytrace::trace(*m_scene.ray_scene, m_source, m_rx.set.positions, m_options, *buffer);
+            slot = buffer;
             ++m_tally.traces;
         }
         return *slot;
@@ -428,10 +433,15 @@ private:
     }
     static double square(double x) { return x * x; }
 
-    /// The seeded noise of satellite k's pseudorange at receiver i, epoch e (0 without gnss.pseudorange_noise).
-    double noise_m(std::size_t e, std::size_t i, const Visible& v, double sigma_m) const {
+    /// The seeded noise of a satellite's pseudorange at receiver i, epoch e (0 without gnss.pseudorange_noise):
+    /// σ·seeded_normal(noise_seed, i, e, v.sat), with the key of (noise_seed, i, e) made once per receiver and epoch
+    /// (noise_key) and shared by its satellites — the same bits.
+    std::uint64_t noise_key(std::size_t e, std::size_t i) const {
+        return seeded_key(std::uint64_t(m_gc.noise_seed), i, e);
+    }
+    double noise_m(std::uint64_t key, const Visible& v, double sigma_m) const {
         if (!m_gc.pseudorange_noise) return 0.0;
-        return sigma_m * seeded_normal(std::uint64_t(m_gc.noise_seed), i, e, v.sat);
+        return sigma_m * seeded_normal_of(key, v.sat);
     }
 
     /// Adds one epoch's solution of receiver i to its histograms.
@@ -451,9 +461,10 @@ private:
         if (!f.solution) return add_solution(i, used, std::nullopt);
         const std::size_t n = f.sats.size();
         Vec3 err{0, 0, 0};
+        const std::uint64_t key = m_gc.pseudorange_noise ? noise_key(e, i) : 0;
         if (m_gc.pseudorange_noise)
             for (std::size_t j = 0; j < n; ++j) {
-                const double b = noise_m(e, i, vis[f.sats[j]], m_los_sigma[f.sats[j]]);
+                const double b = noise_m(key, vis[f.sats[j]], m_los_sigma[f.sats[j]]);
                 err.x += f.gain[j] * b, err.y += f.gain[n + j] * b, err.z += f.gain[2 * n + j] * b;
             }
         add_solution(i, used, err);
@@ -465,12 +476,13 @@ private:
                       std::vector<RangeMeasurement>& meas) {
         meas.clear();
         const std::size_t n_vis = m_counts.n_vis;
+        const std::uint64_t key = m_gc.pseudorange_noise ? noise_key(e, i) : 0;
         for (std::size_t k = 0; k < n_vis; ++k) {
             const float b = m_counts.bias_m[i * n_vis + k];
             if (!std::isfinite(b)) continue;
             const Visible& v = vis[k];
             const double sigma = sigma_of(v, m_counts.cn0_dbhz[i * n_vis + k]);
-            meas.push_back({v.direction, v.system, double(b) + noise_m(e, i, v, sigma), 1.0 / square(sigma)});
+            meas.push_back({v.direction, v.system, double(b) + noise_m(key, v, sigma), 1.0 / square(sigma)});
         }
         add_solution(i, int(meas.size()), position_error_m(meas, m_n_sys));
     }
@@ -492,6 +504,8 @@ private:
     std::vector<int> m_epoch_used;
     std::vector<double> m_los_sigma;    ///< line of sight only: σ of each visible satellite this epoch
     std::map<Direction, std::shared_ptr<const Results>> m_traced;
+    std::vector<std::shared_ptr<Results>> m_pool;  ///< result buffers, the first m_pool_used taken this epoch
+    std::size_t m_pool_used = 0;
     std::map<Direction, std::shared_ptr<const std::vector<std::uint8_t>>> m_swept;
 };
 

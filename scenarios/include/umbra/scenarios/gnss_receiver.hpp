@@ -58,6 +58,19 @@ double pseudorange_sigma_m(double el_deg, double cn0_dbhz, double sigma_zenith_m
 /// does not depend on the order or thread in which it is drawn.
 double seeded_normal(std::uint64_t seed, std::uint64_t a, std::uint64_t b, std::uint64_t c);
 
+/// The same deviate in two steps, for loops over c with (seed, a, b) fixed (a receiver's satellites in one epoch):
+/// seeded_normal(seed, a, b, c) == seeded_normal_of(seeded_key(seed, a, b), c), bit for bit.
+inline std::uint64_t seeded_mix(std::uint64_t z) {  // splitmix64 finaliser
+    z += 0x9E3779B97F4A7C15ull;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+}
+inline std::uint64_t seeded_key(std::uint64_t seed, std::uint64_t a, std::uint64_t b) {
+    return seeded_mix(seeded_mix(seeded_mix(seed) ^ a) ^ b);
+}
+double seeded_normal_of(std::uint64_t key, std::uint64_t c);
+
 /// One arriving path for the code tracking model: delay relative to the direct (LOS geometry) path [s] and
 /// complex amplitude (any common scale).
 struct CodePath {
