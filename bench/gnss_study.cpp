@@ -12,7 +12,9 @@
 // threads: the figure this shared machine would give alone, when the run is CPU-bound).
 //
 //   umbra_bench_gnss [--smoke | --full] [--hours H] [--spacing M] [--repeats N] [--refl-repeats N] [--refl-hours H]
-//                    [--no-reflections] [--no-multi] [--baseline-only] [--out DIR]
+//                    [--no-reflections] [--no-multi] [--baseline-only] [--profile-rounds N] [--out DIR]
+//     --profile-rounds N: the 18-direction reflection baseline N times over (a steady loop for a profiler: perf
+//                     record -D <ms past the scene build> ... --baseline-only --profile-rounds 4)
 //     --refl-hours H: the runs with reflections cover only the first H hours (their figures are then also
 //                     extrapolated to the whole window, from their time per evaluation: the sweep is linear)
 //     --hours H, --spacing M: the window and receiver spacing of the chosen size replaced (a reduced case that
@@ -177,6 +179,7 @@ int main(int argc, char** argv) {
     int repeats = 3, refl_repeats = -1;
     double refl_hours = -1;
     bool reflections = true, multi = true, baseline_only = false;
+    int profile_rounds = 1;  // --profile-rounds N: the 18-direction reflection baseline N times (for a profiler)
     fs::path out = fs::temp_directory_path() / "umbra_bench_gnss";
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
@@ -194,6 +197,7 @@ int main(int argc, char** argv) {
         else if (a == "--no-reflections") reflections = false;
         else if (a == "--no-multi") multi = false;
         else if (a == "--baseline-only") baseline_only = true;
+        else if (a == "--profile-rounds") profile_rounds = std::max(1, std::atoi(next().c_str()));
         else if (a == "--hours") size.hours = std::atof(next().c_str());
         else if (a == "--spacing") size.spacing_m = std::atof(next().c_str());
         else if (a == "--refl-hours") refl_hours = std::atof(next().c_str());
@@ -269,6 +273,7 @@ int main(int argc, char** argv) {
             const double c0 = cpu_seconds();
             const auto t0 = Clock::now();
             int n = 0;
+            for (int round = 0; round < profile_rounds; ++round)
             for (double el : {5.0, 10.0, 20.0, 35.0, 50.0, 70.0})
                 for (double az : {30.0, 150.0, 270.0}) {
                     raytrace::Source sr = src;

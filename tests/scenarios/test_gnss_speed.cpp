@@ -2,20 +2,30 @@
 // (raytrace/src/internal/steep_index.hpp, built once per satellite direction) against a direct implementation of its
 // documented rule, bit for bit, on the small Taunton scene; the same index on 1 and 2 threads; and complete: every
 // wall whose plane-wave specular point for a receiver lies on the wall (within the reflection distance) is listed
-// for that receiver.
+// for that receiver. The exact fast paths of the tracer and the study against the reference computations they
+// replace, bit for bit: the horizontal-distance test against std::hypot (boundary cases included), the field stage's
+// hoisted plane-wave polarizations against the per-path functions, and the seeded noise keyed once per receiver and
+// epoch against the per-sample deviate.
 #include <catch2/catch.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <limits>
+#include <random>
 #include <set>
 #include <string>
 #include <vector>
 
+#include "../../raytrace/src/internal/field_vector.hpp"
+#include "../../raytrace/src/internal/horizontal.hpp"
 #include "../../raytrace/src/internal/steep_index.hpp"
+#include "umbra/raytrace/field.hpp"
+#include "umbra/raytrace/materials.hpp"
 #include "umbra/raytrace/scene.hpp"
+#include "umbra/scenarios/gnss_receiver.hpp"
 #include "umbra/scenarios/scenario.hpp"
 #include "umbra/scenarios/study.hpp"
 
@@ -187,4 +197,80 @@ TEST_CASE("The wall index of a point source is the same on 1 and 2 threads", "[s
         REQUIRE(std::is_sorted(a.begin(), a.end()));
         REQUIRE(std::adjacent_find(a.begin(), a.end()) == a.end());
     }
+}
+
+TEST_CASE("The fast horizontal-distance test decides exactly as std::hypot does", "[scenarios][gnss][speed]") {
+    using raytrace::internal::horizontally_beyond;
+    std::mt19937_64 rng(20261225);
+    std::uniform_real_distribution<double> unit(-1.0, 1.0);
+    std::size_t n = 0, boundary = 0;
+    for (double d : {0.0, 1e-300, 1e-3, 1.0, 37.5, 500.0, 1e6, 1e200})
+        for (int k = 0; k < 20000; ++k) {
+            // Points around the circle of radius d, many within a few ulp of it (where the squared test cannot
+            // decide), and far inside and outside.
+            const double phi = 3.14159265358979 * unit(rng);
+            double r = d * (1 + unit(rng) * (k % 3 == 0 ? 1e-15 : k % 3 == 1 ? 1e-9 : 0.5));
+            if (k % 7 == 0) r = std::nextafter(d, k % 2 ? 1e308 : 0.0);
+            const Vec3 a{1000.0 + r * std::cos(phi), -250.0 + r * std::sin(phi), 3.0}, b{1000.0, -250.0, -7.0};
+            const bool ref = std::hypot(a.x - b.x, a.y - b.y) > d;
+            REQUIRE(horizontally_beyond(a, b, d) == ref);
+            const Vec3 c{r * std::cos(phi), r * std::sin(phi), 0}, o{0, 0, 0};
+            REQUIRE(horizontally_beyond(c, o, d) == (std::hypot(c.x, c.y) > d));
+            boundary += std::abs(std::hypot(c.x, c.y) / d - 1) < 1e-12;
+            n += 2;
+        }
+    const double inf = std::numeric_limits<double>::infinity(), nan = std::numeric_limits<double>::quiet_NaN();
+    const Vec3 o{0, 0, 0};
+    for (const Vec3& p : {Vec3{3, 4, 0}, Vec3{inf, 0, 0}, Vec3{nan, 1, 0}, Vec3{1e-200, 0, 0}, Vec3{1e300, 1e300, 0},
+                          Vec3{0, 0, 5}})
+        for (double d : {5.0, 0.0, -1.0, inf, nan, 1e-160, 1e160})
+            CHECK(horizontally_beyond(p, o, d) == (std::hypot(p.x, p.y) > d));
+    CHECK(n == 320000);
+    CHECK(boundary > 10000);  // the hard cases were exercised
+}
+
+TEST_CASE("A plane wave's LOS path: the field stage's hoisted polarizations give the per-path bits",
+          "[scenarios][gnss][speed]") {
+    // Reference: the field launched along k_i by transmit_polarization, spread, and received by receive_polarization
+    // (the definitions the field stage applies to every path), computed here per path.
+    const std::vector<raytrace::Material> materials = {raytrace::material_by_name("medium_dry_ground")};
+    for (auto pol : {raytrace::Source::Polarization::rhcp, raytrace::Source::Polarization::vertical,
+                     raytrace::Source::Polarization::slant})
+        for (const Vec3& dir : {Vec3{0.3, -0.2, 0.9}, Vec3{-0.7, 0.1, 0.08}, Vec3{0, 0, 1}}) {
+            raytrace::Source src;
+            src.direction_to_source = dir;
+            src.range_m = 2.1e7;
+            src.frequency_hz = 1575.42e6;
+            src.polarization = pol;
+            const raytrace::FieldStage stage(src, materials);
+            raytrace::PathGeometry g;
+            g.type = raytrace::PathType::los;
+            g.length_m = g.direct_length_m = 2.1e7 - 12.5;
+            g.departure = g.arrival = -normalized(dir);
+            const raytrace::Path p = stage.evaluate(g);
+            const auto e = raytrace::internal::field_of(raytrace::transmit_polarization(src, g.departure));
+            const auto spread = stage.spreading_phase(g.length_m);
+            const raytrace::internal::Field e_rx = e * spread;
+            const raytrace::ReceivePolarization rp = raytrace::receive_polarization(src, g.arrival);
+            const std::complex<double> co = raytrace::internal::received(rp.co, e_rx),
+                                       cross = raytrace::internal::received(rp.cross, e_rx);
+            CHECK(std::memcmp(&p.amplitude, &co, sizeof co) == 0);
+            CHECK(std::memcmp(&p.amplitude_cross, &cross, sizeof cross) == 0);
+            CHECK(std::abs(p.amplitude) > 0);
+        }
+}
+
+TEST_CASE("The seeded noise keyed once per receiver and epoch is the per-sample deviate, bit for bit",
+          "[scenarios][gnss][speed]") {
+    std::mt19937_64 rng(7);
+    std::size_t n = 0;
+    for (int k = 0; k < 100000; ++k) {
+        const std::uint64_t seed = k % 5 == 0 ? 0 : rng(), a = rng() % 200000, b = rng() % 288, c = rng() % 200;
+        const double ref = seeded_normal(seed, a, b, c), fast = seeded_normal_of(seeded_key(seed, a, b), c);
+        REQUIRE(std::memcmp(&ref, &fast, sizeof ref) == 0);
+        REQUIRE(std::isfinite(ref));
+        ++n;
+    }
+    CHECK(n == 100000);
+    CHECK(seeded_normal(1, 2, 3, 4) != seeded_normal(1, 2, 3, 5));
 }
