@@ -157,11 +157,18 @@ double seeded_normal(std::uint64_t seed, std::uint64_t a, std::uint64_t b, std::
 }
 
 double seeded_normal_of(std::uint64_t key, std::uint64_t c) {
-    const std::uint64_t h = seeded_mix(key ^ c);   // splitmix64 of the key (seed, a, b, c), as one chain
-    const std::uint64_t h2 = seeded_mix(h);
-    const double u1 = (double(h >> 11) + 0.5) * 0x1.0p-53;  // (0, 1)
-    const double u2 = double(h2 >> 11) * 0x1.0p-53;
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * pi * u2);  // Box–Muller
+    // Marsaglia's polar method (Marsaglia & Bray 1964): (u, v) uniform on the square (−1, 1)², kept inside the unit
+    // disc (π/4 of the draws), x = u·√(−2 ln s / s) with s = u² + v² is standard normal. No cosine (the costly part
+    // of Box–Muller); the draws are the splitmix64 chain of the key (seed, a, b, c), continued on a rejection.
+    std::uint64_t h = seeded_mix(key ^ c);
+    for (;;) {
+        const std::uint64_t h2 = seeded_mix(h);
+        const double u = (double(h >> 11) + 0.5) * 0x1.0p-52 - 1.0;  // (−1, 1), 2^53 steps
+        const double v = (double(h2 >> 11) + 0.5) * 0x1.0p-52 - 1.0;
+        const double s = u * u + v * v;
+        if (s < 1.0 && s > 0.0) return u * std::sqrt(-2.0 * std::log(s) / s);
+        h = seeded_mix(h2);
+    }
 }
 
 Dop dop_from_directions(const std::vector<Vec3>& directions) {

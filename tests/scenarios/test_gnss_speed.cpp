@@ -5,7 +5,7 @@
 // for that receiver. The exact fast paths of the tracer and the study against the reference computations they
 // replace, bit for bit: the horizontal-distance test against std::hypot (boundary cases included), the field stage's
 // hoisted plane-wave polarizations against the per-path functions, and the seeded noise keyed once per receiver and
-// epoch against the per-sample deviate.
+// epoch against the per-sample deviate (and that deviate, now drawn by the polar method, standard normal).
 #include <catch2/catch.hpp>
 
 #include <algorithm>
@@ -273,4 +273,21 @@ TEST_CASE("The seeded noise keyed once per receiver and epoch is the per-sample 
     }
     CHECK(n == 100000);
     CHECK(seeded_normal(1, 2, 3, 4) != seeded_normal(1, 2, 3, 5));
+    // Standard normal (the polar method): moments 0, 1, 0, 3 and the two-sided tails P(|x| > 1, 2, 3) =
+    // 31.73 %, 4.55 %, 0.27 %, each within 5 standard errors over 400 000 draws keyed as the study keys them.
+    const int m = 400000;
+    double s1 = 0, s2 = 0, s3 = 0, s4 = 0;
+    int t1 = 0, t2 = 0, t3 = 0;
+    for (int j = 0; j < m; ++j) {
+        const double x = seeded_normal_of(seeded_key(11, std::uint64_t(j / 40), 5), std::uint64_t(j % 40));
+        s1 += x, s2 += x * x, s3 += x * x * x, s4 += x * x * x * x;
+        t1 += std::fabs(x) > 1, t2 += std::fabs(x) > 2, t3 += std::fabs(x) > 3;
+    }
+    const double rm = std::sqrt(double(m));
+    CHECK(std::fabs(s1 / m) < 5 / rm);
+    CHECK(std::fabs(s2 / m - 1) < 5 * std::sqrt(2.0) / rm);
+    CHECK(std::fabs(s3 / m) < 5 * std::sqrt(15.0) / rm);
+    CHECK(std::fabs(s4 / m - 3) < 5 * std::sqrt(96.0) / rm);
+    for (const auto& [count, p] : {std::pair{t1, 0.3173105}, std::pair{t2, 0.0455003}, std::pair{t3, 0.0026998}})
+        CHECK(std::fabs(count / double(m) - p) < 5 * std::sqrt(p * (1 - p)) / rm);
 }

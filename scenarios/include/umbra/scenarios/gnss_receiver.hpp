@@ -54,8 +54,8 @@ bool position_error_gain(const std::vector<RangeMeasurement>& measurements, int 
 double pseudorange_sigma_m(double el_deg, double cn0_dbhz, double sigma_zenith_m, double dll_bandwidth_hz,
                            double chip_rate_hz, double spacing_chips);
 
-/// A standard normal deviate determined by (seed, a, b, c) alone (splitmix64 of the key, Box–Muller): noise that
-/// does not depend on the order or thread in which it is drawn.
+/// A standard normal deviate determined by (seed, a, b, c) alone (splitmix64 of the key, Marsaglia's polar method):
+/// noise that does not depend on the order or thread in which it is drawn.
 double seeded_normal(std::uint64_t seed, std::uint64_t a, std::uint64_t b, std::uint64_t c);
 
 /// The same deviate in two steps, for loops over c with (seed, a, b) fixed (a receiver's satellites in one epoch):
