@@ -326,7 +326,7 @@ std::uint32_t append_line(const IsoLine& l, std::vector<Vec2>& pts, std::vector<
 /// The border of the data when lines end inside the map rectangle: the chi-shape carving of the constrained
 /// Delaunay triangulation of the line vertices (see terrain_from_contours in slices_terrain.hpp). Returns the
 /// counter-clockwise boundary of the carved region; `on_border` says which line ends it passes through.
-std::vector<Vec2> data_border(const std::vector<IsoLine>& lines, std::vector<std::string>& notes, double& max_join) {
+std::vector<Vec2> data_border(const std::vector<IsoLine>& lines, std::vector<std::string>& notes) {
     // Unique points (lines of one level may share vertices), line edges as constraints.
     std::vector<Vec2> pts;
     std::vector<char> is_end, in_ring;
@@ -378,7 +378,6 @@ std::vector<Vec2> data_border(const std::vector<IsoLine>& lines, std::vector<std
             std::nth_element(len.begin(), len.begin() + static_cast<long>(len.size() / 2), len.end());
             max_long_edge = 4 * len[len.size() / 2];
         }
-        max_join = max_long_edge;
         std::vector<double> nearest(pts.size(), 1e300);
         for (const auto& t : T)
             for (int k = 0; k < 3; ++k) {
@@ -486,10 +485,11 @@ std::vector<Vec2> data_border(const std::vector<IsoLine>& lines, std::vector<std
 }
 
 /// The lines whose ends are not on the border (an inner NoData hole, or where the carving stopped short): each such
-/// end is joined by a straight segment to the nearest one of its level (the contour crossed the hole) when they are
-/// at most max_join apart and the segment crosses no line, greedily closest pair first; an end left over stays (the
-/// closing takes its nearest border point). Returns the number of dangling ends.
-std::size_t join_dangling(std::vector<IsoLine>& lines, const Border& border, double tol, double max_join,
+/// end is joined by a straight segment to one of the 8 nearest ends of its level (the contour crossed the hole),
+/// greedily shortest first over all levels, when the segment crosses no line, the border, or a join taken before;
+/// an end left over stays (the closing takes its nearest border point; the tiling's face there is bounded by more
+/// than two levels, see tile_bands). Returns the number of dangling ends.
+std::size_t join_dangling(std::vector<IsoLine>& lines, const Border& border, double tol,
                           std::vector<std::string>& notes) {
     struct End {
         std::size_t line;
@@ -507,55 +507,121 @@ std::size_t join_dangling(std::vector<IsoLine>& lines, const Border& border, dou
     std::size_t joined = 0;
     // Union of lines as they are chained: a chain is followed end to end when the pairs are applied.
     std::vector<std::int64_t> partner_of(2 * lines.size(), -1);
-    // Candidate joins: ends of one level at most max_join apart whose segment crosses no line.
     auto end_of = [&](const End& e) -> const Vec2& {
         return e.back ? lines[e.line].points.back() : lines[e.line].points.front();
     };
-    std::map<double, std::vector<std::tuple<double, std::size_t, std::size_t>>> candidates;
+    // Candidate joins: each end with the k nearest ends of its level (no distance limit: a hole of the data is as
+    // wide as it is, and a straight segment that crosses no line lies in one face of the map anyway).
+    struct Candidate {
+        double d;
+        double level;
+        std::size_t a, b;  // indices into by_level[level]
+    };
+    std::vector<Candidate> candidates;
+    constexpr std::size_t k_nearest = 8;
+    for (auto& [h, ends] : by_level) {
+        std::vector<std::pair<double, std::size_t>> near;
+        for (std::size_t a = 0; a < ends.size(); ++a) {
+            near.clear();
+            for (std::size_t b = 0; b < ends.size(); ++b)
+                if (b != a) near.push_back({norm(end_of(ends[a]) - end_of(ends[b])), b});
+            const std::size_t k = std::min(k_nearest, near.size());
+            std::partial_sort(near.begin(), near.begin() + static_cast<long>(k), near.end());
+            for (std::size_t q = 0; q < k; ++q)
+                candidates.push_back({near[q].first, h, std::min(a, near[q].second), std::max(a, near[q].second)});
+        }
+    }
+    std::sort(candidates.begin(), candidates.end(), [](const Candidate& x, const Candidate& y) {
+        return std::tie(x.d, x.level, x.a, x.b) < std::tie(y.d, y.level, y.a, y.b);
+    });
+    candidates.erase(std::unique(candidates.begin(), candidates.end(),
+                                 [](const Candidate& x, const Candidate& y) {
+                                     return x.level == y.level && x.a == y.a && x.b == y.b;
+                                 }),
+                     candidates.end());
+    // A candidate crossing a line or the border goes.
     std::vector<internal::IndexedSegment> segs;
     for (const auto& l : lines)
         for (std::size_t k = 0; k + 1 < l.points.size() + (l.closed ? 1 : 0); ++k)
             segs.push_back({l.points[k], l.points[(k + 1) % l.points.size()]});
+    for (std::size_t k = 0; k < border.ring.size(); ++k)
+        segs.push_back({border.ring[k], border.ring[(k + 1) % border.ring.size()]});
     const std::size_t first_candidate = segs.size();
-    std::vector<std::pair<double, std::size_t>> where;  // per candidate segment: its level and index
-    for (auto& [h, ends] : by_level)
-        for (std::size_t a = 0; a < ends.size(); ++a)
-            for (std::size_t b = a + 1; b < ends.size(); ++b) {
-                const double d = norm(end_of(ends[a]) - end_of(ends[b]));
-                if (d > max_join) continue;
-                where.push_back({h, candidates[h].size()});
-                candidates[h].push_back({d, a, b});
-                segs.push_back({end_of(ends[a]), end_of(ends[b])});
-            }
-    std::vector<char> crosses(segs.size() - first_candidate, 0);
+    auto proper_cross = [](const internal::IndexedSegment& p, const internal::IndexedSegment& q) {
+        const double d1 = orient(q.a, q.b, p.a), d2 = orient(q.a, q.b, p.b), d3 = orient(p.a, p.b, q.a),
+                     d4 = orient(p.a, p.b, q.b);
+        return ((d1 > 0 && d2 < 0) || (d1 < 0 && d2 > 0)) && ((d3 > 0 && d4 < 0) || (d3 < 0 && d4 > 0));
+    };
+    for (const auto& c : candidates) {
+        const auto& ends = by_level.at(c.level);
+        segs.push_back({end_of(ends[c.a]), end_of(ends[c.b])});
+    }
+    std::vector<char> crosses(candidates.size(), 0);
     internal::near_segment_pairs(segs, 0.0, [&](std::size_t i, std::size_t j) {
         if (i > j) std::swap(i, j);
         if (j < first_candidate || i >= first_candidate) return;  // a candidate against a line segment only
-        const auto &p = segs[j], &q = segs[i];
-        const double d1 = orient(q.a, q.b, p.a), d2 = orient(q.a, q.b, p.b), d3 = orient(p.a, p.b, q.a),
-                     d4 = orient(p.a, p.b, q.b);
-        if (((d1 > 0 && d2 < 0) || (d1 < 0 && d2 > 0)) && ((d3 > 0 && d4 < 0) || (d3 < 0 && d4 > 0)))
-            crosses[j - first_candidate] = 1;
+        if (proper_cross(segs[j], segs[i])) crosses[j - first_candidate] = 1;
     });
-    for (std::size_t k = 0; k < crosses.size(); ++k)
-        if (crosses[k]) std::get<0>(candidates[where[k].first][where[k].second]) = -1;
-    for (auto& [h, ends] : by_level) {
-        auto& pairs = candidates[h];
-        pairs.erase(std::remove_if(pairs.begin(), pairs.end(), [](const auto& c) { return std::get<0>(c) < 0; }),
-                    pairs.end());
-        std::sort(pairs.begin(), pairs.end());
-        std::vector<char> taken(ends.size(), 0);
-        for (const auto& [d, a, b] : pairs) {
-            if (taken[a] || taken[b]) continue;
-            taken[a] = taken[b] = 1;
-            const std::size_t ea = 2 * ends[a].line + ends[a].back, eb = 2 * ends[b].line + ends[b].back;
-            partner_of[ea] = static_cast<std::int64_t>(eb);
-            partner_of[eb] = static_cast<std::int64_t>(ea);
-            ++joined;
+    // Greedily, shortest first over all levels: a join is taken when both its ends are free and it crosses no
+    // join taken before (so that the joins, of any levels, never cross: lines of different levels stay apart).
+    // Taken joins are listed in a hash grid of cells of the median candidate length (by bounding box).
+    double cell = 1;
+    {
+        std::vector<double> d;
+        for (const auto& c : candidates) d.push_back(c.d);
+        if (!d.empty()) {
+            std::nth_element(d.begin(), d.begin() + static_cast<long>(d.size() / 2), d.end());
+            cell = std::max(d[d.size() / 2], 1e-6);
         }
-        // An end left over keeps its line as it is: the closing takes the end's nearest border point (dropping
-        // the line loses more: on the Luxembourg 5 m map 2.70 m RMS against 1.77 m).
     }
+    struct CellHash {
+        std::size_t operator()(const std::pair<std::int64_t, std::int64_t>& c) const {
+            return std::hash<std::int64_t>()(c.first * 1000003 + c.second);
+        }
+    };
+    std::unordered_map<std::pair<std::int64_t, std::int64_t>, std::vector<std::size_t>, CellHash> taken_grid;
+    std::vector<std::size_t> taken_segs;  // indices into segs
+    std::vector<std::size_t> stamp;       // per taken join: the last candidate that tested it
+    std::map<double, std::vector<char>> taken;
+    for (const auto& [h, ends] : by_level) taken[h].assign(ends.size(), 0);
+    for (std::size_t k = 0; k < candidates.size(); ++k) {
+        if (crosses[k]) continue;
+        const auto& c = candidates[k];
+        auto& tk = taken.at(c.level);
+        if (tk[c.a] || tk[c.b]) continue;
+        const auto& s = segs[first_candidate + k];
+        const std::int64_t cx0 = static_cast<std::int64_t>(std::floor(std::min(s.a.x, s.b.x) / cell)),
+                           cx1 = static_cast<std::int64_t>(std::floor(std::max(s.a.x, s.b.x) / cell)),
+                           cy0 = static_cast<std::int64_t>(std::floor(std::min(s.a.y, s.b.y) / cell)),
+                           cy1 = static_cast<std::int64_t>(std::floor(std::max(s.a.y, s.b.y) / cell));
+        bool blocked = false;
+        for (std::int64_t y = cy0; y <= cy1 && !blocked; ++y)
+            for (std::int64_t x = cx0; x <= cx1 && !blocked; ++x) {
+                const auto it = taken_grid.find({x, y});
+                if (it == taken_grid.end()) continue;
+                for (std::size_t t : it->second) {
+                    if (stamp[t] == k + 1) continue;
+                    stamp[t] = k + 1;
+                    if (proper_cross(s, segs[taken_segs[t]])) {
+                        blocked = true;
+                        break;
+                    }
+                }
+            }
+        if (blocked) continue;
+        tk[c.a] = tk[c.b] = 1;
+        const auto& ends = by_level.at(c.level);
+        const std::size_t ea = 2 * ends[c.a].line + ends[c.a].back, eb = 2 * ends[c.b].line + ends[c.b].back;
+        partner_of[ea] = static_cast<std::int64_t>(eb);
+        partner_of[eb] = static_cast<std::int64_t>(ea);
+        ++joined;
+        taken_segs.push_back(first_candidate + k);
+        stamp.push_back(0);
+        for (std::int64_t y = cy0; y <= cy1; ++y)
+            for (std::int64_t x = cx0; x <= cx1; ++x) taken_grid[{x, y}].push_back(taken_segs.size() - 1);
+    }
+    // An end left over keeps its line as it is: the closing takes the end's nearest border point (dropping the
+    // line loses more: on the Luxembourg 5 m map 2.70 m RMS against 1.77 m), the tiling leaves it free in its face.
     // Apply: follow chains of partnered ends (as join_lines does).
     std::vector<IsoLine> out;
     std::vector<char> used(lines.size(), 0);
@@ -740,6 +806,10 @@ BandTiling tile_bands(const std::vector<IsoLine>& lines, const Border& border, b
         bool has_lo = false, has_hi = false;
         std::vector<std::array<std::uint32_t, 2>> lo_edges, hi_edges;
         std::unique_ptr<NearestSegment> lo_index, hi_index;
+        /// Levels strictly between lo and hi on the face's boundary (a face that more than two levels bound: lines
+        /// that end inside the data, at a NoData hole no pairing closed), with their edges.
+        std::map<double, std::vector<std::array<std::uint32_t, 2>>> mid_edges;
+        std::map<double, std::unique_ptr<NearestSegment>> mid_index;
     };
     std::vector<Face> faces;
     std::vector<std::uint32_t> face_of_tri;
@@ -822,6 +892,7 @@ BandTiling tile_bands(const std::vector<IsoLine>& lines, const Border& border, b
             for (const auto& [h, e] : face_edges[f]) {
                 if (h == F.lo) F.lo_edges.push_back(e), F.has_lo = true;
                 else if (h == F.hi) F.hi_edges.push_back(e), F.has_hi = true;
+                else if (h > F.lo && h < F.hi) F.mid_edges[h].push_back(e);
             }
         }
     }
@@ -929,7 +1000,30 @@ BandTiling tile_bands(const std::vector<IsoLine>& lines, const Border& border, b
         const auto f = static_cast<std::size_t>(vertex_face[i]);
         Face& F = faces[f];
         const double dz = F.hi - F.lo;
-        if (F.has_lo && F.has_hi) {
+        if (F.has_lo && F.has_hi && !F.mid_edges.empty()) {
+            // More than two levels bound the face (it leaks across a line that ends inside it): the point lies
+            // between its nearest level a and the nearer of a's neighbouring levels in the face, b, and takes the
+            // height interpolated from its distances to both (with two levels: the band's rule below).
+            std::vector<std::pair<double, double>> d;  // (level, distance), by level
+            d.push_back({F.lo, edge_distance(F, true, pts[i])});
+            for (auto& [h, edges] : F.mid_edges) {
+                auto& index = F.mid_index[h];
+                if (!index) {
+                    std::vector<NearestSegment::Segment> segs;
+                    for (const auto& e : edges) segs.push_back({pts[e[0]], pts[e[1]]});
+                    index = std::make_unique<NearestSegment>(std::move(segs));
+                }
+                d.push_back({h, index->distance(pts[i])});
+            }
+            d.push_back({F.hi, edge_distance(F, false, pts[i])});
+            std::size_t a = 0;
+            for (std::size_t k = 1; k < d.size(); ++k)
+                if (d[k].second < d[a].second) a = k;
+            const std::size_t b = a == 0 ? 1 : a + 1 == d.size() ? a - 1
+                                  : d[a - 1].second <= d[a + 1].second ? a - 1 : a + 1;
+            const double da = d[a].second, db = d[b].second;
+            z[i] = d[a].first + (d[b].first - d[a].first) * (da + db > 0 ? da / (da + db) : 0.5);
+        } else if (F.has_lo && F.has_hi) {
             const double dl = edge_distance(F, true, pts[i]), dh = edge_distance(F, false, pts[i]);
             z[i] = F.lo + dz * (dl + dh > 0 ? dl / (dl + dh) : 0.5);
         } else if (F.has_lo || F.has_hi) {
@@ -1083,16 +1177,15 @@ ContourTerrain terrain_from_contours(const std::vector<IsoLine>& input, const Co
             for (const Vec2& e : {l.points.front(), l.points.back()})
                 inside_ends = inside_ends || rect_border.distance(e) > tol;
     std::vector<Vec2> border_ring = rect_ring(rect);
-    double max_join = 0;
     if (inside_ends) {
-        auto ring = data_border(lines, out.closing_notes, max_join);
+        auto ring = data_border(lines, out.closing_notes);
         if (ring.size() >= 3) {
             border_ring = std::move(ring);
             out.data_border = true;
         }
     }
     const Border border(border_ring);
-    out.dangling_ends = join_dangling(lines, border, tol, max_join, out.closing_notes);
+    out.dangling_ends = join_dangling(lines, border, tol, out.closing_notes);
     if (out.data_border) {
         rect = {1e300, 1e300, -1e300, -1e300};
         for (const auto& p : border_ring) {

@@ -13,6 +13,9 @@
 #include <map>
 #include <set>
 
+#include <gdal_alg.h>
+#include <gdal_priv.h>
+#include <ogrsf_frmts.h>
 #include <nlohmann/json.hpp>
 
 #include "umbra/base/constants.hpp"
@@ -90,6 +93,34 @@ double worst_cap(const ContourTerrain& t, const std::vector<IsoLine>& lines, dou
         }
     }
     return worst;
+}
+
+/// Contours of a raster at `interval_m`, as `gdal_contour -a elev -i interval_m` writes them (GDAL's own contour
+/// generator, so that no command-line tool is needed), into a GeoJSON file in the raster's CRS.
+void write_contours(const std::string& raster, double interval_m, const std::string& out) {
+    GDALAllRegister();
+    std::unique_ptr<GDALDataset> src(GDALDataset::Open(raster.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY));
+    REQUIRE(src);
+    GDALDriver* drv = GetGDALDriverManager()->GetDriverByName("GeoJSON");
+    REQUIRE(drv);
+    std::filesystem::remove(out);
+    std::unique_ptr<GDALDataset> dst(drv->Create(out.c_str(), 0, 0, 0, GDT_Unknown, nullptr));
+    REQUIRE(dst);
+    OGRSpatialReference srs(*src->GetSpatialRef());
+    OGRLayer* layer = dst->CreateLayer("contour", &srs, wkbLineString, nullptr);
+    REQUIRE(layer);
+    OGRFieldDefn id("ID", OFTInteger), elev("elev", OFTReal);
+    REQUIRE(layer->CreateField(&id) == OGRERR_NONE);
+    REQUIRE(layer->CreateField(&elev) == OGRERR_NONE);
+    const std::string interval = "LEVEL_INTERVAL=" + std::to_string(interval_m);
+    // gdal_contour passes the band's NoData value on (else the lines would climb out of -32768 m).
+    int has_nodata = 0;
+    const double nodata = src->GetRasterBand(1)->GetNoDataValue(&has_nodata);
+    REQUIRE(has_nodata);
+    const std::string nodata_option = "NODATA=" + std::to_string(nodata);
+    const char* options[] = {interval.c_str(), "ID_FIELD=0", "ELEV_FIELD=1", nodata_option.c_str(), nullptr};
+    REQUIRE(GDALContourGenerateEx(src->GetRasterBand(1), layer, const_cast<char**>(options), nullptr, nullptr) ==
+            CE_None);
 }
 
 std::vector<IsoLine> translated(std::vector<IsoLine> lines, double d) {
@@ -348,4 +379,40 @@ TEST_CASE("contour terrain: lines made non-simple by coordinate rounding are rep
     } catch (const InputError& e) {
         CHECK_THAT(e.what(), Catch::Contains("crossing(s) of lines of different levels"));
     }
+}
+
+TEST_CASE("Luxembourg 5 m contours: lines ending inside the map do not merge the bands (the terrain beats the TIN)",
+          "[modeling][contour-terrain][accuracy]") {
+    // At 5 m the NoData border is a staircase the border carving does not reach everywhere: 112 line ends lie off
+    // it. Their lines end inside a face of the band tiling, which is then bounded by up to 29 levels; its skeleton
+    // points were lifted between the lowest and the highest of them (43.7 m off the DEM where the TIN is 1.8 m off).
+    const auto dir = std::filesystem::temp_directory_path() / "umbra_test_contour_lux5";
+    std::filesystem::create_directories(dir);
+    const std::string path = (dir / "lux5.geojson").string();
+    write_contours(k_lux_dem, 5.0, path);
+    const auto lines = iso_lines_from(geo::read_contour_lines(path, "elev"));
+    std::filesystem::remove_all(dir);
+    REQUIRE(lines.size() > 2000);
+    ContourTerrainOptions o;
+    o.closed_solid = false;
+    const auto t = terrain_from_contours(lines, o);
+    REQUIRE(t.data_border);
+    const auto dem = geo::read_elevation_grid(k_lux_dem);
+    const auto s = score_against_grid(t.surface, dem);
+    const auto tin = score_against_grid(contour_tin(lines), dem);
+    const auto sc = common_nodes(s, tin), tc = common_nodes(tin, s);
+    WARN("Luxembourg 5 m: " << lines.size() << " lines, " << t.dangling_ends << " ends off the border; on "
+                            << sc.nodes << " common nodes terrain RMS " << sc.rms_m << " / max " << sc.max_m
+                            << " m, TIN RMS " << tc.rms_m << " / max " << tc.max_m << " m");
+    CHECK(sc.nodes > 6500);
+    CHECK(sc.rms_m < tc.rms_m);
+    // The TIN's worst node is where the lines say little (the DEM's 600 x 925 m cells); the terrain's may be worse
+    // there by less than an interval, not by several.
+    CHECK(sc.max_m < tc.max_m + 5.0);
+    std::size_t caps = 0;
+    CHECK(worst_cap(t, lines, 5.0, caps) <= 0.5 + 1e-9);
+    CHECK(caps > 100);
+    const auto mc = check_mesh(t.surface);
+    CHECK(mc.non_manifold_edges == 0);
+    CHECK(mc.boundary_loops == 1);
 }
