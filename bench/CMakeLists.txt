@@ -62,9 +62,10 @@ target_compile_definitions(umbra_bench_scale PRIVATE
   UMBRA_TAUNTON_SCENARIO="${PROJECT_SOURCE_DIR}/scenarios/taunton/taunton.toml"
   UMBRA_SMALL_SCENARIO="${PROJECT_SOURCE_DIR}/tests/data/taunton_small/small.toml")
 
-# Terrain from contour maps (issue 13 item 5): volcano, Luxembourg (gdal_contour at run time), synthetic hills up to
-# ~500k vertices; per-step times, accuracy vs the DEM next to a CDT TIN, translation by 1e6 m, growth vs n log n.
-#   build/bench/umbra_bench_contour_terrain [--quick] [--no-solid]
+# Terrain from contour maps (issue 13 item 5): volcano, Luxembourg 10 m / 5 m, and the Luxembourg DEM resampled
+# (gdalwarp) and contoured at 1 m (gdal_contour at run time) up to ~5,700 lines / 550k vertices; CPU medians, per-step
+# times, accuracy vs the DEM next to a CDT TIN, translation by 1e6 m, growth vs n log n.
+#   build/bench/umbra_bench_contour_terrain [--quick] [--no-solid] [--repeats N] [--hills]
 add_executable(umbra_bench_contour_terrain contour_terrain.cpp)
 target_link_libraries(umbra_bench_contour_terrain PRIVATE umbra::modeling umbra::warnings)
 target_compile_definitions(umbra_bench_contour_terrain PRIVATE
