@@ -109,7 +109,7 @@ MapResult run_map(const std::string& name, const std::vector<IsoLine>& lines, co
     double wall = 0;
     const auto t = timed_terrain(lines, o, r.seconds, wall);
     const auto& tm = t.timings;
-    std::printf("%-22s %6zu lines %8zu vertices: %7.3f s CPU (median of %d; wall %.3f s; last run's steps, wall: "
+    std::printf("%-22s %6zu lines %8zu vertices: %7.3f s CPU (median of %d; wall %.3f s; last run's steps, CPU: "
                 "repair %.3f, join %.3f, border %.3f, closing %.3f, tiling %.3f, closed solid %.3f); %zu triangles, "
                 "border %s, %zu repaired, %zu dangling ends\n",
                 name.c_str(), r.lines, r.vertices, r.seconds, g_repeats, wall, tm.repair_s, tm.join_s, tm.border_s,

@@ -3,7 +3,7 @@
 // the plain CDT TIN baseline. Every step is about n log n in the contour vertices (spatial indexes of
 // internal/contour_index.hpp and internal/segment_index.hpp) and runs in a local frame.
 #include <algorithm>
-#include <chrono>
+#include <ctime>
 #include <cmath>
 #include <cstdlib>
 #include <map>
@@ -29,9 +29,14 @@ namespace {
 using internal::NearestSegment;
 using internal::RingLocator;
 
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+/// CPU seconds of the calling thread (the steps are serial; on a shared machine wall time says little).
+double thread_cpu_s() {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
+
+double seconds_since(double t0) { return thread_cpu_s() - t0; }
 
 std::uint64_t edge_key(std::uint32_t a, std::uint32_t b) {
     return (static_cast<std::uint64_t>(std::min(a, b)) << 32) | std::max(a, b);
@@ -1098,7 +1103,6 @@ BandTiling tile_bands(const std::vector<IsoLine>& lines, const Border& border, b
 }  // namespace
 
 ContourTerrain terrain_from_contours(const std::vector<IsoLine>& input, const ContourTerrainOptions& options) {
-    using clock = std::chrono::steady_clock;
     if (input.empty()) throw InputError("contours", "no iso-line");
     ContourTerrain out;
     // The local frame: a whole-metre origin at the centre of the data (or of the given rectangle), subtracted
@@ -1132,7 +1136,7 @@ ContourTerrain terrain_from_contours(const std::vector<IsoLine>& input, const Co
             l.points.pop_back();
     }
     // Lines that cross or touch themselves (coordinate rounding): the loop goes, the line stays.
-    auto t0 = clock::now();
+    double t0 = thread_cpu_s();
     {
         std::vector<std::string> ids;
         std::vector<IsoLine> loops;
@@ -1151,7 +1155,7 @@ ContourTerrain terrain_from_contours(const std::vector<IsoLine>& input, const Co
         }
     }
     out.timings.repair_s = seconds_since(t0);
-    t0 = clock::now();
+    t0 = thread_cpu_s();
     std::size_t joined = 0;
     lines = join_lines(std::move(lines), std::max(options.border_tolerance_m, 1e-9), joined);
     out.timings.join_s = seconds_since(t0);
@@ -1169,7 +1173,7 @@ ContourTerrain terrain_from_contours(const std::vector<IsoLine>& input, const Co
     const double tol = std::max(options.border_tolerance_m, 1e-9 * ((rect.x1 - rect.x0) + (rect.y1 - rect.y0)));
     // The border: the rectangle when every open line ends on it, else the data's own (lines traced from a DEM with
     // NoData end where the data ends).
-    t0 = clock::now();
+    t0 = thread_cpu_s();
     const Border rect_border(rect_ring(rect));
     bool inside_ends = false;
     for (const auto& l : lines)
@@ -1194,7 +1198,7 @@ ContourTerrain terrain_from_contours(const std::vector<IsoLine>& input, const Co
         }
     }
     out.timings.border_s = seconds_since(t0);
-    t0 = clock::now();
+    t0 = thread_cpu_s();
     std::map<double, std::vector<std::size_t>> levels;
     for (std::size_t i = 0; i < lines.size(); ++i) levels[lines[i].elevation_m].push_back(i);
     if (levels.size() < 2) throw InputError("contours", "fewer than 2 levels");
@@ -1424,7 +1428,7 @@ ContourTerrain terrain_from_contours(const std::vector<IsoLine>& input, const Co
     }
     out.timings.closing_s = seconds_since(t0);
     // The terrain surface: each slab tiled over its band (tile_bands, above).
-    t0 = clock::now();
+    t0 = thread_cpu_s();
     const BandTiling tiling = tile_bands(lines, border, out.data_border, out.stack, interval);
     // Lines of different levels that cross are not a contour map (no height is on both): bad input, not a repair.
     if (tiling.crossings)
@@ -1436,7 +1440,7 @@ ContourTerrain terrain_from_contours(const std::vector<IsoLine>& input, const Co
     out.timings.tiling_s = seconds_since(t0);
     // The closed solid of the stack (the slice reconstruction's report: mapping groups, handles, checks), in the
     // local frame as well.
-    t0 = clock::now();
+    t0 = thread_cpu_s();
     if (options.closed_solid) {
         // A diagnostic of the stack: the surface does not depend on it, so a stack the reconstruction refuses is
         // reported (closed = false, the reason in its warnings), not fatal.

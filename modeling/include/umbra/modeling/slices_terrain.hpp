@@ -36,7 +36,7 @@ struct TerrainTilingReport {
     std::size_t flat_triangles = 0;  ///< left with three vertices at one height (expected 0)
 };
 
-/// Where the time of terrain_from_contours went (seconds, wall clock).
+/// Where the time of terrain_from_contours went (CPU seconds of the calling thread).
 struct ContourTerrainTimings {
     double repair_s = 0, join_s = 0, border_s = 0, closing_s = 0, tiling_s = 0, closed_solid_s = 0;
 };
