@@ -193,6 +193,17 @@ bool repair_line(IsoLine& l, std::vector<IsoLine>* loops = nullptr) {
             if (loop.points.size() >= 3 && std::abs(umbra::signed_area(loop.points)) > 1e-2 * len * len / 16) {
                 repair_line(loop);  // its own loops, if any, go
                 if (loop.points.size() >= 3) loops->push_back(std::move(loop));
+            } else {
+                // A sliver (a spike there and back: the level met exactly along a row of grid nodes) still says
+                // where the terrain is at that level: its vertices stay as spot heights.
+                for (std::size_t k = 1; k < loop.points.size(); ++k) {
+                    IsoLine spot;
+                    spot.elevation_m = l.elevation_m;
+                    spot.closed = true;
+                    spot.id = l.id + ".spot" + std::to_string(loops->size());
+                    spot.points = {loop.points[k]};
+                    loops->push_back(std::move(spot));
+                }
             }
         }
         if (!l.closed || 2 * (best_j - best_i) <= n) {
