@@ -81,11 +81,14 @@ struct ContourTerrain {
 ///    between two line ends stays unless the opposite vertex lies in its diametral circle (an end further along a
 ///    bay), any other edge goes when longer than 4 median line-edge lengths. The region's boundary passes through
 ///    the line ends and is the border (`border`, `data_border`). An end the carving does not reach (an inner NoData
-///    hole) is joined to the nearest such end of its level (at most 4 median gaps between lines away, the segment
-///    crossing no line), or closed at its nearest border point, and counted (`dangling_ends`).
+///    hole, a notch of the border) is joined to one of the 8 nearest such ends of its level, shortest joins first
+///    over all levels, by a segment that crosses no line, the border or another join; an end left over is closed
+///    at its nearest border point and stays a free end in the surface, whose face is then bounded by more than two
+///    levels: a point there takes its height between its nearest level and the nearer of that level's neighbours
+///    in the face. Ends off the border are counted (`dangling_ends`).
 ///  - Lines that cross or touch themselves (coordinate rounding) are cut at the meeting point: a loop of some area
 ///    (a ring pinched at a saddle) becomes a ring of its own, a sliver (a rounding bow-tie) goes; they are counted
-///    in `repaired_lines`.
+///    in `repaired_lines`; a sliver's vertices stay as spot heights.
 /// Everything is computed in a local frame (the input minus a whole-metre origin at the centre of the data, snapped
 /// to 2^-10 m), so results and time do not depend on where the coordinates lie: a translated map gives the same
 /// triangles; outputs are in the input's coordinates (moved by at most half a millimetre by the snapping).
