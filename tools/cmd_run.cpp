@@ -90,10 +90,17 @@ int run_distributed(const RunArgs& args, const mpi::World& world) {
         // The budget of one rank: --max-memory-per-rank, else --max-memory, else the machine's default limit shared
         // by the ranks of this node. It is also every rank's process-wide limit (base/memory_budget.hpp).
         std::uint64_t per_rank = 0;
-        if (!args.max_memory_per_rank.empty()) per_rank = parse_memory_size(args.max_memory_per_rank, "--max-memory-per-rank");
-        else if (!args.max_memory.empty()) per_rank = memory_limit_bytes();
-        else per_rank = default_memory_limit_bytes() / std::uint64_t(scenarios::ranks_on_this_node());
-        set_memory_limit(per_rank);
+        const char* source = "--max-memory-per-rank";
+        if (!args.max_memory_per_rank.empty()) {
+            per_rank = parse_memory_size(args.max_memory_per_rank, "--max-memory-per-rank");
+        } else if (!args.max_memory.empty()) {
+            per_rank = memory_limit_bytes();
+            source = "--max-memory";
+        } else {
+            per_rank = default_memory_limit_bytes() / std::uint64_t(scenarios::ranks_on_this_node());
+            source = "--max-memory-per-rank; default: 75 % of the machine's memory shared by the ranks of this node";
+        }
+        set_memory_limit(per_rank, source);
         d.max_memory_per_rank_bytes = double(per_rank);
         const auto scenario = scenarios::parse_scenario(args.scenario_path);
         const std::string out_dir = args.out_dir.empty() ? default_out_dir(scenario) : args.out_dir;

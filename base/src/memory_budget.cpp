@@ -18,6 +18,7 @@ namespace {
 
 constexpr double k_kib = 1024.0;
 std::atomic<std::uint64_t> g_limit_bytes{0};  // 0: the default
+std::atomic<const char*> g_limit_source{nullptr};  // where the set limit came from (a string literal)
 
 }  // namespace
 
@@ -68,7 +69,10 @@ std::uint64_t memory_limit_bytes() {
     return set ? set : default_memory_limit_bytes();
 }
 
-void set_memory_limit(std::uint64_t bytes) { g_limit_bytes.store(bytes, std::memory_order_relaxed); }
+void set_memory_limit(std::uint64_t bytes, const char* source) {
+    g_limit_source.store(bytes ? source : nullptr, std::memory_order_relaxed);
+    g_limit_bytes.store(bytes, std::memory_order_relaxed);
+}
 
 std::string memory_text(double bytes) {
     char buf[64];
@@ -83,8 +87,11 @@ void check_memory(double estimate_bytes, const std::string& location, const std:
     const std::uint64_t limit = memory_limit_bytes();
     if (estimate_bytes <= double(limit)) return;
     std::ostringstream os;
-    os << what << " would need " << memory_text(estimate_bytes) << ", the limit is " << memory_text(double(limit))
-       << " (--max-memory; default " << int(default_memory_fraction * 100) << " % of the machine's memory)";
+    os << what << " would need " << memory_text(estimate_bytes) << ", the limit is " << memory_text(double(limit));
+    const char* source = g_limit_bytes.load(std::memory_order_relaxed) ? g_limit_source.load(std::memory_order_relaxed)
+                                                                       : nullptr;
+    if (source) os << " (" << source << ")";
+    else os << " (--max-memory; default " << int(default_memory_fraction * 100) << " % of the machine's memory)";
     throw InputError(location, os.str());
 }
 

@@ -41,8 +41,14 @@ TEST_CASE("memory budget: default from the machine, a set limit, sized refusals"
     CHECK_THROWS_AS(check_memory(1e30, "f", "x"), InputError);
     CHECK_THROWS_AS(check_memory(std::numeric_limits<double>::quiet_NaN(), "f", "x"), InputError);
     CHECK_THROWS_AS(check_memory(std::numeric_limits<double>::infinity(), "f", "x"), InputError);
+    // The message names the option the limit came from.
+    set_memory_limit(std::uint64_t(1) << 30, "--max-memory-per-rank");
+    const std::string per_rank = test::error_of([] { check_memory(3.0 * double(std::uint64_t(1) << 30), "f", "x"); });
+    CHECK_THAT(per_rank, Contains("the limit is 1 GiB (--max-memory-per-rank)"));
+    CHECK_THAT(per_rank, !Contains("(--max-memory)"));
     set_memory_limit(0);
     CHECK(memory_limit_bytes() == default_memory_limit_bytes());
+    CHECK_THAT(test::error_of([] { check_memory(1e30, "f", "x"); }), Contains("(--max-memory; default"));
     CHECK(memory_text(1536.0 * 1024 * 1024) == "1.5 GiB");
     CHECK(memory_text(300) == "300 bytes");
 }

@@ -33,10 +33,11 @@ std::uint64_t default_memory_limit_bytes();
 /// The limit in force: the one set by set_memory_limit, else the default.
 std::uint64_t memory_limit_bytes();
 
-/// Sets the process-wide limit (bytes > 0); 0 restores the default.
-void set_memory_limit(std::uint64_t bytes);
+/// Sets the process-wide limit (bytes > 0); 0 restores the default. `source` says where the limit came from, for the
+/// messages of check_memory (a string literal: it is kept, not copied), e.g. "--max-memory-per-rank".
+void set_memory_limit(std::uint64_t bytes, const char* source = "--max-memory");
 
-/// Throws InputError(location, "WHAT would need N GiB, the limit is M GiB (--max-memory)") when `estimate_bytes`
+/// Throws InputError(location, "WHAT would need N GiB, the limit is M GiB (SOURCE)") when `estimate_bytes`
 /// (a double: products of input counts may exceed 2^64, and NaN is refused too) is above the limit.
 void check_memory(double estimate_bytes, const std::string& location, const std::string& what);
 
