@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -27,7 +28,14 @@ inline geo::ElevationGrid make_grid(int cols, int rows, double dx, double dy,
     g.valid.assign(std::size_t(cols) * rows, 1);
     for (int r = 0; r < rows; ++r)
         for (int c = 0; c < cols; ++c) g.height_m[g.index(c, r)] = f(c * dx, -(r * dy));
-    for (const auto& v : voids) g.valid[g.index(v.first, v.second)] = 0;
+    for (const auto& v : voids) {
+        // A fixture bug, not an input: a void outside the grid would write past the mask.
+        if (v.first < 0 || v.first >= cols || v.second < 0 || v.second >= rows)
+            throw std::out_of_range("make_grid: void cell (" + std::to_string(v.first) + ", " +
+                                    std::to_string(v.second) + ") outside the " + std::to_string(cols) + " x " +
+                                    std::to_string(rows) + " grid");
+        g.valid[g.index(v.first, v.second)] = 0;
+    }
     g.source = "test grid";
     return g;
 }

@@ -37,9 +37,14 @@ bool same_mesh(const TriangleMesh& a, const TriangleMesh& b) {
 JoinResult rough_scene(geo::ElevationGrid& grid, unsigned seed, int n = 40, int buildings = 3) {
     std::mt19937 rng(seed);
     std::normal_distribution<double> noise(0, 0.15);
-    std::uniform_int_distribution<int> cell(0, n - 1);
+    // The grid has n columns and n - 4 rows: a void's row is drawn from the rows (drawing it from the columns wrote
+    // past the validity mask, found by ASan).
+    std::uniform_int_distribution<int> col(0, n - 1), row(0, n - 5);
     std::vector<std::pair<int, int>> voids{{10, 10}, {11, 10}, {25, 20}, {0, 0}, {n - 1, n - 5}};
-    for (int k = 0; k < n / 8; ++k) voids.emplace_back(cell(rng), cell(rng));
+    for (int k = 0; k < n / 8; ++k) {
+        const int c = col(rng);
+        voids.emplace_back(c, row(rng));
+    }
     grid = make_grid(
         n, n - 4, 2.0, 1.5,
         [&](double x, double y) { return 20 + 3 * std::sin(0.08 * x) * std::cos(0.1 * y) + noise(rng); },
