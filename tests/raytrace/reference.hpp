@@ -18,6 +18,31 @@ inline Complex gamma_tm(Complex eta, double cos_t) {
     const Complex r = std::sqrt(eta - (1 - cos_t * cos_t));
     return (eta * cos_t - r) / (eta * cos_t + r);
 }
+/// One layer (η, thickness d) in air by its characteristic matrix (Born & Wolf §1.6), e^{+jωt}, TE or TM, θ from the
+/// normal: the reflection coefficient R = (a − b)/(a + b) and the transmission coefficient T = 2cosθ/(a + b), T
+/// referred to the unobstructed wave (the field at the exit face over the incident one at the entry, times
+/// e^{+jk0 d cosθ}).
+struct SlabReference {
+    Complex r, t;
+};
+inline SlabReference slab_reference(Complex eta, double d, double f, double cos_t, bool tm) {
+    constexpr double c0 = 299792458.0;
+    const double k0 = 2 * kPi * f / c0;
+    const Complex root = std::sqrt(eta - (1 - cos_t * cos_t));
+    const Complex beta = k0 * d * root;
+    const Complex p = tm ? root / eta : root;
+    const Complex j(0, 1);
+    const Complex m11 = std::cos(beta), m12 = j * std::sin(beta) / p, m21 = j * p * std::sin(beta), m22 = std::cos(beta);
+    const Complex a = (m11 + m12 * cos_t) * cos_t, b = m21 + m22 * cos_t;
+    return {(a - b) / (a + b), 2 * cos_t / (a + b) * std::exp(j * k0 * d * cos_t)};
+}
+inline Complex slab_t_reference(Complex eta, double d, double f, double cos_t, bool tm) {
+    return slab_reference(eta, d, f, cos_t, tm).t;
+}
+inline Complex slab_r_reference(Complex eta, double d, double f, double cos_t, bool tm) {
+    return slab_reference(eta, d, f, cos_t, tm).r;
+}
+
 /// P.2040-3 eq. 9b with Table 3 (a, b, c, d), f in GHz.
 inline Complex eta_p2040(double a, double b, double c, double d, double f_ghz) {
     return {a * std::pow(f_ghz, b), -17.98 * c * std::pow(f_ghz, d) / f_ghz};

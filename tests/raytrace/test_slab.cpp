@@ -6,6 +6,7 @@
 #include <cmath>
 #include <complex>
 
+#include "raytrace/reference.hpp"
 #include "umbra/base/error.hpp"
 #include "umbra/raytrace/materials.hpp"
 #include "umbra/raytrace/slab.hpp"
@@ -24,22 +25,7 @@ constexpr double kC = 299792458.0;
 ///   r = ((m11 + m12 p0) p0 − (m21 + m22 p0)) / ((m11 + m12 p0) p0 + (m21 + m22 p0)), t = 2 p0 / (same denominator)
 /// (r_TM is the coefficient of P.2040-3 eq. 31b's convention: H-field / e_p = e_s × k). t is the field at the exit
 /// face over the incident field at the entry face; the slab's T is referred to the unobstructed wave, t·e^{+jk0 d cosθ}.
-struct MatrixResult {
-    Complex r, t;
-};
-MatrixResult characteristic_matrix(Complex eta, double d, double f, double cos_t, bool tm) {
-    const double k0 = 2 * kPi * f / kC;
-    const double sin2 = 1 - cos_t * cos_t;
-    const Complex root = std::sqrt(eta - sin2);
-    const Complex beta = k0 * d * root;
-    const Complex p = tm ? root / eta : root;
-    const Complex j(0, 1);
-    const Complex m11 = std::cos(beta), m12 = j * std::sin(beta) / p, m21 = j * p * std::sin(beta),
-                  m22 = std::cos(beta);
-    const double p0 = cos_t;
-    const Complex a = (m11 + m12 * p0) * p0, b = m21 + m22 * p0;
-    return {(a - b) / (a + b), 2 * p0 / (a + b) * std::exp(j * k0 * d * cos_t)};
-}
+using umbra_ref::slab_reference;  // the matrix above, written once for the propagation tests (raytrace/reference.hpp)
 }  // namespace
 
 TEST_CASE("slab R and T agree with the characteristic-matrix method across angles and thicknesses",
@@ -51,8 +37,8 @@ TEST_CASE("slab R and T agree with the characteristic-matrix method across angle
             for (double theta_deg : {0.0, 15.0, 30.0, 45.0, 60.0, 75.0, 85.0, 89.0}) {
                 const double c = std::cos(theta_deg * kPi / 180);
                 const SlabCoefficients s = slab_coefficients(eta, d, f, c);
-                const MatrixResult te = characteristic_matrix(eta, d, f, c, false);
-                const MatrixResult tm = characteristic_matrix(eta, d, f, c, true);
+                const umbra_ref::SlabReference te = slab_reference(eta, d, f, c, false);
+                const umbra_ref::SlabReference tm = slab_reference(eta, d, f, c, true);
                 INFO("eta = " << eta << ", d = " << d << " m, theta = " << theta_deg << " deg");
                 CHECK(std::abs(s.r_te - te.r) < 1e-12);
                 CHECK(std::abs(s.t_te - te.t) < 1e-12);

@@ -31,30 +31,8 @@ namespace {
 
 constexpr double kF = 3.5e9;
 
-/// Transmission coefficient of one layer (η, thickness d) in air by its characteristic matrix, e^{+jωt}, referred to
-/// the unobstructed wave (the field at the exit face over the incident one at the entry, times e^{+jk0 d cosθ}).
-Complex slab_t_reference(Complex eta, double d, double f, double cos_t, bool tm) {
-    const double k0 = 2 * kPi * f / speed_of_light_m_s;
-    const Complex root = std::sqrt(eta - (1 - cos_t * cos_t));
-    const Complex beta = k0 * d * root;
-    const Complex p = tm ? root / eta : root;
-    const Complex j(0, 1);
-    const Complex m11 = std::cos(beta), m12 = j * std::sin(beta) / p, m21 = j * p * std::sin(beta), m22 = std::cos(beta);
-    const double p0 = cos_t;
-    const Complex a = (m11 + m12 * p0) * p0, b = m21 + m22 * p0;
-    return 2 * p0 / (a + b) * std::exp(j * k0 * d * cos_t);
-}
-Complex slab_r_reference(Complex eta, double d, double f, double cos_t, bool tm) {
-    const double k0 = 2 * kPi * f / speed_of_light_m_s;
-    const Complex root = std::sqrt(eta - (1 - cos_t * cos_t));
-    const Complex beta = k0 * d * root;
-    const Complex p = tm ? root / eta : root;
-    const Complex j(0, 1);
-    const Complex m11 = std::cos(beta), m12 = j * std::sin(beta) / p, m21 = j * p * std::sin(beta), m22 = std::cos(beta);
-    const double p0 = cos_t;
-    const Complex a = (m11 + m12 * p0) * p0, b = m21 + m22 * p0;
-    return (a - b) / (a + b);
-}
+using umbra_ref::slab_t_reference;  // Born & Wolf §1.6 (raytrace/reference.hpp)
+using umbra_ref::slab_r_reference;
 
 /// Free-space amplitude λ/(4πd)·e^{−jkd} of a point source.
 Complex free_space(double d, double f = kF) {

@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <string>
 
+#include "raytrace/reference.hpp"
 #include "umbra/base/constants.hpp"
 #include "umbra/raytrace/materials.hpp"
 #include "umbra/raytrace/slab.hpp"
@@ -29,17 +30,7 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-/// The slab's T by its characteristic matrix (Born & Wolf §1.6), referred to the unobstructed wave; TE or TM.
-Complex slab_t_reference(Complex eta, double d, double f, double cos_t, bool tm) {
-    const double k0 = 2 * kPi * f / speed_of_light_m_s;
-    const Complex root = std::sqrt(eta - (1 - cos_t * cos_t));
-    const Complex beta = k0 * d * root;
-    const Complex p = tm ? root / eta : root;
-    const Complex j(0, 1);
-    const Complex m11 = std::cos(beta), m12 = j * std::sin(beta) / p, m21 = j * p * std::sin(beta), m22 = std::cos(beta);
-    const Complex a = (m11 + m12 * cos_t) * cos_t, b = m21 + m22 * cos_t;
-    return 2 * cos_t / (a + b) * std::exp(j * k0 * d * cos_t);
-}
+using umbra_ref::slab_t_reference;  // Born & Wolf §1.6 (raytrace/reference.hpp)
 
 /// ITU-R P.2109-1 building entry loss not exceeded with probability p = 0.5 (the median, F⁻¹(0.5) = 0), horizontal
 /// incidence (θ = 0), eqs. 1–6 with Table 1's coefficients: traditional (`thermally_efficient` false) or thermally

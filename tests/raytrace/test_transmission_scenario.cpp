@@ -9,6 +9,7 @@
 #include <string>
 
 #include "support/errors.hpp"
+#include "raytrace/reference.hpp"
 #include "umbra/base/constants.hpp"
 #include "umbra/raytrace/materials.hpp"
 #include "umbra/raytrace/tracer.hpp"
@@ -38,17 +39,7 @@ const std::string kTx = "[source]\nkind = \"transmitter\"\nposition = [0, 0]\nfr
 const std::string kSat = "[source]\nkind = \"satellite\"\nelevation_deg = 40\n";
 Scenario parse(const std::string& body) { return parse_scenario_text(kHead + body, path_of()); }
 
-/// The slab's T by its characteristic matrix (Born & Wolf §1.6), referred to the unobstructed wave; TE or TM.
-Complex slab_t_reference(Complex eta, double d, double f, double cos_t, bool tm) {
-    const double k0 = 2 * kPi * f / speed_of_light_m_s;
-    const Complex root = std::sqrt(eta - (1 - cos_t * cos_t));
-    const Complex beta = k0 * d * root;
-    const Complex p = tm ? root / eta : root;
-    const Complex j(0, 1);
-    const Complex m11 = std::cos(beta), m12 = j * std::sin(beta) / p, m21 = j * p * std::sin(beta), m22 = std::cos(beta);
-    const Complex a = (m11 + m12 * cos_t) * cos_t, b = m21 + m22 * cos_t;
-    return 2 * cos_t / (a + b) * std::exp(j * k0 * d * cos_t);
-}
+using umbra_ref::slab_t_reference;  // Born & Wolf §1.6 (raytrace/reference.hpp)
 
 }  // namespace
 
