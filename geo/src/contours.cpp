@@ -150,7 +150,9 @@ ContourLines read_contour_lines(const std::string& path, const std::string& elev
             const char* text = feature->GetFieldAsString(field);
             char* end = nullptr;
             const double elevation = std::strtod(text, &end);
-            if (end == text || !std::isfinite(elevation))
+            while (end && (*end == ' ' || *end == '\t')) ++end;  // a text field may pad the number
+            // The whole text must be the number: "12abc" or "12 ft" is not silently 12.
+            if (end == text || *end != '\0' || !std::isfinite(elevation))
                 throw InputError(where, "attribute '" + elevation_attribute + "' = '" + text +
                                             "' is not a finite number");
             const OGRGeometry* g = feature->GetGeometryRef();

@@ -242,3 +242,19 @@ TEST_CASE("a RINEX file whose every record is bad says what was read and why it 
                Contains("1 GPS record(s) read, 0 rejected as malformed, 1 unhealthy; first unhealthy: G24 has SV "
                         "health 63"));
 }
+
+TEST_CASE("contour elevations: the whole attribute text is the number", "[geo][inputs][contours]") {
+    const std::string dir = temp_dir("contour_elevation_text");
+    auto file = [&](const std::string& name, const std::string& elev) {
+        return write_file(dir + "/" + name + ".geojson",
+                          R"({"type":"FeatureCollection","features":[{"type":"Feature","properties":{"elev":)" + elev +
+                              R"(},"geometry":{"type":"LineString","coordinates":[[0,0],[10,0],[10,10]]}}]})");
+    };
+    CHECK(geo::read_contour_lines(file("number", "12.5")).lines.at(0).elevation_m == 12.5);
+    CHECK(geo::read_contour_lines(file("padded", R"(" 12.5 ")")).lines.at(0).elevation_m == 12.5);
+    for (const std::string bad : {"12abc", "12 ft", "", "nan"}) {
+        INFO(bad);
+        CHECK_THAT(error_of([&] { geo::read_contour_lines(file("bad", "\"" + bad + "\"")); }),
+                   Contains("bad.geojson: feature") && Contains("attribute 'elev' = '" + bad + "' is not a finite number"));
+    }
+}
