@@ -6,10 +6,13 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 # ccache, when installed, for every compile; CCACHE_BASEDIR makes paths relative to the source tree, so that every
-# clone on one machine shares the cache. An explicit -DCMAKE_CXX_COMPILER_LAUNCHER wins.
+# clone on one machine shares the cache. CCACHE_NOHASHDIR: builds with debug info (the sanitized build's
+# -gline-tables-only) would otherwise hash the build directory and miss in every other clone (only the debug info's
+# compilation directory can then be another clone's). An explicit -DCMAKE_CXX_COMPILER_LAUNCHER wins.
 find_program(UMBRA_CCACHE ccache)
 if(UMBRA_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
-  set(CMAKE_CXX_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${CMAKE_SOURCE_DIR} ${UMBRA_CCACHE})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${CMAKE_SOURCE_DIR} CCACHE_NOHASHDIR=1
+      ${UMBRA_CCACHE})
 endif()
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
