@@ -92,6 +92,8 @@ umbra_test_binary(test_scenarios SOURCES
   scenarios/test_multi_source.cpp
   scenarios/test_work_unit_files.cpp
   LIBS umbra::scenarios)
+# The study unit decoder is private to umbra_scenarios (test_work_unit_files.cpp: internal/distributed_study.hpp).
+target_include_directories(test_scenarios PRIVATE ${PROJECT_SOURCE_DIR}/scenarios/src)
 umbra_test_binary(test_tools SOURCES
   tools/test_cli.cpp
   tools/test_sky.cpp

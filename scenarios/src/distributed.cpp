@@ -769,9 +769,14 @@ struct DistributedRun::State {
         const std::size_t n = req.receivers.set.positions.size();
         whole = internal::StudyTally{};
         std::vector<char> seen(n, 0);
+        internal::StudyUnitBounds bounds;
+        bounds.epochs = req.sky.epochs.size();
+        bounds.satellites = 0;
+        for (const auto& visible : req.sky.visible)
+            for (const internal::Visible& v : visible) bounds.satellites = std::max(bounds.satellites, v.sat + 1);
         const auto t_assemble = Clock::now();
         assemble([&](const std::string& bytes, const std::string& file, const WorkUnit& u) {
-            internal::decode_study_unit(bytes, file, hash, u, n, whole);
+            internal::decode_study_unit(bytes, file, hash, u, n, whole, bounds);
             for (std::size_t i : u.receivers) seen[i] = 1;
         });
         assemble_s = seconds_since(t_assemble);

@@ -69,20 +69,33 @@ void put_rows(Writer& w, const std::map<std::size_t, std::vector<Row>>& rows, co
 
 /// The fields of a row that the output stages use as indices or flags: a corrupted file is an InputError, never
 /// an index out of range (series_satellites.csv names the state) or a bool that is neither (position rows).
-void check_row(const SeriesRow& r, const std::string& file) {
+void check_epoch(std::size_t epoch, const StudyUnitBounds& bounds, const std::string& file) {
+    if (epoch >= bounds.epochs)
+        throw InputError(file, "a series row of epoch " + std::to_string(epoch) + ", the study has " +
+                                   std::to_string(bounds.epochs) + " epochs (a corrupted file?)");
+}
+void check_row(const SeriesRow& r, const StudyUnitBounds& bounds, const std::string& file) {
     if (r.state < 0 || r.state > 2)
         throw InputError(file, "a series row of satellite state " + std::to_string(r.state) +
                                    " (0, 1 or 2 expected; a corrupted file?)");
+    check_epoch(r.epoch, bounds, file);
+    if (r.sat >= bounds.satellites)
+        throw InputError(file, "a series row of satellite " + std::to_string(r.sat) + ", below " +
+                                   std::to_string(bounds.satellites) + " expected (a corrupted file?)");
 }
-void check_row(const EpochRow&, const std::string&) {}
-void check_row(const PositionRow& r, const std::string& file) {
+void check_row(const EpochRow& r, const StudyUnitBounds& bounds, const std::string& file) {
+    check_epoch(r.epoch, bounds, file);
+}
+void check_row(const PositionRow& r, const StudyUnitBounds& bounds, const std::string& file) {
+    check_epoch(r.epoch, bounds, file);
     unsigned char b = 0;
     std::memcpy(&b, &r.valid, 1);
     if (b > 1) throw InputError(file, "a position row whose solution flag is " + std::to_string(b) + " (a corrupted file?)");
 }
 
 template <class Row>
-void get_rows(Reader& in, std::map<std::size_t, std::vector<Row>>& rows, const WorkUnit& unit, const std::string& file) {
+void get_rows(Reader& in, std::map<std::size_t, std::vector<Row>>& rows, const WorkUnit& unit,
+              const StudyUnitBounds& bounds, const std::string& file) {
     const auto n = in.get<std::uint64_t>();
     for (std::uint64_t k = 0; k < n; ++k) {
         const auto i = in.get<std::uint64_t>();
@@ -92,7 +105,7 @@ void get_rows(Reader& in, std::map<std::size_t, std::vector<Row>>& rows, const W
         std::vector<Row>& r = rows[std::size_t(i)];
         r.resize(in.count(in.get<std::uint64_t>(), sizeof(Row), "series rows"));
         in.get_n(r.data(), r.size());
-        for (const Row& row : r) check_row(row, file);
+        for (const Row& row : r) check_row(row, bounds, file);
     }
 }
 
@@ -148,7 +161,7 @@ std::string encode_study_unit(std::uint64_t run_hash, const WorkUnit& unit, cons
 }
 
 void decode_study_unit(const std::string& bytes, const std::string& file, std::uint64_t run_hash,
-                       const WorkUnit& unit, std::size_t n_rx, StudyTally& whole) {
+                       const WorkUnit& unit, std::size_t n_rx, StudyTally& whole, const StudyUnitBounds& bounds) {
     Reader in(bytes, file);
     for (char c : kMagic)
         if (in.get<char>() != c) throw InputError(file, "not an umbra study work unit file");
@@ -203,9 +216,9 @@ void decode_study_unit(const std::string& bytes, const std::string& file, std::u
                 std::copy_n(f64.data() + k * c.width, c.width, c.f64->data() + rx[k] * c.width);
         }
     }
-    get_rows(in, whole.series, unit, file);
-    get_rows(in, whole.epoch_rows, unit, file);
-    get_rows(in, whole.position_rows, unit, file);
+    get_rows(in, whole.series, unit, bounds, file);
+    get_rows(in, whole.epoch_rows, unit, bounds, file);
+    get_rows(in, whole.position_rows, unit, bounds, file);
     // Work counters and timings: summed over the units (summary.json's work figures; not in the maps or tables).
     whole.traces += in.get<std::uint64_t>();
     whole.trace_s += in.get<double>();

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "internal/distributed_study.hpp"
 #include "umbra/base/error.hpp"
 #include "umbra/scenarios/work_units.hpp"
 
@@ -119,4 +120,30 @@ TEST_CASE("a work unit manifest with numbers out of range is an InputError namin
     CHECK_THAT(error_of(with("\"bytes\": 1234", "\"bytes\": 12.5")), Contains("'bytes' = 12.5"));
     CHECK_THAT(error_of(with("0000000000abcdef", "xyz")), Contains("run_hash \"xyz\" is not 1 to 16 hexadecimal digits"));
     CHECK_THAT(error_of("[1, 2"), Contains("unreadable work unit manifest"));
+}
+
+TEST_CASE("a study unit file whose rows name an epoch or satellite past the study's is an InputError",
+          "[scenarios][units][bad-input]") {
+    // Three receivers with their columns; series rows for the first (epoch 2, satellite 3), an epoch row, a position row.
+    namespace in = sc::internal;
+    in::StudyTally t;
+    const std::size_t n = 3, bins = std::size_t(in::k_error_bins);
+    for (auto* v : {&t.available, &t.los, &t.nlos, &t.blocked, &t.pdop_n, &t.cn0_n}) v->assign(n, 5);
+    t.pdop_sum.assign(n, 2.5), t.cn0_sum.assign(n, 44.0), t.error_hist.assign(n * bins, 1);
+    t.series[0] = {in::SeriesRow{2, 3, 120.0, 35.0, 2.2e7, 1, 2, -130.0, 45.0, 0.3, 0.0}};
+    t.epoch_rows[0] = {in::EpochRow{2, 5, 2, 1, {}}};
+    const std::string bytes = in::encode_study_unit(7, unit(), t);
+    auto error_of = [&](in::StudyUnitBounds b) {
+        in::StudyTally whole;
+        try {
+            in::decode_study_unit(bytes, "units/unit-000002.bin", 7, unit(), 6, whole, b);
+        } catch (const umbra::InputError& e) {
+            return std::string(e.what());
+        }
+        CHECK(whole.series.at(1).at(0).sat == 3);
+        return std::string();
+    };
+    CHECK(error_of({3, 4}).empty());  // epochs 0-2, satellites 0-3: the file as written
+    CHECK_THAT(error_of({2, 4}), Contains("units/unit-000002.bin") && Contains("epoch 2, the study has 2 epochs"));
+    CHECK_THAT(error_of({3, 3}), Contains("units/unit-000002.bin") && Contains("satellite 3, below 3 expected"));
 }

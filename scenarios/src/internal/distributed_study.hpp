@@ -40,10 +40,17 @@ StudyReceivers unit_study_receivers(const StudyReceivers& all, const WorkUnit& u
 /// counters.
 std::string encode_study_unit(std::uint64_t run_hash, const WorkUnit& unit, const StudyTally& tally);
 
+/// What a unit file's series rows may name: the study's epochs, and ephemeris indices below `satellites` (one past
+/// the largest index of a visible satellite). The output stages index with them, so a corrupted file must stop here.
+struct StudyUnitBounds {
+    std::size_t epochs = std::size_t(-1);
+    std::size_t satellites = std::size_t(-1);
+};
+
 /// Copies a unit's file into `whole` (the study's tally, n_rx receivers; sized on the first call from the file's
-/// header). Throws InputError naming `file` for a file that is not a study unit file, another run's or unit's, or
-/// of another layout than the units decoded before.
+/// header). Throws InputError naming `file` for a file that is not a study unit file, another run's or unit's, of
+/// another layout than the units decoded before, or whose rows name an epoch or satellite outside `bounds`.
 void decode_study_unit(const std::string& bytes, const std::string& file, std::uint64_t run_hash,
-                       const WorkUnit& unit, std::size_t n_rx, StudyTally& whole);
+                       const WorkUnit& unit, std::size_t n_rx, StudyTally& whole, const StudyUnitBounds& bounds = {});
 
 }  // namespace umbra::scenarios::internal
