@@ -810,13 +810,7 @@ void try_chain(const Context& c, const std::uint32_t* f, int N, const Vec3& rx, 
     p.type = PathType::reflection;
     double len = c.plane ? c.source.range_m - dot(c.u, P[0]) : norm(P[0] - c.source.position);
     for (int j = 0; j < N; ++j) {
-        GeometryInteraction& r = p.add(Interaction::Kind::reflection);
-        r.point = P[j];
-        r.triangle = tri[j];
-        r.material = c.scene.material_index_of(tri[j]);
-        r.k_in = kdir[j];
-        r.k_out = kdir[j + 1];
-        r.normal = F[f[j]].n;
+        add_reflection_interaction(p, c.scene, P[j], tri[j], kdir[j], kdir[j + 1], F[f[j]].n);
         len += norm((j + 1 < N ? P[j + 1] : rx) - P[j]);
     }
     p.length_m = len;
@@ -976,13 +970,7 @@ void try_diffraction(const Context& c, std::uint32_t ei, const Vec3& rx, std::in
     const Vec3 k0 = c.plane ? c.k_i : normalized((fr >= 0 && before ? P : Q) - c.source.position);
     double len_q;  // path length up to Q (plane wave: relative)
     if (fr >= 0 && before) {
-        GeometryInteraction& r = p.add(Interaction::Kind::reflection);
-        r.point = P;
-        r.triangle = ptri;
-        r.material = c.scene.material_index_of(ptri);
-        r.k_in = k0;
-        r.k_out = s_in_dir;
-        r.normal = F[std::size_t(fr)].n;
+        add_reflection_interaction(p, c.scene, P, ptri, k0, s_in_dir, F[std::size_t(fr)].n);
         len_q = (c.plane ? c.source.range_m - dot(c.u, P) : norm(P - c.source.position)) + norm(Q - P);
     } else {
         len_q = c.plane ? c.source.range_m - dot(c.u, Q) : norm(Q - c.source.position);
@@ -995,13 +983,7 @@ void try_diffraction(const Context& c, std::uint32_t ei, const Vec3& rx, std::in
     Vec3 k_arr = s_out_dir;
     if (fr >= 0 && !before) {
         k_arr = normalized(rx - P);
-        GeometryInteraction& r = p.add(Interaction::Kind::reflection);
-        r.point = P;
-        r.triangle = ptri;
-        r.material = c.scene.material_index_of(ptri);
-        r.k_in = s_out_dir;
-        r.k_out = k_arr;
-        r.normal = F[std::size_t(fr)].n;
+        add_reflection_interaction(p, c.scene, P, ptri, s_out_dir, k_arr, F[std::size_t(fr)].n);
     }
     p.length_m = len_q + s_out;
     p.direct_length_m = direct_length(c, rx);

@@ -70,13 +70,7 @@ void add_reflection(const Setup& s, const Vec3& rx, const Vec3& spec, std::uint3
     const Vec3 k_out = to_rx / leg2;
     PathGeometry& g = out.emplace_back();
     g.type = PathType::reflection;
-    GeometryInteraction& r = g.add(Interaction::Kind::reflection);
-    r.point = spec;
-    r.triangle = t;
-    r.material = s.scene.material_index_of(t);
-    r.k_in = k_in;
-    r.k_out = k_out;
-    r.normal = n;
+    internal::add_reflection_interaction(g, s.scene, spec, t, k_in, k_out, n);
     g.length_m = (s.plane ? s.source.range_m - dot(s.u, spec) : norm(spec - s.source.position)) + leg2;
     g.direct_length_m = internal::direct_length(s, rx);
     g.departure = k_in;

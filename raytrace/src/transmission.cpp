@@ -113,13 +113,7 @@ void reflection_through_walls(const Context& c, const Vec3& rx, const Vec3& spec
     PathGeometry& g = out.emplace_back();
     g.type = PathType::transmission;
     add_crossings(c, origin, d_src, src_leg, k_in, g);  // walked from the surface: reversed, source first
-    GeometryInteraction& r = g.add(Interaction::Kind::reflection);
-    r.point = spec;
-    r.triangle = triangle;
-    r.material = c.scene.material_index_of(triangle);
-    r.k_in = k_in;
-    r.k_out = k_out;
-    r.normal = n;
+    add_reflection_interaction(g, c.scene, spec, triangle, k_in, k_out, n);
     add_crossings(c, rx, d_rx, rx_leg, k_out, g);  // walked from rx: reversed, nearest the surface first
     g.length_m = (c.plane ? c.source.range_m - dot(c.u, spec) : norm(spec - c.source.position)) + leg;
     g.direct_length_m = direct_length(c, rx);

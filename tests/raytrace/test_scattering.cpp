@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <vector>
 
+#include "raytrace/fixtures.hpp"
 #include "raytrace/reference.hpp"
 #include "umbra/base/constants.hpp"
 #include "umbra/raytrace/field.hpp"
@@ -24,14 +25,7 @@ using umbra_ref::kPi;
 
 namespace {
 
-Source point(Vec3 p, double f, Source::Polarization pol) {
-    Source s;
-    s.kind = Source::Kind::point;
-    s.position = p;
-    s.frequency_hz = f;
-    s.polarization = pol;
-    return s;
-}
+constexpr auto point = fixtures::point_source;  // tests/raytrace/fixtures.hpp
 
 Vec3 from_angles(double theta, double phi) {
     return {std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta)};

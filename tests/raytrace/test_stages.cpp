@@ -9,6 +9,7 @@
 #include <limits>
 #include <vector>
 
+#include "raytrace/fixtures.hpp"
 #include "raytrace/reference.hpp"
 #include "umbra/base/constants.hpp"
 #include "umbra/raytrace/field.hpp"
@@ -22,14 +23,7 @@ using umbra_ref::kPi;
 
 namespace {
 
-Source point(Vec3 p, double f, Source::Polarization pol) {
-    Source s;
-    s.kind = Source::Kind::point;
-    s.position = p;
-    s.frequency_hz = f;
-    s.polarization = pol;
-    return s;
-}
+constexpr auto point = fixtures::point_source;  // tests/raytrace/fixtures.hpp
 
 PathGeometry los_geometry(const Vec3& tx, const Vec3& rx) {
     PathGeometry g;

@@ -82,6 +82,21 @@ bool segment_free(const Context& c, const Vec3& a, const Vec3& b);
 /// Is the leg from p towards the source free (plane wave: along u)?
 bool source_leg_free(const Context& c, const Vec3& p);
 
+/// A specular reflection appended to a candidate path: what every reflecting mechanism (R, R-R…, R-D, D-R, R-T)
+/// fills alike — the point on triangle `triangle` (its material), the directions and the face normal.
+inline GeometryInteraction& add_reflection_interaction(PathGeometry& p, const RayScene& scene, const Vec3& point,
+                                                       std::uint32_t triangle, const Vec3& k_in, const Vec3& k_out,
+                                                       const Vec3& normal) {
+    GeometryInteraction& r = p.add(Interaction::Kind::reflection);
+    r.point = point;
+    r.triangle = triangle;
+    r.material = scene.material_index_of(triangle);
+    r.k_in = k_in;
+    r.k_out = k_out;
+    r.normal = normal;
+    return r;
+}
+
 /// A UTD edge interaction appended to a candidate path: what every diffraction mechanism (D, R-D, D-R, D-D) fills
 /// alike — the Keller point, the edge with its faces' materials, the directions and the wedge angles (path_geometry.hpp).
 /// The lengths (length_before_m, s_in_m, s_out_m) and the series terms are the caller's.
