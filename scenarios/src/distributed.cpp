@@ -771,6 +771,7 @@ struct DistributedRun::State {
         std::vector<char> seen(n, 0);
         internal::StudyUnitBounds bounds;
         bounds.epochs = req.sky.epochs.size();
+        bounds.series = &req.receivers.series;
         bounds.satellites = 0;
         for (const auto& visible : req.sky.visible)
             for (const internal::Visible& v : visible) bounds.satellites = std::max(bounds.satellites, v.sat + 1);

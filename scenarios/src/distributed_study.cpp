@@ -102,10 +102,37 @@ void get_rows(Reader& in, std::map<std::size_t, std::vector<Row>>& rows, const W
         if (!std::binary_search(unit.receivers.begin(), unit.receivers.end(), std::size_t(i)))
             throw InputError(file, "series rows of receiver " + std::to_string(i) + ", not one of work unit " +
                                        std::to_string(unit.id));
+        if (bounds.series && !std::binary_search(bounds.series->begin(), bounds.series->end(), std::size_t(i)))
+            throw InputError(file, "series rows of receiver " + std::to_string(i) +
+                                       ", which is not a series receiver of the study (a corrupted file?)");
         std::vector<Row>& r = rows[std::size_t(i)];
         r.resize(in.count(in.get<std::uint64_t>(), sizeof(Row), "series rows"));
         in.get_n(r.data(), r.size());
         for (const Row& row : r) check_row(row, bounds, file);
+        for (std::size_t k = 1; k < r.size(); ++k)
+            if (r[k].epoch < r[k - 1].epoch)
+                throw InputError(file, "series rows of receiver " + std::to_string(i) + " out of epoch order (epoch " +
+                                           std::to_string(r[k].epoch) + " after " + std::to_string(r[k - 1].epoch) +
+                                           "; a corrupted file?)");
+    }
+}
+
+/// One row per epoch, epochs 0, 1, ... in order, for every series receiver of the unit: the time-series outputs
+/// index their plots with the row's position (epoch and position rows; the tracer writes one per epoch).
+template <class Row>
+void check_one_row_per_epoch(const std::map<std::size_t, std::vector<Row>>& rows, const WorkUnit& unit,
+                             const StudyUnitBounds& bounds, const std::string& file, const char* what) {
+    if (!bounds.series || bounds.epochs == std::size_t(-1)) return;
+    for (std::size_t i : unit.receivers) {
+        if (!std::binary_search(bounds.series->begin(), bounds.series->end(), i)) continue;
+        const auto it = rows.find(i);
+        const std::size_t have = it == rows.end() ? 0 : it->second.size();
+        bool ordered = have == bounds.epochs;
+        for (std::size_t e = 0; ordered && e < have; ++e) ordered = it->second[e].epoch == e;
+        if (!ordered)
+            throw InputError(file, "series receiver " + std::to_string(i) + " has " + std::to_string(have) + " " + what +
+                                       " rows, one per epoch (" + std::to_string(bounds.epochs) +
+                                       ", in order) expected (a corrupted file?)");
     }
 }
 
@@ -219,6 +246,8 @@ void decode_study_unit(const std::string& bytes, const std::string& file, std::u
     get_rows(in, whole.series, unit, bounds, file);
     get_rows(in, whole.epoch_rows, unit, bounds, file);
     get_rows(in, whole.position_rows, unit, bounds, file);
+    check_one_row_per_epoch(whole.epoch_rows, unit, bounds, file, "epoch");
+    if (solutions) check_one_row_per_epoch(whole.position_rows, unit, bounds, file, "position");
     // Work counters and timings: summed over the units (summary.json's work figures; not in the maps or tables).
     whole.traces += in.get<std::uint64_t>();
     whole.trace_s += in.get<double>();

@@ -212,6 +212,14 @@ void write_receivers_table(const BuiltScene& scene, const ReceiverSet& rs, const
     record(out / "gnss_receivers.csv");
 }
 
+/// Receiver i's rows, none where it has no entry (a series receiver that never saw a satellite has no series rows).
+template <class Row>
+const std::vector<Row>& rows_of(const std::map<std::size_t, std::vector<Row>>& rows, std::size_t i) {
+    static const std::vector<Row> none;
+    const auto it = rows.find(i);
+    return it == rows.end() ? none : it->second;
+}
+
 /// The series receivers' time series: series_satellites.csv, series_epochs.csv, and per receiver its time-series
 /// plot and its sky plot over the scene's obstruction mask.
 void write_series(const Scenario& sc, const BuiltScene& scene, const StudyReceivers& receivers,
@@ -234,7 +242,7 @@ void write_series(const Scenario& sc, const BuiltScene& scene, const StudyReceiv
         std::vector<double> hours(n_epochs);
         for (std::size_t e = 0; e < n_epochs; ++e) hours[e] = epochs[e].seconds_since(src.start) / 3600.0;
         for (std::size_t i : series_rx) {
-            for (const auto& r : series.at(i))
+            for (const auto& r : rows_of(series, i))
                 sat_csv += geo::format_iso8601(epochs[r.epoch], decimals) + "," + rs.names[i] + "," +
                            ephemeris.satellites()[r.sat].label + "," + fmt(r.az_deg, 4) + "," + fmt(r.el_deg, 4) + "," +
                            fmt(r.range_m, 3) + "," + state_name[r.state] + "," + std::to_string(r.n_paths) + "," +
@@ -249,7 +257,7 @@ void write_series(const Scenario& sc, const BuiltScene& scene, const StudyReceiv
                     pos.series[0].y.push_back(r.valid ? std::hypot(r.error_m.x, r.error_m.y) : nan);
                     pos.series[1].y.push_back(r.valid ? std::fabs(r.error_m.z) : nan);
                 }
-            for (const auto& r : epoch_rows.at(i)) {
+            for (const auto& r : rows_of(epoch_rows, i)) {
                 ep_csv += geo::format_iso8601(epochs[r.epoch], decimals) + "," + rs.names[i] + "," +
                           std::to_string(r.los) + "," + std::to_string(r.nlos) + "," + std::to_string(r.blocked) + "," +
                           (r.los >= gc.min_los_satellites ? "1" : "0") + "," + fmt(r.dop.gdop, 3) + "," +
@@ -264,7 +272,7 @@ void write_series(const Scenario& sc, const BuiltScene& scene, const StudyReceiv
             // Per satellite: multipath error and C/N0 over time (dots).
             std::map<std::size_t, std::size_t> sat_series;
             SeriesPanel mp{"code multipath error [m]", {}, true}, cn0{"C/N0 [dB-Hz]", {}, true};
-            for (const auto& r : series.at(i)) {
+            for (const auto& r : rows_of(series, i)) {
                 auto it = sat_series.find(r.sat);
                 if (it == sat_series.end()) {
                     it = sat_series.emplace(r.sat, mp.series.size()).first;
@@ -284,7 +292,7 @@ void write_series(const Scenario& sc, const BuiltScene& scene, const StudyReceiv
             record(out / ("series_" + base + ".png"));
             // Sky plot with the obstruction mask from this receiver.
             std::map<std::size_t, SkyTrack> tracks;
-            for (const auto& r : series.at(i)) {
+            for (const auto& r : rows_of(series, i)) {
                 SkyTrack& t = tracks[r.sat];
                 t.label = ephemeris.satellites()[r.sat].id();
                 t.points.push_back({r.az_deg, r.el_deg, r.state == 1 ? 1 : 2});
@@ -305,7 +313,7 @@ void write_series(const Scenario& sc, const BuiltScene& scene, const StudyReceiv
         if (!tally.position_rows.empty()) {
             std::string pos_csv = "time_utc,receiver,n_used,solution,east_m,north_m,up_m,horizontal_m,vertical_m\n";
             for (std::size_t i : series_rx)
-                for (const PositionRow& r : tally.position_rows.at(i))
+                for (const PositionRow& r : rows_of(tally.position_rows, i))
                     pos_csv += geo::format_iso8601(epochs[r.epoch], decimals) + "," + rs.names[i] + "," +
                                std::to_string(r.used) + "," + (r.valid ? "1" : "0") + "," + fmt(r.error_m.x, 4) +
                                "," + fmt(r.error_m.y, 4) + "," + fmt(r.error_m.z, 4) + "," +

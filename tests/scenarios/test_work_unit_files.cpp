@@ -147,3 +147,37 @@ TEST_CASE("a study unit file whose rows name an epoch or satellite past the stud
     CHECK_THAT(error_of({2, 4}), Contains("units/unit-000002.bin") && Contains("epoch 2, the study has 2 epochs"));
     CHECK_THAT(error_of({3, 3}), Contains("units/unit-000002.bin") && Contains("satellite 3, below 3 expected"));
 }
+
+TEST_CASE("a study unit file must hold one epoch row per epoch for each of its series receivers, and rows for no other",
+          "[scenarios][units][bad-input]") {
+    // The time-series outputs index their plots by a row's position: a series receiver with fewer rows than epochs
+    // (or none: the fuzz helper's corrupted file stopped the output stage with "error: internal") must stop at
+    // decoding, naming the file.
+    namespace in = sc::internal;
+    const std::size_t n = 3, bins = std::size_t(in::k_error_bins);
+    auto tally = [&](std::vector<std::size_t> epochs_of_row, std::size_t local_rx) {
+        in::StudyTally t;
+        for (auto* v : {&t.available, &t.los, &t.nlos, &t.blocked, &t.pdop_n, &t.cn0_n}) v->assign(n, 5);
+        t.pdop_sum.assign(n, 2.5), t.cn0_sum.assign(n, 44.0), t.error_hist.assign(n * bins, 1);
+        for (std::size_t e : epochs_of_row) t.epoch_rows[local_rx].push_back(in::EpochRow{e, 5, 2, 1, {}});
+        return in::encode_study_unit(7, unit(), t);
+    };
+    const std::vector<std::size_t> series = {1, 5};  // whole-set indices: receiver 1 is the unit's first
+    auto error_of = [&](const std::string& bytes) {
+        in::StudyTally whole;
+        in::StudyUnitBounds b{3, 4, &series};
+        try {
+            in::decode_study_unit(bytes, "units/unit-000002.bin", 7, unit(), 6, whole, b);
+        } catch (const umbra::InputError& e) {
+            return std::string(e.what());
+        }
+        CHECK(whole.epoch_rows.at(1).size() == 3);
+        return std::string();
+    };
+    CHECK(error_of(tally({0, 1, 2}, 0)).empty());
+    CHECK_THAT(error_of(tally({}, 0)), Contains("units/unit-000002.bin") &&
+                                           Contains("series receiver 1 has 0 epoch rows, one per epoch (3, in order)"));
+    CHECK_THAT(error_of(tally({0, 2}, 0)), Contains("series receiver 1 has 2 epoch rows"));
+    CHECK_THAT(error_of(tally({0, 2, 1}, 0)), Contains("out of epoch order (epoch 1 after 2"));
+    CHECK_THAT(error_of(tally({0, 1, 2}, 1)), Contains("series rows of receiver 3, which is not a series receiver"));
+}

@@ -45,6 +45,10 @@ std::string encode_study_unit(std::uint64_t run_hash, const WorkUnit& unit, cons
 struct StudyUnitBounds {
     std::size_t epochs = std::size_t(-1);
     std::size_t satellites = std::size_t(-1);
+    /// The study's series receivers (ascending, indices of the whole set), when known: only they may have rows, and
+    /// each of a unit's has one epoch row per epoch (and one position row per epoch where solutions are summed), in
+    /// epoch order, as the tracer writes them. Null: not checked.
+    const std::vector<std::size_t>* series = nullptr;
 };
 
 /// Copies a unit's file into `whole` (the study's tally, n_rx receivers; sized on the first call from the file's
