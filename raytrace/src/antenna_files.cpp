@@ -12,6 +12,7 @@
 #include "umbra/base/constants.hpp"
 #include "umbra/base/error.hpp"
 #include "umbra/base/files.hpp"
+#include "umbra/base/memory_budget.hpp"
 #include "umbra/raytrace/antenna.hpp"
 
 namespace umbra::raytrace {
@@ -66,8 +67,9 @@ std::vector<std::string> split_csv(const std::string& line) {
 constexpr std::uintmax_t k_max_pattern_bytes = std::uintmax_t(512) << 20;
 
 /// Opens a pattern file after checking that it is a regular file of a bounded size: a FIFO would block the reader
-/// forever and /dev/zero (one endless line) would fill memory.
-std::ifstream open_text(const std::string& path, const char* what) {
+/// forever and /dev/zero (one endless line) would fill memory. `bytes_per_file_byte` is a lower bound of what the
+/// reader keeps per byte of text (memory_budget.hpp), checked against --max-memory before any line is read.
+std::ifstream open_text(const std::string& path, const char* what, double bytes_per_file_byte) {
     namespace fs = std::filesystem;
     std::error_code ec;
     const fs::file_status st = fs::status(path, ec);
@@ -79,6 +81,9 @@ std::ifstream open_text(const std::string& path, const char* what) {
     if (!ec && size > k_max_pattern_bytes)
         throw InputError(path, "the " + std::string(what) + " has " + std::to_string(size) + " bytes, more than the " +
                                    std::to_string(k_max_pattern_bytes) + " a pattern file may have");
+    if (!ec)
+        check_memory(bytes_per_file_byte * double(size), path,
+                     std::string("reading the ") + what + " (" + memory_text(double(size)) + ")");
     std::ifstream in(path);
     if (!in) throw InputError(path, std::string("cannot open the ") + what);
     return in;
@@ -184,7 +189,9 @@ std::shared_ptr<const AntennaPattern> grid_pattern(PatternGrid grid) {
 // ---- CSV -----------------------------------------------------------------------------------------------------------
 
 PatternGrid read_pattern_csv(const std::string& path) {
-    std::ifstream in = open_text(path, "antenna pattern (CSV)");
+    // Per row of at most ~150 characters (six numbers of 17 digits) the reader keeps a Row (56 bytes), its two axis
+    // values (16) and its grid node and seen mark (40): at least 0.75 byte per byte of text.
+    std::ifstream in = open_text(path, "antenna pattern (CSV)", 112.0 / 150.0);
     const std::string complex_header = "theta_deg,phi_deg,e_theta_re,e_theta_im,e_phi_re,e_phi_im";
     const std::string gain_header = "theta_deg,phi_deg,gain_theta_dbi,phase_theta_deg,gain_phi_dbi,phase_phi_deg";
     static const char* const columns_complex[] = {"theta_deg", "phi_deg", "e_theta_re", "e_theta_im", "e_phi_re",
@@ -285,6 +292,8 @@ PatternGrid read_pattern_csv(const std::string& path) {
     g.n_theta = thetas.size();
     g.n_phi = phis.size();
     g.name = path;
+    check_memory(nodes * double(sizeof(FarField) + sizeof(std::size_t)), path,
+                 "the pattern grid of " + std::to_string(thetas.size()) + " x " + std::to_string(phis.size()) + " nodes");
     g.samples.assign(g.n_theta * g.n_phi, FarField{});
     std::vector<std::size_t> seen(g.samples.size(), 0);
     auto index_of = [](const std::vector<double>& axis, double v) {
@@ -329,7 +338,8 @@ void write_pattern_csv(const std::string& path, const AntennaPattern& pattern, d
 // ---- MSI -----------------------------------------------------------------------------------------------------------
 
 MsiPattern read_msi(const std::string& path) {
-    std::ifstream in = open_text(path, "antenna pattern (MSI)");
+    // Per "angle value" line of at most ~50 characters, one pair of doubles (16 bytes).
+    std::ifstream in = open_text(path, "antenna pattern (MSI)", 16.0 / 50.0);
     MsiPattern m;
     m.path = path;
     std::string line;

@@ -11,6 +11,7 @@
 
 #include "umbra/base/constants.hpp"
 #include "umbra/base/error.hpp"
+#include "umbra/base/memory_budget.hpp"
 #include "umbra/raytrace/antenna.hpp"
 
 using namespace umbra;
@@ -301,6 +302,37 @@ TEST_CASE("CSV patterns: broken files name the file, line, value and what was ex
         CHECK_THROWS_WITH(read_pattern_csv(p.string()), Catch::Contains(c.message));
     }
     CHECK_THROWS_AS(read_pattern_csv((dir / "absent.csv").string()), InputError);
+}
+
+TEST_CASE("pattern files are sized against --max-memory before they are read", "[raytrace][antenna][memory]") {
+    // The text first (before any line is read): a 5 x 10 degree grid file under a 16 KiB budget. Then the grid: a
+    // file of 1,001 rows whose axes span 2 x 1,000 nodes (80,000 bytes of grid) passes the text's estimate under a
+    // 40,000-byte budget and is refused at the grid, before its allocation. Under the default both read as far as
+    // their content allows.
+    const fs::path dir = scratch("csv_memory");
+    auto error_of = [&](const std::string& path, std::uint64_t limit) {
+        umbra::set_memory_limit(limit);
+        std::string e;
+        try {
+            read_pattern_csv(path);
+        } catch (const InputError& x) {
+            e = x.what();
+        }
+        umbra::set_memory_limit(0);
+        return e;
+    };
+    const std::string patch = (dir / "patch.csv").string();
+    write_pattern_csv(patch, *gnss_patch_pattern(), 5, 10);
+    CHECK_THAT(error_of(patch, 16384), Catch::Contains(patch + ": reading the antenna pattern (CSV)") &&
+                                           Catch::Contains("the limit is 16384 bytes (--max-memory)"));
+    CHECK(error_of(patch, 0).empty());
+    std::string text = "theta_deg,phi_deg,e_theta_re,e_theta_im,e_phi_re,e_phi_im\n180,0,1,0,0,0\n";
+    for (int j = 0; j < 1000; ++j) text += "0," + std::to_string(j * 0.36).substr(0, 6) + ",1,0,0,0\n";
+    const std::string sparse = (dir / "sparse.csv").string();
+    write(sparse, text);
+    REQUIRE(0.75 * double(fs::file_size(sparse)) < 40000);
+    CHECK_THAT(error_of(sparse, 40000), Catch::Contains(sparse + ": the pattern grid of 2 x 1000 nodes would need"));
+    CHECK_THAT(error_of(sparse, 0), Catch::Contains("the grid misses (theta_deg, phi_deg) = (180, 0.35"));
 }
 
 TEST_CASE("MSI patterns: round trip, dBd, the two cuts reproduced, one value at the poles", "[raytrace][antenna][msi]") {
