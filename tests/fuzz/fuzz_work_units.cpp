@@ -7,8 +7,10 @@
 //
 // Input layout: the first byte picks the reader (0: manifest text; 1: coverage unit file; 2: the same after a valid
 // header, so that the fuzzer reaches the records without guessing the run's hash; 3: study unit file; 4: the same
-// after a valid header). The unit is fixed: id 2, receivers {1, 3, 4} of 6.
+// after a valid header); study files with a first byte of 8 or 9 (the 3 and 4 layouts) are decoded with the bounds of a
+// run (3 epochs, 8 satellites, receiver 1 the series receiver). The unit is fixed: id 2, receivers {1, 3, 4} of 6.
 // UMBRA_FUZZ_WRITE_SEEDS=DIR: writes seed files (encoded units, a manifest) into DIR and exits (corpus/README).
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -81,6 +83,21 @@ void check_tally(const sc::internal::StudyTally& t) {
         }
 }
 
+/// A tally decoded with the study's bounds: rows only for series receivers, one epoch row per epoch in order.
+void check_series(const sc::internal::StudyTally& t, const sc::internal::StudyUnitBounds& b) {
+    auto only_series = [&](const auto& rows) {
+        for (const auto& [i, r] : rows)
+            if (!std::binary_search(b.series->begin(), b.series->end(), i))
+                finding("rows of receiver " + std::to_string(i) + ", not a series receiver");
+    };
+    only_series(t.series), only_series(t.epoch_rows), only_series(t.position_rows);
+    const auto it = t.epoch_rows.find(1);
+    if (it == t.epoch_rows.end() || it->second.size() != b.epochs) finding("a series receiver without one row per epoch");
+    else
+        for (std::size_t e = 0; e < b.epochs; ++e)
+            if (it->second[e].epoch != e) finding("epoch rows out of order");
+}
+
 /// Seeds: a unit file with every kind of path and interaction, one with no paths, a study unit with one system
 /// and series rows, one with two systems and position solutions, and a manifest.
 void write_seeds(const std::string& dir) {
@@ -126,15 +143,19 @@ void write_seeds(const std::string& dir) {
                 s.pdop_sum.assign(n, 1.5), s.cn0_sum.assign(n, 40.0), s.error_hist.assign(n * bins, 2);
             }
             t.solutions.assign(n, 4), t.horizontal_hist.assign(n * bins, 1), t.vertical_hist.assign(n * bins, 1);
-            t.position_rows[1] = {sc::internal::PositionRow{0, 6, true, {0.5, -0.25, 1.0}},
-                                  sc::internal::PositionRow{1, 2, false, {0, 0, 0}}};
+            t.position_rows[0] = {sc::internal::PositionRow{0, 6, true, {0.5, -0.25, 1.0}},
+                                  sc::internal::PositionRow{1, 2, false, {0, 0, 0}},
+                                  sc::internal::PositionRow{2, 5, true, {0.25, 0.5, -1.0}}};
         }
         t.series[0] = {sc::internal::SeriesRow{0, 3, 120.0, 35.0, 2.2e7, 1, 2, -130.0, 45.0, 0.3, 0.0}};
-        t.epoch_rows[0] = {sc::internal::EpochRow{0, 5, 2, 1, {}}};
+        t.epoch_rows[0] = {sc::internal::EpochRow{0, 5, 2, 1, {}}, sc::internal::EpochRow{1, 4, 3, 1, {}},
+                           sc::internal::EpochRow{2, 6, 1, 1, {}}};
         t.traces = 42, t.trace_s = 0.5;
         const std::string study = sc::internal::encode_study_unit(k_hash, u, t);
         save("seed_study_" + std::to_string(variant), 3, study);
         save("seed_study_body_" + std::to_string(variant), 4, study.substr(32));
+        save("seed_study_strict_" + std::to_string(variant), 8, study);
+        save("seed_study_strict_body_" + std::to_string(variant), 9, study.substr(32));
     }
     sc::UnitManifest m;
     m.run_hash = k_hash, m.tile_cells = 64, m.units = 5, m.done = {{0, 1234}, {2, 99}}, m.running = {{3, 1}};
@@ -171,8 +192,15 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         } else {
             const std::string bytes = mode == 4 ? header("UMBRAGNS", 1) + body : body;
             sc::internal::StudyTally whole;
-            sc::internal::decode_study_unit(bytes, "units/unit-000002.bin", k_hash, unit, k_rx, whole);
+            // Strict inputs are decoded as a run's are (distributed.cpp): with the study's bounds (3 epochs,
+            // 8 satellites) and series receivers (receiver 1), whose rows the series outputs index by position.
+            static const std::vector<std::size_t> series = {1};
+            const bool strict = (data[0] / 5) % 2 == 1;
+            sc::internal::StudyUnitBounds bounds;
+            if (strict) bounds = {3, 8, &series};
+            sc::internal::decode_study_unit(bytes, "units/unit-000002.bin", k_hash, unit, k_rx, whole, bounds);
             check_tally(whole);
+            if (strict) check_series(whole, bounds);
             // A second unit file of the same layout adds to the same tally.
             sc::internal::decode_study_unit(bytes, "units/unit-000002.bin", k_hash, unit, k_rx, whole);
             check_tally(whole);
