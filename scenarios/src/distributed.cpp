@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <condition_variable>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -337,7 +338,24 @@ struct DistributedRun::State {
     double side_job_s = 0;   // the side job (scene.glb)
     double join_s = 0;       // rank 0: joining receivers.csv from its pieces
     double trace_cpu_s = 0;  // CPU time of this process (all its threads) while it computed its units
-    double assemble_s = 0;  // rank 0: reading the unit files back
+    double assemble_s = 0;       // rank 0: reading the unit files back (on the assembler thread, beside the units)
+    double assemble_tail_s = 0;  // rank 0: of which after its work phase ended (waiting for the last units' read-back)
+
+    // Rank 0: the read-back of the units beside the work phase (docs/cluster.md, "Where the time goes"). Each unit
+    // reported done (and, before the first, each unit a resumed run found done) is queued for the assembler thread,
+    // which hands its bytes to `take` — rank 0's own units from memory, the others' from their committed files. The
+    // results go to disjoint receivers, so the order the units arrive in does not change them.
+    using Take = std::function<void(const std::string& bytes, const std::string& file, const WorkUnit&)>;
+    Take take;
+    std::function<void()> prelude;  // run first on the assembler thread (halo_report)
+    std::mutex assemble_mutex;
+    std::condition_variable assemble_cv;
+    std::deque<std::pair<std::size_t, std::optional<std::string>>> to_assemble;
+    bool assemble_closed = false;
+    std::size_t assembled = 0;
+    std::string assemble_error;
+    int assemble_code = 0;
+    std::optional<std::string> own_bytes;  // rank 0: the bytes of the unit its main thread just committed
     RankMemory rank_memory;  // the estimates the tile size was fitted to
 
     State(const mpi::World& w, DistributedOptions o) : world(w), options(std::move(o)) {}
@@ -444,7 +462,8 @@ struct DistributedRun::State {
     }
 
     /// Records unit u as done (its file committed by `rank`). Caller holds the mutex.
-    void done_locked(std::size_t u) {
+    void done_locked(std::size_t u, std::optional<std::string> bytes = std::nullopt) {
+        queue_for_assembly(u, std::move(bytes));
         manifest.running.erase(u);
         std::error_code ec;
         manifest.done[u] = fs::file_size(out() / unit_file_name(u), ec);
@@ -452,6 +471,46 @@ struct DistributedRun::State {
         if (!options.quiet)
             std::cerr << "\r[umbra] work units done " << manifest.done.size() << "/" << units.size()
                       << (manifest.done.size() == units.size() ? "\n" : "") << std::flush;
+    }
+
+    // --- rank 0: the assembler thread -------------------------------------------------------------------------
+
+    void queue_for_assembly(std::size_t u, std::optional<std::string> bytes) {
+        if (!take) return;
+        {
+            std::lock_guard<std::mutex> lock(assemble_mutex);
+            to_assemble.emplace_back(u, std::move(bytes));
+        }
+        assemble_cv.notify_one();
+    }
+
+    /// The assembler thread: the queued units until the queue is closed and empty. An error (a unit file that does
+    /// not decode) is kept for the work phase's agreement point and stops the hand-out.
+    void assemble_loop() {
+        try {
+            if (prelude) prelude();
+            for (;;) {
+                std::pair<std::size_t, std::optional<std::string>> job;
+                {
+                    std::unique_lock<std::mutex> lock(assemble_mutex);
+                    assemble_cv.wait(lock, [this] { return assemble_closed || !to_assemble.empty(); });
+                    if (to_assemble.empty()) return;
+                    job = std::move(to_assemble.front());
+                    to_assemble.pop_front();
+                }
+                const auto t = Clock::now();
+                const fs::path f = out() / unit_file_name(job.first);
+                take(job.second ? *job.second : read_file(f), f.string(), units[job.first]);
+                ++assembled;
+                assemble_s += seconds_since(t);
+            }
+        } catch (const InputError& e) {
+            assemble_code = 2, assemble_error = std::string("error: ") + e.what();
+        } catch (const std::exception& e) {
+            assemble_code = 1, assemble_error = std::string("error: internal: ") + e.what();
+        }
+        std::lock_guard<std::mutex> lock(mutex);
+        stop = true;  // only reached on an error: the loop returns above otherwise
     }
 
     // --- every rank: one unit ---------------------------------------------------------------------------------
@@ -466,13 +525,14 @@ struct DistributedRun::State {
                 throw InputError("UMBRA_TEST_FAIL_UNIT", "failure injected into work unit " + std::to_string(u));
             const auto t_trace = Clock::now();
             const double cpu0 = process_cpu_s(), pieces0 = pieces_s;
-            const std::string bytes = compute(unit);
+            std::string bytes = compute(unit);
             trace_s += seconds_since(t_trace) - (pieces_s - pieces0);
             write_s += pieces_s - pieces0;
             trace_cpu_s += process_cpu_s() - cpu0;
             const auto t_write = Clock::now();
             write_text_atomically((out() / unit_file_name(u)).string(), bytes);
             write_s += seconds_since(t_write);
+            if (is_root() && take) own_bytes = std::move(bytes);  // read back from memory (assemble_loop)
         } catch (const InputError& e) {
             fail_here(2, "error: " + std::string(e.what()) + " (work unit " + std::to_string(u) + ", " + unit.label() + ")");
             return false;
@@ -498,8 +558,9 @@ struct DistributedRun::State {
             if (u < 0) return;
             const bool ok = do_unit(std::size_t(u));
             std::lock_guard<std::mutex> lock(mutex);
-            if (ok) done_locked(std::size_t(u));
+            if (ok) done_locked(std::size_t(u), std::move(own_bytes));
             else stop = true;
+            own_bytes.reset();
         }
     }
 
@@ -603,12 +664,9 @@ struct DistributedRun::State {
         return j.dump();
     }
 
-    /// Rank 0, after C2: every unit's file handed to `take` in unit order; the manifest then says the run is complete.
-    void assemble(const std::function<void(const std::string& bytes, const std::string& file, const WorkUnit&)>& take) {
-        for (const WorkUnit& u : units) {
-            const fs::path f = out() / unit_file_name(u.id);
-            take(read_file(f), f.string(), u);
-        }
+    /// Rank 0, after C2: every unit was handed to `take` (assemble_loop); the manifest then says the run is complete.
+    void assembled_all() {
+        UMBRA_CHECK(assembled == units.size(), "the assembler did not read back every work unit");
         manifest.running.clear();
         manifest.complete = true;
         write_manifest();
@@ -617,10 +675,13 @@ struct DistributedRun::State {
     // --- the hooks ---------------------------------------------------------------------------------------------
 
     /// The work phase of either kind of run, on every rank: the units of `receivers` (C1), each computed by
-    /// `compute_unit` into its file, the figures gathered (C2). True on rank 0 (every unit's file is there), false on
-    /// the others. Throws JobStopped when a rank failed.
+    /// `compute_unit` into its file, the figures gathered (C2). On rank 0 each unit's bytes are handed to `take_unit`
+    /// on the assembler thread as soon as the unit is done (after `prelude`), so that only the last units' read-back
+    /// is left when the work phase ends. True on rank 0 (every unit taken), false on the others. Throws JobStopped
+    /// when a rank failed.
     bool run_units(const ReceiverSet& receivers, const RankMemory& memory,
-                   std::function<std::string(const WorkUnit&)> compute_unit) {
+                   std::function<std::string(const WorkUnit&)> compute_unit, Take take_unit,
+                   std::function<void()> prelude_fn = {}) {
         setup_s = seconds_since(t0);
         bool ok = true;
         try {
@@ -648,41 +709,61 @@ struct DistributedRun::State {
             c2 = true;  // every rank skips C2 when C1 fails (also a rank that failed before reaching C1: finish)
             throw JobStopped();
         }
+        std::thread assembler;
+        if (is_root()) {
+            take = std::move(take_unit);
+            prelude = std::move(prelude_fn);
+            for (const auto& [u, size] : manifest.done) to_assemble.emplace_back(u, std::nullopt);  // resumed units
+            assembler = std::thread([this] { assemble_loop(); });
+        }
         try {
             work();
         } catch (const std::exception& e) {
             fail_here(1, std::string("error: internal: ") + e.what());
+        }
+        if (assembler.joinable()) {
+            const auto t_tail = Clock::now();
+            {
+                std::lock_guard<std::mutex> lock(assemble_mutex);
+                assemble_closed = true;
+            }
+            assemble_cv.notify_one();
+            assembler.join();
+            assemble_tail_s = seconds_since(t_tail);
+            if (!assemble_error.empty()) fail_here(assemble_code, assemble_error);
         }
         const std::vector<std::string> figures = world.gather(figures_json());  // C2
         ok = world.all_ok(error.empty());
         c2 = true;
         if (is_root()) rank_figures = figures;
         if (!ok) throw JobStopped();
+        if (is_root()) assembled_all();
         return is_root();
     }
 
     std::optional<std::vector<raytrace::ReceiverResult>> trace(const TraceRequest& req) {
         kind = "run";
         if (req.built) side_job = [this, &req] { write_scene_glb((out() / "scene.glb").string(), req.built->joined.mesh); };
-        const bool root = run_units(req.receivers, run_memory(req), [this, &req](const WorkUnit& unit) {
-            std::vector<raytrace::ReceiverResult> results =
-                raytrace::trace(req.scene, req.source, unit_trace_positions(unit, req.receivers.positions, anchors), req.options);
-            results.resize(unit.receivers.size());  // the anchors' results are not this unit's
-            receivers_traced += unit.receivers.size();
-            if (tiled) write_pieces(req, unit, results);
-            return encode_unit_results(hash, unit, results);
-        });
-        if (!root) return std::nullopt;
-        halo = halo_report(req, units);
         const std::size_t n = req.receivers.positions.size();
-        std::vector<raytrace::ReceiverResult> results(n);
-        std::vector<char> seen(n, 0);
-        const auto t_assemble = Clock::now();
-        assemble([&](const std::string& bytes, const std::string& file, const WorkUnit& u) {
-            decode_unit_results(bytes, file, hash, u, results);
-            for (std::size_t i : u.receivers) seen[i] = 1;
-        });
-        assemble_s = seconds_since(t_assemble);
+        std::vector<raytrace::ReceiverResult> results;  // rank 0: every receiver's, filled by the assembler thread
+        std::vector<char> seen;
+        if (is_root()) results.resize(n), seen.assign(n, 0);
+        const bool root = run_units(
+            req.receivers, run_memory(req),
+            [this, &req](const WorkUnit& unit) {
+                std::vector<raytrace::ReceiverResult> r =
+                    raytrace::trace(req.scene, req.source, unit_trace_positions(unit, req.receivers.positions, anchors), req.options);
+                r.resize(unit.receivers.size());  // the anchors' results are not this unit's
+                receivers_traced += unit.receivers.size();
+                if (tiled) write_pieces(req, unit, r);
+                return encode_unit_results(hash, unit, r);
+            },
+            [this, &results, &seen](const std::string& bytes, const std::string& file, const WorkUnit& u) {
+                decode_unit_results(bytes, file, hash, u, results);
+                for (std::size_t i : u.receivers) seen[i] = 1;
+            },
+            [this, &req] { halo = halo_report(req, units); });
+        if (!root) return std::nullopt;
         UMBRA_CHECK(std::count(seen.begin(), seen.end(), 1) == std::ptrdiff_t(n), "the work units do not cover every receiver");
         return results;
     }
@@ -755,31 +836,32 @@ struct DistributedRun::State {
     bool trace_study(const internal::StudyTraceRequest& req, internal::StudyTally& whole) {
         kind = "study";
         const bool traced = !internal::los_only(req.scenario.trace);
-        const bool root = run_units(req.receivers.set, study_memory(req), [this, &req, traced](const WorkUnit& unit) {
-            // Traced studies: the anchors keep the tracer's candidate grids those of the whole set (work_units.hpp);
-            // line-of-sight sweeps cast one ray per receiver and need none.
-            const internal::StudyReceivers sub =
-                internal::unit_study_receivers(req.receivers, unit, traced ? anchors : std::vector<std::size_t>{});
-            internal::StageLog log(true);
-            const internal::StudyTally t = internal::trace_epochs(req.scenario, req.scene, sub, req.sky, req.source, log);
-            receivers_traced += unit.receivers.size();
-            return internal::encode_study_unit(hash, unit, t);
-        });
-        if (!root) return false;
         const std::size_t n = req.receivers.set.positions.size();
         whole = internal::StudyTally{};
-        std::vector<char> seen(n, 0);
+        std::vector<char> seen(is_root() ? n : 0, 0);
         internal::StudyUnitBounds bounds;
         bounds.epochs = req.sky.epochs.size();
         bounds.satellites = 0;
         for (const auto& visible : req.sky.visible)
             for (const internal::Visible& v : visible) bounds.satellites = std::max(bounds.satellites, v.sat + 1);
-        const auto t_assemble = Clock::now();
-        assemble([&](const std::string& bytes, const std::string& file, const WorkUnit& u) {
-            internal::decode_study_unit(bytes, file, hash, u, n, whole, bounds);
-            for (std::size_t i : u.receivers) seen[i] = 1;
-        });
-        assemble_s = seconds_since(t_assemble);
+        // The tally's columns are per receiver (each unit's disjoint); the work counters and timings are sums.
+        const bool root = run_units(
+            req.receivers.set, study_memory(req),
+            [this, &req, traced](const WorkUnit& unit) {
+                // Traced studies: the anchors keep the tracer's candidate grids those of the whole set
+                // (work_units.hpp); line-of-sight sweeps cast one ray per receiver and need none.
+                const internal::StudyReceivers sub =
+                    internal::unit_study_receivers(req.receivers, unit, traced ? anchors : std::vector<std::size_t>{});
+                internal::StageLog log(true);
+                const internal::StudyTally t = internal::trace_epochs(req.scenario, req.scene, sub, req.sky, req.source, log);
+                receivers_traced += unit.receivers.size();
+                return internal::encode_study_unit(hash, unit, t);
+            },
+            [this, &whole, &seen, &bounds, n](const std::string& bytes, const std::string& file, const WorkUnit& u) {
+                internal::decode_study_unit(bytes, file, hash, u, n, whole, bounds);
+                for (std::size_t i : u.receivers) seen[i] = 1;
+            });
+        if (!root) return false;
         UMBRA_CHECK(std::count(seen.begin(), seen.end(), 1) == std::ptrdiff_t(n), "the work units do not cover every receiver");
         // The work counters of the whole set, as one process counts them: every receiver once per satellite-epoch,
         // and its line-of-sight satellites (the anchors' extra work is not counted).
@@ -838,7 +920,8 @@ struct DistributedRun::State {
         j["work_units_resumed"] = resumed;
         j["scene_per_rank"] = "the whole scene; the certificate on rank 0 only, on a thread beside its units (docs/cluster.md)";
         j["work_wall_s"] = work_wall_s;
-        j["assemble_s"] = assemble_s;
+        j["assemble_s"] = assemble_s;            // reading the units back, on a thread beside the work phase
+        j["assemble_tail_s"] = assemble_tail_s;  // of which left after the work phase (serial)
         j["join_receivers_csv_s"] = join_s;
         nlohmann::ordered_json per_rank = nlohmann::ordered_json::array();
         double max_busy = 0, sum_busy = 0, max_rss = 0;

@@ -312,58 +312,67 @@ std::vector<std::size_t> write_trace_outputs(const std::filesystem::path& out, c
     const bool tiled = distributed && distributed->tiled_layout && distributed->tiled_layout();
     if (distributed && distributed->more_outputs)
         for (const std::string& f : distributed->more_outputs(receivers.coverage, grid.crs_wkt)) record(f);
-    if (receivers.grid_receivers > 0) {
-        for (const std::string& f :
-             write_coverage_maps(out.string(), sc, receivers.coverage, grid.crs_wkt, png_title(sc), !tiled))
-            record(f);
-        // Mechanism maps (bands reflection_* / diffraction_*): the coherent sum of the reflected (R, RR, …) or the
-        // diffracted (D, RD, DR) paths alone, co- and cross-polar.
-        const auto& extra = receivers.coverage.bands;
-        auto band = [&](const char* name) -> const std::vector<float>* {
-            for (const auto& b : extra)
-                if (b.name == name) return &b.values;
-            return nullptr;
-        };
-        struct MechanismMap {
-            const char* band;
-            const char* file;
-            std::string what;
-            const char* none;
-            bool on;
-        };
-        // Co-polar: the receiving antenna's polarization; cross-polar: its orthogonal partner (tracer.hpp).
-        using Pol = raytrace::Source::Polarization;
-        const Pol rx_pol = source.receiver_polarization.value_or(source.polarization);
-        const std::string co = std::string("co-polar (") + polarization_name(rx_pol) + ")";
-        const std::string cross = std::string("cross-polar (") +
-                                  (rx_pol == Pol::vertical     ? "horizontal"
-                                   : rx_pol == Pol::horizontal ? "vertical"
-                                   : rx_pol == Pol::slant      ? "slant −45°"
-                                   : rx_pol == Pol::rhcp       ? "LHCP"
-                                                               : "RHCP") + ")";
-        const std::string refl = "reflected paths (R, RR, ...), ", diff = "diffracted paths (D, RD, DR), ";
-        const std::string trans = "paths through walls (T, TT, RT, TR), ";
-        const std::string scat = "diffusely scattered paths (power sum), ";
-        const MechanismMap maps[8] = {
-            {"reflection_co_db", "coverage_reflection_co.png", refl + co + " path gain [dB]", "no reflected path or below −300 dB", to.reflections},
-            {"reflection_cross_db", "coverage_reflection_cross.png", refl + cross + " path gain [dB]", "no reflected path or below −300 dB", to.reflections},
-            {"diffraction_co_db", "coverage_diffraction_co.png", diff + co + " path gain [dB]", "no diffracted path or below −300 dB", to.diffraction},
-            {"diffraction_cross_db", "coverage_diffraction_cross.png", diff + cross + " path gain [dB]", "no diffracted path or below −300 dB", to.diffraction},
-            {"transmission_co_db", "coverage_transmission_co.png", trans + co + " path gain [dB]", "no transmitted path or below −300 dB", transmission},
-            {"transmission_cross_db", "coverage_transmission_cross.png", trans + cross + " path gain [dB]", "no transmitted path or below −300 dB", transmission},
-            {"scattering_co_db", "coverage_scattering_co.png", scat + co + " path gain [dB]", "no scattered path or below −300 dB", to.scattering},
-            {"scattering_cross_db", "coverage_scattering_cross.png", scat + cross + " path gain [dB]", "no scattered path or below −300 dB", to.scattering}};
-        // Co and cross of one mechanism share an automatic colour scale (a handedness flip reads off one bar).
-        for (int m = 0; m < 8; m += 2) {
-            if (!maps[m].on || !band(maps[m].band) || !band(maps[m + 1].band)) continue;
-            const auto [lo, hi] = band_png_range({band(maps[m].band), band(maps[m + 1].band)});
-            for (int k = m; k < m + 2; ++k) {
-                write_band_png((out / maps[k].file).string(), receivers.coverage, *band(maps[k].band),
-                               png_title(sc, maps[k].what), "dB", lo, hi, maps[k].none);
-                record(out / maps[k].file);
+    // The whole-grid maps (PNG, QML, KMZ; coverage.tif in the single layout) on a thread beside receivers.csv and the
+    // path tables: they read the same finished bands and results, each writes its own files, and their names are
+    // recorded in the order of one thread (docs/cluster.md, "Where the time goes": rank 0's tail).
+    auto write_maps = [&]() -> std::vector<std::string> {
+        std::vector<std::string> files;
+        if (receivers.grid_receivers > 0) {
+            for (const std::string& f :
+                 write_coverage_maps(out.string(), sc, receivers.coverage, grid.crs_wkt, png_title(sc), !tiled))
+                files.push_back(f);
+            // Mechanism maps (bands reflection_* / diffraction_*): the coherent sum of the reflected (R, RR, …) or the
+            // diffracted (D, RD, DR) paths alone, co- and cross-polar.
+            const auto& extra = receivers.coverage.bands;
+            auto band = [&](const char* name) -> const std::vector<float>* {
+                for (const auto& b : extra)
+                    if (b.name == name) return &b.values;
+                return nullptr;
+            };
+            struct MechanismMap {
+                const char* band;
+                const char* file;
+                std::string what;
+                const char* none;
+                bool on;
+            };
+            // Co-polar: the receiving antenna's polarization; cross-polar: its orthogonal partner (tracer.hpp).
+            using Pol = raytrace::Source::Polarization;
+            const Pol rx_pol = source.receiver_polarization.value_or(source.polarization);
+            const std::string co = std::string("co-polar (") + polarization_name(rx_pol) + ")";
+            const std::string cross = std::string("cross-polar (") +
+                                      (rx_pol == Pol::vertical     ? "horizontal"
+                                       : rx_pol == Pol::horizontal ? "vertical"
+                                       : rx_pol == Pol::slant      ? "slant −45°"
+                                       : rx_pol == Pol::rhcp       ? "LHCP"
+                                                                   : "RHCP") + ")";
+            const std::string refl = "reflected paths (R, RR, ...), ", diff = "diffracted paths (D, RD, DR), ";
+            const std::string trans = "paths through walls (T, TT, RT, TR), ";
+            const std::string scat = "diffusely scattered paths (power sum), ";
+            const MechanismMap maps[8] = {
+                {"reflection_co_db", "coverage_reflection_co.png", refl + co + " path gain [dB]", "no reflected path or below −300 dB", to.reflections},
+                {"reflection_cross_db", "coverage_reflection_cross.png", refl + cross + " path gain [dB]", "no reflected path or below −300 dB", to.reflections},
+                {"diffraction_co_db", "coverage_diffraction_co.png", diff + co + " path gain [dB]", "no diffracted path or below −300 dB", to.diffraction},
+                {"diffraction_cross_db", "coverage_diffraction_cross.png", diff + cross + " path gain [dB]", "no diffracted path or below −300 dB", to.diffraction},
+                {"transmission_co_db", "coverage_transmission_co.png", trans + co + " path gain [dB]", "no transmitted path or below −300 dB", transmission},
+                {"transmission_cross_db", "coverage_transmission_cross.png", trans + cross + " path gain [dB]", "no transmitted path or below −300 dB", transmission},
+                {"scattering_co_db", "coverage_scattering_co.png", scat + co + " path gain [dB]", "no scattered path or below −300 dB", to.scattering},
+                {"scattering_cross_db", "coverage_scattering_cross.png", scat + cross + " path gain [dB]", "no scattered path or below −300 dB", to.scattering}};
+            // Co and cross of one mechanism share an automatic colour scale (a handedness flip reads off one bar).
+            for (int m = 0; m < 8; m += 2) {
+                if (!maps[m].on || !band(maps[m].band) || !band(maps[m + 1].band)) continue;
+                const auto [lo, hi] = band_png_range({band(maps[m].band), band(maps[m + 1].band)});
+                for (int k = m; k < m + 2; ++k) {
+                    write_band_png((out / maps[k].file).string(), receivers.coverage, *band(maps[k].band),
+                                   png_title(sc, maps[k].what), "dB", lo, hi, maps[k].none);
+                    files.push_back((out / maps[k].file).string());
+                }
             }
         }
-    }
+        return files;
+    };
+    std::future<std::vector<std::string>> maps_written = std::async(std::launch::async, write_maps);
+    const std::size_t maps_at = rr.outputs.size();  // the maps' names go here, before receivers.csv's
     if (tiled) distributed->join_receivers_csv((out / "receivers.csv").string());
     else umbra::write_text_atomically((out / "receivers.csv").string(), format_receivers_csv(receivers, results, origin, source));
     record(out / "receivers.csv");
@@ -419,6 +428,8 @@ std::vector<std::size_t> write_trace_outputs(const std::filesystem::path& out, c
             record(out / "pdp.png");
         }
     }
+    const std::vector<std::string> maps = maps_written.get();
+    rr.outputs.insert(rr.outputs.begin() + std::ptrdiff_t(maps_at), maps.begin(), maps.end());
     return which;
 }
 
