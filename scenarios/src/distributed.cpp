@@ -21,6 +21,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <future>
 #include <optional>
 #include <cstring>
 #include <iostream>
@@ -56,6 +57,12 @@ double seconds_since(Clock::time_point t0) { return std::chrono::duration<double
 
 /// CPU seconds of this process, every thread (user + system): the cost of a unit whatever else shares the cores
 /// (oversubscribed ranks, other jobs).
+double thread_cpu_s() {
+    timespec t{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
 double process_cpu_s() {
     rusage ru{};
     getrusage(RUSAGE_SELF, &ru);
@@ -217,8 +224,8 @@ double traced_receiver_bytes(const raytrace::TraceOptions& o) {
 RankMemory run_memory(const TraceRequest& req) {
     RankMemory m;
     m.fixed_bytes = mesh_bytes(req.scene.mesh()) + receiver_set_bytes(req.receivers);
-    // The unit's results, and their encoded copy written to the unit file.
-    m.per_unit_receiver_bytes = 2.0 * traced_receiver_bytes(req.options);
+    // Two units' results (one written while the next is traced) and the encoded copy of one, its unit file.
+    m.per_unit_receiver_bytes = 3.0 * traced_receiver_bytes(req.options);
     // Rank 0: every receiver's results, and receivers.csv (~100 bytes a row) built in memory.
     m.root_bytes = double(req.receivers.positions.size()) * (traced_receiver_bytes(req.options) + 100.0);
     return m;
@@ -242,7 +249,7 @@ RankMemory study_memory(const internal::StudyTraceRequest& req) {
     RankMemory m;
     m.fixed_bytes = mesh_bytes(req.scene.joined.mesh) + receiver_set_bytes(req.receivers.set) +
                     double(n_rx) * 2.0 * 32.0;  // sweep order and positions
-    m.per_unit_receiver_bytes = 2.0 * tally + epoch;
+    m.per_unit_receiver_bytes = 3.0 * tally + epoch;  // two units' tallies (pipelined) and one encoded
     m.root_bytes = double(n_rx) * tally;
     return m;
 }
@@ -310,7 +317,9 @@ struct DistributedRun::State {
 
     // The run (every rank).
     std::string kind;                                    // "run" or "study"
-    std::function<std::string(const WorkUnit&)> compute;  // a unit's file bytes
+    /// A traced unit's second half (writer thread): writes its pieces, returns its file's bytes.
+    using Finish = std::function<std::string()>;
+    std::function<Finish(const WorkUnit&)> compute;  // traces a unit
     std::vector<WorkUnit> units;
     std::vector<std::size_t> anchors;
     std::uint64_t hash = 0;
@@ -333,11 +342,15 @@ struct DistributedRun::State {
 
     // This rank's figures.
     std::size_t units_traced = 0, receivers_traced = 0, units_written = 0;
+    std::size_t units_started = 0;  // traced (units_traced: committed)
     double setup_s = 0, trace_s = 0, write_s = 0, wait_s = 0;
     double pieces_s = 0;     // writing the units' tiles and receivers.csv pieces (part of write_s)
     double side_job_s = 0;   // the side job (scene.glb)
     double join_s = 0;       // rank 0: joining receivers.csv from its pieces
-    double trace_cpu_s = 0;  // CPU time of this process (all its threads) while it computed its units
+    double trace_cpu_s = 0;  // CPU time of this process (all its threads) in the work phase, less the writer's,
+                             // the side job's and the assembler's threads: the tracing
+    double work_cpu_s = 0;   // CPU time of this process in the work phase
+    double writer_cpu_s = 0, writer_cpu_s_side = 0, assemble_cpu_s = 0;  // those threads' CPU
     double assemble_s = 0;       // rank 0: reading the unit files back (on the assembler thread, beside the units)
     double assemble_tail_s = 0;  // rank 0: of which after its work phase ended (waiting for the last units' read-back)
 
@@ -355,7 +368,6 @@ struct DistributedRun::State {
     std::size_t assembled = 0;
     std::string assemble_error;
     int assemble_code = 0;
-    std::optional<std::string> own_bytes;  // rank 0: the bytes of the unit its main thread just committed
     RankMemory rank_memory;  // the estimates the tile size was fitted to
 
     State(const mpi::World& w, DistributedOptions o) : world(w), options(std::move(o)) {}
@@ -367,7 +379,9 @@ struct DistributedRun::State {
         if (!options.quiet) std::cerr << "[umbra] " << text << std::endl;
     }
 
+    std::mutex error_mutex;  // fail_here: the main thread, the writer and the side job's threads
     void fail_here(int status, const std::string& message) {
+        std::lock_guard<std::mutex> lock(error_mutex);
         if (error.empty()) error = message, code = status;
     }
 
@@ -487,6 +501,12 @@ struct DistributedRun::State {
     /// The assembler thread: the queued units until the queue is closed and empty. An error (a unit file that does
     /// not decode) is kept for the work phase's agreement point and stops the hand-out.
     void assemble_loop() {
+        const double cpu0 = thread_cpu_s();
+        struct Cpu {  // the thread's CPU, however it ends
+            State* s;
+            double cpu0;
+            ~Cpu() { s->assemble_cpu_s = thread_cpu_s() - cpu0; }
+        } cpu{this, cpu0};
         try {
             if (prelude) prelude();
             for (;;) {
@@ -513,26 +533,45 @@ struct DistributedRun::State {
         stop = true;  // only reached on an error: the loop returns above otherwise
     }
 
-    // --- every rank: one unit ---------------------------------------------------------------------------------
+    // --- every rank: one unit, traced then written beside the next -----------------------------------------------
+    //
+    // A unit is traced on the rank's main thread (the tracer's threads), then written — its tile and receivers.csv
+    // rows (tiled layout), its unit file — on a writer thread while the main thread traces the next unit; it is
+    // reported done once its file is committed, with the rank's next request. So a rank holds at most two units'
+    // results (run_memory, study_memory).
 
-    /// Computes unit u and commits its file; false (and this rank's error set) when it failed.
-    bool do_unit(std::size_t u) {
-        if (kill.rank == world.rank() && !kill.after && units_traced == kill.units) std::raise(SIGKILL);
+    /// Traces unit u; the closure returned writes its pieces and encodes its file's bytes. Empty when it failed
+    /// (this rank's error set).
+    Finish trace_unit(std::size_t u) {
+        if (kill.rank == world.rank() && !kill.after && units_started == kill.units) std::raise(SIGKILL);
         const WorkUnit& unit = units[u];
         try {
             // Test hook: UMBRA_TEST_FAIL_UNIT=U makes work unit U fail as bad input would, on whichever rank has it.
             if (const char* f = std::getenv("UMBRA_TEST_FAIL_UNIT"); f && std::strtoul(f, nullptr, 10) == u)
                 throw InputError("UMBRA_TEST_FAIL_UNIT", "failure injected into work unit " + std::to_string(u));
             const auto t_trace = Clock::now();
-            const double cpu0 = process_cpu_s(), pieces0 = pieces_s;
-            std::string bytes = compute(unit);
-            trace_s += seconds_since(t_trace) - (pieces_s - pieces0);
-            write_s += pieces_s - pieces0;
-            trace_cpu_s += process_cpu_s() - cpu0;
-            const auto t_write = Clock::now();
+            Finish finish = compute(unit);
+            trace_s += seconds_since(t_trace);
+            ++units_started;
+            return finish;
+        } catch (const InputError& e) {
+            fail_here(2, "error: " + std::string(e.what()) + " (work unit " + std::to_string(u) + ", " + unit.label() + ")");
+        } catch (const std::exception& e) {
+            fail_here(1, "error: internal: " + std::string(e.what()) + " (work unit " + std::to_string(u) + ", " + unit.label() + ")");
+        }
+        return {};
+    }
+
+    /// On the writer thread: unit u's pieces and file, committed; `keep` (rank 0) receives the file's bytes for the
+    /// assembler. False (and this rank's error set) when it failed.
+    bool write_unit(std::size_t u, const Finish& finish, std::optional<std::string>* keep) {
+        const WorkUnit& unit = units[u];
+        const double cpu0 = thread_cpu_s();
+        const auto t_write = Clock::now();
+        try {
+            std::string bytes = finish();
             write_text_atomically((out() / unit_file_name(u)).string(), bytes);
-            write_s += seconds_since(t_write);
-            if (is_root() && take) own_bytes = std::move(bytes);  // read back from memory (assemble_loop)
+            if (keep) *keep = std::move(bytes);
         } catch (const InputError& e) {
             fail_here(2, "error: " + std::string(e.what()) + " (work unit " + std::to_string(u) + ", " + unit.label() + ")");
             return false;
@@ -540,31 +579,62 @@ struct DistributedRun::State {
             fail_here(1, "error: internal: " + std::string(e.what()) + " (work unit " + std::to_string(u) + ", " + unit.label() + ")");
             return false;
         }
+        write_s += seconds_since(t_write);
+        writer_cpu_s += thread_cpu_s() - cpu0;
         ++units_traced;
         if (kill.rank == world.rank() && kill.after && units_traced == kill.units) std::raise(SIGKILL);
         return true;
+    }
+
+    /// The unit being written while the next one is traced.
+    struct InFlight {
+        std::size_t unit = 0;
+        std::optional<std::string> bytes;  // rank 0: the unit file's bytes, for the assembler
+        std::future<bool> ok;
+    };
+
+    std::unique_ptr<InFlight> start_write(std::size_t u, Finish finish) {
+        auto w = std::make_unique<InFlight>();
+        w->unit = u;
+        std::optional<std::string>* keep = is_root() && take ? &w->bytes : nullptr;
+        w->ok = std::async(std::launch::async, [this, u, keep, finish = std::move(finish)] { return write_unit(u, finish, keep); });
+        return w;
     }
 
     // --- the work phase ----------------------------------------------------------------------------------------
 
     /// Rank 0's own share: units from the queue until it is empty or the job stops.
     void root_loop() {
+        std::unique_ptr<InFlight> writing;
+        auto settle = [&] {  // the unit written beside the last trace: done, or the job stops
+            if (!writing) return;
+            const bool ok = writing->ok.get();
+            std::lock_guard<std::mutex> lock(mutex);
+            if (ok) done_locked(writing->unit, std::move(writing->bytes));
+            else stop = true;
+            writing.reset();
+        };
         for (;;) {
             long u;
             {
                 std::lock_guard<std::mutex> lock(mutex);
                 u = take_locked(0);
             }
-            if (u < 0) return;
-            const bool ok = do_unit(std::size_t(u));
-            std::lock_guard<std::mutex> lock(mutex);
-            if (ok) done_locked(std::size_t(u), std::move(own_bytes));
-            else stop = true;
-            own_bytes.reset();
+            if (u < 0) break;
+            Finish finish = trace_unit(std::size_t(u));
+            settle();
+            if (!finish) {
+                std::lock_guard<std::mutex> lock(mutex);
+                stop = true;
+                break;
+            }
+            writing = start_write(std::size_t(u), std::move(finish));
         }
+        settle();
     }
 
-    /// Rank 0's coordinator: answers the workers until each has been told there is nothing left.
+    /// Rank 0's coordinator: answers the workers' requests ("ASK FAILED K u1 … uK": the units committed since the
+    /// last one, and whether the worker wants another) until each has sent its last (ASK 0).
     void coordinate() {
         int active = world.size() - 1;
         while (active > 0) {
@@ -573,55 +643,89 @@ struct DistributedRun::State {
                 std::this_thread::sleep_for(std::chrono::milliseconds(1));
                 continue;
             }
-            const std::string msg = world.recv(from, kTagRequest);
-            long done = -1;
-            int failed = 0;
-            std::sscanf(msg.c_str(), "%ld %d", &done, &failed);
-            long next;
+            std::istringstream msg(world.recv(from, kTagRequest));
+            int ask = 0, failed = 0;
+            std::size_t k = 0;
+            msg >> ask >> failed >> k;
+            long next = -1;
             {
                 std::lock_guard<std::mutex> lock(mutex);
-                if (done >= 0) done_locked(std::size_t(done));
+                for (std::size_t i = 0; i < k; ++i) {
+                    std::size_t done = 0;
+                    if (msg >> done && done < units.size()) done_locked(done);
+                }
                 if (failed) stop = true;
-                next = take_locked(from);
+                if (ask) next = take_locked(from);
             }
-            world.send(from, kTagAssign, std::to_string(next));
-            if (next < 0) --active;
+            if (ask) world.send(from, kTagAssign, std::to_string(next));
+            else --active;
         }
     }
 
-    /// The side job (scene.glb) on the last rank of several, before its first unit, while the others trace; a
-    /// failure is reported to rank 0 with the first request (so that the job stops, and nobody waits).
-    bool run_side_job() {
-        if (!side_job || world.size() < 2 || world.rank() != world.size() - 1) return true;
+    /// The side job (scene.glb) of the last rank of several, on a thread beside its units; false when it failed.
+    bool side_job_body() {
         const auto t = Clock::now();
+        const double cpu0 = thread_cpu_s();
+        bool ok = false;
         try {
             side_job();
-            side_job_done = true;
+            ok = side_job_done = true;
         } catch (const InputError& e) {
             fail_here(2, std::string("error: ") + e.what());
         } catch (const std::exception& e) {
             fail_here(1, std::string("error: internal: ") + e.what());
         }
         side_job_s = seconds_since(t);
-        return side_job_done;
+        writer_cpu_s_side = thread_cpu_s() - cpu0;
+        return ok;
     }
 
     void worker_loop() {
-        long done = -1;
-        bool failed = !run_side_job();
+        std::future<bool> side;
+        if (side_job && world.size() >= 2 && world.rank() == world.size() - 1)
+            side = std::async(std::launch::async, [this] { return side_job_body(); });
+        std::unique_ptr<InFlight> writing;
+        std::vector<std::size_t> done;  // committed since the last request
+        bool failed = false;
+        auto settle = [&] {
+            if (!writing) return;
+            if (writing->ok.get()) done.push_back(writing->unit);
+            else failed = true;
+            writing.reset();
+        };
+        auto check_side = [&](bool wait) {  // a failed side job stops the job at the next request
+            if (side.valid() && (wait || side.wait_for(std::chrono::seconds(0)) == std::future_status::ready))
+                failed = !side.get() || failed;
+        };
+        auto request = [&](bool ask) {
+            std::string msg = std::string(ask ? "1 " : "0 ") + (failed ? "1 " : "0 ") + std::to_string(done.size());
+            for (std::size_t d : done) msg += " " + std::to_string(d);
+            done.clear();
+            world.send(0, kTagRequest, msg);
+        };
         for (;;) {
-            world.send(0, kTagRequest, std::to_string(done) + " " + (failed ? "1" : "0"));
+            check_side(false);
+            request(true);
             const auto t_wait = Clock::now();
             const long u = std::stol(world.recv(0, kTagAssign));
             wait_s += seconds_since(t_wait);
-            if (u < 0) return;
-            failed = !do_unit(std::size_t(u));
-            done = failed ? -1 : u;
+            if (u < 0) break;
+            Finish finish = trace_unit(std::size_t(u));
+            settle();
+            if (!finish) {
+                failed = true;  // said with the next request; rank 0 then hands out no more
+                continue;
+            }
+            writing = start_write(std::size_t(u), std::move(finish));
         }
+        settle();
+        check_side(true);
+        request(false);
     }
 
     void work() {
         const auto t_work = Clock::now();
+        const double cpu0 = process_cpu_s();
         if (world.size() == 1) {
             root_loop();
         } else if (is_root()) {
@@ -644,6 +748,7 @@ struct DistributedRun::State {
             worker_loop();
         }
         work_wall_s = seconds_since(t_work);
+        work_cpu_s = process_cpu_s() - cpu0;
     }
 
     std::string figures_json() const {
@@ -656,6 +761,8 @@ struct DistributedRun::State {
         j["setup_s"] = setup_s;
         j["trace_s"] = trace_s;
         j["trace_cpu_s"] = trace_cpu_s;
+        j["work_cpu_s"] = work_cpu_s;      // the whole work phase, every thread of the rank
+        j["writer_cpu_s"] = writer_cpu_s;  // writing the units beside the tracing
         j["write_s"] = write_s;
         j["pieces_s"] = pieces_s;
         j["side_job_s"] = side_job_s;
@@ -680,7 +787,7 @@ struct DistributedRun::State {
     /// is left when the work phase ends. True on rank 0 (every unit taken), false on the others. Throws JobStopped
     /// when a rank failed.
     bool run_units(const ReceiverSet& receivers, const RankMemory& memory,
-                   std::function<std::string(const WorkUnit&)> compute_unit, Take take_unit,
+                   std::function<Finish(const WorkUnit&)> compute_unit, Take take_unit,
                    std::function<void()> prelude_fn = {}) {
         setup_s = seconds_since(t0);
         bool ok = true;
@@ -732,6 +839,7 @@ struct DistributedRun::State {
             assemble_tail_s = seconds_since(t_tail);
             if (!assemble_error.empty()) fail_here(assemble_code, assemble_error);
         }
+        trace_cpu_s = work_cpu_s - writer_cpu_s - writer_cpu_s_side - assemble_cpu_s;
         const std::vector<std::string> figures = world.gather(figures_json());  // C2
         ok = world.all_ok(error.empty());
         c2 = true;
@@ -750,13 +858,15 @@ struct DistributedRun::State {
         if (is_root()) results.resize(n), seen.assign(n, 0);
         const bool root = run_units(
             req.receivers, run_memory(req),
-            [this, &req](const WorkUnit& unit) {
-                std::vector<raytrace::ReceiverResult> r =
-                    raytrace::trace(req.scene, req.source, unit_trace_positions(unit, req.receivers.positions, anchors), req.options);
-                r.resize(unit.receivers.size());  // the anchors' results are not this unit's
+            [this, &req](const WorkUnit& unit) -> Finish {
+                auto r = std::make_shared<std::vector<raytrace::ReceiverResult>>(
+                    raytrace::trace(req.scene, req.source, unit_trace_positions(unit, req.receivers.positions, anchors), req.options));
+                r->resize(unit.receivers.size());  // the anchors' results are not this unit's
                 receivers_traced += unit.receivers.size();
-                if (tiled) write_pieces(req, unit, r);
-                return encode_unit_results(hash, unit, r);
+                return [this, &req, &unit, r] {
+                    if (tiled) write_pieces(req, unit, *r);
+                    return encode_unit_results(hash, unit, *r);
+                };
             },
             [this, &results, &seen](const std::string& bytes, const std::string& file, const WorkUnit& u) {
                 decode_unit_results(bytes, file, hash, u, results);
@@ -847,15 +957,16 @@ struct DistributedRun::State {
         // The tally's columns are per receiver (each unit's disjoint); the work counters and timings are sums.
         const bool root = run_units(
             req.receivers.set, study_memory(req),
-            [this, &req, traced](const WorkUnit& unit) {
+            [this, &req, traced](const WorkUnit& unit) -> Finish {
                 // Traced studies: the anchors keep the tracer's candidate grids those of the whole set
                 // (work_units.hpp); line-of-sight sweeps cast one ray per receiver and need none.
                 const internal::StudyReceivers sub =
                     internal::unit_study_receivers(req.receivers, unit, traced ? anchors : std::vector<std::size_t>{});
                 internal::StageLog log(true);
-                const internal::StudyTally t = internal::trace_epochs(req.scenario, req.scene, sub, req.sky, req.source, log);
+                auto t = std::make_shared<internal::StudyTally>(
+                    internal::trace_epochs(req.scenario, req.scene, sub, req.sky, req.source, log));
                 receivers_traced += unit.receivers.size();
-                return internal::encode_study_unit(hash, unit, t);
+                return [this, &unit, t] { return internal::encode_study_unit(hash, unit, *t); };
             },
             [this, &whole, &seen, &bounds, n](const std::string& bytes, const std::string& file, const WorkUnit& u) {
                 internal::decode_study_unit(bytes, file, hash, u, n, whole, bounds);
