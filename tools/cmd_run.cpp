@@ -20,7 +20,7 @@ namespace {
 
 struct RunArgs {
     std::string scenario_path, out_dir, max_memory, max_memory_per_rank, layout;
-    bool quiet = false, resume = false;
+    bool quiet = false, resume = false, halo_scenes = false;
     int tile_size = 0;  // 0: not given
 };
 
@@ -74,6 +74,7 @@ int run_distributed(const RunArgs& args, const mpi::World& world) {
     d.tile_cells_given = args.tile_size > 0;
     d.resume = args.resume;
     d.single_layout = args.layout == "single";
+    d.halo_scenes = args.halo_scenes;
     d.quiet = args.quiet || world.rank() != 0;
     std::unique_ptr<scenarios::DistributedRun> run;
     int code = exit_ok;
@@ -150,6 +151,9 @@ void register_run(CLI::App& app, Action& action) {
                     "GeoTIFFs into OUT/tiles/ and rank 0 their VRT coverage_tiles.vrt, no coverage.tif) or `single` "
                     "(rank 0 writes coverage.tif as one process does); docs/cluster.md")
         ->check(CLI::IsMember({"tiles", "single"}));
+    cmd->add_flag("--halo-scenes", args->halo_scenes,
+                  "a line-of-sight constellation study: trace each work unit against its tile + shadow halo of the "
+                  "scene (highest obstacle / tan(lowest elevation)), the same results (docs/cluster.md, \"Memory\")");
     add_max_memory_option(cmd, args->max_memory);
     cmd->add_option("--max-memory-per-rank", args->max_memory_per_rank,
                     "memory budget of one rank of a distributed run (e.g. 4G; default: --max-memory, else 3/4 of the "
@@ -160,7 +164,7 @@ void register_run(CLI::App& app, Action& action) {
             // Under an MPI launcher, or asked for tiles or a resume, the run is distributed (one rank: one process
             // with work units). Otherwise it is the plain single-process run.
             if (mpi::launched_by_mpi() || args->tile_size != 0 || args->resume || !args->max_memory_per_rank.empty() ||
-                !args->layout.empty()) {
+                !args->layout.empty() || args->halo_scenes) {
                 mpi::World world;
                 return run_distributed(*args, world);
             }

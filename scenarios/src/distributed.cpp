@@ -200,6 +200,61 @@ nlohmann::ordered_json halo_report(const TraceRequest& req, const std::vector<Wo
     return j;
 }
 
+/// A line-of-sight study's halo scene for work unit `unit` (DistributedOptions::halo_scenes): the triangles of the
+/// whole traced mesh whose xy box meets the unit's receivers' box grown by the shadow halo, in an Embree scene of
+/// their own (the same materials, so the same transparent triangles are left out).
+///
+/// Why the results are the same: a line-of-sight ray leaves receiver p towards a satellite of elevation ≥ el_min;
+/// at a horizontal distance s from p it is at height p.z + s·tan(el) ≥ z_rx_min + s·tan(el_min). Beyond
+/// s = (z_top − z_rx_min) ÷ tan(el_min) it is above the highest vertex z_top and can hit nothing; every point it can
+/// hit is within that distance of p, so inside the grown box, and so is the triangle's box. The triangles kept are
+/// thus all those the ray can hit, and a ray–triangle test does not depend on the other triangles (the 1 m margin
+/// covers the ray's start offset and rounding). `tan_el_min`: the lowest tan(elevation) of the study's satellites,
+/// in the local frame (> 0).
+struct HaloScene {
+    BuiltScene scene;      // origin, convergence and ray_scene set (all a line-of-sight sweep reads)
+    std::size_t triangles = 0;
+    double halo_m = 0;
+};
+
+std::unique_ptr<HaloScene> halo_scene(const BuiltScene& whole, const std::vector<Vec3>& positions, const WorkUnit& unit,
+                                      double z_top, double tan_el_min) {
+    auto h = std::make_unique<HaloScene>();
+    const TriangleMesh& mesh = whole.joined.mesh;
+    double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300, z_rx = 1e300;
+    for (std::size_t i : unit.receivers) {
+        const Vec3& p = positions[i];
+        x0 = std::min(x0, p.x), y0 = std::min(y0, p.y), x1 = std::max(x1, p.x), y1 = std::max(y1, p.y);
+        z_rx = std::min(z_rx, p.z);
+    }
+    h->halo_m = std::max(0.0, z_top - z_rx) / tan_el_min + 1.0;
+    x0 -= h->halo_m, y0 -= h->halo_m, x1 += h->halo_m, y1 += h->halo_m;
+    TriangleMesh sub;
+    std::vector<std::uint16_t> material;
+    std::vector<std::uint32_t> vertex_of(mesh.vertices.size(), std::uint32_t(-1));
+    for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+        const auto& tri = mesh.triangles[t];
+        const Vec3 &a = mesh.vertices[tri[0]], &b = mesh.vertices[tri[1]], &c = mesh.vertices[tri[2]];
+        if (std::max({a.x, b.x, c.x}) < x0 || std::min({a.x, b.x, c.x}) > x1 || std::max({a.y, b.y, c.y}) < y0 ||
+            std::min({a.y, b.y, c.y}) > y1)
+            continue;
+        std::array<std::uint32_t, 3> k{};
+        for (int j = 0; j < 3; ++j) {
+            std::uint32_t& v = vertex_of[tri[j]];
+            if (v == std::uint32_t(-1)) v = std::uint32_t(sub.vertices.size()), sub.vertices.push_back(mesh.vertices[tri[j]]);
+            k[j] = v;
+        }
+        sub.triangles.push_back({k[0], k[1], k[2]});
+        if (!mesh.kind.empty()) sub.kind.push_back(mesh.kind[t]);
+        material.push_back(whole.ray_scene->material_index_of(std::uint32_t(t)));
+    }
+    h->triangles = sub.triangles.size();
+    h->scene.origin = whole.origin;
+    h->scene.convergence_deg = whole.convergence_deg;
+    h->scene.ray_scene = std::make_unique<raytrace::RayScene>(sub, whole.ray_scene->materials(), std::move(material));
+    return h;
+}
+
 // --- memory estimates (fit_tile_cells; docs/cluster.md "Memory") ------------------------------------------------
 
 /// The traced mesh and Embree's copy of it: double vertices and their float copy, 3 indices, kind and material per
@@ -320,6 +375,10 @@ struct DistributedRun::State {
     /// A traced unit's second half (writer thread): writes its pieces, returns its file's bytes.
     using Finish = std::function<std::string()>;
     std::function<Finish(const WorkUnit&)> compute;  // traces a unit
+    std::string refused;  // an option this run cannot take (--halo-scenes): refused at C1 on every rank
+    double halo_build_s = 0;          // --halo-scenes: cutting and building the units' halo scenes
+    std::size_t halo_triangles = 0;   // their triangles, summed over this rank's units
+    double halo_m_max = 0;
     std::vector<WorkUnit> units;
     std::vector<std::size_t> anchors;
     std::uint64_t hash = 0;
@@ -763,6 +822,11 @@ struct DistributedRun::State {
         j["trace_cpu_s"] = trace_cpu_s;
         j["work_cpu_s"] = work_cpu_s;      // the whole work phase, every thread of the rank
         j["writer_cpu_s"] = writer_cpu_s;  // writing the units beside the tracing
+        if (options.halo_scenes) {
+            j["halo_build_s"] = halo_build_s;      // cutting and building its units' halo scenes (in trace_s)
+            j["halo_triangles"] = halo_triangles;  // their triangles, summed over its units
+            j["halo_m_max"] = halo_m_max;
+        }
         j["write_s"] = write_s;
         j["pieces_s"] = pieces_s;
         j["side_job_s"] = side_job_s;
@@ -792,6 +856,7 @@ struct DistributedRun::State {
         setup_s = seconds_since(t0);
         bool ok = true;
         try {
+            if (!refused.empty()) throw InputError("--halo-scenes", refused);
             rank_memory = memory;
             if (options.max_memory_per_rank_bytes > 0)  // the same estimate, so the same tile size, on every rank
                 options.tile_cells = fit_tile_cells(options.tile_cells, options.tile_cells_given,
@@ -851,6 +916,9 @@ struct DistributedRun::State {
 
     std::optional<std::vector<raytrace::ReceiverResult>> trace(const TraceRequest& req) {
         kind = "run";
+        if (options.halo_scenes)
+            refused = "only a line-of-sight constellation study is traced against halo scenes (a coverage run's paths "
+                      "reach the transmitter and reflect: docs/cluster.md, \"Memory\")";
         if (req.built) side_job = [this, &req] { write_scene_glb((out() / "scene.glb").string(), req.built->joined.mesh); };
         const std::size_t n = req.receivers.positions.size();
         std::vector<raytrace::ReceiverResult> results;  // rank 0: every receiver's, filled by the assembler thread
@@ -946,6 +1014,19 @@ struct DistributedRun::State {
     bool trace_study(const internal::StudyTraceRequest& req, internal::StudyTally& whole) {
         kind = "study";
         const bool traced = !internal::los_only(req.scenario.trace);
+        if (options.halo_scenes && traced)
+            refused = "only a line-of-sight constellation study is traced against halo scenes (this study traces "
+                      "reflections: [trace] los_only or no mechanisms; docs/cluster.md, \"Memory\")";
+        // --halo-scenes: the highest vertex and the lowest tan(elevation) of the satellites, in the local frame.
+        double z_top = -1e300, tan_el_min = 1e300;
+        if (options.halo_scenes && !traced) {
+            for (const Vec3& v : req.scene.joined.mesh.vertices) z_top = std::max(z_top, v.z);
+            for (const auto& epoch : req.sky.visible)
+                for (const internal::Visible& v : epoch)
+                    tan_el_min = std::min(tan_el_min, v.direction.z / std::hypot(v.direction.x, v.direction.y));
+        }
+        const bool cut = options.halo_scenes && !traced && tan_el_min > 1e-9 && tan_el_min < 1e300 &&
+                         !req.scene.joined.mesh.vertices.empty();
         const std::size_t n = req.receivers.set.positions.size();
         whole = internal::StudyTally{};
         std::vector<char> seen(is_root() ? n : 0, 0);
@@ -957,14 +1038,22 @@ struct DistributedRun::State {
         // The tally's columns are per receiver (each unit's disjoint); the work counters and timings are sums.
         const bool root = run_units(
             req.receivers.set, study_memory(req),
-            [this, &req, traced](const WorkUnit& unit) -> Finish {
+            [this, &req, traced, cut, z_top, tan_el_min](const WorkUnit& unit) -> Finish {
                 // Traced studies: the anchors keep the tracer's candidate grids those of the whole set
                 // (work_units.hpp); line-of-sight sweeps cast one ray per receiver and need none.
                 const internal::StudyReceivers sub =
                     internal::unit_study_receivers(req.receivers, unit, traced ? anchors : std::vector<std::size_t>{});
                 internal::StageLog log(true);
-                auto t = std::make_shared<internal::StudyTally>(
-                    internal::trace_epochs(req.scenario, req.scene, sub, req.sky, req.source, log));
+                std::unique_ptr<HaloScene> halo_cut;
+                if (cut) {
+                    const auto t_halo = Clock::now();
+                    halo_cut = halo_scene(req.scene, req.receivers.set.positions, unit, z_top, tan_el_min);
+                    halo_build_s += seconds_since(t_halo);
+                    halo_triangles += halo_cut->triangles;
+                    halo_m_max = std::max(halo_m_max, halo_cut->halo_m);
+                }
+                auto t = std::make_shared<internal::StudyTally>(internal::trace_epochs(
+                    req.scenario, halo_cut ? halo_cut->scene : req.scene, sub, req.sky, req.source, log));
                 receivers_traced += unit.receivers.size();
                 return [this, &unit, t] { return internal::encode_study_unit(hash, unit, *t); };
             },
@@ -1049,6 +1138,7 @@ struct DistributedRun::State {
         j["load_imbalance"] = mean_busy > 0 ? max_busy / mean_busy : 1.0;
         j["max_peak_rss_mib"] = max_rss;
         j["halo"] = halo;
+        j["halo_scenes"] = options.halo_scenes;
         return j.dump();
     }
 };

@@ -564,6 +564,44 @@ TEST_CASE("a constellation study cut into tiles writes the same bytes as one pro
     require_same_study_bytes(ref, out);
 }
 
+TEST_CASE("a line-of-sight study traced against halo scenes writes the same bytes; other runs refuse them",
+          "[tools][mpi][gnss][halo]") {
+    const fs::path scenario = study_file("gnss-halo", false);
+    const fs::path ref = reference_dir(scenario);
+    std::vector<int> ranks = {0};  // 0: no launcher
+    if (mpi_available("halo scenes under mpirun")) ranks.push_back(2);
+    for (const int n : ranks) {
+        const fs::path out = work_dir() / ("gnss-halo-np" + std::to_string(n));
+        fs::remove_all(out);
+        const Run r = shell((n ? mpirun(n) : std::string()) + tool() + " run " + scenario.string() +
+                                " -q --halo-scenes --tile-size 7 --out " + out.string(),
+                            "gnss-halo-np" + std::to_string(n));
+        INFO(n << " ranks\n" << r.err);
+        REQUIRE(r.status == 0);
+        require_same_study_bytes(ref, out);
+        // The halo scenes were cut: their triangles, summed over the units, are fewer than the units times the
+        // whole scene's (else the test would not exercise the cut), and each halo is at least the 1 m margin.
+        const auto summary = nlohmann::json::parse(slurp(out / "summary.json"));
+        const auto& d = summary.at("distributed");
+        CHECK(d.at("halo_scenes").get<bool>());
+        double cut = 0, halo_max = 0;
+        for (const auto& rank : d.at("per_rank"))
+            cut += rank.at("halo_triangles").get<double>(), halo_max = std::max(halo_max, rank.at("halo_m_max").get<double>());
+        const double whole = summary.at("scene").at("triangles").get<double>() * d.at("work_units").get<double>();
+        INFO("halo scenes hold " << cut << " triangles of " << whole << " (units x scene), halo up to " << halo_max << " m");
+        CHECK(cut > 0);
+        CHECK(cut < whole);
+        CHECK(halo_max >= 1.0);
+    }
+    // A traced study and a coverage run cannot take them: refused before any unit, with the reason.
+    const fs::path traced = study_file("gnss-halo-traced", true);
+    const Run a = shell(tool() + " run " + traced.string() + " -q --halo-scenes --tile-size 7 --out " +
+                            (work_dir() / "gnss-halo-traced").string(), "gnss-halo-traced");
+    CHECK(a.status == 2);
+    CHECK_THAT(a.err, Contains("--halo-scenes") && Contains("only a line-of-sight constellation study"));
+    CHECK(!fs::exists(work_dir() / "gnss-halo-traced" / "manifest.json"));
+}
+
 TEST_CASE("the tile size is cut to fit the memory per rank, and a budget nothing fits is refused with the sizes",
           "[scenarios][mpi][memory]") {
     using umbra::scenarios::fit_tile_cells;

@@ -37,6 +37,11 @@ struct DistributedOptions {
     /// receivers.csv from every unit's results). Default: the tiled layout when there are several tiles — each rank
     /// writes its tiles' GeoTIFFs (tiles/) and receivers.csv pieces, rank 0 the VRT and the joined receivers.csv.
     bool single_layout = false;
+    /// --halo-scenes (line-of-sight constellation studies only, else InputError): each unit is traced against the
+    /// triangles within its tile grown by the shadow halo, (highest vertex − lowest receiver of the unit) ÷
+    /// tan(lowest satellite elevation) + 1 m, in an Embree scene of its own — the same results (docs/cluster.md,
+    /// "Memory"). The rank still builds the whole scene first (no windowed reads yet).
+    bool halo_scenes = false;
     bool resume = false;        ///< skip the units the folder's units/manifest.json lists as done
     bool quiet = false;         ///< no progress on stderr
 };
