@@ -3,7 +3,8 @@
 //   1. strong scaling, Taunton full coverage: one plain process, then mpirun -n 1, 2 and 4 (4 oversubscribed on a
 //      2-core machine); and "one core a rank" (OpenMPI --bind-to core: each rank and its threads on one core), the
 //      strong scaling of ranks rather than of threads;
-//   2. strong scaling, the 24 h GNSS line-of-sight study (scenarios/taunton/gps_24h.toml): the same launches;
+//   2. strong scaling, the 24 h GNSS line-of-sight study (scenarios/taunton/gps_24h.toml): the same launches, and
+//      2 ranks with --halo-scenes (each unit against its tile + shadow halo scene: triangles kept, build time);
 //   3. weak scaling: the coverage at 4 m receivers on 1 rank against 2 m (4× the receivers, 4× the work units of
 //      the same tile size) on 4 ranks: the time per work unit;
 //   4. halo overhead and the cost model's terms, from the runs' summary.json (per-rank timings).
@@ -144,13 +145,13 @@ Measured measure(const std::string& label, const std::string& prefix, const std:
 void per_rank(const nlohmann::json& d) {
     if (d.is_null()) return;
     std::printf("    layout %s, load imbalance %.3f, max peak RSS %.0f MiB, work phase %.2f s, rank 0 reading the units "
-                "back %.2f s, joining receivers.csv %.2f s\n",
+                "back %.2f s (beside the units; left after them %.2f s), joining receivers.csv %.2f s\n",
                 d.value("layout", std::string("single")).c_str(), d.at("load_imbalance").get<double>(),
                 d.at("max_peak_rss_mib").get<double>(), d.at("work_wall_s").get<double>(), d.value("assemble_s", 0.0),
-                d.value("join_receivers_csv_s", 0.0));
+                d.value("assemble_tail_s", 0.0), d.value("join_receivers_csv_s", 0.0));
     for (const auto& r : d.at("per_rank"))
         std::printf("    rank %d: %3zu units, %7zu receivers, setup %6.2f s, trace %6.2f s (%6.2f s CPU), write %5.2f s "
-                    "(tiles + CSV pieces %5.2f s), scene.glb %4.2f s, wait %5.2f s, peak RSS %.0f MiB\n",
+                    "(tiles + CSV pieces %5.2f s; beside the tracing), scene.glb %4.2f s (beside), wait %5.2f s, peak RSS %.0f MiB\n",
                     r.at("rank").get<int>(), r.at("units").get<std::size_t>(), r.at("receivers").get<std::size_t>(),
                     r.at("setup_s").get<double>(), r.at("trace_s").get<double>(), r.value("trace_cpu_s", 0.0),
                     r.at("write_s").get<double>(), r.value("pieces_s", 0.0), r.value("side_job_s", 0.0),
@@ -160,7 +161,8 @@ void per_rank(const nlohmann::json& d) {
 /// Strong scaling of one scenario: plain, mpirun -n 1, 2, 4, and one core a rank for 1 and 2.
 bool g_bind = true, g_four = true;  // --no-bind, --no-4
 
-void strong(const std::string& title, const std::string& scenario, int tile, int repeat, const fs::path& work) {
+void strong(const std::string& title, const std::string& scenario, int tile, int repeat, const fs::path& work,
+            bool halo_scenes = false) {
     std::printf("\n%s: %s, tiles of %d cells, median of %d runs each\n", title.c_str(), scenario.c_str(), tile, repeat);
     const std::string tiles = " --tile-size " + std::to_string(tile);
     const Measured lone = measure("one process (baseline)", "", scenario, "", work / "lone", repeat);
@@ -172,6 +174,20 @@ void strong(const std::string& title, const std::string& scenario, int tile, int
     if (open_mpi() && g_bind) {
         b1 = measure("mpirun -n 1, one core a rank", launcher(1, true), scenario, tiles, work / "bind1", repeat);
         b2 = measure("mpirun -n 2, one core a rank", launcher(2, true), scenario, tiles, work / "bind2", repeat);
+    }
+    if (halo_scenes) {
+        // The same 2-rank run, each unit traced against its tile + shadow halo scene (--halo-scenes).
+        const Measured h = measure("mpirun -n 2 --halo-scenes", launcher(2), scenario, tiles + " --halo-scenes", work / "halo2", repeat);
+        double tri = 0, build = 0, halo_m = 0;
+        for (const auto& r : h.distributed.at("per_rank"))
+            tri += r.at("halo_triangles").get<double>(), build += r.at("halo_build_s").get<double>(),
+                halo_m = std::max(halo_m, r.at("halo_m_max").get<double>());
+        const auto j = nlohmann::json::parse(slurp(work / "halo2" / "summary.json"));
+        const double units = h.distributed.at("work_units").get<double>(), whole = j.at("scene").at("triangles").get<double>();
+        std::printf("  halo scenes: up to %.0f m; a unit's scene holds %.1f %% of the triangles on average (%.0f of %.0f); "
+                    "cutting + Embree builds %.2f s in all (%.3f s a unit); time against the plain 2-rank run %.3f wall, "
+                    "%.3f CPU\n", halo_m, 100 * tri / (units * whole), tri / units, whole, build, build / units,
+                    h.median_s / n2.median_s, h.median_cpu_s / n2.median_cpu_s);
     }
     std::printf("  launcher + tiling overhead (mpirun -n 1 / plain): %.3f wall, %.3f CPU\n", n1.median_s / lone.median_s,
                 n1.median_cpu_s / lone.median_cpu_s);
@@ -256,7 +272,7 @@ int main(int argc, char** argv) {
             t.replace(t.find("2012-10-31T23:55:00Z"), 20, "2012-10-31T02:00:00Z");
             std::ofstream(gnss) << t;
         }
-        strong("2. strong scaling, GNSS line-of-sight study", gnss.string(), quick ? 12 : 128, repeat, work / "gnss");
+        strong("2. strong scaling, GNSS line-of-sight study", gnss.string(), quick ? 12 : 128, repeat, work / "gnss", true);
     }
 
     if (only.empty() || only == "weak") {
