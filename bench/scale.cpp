@@ -300,6 +300,11 @@ int main(int argc, char** argv) {
                     "unit %.4f s -> %.4f s: ratio %.3f; run wall %.2f s -> %.2f s\n",
                     a.distributed.at("work_units").get<std::size_t>(), b.distributed.at("work_units").get<std::size_t>(),
                     ca, cb, cb / ca, ua, ub, ub / ua, a.median_s, b.median_s);
+        // The whole run's CPU a unit (every process and thread: the setups, rank 0's certificate and outputs too).
+        const double ra = a.median_cpu_s / a.distributed.at("work_units").get<double>();
+        const double rb = b.median_cpu_s / b.distributed.at("work_units").get<double>();
+        std::printf("  whole run's CPU a unit %.4f s -> %.4f s: ratio %.3f (rank 0's certificate thread is in "
+                    "trace_cpu_s: spread over 4x the units on 4 ranks)\n", ra, rb, rb / ra);
     }
     return 0;
 }

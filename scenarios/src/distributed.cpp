@@ -3,8 +3,10 @@
 //   C2 after the work units: per-rank figures to rank 0, and all ranks ok?
 //   C3 in finish(): every rank's exit status and error to rank 0, which prints one and sends back the job's status.
 // Between C1 and C2 rank 0 hands out units: a coordinator thread (the only thread of rank 0 that calls MPI then)
-// answers each worker's "done u, next?" with the next unit of the queue, while rank 0's main thread traces units from
-// the same queue; without MPI_THREAD_SERIALIZED rank 0 only coordinates.
+// answers each worker's "done u…, next?" with the next unit of the queue, while rank 0's main thread traces units from
+// the same queue; without MPI_THREAD_SERIALIZED rank 0 only coordinates. Threads that never call MPI: on every rank
+// a writer (a unit's pieces and file, beside the next unit's trace) and, on the last rank, the side job (scene.glb);
+// on rank 0 the assembler (each done unit read back as it arrives).
 #include "umbra/scenarios/distributed.hpp"
 
 #include <nlohmann/json.hpp>

@@ -7,9 +7,10 @@
 // coverage.tif, which it does not write) and receivers.csv joined from the pieces (the same bytes). docs/cluster.md.
 //
 // `umbra run` of a constellation study is cut the same way: receiver tiles, each over every epoch
-// (internal/distributed_study.hpp). Every rank builds the whole scene, the certificate on rank 0 only (no halo
-// scenes: docs/cluster.md, "Memory"); a unit's results do not depend on the rank that traced it nor on the others
-// (work_units.hpp, anchors).
+// (internal/distributed_study.hpp). Every rank builds the whole scene, the certificate on rank 0 only (a
+// line-of-sight study may trace each unit against a halo scene cut from it: --halo-scenes; docs/cluster.md,
+// "Memory"); a unit's results do not depend on the rank that traced it nor on the others (work_units.hpp, anchors).
+// A rank writes each unit beside the next one's trace; rank 0 reads each unit back as it is done.
 //
 // Order of calls on every rank: construct (first), hooks() into RunOptions::distributed, run_study, finish (last,
 // also after an exception). Errors: a rank whose setup or unit fails makes every rank stop at the next agreement
