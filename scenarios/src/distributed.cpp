@@ -3,8 +3,10 @@
 //   C2 after the work units: per-rank figures to rank 0, and all ranks ok?
 //   C3 in finish(): every rank's exit status and error to rank 0, which prints one and sends back the job's status.
 // Between C1 and C2 rank 0 hands out units: a coordinator thread (the only thread of rank 0 that calls MPI then)
-// answers each worker's "done u, next?" with the next unit of the queue, while rank 0's main thread traces units from
-// the same queue; without MPI_THREAD_SERIALIZED rank 0 only coordinates.
+// answers each worker's "done u…, next?" with the next unit of the queue, while rank 0's main thread traces units from
+// the same queue; without MPI_THREAD_SERIALIZED rank 0 only coordinates. Threads that never call MPI: on every rank
+// a writer (a unit's pieces and file, beside the next unit's trace) and, on the last rank, the side job (scene.glb);
+// on rank 0 the assembler (each done unit read back as it arrives).
 #include "umbra/scenarios/distributed.hpp"
 
 #include <nlohmann/json.hpp>
@@ -12,6 +14,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <condition_variable>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -20,6 +23,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <future>
 #include <optional>
 #include <cstring>
 #include <iostream>
@@ -55,6 +59,12 @@ double seconds_since(Clock::time_point t0) { return std::chrono::duration<double
 
 /// CPU seconds of this process, every thread (user + system): the cost of a unit whatever else shares the cores
 /// (oversubscribed ranks, other jobs).
+double thread_cpu_s() {
+    timespec t{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
+}
+
 double process_cpu_s() {
     rusage ru{};
     getrusage(RUSAGE_SELF, &ru);
@@ -192,6 +202,61 @@ nlohmann::ordered_json halo_report(const TraceRequest& req, const std::vector<Wo
     return j;
 }
 
+/// A line-of-sight study's halo scene for work unit `unit` (DistributedOptions::halo_scenes): the triangles of the
+/// whole traced mesh whose xy box meets the unit's receivers' box grown by the shadow halo, in an Embree scene of
+/// their own (the same materials, so the same transparent triangles are left out).
+///
+/// Why the results are the same: a line-of-sight ray leaves receiver p towards a satellite of elevation ≥ el_min;
+/// at a horizontal distance s from p it is at height p.z + s·tan(el) ≥ z_rx_min + s·tan(el_min). Beyond
+/// s = (z_top − z_rx_min) ÷ tan(el_min) it is above the highest vertex z_top and can hit nothing; every point it can
+/// hit is within that distance of p, so inside the grown box, and so is the triangle's box. The triangles kept are
+/// thus all those the ray can hit, and a ray–triangle test does not depend on the other triangles (the 1 m margin
+/// covers the ray's start offset and rounding). `tan_el_min`: the lowest tan(elevation) of the study's satellites,
+/// in the local frame (> 0).
+struct HaloScene {
+    BuiltScene scene;      // origin, convergence and ray_scene set (all a line-of-sight sweep reads)
+    std::size_t triangles = 0;
+    double halo_m = 0;
+};
+
+std::unique_ptr<HaloScene> halo_scene(const BuiltScene& whole, const std::vector<Vec3>& positions, const WorkUnit& unit,
+                                      double z_top, double tan_el_min) {
+    auto h = std::make_unique<HaloScene>();
+    const TriangleMesh& mesh = whole.joined.mesh;
+    double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300, z_rx = 1e300;
+    for (std::size_t i : unit.receivers) {
+        const Vec3& p = positions[i];
+        x0 = std::min(x0, p.x), y0 = std::min(y0, p.y), x1 = std::max(x1, p.x), y1 = std::max(y1, p.y);
+        z_rx = std::min(z_rx, p.z);
+    }
+    h->halo_m = std::max(0.0, z_top - z_rx) / tan_el_min + 1.0;
+    x0 -= h->halo_m, y0 -= h->halo_m, x1 += h->halo_m, y1 += h->halo_m;
+    TriangleMesh sub;
+    std::vector<std::uint16_t> material;
+    std::vector<std::uint32_t> vertex_of(mesh.vertices.size(), std::uint32_t(-1));
+    for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+        const auto& tri = mesh.triangles[t];
+        const Vec3 &a = mesh.vertices[tri[0]], &b = mesh.vertices[tri[1]], &c = mesh.vertices[tri[2]];
+        if (std::max({a.x, b.x, c.x}) < x0 || std::min({a.x, b.x, c.x}) > x1 || std::max({a.y, b.y, c.y}) < y0 ||
+            std::min({a.y, b.y, c.y}) > y1)
+            continue;
+        std::array<std::uint32_t, 3> k{};
+        for (int j = 0; j < 3; ++j) {
+            std::uint32_t& v = vertex_of[tri[j]];
+            if (v == std::uint32_t(-1)) v = std::uint32_t(sub.vertices.size()), sub.vertices.push_back(mesh.vertices[tri[j]]);
+            k[j] = v;
+        }
+        sub.triangles.push_back({k[0], k[1], k[2]});
+        if (!mesh.kind.empty()) sub.kind.push_back(mesh.kind[t]);
+        material.push_back(whole.ray_scene->material_index_of(std::uint32_t(t)));
+    }
+    h->triangles = sub.triangles.size();
+    h->scene.origin = whole.origin;
+    h->scene.convergence_deg = whole.convergence_deg;
+    h->scene.ray_scene = std::make_unique<raytrace::RayScene>(sub, whole.ray_scene->materials(), std::move(material));
+    return h;
+}
+
 // --- memory estimates (fit_tile_cells; docs/cluster.md "Memory") ------------------------------------------------
 
 /// The traced mesh and Embree's copy of it: double vertices and their float copy, 3 indices, kind and material per
@@ -216,8 +281,8 @@ double traced_receiver_bytes(const raytrace::TraceOptions& o) {
 RankMemory run_memory(const TraceRequest& req) {
     RankMemory m;
     m.fixed_bytes = mesh_bytes(req.scene.mesh()) + receiver_set_bytes(req.receivers);
-    // The unit's results, and their encoded copy written to the unit file.
-    m.per_unit_receiver_bytes = 2.0 * traced_receiver_bytes(req.options);
+    // Two units' results (one written while the next is traced) and the encoded copy of one, its unit file.
+    m.per_unit_receiver_bytes = 3.0 * traced_receiver_bytes(req.options);
     // Rank 0: every receiver's results, and receivers.csv (~100 bytes a row) built in memory.
     m.root_bytes = double(req.receivers.positions.size()) * (traced_receiver_bytes(req.options) + 100.0);
     return m;
@@ -241,7 +306,7 @@ RankMemory study_memory(const internal::StudyTraceRequest& req) {
     RankMemory m;
     m.fixed_bytes = mesh_bytes(req.scene.joined.mesh) + receiver_set_bytes(req.receivers.set) +
                     double(n_rx) * 2.0 * 32.0;  // sweep order and positions
-    m.per_unit_receiver_bytes = 2.0 * tally + epoch;
+    m.per_unit_receiver_bytes = 3.0 * tally + epoch;  // two units' tallies (pipelined) and one encoded
     m.root_bytes = double(n_rx) * tally;
     return m;
 }
@@ -309,7 +374,13 @@ struct DistributedRun::State {
 
     // The run (every rank).
     std::string kind;                                    // "run" or "study"
-    std::function<std::string(const WorkUnit&)> compute;  // a unit's file bytes
+    /// A traced unit's second half (writer thread): writes its pieces, returns its file's bytes.
+    using Finish = std::function<std::string()>;
+    std::function<Finish(const WorkUnit&)> compute;  // traces a unit
+    std::string refused;  // an option this run cannot take (--halo-scenes): refused at C1 on every rank
+    double halo_build_s = 0;          // --halo-scenes: cutting and building the units' halo scenes
+    std::size_t halo_triangles = 0;   // their triangles, summed over this rank's units
+    double halo_m_max = 0;
     std::vector<WorkUnit> units;
     std::vector<std::size_t> anchors;
     std::uint64_t hash = 0;
@@ -332,12 +403,32 @@ struct DistributedRun::State {
 
     // This rank's figures.
     std::size_t units_traced = 0, receivers_traced = 0, units_written = 0;
+    std::size_t units_started = 0;  // traced (units_traced: committed)
     double setup_s = 0, trace_s = 0, write_s = 0, wait_s = 0;
     double pieces_s = 0;     // writing the units' tiles and receivers.csv pieces (part of write_s)
     double side_job_s = 0;   // the side job (scene.glb)
     double join_s = 0;       // rank 0: joining receivers.csv from its pieces
-    double trace_cpu_s = 0;  // CPU time of this process (all its threads) while it computed its units
-    double assemble_s = 0;  // rank 0: reading the unit files back
+    double trace_cpu_s = 0;  // CPU time of this process (all its threads) in the work phase, less the writer's,
+                             // the side job's and the assembler's threads: the tracing
+    double work_cpu_s = 0;   // CPU time of this process in the work phase
+    double writer_cpu_s = 0, writer_cpu_s_side = 0, assemble_cpu_s = 0;  // those threads' CPU
+    double assemble_s = 0;       // rank 0: reading the unit files back (on the assembler thread, beside the units)
+    double assemble_tail_s = 0;  // rank 0: of which after its work phase ended (waiting for the last units' read-back)
+
+    // Rank 0: the read-back of the units beside the work phase (docs/cluster.md, "Where the time goes"). Each unit
+    // reported done (and, before the first, each unit a resumed run found done) is queued for the assembler thread,
+    // which hands its bytes to `take` — rank 0's own units from memory, the others' from their committed files. The
+    // results go to disjoint receivers, so the order the units arrive in does not change them.
+    using Take = std::function<void(const std::string& bytes, const std::string& file, const WorkUnit&)>;
+    Take take;
+    std::function<void()> prelude;  // run first on the assembler thread (halo_report)
+    std::mutex assemble_mutex;
+    std::condition_variable assemble_cv;
+    std::deque<std::pair<std::size_t, std::optional<std::string>>> to_assemble;
+    bool assemble_closed = false;
+    std::size_t assembled = 0;
+    std::string assemble_error;
+    int assemble_code = 0;
     RankMemory rank_memory;  // the estimates the tile size was fitted to
 
     State(const mpi::World& w, DistributedOptions o) : world(w), options(std::move(o)) {}
@@ -349,7 +440,9 @@ struct DistributedRun::State {
         if (!options.quiet) std::cerr << "[umbra] " << text << std::endl;
     }
 
+    std::mutex error_mutex;  // fail_here: the main thread, the writer and the side job's threads
     void fail_here(int status, const std::string& message) {
+        std::lock_guard<std::mutex> lock(error_mutex);
         if (error.empty()) error = message, code = status;
     }
 
@@ -444,7 +537,8 @@ struct DistributedRun::State {
     }
 
     /// Records unit u as done (its file committed by `rank`). Caller holds the mutex.
-    void done_locked(std::size_t u) {
+    void done_locked(std::size_t u, std::optional<std::string> bytes = std::nullopt) {
+        queue_for_assembly(u, std::move(bytes));
         manifest.running.erase(u);
         std::error_code ec;
         manifest.done[u] = fs::file_size(out() / unit_file_name(u), ec);
@@ -454,25 +548,91 @@ struct DistributedRun::State {
                       << (manifest.done.size() == units.size() ? "\n" : "") << std::flush;
     }
 
-    // --- every rank: one unit ---------------------------------------------------------------------------------
+    // --- rank 0: the assembler thread -------------------------------------------------------------------------
 
-    /// Computes unit u and commits its file; false (and this rank's error set) when it failed.
-    bool do_unit(std::size_t u) {
-        if (kill.rank == world.rank() && !kill.after && units_traced == kill.units) std::raise(SIGKILL);
+    void queue_for_assembly(std::size_t u, std::optional<std::string> bytes) {
+        if (!take) return;
+        {
+            std::lock_guard<std::mutex> lock(assemble_mutex);
+            to_assemble.emplace_back(u, std::move(bytes));
+        }
+        assemble_cv.notify_one();
+    }
+
+    /// The assembler thread: the queued units until the queue is closed and empty. An error (a unit file that does
+    /// not decode) is kept for the work phase's agreement point and stops the hand-out.
+    void assemble_loop() {
+        const double cpu0 = thread_cpu_s();
+        struct Cpu {  // the thread's CPU, however it ends
+            State* s;
+            double cpu0;
+            ~Cpu() { s->assemble_cpu_s = thread_cpu_s() - cpu0; }
+        } cpu{this, cpu0};
+        try {
+            if (prelude) prelude();
+            for (;;) {
+                std::pair<std::size_t, std::optional<std::string>> job;
+                {
+                    std::unique_lock<std::mutex> lock(assemble_mutex);
+                    assemble_cv.wait(lock, [this] { return assemble_closed || !to_assemble.empty(); });
+                    if (to_assemble.empty()) return;
+                    job = std::move(to_assemble.front());
+                    to_assemble.pop_front();
+                }
+                const auto t = Clock::now();
+                const fs::path f = out() / unit_file_name(job.first);
+                take(job.second ? *job.second : read_file(f), f.string(), units[job.first]);
+                ++assembled;
+                assemble_s += seconds_since(t);
+            }
+        } catch (const InputError& e) {
+            assemble_code = 2, assemble_error = std::string("error: ") + e.what();
+        } catch (const std::exception& e) {
+            assemble_code = 1, assemble_error = std::string("error: internal: ") + e.what();
+        }
+        std::lock_guard<std::mutex> lock(mutex);
+        stop = true;  // only reached on an error: the loop returns above otherwise
+    }
+
+    // --- every rank: one unit, traced then written beside the next -----------------------------------------------
+    //
+    // A unit is traced on the rank's main thread (the tracer's threads), then written — its tile and receivers.csv
+    // rows (tiled layout), its unit file — on a writer thread while the main thread traces the next unit; it is
+    // reported done once its file is committed, with the rank's next request. So a rank holds at most two units'
+    // results (run_memory, study_memory).
+
+    /// Traces unit u; the closure returned writes its pieces and encodes its file's bytes. Empty when it failed
+    /// (this rank's error set).
+    Finish trace_unit(std::size_t u) {
+        if (kill.rank == world.rank() && !kill.after && units_started == kill.units) std::raise(SIGKILL);
         const WorkUnit& unit = units[u];
         try {
             // Test hook: UMBRA_TEST_FAIL_UNIT=U makes work unit U fail as bad input would, on whichever rank has it.
             if (const char* f = std::getenv("UMBRA_TEST_FAIL_UNIT"); f && std::strtoul(f, nullptr, 10) == u)
                 throw InputError("UMBRA_TEST_FAIL_UNIT", "failure injected into work unit " + std::to_string(u));
             const auto t_trace = Clock::now();
-            const double cpu0 = process_cpu_s(), pieces0 = pieces_s;
-            const std::string bytes = compute(unit);
-            trace_s += seconds_since(t_trace) - (pieces_s - pieces0);
-            write_s += pieces_s - pieces0;
-            trace_cpu_s += process_cpu_s() - cpu0;
-            const auto t_write = Clock::now();
+            Finish finish = compute(unit);
+            trace_s += seconds_since(t_trace);
+            ++units_started;
+            return finish;
+        } catch (const InputError& e) {
+            fail_here(2, "error: " + std::string(e.what()) + " (work unit " + std::to_string(u) + ", " + unit.label() + ")");
+        } catch (const std::exception& e) {
+            fail_here(1, "error: internal: " + std::string(e.what()) + " (work unit " + std::to_string(u) + ", " + unit.label() + ")");
+        }
+        return {};
+    }
+
+    /// On the writer thread: unit u's pieces and file, committed; `keep` (rank 0) receives the file's bytes for the
+    /// assembler. False (and this rank's error set) when it failed.
+    bool write_unit(std::size_t u, const Finish& finish, std::optional<std::string>* keep) {
+        const WorkUnit& unit = units[u];
+        const double cpu0 = thread_cpu_s();
+        const auto t_write = Clock::now();
+        try {
+            std::string bytes = finish();
             write_text_atomically((out() / unit_file_name(u)).string(), bytes);
-            write_s += seconds_since(t_write);
+            if (keep) *keep = std::move(bytes);
         } catch (const InputError& e) {
             fail_here(2, "error: " + std::string(e.what()) + " (work unit " + std::to_string(u) + ", " + unit.label() + ")");
             return false;
@@ -480,30 +640,62 @@ struct DistributedRun::State {
             fail_here(1, "error: internal: " + std::string(e.what()) + " (work unit " + std::to_string(u) + ", " + unit.label() + ")");
             return false;
         }
+        write_s += seconds_since(t_write);
+        writer_cpu_s += thread_cpu_s() - cpu0;
         ++units_traced;
         if (kill.rank == world.rank() && kill.after && units_traced == kill.units) std::raise(SIGKILL);
         return true;
+    }
+
+    /// The unit being written while the next one is traced.
+    struct InFlight {
+        std::size_t unit = 0;
+        std::optional<std::string> bytes;  // rank 0: the unit file's bytes, for the assembler
+        std::future<bool> ok;
+    };
+
+    std::unique_ptr<InFlight> start_write(std::size_t u, Finish finish) {
+        auto w = std::make_unique<InFlight>();
+        w->unit = u;
+        std::optional<std::string>* keep = is_root() && take ? &w->bytes : nullptr;
+        w->ok = std::async(std::launch::async, [this, u, keep, finish = std::move(finish)] { return write_unit(u, finish, keep); });
+        return w;
     }
 
     // --- the work phase ----------------------------------------------------------------------------------------
 
     /// Rank 0's own share: units from the queue until it is empty or the job stops.
     void root_loop() {
+        std::unique_ptr<InFlight> writing;
+        auto settle = [&] {  // the unit written beside the last trace: done, or the job stops
+            if (!writing) return;
+            const bool ok = writing->ok.get();
+            std::lock_guard<std::mutex> lock(mutex);
+            if (ok) done_locked(writing->unit, std::move(writing->bytes));
+            else stop = true;
+            writing.reset();
+        };
         for (;;) {
             long u;
             {
                 std::lock_guard<std::mutex> lock(mutex);
                 u = take_locked(0);
             }
-            if (u < 0) return;
-            const bool ok = do_unit(std::size_t(u));
-            std::lock_guard<std::mutex> lock(mutex);
-            if (ok) done_locked(std::size_t(u));
-            else stop = true;
+            if (u < 0) break;
+            Finish finish = trace_unit(std::size_t(u));
+            settle();
+            if (!finish) {
+                std::lock_guard<std::mutex> lock(mutex);
+                stop = true;
+                break;
+            }
+            writing = start_write(std::size_t(u), std::move(finish));
         }
+        settle();
     }
 
-    /// Rank 0's coordinator: answers the workers until each has been told there is nothing left.
+    /// Rank 0's coordinator: answers the workers' requests ("ASK FAILED K u1 … uK": the units committed since the
+    /// last one, and whether the worker wants another) until each has sent its last (ASK 0).
     void coordinate() {
         int active = world.size() - 1;
         while (active > 0) {
@@ -512,55 +704,89 @@ struct DistributedRun::State {
                 std::this_thread::sleep_for(std::chrono::milliseconds(1));
                 continue;
             }
-            const std::string msg = world.recv(from, kTagRequest);
-            long done = -1;
-            int failed = 0;
-            std::sscanf(msg.c_str(), "%ld %d", &done, &failed);
-            long next;
+            std::istringstream msg(world.recv(from, kTagRequest));
+            int ask = 0, failed = 0;
+            std::size_t k = 0;
+            msg >> ask >> failed >> k;
+            long next = -1;
             {
                 std::lock_guard<std::mutex> lock(mutex);
-                if (done >= 0) done_locked(std::size_t(done));
+                for (std::size_t i = 0; i < k; ++i) {
+                    std::size_t done = 0;
+                    if (msg >> done && done < units.size()) done_locked(done);
+                }
                 if (failed) stop = true;
-                next = take_locked(from);
+                if (ask) next = take_locked(from);
             }
-            world.send(from, kTagAssign, std::to_string(next));
-            if (next < 0) --active;
+            if (ask) world.send(from, kTagAssign, std::to_string(next));
+            else --active;
         }
     }
 
-    /// The side job (scene.glb) on the last rank of several, before its first unit, while the others trace; a
-    /// failure is reported to rank 0 with the first request (so that the job stops, and nobody waits).
-    bool run_side_job() {
-        if (!side_job || world.size() < 2 || world.rank() != world.size() - 1) return true;
+    /// The side job (scene.glb) of the last rank of several, on a thread beside its units; false when it failed.
+    bool side_job_body() {
         const auto t = Clock::now();
+        const double cpu0 = thread_cpu_s();
+        bool ok = false;
         try {
             side_job();
-            side_job_done = true;
+            ok = side_job_done = true;
         } catch (const InputError& e) {
             fail_here(2, std::string("error: ") + e.what());
         } catch (const std::exception& e) {
             fail_here(1, std::string("error: internal: ") + e.what());
         }
         side_job_s = seconds_since(t);
-        return side_job_done;
+        writer_cpu_s_side = thread_cpu_s() - cpu0;
+        return ok;
     }
 
     void worker_loop() {
-        long done = -1;
-        bool failed = !run_side_job();
+        std::future<bool> side;
+        if (side_job && world.size() >= 2 && world.rank() == world.size() - 1)
+            side = std::async(std::launch::async, [this] { return side_job_body(); });
+        std::unique_ptr<InFlight> writing;
+        std::vector<std::size_t> done;  // committed since the last request
+        bool failed = false;
+        auto settle = [&] {
+            if (!writing) return;
+            if (writing->ok.get()) done.push_back(writing->unit);
+            else failed = true;
+            writing.reset();
+        };
+        auto check_side = [&](bool wait) {  // a failed side job stops the job at the next request
+            if (side.valid() && (wait || side.wait_for(std::chrono::seconds(0)) == std::future_status::ready))
+                failed = !side.get() || failed;
+        };
+        auto request = [&](bool ask) {
+            std::string msg = std::string(ask ? "1 " : "0 ") + (failed ? "1 " : "0 ") + std::to_string(done.size());
+            for (std::size_t d : done) msg += " " + std::to_string(d);
+            done.clear();
+            world.send(0, kTagRequest, msg);
+        };
         for (;;) {
-            world.send(0, kTagRequest, std::to_string(done) + " " + (failed ? "1" : "0"));
+            check_side(false);
+            request(true);
             const auto t_wait = Clock::now();
             const long u = std::stol(world.recv(0, kTagAssign));
             wait_s += seconds_since(t_wait);
-            if (u < 0) return;
-            failed = !do_unit(std::size_t(u));
-            done = failed ? -1 : u;
+            if (u < 0) break;
+            Finish finish = trace_unit(std::size_t(u));
+            settle();
+            if (!finish) {
+                failed = true;  // said with the next request; rank 0 then hands out no more
+                continue;
+            }
+            writing = start_write(std::size_t(u), std::move(finish));
         }
+        settle();
+        check_side(true);
+        request(false);
     }
 
     void work() {
         const auto t_work = Clock::now();
+        const double cpu0 = process_cpu_s();
         if (world.size() == 1) {
             root_loop();
         } else if (is_root()) {
@@ -583,6 +809,7 @@ struct DistributedRun::State {
             worker_loop();
         }
         work_wall_s = seconds_since(t_work);
+        work_cpu_s = process_cpu_s() - cpu0;
     }
 
     std::string figures_json() const {
@@ -595,6 +822,13 @@ struct DistributedRun::State {
         j["setup_s"] = setup_s;
         j["trace_s"] = trace_s;
         j["trace_cpu_s"] = trace_cpu_s;
+        j["work_cpu_s"] = work_cpu_s;      // the whole work phase, every thread of the rank
+        j["writer_cpu_s"] = writer_cpu_s;  // writing the units beside the tracing
+        if (options.halo_scenes) {
+            j["halo_build_s"] = halo_build_s;      // cutting and building its units' halo scenes (in trace_s)
+            j["halo_triangles"] = halo_triangles;  // their triangles, summed over its units
+            j["halo_m_max"] = halo_m_max;
+        }
         j["write_s"] = write_s;
         j["pieces_s"] = pieces_s;
         j["side_job_s"] = side_job_s;
@@ -603,12 +837,9 @@ struct DistributedRun::State {
         return j.dump();
     }
 
-    /// Rank 0, after C2: every unit's file handed to `take` in unit order; the manifest then says the run is complete.
-    void assemble(const std::function<void(const std::string& bytes, const std::string& file, const WorkUnit&)>& take) {
-        for (const WorkUnit& u : units) {
-            const fs::path f = out() / unit_file_name(u.id);
-            take(read_file(f), f.string(), u);
-        }
+    /// Rank 0, after C2: every unit was handed to `take` (assemble_loop); the manifest then says the run is complete.
+    void assembled_all() {
+        UMBRA_CHECK(assembled == units.size(), "the assembler did not read back every work unit");
         manifest.running.clear();
         manifest.complete = true;
         write_manifest();
@@ -617,13 +848,17 @@ struct DistributedRun::State {
     // --- the hooks ---------------------------------------------------------------------------------------------
 
     /// The work phase of either kind of run, on every rank: the units of `receivers` (C1), each computed by
-    /// `compute_unit` into its file, the figures gathered (C2). True on rank 0 (every unit's file is there), false on
-    /// the others. Throws JobStopped when a rank failed.
+    /// `compute_unit` into its file, the figures gathered (C2). On rank 0 each unit's bytes are handed to `take_unit`
+    /// on the assembler thread as soon as the unit is done (after `prelude`), so that only the last units' read-back
+    /// is left when the work phase ends. True on rank 0 (every unit taken), false on the others. Throws JobStopped
+    /// when a rank failed.
     bool run_units(const ReceiverSet& receivers, const RankMemory& memory,
-                   std::function<std::string(const WorkUnit&)> compute_unit) {
+                   std::function<Finish(const WorkUnit&)> compute_unit, Take take_unit,
+                   std::function<void()> prelude_fn = {}) {
         setup_s = seconds_since(t0);
         bool ok = true;
         try {
+            if (!refused.empty()) throw InputError("--halo-scenes", refused);
             rank_memory = memory;
             if (options.max_memory_per_rank_bytes > 0)  // the same estimate, so the same tile size, on every rank
                 options.tile_cells = fit_tile_cells(options.tile_cells, options.tile_cells_given,
@@ -648,41 +883,67 @@ struct DistributedRun::State {
             c2 = true;  // every rank skips C2 when C1 fails (also a rank that failed before reaching C1: finish)
             throw JobStopped();
         }
+        std::thread assembler;
+        if (is_root()) {
+            take = std::move(take_unit);
+            prelude = std::move(prelude_fn);
+            for (const auto& [u, size] : manifest.done) to_assemble.emplace_back(u, std::nullopt);  // resumed units
+            assembler = std::thread([this] { assemble_loop(); });
+        }
         try {
             work();
         } catch (const std::exception& e) {
             fail_here(1, std::string("error: internal: ") + e.what());
         }
+        if (assembler.joinable()) {
+            const auto t_tail = Clock::now();
+            {
+                std::lock_guard<std::mutex> lock(assemble_mutex);
+                assemble_closed = true;
+            }
+            assemble_cv.notify_one();
+            assembler.join();
+            assemble_tail_s = seconds_since(t_tail);
+            if (!assemble_error.empty()) fail_here(assemble_code, assemble_error);
+        }
+        trace_cpu_s = work_cpu_s - writer_cpu_s - writer_cpu_s_side - assemble_cpu_s;
         const std::vector<std::string> figures = world.gather(figures_json());  // C2
         ok = world.all_ok(error.empty());
         c2 = true;
         if (is_root()) rank_figures = figures;
         if (!ok) throw JobStopped();
+        if (is_root()) assembled_all();
         return is_root();
     }
 
     std::optional<std::vector<raytrace::ReceiverResult>> trace(const TraceRequest& req) {
         kind = "run";
+        if (options.halo_scenes)
+            refused = "only a line-of-sight constellation study is traced against halo scenes (a coverage run's paths "
+                      "reach the transmitter and reflect: docs/cluster.md, \"Memory\")";
         if (req.built) side_job = [this, &req] { write_scene_glb((out() / "scene.glb").string(), req.built->joined.mesh); };
-        const bool root = run_units(req.receivers, run_memory(req), [this, &req](const WorkUnit& unit) {
-            std::vector<raytrace::ReceiverResult> results =
-                raytrace::trace(req.scene, req.source, unit_trace_positions(unit, req.receivers.positions, anchors), req.options);
-            results.resize(unit.receivers.size());  // the anchors' results are not this unit's
-            receivers_traced += unit.receivers.size();
-            if (tiled) write_pieces(req, unit, results);
-            return encode_unit_results(hash, unit, results);
-        });
-        if (!root) return std::nullopt;
-        halo = halo_report(req, units);
         const std::size_t n = req.receivers.positions.size();
-        std::vector<raytrace::ReceiverResult> results(n);
-        std::vector<char> seen(n, 0);
-        const auto t_assemble = Clock::now();
-        assemble([&](const std::string& bytes, const std::string& file, const WorkUnit& u) {
-            decode_unit_results(bytes, file, hash, u, results);
-            for (std::size_t i : u.receivers) seen[i] = 1;
-        });
-        assemble_s = seconds_since(t_assemble);
+        std::vector<raytrace::ReceiverResult> results;  // rank 0: every receiver's, filled by the assembler thread
+        std::vector<char> seen;
+        if (is_root()) results.resize(n), seen.assign(n, 0);
+        const bool root = run_units(
+            req.receivers, run_memory(req),
+            [this, &req](const WorkUnit& unit) -> Finish {
+                auto r = std::make_shared<std::vector<raytrace::ReceiverResult>>(
+                    raytrace::trace(req.scene, req.source, unit_trace_positions(unit, req.receivers.positions, anchors), req.options));
+                r->resize(unit.receivers.size());  // the anchors' results are not this unit's
+                receivers_traced += unit.receivers.size();
+                return [this, &req, &unit, r] {
+                    if (tiled) write_pieces(req, unit, *r);
+                    return encode_unit_results(hash, unit, *r);
+                };
+            },
+            [this, &results, &seen](const std::string& bytes, const std::string& file, const WorkUnit& u) {
+                decode_unit_results(bytes, file, hash, u, results);
+                for (std::size_t i : u.receivers) seen[i] = 1;
+            },
+            [this, &req] { halo = halo_report(req, units); });
+        if (!root) return std::nullopt;
         UMBRA_CHECK(std::count(seen.begin(), seen.end(), 1) == std::ptrdiff_t(n), "the work units do not cover every receiver");
         return results;
     }
@@ -755,32 +1016,55 @@ struct DistributedRun::State {
     bool trace_study(const internal::StudyTraceRequest& req, internal::StudyTally& whole) {
         kind = "study";
         const bool traced = !internal::los_only(req.scenario.trace);
-        const bool root = run_units(req.receivers.set, study_memory(req), [this, &req, traced](const WorkUnit& unit) {
-            // Traced studies: the anchors keep the tracer's candidate grids those of the whole set (work_units.hpp);
-            // line-of-sight sweeps cast one ray per receiver and need none.
-            const internal::StudyReceivers sub =
-                internal::unit_study_receivers(req.receivers, unit, traced ? anchors : std::vector<std::size_t>{});
-            internal::StageLog log(true);
-            const internal::StudyTally t = internal::trace_epochs(req.scenario, req.scene, sub, req.sky, req.source, log);
-            receivers_traced += unit.receivers.size();
-            return internal::encode_study_unit(hash, unit, t);
-        });
-        if (!root) return false;
+        if (options.halo_scenes && traced)
+            refused = "only a line-of-sight constellation study is traced against halo scenes (this study traces "
+                      "reflections: [trace] los_only or no mechanisms; docs/cluster.md, \"Memory\")";
+        // --halo-scenes: the highest vertex and the lowest tan(elevation) of the satellites, in the local frame.
+        double z_top = -1e300, tan_el_min = 1e300;
+        if (options.halo_scenes && !traced) {
+            for (const Vec3& v : req.scene.joined.mesh.vertices) z_top = std::max(z_top, v.z);
+            for (const auto& epoch : req.sky.visible)
+                for (const internal::Visible& v : epoch)
+                    tan_el_min = std::min(tan_el_min, v.direction.z / std::hypot(v.direction.x, v.direction.y));
+        }
+        const bool cut = options.halo_scenes && !traced && tan_el_min > 1e-9 && tan_el_min < 1e300 &&
+                         !req.scene.joined.mesh.vertices.empty();
         const std::size_t n = req.receivers.set.positions.size();
         whole = internal::StudyTally{};
-        std::vector<char> seen(n, 0);
+        std::vector<char> seen(is_root() ? n : 0, 0);
         internal::StudyUnitBounds bounds;
         bounds.epochs = req.sky.epochs.size();
         bounds.series = &req.receivers.series;
         bounds.satellites = 0;
         for (const auto& visible : req.sky.visible)
             for (const internal::Visible& v : visible) bounds.satellites = std::max(bounds.satellites, v.sat + 1);
-        const auto t_assemble = Clock::now();
-        assemble([&](const std::string& bytes, const std::string& file, const WorkUnit& u) {
-            internal::decode_study_unit(bytes, file, hash, u, n, whole, bounds);
-            for (std::size_t i : u.receivers) seen[i] = 1;
-        });
-        assemble_s = seconds_since(t_assemble);
+        // The tally's columns are per receiver (each unit's disjoint); the work counters and timings are sums.
+        const bool root = run_units(
+            req.receivers.set, study_memory(req),
+            [this, &req, traced, cut, z_top, tan_el_min](const WorkUnit& unit) -> Finish {
+                // Traced studies: the anchors keep the tracer's candidate grids those of the whole set
+                // (work_units.hpp); line-of-sight sweeps cast one ray per receiver and need none.
+                const internal::StudyReceivers sub =
+                    internal::unit_study_receivers(req.receivers, unit, traced ? anchors : std::vector<std::size_t>{});
+                internal::StageLog log(true);
+                std::unique_ptr<HaloScene> halo_cut;
+                if (cut) {
+                    const auto t_halo = Clock::now();
+                    halo_cut = halo_scene(req.scene, req.receivers.set.positions, unit, z_top, tan_el_min);
+                    halo_build_s += seconds_since(t_halo);
+                    halo_triangles += halo_cut->triangles;
+                    halo_m_max = std::max(halo_m_max, halo_cut->halo_m);
+                }
+                auto t = std::make_shared<internal::StudyTally>(internal::trace_epochs(
+                    req.scenario, halo_cut ? halo_cut->scene : req.scene, sub, req.sky, req.source, log));
+                receivers_traced += unit.receivers.size();
+                return [this, &unit, t] { return internal::encode_study_unit(hash, unit, *t); };
+            },
+            [this, &whole, &seen, &bounds, n](const std::string& bytes, const std::string& file, const WorkUnit& u) {
+                internal::decode_study_unit(bytes, file, hash, u, n, whole, bounds);
+                for (std::size_t i : u.receivers) seen[i] = 1;
+            });
+        if (!root) return false;
         UMBRA_CHECK(std::count(seen.begin(), seen.end(), 1) == std::ptrdiff_t(n), "the work units do not cover every receiver");
         // The work counters of the whole set, as one process counts them: every receiver once per satellite-epoch,
         // and its line-of-sight satellites (the anchors' extra work is not counted).
@@ -839,7 +1123,8 @@ struct DistributedRun::State {
         j["work_units_resumed"] = resumed;
         j["scene_per_rank"] = "the whole scene; the certificate on rank 0 only, on a thread beside its units (docs/cluster.md)";
         j["work_wall_s"] = work_wall_s;
-        j["assemble_s"] = assemble_s;
+        j["assemble_s"] = assemble_s;            // reading the units back, on a thread beside the work phase
+        j["assemble_tail_s"] = assemble_tail_s;  // of which left after the work phase (serial)
         j["join_receivers_csv_s"] = join_s;
         nlohmann::ordered_json per_rank = nlohmann::ordered_json::array();
         double max_busy = 0, sum_busy = 0, max_rss = 0;
@@ -856,6 +1141,7 @@ struct DistributedRun::State {
         j["load_imbalance"] = mean_busy > 0 ? max_busy / mean_busy : 1.0;
         j["max_peak_rss_mib"] = max_rss;
         j["halo"] = halo;
+        j["halo_scenes"] = options.halo_scenes;
         return j.dump();
     }
 };
