@@ -87,6 +87,7 @@ umbra_test_binary(test_scenarios SOURCES
   scenarios/test_study.cpp
   scenarios/test_study_multi.cpp
   scenarios/test_gnss_speed.cpp
+  scenarios/test_gnss_speed_reuse.cpp
   scenarios/test_summary.cpp
   scenarios/test_trajectory.cpp
   scenarios/test_multi_source.cpp

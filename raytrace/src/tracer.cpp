@@ -193,9 +193,13 @@ void wall_reflections(const Setup& s, const Vec3& rx, std::vector<WallCandidate>
 }
 
 /// Field and accumulation stages of one receiver: every geometry of `geoms` becomes a path, in order.
+/// The path records of an earlier call into the same results are overwritten in place (FieldStage::evaluate sets
+/// every member), so that their interaction lists keep their storage: no allocation per path and call.
 void finish(const Setup& s, const std::vector<PathGeometry>& geoms, ReceiverResult& r) {
+    if (r.paths.size() > geoms.size()) r.paths.resize(geoms.size());
     r.paths.reserve(geoms.size());
-    for (const PathGeometry& g : geoms) s.field->evaluate(g, r.paths.emplace_back());
+    for (std::size_t k = 0; k < geoms.size(); ++k)
+        s.field->evaluate(geoms[k], k < r.paths.size() ? r.paths[k] : r.paths.emplace_back());
     accumulate(s.source, s.options.keep_paths, r);
 }
 
@@ -211,9 +215,8 @@ void trace_block(const Setup& s, const std::vector<Vec3>& receivers, std::size_t
     Vec3 org[kBlock], dir[kBlock];
     double t_min[kBlock] = {}, t_max[kBlock] = {}, los_len[kBlock] = {};
     for (int i = 0; i < count; ++i) {
-        // Reused storage: start from a fresh result, keeping the path list's capacity.
+        // Reused storage: start from a fresh result; the path records are overwritten by finish (or cleared below).
         ReceiverResult& r = results[first + i];
-        r.paths.clear();
         r.los = false;
         r.path_gain_db = r.power_dbm = r.cross_path_gain_db = no_path_db;
         r.rms_delay_spread_s = 0;
@@ -241,6 +244,7 @@ void trace_block(const Setup& s, const std::vector<Vec3>& receivers, std::size_t
         // Coverage only, LOS only: the gain is Friis times the (ray-independent) polarization match; no path lists.
         for (int i = 0; i < count; ++i) {
             ReceiverResult& r = results[first + i];
+            r.paths.clear();
             if (!r.los || !(s.plane || los_len[i] > 0)) continue;
             const double fs = s.plane ? s.los_plane_fs_db : 20 * std::log10(s.lambda / (4 * pi * los_len[i]));
             double co = s.los_co_db, cross = s.los_cross_db;
