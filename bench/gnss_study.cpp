@@ -10,6 +10,9 @@
 // more), CPU seconds of every run next to its wall time, and each target's 24 h figure (a shorter window is
 // extrapolated: fixed costs once, the sweep scaled by 24 h / window) with what it is on idle cores (wall · CPU/wall /
 // threads: the figure this shared machine would give alone, when the run is CPU-bound).
+// The position-error overheads are judged in CPU time (medians of each run's CPU seconds, the scene build's CPU
+// once and the rest scaled to 24 h), with the run-time figure beside them: on a shared machine run times of
+// neighbouring runs differ by tens of per cent (CPU/wall), CPU seconds by a few.
 //
 //   umbra_bench_gnss [--smoke | --full] [--hours H] [--spacing M] [--repeats N] [--refl-repeats N] [--refl-hours H]
 //                    [--no-reflections] [--no-multi] [--baseline-only] [--profile-rounds N] [--out DIR]
@@ -232,8 +235,10 @@ int main(int argc, char** argv) {
 
         // Baseline: one trace over the same receivers (LOS only, and with reflections), median over repeats.
         const auto t_build = Clock::now();
+        const double build_cpu0 = cpu_seconds();
         const auto scene = scenarios::build_scene(los);
         const double build_s = seconds_since(t_build);
+        const double build_cpu_s = cpu_seconds() - build_cpu0;  // a study's fixed CPU cost, about (its scene)
         const auto rs = scenarios::place_receivers(los, scene->grid, scene->origin, scene->joined.buildings);
         const std::size_t n_rx = rs.positions.size();
         raytrace::Source src;
@@ -338,10 +343,23 @@ int main(int argc, char** argv) {
                         "(run time); tracing + sums alone: %+.1f %%, %+.1f %%\n",
                         100 * add, 100 * add_noise, 100 * (sweep(f_mpos) / sweep(f_multi) - 1),
                         100 * (sweep(f_mnoise) / sweep(f_multi) - 1));
+            std::printf("  position-error maps add (LOS only, 3 systems, CPU medians): %.2f -> %.2f CPU s without noise "
+                        "(%+.1f %%), %.2f CPU s with noise (%+.1f %%); without the scene build (%.2f CPU s): %+.1f %%, "
+                        "%+.1f %%\n",
+                        f_multi.cpu_s, f_mpos.cpu_s, 100 * (f_mpos.cpu_s / f_multi.cpu_s - 1), f_mnoise.cpu_s,
+                        100 * (f_mnoise.cpu_s / f_multi.cpu_s - 1), build_cpu_s,
+                        100 * ((f_mpos.cpu_s - build_cpu_s) / (f_multi.cpu_s - build_cpu_s) - 1),
+                        100 * ((f_mnoise.cpu_s - build_cpu_s) / (f_multi.cpu_s - build_cpu_s) - 1));
             target_line("GPS + GLONASS + Galileo-size LOS only", f_multi, size.hours, 120);
+            // The verdict in CPU time (a shared machine distorts run times, see CPU/wall): fixed part (the scene
+            // build) once, the rest scaled to 24 h; the run-time figure beside it.
             const double add24 = to_24h(f_mnoise, size.hours) / to_24h(f_multi, size.hours) - 1.0;
-            std::printf("  target position-error maps add < 20 %% (LOS only, noise, 24 h): %s (%+.1f %%)\n",
-                        add24 < 0.2 ? "met" : "NOT met", 100 * add24);
+            const double k24 = 24.0 / size.hours;
+            const double cpu24_add = (build_cpu_s + (f_mnoise.cpu_s - build_cpu_s) * k24) /
+                                         (build_cpu_s + (f_multi.cpu_s - build_cpu_s) * k24) - 1.0;
+            std::printf("  target position-error maps add < 20 %% (LOS only, noise, 24 h, CPU): %s (%+.1f %%; run "
+                        "time %+.1f %%)\n",
+                        cpu24_add < 0.2 ? "met" : "NOT met", 100 * cpu24_add, 100 * add24);
         }
         if (reflections) {
             const StudyFigures f_refl = run_study(refl, out / "refl", refl_repeats);
@@ -363,10 +381,21 @@ int main(int argc, char** argv) {
             std::printf("  position-error maps add (reflections): %+.1f %% (run time); tracing + sums alone: %+.1f %%\n",
                         100 * add,
                         100 * ((f_rpos.trace_s + f_rpos.aggregate_s) / (f_refl.trace_s + f_refl.aggregate_s) - 1));
+            // In CPU time (what a shared machine does not distort): medians of the runs' CPU seconds; at 24 h the
+            // fixed part (the scene build, measured above) once and the rest scaled by 24 h / window.
+            const double k24 = 24.0 / refl_hours;
+            const double cpu24_refl = build_cpu_s + (f_refl.cpu_s - build_cpu_s) * k24;
+            const double cpu24_rpos = build_cpu_s + (f_rpos.cpu_s - build_cpu_s) * k24;
+            std::printf("  position-error maps add (reflections, CPU medians): %.2f -> %.2f CPU s = %+.1f %% over the "
+                        "window; at 24 h (scene build %.2f CPU s once): %.0f -> %.0f CPU s = %+.1f %%\n",
+                        f_refl.cpu_s, f_rpos.cpu_s, 100 * (f_rpos.cpu_s / f_refl.cpu_s - 1), build_cpu_s, cpu24_refl,
+                        cpu24_rpos, 100 * (cpu24_rpos / cpu24_refl - 1));
             target_line("GPS with first-order reflections", f_refl, refl_hours, 120);
             const double add24 = to_24h(f_rpos, refl_hours) / to_24h(f_refl, refl_hours) - 1.0;
-            std::printf("  target position-error maps add < 20 %% (reflections, 24 h): %s (%+.1f %%)\n",
-                        add24 < 0.2 ? "met" : "NOT met", 100 * add24);
+            const double cpu24_add = cpu24_rpos / cpu24_refl - 1.0;
+            std::printf("  target position-error maps add < 20 %% (reflections, 24 h, CPU): %s (%+.1f %%; run time "
+                        "%+.1f %%)\n",
+                        cpu24_add < 0.2 ? "met" : "NOT met", 100 * cpu24_add, 100 * add24);
         }
         std::printf("  total benchmark time %.1f s; %d threads (CPU/wall above: the cores this process got, "
                     "lower when the machine is shared); outputs in %s\n",
