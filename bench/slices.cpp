@@ -244,9 +244,9 @@ std::string traced_case(const LabelVolume& v, const LabelTraceOptions& o, const 
         const auto f = measure_fidelity(r.mesh, input, v, o);
         std::snprintf(buf + n, sizeof buf - n,
                       "; volume vs voxels %+.2f %% vs contours %+.2f %%, area median %.2f %% max %.2f %%, "
-                      "Hausdorff %.2f mean %.3f voxel diagonals; capped groups %zu",
+                      "Hausdorff %.2f mean %.3f voxel diagonals; capped groups %zu (%zu joined at mid-height)",
                       100 * f.volume_error, 100 * f.contour_volume_error, 100 * f.area_error_median,
-                      100 * f.area_error_max, f.hausdorff, f.mean_distance, rep.capped_groups);
+                      100 * f.area_error_max, f.hausdorff, f.mean_distance, rep.capped_groups, rep.staircase_joints);
         if (std::getenv("UMBRA_SLICES_WHERE")) {
             // Where the one-sided maxima are (UMBRA_SLICES_WHERE=1), and every warning of the report.
             const auto& a = f.mesh_to_voxels_at;

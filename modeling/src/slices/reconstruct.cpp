@@ -188,6 +188,7 @@ struct Builder {
     std::size_t repaired = 0, degenerate_cells = 0, caps_up = 0, caps_down = 0, split_vertices = 0, filled = 0;
     std::vector<std::int32_t> dome_of;  ///< per vertex: the dome cap whose raised vertex it is, −1 for none
     std::vector<double> dome_base;      ///< per dome cap: the z of its slice
+    std::vector<std::int32_t> joint_vertex;  ///< per vertex: 1 + the slab of the staircase joint it is a vertex of, or 0
     std::vector<std::string> warnings;
     // Volume bookkeeping (ReconstructReport::volume_by_source): the source of the caps made now, and half the slab
     // they stand for.
@@ -917,6 +918,331 @@ void cap_face(const std::vector<std::vector<Vec2>>& rings, const std::vector<std
     for (const auto& t : tris) emit(t[0], t[1], t[2]);
 }
 
+/// A staircase joint for a solids group capped instead (prism caps): the lower outline stands up to mid-height, the
+/// upper one hangs down to it, and the mid-height plane is lidded only where one outline's region is not under the
+/// other's — on L \ U facing up, on U \ L facing down; where both are there the solid goes straight through, as the
+/// label's voxels do (a voxel of slice k reaches z_k ± h/2). The two outlines are overlaid at mid-height: every edge
+/// is split where it meets an edge of the other side (exact orientation predicates; a proper crossing point is
+/// rounded to double), the arrangement is triangulated (constrained Delaunay of the split edges), and each triangle
+/// is lidded by which regions hold its centroid. `lower` / `upper`: region-left rings and their vertex ids. Returns
+/// "" and leaves the triangles in `out`, or says why not (crossing constraints after rounding, two outlines touching
+/// from opposite sides, a pinch) and leaves `out` as it was.
+std::string staircase_joint(const std::vector<std::vector<Vec2>>& lower_rings,
+                            const std::vector<std::vector<std::uint32_t>>& lower_ids,
+                            const std::vector<std::vector<Vec2>>& upper_rings,
+                            const std::vector<std::vector<std::uint32_t>>& upper_ids, double z_lower, double z_upper,
+                            std::int32_t slab, Builder& out) {
+    struct Edge {
+        Vec2 a, b;
+        std::uint32_t ia, ib;
+        std::vector<std::pair<double, Vec2>> splits;  // (parameter along ab, point)
+    };
+    std::vector<Edge> edges[2];
+    const std::vector<std::vector<Vec2>>* rings[2] = {&lower_rings, &upper_rings};
+    const std::vector<std::vector<std::uint32_t>>* ids[2] = {&lower_ids, &upper_ids};
+    double lo_x = 1e300, lo_y = 1e300, hi_x = -1e300, hi_y = -1e300, length = 0;
+    for (int s = 0; s < 2; ++s)
+        for (std::size_t r = 0; r < rings[s]->size(); ++r) {
+            const auto& ring = (*rings[s])[r];
+            const std::size_t n = ring.size();
+            for (std::size_t k = 0; k < n; ++k) {
+                edges[s].push_back({ring[k], ring[(k + 1) % n], (*ids[s])[r][k], (*ids[s])[r][(k + 1) % n], {}});
+                lo_x = std::min(lo_x, ring[k].x);
+                lo_y = std::min(lo_y, ring[k].y);
+                hi_x = std::max(hi_x, ring[k].x);
+                hi_y = std::max(hi_y, ring[k].y);
+                length += std::hypot(ring[(k + 1) % n].x - ring[k].x, ring[(k + 1) % n].y - ring[k].y);
+            }
+        }
+    if (edges[0].empty() || edges[1].empty()) return "a side without contours";
+    // Parameter of p along ab (p on the line ab), by the longer axis.
+    auto param = [](const Vec2& a, const Vec2& b, const Vec2& p) {
+        return std::abs(b.x - a.x) >= std::abs(b.y - a.y) ? (p.x - a.x) / (b.x - a.x) : (p.y - a.y) / (b.y - a.y);
+    };
+    auto same = [](const Vec2& p, const Vec2& q) { return p.x == q.x && p.y == q.y; };
+    auto add_split = [&](Edge& e, const Vec2& p) {
+        if (same(p, e.a) || same(p, e.b)) return;
+        e.splits.push_back({param(e.a, e.b, p), p});
+    };
+    // Upper edges in a grid of cells about two mean edge lengths wide.
+    const double cell = std::max(2 * length / static_cast<double>(edges[0].size() + edges[1].size()), 1e-9);
+    const auto nx = static_cast<long>(std::floor((hi_x - lo_x) / cell)) + 1;
+    auto cx = [&](double x) { return static_cast<long>(std::floor((x - lo_x) / cell)); };
+    auto cy = [&](double y) { return static_cast<long>(std::floor((y - lo_y) / cell)); };
+    std::unordered_map<long, std::vector<std::uint32_t>> grid;
+    for (std::uint32_t k = 0; k < edges[1].size(); ++k) {
+        const auto& e = edges[1][k];
+        for (long x = cx(std::min(e.a.x, e.b.x)); x <= cx(std::max(e.a.x, e.b.x)); ++x)
+            for (long y = cy(std::min(e.a.y, e.b.y)); y <= cy(std::max(e.a.y, e.b.y)); ++y) grid[y * nx + x].push_back(k);
+    }
+    std::vector<std::uint32_t> seen(edges[1].size(), 0xFFFFFFFFu);
+    for (std::uint32_t i = 0; i < edges[0].size(); ++i) {
+        auto& e = edges[0][i];
+        const Vec2 a = e.a, b = e.b;
+        for (long x = cx(std::min(a.x, b.x)); x <= cx(std::max(a.x, b.x)); ++x)
+            for (long y = cy(std::min(a.y, b.y)); y <= cy(std::max(a.y, b.y)); ++y) {
+                const auto it = grid.find(y * nx + x);
+                if (it == grid.end()) continue;
+                for (auto k : it->second) {
+                    if (seen[k] == i) continue;
+                    seen[k] = i;
+                    auto& f = edges[1][k];
+                    const Vec2 c = f.a, d = f.b;
+                    if (std::max(a.x, b.x) < std::min(c.x, d.x) || std::max(c.x, d.x) < std::min(a.x, b.x) ||
+                        std::max(a.y, b.y) < std::min(c.y, d.y) || std::max(c.y, d.y) < std::min(a.y, b.y))
+                        continue;
+                    const int o1 = orientation_2d(a, b, c), o2 = orientation_2d(a, b, d),
+                              o3 = orientation_2d(c, d, a), o4 = orientation_2d(c, d, b);
+                    auto inside = [&](const Vec2& p, const Vec2& q, const Vec2& r) {  // r on line pq strictly inside
+                        const double t = param(p, q, r);
+                        return t > 0 && t < 1;
+                    };
+                    if (o1 == 0 && o2 == 0) {  // collinear: overlap splits at the endpoints inside the other
+                        if (inside(a, b, c)) add_split(e, c);
+                        if (inside(a, b, d)) add_split(e, d);
+                        if (inside(c, d, a)) add_split(f, a);
+                        if (inside(c, d, b)) add_split(f, b);
+                        continue;
+                    }
+                    if (o1 * o2 > 0 || o3 * o4 > 0) continue;
+                    if (o1 == 0) add_split(e, c);
+                    if (o2 == 0) add_split(e, d);
+                    if (o3 == 0) add_split(f, a);
+                    if (o4 == 0) add_split(f, b);
+                    if (o1 && o2 && o3 && o4) {
+                        const double ux = b.x - a.x, uy = b.y - a.y, vx = d.x - c.x, vy = d.y - c.y;
+                        const double t = ((c.x - a.x) * vy - (c.y - a.y) * vx) / (ux * vy - uy * vx);
+                        const Vec2 p{a.x + t * ux, a.y + t * uy};
+                        add_split(e, p);
+                        add_split(f, p);
+                    }
+                }
+            }
+    }
+    // Mid-height vertices: one per distinct point of the overlay.
+    const double z_mid = 0.5 * (z_lower + z_upper);
+    const std::size_t first_vertex = out.vertices.size(), first_triangle = out.triangles.size();
+    std::map<std::pair<double, double>, std::uint32_t> at_point;
+    std::vector<Vec2> p2;
+    auto mid_id = [&](const Vec2& p) {
+        auto it = at_point.find({p.x, p.y});
+        if (it != at_point.end()) return it->second;
+        const auto local = static_cast<std::uint32_t>(p2.size());
+        p2.push_back(p);
+        at_point.emplace(std::make_pair(p.x, p.y), local);
+        return local;
+    };
+    std::vector<std::array<std::uint32_t, 2>> cons;
+    std::vector<std::vector<std::uint32_t>> chains[2];
+    for (int s = 0; s < 2; ++s)
+        for (auto& e : edges[s]) {
+            std::sort(e.splits.begin(), e.splits.end(),
+                      [](const auto& u, const auto& v) { return u.first < v.first; });
+            std::vector<std::uint32_t> chain{mid_id(e.a)};
+            for (const auto& sp : e.splits)
+                if (!(sp.first > 0 && sp.first < 1)) return "a split point off its edge after rounding";
+                else if (mid_id(sp.second) != chain.back()) chain.push_back(mid_id(sp.second));
+            chain.push_back(mid_id(e.b));
+            for (std::size_t k = 0; k + 1 < chain.size(); ++k) cons.push_back({chain[k], chain[k + 1]});
+            chains[s].push_back(std::move(chain));
+        }
+    const auto cdt = internal::constrained_delaunay(p2, cons);
+    if (cdt.added_vertices || cdt.merged_points) return "the overlay's edges cross after rounding";
+    Rings lower_r(lower_rings.begin(), lower_rings.end()), upper_r(upper_rings.begin(), upper_rings.end());
+    std::vector<std::uint32_t> gid(p2.size());
+    for (std::size_t k = 0; k < p2.size(); ++k) {
+        gid[k] = static_cast<std::uint32_t>(out.vertices.size());
+        out.vertices.push_back({p2[k].x, p2[k].y, z_mid});
+    }
+    // Walls: the lower edge (u, v) at z_lower fans to its chain at mid-height, facing out (right of the edge); the
+    // upper edge likewise from z_upper.
+    for (int s = 0; s < 2; ++s)
+        for (std::size_t k = 0; k < edges[s].size(); ++k) {
+            const std::uint32_t u = edges[s][k].ia, v = edges[s][k].ib;
+            const auto& ch = chains[s][k];
+            const std::size_t m = ch.size() - 1;
+            if (s == 0) {
+                out.triangles.push_back({u, v, gid[ch[m]]});
+                for (std::size_t j = m; j-- > 0;) out.triangles.push_back({u, gid[ch[j + 1]], gid[ch[j]]});
+            } else {
+                out.triangles.push_back({u, gid[ch[m]], v});
+                for (std::size_t j = 0; j < m; ++j) out.triangles.push_back({u, gid[ch[j]], gid[ch[j + 1]]});
+            }
+        }
+    // Which sheet each triangle is on: 0 the lower one (lower walls, lids facing up), 1 the upper one.
+    std::vector<char> sheet(out.triangles.size() - first_triangle, 1);
+    {
+        std::size_t lower_walls = 0;  // the lower edge k has chain size triangles
+        for (std::size_t k = 0; k < edges[0].size(); ++k) lower_walls += chains[0][k].size();
+        std::fill(sheet.begin(), sheet.begin() + static_cast<long>(lower_walls), 0);
+    }
+    for (const auto& t : cdt.triangles) {
+        const Vec2 c{(p2[t.v[0]].x + p2[t.v[1]].x + p2[t.v[2]].x) / 3, (p2[t.v[0]].y + p2[t.v[1]].y + p2[t.v[2]].y) / 3};
+        const bool in_l = point_in_rings(lower_r, c), in_u = point_in_rings(upper_r, c);
+        if (in_l && !in_u) {
+            out.triangles.push_back({gid[t.v[0]], gid[t.v[1]], gid[t.v[2]]});
+            sheet.push_back(0);
+        } else if (in_u && !in_l) {
+            out.triangles.push_back({gid[t.v[0]], gid[t.v[2]], gid[t.v[1]]});
+            sheet.push_back(1);
+        }
+    }
+    // Where the two outlines run along one edge with their regions on opposite sides (a voxel of the lower slice
+    // meeting one of the upper slice along an edge only), four triangles meet at the mid-height edge. There the two
+    // sheets are kept apart: at every end of such an edge the upper sheet's triangles move onto a copy of the
+    // vertex raised by 1 % of the spacing (as the pinch copies of the tiling), and where the two sheets go on into
+    // each other (an edge with a lower- and an upper-sheet triangle) the gap of height 0.01 h is closed by a
+    // vertical filler in the plane of that edge. The voxels' edge contact becomes two surfaces 0.01 h apart.
+    {
+        const std::size_t nt = out.triangles.size() - first_triangle;
+        std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> at_edge;  // local triangle indexes
+        for (std::uint32_t t = 0; t < nt; ++t)
+            for (int k = 0; k < 3; ++k)
+                at_edge[edge_key(out.triangles[first_triangle + t][k], out.triangles[first_triangle + t][(k + 1) % 3])]
+                    .push_back(t);
+        std::map<std::uint32_t, std::uint32_t> copy_of;  // vertex -> its raised copy
+        for (const auto& [key, l] : at_edge)
+            if (l.size() == 4)
+                for (auto v : {static_cast<std::uint32_t>(key >> 32), static_cast<std::uint32_t>(key)}) copy_of[v] = 0;
+        const double raise = 0.01 * (z_upper - z_lower);
+        for (auto& [v, c] : copy_of) {  // in vertex order: deterministic
+            c = static_cast<std::uint32_t>(out.vertices.size());
+            Vec3 p = out.vertices[v];
+            p.z += raise;
+            out.vertices.push_back(p);
+        }
+        if (!copy_of.empty()) {
+            auto star = [&](std::uint32_t v) {
+                const auto it = copy_of.find(v);
+                return it == copy_of.end() ? v : it->second;
+            };
+            // Fillers first, from the edges as they are: every edge with one triangle of each sheet and a moved end.
+            std::vector<std::array<std::uint32_t, 3>> fillers;
+            for (std::uint32_t t = 0; t < nt; ++t) {
+                if (sheet[t] != 0) continue;
+                const auto tri = out.triangles[first_triangle + t];
+                for (int k = 0; k < 3; ++k) {
+                    const std::uint32_t a = tri[k], b = tri[(k + 1) % 3];  // a -> b in the lower-sheet triangle
+                    const auto& l = at_edge[edge_key(a, b)];
+                    if (l.size() != 2) continue;
+                    const std::uint32_t other = l[0] == t ? l[1] : l[0];
+                    if (sheet[other] != 1) continue;
+                    const std::uint32_t as = star(a), bs = star(b);
+                    if (as == a && bs == b) continue;
+                    if (as != a && bs != b) {
+                        fillers.push_back({b, a, as});
+                        fillers.push_back({b, as, bs});
+                    } else if (as != a) {
+                        fillers.push_back({b, a, as});
+                    } else {
+                        fillers.push_back({b, a, bs});
+                    }
+                }
+            }
+            for (std::uint32_t t = 0; t < nt; ++t)
+                if (sheet[t] == 1)
+                    for (auto& w : out.triangles[first_triangle + t]) w = star(w);
+            out.triangles.insert(out.triangles.end(), fillers.begin(), fillers.end());
+        }
+    }
+    // Pinches: a mid-height vertex where the joint's triangles form more than one fan (two lids meeting at a corner
+    // only, as voxels of a checkerboard do). Each fan but the largest gets a copy of the vertex moved 1 % of the way
+    // to the centroid of its fan's other vertices (as the pinch copies of the tiling).
+    {
+        std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> at_edge;
+        std::map<std::uint32_t, std::vector<std::uint32_t>> at_vertex;
+        for (std::uint32_t t = first_triangle; t < out.triangles.size(); ++t)
+            for (int k = 0; k < 3; ++k) {
+                const auto v = out.triangles[t][k];
+                at_edge[edge_key(v, out.triangles[t][(k + 1) % 3])].push_back(t);
+                if (v >= first_vertex) at_vertex[v].push_back(t);
+            }
+        for (const auto& [v, ts] : at_vertex) {
+            std::unordered_map<std::uint32_t, std::uint32_t> parent;
+            for (auto t : ts) parent[t] = t;
+            std::function<std::uint32_t(std::uint32_t)> find = [&](std::uint32_t x) {
+                return parent[x] == x ? x : parent[x] = find(parent[x]);
+            };
+            for (auto t : ts)
+                for (auto w : out.triangles[t])
+                    if (w != v) {
+                        const auto& l = at_edge[edge_key(v, w)];
+                        if (l.size() == 2) parent[find(l[0])] = find(l[1]);
+                    }
+            std::map<std::uint32_t, std::vector<std::uint32_t>> fans;
+            for (auto t : ts) fans[find(t)].push_back(t);
+            if (fans.size() < 2) continue;
+            std::uint32_t keep = fans.begin()->first;
+            for (const auto& [r, l] : fans)
+                if (l.size() > fans[keep].size()) keep = r;
+            for (const auto& [r, l] : fans) {
+                if (r == keep) continue;
+                Vec3 c{0, 0, 0};
+                double n = 0;
+                for (auto t : l)
+                    for (auto w : out.triangles[t])
+                        if (w != v) {
+                            c = {c.x + out.vertices[w].x, c.y + out.vertices[w].y, c.z + out.vertices[w].z};
+                            n += 1;
+                        }
+                const Vec3 p = out.vertices[v];
+                const auto copy = static_cast<std::uint32_t>(out.vertices.size());
+                out.vertices.push_back({p.x + 0.01 * (c.x / n - p.x), p.y + 0.01 * (c.y / n - p.y),
+                                        p.z + 0.01 * (c.z / n - p.z)});
+                for (auto t : l) {
+                    for (auto w : out.triangles[t]) {
+                        if (w == v) continue;
+                        auto& old_list = at_edge[edge_key(v, w)];
+                        old_list.erase(std::remove(old_list.begin(), old_list.end(), t), old_list.end());
+                        at_edge[edge_key(copy, w)].push_back(t);
+                    }
+                    for (auto& w : out.triangles[t])
+                        if (w == v) w = copy;
+                }
+            }
+        }
+    }
+    // The joint must be an oriented manifold strip whose border is exactly the group's contour edges.
+    std::unordered_set<std::uint64_t> contour_edges;
+    std::unordered_set<std::uint32_t> lo_set, up_set;
+    for (const auto& e : edges[0]) {
+        contour_edges.insert(edge_key(e.ia, e.ib));
+        lo_set.insert(e.ia);
+    }
+    for (const auto& e : edges[1]) {
+        contour_edges.insert(edge_key(e.ia, e.ib));
+        up_set.insert(e.ia);
+    }
+    std::unordered_map<std::uint64_t, std::pair<int, int>> uses;
+    for (std::size_t t = first_triangle; t < out.triangles.size(); ++t)
+        for (int k = 0; k < 3; ++k) {
+            const std::uint32_t a = out.triangles[t][k], b = out.triangles[t][(k + 1) % 3];
+            auto& u = uses[edge_key(a, b)];
+            (a < b ? u.first : u.second) += 1;
+        }
+    std::size_t bad = 0;
+    for (const auto& [key, u] : uses)
+        bad += contour_edges.count(key) ? u.first + u.second != 1 : !(u.first == 1 && u.second == 1);
+    std::string problem = bad ? std::to_string(bad) + " edge(s) of the joint not in two triangles" : "";
+    if (problem.empty()) problem = group_surface_problem(out.triangles, first_triangle, contour_edges, lo_set, up_set);
+    if (!problem.empty()) {
+        out.triangles.resize(first_triangle);
+        out.vertices.resize(first_vertex);
+        return problem;
+    }
+    out.joint_vertex.resize(out.vertices.size(), 0);
+    std::fill(out.joint_vertex.begin() + static_cast<long>(first_vertex), out.joint_vertex.end(), slab + 1);
+    double al = 0, au = 0;
+    for (const auto& r : lower_rings) al += modeling::signed_area(r);
+    for (const auto& r : upper_rings) au += modeling::signed_area(r);
+    const double h = z_upper - z_lower;
+    auto& v = out.volume["staircase_joint"];
+    v.expected += 0.5 * (al + au) * h;
+    v.actual += z_flux(out, first_triangle, out.triangles.size(), z_lower) + h * au;
+    ++v.count;
+    return "";
+}
+
 /// mesh_self_intersects over the triangles near the `changed` ones only (those whose boxes meet a changed
 /// triangle's box): every pair that involves a changed triangle is among them. `pairs` receives the pairs found
 /// there, in indexes of `mesh`, and the pairs of `previous` in which neither triangle changed (their geometry is
@@ -1251,6 +1577,14 @@ Reconstruction reconstruct_surface(ContourStack& stack, const ReconstructOptions
     };
     std::vector<Tiled> tiled;
     std::unordered_set<int> covered[2];  // holes of the lower / upper slice of this slab whose solid was capped
+    // Solids groups capped instead with prism caps (staircase outlines): joined at mid-height after the tiling
+    // rounds, all of one slab together (see staircase_joint). Their caps are the prisms [dome_first, dome_end).
+    struct CappedPrism {
+        std::size_t slab;
+        std::array<std::vector<int>, 2> members;
+        std::size_t dome_first, dome_end, warning;
+    };
+    std::vector<CappedPrism> capped_prisms;
     auto cap_instead = [&](std::size_t i, const MappingGroup& g, const std::string& why) {
         const bool holes = g.kind == GroupKind::holes;
         const double h = data[i + 1].z - data[i].z;
@@ -1260,26 +1594,34 @@ Reconstruction reconstruct_surface(ContourStack& stack, const ReconstructOptions
             for (int c : cs) t += (t.empty() ? "" : ", ") + stack.slices[s].contours[c].id;
             return "{" + t + "}";
         };
-        rep.warnings.push_back("slices " + std::to_string(i) + " and " + std::to_string(i + 1) + " (z = " +
-                               number_text(frame.input_z(i)) + " .. " + number_text(frame.input_z(i + 1)) + "), " +
-                               to_string(g.kind) + " group lower " + ids(i, g.lower) + " upper " + ids(i + 1, g.upper) +
-                               ": " + why + "; both sides capped at 0.45 of the spacing instead");
+        const std::string where = "slices " + std::to_string(i) + " and " + std::to_string(i + 1) + " (z = " +
+                                  number_text(frame.input_z(i)) + " .. " + number_text(frame.input_z(i + 1)) + "), " +
+                                  to_string(g.kind) + " group lower " + ids(i, g.lower) + " upper " +
+                                  ids(i + 1, g.upper) + ": " + why;
+        // Each solid with all its holes: a hole of another group (tiled void to void, or capped) is dropped from
+        // this slab (covered), since its solid no longer reaches the other slice here.
+        std::vector<int> members[2] = {g.lower, g.upper};
         for (int side = 0; side < 2; ++side) {
-            // Each solid with all its holes: a hole of another group (tiled void to void, or capped) is dropped
-            // from this slab (covered), since its solid no longer reaches the other slice here.
-            std::vector<int> members = side == 0 ? g.lower : g.upper;
             const auto& f = forests[i + side];
             for (int c : side == 0 ? g.lower : g.upper)
                 if (f.nodes[c].solid)
                     for (int hc : f.nodes[c].children)
-                        if (std::find(members.begin(), members.end(), hc) == members.end()) {
-                            members.push_back(hc);
+                        if (std::find(members[side].begin(), members[side].end(), hc) == members[side].end()) {
+                            members[side].push_back(hc);
                             covered[side].insert(hc);
                         }
+        }
+        rep.warnings.push_back(where + "; both sides capped at " + (options.caps == CapShape::prism ? "0.499" : "0.45") +
+                               " of the spacing instead");
+        if (options.caps == CapShape::prism && !holes)
+            capped_prisms.push_back({i, {members[0], members[1]}, b.dome_base.size(), 0, rep.warnings.size() - 1});
+        for (int side = 0; side < 2; ++side) {
             b.category = "capped_instead";
             b.cap_half_height = 0.5 * h;
-            cap_side(i + side, members, holes, side == 0 ? +1 : -1, options.caps == CapShape::prism ? kPrismMid * h : 0.45 * h);
+            cap_side(i + side, members[side], holes, side == 0 ? +1 : -1,
+                     options.caps == CapShape::prism ? kPrismMid * h : 0.45 * h);
         }
+        if (options.caps == CapShape::prism && !holes) capped_prisms.back().dome_end = b.dome_base.size();
     };
     auto is_covered = [&](const MappingGroup& g) {
         for (int c : g.lower)
@@ -1379,6 +1721,81 @@ Reconstruction reconstruct_surface(ContourStack& stack, const ReconstructOptions
     std::vector<std::array<std::size_t, 2>> known_pairs;
     bool known = false;
     std::vector<char> fresh;
+    // Staircase joints: in each slab, the prism caps of the solids groups capped instead (and the slab's earlier
+    // joint) are replaced by one joint of all their lower and upper outlines (groups of one slab that touch in plan
+    // share the mid-height plane), and kept where the joint cannot be made. Run after the groups are made and after
+    // each tiling round that caps more; the rounds then check the joints like any other triangles.
+    std::map<std::size_t, std::string> joint_status;  // slab -> "" joined, or why not
+    auto join_slabs = [&](const std::set<std::size_t>& slabs) {
+        std::vector<std::int32_t> slab_of_dome(b.dome_base.size(), -1);
+        for (const auto& c : capped_prisms)
+            for (std::size_t d = c.dome_first; d < c.dome_end; ++d) slab_of_dome[d] = static_cast<std::int32_t>(c.slab);
+        auto slab_of_triangle = [&](const std::array<std::uint32_t, 3>& t) {
+            for (auto v : t) {
+                if (v < b.dome_of.size() && b.dome_of[v] >= 0 && slab_of_dome[b.dome_of[v]] >= 0)
+                    return slab_of_dome[b.dome_of[v]];
+                if (v < b.joint_vertex.size() && b.joint_vertex[v] > 0) return b.joint_vertex[v] - 1;
+            }
+            return -1;
+        };
+        for (const auto i : slabs) {
+            std::vector<std::vector<Vec2>> rings[2];
+            std::vector<std::vector<std::uint32_t>> vids[2];
+            for (const auto& c : capped_prisms)
+                if (c.slab == i)
+                    for (int side = 0; side < 2; ++side)
+                        for (int m : c.members[side]) {
+                            rings[side].push_back(data[i + side].pts[m]);
+                            vids[side].push_back(data[i + side].ids[m]);
+                        }
+            if (rings[0].empty()) continue;
+            // Take the slab's prisms (and joint) out, then try the joint; put them back if it cannot be made.
+            std::vector<std::array<std::uint32_t, 3>> kept;
+            std::vector<std::size_t> new_index(b.triangles.size() + 1, SIZE_MAX);
+            for (std::size_t t = 0; t < b.triangles.size(); ++t)
+                if (slab_of_triangle(b.triangles[t]) != static_cast<std::int32_t>(i)) {
+                    new_index[t] = kept.size();
+                    kept.push_back(b.triangles[t]);
+                }
+            new_index[b.triangles.size()] = kept.size();
+            std::vector<std::array<std::uint32_t, 3>> all = std::move(b.triangles);
+            b.triangles = std::move(kept);
+            const std::string joint = staircase_joint(rings[0], vids[0], rings[1], vids[1], data[i].z, data[i + 1].z,
+                                                      static_cast<std::int32_t>(i), b);
+            joint_status[i] = joint;
+            if (!joint.empty()) {
+                b.triangles = std::move(all);  // as it was
+                continue;
+            }
+            // The tilings' ranges and the self-intersection pairs known from the rounds, in the new numbering
+            // (the joint is new). No tiling triangle was taken out, so each range stays contiguous.
+            for (auto& g : tiled) {
+                std::size_t f = g.first;
+                while (f < g.end && new_index[f] == SIZE_MAX) ++f;
+                const std::size_t e = g.end;
+                g.first = f < e ? new_index[f] : 0;
+                g.end = f < e ? new_index[e - 1] + 1 : 0;
+            }
+            if (known) {
+                fresh.resize(all.size(), 1);
+                std::vector<char> f2(b.triangles.size(), 1);
+                for (std::size_t t = 0; t < all.size(); ++t)
+                    if (new_index[t] != SIZE_MAX) f2[new_index[t]] = fresh[t];
+                fresh = std::move(f2);
+                std::vector<std::array<std::size_t, 2>> kp;
+                for (const auto& p : known_pairs)
+                    if (p[0] < all.size() && p[1] < all.size() && new_index[p[0]] != SIZE_MAX &&
+                        new_index[p[1]] != SIZE_MAX)
+                        kp.push_back({new_index[p[0]], new_index[p[1]]});
+                known_pairs = std::move(kp);
+            }
+        }
+    };
+    {
+        std::set<std::size_t> all_slabs;
+        for (const auto& c : capped_prisms) all_slabs.insert(c.slab);
+        join_slabs(all_slabs);
+    }
     for (int round = 0; round < 16 && !tiled.empty(); ++round) {
         std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> at_edge;
         at_edge.reserve(3 * b.triangles.size());
@@ -1434,6 +1851,17 @@ Reconstruction reconstruct_surface(ContourStack& stack, const ReconstructOptions
                         redo[g1] = 1;
                         continue;
                     }
+                    // A tiling that meets a staircase joint (a wall of it in the plane of the joint's wall, on
+                    // staircase outlines) is joined at mid-height too.
+                    auto joint = [&](std::size_t t) {
+                        for (auto v : b.triangles[t])
+                            if (v < b.joint_vertex.size() && b.joint_vertex[v]) return true;
+                        return false;
+                    };
+                    if (g1 < 0 && g2 >= 0 && !redo[g2] && tiled[g2].group.kind == GroupKind::solids && joint(p[0]))
+                        redo[g2] = 1;
+                    if (g2 < 0 && g1 >= 0 && !redo[g1] && tiled[g1].group.kind == GroupKind::solids && joint(p[1]))
+                        redo[g1] = 1;
                     if (g1 < 0 || g2 < 0 || g1 == g2 || redo[g1] || redo[g2]) continue;
                     const bool s1 = tiled[g1].group.kind == GroupKind::solids,
                                s2 = tiled[g2].group.kind == GroupKind::solids;
@@ -1512,7 +1940,17 @@ Reconstruction reconstruct_surface(ContourStack& stack, const ReconstructOptions
                         "its tiling meets another tiling or itself (along an edge of slice " + std::to_string(r.slab) +
                             " or " + std::to_string(r.slab + 1) +
                             " in more than two triangles or in one, or crossing a wall)");
+        std::set<std::size_t> redone_slabs;
+        for (const auto& r : redone) redone_slabs.insert(r.slab);
+        if (options.caps == CapShape::prism) join_slabs(redone_slabs);
     }
+    for (const auto& [i, why] : joint_status)
+        for (const auto& c : capped_prisms)
+            if (c.slab == i) {
+                rep.staircase_joints += why.empty();
+                rep.warnings[c.warning] += why.empty() ? "; then joined at mid-height with the slab's other capped groups"
+                                                       : " (no staircase joint: " + why + ")";
+            }
     // Ends of the stack.
     if (options.end_caps != EndCaps::open) {
         const double h0 = S > 1 ? data[1].z - data[0].z : 0, h1 = S > 1 ? data[S - 1].z - data[S - 2].z : 0;

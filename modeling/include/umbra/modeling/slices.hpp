@@ -168,6 +168,9 @@ struct ReconstructReport {
     /// mapping groups whose Delaunay tiling was not a manifold strip (named in `warnings`): both sides were capped
     /// at 0.45 of the slice spacing instead, so the region is cut in that slab
     std::size_t capped_groups = 0;
+    /// of those, solids groups joined at mid-height instead of capped (prism caps: the lower outline stands up to
+    /// mid-height, the upper hangs down to it, lids only where the two regions differ; see staircase_joint)
+    std::size_t staircase_joints = 0;
     std::size_t covered_groups = 0;  ///< hole groups left out because the solid around their holes was capped
     /// dome caps lowered (to a quarter of their height at a time) because they met a neighbouring tiling (see reconstruct.cpp)
     std::size_t lowered_caps = 0;
