@@ -964,6 +964,16 @@ std::string staircase_joint(const std::vector<std::vector<Vec2>>& lower_rings,
         if (same(p, e.a) || same(p, e.b)) return;
         e.splits.push_back({param(e.a, e.b, p), p});
     };
+    // A vertex within snap_m of the other side's edge is taken to lie on it (split there; a point traced at 45°
+    // by marching squares and rounded lies 1e-14 off the other slice's edge through it, which would leave a sliver
+    // lid between them); otherwise the exact orientation.
+    const double snap_m = 1e-9 * std::max({1.0, hi_x - lo_x, hi_y - lo_y, std::abs(lo_x), std::abs(lo_y)});
+    auto side_of = [&](const Vec2& a, const Vec2& b, const Vec2& c) {
+        const double len = std::hypot(b.x - a.x, b.y - a.y);
+        const double cr = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
+        if (std::abs(cr) <= snap_m * len) return 0;
+        return orientation_2d(a, b, c);
+    };
     // Upper edges in a grid of cells about two mean edge lengths wide.
     const double cell = std::max(2 * length / static_cast<double>(edges[0].size() + edges[1].size()), 1e-9);
     const auto nx = static_cast<long>(std::floor((hi_x - lo_x) / cell)) + 1;
@@ -991,8 +1001,8 @@ std::string staircase_joint(const std::vector<std::vector<Vec2>>& lower_rings,
                     if (std::max(a.x, b.x) < std::min(c.x, d.x) || std::max(c.x, d.x) < std::min(a.x, b.x) ||
                         std::max(a.y, b.y) < std::min(c.y, d.y) || std::max(c.y, d.y) < std::min(a.y, b.y))
                         continue;
-                    const int o1 = orientation_2d(a, b, c), o2 = orientation_2d(a, b, d),
-                              o3 = orientation_2d(c, d, a), o4 = orientation_2d(c, d, b);
+                    const int o1 = side_of(a, b, c), o2 = side_of(a, b, d), o3 = side_of(c, d, a),
+                              o4 = side_of(c, d, b);
                     auto inside = [&](const Vec2& p, const Vec2& q, const Vec2& r) {  // r on line pq strictly inside
                         const double t = param(p, q, r);
                         return t > 0 && t < 1;
@@ -1200,6 +1210,18 @@ std::string staircase_joint(const std::vector<std::vector<Vec2>>& lower_rings,
                         if (w == v) w = copy;
                 }
             }
+        }
+    }
+    // No sliver: every triangle of the joint has an area above check_mesh's degenerate bound.
+    for (std::size_t t = first_triangle; t < out.triangles.size(); ++t) {
+        const auto& tri = out.triangles[t];
+        const Vec3 e0 = out.vertices[tri[1]] - out.vertices[tri[0]], e1 = out.vertices[tri[2]] - out.vertices[tri[1]],
+                   e2 = out.vertices[tri[0]] - out.vertices[tri[2]];
+        const double longest = std::max({norm(e0), norm(e1), norm(e2)});
+        if (!(norm(cross(e0, e2)) > 1e-8 * longest * longest)) {
+            out.triangles.resize(first_triangle);
+            out.vertices.resize(first_vertex);
+            return "a sliver triangle at mid-height";
         }
     }
     // The joint must be an oriented manifold strip whose border is exactly the group's contour edges.
