@@ -60,7 +60,8 @@ std::string report_json(const std::string& name, const modeling::ReconstructRepo
     j << "},\n     \"handles\": {\"0\": " << r.zero_handles << ", \"1\": " << r.one_handles << ", \"2\": "
       << r.two_handles << "}, \"discarded_hole_groups\": " << r.discarded_hole_groups
       << ", \"repaired_tetrahedra\": " << r.repaired_tetrahedra << ", \"split_vertices\": " << r.split_vertices
-      << ", \"capped_groups\": " << r.capped_groups << ", \"covered_groups\": " << r.covered_groups
+      << ", \"capped_groups\": " << r.capped_groups << ", \"staircase_joints\": " << r.staircase_joints
+      << ", \"covered_groups\": " << r.covered_groups
       << ", \"lowered_caps\": " << r.lowered_caps
       << ",\n     \"vertices\": " << r.vertices << ", \"triangles\": " << r.triangles
       << ",\n     \"checks\": {\"closed\": " << b(r.closed) << ", \"manifold\": " << b(r.manifold)
