@@ -472,3 +472,35 @@ TEST_CASE("fidelity: a box shifted by one voxel, its distances and where they ar
     CHECK(f.mesh_to_voxels_at.x == Approx(4.5));
     CHECK(f.voxels_to_mesh_at.x == Approx(0.5));
 }
+
+TEST_CASE("staircase joint: label 6's capped branching slab closes on the voxels' own faces",
+          "[modeling][slices][volume][real][brain][joint]") {
+    // Slices 28..33 of k-means label 6 (the branching group of 9 lower / 6 upper contours between slices 30 and 31
+    // whose prism lids stood 4.3 voxels from every voxel face, Hausdorff 2.11), traced with voxel faces: the groups
+    // the Delaunay tiling cannot make are joined at mid-height, where the voxels of both slices end.
+    const auto& full = brain_labels();
+    LabelVolume v = full;
+    const int k0 = 28, nk = 6;
+    v.size[2] = nk;
+    const std::size_t plane = static_cast<std::size_t>(full.size[0]) * full.size[1];
+    v.labels.assign(full.labels.begin() + static_cast<long>(plane * k0),
+                    full.labels.begin() + static_cast<long>(plane * (k0 + nk)));
+    LabelTraceOptions o{{6}, 1};
+    o.outline = LabelOutline::voxel_faces;
+    const auto t = trace_and_build(v, o, "label 6 slices 28-33");
+    const auto& rep = t.r.report;
+    WARN("label 6, slices 28-33 (voxel faces): " << rep.contours << " contours, " << rep.capped_groups
+                                                 << " groups capped, " << rep.staircase_joints
+                                                 << " joined at mid-height; volume vs voxels "
+                                                 << 100 * t.f.volume_error << " %, Hausdorff " << t.f.hausdorff
+                                                 << " (mesh->voxels " << t.f.mesh_to_voxels << "), mean "
+                                                 << t.f.mean_distance << " voxel diagonals");
+    check_closed(rep, "label 6 slices 28-33");
+    REQUIRE(rep.capped_groups > 0);
+    // Every group capped instead is joined (its slab's joint is a manifold), and a joint stands on the voxels'
+    // faces: no point of the mesh is farther from the voxel boundary than a tiled wall can be.
+    CHECK(rep.staircase_joints == rep.capped_groups);
+    CHECK(t.f.hausdorff <= 2);
+    CHECK(std::abs(t.f.volume_error) < 0.03);
+    CHECK(t.f.area_error_median < 0.02);
+}
