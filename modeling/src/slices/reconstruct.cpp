@@ -1086,9 +1086,49 @@ std::string staircase_joint(const std::vector<std::vector<Vec2>>& lower_rings,
         for (std::size_t k = 0; k < edges[0].size(); ++k) lower_walls += chains[0][k].size();
         std::fill(sheet.begin(), sheet.begin() + static_cast<long>(lower_walls), 0);
     }
-    for (const auto& t : cdt.triangles) {
+    // Which regions hold each triangle: from outside (a hull edge), each step across an edge of the lower outline
+    // flips "in the lower region", across an edge of the upper one "in the upper region" (even-odd, as
+    // point_in_rings, without a ring walk per triangle).
+    std::vector<int> region(cdt.triangles.size(), -1);
+    {
+        std::unordered_map<std::uint64_t, int> bits;  // local edge -> 1 lower, 2 upper, 3 both
+        for (int s = 0; s < 2; ++s)
+            for (const auto& ch : chains[s])
+                for (std::size_t k = 0; k + 1 < ch.size(); ++k) bits[edge_key(ch[k], ch[k + 1])] |= 1 << s;
+        std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> tri_at;
+        for (std::uint32_t t = 0; t < cdt.triangles.size(); ++t)
+            for (int k = 0; k < 3; ++k)
+                tri_at[edge_key(cdt.triangles[t].v[k], cdt.triangles[t].v[(k + 1) % 3])].push_back(t);
+        auto flips = [&](std::uint64_t key) {
+            const auto it = bits.find(key);
+            return it == bits.end() ? 0 : it->second;
+        };
+        std::vector<std::uint32_t> queue;
+        for (std::uint32_t t = 0; t < cdt.triangles.size(); ++t)
+            for (int k = 0; k < 3; ++k) {
+                const auto key = edge_key(cdt.triangles[t].v[k], cdt.triangles[t].v[(k + 1) % 3]);
+                if (region[t] < 0 && tri_at[key].size() == 1) {
+                    region[t] = flips(key);
+                    queue.push_back(t);
+                }
+            }
+        for (std::size_t q = 0; q < queue.size(); ++q) {
+            const auto t = queue[q];
+            for (int k = 0; k < 3; ++k) {
+                const auto key = edge_key(cdt.triangles[t].v[k], cdt.triangles[t].v[(k + 1) % 3]);
+                for (auto o : tri_at[key])
+                    if (o != t && region[o] < 0) {
+                        region[o] = region[t] ^ flips(key);
+                        queue.push_back(o);
+                    }
+            }
+        }
+    }
+    for (std::size_t ti = 0; ti < cdt.triangles.size(); ++ti) {
+        const auto& t = cdt.triangles[ti];
         const Vec2 c{(p2[t.v[0]].x + p2[t.v[1]].x + p2[t.v[2]].x) / 3, (p2[t.v[0]].y + p2[t.v[1]].y + p2[t.v[2]].y) / 3};
-        const bool in_l = point_in_rings(lower_r, c), in_u = point_in_rings(upper_r, c);
+        const bool in_l = region[ti] >= 0 ? (region[ti] & 1) != 0 : point_in_rings(lower_r, c),
+                   in_u = region[ti] >= 0 ? (region[ti] & 2) != 0 : point_in_rings(upper_r, c);
         if (in_l && !in_u) {
             out.triangles.push_back({gid[t.v[0]], gid[t.v[1]], gid[t.v[2]]});
             sheet.push_back(0);
@@ -1760,6 +1800,23 @@ Reconstruction reconstruct_surface(ContourStack& stack, const ReconstructOptions
             }
             return -1;
         };
+        // One pass: the triangles of every slab to join now (its prisms, its earlier joint) come out together; a
+        // slab whose joint cannot be made gets them back (at the end).
+        std::vector<std::array<std::uint32_t, 3>> kept;
+        std::map<std::int32_t, std::vector<std::array<std::uint32_t, 3>>> taken;
+        std::vector<std::size_t> new_index(b.triangles.size() + 1, SIZE_MAX);
+        for (std::size_t t = 0; t < b.triangles.size(); ++t) {
+            const auto sl = slab_of_triangle(b.triangles[t]);
+            if (sl >= 0 && slabs.count(static_cast<std::size_t>(sl))) {
+                taken[sl].push_back(b.triangles[t]);
+            } else {
+                new_index[t] = kept.size();
+                kept.push_back(b.triangles[t]);
+            }
+        }
+        new_index[b.triangles.size()] = kept.size();
+        const std::size_t before = b.triangles.size();
+        b.triangles = std::move(kept);
         for (const auto i : slabs) {
             std::vector<std::vector<Vec2>> rings[2];
             std::vector<std::vector<std::uint32_t>> vids[2];
@@ -1770,47 +1827,36 @@ Reconstruction reconstruct_surface(ContourStack& stack, const ReconstructOptions
                             rings[side].push_back(data[i + side].pts[m]);
                             vids[side].push_back(data[i + side].ids[m]);
                         }
-            if (rings[0].empty()) continue;
-            // Take the slab's prisms (and joint) out, then try the joint; put them back if it cannot be made.
-            std::vector<std::array<std::uint32_t, 3>> kept;
-            std::vector<std::size_t> new_index(b.triangles.size() + 1, SIZE_MAX);
-            for (std::size_t t = 0; t < b.triangles.size(); ++t)
-                if (slab_of_triangle(b.triangles[t]) != static_cast<std::int32_t>(i)) {
-                    new_index[t] = kept.size();
-                    kept.push_back(b.triangles[t]);
-                }
-            new_index[b.triangles.size()] = kept.size();
-            std::vector<std::array<std::uint32_t, 3>> all = std::move(b.triangles);
-            b.triangles = std::move(kept);
+            const auto& old = taken[static_cast<std::int32_t>(i)];
+            if (rings[0].empty() && rings[1].empty()) {
+                b.triangles.insert(b.triangles.end(), old.begin(), old.end());
+                continue;
+            }
             const std::string joint = staircase_joint(rings[0], vids[0], rings[1], vids[1], data[i].z, data[i + 1].z,
                                                       static_cast<std::int32_t>(i), b);
             joint_status[i] = joint;
-            if (!joint.empty()) {
-                b.triangles = std::move(all);  // as it was
-                continue;
-            }
-            // The tilings' ranges and the self-intersection pairs known from the rounds, in the new numbering
-            // (the joint is new). No tiling triangle was taken out, so each range stays contiguous.
-            for (auto& g : tiled) {
-                std::size_t f = g.first;
-                while (f < g.end && new_index[f] == SIZE_MAX) ++f;
-                const std::size_t e = g.end;
-                g.first = f < e ? new_index[f] : 0;
-                g.end = f < e ? new_index[e - 1] + 1 : 0;
-            }
-            if (known) {
-                fresh.resize(all.size(), 1);
-                std::vector<char> f2(b.triangles.size(), 1);
-                for (std::size_t t = 0; t < all.size(); ++t)
-                    if (new_index[t] != SIZE_MAX) f2[new_index[t]] = fresh[t];
-                fresh = std::move(f2);
-                std::vector<std::array<std::size_t, 2>> kp;
-                for (const auto& p : known_pairs)
-                    if (p[0] < all.size() && p[1] < all.size() && new_index[p[0]] != SIZE_MAX &&
-                        new_index[p[1]] != SIZE_MAX)
-                        kp.push_back({new_index[p[0]], new_index[p[1]]});
-                known_pairs = std::move(kp);
-            }
+            if (!joint.empty()) b.triangles.insert(b.triangles.end(), old.begin(), old.end());  // as it was
+        }
+        // The tilings' ranges and the self-intersection pairs known from the rounds, in the new numbering (the
+        // joints and the triangles put back are new). No tiling triangle was taken out: each range stays contiguous.
+        for (auto& g : tiled) {
+            std::size_t f = g.first;
+            while (f < g.end && new_index[f] == SIZE_MAX) ++f;
+            const std::size_t e = g.end;
+            g.first = f < e ? new_index[f] : 0;
+            g.end = f < e ? new_index[e - 1] + 1 : 0;
+        }
+        if (known) {
+            fresh.resize(before, 1);
+            std::vector<char> f2(b.triangles.size(), 1);
+            for (std::size_t t = 0; t < before; ++t)
+                if (new_index[t] != SIZE_MAX) f2[new_index[t]] = fresh[t];
+            fresh = std::move(f2);
+            std::vector<std::array<std::size_t, 2>> kp;
+            for (const auto& p : known_pairs)
+                if (p[0] < before && p[1] < before && new_index[p[0]] != SIZE_MAX && new_index[p[1]] != SIZE_MAX)
+                    kp.push_back({new_index[p[0]], new_index[p[1]]});
+            known_pairs = std::move(kp);
         }
     };
     {
