@@ -257,9 +257,6 @@ std::string traced_case(const LabelVolume& v, const LabelTraceOptions& o, const 
         }
     }
     std::string out = buf;
-    if (const char* t = std::getenv("UMBRA_SLICES_TRIANGLE"))
-        for (auto vi : r.mesh.triangles.at(std::stoul(t)))
-            std::printf("  vertex %u: %.9f %.9f %.9f\n", vi, r.mesh.vertices[vi].x, r.mesh.vertices[vi].y, r.mesh.vertices[vi].z);
     if (!rep.mesh.problems.empty())
         out += " {" + std::to_string(rep.mesh.problems.size()) + " mesh problems: " + rep.mesh.problems[0] + "}";
     if (!rep.warnings.empty()) out += " [" + std::to_string(rep.warnings.size()) + " warnings: " + rep.warnings[0] + "]";
