@@ -145,6 +145,82 @@ bool double_keller_points(const Edge& e1, const Edge& e2, bool plane, const Vec3
     return true;
 }
 
+namespace {
+
+struct Range {
+    double lo, hi;
+};
+
+/// Over the points p0 + t·(p1 − p0), t ∈ [0, 1]: the abscissa along the line a + s·ê (linear in t: the ends) and
+/// the distance to that line (convex in t: the larger end, and the minimum in closed form).
+void abscissa_and_distance(const Vec3& a, const Vec3& e, const Vec3& p0, const Vec3& p1, Range& st, Range& rt) {
+    const Vec3 d0 = p0 - a, d1 = p1 - a;
+    const double l0 = dot(d0, e), l1 = dot(d1, e);
+    st = {std::min(l0, l1), std::max(l0, l1)};
+    const Vec3 q0 = d0 - l0 * e, q1 = d1 - l1 * e, w = q1 - q0;
+    const double r0 = norm(q0), r1 = norm(q1), ww = dot(w, w);
+    double r_min = std::min(r0, r1);
+    if (ww > 0) r_min = std::min(r_min, norm(q0 + std::clamp(-dot(q0, w) / ww, 0.0, 1.0) * w));
+    rt = {r_min, std::max(r0, r1)};
+}
+
+/// The range of f over the rectangle x × y, f monotone in each argument: its four corners.
+template <class F>
+Range corners(const F& f, const Range& x, const Range& y) {
+    Range r{kInf, -kInf};
+    for (double a : {x.lo, x.hi})
+        for (double b : {y.lo, y.hi}) {
+            const double v = f(a, b);
+            r.lo = std::min(r.lo, v), r.hi = std::max(r.hi, v);
+        }
+    return r;
+}
+
+}  // namespace
+
+bool double_keller_possible(const Edge& e1, const Edge& e2, bool plane, const Vec3& source, const Vec3& u,
+                            const Vec3& target) {
+    const double scale = 1 + e1.length + e2.length + norm(target - e2.a) + (plane ? 0.0 : norm(source - e1.a));
+    const double delta = 1e-2 + 1e-6 * scale;   // the solver's s within δ of the exact stationary point
+    const double eps = 1e-9 * scale;              // rounding of the ranges
+    // Constants of E₁'s source (plane wave: cot β₀; point: abscissa and distance) and of E₂'s target.
+    double cot = 0, ss1 = 0, rs1 = 0;
+    if (plane) {
+        const double cb = -dot(u, e1.e), sb = std::sqrt(std::max(0.0, 1 - cb * cb));
+        if (sb < 1e-3) return true;
+        cot = cb / sb;
+    } else {
+        const Vec3 d = source - e1.a;
+        ss1 = dot(d, e1.e), rs1 = norm(d - ss1 * e1.e);
+    }
+    const Vec3 dt = target - e2.a;
+    const double st2 = dot(dt, e2.e), rt2 = norm(dt - st2 * e2.e);
+    // Where the stationary point can be on each edge, narrowed in turn (each pass keeps it inside).
+    Range s1{-delta, e1.length + delta}, s2{-delta, e2.length + delta};
+    for (int pass = 0; pass < 3; ++pass) {
+        // s₁ = Keller point of E₁ for the source and a target Q₂ on that part of E₂.
+        Range st, rt;
+        abscissa_and_distance(e1.a, e1.e, e2.a + s2.lo * e2.e, e2.a + s2.hi * e2.e, st, rt);
+        Range k1;
+        if (plane) {
+            k1 = corners([&](double a, double r) { return a - r * cot; }, st, rt);
+        } else {
+            if (rs1 + rt.lo < 1e-3) return true;
+            k1 = corners([&](double a, double r) { return ss1 + (a - ss1) * rs1 / (rs1 + r); }, st, rt);
+        }
+        s1 = {std::max(s1.lo, k1.lo - eps), std::min(s1.hi, k1.hi + eps)};
+        if (s1.lo > s1.hi) return false;
+        // s₂ = Keller point of E₂ for a point source Q₁ on that part of E₁ and the target.
+        Range ss, rs;
+        abscissa_and_distance(e2.a, e2.e, e1.a + s1.lo * e1.e, e1.a + s1.hi * e1.e, ss, rs);
+        if (rs.lo + rt2 < 1e-3) return true;
+        const Range k2 = corners([&](double a, double r) { return a + (st2 - a) * r / (r + rt2); }, ss, rs);
+        s2 = {std::max(s2.lo, k2.lo - eps), std::min(s2.hi, k2.hi + eps)};
+        if (s2.lo > s2.hi) return false;
+    }
+    return true;
+}
+
 namespace internal {
 
 namespace {
@@ -224,6 +300,8 @@ void try_double(const Context& c, std::uint32_t i1, std::uint32_t i2, const Vec3
     const Edge& e1 = c.edges[i1];
     const Edge& e2 = c.edges[i2];
     double s1, s2;
+    // The cheap necessary test first (most candidates fail it), then the exact solver.
+    if (!double_keller_possible(e1, e2, c.plane, c.source.position, c.u, rx)) return;
     if (!double_keller_points(e1, e2, c.plane, c.source.position, c.u, rx, s1, s2)) return;
     const Vec3 Q1 = e1.a + s1 * e1.e, Q2 = e2.a + s2 * e2.e;
     const double D = c.options.max_diffraction_distance_m;

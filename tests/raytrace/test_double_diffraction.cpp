@@ -9,6 +9,7 @@
 #include <cmath>
 #include <complex>
 #include <cstdio>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -330,4 +331,48 @@ TEST_CASE("D-D over concrete screens, one of them skew: reciprocity, indexed can
         ++k;
     }
     CHECK(k == o[0].paths.size());
+}
+
+TEST_CASE("D-D fast path: the necessary Keller-range test never rejects a pair the exact solver accepts",
+          "[raytrace][double_diffraction]") {
+    // The tracer runs double_keller_possible() before the exact solver (diffraction_series.cpp try_double): a pair it
+    // rejects must be one double_keller_points() rejects too, or D-D paths would be lost. Random skew edges, point
+    // sources and plane waves, against the reference solver; and the test must reject a real share of the failing
+    // pairs (it is a filter, not a pass-through).
+    std::mt19937_64 rng(20261225);
+    std::uniform_real_distribution<double> pos(-60, 60), len(0.5, 40), hgt(0, 25);
+    auto random_edge = [&] {
+        Edge e;
+        e.a = {pos(rng), pos(rng), hgt(rng)};
+        const Vec3 d = normalized(Vec3{pos(rng), pos(rng), 0.3 * pos(rng)});
+        e.length = len(rng);
+        e.b = e.a + e.length * d;
+        e.e = d;
+        return e;
+    };
+    int accepted = 0, failed = 0, rejected_fast = 0, wrong = 0;
+    for (int trial = 0; trial < 20000; ++trial) {
+        const Edge e1 = random_edge(), e2 = random_edge();
+        const bool plane = trial % 3 == 0;
+        const Vec3 S{pos(rng) - 100, pos(rng), hgt(rng)}, R{pos(rng) + 100, pos(rng), 1.5};
+        const Vec3 u = normalized(Vec3{-1, 0.4 * pos(rng) / 60, 0.3});
+        double s1 = 0, s2 = 0;
+        const bool exact = double_keller_points(e1, e2, plane, S, u, R, s1, s2);
+        const bool fast = double_keller_possible(e1, e2, plane, S, u, R);
+        if (exact) ++accepted, wrong += !fast;
+        else ++failed, rejected_fast += !fast;
+    }
+    INFO("accepted " << accepted << ", failed " << failed << ", of those rejected by the fast test " << rejected_fast);
+    CHECK(wrong == 0);
+    CHECK(accepted > 200);
+    CHECK(rejected_fast > failed / 2);
+    // The closed-form case above: edges too short to hold the stationary points are rejected without solving.
+    Edge p1, p2;
+    p1.a = {0, 20, 10}, p1.b = {0, 50, 10};
+    p2.a = {30, -50, 10}, p2.b = {30, 50, 10};
+    for (Edge* e : {&p1, &p2}) e->length = norm(e->b - e->a), e->e = (e->b - e->a) / e->length;
+    CHECK_FALSE(double_keller_possible(p1, p2, false, {-40, 0, 0}, {}, {70, 0, 0}));
+    p1.a = {0, -50, 10};
+    p1.length = 100;
+    CHECK(double_keller_possible(p1, p2, false, {-40, 0, 0}, {}, {70, 40, 0}));
 }

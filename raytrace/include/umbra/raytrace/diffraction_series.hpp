@@ -43,4 +43,17 @@ UtdSlope utd_wedge_slope(double n, double k, double L, double phi, double phi_p,
 bool double_keller_points(const Edge& e1, const Edge& e2, bool plane, const Vec3& source, const Vec3& u,
                           const Vec3& target, double& s1, double& s2);
 
+/// A necessary condition for double_keller_points() to succeed, in a few hundred flops (no iteration to
+/// convergence): at the stationary path Q₁ is the single-edge Keller point of the first edge for the source and the
+/// target Q₂, and Q₂ that of the second edge for the source Q₁ and `target` (s = s_s + (s_t − s_s)·r_s/(r_s + r_t)
+/// for a point source, s = s_t − r_t·cot β₀ for a plane wave). With Q₂ anywhere on a part of the second edge, the
+/// abscissa s_t and the distance r_t of Q₂ to the first edge's line span intervals (exact: linear, and convex with
+/// its minimum in closed form), and s is monotone in each, so s₁ lies within the values at the rectangle's corners;
+/// that range, clipped to the first edge, bounds Q₁ and so s₂ the same way; three such passes, each edge's part
+/// starting as the edge extended by δ = 1 cm (+ 1e-6 of the path's scale: far above the solver's stopping
+/// tolerance) at both ends. False when a part becomes empty. Near-degenerate cones (a point within 1 mm of an
+/// edge's line, a plane wave within 1e-3 rad of the first edge) are kept (true).
+bool double_keller_possible(const Edge& e1, const Edge& e2, bool plane, const Vec3& source, const Vec3& u,
+                            const Vec3& target);
+
 }  // namespace umbra::raytrace
