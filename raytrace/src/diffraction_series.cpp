@@ -195,6 +195,25 @@ bool double_keller_possible(const Edge& e1, const Edge& e2, bool plane, const Ve
     }
     const Vec3 dt = target - e2.a;
     const double st2 = dot(dt, e2.e), rt2 = norm(dt - st2 * e2.e);
+    // Edges meeting at a corner P (a shared end): L is not differentiable at Q₁ = Q₂ = P, and P is its minimum
+    // when 0 is in its subdifferential there: some |w| ≤ 1 with ê₁·w = ê₁·k₁ and ê₂·w = ê₂·k₃ (k₁ the incident
+    // direction at P, k₃ = P → target), i.e. z = (ê₁·k₁, ê₂·k₃) inside the ellipse zᵀG⁻¹z ≤ 1, G = [[1, c], [c, 1]],
+    // c = ê₁·ê₂ (the image of the unit ball). Strictly inside, P is a sharp minimum (|∇L| ≥ (1 − √q)·√(1 − |c|) > 0
+    // everywhere else, L convex): no stationary point, the solver cannot converge.
+    auto same = [](const Vec3& p, const Vec3& q) { return p.x == q.x && p.y == q.y && p.z == q.z; };
+    const bool at_a = same(e1.a, e2.a) || same(e1.a, e2.b);
+    if (at_a || same(e1.b, e2.a) || same(e1.b, e2.b)) {
+        const Vec3 P = at_a ? e1.a : e1.b;
+        const Vec3 to_target = target - P, from_source = P - source;
+        if (norm(to_target) > 1e-6 && (plane || norm(from_source) > 1e-6)) {
+            const Vec3 k1 = plane ? -u : normalized(from_source), k3 = normalized(to_target);
+            const double a = dot(e1.e, k1), b = dot(e2.e, k3), cc = dot(e1.e, e2.e);
+            if (1 - std::abs(cc) > 1e-6) {
+                const double q = (a * a - 2 * cc * a * b + b * b) / (1 - cc * cc);
+                if ((1 - std::sqrt(std::max(0.0, q))) * std::sqrt(1 - std::abs(cc)) > 1e-6) return false;
+            }
+        }
+    }
     // Where the stationary point can be on each edge, narrowed in turn (each pass keeps it inside).
     Range s1{-delta, e1.length + delta}, s2{-delta, e2.length + delta};
     for (int pass = 0; pass < 3; ++pass) {

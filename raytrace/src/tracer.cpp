@@ -12,6 +12,9 @@
 #include <limits>
 #include <string>
 #include <thread>
+#include <ctime>
+#include <cstdio>
+#include <cstdlib>
 
 #include "internal/context.hpp"
 #include "internal/scattering_patches.hpp"
@@ -205,6 +208,24 @@ struct Scratch {
     std::vector<PathGeometry> geoms;   // the candidate stage's output for one receiver
 };
 
+// UMBRA_TRACE_STATS: thread CPU time of each per-receiver stage, summed over the receivers (printed by trace()).
+enum Stage { kStageReflections, kStageDiffraction, kStageTransmission, kStageScattering, kStageDoubleDiffraction,
+             kStageProfile, kStageField, kStageCount };
+std::atomic<long long> g_stage_ns[kStageCount];
+const bool g_stage_stats = std::getenv("UMBRA_TRACE_STATS") != nullptr;
+long long thread_cpu_ns() {
+    timespec t{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return static_cast<long long>(t.tv_sec) * 1000000000LL + t.tv_nsec;
+}
+/// Adds the thread CPU time since `t` to stage `k` and restarts `t` (no-op without UMBRA_TRACE_STATS).
+void stage_lap(long long& t, int k) {
+    if (!g_stage_stats) return;
+    const long long now = thread_cpu_ns();
+    g_stage_ns[k].fetch_add(now - t, std::memory_order_relaxed);
+    t = now;
+}
+
 /// One block of up to 16 consecutive receivers (fixed partition: results do not depend on the thread count).
 void trace_block(const Setup& s, const std::vector<Vec3>& receivers, std::size_t first, int count,
                  std::vector<ReceiverResult>& results, Scratch& scratch) {
@@ -274,19 +295,24 @@ void trace_block(const Setup& s, const std::vector<Vec3>& receivers, std::size_t
             g.length_m = g.direct_length_m = internal::direct_length(s, rx);
             g.departure = g.arrival = s.plane ? s.k_i : -((s.source.position - rx) / los_len[i]);
         }
+        long long t = g_stage_stats ? thread_cpu_ns() : 0;
         if (s.options.reflections) {
             gentle_reflection(s, rx, hits[i], s.plane ? &guess : nullptr, geoms);
             if (s.steep) wall_reflections(s, rx, scratch.walls, geoms);
             if (s.options.max_reflection_order >= 2) internal::higher_order_reflections(s, rx, geoms);
+            stage_lap(t, kStageReflections);
         }
-        if (s.options.diffraction) internal::diffraction_paths(s, rx, geoms);
-        if (s.transmission && !r.los) internal::transmission_paths(s, rx, geoms);   // T, T-T, … (transmission.cpp)
-        if (s.scattering) internal::scattering_paths(s, rx, geoms);
-        if (s.options.diffraction && s.options.double_diffraction) internal::double_diffraction_paths(s, rx, geoms);
+        if (s.options.diffraction) internal::diffraction_paths(s, rx, geoms), stage_lap(t, kStageDiffraction);
+        if (s.transmission && !r.los)   // T, T-T, … (transmission.cpp)
+            internal::transmission_paths(s, rx, geoms), stage_lap(t, kStageTransmission);
+        if (s.scattering) internal::scattering_paths(s, rx, geoms), stage_lap(t, kStageScattering);
+        if (s.options.diffraction && s.options.double_diffraction)
+            internal::double_diffraction_paths(s, rx, geoms), stage_lap(t, kStageDoubleDiffraction);
         // Receivers left without any path: the terrain profile method, when asked for (terrain_profile.hpp).
         if (geoms.empty() && !s.plane && s.options.terrain_diffraction != TraceOptions::TerrainDiffraction::none)
-            internal::terrain_profile_path(s, rx, geoms);
+            internal::terrain_profile_path(s, rx, geoms), stage_lap(t, kStageProfile);
         finish(s, geoms, r);
+        stage_lap(t, kStageField);
     }
 }
 
@@ -406,8 +432,10 @@ void trace(const RayScene& scene, const Source& source, const std::vector<Vec3>&
            const std::function<void(std::size_t, std::size_t)>& progress) {
     validate(scene, source, options);
     validate_receivers(receivers);
+    const std::clock_t cpu0 = std::clock();
     Context s(scene);
     set_up(s, source, options);
+    for (auto& x : g_stage_ns) x.store(0);
 
     results.resize(receivers.size());
     const std::size_t total = receivers.size();
@@ -425,6 +453,7 @@ void trace(const RayScene& scene, const Source& source, const std::vector<Vec3>&
     if (options.scattering) internal::build_scattering(s);
     if (options.diffraction && options.double_diffraction) internal::build_double_diffraction(s);
     if (options.terrain_diffraction != TraceOptions::TerrainDiffraction::none) internal::set_up_terrain_profile(s);
+    const std::clock_t cpu1 = std::clock();
     // Chunks of 8 blocks; each block is traced alone, so the partition does not change the results. Progress is
     // reported by the calling thread only (it takes part in the loop).
     parallel_for(blocks, 8, options.threads, [&](std::size_t begin, std::size_t end) {
@@ -444,6 +473,15 @@ void trace(const RayScene& scene, const Source& source, const std::vector<Vec3>&
         }
     });
     if (progress) progress(total, total);
+    if (g_stage_stats) {
+        const double setup_s = double(cpu1 - cpu0) / CLOCKS_PER_SEC, all_s = double(std::clock() - cpu0) / CLOCKS_PER_SEC;
+        const char* names[kStageCount] = {"R", "D+RD/DR", "T", "scattering", "D-D", "profile", "field+LOS"};
+        std::fprintf(stderr, "[trace] CPU: set-up %.2f s, per-receiver stages %.2f s (process CPU) for %zu receivers;"
+                     " thread CPU by stage [us/receiver]:", setup_s, all_s - setup_s, total);
+        for (int k = 0; k < kStageCount; ++k)
+            std::fprintf(stderr, " %s %.1f", names[k], total ? 1e-3 * double(g_stage_ns[k].load()) / double(total) : 0.0);
+        std::fprintf(stderr, "\n");
+    }
 }
 
 void trace_coverage(const RayScene& scene, const Source& source, const std::vector<Vec3>& receivers,

@@ -375,4 +375,33 @@ TEST_CASE("D-D fast path: the necessary Keller-range test never rejects a pair t
     p1.a = {0, -50, 10};
     p1.length = 100;
     CHECK(double_keller_possible(p1, p2, false, {-40, 0, 0}, {}, {70, 40, 0}));
+    // Edges meeting at a corner (a roof edge and a wall's vertical edge, and random pairs sharing an end): the same
+    // rule, and the sharp-corner case, where no stationary path exists, is rejected.
+    int corner_accepted = 0, corner_rejected = 0, corner_wrong = 0;
+    for (int trial = 0; trial < 20000; ++trial) {
+        Edge a = random_edge(), b = random_edge();
+        if (trial % 2) b.a = a.b;
+        else b.a = a.a;
+        b.b = b.a + b.length * b.e;
+        const bool plane = trial % 3 == 0;
+        const Vec3 S{pos(rng) - 100, pos(rng), hgt(rng)}, R{pos(rng) + 100, pos(rng), 1.5};
+        const Vec3 u = normalized(Vec3{-1, 0.4 * pos(rng) / 60, 0.3});
+        double s1 = 0, s2 = 0;
+        const bool exact = double_keller_points(a, b, plane, S, u, R, s1, s2);
+        const bool fast = double_keller_possible(a, b, plane, S, u, R);
+        corner_accepted += exact, corner_wrong += exact && !fast, corner_rejected += !fast;
+    }
+    INFO("corner pairs: accepted " << corner_accepted << ", rejected by the fast test " << corner_rejected);
+    CHECK(corner_wrong == 0);
+    CHECK(corner_accepted > 50);
+    CHECK(corner_rejected > 10000);
+    // A corner seen from both sides at a right angle: roof edge along x from the corner, wall edge down z; source and
+    // target on the far side so that the corner is the sharp minimum (z = (ê₁·k₁, ê₂·k₃) = (0.6, 0) inside the unit disc).
+    Edge roof, wall;
+    roof.a = {0, 0, 10}, roof.b = {20, 0, 10}, roof.length = 20, roof.e = {1, 0, 0};
+    wall.a = {0, 0, 10}, wall.b = {0, 0, 0}, wall.length = 10, wall.e = {0, 0, -1};
+    const Vec3 S{-60, -80, 10}, R{0, 50, 10};
+    double s1 = 0, s2 = 0;
+    CHECK_FALSE(double_keller_points(roof, wall, false, S, {}, R, s1, s2));
+    CHECK_FALSE(double_keller_possible(roof, wall, false, S, {}, R));
 }

@@ -52,7 +52,10 @@ bool double_keller_points(const Edge& e1, const Edge& e2, bool plane, const Vec3
 /// that range, clipped to the first edge, bounds Q₁ and so s₂ the same way; three such passes, each edge's part
 /// starting as the edge extended by δ = 1 cm (+ 1e-6 of the path's scale: far above the solver's stopping
 /// tolerance) at both ends. False when a part becomes empty. Near-degenerate cones (a point within 1 mm of an
-/// edge's line, a plane wave within 1e-3 rad of the first edge) are kept (true).
+/// edge's line, a plane wave within 1e-3 rad of the first edge) are kept (true). Also false for two edges meeting at
+/// a corner (a shared end) that is the path length's sharp minimum (0 strictly inside its subdifferential there,
+/// by more than 1e-6): the length then has no stationary point, and the solver runs to its iteration limit without
+/// converging (on Taunton, most of the pairs of adjacent edges of one building).
 bool double_keller_possible(const Edge& e1, const Edge& e2, bool plane, const Vec3& source, const Vec3& u,
                             const Vec3& target);
 
