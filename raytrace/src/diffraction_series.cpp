@@ -31,6 +31,7 @@ namespace {
 
 using Complex = std::complex<double>;
 constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr std::size_t kPairTableEdges = 2048;   // small scenes: a pair table up to this many edges (4 MiB)
 
 /// d/dβ of cot((π + sβ)/2n)·F(kL·a^s(β)) (utd.cpp's term of K-P 1974 eq. 25, sign s = ±1).
 Complex cot_f_slope(double n, double kL, double beta, int sign) {
@@ -308,9 +309,25 @@ double settle(double phi, double phi_p, bool counterpart) {
     return phi;
 }
 
+/// Small scenes: can (E₁, E₂) = (i1, i2) be a D-D pair for some receiver? E₁ lit, the two within D (lower bound),
+/// each in the other's exterior (one of 3 samples). Receiver-independent.
+bool pair_may_diffract(const Context& c, const DoubleDiffractionIndex& ix, std::uint32_t i1, std::uint32_t i2) {
+    if (i1 == i2 || !ix.lit[i1]) return false;
+    const Edge& e1 = c.edges[i1];
+    const Edge& e2 = c.edges[i2];
+    if (distance_lower_bound(e1, e2) > c.options.max_diffraction_distance_m) return false;
+    bool facing12 = false, facing21 = false;
+    for (int s = 0; s < 3; ++s) {
+        facing12 |= in_exterior(e1, ix.samples[3 * i2 + std::size_t(s)], 0);
+        facing21 |= in_exterior(e2, ix.samples[3 * i1 + std::size_t(s)], 0);
+    }
+    return facing12 && facing21;
+}
+
 struct Candidate {
     double estimate;
     std::uint32_t e1, e2;
+    std::uint32_t sec = 0;   // indexed search: the second edge's place in the receiver's list
 };
 
 /// One D-D path over (i1, i2), if it exists.
@@ -390,6 +407,15 @@ void build_double_diffraction(Context& c) {
             ix->lit[i] = lit ? 1 : 0;
         }
     });
+    if (!ix->indexed && E <= kPairTableEdges) {
+        // Small scenes: the receiver-independent pair tests once, not per receiver.
+        ix->pair_ok.assign(E * E, 0);
+        parallel_for(E, 8, c.options.threads, [&](std::size_t begin, std::size_t end) {
+            for (std::size_t i2 = begin; i2 != end; ++i2)
+                for (std::size_t i1 = 0; i1 < E; ++i1)
+                    ix->pair_ok[i2 * E + i1] = pair_may_diffract(c, *ix, std::uint32_t(i1), std::uint32_t(i2)) ? 1 : 0;
+        });
+    }
     if (ix->indexed) {
         // Partners: for each second edge, the lit first edges within D, each in the other's exterior (one sample),
         // one of the 3 sample pairs mutually visible. Midpoints bucketed on a grid of cell D.
@@ -505,15 +531,13 @@ void double_diffraction_paths(const Context& c, const Vec3& rx, std::vector<Path
             const Vec3 m2 = midpoint(e2);
             const double tail = norm(rx - m2);
             for (std::uint32_t i1 = 0; i1 < E; ++i1) {
-                if (i1 == i2 || !ix.lit[i1]) continue;
                 const Edge& e1 = c.edges[i1];
-                if (distance_lower_bound(e1, e2) > D) continue;
-                bool facing12 = false, facing21 = false;
-                for (int s = 0; s < 3; ++s) {
-                    facing12 |= in_exterior(e1, ix.samples[3 * i2 + std::size_t(s)], 0);
-                    facing21 |= in_exterior(e2, ix.samples[3 * i1 + std::size_t(s)], 0);
+                if (!ix.pair_ok.empty()) {
+                    if (!ix.pair_ok[std::size_t(i2) * E + i1]) continue;
+                } else if (!pair_may_diffract(c, ix, i1, i2)) {
+                    continue;
                 }
-                if (facing12 && facing21) cand.push_back({head_of(i1) + norm(m2 - midpoint(e1)) + tail, i1, i2});
+                cand.push_back({head_of(i1) + norm(m2 - midpoint(e1)) + tail, i1, i2, 0});
             }
         }
         if (cand.size() > cap) {
@@ -538,28 +562,48 @@ void double_diffraction_paths(const Context& c, const Vec3& rx, std::vector<Path
         }
         std::sort(seconds.begin(), seconds.end(),
                   [](const Second& x, const Second& y) { return std::tie(x.best, x.i2) < std::tie(y.best, y.i2); });
-        for (const Second& sec : seconds) {
-            if (cand.size() >= cap && !(sec.best <= cand.front().estimate)) break;   // heap front: the worst kept
-            const std::uint32_t i2 = sec.i2;
-            bool seen = false;
-            for (int s = 0; s < 3 && !seen; ++s) seen = segment_free(c, rx, ix.samples[3 * i2 + std::size_t(s)]);
-            if (!seen) continue;
-            const Vec3 m2 = midpoint(c.edges[i2]);
-            const double tail = norm(rx - m2);
-            for (std::uint32_t k = ix.offsets[i2]; k < ix.offsets[i2 + 1]; ++k) {
-                const std::uint32_t i1 = ix.partners[k];
-                const Candidate cd{ix.partner_key[k] + tail, i1, i2};
-                // Ascending keys: once a candidate cannot enter the full heap, no later one of this edge can.
-                if (cand.size() >= cap && cand.front().estimate < cd.estimate) break;
-                if (cand.size() < cap) {
-                    cand.push_back(cd);
-                    std::push_heap(cand.begin(), cand.end(), shorter);
-                } else if (shorter(cd, cand.front())) {
-                    std::pop_heap(cand.begin(), cand.end(), shorter);
-                    cand.back() = cd;
-                    std::push_heap(cand.begin(), cand.end(), shorter);
+        // The cap's shortest candidates among the second edges the receiver sees (one of 3 samples): selected
+        // first as if every second edge were seen, then the second edges of the kept candidates checked (rays); an
+        // unseen one is dropped and the selection redone, until every kept candidate's second edge is seen. That
+        // is the set the eager search (a visibility check of every second edge it looks at) finds, for the rays of
+        // the kept edges only.
+        std::vector<std::uint8_t> state(seconds.size(), 0);   // 0 unknown, 1 seen, 2 unseen
+        std::vector<std::uint32_t> sec_of;                    // per kept candidate: its index in `seconds`
+        for (;;) {
+            cand.clear();
+            sec_of.clear();
+            for (std::size_t j = 0; j < seconds.size(); ++j) {
+                const Second& sec = seconds[j];
+                if (cand.size() >= cap && !(sec.best <= cand.front().estimate)) break;   // heap front: the worst kept
+                if (state[j] == 2) continue;
+                const std::uint32_t i2 = sec.i2;
+                const double tail = norm(rx - midpoint(c.edges[i2]));
+                for (std::uint32_t k = ix.offsets[i2]; k < ix.offsets[i2 + 1]; ++k) {
+                    const std::uint32_t i1 = ix.partners[k];
+                    const Candidate cd{ix.partner_key[k] + tail, i1, i2, std::uint32_t(j)};
+                    // Ascending keys: once a candidate cannot enter the full heap, no later one of this edge can.
+                    if (cand.size() >= cap && cand.front().estimate < cd.estimate) break;
+                    if (cand.size() < cap) {
+                        cand.push_back(cd);
+                        std::push_heap(cand.begin(), cand.end(), shorter);
+                    } else if (shorter(cd, cand.front())) {
+                        std::pop_heap(cand.begin(), cand.end(), shorter);
+                        cand.back() = cd;
+                        std::push_heap(cand.begin(), cand.end(), shorter);
+                    }
                 }
             }
+            bool all_seen = true;
+            for (const Candidate& cd : cand) {
+                std::uint8_t& st = state[cd.sec];
+                if (st == 0) {
+                    bool seen = false;
+                    for (int s = 0; s < 3 && !seen; ++s) seen = segment_free(c, rx, ix.samples[3 * cd.e2 + std::size_t(s)]);
+                    st = seen ? 1 : 2;
+                }
+                all_seen &= st == 1;
+            }
+            if (all_seen) break;
         }
     }
     // The kept candidates (the cap's shortest estimates, ties by edge index: deterministic) in (E₂, E₁) order.

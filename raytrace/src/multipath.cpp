@@ -955,14 +955,15 @@ void try_diffraction(const Context& c, std::uint32_t ei, const Vec3& rx, std::in
         const std::int64_t t = triangle_of_point(c, std::uint32_t(fr), P);
         if (t < 0) return;
         ptri = std::uint32_t(t);
+        // The legs nearest the receiver first (short, and at street level the most often blocked); the long leg to
+        // the source last. Every leg must be free, so the order changes only the rays cast.
         if (before) {
-            if (!source_leg_free(c, P) || !segment_free(c, P, Qo)) return;
-            if (!segment_free(c, Qo, rx)) return;
+            if (!segment_free(c, Qo, rx) || !segment_free(c, P, Qo) || !source_leg_free(c, P)) return;
         } else {
-            if (!source_leg_free(c, Qo) || !segment_free(c, Qo, P) || !segment_free(c, P, rx)) return;
+            if (!segment_free(c, P, rx) || !segment_free(c, Qo, P) || !source_leg_free(c, Qo)) return;
         }
     } else {
-        if (!source_leg_free(c, Qo) || !segment_free(c, Qo, rx)) return;
+        if (!segment_free(c, Qo, rx) || !source_leg_free(c, Qo)) return;
     }
     // Geometry: the reflection first for R-D, the edge, then the reflection for D-R.
     PathGeometry& p = out.emplace_back();

@@ -18,6 +18,8 @@ struct DoubleDiffractionIndex {
     std::vector<char> lit;                      ///< per edge: the source is in its exterior (and, indexed, sees it)
     std::vector<Vec3> samples;                  ///< per edge: 3 points 1 mm off the edge (t = 0.1, 0.5, 0.9)
     bool indexed = false;
+    /// Not indexed, up to 2048 edges: pair_ok[i2·E + i1], the receiver-independent tests of (E₁, E₂) = (i1, i2).
+    std::vector<std::uint8_t> pair_ok;
     /// Indexed: CSR, second edge → first edges, in ascending order of `partner_key` (the estimated length source →
     /// first edge's midpoint → second edge's midpoint; ties by index).
     std::vector<std::uint32_t> offsets, partners;
