@@ -205,6 +205,21 @@ bool double_keller_possible(const Edge& e1, const Edge& e2, bool plane, const Ve
     const bool at_a = same(e1.a, e2.a) || same(e1.a, e2.b);
     if (at_a || same(e1.b, e2.a) || same(e1.b, e2.b)) {
         const Vec3 P = at_a ? e1.a : e1.b;
+        // Unit vectors u₁ = Q₁ → P and u₂ = P → Q₂ along the edges: Q₂ − Q₁ = d₁u₁ + d₂u₂ with d₁, d₂ ≥ 0 for
+        // points on the edges, so for c_u = u₁·u₂ > 0 the middle leg k₂ makes u₁·k₂ ≥ c_u and u₂·k₂ ≥ c_u, and
+        // Keller's law at a solution (|g| < 1e-9) needs u₁·k₁ ≥ c_u − 1e-9 and u₂·k₃ ≥ c_u − 1e-9. Both are
+        // monotone along their edge (the angle to a fixed point), so their largest values are at the ends. This
+        // rejects nearly collinear consecutive edges (a roof outline's small turns), where the solver otherwise
+        // runs to its limit chasing Q₁ = Q₂ along the near-coincident lines.
+        const Vec3 u1 = at_a ? -1.0 * e1.e : e1.e;
+        const Vec3 u2 = same(P, e2.a) ? e2.e : -1.0 * e2.e;
+        const double cu = dot(u1, u2);
+        if (cu > 0) {
+            auto k_in = [&](const Vec3& q) { return plane ? -u : normalized(q - source); };
+            const double m1 = std::max(dot(u1, k_in(e1.a)), dot(u1, k_in(e1.b)));
+            const double m3 = std::max(dot(u2, normalized(target - e2.a)), dot(u2, normalized(target - e2.b)));
+            if (m1 < cu - 1e-7 || m3 < cu - 1e-7) return false;
+        }
         const Vec3 to_target = target - P, from_source = P - source;
         if (norm(to_target) > 1e-6 && (plane || norm(from_source) > 1e-6)) {
             const Vec3 k1 = plane ? -u : normalized(from_source), k3 = normalized(to_target);

@@ -382,6 +382,10 @@ TEST_CASE("D-D fast path: the necessary Keller-range test never rejects a pair t
         Edge a = random_edge(), b = random_edge();
         if (trial % 2) b.a = a.b;
         else b.a = a.a;
+        if (trial % 4 == 1) {   // nearly collinear consecutive edges (a roof outline's small turn)
+            const double turn = 1e-4 * double(trial % 100);
+            b.e = normalized(a.e + turn * normalized(cross(a.e, Vec3{0, 0, 1})));
+        }
         b.b = b.a + b.length * b.e;
         const bool plane = trial % 3 == 0;
         const Vec3 S{pos(rng) - 100, pos(rng), hgt(rng)}, R{pos(rng) + 100, pos(rng), 1.5};
@@ -404,4 +408,12 @@ TEST_CASE("D-D fast path: the necessary Keller-range test never rejects a pair t
     double s1 = 0, s2 = 0;
     CHECK_FALSE(double_keller_points(roof, wall, false, S, {}, R, s1, s2));
     CHECK_FALSE(double_keller_possible(roof, wall, false, S, {}, R));
+    // Two roof edges in line but for a 0.5° turn, source and target off to the sides: no stationary path (the
+    // middle leg runs within 0.5° of both edges, the incident ray does not), rejected without solving.
+    Edge r1, r2;
+    r1.a = {0, 0, 10}, r1.b = {5, 0, 10}, r1.length = 5, r1.e = {1, 0, 0};
+    r2.a = r1.b, r2.e = normalized(Vec3{1, std::tan(0.5 * kPi / 180), 0}), r2.length = 5, r2.b = r2.a + 5.0 * r2.e;
+    const Vec3 S2{2, -80, 30}, R2{8, 60, 1.5};
+    CHECK_FALSE(double_keller_points(r1, r2, false, S2, {}, R2, s1, s2));
+    CHECK_FALSE(double_keller_possible(r1, r2, false, S2, {}, R2));
 }
