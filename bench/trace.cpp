@@ -20,7 +20,10 @@
 //  8. --mechanisms [--spacing M] [--stride K] [--reps N] [--all-only]: issue 11's all-mechanism terrestrial case (taunton_tx.toml):
 //     each mechanism's cost on its own against LOS only in the same run, receivers without a path (outdoor, indoor)
 //     as mechanisms are added, and everything on against the 120 s target (mechanisms_cost).
-// Medians over repeats; every figure printed.
+// Medians over repeats; every figure printed. With UMBRA_TRACE_STATS=1 every trace also prints (stderr) its set-up
+// CPU, its per-receiver CPU and the thread CPU of each per-receiver stage in µs per receiver (tracer.cpp): the
+// figures the 2 m extrapolation of section 8 is best made from (set-up + N × per receiver) on a loaded machine.
+
 #include <embree3/rtcore.h>
 
 #include <algorithm>
