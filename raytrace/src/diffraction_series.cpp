@@ -10,6 +10,11 @@
 // 3 sample pairs mutually visible). In both, at most max_double_diffraction_pairs pairs per receiver are made exact:
 // those of the shortest estimated path (source → E₁'s midpoint → E₂'s midpoint → receiver; ties by edge index).
 // The samples are a bounded search, not a proof: an edge pair seen only between the samples is missed.
+// Cost (none of it changes a result): small scenes test the receiver-independent pair conditions once (a pair
+// table); large ones cast the visibility rays of the kept candidates' second edges only; and every kept pair goes
+// through double_keller_possible() (Keller ranges, and the corner certificates) before Newton's method, which on
+// Taunton rejects most of them (most of the solver's time was pairs of adjacent, nearly collinear roof edges, on
+// which it ran to its iteration limit).
 #include "internal/diffraction_series.hpp"
 
 #include <algorithm>
@@ -583,10 +588,8 @@ void double_diffraction_paths(const Context& c, const Vec3& rx, std::vector<Path
         // is the set the eager search (a visibility check of every second edge it looks at) finds, for the rays of
         // the kept edges only.
         std::vector<std::uint8_t> state(seconds.size(), 0);   // 0 unknown, 1 seen, 2 unseen
-        std::vector<std::uint32_t> sec_of;                    // per kept candidate: its index in `seconds`
         for (;;) {
             cand.clear();
-            sec_of.clear();
             for (std::size_t j = 0; j < seconds.size(); ++j) {
                 const Second& sec = seconds[j];
                 if (cand.size() >= cap && !(sec.best <= cand.front().estimate)) break;   // heap front: the worst kept
