@@ -10,6 +10,11 @@
 // 3 sample pairs mutually visible). In both, at most max_double_diffraction_pairs pairs per receiver are made exact:
 // those of the shortest estimated path (source → E₁'s midpoint → E₂'s midpoint → receiver; ties by edge index).
 // The samples are a bounded search, not a proof: an edge pair seen only between the samples is missed.
+// Cost (none of it changes a result): small scenes test the receiver-independent pair conditions once (a pair
+// table); large ones cast the visibility rays of the kept candidates' second edges only; and every kept pair goes
+// through double_keller_possible() (Keller ranges, and the corner certificates) before Newton's method, which on
+// Taunton rejects most of them (most of the solver's time was pairs of adjacent, nearly collinear roof edges, on
+// which it ran to its iteration limit).
 #include "internal/diffraction_series.hpp"
 
 #include <algorithm>
@@ -31,6 +36,7 @@ namespace {
 
 using Complex = std::complex<double>;
 constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr std::size_t kPairTableEdges = 2048;   // small scenes: a pair table up to this many edges (4 MiB)
 
 /// d/dβ of cot((π + sβ)/2n)·F(kL·a^s(β)) (utd.cpp's term of K-P 1974 eq. 25, sign s = ±1).
 Complex cot_f_slope(double n, double kL, double beta, int sign) {
@@ -145,6 +151,116 @@ bool double_keller_points(const Edge& e1, const Edge& e2, bool plane, const Vec3
     return true;
 }
 
+namespace {
+
+struct Range {
+    double lo, hi;
+};
+
+/// Over the points p0 + t·(p1 − p0), t ∈ [0, 1]: the abscissa along the line a + s·ê (linear in t: the ends) and
+/// the distance to that line (convex in t: the larger end, and the minimum in closed form).
+void abscissa_and_distance(const Vec3& a, const Vec3& e, const Vec3& p0, const Vec3& p1, Range& st, Range& rt) {
+    const Vec3 d0 = p0 - a, d1 = p1 - a;
+    const double l0 = dot(d0, e), l1 = dot(d1, e);
+    st = {std::min(l0, l1), std::max(l0, l1)};
+    const Vec3 q0 = d0 - l0 * e, q1 = d1 - l1 * e, w = q1 - q0;
+    const double r0 = norm(q0), r1 = norm(q1), ww = dot(w, w);
+    double r_min = std::min(r0, r1);
+    if (ww > 0) r_min = std::min(r_min, norm(q0 + std::clamp(-dot(q0, w) / ww, 0.0, 1.0) * w));
+    rt = {r_min, std::max(r0, r1)};
+}
+
+/// The range of f over the rectangle x × y, f monotone in each argument: its four corners.
+template <class F>
+Range corners(const F& f, const Range& x, const Range& y) {
+    Range r{kInf, -kInf};
+    for (double a : {x.lo, x.hi})
+        for (double b : {y.lo, y.hi}) {
+            const double v = f(a, b);
+            r.lo = std::min(r.lo, v), r.hi = std::max(r.hi, v);
+        }
+    return r;
+}
+
+}  // namespace
+
+bool double_keller_possible(const Edge& e1, const Edge& e2, bool plane, const Vec3& source, const Vec3& u,
+                            const Vec3& target) {
+    const double scale = 1 + e1.length + e2.length + norm(target - e2.a) + (plane ? 0.0 : norm(source - e1.a));
+    const double delta = 1e-2 + 1e-6 * scale;   // the solver's s within δ of the exact stationary point
+    const double eps = 1e-9 * scale;              // rounding of the ranges
+    // Constants of E₁'s source (plane wave: cot β₀; point: abscissa and distance) and of E₂'s target.
+    double cot = 0, ss1 = 0, rs1 = 0;
+    if (plane) {
+        const double cb = -dot(u, e1.e), sb = std::sqrt(std::max(0.0, 1 - cb * cb));
+        if (sb < 1e-3) return true;
+        cot = cb / sb;
+    } else {
+        const Vec3 d = source - e1.a;
+        ss1 = dot(d, e1.e), rs1 = norm(d - ss1 * e1.e);
+    }
+    const Vec3 dt = target - e2.a;
+    const double st2 = dot(dt, e2.e), rt2 = norm(dt - st2 * e2.e);
+    // Edges meeting at a corner P (a shared end): L is not differentiable at Q₁ = Q₂ = P, and P is its minimum
+    // when 0 is in its subdifferential there: some |w| ≤ 1 with ê₁·w = ê₁·k₁ and ê₂·w = ê₂·k₃ (k₁ the incident
+    // direction at P, k₃ = P → target), i.e. z = (ê₁·k₁, ê₂·k₃) inside the ellipse zᵀG⁻¹z ≤ 1, G = [[1, c], [c, 1]],
+    // c = ê₁·ê₂ (the image of the unit ball). Strictly inside, P is a sharp minimum (|∇L| ≥ (1 − √q)·√(1 − |c|) > 0
+    // everywhere else, L convex): no stationary point, the solver cannot converge.
+    auto same = [](const Vec3& p, const Vec3& q) { return p.x == q.x && p.y == q.y && p.z == q.z; };
+    const bool at_a = same(e1.a, e2.a) || same(e1.a, e2.b);
+    if (at_a || same(e1.b, e2.a) || same(e1.b, e2.b)) {
+        const Vec3 P = at_a ? e1.a : e1.b;
+        // Unit vectors u₁ = Q₁ → P and u₂ = P → Q₂ along the edges: Q₂ − Q₁ = d₁u₁ + d₂u₂ with d₁, d₂ ≥ 0 for
+        // points on the edges, so for c_u = u₁·u₂ > 0 the middle leg k₂ makes u₁·k₂ ≥ c_u and u₂·k₂ ≥ c_u, and
+        // Keller's law at a solution (|g| < 1e-9) needs u₁·k₁ ≥ c_u − 1e-9 and u₂·k₃ ≥ c_u − 1e-9. Both are
+        // monotone along their edge (the angle to a fixed point), so their largest values are at the ends. This
+        // rejects nearly collinear consecutive edges (a roof outline's small turns), where the solver otherwise
+        // runs to its limit chasing Q₁ = Q₂ along the near-coincident lines.
+        const Vec3 u1 = at_a ? -1.0 * e1.e : e1.e;
+        const Vec3 u2 = same(P, e2.a) ? e2.e : -1.0 * e2.e;
+        const double cu = dot(u1, u2);
+        if (cu > 0) {
+            auto k_in = [&](const Vec3& q) { return plane ? -u : normalized(q - source); };
+            const double m1 = std::max(dot(u1, k_in(e1.a)), dot(u1, k_in(e1.b)));
+            const double m3 = std::max(dot(u2, normalized(target - e2.a)), dot(u2, normalized(target - e2.b)));
+            if (m1 < cu - 1e-7 || m3 < cu - 1e-7) return false;
+        }
+        const Vec3 to_target = target - P, from_source = P - source;
+        if (norm(to_target) > 1e-6 && (plane || norm(from_source) > 1e-6)) {
+            const Vec3 k1 = plane ? -u : normalized(from_source), k3 = normalized(to_target);
+            const double a = dot(e1.e, k1), b = dot(e2.e, k3), cc = dot(e1.e, e2.e);
+            if (1 - std::abs(cc) > 1e-6) {
+                const double q = (a * a - 2 * cc * a * b + b * b) / (1 - cc * cc);
+                if ((1 - std::sqrt(std::max(0.0, q))) * std::sqrt(1 - std::abs(cc)) > 1e-6) return false;
+            }
+        }
+    }
+    // Where the stationary point can be on each edge, narrowed in turn (each pass keeps it inside).
+    Range s1{-delta, e1.length + delta}, s2{-delta, e2.length + delta};
+    for (int pass = 0; pass < 3; ++pass) {
+        // s₁ = Keller point of E₁ for the source and a target Q₂ on that part of E₂.
+        Range st, rt;
+        abscissa_and_distance(e1.a, e1.e, e2.a + s2.lo * e2.e, e2.a + s2.hi * e2.e, st, rt);
+        Range k1;
+        if (plane) {
+            k1 = corners([&](double a, double r) { return a - r * cot; }, st, rt);
+        } else {
+            if (rs1 + rt.lo < 1e-3) return true;
+            k1 = corners([&](double a, double r) { return ss1 + (a - ss1) * rs1 / (rs1 + r); }, st, rt);
+        }
+        s1 = {std::max(s1.lo, k1.lo - eps), std::min(s1.hi, k1.hi + eps)};
+        if (s1.lo > s1.hi) return false;
+        // s₂ = Keller point of E₂ for a point source Q₁ on that part of E₁ and the target.
+        Range ss, rs;
+        abscissa_and_distance(e2.a, e2.e, e1.a + s1.lo * e1.e, e1.a + s1.hi * e1.e, ss, rs);
+        if (rs.lo + rt2 < 1e-3) return true;
+        const Range k2 = corners([&](double a, double r) { return a + (st2 - a) * r / (r + rt2); }, ss, rs);
+        s2 = {std::max(s2.lo, k2.lo - eps), std::min(s2.hi, k2.hi + eps)};
+        if (s2.lo > s2.hi) return false;
+    }
+    return true;
+}
+
 namespace internal {
 
 namespace {
@@ -213,9 +329,25 @@ double settle(double phi, double phi_p, bool counterpart) {
     return phi;
 }
 
+/// Small scenes: can (E₁, E₂) = (i1, i2) be a D-D pair for some receiver? E₁ lit, the two within D (lower bound),
+/// each in the other's exterior (one of 3 samples). Receiver-independent.
+bool pair_may_diffract(const Context& c, const DoubleDiffractionIndex& ix, std::uint32_t i1, std::uint32_t i2) {
+    if (i1 == i2 || !ix.lit[i1]) return false;
+    const Edge& e1 = c.edges[i1];
+    const Edge& e2 = c.edges[i2];
+    if (distance_lower_bound(e1, e2) > c.options.max_diffraction_distance_m) return false;
+    bool facing12 = false, facing21 = false;
+    for (int s = 0; s < 3; ++s) {
+        facing12 |= in_exterior(e1, ix.samples[3 * i2 + std::size_t(s)], 0);
+        facing21 |= in_exterior(e2, ix.samples[3 * i1 + std::size_t(s)], 0);
+    }
+    return facing12 && facing21;
+}
+
 struct Candidate {
     double estimate;
     std::uint32_t e1, e2;
+    std::uint32_t sec = 0;   // indexed search: the second edge's place in the receiver's list
 };
 
 /// One D-D path over (i1, i2), if it exists.
@@ -224,6 +356,8 @@ void try_double(const Context& c, std::uint32_t i1, std::uint32_t i2, const Vec3
     const Edge& e1 = c.edges[i1];
     const Edge& e2 = c.edges[i2];
     double s1, s2;
+    // The cheap necessary test first (most candidates fail it), then the exact solver.
+    if (!double_keller_possible(e1, e2, c.plane, c.source.position, c.u, rx)) return;
     if (!double_keller_points(e1, e2, c.plane, c.source.position, c.u, rx, s1, s2)) return;
     const Vec3 Q1 = e1.a + s1 * e1.e, Q2 = e2.a + s2 * e2.e;
     const double D = c.options.max_diffraction_distance_m;
@@ -293,6 +427,15 @@ void build_double_diffraction(Context& c) {
             ix->lit[i] = lit ? 1 : 0;
         }
     });
+    if (!ix->indexed && E <= kPairTableEdges) {
+        // Small scenes: the receiver-independent pair tests once, not per receiver.
+        ix->pair_ok.assign(E * E, 0);
+        parallel_for(E, 8, c.options.threads, [&](std::size_t begin, std::size_t end) {
+            for (std::size_t i2 = begin; i2 != end; ++i2)
+                for (std::size_t i1 = 0; i1 < E; ++i1)
+                    ix->pair_ok[i2 * E + i1] = pair_may_diffract(c, *ix, std::uint32_t(i1), std::uint32_t(i2)) ? 1 : 0;
+        });
+    }
     if (ix->indexed) {
         // Partners: for each second edge, the lit first edges within D, each in the other's exterior (one sample),
         // one of the 3 sample pairs mutually visible. Midpoints bucketed on a grid of cell D.
@@ -408,15 +551,13 @@ void double_diffraction_paths(const Context& c, const Vec3& rx, std::vector<Path
             const Vec3 m2 = midpoint(e2);
             const double tail = norm(rx - m2);
             for (std::uint32_t i1 = 0; i1 < E; ++i1) {
-                if (i1 == i2 || !ix.lit[i1]) continue;
                 const Edge& e1 = c.edges[i1];
-                if (distance_lower_bound(e1, e2) > D) continue;
-                bool facing12 = false, facing21 = false;
-                for (int s = 0; s < 3; ++s) {
-                    facing12 |= in_exterior(e1, ix.samples[3 * i2 + std::size_t(s)], 0);
-                    facing21 |= in_exterior(e2, ix.samples[3 * i1 + std::size_t(s)], 0);
+                if (!ix.pair_ok.empty()) {
+                    if (!ix.pair_ok[std::size_t(i2) * E + i1]) continue;
+                } else if (!pair_may_diffract(c, ix, i1, i2)) {
+                    continue;
                 }
-                if (facing12 && facing21) cand.push_back({head_of(i1) + norm(m2 - midpoint(e1)) + tail, i1, i2});
+                cand.push_back({head_of(i1) + norm(m2 - midpoint(e1)) + tail, i1, i2, 0});
             }
         }
         if (cand.size() > cap) {
@@ -441,28 +582,46 @@ void double_diffraction_paths(const Context& c, const Vec3& rx, std::vector<Path
         }
         std::sort(seconds.begin(), seconds.end(),
                   [](const Second& x, const Second& y) { return std::tie(x.best, x.i2) < std::tie(y.best, y.i2); });
-        for (const Second& sec : seconds) {
-            if (cand.size() >= cap && !(sec.best <= cand.front().estimate)) break;   // heap front: the worst kept
-            const std::uint32_t i2 = sec.i2;
-            bool seen = false;
-            for (int s = 0; s < 3 && !seen; ++s) seen = segment_free(c, rx, ix.samples[3 * i2 + std::size_t(s)]);
-            if (!seen) continue;
-            const Vec3 m2 = midpoint(c.edges[i2]);
-            const double tail = norm(rx - m2);
-            for (std::uint32_t k = ix.offsets[i2]; k < ix.offsets[i2 + 1]; ++k) {
-                const std::uint32_t i1 = ix.partners[k];
-                const Candidate cd{ix.partner_key[k] + tail, i1, i2};
-                // Ascending keys: once a candidate cannot enter the full heap, no later one of this edge can.
-                if (cand.size() >= cap && cand.front().estimate < cd.estimate) break;
-                if (cand.size() < cap) {
-                    cand.push_back(cd);
-                    std::push_heap(cand.begin(), cand.end(), shorter);
-                } else if (shorter(cd, cand.front())) {
-                    std::pop_heap(cand.begin(), cand.end(), shorter);
-                    cand.back() = cd;
-                    std::push_heap(cand.begin(), cand.end(), shorter);
+        // The cap's shortest candidates among the second edges the receiver sees (one of 3 samples): selected
+        // first as if every second edge were seen, then the second edges of the kept candidates checked (rays); an
+        // unseen one is dropped and the selection redone, until every kept candidate's second edge is seen. That
+        // is the set the eager search (a visibility check of every second edge it looks at) finds, for the rays of
+        // the kept edges only.
+        std::vector<std::uint8_t> state(seconds.size(), 0);   // 0 unknown, 1 seen, 2 unseen
+        for (;;) {
+            cand.clear();
+            for (std::size_t j = 0; j < seconds.size(); ++j) {
+                const Second& sec = seconds[j];
+                if (cand.size() >= cap && !(sec.best <= cand.front().estimate)) break;   // heap front: the worst kept
+                if (state[j] == 2) continue;
+                const std::uint32_t i2 = sec.i2;
+                const double tail = norm(rx - midpoint(c.edges[i2]));
+                for (std::uint32_t k = ix.offsets[i2]; k < ix.offsets[i2 + 1]; ++k) {
+                    const std::uint32_t i1 = ix.partners[k];
+                    const Candidate cd{ix.partner_key[k] + tail, i1, i2, std::uint32_t(j)};
+                    // Ascending keys: once a candidate cannot enter the full heap, no later one of this edge can.
+                    if (cand.size() >= cap && cand.front().estimate < cd.estimate) break;
+                    if (cand.size() < cap) {
+                        cand.push_back(cd);
+                        std::push_heap(cand.begin(), cand.end(), shorter);
+                    } else if (shorter(cd, cand.front())) {
+                        std::pop_heap(cand.begin(), cand.end(), shorter);
+                        cand.back() = cd;
+                        std::push_heap(cand.begin(), cand.end(), shorter);
+                    }
                 }
             }
+            bool all_seen = true;
+            for (const Candidate& cd : cand) {
+                std::uint8_t& st = state[cd.sec];
+                if (st == 0) {
+                    bool seen = false;
+                    for (int s = 0; s < 3 && !seen; ++s) seen = segment_free(c, rx, ix.samples[3 * cd.e2 + std::size_t(s)]);
+                    st = seen ? 1 : 2;
+                }
+                all_seen &= st == 1;
+            }
+            if (all_seen) break;
         }
     }
     // The kept candidates (the cap's shortest estimates, ties by edge index: deterministic) in (E₂, E₁) order.
