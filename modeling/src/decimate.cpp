@@ -148,6 +148,7 @@ struct Cluster {
     std::vector<std::uint32_t> chains;
     bool kept = false, raw = false, dirty = true;
     std::vector<std::array<std::uint32_t, 3>> out;  // re-triangulation (when not kept)
+    std::vector<double> out_edge_err;  // refined terrain: per triangle of `out`, its edges' surface error (else empty)
     std::size_t rings = 0;
     std::size_t steiner = 0;  // grid nodes inside the polygon's triangulation (refined terrain)
     bool pending = false;     // refined terrain: rings valid, refinement still to run
@@ -282,15 +283,17 @@ public:
                 // Both checks only read the assembled mesh, so they run side by side (an exception in either is
                 // re-thrown here).
                 std::vector<std::pair<std::uint32_t, std::uint32_t>> crossings;
-                std::vector<std::uint32_t> misplaced;
+                Topology topo;
                 parallel_invoke([&] { crossings = internal::crossing_triangle_pairs(res.mesh); },
-                                [&] { misplaced = topology_offenders(res.mesh); }, opt.threads);
+                                [&] { topo = topology_offenders(res.mesh); }, opt.threads);
                 for (const auto& pr : crossings) {
                     offenders.push_back(out_cluster[pr.first]);
                     offenders.push_back(out_cluster[pr.second]);
                 }
-                if (offenders.empty())
-                    for (auto t : misplaced) offenders.push_back(out_cluster[t]);
+                if (offenders.empty()) {
+                    for (auto t : topo.under_roof) offenders.push_back(out_cluster[t]);
+                    t_junction_offenders(topo, offenders);
+                }
                 again = !offenders.empty();
             }
             std::sort(offenders.begin(), offenders.end());
@@ -320,6 +323,7 @@ private:
     std::vector<std::uint8_t> corner, kept;
     std::vector<std::uint32_t> out_cluster;  // per output triangle (assemble)
     std::vector<std::array<std::uint32_t, 3>> out_src;  // per output triangle: its source vertex ids (assemble)
+    std::vector<double> out_edge_err;  // per output triangle: its edges' surface error when the refinement has it, NaN
 
     // The assembled mesh a check last ran on, so that the next pass re-checks only around what changed.
     struct Snapshot {
@@ -436,7 +440,7 @@ private:
             if (cluster[seed] != none) continue;
             const std::uint32_t id = std::uint32_t(clusters.size());
             clusters.push_back(
-                Cluster{M.kind[seed], M.building[seed], {}, {}, {}, false, false, true, {}, 0, 0, false, {}});
+                Cluster{M.kind[seed], M.building[seed], {}, {}, {}, false, false, true, {}, {}, 0, 0, false, {}});
             Cluster& C = clusters.back();
             cluster[seed] = id;
             C.faces.push_back(seed);
@@ -772,6 +776,7 @@ private:
     // is pinched, folded or its simplified rings cross.
     bool triangulate(Cluster& C, std::uint32_t id) {
         C.out.clear();
+        C.out_edge_err.clear();
         C.rings = 0;
         // Boundary half-edges of the cluster; the one after h is found by turning around h's end vertex inside the
         // cluster, so a polygon that touches itself in a vertex (a pinch) still gives simple rings.
@@ -883,7 +888,8 @@ private:
             Cluster& C = clusters[todo[i]];
             internal::RefineStats stats;
             ok[i] = internal::refine_terrain_polygon(M.vertices, C.ring_ids, *m_nodes, opt.max_vertical_error_m, C.out,
-                                                     stats);
+                                                     stats, m_nodes->raw ? &C.out_edge_err : nullptr);
+            if (!ok[i]) C.out_edge_err.clear();
             C.steiner = stats.inserted - stats.removed;
             if (ok[i]) split_pinched_corners(M.vertices, C.ring_ids, Vec3{1, 0, 0}, Vec3{0, 1, 0}, C.out);
         });
@@ -954,20 +960,30 @@ private:
 
     // Final checks on the assembled mesh (independently simplified chains can still pass through another polygon's
     // vertex, or pull terrain over a footprint): T-junctions (check_mesh) and terrain triangles whose centroid lies
-    // under a roof. Returns the output triangles involved (read-only: runs beside the crossing check).
-    static std::vector<std::uint32_t> topology_offenders(const TriangleMesh& mesh) {
-        std::vector<std::uint32_t> out;
+    // under a roof (read-only: runs beside the crossing check).
+    struct Topology {
+        std::vector<std::array<std::uint32_t, 3>> t_junctions;  // output vertex, and the edge it lies on
+        std::vector<std::uint32_t> under_roof;                  // output terrain triangles
+        std::vector<std::vector<std::uint32_t>> star;           // per output vertex of a T-junction: its triangles
+        std::vector<std::uint32_t> star_of;                     // per output vertex: index in `star`, or none
+    };
+    static Topology topology_offenders(const TriangleMesh& mesh) {
+        Topology out;
         const MeshReport rep = check_mesh(mesh);
-        if (!rep.t_junction_list.empty()) {
-            std::vector<std::uint8_t> flagged(mesh.vertices.size(), 0);
-            for (const auto& tj : rep.t_junction_list) flagged[tj[0]] = flagged[tj[1]] = flagged[tj[2]] = 1;
+        out.t_junctions = rep.t_junction_list;
+        if (!out.t_junctions.empty()) {
+            out.star_of.assign(mesh.vertices.size(), none);
+            for (const auto& tj : out.t_junctions)
+                for (auto v : tj)
+                    if (out.star_of[v] == none) out.star_of[v] = std::uint32_t(out.star.size()), out.star.emplace_back();
             for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
                 for (auto v : mesh.triangles[t])
-                    if (flagged[v]) {
-                        out.push_back(std::uint32_t(t));
-                        break;
+                    if (out.star_of[v] != none) {
+                        auto& st = out.star[out.star_of[v]];
+                        if (st.empty() || st.back() != t) st.push_back(std::uint32_t(t));
                     }
         }
+        std::vector<std::uint32_t>& under = out.under_roof;
         internal::TerrainLocator roofs(mesh, SurfaceKind::roof);
         for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
             if (mesh.kind[t] != SurfaceKind::terrain) continue;
@@ -975,9 +991,30 @@ private:
             const Vec3 c = (mesh.vertices[tri[0]] + mesh.vertices[tri[1]] + mesh.vertices[tri[2]]) / 3.0;
             std::uint32_t rt;
             double z;
-            if (roofs.locate(c.x, c.y, rt, z)) out.push_back(std::uint32_t(t));
+            if (roofs.locate(c.x, c.y, rt, z)) under.push_back(std::uint32_t(t));
         }
         return out;
+    }
+
+    // Per T-junction, the smallest cluster (fewest source faces, then lowest id) around it that is not kept yet:
+    // its vertex and its edge's ends are on the clusters' shared chains, so taking one side's rings raw (then its
+    // source triangles) puts the missing vertex on both sides. The small side first: a footprint detail of a few mm
+    // between a wall and a terrain tile otherwise escalated the whole tile (~130k source faces kept).
+    void t_junction_offenders(const Topology& topo, std::vector<std::uint32_t>& offenders) const {
+        std::vector<std::uint32_t> around;
+        for (const auto& tj : topo.t_junctions) {
+            around.clear();
+            for (auto v : tj)
+                for (auto t : topo.star[topo.star_of[v]]) around.push_back(out_cluster[t]);
+            std::uint32_t best = none;
+            for (auto c : around) {
+                if (clusters[c].kept) continue;
+                if (best == none || clusters[c].faces.size() < clusters[best].faces.size() ||
+                    (clusters[c].faces.size() == clusters[best].faces.size() && c < best))
+                    best = c;
+            }
+            if (best != none) offenders.push_back(best);
+        }
     }
 
     // A cluster out of bound: first its rings are taken unsimplified (its region is then exactly the cluster's), then
@@ -998,7 +1035,7 @@ private:
         if (opt.incremental_checks && m_surface_snapshot.valid) change = change_since(m_surface_snapshot);
         const internal::SurfaceError e = internal::surface_vertical_error(res.mesh, M, opt.threads, m_surface_state,
                                                                           change ? &*change : nullptr, &per_triangle,
-                                                                          m_raw.get());
+                                                                          m_raw.get(), &out_edge_err);
         m_surface_snapshot.take(out_src, out_cluster);
         res.surface_max_vertical_error_m = e.max_m;
         res.surface_uncovered = e.uncovered;
@@ -1081,6 +1118,7 @@ private:
         out.origin = M.origin;
         out_cluster.clear();
         out_src.clear();
+        out_edge_err.clear();
         std::vector<std::uint32_t> remap(M.vertices.size(), none);
         auto add = [&](const std::array<std::uint32_t, 3>& tri, const Cluster& C, std::uint32_t id) {
             std::array<std::uint32_t, 3> t{};
@@ -1097,12 +1135,18 @@ private:
             out.building.push_back(C.building);
             out_cluster.push_back(id);
         };
+        const double unknown = std::numeric_limits<double>::quiet_NaN();
         for (std::uint32_t id = 0; id < clusters.size(); ++id) {
             const Cluster& C = clusters[id];
             if (C.kept) {
                 for (auto f : C.faces) add(M.triangles[f], C, id);
+                out_edge_err.resize(out_src.size(), unknown);
             } else {
                 for (const auto& t : C.out) add(t, C, id);
+                if (C.out_edge_err.size() == C.out.size())
+                    out_edge_err.insert(out_edge_err.end(), C.out_edge_err.begin(), C.out_edge_err.end());
+                else
+                    out_edge_err.resize(out_src.size(), unknown);
             }
         }
     }

@@ -95,7 +95,7 @@ public:
     Refiner(const std::vector<Vec3>& V, const TerrainNodes& nodes, double bound) : V(V), N(nodes), bound(bound) {}
 
     bool run(const std::vector<std::vector<std::uint32_t>>& rings, std::vector<std::array<std::uint32_t, 3>>& out,
-             RefineStats& stats) {
+             RefineStats& stats, std::vector<double>* edge_error_m) {
         build(rings);
         for (auto f = cdt.finite_faces_begin(); f != cdt.finite_faces_end(); ++f)
             if (f->info().in == 1) push(f);
@@ -116,9 +116,21 @@ public:
             if (sweep >= 16 || !insert_all(stats)) return false;
         }
         out.clear();
+        if (edge_error_m) edge_error_m->clear();
         for (auto f = cdt.finite_faces_begin(); f != cdt.finite_faces_end(); ++f)
-            if (f->info().in == 1)
+            if (f->info().in == 1) {
                 out.push_back({f->vertex(0)->info().id, f->vertex(1)->info().id, f->vertex(2)->info().id});
+                // The clean sweep walked every edge of every face in full (no stop), so these are remembered; the
+                // maximum is taken as surface_vertical_error takes it (from 0, over the three directed edges).
+                if (edge_error_m && N.raw) {
+                    double e_max = 0;
+                    for (int k = 0; k < 3; ++k)
+                        e_max = std::max(e_max, edge_error(out.back()[k], out.back()[(k + 1) % 3],
+                                                           std::numeric_limits<double>::infinity())
+                                                    .err);
+                    edge_error_m->push_back(e_max);
+                }
+            }
         return true;
     }
 
@@ -487,9 +499,10 @@ private:
 
 bool refine_terrain_polygon(const std::vector<Vec3>& vertices, const std::vector<std::vector<std::uint32_t>>& rings,
                             const TerrainNodes& nodes, double bound_m,
-                            std::vector<std::array<std::uint32_t, 3>>& triangles, RefineStats& stats) {
+                            std::vector<std::array<std::uint32_t, 3>>& triangles, RefineStats& stats,
+                            std::vector<double>* edge_error_m) {
     Refiner r(vertices, nodes, bound_m);
-    return r.run(rings, triangles, stats);
+    return r.run(rings, triangles, stats, edge_error_m);
 }
 
 }  // namespace umbra::modeling::internal

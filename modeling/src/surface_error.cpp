@@ -104,7 +104,8 @@ SurfaceError surface_vertical_error(const TriangleMesh& scene, const TriangleMes
 
 SurfaceError surface_vertical_error(const TriangleMesh& scene, const TriangleMesh& raw, int threads,
                                     SurfaceErrorState& state, const SceneChange* change,
-                                    std::vector<double>* per_triangle, const TerrainLocator* raw_locator) {
+                                    std::vector<double>* per_triangle, const TerrainLocator* raw_locator,
+                                    const std::vector<double>* known_edge_error) {
     SurfaceError out;
     const bool reuse = change && state.valid;
     // The scene's locator only where some raw vertex needs locating again (all of them without reuse).
@@ -162,7 +163,10 @@ SurfaceError surface_vertical_error(const TriangleMesh& scene, const TriangleMes
             if (change->new_of_old[t] != ~0u) terr[change->new_of_old[t]] = state.terr[t];
     std::vector<std::uint32_t> tris;
     for (std::uint32_t t = 0; t < scene.triangles.size(); ++t)
-        if (scene.kind[t] == SurfaceKind::terrain && (!reuse || change->fresh[t])) tris.push_back(t);
+        if (scene.kind[t] == SurfaceKind::terrain && (!reuse || change->fresh[t])) {
+            if (known_edge_error && !std::isnan((*known_edge_error)[t])) terr[t] = (*known_edge_error)[t];
+            else tris.push_back(t);
+        }
     parallel_for(tris.size(), 256, threads, [&](std::size_t i0, std::size_t i1) {
         for (std::size_t i = i0; i < i1; ++i) {
             const auto& tri = scene.triangles[tris[i]];

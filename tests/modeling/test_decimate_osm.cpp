@@ -102,22 +102,30 @@ TEST_CASE("OSM town on a noisy 1 m DEM: the first decimation (0.1 m, grade 0.5) 
 }
 
 // The family around it: both OSM samples, several seeds, noise levels, quantizations, bounds and merge grades. Every
-// decimation must finish and pass the certificate. (About 2 s per decimation: hidden, run by hand after a change to
-// the refinement.)
-TEST_CASE("OSM towns on noisy 1 m DEMs: every decimation of the family certifies", "[modeling][decimate][osm][.slow]") {
-    for (const auto& [file, epsg] : {std::pair<const char*, int>{"planet_10.068_48.135_10.071_48.137.osm", 32632},
-                                     std::pair<const char*, int>{"West-Oakland.osm.bz2", 32610}}) {
-        const Town t = read_town(file, epsg);
-        for (double noise : {0.05, 0.2, 0.5, 1.0})
-            for (double quantum : {0.0, 0.1, 1.0})
-                for (unsigned seed = 1; seed <= 3; ++seed) {
-                    const test::GridScene s = town_dem(t, 1.0, noise, quantum, seed);
-                    const JoinResult j = test::join(s, t.footprints, {}, false);
-                    for (double bound : {0.1, 0.5})
-                        for (double grade : {0.5, 1.0}) {
-                            INFO(file << ": noise " << noise << ", quantum " << quantum << ", seed " << seed);
-                            decimate_certified(j, s.grid, bound, grade);
-                        }
-                }
-    }
+// decimation must finish and pass the certificate. (About 2 s per decimation, 144 per sample: hidden, run by hand
+// after a change to the refinement, one sample per test case.)
+static void certify_family(const char* file, int epsg) {
+    const Town t = read_town(file, epsg);
+    REQUIRE(t.footprints.size() > 20);
+    for (double noise : {0.05, 0.2, 0.5, 1.0})
+        for (double quantum : {0.0, 0.1, 1.0})
+            for (unsigned seed = 1; seed <= 3; ++seed) {
+                const test::GridScene s = town_dem(t, 1.0, noise, quantum, seed);
+                const JoinResult j = test::join(s, t.footprints, {}, false);
+                for (double bound : {0.1, 0.5})
+                    for (double grade : {0.5, 1.0}) {
+                        INFO(file << ": noise " << noise << ", quantum " << quantum << ", seed " << seed);
+                        decimate_certified(j, s.grid, bound, grade);
+                    }
+            }
+}
+
+TEST_CASE("OSM town (Swabia sample) on noisy 1 m DEMs: every decimation of the family certifies",
+          "[modeling][decimate][osm][.slow]") {
+    certify_family("planet_10.068_48.135_10.071_48.137.osm", 32632);
+}
+
+TEST_CASE("OSM town (West Oakland sample) on noisy 1 m DEMs: every decimation of the family certifies",
+          "[modeling][decimate][osm][.slow]") {
+    certify_family("West-Oakland.osm.bz2", 32610);
 }

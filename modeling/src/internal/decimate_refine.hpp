@@ -56,8 +56,11 @@ struct RefineStats {
 /// sweep checks every triangle. Triangles are source vertex ids, counter-clockwise seen from above. Returns false
 /// when the bound fails on a ring edge or a node out of bound lies on one (inserting it there would split an edge
 /// the neighbouring polygon shares): the caller then takes the rings unsimplified.
+/// `edge_error_m` (optional, with `nodes.raw` set): per output triangle, the largest segment_vertical_error over its
+/// three edges (and 0), the value surface_vertical_error computes for it, from the walks the last sweep made anyway.
 bool refine_terrain_polygon(const std::vector<Vec3>& vertices, const std::vector<std::vector<std::uint32_t>>& rings,
                             const TerrainNodes& nodes, double bound_m,
-                            std::vector<std::array<std::uint32_t, 3>>& triangles, RefineStats& stats);
+                            std::vector<std::array<std::uint32_t, 3>>& triangles, RefineStats& stats,
+                            std::vector<double>* edge_error_m = nullptr);
 
 }  // namespace umbra::modeling::internal

@@ -57,9 +57,12 @@ struct SurfaceErrorState {
 /// triangle is over the same triangle as before (point location returns the lowest-index triangle containing the
 /// point, and triangles that kept their place keep their order), and a triangle that kept its place has the same
 /// edges. The result is the one surface_vertical_error gives on `scene`, to the bit; `state` is updated to it.
-/// `raw_locator`: a locator of `raw`'s terrain (built here when nullptr).
+/// `raw_locator`: a locator of `raw`'s terrain (built here when nullptr). `known_edge_error` (optional): per scene
+/// triangle, its edges' largest error where the caller has it already (NaN where not), exactly as computed here
+/// (the largest segment_vertical_error over its three edges, from 0); those triangles are not walked again.
 SurfaceError surface_vertical_error(const TriangleMesh& scene, const TriangleMesh& raw, int threads,
                                     SurfaceErrorState& state, const SceneChange* change,
-                                    std::vector<double>* per_triangle, const TerrainLocator* raw_locator = nullptr);
+                                    std::vector<double>* per_triangle, const TerrainLocator* raw_locator = nullptr,
+                                    const std::vector<double>* known_edge_error = nullptr);
 
 }  // namespace umbra::modeling::internal
