@@ -219,7 +219,8 @@ std::string at(const Vec3& p) {
 }  // namespace
 
 std::size_t count_self_intersections_impl(const TriangleMesh& m, std::vector<std::string>* examples,
-                                          std::vector<std::pair<std::uint32_t, std::uint32_t>>* pairs);
+                                          std::vector<std::pair<std::uint32_t, std::uint32_t>>* pairs,
+                                          const std::vector<std::uint8_t>* only_with = nullptr);
 
 VerticalErrorStats vertical_error_at_nodes(const TriangleMesh& scene, const geo::ElevationGrid& g,
                                            const TriangleMesh* reference) {
@@ -577,9 +578,10 @@ HausdorffStats hausdorff_distance(const TriangleMesh& a, const TriangleMesh& b, 
 }  // namespace umbra::modeling
 
 namespace umbra::modeling::internal {
-std::vector<std::pair<std::uint32_t, std::uint32_t>> crossing_triangle_pairs(const TriangleMesh& mesh) {
+std::vector<std::pair<std::uint32_t, std::uint32_t>> crossing_triangle_pairs(const TriangleMesh& mesh,
+                                                                             const std::vector<std::uint8_t>* only_with) {
     std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs;
-    count_self_intersections_impl(mesh, nullptr, &pairs);
+    count_self_intersections_impl(mesh, nullptr, &pairs, only_with);
     return pairs;
 }
 }  // namespace umbra::modeling::internal
@@ -591,7 +593,8 @@ std::size_t count_self_intersections(const TriangleMesh& m, std::vector<std::str
 }
 
 std::size_t count_self_intersections_impl(const TriangleMesh& m, std::vector<std::string>* examples,
-                                          std::vector<std::pair<std::uint32_t, std::uint32_t>>* pairs) {
+                                          std::vector<std::pair<std::uint32_t, std::uint32_t>>* pairs,
+                                          const std::vector<std::uint8_t>* only_with) {
     const TriangleGrid grid(m);
     const std::size_t nt = m.triangles.size();
     std::size_t count = 0;
@@ -659,10 +662,13 @@ std::size_t count_self_intersections_impl(const TriangleMesh& m, std::vector<std
         return hit;
     };
     grid.for_each_cell([&](const std::uint32_t* begin, const std::uint32_t* end, std::size_t c) {
+        // only_with: pairs with at least one flagged triangle (a cell without one has none).
+        if (only_with && std::none_of(begin, end, [&](std::uint32_t t) { return (*only_with)[t] != 0; })) return;
         const std::array<int, 3> cijk{int(c % std::size_t(grid.nx)), int(c / std::size_t(grid.nx) % std::size_t(grid.ny)),
                                       int(c / (std::size_t(grid.nx) * std::size_t(grid.ny)))};
         for (const std::uint32_t* p = begin; p != end; ++p)
             for (const std::uint32_t* q = p + 1; q != end; ++q) {
+                if (only_with && !(*only_with)[*p] && !(*only_with)[*q]) continue;
                 if (!test_pair(*p, *q, cijk)) continue;
                 if (pairs) pairs->emplace_back(*p, *q);
                 if (examples && examples->size() < 10)

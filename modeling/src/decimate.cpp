@@ -284,7 +284,7 @@ public:
                 // re-thrown here).
                 std::vector<std::pair<std::uint32_t, std::uint32_t>> crossings;
                 Topology topo;
-                parallel_invoke([&] { crossings = internal::crossing_triangle_pairs(res.mesh); },
+                parallel_invoke([&] { crossings = crossing_pairs(res.mesh); },
                                 [&] { topo = topology_offenders(res.mesh); }, opt.threads);
                 for (const auto& pr : crossings) {
                     offenders.push_back(out_cluster[pr.first]);
@@ -334,7 +334,8 @@ private:
             valid = true, src = s, cluster = c;
         }
     };
-    Snapshot m_nodes_snapshot, m_surface_snapshot;
+    Snapshot m_nodes_snapshot, m_surface_snapshot, m_crossing_snapshot;
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> m_crossings;  // the pairs found on m_crossing_snapshot's mesh
     std::vector<double> m_node_err;          // per node: the last check's error (1e300: no terrain over it)
     std::vector<std::uint32_t> m_node_tri;   // per node: the triangle it was located in (that check's mesh)
     internal::SurfaceErrorState m_surface_state;
@@ -374,6 +375,25 @@ private:
             a = a1, b = b1;
         }
         return ch;
+    }
+
+    // Crossing triangle pairs of the assembled mesh. After the first check, only pairs with a triangle new since the
+    // last check are tested: two triangles that kept their place (same source vertices) cross now exactly when they
+    // crossed then, so the earlier pairs of such triangles are carried over (at their new indexes).
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> crossing_pairs(const TriangleMesh& mesh) {
+        std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs;
+        if (opt.incremental_checks && m_crossing_snapshot.valid) {
+            const internal::SceneChange change = change_since(m_crossing_snapshot);
+            pairs = internal::crossing_triangle_pairs(mesh, &change.fresh);
+            for (const auto& [p, q] : m_crossings)
+                if (change.new_of_old[p] != none && change.new_of_old[q] != none)
+                    pairs.emplace_back(change.new_of_old[p], change.new_of_old[q]);
+        } else {
+            pairs = internal::crossing_triangle_pairs(mesh);
+        }
+        m_crossing_snapshot.take(out_src, out_cluster);
+        m_crossings = pairs;
+        return pairs;
     }
 
     // Vertices of a cluster stay this close to its plane. With 3/4 of the bound, a re-triangulated polygon may depart

@@ -12,8 +12,10 @@
 
 namespace umbra::modeling::internal {
 
-/// Pairs of triangles (indexes) that cross, as count_self_intersections counts them (certificate.cpp).
-std::vector<std::pair<std::uint32_t, std::uint32_t>> crossing_triangle_pairs(const TriangleMesh& mesh);
+/// Pairs of triangles (indexes) that cross, as count_self_intersections counts them (certificate.cpp); with
+/// `only_with` (per triangle), only the pairs of which at least one triangle is flagged.
+std::vector<std::pair<std::uint32_t, std::uint32_t>> crossing_triangle_pairs(
+    const TriangleMesh& mesh, const std::vector<std::uint8_t>* only_with = nullptr);
 
 class TerrainLocator {
 public:
