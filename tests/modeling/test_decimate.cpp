@@ -13,6 +13,7 @@
 #include "umbra/modeling/mesh_checks.hpp"
 #include "umbra/modeling/terrain.hpp"
 #include "umbra/geo/raster.hpp"
+#include "internal/locate.hpp"
 
 using namespace umbra;
 using namespace umbra::modeling;
@@ -471,4 +472,33 @@ TEST_CASE("a footprint's base keeps its plan shape: a vertex 0.5 mm off a wall's
             require_certified(d.mesh, j.mesh, j.buildings, s.grid, bound);
         }
     }
+}
+
+// The decimation re-tests crossings only for pairs with a triangle new since its last check: the pairs found with
+// such a filter must be exactly the full search's pairs that have a flagged triangle (random triangles in a box, many
+// crossing; a random third flagged).
+TEST_CASE("crossing pairs restricted to flagged triangles are the full search's pairs with a flagged triangle",
+          "[modeling][decimate][certificate]") {
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> u(0, 10), d(-1.5, 1.5);
+    TriangleMesh m;
+    for (int t = 0; t < 400; ++t) {
+        const Vec3 c{u(rng), u(rng), u(rng)};
+        const auto base = std::uint32_t(m.vertices.size());
+        for (int k = 0; k < 3; ++k) m.vertices.push_back(c + Vec3{d(rng), d(rng), d(rng)});
+        m.triangles.push_back({base, base + 1, base + 2});
+        m.kind.push_back(SurfaceKind::terrain);
+        m.building.push_back(-1);
+    }
+    auto full = internal::crossing_triangle_pairs(m);
+    REQUIRE(full.size() > 50);
+    std::vector<std::uint8_t> flag(m.triangles.size(), 0);
+    for (auto& f : flag) f = rng() % 3 == 0;
+    auto part = internal::crossing_triangle_pairs(m, &flag);
+    std::set<std::pair<std::uint32_t, std::uint32_t>> want, got(part.begin(), part.end());
+    for (const auto& pr : full)
+        if (flag[pr.first] || flag[pr.second]) want.insert(pr);
+    CHECK(got.size() == part.size());  // each pair once
+    CHECK(got == want);
+    CHECK(want.size() < full.size());
 }
