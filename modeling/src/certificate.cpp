@@ -683,6 +683,8 @@ std::size_t count_self_intersections_impl(const TriangleMesh& m, std::vector<std
 
 bool SceneCertificate::ok(double max_vertical_error_m) const {
     bool good = mesh.ok() && bounded && self_intersections == 0 && faces_under_buildings == 0;
+    if (source_boundary_loops) good = good && mesh.boundary_loops == *source_boundary_loops;
+    if (source_euler_characteristic) good = good && mesh.euler_characteristic == *source_euler_characteristic;
     if (vertical) {
         good = good && vertical->uncovered == 0 && vertical->surface_uncovered == 0;
         if (max_vertical_error_m > 0) good = good && vertical->max_m <= max_vertical_error_m * (1 + 1e-9);
@@ -745,6 +747,11 @@ std::string SceneCertificate::to_json(int indent) const {
                             {"within_tolerance", hausdorff->within_tolerance},
                             {"evaluations_scene", hausdorff->samples_a},
                             {"evaluations_source", hausdorff->samples_b}};
+    if (source_boundary_loops && source_euler_characteristic)
+        j["source_topology"] = {{"border_loops", *source_boundary_loops},
+                                {"euler_characteristic", *source_euler_characteristic},
+                                {"kept", mesh.boundary_loops == *source_boundary_loops &&
+                                             mesh.euler_characteristic == *source_euler_characteristic}};
     j["problems"] = problems;
     // Lengths and angles with 9 significant digits (a micrometre on lengths up to a kilometre).
     return internal::json_text(j, 9, indent);
@@ -757,7 +764,11 @@ namespace {
 void check_scene(SceneCertificate& c, const TriangleMesh& scene, const std::vector<PlacedBuilding>& buildings,
                  const geo::ElevationGrid* dem, const TriangleMesh* source) {
     std::vector<std::string> crossing_examples;
-    parallel_invoke([&] { c.self_intersections = count_self_intersections(scene, &crossing_examples); },
+    MeshReport source_report;
+    parallel_invoke([&] {
+                        c.self_intersections = count_self_intersections(scene, &crossing_examples);
+                        if (source) source_report = check_mesh(*source);
+                    },
                     [&] {
                         c.mesh = check_mesh(scene);
                         c.problems = c.mesh.problems;
@@ -768,6 +779,18 @@ void check_scene(SceneCertificate& c, const TriangleMesh& scene, const std::vect
                         c.sliver_triangles = count_slivers(scene, c.sliver_angle_deg);
                         if (dem) c.vertical = vertical_error_at_nodes(scene, *dem, source);
                     });
+    if (source) {
+        c.source_boundary_loops = source_report.boundary_loops;
+        c.source_euler_characteristic = source_report.euler_characteristic;
+        if (c.mesh.boundary_loops != source_report.boundary_loops ||
+            c.mesh.euler_characteristic != source_report.euler_characteristic)
+            c.problems.insert(c.problems.begin(),
+                              std::to_string(c.mesh.boundary_loops) + " border loops and Euler characteristic " +
+                                  std::to_string(c.mesh.euler_characteristic) + ", the source has " +
+                                  std::to_string(source_report.boundary_loops) + " and " +
+                                  std::to_string(source_report.euler_characteristic) +
+                                  " (a hole opened or borders joined)");
+    }
     for (const auto& e : crossing_examples)  // as many as fit in the first ten problems
         if (c.problems.size() < 10) c.problems.push_back(e);
     // Terrain under buildings: centroid of each terrain triangle against the footprints (bucketed by box).

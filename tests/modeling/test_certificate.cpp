@@ -211,6 +211,45 @@ TEST_CASE("crossing triangles and terrain under a building are found", "[modelin
     CHECK(j.at("problems").back() == "terrain triangle 0 under building " + b.id);
 }
 
+TEST_CASE("a scene that lost its source's topology (a hole) is not certified", "[modeling][certificate]") {
+    // The class the West-Oakland decimation family found (noise 1 m, seed 1, bound 0.5 m, grade 1: 2 border loops,
+    // χ = 0, every other check passing): a terrain disk with one interior triangle missing has two border loops
+    // and χ = 0 against the source's 1 and 1 (V − E + F: the same V and E, one face fewer). Against itself the
+    // source certifies and says its topology was kept.
+    const auto g = test::make_grid(6, 6, 1.0, 1.0, [](double x, double y) { return 0.1 * x + 0.05 * y; });
+    const TerrainMesh source = facet_grid(g, test::origin_of(g));
+    const SceneCertificate same = certify_scene(source.mesh, {}, &g, &source.mesh);
+    CHECK(same.ok());
+    REQUIRE(same.source_boundary_loops);
+    CHECK(*same.source_boundary_loops == 1);
+    CHECK(*same.source_euler_characteristic == 1);
+    CHECK_THAT(same.to_json(), Catch::Contains("\"kept\": true"));
+    TriangleMesh holed = source.mesh;
+    double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+    for (const auto& v : holed.vertices) x0 = std::min(x0, v.x), x1 = std::max(x1, v.x), y0 = std::min(y0, v.y), y1 = std::max(y1, v.y);
+    auto inside = [&](std::uint32_t k) {
+        const auto& v = holed.vertices[k];
+        return v.x > x0 + 0.5 && v.x < x1 - 0.5 && v.y > y0 + 0.5 && v.y < y1 - 0.5;
+    };
+    std::size_t interior = 0;   // the first triangle none of whose corners is on the border
+    while (interior < holed.triangles.size() &&
+           !(inside(holed.triangles[interior][0]) && inside(holed.triangles[interior][1]) &&
+             inside(holed.triangles[interior][2])))
+        ++interior;
+    REQUIRE(interior < holed.triangles.size());
+    holed.triangles.erase(holed.triangles.begin() + std::ptrdiff_t(interior));
+    holed.kind.erase(holed.kind.begin() + std::ptrdiff_t(interior));
+    holed.building.erase(holed.building.begin() + std::ptrdiff_t(interior));
+    const SceneCertificate c = certify_scene(holed, {}, nullptr, &source.mesh);
+    CHECK(c.mesh.boundary_loops == 2);
+    CHECK(c.mesh.euler_characteristic == 0);
+    CHECK_FALSE(c.ok());
+    REQUIRE_FALSE(c.problems.empty());
+    CHECK(c.problems.front() == "2 border loops and Euler characteristic 0, the source has 1 and 1 (a hole opened or "
+                                "borders joined)");
+    CHECK_THAT(c.to_json(), Catch::Contains("\"kept\": false"));
+}
+
 TEST_CASE("Hausdorff distance of a plane shifted by 0.3 m", "[modeling][certificate]") {
     const auto g = test::make_grid(11, 11, 1.0, 1.0, [](double x, double) { return 0.1 * x; });
     const TerrainMesh a = facet_grid(g, test::origin_of(g));

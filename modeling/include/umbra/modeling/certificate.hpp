@@ -80,9 +80,14 @@ struct SceneCertificate {
     std::size_t faces_under_buildings = 0;  ///< terrain triangles whose centroid is inside a footprint (must be 0)
     std::optional<VerticalErrorStats> vertical;  ///< vs the DEM (when given)
     std::optional<HausdorffStats> hausdorff;     ///< scene (a) vs source surface (b) (when given)
+    /// The source's border loops and Euler characteristic (when a source is given): a decimated scene must keep
+    /// both (a terrain disk with protrusions: one loop, χ = 1), or decimation opened a hole or joined two borders.
+    std::optional<std::size_t> source_boundary_loops;
+    std::optional<long> source_euler_characteristic;
     std::vector<std::string> problems;
     /// Manifold, consistently oriented, no T-junction, no degenerate triangle, no crossing, nothing under a building,
-    /// no terrain hole over a DEM node, and (when `max_vertical_error_m` > 0) vertical error within it, at the nodes
+    /// no terrain hole over a DEM node, the source's border loops and Euler characteristic (when a source was given),
+    /// and (when `max_vertical_error_m` > 0) vertical error within it, at the nodes
     /// and, where a reference was given, over the whole surface.
     bool ok(double max_vertical_error_m = 0) const;
     /// A JSON object (keys as the fields, snake_case), indented by `indent` spaces after each newline.
