@@ -26,6 +26,7 @@
 #include "umbra/raytrace/materials.hpp"
 #include "umbra/raytrace/scene.hpp"
 #include "umbra/scenarios/gnss_receiver.hpp"
+#include "scenarios/small_gnss_scenario.hpp"
 #include "umbra/scenarios/scenario.hpp"
 #include "umbra/scenarios/study.hpp"
 
@@ -36,19 +37,7 @@ using umbra::raytrace::internal::SteepIndex;
 
 namespace {
 
-const std::string k_small = std::string(UMBRA_TEST_DATA_DIR) + "/taunton_small";
-
-Scenario small_scenario(double spacing_m) {
-    const std::string text =
-        "version = 1\nname = \"gnss_speed\"\n"
-        "[terrain]\ndem = \"" + k_small + "/dtm.tif\"\n"
-        "[buildings]\nfootprints = \"" + k_small + "/buildings.geojson\"\nid_attribute = \"ogc_fid\"\n"
-        "default_height_m = 8.0\n"
-        "[constellation]\nephemeris = \"" + std::string(UMBRA_SHARED_DATA_DIR) + "/gnss-2012/brdc3050.12n\"\n"
-        "start = \"2012-10-31T00:00:00Z\"\nend = \"2012-10-31T01:00:00Z\"\n"
-        "[receivers]\ngrid_spacing_m = " + std::to_string(spacing_m) + "\nheight_m = 1.5\n";
-    return parse_scenario_text(text, (fs::path(UMBRA_BINARY_DIR) / "gnss_speed.toml").string());
-}
+Scenario small_scenario(double spacing_m) { return umbra_test::small_gnss_scenario("gnss_speed", spacing_m); }
 
 /// The index's rule for a plane wave, written out directly: every steep, non-transparent triangle facing the source,
 /// swept along its reflected direction in half-cell steps up to the reflection distance, enters each grid cell with

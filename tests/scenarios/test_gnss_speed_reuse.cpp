@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "umbra/raytrace/tracer.hpp"
+#include "scenarios/small_gnss_scenario.hpp"
 #include "umbra/scenarios/scenario.hpp"
 #include "umbra/scenarios/study.hpp"
 
@@ -22,19 +23,7 @@ using namespace umbra::scenarios;
 
 namespace {
 
-const std::string k_small = std::string(UMBRA_TEST_DATA_DIR) + "/taunton_small";
-
-Scenario small_scenario(double spacing_m) {
-    const std::string text =
-        "version = 1\nname = \"gnss_speed_reuse\"\n"
-        "[terrain]\ndem = \"" + k_small + "/dtm.tif\"\n"
-        "[buildings]\nfootprints = \"" + k_small + "/buildings.geojson\"\nid_attribute = \"ogc_fid\"\n"
-        "default_height_m = 8.0\n"
-        "[constellation]\nephemeris = \"" + std::string(UMBRA_SHARED_DATA_DIR) + "/gnss-2012/brdc3050.12n\"\n"
-        "start = \"2012-10-31T00:00:00Z\"\nend = \"2012-10-31T01:00:00Z\"\n"
-        "[receivers]\ngrid_spacing_m = " + std::to_string(spacing_m) + "\nheight_m = 1.5\n";
-    return parse_scenario_text(text, (fs::path(UMBRA_BINARY_DIR) / "gnss_speed_reuse.toml").string());
-}
+Scenario small_scenario(double spacing_m) { return umbra_test::small_gnss_scenario("gnss_speed_reuse", spacing_m); }
 
 template <class T>
 bool same_bits(const T& a, const T& b) {
