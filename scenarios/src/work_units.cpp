@@ -286,7 +286,9 @@ UnitManifest parse_unit_manifest(const std::string& text, const std::string& fil
     UnitManifest m;
     try {
         const auto j = nlohmann::json::parse(text);
-        if (!j.is_object() || j.value("umbra_work_units", 0) != 1)
+        // The format number compared as JSON (j.value(key, 0) would convert 1e30 to int out of range: UB).
+        if (!j.is_object() || !j.contains("umbra_work_units") || !j.at("umbra_work_units").is_number_integer() ||
+            j.at("umbra_work_units") != 1)
             throw InputError(file, "not an umbra work unit manifest");
         // Whole numbers in range only: nlohmann's get<int>() of 1e30 or -1 as a size would convert out of range.
         auto whole = [&](const nlohmann::json& v, const char* key, double max) {

@@ -171,6 +171,9 @@ TEST_CASE("contour files: bad input names file, line, slice and contour", "[mode
     CHECK_THAT(e4, Catch::Contains("m:3") && Catch::Contains("2 distinct vertices; expected at least 3"));
     const auto e5 = error_of([] { read_contour_stacks(kData + "missing.txt"); });
     CHECK_THAT(e5, Catch::Contains("cannot open"));
+    // A version out of int's range is an error, not a conversion (UBSan: fuzz corpus repro_version_1e30.json).
+    const auto e6 = error_of([] { parse_contour_stacks(R"({"format": "umbra-contours", "version": 1e30, "stacks": []})", "v"); });
+    CHECK_THAT(e6, Catch::Contains("version = 1e+30; expected 1"));
 }
 
 TEST_CASE("orientation and inclusion forest (Figure 8)", "[modeling][slices][forest]") {

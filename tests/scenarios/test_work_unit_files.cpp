@@ -120,6 +120,9 @@ TEST_CASE("a work unit manifest with numbers out of range is an InputError namin
     CHECK_THAT(error_of(with("\"bytes\": 1234", "\"bytes\": 12.5")), Contains("'bytes' = 12.5"));
     CHECK_THAT(error_of(with("0000000000abcdef", "xyz")), Contains("run_hash \"xyz\" is not 1 to 16 hexadecimal digits"));
     CHECK_THAT(error_of("[1, 2"), Contains("unreadable work unit manifest"));
+    // The format number out of int's range (UBSan in CI's fuzzing: corpus repro_manifest_format_1e30).
+    CHECK_THAT(error_of(with("\"umbra_work_units\": 1", "\"umbra_work_units\": 1e30")),
+               Contains("units/manifest.json") && Contains("not an umbra work unit manifest"));
 }
 
 TEST_CASE("a study unit file whose rows name an epoch or satellite past the study's is an InputError",

@@ -253,7 +253,8 @@ std::vector<ContourStack> parse_json(const std::string& text, const std::string&
     }
     if (j.value("format", std::string()) != "umbra-contours")
         throw InputError(source, "JSON without 'rois' needs \"format\": \"umbra-contours\"");
-    if (j.value("version", 0) != 1)
+    // Compared as JSON: j.value("version", 0) would convert 1e30 to int out of range (UB).
+    if (!j.contains("version") || !j.at("version").is_number_integer() || j.at("version") != 1)
         throw InputError(source, "version = " + j.value("version", nlohmann::json()).dump() + "; expected 1");
     for (const auto& js : j.at("stacks")) {
         ContourStack s{js.value("name", std::string("stack")), source, {}};
