@@ -3,6 +3,7 @@
 # new inputs go to a scratch folder). Any finding (crash, sanitizer report, other exception than InputError,
 # timeout of one input, more than 2 GiB) fails the script; the reproducer is kept as <work>/<harness>/crash-* (etc.).
 #   bash tests/fuzz/run_fuzz.sh BUILD_DIR SECONDS [HARNESS...]     (default: every harness)
+# UMBRA_FUZZ_SEED=N: libFuzzer's -seed (default 0: a fresh random seed each run).
 # Prints, per harness, libFuzzer's final figures: executions, cov: (edges) and ft: (features).
 set -uo pipefail
 cd "$(dirname "$0")/../.."
@@ -26,7 +27,8 @@ for h in "${harnesses[@]}"; do
   log=$work/$h/fuzz.log
   # -timeout: one input running longer is a hang; -rss_limit_mb: more memory is a finding (sized errors must come
   # first); -max_len: the seeds' size class (the scenario and DEM seeds are up to ~12 kB).
-  nice -n 10 "$bin" -max_total_time="$seconds" -timeout=25 -rss_limit_mb=2048 -max_len=16384 -print_final_stats=1 \
+  # -seed: UMBRA_FUZZ_SEED (CI sets 1, so that its short runs repeat the same inputs); 0 or unset: a fresh seed.
+  nice -n 10 "$bin" -seed="${UMBRA_FUZZ_SEED:-0}" -max_total_time="$seconds" -timeout=25 -rss_limit_mb=2048 -max_len=16384 -print_final_stats=1 \
        -artifact_prefix="$work/$h/" "$work/$h/new" "tests/fuzz/corpus/$h" >"$log" 2>&1
   rc=$?
   execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$')
