@@ -78,7 +78,8 @@ case "${1:-}" in
     build_sanitized
     # ASAN_OPTIONS/UBSAN_OPTIONS/LSAN_OPTIONS come from the tests' CTest properties (tests/sanitizers/).
     ctest --test-dir build-asan --output-on-failure -j2
-    bash tests/fuzz/run_fuzz.sh build-asan "${2:-20}"
+    # SECONDS 0: no fuzzing (the corpora are still replayed by CTest above).
+    if [ "${2:-20}" != 0 ]; then bash tests/fuzz/run_fuzz.sh build-asan "${2:-20}"; fi
     ;;
   *)
     echo "usage: bash tools/quickstart.sh demo|test|sanitize [SECONDS]" >&2
